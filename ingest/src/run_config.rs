@@ -1,0 +1,289 @@
+//! `run.toml`: a run's metadata, parsed and validated, unknown keys kept as metadata.
+
+use crate::calibration::{CalibrationSpec, GridPattern};
+use crate::error::IngestError;
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// How the run was filmed; decides the contrast the tracker expects.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum View {
+    XrayDorsal,
+    XraySagittal,
+    Overhead,
+    Visible,
+}
+
+impl View {
+    pub const ALL: [View; 4] = [View::XrayDorsal, View::XraySagittal, View::Overhead, View::Visible];
+    pub fn name(self) -> &'static str {
+        match self {
+            View::XrayDorsal => "xray-dorsal",
+            View::XraySagittal => "xray-sagittal",
+            View::Overhead => "overhead",
+            View::Visible => "visible",
+        }
+    }
+    pub fn parse(s: &str) -> Option<View> {
+        View::ALL.into_iter().find(|v| v.name() == s)
+    }
+}
+
+/// Contrast of the body against the background.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Polarity {
+    Auto,
+    LightOnDark,
+    DarkOnLight,
+}
+
+impl Polarity {
+    fn parse(s: &str) -> Option<Polarity> {
+        match s {
+            "auto" => Some(Polarity::Auto),
+            "light-on-dark" => Some(Polarity::LightOnDark),
+            "dark-on-light" => Some(Polarity::DarkOnLight),
+            _ => None,
+        }
+    }
+}
+
+/// A validated `run.toml`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RunConfig {
+    /// Frames per second of the recording (not of the container's playback).
+    pub fps: f64,
+    /// Scale; `None` when a `[calibration]` table supplies it.
+    pub mm_per_px: Option<f64>,
+    pub calibration: Option<CalibrationSpec>,
+    pub view: View,
+    pub polarity: Polarity,
+    pub body_length_mm: Option<f64>,
+    pub wavelength_mm: Option<f64>,
+    pub start_s: Option<f64>,
+    pub end_s: Option<f64>,
+    /// MCAP topic to read when the file has several image channels.
+    pub topic: Option<String>,
+    /// Marker description, interpreted by tracking.
+    pub markers: Option<toml::Value>,
+    /// Every key not listed above, carried into every output row.
+    pub metadata: BTreeMap<String, String>,
+}
+
+const KNOWN_KEYS: &[&str] = &[
+    "fps", "mm_per_px", "calibration", "view", "polarity", "body_length_mm", "wavelength_mm",
+    "start_s", "end_s", "topic", "markers",
+];
+
+impl RunConfig {
+    /// Reads and validates `path` (a `run.toml`).
+    pub fn load(path: &Path) -> Result<RunConfig, IngestError> {
+        let bytes = std::fs::read(path).map_err(|e| IngestError::io(path, e))?;
+        let text = std::str::from_utf8(&bytes).map_err(|e| IngestError::RunToml {
+            path: path.to_owned(),
+            message: format!("not UTF-8 text ({e})"),
+        })?;
+        RunConfig::parse(text, path)
+    }
+
+    /// Parses `text`; `path` is only used to name the file in errors and to resolve the
+    /// calibration image.
+    pub fn parse(text: &str, path: &Path) -> Result<RunConfig, IngestError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| IngestError::RunToml {
+            path: path.to_owned(),
+            message: e.message().to_string(),
+        })?;
+        let keys = Keys { path, table: &table };
+
+        let fps = keys.positive("fps")?.ok_or_else(|| keys.err("fps", "missing (frames per second of the recording, e.g. fps = 250)"))?;
+        let mm_per_px = keys.positive("mm_per_px")?;
+        let calibration = match table.get("calibration") {
+            None => None,
+            Some(toml::Value::Table(t)) => Some(CalibrationSpec::from_table(t, path)?),
+            Some(_) => return Err(keys.err("calibration", "must be a table ([calibration] with image, pattern, columns, rows, pitch_mm)")),
+        };
+        if mm_per_px.is_none() && calibration.is_none() {
+            return Err(keys.err("mm_per_px", "missing: give mm_per_px or a [calibration] table"));
+        }
+        let view_names: Vec<&str> = View::ALL.iter().map(|v| v.name()).collect();
+        let view = match keys.string("view")? {
+            None => return Err(keys.err("view", &format!("missing: one of {}", view_names.join(", ")))),
+            Some(s) => View::parse(&s).ok_or_else(|| keys.err("view", &format!("`{s}` is not one of {}", view_names.join(", "))))?,
+        };
+        let polarity = match keys.string("polarity")? {
+            None => Polarity::Auto,
+            Some(s) => Polarity::parse(&s).ok_or_else(|| keys.err("polarity", &format!("`{s}` is not one of auto, light-on-dark, dark-on-light")))?,
+        };
+        let start_s = keys.non_negative("start_s")?;
+        let end_s = keys.non_negative("end_s")?;
+        if let (Some(a), Some(b)) = (start_s, end_s) {
+            if b <= a {
+                return Err(keys.err("end_s", &format!("{b} is not after start_s = {a}")));
+            }
+        }
+        let metadata = table
+            .iter()
+            .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
+            .map(|(k, v)| (k.clone(), metadata_text(v)))
+            .collect();
+        Ok(RunConfig {
+            fps,
+            mm_per_px,
+            calibration,
+            view,
+            polarity,
+            body_length_mm: keys.positive("body_length_mm")?,
+            wavelength_mm: keys.positive("wavelength_mm")?,
+            start_s,
+            end_s,
+            topic: keys.string("topic")?,
+            markers: table.get("markers").cloned(),
+            metadata,
+        })
+    }
+
+    /// Whether time `t_s` lies in the `start_s`/`end_s` window.
+    pub fn in_window(&self, t_s: f64) -> bool {
+        self.start_s.is_none_or(|a| t_s >= a - 1e-9) && self.end_s.is_none_or(|b| t_s <= b + 1e-9)
+    }
+}
+
+/// Metadata as text for table cells: strings unquoted, everything else in TOML syntax.
+fn metadata_text(v: &toml::Value) -> String {
+    match v {
+        toml::Value::String(s) => s.clone(),
+        other => other.to_string(),
+    }
+}
+
+/// Typed access to a table's keys with errors that name the file and the key.
+pub(crate) struct Keys<'a> {
+    pub path: &'a Path,
+    pub table: &'a toml::Table,
+}
+
+impl Keys<'_> {
+    pub fn err(&self, key: &str, message: &str) -> IngestError {
+        IngestError::RunKey { path: self.path.to_owned(), key: key.to_string(), message: message.to_string() }
+    }
+
+    pub fn number(&self, key: &str) -> Result<Option<f64>, IngestError> {
+        match self.table.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Float(x)) if x.is_finite() => Ok(Some(*x)),
+            Some(toml::Value::Integer(i)) => Ok(Some(*i as f64)),
+            Some(v) => Err(self.err(key, &format!("expected a finite number, found {v}"))),
+        }
+    }
+
+    pub fn positive(&self, key: &str) -> Result<Option<f64>, IngestError> {
+        match self.number(key)? {
+            Some(x) if x <= 0.0 => Err(self.err(key, &format!("must be > 0, found {x}"))),
+            other => Ok(other),
+        }
+    }
+
+    pub fn non_negative(&self, key: &str) -> Result<Option<f64>, IngestError> {
+        match self.number(key)? {
+            Some(x) if x < 0.0 => Err(self.err(key, &format!("must be ≥ 0, found {x}"))),
+            other => Ok(other),
+        }
+    }
+
+    pub fn count(&self, key: &str) -> Result<Option<u32>, IngestError> {
+        match self.table.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Integer(i)) if *i > 0 && *i <= 10_000 => Ok(Some(*i as u32)),
+            Some(v) => Err(self.err(key, &format!("expected a whole number from 1 to 10000, found {v}"))),
+        }
+    }
+
+    pub fn string(&self, key: &str) -> Result<Option<String>, IngestError> {
+        match self.table.get(key) {
+            None => Ok(None),
+            Some(toml::Value::String(s)) => Ok(Some(s.clone())),
+            Some(v) => Err(self.err(key, &format!("expected a string, found {v}"))),
+        }
+    }
+
+    pub fn path(&self, key: &str) -> Result<Option<PathBuf>, IngestError> {
+        let base = self.path.parent().unwrap_or(Path::new("."));
+        Ok(self.string(key)?.map(|s| base.join(s)))
+    }
+
+    pub fn pattern(&self, key: &str) -> Result<GridPattern, IngestError> {
+        match self.string(key)?.as_deref() {
+            None | Some("chessboard") => Ok(GridPattern::Chessboard),
+            Some("circles") => Ok(GridPattern::Circles),
+            Some("asymmetric-circles") => Ok(GridPattern::AsymmetricCircles),
+            Some(s) => Err(self.err(key, &format!("`{s}` is not one of chessboard, circles, asymmetric-circles"))),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn parse(text: &str) -> Result<RunConfig, IngestError> {
+        RunConfig::parse(text, Path::new("/data/run1/run.toml"))
+    }
+
+    #[test]
+    fn minimal_run_toml_with_metadata() {
+        let c = parse("fps = 250\nmm_per_px = 0.2\nview = \"xray-dorsal\"\nmedium = \"glass-3mm\"\npacking = 0.58\n").unwrap();
+        assert_eq!(c.fps, 250.0);
+        assert_eq!(c.mm_per_px, Some(0.2));
+        assert_eq!(c.view, View::XrayDorsal);
+        assert_eq!(c.polarity, Polarity::Auto);
+        assert_eq!(c.metadata.get("medium").map(String::as_str), Some("glass-3mm"));
+        assert_eq!(c.metadata.get("packing").map(String::as_str), Some("0.58"));
+    }
+
+    #[test]
+    fn errors_name_file_and_key() {
+        let e = parse("mm_per_px = 0.2\nview = \"overhead\"\n").unwrap_err().to_string();
+        assert!(e.contains("/data/run1/run.toml") && e.contains("`fps`") && e.contains("missing"), "{e}");
+        let e = parse("fps = -3\nmm_per_px = 0.2\nview = \"overhead\"\n").unwrap_err().to_string();
+        assert!(e.contains("`fps`") && e.contains("> 0"), "{e}");
+        let e = parse("fps = 100\nmm_per_px = \"big\"\nview = \"overhead\"\n").unwrap_err().to_string();
+        assert!(e.contains("`mm_per_px`"), "{e}");
+        let e = parse("fps = 100\nmm_per_px = 1\nview = \"top\"\n").unwrap_err().to_string();
+        assert!(e.contains("`view`") && e.contains("xray-dorsal"), "{e}");
+        let e = parse("fps = 100\nview = \"overhead\"\n").unwrap_err().to_string();
+        assert!(e.contains("mm_per_px or a [calibration]"), "{e}");
+        let e = parse("fps = 100\nmm_per_px = 1\nview = \"overhead\"\nstart_s = 2\nend_s = 1\n").unwrap_err().to_string();
+        assert!(e.contains("`end_s`"), "{e}");
+        let e = parse("fps = = 1").unwrap_err().to_string();
+        assert!(e.contains("not a valid run.toml"), "{e}");
+    }
+
+    #[test]
+    fn window_selects_times() {
+        let c = parse("fps = 100\nmm_per_px = 1\nview = \"visible\"\nstart_s = 0.5\nend_s = 1.0\n").unwrap();
+        assert!(!c.in_window(0.49));
+        assert!(c.in_window(0.5) && c.in_window(1.0));
+        assert!(!c.in_window(1.01));
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(2000))]
+        /// Random bytes never panic the parser: they parse or give an error naming the file.
+        #[test]
+        fn random_bytes_never_panic(bytes in proptest::collection::vec(proptest::prelude::any::<u8>(), 0..400)) {
+            let text = String::from_utf8_lossy(&bytes);
+            if let Err(e) = parse(&text) {
+                proptest::prop_assert!(e.to_string().contains("/data/run1/run.toml"));
+            }
+        }
+
+        /// Near-valid files (valid keys, random values) never panic either.
+        #[test]
+        fn random_values_never_panic(fps in "[-0-9.e+a-z\"]{0,8}", mm in "[-0-9.e+\"]{0,6}", view in "[a-z-]{0,14}") {
+            let text = format!("fps = {fps}\nmm_per_px = {mm}\nview = \"{view}\"\n");
+            let _ = parse(&text);
+        }
+    }
+}
