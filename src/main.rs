@@ -1,1 +1,105 @@
-fn main(){}
+//! sandswim: measure and simulate undulatory swimming in sand. The binary is the CLI only:
+//! argument parsing, progress bars and the wiring between the library crates.
+
+mod bench;
+mod process;
+mod progress;
+
+use anyhow::Context;
+use clap::{Parser, Subcommand};
+use std::path::PathBuf;
+
+#[derive(Parser)]
+#[command(name = "sandswim", version, about = "Measure and simulate undulatory swimming in sand", long_about = None)]
+struct Cli {
+    /// Worker threads (default: all cores).
+    #[arg(long, global = true)]
+    threads: Option<usize>,
+    /// No progress bars; only errors and the final summary.
+    #[arg(long, short, global = true)]
+    quiet: bool,
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Process run folders (or folders of runs, searched recursively) into OUT.
+    Process {
+        /// Run folders, or folders holding runs at any depth.
+        #[arg(required = true)]
+        inputs: Vec<PathBuf>,
+        /// Output folder (summary.csv, one folder per run).
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Re-process runs whose outputs are complete and current.
+        #[arg(long)]
+        force: bool,
+    },
+    /// Write sample runs (every frame format, plus broken runs) to try `process` on.
+    SampleRuns {
+        /// Folder to write the runs into.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// Frames per run.
+        #[arg(long, default_value_t = 50)]
+        frames: usize,
+        /// Frame width and height in pixels.
+        #[arg(long, default_value_t = 256)]
+        size: u32,
+    },
+    /// Benchmarks that print their figures.
+    Bench {
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum BenchCommand {
+    /// Frames/s of decoding each input format (one thread, decode only).
+    Ingest {
+        /// Frames per format.
+        #[arg(long, default_value_t = 500)]
+        frames: usize,
+        /// Frame width and height in pixels.
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        /// Also write the table as Markdown to this file.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
+}
+
+fn main() {
+    let cli = Cli::parse();
+    match run(cli) {
+        Ok(code) => std::process::exit(code),
+        Err(e) => {
+            eprintln!("sandswim: error: {e:#}");
+            std::process::exit(2);
+        }
+    }
+}
+
+fn run(cli: Cli) -> anyhow::Result<i32> {
+    if let Some(n) = cli.threads {
+        anyhow::ensure!(n >= 1, "--threads must be at least 1");
+        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("cannot start the thread pool")?;
+    }
+    match cli.command {
+        Command::Process { inputs, out, force } => process::process(&inputs, &out, force, cli.quiet),
+        Command::SampleRuns { out, frames, size } => {
+            anyhow::ensure!(frames >= 3, "--frames must be at least 3");
+            let runs = sandswim_ingest::sample_runs::write_mixed_study(&out, frames, size)?;
+            if !cli.quiet {
+                println!("wrote {} sample runs under {}", runs.len(), out.display());
+            }
+            Ok(0)
+        }
+        Command::Bench { what: BenchCommand::Ingest { frames, size, markdown } } => {
+            bench::ingest(frames, size, markdown.as_deref(), cli.quiet)?;
+            Ok(0)
+        }
+    }
+}

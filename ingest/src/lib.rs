@@ -17,6 +17,8 @@ pub mod mcap_writer;
 pub mod run_config;
 pub mod run_discovery;
 pub mod run_folder;
+pub mod run_writer;
+pub mod sample_runs;
 pub mod video_file;
 
 pub use calibration::{Calibration, GridPattern};
@@ -26,3 +28,4 @@ pub use frame_source::{FrameFault, FrameSource};
 pub use run_config::{RunConfig, View};
 pub use run_discovery::discover_runs;
 pub use run_folder::{RunFolder, SourceKind};
+pub use run_writer::{FrameFormat, RunWriter};

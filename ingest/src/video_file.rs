@@ -20,6 +20,16 @@ pub fn is_video_file(path: &Path) -> bool {
         .is_some_and(|e| VIDEO_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
 }
 
+/// OpenCV prints warnings to stderr; sandswim reports problems itself, naming the file.
+pub(crate) fn quiet_opencv_logging() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        if std::env::var_os("OPENCV_LOG_LEVEL").is_none() {
+            let _ = opencv::core::set_log_level(opencv::core::LogLevel::LOG_LEVEL_SILENT);
+        }
+    });
+}
+
 pub struct VideoFile {
     capture: videoio::VideoCapture,
     path: PathBuf,
@@ -37,7 +47,10 @@ impl VideoFile {
         let name = path.to_str().ok_or_else(|| IngestError::source(path, "path is not UTF-8, which OpenCV needs"))?;
         let cv = |e: opencv::Error| IngestError::source(path, format!("OpenCV: {}", e.message));
         std::fs::metadata(path).map_err(|e| IngestError::io(path, e))?;
-        let capture = videoio::VideoCapture::from_file(name, videoio::CAP_ANY).map_err(cv)?;
+        quiet_opencv_logging();
+        // FFmpeg only: OpenCV's other back-ends (GStreamer, image patterns) misread lab files
+        // and print their failures instead of reporting them.
+        let capture = videoio::VideoCapture::from_file(name, videoio::CAP_FFMPEG).map_err(cv)?;
         if !capture.is_opened().map_err(cv)? {
             return Err(IngestError::source(path, "OpenCV cannot open this video (corrupt, or a codec this OpenCV build lacks)"));
         }

@@ -1,0 +1,190 @@
+//! Writing run folders: frames in any supported format plus `run.toml`. The `run.toml` is written
+//! last, so a folder whose writing was interrupted is never taken for a run.
+
+use crate::error::IngestError;
+use crate::frame::{Frame, Pixels};
+use crate::mcap_writer::{encode_png, Channel, ImageEncoding, McapWriter};
+use opencv::core::{Mat, Size};
+use opencv::prelude::*;
+use opencv::videoio;
+use std::path::{Path, PathBuf};
+
+/// How a written run stores its frames.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrameFormat {
+    Png,
+    Tiff,
+    Bmp,
+    /// Lossy (quality 95); not for round trips.
+    Jpeg,
+    /// AVI with the lossless FFV1 codec (8-bit only).
+    AviFfv1,
+    /// AVI with Motion-JPEG, as many lab cameras write (lossy, 8-bit only).
+    AviMjpg,
+    /// MCAP with `foxglove.RawImage`.
+    McapRaw,
+    /// MCAP with `foxglove.CompressedImage` PNG payloads.
+    McapPng,
+}
+
+impl FrameFormat {
+    pub const ALL: [FrameFormat; 8] = [
+        FrameFormat::Png,
+        FrameFormat::Tiff,
+        FrameFormat::Bmp,
+        FrameFormat::Jpeg,
+        FrameFormat::AviFfv1,
+        FrameFormat::AviMjpg,
+        FrameFormat::McapRaw,
+        FrameFormat::McapPng,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            FrameFormat::Png => "png",
+            FrameFormat::Tiff => "tiff",
+            FrameFormat::Bmp => "bmp",
+            FrameFormat::Jpeg => "jpeg",
+            FrameFormat::AviFfv1 => "avi-ffv1",
+            FrameFormat::AviMjpg => "avi-mjpg",
+            FrameFormat::McapRaw => "mcap-raw",
+            FrameFormat::McapPng => "mcap-png",
+        }
+    }
+
+    pub fn parse(s: &str) -> Option<FrameFormat> {
+        FrameFormat::ALL.into_iter().find(|f| f.name() == s)
+    }
+
+    /// Whether frames read back are identical to those written.
+    pub fn lossless(self) -> bool {
+        !matches!(self, FrameFormat::Jpeg | FrameFormat::AviMjpg)
+    }
+}
+
+enum Sink {
+    Images { dir: PathBuf, ext: &'static str, format: image::ImageFormat },
+    /// The OpenCV writer is opened on the first frame, when the size is known.
+    Video { writer: Option<videoio::VideoWriter>, path: PathBuf, fourcc: i32, fps: f64, size: (u32, u32) },
+    Mcap { writer: McapWriter, channel: Channel },
+}
+
+pub struct RunWriter {
+    dir: PathBuf,
+    run_toml: String,
+    sink: Sink,
+    written: usize,
+}
+
+fn cv_write(path: &Path) -> impl Fn(opencv::Error) -> IngestError + '_ {
+    move |e| IngestError::Write { path: path.to_owned(), message: format!("OpenCV: {}", e.message) }
+}
+
+impl RunWriter {
+    /// Starts a run in `dir` (created); `run_toml` is written by [`RunWriter::finish`].
+    pub fn create(dir: &Path, format: FrameFormat, fps: f64, run_toml: &str) -> Result<RunWriter, IngestError> {
+        std::fs::create_dir_all(dir).map_err(|e| IngestError::io(dir, e))?;
+        let stale = dir.join("run.toml");
+        if stale.exists() {
+            std::fs::remove_file(&stale).map_err(|e| IngestError::io(&stale, e))?;
+        }
+        let images = |ext: &'static str, format: image::ImageFormat| -> Result<Sink, IngestError> {
+            let frames = dir.join("frames");
+            std::fs::create_dir_all(&frames).map_err(|e| IngestError::io(&frames, e))?;
+            Ok(Sink::Images { dir: frames, ext, format })
+        };
+        let sink = match format {
+            FrameFormat::Png => images("png", image::ImageFormat::Png)?,
+            FrameFormat::Tiff => images("tif", image::ImageFormat::Tiff)?,
+            FrameFormat::Bmp => images("bmp", image::ImageFormat::Bmp)?,
+            FrameFormat::Jpeg => images("jpg", image::ImageFormat::Jpeg)?,
+            FrameFormat::AviFfv1 | FrameFormat::AviMjpg => {
+                let path = dir.join("video.avi");
+                let c = if format == FrameFormat::AviFfv1 { ['F', 'F', 'V', '1'] } else { ['M', 'J', 'P', 'G'] };
+                let fourcc = videoio::VideoWriter::fourcc(c[0], c[1], c[2], c[3]).map_err(cv_write(&path))?;
+                Sink::Video { writer: None, path, fourcc, fps, size: (0, 0) }
+            }
+            FrameFormat::McapRaw | FrameFormat::McapPng => {
+                let mut writer = McapWriter::create(&dir.join("frames.mcap"))?;
+                let enc = if format == FrameFormat::McapRaw { ImageEncoding::Raw } else { ImageEncoding::Png };
+                let channel = writer.add_image_channel("/camera/image", enc)?;
+                Sink::Mcap { writer, channel }
+            }
+        };
+        Ok(RunWriter { dir: dir.to_owned(), run_toml: run_toml.to_owned(), sink, written: 0 })
+    }
+
+    /// Appends one frame.
+    pub fn write(&mut self, frame: &Frame) -> Result<(), IngestError> {
+        match &mut self.sink {
+            Sink::Images { dir, ext, format } => {
+                let path = dir.join(format!("frame_{:06}.{ext}", self.written));
+                let bytes = if *format == image::ImageFormat::Png {
+                    encode_png(frame).map_err(|m| IngestError::Write { path: path.clone(), message: m })?
+                } else {
+                    encode_image(frame, *format).map_err(|m| IngestError::Write { path: path.clone(), message: m })?
+                };
+                crate::atomic_file::write_bytes_atomic(&path, &bytes)?;
+            }
+            Sink::Video { writer, path, fourcc, fps, size } => {
+                let Pixels::Gray8(p) = &frame.pixels else {
+                    return Err(IngestError::Write { path: path.clone(), message: "AVI runs hold 8-bit frames only".into() });
+                };
+                let cv = cv_write(path);
+                if writer.is_none() {
+                    let name = path.to_str().ok_or_else(|| IngestError::Write { path: path.clone(), message: "path is not UTF-8".into() })?;
+                    crate::video_file::quiet_opencv_logging();
+                    let w = videoio::VideoWriter::new_with_backend(name, videoio::CAP_FFMPEG, *fourcc, *fps, Size::new(frame.width as i32, frame.height as i32), false).map_err(&cv)?;
+                    if !w.is_opened().map_err(&cv)? {
+                        return Err(IngestError::Write { path: path.clone(), message: "OpenCV cannot open a video writer for this codec".into() });
+                    }
+                    *writer = Some(w);
+                    *size = (frame.width, frame.height);
+                }
+                if *size != (frame.width, frame.height) {
+                    return Err(IngestError::Write { path: path.clone(), message: format!("frame is {}x{}, video is {}x{}", frame.width, frame.height, size.0, size.1) });
+                }
+                let mat = Mat::new_rows_cols_with_data(frame.height as i32, frame.width as i32, p.as_slice()).map_err(&cv)?;
+                writer.as_mut().expect("opened above").write(&mat).map_err(&cv)?;
+            }
+            Sink::Mcap { writer, channel } => writer.write_frame(*channel, frame)?,
+        }
+        self.written += 1;
+        Ok(())
+    }
+
+    /// Closes the frame store and writes `run.toml`: only now is the folder a run.
+    pub fn finish(self) -> Result<PathBuf, IngestError> {
+        match self.sink {
+            Sink::Images { .. } => {}
+            Sink::Video { writer, path, .. } => {
+                if let Some(mut w) = writer {
+                    w.release().map_err(cv_write(&path))?;
+                }
+            }
+            Sink::Mcap { writer, .. } => writer.finish()?,
+        }
+        crate::atomic_file::write_bytes_atomic(&self.dir.join("run.toml"), self.run_toml.as_bytes())?;
+        Ok(self.dir)
+    }
+}
+
+/// TIFF, BMP or JPEG bytes of a frame. BMP and JPEG hold 8 bits: 16-bit frames are scaled down.
+fn encode_image(frame: &Frame, format: image::ImageFormat) -> Result<Vec<u8>, String> {
+    let mut out = std::io::Cursor::new(Vec::new());
+    let img = match &frame.pixels {
+        Pixels::Gray8(p) => image::DynamicImage::ImageLuma8(image::GrayImage::from_raw(frame.width, frame.height, p.clone()).ok_or("bad frame size")?),
+        Pixels::Gray16(p) => {
+            let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(frame.width, frame.height, p.clone()).ok_or("bad frame size")?;
+            let img = image::DynamicImage::ImageLuma16(img);
+            if format == image::ImageFormat::Tiff { img } else { image::DynamicImage::ImageLuma8(img.into_luma8()) }
+        }
+    };
+    if format == image::ImageFormat::Jpeg {
+        let enc = image::codecs::jpeg::JpegEncoder::new_with_quality(&mut out, 95);
+        img.write_with_encoder(enc).map_err(|e| e.to_string())?;
+    } else {
+        img.write_to(&mut out, format).map_err(|e| e.to_string())?;
+    }
+    Ok(out.into_inner())
+}

@@ -1,0 +1,174 @@
+//! `sandswim process`: every run found under the inputs, in parallel, into `OUT/`.
+//!
+//! Per run: `OUT/<run>/ingest.json` (frames read, frames skipped with file and index, source
+//! notes, calibration) and last `OUT/<run>/summary.json` (the run's row, marking its outputs
+//! complete). Then `OUT/summary.csv` from all rows. Every file is written atomically.
+
+use crate::progress::Progress;
+use anyhow::Context;
+use rayon::prelude::*;
+use sandswim_ingest::run_discovery::FoundRun;
+use sandswim_ingest::{discover_runs, Calibration, FrameFault, RunFolder};
+use sandswim_reports::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};
+use serde::Serialize;
+use std::path::{Path, PathBuf};
+
+/// What ingest saw of one run, kept beside its outputs.
+#[derive(Serialize)]
+struct IngestRecord {
+    run_dir: PathBuf,
+    source: String,
+    source_path: PathBuf,
+    frames_declared: Option<usize>,
+    frames_read: usize,
+    first_t_s: Option<f64>,
+    last_t_s: Option<f64>,
+    width: Option<u32>,
+    height: Option<u32>,
+    bit_depth: Option<u8>,
+    mm_per_px: f64,
+    calibration: Option<CalibrationRecord>,
+    skipped: Vec<FrameFault>,
+    notes: Vec<String>,
+}
+
+#[derive(Serialize)]
+struct CalibrationRecord {
+    image: PathBuf,
+    mm_per_px: f64,
+    reprojection_rms_px: f64,
+    k1: f64,
+    k2: f64,
+    undistort: bool,
+}
+
+impl From<&Calibration> for CalibrationRecord {
+    fn from(c: &Calibration) -> Self {
+        CalibrationRecord { image: c.spec.image.clone(), mm_per_px: c.mm_per_px, reprojection_rms_px: c.reprojection_rms_px, k1: c.k1, k2: c.k2, undistort: c.spec.undistort }
+    }
+}
+
+/// Processes every run; returns the exit code (1 when any run failed).
+pub fn process(inputs: &[PathBuf], out: &Path, force: bool, quiet: bool) -> anyhow::Result<i32> {
+    let runs = discover_runs(inputs)?;
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
+    let progress = Progress::new(quiet);
+    let overall = progress.overall(runs.len(), "runs");
+    let results: Vec<(SummaryRow, bool)> = runs
+        .par_iter()
+        .map(|run| {
+            let result = process_run(run, out, force, &progress);
+            overall.inc(1);
+            result
+        })
+        .collect();
+    overall.finish_and_clear();
+    let rows: Vec<SummaryRow> = results.iter().map(|(r, _)| r.clone()).collect();
+    let summary = out.join("summary.csv");
+    write_summary_csv(&summary, &rows)?;
+
+    let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
+    let reused = results.iter().filter(|(_, reused)| *reused).count();
+    let failed = count(RunStatus::Failed);
+    if !quiet {
+        for r in rows.iter().filter(|r| r.status != RunStatus::Ok) {
+            eprintln!("{} {}: {}", r.status.name(), r.run, r.reason);
+        }
+        let reused_note = if reused > 0 { format!(", {reused} up to date and not re-run (--force re-runs them)") } else { String::new() };
+        println!(
+            "{} runs: {} ok, {} rejected, {} failed{reused_note}\nsummary: {}",
+            rows.len(),
+            count(RunStatus::Ok),
+            count(RunStatus::Rejected),
+            failed,
+            summary.display()
+        );
+    }
+    Ok(if failed > 0 { 1 } else { 0 })
+}
+
+/// One run's row, and whether it was reused from complete outputs.
+fn process_run(run: &FoundRun, out: &Path, force: bool, progress: &Progress) -> (SummaryRow, bool) {
+    let run_out = out.join(&run.name);
+    let marker = run_out.join("summary.json");
+    let folder = RunFolder::open(&run.dir);
+    if let (false, Ok(folder)) = (force, &folder) {
+        if let Some(row) = read_row_json(&marker) {
+            if row.status != RunStatus::Failed && row.input_fingerprint == folder.fingerprint() {
+                return (row, true);
+            }
+        }
+    }
+    // Outputs about to be rewritten are no longer complete.
+    let _ = std::fs::remove_file(&marker);
+    let row = match folder {
+        Err(e) => SummaryRow::failed(&run.name, e.to_string()),
+        Ok(folder) => ingest_run(run, &folder, &run_out, progress).unwrap_or_else(|e| {
+            let mut row = SummaryRow::failed(&run.name, format!("{e:#}"));
+            row.view = folder.config.view.name().to_string();
+            row.metadata = folder.config.metadata.clone();
+            row
+        }),
+    };
+    if let Err(e) = write_row_json(&marker, &row) {
+        progress.println(&format!("warning: {e}"));
+    }
+    (row, false)
+}
+
+fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, progress: &Progress) -> anyhow::Result<SummaryRow> {
+    let config = &folder.config;
+    let calibration = folder.calibrate()?;
+    let mm_per_px = config.mm_per_px.or(calibration.as_ref().map(|c| c.mm_per_px)).expect("run.toml validation requires a scale");
+    let mut frames = folder.frames(calibration.as_ref())?;
+    let bar = progress.task(&run.name, frames.len_hint());
+    let (mut first, mut last, mut shape) = (None, None, None);
+    for frame in frames.by_ref() {
+        first.get_or_insert(frame.t_s);
+        last = Some(frame.t_s);
+        shape.get_or_insert((frame.width, frame.height, frame.pixels.bit_depth()));
+        bar.inc(1);
+    }
+    bar.finish_and_clear();
+    let mut notes = frames.notes();
+    if let (Some(c), Some(_)) = (&calibration, config.mm_per_px) {
+        notes.push(format!("mm_per_px from run.toml overrides the grid's {:.5} mm/px", c.mm_per_px));
+    }
+    let record = IngestRecord {
+        run_dir: folder.dir.clone(),
+        source: folder.kind.name().to_string(),
+        source_path: folder.source_path.clone(),
+        frames_declared: frames.len_hint(),
+        frames_read: frames.read(),
+        first_t_s: first,
+        last_t_s: last,
+        width: shape.map(|s| s.0),
+        height: shape.map(|s| s.1),
+        bit_depth: shape.map(|s| s.2),
+        mm_per_px,
+        calibration: calibration.as_ref().map(CalibrationRecord::from),
+        skipped: frames.faults.clone(),
+        notes,
+    };
+    let json = serde_json::to_vec_pretty(&record).expect("the ingest record serialises");
+    sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?;
+
+    let skipped = frames.faults.len();
+    let (status, reason) = match frames.verdict() {
+        Ok(()) if skipped > 0 => (RunStatus::Ok, format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0])),
+        Ok(()) => (RunStatus::Ok, String::new()),
+        Err(why) => (RunStatus::Failed, why),
+    };
+    Ok(SummaryRow {
+        run: run.name.clone(),
+        status,
+        reason,
+        view: config.view.name().to_string(),
+        frames: Some(frames.read()),
+        frames_skipped: Some(skipped),
+        duration_s: first.zip(last).map(|(a, b)| b - a),
+        body_length_mm: config.body_length_mm,
+        input_fingerprint: folder.fingerprint(),
+        metadata: config.metadata.clone(),
+    })
+}

@@ -1,0 +1,48 @@
+//! Progress bars: one for the runs, one per run in flight; hidden with `--quiet`.
+
+use indicatif::{MultiProgress, ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+pub struct Progress {
+    multi: MultiProgress,
+    quiet: bool,
+}
+
+impl Progress {
+    pub fn new(quiet: bool) -> Progress {
+        let multi = MultiProgress::new();
+        if quiet {
+            multi.set_draw_target(ProgressDrawTarget::hidden());
+        }
+        Progress { multi, quiet }
+    }
+
+    /// The overall bar over `n` items.
+    pub fn overall(&self, n: usize, what: &str) -> ProgressBar {
+        let bar = self.multi.add(ProgressBar::new(n as u64));
+        bar.set_style(ProgressStyle::with_template(&format!("{{bar:30.cyan/blue}} {{pos}}/{{len}} {what} [{{elapsed_precise}}, ETA {{eta}}]")).expect("valid template"));
+        bar
+    }
+
+    /// A bar for one task of `len` steps (a spinner when the length is unknown).
+    pub fn task(&self, name: &str, len: Option<usize>) -> ProgressBar {
+        let bar = match len {
+            Some(n) => ProgressBar::new(n as u64),
+            None => ProgressBar::new_spinner(),
+        };
+        let bar = self.multi.add(bar);
+        let style = match len {
+            Some(_) => ProgressStyle::with_template("  {prefix:30!} {bar:20} {pos}/{len} frames {per_sec}"),
+            None => ProgressStyle::with_template("  {prefix:30!} {spinner} {pos} frames {per_sec}"),
+        };
+        bar.set_style(style.expect("valid template"));
+        bar.set_prefix(name.to_owned());
+        bar
+    }
+
+    /// Prints a line above the bars.
+    pub fn println(&self, line: &str) {
+        if !self.quiet {
+            let _ = self.multi.println(line);
+        }
+    }
+}
