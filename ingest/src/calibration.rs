@@ -75,6 +75,8 @@ pub struct Calibration {
     pub k2: f64,
     pub width: u32,
     pub height: u32,
+    /// Detected grid points (pixels, before undistortion), row by row.
+    pub corners: Vec<[f32; 2]>,
     map1: Mat,
     map2: Mat,
 }
@@ -104,6 +106,12 @@ fn gray8_mat(width: u32, height: u32, pixels: &Pixels) -> opencv::Result<Mat> {
 }
 
 impl Calibration {
+    /// Relative radial displacement k1 r² + k2 r⁴ at `radius_px` from the centre.
+    pub fn radial_distortion_at(&self, radius_px: f64) -> f64 {
+        let r2 = (radius_px / self.width.max(self.height) as f64).powi(2);
+        self.k1 * r2 + self.k2 * r2 * r2
+    }
+
     /// Finds the grid in `spec.image` and fits scale and distortion.
     pub fn compute(spec: &CalibrationSpec) -> Result<Calibration, IngestError> {
         let path = spec.image.as_path();
@@ -161,7 +169,8 @@ impl Calibration {
 
         let (mut map1, mut map2) = (Mat::default(), Mat::default());
         calib3d::init_undistort_rectify_map(&k, &dist, &opencv::core::no_array(), &k, Size::new(width as i32, height as i32), CV_16SC2, &mut map1, &mut map2).map_err(&err)?;
-        Ok(Calibration { spec: spec.clone(), mm_per_px, reprojection_rms_px: rms, k1: d[0], k2: d[1], width, height, map1, map2 })
+        let corners = corners.iter().map(|p| [p.x, p.y]).collect();
+        Ok(Calibration { spec: spec.clone(), mm_per_px, reprojection_rms_px: rms, k1: d[0], k2: d[1], width, height, corners, map1, map2 })
     }
 
     /// Undistorts a frame in place (bilinear); a no-op when `undistort = false`.

@@ -23,6 +23,9 @@ pub struct Channel {
     encoding: Option<ImageEncoding>,
 }
 
+/// Chunk size: about one 512x512 frame, so a recording cut short loses at most one chunk.
+const CHUNK_BYTES: u64 = 256 * 1024;
+
 pub struct McapWriter {
     writer: mcap::Writer<BufWriter<tempfile::NamedTempFile>>,
     path: PathBuf,
@@ -37,6 +40,7 @@ impl McapWriter {
         let writer = mcap::WriteOptions::new()
             .profile("")
             .library(concat!("sandswim ", env!("CARGO_PKG_VERSION")))
+            .chunk_size(Some(CHUNK_BYTES))
             .create(BufWriter::new(tmp))
             .map_err(|e| write_err(path, e))?;
         Ok(McapWriter { writer, path: path.to_owned(), sequence: 0 })
