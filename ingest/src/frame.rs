@@ -46,3 +46,16 @@ impl Frame {
         Frame { index, t_s, width, height, pixels: Pixels::Gray16(pixels) }
     }
 }
+
+/// Rec. 601 luma of an 8-bit RGB pixel, rounded (the weights OpenCV uses, so every source
+/// converts colour the same way).
+#[inline]
+pub fn luma601_u8(r: u8, g: u8, b: u8) -> u8 {
+    ((299 * r as u32 + 587 * g as u32 + 114 * b as u32 + 500) / 1000) as u8
+}
+
+/// Rec. 601 luma of a 16-bit RGB pixel, rounded.
+#[inline]
+pub fn luma601_u16(r: u16, g: u16, b: u16) -> u16 {
+    ((299 * r as u64 + 587 * g as u64 + 114 * b as u64 + 500) / 1000) as u16
+}

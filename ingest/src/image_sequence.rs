@@ -71,24 +71,54 @@ pub fn decode_image_file(path: &Path) -> Result<(u32, u32, Pixels), String> {
 /// Decodes PNG/TIFF/BMP/JPEG bytes to grayscale.
 pub fn decode_image_bytes(bytes: &[u8]) -> Result<(u32, u32, Pixels), String> {
     let format = image::guess_format(bytes).map_err(|e| format!("not a readable image: {e}"))?;
+    if matches!(format, image::ImageFormat::Bmp | image::ImageFormat::Jpeg) {
+        // OpenCV reads gray-palette BMPs straight to gray, ~6x faster than the image crate's
+        // palette-to-RGB-to-gray path, and its libjpeg-turbo beats the pure-Rust JPEG decoder
+        // (measured by `sandswim bench ingest`). PNG and TIFF are faster in the image crate.
+        if format == image::ImageFormat::Jpeg && !ends_with_jpeg_eoi(bytes) {
+            // libjpeg fills a cut-off JPEG with gray and calls it a success: catch it here.
+            return Err("truncated JPEG (no end-of-image marker)".into());
+        }
+        return decode_opencv(bytes, format);
+    }
     let img = image::load_from_memory_with_format(bytes, format).map_err(|e| format!("cannot decode {format:?}: {e}"))?;
     let (w, h) = (img.width(), img.height());
     let pixels = match img {
         image::DynamicImage::ImageLuma8(b) => Pixels::Gray8(b.into_raw()),
         image::DynamicImage::ImageLuma16(b) => Pixels::Gray16(b.into_raw()),
+        // The image crate's own to-gray uses Rec. 709 weights; sandswim uses Rec. 601 throughout.
+        other if is_sixteen_bit(other.color()) => {
+            let rgb = other.into_rgb16();
+            Pixels::Gray16(rgb.pixels().map(|p| crate::frame::luma601_u16(p[0], p[1], p[2])).collect())
+        }
         other => {
-            let sixteen = matches!(
-                other.color(),
-                image::ColorType::La16 | image::ColorType::Rgb16 | image::ColorType::Rgba16 | image::ColorType::Rgb32F | image::ColorType::Rgba32F
-            );
-            if sixteen {
-                Pixels::Gray16(other.into_luma16().into_raw())
-            } else {
-                Pixels::Gray8(other.into_luma8().into_raw())
-            }
+            let rgb = other.into_rgb8();
+            Pixels::Gray8(rgb.pixels().map(|p| crate::frame::luma601_u8(p[0], p[1], p[2])).collect())
         }
     };
     Ok((w, h, pixels))
+}
+
+fn is_sixteen_bit(c: image::ColorType) -> bool {
+    use image::ColorType::*;
+    matches!(c, La16 | Rgb16 | Rgba16 | Rgb32F | Rgba32F)
+}
+
+fn ends_with_jpeg_eoi(bytes: &[u8]) -> bool {
+    let end = bytes.len() - bytes.iter().rev().take(64).take_while(|&&b| b == 0 || b == b'\n' || b == b'\r').count();
+    end >= 2 && bytes[end - 2..end] == [0xFF, 0xD9]
+}
+
+fn decode_opencv(bytes: &[u8], format: image::ImageFormat) -> Result<(u32, u32, Pixels), String> {
+    use opencv::prelude::*;
+    crate::video_file::quiet_opencv_logging();
+    let buf = opencv::core::Vector::<u8>::from_slice(bytes);
+    let mat = opencv::imgcodecs::imdecode(&buf, opencv::imgcodecs::IMREAD_GRAYSCALE).map_err(|e| format!("cannot decode {format:?}: {}", e.message))?;
+    if mat.empty() {
+        return Err(format!("cannot decode {format:?}: corrupt or truncated"));
+    }
+    let data = mat.data_bytes().map_err(|e| e.message)?.to_vec();
+    Ok((mat.cols() as u32, mat.rows() as u32, Pixels::Gray8(data)))
 }
 
 /// Streams the images of a folder; frame times are `index / fps`.

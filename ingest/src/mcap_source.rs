@@ -22,16 +22,19 @@ pub struct McapSource {
     truncated: bool,
     done: bool,
     next_index: usize,
+    /// Capture stamp and log time of the first frame (ns).
+    origin: Option<(u64, u64)>,
     clock: Option<Clock>,
     fps: f64,
     notes: Vec<String>,
 }
 
-/// Where frame times come from: the message's own capture stamp, else its log time, else fps.
+/// Where frame times come from: the messages' own capture stamps, else their log times, else
+/// fps — whichever first advances between the first two frames.
 #[derive(Clone, Copy)]
 enum Clock {
-    Stamp(u64),
-    LogTime(u64),
+    Stamp,
+    LogTime,
     Fps,
 }
 
@@ -90,6 +93,7 @@ impl McapSource {
             truncated,
             done: false,
             next_index: 0,
+            origin: None,
             clock: None,
             fps,
             notes,
@@ -112,24 +116,30 @@ impl McapSource {
     fn decode(&mut self, msg: &mcap::Message, index: usize) -> Result<Frame, String> {
         let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
         let (stamp, width, height, pixels) = if schema == foxglove::RAW_IMAGE {
-            let img: RawImage = serde_json::from_slice(&msg.data).map_err(|e| format!("bad foxglove.RawImage JSON: {e}"))?;
+            let img: foxglove::RawImageRef = serde_json::from_slice(&msg.data).map_err(|e| format!("bad foxglove.RawImage JSON: {e}"))?;
+            let img: RawImage = img.into_raw()?;
             (img.timestamp.nanos(), img.width, img.height, foxglove::raw_to_gray(&img)?)
         } else {
             let img: CompressedImage = serde_json::from_slice(&msg.data).map_err(|e| format!("bad foxglove.CompressedImage JSON: {e}"))?;
             let (w, h, p) = decode_image_bytes(&img.data).map_err(|e| format!("{} payload: {e}", img.format))?;
             (img.timestamp.nanos(), w, h, p)
         };
-        let clock = *self.clock.get_or_insert(if stamp > 0 {
-            Clock::Stamp(stamp)
-        } else if msg.log_time > 0 {
-            Clock::LogTime(msg.log_time)
+        let (stamp0, log0) = *self.origin.get_or_insert((stamp, msg.log_time));
+        let t_s = if index == 0 {
+            0.0
         } else {
-            Clock::Fps
-        });
-        let t_s = match clock {
-            Clock::Stamp(t0) => (stamp as f64 - t0 as f64) * 1e-9,
-            Clock::LogTime(t0) => (msg.log_time as f64 - t0 as f64) * 1e-9,
-            Clock::Fps => index as f64 / self.fps,
+            let clock = *self.clock.get_or_insert(if stamp != stamp0 {
+                Clock::Stamp
+            } else if msg.log_time != log0 {
+                Clock::LogTime
+            } else {
+                Clock::Fps
+            });
+            match clock {
+                Clock::Stamp => (stamp as f64 - stamp0 as f64) * 1e-9,
+                Clock::LogTime => (msg.log_time as f64 - log0 as f64) * 1e-9,
+                Clock::Fps => index as f64 / self.fps,
+            }
         };
         Ok(Frame { index, t_s, width, height, pixels })
     }

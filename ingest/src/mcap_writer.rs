@@ -41,6 +41,8 @@ impl McapWriter {
             .profile("")
             .library(concat!("sandswim ", env!("CARGO_PKG_VERSION")))
             .chunk_size(Some(CHUNK_BYTES))
+            // Noisy x-ray frames barely compress; zstd would cost more time than it saves bytes.
+            .compression(None)
             .create(BufWriter::new(tmp))
             .map_err(|e| write_err(path, e))?;
         Ok(McapWriter { writer, path: path.to_owned(), sequence: 0 })

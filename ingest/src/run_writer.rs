@@ -17,6 +17,8 @@ pub enum FrameFormat {
     Bmp,
     /// Lossy (quality 95); not for round trips.
     Jpeg,
+    /// Uncompressed 8-bit gray AVI (`Y800`), as high-speed cameras save.
+    AviRaw,
     /// AVI with the lossless FFV1 codec (8-bit only).
     AviFfv1,
     /// AVI with Motion-JPEG, as many lab cameras write (lossy, 8-bit only).
@@ -28,11 +30,12 @@ pub enum FrameFormat {
 }
 
 impl FrameFormat {
-    pub const ALL: [FrameFormat; 8] = [
+    pub const ALL: [FrameFormat; 9] = [
         FrameFormat::Png,
         FrameFormat::Tiff,
         FrameFormat::Bmp,
         FrameFormat::Jpeg,
+        FrameFormat::AviRaw,
         FrameFormat::AviFfv1,
         FrameFormat::AviMjpg,
         FrameFormat::McapRaw,
@@ -45,6 +48,7 @@ impl FrameFormat {
             FrameFormat::Tiff => "tiff",
             FrameFormat::Bmp => "bmp",
             FrameFormat::Jpeg => "jpeg",
+            FrameFormat::AviRaw => "avi-raw",
             FrameFormat::AviFfv1 => "avi-ffv1",
             FrameFormat::AviMjpg => "avi-mjpg",
             FrameFormat::McapRaw => "mcap-raw",
@@ -98,9 +102,13 @@ impl RunWriter {
             FrameFormat::Tiff => images("tif", image::ImageFormat::Tiff)?,
             FrameFormat::Bmp => images("bmp", image::ImageFormat::Bmp)?,
             FrameFormat::Jpeg => images("jpg", image::ImageFormat::Jpeg)?,
-            FrameFormat::AviFfv1 | FrameFormat::AviMjpg => {
+            FrameFormat::AviRaw | FrameFormat::AviFfv1 | FrameFormat::AviMjpg => {
                 let path = dir.join("video.avi");
-                let c = if format == FrameFormat::AviFfv1 { ['F', 'F', 'V', '1'] } else { ['M', 'J', 'P', 'G'] };
+                let c = match format {
+                    FrameFormat::AviRaw => ['Y', '8', '0', '0'],
+                    FrameFormat::AviFfv1 => ['F', 'F', 'V', '1'],
+                    _ => ['M', 'J', 'P', 'G'],
+                };
                 let fourcc = videoio::VideoWriter::fourcc(c[0], c[1], c[2], c[3]).map_err(cv_write(&path))?;
                 Sink::Video { writer: None, path, fourcc, fps, size: (0, 0) }
             }

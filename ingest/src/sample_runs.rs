@@ -57,7 +57,7 @@ pub fn write_mixed_study(root: &Path, frames: usize, size: u32) -> Result<Vec<Pa
     let mut out = Vec::new();
     out.push(write_sample_run(&root.join("good/png"), FrameFormat::Png, frames, size, false, &toml("packing = \"loose\"\n"), fps)?);
     out.push(write_sample_run(&root.join("good/tiff16"), FrameFormat::Tiff, frames, size, true, &toml("packing = \"close\"\n"), fps)?);
-    out.push(write_sample_run(&root.join("good/avi"), FrameFormat::AviFfv1, frames, size, false, &toml("packing = \"loose\"\n"), fps)?);
+    out.push(write_sample_run(&root.join("good/avi"), FrameFormat::AviRaw, frames, size, false, &toml("packing = \"loose\"\n"), fps)?);
     out.push(write_sample_run(&root.join("good/mcap"), FrameFormat::McapRaw, frames, size, false, &toml("packing = \"close\"\n"), fps)?);
 
     // A frame corrupted among good ones: skipped and listed, the run goes on.

@@ -149,3 +149,21 @@ fn mcap_channel_choice_by_schema_and_topic() {
     let e = open_err(tmp.path());
     assert!(e.contains("/log") && e.contains("not a foxglove.RawImage"), "{e}");
 }
+
+#[test]
+fn truncated_frames_of_every_image_format_are_skipped() {
+    let tmp = tempfile::tempdir().unwrap();
+    for format in [FrameFormat::Png, FrameFormat::Tiff, FrameFormat::Bmp, FrameFormat::Jpeg] {
+        let dir = write_sample_run(&tmp.path().join(format.name()), format, 4, 32, false, TOML, 100.0).unwrap();
+        let mut files = sandswim_ingest::image_sequence::list_images(&dir.join("frames")).unwrap();
+        let victim = files.remove(1);
+        let bytes = std::fs::read(&victim).unwrap();
+        std::fs::write(&victim, &bytes[..bytes.len() / 2]).unwrap();
+        let run = RunFolder::open(&dir).unwrap();
+        let mut it = run.frames(None).unwrap();
+        let got: Vec<usize> = it.by_ref().map(|f| f.index).collect();
+        assert_eq!(got, [0, 2, 3], "{}", format.name());
+        assert_eq!(it.faults.len(), 1, "{}", format.name());
+        assert_eq!(it.faults[0].file, victim);
+    }
+}
