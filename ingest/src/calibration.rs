@@ -8,7 +8,7 @@
 use crate::error::IngestError;
 use crate::frame::{Frame, Pixels};
 use crate::image_sequence::decode_image_file;
-use crate::run_config::Keys;
+use crate::run_config::TableKeys;
 use opencv::core::{Mat, Point2f, Point3f, Scalar, Size, TermCriteria, TermCriteria_Type, Vector, CV_16SC2, CV_64F, BORDER_CONSTANT};
 use opencv::prelude::*;
 use opencv::{calib3d, imgproc};
@@ -41,13 +41,9 @@ pub struct CalibrationSpec {
 
 impl CalibrationSpec {
     pub(crate) fn from_table(table: &toml::Table, run_toml: &Path) -> Result<CalibrationSpec, IngestError> {
-        let keys = Keys { path: run_toml, table };
-        let req = |k: &str| keys.err(&format!("calibration.{k}"), "missing");
-        let undistort = match table.get("undistort") {
-            None => true,
-            Some(toml::Value::Boolean(b)) => *b,
-            Some(v) => return Err(keys.err("calibration.undistort", &format!("expected true or false, found {v}"))),
-        };
+        let keys = TableKeys { path: run_toml, table, prefix: "calibration." };
+        let req = |k: &str| keys.err(k, "missing");
+        let undistort = keys.boolean("undistort")?.unwrap_or(true);
         let spec = CalibrationSpec {
             image: keys.path("image")?.ok_or_else(|| req("image"))?,
             pattern: keys.pattern("pattern")?,
@@ -57,7 +53,7 @@ impl CalibrationSpec {
             undistort,
         };
         if spec.columns < 3 || spec.rows < 3 {
-            return Err(keys.err("calibration.columns", "a grid needs at least 3 x 3 points"));
+            return Err(keys.err("columns", "a grid needs at least 3 x 3 points"));
         }
         Ok(spec)
     }

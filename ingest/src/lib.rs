@@ -25,7 +25,7 @@ pub use calibration::{Calibration, GridPattern};
 pub use error::IngestError;
 pub use frame::{Frame, Pixels};
 pub use frame_source::{FrameFault, FrameSource};
-pub use run_config::{RunConfig, View};
+pub use run_config::{RunConfig, TableKeys, View};
 pub use run_discovery::discover_runs;
 pub use run_folder::{RunFolder, SourceKind};
 pub use run_writer::{FrameFormat, RunWriter};

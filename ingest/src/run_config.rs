@@ -95,7 +95,7 @@ impl RunConfig {
             path: path.to_owned(),
             message: e.message().to_string(),
         })?;
-        let keys = Keys { path, table: &table };
+        let keys = TableKeys::new(path, &table);
 
         let fps = keys.positive("fps")?.ok_or_else(|| keys.err("fps", "missing (frames per second of the recording, e.g. fps = 250)"))?;
         let mm_per_px = keys.positive("mm_per_px")?;
@@ -158,15 +158,47 @@ fn metadata_text(v: &toml::Value) -> String {
     }
 }
 
-/// Typed access to a table's keys with errors that name the file and the key.
-pub(crate) struct Keys<'a> {
+/// Typed access to a TOML table's keys, with errors that name the file and the key (its dotted
+/// path: `prefix` names the sub-table, e.g. `"calibration."`). Shared by `run.toml` and scenes.
+pub struct TableKeys<'a> {
     pub path: &'a Path,
     pub table: &'a toml::Table,
+    pub prefix: &'a str,
 }
 
-impl Keys<'_> {
+impl<'a> TableKeys<'a> {
+    pub fn new(path: &'a Path, table: &'a toml::Table) -> Self {
+        TableKeys { path, table, prefix: "" }
+    }
+
+    /// The keys of sub-table `key` (`empty` when absent), errors prefixed with `prefix`.
+    pub fn sub(&self, key: &str, prefix: &'a str, empty: &'a toml::Table) -> Result<TableKeys<'a>, IngestError> {
+        let table: &'a toml::Table = self.table;
+        match table.get(key) {
+            None => Ok(TableKeys { path: self.path, table: empty, prefix }),
+            Some(toml::Value::Table(t)) => Ok(TableKeys { path: self.path, table: t, prefix }),
+            Some(v) => Err(self.err(key, &format!("expected a table, found {v}"))),
+        }
+    }
+
     pub fn err(&self, key: &str, message: &str) -> IngestError {
-        IngestError::RunKey { path: self.path.to_owned(), key: key.to_string(), message: message.to_string() }
+        IngestError::RunKey { path: self.path.to_owned(), key: format!("{}{key}", self.prefix), message: message.to_string() }
+    }
+
+    /// Errors for keys not in `known`, naming the first and listing the allowed ones.
+    pub fn only(&self, known: &[&str]) -> Result<(), IngestError> {
+        match self.table.keys().find(|k| !known.contains(&k.as_str())) {
+            None => Ok(()),
+            Some(k) => Err(self.err(k, &format!("unknown key (expected one of {})", known.join(", ")))),
+        }
+    }
+
+    pub fn boolean(&self, key: &str) -> Result<Option<bool>, IngestError> {
+        match self.table.get(key) {
+            None => Ok(None),
+            Some(toml::Value::Boolean(b)) => Ok(Some(*b)),
+            Some(v) => Err(self.err(key, &format!("expected true or false, found {v}"))),
+        }
     }
 
     pub fn number(&self, key: &str) -> Result<Option<f64>, IngestError> {

@@ -88,9 +88,17 @@ impl RunWriter {
     /// Starts a run in `dir` (created); `run_toml` is written by [`RunWriter::finish`].
     pub fn create(dir: &Path, format: FrameFormat, fps: f64, run_toml: &str) -> Result<RunWriter, IngestError> {
         std::fs::create_dir_all(dir).map_err(|e| IngestError::io(dir, e))?;
-        let stale = dir.join("run.toml");
-        if stale.exists() {
-            std::fs::remove_file(&stale).map_err(|e| IngestError::io(&stale, e))?;
+        // A run written again replaces the old one whole: run.toml first (so the folder stops
+        // being a run), then every frame source a writer may have left.
+        for stale in ["run.toml", "video.avi", "frames.mcap"] {
+            let p = dir.join(stale);
+            if p.exists() {
+                std::fs::remove_file(&p).map_err(|e| IngestError::io(&p, e))?;
+            }
+        }
+        let frames = dir.join("frames");
+        if frames.is_dir() {
+            std::fs::remove_dir_all(&frames).map_err(|e| IngestError::io(&frames, e))?;
         }
         let images = |ext: &'static str, format: image::ImageFormat| -> Result<Sink, IngestError> {
             let frames = dir.join("frames");

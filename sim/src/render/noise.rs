@@ -1,0 +1,72 @@
+//! Quantum (Poisson) noise and quantisation to 8 or 16 bits, deterministic per frame.
+
+use rand::{Rng, SeedableRng};
+use rand_distr::{Distribution, Poisson, StandardNormal};
+use rand_xoshiro::Xoshiro256PlusPlus;
+
+/// The generator for frame `index` of a run seeded with `seed` (independent of render order).
+pub fn frame_rng(seed: u64, index: usize, stream: u64) -> Xoshiro256PlusPlus {
+    let mut z = seed ^ stream.wrapping_mul(0xA24B_AED4_963E_E407) ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    Xoshiro256PlusPlus::seed_from_u64(z ^ (z >> 31))
+}
+
+/// Photon counts with mean `photons · I` per pixel (exact Poisson below 30 counts, its normal
+/// approximation above), read out as `gain · counts / photons` grey levels, clamped to `max`.
+/// `photons = 0` means noiseless.
+pub fn quantum_noise<R: Rng>(intensity: &[f32], photons: f64, gain: f64, max: f64, rng: &mut R) -> Vec<f64> {
+    if photons <= 0.0 {
+        return intensity.iter().map(|&i| (gain * i as f64).clamp(0.0, max)).collect();
+    }
+    let scale = gain / photons;
+    intensity
+        .iter()
+        .map(|&i| {
+            let mean = photons * (i.max(0.0) as f64);
+            let counts = if mean < 30.0 {
+                if mean <= 0.0 { 0.0 } else { Poisson::new(mean).map(|p| p.sample(rng)).unwrap_or(mean) }
+            } else {
+                let z: f64 = StandardNormal.sample(rng);
+                mean + mean.sqrt() * z
+            };
+            (scale * counts).clamp(0.0, max)
+        })
+        .collect()
+}
+
+/// Rounds grey levels to 8-bit pixels.
+pub fn to_u8(v: &[f64]) -> Vec<u8> {
+    v.iter().map(|x| x.round().clamp(0.0, 255.0) as u8).collect()
+}
+
+/// Rounds grey levels to 16-bit pixels.
+pub fn to_u16(v: &[f64]) -> Vec<u16> {
+    v.iter().map(|x| x.round().clamp(0.0, 65535.0) as u16).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn noise_has_poisson_statistics() {
+        let mut rng = frame_rng(1, 0, 0);
+        for photons in [5.0, 400.0] {
+            let img = vec![1.0f32; 200_000];
+            let v = quantum_noise(&img, photons, photons, 1e9, &mut rng);
+            let mean = v.iter().sum::<f64>() / v.len() as f64;
+            let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
+            assert!((mean / photons - 1.0).abs() < 0.01, "mean {mean}");
+            assert!((var / photons - 1.0).abs() < 0.03, "variance {var} for {photons} photons");
+        }
+    }
+
+    #[test]
+    fn streams_are_reproducible_and_distinct() {
+        let a: u64 = frame_rng(7, 3, 0).random();
+        assert_eq!(a, frame_rng(7, 3, 0).random::<u64>());
+        assert_ne!(a, frame_rng(7, 4, 0).random::<u64>());
+        assert_ne!(a, frame_rng(8, 3, 0).random::<u64>());
+    }
+}

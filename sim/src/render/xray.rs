@@ -1,0 +1,387 @@
+//! X-ray renderers: dorsal (top-down through the bed) and sagittal (side view).
+//!
+//! Beer–Lambert attenuation: a pixel's intensity is exp(−Σ μ t) over what the beam crosses. A
+//! buried body displaces sand of higher attenuation (μ_body < φ μ_grain), so it appears lighter;
+//! above the surface it only adds attenuation and appears darker. Then the image intensifier:
+//! static grain texture of the bed at the grain size, Gaussian blur, vignetting, a circular field
+//! of view, optional pincushion distortion, and quantum (Poisson) noise at a chosen dose.
+
+use super::blur::{blur, gaussian_kernel};
+use super::camera::Camera;
+use super::noise::{frame_rng, quantum_noise, to_u16, to_u8};
+use super::texture::value_noise;
+use super::tube_raster::{Profile, Raster, Roi};
+use crate::body::{Body, CrossSection};
+use crate::kinematic::Pose;
+use sandswim_ingest::{Frame, Pixels};
+
+/// Settings shared by both x-ray views (defaults: a 90 kV c-arm through a 10 cm bed of glass).
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct XraySettings {
+    pub bit_depth: u8,
+    /// Mean photons per pixel reaching the detector through the bed (sets the quantum noise;
+    /// 0 renders noiseless).
+    pub photons_per_px: f64,
+    /// Grey level of the sand background (8-bit scale; ×257 at 16 bits).
+    pub background_grey: f64,
+    /// Intensifier blur, standard deviation in px.
+    pub blur_px: f64,
+    /// Relative darkening at the edge of the field of view.
+    pub vignetting: f64,
+    /// Radius of the circular field of view over half the smaller image side (0: no circle).
+    pub field_of_view: f64,
+    /// Radial distortion k1 (OpenCV's model, normalised by max(width, height)); 0: none.
+    pub pincushion_k1: f64,
+    /// Sand crossed by the beam: the bed's depth (dorsal) or the container's width (sagittal).
+    pub path_mm: f64,
+    /// Relative standard deviation of the sand column thickness (static grain texture).
+    pub grain_texture: f64,
+    pub mu_grain_per_mm: f64,
+    pub mu_body_per_mm: f64,
+    pub mu_marker_per_mm: f64,
+    /// Sagittal only: the sand surface's row as a fraction of the image height.
+    pub surface_row: f64,
+}
+
+impl Default for XraySettings {
+    fn default() -> Self {
+        XraySettings {
+            bit_depth: 8,
+            photons_per_px: 800.0,
+            background_grey: 80.0,
+            blur_px: 1.0,
+            vignetting: 0.35,
+            field_of_view: 0.97,
+            pincushion_k1: 0.0,
+            path_mm: 100.0,
+            grain_texture: 0.02,
+            mu_grain_per_mm: 0.05,
+            mu_body_per_mm: 0.02,
+            mu_marker_per_mm: 1.0,
+            surface_row: 0.3,
+        }
+    }
+}
+
+/// What a renderer needs of the granular medium.
+#[derive(Clone, Copy, Debug, PartialEq, serde::Serialize)]
+pub struct MediumLook {
+    pub grain_mm: f64,
+    pub packing_fraction: f64,
+}
+
+/// Per-run precomputed images shared by the views.
+struct Intensifier {
+    w: usize,
+    h: usize,
+    /// Static intensity of the bed, relative to the mean background.
+    bed: Vec<f32>,
+    /// Blurred bed times vignetting and field-of-view mask: the frame without a body.
+    base: Vec<f32>,
+    /// Vignetting × field of view.
+    vf: Vec<f32>,
+    kernel: Vec<f32>,
+    /// Pincushion: for each output pixel, where to sample the ideal image.
+    distortion: Option<Vec<[f32; 2]>>,
+}
+
+impl Intensifier {
+    fn new(cam: &Camera, s: &XraySettings, bed: Vec<f32>) -> Intensifier {
+        let (w, h) = (cam.width as usize, cam.height as usize);
+        let kernel = gaussian_kernel(s.blur_px);
+        let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+        let radius = s.field_of_view * w.min(h) as f64 / 2.0;
+        let mut vf = vec![1f32; w * h];
+        if s.field_of_view > 0.0 {
+            for y in 0..h {
+                for x in 0..w {
+                    let r = ((x as f64 - cx).powi(2) + (y as f64 - cy).powi(2)).sqrt();
+                    let inside = (radius - r + 0.5).clamp(0.0, 1.0);
+                    vf[y * w + x] = (inside * (1.0 - s.vignetting * (r / radius).powi(2)).max(0.0)) as f32;
+                }
+            }
+        }
+        let mut blurred = bed.clone();
+        blur(&mut blurred, w, h, &kernel);
+        let base = blurred.iter().zip(&vf).map(|(b, v)| b * v).collect();
+        let distortion = (s.pincushion_k1 != 0.0).then(|| distortion_map(w, h, s.pincushion_k1));
+        Intensifier { w, h, bed, base, vf, kernel, distortion }
+    }
+
+    /// Frame intensity given the body's attenuation change `att` (relative to the empty bed).
+    fn expose(&self, att: &Raster) -> Vec<f32> {
+        let roi = att.roi;
+        let mut out = self.base.clone();
+        if roi.w > 0 && roi.h > 0 {
+            // I = bed · exp(−Δ) = bed + bed · (exp(−Δ) − 1): only the second term changes.
+            let mut d: Vec<f32> = Vec::with_capacity(roi.w * roi.h);
+            for y in 0..roi.h {
+                let row = (roi.y0 + y) * self.w + roi.x0;
+                for x in 0..roi.w {
+                    let a = att.value[y * roi.w + x];
+                    d.push(if a == 0.0 { 0.0 } else { self.bed[row + x] * ((-a).exp() - 1.0) });
+                }
+            }
+            blur(&mut d, roi.w, roi.h, &self.kernel);
+            for y in 0..roi.h {
+                let row = (roi.y0 + y) * self.w + roi.x0;
+                for x in 0..roi.w {
+                    out[row + x] += d[y * roi.w + x] * self.vf[row + x];
+                }
+            }
+        }
+        match &self.distortion {
+            None => out,
+            Some(map) => map.iter().map(|&[sx, sy]| bilinear(&out, self.w, self.h, sx, sy)).collect(),
+        }
+    }
+}
+
+/// For each distorted output pixel, the ideal pixel it shows: p_d = c + (p_u − c)(1 + k1 r_u²),
+/// r_u normalised by max(w, h), inverted by fixed-point iteration.
+pub fn distortion_map(w: usize, h: usize, k1: f64) -> Vec<[f32; 2]> {
+    let f = w.max(h) as f64;
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let mut map = Vec::with_capacity(w * h);
+    for y in 0..h {
+        for x in 0..w {
+            let (xd, yd) = ((x as f64 - cx) / f, (y as f64 - cy) / f);
+            let (mut xu, mut yu) = (xd, yd);
+            for _ in 0..20 {
+                let s = 1.0 + k1 * (xu * xu + yu * yu);
+                xu = xd / s;
+                yu = yd / s;
+            }
+            map.push([(cx + xu * f) as f32, (cy + yu * f) as f32]);
+        }
+    }
+    map
+}
+
+/// Forward distortion of an ideal pixel position (the inverse of [`distortion_map`]).
+pub fn distort_point(p: [f64; 2], w: usize, h: usize, k1: f64) -> [f64; 2] {
+    let f = w.max(h) as f64;
+    let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+    let (x, y) = ((p[0] - cx) / f, (p[1] - cy) / f);
+    let s = 1.0 + k1 * (x * x + y * y);
+    [cx + x * s * f, cy + y * s * f]
+}
+
+fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
+    if x < 0.0 || y < 0.0 || x > (w - 1) as f32 || y > (h - 1) as f32 {
+        return 0.0;
+    }
+    let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+    let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+    let (fx, fy) = (x - x0 as f32, y - y0 as f32);
+    let top = img[y0 * w + x0] * (1.0 - fx) + img[y0 * w + x1] * fx;
+    let bottom = img[y1 * w + x0] * (1.0 - fx) + img[y1 * w + x1] * fx;
+    top * (1.0 - fy) + bottom * fy
+}
+
+fn quantise(index: usize, t_s: f64, cam: &Camera, s: &XraySettings, intensity: &[f32], seed: u64) -> Frame {
+    let mut rng = frame_rng(seed, index, 1);
+    let (gain, max) = if s.bit_depth == 16 { (s.background_grey * 257.0, 65535.0) } else { (s.background_grey, 255.0) };
+    let grey = quantum_noise(intensity, s.photons_per_px, gain, max, &mut rng);
+    let pixels = if s.bit_depth == 16 { Pixels::Gray16(to_u16(&grey)) } else { Pixels::Gray8(to_u8(&grey)) };
+    Frame { index, t_s, width: cam.width, height: cam.height, pixels }
+}
+
+/// The body's attenuation change per mm of thickness: displacing sand when buried, adding to
+/// it above the surface.
+fn delta_mu(s: &XraySettings, m: &MediumLook, depth_mm: f64) -> f64 {
+    if depth_mm > 0.0 {
+        s.mu_body_per_mm - m.packing_fraction * s.mu_grain_per_mm
+    } else {
+        s.mu_body_per_mm
+    }
+}
+
+fn profile_of(body: &Body) -> Profile {
+    match body.cross_section {
+        CrossSection::Ellipse => Profile::Ellipse,
+        CrossSection::Box => Profile::Box,
+    }
+}
+
+/// Arc length of each joint from the snout.
+pub fn joint_arc_lengths(body: &Body) -> Vec<f64> {
+    let mut s = vec![0.0];
+    for l in &body.segment_length_mm {
+        s.push(s.last().unwrap() + l);
+    }
+    s
+}
+
+/// Dorsal x-ray view: the beam runs vertically through the bed.
+pub struct XrayDorsal {
+    pub camera: Camera,
+    pub settings: XraySettings,
+    pub medium: MediumLook,
+    intensifier: Intensifier,
+    seed: u64,
+}
+
+impl XrayDorsal {
+    pub fn new(camera: Camera, settings: XraySettings, medium: MediumLook, seed: u64) -> XrayDorsal {
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let texture = value_noise(w, h, camera.len_px(medium.grain_mm), seed ^ 0x5A17);
+        let a0 = medium.packing_fraction * settings.mu_grain_per_mm * settings.path_mm;
+        let bed = texture.iter().map(|n| (-(a0 * settings.grain_texture) * *n as f64).exp() as f32).collect();
+        let intensifier = Intensifier::new(&camera, &settings, bed);
+        XrayDorsal { camera, settings, medium, intensifier, seed }
+    }
+
+    /// The body's attenuation raster (pixels of the ideal, undistorted image).
+    pub fn attenuation(&self, body: &Body, pose: &Pose, depth_mm: &[f64]) -> Raster {
+        let cam = &self.camera;
+        let pts: Vec<[f64; 2]> = pose.joints.iter().map(|&p| cam.to_px(p)).collect();
+        let s = joint_arc_lengths(body);
+        let radius: Vec<f64> = s.iter().map(|&s| cam.len_px(body.width_at(s)) / 2.0).collect();
+        let peak: Vec<f64> = depth_mm.iter().map(|&z| delta_mu(&self.settings, &self.medium, z) * body.height_mm).collect();
+        let pad = cam.len_px(body.max_width_mm) + self.intensifier.kernel.len() as f64 + 4.0;
+        let mut extra = Vec::new();
+        let limbs = limb_tubes(body, pose);
+        for l in &limbs {
+            extra.push(cam.to_px(l.1));
+        }
+        let mut roi_pts = pts.clone();
+        roi_pts.extend(extra);
+        let mut raster = Raster::new(Roi::around(&roi_pts, pad, cam.width as usize, cam.height as usize));
+        raster.draw_tube(&pts, &radius, &peak, profile_of(body));
+        for (from, to, width) in limbs {
+            let r = cam.len_px(width) / 2.0;
+            let z = depth_mm[0];
+            let p = delta_mu(&self.settings, &self.medium, z) * width;
+            raster.draw_tube(&[cam.to_px(from), cam.to_px(to)], &[r, r], &[p, p], Profile::Ellipse);
+        }
+        for m in body.markers.iter().filter(|m| m.height_mm <= body.height_mm) {
+            let c = cam.to_px(point_at_arc(body, pose, m.s_mm));
+            let r = cam.len_px(m.radius_mm);
+            raster.add_disc(c, r, (self.settings.mu_marker_per_mm - self.medium.packing_fraction * self.settings.mu_grain_per_mm) * 2.0 * m.radius_mm, Profile::Ellipse);
+        }
+        raster
+    }
+
+    /// Renders frame `index`; `depth_mm` is the depth of each joint below the surface.
+    pub fn render(&self, index: usize, body: &Body, pose: &Pose, depth_mm: &[f64]) -> Frame {
+        let att = self.attenuation(body, pose, depth_mm);
+        let intensity = self.intensifier.expose(&att);
+        quantise(index, pose.t_s, &self.camera, &self.settings, &intensity, self.seed)
+    }
+
+    /// An image of a chessboard lying in the bed, through the same intensifier distortion, for
+    /// calibration: `columns × rows` inner corners, `pitch_mm` squares.
+    pub fn calibration_image(&self, columns: u32, rows: u32, pitch_mm: f64) -> Frame {
+        let cam = &self.camera;
+        let (w, h) = (cam.width as usize, cam.height as usize);
+        let pitch = cam.len_px(pitch_mm);
+        let (cx, cy) = ((w as f64 - 1.0) / 2.0, (h as f64 - 1.0) / 2.0);
+        let (x0, y0) = (cx - (columns as f64 + 1.0) / 2.0 * pitch, cy - (rows as f64 + 1.0) / 2.0 * pitch);
+        let map = self.intensifier.distortion.clone().unwrap_or_else(|| distortion_map(w, h, 0.0));
+        let mut px = Vec::with_capacity(w * h);
+        for (i, &[ux, uy]) in map.iter().enumerate() {
+            let _ = i;
+            let mut acc = 0.0;
+            for sy in 0..4 {
+                for sx in 0..4 {
+                    let bx = (ux as f64 + (sx as f64 + 0.5) / 4.0 - 0.5 - x0) / pitch;
+                    let by = (uy as f64 + (sy as f64 + 0.5) / 4.0 - 0.5 - y0) / pitch;
+                    let inside = (0.0..(columns + 1) as f64).contains(&bx) && (0.0..(rows + 1) as f64).contains(&by);
+                    acc += if inside && (bx.floor() as i64 + by.floor() as i64) % 2 == 0 { 0.15 } else { 1.0 };
+                }
+            }
+            px.push((self.settings.background_grey * 2.0 * acc / 16.0).round().clamp(0.0, 255.0) as u8);
+        }
+        Frame { index: 0, t_s: 0.0, width: cam.width, height: cam.height, pixels: Pixels::Gray8(px) }
+    }
+}
+
+/// Sagittal x-ray view: the beam runs horizontally across the container; image x is the travel
+/// axis, image y the depth (the sand surface a horizontal line).
+pub struct XraySagittal {
+    pub camera: Camera,
+    pub settings: XraySettings,
+    pub medium: MediumLook,
+    pub heading_rad: f64,
+    intensifier: Intensifier,
+    seed: u64,
+}
+
+impl XraySagittal {
+    pub fn new(camera: Camera, settings: XraySettings, medium: MediumLook, heading_rad: f64, seed: u64) -> XraySagittal {
+        let (w, h) = (camera.width as usize, camera.height as usize);
+        let texture = value_noise(w, h, camera.len_px(medium.grain_mm), seed ^ 0x5A18);
+        let a0 = medium.packing_fraction * settings.mu_grain_per_mm * settings.path_mm;
+        let surface = settings.surface_row * h as f64;
+        let bed = (0..w * h)
+            .map(|i| {
+                let y = (i / w) as f64;
+                // Fraction of the pixel row below the surface (anti-aliased surface line).
+                let sand = (y + 0.5 - surface).clamp(0.0, 1.0);
+                let a = sand * a0 * (1.0 + settings.grain_texture * texture[i] as f64);
+                ((a0 - a).exp()) as f32
+            })
+            .collect();
+        let intensifier = Intensifier::new(&camera, &settings, bed);
+        XraySagittal { camera, settings, medium, heading_rad, intensifier, seed }
+    }
+
+    /// Image position of a world point at depth z (mm below the surface).
+    pub fn to_px(&self, p: [f64; 2], depth_mm: f64) -> [f64; 2] {
+        let (s, c) = self.heading_rad.sin_cos();
+        let along = p[0] * c + p[1] * s;
+        let centre_along = self.camera.centre_mm[0] * c + self.camera.centre_mm[1] * s;
+        [
+            (self.camera.width as f64 - 1.0) / 2.0 + (along - centre_along) / self.camera.mm_per_px,
+            self.settings.surface_row * self.camera.height as f64 - 0.5 + depth_mm / self.camera.mm_per_px,
+        ]
+    }
+
+    pub fn render(&self, index: usize, body: &Body, pose: &Pose, depth_mm: &[f64]) -> Frame {
+        let cam = &self.camera;
+        let pts: Vec<[f64; 2]> = pose.joints.iter().zip(depth_mm).map(|(&p, &z)| self.to_px(p, z)).collect();
+        let s = joint_arc_lengths(body);
+        let radius = vec![cam.len_px(body.height_mm) / 2.0; pts.len()];
+        let peak: Vec<f64> = s.iter().zip(depth_mm).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
+        let pad = cam.len_px(body.height_mm) + self.intensifier.kernel.len() as f64 + 4.0;
+        let mut raster = Raster::new(Roi::around(&pts, pad, cam.width as usize, cam.height as usize));
+        raster.draw_tube(&pts, &radius, &peak, Profile::Ellipse);
+        let intensity = self.intensifier.expose(&raster);
+        quantise(index, pose.t_s, cam, &self.settings, &intensity, self.seed)
+    }
+}
+
+/// A point on the placed body at arc length `s_mm` from the snout.
+pub fn point_at_arc(body: &Body, pose: &Pose, s_mm: f64) -> [f64; 2] {
+    let mut s0 = 0.0;
+    for (i, &l) in body.segment_length_mm.iter().enumerate() {
+        if s_mm <= s0 + l || i + 1 == body.segments() {
+            let u = ((s_mm - s0) / l).clamp(0.0, 1.0);
+            let (a, b) = (pose.joints[i], pose.joints[i + 1]);
+            return [a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])];
+        }
+        s0 += l;
+    }
+    pose.joints[0]
+}
+
+/// Limb rods of a placed body, both sides: (root, tip, width) in world mm.
+pub fn limb_tubes(body: &Body, pose: &Pose) -> Vec<([f64; 2], [f64; 2], f64)> {
+    let mut out = Vec::new();
+    for limb in &body.limbs {
+        let p = point_at_arc(body, pose, limb.s_mm);
+        let q = point_at_arc(body, pose, (limb.s_mm + 1.0).min(body.length_mm));
+        let len = ((q[0] - p[0]).powi(2) + (q[1] - p[1]).powi(2)).sqrt().max(1e-9);
+        let back = [(q[0] - p[0]) / len, (q[1] - p[1]) / len];
+        let half = body.width_at(limb.s_mm) / 2.0;
+        for side in [-1.0, 1.0] {
+            let n = [-back[1] * side, back[0] * side];
+            let a = limb.angle_deg.to_radians();
+            let dir = [back[0] * a.cos() + n[0] * a.sin(), back[1] * a.cos() + n[1] * a.sin()];
+            let root = [p[0] + n[0] * half, p[1] + n[1] * half];
+            out.push((root, [root[0] + dir[0] * limb.length_mm, root[1] + dir[1] * limb.length_mm], limb.width_mm));
+        }
+    }
+    out
+}

@@ -1,0 +1,463 @@
+//! Scene files (`scenes/*.toml`): body, gait, tier, medium, duration, views, noise, seed, and
+//! sweeps that expand one scene into several runs.
+//!
+//! ```toml
+//! name = "sandfish-kinematic"
+//! body = "sandfish"            # sandfish | sandfish-flat-head | robot
+//! tier = "kinematic"
+//! cycles = 2.5                  # or duration_s
+//! fps = 250
+//! seed = 1
+//! [gait]
+//! kind = "traveling-wave"      # traveling-wave (eq. 3) | serpenoid (eq. 5) | standing-wave (eq. 6)
+//! amplitude_to_wavelength = 0.22
+//! periods_on_body = 1.0
+//! frequency_hz = 3.0
+//! wave_efficiency = 0.54        # kinematic tier: the prescribed η
+//! [medium]
+//! name = "glass-3mm"
+//! grain_mm = 3.0
+//! packing_fraction = 0.60
+//! [[view]]
+//! kind = "xray-dorsal"
+//! width = 512
+//! height = 512
+//! mm_per_px = 0.45
+//! [sweep]
+//! "gait.frequency_hz" = [2.0, 3.0, 4.0]
+//! ```
+
+use crate::body::{robot, sandfish, sandfish_flat_head, Body, BodyKind, Limb, Marker};
+use crate::error::SimError;
+use crate::gait::Gait;
+use crate::render::{OverheadSettings, XraySettings};
+use sandswim_ingest::{FrameFormat, IngestError, TableKeys, View};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// Fidelity tiers: model no more than a scene needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tier {
+    /// Prescribed η, no forces.
+    Kinematic,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Medium {
+    pub name: String,
+    pub grain_mm: f64,
+    pub packing_fraction: f64,
+    /// `loose` or `close` (or any label), carried into outputs.
+    pub packing: String,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct ViewSpec {
+    pub view: View,
+    pub width: u32,
+    pub height: u32,
+    pub mm_per_px: f64,
+    pub format: FrameFormat,
+    pub xray: XraySettings,
+    pub overhead: OverheadSettings,
+}
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    pub path: PathBuf,
+    pub name: String,
+    /// The sweep values that made this scene from its file (empty without a sweep).
+    pub label: String,
+    pub body: Body,
+    pub tier: Tier,
+    pub gait: Gait,
+    pub wave_efficiency: f64,
+    pub medium: Medium,
+    pub fps: f64,
+    pub duration_s: f64,
+    pub heading_deg: f64,
+    /// Depth of the body's mid-plane below the surface (negative: above it).
+    pub depth_mm: f64,
+    /// Dive angle of the path (0: level at `depth_mm`).
+    pub entry_angle_deg: f64,
+    pub stations: usize,
+    /// Free-body yaw and recoil, or none (the kinematic tier).
+    pub recoil: crate::kinematic::Recoil,
+    pub seed: u64,
+    pub views: Vec<ViewSpec>,
+    pub metadata: BTreeMap<String, String>,
+}
+
+const TOP_KEYS: &[&str] = &[
+    "name", "body", "segments", "tier", "cycles", "duration_s", "fps", "seed", "heading_deg", "depth_mm", "entry_angle_deg", "stations", "gait", "medium", "view", "sweep",
+    "limbs", "markers", "metadata", "recoil",
+];
+
+impl Scene {
+    /// Reads a scene file and expands its sweep into one scene per combination.
+    pub fn load(path: &Path) -> Result<Vec<Scene>, SimError> {
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io { path: path.to_owned(), source: e })?;
+        Scene::parse(&text, path)
+    }
+
+    pub fn parse(text: &str, path: &Path) -> Result<Vec<Scene>, SimError> {
+        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| SimError::Scene { path: path.to_owned(), message: e.message().to_string() })?;
+        let keys = TableKeys::new(path, &table);
+        keys.only(TOP_KEYS)?;
+        let combos = sweep_combinations(&keys)?;
+        combos
+            .into_iter()
+            .map(|(label, settings)| {
+                let mut t = table.clone();
+                t.remove("sweep");
+                for (key, value) in &settings {
+                    set_dotted(&mut t, key, value.clone()).map_err(|m| keys.err(&format!("sweep.{key}"), &m))?;
+                }
+                let mut scene = Scene::from_table(&t, path)?;
+                scene.label = label;
+                for (key, value) in settings {
+                    scene.metadata.insert(format!("sweep.{key}"), value.to_string());
+                }
+                Ok(scene)
+            })
+            .collect()
+    }
+
+    fn from_table(t: &toml::Table, path: &Path) -> Result<Scene, SimError> {
+        let k = TableKeys::new(path, t);
+        let empty = toml::Table::new();
+        let name = k.string("name")?.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
+        let kinds: Vec<&str> = BodyKind::ALL.iter().map(|b| b.name()).collect();
+        let body_kind = match k.string("body")? {
+            None => return Err(k.err("body", &format!("missing: one of {}", kinds.join(", "))).into()),
+            Some(s) => BodyKind::parse(&s).ok_or_else(|| k.err("body", &format!("`{s}` is not one of {}", kinds.join(", "))))?,
+        };
+        let default_segments = if body_kind == BodyKind::Robot { 7 } else { 50 };
+        let segments = k.count("segments")?.unwrap_or(default_segments) as usize;
+        if segments < 2 {
+            return Err(k.err("segments", "a body needs at least 2 segments").into());
+        }
+        let mut body = match body_kind {
+            BodyKind::Sandfish => sandfish(segments),
+            BodyKind::SandfishFlatHead => sandfish_flat_head(segments),
+            BodyKind::Robot => robot(segments),
+        };
+        body.limbs = limbs(&k, &body)?;
+        body.markers.extend(beads(&k, &body)?);
+        let tier = match k.string("tier")?.as_deref() {
+            None | Some("kinematic") => Tier::Kinematic,
+            Some(s @ ("rft" | "dem")) => return Err(k.err("tier", &format!("the `{s}` tier is not built yet; use `kinematic`")).into()),
+            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic)")).into()),
+        };
+
+        let g = k.sub("gait", "gait.", &empty)?;
+        g.only(&["kind", "amplitude_to_wavelength", "periods_on_body", "frequency_hz", "beta0_deg", "wave_efficiency"])?;
+        let frequency_hz = g.positive("frequency_hz")?.ok_or_else(|| g.err("frequency_hz", "missing"))?;
+        let periods_on_body = g.positive("periods_on_body")?.unwrap_or(1.0);
+        let a_l = g.positive("amplitude_to_wavelength")?;
+        if a_l.is_some_and(|a| a > 1.0) {
+            return Err(g.err("amplitude_to_wavelength", "must be at most 1").into());
+        }
+        let beta0 = g.number("beta0_deg")?.map(f64::to_radians);
+        let kind = g.string("kind")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "serpenoid".into() } else { "traveling-wave".into() });
+        let gait = match kind.as_str() {
+            "traveling-wave" => Gait::TravelingWave {
+                amplitude_to_wavelength: a_l.ok_or_else(|| g.err("amplitude_to_wavelength", "missing (eq. 3 needs A/λ)"))?,
+                periods_on_body,
+                frequency_hz,
+            },
+            "serpenoid" | "standing-wave" => {
+                let beta0_rad = match (beta0, a_l) {
+                    (Some(b), _) => b,
+                    (None, Some(a)) => crate::truth::serpenoid_beta0_for(&body, a, periods_on_body).map_err(SimError::Model)?,
+                    (None, None) => return Err(g.err("beta0_deg", "missing: give beta0_deg or amplitude_to_wavelength").into()),
+                };
+                if kind == "serpenoid" {
+                    Gait::Serpenoid { beta0_rad, periods_on_body, frequency_hz }
+                } else {
+                    Gait::StandingWave { beta0_rad, periods_on_body, frequency_hz }
+                }
+            }
+            other => return Err(g.err("kind", &format!("`{other}` is not one of traveling-wave, serpenoid, standing-wave")).into()),
+        };
+        let wave_efficiency = g.number("wave_efficiency")?.ok_or_else(|| g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η"))?;
+        if !(0.0..=1.0).contains(&wave_efficiency) {
+            return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
+        }
+
+        let m = k.sub("medium", "medium.", &empty)?;
+        m.only(&["name", "grain_mm", "packing_fraction", "packing"])?;
+        let default_grain = if body_kind == BodyKind::Robot { 6.0 } else { 3.0 };
+        let medium = Medium {
+            name: m.string("name")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "plastic-6mm".into() } else { "glass-3mm".into() }),
+            grain_mm: m.positive("grain_mm")?.unwrap_or(default_grain),
+            packing_fraction: m.positive("packing_fraction")?.unwrap_or(0.6),
+            packing: m.string("packing")?.unwrap_or_else(|| "loose".into()),
+        };
+        if medium.packing_fraction >= 0.75 {
+            return Err(m.err("packing_fraction", "must be below 0.75 (random close packing of spheres is 0.64)").into());
+        }
+
+        let fps = k.positive("fps")?.ok_or_else(|| k.err("fps", "missing"))?;
+        let duration_s = match (k.positive("cycles")?, k.positive("duration_s")?) {
+            (Some(c), None) => c / frequency_hz,
+            (None, Some(d)) => d,
+            (None, None) => return Err(k.err("cycles", "missing: give cycles or duration_s").into()),
+            (Some(_), Some(_)) => return Err(k.err("duration_s", "give cycles or duration_s, not both").into()),
+        };
+        let frames = (duration_s * fps).round();
+        if frames < 2.0 || frames > 1e6 {
+            return Err(k.err("fps", &format!("{frames} frames: between 2 and a million expected")).into());
+        }
+        let views = views(&k, body_kind)?;
+        let mut metadata = BTreeMap::new();
+        if let Some(toml::Value::Table(meta)) = t.get("metadata") {
+            for (key, v) in meta {
+                metadata.insert(key.clone(), match v {
+                    toml::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                });
+            }
+        }
+        Ok(Scene {
+            path: path.to_owned(),
+            name,
+            label: String::new(),
+            body,
+            tier,
+            gait,
+            wave_efficiency,
+            medium,
+            fps,
+            duration_s,
+            heading_deg: k.number("heading_deg")?.unwrap_or(0.0),
+            depth_mm: k.number("depth_mm")?.unwrap_or(if body_kind == BodyKind::Robot { 67.0 } else { 25.0 }),
+            entry_angle_deg: k.number("entry_angle_deg")?.unwrap_or(0.0),
+            stations: k.count("stations")?.unwrap_or(41).max(3) as usize,
+            recoil: match k.string("recoil")?.as_deref() {
+                None | Some("free") => crate::kinematic::Recoil::Free,
+                Some("none") => crate::kinematic::Recoil::None,
+                Some(s) => return Err(k.err("recoil", &format!("`{s}` is not one of free, none")).into()),
+            },
+            seed: match t.get("seed") {
+                None => 1,
+                Some(toml::Value::Integer(i)) if *i >= 0 => *i as u64,
+                Some(v) => return Err(k.err("seed", &format!("expected a whole number ≥ 0, found {v}")).into()),
+            },
+            views,
+            metadata,
+        })
+    }
+
+    /// Frame times of the run.
+    pub fn times(&self) -> Vec<f64> {
+        let n = (self.duration_s * self.fps).round() as usize;
+        (0..n).map(|i| i as f64 / self.fps).collect()
+    }
+}
+
+fn limbs(k: &TableKeys, body: &Body) -> Result<Vec<Limb>, IngestError> {
+    let Some(v) = k.table.get("limbs") else { return Ok(Vec::new()) };
+    let arr = v.as_array().ok_or_else(|| k.err("limbs", "expected an array of tables ([[limbs]])"))?;
+    arr.iter()
+        .map(|item| {
+            let t = item.as_table().ok_or_else(|| k.err("limbs", "expected tables"))?;
+            let l = TableKeys { path: k.path, table: t, prefix: "limbs." };
+            l.only(&["s_mm", "length_mm", "width_mm", "angle_deg"])?;
+            let s_mm = l.non_negative("s_mm")?.ok_or_else(|| l.err("s_mm", "missing"))?;
+            if s_mm > body.length_mm {
+                return Err(l.err("s_mm", "beyond the tail"));
+            }
+            Ok(Limb {
+                s_mm,
+                length_mm: l.positive("length_mm")?.ok_or_else(|| l.err("length_mm", "missing"))?,
+                width_mm: l.positive("width_mm")?.unwrap_or(2.0),
+                angle_deg: l.number("angle_deg")?.unwrap_or(10.0),
+            })
+        })
+        .collect()
+}
+
+fn beads(k: &TableKeys, body: &Body) -> Result<Vec<Marker>, IngestError> {
+    let Some(v) = k.table.get("markers") else { return Ok(Vec::new()) };
+    let arr = v.as_array().ok_or_else(|| k.err("markers", "expected an array of tables ([[markers]])"))?;
+    arr.iter()
+        .map(|item| {
+            let t = item.as_table().ok_or_else(|| k.err("markers", "expected tables"))?;
+            let m = TableKeys { path: k.path, table: t, prefix: "markers." };
+            m.only(&["name", "s_mm", "radius_mm"])?;
+            let s_mm = m.non_negative("s_mm")?.ok_or_else(|| m.err("s_mm", "missing"))?;
+            if s_mm > body.length_mm {
+                return Err(m.err("s_mm", "beyond the tail"));
+            }
+            Ok(Marker { name: m.string("name")?.unwrap_or_else(|| format!("bead@{s_mm}")), s_mm, radius_mm: m.positive("radius_mm")?.unwrap_or(1.0), height_mm: 0.0 })
+        })
+        .collect()
+}
+
+fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
+    let Some(v) = k.table.get("view") else { return Err(k.err("view", "missing: at least one [[view]]")) };
+    let arr = v.as_array().ok_or_else(|| k.err("view", "expected an array of tables ([[view]])"))?;
+    let mut out = Vec::new();
+    for item in arr {
+        let t = item.as_table().ok_or_else(|| k.err("view", "expected tables"))?;
+        let v = TableKeys { path: k.path, table: t, prefix: "view." };
+        v.only(&[
+            "kind", "width", "height", "mm_per_px", "format", "bit_depth", "photons_per_px", "background_grey", "blur_px", "vignetting", "field_of_view", "pincushion_k1", "path_mm",
+            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief",
+        ])?;
+        let view = match v.string("kind")?.as_deref() {
+            Some(s) => View::parse(s).ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead")))?,
+            None => return Err(v.err("kind", "missing")),
+        };
+        if view == View::Visible {
+            return Err(v.err("kind", "the `visible` (side camera) renderer is not built; use xray-dorsal, xray-sagittal or overhead"));
+        }
+        if view == View::Overhead && body != BodyKind::Robot {
+            return Err(v.err("kind", "overhead views show the robot's mast balls: use body = \"robot\""));
+        }
+        let mut xray = XraySettings::default();
+        let mut overhead = OverheadSettings::default();
+        if let Some(b) = v.count("bit_depth")? {
+            if b != 8 && b != 16 {
+                return Err(v.err("bit_depth", "8 or 16"));
+            }
+            if b == 16 && view == View::Overhead {
+                return Err(v.err("bit_depth", "overhead video is 8-bit"));
+            }
+            xray.bit_depth = b as u8;
+        }
+        let num = |key: &str, into: &mut f64| -> Result<(), IngestError> {
+            if let Some(x) = v.number(key)? {
+                if x < 0.0 {
+                    return Err(v.err(key, "must be ≥ 0"));
+                }
+                *into = x;
+            }
+            Ok(())
+        };
+        num("photons_per_px", &mut xray.photons_per_px)?;
+        num("photons_per_px", &mut overhead.photons_per_px)?;
+        num("blur_px", &mut xray.blur_px)?;
+        num("blur_px", &mut overhead.blur_px)?;
+        num("background_grey", &mut xray.background_grey)?;
+        num("vignetting", &mut xray.vignetting)?;
+        num("field_of_view", &mut xray.field_of_view)?;
+        num("path_mm", &mut xray.path_mm)?;
+        num("grain_texture", &mut xray.grain_texture)?;
+        num("surface_row", &mut xray.surface_row)?;
+        num("light_azimuth_deg", &mut overhead.light_azimuth_deg)?;
+        num("light_elevation_deg", &mut overhead.light_elevation_deg)?;
+        num("relief", &mut overhead.relief)?;
+        if let Some(k1) = v.number("pincushion_k1")? {
+            xray.pincushion_k1 = k1;
+        }
+        let format = match v.string("format")?.as_deref() {
+            None => FrameFormat::Png,
+            Some(s) => FrameFormat::parse(s).ok_or_else(|| v.err("format", &format!("`{s}` is not one of {}", FrameFormat::ALL.map(|f| f.name()).join(", "))))?,
+        };
+        out.push(ViewSpec {
+            view,
+            width: v.count("width")?.unwrap_or(512),
+            height: v.count("height")?.unwrap_or(512),
+            mm_per_px: v.positive("mm_per_px")?.ok_or_else(|| v.err("mm_per_px", "missing"))?,
+            format,
+            xray,
+            overhead,
+        });
+    }
+    Ok(out)
+}
+
+/// Every combination of the `[sweep]` table's arrays, with a label like `f3-seed2`.
+fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::Value)>)>, IngestError> {
+    let Some(v) = k.table.get("sweep") else { return Ok(vec![(String::new(), Vec::new())]) };
+    let t = v.as_table().ok_or_else(|| k.err("sweep", "expected a table of arrays"))?;
+    let mut combos: Vec<(String, Vec<(String, toml::Value)>)> = vec![(String::new(), Vec::new())];
+    for (key, values) in t {
+        let arr = values.as_array().filter(|a| !a.is_empty()).ok_or_else(|| k.err(&format!("sweep.{key}"), "expected a non-empty array of values"))?;
+        let short = key.rsplit('.').next().unwrap_or(key);
+        let short = match short {
+            "frequency_hz" => "f",
+            "amplitude_to_wavelength" => "al",
+            "periods_on_body" => "xi",
+            "wave_efficiency" => "eta",
+            other => other,
+        };
+        let mut next = Vec::new();
+        for (label, set) in &combos {
+            for value in arr {
+                let text = match value {
+                    toml::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                };
+                let label = if label.is_empty() { format!("{short}{text}") } else { format!("{label}-{short}{text}") };
+                let mut set = set.clone();
+                set.push((key.clone(), value.clone()));
+                next.push((label, set));
+            }
+        }
+        combos = next;
+    }
+    Ok(combos)
+}
+
+fn set_dotted(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
+    let mut parts: Vec<&str> = key.split('.').collect();
+    let last = parts.pop().ok_or("empty key")?;
+    let mut cur = t;
+    for p in parts {
+        cur = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new())).as_table_mut().ok_or_else(|| format!("`{p}` is not a table"))?;
+    }
+    cur.insert(last.to_string(), value);
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const SCENE: &str = r#"
+name = "t"
+body = "sandfish"
+cycles = 2
+fps = 100
+[gait]
+amplitude_to_wavelength = 0.2
+frequency_hz = 2.0
+wave_efficiency = 0.5
+[[view]]
+kind = "xray-dorsal"
+mm_per_px = 0.5
+"#;
+
+    #[test]
+    fn parses_defaults_and_sweeps() {
+        let s = Scene::parse(SCENE, Path::new("s.toml")).unwrap();
+        assert_eq!(s.len(), 1);
+        let s = &s[0];
+        assert_eq!(s.body.segments(), 50);
+        assert_eq!(s.times().len(), 100);
+        assert_eq!(s.views[0].width, 512);
+        let swept = Scene::parse(&format!("{SCENE}[sweep]\n\"gait.frequency_hz\" = [1.0, 2.0]\nseed = [1, 2, 3]\n"), Path::new("s.toml")).unwrap();
+        assert_eq!(swept.len(), 6);
+        assert_eq!(swept[5].label, "f2.0-seed3");
+        assert_eq!(swept[5].gait.frequency_hz(), 2.0);
+        assert_eq!(swept[5].seed, 3);
+    }
+
+    #[test]
+    fn errors_name_the_key() {
+        let bad = SCENE.replace("frequency_hz = 2.0", "frequency_hz = -2.0");
+        let e = Scene::parse(&bad, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("s.toml") && e.contains("`gait.frequency_hz`"), "{e}");
+        let bad = SCENE.replace("body = \"sandfish\"", "body = \"eel\"");
+        let e = Scene::parse(&bad, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`body`") && e.contains("robot"), "{e}");
+        let bad = SCENE.replace("mm_per_px = 0.5", "mm_per_px = 0.5\nzoom = 2");
+        let e = Scene::parse(&bad, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`view.zoom`") && e.contains("unknown"), "{e}");
+        let e = Scene::parse(&SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\""), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("not built yet"), "{e}");
+    }
+}

@@ -1,0 +1,165 @@
+//! The body's shape at one instant: joint angles to an inextensible chain of segments, in the
+//! shape frame (head at the origin, the wave's axis along +x, head forward).
+
+use crate::body::Body;
+use crate::gait::{traveling_wave_tangent, Gait};
+
+/// The chain at time t: `joints[0]` is the snout tip, `joints[n]` the tail tip; segment i runs
+/// from `joints[i]` back to `joints[i + 1]` with forward tangent angle `theta[i]`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Shape {
+    pub joints: Vec<[f64; 2]>,
+    pub theta: Vec<f64>,
+}
+
+impl Shape {
+    /// Centre of segment i.
+    pub fn segment_centre(&self, i: usize) -> [f64; 2] {
+        let (a, b) = (self.joints[i], self.joints[i + 1]);
+        [(a[0] + b[0]) / 2.0, (a[1] + b[1]) / 2.0]
+    }
+
+    /// Joint angles β_j = θ_{j+1} − θ_j.
+    pub fn joint_angles(&self) -> Vec<f64> {
+        self.theta.windows(2).map(|w| w[1] - w[0]).collect()
+    }
+}
+
+/// The shape of `body` under `gait` at time `t`.
+pub fn shape_at(body: &Body, gait: &Gait, t: f64) -> Shape {
+    let n = body.segments();
+    let mut joints = Vec::with_capacity(n + 1);
+    let mut theta = Vec::with_capacity(n);
+    match gait {
+        Gait::TravelingWave { frequency_hz, .. } => {
+            let (lambda, amp) = gait.traveling_wave_geometry(body.length_mm).expect("traveling wave");
+            // Eq. 3 with x_i the position of segment i along the wave's axis, taken at the
+            // segment's centre (midpoint rule: the chain stays on the sinusoid to O(ℓ²) instead of
+            // drifting off it as a front-joint rule would).
+            let tangent = |x: f64| traveling_wave_tangent(amp, lambda, *frequency_hz, x, t);
+            let mut p = [0.0, amp * (std::f64::consts::TAU * frequency_hz * t).sin()];
+            joints.push(p);
+            for &l in &body.segment_length_mm {
+                // Fixed point θ = tangent(x_i − ℓ/2 cos θ): a contraction (|dθ/dx| ℓ/2 ≪ 1).
+                let mut th = tangent(p[0]);
+                for _ in 0..30 {
+                    let next = tangent(p[0] - 0.5 * l * th.cos());
+                    let done = (next - th).abs() < 1e-14;
+                    th = next;
+                    if done {
+                        break;
+                    }
+                }
+                theta.push(th);
+                p = [p[0] - l * th.cos(), p[1] - l * th.sin()];
+                joints.push(p);
+            }
+        }
+        _ => {
+            let nj = body.joints();
+            let mut th = 0.0;
+            let mut p = [0.0, 0.0];
+            joints.push(p);
+            for (i, &l) in body.segment_length_mm.iter().enumerate() {
+                if i > 0 {
+                    th += gait.prescribed_joint_angle(i - 1, nj, t).expect("eq. 5/6 gait");
+                }
+                theta.push(th);
+                p = [p[0] - l * th.cos(), p[1] - l * th.sin()];
+                joints.push(p);
+            }
+        }
+    }
+    Shape { joints, theta }
+}
+
+/// Points at `k` arc lengths uniform from snout (0) to tail tip (L) along the joint polyline.
+pub fn stations(joints: &[[f64; 2]], segment_length: &[f64], k: usize) -> Vec<[f64; 2]> {
+    let total: f64 = segment_length.iter().sum();
+    let mut out = Vec::with_capacity(k);
+    let (mut seg, mut s0) = (0usize, 0.0);
+    for q in 0..k {
+        let s = total * q as f64 / (k - 1).max(1) as f64;
+        while seg + 1 < segment_length.len() && s > s0 + segment_length[seg] {
+            s0 += segment_length[seg];
+            seg += 1;
+        }
+        let u = ((s - s0) / segment_length[seg]).clamp(0.0, 1.0);
+        let (a, b) = (joints[seg], joints[seg + 1]);
+        out.push([a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])]);
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::{robot, sandfish};
+    use crate::gait::{serpenoid_angle, standing_wave_angle};
+
+    fn arc_length(s: &Shape) -> f64 {
+        s.joints.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()
+    }
+
+    #[test]
+    fn traveling_wave_angles_follow_eq_3() {
+        let body = sandfish(50);
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.22, periods_on_body: 1.0, frequency_hz: 3.0 };
+        let (lambda, amp) = gait.traveling_wave_geometry(body.length_mm).unwrap();
+        for t in [0.0, 0.07, 0.19] {
+            let s = shape_at(&body, &gait, t);
+            assert!((arc_length(&s) / body.length_mm - 1.0).abs() < 1e-12);
+            let beta = s.joint_angles();
+            let centre_x = |i: usize| s.segment_centre(i)[0];
+            for (j, b) in beta.iter().enumerate() {
+                let eq3 = traveling_wave_tangent(amp, lambda, 3.0, centre_x(j + 1), t) - traveling_wave_tangent(amp, lambda, 3.0, centre_x(j), t);
+                assert!((b - eq3).abs() < 1e-12, "joint {j}: {b} vs {eq3}");
+            }
+            // The joints lie on the sinusoid.
+            for p in &s.joints {
+                let y = amp * ((std::f64::consts::TAU / lambda) * p[0] + std::f64::consts::TAU * 3.0 * t).sin();
+                assert!((p[1] - y).abs() < 0.002 * amp, "joint off the wave by {}", p[1] - y);
+            }
+            // One period on the body: the chain spans one wavelength along x (to discretisation).
+            let span = s.joints[0][0] - s.joints[50][0];
+            assert!((span / lambda - 1.0).abs() < 0.01, "span {span} λ {lambda}");
+            let ymax = s.joints.iter().map(|p| p[1].abs()).fold(0.0, f64::max);
+            assert!(ymax <= amp * 1.002 && ymax >= amp * 0.9, "lateral extent {ymax} vs A {amp}");
+        }
+    }
+
+    #[test]
+    fn serpenoid_and_standing_wave_follow_eq_5_and_6() {
+        let body = robot(7);
+        let (b0, xi, f) = (0.6, 1.0, 0.5);
+        for (gait, eq) in [
+            (Gait::Serpenoid { beta0_rad: b0, periods_on_body: xi, frequency_hz: f }, serpenoid_angle as fn(f64, f64, f64, f64, f64, f64) -> f64),
+            (Gait::StandingWave { beta0_rad: b0, periods_on_body: xi, frequency_hz: f }, standing_wave_angle),
+        ] {
+            for t in [0.0, 0.3, 1.1] {
+                let s = shape_at(&body, &gait, t);
+                assert!((arc_length(&s) - 480.0).abs() < 1e-9);
+                for (j, b) in s.joint_angles().iter().enumerate() {
+                    let want = eq(b0, xi, f, (j + 1) as f64, 6.0, t);
+                    assert!((b - want).abs() < 1e-12, "{} joint {j}", gait.name());
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn stations_are_uniform_in_arc_length() {
+        let body = sandfish(50);
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.3, periods_on_body: 1.2, frequency_hz: 2.0 };
+        let s = shape_at(&body, &gait, 0.1);
+        let st = stations(&s.joints, &body.segment_length_mm, 41);
+        assert_eq!(st[0], s.joints[0]);
+        let last = st[40];
+        assert!((last[0] - s.joints[50][0]).abs() < 1e-9 && (last[1] - s.joints[50][1]).abs() < 1e-9);
+        // Chords between neighbouring stations are at most the arc step (3 mm), and close to it.
+        for w in st.windows(2) {
+            let d = ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt();
+            assert!(d <= 3.0 + 1e-9 && d > 2.95, "{d}");
+        }
+    }
+}

@@ -1,0 +1,231 @@
+//! Scenes to run folders: place the body over time with the scene's tier, render each view,
+//! write frames, `truth.json` and (last) `run.toml` in the DESIGN.md run-folder format.
+
+use crate::error::SimError;
+use crate::kinematic::{place, Pose};
+use crate::render::xray::{distort_point, MediumLook};
+use crate::render::{Camera, Overhead, XrayDorsal, XraySagittal};
+use crate::scene::{Scene, Tier, ViewSpec};
+use crate::shape::stations;
+use crate::truth::{wave_geometry, MarkerTracks, MidlineColumns, Truth};
+use rayon::prelude::*;
+use sandswim_ingest::atomic_file::write_bytes_atomic;
+use sandswim_ingest::{Frame, RunWriter, View};
+use std::collections::BTreeMap;
+use std::path::{Path, PathBuf};
+
+/// The body's motion over a scene: poses at the frame times and each joint's depth.
+pub struct Motion {
+    pub poses: Vec<Pose>,
+    pub depth_mm: Vec<Vec<f64>>,
+    pub amplitude_mm: f64,
+    pub wavelength_mm: f64,
+    pub speed_mm_s: f64,
+    pub heading_rad: f64,
+    /// World point at the middle of the path (cameras centre on it).
+    pub centre_mm: [f64; 2],
+}
+
+/// Places the scene's body at its frame times with the scene's tier.
+pub fn motion(scene: &Scene) -> Motion {
+    let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
+    let speed_mm_s = match scene.tier {
+        Tier::Kinematic => scene.wave_efficiency * scene.gait.frequency_hz() * wavelength_mm,
+    };
+    let heading_rad = scene.heading_deg.to_radians();
+    let dir = [heading_rad.cos(), heading_rad.sin()];
+    let poses = place(&scene.body, &scene.gait, scene.recoil, speed_mm_s, heading_rad, [0.0, 0.0], &scene.times());
+    let half = speed_mm_s * scene.duration_s / 2.0;
+    let centre_mm = [half * dir[0], half * dir[1]];
+    // The path dives at the entry angle from where the head starts, down to the swimming depth.
+    let head0 = poses[0].joints[0][0] * dir[0] + poses[0].joints[0][1] * dir[1];
+    let tan = scene.entry_angle_deg.to_radians().tan();
+    let rest = -scene.body.height_mm / 2.0;
+    let depth_at = |p: &[f64; 2]| {
+        if scene.entry_angle_deg == 0.0 {
+            scene.depth_mm
+        } else {
+            let along = p[0] * dir[0] + p[1] * dir[1];
+            ((along - head0) * tan).clamp(rest, scene.depth_mm)
+        }
+    };
+    let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
+    Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm }
+}
+
+/// What `simulate` wrote.
+pub struct Written {
+    pub runs: Vec<PathBuf>,
+    pub notes: Vec<String>,
+}
+
+enum Renderer {
+    Dorsal(XrayDorsal),
+    Sagittal(XraySagittal),
+    Overhead(Overhead),
+}
+
+/// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
+pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<Written, SimError> {
+    let m = motion(scene);
+    let mut written = Written { runs: Vec::new(), notes: Vec::new() };
+    let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
+    for spec in &scene.views {
+        let dir = base.join(spec.view.name());
+        let note = write_view(scene, &m, spec, &dir, tick)?;
+        written.notes.extend(note);
+        written.runs.push(dir);
+    }
+    Ok(written)
+}
+
+fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Option<String>, SimError> {
+    let camera = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: m.centre_mm };
+    let look = MediumLook { grain_mm: scene.medium.grain_mm, packing_fraction: scene.medium.packing_fraction };
+    let renderer = match spec.view {
+        View::XrayDorsal => Renderer::Dorsal(XrayDorsal::new(camera, spec.xray.clone(), look, scene.seed)),
+        View::XraySagittal => Renderer::Sagittal(XraySagittal::new(camera, spec.xray.clone(), look, m.heading_rad, scene.seed)),
+        View::Overhead => Renderer::Overhead(Overhead::new(camera, spec.overhead.clone(), scene.medium.grain_mm, scene.seed)),
+        View::Visible => return Err(SimError::Model("the visible side-camera renderer is not built".into())),
+    };
+    let body = &scene.body;
+    let n = m.poses.len();
+    let mut run_toml = run_toml(scene, m, spec);
+    if let (Renderer::Dorsal(r), true) = (&renderer, spec.xray.pincushion_k1 != 0.0) {
+        // Distorted frames come with the grid image that lets ingest undo the distortion.
+        let pitch_mm = ((spec.width.min(spec.height) as f64 * 0.07 * spec.mm_per_px) * 10.0).round() / 10.0;
+        let img = r.calibration_image(9, 6, pitch_mm);
+        std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
+        let png = sandswim_ingest::mcap_writer::encode_png(&img).map_err(SimError::Model)?;
+        write_bytes_atomic(&dir.join("calibration.png"), &png)?;
+        run_toml = run_toml.replace(&format!("mm_per_px = {}\n", spec.mm_per_px), "");
+        run_toml.push_str(&format!("\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = 6\npitch_mm = {pitch_mm}\n"));
+    }
+    let mut writer = RunWriter::create(dir, spec.format, scene.fps, &run_toml)?;
+    let mut mid = MidlineColumns::default();
+    let mut markers = MarkerTracks::default();
+    let mut in_view = 0;
+    let (w, h) = (spec.width as f64, spec.height as f64);
+    let fov = spec.xray.field_of_view * w.min(h) / 2.0;
+    for (i, pose) in m.poses.iter().enumerate() {
+        let st = stations(&pose.joints, &body.segment_length_mm, scene.stations);
+        let px: Vec<[f64; 2]> = match &renderer {
+            Renderer::Sagittal(r) => {
+                let depth = station_depths(&m.depth_mm[i], body, scene.stations);
+                st.iter().zip(depth).map(|(p, z)| r.to_px(*p, z)).collect()
+            }
+            _ => st.iter().map(|p| camera.to_px(*p)).collect(),
+        };
+        let margin = camera.len_px(body.max_width_mm) / 2.0 + 1.0;
+        let visible = px.iter().all(|p| {
+            let inside = p[0] >= margin && p[1] >= margin && p[0] <= w - 1.0 - margin && p[1] <= h - 1.0 - margin;
+            let view_px = if spec.xray.pincushion_k1 != 0.0 { distort_point(*p, w as usize, h as usize, spec.xray.pincushion_k1) } else { *p };
+            let r = ((view_px[0] - (w - 1.0) / 2.0).powi(2) + (view_px[1] - (h - 1.0) / 2.0).powi(2)).sqrt();
+            inside && (spec.view == View::Overhead || spec.xray.field_of_view == 0.0 || r <= fov - margin)
+        });
+        in_view += visible as usize;
+        mid.push_frame(i, pose.t_s, &px, body.length_mm, spec.mm_per_px, visible);
+        if let Renderer::Overhead(r) = &renderer {
+            for (mk, p) in body.markers.iter().filter(|mk| mk.height_mm > body.height_mm).zip(r.marker_px(body, pose)) {
+                markers.frame.push(i);
+                markers.name.push(mk.name.clone());
+                markers.x_px.push(p[0]);
+                markers.y_px.push(p[1]);
+            }
+        }
+    }
+    // Frames are rendered in parallel, in batches, and written in order.
+    for start in (0..n).step_by(64) {
+        let end = (start + 64).min(n);
+        let frames: Vec<Frame> = (start..end)
+            .into_par_iter()
+            .map(|i| {
+                let pose = &m.poses[i];
+                let f = match &renderer {
+                    Renderer::Dorsal(r) => r.render(i, body, pose, &m.depth_mm[i]),
+                    Renderer::Sagittal(r) => r.render(i, body, pose, &m.depth_mm[i]),
+                    Renderer::Overhead(r) => r.render(i, body, pose),
+                };
+                tick();
+                f
+            })
+            .collect();
+        for f in &frames {
+            writer.write(f)?;
+        }
+    }
+    let cycles = scene.duration_s * scene.gait.frequency_hz();
+    let mut settings = BTreeMap::new();
+    settings.insert("xray".to_string(), serde_json::to_value(&spec.xray).unwrap_or_default());
+    settings.insert("overhead".to_string(), serde_json::to_value(&spec.overhead).unwrap_or_default());
+    settings.insert("seed".to_string(), serde_json::json!(scene.seed));
+    let truth = Truth {
+        run: dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
+        view: spec.view.name().to_string(),
+        frames: n,
+        frames_in_view: in_view,
+        duration_s: scene.duration_s,
+        cycles,
+        amplitude_mm: m.amplitude_mm,
+        wavelength_mm: m.wavelength_mm,
+        amplitude_to_wavelength: m.amplitude_mm / m.wavelength_mm,
+        frequency_hz: scene.gait.frequency_hz(),
+        wave_speed_mm_s: scene.gait.frequency_hz() * m.wavelength_mm,
+        forward_speed_mm_s: m.speed_mm_s,
+        wave_efficiency: m.speed_mm_s / (scene.gait.frequency_hz() * m.wavelength_mm),
+        periods_on_body: scene.gait.periods_on_body(),
+        body_length_mm: body.length_mm,
+        mm_per_px: spec.mm_per_px,
+        heading_deg: scene.heading_deg,
+        depth_mm: scene.depth_mm,
+        gait: scene.gait.name().to_string(),
+        beta0_deg: match scene.gait {
+            crate::gait::Gait::Serpenoid { beta0_rad, .. } | crate::gait::Gait::StandingWave { beta0_rad, .. } => Some(beta0_rad.to_degrees()),
+            _ => None,
+        },
+        coordinates: "undistorted image pixels (origin top-left, x right, y down)",
+        settings,
+        midlines: mid,
+        markers,
+    };
+    write_bytes_atomic(&dir.join("truth.json"), &serde_json::to_vec(&truth).expect("truth serialises"))?;
+    writer.finish()?;
+    Ok((in_view < n).then(|| format!("{}: the body is fully in view in {in_view} of {n} frames", dir.display())))
+}
+
+/// Depth of each station, interpolated from the joints' depths.
+fn station_depths(joint_depth: &[f64], body: &crate::body::Body, k: usize) -> Vec<f64> {
+    let as_points: Vec<[f64; 2]> = joint_depth.iter().map(|&z| [z, 0.0]).collect();
+    stations(&as_points, &body.segment_length_mm, k).into_iter().map(|p| p[0]).collect()
+}
+
+fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
+    let mut t = String::new();
+    t.push_str(&format!("# Written by `sandswim simulate {}`: a synthetic run with known truth (truth.json).\n", scene.path.display()));
+    t.push_str(&format!("fps = {}\nmm_per_px = {}\nview = \"{}\"\nbody_length_mm = {}\n", scene.fps, spec.mm_per_px, spec.view.name(), scene.body.length_mm));
+    if spec.view == View::Overhead {
+        // λ is not visible overhead: the experimenters supply it, as from the robot's calibration.
+        t.push_str(&format!("wavelength_mm = {:.3}\nmarkers = [\"head\", \"tail\"]\n", m.wavelength_mm));
+    }
+    let mut meta: BTreeMap<String, String> = BTreeMap::new();
+    meta.insert("scene".into(), scene.name.clone());
+    meta.insert("subject".into(), format!("sim:{}", scene.body.kind.name()));
+    meta.insert("tier".into(), "kinematic".into());
+    meta.insert("recoil".into(), format!("{:?}", scene.recoil).to_lowercase());
+    meta.insert("gait".into(), scene.gait.name().into());
+    meta.insert("medium".into(), scene.medium.name.clone());
+    meta.insert("packing".into(), scene.medium.packing.clone());
+    meta.insert("packing_fraction".into(), scene.medium.packing_fraction.to_string());
+    meta.insert("seed".into(), scene.seed.to_string());
+    if !scene.label.is_empty() {
+        meta.insert("trial".into(), scene.label.clone());
+    }
+    for (k, v) in &scene.metadata {
+        meta.insert(k.clone(), v.clone());
+    }
+    for (k, v) in meta {
+        let key = if k.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') { k } else { format!("{k:?}") };
+        t.push_str(&format!("{key} = {v:?}\n"));
+    }
+    t
+}

@@ -1,0 +1,146 @@
+//! Ground truth: the summary quantities a perfect tracker and fitter would report, and the
+//! true mid-line of every frame, written as `truth.json` beside the rendered frames.
+
+use crate::body::Body;
+use crate::gait::Gait;
+use crate::shape::shape_at;
+use serde::Serialize;
+use std::collections::BTreeMap;
+
+/// Wave geometry of a shape over one cycle, measured from the chain itself: each instant's
+/// joints are put in their principal-axis frame; λ is the extent along the axis over ξ, A half
+/// the lateral range; both are averaged over 32 instants of the cycle.
+pub fn geometric_wave(body: &Body, gait: &Gait) -> (f64, f64) {
+    let n = 32;
+    let period = 1.0 / gait.frequency_hz();
+    let (mut amp, mut lambda) = (0.0, 0.0);
+    for q in 0..n {
+        let s = shape_at(body, gait, period * q as f64 / n as f64);
+        let m = s.joints.len() as f64;
+        let (mx, my) = (s.joints.iter().map(|p| p[0]).sum::<f64>() / m, s.joints.iter().map(|p| p[1]).sum::<f64>() / m);
+        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+        for p in &s.joints {
+            let (dx, dy) = (p[0] - mx, p[1] - my);
+            sxx += dx * dx;
+            sxy += dx * dy;
+            syy += dy * dy;
+        }
+        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+        let (sn, cs) = angle.sin_cos();
+        let (mut lo_a, mut hi_a, mut lo_l, mut hi_l) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+        for p in &s.joints {
+            let (dx, dy) = (p[0] - mx, p[1] - my);
+            let (along, lateral) = (dx * cs + dy * sn, -dx * sn + dy * cs);
+            lo_a = lo_a.min(along);
+            hi_a = hi_a.max(along);
+            lo_l = lo_l.min(lateral);
+            hi_l = hi_l.max(lateral);
+        }
+        lambda += (hi_a - lo_a) / gait.periods_on_body();
+        amp += (hi_l - lo_l) / 2.0;
+    }
+    (amp / n as f64, lambda / n as f64)
+}
+
+/// Amplitude and wavelength of a run: prescribed for eq. 3, measured from the chain for eq. 5/6.
+pub fn wave_geometry(body: &Body, gait: &Gait) -> (f64, f64) {
+    match gait.traveling_wave_geometry(body.length_mm) {
+        Some((lambda, amp)) => (amp, lambda),
+        None => geometric_wave(body, gait),
+    }
+}
+
+/// The serpenoid amplitude β0 that gives the chain a geometric A/λ of `target` (the thesis
+/// calibrated the robot's β0 to A/λ the same way, by tracking its shape).
+pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Result<f64, String> {
+    let ratio = |b: f64| {
+        let g = Gait::Serpenoid { beta0_rad: b, periods_on_body, frequency_hz: 1.0 };
+        let (a, l) = geometric_wave(body, &g);
+        a / l
+    };
+    let (mut lo, mut hi) = (1e-4, 1.5);
+    if ratio(hi) < target {
+        return Err(format!("A/λ = {target} is beyond what {} segments reach with a serpenoid gait (max {:.3})", body.segments(), ratio(hi)));
+    }
+    for _ in 0..60 {
+        let mid = 0.5 * (lo + hi);
+        if ratio(mid) < target {
+            lo = mid;
+        } else {
+            hi = mid;
+        }
+    }
+    Ok(0.5 * (lo + hi))
+}
+
+/// True mid-lines in the `midlines.csv` columns, as arrays.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct MidlineColumns {
+    pub frame: Vec<usize>,
+    pub t_s: Vec<f64>,
+    pub station: Vec<usize>,
+    pub s_mm: Vec<f64>,
+    pub x_px: Vec<f64>,
+    pub y_px: Vec<f64>,
+    pub x_mm: Vec<f64>,
+    pub y_mm: Vec<f64>,
+    pub quality: Vec<f64>,
+}
+
+impl MidlineColumns {
+    /// Appends one frame's stations (pixel coordinates, snout first).
+    pub fn push_frame(&mut self, frame: usize, t_s: f64, stations_px: &[[f64; 2]], length_mm: f64, mm_per_px: f64, in_view: bool) {
+        let k = stations_px.len();
+        for (i, p) in stations_px.iter().enumerate() {
+            self.frame.push(frame);
+            self.t_s.push(t_s);
+            self.station.push(i);
+            self.s_mm.push(length_mm * i as f64 / (k - 1) as f64);
+            self.x_px.push(p[0]);
+            self.y_px.push(p[1]);
+            self.x_mm.push(p[0] * mm_per_px);
+            self.y_mm.push(p[1] * mm_per_px);
+            self.quality.push(if in_view { 1.0 } else { 0.0 });
+        }
+    }
+}
+
+/// Marker positions per frame (px), by marker name.
+#[derive(Clone, Debug, Default, Serialize)]
+pub struct MarkerTracks {
+    pub frame: Vec<usize>,
+    pub name: Vec<String>,
+    pub x_px: Vec<f64>,
+    pub y_px: Vec<f64>,
+}
+
+/// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
+#[derive(Clone, Debug, Serialize)]
+pub struct Truth {
+    pub run: String,
+    pub view: String,
+    pub frames: usize,
+    pub frames_in_view: usize,
+    pub duration_s: f64,
+    pub cycles: f64,
+    pub amplitude_mm: f64,
+    pub wavelength_mm: f64,
+    pub amplitude_to_wavelength: f64,
+    pub frequency_hz: f64,
+    pub wave_speed_mm_s: f64,
+    pub forward_speed_mm_s: f64,
+    pub wave_efficiency: f64,
+    pub periods_on_body: f64,
+    pub body_length_mm: f64,
+    pub mm_per_px: f64,
+    pub heading_deg: f64,
+    pub depth_mm: f64,
+    pub gait: String,
+    pub beta0_deg: Option<f64>,
+    /// Pixel coordinates are those of the undistorted image (what ingest gives after its
+    /// calibration), also when the frames carry pincushion distortion.
+    pub coordinates: &'static str,
+    pub settings: BTreeMap<String, serde_json::Value>,
+    pub midlines: MidlineColumns,
+    pub markers: MarkerTracks,
+}
