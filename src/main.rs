@@ -4,6 +4,7 @@
 mod bench;
 mod process;
 mod progress;
+mod simulate;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -35,6 +36,14 @@ enum Command {
         /// Re-process runs whose outputs are complete and current.
         #[arg(long)]
         force: bool,
+    },
+    /// Render a scene (scenes/*.toml) into run folders with ground truth (truth.json).
+    Simulate {
+        /// Scene file.
+        scene: PathBuf,
+        /// Output folder: one run folder per view (and per sweep combination).
+        #[arg(long, short)]
+        out: PathBuf,
     },
     /// Write sample runs (every frame format, plus broken runs) to try `process` on.
     SampleRuns {
@@ -69,6 +78,12 @@ enum BenchCommand {
         #[arg(long)]
         markdown: Option<PathBuf>,
     },
+    /// Frames/s of rendering a 512x512 dorsal x-ray of the sandfish (one thread).
+    Render {
+        /// Frames to render.
+        #[arg(long, default_value_t = 500)]
+        frames: usize,
+    },
 }
 
 fn main() {
@@ -101,5 +116,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             bench::ingest(frames, size, markdown.as_deref(), cli.quiet)?;
             Ok(0)
         }
+        Command::Bench { what: BenchCommand::Render { frames } } => {
+            bench::render(frames)?;
+            Ok(0)
+        }
+        Command::Simulate { scene, out } => simulate::simulate(&scene, &out, cli.quiet),
     }
 }

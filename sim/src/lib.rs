@@ -13,6 +13,7 @@
 //! - [`scene`] and [`simulate`]: scene files to run folders.
 
 pub mod body;
+pub mod centre_line;
 pub mod error;
 pub mod gait;
 pub mod kinematic;

@@ -6,7 +6,8 @@ use crate::kinematic::{place, Pose};
 use crate::render::xray::{distort_point, MediumLook};
 use crate::render::{Camera, Overhead, XrayDorsal, XraySagittal};
 use crate::scene::{Scene, Tier, ViewSpec};
-use crate::shape::stations;
+use crate::centre_line::CentreLine;
+use crate::render::xray::resample;
 use crate::truth::{wave_geometry, MarkerTracks, MidlineColumns, Truth};
 use rayon::prelude::*;
 use sandswim_ingest::atomic_file::write_bytes_atomic;
@@ -108,13 +109,14 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
     let (w, h) = (spec.width as f64, spec.height as f64);
     let fov = spec.xray.field_of_view * w.min(h) / 2.0;
     for (i, pose) in m.poses.iter().enumerate() {
-        let st = stations(&pose.joints, &body.segment_length_mm, scene.stations);
+        let line = CentreLine::of(body, &pose.joints);
         let px: Vec<[f64; 2]> = match &renderer {
             Renderer::Sagittal(r) => {
-                let depth = station_depths(&m.depth_mm[i], body, scene.stations);
-                st.iter().zip(depth).map(|(p, z)| r.to_px(*p, z)).collect()
+                let depth = resample(&m.depth_mm[i], line.points.len());
+                let points = line.points.iter().zip(&depth).map(|(&p, &z)| r.to_px(p, z)).collect();
+                CentreLine { points, s_mm: line.s_mm.clone() }.stations(scene.stations)
             }
-            _ => st.iter().map(|p| camera.to_px(*p)).collect(),
+            _ => line.map(|p| camera.to_px(p)).stations(scene.stations),
         };
         let margin = camera.len_px(body.max_width_mm) / 2.0 + 1.0;
         let visible = px.iter().all(|p| {
@@ -191,12 +193,6 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
     write_bytes_atomic(&dir.join("truth.json"), &serde_json::to_vec(&truth).expect("truth serialises"))?;
     writer.finish()?;
     Ok((in_view < n).then(|| format!("{}: the body is fully in view in {in_view} of {n} frames", dir.display())))
-}
-
-/// Depth of each station, interpolated from the joints' depths.
-fn station_depths(joint_depth: &[f64], body: &crate::body::Body, k: usize) -> Vec<f64> {
-    let as_points: Vec<[f64; 2]> = joint_depth.iter().map(|&z| [z, 0.0]).collect();
-    stations(&as_points, &body.segment_length_mm, k).into_iter().map(|p| p[0]).collect()
 }
 
 fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {

@@ -12,22 +12,25 @@ fn lattice(seed: u64, i: i64, j: i64) -> f32 {
     (h >> 40) as f32 / (1u64 << 23) as f32 - 1.0
 }
 
-/// Value noise of feature size `cell_px` (smoothstep between lattice values), scaled to zero
-/// mean and unit standard deviation over the image.
+/// Value noise of feature size `cell_px` (quintic fade between lattice values, plus an octave
+/// at half the size so the lattice does not show), scaled to zero mean and unit standard
+/// deviation over the image.
 pub fn value_noise(width: usize, height: usize, cell_px: f64, seed: u64) -> Vec<f32> {
-    let cell = cell_px.max(0.5);
-    let mut out = Vec::with_capacity(width * height);
-    for y in 0..height {
-        let fy = y as f64 / cell;
-        let (j, ty) = (fy.floor() as i64, fy - fy.floor());
-        let sy = (ty * ty * (3.0 - 2.0 * ty)) as f32;
-        for x in 0..width {
-            let fx = x as f64 / cell;
-            let (i, tx) = (fx.floor() as i64, fx - fx.floor());
-            let sx = (tx * tx * (3.0 - 2.0 * tx)) as f32;
-            let a = lattice(seed, i, j) + sx * (lattice(seed, i + 1, j) - lattice(seed, i, j));
-            let b = lattice(seed, i, j + 1) + sx * (lattice(seed, i + 1, j + 1) - lattice(seed, i, j + 1));
-            out.push(a + sy * (b - a));
+    let mut out = vec![0f32; width * height];
+    for (octave, weight) in [(1.0, 1.0f32), (0.5, 0.5)] {
+        let cell = (cell_px * octave).max(0.5);
+        let seed = seed ^ (octave * 1000.0) as u64;
+        let fade = |t: f64| (t * t * t * (t * (t * 6.0 - 15.0) + 10.0)) as f32;
+        for y in 0..height {
+            let fy = y as f64 / cell + 0.37;
+            let (j, sy) = (fy.floor() as i64, fade(fy - fy.floor()));
+            for x in 0..width {
+                let fx = x as f64 / cell + 0.61;
+                let (i, sx) = (fx.floor() as i64, fade(fx - fx.floor()));
+                let a = lattice(seed, i, j) + sx * (lattice(seed, i + 1, j) - lattice(seed, i, j));
+                let b = lattice(seed, i, j + 1) + sx * (lattice(seed, i + 1, j + 1) - lattice(seed, i, j + 1));
+                out[y * width + x] += weight * (a + sy * (b - a));
+            }
         }
     }
     let n = out.len() as f64;

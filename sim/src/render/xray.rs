@@ -12,10 +12,12 @@ use super::noise::{frame_rng, quantum_noise, to_u16, to_u8};
 use super::texture::value_noise;
 use super::tube_raster::{Profile, Raster, Roi};
 use crate::body::{Body, CrossSection};
+use crate::centre_line::CentreLine;
 use crate::kinematic::Pose;
 use sandswim_ingest::{Frame, Pixels};
 
-/// Settings shared by both x-ray views (defaults: a 90 kV c-arm through a 10 cm bed of glass).
+/// Settings shared by both x-ray views (defaults: a 90 kV c-arm through a 10 cm bed of glass;
+/// μ of solid glass ≈ 0.2 cm²/g × 2.5 g/cm³, of the body ≈ 0.15 cm²/g × 1 g/cm³).
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct XraySettings {
     pub bit_depth: u8,
@@ -48,15 +50,15 @@ impl Default for XraySettings {
         XraySettings {
             bit_depth: 8,
             photons_per_px: 800.0,
-            background_grey: 80.0,
+            background_grey: 100.0,
             blur_px: 1.0,
             vignetting: 0.35,
             field_of_view: 0.97,
             pincushion_k1: 0.0,
             path_mm: 100.0,
-            grain_texture: 0.02,
+            grain_texture: 0.012,
             mu_grain_per_mm: 0.05,
-            mu_body_per_mm: 0.02,
+            mu_body_per_mm: 0.015,
             mu_marker_per_mm: 1.0,
             surface_row: 0.3,
         }
@@ -204,13 +206,21 @@ fn profile_of(body: &Body) -> Profile {
     }
 }
 
-/// Arc length of each joint from the snout.
-pub fn joint_arc_lengths(body: &Body) -> Vec<f64> {
-    let mut s = vec![0.0];
-    for l in &body.segment_length_mm {
-        s.push(s.last().unwrap() + l);
+/// Values given per joint (n + 1 of them), spread over `m` points of the refined centre line
+/// (linear in the point index: the refinement is uniform per segment).
+pub fn resample(per_joint: &[f64], m: usize) -> Vec<f64> {
+    let n = per_joint.len();
+    if n == m || n < 2 {
+        return per_joint.to_vec();
     }
-    s
+    (0..m)
+        .map(|i| {
+            let x = i as f64 * (n - 1) as f64 / (m - 1) as f64;
+            let j = (x.floor() as usize).min(n - 2);
+            let u = x - j as f64;
+            per_joint[j] * (1.0 - u) + per_joint[j + 1] * u
+        })
+        .collect()
 }
 
 /// Dorsal x-ray view: the beam runs vertically through the bed.
@@ -235,10 +245,9 @@ impl XrayDorsal {
     /// The body's attenuation raster (pixels of the ideal, undistorted image).
     pub fn attenuation(&self, body: &Body, pose: &Pose, depth_mm: &[f64]) -> Raster {
         let cam = &self.camera;
-        let pts: Vec<[f64; 2]> = pose.joints.iter().map(|&p| cam.to_px(p)).collect();
-        let s = joint_arc_lengths(body);
-        let radius: Vec<f64> = s.iter().map(|&s| cam.len_px(body.width_at(s)) / 2.0).collect();
-        let peak: Vec<f64> = depth_mm.iter().map(|&z| delta_mu(&self.settings, &self.medium, z) * body.height_mm).collect();
+        let (pts, radius) = body_outline_px(cam, body, pose);
+        let depth = resample(depth_mm, pts.len());
+        let peak: Vec<f64> = depth.iter().map(|&z| delta_mu(&self.settings, &self.medium, z) * body.height_mm).collect();
         let pad = cam.len_px(body.max_width_mm) + self.intensifier.kernel.len() as f64 + 4.0;
         let mut extra = Vec::new();
         let limbs = limb_tubes(body, pose);
@@ -340,16 +349,33 @@ impl XraySagittal {
 
     pub fn render(&self, index: usize, body: &Body, pose: &Pose, depth_mm: &[f64]) -> Frame {
         let cam = &self.camera;
-        let pts: Vec<[f64; 2]> = pose.joints.iter().zip(depth_mm).map(|(&p, &z)| self.to_px(p, z)).collect();
-        let s = joint_arc_lengths(body);
+        let line = CentreLine::of(body, &pose.joints);
+        let depth = resample(depth_mm, line.points.len());
+        let pts: Vec<[f64; 2]> = line.points.iter().zip(&depth).map(|(&p, &z)| self.to_px(p, z)).collect();
         let radius = vec![cam.len_px(body.height_mm) / 2.0; pts.len()];
-        let peak: Vec<f64> = s.iter().zip(depth_mm).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
+        let peak: Vec<f64> = line.s_mm.iter().zip(&depth).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
         let pad = cam.len_px(body.height_mm) + self.intensifier.kernel.len() as f64 + 4.0;
         let mut raster = Raster::new(Roi::around(&pts, pad, cam.width as usize, cam.height as usize));
         raster.draw_tube(&pts, &radius, &peak, Profile::Ellipse);
         let intensity = self.intensifier.expose(&raster);
         quantise(index, pose.t_s, cam, &self.settings, &intensity, self.seed)
     }
+}
+
+/// The body's centre line and half-width along it, in pixels.
+pub fn body_outline_px(cam: &Camera, body: &Body, pose: &Pose) -> (Vec<[f64; 2]>, Vec<f64>) {
+    let line = CentreLine::of(body, &pose.joints);
+    let pts = line.points.iter().map(|&p| cam.to_px(p)).collect();
+    let radius = line.s_mm.iter().map(|&s| cam.len_px(body.width_at(s)) / 2.0).collect();
+    (pts, radius)
+}
+
+/// The body's silhouette as area coverage (0–1 per pixel), drawn as the renderers draw it.
+pub fn body_coverage(cam: &Camera, body: &Body, pose: &Pose) -> Raster {
+    let (pts, radius) = body_outline_px(cam, body, pose);
+    let mut raster = Raster::new(Roi::around(&pts, cam.len_px(body.max_width_mm) + 2.0, cam.width as usize, cam.height as usize));
+    raster.draw_tube(&pts, &radius, &vec![1.0; pts.len()], Profile::Box);
+    raster
 }
 
 /// A point on the placed body at arc length `s_mm` from the snout.
