@@ -85,30 +85,31 @@ pub fn place(body: &Body, gait: &Gait, recoil: Recoil, speed_mm_s: f64, heading_
         return place_rigid(body, gait, speed_mm_s, heading_rad, start, times);
     }
     let period = 1.0 / gait.frequency_hz();
-    let t_end = times.iter().cloned().fold(period, f64::max);
-    // Yaw by quadrature of ψ̇ (which depends on t only) on a fine grid: 400 steps per cycle.
-    let steps_per_cycle = 400usize;
-    let dt = period / steps_per_cycle as f64;
+    // ψ̇ depends on t only and is periodic (the gait is), so one cycle of quadrature serves
+    // the whole run: 400 Simpson steps per cycle.
+    let steps = 400usize;
+    let dt = period / steps as f64;
     let h = dt * 0.25;
-    let n = (t_end / dt).ceil() as usize + 1;
     let rate = |t: f64| {
         let m = moments(body, gait, t, h);
         -m.l_shape / m.inertia
     };
-    let mut psi = vec![0.0; n + 1];
+    let mut psi = vec![0.0; steps + 1];
     let mut prev = rate(0.0);
-    for k in 0..n {
+    for k in 0..steps {
         let t = k as f64 * dt;
         let (mid, next) = (rate(t + dt / 2.0), rate(t + dt));
         psi[k + 1] = psi[k] + dt / 6.0 * (prev + 4.0 * mid + next);
         prev = next;
     }
-    let drift = (psi[steps_per_cycle] - psi[0]) / period;
+    // The net rotation per cycle is removed, which makes the yaw periodic too.
+    let drift = (psi[steps] - psi[0]) / period;
     let yaw_at = |t: f64| {
-        let x = (t / dt).clamp(0.0, n as f64);
-        let k = (x.floor() as usize).min(n - 1);
+        let tc = t.rem_euclid(period);
+        let x = (tc / dt).clamp(0.0, steps as f64);
+        let k = (x.floor() as usize).min(steps - 1);
         let u = x - k as f64;
-        psi[k] * (1.0 - u) + psi[k + 1] * u - drift * t
+        psi[k] * (1.0 - u) + psi[k + 1] * u - drift * tc
     };
     // Orientation offset: the tail-to-head chord points along the heading on average over a cycle.
     let samples = 64;

@@ -35,6 +35,30 @@ pub fn quantum_noise<R: Rng>(intensity: &[f32], photons: f64, gain: f64, max: f6
         .collect()
 }
 
+/// Quantum noise and quantisation in one pass, straight to pixels (`max` is 255 or 65535):
+/// what the renderers use per frame. Same statistics as [`quantum_noise`].
+pub fn expose_to_pixels<R: Rng, T: Copy + Default>(intensity: &[f32], photons: f64, gain: f64, max: f64, rng: &mut R, cast: impl Fn(f32) -> T) -> Vec<T> {
+    let mut out = vec![T::default(); intensity.len()];
+    let scale = (gain / photons.max(1e-300)) as f32;
+    let (photons32, max32) = (photons as f32, max as f32);
+    for (o, &i) in out.iter_mut().zip(intensity) {
+        let grey = if photons <= 0.0 {
+            gain as f32 * i
+        } else {
+            let mean = photons32 * i.max(0.0);
+            let counts = if mean < 30.0 {
+                if mean <= 0.0 { 0.0 } else { Poisson::new(mean as f64).map(|p| p.sample(rng) as f32).unwrap_or(mean) }
+            } else {
+                let z: f32 = StandardNormal.sample(rng);
+                mean + mean.sqrt() * z
+            };
+            scale * counts
+        };
+        *o = cast((grey + 0.5).clamp(0.0, max32));
+    }
+    out
+}
+
 /// Rounds grey levels to 8-bit pixels.
 pub fn to_u8(v: &[f64]) -> Vec<u8> {
     v.iter().map(|x| x.round().clamp(0.0, 255.0) as u8).collect()

@@ -3,7 +3,7 @@
 
 use super::blur::{blur, gaussian_kernel};
 use super::camera::Camera;
-use super::noise::{frame_rng, quantum_noise, to_u8};
+use super::noise::{expose_to_pixels, frame_rng};
 use super::texture::value_noise;
 use super::tube_raster::{pixel_average, Profile};
 use crate::body::Body;
@@ -109,7 +109,7 @@ impl Overhead {
         }
         blur(&mut img, w, h, &self.kernel);
         let mut rng = frame_rng(self.seed, index, 2);
-        let grey = quantum_noise(&img, s.photons_per_px, 255.0, 255.0, &mut rng);
-        Frame { index, t_s: pose.t_s, width: cam.width, height: cam.height, pixels: Pixels::Gray8(to_u8(&grey)) }
+        let px = expose_to_pixels(&img, s.photons_per_px, 255.0, 255.0, &mut rng, |v| v as u8);
+        Frame { index, t_s: pose.t_s, width: cam.width, height: cam.height, pixels: Pixels::Gray8(px) }
     }
 }

@@ -90,47 +90,93 @@ impl Raster {
     }
 
     /// Draws a tube through `points` (px) with `radius` (px) and centre value `peak` at each
-    /// point, linear between points.
+    /// point, linear between points; round caps at both ends.
     pub fn draw_tube(&mut self, points: &[[f64; 2]], radius: &[f64], peak: &[f64], profile: Profile) {
-        for j in 0..points.len().saturating_sub(1) {
-            self.draw_segment(points[j], points[j + 1], [radius[j], radius[j + 1]], [peak[j], peak[j + 1]], profile);
+        let n = points.len();
+        if n == 1 {
+            let e = radius[0] + 1.0;
+            self.draw_segment(points[0], points[0], [radius[0]; 2], [peak[0]; 2], profile, [e, e]);
         }
-        if points.len() == 1 {
-            self.draw_segment(points[0], points[0], [radius[0]; 2], [peak[0]; 2], profile);
+        // How far a segment's rectangle reaches past each joint: enough to cover the joint's
+        // disc where it sticks out of both neighbours — the wedge a bend opens on the outside,
+        // and the bulge where the radius grows along the body.
+        let slope = |j: usize| {
+            let l = ((points[j + 1][0] - points[j][0]).powi(2) + (points[j + 1][1] - points[j][1]).powi(2)).sqrt();
+            if l > 0.0 { (radius[j + 1] - radius[j]).abs() / l } else { 1.0 }
+        };
+        let reach = |j: usize| {
+            let big = radius[j] + 1.0;
+            if j == 0 || j + 1 >= n {
+                return big;
+            }
+            let (u, v) = ([points[j][0] - points[j - 1][0], points[j][1] - points[j - 1][1]], [points[j + 1][0] - points[j][0], points[j + 1][1] - points[j][1]]);
+            let bend = (u[0] * v[1] - u[1] * v[0]).atan2(u[0] * v[0] + u[1] * v[1]).abs();
+            (1.5 + big * (bend + slope(j - 1).max(slope(j)))).min(big)
+        };
+        for j in 0..n.saturating_sub(1) {
+            self.draw_segment(points[j], points[j + 1], [radius[j], radius[j + 1]], [peak[j], peak[j + 1]], profile, [reach(j), reach(j + 1)]);
         }
     }
 
-    fn draw_segment(&mut self, a: [f64; 2], b: [f64; 2], r: [f64; 2], peak: [f64; 2], profile: Profile) {
+    /// One segment of a tube. Only pixels of the segment's oriented rectangle are visited: its
+    /// length plus `reach` past each end. Scanning the axis-aligned box instead visits ~10×
+    /// more pixels on a finely divided, diagonal body.
+    fn draw_segment(&mut self, a: [f64; 2], b: [f64; 2], r: [f64; 2], peak: [f64; 2], profile: Profile, reach: [f64; 2]) {
         let roi = self.roi;
         let rmax = r[0].max(r[1]) + 1.0;
-        let lo_x = ((a[0].min(b[0]) - rmax).floor().max(roi.x0 as f64)) as usize;
-        let hi_x = ((a[0].max(b[0]) + rmax).ceil().min((roi.x0 + roi.w) as f64 - 1.0)) as isize;
-        let lo_y = ((a[1].min(b[1]) - rmax).floor().max(roi.y0 as f64)) as usize;
-        let hi_y = ((a[1].max(b[1]) + rmax).ceil().min((roi.y0 + roi.h) as f64 - 1.0)) as isize;
-        if hi_x < lo_x as isize || hi_y < lo_y as isize {
-            return;
-        }
         let ab = [b[0] - a[0], b[1] - a[1]];
         let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+        let len = len2.sqrt();
         let inv = if len2 > 0.0 { 1.0 / len2 } else { 0.0 };
-        for y in lo_y..=hi_y as usize {
-            let py = y as f64 - a[1];
-            let row = (y - roi.y0) * roi.w;
-            for x in lo_x..=hi_x as usize {
-                let px = x as f64 - a[0];
-                let u = ((px * ab[0] + py * ab[1]) * inv).clamp(0.0, 1.0);
-                let (dx, dy) = (px - u * ab[0], py - u * ab[1]);
-                let d = (dx * dx + dy * dy).sqrt();
-                let rr = r[0] + u * (r[1] - r[0]);
-                let sd = (d - rr) as f32;
-                let i = row + x - roi.x0;
-                if d - 0.5 >= rr || sd >= self.owner[i] {
-                    continue;
+        let t = if len > 0.0 { [ab[0] / len, ab[1] / len] } else { [1.0, 0.0] };
+        let nrm = [-t[1], t[0]];
+        let (e0, e1) = if len == 0.0 { (rmax, rmax) } else { (reach[0], reach[1]) };
+        let p0 = [a[0] - e0 * t[0], a[1] - e0 * t[1]];
+        let p1 = [b[0] + e1 * t[0], b[1] + e1 * t[1]];
+        let quad = [
+            [p0[0] + rmax * nrm[0], p0[1] + rmax * nrm[1]],
+            [p1[0] + rmax * nrm[0], p1[1] + rmax * nrm[1]],
+            [p1[0] - rmax * nrm[0], p1[1] - rmax * nrm[1]],
+            [p0[0] - rmax * nrm[0], p0[1] - rmax * nrm[1]],
+        ];
+        let ymin = quad.iter().map(|q| q[1]).fold(f64::MAX, f64::min).ceil().max(roi.y0 as f64);
+        let ymax = quad.iter().map(|q| q[1]).fold(f64::MIN, f64::max).floor().min((roi.y0 + roi.h) as f64 - 1.0);
+        let mut y = ymin;
+        while y <= ymax {
+            // The row's span inside the (convex) quadrilateral.
+            let (mut xl, mut xr) = (f64::MAX, f64::MIN);
+            for k in 0..4 {
+                let (p, q) = (quad[k], quad[(k + 1) % 4]);
+                if (p[1] <= y && y <= q[1]) || (q[1] <= y && y <= p[1]) {
+                    let x = if (q[1] - p[1]).abs() < 1e-12 { p[0].min(q[0]) } else { p[0] + (y - p[1]) * (q[0] - p[0]) / (q[1] - p[1]) };
+                    let x2 = if (q[1] - p[1]).abs() < 1e-12 { p[0].max(q[0]) } else { x };
+                    xl = xl.min(x);
+                    xr = xr.max(x2);
                 }
-                self.owner[i] = sd;
-                let p = peak[0] + u * (peak[1] - peak[0]);
-                self.value[i] = (p * pixel_average(profile, d, rr.max(1e-6))) as f32;
             }
+            let x0 = xl.ceil().max(roi.x0 as f64);
+            let x1 = xr.floor().min((roi.x0 + roi.w) as f64 - 1.0);
+            if x0 <= x1 {
+                let yi = y as usize;
+                let py = y - a[1];
+                let row = (yi - roi.y0) * roi.w;
+                for xi in x0 as usize..=x1 as usize {
+                    let px = xi as f64 - a[0];
+                    let u = ((px * ab[0] + py * ab[1]) * inv).clamp(0.0, 1.0);
+                    let (dx, dy) = (px - u * ab[0], py - u * ab[1]);
+                    let d = (dx * dx + dy * dy).sqrt();
+                    let rr = r[0] + u * (r[1] - r[0]);
+                    let sd = (d - rr) as f32;
+                    let i = row + xi - roi.x0;
+                    if d - 0.5 >= rr || sd >= self.owner[i] {
+                        continue;
+                    }
+                    self.owner[i] = sd;
+                    let pk = peak[0] + u * (peak[1] - peak[0]);
+                    self.value[i] = (pk * pixel_average(profile, d, rr.max(1e-6))) as f32;
+                }
+            }
+            y += 1.0;
         }
     }
 
@@ -214,6 +260,42 @@ mod tests {
             let first = (0..40).find(|&y| r.at(25, y) > 0.0).unwrap();
             let top = first as f64 - 0.5 + (1.0 - r.at(25, first) as f64);
             assert!((top + 3.3 - cy).abs() < 1e-5, "centre {} vs {cy}", top + 3.3);
+        }
+    }
+}
+
+#[cfg(test)]
+mod oriented_tests {
+    use super::*;
+
+    /// The oriented scan gives the same raster as visiting every pixel of the image.
+    #[test]
+    fn oriented_scan_matches_full_scan() {
+        let pts: Vec<[f64; 2]> = (0..60).map(|i| {
+            let s = i as f64 * 1.3;
+            [20.0 + s * 0.8, 40.0 + 12.0 * (s / 9.0).sin() + s * 0.4]
+        }).collect();
+        let radius: Vec<f64> = (0..60).map(|i| 1.0 + 6.0 * (i as f64 / 59.0 * 3.1).sin().abs()).collect();
+        let peak = vec![1.0; 60];
+        let mut fast = Raster::new(Roi::full(110, 100));
+        fast.draw_tube(&pts, &radius, &peak, Profile::Ellipse);
+        // Brute force: every pixel against every segment, capsule semantics.
+        for y in 0..100 {
+            for x in 0..110 {
+                let mut best = (f64::MAX, 0.0);
+                for j in 0..59 {
+                    let (a, b) = (pts[j], pts[j + 1]);
+                    let ab = [b[0] - a[0], b[1] - a[1]];
+                    let u = (((x as f64 - a[0]) * ab[0] + (y as f64 - a[1]) * ab[1]) / (ab[0] * ab[0] + ab[1] * ab[1])).clamp(0.0, 1.0);
+                    let d = ((x as f64 - a[0] - u * ab[0]).powi(2) + (y as f64 - a[1] - u * ab[1]).powi(2)).sqrt();
+                    let rr = radius[j] + u * (radius[j + 1] - radius[j]);
+                    if d - 0.5 < rr && d - rr < best.0 {
+                        best = (d - rr, pixel_average(Profile::Ellipse, d, rr));
+                    }
+                }
+                let got = fast.at(x, y) as f64;
+                assert!((got - best.1).abs() < 1e-5, "pixel ({x}, {y}): {got} vs {}", best.1);
+            }
         }
     }
 }

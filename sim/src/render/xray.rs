@@ -8,7 +8,7 @@
 
 use super::blur::{blur, gaussian_kernel};
 use super::camera::Camera;
-use super::noise::{frame_rng, quantum_noise, to_u16, to_u8};
+use super::noise::{expose_to_pixels, frame_rng};
 use super::texture::value_noise;
 use super::tube_raster::{Profile, Raster, Roi};
 use crate::body::{Body, CrossSection};
@@ -183,9 +183,11 @@ fn bilinear(img: &[f32], w: usize, h: usize, x: f32, y: f32) -> f32 {
 
 fn quantise(index: usize, t_s: f64, cam: &Camera, s: &XraySettings, intensity: &[f32], seed: u64) -> Frame {
     let mut rng = frame_rng(seed, index, 1);
-    let (gain, max) = if s.bit_depth == 16 { (s.background_grey * 257.0, 65535.0) } else { (s.background_grey, 255.0) };
-    let grey = quantum_noise(intensity, s.photons_per_px, gain, max, &mut rng);
-    let pixels = if s.bit_depth == 16 { Pixels::Gray16(to_u16(&grey)) } else { Pixels::Gray8(to_u8(&grey)) };
+    let pixels = if s.bit_depth == 16 {
+        Pixels::Gray16(expose_to_pixels(intensity, s.photons_per_px, s.background_grey * 257.0, 65535.0, &mut rng, |v| v as u16))
+    } else {
+        Pixels::Gray8(expose_to_pixels(intensity, s.photons_per_px, s.background_grey, 255.0, &mut rng, |v| v as u8))
+    };
     Frame { index, t_s, width: cam.width, height: cam.height, pixels }
 }
 
