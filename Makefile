@@ -22,12 +22,15 @@ deps:
 test: deps
 	$(CARGO) test --workspace --locked
 
-# The built-in demo: write sample runs in every format (plus damaged and broken ones), then
-# process them. `process` exits 1 because the broken runs fail, as they should.
+# The built-in demo: render the shipped scenes (with ground truth) and write sample runs in
+# every format (plus damaged and broken ones), then process them all. `process` exits 1
+# because the broken sample runs fail, as they should.
 demo: deps
 	$(CARGO) build --locked
 	rm -rf $(DEMO_IN)
-	./target/debug/sandswim sample-runs --out $(DEMO_IN)
+	./target/debug/sandswim simulate scenes/sandfish-kinematic.toml --out $(DEMO_IN)/simulated
+	./target/debug/sandswim simulate scenes/robot-kinematic.toml --out $(DEMO_IN)/simulated
+	./target/debug/sandswim sample-runs --out $(DEMO_IN)/samples
 	./target/debug/sandswim process $(DEMO_IN) --out $(DEMO_OUT) --force; \
 	code=$$?; [ $$code -le 1 ] || exit $$code
 	@echo "per-run outputs (ingest.json, summary.json) are in $(DEMO_OUT)/<run>/"
@@ -36,3 +39,4 @@ demo: deps
 bench: deps
 	$(CARGO) build --release --locked
 	./target/release/sandswim bench ingest
+	./target/release/sandswim bench render

@@ -82,6 +82,13 @@ fn mixed_folder_gets_the_right_statuses() {
     assert_eq!(not_video["status"], "failed");
     assert!(not_video["reason"].contains("clip.avi"), "{}", not_video["reason"]);
 
+    // Outputs are readable by others (temporary files start owner-only).
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        let mode = std::fs::metadata(out.join("summary.csv")).unwrap().permissions().mode();
+        assert_eq!(mode & 0o044, 0o044, "summary.csv mode {mode:o}");
+    }
     // Nothing half-written is left behind.
     let partial = walk(&out).into_iter().filter(|p| p.file_name().unwrap().to_string_lossy().starts_with(".partial")).count();
     assert_eq!(partial, 0);

@@ -23,6 +23,17 @@ where
         w.flush().map_err(|e| IngestError::io(path, e))?;
     }
     tmp.as_file().sync_data().map_err(|e| IngestError::io(path, e))?;
+    publish(tmp, path)
+}
+
+/// Gives a finished temporary file the usual permissions (temporary files are created
+/// owner-only) and renames it to `path`.
+pub fn publish(tmp: tempfile::NamedTempFile, path: &Path) -> Result<(), IngestError> {
+    #[cfg(unix)]
+    {
+        use std::os::unix::fs::PermissionsExt;
+        std::fs::set_permissions(tmp.path(), std::fs::Permissions::from_mode(0o644)).map_err(|e| IngestError::io(path, e))?;
+    }
     tmp.persist(path).map_err(|e| IngestError::io(path, e.error))?;
     Ok(())
 }

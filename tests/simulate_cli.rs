@@ -1,0 +1,90 @@
+//! `sandswim simulate` on the shipped scenes writes run folders that `sandswim process` reads;
+//! a distorted x-ray run brings the grid image that lets ingest undo the distortion.
+
+use assert_cmd::Command;
+use std::path::Path;
+
+fn sandswim() -> Command {
+    let mut c = Command::cargo_bin("sandswim").unwrap();
+    c.arg("--quiet");
+    c
+}
+
+fn repo(p: &str) -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
+}
+
+#[test]
+fn shipped_scenes_simulate_and_process() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    for scene in ["scenes/sandfish-kinematic.toml", "scenes/robot-kinematic.toml"] {
+        sandswim().arg("simulate").arg(repo(scene)).arg("--out").arg(&sim).assert().success();
+    }
+    for run in ["sandfish-kinematic/xray-dorsal", "sandfish-kinematic/xray-sagittal", "robot-kinematic/overhead"] {
+        let dir = sim.join(run);
+        assert!(dir.join("run.toml").is_file() && dir.join("truth.json").is_file(), "{run}");
+        let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth.json")).unwrap()).unwrap();
+        assert_eq!(truth["frames"], truth["frames_in_view"], "{run}: body leaves the view");
+        let n = truth["frames"].as_u64().unwrap() as usize;
+        assert_eq!(truth["midlines"]["x_px"].as_array().unwrap().len(), n * 41);
+        for key in ["amplitude_mm", "wavelength_mm", "frequency_hz", "forward_speed_mm_s", "wave_efficiency", "periods_on_body"] {
+            assert!(truth[key].as_f64().unwrap() > 0.0, "{run}: {key}");
+        }
+    }
+    let robot: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
+    assert!((robot["amplitude_to_wavelength"].as_f64().unwrap() - 0.2).abs() < 1e-6);
+    assert_eq!(robot["markers"]["name"].as_array().unwrap().len(), 2 * robot["frames"].as_u64().unwrap() as usize);
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert_eq!(summary.lines().filter(|l| l.contains(",ok,")).count(), 3, "{summary}");
+    assert!(summary.contains("sim:sandfish") && summary.contains("plastic-6mm"), "{summary}");
+}
+
+#[test]
+fn pincushion_runs_carry_their_calibration() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("distorted.toml");
+    std::fs::write(
+        &scene,
+        r#"
+name = "distorted"
+body = "sandfish"
+cycles = 0.25
+fps = 100
+[gait]
+amplitude_to_wavelength = 0.2
+frequency_hz = 2.0
+wave_efficiency = 0.5
+[[view]]
+kind = "xray-dorsal"
+width = 400
+height = 400
+mm_per_px = 0.6
+pincushion_k1 = 0.12
+"#,
+    )
+    .unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
+    let run = sim.join("distorted/xray-dorsal");
+    let toml = std::fs::read_to_string(run.join("run.toml")).unwrap();
+    assert!(toml.contains("[calibration]") && run.join("calibration.png").is_file(), "{toml}");
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
+    let ingest: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("distorted/xray-dorsal/ingest.json")).unwrap()).unwrap();
+    let cal = &ingest["calibration"];
+    // The grid gives back the rendered scale and a pincushion of the rendered strength.
+    assert!((cal["mm_per_px"].as_f64().unwrap() / 0.6 - 1.0).abs() < 0.01, "{cal}");
+    assert!(cal["reprojection_rms_px"].as_f64().unwrap() < 0.3, "{cal}");
+    assert!(cal["k1"].as_f64().unwrap() > 0.05, "{cal}");
+}
+
+#[test]
+fn bad_scene_names_file_and_key() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("bad.toml");
+    std::fs::write(&scene, "name = \"x\"\nbody = \"sandfish\"\ncycles = 1\nfps = 100\n[gait]\nfrequency_hz = 2\nwave_efficiency = 0.5\n[[view]]\nkind = \"xray-dorsal\"\nmm_per_px = 0.5\n").unwrap();
+    let out = sandswim().arg("simulate").arg(&scene).arg("--out").arg(tmp.path().join("o")).assert().code(2);
+    let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
+    assert!(err.contains("bad.toml") && err.contains("gait.amplitude_to_wavelength"), "{err}");
+}
