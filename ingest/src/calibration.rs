@@ -128,7 +128,9 @@ impl Calibration {
             }
             GridPattern::Circles | GridPattern::AsymmetricCircles => {
                 let flags = if spec.pattern == GridPattern::Circles { calib3d::CALIB_CB_SYMMETRIC_GRID } else { calib3d::CALIB_CB_ASYMMETRIC_GRID };
-                calib3d::find_circles_grid(&img, pattern_size, &mut corners, flags, None).map_err(&err)?
+                // Dark dots on a light ground, found by OpenCV's default blob detector.
+                let detector = opencv::core::Ptr::<opencv::features2d::Feature2D>::from(opencv::features2d::SimpleBlobDetector::create_def().map_err(&err)?);
+                calib3d::find_circles_grid(&img, pattern_size, &mut corners, flags, Some(&detector)).map_err(&err)?
             }
         };
         if !found || corners.len() != (spec.columns * spec.rows) as usize {

@@ -75,6 +75,13 @@ pub fn decode_image_bytes(bytes: &[u8]) -> Result<(u32, u32, Pixels), String> {
         // OpenCV reads gray-palette BMPs straight to gray, ~6x faster than the image crate's
         // palette-to-RGB-to-gray path, and its libjpeg-turbo beats the pure-Rust JPEG decoder
         // (measured by `sandswim bench ingest`). PNG and TIFF are faster in the image crate.
+        if format == image::ImageFormat::Bmp {
+            // The header's file size tells a cut-off BMP (OpenCV would print to stderr instead).
+            let declared = bytes.get(2..6).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize).unwrap_or(usize::MAX);
+            if declared > bytes.len() {
+                return Err(format!("truncated BMP ({} of the {declared} bytes its header declares)", bytes.len()));
+            }
+        }
         if format == image::ImageFormat::Jpeg && !ends_with_jpeg_eoi(bytes) {
             // libjpeg fills a cut-off JPEG with gray and calls it a success: catch it here.
             return Err("truncated JPEG (no end-of-image marker)".into());

@@ -120,3 +120,29 @@ fn run_toml_calibration_table() {
     let e = RunFolder::open(tmp.path()).unwrap_err().to_string();
     assert!(e.contains("calibration.pitch_mm") && e.contains("missing"), "{e}");
 }
+
+#[test]
+fn circle_grid_gives_the_scale() {
+    // 7 x 5 dark dots, 30 px apart, radius 8 px, 4 x 4 supersampled.
+    let pitch = 30.0;
+    let (x0, y0) = (W as f64 / 2.0 - 3.0 * pitch, H as f64 / 2.0 - 2.0 * pitch);
+    let img = image::GrayImage::from_fn(W, H, |u, v| {
+        let mut acc = 0.0f64;
+        for sy in 0..4 {
+            for sx in 0..4 {
+                let (x, y) = (u as f64 + (sx as f64 + 0.5) / 4.0 - 0.5, v as f64 + (sy as f64 + 0.5) / 4.0 - 0.5);
+                let (i, j) = (((x - x0) / pitch).round(), ((y - y0) / pitch).round());
+                let inside = (0.0..7.0).contains(&i) && (0.0..5.0).contains(&j) && ((x - x0 - i * pitch).powi(2) + (y - y0 - j * pitch).powi(2)).sqrt() < 8.0;
+                acc += if inside { 15.0 } else { 235.0 };
+            }
+        }
+        image::Luma([(acc / 16.0).round() as u8])
+    });
+    let tmp = tempfile::tempdir().unwrap();
+    let path = tmp.path().join("dots.png");
+    img.save(&path).unwrap();
+    let spec = CalibrationSpec { image: path, pattern: GridPattern::Circles, columns: 7, rows: 5, pitch_mm: 3.0, undistort: true };
+    let c = Calibration::compute(&spec).unwrap();
+    assert!((c.mm_per_px / 0.1 - 1.0).abs() < 0.005, "{}", c.mm_per_px);
+    assert!(c.reprojection_rms_px < 0.2, "{}", c.reprojection_rms_px);
+}

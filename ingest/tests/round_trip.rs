@@ -122,3 +122,33 @@ fn window_selects_frames_by_time() {
     let idx: Vec<usize> = back.iter().map(|f| f.index).collect();
     assert_eq!(idx, [2, 3, 4, 5]);
 }
+
+#[test]
+fn video_containers_decode_through_opencv() {
+    use opencv::prelude::*;
+    let tmp = tempfile::tempdir().unwrap();
+    let written = frames(8, 64, false);
+    for (name, code) in [("clip.mp4", ['m', 'p', '4', 'v']), ("clip.mkv", ['F', 'F', 'V', '1']), ("clip.mov", ['M', 'J', 'P', 'G'])] {
+        let dir = tmp.path().join(name.replace('.', "-"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let path = dir.join(name);
+        let fourcc = opencv::videoio::VideoWriter::fourcc(code[0], code[1], code[2], code[3]).unwrap();
+        let mut w = opencv::videoio::VideoWriter::new_with_backend(path.to_str().unwrap(), opencv::videoio::CAP_FFMPEG, fourcc, FPS, opencv::core::Size::new(64, 72), false).unwrap();
+        assert!(w.is_opened().unwrap(), "{name}: no writer");
+        for f in &written {
+            let Pixels::Gray8(p) = &f.pixels else { panic!() };
+            let m = opencv::core::Mat::new_rows_cols_with_data(72, 64, p.as_slice()).unwrap();
+            w.write(&m).unwrap();
+        }
+        w.release().unwrap();
+        std::fs::write(dir.join("run.toml"), toml()).unwrap();
+        let back = read(&dir);
+        assert_eq!(back.len(), written.len(), "{name}");
+        for (a, b) in written.iter().zip(&back) {
+            assert!((a.t_s - b.t_s).abs() < 1e-12, "{name}: times from fps");
+            let (Pixels::Gray8(p), Pixels::Gray8(q)) = (&a.pixels, &b.pixels) else { panic!("{name}: 8-bit expected") };
+            let mae = p.iter().zip(q).map(|(x, y)| (*x as f64 - *y as f64).abs()).sum::<f64>() / p.len() as f64;
+            assert!(mae < 6.0, "{name}: mean abs error {mae}");
+        }
+    }
+}

@@ -413,3 +413,50 @@ pub fn limb_tubes(body: &Body, pose: &Pose) -> Vec<([f64; 2], [f64; 2], f64)> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::sandfish;
+    use crate::gait::Gait;
+    use crate::kinematic::{place, Recoil};
+
+    fn mean_on_body(depth: f64, limbs: bool) -> (f64, f64, usize) {
+        let mut body = sandfish(50);
+        if limbs {
+            body.markers.push(crate::body::Marker { name: "snout".into(), s_mm: 5.0, radius_mm: 1.5, height_mm: 0.0 });
+        }
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 2.0 };
+        let pose = place(&body, &gait, Recoil::None, 0.0, 0.0, [0.0, 0.0], &[0.0]).remove(0);
+        let cam = Camera { width: 300, height: 200, mm_per_px: 0.5, centre_mm: [0.0, 0.0] };
+        let quiet = XraySettings { photons_per_px: 0.0, field_of_view: 0.0, vignetting: 0.0, grain_texture: 0.0, ..XraySettings::default() };
+        let r = XrayDorsal::new(cam, quiet, MediumLook { grain_mm: 3.0, packing_fraction: 0.6 }, 1);
+        let f = r.render(0, &body, &pose, &vec![depth; 51]);
+        let Pixels::Gray8(px) = f.pixels else { panic!() };
+        let cov = body_coverage(&cam, &body, &pose);
+        let (mut on, mut n, mut dark) = (0.0, 0, 0);
+        for y in 0..200 {
+            for x in 0..300 {
+                if cov.at(x, y) > 0.99 {
+                    on += px[y * 300 + x] as f64;
+                    n += 1;
+                }
+                dark += (px[y * 300 + x] < 40) as usize;
+            }
+        }
+        (on / n as f64, px[5] as f64, dark)
+    }
+
+    #[test]
+    fn buried_body_is_lighter_above_surface_darker() {
+        let (buried, bg, _) = mean_on_body(20.0, false);
+        let (above, bg2, _) = mean_on_body(-20.0, false);
+        assert_eq!(bg, bg2);
+        assert!(buried > bg + 5.0, "buried {buried} vs background {bg}");
+        assert!(above < bg - 5.0, "above {above} vs background {bg}");
+        // An opaque bead shows as a dark spot.
+        let (_, _, dark_none) = mean_on_body(20.0, false);
+        let (_, _, dark_bead) = mean_on_body(20.0, true);
+        assert!(dark_bead > dark_none + 5, "bead pixels {dark_bead} vs {dark_none}");
+    }
+}
