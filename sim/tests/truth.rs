@@ -172,3 +172,25 @@ fn serpenoid_calibrated_to_the_asked_amplitude() {
     assert!((a / l - 0.2).abs() < 1e-6);
     assert!(sandswim_sim::truth::serpenoid_beta0_for(&body, 0.9, 1.0).is_err());
 }
+
+#[test]
+fn sagittal_view_shows_depth_and_entry() {
+    let text = SCENE.replace("kind = \"xray-dorsal\"", "kind = \"xray-sagittal\"").replace("heading_deg = 23", "heading_deg = 0\nentry_angle_deg = 20\ndepth_mm = 30");
+    let tmp = tempfile::tempdir().unwrap();
+    let s = scene(&text);
+    simulate(&s, tmp.path(), &|| {}).unwrap();
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp.path().join("truth-test/xray-sagittal/truth.json")).unwrap()).unwrap();
+    let y = truth["midlines"]["y_px"].as_array().unwrap();
+    let x = truth["midlines"]["x_px"].as_array().unwrap();
+    // At the start the head is at the surface and the body lies on it; by the last frame the
+    // front of the body follows the 20° path down: head and station 8 both on the slope.
+    let last = y.len() - 41;
+    let at = |k: usize| (x[last + k].as_f64().unwrap(), y[last + k].as_f64().unwrap());
+    let ((hx, hy), (sx, sy), (tx, ty)) = (at(0), at(8), at(40));
+    assert!(hy > sy && sy > ty, "head {hy}, station 8 {sy}, tail {ty}");
+    let slope = (hy - sy) / (hx - sx);
+    assert!((slope - 20f64.to_radians().tan()).abs() < 1e-3, "slope {slope}");
+    // Nothing goes deeper than the swimming depth, 30 mm = 60 px below the surface line.
+    let surface = 0.3 * 400.0 - 0.5;
+    assert!(y.iter().all(|v| v.as_f64().unwrap() - surface <= 60.0 + 1e-9));
+}

@@ -448,6 +448,22 @@ mod tests {
     }
 
     #[test]
+    fn limbs_widen_the_body() {
+        let mut body = sandfish(50);
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 2.0 };
+        let pose = place(&body, &gait, Recoil::None, 0.0, 0.0, [0.0, 0.0], &[0.0]).remove(0);
+        let cam = Camera { width: 300, height: 200, mm_per_px: 0.5, centre_mm: [0.0, 0.0] };
+        let r = XrayDorsal::new(cam, XraySettings::default(), MediumLook { grain_mm: 3.0, packing_fraction: 0.6 }, 1);
+        let area = |b: &Body| r.attenuation(b, &pose, &vec![20.0; 51]).value.iter().filter(|v| **v != 0.0).count();
+        let bare = area(&body);
+        body.limbs.push(crate::body::Limb { s_mm: 30.0, length_mm: 12.0, width_mm: 2.5, angle_deg: 15.0 });
+        body.limbs.push(crate::body::Limb { s_mm: 70.0, length_mm: 14.0, width_mm: 2.5, angle_deg: 15.0 });
+        let with = area(&body);
+        // Four limb rods of ~12 x 2.5 mm (24 x 5 px), partly over the body.
+        assert!(with > bare + 150, "{bare} px without limbs, {with} with");
+    }
+
+    #[test]
     fn buried_body_is_lighter_above_surface_darker() {
         let (buried, bg, _) = mean_on_body(20.0, false);
         let (above, bg2, _) = mean_on_body(-20.0, false);
