@@ -181,6 +181,19 @@ impl<'a> TableKeys<'a> {
         }
     }
 
+    /// The tables of array `key` (`[[key]]`; empty when absent), errors prefixed `key.`.
+    pub fn tables(&self, key: &str, prefix: &'a str) -> Result<Vec<TableKeys<'a>>, IngestError> {
+        let table: &'a toml::Table = self.table;
+        let Some(v) = table.get(key) else { return Ok(Vec::new()) };
+        let arr = v.as_array().ok_or_else(|| self.err(key, &format!("expected an array of tables ([[{key}]])")))?;
+        arr.iter()
+            .map(|item| match item.as_table() {
+                Some(t) => Ok(TableKeys { path: self.path, table: t, prefix }),
+                None => Err(self.err(key, &format!("expected tables ([[{key}]]), found {item}"))),
+            })
+            .collect()
+    }
+
     pub fn err(&self, key: &str, message: &str) -> IngestError {
         IngestError::RunKey { path: self.path.to_owned(), key: format!("{}{key}", self.prefix), message: message.to_string() }
     }

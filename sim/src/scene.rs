@@ -256,20 +256,22 @@ impl Scene {
     }
 }
 
+/// Arc length `s_mm` of a limb or bead: present and on the body.
+fn position_on_body(t: &TableKeys, body: &Body) -> Result<f64, IngestError> {
+    let s_mm = t.non_negative("s_mm")?.ok_or_else(|| t.err("s_mm", "missing"))?;
+    if s_mm > body.length_mm {
+        return Err(t.err("s_mm", &format!("{s_mm} mm is beyond the tail ({} mm)", body.length_mm)));
+    }
+    Ok(s_mm)
+}
+
 fn limbs(k: &TableKeys, body: &Body) -> Result<Vec<Limb>, IngestError> {
-    let Some(v) = k.table.get("limbs") else { return Ok(Vec::new()) };
-    let arr = v.as_array().ok_or_else(|| k.err("limbs", "expected an array of tables ([[limbs]])"))?;
-    arr.iter()
-        .map(|item| {
-            let t = item.as_table().ok_or_else(|| k.err("limbs", "expected tables"))?;
-            let l = TableKeys { path: k.path, table: t, prefix: "limbs." };
+    k.tables("limbs", "limbs.")?
+        .iter()
+        .map(|l| {
             l.only(&["s_mm", "length_mm", "width_mm", "angle_deg"])?;
-            let s_mm = l.non_negative("s_mm")?.ok_or_else(|| l.err("s_mm", "missing"))?;
-            if s_mm > body.length_mm {
-                return Err(l.err("s_mm", "beyond the tail"));
-            }
             Ok(Limb {
-                s_mm,
+                s_mm: position_on_body(l, body)?,
                 length_mm: l.positive("length_mm")?.ok_or_else(|| l.err("length_mm", "missing"))?,
                 width_mm: l.positive("width_mm")?.unwrap_or(2.0),
                 angle_deg: l.number("angle_deg")?.unwrap_or(10.0),
@@ -279,29 +281,23 @@ fn limbs(k: &TableKeys, body: &Body) -> Result<Vec<Limb>, IngestError> {
 }
 
 fn beads(k: &TableKeys, body: &Body) -> Result<Vec<Marker>, IngestError> {
-    let Some(v) = k.table.get("markers") else { return Ok(Vec::new()) };
-    let arr = v.as_array().ok_or_else(|| k.err("markers", "expected an array of tables ([[markers]])"))?;
-    arr.iter()
-        .map(|item| {
-            let t = item.as_table().ok_or_else(|| k.err("markers", "expected tables"))?;
-            let m = TableKeys { path: k.path, table: t, prefix: "markers." };
+    k.tables("markers", "markers.")?
+        .iter()
+        .map(|m| {
             m.only(&["name", "s_mm", "radius_mm"])?;
-            let s_mm = m.non_negative("s_mm")?.ok_or_else(|| m.err("s_mm", "missing"))?;
-            if s_mm > body.length_mm {
-                return Err(m.err("s_mm", "beyond the tail"));
-            }
+            let s_mm = position_on_body(m, body)?;
             Ok(Marker { name: m.string("name")?.unwrap_or_else(|| format!("bead@{s_mm}")), s_mm, radius_mm: m.positive("radius_mm")?.unwrap_or(1.0), height_mm: 0.0 })
         })
         .collect()
 }
 
 fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
-    let Some(v) = k.table.get("view") else { return Err(k.err("view", "missing: at least one [[view]]")) };
-    let arr = v.as_array().ok_or_else(|| k.err("view", "expected an array of tables ([[view]])"))?;
+    let tables = k.tables("view", "view.")?;
+    if tables.is_empty() {
+        return Err(k.err("view", "missing: at least one [[view]]"));
+    }
     let mut out = Vec::new();
-    for item in arr {
-        let t = item.as_table().ok_or_else(|| k.err("view", "expected tables"))?;
-        let v = TableKeys { path: k.path, table: t, prefix: "view." };
+    for v in &tables {
         v.only(&[
             "kind", "width", "height", "mm_per_px", "format", "bit_depth", "photons_per_px", "background_grey", "blur_px", "vignetting", "field_of_view", "pincushion_k1", "path_mm",
             "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief",

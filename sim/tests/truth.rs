@@ -186,7 +186,7 @@ fn sagittal_view_shows_depth_and_entry() {
     // front of the body follows the 20° path down: head and station 8 both on the slope.
     let last = y.len() - 41;
     let at = |k: usize| (x[last + k].as_f64().unwrap(), y[last + k].as_f64().unwrap());
-    let ((hx, hy), (sx, sy), (tx, ty)) = (at(0), at(8), at(40));
+    let ((hx, hy), (sx, sy), (_, ty)) = (at(0), at(8), at(40));
     assert!(hy > sy && sy > ty, "head {hy}, station 8 {sy}, tail {ty}");
     let slope = (hy - sy) / (hx - sx);
     assert!((slope - 20f64.to_radians().tan()).abs() < 1e-3, "slope {slope}");
