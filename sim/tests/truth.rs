@@ -54,11 +54,18 @@ fn centre_offsets(img: &dyn Fn(usize, usize) -> f64, st: &[[f64; 2]], half_width
             let reach = half_width_px + 3.0;
             let (mut m0, mut m1) = (0.0, 0.0);
             let c = st[i];
+            // Signed curvature (towards +n): across the strip the centre line itself bends
+            // away from the straight normal by κ a²/2 at distance a along it.
+            let (p, q) = (st[i - 2], st[i + 2]);
+            let cross = (c[0] - p[0]) * (q[1] - c[1]) - (c[1] - p[1]) * (q[0] - c[0]);
+            let dd = |u: [f64; 2], v: [f64; 2]| ((u[0] - v[0]).powi(2) + (u[1] - v[1]).powi(2)).sqrt();
+            let kappa = 2.0 * cross / (dd(p, c) * dd(c, q) * dd(p, q));
             let r = reach.ceil() as i64 + 5;
             for y in (c[1] as i64 - r)..=(c[1] as i64 + r) {
                 for x in (c[0] as i64 - r)..=(c[0] as i64 + r) {
                     let (dx, dy) = (x as f64 - c[0], y as f64 - c[1]);
                     let (along, across) = (dx * t[0] + dy * t[1], dx * n[0] + dy * n[1]);
+                    let across = across - 0.5 * kappa * along * along;
                     let w = (1.0 - along.abs() / 4.0).max(0.0);
                     if w > 0.0 && across.abs() <= reach && x >= 0 && y >= 0 {
                         let v = w * img(x as usize, y as usize);
@@ -66,6 +73,9 @@ fn centre_offsets(img: &dyn Fn(usize, usize) -> f64, st: &[[f64; 2]], half_width
                         m1 += v * across;
                     }
                 }
+            }
+            if std::env::var("TRUTH_DEBUG").is_ok() && (m1 / m0).abs() > 0.045 {
+                eprintln!("station {i}: offset {:.3}, curvature radius {:.1} px (half-width {half_width_px:.1})", m1 / m0, curvature_radius(st[i - 2], st[i], st[i + 2]));
             }
             m1 / m0
         })
@@ -75,6 +85,7 @@ fn centre_offsets(img: &dyn Fn(usize, usize) -> f64, st: &[[f64; 2]], half_width
 /// Stations of the untapered trunk, from L/6 to 3L/5 with a margin: where the width changes
 /// along a bend, the profile across the normal is lopsided by the geometry of the taper itself
 /// (the tapered snout and tail skew it by up to ~0.17 px at A/λ 0.25), whatever the truth.
+/// Stations 7–25 are 21–75 mm from the snout.
 const TRUNK: std::ops::Range<usize> = 7..25;
 
 #[test]

@@ -11,8 +11,8 @@ pub const DIAMETER_MM: f64 = 16.0;
 /// The tapered sandfish of `segments` equal segments.
 pub fn sandfish(segments: usize) -> Body {
     let l = LENGTH_MM;
-    // The tips keep a sliver of width (5 %), a rounded snout rather than a needle.
-    let tip = 0.05 * DIAMETER_MM;
+    // The snout and tail tips end in a point: the drawn body ends where its centre line does.
+    let tip = 0.0;
     build(segments, BodyKind::Sandfish, CrossSection::Ellipse, vec![(0.0, tip), (l / 6.0, DIAMETER_MM), (0.6 * l, DIAMETER_MM), (l, tip)])
 }
 

@@ -92,10 +92,16 @@ impl Raster {
     /// Draws a tube through `points` (px) with `radius` (px) and centre value `peak` at each
     /// point, linear between points; round caps at both ends.
     pub fn draw_tube(&mut self, points: &[[f64; 2]], radius: &[f64], peak: &[f64], profile: Profile) {
+        self.draw_tube_ends(points, radius, peak, profile, false)
+    }
+
+    /// As [`Raster::draw_tube`], with `flat_ends` cutting the tube square at its first and last
+    /// point (anti-aliased along the axis too), so the drawn body ends where its centre line does.
+    pub fn draw_tube_ends(&mut self, points: &[[f64; 2]], radius: &[f64], peak: &[f64], profile: Profile, flat_ends: bool) {
         let n = points.len();
         if n == 1 {
             let e = radius[0] + 1.0;
-            self.draw_segment(points[0], points[0], [radius[0]; 2], [peak[0]; 2], profile, [e, e]);
+            self.draw_segment(points[0], points[0], [radius[0]; 2], [peak[0]; 2], profile, [e, e], [false, false]);
         }
         // How far a segment's rectangle reaches past each joint: enough to cover the joint's
         // disc where it sticks out of both neighbours — the wedge a bend opens on the outside,
@@ -114,14 +120,15 @@ impl Raster {
             (1.5 + big * (bend + slope(j - 1).max(slope(j)))).min(big)
         };
         for j in 0..n.saturating_sub(1) {
-            self.draw_segment(points[j], points[j + 1], [radius[j], radius[j + 1]], [peak[j], peak[j + 1]], profile, [reach(j), reach(j + 1)]);
+            let flat = [flat_ends && j == 0, flat_ends && j + 2 == n];
+            self.draw_segment(points[j], points[j + 1], [radius[j], radius[j + 1]], [peak[j], peak[j + 1]], profile, [reach(j), reach(j + 1)], flat);
         }
     }
 
     /// One segment of a tube. Only pixels of the segment's oriented rectangle are visited: its
     /// length plus `reach` past each end. Scanning the axis-aligned box instead visits ~10×
     /// more pixels on a finely divided, diagonal body.
-    fn draw_segment(&mut self, a: [f64; 2], b: [f64; 2], r: [f64; 2], peak: [f64; 2], profile: Profile, reach: [f64; 2]) {
+    fn draw_segment(&mut self, a: [f64; 2], b: [f64; 2], r: [f64; 2], peak: [f64; 2], profile: Profile, reach: [f64; 2], flat: [bool; 2]) {
         let roi = self.roi;
         let rmax = r[0].max(r[1]) + 1.0;
         let ab = [b[0] - a[0], b[1] - a[1]];
@@ -162,9 +169,23 @@ impl Raster {
                 let row = (yi - roi.y0) * roi.w;
                 for xi in x0 as usize..=x1 as usize {
                     let px = xi as f64 - a[0];
-                    let u = ((px * ab[0] + py * ab[1]) * inv).clamp(0.0, 1.0);
+                    let raw = (px * ab[0] + py * ab[1]) * inv;
+                    // A flat end: beyond it the distance is the perpendicular one, and the
+                    // value fades over the pixel that straddles the cut.
+                    let mut end_cover = 1.0;
+                    if flat[0] {
+                        end_cover = (0.5 + raw * len).clamp(0.0, 1.0);
+                    }
+                    if flat[1] {
+                        end_cover *= (0.5 + (1.0 - raw) * len).clamp(0.0, 1.0);
+                    }
+                    let u = if (flat[0] && raw < 0.0) || (flat[1] && raw > 1.0) { raw } else { raw.clamp(0.0, 1.0) };
+                    if end_cover <= 0.0 {
+                        continue;
+                    }
                     let (dx, dy) = (px - u * ab[0], py - u * ab[1]);
                     let d = (dx * dx + dy * dy).sqrt();
+                    let u = u.clamp(0.0, 1.0);
                     let rr = r[0] + u * (r[1] - r[0]);
                     let sd = (d - rr) as f32;
                     let i = row + xi - roi.x0;
@@ -173,7 +194,7 @@ impl Raster {
                     }
                     self.owner[i] = sd;
                     let pk = peak[0] + u * (peak[1] - peak[0]);
-                    self.value[i] = (pk * pixel_average(profile, d, rr.max(1e-6))) as f32;
+                    self.value[i] = (pk * end_cover * pixel_average(profile, d, rr.max(1e-6))) as f32;
                 }
             }
             y += 1.0;

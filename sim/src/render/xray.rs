@@ -259,7 +259,7 @@ impl XrayDorsal {
         let mut roi_pts = pts.clone();
         roi_pts.extend(extra);
         let mut raster = Raster::new(Roi::around(&roi_pts, pad, cam.width as usize, cam.height as usize));
-        raster.draw_tube(&pts, &radius, &peak, profile_of(body));
+        raster.draw_tube_ends(&pts, &radius, &peak, profile_of(body), true);
         for (from, to, width) in limbs {
             let r = cam.len_px(width) / 2.0;
             let z = depth_mm[0];
@@ -358,7 +358,7 @@ impl XraySagittal {
         let peak: Vec<f64> = line.s_mm.iter().zip(&depth).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
         let pad = cam.len_px(body.height_mm) + self.intensifier.kernel.len() as f64 + 4.0;
         let mut raster = Raster::new(Roi::around(&pts, pad, cam.width as usize, cam.height as usize));
-        raster.draw_tube(&pts, &radius, &peak, Profile::Ellipse);
+        raster.draw_tube_ends(&pts, &radius, &peak, Profile::Ellipse, true);
         let intensity = self.intensifier.expose(&raster);
         quantise(index, pose.t_s, cam, &self.settings, &intensity, self.seed)
     }
@@ -376,7 +376,7 @@ pub fn body_outline_px(cam: &Camera, body: &Body, pose: &Pose) -> (Vec<[f64; 2]>
 pub fn body_coverage(cam: &Camera, body: &Body, pose: &Pose) -> Raster {
     let (pts, radius) = body_outline_px(cam, body, pose);
     let mut raster = Raster::new(Roi::around(&pts, cam.len_px(body.max_width_mm) + 2.0, cam.width as usize, cam.height as usize));
-    raster.draw_tube(&pts, &radius, &vec![1.0; pts.len()], Profile::Box);
+    raster.draw_tube_ends(&pts, &radius, &vec![1.0; pts.len()], Profile::Box, true);
     raster
 }
 

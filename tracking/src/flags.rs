@@ -1,0 +1,56 @@
+//! Per-frame quality flags. A flagged frame stays in `midlines.csv` with its flags and is left
+//! out of fits; nothing is interpolated.
+
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Flags(pub u16);
+
+impl Flags {
+    pub const NO_BODY: Flags = Flags(1);
+    pub const SEVERAL_BODIES: Flags = Flags(2);
+    pub const AT_EDGE: Flags = Flags(4);
+    pub const LENGTH_JUMP: Flags = Flags(8);
+    pub const LOW_CONTRAST: Flags = Flags(16);
+    /// The mask was broken and its pieces rejoined along the body (informational).
+    pub const REJOINED: Flags = Flags(32);
+    /// Head and tail could not be told apart with confidence.
+    pub const HEAD_UNCERTAIN: Flags = Flags(64);
+    pub const MIDLINE_FAILED: Flags = Flags(128);
+
+    const NAMES: [(Flags, &'static str); 8] = [
+        (Flags::NO_BODY, "no-body"),
+        (Flags::SEVERAL_BODIES, "several-bodies"),
+        (Flags::AT_EDGE, "at-edge"),
+        (Flags::LENGTH_JUMP, "length-jump"),
+        (Flags::LOW_CONTRAST, "low-contrast"),
+        (Flags::REJOINED, "rejoined"),
+        (Flags::HEAD_UNCERTAIN, "head-uncertain"),
+        (Flags::MIDLINE_FAILED, "midline-failed"),
+    ];
+
+    pub fn contains(self, other: Flags) -> bool {
+        self.0 & other.0 == other.0
+    }
+    pub fn insert(&mut self, other: Flags) {
+        self.0 |= other.0;
+    }
+    pub fn is_empty(self) -> bool {
+        self.0 == 0
+    }
+
+    /// Whether the frame's mid-line may enter fits: no flag but the informational ones.
+    pub fn usable(self) -> bool {
+        self.0 & !(Flags::REJOINED.0) == 0
+    }
+
+    /// `a|b` names, empty when clear.
+    pub fn names(self) -> String {
+        Flags::NAMES.iter().filter(|(f, _)| self.contains(*f)).map(|(_, n)| *n).collect::<Vec<_>>().join("|")
+    }
+}
+
+impl std::ops::BitOr for Flags {
+    type Output = Flags;
+    fn bitor(self, o: Flags) -> Flags {
+        Flags(self.0 | o.0)
+    }
+}

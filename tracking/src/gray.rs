@@ -1,0 +1,100 @@
+//! A float grayscale image (row-major), the working type of every stage.
+
+use sandswim_ingest::{Frame, Pixels};
+
+#[derive(Clone, Debug, PartialEq)]
+pub struct Gray {
+    pub w: usize,
+    pub h: usize,
+    pub data: Vec<f32>,
+}
+
+impl Gray {
+    pub fn new(w: usize, h: usize) -> Gray {
+        Gray { w, h, data: vec![0.0; w * h] }
+    }
+
+    /// Grey levels of a frame on the 8-bit scale (16-bit frames divided by 257).
+    pub fn from_frame(f: &Frame) -> Gray {
+        let data = match &f.pixels {
+            Pixels::Gray8(p) => p.iter().map(|&v| v as f32).collect(),
+            Pixels::Gray16(p) => p.iter().map(|&v| v as f32 / 257.0).collect(),
+        };
+        Gray { w: f.width as usize, h: f.height as usize, data }
+    }
+
+    #[inline]
+    pub fn at(&self, x: usize, y: usize) -> f32 {
+        self.data[y * self.w + x]
+    }
+
+    /// Bilinear sample at a sub-pixel point (0 outside).
+    pub fn sample(&self, x: f64, y: f64) -> f64 {
+        if !(x >= 0.0 && y >= 0.0 && x <= (self.w - 1) as f64 && y <= (self.h - 1) as f64) {
+            return 0.0;
+        }
+        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+        let (x1, y1) = ((x0 + 1).min(self.w - 1), (y0 + 1).min(self.h - 1));
+        let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
+        let top = self.at(x0, y0) * (1.0 - fx) + self.at(x1, y0) * fx;
+        let bottom = self.at(x0, y1) * (1.0 - fx) + self.at(x1, y1) * fx;
+        (top * (1.0 - fy) + bottom * fy) as f64
+    }
+}
+
+/// A rectangle of the image.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub struct Rect {
+    pub x0: usize,
+    pub y0: usize,
+    pub x1: usize,
+    pub y1: usize,
+}
+
+impl Rect {
+    pub fn full(w: usize, h: usize) -> Rect {
+        Rect { x0: 0, y0: 0, x1: w, y1: h }
+    }
+    pub fn grow(self, by: usize, w: usize, h: usize) -> Rect {
+        Rect { x0: self.x0.saturating_sub(by), y0: self.y0.saturating_sub(by), x1: (self.x1 + by).min(w), y1: (self.y1 + by).min(h) }
+    }
+    pub fn width(&self) -> usize {
+        self.x1 - self.x0
+    }
+    pub fn height(&self) -> usize {
+        self.y1 - self.y0
+    }
+}
+
+/// Separable box-free Gaussian blur of a region (σ px), writing a new image of the region's
+/// size; used to tame noise before thresholding.
+pub fn blur_region(img: &[f32], w: usize, r: Rect, sigma: f64) -> Vec<f32> {
+    let (rw, rh) = (r.width(), r.height());
+    let rad = (3.0 * sigma).ceil() as i64;
+    let k: Vec<f32> = (-rad..=rad).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32).collect();
+    let s: f32 = k.iter().sum();
+    let k: Vec<f32> = k.iter().map(|v| v / s).collect();
+    let mut tmp = vec![0f32; rw * rh];
+    for y in 0..rh {
+        let row = &img[(r.y0 + y) * w..(r.y0 + y + 1) * w];
+        for x in 0..rw {
+            let mut acc = 0.0;
+            for (j, &c) in k.iter().enumerate() {
+                let xx = (r.x0 as i64 + x as i64 + j as i64 - rad).clamp(r.x0 as i64, r.x1 as i64 - 1) as usize;
+                acc += c * row[xx];
+            }
+            tmp[y * rw + x] = acc;
+        }
+    }
+    let mut out = vec![0f32; rw * rh];
+    for y in 0..rh {
+        for (j, &c) in k.iter().enumerate() {
+            let yy = (y as i64 + j as i64 - rad).clamp(0, rh as i64 - 1) as usize;
+            let (src, dst) = (&tmp[yy * rw..(yy + 1) * rw], &mut out[y * rw..(y + 1) * rw]);
+            for (d, s) in dst.iter_mut().zip(src) {
+                *d += c * s;
+            }
+        }
+    }
+    out
+}

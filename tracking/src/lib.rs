@@ -1,0 +1,24 @@
+//! Tracking: frames to the animal's mid-line, head first, at sub-pixel accuracy — and, per
+//! frame, a flag saying when it cannot.
+//!
+//! Stages, each a module: [`background`] (temporal median), [`segmentation`] (polarity,
+//! field-of-view mask, threshold, morphology, body blob chosen with temporal continuity),
+//! [`midline`] (three extractors behind one trait: skeleton, contour, model), [`head_tail`]
+//! (orientation kept over the run), [`markers`] (bright or opaque beads), [`flags`], and
+//! [`track`], the run-level driver that streams frames and writes `midlines.csv`.
+
+pub mod background;
+pub mod components;
+pub mod flags;
+pub mod gray;
+pub mod head_tail;
+pub mod markers;
+pub mod midline;
+pub mod morphology;
+pub mod segmentation;
+pub mod threshold;
+pub mod track;
+
+pub use flags::Flags;
+pub use midline::{Method, Midline};
+pub use track::{track_run, TrackOptions, TrackSummary};

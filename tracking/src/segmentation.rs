@@ -1,0 +1,312 @@
+//! Segmentation: background subtraction with the body's contrast polarity, the intensifier's
+//! circular field masked out, a threshold between noise and body, closing, and the body blob
+//! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
+
+use crate::background::temporal_median;
+use crate::components::{label, Component};
+use crate::flags::Flags;
+use crate::gray::{Gray, Rect};
+use crate::morphology::{close, dilate, erode};
+use crate::threshold::robust_sigma;
+use sandswim_ingest::run_config::Polarity;
+use sandswim_ingest::View;
+
+/// What one run's frames share: background, polarity, field of view, threshold.
+#[derive(Clone, Debug)]
+pub struct Segmenter {
+    pub w: usize,
+    pub h: usize,
+    pub background: Gray,
+    /// +1: the body is lighter than the background; −1: darker.
+    pub sign: f32,
+    /// 1 inside the usable field of view.
+    pub fov: Vec<u8>,
+    /// 1 on the field's edge band (a blob touching it is cut by the field).
+    pub fov_edge: Vec<u8>,
+    /// Noise of the smoothed difference image (grey levels).
+    pub noise_sigma: f32,
+    /// Typical body contrast of the smoothed difference image.
+    pub peak: f32,
+    pub threshold: f32,
+    pub polarity_note: String,
+}
+
+/// One frame's segmentation, in the coordinates of `roi`.
+#[derive(Clone, Debug)]
+pub struct Segmentation {
+    pub roi: Rect,
+    /// Smoothed, polarity-signed difference from the background.
+    pub diff: Vec<f32>,
+    /// The chosen body (pieces rejoined), 0/1.
+    pub mask: Vec<u8>,
+    /// The chosen blob in image coordinates (area, box, centroid).
+    pub body: Option<Component>,
+    pub flags: Flags,
+}
+
+impl Segmentation {
+    pub fn w(&self) -> usize {
+        self.roi.width()
+    }
+    pub fn h(&self) -> usize {
+        self.roi.height()
+    }
+    /// The smoothed difference at a sub-pixel image point.
+    pub fn diff_at(&self, x: f64, y: f64) -> f64 {
+        let (lx, ly) = (x - self.roi.x0 as f64, y - self.roi.y0 as f64);
+        let (w, h) = (self.w(), self.h());
+        if !(lx >= 0.0 && ly >= 0.0 && lx <= (w - 1) as f64 && ly <= (h - 1) as f64) {
+            return 0.0;
+        }
+        let (x0, y0) = (lx.floor() as usize, ly.floor() as usize);
+        let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
+        let (fx, fy) = ((lx - x0 as f64) as f32, (ly - y0 as f64) as f32);
+        let d = &self.diff;
+        let top = d[y0 * w + x0] * (1.0 - fx) + d[y0 * w + x1] * fx;
+        let bottom = d[y1 * w + x0] * (1.0 - fx) + d[y1 * w + x1] * fx;
+        (top * (1.0 - fy) + bottom * fy) as f64
+    }
+}
+
+/// Continuity from the previous frame.
+#[derive(Clone, Debug, Default)]
+pub struct Continuity {
+    pub centroid: Option<(f64, f64)>,
+    pub area: Option<f64>,
+}
+
+/// [1 2 1]/4 smoothing in x and y of a region of `img` (σ ≈ 0.7 px), times `sign`, minus the
+/// background: the difference image the thresholds and mid-lines work on.
+fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
+    let (w, rw, rh) = (img.w, r.width(), r.height());
+    let mut d = vec![0f32; rw * rh];
+    for y in 0..rh {
+        let row = (r.y0 + y) * w + r.x0;
+        for x in 0..rw {
+            d[y * rw + x] = sign * (img.data[row + x] - bg.data[row + x]);
+        }
+    }
+    let mut t = vec![0f32; rw * rh];
+    for y in 0..rh {
+        let s = &d[y * rw..(y + 1) * rw];
+        let o = &mut t[y * rw..(y + 1) * rw];
+        for x in 0..rw {
+            let (a, b) = (s[x.saturating_sub(1)], s[(x + 1).min(rw - 1)]);
+            o[x] = 0.25 * (a + 2.0 * s[x] + b);
+        }
+    }
+    for y in 0..rh {
+        let (up, dn) = (y.saturating_sub(1), (y + 1).min(rh - 1));
+        for x in 0..rw {
+            d[y * rw + x] = 0.25 * (t[up * rw + x] + 2.0 * t[y * rw + x] + t[dn * rw + x]);
+        }
+    }
+    d
+}
+
+fn percentile(values: &mut [f32], q: f64) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let k = ((values.len() - 1) as f64 * q).round() as usize;
+    values.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    values[k]
+}
+
+impl Segmenter {
+    /// Builds the run's model from frames sampled across it.
+    pub fn from_samples(samples: &[Gray], polarity: Polarity, view: View) -> Result<Segmenter, String> {
+        if samples.is_empty() {
+            return Err("no frames to build a background from".into());
+        }
+        let (w, h) = (samples[0].w, samples[0].h);
+        let background = temporal_median(samples);
+        // The intensifier's field: background far darker than its median is outside it.
+        let mut sorted: Vec<f32> = background.data.clone();
+        let med = percentile(&mut sorted, 0.5);
+        let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
+        let mut fov: Vec<u8> = background.data.iter().map(|&v| (!xray || v > 0.25 * med) as u8).collect();
+        for _ in 0..3 {
+            fov = erode(&fov, w, h);
+        }
+        let inner = erode(&erode(&fov, w, h), w, h);
+        let fov_edge: Vec<u8> = fov.iter().zip(&inner).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect();
+        // Polarity: as told, else whichever tail of the difference is heavier, else the view's.
+        let full = Rect::full(w, h);
+        let mut hi = Vec::new();
+        let mut lo = Vec::new();
+        let mut sig = Vec::new();
+        for s in samples.iter().step_by((samples.len() / 8).max(1)) {
+            let mut d: Vec<f32> = signed_smoothed_diff(s, &background, 1.0, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
+            let mut copy = d.clone();
+            sig.push(robust_sigma(&mut copy));
+            hi.push(percentile(&mut d, 0.998));
+            lo.push(-percentile(&mut d, 0.002));
+        }
+        let median = |v: &mut Vec<f32>| percentile(v, 0.5);
+        let (hi, lo, noise_sigma) = (median(&mut hi), median(&mut lo), median(&mut sig).max(1e-3));
+        let default_sign = if matches!(view, View::Overhead | View::Visible) { -1.0 } else { 1.0 };
+        let (sign, polarity_note) = match polarity {
+            Polarity::LightOnDark => (1.0, "light-on-dark (run.toml)".to_string()),
+            Polarity::DarkOnLight => (-1.0, "dark-on-light (run.toml)".to_string()),
+            Polarity::Auto => {
+                if hi > 1.3 * lo {
+                    (1.0, format!("light-on-dark (detected: bright tail {hi:.1} vs dark {lo:.1} grey levels)"))
+                } else if lo > 1.3 * hi {
+                    (-1.0, format!("dark-on-light (detected: dark tail {lo:.1} vs bright {hi:.1} grey levels)"))
+                } else {
+                    (default_sign, format!("{} (the view's default: tails {hi:.1} / {lo:.1} too even to tell)", if default_sign > 0.0 { "light-on-dark" } else { "dark-on-light" }))
+                }
+            }
+        };
+        let peak = if sign > 0.0 { hi } else { lo };
+        let threshold = (0.5 * peak).max(4.0 * noise_sigma);
+        Ok(Segmenter { w, h, background, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note })
+    }
+
+    /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.
+    pub fn segment(&self, frame: &Gray, roi: Rect, prev: &Continuity) -> Segmentation {
+        let (rw, rh) = (roi.width(), roi.height());
+        let diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
+        let mut raw = vec![0u8; rw * rh];
+        for y in 0..rh {
+            for x in 0..rw {
+                let i = y * rw + x;
+                raw[i] = (diff[i] > self.threshold && self.fov[(roi.y0 + y) * self.w + roi.x0 + x] == 1) as u8;
+            }
+        }
+        let closed = close(&raw, rw, rh);
+        let (labels, comps) = label(&closed, rw, rh);
+        let mut flags = Flags::default();
+        if self.peak < 6.0 * self.noise_sigma {
+            flags.insert(Flags::LOW_CONTRAST);
+        }
+        let min_area = prev.area.map(|a| 0.02 * a).unwrap_or(0.0).max(12.0);
+        let comps: Vec<Component> = comps.into_iter().filter(|c| c.area as f64 >= min_area).collect();
+        if comps.is_empty() {
+            flags.insert(Flags::NO_BODY);
+            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags };
+        }
+        // Continuity: the blob nearest the last centroid among those of plausible size.
+        let chosen = match (prev.centroid, prev.area) {
+            (Some((px, py)), Some(a)) => comps
+                .iter()
+                .filter(|c| c.area as f64 > 0.3 * a)
+                .min_by(|p, q| {
+                    let d = |c: &Component| (c.cx + roi.x0 as f64 - px).powi(2) + (c.cy + roi.y0 as f64 - py).powi(2);
+                    d(p).total_cmp(&d(q))
+                })
+                .unwrap_or(&comps[0])
+                .clone(),
+            _ => comps[0].clone(),
+        };
+        let mut mask: Vec<u8> = labels.iter().map(|&l| (l == chosen.label) as u8).collect();
+        let mut body = chosen.clone();
+        // Rejoin pieces of the body broken by a low-contrast gap: blobs within two body widths.
+        let width = (chosen.area as f64 / ((chosen.x1 - chosen.x0).max(chosen.y1 - chosen.y0) + 1) as f64).max(2.0);
+        let gap = 2.0 * width;
+        let mut others = 0;
+        for c in comps.iter().filter(|c| c.label != chosen.label) {
+            let dx = (c.x0 as f64 - body.x1 as f64).max(body.x0 as f64 - c.x1 as f64).max(0.0);
+            let dy = (c.y0 as f64 - body.y1 as f64).max(body.y0 as f64 - c.y1 as f64).max(0.0);
+            if (dx * dx + dy * dy).sqrt() <= gap && (c.area as f64) < chosen.area as f64 {
+                if let Some((a, b)) = nearest_pair(&labels, rw, rh, chosen.label, c.label) {
+                    bridge(&mut mask, rw, a, b, (width / 2.0).max(1.0));
+                    for (i, l) in labels.iter().enumerate() {
+                        if *l == c.label {
+                            mask[i] = 1;
+                        }
+                    }
+                    flags.insert(Flags::REJOINED);
+                    body.area += c.area;
+                    body.x0 = body.x0.min(c.x0);
+                    body.y0 = body.y0.min(c.y0);
+                    body.x1 = body.x1.max(c.x1);
+                    body.y1 = body.y1.max(c.y1);
+                    continue;
+                }
+            }
+            if c.area as f64 > 0.3 * chosen.area as f64 {
+                others += 1;
+            }
+        }
+        if others > 0 {
+            flags.insert(Flags::SEVERAL_BODIES);
+        }
+        // Touching the field's edge or the frame's border: the body may be cut.
+        let touches = (0..rh).any(|y| {
+            (0..rw).any(|x| {
+                mask[y * rw + x] == 1 && {
+                    let (ix, iy) = (roi.x0 + x, roi.y0 + y);
+                    ix == 0 || iy == 0 || ix + 1 == self.w || iy + 1 == self.h || self.fov_edge[iy * self.w + ix] == 1
+                }
+            })
+        });
+        if touches {
+            flags.insert(Flags::AT_EDGE);
+        }
+        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
+        for y in 0..rh {
+            for x in 0..rw {
+                if mask[y * rw + x] == 1 {
+                    sx += x as f64;
+                    sy += y as f64;
+                    n += 1;
+                }
+            }
+        }
+        body.area = n;
+        body.cx = sx / n as f64 + roi.x0 as f64;
+        body.cy = sy / n as f64 + roi.y0 as f64;
+        body.x0 += roi.x0;
+        body.x1 += roi.x0;
+        body.y0 += roi.y0;
+        body.y1 += roi.y0;
+        Segmentation { roi, diff, mask, body: Some(body), flags }
+    }
+
+    /// The mask grown by one pixel (for drawing).
+    pub fn outline(seg: &Segmentation) -> Vec<u8> {
+        let d = dilate(&seg.mask, seg.w(), seg.h());
+        d.iter().zip(&seg.mask).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect()
+    }
+}
+
+/// The closest pixels of two labelled components (brute force over their boundary samples).
+fn nearest_pair(labels: &[u32], w: usize, h: usize, a: u32, b: u32) -> Option<((usize, usize), (usize, usize))> {
+    let pts = |l: u32| -> Vec<(usize, usize)> { (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| labels[y * w + x] == l).step_by(1).collect() };
+    let (pa, pb) = (pts(a), pts(b));
+    let step_a = (pa.len() / 400).max(1);
+    let step_b = (pb.len() / 400).max(1);
+    let mut best = None;
+    let mut dist = f64::MAX;
+    for &p in pa.iter().step_by(step_a) {
+        for &q in pb.iter().step_by(step_b) {
+            let d = (p.0 as f64 - q.0 as f64).powi(2) + (p.1 as f64 - q.1 as f64).powi(2);
+            if d < dist {
+                dist = d;
+                best = Some((p, q));
+            }
+        }
+    }
+    best
+}
+
+/// Draws a filled line of half-width `r` between two pixels into the mask.
+fn bridge(mask: &mut [u8], w: usize, a: (usize, usize), b: (usize, usize), r: f64) {
+    let h = mask.len() / w;
+    let (ax, ay, bx, by) = (a.0 as f64, a.1 as f64, b.0 as f64, b.1 as f64);
+    let (x0, x1) = ((ax.min(bx) - r).floor().max(0.0) as usize, ((ax.max(bx) + r).ceil() as usize).min(w - 1));
+    let (y0, y1) = ((ay.min(by) - r).floor().max(0.0) as usize, ((ay.max(by) + r).ceil() as usize).min(h - 1));
+    let (dx, dy) = (bx - ax, by - ay);
+    let len2 = (dx * dx + dy * dy).max(1e-9);
+    for y in y0..=y1 {
+        for x in x0..=x1 {
+            let u = (((x as f64 - ax) * dx + (y as f64 - ay) * dy) / len2).clamp(0.0, 1.0);
+            let d = ((x as f64 - ax - u * dx).powi(2) + (y as f64 - ay - u * dy).powi(2)).sqrt();
+            if d <= r {
+                mask[y * w + x] = 1;
+            }
+        }
+    }
+}
