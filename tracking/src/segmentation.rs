@@ -120,7 +120,42 @@ impl Segmenter {
             return Err("no frames to build a background from".into());
         }
         let (w, h) = (samples[0].w, samples[0].h);
-        let background = temporal_median(samples);
+        let mut seg = Segmenter::estimate(samples, temporal_median(samples), polarity, view);
+        // A body that moves less than its length over the run covers some pixels in most
+        // samples and leaves a ghost in the median. So: find the body in each sample against
+        // this background, and take each pixel's median over the samples where it is not
+        // body; twice.
+        for _ in 0..2 {
+            let masks: Vec<Vec<u8>> = samples
+                .iter()
+                .map(|f| {
+                    let s = seg.segment(f, Rect::full(w, h), &Continuity::default());
+                    let mut m = s.mask;
+                    for _ in 0..4 {
+                        m = dilate(&m, w, h);
+                    }
+                    m
+                })
+                .collect();
+            let mut bg = seg.background.clone();
+            let mut col = Vec::with_capacity(samples.len());
+            for i in 0..w * h {
+                col.clear();
+                col.extend(samples.iter().zip(&masks).filter(|(_, m)| m[i] == 0).map(|(f, _)| f.data[i]));
+                if col.len() >= 3 {
+                    let mid = col.len() / 2;
+                    col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+                    bg.data[i] = col[mid];
+                }
+            }
+            seg = Segmenter::estimate(samples, bg, polarity, view);
+        }
+        Ok(seg)
+    }
+
+    /// Field of view, polarity, noise and threshold against a given background.
+    fn estimate(samples: &[Gray], background: Gray, polarity: Polarity, view: View) -> Segmenter {
+        let (w, h) = (samples[0].w, samples[0].h);
         // The intensifier's field: background far darker than its median is outside it.
         let mut sorted: Vec<f32> = background.data.clone();
         let med = percentile(&mut sorted, 0.5);
@@ -161,7 +196,7 @@ impl Segmenter {
         };
         let peak = if sign > 0.0 { hi } else { lo };
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
-        Ok(Segmenter { w, h, background, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note })
+        Segmenter { w, h, background, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note }
     }
 
     /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.

@@ -55,7 +55,7 @@ mod tests {
 
     #[test]
     fn otsu_splits_two_modes_and_mad_ignores_outliers() {
-        let mut v: Vec<f32> = (0..1000).map(|i| if i < 700 { 10.0 + (i % 7) as f32 } else { 60.0 + (i % 5) as f32 }).collect();
+        let v: Vec<f32> = (0..1000).map(|i| if i < 700 { 10.0 + (i % 7) as f32 } else { 60.0 + (i % 5) as f32 }).collect();
         let t = otsu(&v);
         assert!(t > 16.0 && t < 60.0, "{t}");
         let s = robust_sigma(&mut v[..700].to_vec());

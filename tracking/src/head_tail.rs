@@ -1,0 +1,67 @@
+//! Head and tail: which end of a mid-line is the snout, kept consistent over the run.
+//!
+//! Cues: the taper (the sandfish's snout tapers over 1/6 of its length, its tail over 2/5, so
+//! near the head end the body is fuller), the direction of motion (the head leads), and
+//! continuity (each line is turned to match the last). Never swapped silently: when the cues
+//! disagree or are too weak the frames are flagged.
+
+use crate::midline::Midline;
+use crate::segmentation::Segmentation;
+
+/// Brightness mass across the body at a station: ∝ width × thickness there.
+fn cross_mass(seg: &Segmentation, line: &Midline, i: usize, reach: f64) -> f64 {
+    let p = &line.points;
+    let (a, b) = (p[i.saturating_sub(1)], p[(i + 1).min(p.len() - 1)]);
+    let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+    let l = (tx * tx + ty * ty).sqrt().max(1e-9);
+    let n = [-ty / l, tx / l];
+    let mut s = -reach;
+    let mut m = 0.0;
+    while s <= reach {
+        m += seg.diff_at(p[i][0] + s * n[0], p[i][1] + s * n[1]).max(0.0);
+        s += 0.5;
+    }
+    m
+}
+
+/// Taper cue in [−1, 1]: positive when `line.points[0]` looks like the head.
+pub fn taper_score(seg: &Segmentation, line: &Midline) -> f64 {
+    let k = line.points.len();
+    let reach = 1.6 * crate::midline::half_width(seg, line.length()) + 1.5;
+    let (i0, i1) = ((k as f64 * 0.12).round() as usize, (k as f64 * 0.88).round() as usize);
+    let (a, b) = (cross_mass(seg, line, i0, reach), cross_mass(seg, line, i1, reach));
+    if a + b <= 0.0 {
+        0.0
+    } else {
+        (a - b) / (a + b)
+    }
+}
+
+/// Turns `line` to match `prev` (the end nearer the previous head first).
+pub fn align(line: Midline, prev: &Midline) -> Midline {
+    let d = |l: &Midline| l.points.iter().zip(&prev.points).map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sum::<f64>();
+    let r = line.reversed();
+    if d(&r) < d(&line) {
+        r
+    } else {
+        line
+    }
+}
+
+/// The run's verdict from its first frames: whether to reverse them, and whether it is sure.
+/// `taper` are the frames' taper scores; `motion` the displacement of the body's centre over
+/// them projected on the first-station-minus-centre direction (positive: station 0 leads),
+/// in body lengths.
+pub fn decide(taper: &[f64], motion_bl: f64) -> (bool, bool) {
+    let t = if taper.is_empty() { 0.0 } else { taper.iter().sum::<f64>() / taper.len() as f64 };
+    let taper_says = (t.abs() > 0.08).then_some(t > 0.0);
+    let motion_says = (motion_bl.abs() > 0.05).then_some(motion_bl > 0.0);
+    match (taper_says, motion_says) {
+        (Some(a), Some(b)) if a == b => (!a, true),
+        // Disagreement: an animal swims head first, so motion wins — but say so.
+        (Some(_), Some(b)) => (!b, false),
+        (Some(a), None) => (!a, true),
+        (None, Some(b)) => (!b, true),
+        (None, None) => (false, false),
+    }
+}

@@ -1,0 +1,496 @@
+//! The run-level driver: segment every frame, extract its mid-line, keep head and tail, flag
+//! what cannot be trusted, and stream `midlines.csv` (or `markers.csv` for marker-only runs)
+//! — memory bounded by the frames buffered to settle orientation, not by the video's length.
+
+use crate::flags::Flags;
+use crate::gray::{Gray, Rect};
+use crate::head_tail::{align, decide, taper_score};
+use crate::markers::{associate, find_markers};
+use crate::midline::{Method, Midline, MidlineExtractor};
+use crate::segmentation::{Continuity, Segmenter};
+use sandswim_ingest::atomic_file::write_atomic;
+use sandswim_ingest::{Calibration, Frame, RunFolder, View};
+use serde::Serialize;
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+#[derive(Clone, Debug)]
+pub struct TrackOptions {
+    pub method: Method,
+    pub stations: usize,
+    /// Frames written with their mid-line drawn, spread over the run.
+    pub overlay_frames: usize,
+    pub overlay_video: bool,
+}
+
+impl Default for TrackOptions {
+    fn default() -> Self {
+        TrackOptions { method: Method::Model, stations: 41, overlay_frames: 6, overlay_video: false }
+    }
+}
+
+/// What tracking found, for `summary.csv` and `tracking.json`.
+#[derive(Clone, Debug, Serialize, Default)]
+pub struct TrackSummary {
+    pub method: String,
+    pub mode: String,
+    pub frames: usize,
+    /// Frames whose mid-line (or every marker) is usable for fits.
+    pub frames_tracked: usize,
+    pub flag_counts: BTreeMap<String, usize>,
+    pub polarity: String,
+    pub threshold: f32,
+    pub noise_sigma: f32,
+    pub contrast: f32,
+    pub median_length_px: f64,
+    pub head_certain: bool,
+    /// Why tracking could not follow the body, where it could not: the stage, the cause, what to try.
+    pub problem: Option<String>,
+    pub outputs: Vec<PathBuf>,
+}
+
+/// How many frames to sample for the background.
+pub const BACKGROUND_SAMPLES: usize = 31;
+/// Frames buffered before head and tail are settled.
+const ORIENTATION_FRAMES: usize = 32;
+
+/// One frame's result, waiting to be written.
+pub struct Tracked {
+    pub index: usize,
+    pub t_s: f64,
+    pub line: Option<Midline>,
+    pub flags: Flags,
+    centroid: Option<(f64, f64)>,
+    /// Taper cue of the frame's line, while head and tail are being settled.
+    taper: Option<f64>,
+    image: Option<Gray>,
+}
+
+/// Output writers of one run (CSV streamed to a temporary file, renamed when complete).
+struct Sink {
+    csv: csv::Writer<std::io::BufWriter<tempfile::NamedTempFile>>,
+    path: PathBuf,
+    video: Option<opencv::videoio::VideoWriter>,
+    overlay_dir: PathBuf,
+    overlay_at: Vec<usize>,
+    mm_per_px: f64,
+    stations: usize,
+    written: Vec<PathBuf>,
+}
+
+impl Sink {
+    fn row(&mut self, t: &Tracked) -> Result<(), String> {
+        let k = self.stations;
+        let flags = t.flags.names();
+        let err = |e: csv::Error| e.to_string();
+        match &t.line {
+            Some(l) => {
+                let len_mm = l.length() * self.mm_per_px;
+                for (i, p) in l.points.iter().enumerate() {
+                    self.csv
+                        .write_record(&[
+                            t.index.to_string(),
+                            format!("{:.6}", t.t_s),
+                            i.to_string(),
+                            format!("{:.4}", len_mm * i as f64 / (k - 1) as f64),
+                            format!("{:.4}", p[0]),
+                            format!("{:.4}", p[1]),
+                            format!("{:.5}", p[0] * self.mm_per_px),
+                            format!("{:.5}", p[1] * self.mm_per_px),
+                            format!("{:.4}", l.quality),
+                            flags.clone(),
+                        ])
+                        .map_err(err)?;
+                }
+            }
+            None => {
+                for i in 0..k {
+                    self.csv.write_record(&[t.index.to_string(), format!("{:.6}", t.t_s), i.to_string(), String::new(), String::new(), String::new(), String::new(), String::new(), "0".into(), flags.clone()]).map_err(err)?;
+                }
+            }
+        }
+        if let Some(img) = &t.image {
+            let drawn = crate::track::draw_overlay(img, t);
+            if self.overlay_at.contains(&t.index) {
+                let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
+                let mut buf = opencv::core::Vector::<u8>::new();
+                opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
+                sandswim_ingest::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
+                self.written.push(path);
+            }
+            if let Some(v) = &mut self.video {
+                use opencv::prelude::*;
+                v.write(&drawn).map_err(|e| e.message)?;
+            }
+        }
+        Ok(())
+    }
+}
+
+/// Frames spread evenly over a run for its background (one pass over the run).
+pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>) -> Result<Vec<Frame>, String> {
+    let n = folder.open_source().map_err(|e| e.to_string())?.len_hint().unwrap_or(0);
+    let stride = (n / BACKGROUND_SAMPLES).max(1);
+    let mut out: Vec<Frame> = folder.frames(calibration).map_err(|e| e.to_string())?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
+    // Unknown length: thin to the wanted count.
+    if out.len() > 2 * BACKGROUND_SAMPLES {
+        let keep = crate::background::sample_indices(out.len(), BACKGROUND_SAMPLES);
+        out = keep.into_iter().map(|i| out[i].clone()).collect();
+    }
+    Ok(out)
+}
+
+/// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
+/// them while it checks the run's frames), `out` the run's output folder.
+pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &dyn Fn()) -> Result<TrackSummary, String> {
+    let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
+    let segmenter = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
+    let mut summary = TrackSummary {
+        method: opts.method.name().into(),
+        polarity: segmenter.polarity_note.clone(),
+        threshold: segmenter.threshold,
+        noise_sigma: segmenter.noise_sigma,
+        contrast: segmenter.peak,
+        ..Default::default()
+    };
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let marker_names = marker_names(folder);
+    if folder.config.view == View::Overhead || !marker_names.is_empty() && folder.config.view != View::XrayDorsal {
+        return track_markers(folder, calibration, mm_per_px, &segmenter, &marker_names, out, summary, tick);
+    }
+    summary.mode = "midline".into();
+    let n_hint = folder.open_source().ok().and_then(|s| s.len_hint());
+    let overlay_at: Vec<usize> = match n_hint {
+        Some(n) if opts.overlay_frames > 0 => (0..opts.overlay_frames).map(|i| (i * n.saturating_sub(1)) / (opts.overlay_frames - 1).max(1)).collect(),
+        _ => (0..opts.overlay_frames).map(|i| i * 50).collect(),
+    };
+    let overlay_dir = out.join("overlay");
+    if opts.overlay_frames > 0 {
+        std::fs::create_dir_all(&overlay_dir).map_err(|e| format!("{}: {e}", overlay_dir.display()))?;
+    }
+    let csv_path = out.join("midlines.csv");
+    let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(tmp));
+    csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"]).map_err(|e| e.to_string())?;
+    let video = if opts.overlay_video {
+        let p = out.join("overlay.avi");
+        let fourcc = opencv::videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').map_err(|e| e.message)?;
+        let size = opencv::core::Size::new(segmenter.w as i32, segmenter.h as i32);
+        Some(opencv::videoio::VideoWriter::new_with_backend(p.to_str().unwrap_or("overlay.avi"), opencv::videoio::CAP_FFMPEG, fourcc, folder.config.fps.min(60.0), size, true).map_err(|e| e.message)?)
+    } else {
+        None
+    };
+    let mut sink = Sink { csv, path: csv_path.clone(), video, overlay_dir, overlay_at: overlay_at.clone(), mm_per_px, stations: opts.stations, written: Vec::new() };
+
+    let mut extractor: Box<dyn MidlineExtractor> = opts.method.extractor();
+    let (w, h) = (segmenter.w, segmenter.h);
+    let mut roi = Rect::full(w, h);
+    let mut cont = Continuity::default();
+    let mut prev: Option<Midline> = None;
+    let mut lengths: Vec<f64> = Vec::new();
+    let mut pending: Vec<Tracked> = Vec::new();
+    let mut decided: Option<bool> = None;
+    let mut all_lengths = Vec::new();
+    let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
+    for frame in frames.by_ref() {
+        tick();
+        summary.frames += 1;
+        let g = Gray::from_frame(&frame);
+        if g.w != w || g.h != h {
+            continue;
+        }
+        let seg = segmenter.segment(&g, roi, &cont);
+        let mut flags = seg.flags;
+        let mut line = None;
+        if let Some(body) = &seg.body {
+            line = extractor.extract(&seg, segmenter.threshold, prev.as_ref(), opts.stations);
+            match &mut line {
+                None => flags.insert(Flags::MIDLINE_FAILED),
+                Some(l) => {
+                    if let Some(p) = &prev {
+                        *l = align(l.clone(), p);
+                    }
+                    let len = l.length();
+                    let med = median(&lengths);
+                    if std::env::var_os("SANDSWIM_TRACK_DEBUG").is_some() {
+                        eprintln!("frame {}: length {len:.1} (median {med:.1}), ends {:?} {:?}", frame.index, l.points[0], l.points[l.points.len() - 1]);
+                    }
+                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 {
+                        flags.insert(Flags::LENGTH_JUMP);
+                    } else {
+                        lengths.push(len);
+                        if lengths.len() > 15 {
+                            lengths.remove(0);
+                        }
+                    }
+                }
+            }
+            cont = Continuity { centroid: Some((body.cx, body.cy)), area: Some(body.area as f64) };
+            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.3) as usize + 12;
+            roi = Rect { x0: body.x0, y0: body.y0, x1: body.x1 + 1, y1: body.y1 + 1 }.grow(grow, w, h);
+        } else {
+            roi = Rect::full(w, h);
+            cont = Continuity::default();
+        }
+        if line.is_some() && flags.usable() {
+            prev = line.clone();
+        }
+        let keep_image = opts.overlay_video || overlay_at.contains(&frame.index);
+        let taper = match (&line, decided) {
+            (Some(l), None) => Some(taper_score(&seg, l)),
+            _ => None,
+        };
+        let mut t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image: keep_image.then_some(g) };
+        if let (Some(l), Some(_)) = (&t.line, decided) {
+            all_lengths.push(l.length());
+        }
+        match decided {
+            // Settled: continuity (each line aligned to the last) keeps the orientation.
+            Some(_) => {
+                finish_flags(&mut t, summary.head_certain);
+                count(&mut summary, &t);
+                sink.row(&t)?;
+            }
+            None => {
+                pending.push(t);
+                if pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
+                    let reverse = settle(&mut pending, &mut summary);
+                    decided = Some(reverse);
+                    if reverse {
+                        prev = prev.map(|p| p.reversed());
+                    }
+                    for mut t in pending.drain(..) {
+                        if let Some(l) = &t.line {
+                            all_lengths.push(l.length());
+                        }
+                        finish_flags(&mut t, summary.head_certain);
+                        count(&mut summary, &t);
+                        sink.row(&t)?;
+                    }
+                }
+            }
+        }
+    }
+    if decided.is_none() {
+        let _ = settle(&mut pending, &mut summary);
+        for mut t in pending.drain(..) {
+            if let Some(l) = &t.line {
+                all_lengths.push(l.length());
+            }
+            finish_flags(&mut t, summary.head_certain);
+            count(&mut summary, &t);
+            sink.row(&t)?;
+        }
+    }
+    summary.median_length_px = median(&all_lengths);
+    // Close the outputs: the CSV appears under its name only now.
+    let Sink { csv, path, video, written, .. } = sink;
+    let tmp = csv.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())?;
+    sandswim_ingest::atomic_file::publish(tmp, &path).map_err(|e| e.to_string())?;
+    if let Some(mut v) = video {
+        use opencv::prelude::*;
+        v.release().map_err(|e| e.message)?;
+        summary.outputs.push(out.join("overlay.avi"));
+    }
+    summary.outputs.push(path);
+    summary.outputs.extend(written);
+    summary.problem = diagnose(&summary, &segmenter);
+    Ok(summary)
+}
+
+/// Settles head and tail over the buffered frames: reverses them if needed, marks certainty.
+fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
+    let taper: Vec<f64> = pending.iter().filter_map(|p| p.taper).collect();
+    let with: Vec<&Tracked> = pending.iter().filter(|p| p.line.is_some() && p.centroid.is_some()).collect();
+    let motion = match (with.first(), with.last()) {
+        (Some(a), Some(b)) if with.len() >= 2 => {
+            let (ca, cb) = (a.centroid.unwrap(), b.centroid.unwrap());
+            let l = a.line.as_ref().unwrap();
+            let head = l.points[0];
+            let (dx, dy) = (cb.0 - ca.0, cb.1 - ca.1);
+            let (hx, hy) = (head[0] - ca.0, head[1] - ca.1);
+            let hl = (hx * hx + hy * hy).sqrt().max(1e-9);
+            (dx * hx + dy * hy) / hl / l.length().max(1.0)
+        }
+        _ => 0.0,
+    };
+    let (reverse, certain) = decide(&taper, motion);
+    if std::env::var_os("SANDSWIM_TRACK_DEBUG").is_some() {
+        eprintln!("head/tail: taper {:?}, motion {motion:.3} body lengths -> reverse {reverse}, certain {certain}", taper.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>());
+    }
+    summary.head_certain = certain;
+    if reverse {
+        for t in pending.iter_mut() {
+            t.line = t.line.take().map(|l| l.reversed());
+        }
+    }
+    reverse
+}
+
+fn finish_flags(t: &mut Tracked, head_certain: bool) {
+    if !head_certain && t.line.is_some() {
+        t.flags.insert(Flags::HEAD_UNCERTAIN);
+    }
+}
+
+fn count(summary: &mut TrackSummary, t: &Tracked) {
+    if t.line.is_some() && t.flags.usable() {
+        summary.frames_tracked += 1;
+    }
+    for name in t.flags.names().split('|').filter(|s| !s.is_empty()) {
+        *summary.flag_counts.entry(name.to_string()).or_default() += 1;
+    }
+}
+
+fn median(v: &[f64]) -> f64 {
+    if v.is_empty() {
+        return 0.0;
+    }
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    s[s.len() / 2]
+}
+
+/// Why the body was lost, at which stage, and what to try.
+fn diagnose(s: &TrackSummary, seg: &Segmenter) -> Option<String> {
+    if s.frames == 0 {
+        return Some("no frames reached tracking".into());
+    }
+    if s.frames_tracked * 2 >= s.frames {
+        return None;
+    }
+    let c = |k: &str| s.flag_counts.get(k).copied().unwrap_or(0);
+    let n = s.frames;
+    let hint = if c("no-body") * 2 > n {
+        format!(
+            "segmentation: no body above the threshold {:.1} (noise σ {:.1}, contrast {:.1} grey levels) in {} of {n} frames; polarity {}. Try polarity = \"{}\" in run.toml, or check the animal is in view",
+            seg.threshold,
+            seg.noise_sigma,
+            seg.peak,
+            c("no-body"),
+            seg.polarity_note,
+            if seg.sign > 0.0 { "dark-on-light" } else { "light-on-dark" }
+        )
+    } else if c("at-edge") * 2 > n {
+        format!("segmentation: the body touches the field of view's edge or the frame border in {} of {n} frames; use start_s/end_s to keep the window where it is fully in view", c("at-edge"))
+    } else if c("several-bodies") * 2 > n {
+        format!("body selection: several bodies of similar size in {} of {n} frames; crop or mask the others", c("several-bodies"))
+    } else if c("low-contrast") * 2 > n {
+        format!("segmentation: contrast {:.1} is under 6 noise σ ({:.1}); the body is barely above the noise", seg.peak, seg.noise_sigma)
+    } else if c("midline-failed") * 2 > n {
+        format!("mid-line: the {} method failed on {} of {n} frames; try another method (--method)", s.method, c("midline-failed"))
+    } else if c("length-jump") * 2 > n {
+        format!("mid-line: its length jumps by over 15 % in {} of {n} frames (a broken or merged mask); try another method or threshold", c("length-jump"))
+    } else {
+        format!("only {} of {n} frames tracked without flags ({:?})", s.frames_tracked, s.flag_counts)
+    };
+    Some(hint)
+}
+
+fn marker_names(folder: &RunFolder) -> Vec<String> {
+    match &folder.config.markers {
+        Some(toml::Value::Array(a)) => a.iter().filter_map(|v| v.as_str().map(str::to_owned)).collect(),
+        Some(toml::Value::Integer(n)) => (0..*n).map(|i| format!("m{i}")).collect(),
+        _ => Vec::new(),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, seg: &Segmenter, names: &[String], out: &Path, mut summary: TrackSummary, tick: &dyn Fn()) -> Result<TrackSummary, String> {
+    summary.mode = "markers".into();
+    summary.method = "markers".into();
+    let names: Vec<String> = if names.is_empty() { vec!["head".into(), "tail".into()] } else { names.to_vec() };
+    let n = names.len();
+    let mut rows: Vec<(usize, f64, Vec<Option<[f64; 2]>>)> = Vec::new();
+    let mut prev: Vec<Option<[f64; 2]>> = vec![None; n];
+    let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
+    for frame in frames.by_ref() {
+        tick();
+        summary.frames += 1;
+        let g = Gray::from_frame(&frame);
+        let hits = find_markers(seg, &g, 2 * n + 2);
+        let got = associate(&prev, &hits[..hits.len().min(n + 2)]);
+        for (p, g) in prev.iter_mut().zip(&got) {
+            if g.is_some() {
+                *p = *g;
+            }
+        }
+        rows.push((frame.index, frame.t_s, got));
+    }
+    // Names by motion: the marker that leads along the net displacement is the first name.
+    let first_full = rows.iter().find(|r| r.2.iter().all(|p| p.is_some()));
+    let last_full = rows.iter().rev().find(|r| r.2.iter().all(|p| p.is_some()));
+    let mut order: Vec<usize> = (0..n).collect();
+    if let (Some(a), Some(b)) = (first_full, last_full) {
+        let centre = |r: &Vec<Option<[f64; 2]>>| {
+            let m = r.len() as f64;
+            [r.iter().map(|p| p.unwrap()[0]).sum::<f64>() / m, r.iter().map(|p| p.unwrap()[1]).sum::<f64>() / m]
+        };
+        let (ca, cb) = (centre(&a.2), centre(&b.2));
+        let d = [cb[0] - ca[0], cb[1] - ca[1]];
+        let lead = |i: usize| (a.2[i].unwrap()[0] - ca[0]) * d[0] + (a.2[i].unwrap()[1] - ca[1]) * d[1];
+        order.sort_by(|&i, &j| lead(j).total_cmp(&lead(i)));
+        summary.head_certain = (d[0] * d[0] + d[1] * d[1]).sqrt() > 2.0;
+    }
+    let path = out.join("markers.csv");
+    let mut tracked = 0;
+    let mut gaps = 0;
+    write_atomic(&path, |w| {
+        writeln!(w, "frame,t_s,name,x_px,y_px,x_mm,y_mm,flags")?;
+        for (index, t, got) in &rows {
+            let mut all = true;
+            for (slot, &i) in order.iter().enumerate() {
+                match got[i] {
+                    Some(p) => writeln!(w, "{index},{t:.6},{},{:.4},{:.4},{:.5},{:.5},", names[slot], p[0], p[1], p[0] * mm_per_px, p[1] * mm_per_px)?,
+                    None => {
+                        all = false;
+                        gaps += 1;
+                        writeln!(w, "{index},{t:.6},{},,,,,missing", names[slot])?
+                    }
+                }
+            }
+            tracked += all as usize;
+        }
+        Ok(())
+    })
+    .map_err(|e| e.to_string())?;
+    summary.frames_tracked = tracked;
+    if gaps > 0 {
+        summary.flag_counts.insert("missing-marker".into(), gaps);
+    }
+    summary.outputs.push(path);
+    if tracked * 2 < summary.frames {
+        summary.problem = Some(format!(
+            "markers: all {n} markers found in only {tracked} of {} frames (threshold {:.1}, contrast {:.1}); check the markers are in view and brighter than the surface",
+            summary.frames, seg.threshold, seg.peak
+        ));
+    }
+    Ok(summary)
+}
+
+/// The frame in colour with the mid-line (green), every 5th station, the head (red) and flags.
+pub fn draw_overlay(img: &Gray, t: &Tracked) -> opencv::core::Mat {
+    use opencv::core::{Mat, Point, Scalar, Vector};
+    use opencv::imgproc;
+    use opencv::prelude::*;
+    let bytes: Vec<u8> = img.data.iter().map(|v| v.round().clamp(0.0, 255.0) as u8).collect();
+    let gray = Mat::new_rows_cols_with_data(img.h as i32, img.w as i32, &bytes).and_then(|m| m.try_clone()).unwrap_or_default();
+    let mut bgr = Mat::default();
+    let _ = imgproc::cvt_color_def(&gray, &mut bgr, imgproc::COLOR_GRAY2BGR);
+    let shift = 4;
+    let sp = |p: [f64; 2]| Point::new((p[0] * 16.0).round() as i32, (p[1] * 16.0).round() as i32);
+    if let Some(l) = &t.line {
+        let pts: Vector<Point> = l.points.iter().map(|&p| sp(p)).collect();
+        let mut polys = Vector::<Vector<Point>>::new();
+        polys.push(pts);
+        let _ = imgproc::polylines(&mut bgr, &polys, false, Scalar::new(0.0, 220.0, 0.0, 0.0), 1, imgproc::LINE_AA, shift);
+        for p in l.points.iter().step_by(5) {
+            let _ = imgproc::circle(&mut bgr, sp(*p), 2 * 16, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, shift);
+        }
+        let _ = imgproc::circle(&mut bgr, sp(l.points[0]), 5 * 16, Scalar::new(0.0, 0.0, 255.0, 0.0), 2, imgproc::LINE_AA, shift);
+    }
+    let text = format!("frame {}  {}", t.index, if t.flags.is_empty() { "ok".to_string() } else { t.flags.names() });
+    let _ = imgproc::put_text(&mut bgr, &text, Point::new(8, 20), imgproc::FONT_HERSHEY_SIMPLEX, 0.5, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, false);
+    bgr
+}
