@@ -26,6 +26,81 @@ pub fn temporal_median(frames: &[Gray]) -> Gray {
     out
 }
 
+/// The `q`-quantile of each pixel over `frames`: a low one (q ≈ 0.2) is a background a light
+/// body must cover in 80 % of the frames to ghost, a high one the same for a dark body.
+pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
+    let (w, h) = (frames[0].w, frames[0].h);
+    let n = frames.len();
+    let k = ((n - 1) as f64 * q).round() as usize;
+    let mut out = Gray::new(w, h);
+    let mut col = vec![0f32; n];
+    for i in 0..w * h {
+        for (c, f) in col.iter_mut().zip(frames) {
+            *c = f.data[i];
+        }
+        col.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+        out.data[i] = col[k];
+    }
+    out
+}
+
+/// Removes ghosts from a background: where a body covered a pixel in nearly every sample, the
+/// temporal estimate keeps the body. The bed behind is smooth apart from fine grain texture, so
+/// pixels that stand out from a coarse (16 px block median) version of the background by more
+/// than 4 robust σ on the body's side (`sign`) take the coarse value. Returns the cleaned
+/// background and how many pixels were replaced.
+pub fn deghost(bg: &Gray, sign: f32, fov: &[u8]) -> (Gray, usize) {
+    let (w, h) = (bg.w, bg.h);
+    let b = 16usize;
+    let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
+    let mut grid = vec![0f32; gw * gh];
+    let mut cell = Vec::with_capacity(b * b);
+    for gy in 0..gh {
+        for gx in 0..gw {
+            cell.clear();
+            for y in gy * b..((gy + 1) * b).min(h) {
+                for x in gx * b..((gx + 1) * b).min(w) {
+                    if fov[y * w + x] == 1 {
+                        cell.push(bg.data[y * w + x]);
+                    }
+                }
+            }
+            grid[gy * gw + gx] = if cell.len() * 2 >= b * b {
+                let mid = cell.len() / 2;
+                cell.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+                cell[mid]
+            } else {
+                f32::NAN
+            };
+        }
+    }
+    let coarse = |x: usize, y: usize| -> f32 {
+        let (fx, fy) = ((x as f32 + 0.5) / b as f32 - 0.5, (y as f32 + 0.5) / b as f32 - 0.5);
+        let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
+        let (x1, y1) = ((x0 + 1).min(gw - 1), (y0 + 1).min(gh - 1));
+        let (tx, ty) = ((fx - x0 as f32).clamp(0.0, 1.0), (fy - y0 as f32).clamp(0.0, 1.0));
+        let g = |a: usize, c: usize| grid[c * gw + a];
+        (g(x0, y0) * (1.0 - tx) + g(x1, y0) * tx) * (1.0 - ty) + (g(x0, y1) * (1.0 - tx) + g(x1, y1) * tx) * ty
+    };
+    let smooth: Vec<f32> = (0..w * h).map(|i| coarse(i % w, i / w)).collect();
+    let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
+    let sigma = crate::threshold::robust_sigma(&mut resid).max(1e-3);
+    // Blocks mostly outside the field of view (NaN) are left alone.
+    let mut ghost: Vec<u8> = bg.data.iter().zip(&smooth).zip(fov).map(|((a, s), f)| (*f == 1 && s.is_finite() && sign * (a - s) > 4.0 * sigma) as u8).collect();
+    for _ in 0..2 {
+        ghost = crate::morphology::dilate(&ghost, w, h);
+    }
+    let mut out = bg.clone();
+    let mut n = 0;
+    for i in 0..w * h {
+        if ghost[i] == 1 && smooth[i].is_finite() {
+            out.data[i] = smooth[i];
+            n += 1;
+        }
+    }
+    (out, n)
+}
+
 /// Indices of `k` frames spread evenly over `n`.
 pub fn sample_indices(n: usize, k: usize) -> Vec<usize> {
     if n <= k {

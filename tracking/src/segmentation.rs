@@ -2,7 +2,7 @@
 //! circular field masked out, a threshold between noise and body, closing, and the body blob
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
-use crate::background::temporal_median;
+use crate::background::{deghost, temporal_median, temporal_quantile};
 use crate::components::{label, Component};
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
@@ -120,12 +120,18 @@ impl Segmenter {
             return Err("no frames to build a background from".into());
         }
         let (w, h) = (samples[0].w, samples[0].h);
-        let mut seg = Segmenter::estimate(samples, temporal_median(samples), polarity, view);
         // A body that moves less than its length over the run covers some pixels in most
-        // samples and leaves a ghost in the median. So: find the body in each sample against
-        // this background, and take each pixel's median over the samples where it is not
-        // body; twice.
-        for _ in 0..2 {
+        // samples and leaves a ghost in the median. So: start from the quantile on the
+        // background's side of the body's contrast (the 20th percentile for a light body), find
+        // the body in each sample against it, and take each pixel's median over the samples
+        // where it is not body; three times.
+        let first = Segmenter::estimate(samples, temporal_median(samples), polarity, view);
+        let q = if first.sign > 0.0 { 0.2 } else { 0.8 };
+        let (start, _) = deghost(&temporal_quantile(samples, q), first.sign, &first.fov);
+        let mut seg = Segmenter::estimate(samples, start, polarity, view);
+        seg.sign = first.sign;
+        seg.polarity_note = first.polarity_note.clone();
+        for _ in 0..3 {
             let masks: Vec<Vec<u8>> = samples
                 .iter()
                 .map(|f| {
@@ -148,7 +154,16 @@ impl Segmenter {
                     bg.data[i] = col[mid];
                 }
             }
+            let sign = seg.sign;
+            let note = seg.polarity_note.clone();
+            let (bg, _) = deghost(&bg, sign, &seg.fov);
             seg = Segmenter::estimate(samples, bg, polarity, view);
+            // Polarity was settled against the median; keep it.
+            if seg.sign != sign {
+                seg.sign = sign;
+                seg.peak = if sign > 0.0 { seg.peak.max(0.0) } else { seg.peak };
+            }
+            seg.polarity_note = note;
         }
         Ok(seg)
     }

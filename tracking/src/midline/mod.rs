@@ -74,6 +74,28 @@ pub fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()
 }
 
+/// Taubin's λ|μ smoothing [Taubin 1995, SIGGRAPH]: a smoothing step and a slightly larger
+/// un-smoothing step, so zigzag noise is damped without the moving average's shrinking of
+/// bends (which pulls a line ~0.3 px inside the sandfish's crests). Ends stay fixed.
+pub fn taubin(p: &[[f64; 2]], rounds: usize) -> Vec<[f64; 2]> {
+    let mut cur = p.to_vec();
+    let n = cur.len();
+    if n < 3 {
+        return cur;
+    }
+    for _ in 0..rounds {
+        for f in [0.5, -0.53] {
+            let prev = cur.clone();
+            for i in 1..n - 1 {
+                for d in 0..2 {
+                    cur[i][d] = prev[i][d] + f * (0.5 * (prev[i - 1][d] + prev[i + 1][d]) - prev[i][d]);
+                }
+            }
+        }
+    }
+    cur
+}
+
 /// `k` points uniform in arc length along a polyline.
 pub fn resample(p: &[[f64; 2]], k: usize) -> Vec<[f64; 2]> {
     let total = polyline_length(p);
@@ -133,8 +155,15 @@ pub fn cross_mass(seg: &Segmentation, p: [f64; 2], n: [f64; 2], reach: f64) -> f
 /// fall reaches zero; a blunt end falls within the blur, and its tip is the half-way point.
 /// (A threshold on grey levels would stop short wherever the tip is thinner than the blur.)
 pub fn find_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> [f64; 2] {
+    *find_tip_path(seg, inward, half_width).last().unwrap()
+}
+
+/// As [`find_tip`], returning the followed ridge from the path's trimmed end to the tip (a
+/// single point when the tip lies inside the path).
+pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> Vec<[f64; 2]> {
     // The last half-width of a path is where thinning and pairing bend it: start inside that,
     // and aim along the path's direction over the next two half-widths.
+    let original_end = inward[0];
     let total = polyline_length(inward);
     let trim = half_width.min(0.1 * total);
     let inward: Vec<[f64; 2]> = {
@@ -160,66 +189,136 @@ pub fn find_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> [f6
         samples.push((-(i as f64), inside[i], [-t[1], t[0]]));
     }
     let inside_peak = samples.iter().map(|(_, p, n)| cross_mass(seg, *p, *n, reach)).fold(0.0, f64::max);
-    // Outside: follow the ridge — step along the direction, recentre on the brightness across
-    // it, turn with it — so a tip that curves away from the path's last direction is followed;
-    // stop 2 px after the mass has fallen under 10 % (what lies beyond is another body part).
-    let (mut pos, mut dir) = (end, out_dir);
+    let inside_samples = samples;
+    // Outside: straight on along the body's axis at its end — first the principal axis of the
+    // body's brightness within two half-widths of the end (the path's own last direction bends
+    // with the thinning), then, twice, the axis of the part between the end and the tip found
+    // so far — until the mass has fallen to the noise for 2 px (what lies beyond is another
+    // part of a curled body).
+    let dir = end_axis(seg, end, 2.0 * half_width + 2.0).map(|a| if a[0] * out_dir[0] + a[1] * out_dir[1] < 0.0 { [-a[0], -a[1]] } else { a }).unwrap_or(out_dir);
+    // No tip found: leave the path's end as it was.
+    let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, end, dir, reach, inside_peak) else { return vec![original_end] };
+    if s_tip < 0.0 {
+        // The tip lies inside the path's end: cut the path back to it.
+        return vec![point_at(inward, (-s_tip).min(polyline_length(inward)))];
+    }
+    let outside: Vec<&(f64, [f64; 2], [f64; 2])> = ridge.iter().filter(|(s, _, _)| *s >= 0.0).collect();
+    let mut path: Vec<[f64; 2]> = Vec::new();
+    for (s, p, _) in &outside {
+        if *s >= s_tip {
+            break;
+        }
+        path.push(*p);
+    }
+    let tip = match outside.iter().position(|(s, _, _)| *s >= s_tip) {
+        Some(i) if i > 0 => {
+            let ((s0, p0, _), (s1, p1, _)) = (outside[i - 1], outside[i]);
+            let u = ((s_tip - s0) / (s1 - s0).max(1e-9)).clamp(0.0, 1.0);
+            [p0[0] + u * (p1[0] - p0[0]), p0[1] + u * (p1[1] - p0[1])]
+        }
+        Some(_) => end,
+        None => {
+            let (s_last, p_last, n_last) = *outside[outside.len() - 1];
+            let d = [n_last[1], -n_last[0]];
+            [p_last[0] + (s_tip - s_last) * d[0], p_last[1] + (s_tip - s_last) * d[1]]
+        }
+    };
+    path.push(tip);
+    path
+}
+
+/// Where along `dir` from `end` the body ends, in px (negative: inside), from the mass profile
+/// of `inside` samples followed by samples straight out along `dir`.
+fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<(f64, [f64; 2], [f64; 2])>)> {
+    let mut samples = inside.to_vec();
+    // Along the ridge: each 0.5 px step recentres on the brightness across it within a window
+    // as narrow as the body is there (its mass says how wide), so a bending snout is followed
+    // and other parts of the body stay out of the window.
+    let (mut pos, mut dir) = (end, dir);
+    let half = reach / 1.6;
     let mut s = 0.0;
     let mut below = 0.0;
+    let mut last_m = inside_peak;
+    let mut low = f64::MAX;
     while s <= 3.0 * reach + 10.0 {
         let nrm = [-dir[1], dir[0]];
+        let m = cross_mass(seg, pos, nrm, reach);
+        // Rising again after the fall: the ridge has run into another part of the body.
+        if low < 0.3 * inside_peak && m > low + 0.2 * inside_peak {
+            break;
+        }
         samples.push((s, pos, nrm));
-        if cross_mass(seg, pos, nrm, reach) < 0.1 * inside_peak {
+        if m < 0.3 * inside_peak {
+            low = low.min(m);
+        }
+        if m < 0.03 * inside_peak {
             below += 0.5;
             if below >= 2.0 {
                 break;
             }
         } else {
             below = 0.0;
+            last_m = m;
         }
-        let next = [pos[0] + 0.5 * dir[0], pos[1] + 0.5 * dir[1]];
+        let q = [pos[0] + 0.5 * dir[0], pos[1] + 0.5 * dir[1]];
+        let window = half * (last_m / inside_peak).clamp(0.0, 1.0) + 1.5;
         let (mut m0, mut m1) = (0.0, 0.0);
-        let mut u = -reach;
-        while u <= reach {
-            let v = seg.diff_at(next[0] + u * nrm[0], next[1] + u * nrm[1]).max(0.0);
+        let mut u = -window;
+        while u <= window {
+            let v = seg.diff_at(q[0] + u * nrm[0], q[1] + u * nrm[1]).max(0.0);
             m0 += v;
             m1 += v * u;
-            u += 0.5;
+            u += 0.25;
         }
-        let shift = if m0 > 0.0 { (m1 / m0).clamp(-0.6, 0.6) } else { 0.0 };
-        let moved = [next[0] + shift * nrm[0], next[1] + shift * nrm[1]];
-        let turn = unit(pos, moved);
-        dir = unit([0.0, 0.0], [0.5 * dir[0] + 0.5 * turn[0], 0.5 * dir[1] + 0.5 * turn[1]]);
-        pos = moved;
+        let shift = if m0 > 0.0 && below == 0.0 { (m1 / m0).clamp(-0.2, 0.2) } else { 0.0 };
+        let next = [q[0] + shift * nrm[0], q[1] + shift * nrm[1]];
+        let (dx, dy) = (next[0] - pos[0], next[1] - pos[1]);
+        let l = (dx * dx + dy * dy).sqrt().max(1e-9);
+        dir = [0.7 * dir[0] + 0.3 * dx / l, 0.7 * dir[1] + 0.3 * dy / l];
+        let dl = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
+        dir = [dir[0] / dl, dir[1] / dl];
+        pos = next;
         s += 0.5;
     }
     let m: Vec<(f64, f64)> = samples.iter().map(|(s, p, n)| (*s, cross_mass(seg, *p, *n, reach))).collect();
-    let Some(peak_idx) = (0..m.len()).filter(|&i| m[i].0 < 0.0).max_by(|&i, &j| m[i].1.total_cmp(&m[j].1)) else { return end };
-    let peak = m[peak_idx].1;
-    if peak <= 0.0 {
-        return end;
+    // The plateau: a high percentile of the inside masses (the maximum would follow the noise).
+    let mut inside_m: Vec<f64> = m.iter().filter(|(s, _)| *s < 0.0).map(|(_, v)| *v).collect();
+    if inside_m.is_empty() {
+        return None;
     }
-    // Going out from the peak: the last point still at 85 % and the first after it at 15 %
-    // (whatever lies further out, e.g. another part of a curled body, is not this end).
-    let hi_idx = match m[peak_idx..].iter().position(|(_, v)| *v < 0.85 * peak) {
-        Some(j) => (peak_idx + j).saturating_sub(1).max(peak_idx),
-        None => return end,
-    };
-    let lo_idx = match m[hi_idx..].iter().position(|(_, v)| *v <= 0.15 * peak) {
-        Some(j) => hi_idx + j,
-        None => return end,
+    inside_m.sort_by(|a, b| a.total_cmp(b));
+    let peak = inside_m[(inside_m.len() as f64 * 0.9) as usize];
+    let Some(peak_idx) = (0..m.len()).filter(|&i| m[i].0 < 0.0 && m[i].1 >= peak).last() else { return None };
+    if peak <= 0.0 {
+        return None;
+    }
+    // Going out from the peak, where the mass falls through 30 % and then 5 % of the plateau:
+    // near its end the fall is closest to the straight line of a linear taper (further in, the
+    // attenuation's curvature and the body's bend round it off).
+    let first_below = |from: usize, level: f64| m[from..].iter().position(|(_, v)| *v < level).map(|j| from + j);
+    let Some(hi_idx) = first_below(peak_idx, 0.3 * peak) else { return None };
+    // Where the fall stops short of 5 % (the ridge ran into something), its lowest point.
+    let lowest = (hi_idx..m.len()).min_by(|&i, &j| m[i].1.total_cmp(&m[j].1)).filter(|&i| m[i].1 < 0.2 * peak && i > hi_idx);
+    let Some(lo_idx) = first_below(hi_idx, 0.05 * peak).or(lowest) else {
+        if std::env::var_os("SANDSWIM_TIP_DEBUG").is_some() {
+            eprintln!("tip at {end:?}: no fall to 5 %; m: {:?}", m.iter().step_by(4).map(|(s, v)| (s.round() as i64, v.round() as i64)).collect::<Vec<_>>());
+        }
+        return None;
     };
     let (s_hi, s_lo) = (m[hi_idx].0, m[lo_idx].0);
     if std::env::var_os("SANDSWIM_TIP_DEBUG").is_some() {
-        eprintln!("tip at {end:?}: peak {peak:.0} at s {:.1}, 85% at {s_hi:.1}, 15% at {s_lo:.1}; m: {:?}", m[peak_idx].0, m.iter().step_by(4).map(|(s, v)| (s.round() as i64, v.round() as i64)).collect::<Vec<_>>());
+        eprintln!("tip at {end:?}: plateau {peak:.0}, 30% at {s_hi:.1}, 5% at {s_lo:.1}; m: {:?}", m.iter().step_by(4).map(|(s, v)| (s.round() as i64, v.round() as i64)).collect::<Vec<_>>());
     }
-    let tip_s = if s_lo - s_hi < 5.0 {
-        // Blunt: the half-way crossing.
-        let j = (hi_idx..lo_idx).find(|&j| m[j + 1].1 < 0.5 * peak).unwrap_or(hi_idx);
+    let crossing = |level: f64| -> f64 {
+        let j = (peak_idx..m.len() - 1).find(|&j| m[j + 1].1 < level).unwrap_or(peak_idx);
         let (a, b) = (m[j], m[j + 1]);
-        a.0 + (b.0 - a.0) * ((a.1 - 0.5 * peak) / (a.1 - b.1).max(1e-9)).clamp(0.0, 1.0)
+        a.0 + (b.0 - a.0) * ((a.1 - level) / (a.1 - b.1).max(1e-9)).clamp(0.0, 1.0)
+    };
+    let tip_s = if s_lo - s_hi < 3.0 {
+        // Blunt: the fall is the blur's; the edge is half-way down.
+        crossing(0.5 * peak)
     } else {
-        let pts = &m[hi_idx..=lo_idx];
+        let pts = &m[hi_idx.saturating_sub(1)..=lo_idx];
         let k = pts.len() as f64;
         let (ms, mv) = (pts.iter().map(|p| p.0).sum::<f64>() / k, pts.iter().map(|p| p.1).sum::<f64>() / k);
         let sxy: f64 = pts.iter().map(|p| (p.0 - ms) * (p.1 - mv)).sum();
@@ -231,18 +330,37 @@ pub fn find_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> [f6
             ms - mv / slope
         }
     };
-    if tip_s >= 0.0 {
-        // Along the followed ridge.
-        let i = samples.iter().position(|(s, _, _)| *s >= tip_s).unwrap_or(samples.len() - 1);
-        let (s0, p0, _) = samples[i.saturating_sub(1)];
-        let (s1, p1, _) = samples[i];
-        let u = if s1 > s0 { ((tip_s - s0) / (s1 - s0)).clamp(0.0, 1.0) } else { 0.0 };
-        [p0[0] + u * (p1[0] - p0[0]), p0[1] + u * (p1[1] - p0[1])]
-    } else {
-        // The tip lies inside the path's end: cut the path back to it.
-        let cut = (-tip_s).min(polyline_length(inward));
-        point_at(inward, cut)
+    // The tip cannot lie past where the mass has ended.
+    let s_end = m.iter().skip(lo_idx).find(|(_, v)| *v < 0.03 * peak).map(|(s, _)| *s).unwrap_or(m[m.len() - 1].0);
+    Some((tip_s.min(s_end + 1.0), samples))
+}
+
+/// Principal axis of the positive difference within `radius` of `c` (unit vector, sign free).
+fn end_axis(seg: &Segmentation, c: [f64; 2], radius: f64) -> Option<[f64; 2]> {
+    let (mut m, mut mx, mut my, mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0, 0.0, 0.0, 0.0);
+    let r = radius.ceil() as i64;
+    for dy in -r..=r {
+        for dx in -r..=r {
+            if (dx * dx + dy * dy) as f64 > radius * radius {
+                continue;
+            }
+            let (x, y) = (c[0].round() + dx as f64, c[1].round() + dy as f64);
+            let v = seg.diff_at(x, y).max(0.0);
+            m += v;
+            mx += v * x;
+            my += v * y;
+            sxx += v * x * x;
+            sxy += v * x * y;
+            syy += v * y * y;
+        }
     }
+    if m <= 0.0 {
+        return None;
+    }
+    let (cx, cy) = (mx / m, my / m);
+    let (a, b, d) = (sxx / m - cx * cx, sxy / m - cx * cy, syy / m - cy * cy);
+    let angle = 0.5 * (2.0 * b).atan2(a - d);
+    Some([angle.cos(), angle.sin()])
 }
 
 /// The point at arc length `s` along a polyline.
@@ -259,26 +377,36 @@ pub fn point_at(p: &[[f64; 2]], s: f64) -> [f64; 2] {
     *p.last().unwrap()
 }
 
-/// Re-finds both tips of an ordered centre path (see [`find_tip`]) and trims the path to them.
+/// Re-finds both tips of an ordered centre path (see [`find_tip`]): the path, at 1 px spacing,
+/// loses the half-width at each end where its shape is least reliable (or more, where a tip lies
+/// inside it) and gains the tips.
 pub fn refine_tips(seg: &Segmentation, path: &[[f64; 2]], half_width: f64) -> Vec<[f64; 2]> {
-    if path.len() < 4 {
+    let total = polyline_length(path);
+    if path.len() < 4 || total < 4.0 * half_width.min(0.1 * total) + 4.0 {
         return path.to_vec();
     }
-    let head = find_tip(seg, path, half_width);
+    let head = find_tip_path(seg, path, half_width);
     let rev: Vec<[f64; 2]> = path.iter().rev().cloned().collect();
-    let tail = find_tip(seg, &rev, half_width);
-    // Keep the inner part of the path between the two tips' projections.
-    let proj = |tip: [f64; 2]| -> usize {
-        (0..path.len()).min_by(|&i, &j| {
-            let d = |k: usize| (path[k][0] - tip[0]).powi(2) + (path[k][1] - tip[1]).powi(2);
-            d(i).total_cmp(&d(j))
-        }).unwrap_or(0)
+    let tail = find_tip_path(seg, &rev, half_width);
+    let dense = resample(path, (total.ceil() as usize).max(4));
+    let n = dense.len();
+    let trim = (half_width.min(0.1 * total)).round() as usize;
+    let nearest = |tip: [f64; 2]| -> usize {
+        (0..n)
+            .min_by(|&i, &j| {
+                let d = |k: usize| (dense[k][0] - tip[0]).powi(2) + (dense[k][1] - tip[1]).powi(2);
+                d(i).total_cmp(&d(j))
+            })
+            .unwrap_or(0)
     };
-    let (a, b) = (proj(head), proj(tail));
-    let (a, b) = if a < b { (a, b) } else { (0, path.len() - 1) };
-    let mut out = vec![head];
-    out.extend_from_slice(&path[(a + 1).min(b)..b.max(a + 1)]);
-    out.push(tail);
+    // A ridge continues the path from its trimmed end; a single point is a tip inside it.
+    let a = if head.len() > 1 { trim } else { nearest(head[0]).max(1) };
+    let b = if tail.len() > 1 { n - 1 - trim.min(n - 1) } else { nearest(tail[0]).min(n - 2) };
+    let mut out: Vec<[f64; 2]> = head.iter().rev().cloned().collect();
+    if a < b {
+        out.extend_from_slice(&dense[a + 1..b]);
+    }
+    out.extend(tail.iter().cloned());
     out
 }
 

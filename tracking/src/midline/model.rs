@@ -5,7 +5,7 @@
 //! and it is resampled uniform in arc length. No threshold enters the fit, so noise averages out
 //! over the whole cross-section instead of moving an edge.
 
-use super::{half_width, refine_tips, resample, smooth, Midline, MidlineExtractor, Skeleton};
+use super::{half_width, refine_tips, resample, taubin, Midline, MidlineExtractor, Skeleton};
 use crate::segmentation::Segmentation;
 
 #[derive(Default)]
@@ -38,15 +38,20 @@ impl MidlineExtractor for Model {
                 let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
                 let l = (tx * tx + ty * ty).sqrt().max(1e-9);
                 let n = [-ty / l, tx / l];
+                let t = [tx / l, ty / l];
                 let mut c = 0.0;
                 for _ in 0..3 {
                     let (mut m0, mut m1) = (0.0, 0.0);
-                    let mut s = c - reach;
-                    while s <= c + reach {
-                        let v = seg.diff_at(pts[i][0] + s * n[0], pts[i][1] + s * n[1]).max(0.0);
-                        m0 += v;
-                        m1 += v * s;
-                        s += step;
+                    // Three profiles 2 px apart along the line share the work against noise.
+                    for along in [-2.0, 0.0, 2.0] {
+                        let base = [pts[i][0] + along * t[0], pts[i][1] + along * t[1]];
+                        let mut s = c - reach;
+                        while s <= c + reach {
+                            let v = seg.diff_at(base[0] + s * n[0], base[1] + s * n[1]).max(0.0);
+                            m0 += v;
+                            m1 += v * s;
+                            s += step;
+                        }
                     }
                     if m0 <= 0.0 {
                         break;
@@ -56,7 +61,7 @@ impl MidlineExtractor for Model {
                 residual += c * c;
                 moved[i] = [pts[i][0] + c * n[0], pts[i][1] + c * n[1]];
             }
-            let line = smooth(&moved[1..k - 1], 1);
+            let line = taubin(&moved[1..k - 1], 2);
             pts = resample(&refine_tips(seg, &line, hw), k);
         }
         let rms = (residual / (k - 2) as f64).sqrt();
