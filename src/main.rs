@@ -36,6 +36,29 @@ enum Command {
         /// Re-process runs whose outputs are complete and current.
         #[arg(long)]
         force: bool,
+        /// Mid-line method: model (accurate in noise), contour, skeleton (fastest).
+        #[arg(long, default_value = "model", value_parser = ["model", "contour", "skeleton"])]
+        method: String,
+        /// Also write OUT/<run>/overlay.avi with the mid-line drawn on every frame.
+        #[arg(long)]
+        overlay_video: bool,
+        /// Frames per run written with their mid-line drawn (OUT/<run>/overlay/).
+        #[arg(long, default_value_t = 6)]
+        overlay_frames: usize,
+    },
+    /// Preview segmentation and mid-line on a few sampled frames of a run, with the parameters
+    /// `process` would use (images and a table), to tune run.toml before a batch.
+    Inspect {
+        /// The run folder.
+        run: PathBuf,
+        /// Where the preview images go (default: RUN/inspect).
+        #[arg(long, short)]
+        out: Option<PathBuf>,
+        /// Frames to sample.
+        #[arg(long, default_value_t = 4)]
+        frames: usize,
+        #[arg(long, default_value = "model", value_parser = ["model", "contour", "skeleton"])]
+        method: String,
     },
     /// Render a scene (scenes/*.toml) into run folders with ground truth (truth.json).
     Simulate {
@@ -103,7 +126,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("cannot start the thread pool")?;
     }
     match cli.command {
-        Command::Process { inputs, out, force } => process::process(&inputs, &out, force, cli.quiet),
+        Command::Process { inputs, out, force, method, overlay_video, overlay_frames } => {
+            let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
+            process::process(&inputs, &out, force, &opts, cli.quiet)
+        }
+        Command::Inspect { run, out, frames, method } => process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked")),
         Command::SampleRuns { out, frames, size } => {
             anyhow::ensure!(frames >= 3, "--frames must be at least 3");
             let runs = sandswim_ingest::sample_runs::write_mixed_study(&out, frames, size)?;

@@ -10,6 +10,8 @@ use rayon::prelude::*;
 use sandswim_ingest::run_discovery::FoundRun;
 use sandswim_ingest::{discover_runs, Calibration, FrameFault, RunFolder};
 use sandswim_reports::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};
+use sandswim_tracking::track::{background_samples, BACKGROUND_SAMPLES};
+use sandswim_tracking::{track_run, TrackOptions};
 use serde::Serialize;
 use std::path::{Path, PathBuf};
 
@@ -49,7 +51,7 @@ impl From<&Calibration> for CalibrationRecord {
 }
 
 /// Processes every run; returns the exit code (1 when any run failed).
-pub fn process(inputs: &[PathBuf], out: &Path, force: bool, quiet: bool) -> anyhow::Result<i32> {
+pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions, quiet: bool) -> anyhow::Result<i32> {
     let runs = discover_runs(inputs)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let progress = Progress::new(quiet);
@@ -57,7 +59,7 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, quiet: bool) -> anyh
     let results: Vec<(SummaryRow, bool)> = runs
         .par_iter()
         .map(|run| {
-            let result = process_run(run, out, force, &progress);
+            let result = process_run(run, out, force, opts, &progress);
             overall.inc(1);
             result
         })
@@ -88,13 +90,13 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, quiet: bool) -> anyh
 }
 
 /// One run's row, and whether it was reused from complete outputs.
-fn process_run(run: &FoundRun, out: &Path, force: bool, progress: &Progress) -> (SummaryRow, bool) {
+fn process_run(run: &FoundRun, out: &Path, force: bool, opts: &TrackOptions, progress: &Progress) -> (SummaryRow, bool) {
     let run_out = out.join(&run.name);
     let marker = run_out.join("summary.json");
     let folder = RunFolder::open(&run.dir);
     if let (false, Ok(folder)) = (force, &folder) {
         if let Some(row) = read_row_json(&marker) {
-            if row.status != RunStatus::Failed && row.input_fingerprint == folder.fingerprint() {
+            if row.status != RunStatus::Failed && row.input_fingerprint == fingerprint(folder, opts) {
                 return (row, true);
             }
         }
@@ -103,7 +105,7 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, progress: &Progress) -> 
     let _ = std::fs::remove_file(&marker);
     let row = match folder {
         Err(e) => SummaryRow::failed(&run.name, e.to_string()),
-        Ok(folder) => ingest_run(run, &folder, &run_out, progress).unwrap_or_else(|e| {
+        Ok(folder) => ingest_run(run, &folder, &run_out, opts, progress).unwrap_or_else(|e| {
             let mut row = SummaryRow::failed(&run.name, format!("{e:#}"));
             row.view = folder.config.view.name().to_string();
             row.metadata = folder.config.metadata.clone();
@@ -116,20 +118,34 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, progress: &Progress) -> 
     (row, false)
 }
 
-fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, progress: &Progress) -> anyhow::Result<SummaryRow> {
+/// The inputs' fingerprint together with the tracking options that shaped the outputs.
+fn fingerprint(folder: &RunFolder, opts: &TrackOptions) -> String {
+    format!("{}-{}-{}", folder.fingerprint(), opts.method.name(), opts.stations)
+}
+
+fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOptions, progress: &Progress) -> anyhow::Result<SummaryRow> {
     let config = &folder.config;
     let calibration = folder.calibrate()?;
     let mm_per_px = config.mm_per_px.or(calibration.as_ref().map(|c| c.mm_per_px)).expect("run.toml validation requires a scale");
     let mut frames = folder.frames(calibration.as_ref())?;
-    let bar = progress.task(&run.name, frames.len_hint());
+    // Two passes: this one checks every frame and keeps a few for the background; tracking
+    // then streams the run again.
+    let bar = progress.task(&run.name, frames.len_hint().map(|n| 2 * n));
+    let stride = (frames.len_hint().unwrap_or(0) / BACKGROUND_SAMPLES).max(1);
     let (mut first, mut last, mut shape) = (None, None, None);
-    for frame in frames.by_ref() {
+    let mut samples = Vec::new();
+    for (i, frame) in frames.by_ref().enumerate() {
         first.get_or_insert(frame.t_s);
         last = Some(frame.t_s);
         shape.get_or_insert((frame.width, frame.height, frame.pixels.bit_depth()));
+        if i % stride == 0 {
+            samples.push(frame);
+        }
         bar.inc(1);
     }
-    bar.finish_and_clear();
+    if samples.len() > 2 * BACKGROUND_SAMPLES {
+        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES).into_iter().map(|i| samples[i].clone()).collect();
+    }
     let mut notes = frames.notes();
     if let (Some(c), Some(_)) = (&calibration, config.mm_per_px) {
         notes.push(format!("mm_per_px from run.toml overrides the grid's {:.5} mm/px", c.mm_per_px));
@@ -154,11 +170,32 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, progress: &Pro
     sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?;
 
     let skipped = frames.faults.len();
-    let (status, reason) = match frames.verdict() {
+    let (mut status, mut reason) = match frames.verdict() {
         Ok(()) if skipped > 0 => (RunStatus::Ok, format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0])),
         Ok(()) => (RunStatus::Ok, String::new()),
         Err(why) => (RunStatus::Failed, why),
     };
+    let mut frames_tracked = None;
+    if status == RunStatus::Ok {
+        match track_run(folder, calibration.as_ref(), mm_per_px, &samples, run_out, opts, &|| bar.inc(1)) {
+            Ok(t) => {
+                let json = serde_json::to_vec_pretty(&t).expect("the tracking summary serialises");
+                sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
+                frames_tracked = Some(t.frames_tracked);
+                if let Some(problem) = t.problem {
+                    if t.frames_tracked == 0 {
+                        status = RunStatus::Failed;
+                    }
+                    reason = if reason.is_empty() { problem } else { format!("{problem}; {reason}") };
+                }
+            }
+            Err(e) => {
+                status = RunStatus::Failed;
+                reason = format!("tracking: {e}");
+            }
+        }
+    }
+    bar.finish_and_clear();
     Ok(SummaryRow {
         run: run.name.clone(),
         status,
@@ -166,9 +203,22 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, progress: &Pro
         view: config.view.name().to_string(),
         frames: Some(frames.read()),
         frames_skipped: Some(skipped),
+        frames_tracked,
         duration_s: first.zip(last).map(|(a, b)| b - a),
         body_length_mm: config.body_length_mm,
-        input_fingerprint: folder.fingerprint(),
+        input_fingerprint: fingerprint(folder, opts),
         metadata: config.metadata.clone(),
     })
+}
+
+/// `sandswim inspect RUN`: segmentation and mid-line on a few sampled frames.
+pub fn inspect(run: &Path, out: Option<&Path>, frames: usize, method: sandswim_tracking::Method) -> anyhow::Result<i32> {
+    let folder = RunFolder::open(run)?;
+    let calibration = folder.calibrate()?;
+    let samples = background_samples(&folder, calibration.as_ref()).map_err(anyhow::Error::msg)?;
+    let out = out.map(Path::to_path_buf).unwrap_or_else(|| run.join("inspect"));
+    let report = sandswim_tracking::track::inspect(&folder, calibration.as_ref(), &samples, &out, frames.max(1), method).map_err(anyhow::Error::msg)?;
+    print!("{report}");
+    println!("images: {}", out.display());
+    Ok(0)
 }

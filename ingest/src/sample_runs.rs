@@ -8,7 +8,7 @@ use crate::frame::{Frame, Pixels};
 use crate::run_writer::{FrameFormat, RunWriter};
 use std::path::{Path, PathBuf};
 
-/// A deterministic x-ray-like frame: dark grainy field, a light sinusoidal band moving right.
+/// A deterministic x-ray-like frame: dark grainy field, a light undulating body moving right.
 pub fn sample_frame(index: usize, t_s: f64, width: u32, height: u32, sixteen_bit: bool, seed: u64) -> Frame {
     let (w, h) = (width as usize, height as usize);
     let mut state = seed ^ (index as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15) ^ 0xD1B5_4A32_D192_ED03;
@@ -19,14 +19,21 @@ pub fn sample_frame(index: usize, t_s: f64, width: u32, height: u32, sixteen_bit
         state ^= state >> 27;
         (state.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 40) as f64 / (1u64 << 24) as f64
     };
-    let cx = w as f64 * (0.25 + 0.1 * t_s);
+    // A tapered light body, 44 % of the width long, swimming right 1.2 % of the width a frame
+    // with a wave running back along it: enough to be tracked, not a physical render.
+    let (wf, hf) = (w as f64, h as f64);
+    let cx = wf * (0.3 + 0.012 * index as f64);
+    let half_len = 0.22 * wf;
+    let sigma = 0.035 * hf;
+    let _ = t_s;
     let mut values = Vec::with_capacity(w * h);
     for y in 0..h {
         for x in 0..w {
             let xf = x as f64;
-            let centre = h as f64 / 2.0 + h as f64 * 0.08 * (2.0 * std::f64::consts::PI * (xf / (w as f64 * 0.3) - 2.0 * t_s)).sin();
-            let along = (xf - cx).abs() < w as f64 * 0.25;
-            let body = if along { (-((y as f64 - centre) / (h as f64 * 0.02)).powi(2)).exp() } else { 0.0 };
+            let along = (xf - cx) / half_len;
+            let centre = hf / 2.0 + 0.07 * hf * (2.0 * std::f64::consts::PI * (xf / (0.4 * wf)) + 0.5 * index as f64).sin();
+            let taper = (1.0 - along.abs()).clamp(0.0, 1.0).min(0.25) * 4.0;
+            let body = if along.abs() < 1.0 { taper * (-((y as f64 - centre) / sigma).powi(2) / 2.0).exp() } else { 0.0 };
             let v = 0.25 + 0.4 * body + 0.06 * (next() - 0.5);
             values.push(v.clamp(0.0, 1.0));
         }

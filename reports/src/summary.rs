@@ -38,6 +38,9 @@ pub struct SummaryRow {
     pub frames: Option<usize>,
     /// Frames that could not be read and were skipped.
     pub frames_skipped: Option<usize>,
+    /// Frames whose mid-line (or every marker) tracking could use.
+    #[serde(default)]
+    pub frames_tracked: Option<usize>,
     pub duration_s: Option<f64>,
     pub body_length_mm: Option<f64>,
     /// Fingerprint of the inputs the row was computed from.
@@ -55,6 +58,7 @@ impl SummaryRow {
             view: String::new(),
             frames: None,
             frames_skipped: None,
+            frames_tracked: None,
             duration_s: None,
             body_length_mm: None,
             input_fingerprint: String::new(),
@@ -63,7 +67,7 @@ impl SummaryRow {
     }
 }
 
-const COLUMNS: &[&str] = &["run", "status", "reason", "view", "frames", "frames_skipped", "duration_s", "body_length_mm"];
+const COLUMNS: &[&str] = &["run", "status", "reason", "view", "frames", "frames_tracked", "frames_skipped", "duration_s", "body_length_mm"];
 
 fn cell<T: ToString>(v: &Option<T>) -> String {
     v.as_ref().map(T::to_string).unwrap_or_default()
@@ -83,6 +87,7 @@ pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), IngestE
                 r.reason.clone(),
                 r.view.clone(),
                 cell(&r.frames),
+                cell(&r.frames_tracked),
                 cell(&r.frames_skipped),
                 r.duration_s.map(|d| format!("{d:.6}")).unwrap_or_default(),
                 cell(&r.body_length_mm),
@@ -122,9 +127,9 @@ mod tests {
         write_summary_csv(&path, &[ok, bad]).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next().unwrap(), "run,status,reason,view,frames,frames_skipped,duration_s,body_length_mm,packing");
-        assert_eq!(lines.next().unwrap(), "a,ok,,,10,,0.500000,,loose");
-        assert_eq!(lines.next().unwrap(), "\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,");
+        assert_eq!(lines.next().unwrap(), "run,status,reason,view,frames,frames_tracked,frames_skipped,duration_s,body_length_mm,packing");
+        assert_eq!(lines.next().unwrap(), "a,ok,,,10,,,0.500000,,loose");
+        assert_eq!(lines.next().unwrap(), "\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,,");
         let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(".partial")).collect();
         assert!(leftovers.is_empty());
     }

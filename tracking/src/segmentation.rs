@@ -175,7 +175,8 @@ impl Segmenter {
         let mut sorted: Vec<f32> = background.data.clone();
         let med = percentile(&mut sorted, 0.5);
         let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
-        let mut fov: Vec<u8> = background.data.iter().map(|&v| (!xray || v > 0.25 * med) as u8).collect();
+        // Saturated pixels (the bright air above the sand in a side view) carry no contrast.
+        let mut fov: Vec<u8> = background.data.iter().map(|&v| ((!xray || v > 0.25 * med) && v < 250.0) as u8).collect();
         for _ in 0..3 {
             fov = erode(&fov, w, h);
         }

@@ -211,8 +211,21 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                     if let Some(p) = &prev {
                         *l = align(l.clone(), p);
                     }
-                    let len = l.length();
-                    let med = median(&lengths);
+                    let mut len = l.length();
+                    // In a side view the line is the body's projection, whose length changes
+                    // as the body yaws and bends: no length rule there.
+                    let med = if folder.config.view == View::XraySagittal { 0.0 } else { median(&lengths) };
+                    // A line seeded by the last frame can lose a fast-moving tip: start afresh
+                    // (the method's own seed) before calling the length a jump.
+                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 && prev.is_some() {
+                        if let Some(fresh) = extractor.extract(&seg, segmenter.threshold, None, opts.stations) {
+                            let fresh = align(fresh, prev.as_ref().unwrap());
+                            if (fresh.length() / med - 1.0).abs() < (len / med - 1.0).abs() {
+                                *l = fresh;
+                                len = l.length();
+                            }
+                        }
+                    }
                     if std::env::var_os("SANDSWIM_TRACK_DEBUG").is_some() {
                         eprintln!("frame {}: length {len:.1} (median {med:.1}), ends {:?} {:?}", frame.index, l.points[0], l.points[l.points.len() - 1]);
                     }
@@ -471,13 +484,29 @@ fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
 
 /// The frame in colour with the mid-line (green), every 5th station, the head (red) and flags.
 pub fn draw_overlay(img: &Gray, t: &Tracked) -> opencv::core::Mat {
-    use opencv::core::{Mat, Point, Scalar, Vector};
+    draw_overlay_with_mask(img, t, None)
+}
+
+/// As [`draw_overlay`], with the segmentation's outline in blue.
+pub fn draw_overlay_with_mask(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation::Segmentation>) -> opencv::core::Mat {
+    use opencv::core::{Mat, Point, Scalar, Vec3b, Vector};
     use opencv::imgproc;
     use opencv::prelude::*;
-    let bytes: Vec<u8> = img.data.iter().map(|v| v.round().clamp(0.0, 255.0) as u8).collect();
-    let gray = Mat::new_rows_cols_with_data(img.h as i32, img.w as i32, &bytes).and_then(|m| m.try_clone()).unwrap_or_default();
-    let mut bgr = Mat::default();
-    let _ = imgproc::cvt_color_def(&gray, &mut bgr, imgproc::COLOR_GRAY2BGR);
+    let mut px: Vec<Vec3b> = img.data.iter().map(|v| {
+        let g = v.round().clamp(0.0, 255.0) as u8;
+        Vec3b::from([g, g, g])
+    }).collect();
+    if let Some(seg) = seg {
+        let outline = Segmenter::outline(seg);
+        for y in 0..seg.h() {
+            for x in 0..seg.w() {
+                if outline[y * seg.w() + x] == 1 {
+                    px[(seg.roi.y0 + y) * img.w + seg.roi.x0 + x] = Vec3b::from([255, 128, 0]);
+                }
+            }
+        }
+    }
+    let mut bgr = Mat::new_rows_cols_with_data(img.h as i32, img.w as i32, &px).and_then(|m| m.try_clone()).unwrap_or_default();
     let shift = 4;
     let sp = |p: [f64; 2]| Point::new((p[0] * 16.0).round() as i32, (p[1] * 16.0).round() as i32);
     if let Some(l) = &t.line {
@@ -493,4 +522,49 @@ pub fn draw_overlay(img: &Gray, t: &Tracked) -> opencv::core::Mat {
     let text = format!("frame {}  {}", t.index, if t.flags.is_empty() { "ok".to_string() } else { t.flags.names() });
     let _ = imgproc::put_text(&mut bgr, &text, Point::new(8, 20), imgproc::FONT_HERSHEY_SIMPLEX, 0.5, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, false);
     bgr
+}
+
+/// `sandswim inspect`: segmentation and mid-line on `n` frames spread over the run, written as
+/// images to `out`; returns a short report (the parameters `process` would use, and a row per
+/// frame).
+pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &[Frame], out: &Path, n: usize, method: Method) -> Result<String, String> {
+    let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
+    let seg = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
+    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let _ = calibration;
+    let mut report = format!(
+        "{}: polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {}\n",
+        folder.dir.display(),
+        seg.polarity_note,
+        seg.threshold,
+        seg.noise_sigma,
+        seg.peak,
+        method.name()
+    );
+    report.push_str(&format!("{:>7} {:>9} {:>8} {:>10} {:>9}  flags\n", "frame", "t_s", "body_px", "length_px", "quality"));
+    let mut extractor = method.extractor();
+    for i in crate::background::sample_indices(samples.len(), n) {
+        let (f, g) = (&samples[i], &grays[i]);
+        let s = seg.segment(g, Rect::full(seg.w, seg.h), &Continuity::default());
+        let line = s.body.as_ref().and_then(|_| extractor.extract(&s, seg.threshold, None, 41));
+        let mut flags = s.flags;
+        if s.body.is_some() && line.is_none() {
+            flags.insert(Flags::MIDLINE_FAILED);
+        }
+        let t = Tracked { index: f.index, t_s: f.t_s, line: line.clone(), flags, centroid: None, taper: None, image: None };
+        let drawn = draw_overlay_with_mask(g, &t, Some(&s));
+        let mut buf = opencv::core::Vector::<u8>::new();
+        opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
+        sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice()).map_err(|e| e.to_string())?;
+        report.push_str(&format!(
+            "{:>7} {:>9.4} {:>8} {:>10} {:>9}  {}\n",
+            f.index,
+            f.t_s,
+            s.body.as_ref().map(|b| b.area.to_string()).unwrap_or_else(|| "-".into()),
+            line.as_ref().map(|l| format!("{:.1}", l.length())).unwrap_or_else(|| "-".into()),
+            line.as_ref().map(|l| format!("{:.3}", l.quality)).unwrap_or_else(|| "-".into()),
+            if flags.is_empty() { "ok".to_string() } else { flags.names() }
+        ));
+    }
+    Ok(report)
 }
