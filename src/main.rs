@@ -101,6 +101,19 @@ enum BenchCommand {
         #[arg(long)]
         markdown: Option<PathBuf>,
     },
+    /// Each mid-line method's time per frame and error on rendered runs at several doses, and
+    /// where each breaks (one thread, decode included).
+    Tracking {
+        /// Frames per run.
+        #[arg(long, default_value_t = 120)]
+        frames: usize,
+        /// Also write the tables as Markdown to this file.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+        /// Also write the speed–accuracy chart as SVG to this file.
+        #[arg(long)]
+        svg: Option<PathBuf>,
+    },
     /// Frames/s of rendering a 512x512 dorsal x-ray of the sandfish (one thread).
     Render {
         /// Frames to render.
@@ -141,6 +154,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         }
         Command::Bench { what: BenchCommand::Ingest { frames, size, markdown } } => {
             bench::ingest(frames, size, markdown.as_deref(), cli.quiet)?;
+            Ok(0)
+        }
+        Command::Bench { what: BenchCommand::Tracking { frames, markdown, svg } } => {
+            anyhow::ensure!(frames >= 20, "--frames must be at least 20");
+            bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Render { frames } } => {

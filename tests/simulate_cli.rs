@@ -88,3 +88,37 @@ fn bad_scene_names_file_and_key() {
     let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(err.contains("bad.toml") && err.contains("gait.amplitude_to_wavelength"), "{err}");
 }
+
+#[test]
+fn process_tracks_rendered_runs_head_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    for scene in ["scenes/sandfish-kinematic.toml", "scenes/robot-kinematic.toml"] {
+        sandswim().arg("simulate").arg(repo(scene)).arg("--out").arg(&sim).assert().success();
+    }
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).args(["--method", "contour"]).assert().success();
+    // Dorsal x-ray: every frame tracked, the head at the true snout, within a pixel of the truth.
+    let run = sim.join("sandfish-kinematic/xray-dorsal");
+    let res = out.join("sandfish-kinematic/xray-dorsal");
+    let header = std::fs::read_to_string(res.join("midlines.csv")).unwrap();
+    assert_eq!(header.lines().next().unwrap(), "frame,t_s,station,s_mm,x_px,y_px,x_mm,y_mm,quality,flags");
+    let errors = sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &res.join("midlines.csv")).unwrap();
+    let frames: usize = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"].as_u64().unwrap() as usize;
+    assert!(errors.len() * 100 >= frames * 99, "{} of {frames} frames tracked", errors.len());
+    assert_eq!(errors.iter().filter(|e| e.swapped).count(), 0, "head swapped");
+    let mut rms: Vec<f64> = errors.iter().map(|e| e.rms_px).collect();
+    rms.sort_by(|a, b| a.total_cmp(b));
+    assert!(rms[rms.len() / 2] < 1.0, "median RMS {}", rms[rms.len() / 2]);
+    assert!(std::fs::read_dir(res.join("overlay")).unwrap().count() >= 2);
+    // Overhead robot: markers named by motion, the head mast ball in front.
+    let markers = std::fs::read_to_string(out.join("robot-kinematic/overhead/markers.csv")).unwrap();
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
+    let row = markers.lines().nth(1).unwrap().split(',').map(str::to_owned).collect::<Vec<_>>();
+    assert_eq!(row[2], "head");
+    let (tx, ty) = (truth["markers"]["x_px"][0].as_f64().unwrap(), truth["markers"]["y_px"][0].as_f64().unwrap());
+    assert_eq!(truth["markers"]["name"][0], "head");
+    let (x, y): (f64, f64) = (row[3].parse().unwrap(), row[4].parse().unwrap());
+    assert!(((x - tx).powi(2) + (y - ty).powi(2)).sqrt() < 1.0, "head ball at ({x}, {y}), truth ({tx}, {ty})");
+    let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
+    assert!(summary.lines().next().unwrap().contains("frames_tracked"));
+}

@@ -1,5 +1,6 @@
 //! Reports: the tables sandswim writes (summary rows of every run), written atomically.
 
 pub mod summary;
+pub mod svg_chart;
 
 pub use summary::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};

@@ -300,7 +300,7 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
     for v in &tables {
         v.only(&[
             "kind", "width", "height", "mm_per_px", "format", "bit_depth", "photons_per_px", "background_grey", "blur_px", "vignetting", "field_of_view", "pincushion_k1", "path_mm",
-            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief",
+            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief", "mu_body_per_mm", "mu_grain_per_mm",
         ])?;
         let view = match v.string("kind")?.as_deref() {
             Some(s) => View::parse(s).ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead")))?,
@@ -341,6 +341,8 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
         num("field_of_view", &mut xray.field_of_view)?;
         num("path_mm", &mut xray.path_mm)?;
         num("grain_texture", &mut xray.grain_texture)?;
+        num("mu_body_per_mm", &mut xray.mu_body_per_mm)?;
+        num("mu_grain_per_mm", &mut xray.mu_grain_per_mm)?;
         num("surface_row", &mut xray.surface_row)?;
         num("light_azimuth_deg", &mut overhead.light_azimuth_deg)?;
         num("light_elevation_deg", &mut overhead.light_elevation_deg)?;

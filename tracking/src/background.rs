@@ -87,9 +87,7 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8]) -> (Gray, usize) {
     let sigma = crate::threshold::robust_sigma(&mut resid).max(1e-3);
     // Blocks mostly outside the field of view (NaN) are left alone.
     let mut ghost: Vec<u8> = bg.data.iter().zip(&smooth).zip(fov).map(|((a, s), f)| (*f == 1 && s.is_finite() && sign * (a - s) > 4.0 * sigma) as u8).collect();
-    for _ in 0..2 {
-        ghost = crate::morphology::dilate(&ghost, w, h);
-    }
+    ghost = crate::morphology::dilate_r(&ghost, w, h, 2);
     let mut out = bg.clone();
     let mut n = 0;
     for i in 0..w * h {

@@ -42,6 +42,17 @@ impl Flags {
         self.0 & !(Flags::REJOINED.0) == 0
     }
 
+    /// Parses `a|b` names (unknown names are ignored).
+    pub fn parse(s: &str) -> Flags {
+        let mut f = Flags::default();
+        for name in s.split('|').filter(|n| !n.is_empty()) {
+            if let Some((flag, _)) = Flags::NAMES.iter().find(|(_, n)| *n == name) {
+                f.insert(*flag);
+            }
+        }
+        f
+    }
+
     /// `a|b` names, empty when clear.
     pub fn names(self) -> String {
         Flags::NAMES.iter().filter(|(f, _)| self.contains(*f)).map(|(_, n)| *n).collect::<Vec<_>>().join("|")

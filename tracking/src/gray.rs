@@ -23,6 +23,22 @@ impl Gray {
         Gray { w: f.width as usize, h: f.height as usize, data }
     }
 
+    /// As [`Gray::from_frame`], converting only the pixels of `r` (the rest stay 0): tracking
+    /// reads nothing else of a frame once it follows the body.
+    pub fn from_frame_region(f: &Frame, r: Rect, reuse: &mut Gray) {
+        let (w, h) = (f.width as usize, f.height as usize);
+        if reuse.w != w || reuse.h != h {
+            *reuse = Gray::new(w, h);
+        }
+        for y in r.y0..r.y1 {
+            let dst = &mut reuse.data[y * w + r.x0..y * w + r.x1];
+            match &f.pixels {
+                Pixels::Gray8(p) => dst.iter_mut().zip(&p[y * w + r.x0..y * w + r.x1]).for_each(|(d, s)| *d = *s as f32),
+                Pixels::Gray16(p) => dst.iter_mut().zip(&p[y * w + r.x0..y * w + r.x1]).for_each(|(d, s)| *d = *s as f32 / 257.0),
+            }
+        }
+    }
+
     #[inline]
     pub fn at(&self, x: usize, y: usize) -> f32 {
         self.data[y * self.w + x]

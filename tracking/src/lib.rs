@@ -7,6 +7,7 @@
 //! (orientation kept over the run), [`markers`] (bright or opaque beads), [`flags`], and
 //! [`track`], the run-level driver that streams frames and writes `midlines.csv`.
 
+pub mod accuracy;
 pub mod background;
 pub mod components;
 pub mod flags;

@@ -13,30 +13,32 @@ pub struct MarkerHit {
     pub area: usize,
 }
 
-/// Blobs of the marker's contrast in a frame, largest first, with weighted centroids.
+/// Blobs that differ from the background in a frame, largest first, with the centroid of the
+/// blob's area. A lit ball is brighter than the ground on its lit side and may be darker on its
+/// shadow side: both count, so the centroid is the ball's centre, not its highlight.
 pub fn find_markers(seg: &Segmenter, frame: &Gray, max: usize) -> Vec<MarkerHit> {
     let (w, h) = (seg.w, seg.h);
     let mut mask = vec![0u8; w * h];
     let mut diff = vec![0f32; w * h];
     for i in 0..w * h {
-        let d = seg.sign * (frame.data[i] - seg.background.data[i]);
+        let d = (frame.data[i] - seg.background.data[i]).abs();
         diff[i] = d;
-        mask[i] = (d > seg.threshold && seg.fov[i] == 1) as u8;
+        mask[i] = (d > seg.threshold.max(5.0 * seg.noise_sigma) && seg.fov[i] == 1) as u8;
     }
+    let mask = crate::morphology::close(&mask, w, h);
     let (labels, comps) = label(&mask, w, h);
     let mut hits: Vec<MarkerHit> = comps
         .iter()
-        .filter(|c| c.area >= 6)
+        .filter(|c| c.area >= 12)
         .take(max)
         .map(|c| {
-            let (mut m0, mut mx, mut my) = (0.0, 0.0, 0.0);
+            let (mut m0, mut mx, mut my) = (0.0f64, 0.0f64, 0.0f64);
             for y in c.y0..=c.y1 {
                 for x in c.x0..=c.x1 {
                     if labels[y * w + x] == c.label {
-                        let v = (diff[y * w + x] - seg.threshold * 0.5).max(0.0) as f64;
-                        m0 += v;
-                        mx += v * x as f64;
-                        my += v * y as f64;
+                        m0 += 1.0;
+                        mx += x as f64;
+                        my += y as f64;
                     }
                 }
             }

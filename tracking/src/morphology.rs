@@ -1,50 +1,115 @@
-//! Binary morphology on 0/1 masks: 3×3 dilation and erosion, and closing.
+//! Binary morphology on 0/1 masks with square structuring elements, separable: a running count
+//! of set pixels along rows then columns, so the cost does not grow with the radius.
 
-/// 3×3 dilation of a `w × h` mask.
-pub fn dilate(m: &[u8], w: usize, h: usize) -> Vec<u8> {
+/// One pass along rows (`horizontal`) or columns: out = 1 where the window of ±r holds at least
+/// `need(window_len)` set pixels. Outside the image counts as `outside`.
+fn pass(m: &[u8], w: usize, h: usize, r: usize, horizontal: bool, outside: u8, dilate: bool) -> Vec<u8> {
+    if !horizontal {
+        return vertical_pass(m, w, h, r, outside, dilate);
+    }
     let mut out = vec![0u8; w * h];
-    for y in 0..h {
-        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        for x in 0..w {
-            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
-            let mut v = 0;
-            'n: for yy in y0..=y1 {
-                for xx in x0..=x1 {
-                    if m[yy * w + xx] != 0 {
-                        v = 1;
-                        break 'n;
-                    }
-                }
-            }
-            out[y * w + x] = v;
+    let (len, lines) = if horizontal { (w, h) } else { (h, w) };
+    let at = |line: usize, i: usize| if horizontal { line * w + i } else { i * w + line };
+    let win = 2 * r + 1;
+    for line in 0..lines {
+        // Count over the window [i − r, i + r], outside pixels included as `outside`.
+        let mut count: usize = (0..=r).map(|k| if k < len { m[at(line, k)] as usize } else { outside as usize }).sum::<usize>() + r * outside as usize;
+        for i in 0..len {
+            out[at(line, i)] = if dilate { (count > 0) as u8 } else { (count == win) as u8 };
+            let enter = i + r + 1;
+            let leave = i as isize - r as isize;
+            count += if enter < len { m[at(line, enter)] as usize } else { outside as usize };
+            count -= if leave >= 0 { m[at(line, leave as usize)] as usize } else { outside as usize };
         }
     }
     out
 }
 
-/// 3×3 erosion (outside the image counts as set, so borders do not eat the mask).
-pub fn erode(m: &[u8], w: usize, h: usize) -> Vec<u8> {
+/// The column pass, done row by row with a count per column (memory order, no strides).
+fn vertical_pass(m: &[u8], w: usize, h: usize, r: usize, outside: u8, dilate: bool) -> Vec<u8> {
     let mut out = vec![0u8; w * h];
+    let win = (2 * r + 1) as u16;
+    let o = outside as u16;
+    let row = |y: isize| -> Option<&[u8]> { (y >= 0 && (y as usize) < h).then(|| &m[y as usize * w..(y as usize + 1) * w]) };
+    let mut count = vec![0u16; w];
+    for y in -(r as isize)..=(r as isize) {
+        match row(y) {
+            Some(rw) => count.iter_mut().zip(rw).for_each(|(c, v)| *c += *v as u16),
+            None => count.iter_mut().for_each(|c| *c += o),
+        }
+    }
     for y in 0..h {
-        let (y0, y1) = (y.saturating_sub(1), (y + 1).min(h - 1));
-        for x in 0..w {
-            let (x0, x1) = (x.saturating_sub(1), (x + 1).min(w - 1));
-            let mut v = 1;
-            'n: for yy in y0..=y1 {
-                for xx in x0..=x1 {
-                    if m[yy * w + xx] == 0 {
-                        v = 0;
-                        break 'n;
-                    }
-                }
-            }
-            out[y * w + x] = v;
+        let dst = &mut out[y * w..(y + 1) * w];
+        if dilate {
+            dst.iter_mut().zip(&count).for_each(|(d, c)| *d = (*c > 0) as u8);
+        } else {
+            dst.iter_mut().zip(&count).for_each(|(d, c)| *d = (*c == win) as u8);
+        }
+        let (enter, leave) = (y as isize + r as isize + 1, y as isize - r as isize);
+        match row(enter) {
+            Some(rw) => count.iter_mut().zip(rw).for_each(|(c, v)| *c += *v as u16),
+            None => count.iter_mut().for_each(|c| *c += o),
+        }
+        match row(leave) {
+            Some(rw) => count.iter_mut().zip(rw).for_each(|(c, v)| *c -= *v as u16),
+            None => count.iter_mut().for_each(|c| *c -= o),
         }
     }
     out
+}
+
+/// Dilation by a (2r+1)² square.
+pub fn dilate_r(m: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
+    pass(&pass(m, w, h, r, true, 0, true), w, h, r, false, 0, true)
+}
+
+/// Erosion by a (2r+1)² square (outside the image counts as set, so borders do not eat the mask).
+pub fn erode_r(m: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
+    pass(&pass(m, w, h, r, true, 1, false), w, h, r, false, 1, false)
+}
+
+/// 3×3 dilation.
+pub fn dilate(m: &[u8], w: usize, h: usize) -> Vec<u8> {
+    dilate_r(m, w, h, 1)
+}
+
+/// 3×3 erosion.
+pub fn erode(m: &[u8], w: usize, h: usize) -> Vec<u8> {
+    erode_r(m, w, h, 1)
 }
 
 /// Closing: fills one-pixel holes and notches.
 pub fn close(m: &[u8], w: usize, h: usize) -> Vec<u8> {
     erode(&dilate(m, w, h), w, h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Brute-force square dilation and erosion against the separable versions.
+    #[test]
+    fn separable_matches_brute_force() {
+        let (w, h) = (23, 17);
+        let m: Vec<u8> = (0..w * h).map(|i| ((i * 7919 + i / 5) % 11 < 3) as u8).collect();
+        for r in [1, 2, 4] {
+            let (d, e) = (dilate_r(&m, w, h, r), erode_r(&m, w, h, r));
+            for y in 0..h {
+                for x in 0..w {
+                    let mut any = false;
+                    let mut all = true;
+                    for dy in -(r as isize)..=r as isize {
+                        for dx in -(r as isize)..=r as isize {
+                            let (xx, yy) = (x as isize + dx, y as isize + dy);
+                            let v = if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize { None } else { Some(m[yy as usize * w + xx as usize] == 1) };
+                            any |= v == Some(true);
+                            all &= v.unwrap_or(true);
+                        }
+                    }
+                    assert_eq!(d[y * w + x] == 1, any, "dilate r {r} at ({x}, {y})");
+                    assert_eq!(e[y * w + x] == 1, all, "erode r {r} at ({x}, {y})");
+                }
+            }
+        }
+    }
 }

@@ -6,7 +6,7 @@ use crate::background::{deghost, temporal_median, temporal_quantile};
 use crate::components::{label, Component};
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
-use crate::morphology::{close, dilate, erode};
+use crate::morphology::{close, dilate};
 use crate::threshold::robust_sigma;
 use sandswim_ingest::run_config::Polarity;
 use sandswim_ingest::View;
@@ -45,6 +45,16 @@ pub struct Segmentation {
 }
 
 impl Segmentation {
+    /// The mask in whole-image coordinates.
+    pub fn mask_full(&self, w: usize, h: usize) -> Vec<u8> {
+        let mut m = vec![0u8; w * h];
+        for y in 0..self.h() {
+            let row = (self.roi.y0 + y) * w + self.roi.x0;
+            m[row..row + self.w()].copy_from_slice(&self.mask[y * self.w()..(y + 1) * self.w()]);
+        }
+        m
+    }
+
     pub fn w(&self) -> usize {
         self.roi.width()
     }
@@ -136,11 +146,7 @@ impl Segmenter {
                 .iter()
                 .map(|f| {
                     let s = seg.segment(f, Rect::full(w, h), &Continuity::default());
-                    let mut m = s.mask;
-                    for _ in 0..4 {
-                        m = dilate(&m, w, h);
-                    }
-                    m
+                    crate::morphology::dilate_r(&s.mask_full(w, h), w, h, 4)
                 })
                 .collect();
             let mut bg = seg.background.clone();
@@ -177,10 +183,8 @@ impl Segmenter {
         let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
         // Saturated pixels (the bright air above the sand in a side view) carry no contrast.
         let mut fov: Vec<u8> = background.data.iter().map(|&v| ((!xray || v > 0.25 * med) && v < 250.0) as u8).collect();
-        for _ in 0..3 {
-            fov = erode(&fov, w, h);
-        }
-        let inner = erode(&erode(&fov, w, h), w, h);
+        fov = crate::morphology::erode_r(&fov, w, h, 3);
+        let inner = crate::morphology::erode_r(&fov, w, h, 2);
         let fov_edge: Vec<u8> = fov.iter().zip(&inner).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect();
         // Polarity: as told, else whichever tail of the difference is heavier, else the view's.
         let full = Rect::full(w, h);

@@ -48,6 +48,10 @@ pub struct TrackSummary {
     /// Why tracking could not follow the body, where it could not: the stage, the cause, what to try.
     pub problem: Option<String>,
     pub outputs: Vec<PathBuf>,
+    /// Seconds building the background, polarity and threshold from the samples.
+    pub setup_s: f64,
+    /// Seconds streaming the frames (decode, segmentation, mid-lines, outputs).
+    pub track_s: f64,
 }
 
 /// How many frames to sample for the background.
@@ -144,9 +148,13 @@ pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>)
 /// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
 /// them while it checks the run's frames), `out` the run's output folder.
 pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &dyn Fn()) -> Result<TrackSummary, String> {
+    let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let segmenter = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
+    let setup_s = setup.elapsed().as_secs_f64();
+    let streaming = std::time::Instant::now();
     let mut summary = TrackSummary {
+        setup_s,
         method: opts.method.name().into(),
         polarity: segmenter.polarity_note.clone(),
         threshold: segmenter.threshold,
@@ -193,13 +201,21 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     let mut decided: Option<bool> = None;
     let mut all_lengths = Vec::new();
     let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
+    let mut work = Gray::new(w, h);
     for frame in frames.by_ref() {
         tick();
         summary.frames += 1;
-        let g = Gray::from_frame(&frame);
-        if g.w != w || g.h != h {
+        if frame.width as usize != w || frame.height as usize != h {
             continue;
         }
+        let keep_image = opts.overlay_video || overlay_at.contains(&frame.index);
+        // Only the region being segmented is converted, unless the frame is drawn.
+        let g = if keep_image {
+            Gray::from_frame(&frame)
+        } else {
+            Gray::from_frame_region(&frame, roi, &mut work);
+            std::mem::replace(&mut work, Gray { w: 0, h: 0, data: Vec::new() })
+        };
         let seg = segmenter.segment(&g, roi, &cont);
         let mut flags = seg.flags;
         let mut line = None;
@@ -240,7 +256,8 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 }
             }
             cont = Continuity { centroid: Some((body.cx, body.cy)), area: Some(body.area as f64) };
-            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.3) as usize + 12;
+            // The body moves a few pixels a frame: a margin of 10 % of its extent and 12 px.
+            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.1) as usize + 12;
             roi = Rect { x0: body.x0, y0: body.y0, x1: body.x1 + 1, y1: body.y1 + 1 }.grow(grow, w, h);
         } else {
             roi = Rect::full(w, h);
@@ -249,12 +266,17 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
         if line.is_some() && flags.usable() {
             prev = line.clone();
         }
-        let keep_image = opts.overlay_video || overlay_at.contains(&frame.index);
         let taper = match (&line, decided) {
             (Some(l), None) => Some(taper_score(&seg, l)),
             _ => None,
         };
-        let mut t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image: keep_image.then_some(g) };
+        let image = if keep_image {
+            Some(g)
+        } else {
+            work = g;
+            None
+        };
+        let mut t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image };
         if let (Some(l), Some(_)) = (&t.line, decided) {
             all_lengths.push(l.length());
         }
@@ -309,6 +331,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     summary.outputs.push(path);
     summary.outputs.extend(written);
     summary.problem = diagnose(&summary, &segmenter);
+    summary.track_s = streaming.elapsed().as_secs_f64();
     Ok(summary)
 }
 

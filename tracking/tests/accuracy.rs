@@ -23,51 +23,13 @@ height = 400
 mm_per_px = 0.5
 "#;
 
-/// Distance from a point to a polyline.
-fn to_curve(p: (f64, f64), c: &[(f64, f64)]) -> f64 {
-    c.windows(2)
-        .map(|w| {
-            let (a, b) = (w[0], w[1]);
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let u = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy).max(1e-12)).clamp(0.0, 1.0);
-            ((p.0 - a.0 - u * dx).powi(2) + (p.1 - a.1 - u * dy).powi(2)).sqrt()
-        })
-        .fold(f64::MAX, f64::min)
-}
-
 /// Per-frame RMS distance (px) from the tracked stations to the true centre line, the frames
 /// whose head was swapped, the frames tracked, and the median relative length error.
 pub fn errors(run: &Path, out: &Path) -> (Vec<f64>, usize, usize, f64) {
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("truth.json")).unwrap()).unwrap();
-    let m = &truth["midlines"];
-    let col = |v: &serde_json::Value, k: &str| v[k].as_array().unwrap().iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect::<Vec<f64>>();
-    let (tf, tx, ty) = (col(m, "frame"), col(m, "x_px"), col(m, "y_px"));
-    let text = std::fs::read_to_string(out.join("midlines.csv")).unwrap();
-    let mut rows: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
-    for line in text.lines().skip(1) {
-        let c: Vec<&str> = line.split(',').collect();
-        let (f, x, y) = (c[0].parse::<usize>().unwrap(), c[4].parse::<f64>().unwrap_or(f64::NAN), c[5].parse::<f64>().unwrap_or(f64::NAN));
-        if c[9].is_empty() || c[9] == "rejoined" {
-            rows.entry(f).or_default().push((x, y));
-        }
-    }
-    let (mut rms, mut swapped) = (Vec::new(), 0);
-    let mut len_err = Vec::new();
-    for (f, pts) in &rows {
-        let truth_pts: Vec<(f64, f64)> = (0..tf.len()).filter(|&i| tf[i] as usize == *f).map(|i| (tx[i], ty[i])).collect();
-        let d = |a: &[(f64, f64)], b: &[(f64, f64)]| (a.iter().zip(b).map(|(p, q)| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sum::<f64>() / a.len() as f64).sqrt();
-        let rev: Vec<(f64, f64)> = pts.iter().rev().cloned().collect();
-        let (fwd, bwd) = (d(pts, &truth_pts), d(&rev, &truth_pts));
-        if bwd < fwd {
-            swapped += 1;
-        }
-        let line = |p: &[(f64, f64)]| p.windows(2).map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt()).sum::<f64>();
-        len_err.push((line(pts) / line(&truth_pts) - 1.0).abs());
-        rms.push((pts.iter().map(|p| to_curve(*p, &truth_pts).powi(2)).sum::<f64>() / pts.len() as f64).sqrt());
-    }
-    let n = rows.len();
-    len_err.sort_by(|a, b| a.total_cmp(b));
-    (rms, swapped, n, len_err.get(len_err.len() / 2).copied().unwrap_or(1.0))
+    let e = sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &out.join("midlines.csv")).unwrap();
+    let mut len: Vec<f64> = e.iter().map(|f| f.length_error.abs()).collect();
+    len.sort_by(|a, b| a.total_cmp(b));
+    (e.iter().map(|f| f.rms_px).collect(), e.iter().filter(|f| f.swapped).count(), e.len(), len.get(len.len() / 2).copied().unwrap_or(1.0))
 }
 
 fn median(v: &mut [f64]) -> f64 {

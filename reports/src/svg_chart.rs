@@ -1,0 +1,59 @@
+//! A small SVG scatter chart with logarithmic x, for speed–accuracy figures.
+
+/// Points labelled `label`, at (x, y); x on a log scale. The label's part before " @ " picks
+/// the colour, so a method's points share one.
+pub fn scatter(title: &str, xlabel: &str, ylabel: &str, points: &[(String, f64, f64)]) -> String {
+    let (w, h, l, r, t, b) = (720.0, 460.0, 80.0, 200.0, 40.0, 60.0);
+    let finite: Vec<&(String, f64, f64)> = points.iter().filter(|p| p.1 > 0.0 && p.2.is_finite()).collect();
+    let (xmin, xmax) = finite.iter().fold((f64::MAX, f64::MIN), |(a, c), p| (a.min(p.1.log10()), c.max(p.1.log10())));
+    let ymax = finite.iter().map(|p| p.2).fold(0.0, f64::max).max(1e-6) * 1.1;
+    let (xmin, xmax) = (xmin.floor(), xmax.ceil().max(xmin.floor() + 1.0));
+    let px = |x: f64| l + (x.log10() - xmin) / (xmax - xmin) * (w - l - r);
+    let py = |y: f64| h - b - y / ymax * (h - t - b);
+    let palette = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e"];
+    let mut groups: Vec<String> = Vec::new();
+    for p in &finite {
+        let g = p.0.split(" @ ").next().unwrap_or("").to_string();
+        if !groups.contains(&g) {
+            groups.push(g);
+        }
+    }
+    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+    s.push_str(&format!("<text x=\"{}\" y=\"22\" font-size=\"15\">{title}</text>\n", l));
+    s.push_str(&format!("<line x1=\"{l}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>\n<line x1=\"{l}\" y1=\"{t}\" x2=\"{l}\" y2=\"{}\" stroke=\"black\"/>\n", h - b, w - r, h - b, h - b));
+    let mut e = xmin;
+    while e <= xmax + 1e-9 {
+        let x = px(10f64.powf(e));
+        s.push_str(&format!("<line x1=\"{x}\" y1=\"{}\" x2=\"{x}\" y2=\"{}\" stroke=\"black\"/><text x=\"{x}\" y=\"{}\" text-anchor=\"middle\">{}</text>\n", h - b, h - b + 5.0, h - b + 20.0, 10f64.powf(e)));
+        e += 1.0;
+    }
+    for k in 0..=5 {
+        let y = ymax * k as f64 / 5.0;
+        s.push_str(&format!("<line x1=\"{}\" y1=\"{}\" x2=\"{l}\" y2=\"{}\" stroke=\"black\"/><text x=\"{}\" y=\"{}\" text-anchor=\"end\">{:.2}</text>\n", l - 5.0, py(y), py(y), l - 8.0, py(y) + 4.0, y));
+    }
+    s.push_str(&format!("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{xlabel}</text>\n", (l + w - r) / 2.0, h - 15.0));
+    s.push_str(&format!("<text transform=\"translate(20,{}) rotate(-90)\" text-anchor=\"middle\">{ylabel}</text>\n", (t + h - b) / 2.0));
+    for p in &finite {
+        let g = groups.iter().position(|g| p.0.starts_with(g.as_str())).unwrap_or(0);
+        let c = palette[g % palette.len()];
+        s.push_str(&format!("<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"5\" fill=\"{c}\"><title>{}: {:.3} ms, {:.3} px</title></circle>\n", px(p.1), py(p.2), p.0, p.1, p.2));
+        s.push_str(&format!("<text x=\"{:.1}\" y=\"{:.1}\" font-size=\"10\" fill=\"{c}\">{}</text>\n", px(p.1) + 7.0, py(p.2) + 3.0, p.0.split(" @ ").nth(1).unwrap_or("")));
+    }
+    for (i, g) in groups.iter().enumerate() {
+        let y = t + 20.0 + 20.0 * i as f64;
+        s.push_str(&format!("<circle cx=\"{}\" cy=\"{y}\" r=\"5\" fill=\"{}\"/><text x=\"{}\" y=\"{}\">{g}</text>\n", w - r + 20.0, palette[i % palette.len()], w - r + 32.0, y + 4.0));
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn scatter_draws_every_point() {
+        let pts = vec![("a @ 1".to_string(), 0.5, 0.2), ("b @ 1".to_string(), 2.0, 0.7), ("a @ 2".to_string(), 0.7, 0.3)];
+        let svg = super::scatter("t", "x", "y", &pts);
+        assert_eq!(svg.matches("<circle cx").count(), 3 + 2);
+        assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+}
