@@ -98,7 +98,7 @@ fn mixed_folder_gets_the_right_statuses() {
 fn rerun_skips_complete_runs_unless_changed_or_forced() {
     let tmp = tempfile::tempdir().unwrap();
     let (study, out) = (tmp.path().join("study"), tmp.path().join("out"));
-    sandswim().args(["sample-runs", "--frames", "5", "--size", "32", "--out"]).arg(&study).assert().success();
+    sandswim().args(["sample-runs", "--frames", "12", "--size", "96", "--out"]).arg(&study).assert().success();
     let good = study.join("good");
     Command::cargo_bin("sandswim").unwrap().arg("process").arg(&good).arg("--out").arg(&out).assert().success();
     let again = Command::cargo_bin("sandswim").unwrap().arg("process").arg(&good).arg("--out").arg(&out).assert().success();

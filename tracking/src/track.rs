@@ -191,117 +191,85 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     };
     let mut sink = Sink { csv, path: csv_path.clone(), video, overlay_dir, overlay_at: overlay_at.clone(), mm_per_px, stations: opts.stations, written: Vec::new() };
 
-    let mut extractor: Box<dyn MidlineExtractor> = opts.method.extractor();
     let (w, h) = (segmenter.w, segmenter.h);
-    let mut roi = Rect::full(w, h);
-    let mut cont = Continuity::default();
-    let mut prev: Option<Midline> = None;
-    let mut lengths: Vec<f64> = Vec::new();
+    let sagittal = folder.config.view == View::XraySagittal;
     let mut pending: Vec<Tracked> = Vec::new();
     let mut decided: Option<bool> = None;
     let mut all_lengths = Vec::new();
+    let mut last_line: Option<Midline> = None;
     let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
-    let mut work = Gray::new(w, h);
-    for frame in frames.by_ref() {
-        tick();
-        summary.frames += 1;
-        if frame.width as usize != w || frame.height as usize != h {
-            continue;
+    // Frames are tracked in batches: with several threads, each chunk of a batch by its own
+    // follower (continuity within the chunk, stitched to the last chunk's orientation after);
+    // with one, a single follower keeps continuity throughout. Memory: one batch of frames.
+    let threads = rayon::current_num_threads();
+    const CHUNK: usize = 64;
+    let mut single = Follower::new(&segmenter, opts, sagittal, &overlay_at);
+    let mut batch: Vec<Frame> = Vec::with_capacity(threads * CHUNK);
+    loop {
+        batch.clear();
+        for frame in frames.by_ref() {
+            tick();
+            summary.frames += 1;
+            if frame.width as usize == w && frame.height as usize == h {
+                batch.push(frame);
+            }
+            if batch.len() == threads * CHUNK {
+                break;
+            }
         }
-        let keep_image = opts.overlay_video || overlay_at.contains(&frame.index);
-        // Only the region being segmented is converted, unless the frame is drawn.
-        let g = if keep_image {
-            Gray::from_frame(&frame)
+        if batch.is_empty() {
+            break;
+        }
+        let chunks: Vec<Vec<Tracked>> = if threads > 1 {
+            use rayon::prelude::*;
+            batch
+                .par_chunks(CHUNK)
+                .map(|c| {
+                    let mut f = Follower::new(&segmenter, opts, sagittal, &overlay_at);
+                    c.iter().map(|fr| f.step(fr)).collect()
+                })
+                .collect()
         } else {
-            Gray::from_frame_region(&frame, roi, &mut work);
-            std::mem::replace(&mut work, Gray { w: 0, h: 0, data: Vec::new() })
+            vec![batch.iter().map(|fr| single.step(fr)).collect()]
         };
-        let seg = segmenter.segment(&g, roi, &cont);
-        let mut flags = seg.flags;
-        let mut line = None;
-        if let Some(body) = &seg.body {
-            line = extractor.extract(&seg, segmenter.threshold, prev.as_ref(), opts.stations);
-            match &mut line {
-                None => flags.insert(Flags::MIDLINE_FAILED),
-                Some(l) => {
-                    if let Some(p) = &prev {
-                        *l = align(l.clone(), p);
-                    }
-                    let mut len = l.length();
-                    // In a side view the line is the body's projection, whose length changes
-                    // as the body yaws and bends: no length rule there.
-                    let med = if folder.config.view == View::XraySagittal { 0.0 } else { median(&lengths) };
-                    // A line seeded by the last frame can lose a fast-moving tip: start afresh
-                    // (the method's own seed) before calling the length a jump.
-                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 && prev.is_some() {
-                        if let Some(fresh) = extractor.extract(&seg, segmenter.threshold, None, opts.stations) {
-                            let fresh = align(fresh, prev.as_ref().unwrap());
-                            if (fresh.length() / med - 1.0).abs() < (len / med - 1.0).abs() {
-                                *l = fresh;
-                                len = l.length();
-                            }
-                        }
-                    }
-                    if std::env::var_os("SANDSWIM_TRACK_DEBUG").is_some() {
-                        eprintln!("frame {}: length {len:.1} (median {med:.1}), ends {:?} {:?}", frame.index, l.points[0], l.points[l.points.len() - 1]);
-                    }
-                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 {
-                        flags.insert(Flags::LENGTH_JUMP);
-                    } else {
-                        lengths.push(len);
-                        if lengths.len() > 15 {
-                            lengths.remove(0);
-                        }
-                    }
+        for chunk in chunks {
+            for mut t in chunk {
+                // Continuity at the seams (chunks start afresh) and after head and tail are
+                // settled: each line turned to match the last good one.
+                if let Some(last) = &last_line {
+                    t.line = t.line.take().map(|l| align(l, last));
                 }
-            }
-            cont = Continuity { centroid: Some((body.cx, body.cy)), area: Some(body.area as f64) };
-            // The body moves a few pixels a frame: a margin of 10 % of its extent and 12 px.
-            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.1) as usize + 12;
-            roi = Rect { x0: body.x0, y0: body.y0, x1: body.x1 + 1, y1: body.y1 + 1 }.grow(grow, w, h);
-        } else {
-            roi = Rect::full(w, h);
-            cont = Continuity::default();
-        }
-        if line.is_some() && flags.usable() {
-            prev = line.clone();
-        }
-        let taper = match (&line, decided) {
-            (Some(l), None) => Some(taper_score(&seg, l)),
-            _ => None,
-        };
-        let image = if keep_image {
-            Some(g)
-        } else {
-            work = g;
-            None
-        };
-        let mut t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image };
-        if let (Some(l), Some(_)) = (&t.line, decided) {
-            all_lengths.push(l.length());
-        }
-        match decided {
-            // Settled: continuity (each line aligned to the last) keeps the orientation.
-            Some(_) => {
-                finish_flags(&mut t, summary.head_certain);
-                count(&mut summary, &t);
-                sink.row(&t)?;
-            }
-            None => {
-                pending.push(t);
-                if pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
-                    let reverse = settle(&mut pending, &mut summary);
-                    decided = Some(reverse);
-                    if reverse {
-                        prev = prev.map(|p| p.reversed());
-                    }
-                    for mut t in pending.drain(..) {
+                if let Some(l) = t.line.as_ref().filter(|_| t.flags.usable()) {
+                    last_line = Some(l.clone());
+                }
+                match decided {
+                    // Settled: continuity (each line aligned to the last) keeps the orientation.
+                    Some(_) => {
                         if let Some(l) = &t.line {
                             all_lengths.push(l.length());
                         }
                         finish_flags(&mut t, summary.head_certain);
                         count(&mut summary, &t);
                         sink.row(&t)?;
+                    }
+                    None => {
+                        pending.push(t);
+                        if pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
+                            let reverse = settle(&mut pending, &mut summary);
+                            decided = Some(reverse);
+                            if reverse {
+                                single.prev = single.prev.take().map(|p| p.reversed());
+                                last_line = last_line.map(|p| p.reversed());
+                            }
+                            for mut t in pending.drain(..) {
+                                if let Some(l) = &t.line {
+                                    all_lengths.push(l.length());
+                                }
+                                finish_flags(&mut t, summary.head_certain);
+                                count(&mut summary, &t);
+                                sink.row(&t)?;
+                            }
+                        }
                     }
                 }
             }
@@ -333,6 +301,107 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     summary.problem = diagnose(&summary, &segmenter);
     summary.track_s = streaming.elapsed().as_secs_f64();
     Ok(summary)
+}
+
+/// Follows the body from frame to frame: region of interest, continuity, the last good line,
+/// recent lengths.
+struct Follower<'a> {
+    segmenter: &'a Segmenter,
+    extractor: Box<dyn MidlineExtractor>,
+    stations: usize,
+    sagittal: bool,
+    overlay_at: &'a [usize],
+    overlay_video: bool,
+    roi: Rect,
+    cont: Continuity,
+    prev: Option<Midline>,
+    lengths: Vec<f64>,
+    work: Gray,
+}
+
+impl<'a> Follower<'a> {
+    fn new(segmenter: &'a Segmenter, opts: &TrackOptions, sagittal: bool, overlay_at: &'a [usize]) -> Follower<'a> {
+        Follower {
+            segmenter,
+            extractor: opts.method.extractor(),
+            stations: opts.stations,
+            sagittal,
+            overlay_at,
+            overlay_video: opts.overlay_video,
+            roi: Rect::full(segmenter.w, segmenter.h),
+            cont: Continuity::default(),
+            prev: None,
+            lengths: Vec::new(),
+            work: Gray::new(segmenter.w, segmenter.h),
+        }
+    }
+
+    fn step(&mut self, frame: &Frame) -> Tracked {
+        let (w, h) = (self.segmenter.w, self.segmenter.h);
+        let keep_image = self.overlay_video || self.overlay_at.contains(&frame.index);
+        // Only the region being segmented is converted, unless the frame is drawn.
+        let g = if keep_image {
+            Gray::from_frame(frame)
+        } else {
+            Gray::from_frame_region(frame, self.roi, &mut self.work);
+            std::mem::replace(&mut self.work, Gray { w: 0, h: 0, data: Vec::new() })
+        };
+        let seg = self.segmenter.segment(&g, self.roi, &self.cont);
+        let mut flags = seg.flags;
+        let mut line = None;
+        if let Some(body) = &seg.body {
+            line = self.extractor.extract(&seg, self.segmenter.threshold, self.prev.as_ref(), self.stations);
+            match &mut line {
+                None => flags.insert(Flags::MIDLINE_FAILED),
+                Some(l) => {
+                    if let Some(p) = &self.prev {
+                        *l = align(l.clone(), p);
+                    }
+                    let mut len = l.length();
+                    // In a side view the line is the body's projection, whose length changes
+                    // as the body yaws and bends: no length rule there.
+                    let med = if self.sagittal { 0.0 } else { median(&self.lengths) };
+                    // A line seeded by the last frame can lose a fast-moving tip: start afresh
+                    // (the method's own seed) before calling the length a jump.
+                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 && self.prev.is_some() {
+                        if let Some(fresh) = self.extractor.extract(&seg, self.segmenter.threshold, None, self.stations) {
+                            let fresh = align(fresh, self.prev.as_ref().unwrap());
+                            if (fresh.length() / med - 1.0).abs() < (len / med - 1.0).abs() {
+                                *l = fresh;
+                                len = l.length();
+                            }
+                        }
+                    }
+                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 {
+                        flags.insert(Flags::LENGTH_JUMP);
+                    } else {
+                        self.lengths.push(len);
+                        if self.lengths.len() > 15 {
+                            self.lengths.remove(0);
+                        }
+                    }
+                }
+            }
+            self.cont = Continuity { centroid: Some((body.cx, body.cy)), area: Some(body.area as f64) };
+            // The body moves a few pixels a frame: a margin of 10 % of its extent and 12 px.
+            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.1) as usize + 12;
+            self.roi = Rect { x0: body.x0, y0: body.y0, x1: body.x1 + 1, y1: body.y1 + 1 }.grow(grow, w, h);
+        } else {
+            self.roi = Rect::full(w, h);
+            self.cont = Continuity::default();
+        }
+        if line.is_some() && flags.usable() {
+            self.prev = line.clone();
+        }
+        let taper = line.as_ref().map(|l| taper_score(&seg, l));
+        let image = if keep_image {
+            Some(g)
+        } else {
+            self.work = g;
+            None
+        };
+        Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image }
+    }
 }
 
 /// Settles head and tail over the buffered frames: reverses them if needed, marks certainty.

@@ -139,13 +139,14 @@ pub fn smooth(p: &[[f64; 2]], half: usize) -> Vec<[f64; 2]> {
 /// Brightness mass across the body at `p` with unit normal `n`: the signed sum of the smoothed
 /// difference over ±`reach` (unbiased by noise, ∝ width × thickness there).
 pub fn cross_mass(seg: &Segmentation, p: [f64; 2], n: [f64; 2], reach: f64) -> f64 {
+    // 1 px steps: the difference image is smoothed, and this sum runs in every tip search.
     let mut m = 0.0;
     let mut u = -reach;
     while u <= reach {
         m += seg.diff_at(p[0] + u * n[0], p[1] + u * n[1]);
-        u += 0.5;
+        u += 1.0;
     }
-    m * 0.5
+    m
 }
 
 /// The tip beyond the first point of `inward` (a path starting at one end of the body and
@@ -184,7 +185,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     let inside = resample(inward, (polyline_length(inward).floor() as usize).max(2));
     let inside_len = inside.len().min((4.0 * reach) as usize + 40).min(inside.len());
     let mut samples: Vec<(f64, [f64; 2], [f64; 2])> = Vec::new();
-    for i in (1..inside_len).rev() {
+    for i in (1..inside_len).rev().filter(|i| i % 2 == 0 || *i < 8) {
         let t = unit(inside[(i + 1).min(inside.len() - 1)], inside[i.saturating_sub(1)]);
         samples.push((-(i as f64), inside[i], [-t[1], t[0]]));
     }
@@ -231,6 +232,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
 /// of `inside` samples followed by samples straight out along `dir`.
 fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<(f64, [f64; 2], [f64; 2])>)> {
     let mut samples = inside.to_vec();
+    const STEP: f64 = 1.0;
     // Along the ridge: each 0.5 px step recentres on the brightness across it within a window
     // as narrow as the body is there (its mass says how wide), so a bending snout is followed
     // and other parts of the body stay out of the window.
@@ -252,7 +254,7 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
             low = low.min(m);
         }
         if m < 0.03 * inside_peak {
-            below += 0.5;
+            below += STEP;
             if below >= 2.0 {
                 break;
             }
@@ -260,7 +262,7 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
             below = 0.0;
             last_m = m;
         }
-        let q = [pos[0] + 0.5 * dir[0], pos[1] + 0.5 * dir[1]];
+        let q = [pos[0] + STEP * dir[0], pos[1] + STEP * dir[1]];
         let window = half * (last_m / inside_peak).clamp(0.0, 1.0) + 1.5;
         let (mut m0, mut m1) = (0.0, 0.0);
         let mut u = -window;
@@ -270,7 +272,7 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
             m1 += v * u;
             u += 0.25;
         }
-        let shift = if m0 > 0.0 && below == 0.0 { (m1 / m0).clamp(-0.2, 0.2) } else { 0.0 };
+        let shift = if m0 > 0.0 && below == 0.0 { (m1 / m0).clamp(-0.4 * STEP, 0.4 * STEP) } else { 0.0 };
         let next = [q[0] + shift * nrm[0], q[1] + shift * nrm[1]];
         let (dx, dy) = (next[0] - pos[0], next[1] - pos[1]);
         let l = (dx * dx + dy * dy).sqrt().max(1e-9);
@@ -278,7 +280,7 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
         let dl = (dir[0] * dir[0] + dir[1] * dir[1]).sqrt();
         dir = [dir[0] / dl, dir[1] / dl];
         pos = next;
-        s += 0.5;
+        s += STEP;
     }
     let m: Vec<(f64, f64)> = samples.iter().map(|(s, p, n)| (*s, cross_mass(seg, *p, *n, reach))).collect();
     // The plateau: a high percentile of the inside masses (the maximum would follow the noise).
