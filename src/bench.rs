@@ -144,7 +144,9 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
     use sandswim_tracking::Method;
     let tmp = tempfile::tempdir()?;
     let mut md = String::new();
-    md.push_str(&format!("Rendered sandfish, 512×512 8-bit dorsal x-ray, {frames} frames per run, one thread, decode (TIFF) included.\n\n"));
+    let threads = rayon::current_num_threads();
+    md.push_str(&format!("Rendered sandfish, 512×512 8-bit dorsal x-ray, {frames} frames per run, {threads} thread{}, decode (TIFF) included.\n\n", if threads == 1 { "" } else { "s" }));
+    print!("{md}");
     md.push_str("| method | photons/px | ms/frame | frames/s | median RMS (px) | tracked | head swaps |\n|---|---|---|---|---|---|---|\n");
     let mut points: Vec<(String, f64, f64)> = Vec::new();
     for photons in [3200.0, 800.0, 200.0, 50.0] {

@@ -102,7 +102,7 @@ enum BenchCommand {
         markdown: Option<PathBuf>,
     },
     /// Each mid-line method's time per frame and error on rendered runs at several doses, and
-    /// where each breaks (one thread, decode included).
+    /// where each breaks (on --threads threads, decode included).
     Tracking {
         /// Frames per run.
         #[arg(long, default_value_t = 120)]
