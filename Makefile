@@ -33,7 +33,7 @@ demo: deps
 	./target/debug/sandswim sample-runs --out $(DEMO_IN)/samples
 	./target/debug/sandswim process $(DEMO_IN) --out $(DEMO_OUT) --force; \
 	code=$$?; [ $$code -le 1 ] || exit $$code
-	@echo "per-run outputs (ingest.json, summary.json) are in $(DEMO_OUT)/<run>/"
+	@echo "per run: $(DEMO_OUT)/<run>/ (midlines.csv or markers.csv, overlay/, tracking.json, ingest.json)"
 
 # Benchmarks that print their figures (optimised release build).
 bench: deps

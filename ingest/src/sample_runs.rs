@@ -32,7 +32,8 @@ pub fn sample_frame(index: usize, t_s: f64, width: u32, height: u32, sixteen_bit
             let xf = x as f64;
             let along = (xf - cx) / half_len;
             let centre = hf / 2.0 + 0.07 * hf * (2.0 * std::f64::consts::PI * (xf / (0.4 * wf)) + 0.5 * index as f64).sin();
-            let taper = (1.0 - along.abs()).clamp(0.0, 1.0).min(0.25) * 4.0;
+            // Like the sandfish: a short taper to the snout (in front), a long one to the tail.
+            let taper = if along > 0.0 { ((1.0 - along) / 0.2).clamp(0.0, 1.0) } else { ((1.0 + along) / 0.8).clamp(0.0, 1.0) };
             let body = if along.abs() < 1.0 { taper * (-((y as f64 - centre) / sigma).powi(2) / 2.0).exp() } else { 0.0 };
             let v = 0.25 + 0.4 * body + 0.06 * (next() - 0.5);
             values.push(v.clamp(0.0, 1.0));

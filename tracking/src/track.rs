@@ -244,14 +244,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 }
                 match decided {
                     // Settled: continuity (each line aligned to the last) keeps the orientation.
-                    Some(_) => {
-                        if let Some(l) = &t.line {
-                            all_lengths.push(l.length());
-                        }
-                        finish_flags(&mut t, summary.head_certain);
-                        count(&mut summary, &t);
-                        sink.row(&t)?;
-                    }
+                    Some(_) => emit(t, &mut summary, &mut sink, &mut all_lengths)?,
                     None => {
                         pending.push(t);
                         if pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
@@ -261,13 +254,8 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                                 single.prev = single.prev.take().map(|p| p.reversed());
                                 last_line = last_line.map(|p| p.reversed());
                             }
-                            for mut t in pending.drain(..) {
-                                if let Some(l) = &t.line {
-                                    all_lengths.push(l.length());
-                                }
-                                finish_flags(&mut t, summary.head_certain);
-                                count(&mut summary, &t);
-                                sink.row(&t)?;
+                            for t in pending.drain(..) {
+                                emit(t, &mut summary, &mut sink, &mut all_lengths)?;
                             }
                         }
                     }
@@ -277,13 +265,8 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     }
     if decided.is_none() {
         let _ = settle(&mut pending, &mut summary);
-        for mut t in pending.drain(..) {
-            if let Some(l) = &t.line {
-                all_lengths.push(l.length());
-            }
-            finish_flags(&mut t, summary.head_certain);
-            count(&mut summary, &t);
-            sink.row(&t)?;
+        for t in pending.drain(..) {
+            emit(t, &mut summary, &mut sink, &mut all_lengths)?;
         }
     }
     summary.median_length_px = median(&all_lengths);
@@ -421,9 +404,6 @@ fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
         _ => 0.0,
     };
     let (reverse, certain) = decide(&taper, motion);
-    if std::env::var_os("SANDSWIM_TRACK_DEBUG").is_some() {
-        eprintln!("head/tail: taper {:?}, motion {motion:.3} body lengths -> reverse {reverse}, certain {certain}", taper.iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>());
-    }
     summary.head_certain = certain;
     if reverse {
         for t in pending.iter_mut() {
@@ -431,6 +411,16 @@ fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
         }
     }
     reverse
+}
+
+/// Writes a settled frame: its last flags, its counts, its rows.
+fn emit(mut t: Tracked, summary: &mut TrackSummary, sink: &mut Sink, lengths: &mut Vec<f64>) -> Result<(), String> {
+    if let Some(l) = &t.line {
+        lengths.push(l.length());
+    }
+    finish_flags(&mut t, summary.head_certain);
+    count(summary, &t);
+    sink.row(&t)
 }
 
 fn finish_flags(t: &mut Tracked, head_certain: bool) {

@@ -301,16 +301,8 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
     let Some(hi_idx) = first_below(peak_idx, 0.3 * peak) else { return None };
     // Where the fall stops short of 5 % (the ridge ran into something), its lowest point.
     let lowest = (hi_idx..m.len()).min_by(|&i, &j| m[i].1.total_cmp(&m[j].1)).filter(|&i| m[i].1 < 0.2 * peak && i > hi_idx);
-    let Some(lo_idx) = first_below(hi_idx, 0.05 * peak).or(lowest) else {
-        if std::env::var_os("SANDSWIM_TIP_DEBUG").is_some() {
-            eprintln!("tip at {end:?}: no fall to 5 %; m: {:?}", m.iter().step_by(4).map(|(s, v)| (s.round() as i64, v.round() as i64)).collect::<Vec<_>>());
-        }
-        return None;
-    };
+    let lo_idx = first_below(hi_idx, 0.05 * peak).or(lowest)?;
     let (s_hi, s_lo) = (m[hi_idx].0, m[lo_idx].0);
-    if std::env::var_os("SANDSWIM_TIP_DEBUG").is_some() {
-        eprintln!("tip at {end:?}: plateau {peak:.0}, 30% at {s_hi:.1}, 5% at {s_lo:.1}; m: {:?}", m.iter().step_by(4).map(|(s, v)| (s.round() as i64, v.round() as i64)).collect::<Vec<_>>());
-    }
     let crossing = |level: f64| -> f64 {
         let j = (peak_idx..m.len() - 1).find(|&j| m[j + 1].1 < level).unwrap_or(peak_idx);
         let (a, b) = (m[j], m[j + 1]);

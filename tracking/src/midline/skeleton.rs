@@ -95,10 +95,6 @@ impl MidlineExtractor for Skeleton {
         // before finding the tips along the axis.
         let _ = threshold;
         let path = smooth(&resample(&path, path.len()), 3);
-        if std::env::var_os("SANDSWIM_SKEL_DEBUG").is_some() {
-            let n = path.len();
-            eprintln!("skeleton path ({n} points): start {:?} … end {:?}", &path[..6.min(n)].iter().map(|p| (p[0].round(), p[1].round())).collect::<Vec<_>>(), &path[n.saturating_sub(30)..].iter().step_by(3).map(|p| (p[0].round(), p[1].round())).collect::<Vec<_>>());
-        }
         let path = refine_tips(seg, &path, half_width(seg, polyline_length(&path)));
         Some(Midline { points: resample(&path, k), quality: 1.0 })
     }
