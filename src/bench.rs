@@ -12,9 +12,7 @@ pub fn ingest(frames: usize, size: u32, markdown: Option<&Path>, quiet: bool) ->
     let tmp = tempfile::tempdir().context("cannot create a temporary folder")?;
     let fps = 1000.0;
     let toml = format!("fps = {fps}\nmm_per_px = 0.1\nview = \"xray-dorsal\"\n");
-    let mut table = format!(
-        "| format | frames | frames/s | ms/frame | MB on disk |\n|---|---|---|---|---|\n"
-    );
+    let mut table = "| format | frames | frames/s | ms/frame | MB on disk |\n|---|---|---|---|---|\n".to_string();
     if !quiet {
         println!("decoding {frames} frames of {size}x{size} 8-bit per format, one thread");
     }

@@ -206,7 +206,7 @@ impl Scene {
             (Some(_), Some(_)) => return Err(k.err("duration_s", "give cycles or duration_s, not both").into()),
         };
         let frames = (duration_s * fps).round();
-        if frames < 2.0 || frames > 1e6 {
+        if !(2.0..=1e6).contains(&frames) {
             return Err(k.err("fps", &format!("{frames} frames: between 2 and a million expected")).into());
         }
         let views = views(&k, body_kind)?;

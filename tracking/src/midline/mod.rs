@@ -136,6 +136,10 @@ pub fn smooth(p: &[[f64; 2]], half: usize) -> Vec<[f64; 2]> {
         .collect()
 }
 
+/// A sample of the mass profile along an end of the body: arc position (negative inside the
+/// path, positive beyond its end), point, unit normal.
+type Sample = (f64, [f64; 2], [f64; 2]);
+
 /// Brightness mass across the body at `p` with unit normal `n`: the signed sum of the smoothed
 /// difference over ±`reach` (unbiased by noise, ∝ width × thickness there).
 pub fn cross_mass(seg: &Segmentation, p: [f64; 2], n: [f64; 2], reach: f64) -> f64 {
@@ -184,7 +188,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     // Samples: inside along the path (1 px apart), outside straight along its end direction.
     let inside = resample(inward, (polyline_length(inward).floor() as usize).max(2));
     let inside_len = inside.len().min((4.0 * reach) as usize + 40).min(inside.len());
-    let mut samples: Vec<(f64, [f64; 2], [f64; 2])> = Vec::new();
+    let mut samples: Vec<Sample> = Vec::new();
     for i in (1..inside_len).rev().filter(|i| i % 2 == 0 || *i < 8) {
         let t = unit(inside[(i + 1).min(inside.len() - 1)], inside[i.saturating_sub(1)]);
         samples.push((-(i as f64), inside[i], [-t[1], t[0]]));
@@ -203,7 +207,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
         // The tip lies inside the path's end: cut the path back to it.
         return vec![point_at(inward, (-s_tip).min(polyline_length(inward)))];
     }
-    let outside: Vec<&(f64, [f64; 2], [f64; 2])> = ridge.iter().filter(|(s, _, _)| *s >= 0.0).collect();
+    let outside: Vec<&Sample> = ridge.iter().filter(|(s, _, _)| *s >= 0.0).collect();
     let mut path: Vec<[f64; 2]> = Vec::new();
     for (s, p, _) in &outside {
         if *s >= s_tip {
@@ -230,7 +234,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
 
 /// Where along `dir` from `end` the body ends, in px (negative: inside), from the mass profile
 /// of `inside` samples followed by samples straight out along `dir`.
-fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<(f64, [f64; 2], [f64; 2])>)> {
+fn tip_along(seg: &Segmentation, inside: &[Sample], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<Sample>)> {
     let mut samples = inside.to_vec();
     const STEP: f64 = 1.0;
     // Along the ridge: each 0.5 px step recentres on the brightness across it within a window
@@ -290,7 +294,7 @@ fn tip_along(seg: &Segmentation, inside: &[(f64, [f64; 2], [f64; 2])], end: [f64
     }
     inside_m.sort_by(|a, b| a.total_cmp(b));
     let peak = inside_m[(inside_m.len() as f64 * 0.9) as usize];
-    let Some(peak_idx) = (0..m.len()).filter(|&i| m[i].0 < 0.0 && m[i].1 >= peak).last() else { return None };
+    let Some(peak_idx) = (0..m.len()).filter(|&i| m[i].0 < 0.0 && m[i].1 >= peak).next_back() else { return None };
     if peak <= 0.0 {
         return None;
     }
