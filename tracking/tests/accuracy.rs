@@ -93,3 +93,37 @@ fn check_methods(scene_text: &str, sub: &str, methods: &[(Method, f64)]) {
     }
     assert!(failures.is_empty(), "{failures:#?}");
 }
+
+/// A visible-light run: the body dark on a light ground. Made from a rendered x-ray run by
+/// inverting its grey levels (no field-of-view circle), labelled `view = "visible"`, polarity
+/// left to the tracker.
+#[test]
+fn visible_light_runs_track_dark_on_light() {
+    use sandswim_ingest::{FrameFormat, Pixels, RunWriter};
+    let tmp = tempfile::tempdir().unwrap();
+    let scene_text = SCENE.replace("mm_per_px = 0.5", "mm_per_px = 0.5\nfield_of_view = 0\nvignetting = 0");
+    let scene = sandswim_sim::Scene::parse(&scene_text, Path::new("vis.toml")).unwrap().remove(0);
+    sandswim_sim::simulate::simulate(&scene, tmp.path(), &|| {}).unwrap();
+    let xray = tmp.path().join("acc/xray-dorsal");
+    let visible = tmp.path().join("visible");
+    let toml = std::fs::read_to_string(xray.join("run.toml")).unwrap().replace("view = \"xray-dorsal\"", "view = \"visible\"");
+    let mut w = RunWriter::create(&visible, FrameFormat::Png, 100.0, &toml).unwrap();
+    for mut f in RunFolder::open(&xray).unwrap().frames(None).unwrap() {
+        if let Pixels::Gray8(p) = &mut f.pixels {
+            p.iter_mut().for_each(|v| *v = 255 - *v);
+        }
+        w.write(&f).unwrap();
+    }
+    w.finish().unwrap();
+    std::fs::copy(xray.join("truth.json"), visible.join("truth.json")).unwrap();
+    let folder = RunFolder::open(&visible).unwrap();
+    let samples = background_samples(&folder, None).unwrap();
+    let out = tmp.path().join("out");
+    let s = track_run(&folder, None, 0.5, &samples, &out, &TrackOptions::default(), &|| {}).unwrap();
+    assert!(s.polarity.starts_with("dark-on-light"), "{}", s.polarity);
+    let (mut rms, swapped, n, _) = errors(&visible, &out);
+    let med = median(&mut rms);
+    assert_eq!(swapped, 0);
+    assert!(n * 100 >= scene.times().len() * 99, "{n} frames tracked");
+    assert!(med < 0.4, "median RMS {med} px");
+}
