@@ -147,7 +147,7 @@ pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>)
 
 /// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
 /// them while it checks the run's frames), `out` the run's output folder.
-pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &dyn Fn()) -> Result<TrackSummary, String> {
+pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &(dyn Fn() + Sync)) -> Result<TrackSummary, String> {
     let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let segmenter = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
@@ -204,12 +204,12 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     let threads = rayon::current_num_threads();
     const CHUNK: usize = 64;
     let mut single = Follower::new(&segmenter, opts, sagittal, &overlay_at);
-    let mut batch: Vec<Frame> = Vec::with_capacity(threads * CHUNK);
-    loop {
-        batch.clear();
+    // Reads the next batch of frames (the frames of the right size), counting them.
+    let read_batch = |frames: &mut sandswim_ingest::run_folder::RunFrames, count: &mut usize| -> Vec<Frame> {
+        let mut batch = Vec::with_capacity(threads * CHUNK);
         for frame in frames.by_ref() {
             tick();
-            summary.frames += 1;
+            *count += 1;
             if frame.width as usize == w && frame.height as usize == h {
                 batch.push(frame);
             }
@@ -217,21 +217,34 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 break;
             }
         }
+        batch
+    };
+    let mut read = 0usize;
+    let mut batch = read_batch(&mut frames, &mut read);
+    loop {
         if batch.is_empty() {
             break;
         }
-        let chunks: Vec<Vec<Tracked>> = if threads > 1 {
+        // With several threads the next batch is decoded while this one is tracked.
+        let (chunks, next): (Vec<Vec<Tracked>>, Vec<Frame>) = if threads > 1 {
             use rayon::prelude::*;
-            batch
-                .par_chunks(CHUNK)
-                .map(|c| {
-                    let mut f = Follower::new(&segmenter, opts, sagittal, &overlay_at);
-                    c.iter().map(|fr| f.step(fr)).collect()
-                })
-                .collect()
+            rayon::join(
+                || {
+                    batch
+                        .par_chunks(CHUNK)
+                        .map(|c| {
+                            let mut f = Follower::new(&segmenter, opts, sagittal, &overlay_at);
+                            c.iter().map(|fr| f.step(fr)).collect()
+                        })
+                        .collect()
+                },
+                || read_batch(&mut frames, &mut read),
+            )
         } else {
-            vec![batch.iter().map(|fr| single.step(fr)).collect()]
+            let tracked = vec![batch.iter().map(|fr| single.step(fr)).collect()];
+            (tracked, read_batch(&mut frames, &mut read))
         };
+        batch = next;
         for chunk in chunks {
             for mut t in chunk {
                 // Continuity at the seams (chunks start afresh) and after head and tail are
@@ -263,6 +276,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
             }
         }
     }
+    summary.frames = read;
     if decided.is_none() {
         let _ = settle(&mut pending, &mut summary);
         for t in pending.drain(..) {
@@ -492,7 +506,7 @@ fn marker_names(folder: &RunFolder) -> Vec<String> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, seg: &Segmenter, names: &[String], out: &Path, mut summary: TrackSummary, tick: &dyn Fn()) -> Result<TrackSummary, String> {
+fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, seg: &Segmenter, names: &[String], out: &Path, mut summary: TrackSummary, tick: &(dyn Fn() + Sync)) -> Result<TrackSummary, String> {
     summary.mode = "markers".into();
     summary.method = "markers".into();
     let names: Vec<String> = if names.is_empty() { vec!["head".into(), "tail".into()] } else { names.to_vec() };
