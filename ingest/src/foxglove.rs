@@ -120,8 +120,3 @@ pub fn raw_to_gray(img: &RawImage) -> Result<crate::frame::Pixels, String> {
         }
     })
 }
-
-/// Base64 of bytes, for callers that build messages by hand.
-pub fn encode_base64(bytes: &[u8]) -> String {
-    base64::engine::general_purpose::STANDARD.encode(bytes)
-}

@@ -81,36 +81,3 @@ impl Rect {
         self.y1 - self.y0
     }
 }
-
-/// Separable box-free Gaussian blur of a region (σ px), writing a new image of the region's
-/// size; used to tame noise before thresholding.
-pub fn blur_region(img: &[f32], w: usize, r: Rect, sigma: f64) -> Vec<f32> {
-    let (rw, rh) = (r.width(), r.height());
-    let rad = (3.0 * sigma).ceil() as i64;
-    let k: Vec<f32> = (-rad..=rad).map(|i| (-(i * i) as f64 / (2.0 * sigma * sigma)).exp() as f32).collect();
-    let s: f32 = k.iter().sum();
-    let k: Vec<f32> = k.iter().map(|v| v / s).collect();
-    let mut tmp = vec![0f32; rw * rh];
-    for y in 0..rh {
-        let row = &img[(r.y0 + y) * w..(r.y0 + y + 1) * w];
-        for x in 0..rw {
-            let mut acc = 0.0;
-            for (j, &c) in k.iter().enumerate() {
-                let xx = (r.x0 as i64 + x as i64 + j as i64 - rad).clamp(r.x0 as i64, r.x1 as i64 - 1) as usize;
-                acc += c * row[xx];
-            }
-            tmp[y * rw + x] = acc;
-        }
-    }
-    let mut out = vec![0f32; rw * rh];
-    for y in 0..rh {
-        for (j, &c) in k.iter().enumerate() {
-            let yy = (y as i64 + j as i64 - rad).clamp(0, rh as i64 - 1) as usize;
-            let (src, dst) = (&tmp[yy * rw..(yy + 1) * rw], &mut out[y * rw..(y + 1) * rw]);
-            for (d, s) in dst.iter_mut().zip(src) {
-                *d += c * s;
-            }
-        }
-    }
-    out
-}

@@ -12,31 +12,10 @@ pub fn frame_rng(seed: u64, index: usize, stream: u64) -> Xoshiro256PlusPlus {
     Xoshiro256PlusPlus::seed_from_u64(z ^ (z >> 31))
 }
 
-/// Photon counts with mean `photons · I` per pixel (exact Poisson below 30 counts, its normal
-/// approximation above), read out as `gain · counts / photons` grey levels, clamped to `max`.
-/// `photons = 0` means noiseless.
-pub fn quantum_noise<R: Rng>(intensity: &[f32], photons: f64, gain: f64, max: f64, rng: &mut R) -> Vec<f64> {
-    if photons <= 0.0 {
-        return intensity.iter().map(|&i| (gain * i as f64).clamp(0.0, max)).collect();
-    }
-    let scale = gain / photons;
-    intensity
-        .iter()
-        .map(|&i| {
-            let mean = photons * (i.max(0.0) as f64);
-            let counts = if mean < 30.0 {
-                if mean <= 0.0 { 0.0 } else { Poisson::new(mean).map(|p| p.sample(rng)).unwrap_or(mean) }
-            } else {
-                let z: f64 = StandardNormal.sample(rng);
-                mean + mean.sqrt() * z
-            };
-            (scale * counts).clamp(0.0, max)
-        })
-        .collect()
-}
-
 /// Quantum noise and quantisation in one pass, straight to pixels (`max` is 255 or 65535):
-/// what the renderers use per frame. Same statistics as [`quantum_noise`].
+/// what the renderers use per frame: photon counts with mean `photons · I` per pixel (exact
+/// Poisson below 30 counts, its normal approximation above), read out as `gain · counts /
+/// photons` grey levels, rounded and clamped to `max`; `photons = 0` means noiseless.
 pub fn expose_to_pixels<R: Rng, T: Copy + Default>(intensity: &[f32], photons: f64, gain: f64, max: f64, rng: &mut R, cast: impl Fn(f32) -> T) -> Vec<T> {
     let mut out = vec![T::default(); intensity.len()];
     let scale = (gain / photons.max(1e-300)) as f32;
@@ -59,16 +38,6 @@ pub fn expose_to_pixels<R: Rng, T: Copy + Default>(intensity: &[f32], photons: f
     out
 }
 
-/// Rounds grey levels to 8-bit pixels.
-pub fn to_u8(v: &[f64]) -> Vec<u8> {
-    v.iter().map(|x| x.round().clamp(0.0, 255.0) as u8).collect()
-}
-
-/// Rounds grey levels to 16-bit pixels.
-pub fn to_u16(v: &[f64]) -> Vec<u16> {
-    v.iter().map(|x| x.round().clamp(0.0, 65535.0) as u16).collect()
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -78,7 +47,7 @@ mod tests {
         let mut rng = frame_rng(1, 0, 0);
         for photons in [5.0, 400.0] {
             let img = vec![1.0f32; 200_000];
-            let v = quantum_noise(&img, photons, photons, 1e9, &mut rng);
+            let v: Vec<f64> = expose_to_pixels(&img, photons, photons, 1e9, &mut rng, |g| g.floor() as f64);
             let mean = v.iter().sum::<f64>() / v.len() as f64;
             let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64;
             assert!((mean / photons - 1.0).abs() < 0.01, "mean {mean}");

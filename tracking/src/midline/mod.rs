@@ -156,15 +156,12 @@ pub fn cross_mass(seg: &Segmentation, p: [f64; 2], n: [f64; 2], reach: f64) -> f
 /// The tip beyond the first point of `inward` (a path starting at one end of the body and
 /// running into it). The body's cross-section mass m(s) along the axis is sampled from well
 /// inside to beyond the end: a tapered end (the sandfish's snout and tail) makes m fall
-/// linearly to zero at the tip, so the tip is where the line fitted to the 15–85 % part of the
+/// linearly to zero at the tip, so the tip is where the line fitted to the 30 %→5 % part of the
 /// fall reaches zero; a blunt end falls within the blur, and its tip is the half-way point.
 /// (A threshold on grey levels would stop short wherever the tip is thinner than the blur.)
-pub fn find_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> [f64; 2] {
-    *find_tip_path(seg, inward, half_width).last().unwrap()
-}
-
-/// As [`find_tip`], returning the followed ridge from the path's trimmed end to the tip (a
-/// single point when the tip lies inside the path).
+///
+/// Returns the followed ridge from the path's trimmed end to the tip (a single point when the
+/// tip lies inside the path).
 pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> Vec<[f64; 2]> {
     // The last half-width of a path is where thinning and pairing bend it: start inside that,
     // and aim along the path's direction over the next two half-widths.
@@ -375,7 +372,7 @@ pub fn point_at(p: &[[f64; 2]], s: f64) -> [f64; 2] {
     *p.last().unwrap()
 }
 
-/// Re-finds both tips of an ordered centre path (see [`find_tip`]): the path, at 1 px spacing,
+/// Re-finds both tips of an ordered centre path (see [`find_tip_path`]): the path, at 1 px spacing,
 /// loses the half-width at each end where its shape is least reliable (or more, where a tip lies
 /// inside it) and gains the tips.
 pub fn refine_tips(seg: &Segmentation, path: &[[f64; 2]], half_width: f64) -> Vec<[f64; 2]> {
