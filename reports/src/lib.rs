@@ -1,5 +1,6 @@
 //! Reports: the tables sandswim writes (summary rows of every run), written atomically.
 
+pub mod parquet_table;
 pub mod summary;
 pub mod svg_chart;
 

@@ -1,0 +1,15 @@
+//! Fitting: mid-lines to the numbers the thesis reports — A, λ, f, v_w, v_x, η, ξ, A/λ — with
+//! standard errors, the thesis' acceptance rules, and cross-run statistics.
+//!
+//! Modules: [`midline_series`] (a run's mid-lines as read from `midlines.csv`), [`sinusoid`]
+//! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
+//! (forward speed and straightness), [`run_fit`] (a run's whole fit and acceptance).
+
+pub mod centroid_path;
+pub mod midline_series;
+pub mod run_fit;
+pub mod sinusoid;
+pub mod traveling_wave;
+
+pub use midline_series::MidlineSeries;
+pub use run_fit::{fit_run, Acceptance, Estimate, RunFit, WindowFit};

@@ -1,0 +1,125 @@
+//! A run's mid-lines as the fitter sees them: per frame a time, whether tracking trusted it, and
+//! K stations (mm, snout first) — read from `midlines.csv`.
+
+use sandswim_tracking::Flags;
+use std::path::Path;
+
+/// Frames × stations, stations stored flat (`frame * k + station`).
+#[derive(Clone, Debug, Default)]
+pub struct MidlineSeries {
+    /// Stations per frame.
+    pub k: usize,
+    pub frame: Vec<usize>,
+    pub t_s: Vec<f64>,
+    /// Whether the frame may enter fits (tracked, no disqualifying flag).
+    pub usable: Vec<bool>,
+    /// Station positions in mm (image axes: x right, y down); NaN where untracked.
+    pub xy_mm: Vec<[f64; 2]>,
+}
+
+impl MidlineSeries {
+    pub fn frames(&self) -> usize {
+        self.t_s.len()
+    }
+
+    /// Stations of frame `i`.
+    pub fn stations(&self, i: usize) -> &[[f64; 2]] {
+        &self.xy_mm[i * self.k..(i + 1) * self.k]
+    }
+
+    /// Indices of the usable frames.
+    pub fn usable_frames(&self) -> Vec<usize> {
+        (0..self.frames()).filter(|&i| self.usable[i]).collect()
+    }
+
+    /// Builds a series from frames of stations (tests, simulations): every frame usable.
+    pub fn from_frames(t_s: Vec<f64>, frames: Vec<Vec<[f64; 2]>>) -> MidlineSeries {
+        let k = frames.first().map_or(0, Vec::len);
+        let n = frames.len();
+        MidlineSeries { k, frame: (0..n).collect(), t_s, usable: vec![true; n], xy_mm: frames.into_iter().flatten().collect() }
+    }
+
+    /// Reads `midlines.csv` (columns `frame, t_s, station, …, x_mm, y_mm, quality, flags`).
+    pub fn read_csv(path: &Path) -> Result<MidlineSeries, String> {
+        let err = |line: u64, what: &str| format!("{}: line {line}: {what}", path.display());
+        let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
+        let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim midlines.csv)", path.display()));
+        let (c_frame, c_t, c_station, c_x, c_y) = (col("frame")?, col("t_s")?, col("station")?, col("x_mm")?, col("y_mm")?);
+        let c_flags = header.iter().position(|h| h == "flags");
+        let mut s = MidlineSeries::default();
+        let mut current: Option<usize> = None;
+        let mut stations: Vec<[f64; 2]> = Vec::new();
+        let mut frame_ok = true;
+        let mut record = csv::StringRecord::new();
+        let finish = |s: &mut MidlineSeries, stations: &mut Vec<[f64; 2]>, ok: bool, line: u64| -> Result<(), String> {
+            if s.k == 0 {
+                s.k = stations.len();
+            }
+            if stations.len() != s.k {
+                return Err(err(line, &format!("frame {} has {} stations, earlier frames {}", s.frame.last().copied().unwrap_or(0), stations.len(), s.k)));
+            }
+            s.usable.push(ok);
+            s.xy_mm.append(stations);
+            Ok(())
+        };
+        let mut last_line = 0;
+        while reader.read_record(&mut record).map_err(|e| format!("{}: {e}", path.display()))? {
+            let line = record.position().map_or(0, |p| p.line());
+            last_line = line;
+            let cell = |c: usize| record.get(c).unwrap_or("");
+            let frame: usize = cell(c_frame).parse().map_err(|_| err(line, "`frame` is not a whole number"))?;
+            let t: f64 = cell(c_t).parse().map_err(|_| err(line, "`t_s` is not a number"))?;
+            let station: usize = cell(c_station).parse().map_err(|_| err(line, "`station` is not a whole number"))?;
+            if current != Some(frame) {
+                if current.is_some() {
+                    finish(&mut s, &mut stations, frame_ok, line)?;
+                }
+                current = Some(frame);
+                s.frame.push(frame);
+                s.t_s.push(t);
+                frame_ok = true;
+            }
+            if station != stations.len() {
+                return Err(err(line, &format!("station {station} out of order (expected {})", stations.len())));
+            }
+            let (x, y) = (cell(c_x), cell(c_y));
+            let flags = c_flags.map(|c| Flags::parse(cell(c))).unwrap_or_default();
+            if x.is_empty() || y.is_empty() || !flags.usable() {
+                frame_ok = false;
+            }
+            let num = |v: &str| if v.is_empty() { Ok(f64::NAN) } else { v.parse::<f64>().map_err(|_| err(line, "`x_mm`/`y_mm` is not a number")) };
+            stations.push([num(x)?, num(y)?]);
+        }
+        if current.is_some() {
+            finish(&mut s, &mut stations, frame_ok, last_line)?;
+        }
+        if s.frames() == 0 {
+            return Err(format!("{}: no mid-lines (the file has no rows)", path.display()));
+        }
+        Ok(s)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reads_frames_and_flags() {
+        let tmp = std::env::temp_dir().join(format!("sandswim-midlines-{}.csv", std::process::id()));
+        std::fs::write(
+            &tmp,
+            "frame,t_s,station,s_mm,x_px,y_px,x_mm,y_mm,quality,flags\n0,0.0,0,0,1,2,0.1,0.2,1,\n0,0.0,1,1,1,2,0.3,0.4,1,\n1,0.01,0,,,,,,0,no-body\n1,0.01,1,,,,,,0,no-body\n2,0.02,0,0,1,2,0.1,0.2,1,rejoined\n2,0.02,1,0,1,2,0.5,0.6,1,rejoined\n",
+        )
+        .unwrap();
+        let s = MidlineSeries::read_csv(&tmp).unwrap();
+        assert_eq!((s.k, s.frames()), (2, 3));
+        assert_eq!(s.usable, vec![true, false, true]);
+        assert_eq!(s.stations(2)[1], [0.5, 0.6]);
+        std::fs::write(&tmp, "frame,t_s,station,x_mm,y_mm\n0,0,0,1,1\n0,0,2,1,1\n").unwrap();
+        let e = MidlineSeries::read_csv(&tmp).unwrap_err();
+        assert!(e.contains("line 3") && e.contains("out of order"), "{e}");
+        std::fs::remove_file(&tmp).ok();
+    }
+}

@@ -1,0 +1,423 @@
+//! A run's kinematics from its mid-lines: travel axis, per-frame fits, the joint traveling-wave
+//! fit over whole cycles, forward speed, η, ξ — each with its standard error — per-window fits
+//! for long runs, and the thesis' acceptance rules.
+
+use crate::centroid_path::{forward_speed, mean_path, turn_deg};
+use crate::midline_series::MidlineSeries;
+use crate::sinusoid::{fit_frame, FrameWave};
+use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
+use serde::Serialize;
+use std::f64::consts::{PI, TAU};
+
+/// Acceptance thresholds (thesis ch. II); `run.toml` may override `max_turn_deg`.
+#[derive(Clone, Copy, Debug)]
+pub struct Acceptance {
+    pub min_cycles: f64,
+    pub max_turn_deg: f64,
+    pub min_r2: f64,
+}
+
+impl Default for Acceptance {
+    fn default() -> Self {
+        Acceptance { min_cycles: 1.5, max_turn_deg: 20.0, min_r2: 0.9 }
+    }
+}
+
+/// A value with its standard error.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct Estimate {
+    pub value: f64,
+    pub se: f64,
+}
+
+impl Estimate {
+    pub fn new(value: f64, se: f64) -> Estimate {
+        Estimate { value, se }
+    }
+}
+
+/// One window's fit (runs of more than 2.5 cycles: one-cycle windows, half a cycle apart).
+#[derive(Clone, Debug, Serialize)]
+pub struct WindowFit {
+    pub t_start_s: f64,
+    pub t_end_s: f64,
+    pub amplitude_mm: f64,
+    pub wavelength_mm: f64,
+    pub frequency_hz: f64,
+    pub forward_speed_mm_s: f64,
+    pub wave_efficiency: f64,
+    pub r2: f64,
+}
+
+/// Everything `fit.json` says about a run's kinematics.
+#[derive(Clone, Debug, Serialize)]
+pub struct RunFit {
+    pub cycles: f64,
+    pub amplitude_mm: Estimate,
+    pub wavelength_mm: Estimate,
+    pub amplitude_to_wavelength: Estimate,
+    pub frequency_hz: Estimate,
+    pub wave_speed_mm_s: Estimate,
+    pub forward_speed_mm_s: Estimate,
+    pub wave_efficiency: Estimate,
+    pub periods_on_body: Estimate,
+    pub r2: f64,
+    /// Median mid-line arc length (mm).
+    pub midline_length_mm: f64,
+    /// Travel direction in image axes (degrees from +x towards +y).
+    pub heading_deg: f64,
+    pub turn_deg: f64,
+    pub window_s: (f64, f64),
+    pub frames_used: usize,
+    pub frames_usable: usize,
+    /// Per-frame fits: medians, and how many had R² > the acceptance threshold.
+    pub per_frame_median_amplitude_mm: f64,
+    pub per_frame_median_wavelength_mm: f64,
+    pub per_frame_median_r2: f64,
+    /// Lag-one residual correlations of the joint fit (along the body, in time) used to
+    /// inflate its standard errors.
+    pub residual_rho_s: f64,
+    pub residual_rho_t: f64,
+    pub residual_rms_mm: f64,
+    pub windows: Vec<WindowFit>,
+    pub notes: Vec<String>,
+    /// `Some(rule)` when the run fails an acceptance rule.
+    pub rejected: Option<String>,
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    if v.is_empty() {
+        return f64::NAN;
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+}
+
+fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
+    let n = p.len() as f64;
+    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
+}
+
+fn polyline_length(p: &[[f64; 2]]) -> f64 {
+    p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()
+}
+
+fn rotate(p: [f64; 2], angle: f64) -> [f64; 2] {
+    let (s, c) = angle.sin_cos();
+    [c * p[0] - s * p[1], s * p[0] + c * p[1]]
+}
+
+/// Arc length of one wavelength of y = A sin(2πx/λ), as a multiple of λ (a fine polyline).
+pub fn arc_per_wavelength(a_over_lambda: f64) -> f64 {
+    let n = 4096;
+    let y = |u: f64| a_over_lambda * (TAU * u).sin();
+    (0..n).map(|i| { let (u0, u1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64); (u1 - u0).hypot(y(u1) - y(u0)) }).sum()
+}
+
+/// Unwrapped phases, each step taken to (−π, π].
+fn unwrap(phases: &[f64]) -> Vec<f64> {
+    let mut out = Vec::with_capacity(phases.len());
+    let mut offset = 0.0;
+    for (i, &p) in phases.iter().enumerate() {
+        if i > 0 {
+            let prev = phases[i - 1];
+            let mut d = p - prev;
+            while d > PI {
+                d -= TAU;
+                offset -= TAU;
+            }
+            while d <= -PI {
+                d += TAU;
+                offset += TAU;
+            }
+        }
+        out.push(p + offset);
+    }
+    out
+}
+
+fn slope(t: &[f64], y: &[f64]) -> f64 {
+    let n = t.len() as f64;
+    let (mt, my) = (t.iter().sum::<f64>() / n, y.iter().sum::<f64>() / n);
+    let sxy: f64 = t.iter().zip(y).map(|(a, b)| (a - mt) * (b - my)).sum();
+    let sxx: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
+    sxy / sxx
+}
+
+/// Each usable frame's stations in its body frame (travel axis, centroid origin) and its fit.
+struct Framed {
+    t: f64,
+    centroid: [f64; 2],
+    /// The centroid in travel-axis coordinates.
+    centroid_travel: [f64; 2],
+    body: Vec<[f64; 2]>,
+    wave: FrameWave,
+    length: f64,
+}
+
+/// Fits a run. Errors are runs that cannot be fitted at all (too few frames); runs that can
+/// but fail a rule come back with `rejected` set.
+pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, String> {
+    let usable = series.usable_frames();
+    if usable.len() < 8 {
+        return Err(format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()));
+    }
+    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| centroid(series.stations(i))).collect();
+    let (first, last) = (cents[0], cents[cents.len() - 1]);
+    let d = [last[0] - first[0], last[1] - first[1]];
+    let mut notes = Vec::new();
+    let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(series.stations(i))).collect();
+    let midline_length = median(&mut lengths.clone());
+    let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
+        d[1].atan2(d[0])
+    } else {
+        // Barely moving: the head-to-tail direction stands in for the travel axis.
+        notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's tail-to-head direction", d[0].hypot(d[1])));
+        let s = series.stations(usable[0]);
+        (s[0][1] - s[s.len() - 1][1]).atan2(s[0][0] - s[s.len() - 1][0])
+    };
+    let framed: Vec<Framed> = usable
+        .iter()
+        .zip(&cents)
+        .zip(&lengths)
+        .filter_map(|((&i, &c), &length)| {
+            let body: Vec<[f64; 2]> = series.stations(i).iter().map(|p| rotate([p[0] - c[0], p[1] - c[1]], -heading)).collect();
+            fit_frame(&body).map(|wave| Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, length })
+        })
+        .collect();
+    if framed.len() < 8 {
+        return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
+    }
+    // Head first means the head leads along the travel axis.
+    let leads = framed.iter().filter(|f| f.body[0][0] > f.body[f.body.len() - 1][0]).count();
+    if leads * 2 < framed.len() {
+        notes.push("station 0 trails the motion in most frames: the animal backs up, or head and tail are swapped".into());
+    }
+    let times: Vec<f64> = framed.iter().map(|f| f.t).collect();
+    let phases = unwrap(&framed.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
+    let omega0 = slope(&times, &phases);
+    if omega0 < 0.0 {
+        notes.push("the wave travels towards the head (ω < 0)".into());
+    }
+    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    let dt = median(&mut dts);
+    let f0 = omega0.abs() / TAU;
+    let tracked_s = framed.len() as f64 * dt;
+    // Whole cycles, centred in the tracked span.
+    let span = times[times.len() - 1] - times[0] + dt;
+    let period = if f0 > 0.0 { 1.0 / f0 } else { span };
+    let whole = (span / period).floor().max(1.0);
+    let (w0, w1) = if span >= period {
+        let mid = 0.5 * (times[0] + times[times.len() - 1]);
+        (mid - 0.5 * whole * period, mid + 0.5 * whole * period)
+    } else {
+        (times[0], times[times.len() - 1] + dt)
+    };
+    let in_window: Vec<&Framed> = framed.iter().filter(|f| f.t >= w0 - 1e-9 && f.t < w1 - 1e-9).collect();
+    let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
+    let joint = fit_window(&in_window, k0, omega0).ok_or("the joint traveling-wave fit did not converge")?;
+    let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
+    let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
+    let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
+    let (vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
+    let turn = turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN);
+
+    let (a, a_se) = (joint.amplitude, joint.amplitude_se);
+    let (lambda, lambda_se) = (joint.wavelength(), joint.wavelength_se());
+    let (f, f_se) = (joint.frequency().abs(), joint.frequency_se());
+    let vw = f * lambda;
+    let vw_se = vw * ((f_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
+    let eta = vx / vw;
+    let eta_se = eta.abs() * ((vx_se / vx).powi(2) + (vw_se / vw).powi(2)).sqrt();
+    let aol = a / lambda;
+    let aol_se = aol * ((a_se / a).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
+    let lengths_in: Vec<f64> = in_window.iter().map(|f| f.length).collect();
+    let length_in = median(&mut lengths_in.clone());
+    let length_se = {
+        let m = lengths_in.iter().sum::<f64>() / lengths_in.len() as f64;
+        let sd = (lengths_in.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (lengths_in.len() - 1).max(1) as f64).sqrt();
+        sd / (lengths_in.len() as f64).sqrt()
+    };
+    let xi = length_in / (lambda * arc_per_wavelength(aol));
+    // ξ's SE from λ and A/λ by the delta method (numerical derivative of the arc factor).
+    let h = 1e-4;
+    let darc = (arc_per_wavelength(aol + h) - arc_per_wavelength(aol - h)) / (2.0 * h) / arc_per_wavelength(aol);
+    let xi_se = xi * ((lambda_se / lambda).powi(2) + (darc * aol_se).powi(2) + (length_se / length_in).powi(2)).sqrt();
+
+    let windows = if span / period > 2.5 { window_fits(&framed, period, first, heading) } else { Vec::new() };
+    let cycles = f * tracked_s;
+    let rejected = if cycles < rules.min_cycles {
+        Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
+    } else if turn > rules.max_turn_deg {
+        Some(format!("path not straight: it turns {turn:.0}° over the fitted cycles (max_turn_deg = {})", rules.max_turn_deg))
+    } else if joint.r2 <= rules.min_r2 {
+        Some(format!("traveling-wave fit R² = {:.3}, not above {}", joint.r2, rules.min_r2))
+    } else {
+        None
+    };
+    let mut pa: Vec<f64> = framed.iter().map(|f| f.wave.amplitude).collect();
+    let mut pl: Vec<f64> = framed.iter().map(|f| f.wave.wavelength()).collect();
+    let mut pr: Vec<f64> = framed.iter().map(|f| f.wave.r2).collect();
+    Ok(RunFit {
+        cycles,
+        amplitude_mm: Estimate::new(a, a_se),
+        wavelength_mm: Estimate::new(lambda, lambda_se),
+        amplitude_to_wavelength: Estimate::new(aol, aol_se),
+        frequency_hz: Estimate::new(f, f_se),
+        wave_speed_mm_s: Estimate::new(vw, vw_se),
+        forward_speed_mm_s: Estimate::new(vx, vx_se),
+        wave_efficiency: Estimate::new(eta, eta_se),
+        periods_on_body: Estimate::new(xi, xi_se),
+        r2: joint.r2,
+        midline_length_mm: midline_length,
+        heading_deg: heading.to_degrees(),
+        turn_deg: turn,
+        window_s: (w0, w1),
+        frames_used: in_window.len(),
+        frames_usable: usable.len(),
+        per_frame_median_amplitude_mm: median(&mut pa),
+        per_frame_median_wavelength_mm: median(&mut pl),
+        per_frame_median_r2: median(&mut pr),
+        residual_rho_s: joint.rho_s,
+        residual_rho_t: joint.rho_t,
+        residual_rms_mm: joint.rms,
+        windows,
+        notes,
+        rejected,
+    })
+}
+
+/// The joint fit of a window's frames. Each frame is placed relative to the centroid's mean path
+/// (constant velocity: a frame moving with the body at its mean speed, in which the wave is
+/// y = A sin(kx + ωt + φ) + c) and turned about its centroid by its own yaw. Yaw and wave are
+/// settled in turn: the wave fitted with the frames' yaws held, then each frame's yaw fitted
+/// against that wave (golden section), four times.
+fn fit_window(frames: &[&Framed], k0: f64, omega0: f64) -> Option<WaveFit> {
+    let t: Vec<f64> = frames.iter().map(|f| f.t).collect();
+    let t0 = t.iter().sum::<f64>() / t.len() as f64;
+    let path = |c: usize| {
+        let v: Vec<f64> = frames.iter().map(|f| f.centroid_travel[c]).collect();
+        mean_path(&t, &v, omega0.abs()).map(|(m, rate, _)| (m, rate))
+    };
+    let (px, py) = (path(0)?, path(1)?);
+    let offsets: Vec<[f64; 2]> = frames.iter().map(|f| [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))]).collect();
+    let place = |f: &Framed, off: [f64; 2], yaw: f64| -> Vec<[f64; 2]> { f.body.iter().map(|p| { let q = rotate(*p, -yaw); [q[0] + off[0], q[1] + off[1]] }).collect() };
+    let mut yaws = vec![0.0; frames.len()];
+    let (mut k, mut omega) = (k0, omega0);
+    let mut fit = None;
+    for round in 0..5 {
+        let pts: Vec<FramePoints> = frames.iter().zip(&offsets).zip(&yaws).map(|((f, off), &yaw)| FramePoints { t_s: f.t, xy: place(f, *off, yaw) }).collect();
+        let w = fit_traveling_wave(&pts, k, omega)?;
+        (k, omega) = (w.k, w.omega);
+        fit = Some(w);
+        if round == 4 {
+            break;
+        }
+        for ((f, off), yaw) in frames.iter().zip(&offsets).zip(yaws.iter_mut()) {
+            let cost = |psi: f64| -> f64 {
+                place(f, *off, psi).iter().map(|q| (q[1] - w.model(q[0], f.t)).powi(2)).sum()
+            };
+            *yaw = golden_min(cost, *yaw - 0.6, *yaw + 0.6, 40);
+        }
+    }
+    fit
+}
+
+/// The minimiser of a unimodal `f` on [a, b].
+fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, iterations: usize) -> f64 {
+    let g = 0.5 * (5f64.sqrt() - 1.0);
+    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
+    let (mut fc, mut fd) = (f(c), f(d));
+    for _ in 0..iterations {
+        if fc < fd {
+            (b, d, fd) = (d, c, fc);
+            c = b - g * (b - a);
+            fc = f(c);
+        } else {
+            (a, c, fc) = (c, d, fd);
+            d = a + g * (b - a);
+            fd = f(d);
+        }
+    }
+    0.5 * (a + b)
+}
+
+fn window_fits(framed: &[Framed], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
+    let (t0, t1) = (framed[0].t, framed[framed.len() - 1].t);
+    let mut out = Vec::new();
+    let mut start = t0;
+    while start + period <= t1 + 1e-9 {
+        let w: Vec<&Framed> = framed.iter().filter(|f| f.t >= start - 1e-9 && f.t < start + period - 1e-9).collect();
+        if w.len() >= 6 {
+            let k0 = median(&mut w.iter().map(|f| f.wave.k).collect::<Vec<_>>());
+            let phases = unwrap(&w.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
+            let times: Vec<f64> = w.iter().map(|f| f.t).collect();
+            if let Some(fit) = fit_window(&w, k0, slope(&times, &phases)) {
+                let x: Vec<f64> = w.iter().map(|f| (f.centroid[0] - origin[0]) * heading.cos() + (f.centroid[1] - origin[1]) * heading.sin()).collect();
+                let v = forward_speed(&times, &x, fit.omega.abs()).map_or(f64::NAN, |v| v.0);
+                let (lambda, f) = (fit.wavelength(), fit.frequency().abs());
+                out.push(WindowFit { t_start_s: start, t_end_s: start + period, amplitude_mm: fit.amplitude, wavelength_mm: lambda, frequency_hz: f, forward_speed_mm_s: v, wave_efficiency: v / (f * lambda), r2: fit.r2 });
+            }
+        }
+        start += 0.5 * period;
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A run of an ideal traveling wave along an arc-length-parameterised sinusoid, moving at
+    /// η f λ along `heading`.
+    fn ideal_run(a_over_l: f64, xi: f64, f: f64, eta: f64, fps: f64, cycles: f64, heading: f64) -> (MidlineSeries, f64, f64) {
+        let length = 120.0;
+        let lambda = length / (xi * arc_per_wavelength(a_over_l));
+        let (a, k, w) = (a_over_l * lambda, TAU / lambda, TAU * f);
+        let n = (cycles / f * fps).round() as usize;
+        let mut t_s = Vec::new();
+        let mut frames = Vec::new();
+        for i in 0..n {
+            let t = i as f64 / fps;
+            // Stations uniform in arc length on y = A sin(kx + ωt), head at +x.
+            let fine: Vec<[f64; 2]> = (0..=4000).map(|j| { let x = 60.0 - 2.0 * 60.0 * j as f64 / 4000.0 * (lambda * xi / 120.0); [x, a * (k * x + w * t).sin()] }).collect();
+            let mut cum = vec![0.0];
+            for q in fine.windows(2) {
+                cum.push(cum.last().unwrap() + (q[1][0] - q[0][0]).hypot(q[1][1] - q[0][1]));
+            }
+            let stations: Vec<[f64; 2]> = (0..41)
+                .map(|s| {
+                    let target = length * s as f64 / 40.0;
+                    let j = cum.partition_point(|&c| c < target).min(fine.len() - 1);
+                    let p = fine[j];
+                    let shifted = [p[0] + eta * f * lambda * t, p[1]];
+                    rotate(shifted, heading)
+                })
+                .collect();
+            t_s.push(t);
+            frames.push(stations);
+        }
+        (MidlineSeries::from_frames(t_s, frames), a, lambda)
+    }
+
+    #[test]
+    fn ideal_wave_is_recovered() {
+        let (series, a, lambda) = ideal_run(0.2, 1.0, 2.0, 0.55, 250.0, 2.2, 0.4);
+        let fit = fit_run(&series, &Acceptance::default()).unwrap();
+        assert!((fit.amplitude_mm.value / a - 1.0).abs() < 0.005, "A {} vs {a}", fit.amplitude_mm.value);
+        assert!((fit.wavelength_mm.value / lambda - 1.0).abs() < 0.005, "λ {} vs {lambda}", fit.wavelength_mm.value);
+        assert!((fit.frequency_hz.value - 2.0).abs() < 0.002, "f {}", fit.frequency_hz.value);
+        assert!((fit.wave_efficiency.value - 0.55).abs() < 0.005, "η {}", fit.wave_efficiency.value);
+        assert!((fit.periods_on_body.value - 1.0).abs() < 0.02, "ξ {}", fit.periods_on_body.value);
+        assert!(fit.rejected.is_none(), "{:?}", fit.rejected);
+        assert!(fit.r2 > 0.99);
+    }
+
+    #[test]
+    fn short_runs_are_rejected() {
+        let (series, _, _) = ideal_run(0.2, 1.0, 2.0, 0.55, 250.0, 1.2, 0.0);
+        let fit = fit_run(&series, &Acceptance::default()).unwrap();
+        assert!(fit.rejected.as_deref().unwrap_or("").contains("tracked cycles"), "{:?}", fit.rejected);
+    }
+}
