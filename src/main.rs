@@ -2,6 +2,7 @@
 //! argument parsing, progress bars and the wiring between the library crates.
 
 mod bench;
+mod fit;
 mod process;
 mod progress;
 mod simulate;

@@ -68,6 +68,7 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
     let rows: Vec<SummaryRow> = results.iter().map(|(r, _)| r.clone()).collect();
     let summary = out.join("summary.csv");
     write_summary_csv(&summary, &rows)?;
+    sandswim_reports::parquet_table::csv_to_parquet(&summary, &out.join("summary.parquet"))?;
 
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let reused = results.iter().filter(|(_, reused)| *reused).count();
@@ -120,7 +121,7 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, opts: &TrackOptions, pro
 
 /// The inputs' fingerprint together with the tracking options that shaped the outputs.
 fn fingerprint(folder: &RunFolder, opts: &TrackOptions) -> String {
-    format!("{}-{}-{}", folder.fingerprint(), opts.method.name(), opts.stations)
+    format!("{}-{}-{}-fit{}", folder.fingerprint(), opts.method.name(), opts.stations, crate::fit::FIT_VERSION)
 }
 
 fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOptions, progress: &Progress) -> anyhow::Result<SummaryRow> {
@@ -176,17 +177,39 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         Err(why) => (RunStatus::Failed, why),
     };
     let mut frames_tracked = None;
+    let mut fitted = None;
     if status == RunStatus::Ok {
         match track_run(folder, calibration.as_ref(), mm_per_px, &samples, run_out, opts, &|| bar.inc(1)) {
             Ok(t) => {
                 let json = serde_json::to_vec_pretty(&t).expect("the tracking summary serialises");
                 sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
                 frames_tracked = Some(t.frames_tracked);
-                if let Some(problem) = t.problem {
+                for table in ["midlines", "markers"] {
+                    let csv = run_out.join(format!("{table}.csv"));
+                    if t.outputs.contains(&csv) || csv.exists() {
+                        sandswim_reports::parquet_table::csv_to_parquet(&csv, &run_out.join(format!("{table}.parquet")))?;
+                    }
+                }
+                if let Some(problem) = t.problem.clone() {
                     if t.frames_tracked == 0 {
                         status = RunStatus::Failed;
                     }
                     reason = if reason.is_empty() { problem } else { format!("{problem}; {reason}") };
+                }
+                if status == RunStatus::Ok {
+                    match crate::fit::fit_tracked(folder, run_out, &t.mode) {
+                        Ok(f) => {
+                            if let Some(rule) = f.rejected() {
+                                status = RunStatus::Rejected;
+                                reason = if reason.is_empty() { rule } else { format!("{rule}; {reason}") };
+                            }
+                            fitted = Some(f);
+                        }
+                        Err(e) => {
+                            status = RunStatus::Rejected;
+                            reason = format!("fitting: {e}");
+                        }
+                    }
                 }
             }
             Err(e) => {
@@ -196,7 +219,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         }
     }
     bar.finish_and_clear();
-    Ok(SummaryRow {
+    let row = SummaryRow {
         run: run.name.clone(),
         status,
         reason,
@@ -205,10 +228,15 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         frames_skipped: Some(skipped),
         frames_tracked,
         duration_s: first.zip(last).map(|(a, b)| b - a),
-        body_length_mm: config.body_length_mm,
+        body_length_mm: config.body_length_mm.or(fitted.as_ref().and_then(|f| f.midline_length_mm())),
+        kinematics: fitted.as_ref().map(|f| f.kinematics()).unwrap_or_default(),
         input_fingerprint: fingerprint(folder, opts),
         metadata: config.metadata.clone(),
-    })
+    };
+    if let Some(f) = &fitted {
+        crate::fit::write_fit_json(&run_out.join("fit.json"), &row, f)?;
+    }
+    Ok(row)
 }
 
 /// `sandswim inspect RUN`: segmentation and mid-line on a few sampled frames.

@@ -3,13 +3,16 @@
 //!
 //! Modules: [`midline_series`] (a run's mid-lines as read from `midlines.csv`), [`sinusoid`]
 //! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
-//! (forward speed and straightness), [`run_fit`] (a run's whole fit and acceptance).
+//! (forward speed and straightness), [`run_fit`] (a run's whole fit and acceptance),
+//! [`marker_fit`] (marker-only runs).
 
 pub mod centroid_path;
+pub mod marker_fit;
 pub mod midline_series;
 pub mod run_fit;
 pub mod sinusoid;
 pub mod traveling_wave;
 
+pub use marker_fit::{fit_markers, MarkerFit, MarkerSeries};
 pub use midline_series::MidlineSeries;
 pub use run_fit::{fit_run, Acceptance, Estimate, RunFit, WindowFit};

@@ -183,7 +183,17 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
         .zip(&lengths)
         .filter_map(|((&i, &c), &length)| {
             let body: Vec<[f64; 2]> = series.stations(i).iter().map(|p| rotate([p[0] - c[0], p[1] - c[1]], -heading)).collect();
-            fit_frame(&body).map(|wave| Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, length })
+            // Fitted in the frame of the tail-to-head chord (parallel to the wave's axis for a
+            // whole number of periods, whatever the body's yaw); the yaw is the chord's angle
+            // plus the fit's residual tilt.
+            let (head, tail) = (body[0], body[body.len() - 1]);
+            let chord = (head[1] - tail[1]).atan2(head[0] - tail[0]);
+            let chord = if chord.abs() < 1.2 { chord } else { 0.0 };
+            let turned: Vec<[f64; 2]> = body.iter().map(|p| rotate(*p, -chord)).collect();
+            fit_frame(&turned).map(|mut wave| {
+                wave.yaw += chord;
+                Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, length }
+            })
         })
         .collect();
     if framed.len() < 8 {
@@ -303,7 +313,7 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64) -> Option<WaveFit> {
     let (px, py) = (path(0)?, path(1)?);
     let offsets: Vec<[f64; 2]> = frames.iter().map(|f| [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))]).collect();
     let place = |f: &Framed, off: [f64; 2], yaw: f64| -> Vec<[f64; 2]> { f.body.iter().map(|p| { let q = rotate(*p, -yaw); [q[0] + off[0], q[1] + off[1]] }).collect() };
-    let mut yaws = vec![0.0; frames.len()];
+    let mut yaws: Vec<f64> = frames.iter().map(|f| f.wave.yaw).collect();
     let (mut k, mut omega) = (k0, omega0);
     let mut fit = None;
     for round in 0..5 {

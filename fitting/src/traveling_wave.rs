@@ -1,17 +1,22 @@
-//! The joint spatiotemporal fit y(x, t) = A sin(k x + ω t + φ) + c over all stations of all
-//! frames in a window, x and y in each frame's body frame (origin at the mid-line centroid,
-//! turned by the frame's yaw): stations are body-fixed, so ω is the frequency the body itself
-//! undulates at, not the (1 − η) f a lab-fixed point would see.
+//! The joint spatiotemporal fit y(x, t) = A sin(k x + ω τ + φ + δ(τ)) + c(τ) over all stations
+//! of all frames in a window, τ = t − t̄, x and y in a frame moving with the body at its mean
+//! speed (each frame turned by its own yaw): the body's own undulation, so ω is the frequency
+//! the body undulates at, not the (1 − η) f a lab-fixed point would see.
 //!
-//! Levenberg–Marquardt on (a, b, k, ω, c) with y = a sin u + b cos u + c, u = k x + ω (t − t̄),
-//! started from the per-frame fits (median k; ω from the unwrapped phase regression). Its
+//! The body's origin in that frame wobbles with its shape (the centroid is not fixed in the
+//! wave), which shifts each frame's phase and offset periodically: δ(τ) and c(τ) are harmonics
+//! at ω and 2ω, fitted with the wave — a linear trend of phase (ω) stays separate from them.
+//!
+//! Levenberg–Marquardt on the 13 parameters (a, b, k, ω, c₀, four of δ, four of c) with
+//! y = a sin u + b cos u + c, started from the per-frame fits (median k; ω from the unwrapped
+//! phase regression). Its
 //! covariance is σ² (JᵀJ)⁻¹ inflated for serial correlation: the residuals of neighbouring
 //! stations and of consecutive frames are correlated (the tracker's errors are smooth along the
 //! body and in time), so N points carry fewer than N independent errors. With lag-one
 //! correlations ρ_s (along the body) and ρ_t (in time) the AR(1) variance inflation is
 //! (1 + ρ_s)/(1 − ρ_s) · (1 + ρ_t)/(1 − ρ_t).
 
-use nalgebra::{Matrix5, Vector5};
+use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
 
 /// Points of one frame in its body frame.
@@ -31,8 +36,8 @@ pub struct WaveFit {
     /// rad/s
     pub omega: f64,
     pub omega_se: f64,
-    pub phase: f64,
-    pub offset: f64,
+    /// All parameters (see `model`).
+    params: [f64; P],
     /// Time origin of the phase (the window's mean time).
     pub t_mid: f64,
     pub r2: f64,
@@ -56,38 +61,56 @@ impl WaveFit {
     }
     /// The fitted wave at body-frame `x` (mm) and time `t_s`.
     pub fn model(&self, x: f64, t_s: f64) -> f64 {
-        self.amplitude * (self.k * x + self.omega * (t_s - self.t_mid) + self.phase).sin() + self.offset
+        model(&self.params, x, t_s - self.t_mid)
     }
     pub fn frequency_se(&self) -> f64 {
         self.omega_se / TAU
     }
 }
 
-fn residuals(frames: &[FramePoints], p: &Vector5<f64>, t_mid: f64, out: &mut Vec<f64>) {
-    out.clear();
-    for f in frames {
-        let dt = f.t_s - t_mid;
-        for q in &f.xy {
-            let (s, c) = (p[2] * q[0] + p[3] * dt).sin_cos();
-            out.push(q[1] - (p[0] * s + p[1] * c + p[4]));
-        }
-    }
+/// Parameters: a, b, k, ω, c₀, then the phase jitter (d₁ₛ, d₁c, d₂ₛ, d₂c) and the lateral
+/// offset's recoil (c₁ₛ, c₁c, c₂ₛ, c₂c) at ω and 2ω.
+const P: usize = 13;
+
+/// The model at body-frame x and τ = t − t̄.
+fn model(p: &[f64; P], x: f64, tau: f64) -> f64 {
+    let w = p[3] * tau;
+    let (s1, c1) = w.sin_cos();
+    let (s2, c2) = (2.0 * w).sin_cos();
+    let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
+    let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
+    let (s, c) = (p[2] * x + w + jitter).sin_cos();
+    p[0] * s + p[1] * c + offset
 }
 
-fn normal_equations(frames: &[FramePoints], p: &Vector5<f64>, t_mid: f64) -> (Matrix5<f64>, Vector5<f64>, f64) {
-    let mut jtj = Matrix5::zeros();
-    let mut jtr = Vector5::zeros();
+fn normal_equations(frames: &[FramePoints], p: &[f64; P], t_mid: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
+    let mut jtj = DMatrix::<f64>::zeros(P, P);
+    let mut jtr = DVector::<f64>::zeros(P);
     let mut rss = 0.0;
+    let steps: Vec<f64> = p.iter().enumerate().map(|(i, v)| if i == 3 { 1e-6 * v.abs().max(1.0) } else { 1e-6 * v.abs().max(1e-3) }).collect();
+    let mut j = [0.0; P];
     for f in frames {
-        let dt = f.t_s - t_mid;
+        let tau = f.t_s - t_mid;
         for q in &f.xy {
-            let (s, c) = (p[2] * q[0] + p[3] * dt).sin_cos();
-            let r = q[1] - (p[0] * s + p[1] * c + p[4]);
-            let du = p[0] * c - p[1] * s;
-            let j = Vector5::new(s, c, q[0] * du, dt * du, 1.0);
-            jtj += j * j.transpose();
-            jtr += j * r;
+            let r = q[1] - model(p, q[0], tau);
+            for i in 0..P {
+                let (mut hi, mut lo) = (*p, *p);
+                hi[i] += steps[i];
+                lo[i] -= steps[i];
+                j[i] = (model(&hi, q[0], tau) - model(&lo, q[0], tau)) / (2.0 * steps[i]);
+            }
+            for r_ in 0..P {
+                jtr[r_] += j[r_] * r;
+                for c in r_..P {
+                    jtj[(r_, c)] += j[r_] * j[c];
+                }
+            }
             rss += r * r;
+        }
+    }
+    for r_ in 0..P {
+        for c in 0..r_ {
+            jtj[(r_, c)] = jtj[(c, r_)];
         }
     }
     (jtj, jtr, rss)
@@ -116,8 +139,13 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     }
     let t_mid = frames.iter().map(|f| f.t_s).sum::<f64>() / frames.len() as f64;
     let n: usize = frames.iter().map(|f| f.xy.len()).sum();
-    // Linear start at (k0, ω0): a, b, c by least squares.
-    let mut p = Vector5::new(0.0, 0.0, k0, omega0, 0.0);
+    if n <= 2 * P {
+        return None;
+    }
+    // Linear start at (k0, ω0): a, b, c₀ by least squares.
+    let mut p = [0.0; P];
+    p[2] = k0;
+    p[3] = omega0;
     {
         let mut m = nalgebra::Matrix3::<f64>::zeros();
         let mut v = nalgebra::Vector3::<f64>::zeros();
@@ -137,20 +165,22 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     }
     let mut lambda = 1e-3;
     let (mut jtj, mut jtr, mut rss) = normal_equations(frames, &p, t_mid);
-    for _ in 0..100 {
-        let mut a = jtj;
-        for i in 0..5 {
+    for _ in 0..60 {
+        let mut a = jtj.clone();
+        for i in 0..P {
             a[(i, i)] *= 1.0 + lambda;
+            a[(i, i)] += 1e-12;
         }
         let Some(step) = a.lu().solve(&jtr) else { break };
-        let trial = p + step;
-        let (tj, tr, trss) = normal_equations(frames, &trial, t_mid);
+        let mut trial = p;
+        for i in 0..P {
+            trial[i] += step[i];
+        }
+        let trss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - model(&trial, q[0], f.t_s - t_mid)).powi(2))).sum();
         if trss < rss {
-            let converged = (rss - trss) < 1e-12 * rss.max(1e-30);
+            let converged = (rss - trss) < 1e-10 * rss.max(1e-30);
             p = trial;
-            jtj = tj;
-            jtr = tr;
-            rss = trss;
+            (jtj, jtr, rss) = normal_equations(frames, &p, t_mid);
             lambda = (lambda * 0.3).max(1e-9);
             if converged {
                 break;
@@ -167,16 +197,18 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
         p[2] = -p[2];
         p[3] = -p[3];
         p[0] = -p[0];
+        for d in &mut p[5..9] {
+            *d = -*d;
+        }
     }
-    let mut res = Vec::with_capacity(n);
-    residuals(frames, &p, t_mid, &mut res);
+    let res: Vec<f64> = frames.iter().flat_map(|f| f.xy.iter().map(move |q| q[1] - model(&p, q[0], f.t_s - t_mid))).collect();
     // Residual correlations: along the body within frames, and in time at each station.
     let k = frames[0].xy.len();
     let same_k = frames.iter().all(|f| f.xy.len() == k);
     let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
     let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
-    let sigma2 = rss / (n as f64 - 5.0).max(1.0);
+    let sigma2 = rss / (n - P) as f64;
     let cov = jtj.try_inverse()? * (sigma2 * inflation);
     let mean = frames.iter().flat_map(|f| f.xy.iter().map(|q| q[1])).sum::<f64>() / n as f64;
     let tss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - mean).powi(2))).sum();
@@ -185,14 +217,13 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     let g = [p[0] / amplitude, p[1] / amplitude];
     let var_a = g[0] * g[0] * cov[(0, 0)] + 2.0 * g[0] * g[1] * cov[(0, 1)] + g[1] * g[1] * cov[(1, 1)];
     Some(WaveFit {
+        params: p,
         amplitude,
         amplitude_se: var_a.max(0.0).sqrt(),
         k: p[2],
         k_se: cov[(2, 2)].max(0.0).sqrt(),
         omega: p[3],
         omega_se: cov[(3, 3)].max(0.0).sqrt(),
-        phase: p[1].atan2(p[0]),
-        offset: p[4],
         t_mid,
         r2: if tss > 0.0 { 1.0 - rss / tss } else { 0.0 },
         rms: (rss / n as f64).sqrt(),

@@ -4,4 +4,4 @@ pub mod parquet_table;
 pub mod summary;
 pub mod svg_chart;
 
-pub use summary::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};
+pub use summary::{read_row_json, write_row_json, write_summary_csv, Kinematics, RunStatus, SummaryRow, Value};

@@ -43,6 +43,9 @@ pub struct SummaryRow {
     pub frames_tracked: Option<usize>,
     pub duration_s: Option<f64>,
     pub body_length_mm: Option<f64>,
+    /// The fitted kinematics (empty until fitted).
+    #[serde(default)]
+    pub kinematics: Kinematics,
     /// Fingerprint of the inputs the row was computed from.
     #[serde(default)]
     pub input_fingerprint: String,
@@ -61,13 +64,68 @@ impl SummaryRow {
             frames_tracked: None,
             duration_s: None,
             body_length_mm: None,
+            kinematics: Kinematics::default(),
             input_fingerprint: String::new(),
             metadata: BTreeMap::new(),
         }
     }
 }
 
-const COLUMNS: &[&str] = &["run", "status", "reason", "view", "frames", "frames_tracked", "frames_skipped", "duration_s", "body_length_mm"];
+/// A fitted quantity and its standard error.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Value {
+    pub value: Option<f64>,
+    pub se: Option<f64>,
+}
+
+impl Value {
+    pub fn new(value: f64, se: f64) -> Value {
+        let finite = |v: f64| v.is_finite().then_some(v);
+        Value { value: finite(value), se: finite(se) }
+    }
+}
+
+/// The DESIGN.md kinematic columns of a run.
+#[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct Kinematics {
+    pub cycles: Option<f64>,
+    pub amplitude_mm: Value,
+    pub wavelength_mm: Value,
+    pub amplitude_to_wavelength: Value,
+    pub frequency_hz: Value,
+    pub wave_speed_mm_s: Value,
+    pub forward_speed_mm_s: Value,
+    pub wave_efficiency: Value,
+    pub periods_on_body: Value,
+    pub r2: Option<f64>,
+}
+
+impl Kinematics {
+    /// (column, value, SE) in column order.
+    fn columns(&self) -> [(&'static str, &Value); 8] {
+        [
+            ("amplitude_mm", &self.amplitude_mm),
+            ("wavelength_mm", &self.wavelength_mm),
+            ("amplitude_to_wavelength", &self.amplitude_to_wavelength),
+            ("frequency_hz", &self.frequency_hz),
+            ("wave_speed_mm_s", &self.wave_speed_mm_s),
+            ("forward_speed_mm_s", &self.forward_speed_mm_s),
+            ("wave_efficiency", &self.wave_efficiency),
+            ("periods_on_body", &self.periods_on_body),
+        ]
+    }
+}
+
+/// The fixed columns, in DESIGN.md order (each fitted quantity followed by its `_se`).
+pub fn columns() -> Vec<String> {
+    let mut c: Vec<String> = ["run", "status", "reason", "view", "frames", "frames_tracked", "duration_s", "cycles"].iter().map(|s| s.to_string()).collect();
+    for (name, _) in Kinematics::default().columns() {
+        c.push(name.to_string());
+        c.push(format!("{name}_se"));
+    }
+    c.extend(["r2", "body_length_mm", "frames_skipped"].iter().map(|s| s.to_string()));
+    c
+}
 
 fn cell<T: ToString>(v: &Option<T>) -> String {
     v.as_ref().map(T::to_string).unwrap_or_default()
@@ -75,23 +133,21 @@ fn cell<T: ToString>(v: &Option<T>) -> String {
 
 /// Writes `summary.csv` atomically; metadata columns are the union over rows, sorted.
 pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), IngestError> {
-    let meta: BTreeSet<&str> = rows.iter().flat_map(|r| r.metadata.keys().map(String::as_str)).filter(|k| !COLUMNS.contains(k)).collect();
+    let fixed = columns();
+    let meta: BTreeSet<&str> = rows.iter().flat_map(|r| r.metadata.keys().map(String::as_str)).filter(|k| !fixed.iter().any(|c| c == k)).collect();
+    let num = |v: Option<f64>| v.map(|d| format!("{d:.6}")).unwrap_or_default();
     write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
-        let header: Vec<&str> = COLUMNS.iter().copied().chain(meta.iter().copied()).collect();
+        let header: Vec<&str> = fixed.iter().map(String::as_str).chain(meta.iter().copied()).collect();
         csv.write_record(&header)?;
         for r in rows {
-            let mut rec = vec![
-                r.run.clone(),
-                r.status.name().to_string(),
-                r.reason.clone(),
-                r.view.clone(),
-                cell(&r.frames),
-                cell(&r.frames_tracked),
-                cell(&r.frames_skipped),
-                r.duration_s.map(|d| format!("{d:.6}")).unwrap_or_default(),
-                cell(&r.body_length_mm),
-            ];
+            let k = &r.kinematics;
+            let mut rec = vec![r.run.clone(), r.status.name().to_string(), r.reason.clone(), r.view.clone(), cell(&r.frames), cell(&r.frames_tracked), num(r.duration_s), num(k.cycles)];
+            for (_, v) in k.columns() {
+                rec.push(num(v.value));
+                rec.push(num(v.se));
+            }
+            rec.extend([num(k.r2), num(r.body_length_mm), cell(&r.frames_skipped)]);
             rec.extend(meta.iter().map(|k| r.metadata.get(*k).cloned().unwrap_or_default()));
             csv.write_record(&rec)?;
         }
@@ -127,9 +183,12 @@ mod tests {
         write_summary_csv(&path, &[ok, bad]).unwrap();
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
-        assert_eq!(lines.next().unwrap(), "run,status,reason,view,frames,frames_tracked,frames_skipped,duration_s,body_length_mm,packing");
-        assert_eq!(lines.next().unwrap(), "a,ok,,,10,,,0.500000,,loose");
-        assert_eq!(lines.next().unwrap(), "\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,,");
+        let header = lines.next().unwrap();
+        assert!(header.starts_with("run,status,reason,view,frames,frames_tracked,duration_s,cycles,amplitude_mm,amplitude_mm_se,wavelength_mm,"), "{header}");
+        assert!(header.ends_with(",periods_on_body,periods_on_body_se,r2,body_length_mm,frames_skipped,packing"), "{header}");
+        let empty_fit = ",".repeat(19);
+        assert_eq!(lines.next().unwrap(), format!("a,ok,,,10,,0.500000,{empty_fit},loose"));
+        assert_eq!(lines.next().unwrap(), format!("\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,{empty_fit}"));
         let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(".partial")).collect();
         assert!(leftovers.is_empty());
     }
