@@ -3,8 +3,7 @@
 
 CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config
-DEMO_IN ?= target/demo/runs
-DEMO_OUT ?= target/demo/out
+DEMO_OUT ?= target/demo
 
 .PHONY: demo test deps bench
 
@@ -22,18 +21,12 @@ deps:
 test: deps
 	$(CARGO) test --workspace --locked
 
-# The built-in demo: render the shipped scenes (with ground truth) and write sample runs in
-# every format (plus damaged and broken ones), then process them all. `process` exits 1
-# because the broken sample runs fail, as they should.
+# The built-in demo: `sandswim demo` renders a small study (sandfish at three frequencies in two
+# packings with different true η, one overhead robot run), processes it grouped by packing, and
+# writes summary.csv, groups.csv and figures (η slope, a mid-line overlay, a kymograph).
 demo: deps
 	$(CARGO) build --locked
-	rm -rf $(DEMO_IN)
-	./target/debug/sandswim simulate scenes/sandfish-kinematic.toml --out $(DEMO_IN)/simulated
-	./target/debug/sandswim simulate scenes/robot-kinematic.toml --out $(DEMO_IN)/simulated
-	./target/debug/sandswim sample-runs --out $(DEMO_IN)/samples
-	./target/debug/sandswim process $(DEMO_IN) --out $(DEMO_OUT) --force; \
-	code=$$?; [ $$code -le 1 ] || exit $$code
-	@echo "per run: $(DEMO_OUT)/<run>/ (midlines.csv or markers.csv, overlay/, tracking.json, ingest.json)"
+	./target/debug/sandswim demo --out $(DEMO_OUT)
 
 # Benchmarks that print their figures (optimised release build).
 bench: deps

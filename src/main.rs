@@ -2,7 +2,9 @@
 //! argument parsing, progress bars and the wiring between the library crates.
 
 mod bench;
+mod demo;
 mod fit;
+mod groups;
 mod process;
 mod progress;
 mod simulate;
@@ -46,6 +48,9 @@ enum Command {
         /// Frames per run written with their mid-line drawn (OUT/<run>/overlay/).
         #[arg(long, default_value_t = 6)]
         overlay_frames: usize,
+        /// Metadata keys (run.toml) whose values group runs in OUT/groups.csv, e.g. packing,medium.
+        #[arg(long, value_delimiter = ',')]
+        group_by: Vec<String>,
     },
     /// Preview segmentation and mid-line on a few sampled frames of a run, with the parameters
     /// `process` would use (images and a table), to tune run.toml before a batch.
@@ -60,6 +65,13 @@ enum Command {
         frames: usize,
         #[arg(long, default_value = "model", value_parser = ["model", "contour", "skeleton"])]
         method: String,
+    },
+    /// Render a small study (sandfish at three frequencies in two packings, one robot), process
+    /// it and draw its figures: the whole pipeline on built-in data.
+    Demo {
+        /// Output folder (runs/, results/, figures/).
+        #[arg(long, short, default_value = "demo-out")]
+        out: PathBuf,
     },
     /// Render a scene (scenes/*.toml) into run folders with ground truth (truth.json).
     Simulate {
@@ -140,9 +152,12 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("cannot start the thread pool")?;
     }
     match cli.command {
-        Command::Process { inputs, out, force, method, overlay_video, overlay_frames } => {
+        Command::Process { inputs, out, force, method, overlay_video, overlay_frames, group_by } => {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
-            process::process(&inputs, &out, force, &opts, cli.quiet)
+            process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
+        }
+        Command::Demo { out } => {
+            demo::demo(&out, cli.quiet)
         }
         Command::Inspect { run, out, frames, method } => process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked")),
         Command::SampleRuns { out, frames, size } => {

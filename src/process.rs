@@ -50,8 +50,8 @@ impl From<&Calibration> for CalibrationRecord {
     }
 }
 
-/// Processes every run; returns the exit code (1 when any run failed).
-pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions, quiet: bool) -> anyhow::Result<i32> {
+/// Processes every run; returns the exit code (1 when any run failed) and the rows.
+pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions, group_by: &[String], quiet: bool) -> anyhow::Result<(i32, Vec<SummaryRow>)> {
     let runs = discover_runs(inputs)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let progress = Progress::new(quiet);
@@ -69,6 +69,8 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
     let summary = out.join("summary.csv");
     write_summary_csv(&summary, &rows)?;
     sandswim_reports::parquet_table::csv_to_parquet(&summary, &out.join("summary.parquet"))?;
+    let groups_path = out.join("groups.csv");
+    let (groups, welch) = crate::groups::write_groups_csv(&groups_path, &rows, group_by)?;
 
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let reused = results.iter().filter(|(_, reused)| *reused).count();
@@ -86,8 +88,17 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
             failed,
             summary.display()
         );
+        for g in &groups {
+            let name = if g.key.is_empty() { "all runs".to_string() } else { group_by.iter().zip(&g.key).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ") };
+            let se = if g.stats.eta_slope_se.is_finite() { format!(" ± {:.3}", g.stats.eta_slope_se) } else { String::new() };
+            println!("  {name}: N = {}, η = {:.3}{se} (slope of v_x/λ against f)", g.stats.n, g.stats.eta_slope);
+        }
+        if let Some((t, df, p)) = welch {
+            println!("  Welch's t-test on η between the two groups: t = {t:.2}, df = {df:.1}, p = {p:.2e}");
+        }
+        println!("groups: {}", groups_path.display());
     }
-    Ok(if failed > 0 { 1 } else { 0 })
+    Ok((if failed > 0 { 1 } else { 0 }, rows))
 }
 
 /// One run's row, and whether it was reused from complete outputs.

@@ -3,10 +3,11 @@
 //!
 //! Modules: [`midline_series`] (a run's mid-lines as read from `midlines.csv`), [`sinusoid`]
 //! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
-//! (forward speed and straightness), [`run_fit`] (a run's whole fit and acceptance),
+//! (forward speed and straightness), [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
 //! [`marker_fit`] (marker-only runs).
 
 pub mod centroid_path;
+pub mod groups;
 pub mod marker_fit;
 pub mod midline_series;
 pub mod run_fit;

@@ -32,6 +32,32 @@ impl MidlineSeries {
         (0..self.frames()).filter(|&i| self.usable[i]).collect()
     }
 
+    /// Each station's lateral displacement (mm) from the frame's centroid, across the travel
+    /// axis (first to last usable centroid): frames × stations, NaN for unusable frames. What a
+    /// kymograph shows.
+    pub fn lateral_displacement(&self) -> Vec<f64> {
+        let usable = self.usable_frames();
+        let centroid = |i: usize| {
+            let s = self.stations(i);
+            let n = s.len() as f64;
+            [s.iter().map(|p| p[0]).sum::<f64>() / n, s.iter().map(|p| p[1]).sum::<f64>() / n]
+        };
+        let (Some(&a), Some(&b)) = (usable.first(), usable.last()) else { return vec![f64::NAN; self.xy_mm.len()] };
+        let (ca, cb) = (centroid(a), centroid(b));
+        let heading = (cb[1] - ca[1]).atan2(cb[0] - ca[0]);
+        let (sn, cs) = heading.sin_cos();
+        let mut out = Vec::with_capacity(self.xy_mm.len());
+        for i in 0..self.frames() {
+            if !self.usable[i] {
+                out.extend(std::iter::repeat_n(f64::NAN, self.k));
+                continue;
+            }
+            let c = centroid(i);
+            out.extend(self.stations(i).iter().map(|p| -(p[0] - c[0]) * sn + (p[1] - c[1]) * cs));
+        }
+        out
+    }
+
     /// Builds a series from frames of stations (tests, simulations): every frame usable.
     pub fn from_frames(t_s: Vec<f64>, frames: Vec<Vec<[f64; 2]>>) -> MidlineSeries {
         let k = frames.first().map_or(0, Vec::len);

@@ -1,5 +1,7 @@
 //! Reports: the tables sandswim writes (summary rows of every run), written atomically.
 
+pub mod eta_chart;
+pub mod kymograph;
 pub mod parquet_table;
 pub mod summary;
 pub mod svg_chart;

@@ -1,0 +1,58 @@
+//! `OUT/groups.csv`: accepted runs grouped by metadata (`--group-by packing,medium`), with η as the
+//! slope of v_x/λ against f, mean ± SD of A/λ, f, v_x (body lengths/s), and Welch's t-test on
+//! the runs' η when exactly two groups have two runs or more.
+
+use sandswim_fitting::groups::{group_stats, welch_t_test, GroupStats, RunPoint};
+use sandswim_reports::{RunStatus, SummaryRow};
+use std::collections::BTreeMap;
+use std::io::Write;
+use std::path::Path;
+
+/// One group: its key values, its statistics and its runs' η.
+pub struct Group {
+    pub key: Vec<String>,
+    pub stats: GroupStats,
+    pub etas: Vec<f64>,
+    pub points: Vec<RunPoint>,
+}
+
+/// Groups the accepted rows that have f, v_x and λ by the values of `keys`.
+pub fn groups(rows: &[SummaryRow], keys: &[String]) -> Vec<Group> {
+    let mut by: BTreeMap<Vec<String>, Vec<RunPoint>> = BTreeMap::new();
+    for r in rows.iter().filter(|r| r.status == RunStatus::Ok) {
+        let k = &r.kinematics;
+        let (Some(f), Some(v), Some(l), Some(eta)) = (k.frequency_hz.value, k.forward_speed_mm_s.value, k.wavelength_mm.value, k.wave_efficiency.value) else { continue };
+        let key = keys.iter().map(|key| r.metadata.get(key).cloned().unwrap_or_default()).collect();
+        by.entry(key).or_default().push(RunPoint { frequency_hz: f, forward_speed_mm_s: v, wavelength_mm: l, amplitude_to_wavelength: k.amplitude_to_wavelength.value, body_length_mm: r.body_length_mm, wave_efficiency: eta });
+    }
+    by.into_iter().map(|(key, points)| Group { key, stats: group_stats(&points), etas: points.iter().map(|p| p.wave_efficiency).collect(), points }).collect()
+}
+
+fn num(v: f64) -> String {
+    if v.is_finite() { format!("{v:.6}") } else { String::new() }
+}
+
+/// Writes `groups.csv` atomically; returns the groups.
+pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> anyhow::Result<(Vec<Group>, Option<(f64, f64, f64)>)> {
+    let gs = groups(rows, keys);
+    // Welch's test when exactly two groups have two runs or more (a lone run has no variance).
+    let testable: Vec<usize> = (0..gs.len()).filter(|&i| gs[i].etas.len() >= 2).collect();
+    let welch = if testable.len() == 2 { welch_t_test(&gs[testable[0]].etas, &gs[testable[1]].etas) } else { None };
+    let label: Vec<String> = if keys.is_empty() { vec!["group".into()] } else { keys.to_vec() };
+    sandswim_ingest::atomic_file::write_atomic(path, |w| {
+        writeln!(w, "{},n,eta_slope,eta_slope_se,eta_slope_r2,amplitude_to_wavelength_mean,amplitude_to_wavelength_sd,frequency_hz_mean,frequency_hz_sd,forward_speed_bl_s_mean,forward_speed_bl_s_sd,eta_welch_t,eta_welch_df,eta_welch_p", label.join(","))?;
+        for (i, g) in gs.iter().enumerate() {
+            let s = &g.stats;
+            let key = if keys.is_empty() { "all".to_string() } else { g.key.iter().map(|k| if k.contains(',') { format!("\"{k}\"") } else { k.clone() }).collect::<Vec<_>>().join(",") };
+            let (t, df, p) = match (welch, testable.iter().position(|&j| j == i)) {
+                (Some((t, df, p)), Some(side)) => (if side == 0 { t } else { -t }, df, p),
+                _ => (f64::NAN, f64::NAN, f64::NAN),
+            };
+            let cells = [s.eta_slope, s.eta_slope_se, s.eta_slope_r2, s.amplitude_to_wavelength_mean, s.amplitude_to_wavelength_sd, s.frequency_hz_mean, s.frequency_hz_sd, s.forward_speed_bl_s_mean, s.forward_speed_bl_s_sd, t, df, p];
+            let p_cell = if p.is_finite() { format!("{p:.3e}") } else { String::new() };
+            writeln!(w, "{key},{},{},{p_cell}", s.n, cells[..11].iter().map(|v| num(*v)).collect::<Vec<_>>().join(","))?;
+        }
+        Ok(())
+    })?;
+    Ok((gs, welch))
+}
