@@ -207,7 +207,8 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                     }
                     reason = if reason.is_empty() { problem } else { format!("{problem}; {reason}") };
                 }
-                if status == RunStatus::Ok {
+                // A side view shows depth and entry angle, not the lateral wave: mid-lines only.
+                if status == RunStatus::Ok && config.view != sandswim_ingest::View::XraySagittal {
                     match crate::fit::fit_tracked(folder, run_out, &t.mode) {
                         Ok(f) => {
                             if let Some(rule) = f.rejected() {
