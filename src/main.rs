@@ -2,6 +2,7 @@
 //! argument parsing, progress bars and the wiring between the library crates.
 
 mod bench;
+mod bench_fitting;
 mod demo;
 mod fit;
 mod groups;
@@ -116,6 +117,20 @@ enum BenchCommand {
     },
     /// Each mid-line method's time per frame and error on rendered runs at several doses, and
     /// where each breaks (on --threads threads, decode included).
+    /// The fitter on rendered runs: accuracy and 95 % interval coverage over seeded renders at
+    /// default settings, and the failure boundary against noise, frames per cycle, cycles
+    /// observed, A/λ and ξ.
+    Fitting {
+        /// Seeded renders at default settings for the coverage figure.
+        #[arg(long, default_value_t = 40)]
+        runs: usize,
+        /// Seeds per sweep condition.
+        #[arg(long, default_value_t = 2)]
+        sweep_seeds: u64,
+        /// Also write the tables as Markdown to this file.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
     Tracking {
         /// Frames per run.
         #[arg(long, default_value_t = 120)]
@@ -175,6 +190,11 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Bench { what: BenchCommand::Tracking { frames, markdown, svg } } => {
             anyhow::ensure!(frames >= 20, "--frames must be at least 20");
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
+            Ok(0)
+        }
+        Command::Bench { what: BenchCommand::Fitting { runs, sweep_seeds, markdown } } => {
+            anyhow::ensure!(runs >= 1 && sweep_seeds >= 1, "--runs and --sweep-seeds must be at least 1");
+            bench_fitting::fitting(runs, sweep_seeds, markdown.as_deref(), cli.quiet)?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Render { frames } } => {

@@ -219,7 +219,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                         }
                         Err(e) => {
                             status = RunStatus::Rejected;
-                            reason = format!("fitting: {e}");
+                            reason = if reason.is_empty() { format!("fitting: {e:#}") } else { format!("fitting: {e:#}; {reason}") };
                         }
                     }
                 }

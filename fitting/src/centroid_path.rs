@@ -3,7 +3,8 @@
 //! The centroid of an undulating body oscillates at f and 2f about its mean path (recoil), so
 //! both are regressions with those harmonics in the model: x(t) = x₀ + v t (+ q t²) +
 //! Σ_{h=1,2} (a_h sin hωt + b_h cos hωt). What is left is tracking noise; its lag-one correlation
-//! ρ inflates the slope's variance by (1 + ρ)/(1 − ρ).
+//! ρ inflates the slope's variance by (1 + ρ)/(1 − ρ). Straightness compares cycle-averaged
+//! positions, which the recoil does not move.
 
 use nalgebra::{DMatrix, DVector};
 
@@ -36,24 +37,18 @@ pub fn regress(design: &[f64], p: usize, y: &[f64]) -> Option<Regression> {
     Some(Regression { coef: coef.iter().copied().collect(), se: (0..p).map(|i| (inv[(i, i)] * sigma2).max(0.0).sqrt()).collect(), residual_rms: (rss / n as f64).sqrt() })
 }
 
-/// Design rows [1, t, (t²), sin ωt, cos ωt, sin 2ωt, cos 2ωt] with t relative to `t0`.
-fn design(t: &[f64], t0: f64, omega: f64, quadratic: bool) -> (Vec<f64>, usize) {
-    let p = if quadratic { 7 } else { 6 };
-    let mut d = Vec::with_capacity(t.len() * p);
+/// Design rows [1, t, sin ωt, cos ωt, sin 2ωt, cos 2ωt] with t relative to `t0`.
+fn design(t: &[f64], t0: f64, omega: f64) -> (Vec<f64>, usize) {
+    let mut d = Vec::with_capacity(t.len() * 6);
     for &ti in t {
         let u = ti - t0;
-        d.push(1.0);
-        d.push(u);
-        if quadratic {
-            d.push(u * u);
-        }
+        d.extend([1.0, u]);
         for h in 1..=2 {
             let (s, c) = (h as f64 * omega * u).sin_cos();
-            d.push(s);
-            d.push(c);
+            d.extend([s, c]);
         }
     }
-    (d, p)
+    (d, 6)
 }
 
 /// Mean forward speed (and SE) of positions `x` (mm along the travel axis) at times `t`.
@@ -67,25 +62,32 @@ pub fn forward_speed(t: &[f64], x: &[f64], omega: f64) -> Option<(f64, f64)> {
 /// cycles is biased by its phase).
 pub fn mean_path(t: &[f64], x: &[f64], omega: f64) -> Option<(f64, f64, f64)> {
     let t0 = t.iter().sum::<f64>() / t.len().max(1) as f64;
-    let (d, p) = design(t, t0, omega, false);
+    let (d, p) = design(t, t0, omega);
     let r = regress(&d, p, x)?;
     Some((r.coef[0], r.coef[1], r.se[1]))
 }
 
-/// How far the path turns over the window (degrees): the angle between the smoothed velocity at
-/// its start and at its end.
+/// How far the path turns over the window (degrees): the angle between the path's first and
+/// second halves, each end point the centroid averaged over one whole cycle (which removes the
+/// recoil) — at the start, the middle and the end of the window.
 pub fn turn_deg(t: &[f64], xy: &[[f64; 2]], omega: f64) -> Option<f64> {
-    let t0 = t.iter().sum::<f64>() / t.len().max(1) as f64;
-    let (d, p) = design(t, t0, omega, true);
-    let xs: Vec<f64> = xy.iter().map(|q| q[0]).collect();
-    let ys: Vec<f64> = xy.iter().map(|q| q[1]).collect();
-    let (rx, ry) = (regress(&d, p, &xs)?, regress(&d, p, &ys)?);
-    let (ta, tb) = (t.first()? - t0, t.last()? - t0);
-    let vel = |u: f64| (rx.coef[1] + 2.0 * rx.coef[2] * u, ry.coef[1] + 2.0 * ry.coef[2] * u);
-    let (a, b) = (vel(ta), vel(tb));
-    let cross = a.0 * b.1 - a.1 * b.0;
-    let dot = a.0 * b.0 + a.1 * b.1;
-    Some(cross.atan2(dot).abs().to_degrees())
+    let period = std::f64::consts::TAU / omega.abs();
+    let (t0, t1) = (*t.first()?, *t.last()?);
+    if t1 - t0 < period {
+        return None;
+    }
+    let mean_over = |a: f64| -> Option<[f64; 2]> {
+        let pts: Vec<&[f64; 2]> = t.iter().zip(xy).filter(|(ti, _)| **ti >= a - 1e-9 && **ti < a + period - 1e-9).map(|(_, p)| p).collect();
+        if pts.len() < 2 {
+            return None;
+        }
+        let n = pts.len() as f64;
+        Some([pts.iter().map(|p| p[0]).sum::<f64>() / n, pts.iter().map(|p| p[1]).sum::<f64>() / n])
+    };
+    let end = t1 - period + (t[1] - t[0]).abs();
+    let (a, m, b) = (mean_over(t0)?, mean_over(0.5 * (t0 + end))?, mean_over(end)?);
+    let (u, v) = ([m[0] - a[0], m[1] - a[1]], [b[0] - m[0], b[1] - m[1]]);
+    Some((u[0] * v[1] - u[1] * v[0]).atan2(u[0] * v[0] + u[1] * v[1]).abs().to_degrees())
 }
 
 #[cfg(test)]
@@ -102,9 +104,10 @@ mod tests {
         assert!((v - 30.0).abs() < 1e-9 && se < 1e-6, "{v} {se}");
         let straight: Vec<[f64; 2]> = t.iter().zip(&x).map(|(&t, &x)| [x, 1.5 * (w * t).cos()]).collect();
         assert!(turn_deg(&t, &straight, w).unwrap() < 0.5);
-        // A path on a circle turning 40° over the window.
-        let arc: Vec<[f64; 2]> = t.iter().map(|&t| { let a = 40f64.to_radians() * t / 2.0; [100.0 * a.sin(), 100.0 * (1.0 - a.cos())] }).collect();
+        // A path on a circle turning 20°/s: the halves' chords, between cycle means at 0.25 s,
+        // 1.0 s and 1.745 s, differ by the turn between their midpoints, 0.75 s apart: 15°.
+        let arc: Vec<[f64; 2]> = t.iter().map(|&t| { let a = 20f64.to_radians() * t; [100.0 * a.sin(), 100.0 * (1.0 - a.cos())] }).collect();
         let turn = turn_deg(&t, &arc, w).unwrap();
-        assert!((turn - 40.0).abs() < 2.0, "{turn}");
+        assert!((turn - 15.0).abs() < 0.5, "{turn}");
     }
 }

@@ -217,7 +217,8 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     // Whole cycles, centred in the tracked span.
     let span = times[times.len() - 1] - times[0] + dt;
     let period = if f0 > 0.0 { 1.0 / f0 } else { span };
-    let whole = (span / period).floor().max(1.0);
+    // Whole cycles (a span a few per cent short of n cycles, from rounding to frames, counts as n).
+    let whole = (span / period + 0.03).floor().max(1.0);
     let (w0, w1) = if span >= period {
         let mid = 0.5 * (times[0] + times[times.len() - 1]);
         (mid - 0.5 * whole * period, mid + 0.5 * whole * period)

@@ -83,35 +83,52 @@ fn model(p: &[f64; P], x: f64, tau: f64) -> f64 {
     p[0] * s + p[1] * c + offset
 }
 
+/// Frames a window needs before the recoil harmonics are fitted (twelve temporal parameters
+/// in all); shorter windows fit the plain wave.
+const FRAMES_FOR_HARMONICS: usize = 16;
+
+/// JᵀJ, Jᵀr (analytic Jacobian of the model) and the residual sum of squares.
 fn normal_equations(frames: &[FramePoints], p: &[f64; P], t_mid: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let mut jtj = DMatrix::<f64>::zeros(P, P);
-    let mut jtr = DVector::<f64>::zeros(P);
+    let active = if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 };
+    // Accumulated in fixed arrays (the hot loop), converted once.
+    let mut ata = [[0.0f64; P]; P];
+    let mut atr = [0.0f64; P];
     let mut rss = 0.0;
-    let steps: Vec<f64> = p.iter().enumerate().map(|(i, v)| if i == 3 { 1e-6 * v.abs().max(1.0) } else { 1e-6 * v.abs().max(1e-3) }).collect();
-    let mut j = [0.0; P];
     for f in frames {
         let tau = f.t_s - t_mid;
+        let w = p[3] * tau;
+        let (s1, c1) = w.sin_cos();
+        let (s2, c2) = (2.0 * w).sin_cos();
+        let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
+        let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
+        // ∂(jitter)/∂ω and ∂(offset)/∂ω through ωτ.
+        let djitter = tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2));
+        let doffset = tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2));
         for q in &f.xy {
-            let r = q[1] - model(p, q[0], tau);
-            for i in 0..P {
-                let (mut hi, mut lo) = (*p, *p);
-                hi[i] += steps[i];
-                lo[i] -= steps[i];
-                j[i] = (model(&hi, q[0], tau) - model(&lo, q[0], tau)) / (2.0 * steps[i]);
-            }
-            for r_ in 0..P {
-                jtr[r_] += j[r_] * r;
-                for c in r_..P {
-                    jtj[(r_, c)] += j[r_] * j[c];
+            let (su, cu) = (p[2] * q[0] + w + jitter).sin_cos();
+            let r = q[1] - (p[0] * su + p[1] * cu + offset);
+            let g = p[0] * cu - p[1] * su;
+            let j = [su, cu, g * q[0], g * (tau + djitter) + doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2];
+            for r_ in 0..active {
+                atr[r_] += j[r_] * r;
+                for c in r_..active {
+                    ata[r_][c] += j[r_] * j[c];
                 }
             }
             rss += r * r;
         }
     }
+    let mut jtj = DMatrix::<f64>::zeros(P, P);
+    let jtr = DVector::<f64>::from_column_slice(&atr);
     for r_ in 0..P {
-        for c in 0..r_ {
-            jtj[(r_, c)] = jtj[(c, r_)];
+        for c in r_..P {
+            jtj[(r_, c)] = ata[r_][c];
+            jtj[(c, r_)] = ata[r_][c];
         }
+    }
+    // Inactive parameters stay at zero: no gradient, unit curvature.
+    for i in active..P {
+        jtj[(i, i)] = 1.0;
     }
     (jtj, jtr, rss)
 }
@@ -139,7 +156,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     }
     let t_mid = frames.iter().map(|f| f.t_s).sum::<f64>() / frames.len() as f64;
     let n: usize = frames.iter().map(|f| f.xy.len()).sum();
-    if n <= 2 * P {
+    if n <= 2 * P || frames.len() < 4 {
         return None;
     }
     // Linear start at (k0, ω0): a, b, c₀ by least squares.
@@ -208,7 +225,8 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
     let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
-    let sigma2 = rss / (n - P) as f64;
+    let fitted = if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 };
+    let sigma2 = rss / (n - fitted) as f64;
     let cov = jtj.try_inverse()? * (sigma2 * inflation);
     let mean = frames.iter().flat_map(|f| f.xy.iter().map(|q| q[1])).sum::<f64>() / n as f64;
     let tss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - mean).powi(2))).sum();

@@ -31,7 +31,7 @@ pub fn sample_frame(index: usize, t_s: f64, width: u32, height: u32, sixteen_bit
         for x in 0..w {
             let xf = x as f64;
             let along = (xf - cx) / half_len;
-            let centre = hf / 2.0 + 0.07 * hf * (2.0 * std::f64::consts::PI * (xf / (0.4 * wf)) + 0.5 * index as f64).sin();
+            let centre = hf / 2.0 + 0.07 * hf * (2.0 * std::f64::consts::PI * (xf / (0.4 * wf)) + 1.0 * index as f64).sin();
             // Like the sandfish: a short taper to the snout (in front), a long one to the tail.
             let taper = if along > 0.0 { ((1.0 - along) / 0.2).clamp(0.0, 1.0) } else { ((1.0 + along) / 0.8).clamp(0.0, 1.0) };
             let body = if along.abs() < 1.0 { taper * (-((y as f64 - centre) / sigma).powi(2) / 2.0).exp() } else { 0.0 };
