@@ -9,12 +9,12 @@
 //!
 //! Levenberg–Marquardt on the 13 parameters (a, b, k, ω, c₀, four of δ, four of c) with
 //! y = a sin u + b cos u + c, started from the per-frame fits (median k; ω from the unwrapped
-//! phase regression). Its
-//! covariance is σ² (JᵀJ)⁻¹ inflated for serial correlation: the residuals of neighbouring
-//! stations and of consecutive frames are correlated (the tracker's errors are smooth along the
-//! body and in time), so N points carry fewer than N independent errors. With lag-one
-//! correlations ρ_s (along the body) and ρ_t (in time) the AR(1) variance inflation is
-//! (1 + ρ_s)/(1 − ρ_s) · (1 + ρ_t)/(1 − ρ_t).
+//! phase regression). The tracker's errors are smooth along the body and in time, so N points
+//! carry fewer than N independent errors: the model covariance σ² (JᵀJ)⁻¹ is inflated by the
+//! AR(1) factors (1 + ρ)/(1 − ρ) of the lag-one residual correlations along the body and in
+//! time. It does not see errors that stay with a run throughout (a background model's residue
+//! the body keeps crossing, a tracker's bias at bends); `docs/fitting.md` measures how often the
+//! intervals cover the truth.
 
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
@@ -87,28 +87,39 @@ fn model(p: &[f64; P], x: f64, tau: f64) -> f64 {
 /// in all); shorter windows fit the plain wave.
 const FRAMES_FOR_HARMONICS: usize = 16;
 
-/// JᵀJ, Jᵀr (analytic Jacobian of the model) and the residual sum of squares.
+/// Calls `visit(j, r)` for each point of frame `f`: the model's analytic Jacobian row and the
+/// residual (data − model).
+fn for_each_point(f: &FramePoints, p: &[f64; P], t_mid: f64, mut visit: impl FnMut(&[f64; P], f64)) {
+    let tau = f.t_s - t_mid;
+    let w = p[3] * tau;
+    let (s1, c1) = w.sin_cos();
+    let (s2, c2) = (2.0 * w).sin_cos();
+    let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
+    let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
+    // ∂(jitter)/∂ω and ∂(offset)/∂ω through ωτ.
+    let djitter = tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2));
+    let doffset = tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2));
+    for q in &f.xy {
+        let (su, cu) = (p[2] * q[0] + w + jitter).sin_cos();
+        let r = q[1] - (p[0] * su + p[1] * cu + offset);
+        let g = p[0] * cu - p[1] * su;
+        visit(&[su, cu, g * q[0], g * (tau + djitter) + doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2], r);
+    }
+}
+
+fn active_params(frames: &[FramePoints]) -> usize {
+    if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 }
+}
+
+/// JᵀJ, Jᵀr and the residual sum of squares.
 fn normal_equations(frames: &[FramePoints], p: &[f64; P], t_mid: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let active = if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 };
+    let active = active_params(frames);
     // Accumulated in fixed arrays (the hot loop), converted once.
     let mut ata = [[0.0f64; P]; P];
     let mut atr = [0.0f64; P];
     let mut rss = 0.0;
     for f in frames {
-        let tau = f.t_s - t_mid;
-        let w = p[3] * tau;
-        let (s1, c1) = w.sin_cos();
-        let (s2, c2) = (2.0 * w).sin_cos();
-        let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
-        let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
-        // ∂(jitter)/∂ω and ∂(offset)/∂ω through ωτ.
-        let djitter = tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2));
-        let doffset = tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2));
-        for q in &f.xy {
-            let (su, cu) = (p[2] * q[0] + w + jitter).sin_cos();
-            let r = q[1] - (p[0] * su + p[1] * cu + offset);
-            let g = p[0] * cu - p[1] * su;
-            let j = [su, cu, g * q[0], g * (tau + djitter) + doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2];
+        for_each_point(f, p, t_mid, |j, r| {
             for r_ in 0..active {
                 atr[r_] += j[r_] * r;
                 for c in r_..active {
@@ -116,7 +127,7 @@ fn normal_equations(frames: &[FramePoints], p: &[f64; P], t_mid: f64) -> (DMatri
                 }
             }
             rss += r * r;
-        }
+        });
     }
     let mut jtj = DMatrix::<f64>::zeros(P, P);
     let jtr = DVector::<f64>::from_column_slice(&atr);
@@ -148,8 +159,8 @@ fn lag_one(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
     }
 }
 
-/// Fits the window. `k0`, `omega0` start the search; `frames` must hold ≥ 3 frames with the same
-/// number of stations.
+/// Fits the window. `k0`, `omega0` start the search; `frames` (in time order) must hold ≥ 4
+/// frames with the same number of stations.
 pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Option<WaveFit> {
     if frames.len() < 3 {
         return None;
@@ -225,8 +236,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
     let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
     let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
-    let fitted = if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 };
-    let sigma2 = rss / (n - fitted) as f64;
+    let sigma2 = rss / (n - active_params(frames)) as f64;
     let cov = jtj.try_inverse()? * (sigma2 * inflation);
     let mean = frames.iter().flat_map(|f| f.xy.iter().map(|q| q[1])).sum::<f64>() / n as f64;
     let tss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - mean).powi(2))).sum();
