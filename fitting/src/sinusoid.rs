@@ -2,8 +2,8 @@
 //!
 //! The fit is separable (variable projection): for a given wavenumber k the model
 //! a sin kx + b cos kx + c + m x is linear, so only k is searched — on a grid of 0.4–4 periods
-//! across the body's extent (robust: no starting guess needed, the global optimum is kept), then
-//! refined by golden section. The tilt m x absorbs a small yaw of the body. One frame alone
+//! across the body's extent, a tenth of a period apart (robust: no starting guess needed, the
+//! global optimum is kept), then refined by golden section. The tilt m x absorbs a small yaw of the body. One frame alone
 //! cannot tell a turned body from a different wave (at phases near 0 and π a rotated sinusoid of
 //! longer wavelength fits almost as well), so these fits only start the joint fit
 //! ([`crate::traveling_wave`]), which settles each frame's yaw against the wave all frames share.
@@ -87,7 +87,7 @@ pub fn best_k(x: &[f64], y: &[f64]) -> f64 {
     let (lo, hi) = x.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
     let extent = (hi - lo).max(1e-9);
     let k_of = |periods: f64| TAU * periods / extent;
-    let step = 0.02;
+    let step = 0.1;
     let mut best = (f64::MAX, 0.4);
     let mut p = 0.4;
     while p <= 4.0 {
@@ -102,7 +102,8 @@ pub fn best_k(x: &[f64], y: &[f64]) -> f64 {
     let f = |k: f64| linear_fit(x, y, k).1;
     let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
     let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..40 {
+    // 30 golden steps shrink the bracket 10⁶-fold: k to ~10⁻⁷ of a period.
+    for _ in 0..30 {
         if fc < fd {
             b = d;
             d = c;
