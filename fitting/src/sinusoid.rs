@@ -3,9 +3,10 @@
 //! The fit is separable (variable projection): for a given wavenumber k the model
 //! a sin kx + b cos kx + c + m x is linear, so only k is searched — on a grid of 0.4–4 periods
 //! across the body's extent, a tenth of a period apart (robust: no starting guess needed, the
-//! global optimum is kept), then refined by golden section. The tilt m x absorbs a small yaw of the body. One frame alone
-//! cannot tell a turned body from a different wave (at phases near 0 and π a rotated sinusoid of
-//! longer wavelength fits almost as well), so these fits only start the joint fit
+//! global optimum is kept), then refined by golden section. The tilt m x absorbs a small yaw of
+//! the body. One frame alone cannot tell a turned body from a different wave (at phases near 0
+//! and π a rotated sinusoid of longer wavelength fits almost as well), so these fits only start
+//! the joint fit
 //! ([`crate::traveling_wave`]), which settles each frame's yaw against the wave all frames share.
 
 use std::f64::consts::TAU;
