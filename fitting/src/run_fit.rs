@@ -227,7 +227,10 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     };
     let in_window: Vec<&Framed> = framed.iter().filter(|f| f.t >= w0 - 1e-9 && f.t < w1 - 1e-9).collect();
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
-    let joint = fit_window(&in_window, k0, omega0).ok_or("the joint traveling-wave fit did not converge")?;
+    let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
+    let (joint, settled) = fit_window(&in_window, k0, omega0, &start, JOINT_ROUNDS).ok_or("the joint traveling-wave fit did not converge")?;
+    // The settled yaws start the per-window fits; frames outside the window keep their own.
+    let yaw_of: Vec<f64> = framed.iter().map(|f| in_window.iter().position(|g| std::ptr::eq(*g, f)).map_or(f.wave.yaw, |i| settled[i])).collect();
     let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
     let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
@@ -256,7 +259,7 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     let darc = (arc_per_wavelength(aol + h) - arc_per_wavelength(aol - h)) / (2.0 * h) / arc_per_wavelength(aol);
     let xi_se = xi * ((lambda_se / lambda).powi(2) + (darc * aol_se).powi(2) + (length_se / length_in).powi(2)).sqrt();
 
-    let windows = if span / period > 2.5 { window_fits(&framed, period, first, heading) } else { Vec::new() };
+    let windows = if span / period > 2.5 { window_fits(&framed, &yaw_of, period, first, heading) } else { Vec::new() };
     let cycles = f * tracked_s;
     let rejected = if cycles < rules.min_cycles {
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
@@ -304,7 +307,7 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
 /// y = A sin(kx + ωt + φ) + c) and turned about its centroid by its own yaw. Yaw and wave are
 /// settled in turn: the wave fitted with the frames' yaws held, then each frame's yaw fitted
 /// against that wave (golden section), four times.
-fn fit_window(frames: &[&Framed], k0: f64, omega0: f64) -> Option<WaveFit> {
+fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64], rounds: usize) -> Option<(WaveFit, Vec<f64>)> {
     let t: Vec<f64> = frames.iter().map(|f| f.t).collect();
     let t0 = t.iter().sum::<f64>() / t.len() as f64;
     let path = |c: usize| {
@@ -314,57 +317,66 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64) -> Option<WaveFit> {
     let (px, py) = (path(0)?, path(1)?);
     let offsets: Vec<[f64; 2]> = frames.iter().map(|f| [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))]).collect();
     let place = |f: &Framed, off: [f64; 2], yaw: f64| -> Vec<[f64; 2]> { f.body.iter().map(|p| { let q = rotate(*p, -yaw); [q[0] + off[0], q[1] + off[1]] }).collect() };
-    let mut yaws: Vec<f64> = frames.iter().map(|f| f.wave.yaw).collect();
+    let mut yaws = start_yaws.to_vec();
     let (mut k, mut omega) = (k0, omega0);
     let mut fit = None;
-    for round in 0..5 {
+    for round in 0..rounds {
         let pts: Vec<FramePoints> = frames.iter().zip(&offsets).zip(&yaws).map(|((f, off), &yaw)| FramePoints { t_s: f.t, xy: place(f, *off, yaw) }).collect();
         let w = fit_traveling_wave(&pts, k, omega)?;
         (k, omega) = (w.k, w.omega);
         fit = Some(w);
-        if round == 4 {
+        if round + 1 == rounds {
             break;
         }
         for ((f, off), yaw) in frames.iter().zip(&offsets).zip(yaws.iter_mut()) {
-            let cost = |psi: f64| -> f64 {
-                place(f, *off, psi).iter().map(|q| (q[1] - w.model(q[0], f.t)).powi(2)).sum()
-            };
-            *yaw = golden_min(cost, *yaw - 0.6, *yaw + 0.6, 40);
+            *yaw = settle_yaw(f, *off, *yaw, &w);
         }
     }
-    fit
+    fit.map(|f| (f, yaws))
 }
 
-/// The minimiser of a unimodal `f` on [a, b].
-fn golden_min(f: impl Fn(f64) -> f64, mut a: f64, mut b: f64, iterations: usize) -> f64 {
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (f(c), f(d));
-    for _ in 0..iterations {
-        if fc < fd {
-            (b, d, fd) = (d, c, fc);
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            (a, c, fc) = (c, d, fd);
-            d = a + g * (b - a);
-            fd = f(d);
+/// The frame's yaw against the shared wave: Gauss–Newton on ψ (three steps of at most 0.3 rad).
+/// Turning the points by −ψ moves them by ∂x′/∂ψ = y′, ∂y′/∂ψ = −x′ (before the offset), so the
+/// residual r = y′ − F(x′) changes by −x′ − F′(x′) y′.
+fn settle_yaw(f: &Framed, off: [f64; 2], mut yaw: f64, w: &WaveFit) -> f64 {
+    for _ in 0..3 {
+        let (mut num, mut den) = (0.0, 0.0);
+        for p in &f.body {
+            let q = rotate(*p, -yaw);
+            let (x, y) = (q[0] + off[0], q[1] + off[1]);
+            let r = y - w.model(x, f.t);
+            let d = -q[0] - w.model_dx(x, f.t) * q[1];
+            num += r * d;
+            den += d * d;
+        }
+        if den <= 0.0 {
+            break;
+        }
+        let step = (-num / den).clamp(-0.3, 0.3);
+        yaw += step;
+        if step.abs() < 1e-7 {
+            break;
         }
     }
-    0.5 * (a + b)
+    yaw
 }
 
-fn window_fits(framed: &[Framed], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
+/// Rounds of the joint fit (wave, then yaws); the per-window fits start from its yaws and take two.
+const JOINT_ROUNDS: usize = 5;
+
+fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
     let (t0, t1) = (framed[0].t, framed[framed.len() - 1].t);
     let mut out = Vec::new();
     let mut start = t0;
     while start + period <= t1 + 1e-9 {
-        let w: Vec<&Framed> = framed.iter().filter(|f| f.t >= start - 1e-9 && f.t < start + period - 1e-9).collect();
+        let picked: Vec<usize> = (0..framed.len()).filter(|&i| framed[i].t >= start - 1e-9 && framed[i].t < start + period - 1e-9).collect();
+        let w: Vec<&Framed> = picked.iter().map(|&i| &framed[i]).collect();
+        let start_yaws: Vec<f64> = picked.iter().map(|&i| yaws[i]).collect();
         if w.len() >= 6 {
             let k0 = median(&mut w.iter().map(|f| f.wave.k).collect::<Vec<_>>());
             let phases = unwrap(&w.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
             let times: Vec<f64> = w.iter().map(|f| f.t).collect();
-            if let Some(fit) = fit_window(&w, k0, slope(&times, &phases)) {
+            if let Some((fit, _)) = fit_window(&w, k0, slope(&times, &phases), &start_yaws, 2) {
                 let x: Vec<f64> = w.iter().map(|f| (f.centroid[0] - origin[0]) * heading.cos() + (f.centroid[1] - origin[1]) * heading.sin()).collect();
                 let v = forward_speed(&times, &x, fit.omega.abs()).map_or(f64::NAN, |v| v.0);
                 let (lambda, f) = (fit.wavelength(), fit.frequency().abs());

@@ -59,6 +59,17 @@ impl WaveFit {
     pub fn frequency(&self) -> f64 {
         self.omega / TAU
     }
+    /// ∂y/∂x of the fitted wave at `x`, `t_s`.
+    pub fn model_dx(&self, x: f64, t_s: f64) -> f64 {
+        let p = &self.params;
+        let tau = t_s - self.t_mid;
+        let w = p[3] * tau;
+        let (s1, c1) = w.sin_cos();
+        let (s2, c2) = (2.0 * w).sin_cos();
+        let (su, cu) = (p[2] * x + w + p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2).sin_cos();
+        p[2] * (p[0] * cu - p[1] * su)
+    }
+
     /// The fitted wave at body-frame `x` (mm) and time `t_s`.
     pub fn model(&self, x: f64, t_s: f64) -> f64 {
         model(&self.params, x, t_s - self.t_mid)

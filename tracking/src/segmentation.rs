@@ -135,25 +135,51 @@ impl Segmenter {
         // background's side of the body's contrast (the 20th percentile for a light body), find
         // the body in each sample against it, and take each pixel's median over the samples
         // where it is not body; three times.
-        let first = Segmenter::estimate(samples, temporal_median(samples), polarity, view);
+        let median = temporal_median(samples);
+        let first = Segmenter::estimate(samples, median.clone(), polarity, view);
         let q = if first.sign > 0.0 { 0.2 } else { 0.8 };
         let (start, _) = deghost(&temporal_quantile(samples, q), first.sign, &first.fov);
         let mut seg = Segmenter::estimate(samples, start, polarity, view);
         seg.sign = first.sign;
         seg.polarity_note = first.polarity_note.clone();
+        // Each sample is segmented in full once; later rounds look only around where its body
+        // was (the region grown by a margin well beyond the mask's dilation).
+        let mut rois = vec![Rect::full(w, h); samples.len()];
         for _ in 0..3 {
-            let masks: Vec<Vec<u8>> = samples
+            let mut covered = vec![0u8; w * h];
+            let masks: Vec<(Rect, Vec<u8>)> = samples
                 .iter()
-                .map(|f| {
-                    let s = seg.segment(f, Rect::full(w, h), &Continuity::default());
-                    crate::morphology::dilate_r(&s.mask_full(w, h), w, h, 4)
+                .zip(rois.iter_mut())
+                .map(|(f, roi)| {
+                    let s = seg.segment(f, *roi, &Continuity::default());
+                    let dilated = crate::morphology::dilate_r(&s.mask, s.w(), s.h(), 4);
+                    let this = *roi;
+                    *roi = match &s.body {
+                        Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16, w, h),
+                        None => Rect::full(w, h),
+                    };
+                    (this, dilated)
                 })
                 .collect();
+            let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1;
+            for m in &masks {
+                for y in m.0.y0..m.0.y1 {
+                    for x in m.0.x0..m.0.x1 {
+                        covered[y * w + x] |= m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0];
+                    }
+                }
+            }
+            // Where no sample's body lies the masked median is the plain median.
             let mut bg = seg.background.clone();
             let mut col = Vec::with_capacity(samples.len());
             for i in 0..w * h {
+                if covered[i] == 0 {
+                    bg.data[i] = median.data[i];
+                    continue;
+                }
+                let (x, y) = (i % w, i / w);
                 col.clear();
-                col.extend(samples.iter().zip(&masks).filter(|(_, m)| m[i] == 0).map(|(f, _)| f.data[i]));
+                col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
                 if col.len() >= 3 {
                     let mid = col.len() / 2;
                     col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
