@@ -193,40 +193,38 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
 
     let (w, h) = (segmenter.w, segmenter.h);
     let sagittal = folder.config.view == View::XraySagittal;
-    let mut pending: Vec<Tracked> = Vec::new();
-    let mut decided: Option<bool> = None;
-    let mut all_lengths = Vec::new();
-    let mut last_line: Option<Midline> = None;
     let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
     // Frames are tracked in batches: with several threads, each chunk of a batch by its own
     // follower (continuity within the chunk, stitched to the last chunk's orientation after);
-    // with one, a single follower keeps continuity throughout. Memory: one batch of frames.
+    // with one, a single follower keeps continuity throughout. Memory: two batches of frames.
+    // With several threads a batch holds one chunk more than there are threads: while the
+    // chunks are tracked, one thread also decodes the next batch and writes out the last one,
+    // and the extra chunk keeps the other threads busy meanwhile.
     let threads = rayon::current_num_threads();
     const CHUNK: usize = 64;
+    let batch_len = if threads > 1 { (threads + 1) * CHUNK } else { CHUNK };
     let mut single = Follower::new(&segmenter, opts, sagittal, &overlay_at);
     // Reads the next batch of frames (the frames of the right size), counting them.
     let read_batch = |frames: &mut sandswim_ingest::run_folder::RunFrames, count: &mut usize| -> Vec<Frame> {
-        let mut batch = Vec::with_capacity(threads * CHUNK);
+        let mut batch = Vec::with_capacity(batch_len);
         for frame in frames.by_ref() {
             tick();
             *count += 1;
             if frame.width as usize == w && frame.height as usize == h {
                 batch.push(frame);
             }
-            if batch.len() == threads * CHUNK {
+            if batch.len() == batch_len {
                 break;
             }
         }
         batch
     };
+    let mut emitter = Emitter { pending: Vec::new(), decided: None, last_line: None, all_lengths: Vec::new(), summary: &mut summary, sink: &mut sink };
     let mut read = 0usize;
     let mut batch = read_batch(&mut frames, &mut read);
-    loop {
-        if batch.is_empty() {
-            break;
-        }
-        // With several threads the next batch is decoded while this one is tracked.
-        let (chunks, next): (Vec<Vec<Tracked>>, Vec<Frame>) = if threads > 1 {
+    let mut done: Option<Vec<Vec<Tracked>>> = None;
+    while !batch.is_empty() {
+        let (chunks, (next, emitted)) = if threads > 1 {
             use rayon::prelude::*;
             rayon::join(
                 || {
@@ -238,44 +236,28 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                         })
                         .collect()
                 },
-                || read_batch(&mut frames, &mut read),
+                || {
+                    let emitted = done.take().map(|d| emitter.take(d)).transpose();
+                    (read_batch(&mut frames, &mut read), emitted)
+                },
             )
         } else {
-            let tracked = vec![batch.iter().map(|fr| single.step(fr)).collect()];
-            (tracked, read_batch(&mut frames, &mut read))
-        };
-        batch = next;
-        for chunk in chunks {
-            for mut t in chunk {
-                // Continuity at the seams (chunks start afresh) and after head and tail are
-                // settled: each line turned to match the last good one.
-                if let Some(last) = &last_line {
-                    t.line = t.line.take().map(|l| align(l, last));
-                }
-                if let Some(l) = t.line.as_ref().filter(|_| t.flags.usable()) {
-                    last_line = Some(l.clone());
-                }
-                match decided {
-                    // Settled: continuity (each line aligned to the last) keeps the orientation.
-                    Some(_) => emit(t, &mut summary, &mut sink, &mut all_lengths)?,
-                    None => {
-                        pending.push(t);
-                        if pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
-                            let reverse = settle(&mut pending, &mut summary);
-                            decided = Some(reverse);
-                            if reverse {
-                                single.prev = single.prev.take().map(|p| p.reversed());
-                                last_line = last_line.map(|p| p.reversed());
-                            }
-                            for t in pending.drain(..) {
-                                emit(t, &mut summary, &mut sink, &mut all_lengths)?;
-                            }
-                        }
-                    }
-                }
+            let tracked: Vec<Vec<Tracked>> = vec![batch.iter().map(|fr| single.step(fr)).collect()];
+            if emitter.take(tracked)? {
+                single.prev = single.prev.take().map(|p| p.reversed());
             }
+            (Vec::new(), (read_batch(&mut frames, &mut read), Ok(None)))
+        };
+        emitted?;
+        if !chunks.is_empty() {
+            done = Some(chunks);
         }
+        batch = next;
     }
+    if let Some(d) = done.take() {
+        emitter.take(d)?;
+    }
+    let Emitter { mut pending, decided, mut all_lengths, .. } = emitter;
     summary.frames = read;
     if decided.is_none() {
         let _ = settle(&mut pending, &mut summary);
@@ -302,6 +284,53 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
 
 /// Follows the body from frame to frame: region of interest, continuity, the last good line,
 /// recent lengths.
+/// Writes tracked frames out in order: each line turned to continue the last good one (chunks
+/// start afresh), held back until head and tail are settled over the first frames.
+struct Emitter<'s> {
+    pending: Vec<Tracked>,
+    decided: Option<bool>,
+    last_line: Option<Midline>,
+    all_lengths: Vec<f64>,
+    summary: &'s mut TrackSummary,
+    sink: &'s mut Sink,
+}
+
+impl Emitter<'_> {
+    /// Emits a batch's chunks; true when head and tail were settled reversed just now.
+    fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<bool, String> {
+        let mut reversed_now = false;
+        for chunk in chunks {
+            for mut t in chunk {
+                if let Some(last) = &self.last_line {
+                    t.line = t.line.take().map(|l| align(l, last));
+                }
+                if let Some(l) = t.line.as_ref().filter(|_| t.flags.usable()) {
+                    self.last_line = Some(l.clone());
+                }
+                match self.decided {
+                    // Settled: continuity (each line aligned to the last) keeps the orientation.
+                    Some(_) => emit(t, self.summary, self.sink, &mut self.all_lengths)?,
+                    None => {
+                        self.pending.push(t);
+                        if self.pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
+                            let reverse = settle(&mut self.pending, self.summary);
+                            self.decided = Some(reverse);
+                            if reverse {
+                                reversed_now = true;
+                                self.last_line = self.last_line.take().map(|p| p.reversed());
+                            }
+                            for t in self.pending.drain(..) {
+                                emit(t, self.summary, self.sink, &mut self.all_lengths)?;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Ok(reversed_now)
+    }
+}
+
 struct Follower<'a> {
     segmenter: &'a Segmenter,
     extractor: Box<dyn MidlineExtractor>,
