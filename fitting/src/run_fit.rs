@@ -177,10 +177,11 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
         let s = series.stations(usable[0]);
         (s[0][1] - s[s.len() - 1][1]).atan2(s[0][0] - s[s.len() - 1][0])
     };
+    use rayon::prelude::*;
     let framed: Vec<Framed> = usable
-        .iter()
-        .zip(&cents)
-        .zip(&lengths)
+        .par_iter()
+        .zip(cents.par_iter())
+        .zip(lengths.par_iter())
         .filter_map(|((&i, &c), &length)| {
             let body: Vec<[f64; 2]> = series.stations(i).iter().map(|p| rotate([p[0] - c[0], p[1] - c[1]], -heading)).collect();
             // Fitted in the frame of the tail-to-head chord (parallel to the wave's axis for a
@@ -328,9 +329,8 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64], roun
         if round + 1 == rounds {
             break;
         }
-        for ((f, off), yaw) in frames.iter().zip(&offsets).zip(yaws.iter_mut()) {
-            *yaw = settle_yaw(f, *off, *yaw, &w);
-        }
+        use rayon::prelude::*;
+        frames.par_iter().zip(offsets.par_iter()).zip(yaws.par_iter_mut()).for_each(|((f, off), yaw)| *yaw = settle_yaw(f, *off, *yaw, &w));
     }
     fit.map(|f| (f, yaws))
 }

@@ -3,45 +3,47 @@
 
 use crate::gray::Gray;
 
-/// Median of each pixel over `frames` (all the same size). Uses a per-pixel histogram of the
-/// 8-bit scale when there are many frames, sorting otherwise.
+/// Median of each pixel over `frames` (all the same size), by selection.
 pub fn temporal_median(frames: &[Gray]) -> Gray {
-    let (w, h) = (frames[0].w, frames[0].h);
     let n = frames.len();
-    let mut out = Gray::new(w, h);
-    let mut col = vec![0f32; n];
-    for i in 0..w * h {
-        for (c, f) in col.iter_mut().zip(frames) {
-            *c = f.data[i];
-        }
+    per_pixel(frames, |col| {
         let mid = n / 2;
         col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-        out.data[i] = if n % 2 == 1 {
+        if n % 2 == 1 {
             col[mid]
         } else {
             let lo = col[..mid].iter().cloned().fold(f32::MIN, f32::max);
             0.5 * (lo + col[mid])
-        };
-    }
+        }
+    })
+}
+
+/// Each pixel's values over `frames` reduced by `reduce` (which may reorder them), rows in
+/// parallel.
+fn per_pixel(frames: &[Gray], reduce: impl Fn(&mut [f32]) -> f32 + Sync) -> Gray {
+    use rayon::prelude::*;
+    let (w, h) = (frames[0].w, frames[0].h);
+    let mut out = Gray::new(w, h);
+    out.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let mut col = vec![0f32; frames.len()];
+        for (x, value) in row.iter_mut().enumerate() {
+            for (c, f) in col.iter_mut().zip(frames) {
+                *c = f.data[y * w + x];
+            }
+            *value = reduce(&mut col);
+        }
+    });
     out
 }
 
 /// The `q`-quantile of each pixel over `frames`: a low one (q ≈ 0.2) is a background a light
 /// body must cover in 80 % of the frames to ghost, a high one the same for a dark body.
 pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
-    let (w, h) = (frames[0].w, frames[0].h);
-    let n = frames.len();
-    let k = ((n - 1) as f64 * q).round() as usize;
-    let mut out = Gray::new(w, h);
-    let mut col = vec![0f32; n];
-    for i in 0..w * h {
-        for (c, f) in col.iter_mut().zip(frames) {
-            *c = f.data[i];
-        }
+    let k = ((frames.len() - 1) as f64 * q).round() as usize;
+    per_pixel(frames, |col| {
         col.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-        out.data[i] = col[k];
-    }
-    out
+        col[k]
+    })
 }
 
 /// Removes ghosts from a background: where a body covered a pixel in nearly every sample, the

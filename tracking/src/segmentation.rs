@@ -147,9 +147,10 @@ impl Segmenter {
         let mut rois = vec![Rect::full(w, h); samples.len()];
         for _ in 0..3 {
             let mut covered = vec![0u8; w * h];
+            use rayon::prelude::*;
             let masks: Vec<(Rect, Vec<u8>)> = samples
-                .iter()
-                .zip(rois.iter_mut())
+                .par_iter()
+                .zip(rois.par_iter_mut())
                 .map(|(f, roi)| {
                     let s = seg.segment(f, *roi, &Continuity::default());
                     let dilated = crate::morphology::dilate_r(&s.mask, s.w(), s.h(), 4);
@@ -171,21 +172,23 @@ impl Segmenter {
             }
             // Where no sample's body lies the masked median is the plain median.
             let mut bg = seg.background.clone();
-            let mut col = Vec::with_capacity(samples.len());
-            for i in 0..w * h {
-                if covered[i] == 0 {
-                    bg.data[i] = median.data[i];
-                    continue;
+            bg.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                let mut col = Vec::with_capacity(samples.len());
+                for (x, out) in row.iter_mut().enumerate() {
+                    let i = y * w + x;
+                    if covered[i] == 0 {
+                        *out = median.data[i];
+                        continue;
+                    }
+                    col.clear();
+                    col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
+                    if col.len() >= 3 {
+                        let mid = col.len() / 2;
+                        col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+                        *out = col[mid];
+                    }
                 }
-                let (x, y) = (i % w, i / w);
-                col.clear();
-                col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
-                if col.len() >= 3 {
-                    let mid = col.len() / 2;
-                    col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-                    bg.data[i] = col[mid];
-                }
-            }
+            });
             let sign = seg.sign;
             let note = seg.polarity_note.clone();
             let (bg, _) = deghost(&bg, sign, &seg.fov);
