@@ -8,18 +8,16 @@ fn pass(m: &[u8], w: usize, h: usize, r: usize, horizontal: bool, outside: u8, d
         return vertical_pass(m, w, h, r, outside, dilate);
     }
     let mut out = vec![0u8; w * h];
-    let (len, lines) = if horizontal { (w, h) } else { (h, w) };
-    let at = |line: usize, i: usize| if horizontal { line * w + i } else { i * w + line };
     let win = 2 * r + 1;
-    for line in 0..lines {
+    let o = outside as usize;
+    // Row by row on slices (the hot loop of every segmentation: no per-pixel index closure).
+    for (src, dst) in m.chunks_exact(w).zip(out.chunks_exact_mut(w)) {
         // Count over the window [i − r, i + r], outside pixels included as `outside`.
-        let mut count: usize = (0..=r).map(|k| if k < len { m[at(line, k)] as usize } else { outside as usize }).sum::<usize>() + r * outside as usize;
-        for i in 0..len {
-            out[at(line, i)] = if dilate { (count > 0) as u8 } else { (count == win) as u8 };
-            let enter = i + r + 1;
-            let leave = i as isize - r as isize;
-            count += if enter < len { m[at(line, enter)] as usize } else { outside as usize };
-            count -= if leave >= 0 { m[at(line, leave as usize)] as usize } else { outside as usize };
+        let mut count: usize = src.iter().take(r + 1).map(|&v| v as usize).sum::<usize>() + (r + 1).saturating_sub(w) * o + r * o;
+        for i in 0..w {
+            dst[i] = if dilate { (count > 0) as u8 } else { (count == win) as u8 };
+            count += src.get(i + r + 1).map_or(o, |&v| v as usize);
+            count -= if i >= r { src[i - r] as usize } else { o };
         }
     }
     out
@@ -90,10 +88,16 @@ mod tests {
     /// Brute-force square dilation and erosion against the separable versions.
     #[test]
     fn separable_matches_brute_force() {
-        let (w, h) = (23, 17);
-        let m: Vec<u8> = (0..w * h).map(|i| ((i * 7919 + i / 5) % 11 < 3) as u8).collect();
+        // A window wider than the image included (3 px wide, r = 4).
+        for (w, h) in [(23, 17), (3, 5)] {
+            let m: Vec<u8> = (0..w * h).map(|i| ((i * 7919 + i / 5) % 11 < 3) as u8).collect();
+            separable_case(&m, w, h);
+        }
+    }
+
+    fn separable_case(m: &[u8], w: usize, h: usize) {
         for r in [1, 2, 4] {
-            let (d, e) = (dilate_r(&m, w, h, r), erode_r(&m, w, h, r));
+            let (d, e) = (dilate_r(m, w, h, r), erode_r(m, w, h, r));
             for y in 0..h {
                 for x in 0..w {
                     let mut any = false;
