@@ -14,6 +14,7 @@
 
 pub mod body;
 pub mod centre_line;
+pub mod dem;
 pub mod error;
 pub mod gait;
 pub mod kinematic;
