@@ -8,6 +8,7 @@ mod fit;
 mod groups;
 mod process;
 mod progress;
+mod sim_bench;
 mod simulate;
 
 use anyhow::Context;
@@ -94,10 +95,27 @@ enum Command {
         #[arg(long, default_value_t = 256)]
         size: u32,
     },
+    /// The DEM granular medium (so far: its benchmark).
+    Sim {
+        #[command(subcommand)]
+        what: SimCommand,
+    },
     /// Benchmarks that print their figures.
     Bench {
         #[command(subcommand)]
         what: BenchCommand,
+    },
+}
+
+#[derive(Subcommand)]
+enum SimCommand {
+    /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
+    /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
+    Bench {
+        #[arg(long, default_value_t = 29184)]
+        particles: usize,
+        #[arg(long, default_value_t = 4000)]
+        steps: usize,
     },
 }
 
@@ -190,6 +208,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Bench { what: BenchCommand::Tracking { frames, markdown, svg } } => {
             anyhow::ensure!(frames >= 20, "--frames must be at least 20");
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
+            Ok(0)
+        }
+        Command::Sim { what: SimCommand::Bench { particles, steps } } => {
+            sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Fitting { runs, sweep_seeds, markdown } } => {

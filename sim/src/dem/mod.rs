@@ -2,10 +2,12 @@
 //! law (eq. 2). Built up in pieces: [`contact`] (the law, one small unit with its parameters,
 //! as LIGGGHTS keeps its pair styles), [`media`] (the thesis' tables 1 and 4),
 //! [`binary_collision`] (two spheres meeting head on: the integrator against an independent
-//! high-accuracy solution of the same contact ODE — validation test 1) and [`cell_list`] (the
-//! neighbour search, particles binned and ordered by cell).
+//! high-accuracy solution of the same contact ODE — validation test 1), [`cell_list`] (the
+//! neighbour search, particles binned and ordered by cell) and [`engine`] (spheres in a box
+//! under gravity, velocity Verlet, forces gathered per particle in parallel).
 
 pub mod binary_collision;
 pub mod cell_list;
 pub mod contact;
+pub mod engine;
 pub mod media;

@@ -1,0 +1,50 @@
+//! `sandswim sim bench`: the DEM engine on the benchmark bed of `../shared/bench/liggghts-bed.in`
+//! (3.0 mm glass spheres on the 3.05 mm simple cubic lattice in a 150×100×80 mm box, filled from
+//! the floor; 29,184 spheres up to z = 60 mm), gravity, dt = 1e-5 s: settles S steps, then times
+//! S steps. The last line is `particle_steps_per_s=<number>`.
+
+use sandswim_sim::dem::engine::{lattice_bed, Engine};
+use sandswim_sim::dem::media::Medium;
+
+pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> {
+    let medium = Medium::glass_3mm();
+    let (spacing, size) = (0.00305, [0.15, 0.10, 0.08]);
+    // The lattice points inside the fill region, bottom layers first, as many as asked.
+    let mut bed = lattice_bed([0.0016, 0.0016, 0.0016], [0.1484, 0.0984, size[2] - 0.0016], spacing, medium.diameter_m, medium.density_kg_m3);
+    anyhow::ensure!(particles >= 1 && particles <= bed.len(), "--particles must be between 1 and {} (the lattice in the 150×100×80 mm box)", bed.len());
+    bed.pos.truncate(particles);
+    bed.vel.truncate(particles);
+    bed.omega.truncate(particles);
+    bed.radius.truncate(particles);
+    bed.mass.truncate(particles);
+    let dt = 1e-5;
+    let law = medium.particle_particle;
+    let m_eff = medium.particle_mass() / 2.0;
+    let t_c = law.contact_time(m_eff, 1.0);
+    if dt > 0.1 * t_c {
+        eprintln!("warning: dt = {dt:e} s is more than a tenth of the contact time at 1 m/s ({t_c:.2e} s)");
+    }
+    let mut engine = Engine::new(bed, law, law, size, dt);
+    let threads = rayon::current_num_threads();
+    if !quiet {
+        println!("DEM bench: {particles} spheres of {} (eq. 2: k = {:e}, G_n = {}, μ = {}), dt = {dt:e} s, {threads} thread{}", medium.name, law.k, law.g_n, law.mu, if threads == 1 { "" } else { "s" });
+    }
+    let settle = std::time::Instant::now();
+    for _ in 0..steps {
+        engine.step();
+    }
+    let settle_s = settle.elapsed().as_secs_f64();
+    let timed = std::time::Instant::now();
+    for _ in 0..steps {
+        engine.step();
+    }
+    let secs = timed.elapsed().as_secs_f64();
+    let rate = particles as f64 * steps as f64 / secs;
+    if !quiet {
+        let top = engine.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max);
+        println!("settled {steps} steps in {settle_s:.2} s; timed {steps} steps in {secs:.2} s; bed top {:.1} mm, kinetic energy {:.3e} J", top * 1e3, engine.kinetic_energy());
+        println!("state: {} bytes per particle (position, velocity, spin, radius, mass, force, torque) plus the cell list", 3 * 24 + 16 + 2 * 24 + 8);
+    }
+    println!("particle_steps_per_s={rate:.0}");
+    Ok(())
+}
