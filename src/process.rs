@@ -197,7 +197,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                 frames_tracked = Some(t.frames_tracked);
                 for table in ["midlines", "markers"] {
                     let csv = run_out.join(format!("{table}.csv"));
-                    if t.outputs.contains(&csv) || csv.exists() {
+                    if t.outputs.contains(&csv) {
                         sandswim_reports::parquet_table::csv_to_parquet(&csv, &run_out.join(format!("{table}.parquet")))?;
                     }
                 }

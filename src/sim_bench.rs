@@ -12,11 +12,7 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
     // The lattice points inside the fill region, bottom layers first, as many as asked.
     let mut bed = lattice_bed([0.0016, 0.0016, 0.0016], [0.1484, 0.0984, size[2] - 0.0016], spacing, medium.diameter_m, medium.density_kg_m3);
     anyhow::ensure!(particles >= 1 && particles <= bed.len(), "--particles must be between 1 and {} (the lattice in the 150×100×80 mm box)", bed.len());
-    bed.pos.truncate(particles);
-    bed.vel.truncate(particles);
-    bed.omega.truncate(particles);
-    bed.radius.truncate(particles);
-    bed.mass.truncate(particles);
+    bed.truncate(particles);
     let dt = 1e-5;
     let law = medium.particle_particle;
     let m_eff = medium.particle_mass() / 2.0;

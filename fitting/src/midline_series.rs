@@ -4,6 +4,12 @@
 use sandswim_tracking::Flags;
 use std::path::Path;
 
+/// The mean of a frame's stations.
+pub fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
+    let n = p.len() as f64;
+    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
+}
+
 /// Frames × stations, stations stored flat (`frame * k + station`).
 #[derive(Clone, Debug, Default)]
 pub struct MidlineSeries {
@@ -37,11 +43,7 @@ impl MidlineSeries {
     /// kymograph shows.
     pub fn lateral_displacement(&self) -> Vec<f64> {
         let usable = self.usable_frames();
-        let centroid = |i: usize| {
-            let s = self.stations(i);
-            let n = s.len() as f64;
-            [s.iter().map(|p| p[0]).sum::<f64>() / n, s.iter().map(|p| p[1]).sum::<f64>() / n]
-        };
+        let centroid = |i: usize| centroid(self.stations(i));
         let (Some(&a), Some(&b)) = (usable.first(), usable.last()) else { return vec![f64::NAN; self.xy_mm.len()] };
         let (ca, cb) = (centroid(a), centroid(b));
         let heading = (cb[1] - ca[1]).atan2(cb[0] - ca[0]);

@@ -3,7 +3,7 @@
 //! for long runs, and the thesis' acceptance rules.
 
 use crate::centroid_path::{forward_speed, mean_path, turn_deg};
-use crate::midline_series::MidlineSeries;
+use crate::midline_series::{centroid, MidlineSeries};
 use crate::sinusoid::{fit_frame, FrameWave};
 use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
 use serde::Serialize;
@@ -94,10 +94,6 @@ fn median(v: &mut [f64]) -> f64 {
     if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
 }
 
-fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
-    let n = p.len() as f64;
-    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
-}
 
 fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()
@@ -226,12 +222,16 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     } else {
         (times[0], times[times.len() - 1] + dt)
     };
-    let in_window: Vec<&Framed> = framed.iter().filter(|f| f.t >= w0 - 1e-9 && f.t < w1 - 1e-9).collect();
+    let window_idx: Vec<usize> = (0..framed.len()).filter(|&i| framed[i].t >= w0 - 1e-9 && framed[i].t < w1 - 1e-9).collect();
+    let in_window: Vec<&Framed> = window_idx.iter().map(|&i| &framed[i]).collect();
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
     let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
     let (joint, settled) = fit_window(&in_window, k0, omega0, &start, JOINT_ROUNDS).ok_or("the joint traveling-wave fit did not converge")?;
     // The settled yaws start the per-window fits; frames outside the window keep their own.
-    let yaw_of: Vec<f64> = framed.iter().map(|f| in_window.iter().position(|g| std::ptr::eq(*g, f)).map_or(f.wave.yaw, |i| settled[i])).collect();
+    let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
+    for (&i, &yaw) in window_idx.iter().zip(&settled) {
+        yaw_of[i] = yaw;
+    }
     let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
     let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();

@@ -62,17 +62,14 @@ impl WaveFit {
     /// ∂y/∂x of the fitted wave at `x`, `t_s`.
     pub fn model_dx(&self, x: f64, t_s: f64) -> f64 {
         let p = &self.params;
-        let tau = t_s - self.t_mid;
-        let w = p[3] * tau;
-        let (s1, c1) = w.sin_cos();
-        let (s2, c2) = (2.0 * w).sin_cos();
-        let (su, cu) = (p[2] * x + w + p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2).sin_cos();
+        let tm = Temporal::at(p, t_s - self.t_mid);
+        let (su, cu) = tm.phase(p, x).sin_cos();
         p[2] * (p[0] * cu - p[1] * su)
     }
 
     /// The fitted wave at body-frame `x` (mm) and time `t_s`.
     pub fn model(&self, x: f64, t_s: f64) -> f64 {
-        model(&self.params, x, t_s - self.t_mid)
+        Temporal::at(&self.params, t_s - self.t_mid).model(&self.params, x)
     }
     pub fn frequency_se(&self) -> f64 {
         self.omega_se / TAU
@@ -83,15 +80,54 @@ impl WaveFit {
 /// offset's recoil (c₁ₛ, c₁c, c₂ₛ, c₂c) at ω and 2ω.
 const P: usize = 13;
 
-/// The model at body-frame x and τ = t − t̄.
-fn model(p: &[f64; P], x: f64, tau: f64) -> f64 {
-    let w = p[3] * tau;
-    let (s1, c1) = w.sin_cos();
-    let (s2, c2) = (2.0 * w).sin_cos();
-    let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
-    let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
-    let (s, c) = (p[2] * x + w + jitter).sin_cos();
-    p[0] * s + p[1] * c + offset
+/// What the model is at one time τ = t − t̄, whatever the station: ωτ, its harmonics, the phase
+/// jitter and lateral offset, and their derivatives with respect to ω (computed once a frame).
+struct Temporal {
+    tau: f64,
+    w: f64,
+    h: [f64; 4],
+    jitter: f64,
+    offset: f64,
+    djitter: f64,
+    doffset: f64,
+}
+
+impl Temporal {
+    fn at(p: &[f64; P], tau: f64) -> Temporal {
+        let w = p[3] * tau;
+        let (s1, c1) = w.sin_cos();
+        let (s2, c2) = (2.0 * w).sin_cos();
+        Temporal {
+            tau,
+            w,
+            h: [s1, c1, s2, c2],
+            jitter: p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2,
+            offset: p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2,
+            djitter: tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2)),
+            doffset: tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2)),
+        }
+    }
+
+    /// The wave's phase at body-frame x.
+    #[inline]
+    fn phase(&self, p: &[f64; P], x: f64) -> f64 {
+        p[2] * x + self.w + self.jitter
+    }
+
+    #[inline]
+    fn model(&self, p: &[f64; P], x: f64) -> f64 {
+        let (s, c) = self.phase(p, x).sin_cos();
+        p[0] * s + p[1] * c + self.offset
+    }
+}
+
+/// Residuals (data − model) of every point, frame by frame.
+fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], t_mid: f64) -> impl Iterator<Item = f64> + 'a {
+    let p = *p;
+    frames.iter().flat_map(move |f| {
+        let tm = Temporal::at(&p, f.t_s - t_mid);
+        f.xy.iter().map(move |q| q[1] - tm.model(&p, q[0]))
+    })
 }
 
 /// Frames a window needs before the recoil harmonics are fitted (twelve temporal parameters
@@ -101,20 +137,13 @@ const FRAMES_FOR_HARMONICS: usize = 16;
 /// Calls `visit(j, r)` for each point of frame `f`: the model's analytic Jacobian row and the
 /// residual (data − model).
 fn for_each_point(f: &FramePoints, p: &[f64; P], t_mid: f64, mut visit: impl FnMut(&[f64; P], f64)) {
-    let tau = f.t_s - t_mid;
-    let w = p[3] * tau;
-    let (s1, c1) = w.sin_cos();
-    let (s2, c2) = (2.0 * w).sin_cos();
-    let jitter = p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2;
-    let offset = p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2;
-    // ∂(jitter)/∂ω and ∂(offset)/∂ω through ωτ.
-    let djitter = tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2));
-    let doffset = tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2));
+    let tm = Temporal::at(p, f.t_s - t_mid);
+    let [s1, c1, s2, c2] = tm.h;
     for q in &f.xy {
-        let (su, cu) = (p[2] * q[0] + w + jitter).sin_cos();
-        let r = q[1] - (p[0] * su + p[1] * cu + offset);
+        let (su, cu) = tm.phase(p, q[0]).sin_cos();
+        let r = q[1] - (p[0] * su + p[1] * cu + tm.offset);
         let g = p[0] * cu - p[1] * su;
-        visit(&[su, cu, g * q[0], g * (tau + djitter) + doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2], r);
+        visit(&[su, cu, g * q[0], g * (tm.tau + tm.djitter) + tm.doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2], r);
     }
 }
 
@@ -215,7 +244,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
         for i in 0..P {
             trial[i] += step[i];
         }
-        let trss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - model(&trial, q[0], f.t_s - t_mid)).powi(2))).sum();
+        let trss: f64 = residuals(frames, &trial, t_mid).map(|r| r * r).sum();
         if trss < rss {
             let converged = (rss - trss) < 1e-10 * rss.max(1e-30);
             p = trial;
@@ -240,7 +269,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
             *d = -*d;
         }
     }
-    let res: Vec<f64> = frames.iter().flat_map(|f| f.xy.iter().map(move |q| q[1] - model(&p, q[0], f.t_s - t_mid))).collect();
+    let res: Vec<f64> = residuals(frames, &p, t_mid).collect();
     // Residual correlations: along the body within frames, and in time at each station.
     let k = frames[0].xy.len();
     let same_k = frames.iter().all(|f| f.xy.len() == k);

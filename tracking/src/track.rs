@@ -257,14 +257,8 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     if let Some(d) = done.take() {
         emitter.take(d)?;
     }
-    let Emitter { mut pending, decided, mut all_lengths, .. } = emitter;
+    let all_lengths = emitter.finish()?;
     summary.frames = read;
-    if decided.is_none() {
-        let _ = settle(&mut pending, &mut summary);
-        for t in pending.drain(..) {
-            emit(t, &mut summary, &mut sink, &mut all_lengths)?;
-        }
-    }
     summary.median_length_px = median(&all_lengths);
     // Close the outputs: the CSV appears under its name only now.
     let Sink { csv, path, video, written, .. } = sink;
@@ -328,6 +322,18 @@ impl Emitter<'_> {
             }
         }
         Ok(reversed_now)
+    }
+
+    /// Writes out what is still held back (a run too short to settle head and tail the usual
+    /// way is settled on what it has); returns the lengths of the lines written.
+    fn finish(mut self) -> Result<Vec<f64>, String> {
+        if self.decided.is_none() {
+            let _ = settle(&mut self.pending, self.summary);
+            for t in self.pending.drain(..) {
+                emit(t, self.summary, self.sink, &mut self.all_lengths)?;
+            }
+        }
+        Ok(self.all_lengths)
     }
 }
 

@@ -38,6 +38,14 @@ impl Particles {
         self.radius.push(radius);
         self.mass.push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
     }
+    /// Keeps the first `n` particles.
+    pub fn truncate(&mut self, n: usize) {
+        self.pos.truncate(n);
+        self.vel.truncate(n);
+        self.omega.truncate(n);
+        self.radius.truncate(n);
+        self.mass.truncate(n);
+    }
     fn permute(&mut self, order: &[u32]) {
         fn take<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
             order.iter().map(|&i| v[i as usize]).collect()
@@ -67,6 +75,13 @@ fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
     [a[0] * s, a[1] * s, a[2] * s]
 }
 
+/// Velocity of the point at `arm` from the centre of a sphere moving at `v` and spinning at `w`.
+#[inline]
+fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
+    let spin = cross(w, arm);
+    [v[0] + spin[0], v[1] + spin[1], v[2] + spin[2]]
+}
+
 /// Force and torque on a sphere (centre `c`, radius `r`, velocity `v`, spin `w`) touching a
 /// surface along unit normal `n` (from the sphere towards the surface) with overlap `delta`, the
 /// surface moving at `v_other` at the contact point.
@@ -74,8 +89,7 @@ fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
 fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f64; 3], v_other: [f64; 3]) -> ([f64; 3], [f64; 3]) {
     let arm = scale(n, r);
     // Velocity of the other surface relative to this sphere's contact point.
-    let vp = [v[0] + w[1] * arm[2] - w[2] * arm[1], v[1] + w[2] * arm[0] - w[0] * arm[2], v[2] + w[0] * arm[1] - w[1] * arm[0]];
-    let rel = sub(v_other, vp);
+    let rel = sub(v_other, surface_velocity(v, w, arm));
     let v_sep = dot(rel, n);
     let f_n = law.normal_force(delta, v_sep);
     let vt = sub(rel, scale(n, v_sep));
@@ -151,11 +165,7 @@ impl Engine {
                             }
                             let dist = dist2.sqrt();
                             let n = scale(d, 1.0 / dist);
-                            // The other sphere's surface velocity at the contact point.
-                            let arm_j = scale(n, -p.radius[j]);
-                            let wj = p.omega[j];
-                            let vj = p.vel[j];
-                            let v_other = [vj[0] + wj[1] * arm_j[2] - wj[2] * arm_j[1], vj[1] + wj[2] * arm_j[0] - wj[0] * arm_j[2], vj[2] + wj[0] * arm_j[1] - wj[1] * arm_j[0]];
+                            let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
                             add(contact(law, n, reach - dist, ri, vi, wi, v_other));
                         }
                     }
