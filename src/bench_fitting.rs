@@ -78,6 +78,28 @@ fn compare(row: &SummaryRow, truth: &serde_json::Value) -> Outcome {
     Outcome { ok: row.status == RunStatus::Ok, status: if row.status == RunStatus::Ok { "ok".into() } else { format!("{}: {}", row.status.name(), row.reason) }, errors }
 }
 
+/// One row per coverage run: its status, then each quantity's error and SE (relative for the
+/// relative quantities).
+fn write_per_run(path: &Path, cov: &[Outcome]) -> anyhow::Result<()> {
+    let mut out = String::from("run,status");
+    for (key, _) in QUANTITIES {
+        write!(out, ",{key}_error,{key}_se")?;
+    }
+    out.push('\n');
+    for (i, o) in cov.iter().enumerate() {
+        write!(out, "cov-{},\"{}\"", i + 1, o.status.replace('"', "'"))?;
+        for e in &o.errors {
+            match e {
+                Some((e, s)) => write!(out, ",{e:.6e},{s:.6e}")?,
+                None => out.push_str(",,"),
+            }
+        }
+        out.push('\n');
+    }
+    sandswim_ingest::atomic_file::write_bytes_atomic(path, out.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    Ok(())
+}
+
 fn percentile(v: &mut [f64], q: f64) -> f64 {
     if v.is_empty() {
         return f64::NAN;
@@ -86,7 +108,7 @@ fn percentile(v: &mut [f64], q: f64) -> f64 {
     v[((v.len() - 1) as f64 * q).round() as usize]
 }
 
-pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, quiet: bool) -> anyhow::Result<()> {
+pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: Option<&Path>, quiet: bool) -> anyhow::Result<()> {
     let started = std::time::Instant::now();
     let tmp = tempfile::tempdir()?;
     let sim = tmp.path().join("sim");
@@ -138,6 +160,9 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, quiet: bo
     // Coverage.
     let cov: Vec<Outcome> = (1..=runs).filter_map(|s| outcome(&format!("cov-{s}"))).collect();
     let accepted = cov.iter().filter(|o| o.ok).count();
+    if let Some(path) = per_run {
+        write_per_run(path, &cov)?;
+    }
     writeln!(md, "### Accuracy and interval coverage at default settings ({} seeded renders, {accepted} accepted)\n", cov.len())?;
     writeln!(md, "Defaults: {} photons/px, {:.0} frames per cycle, {} cycles, A/λ = {}, ξ = {}, η = {}; the heading varies with the seed (−20° to 20°).\n", DEFAULT.photons, DEFAULT.fps / FREQUENCY_HZ, DEFAULT.cycles, DEFAULT.a_over_l, DEFAULT.xi, DEFAULT.eta)?;
     writeln!(md, "| quantity | median error | 95th pct. |error| | median SE | 95 % interval covers truth |\n|---|---|---|---|---|")?;

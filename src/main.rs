@@ -148,6 +148,9 @@ enum BenchCommand {
         /// Also write the tables as Markdown to this file.
         #[arg(long)]
         markdown: Option<PathBuf>,
+        /// Also write each coverage run's errors and standard errors to this CSV.
+        #[arg(long)]
+        per_run: Option<PathBuf>,
     },
     Tracking {
         /// Frames per run.
@@ -214,9 +217,9 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)
         }
-        Command::Bench { what: BenchCommand::Fitting { runs, sweep_seeds, markdown } } => {
+        Command::Bench { what: BenchCommand::Fitting { runs, sweep_seeds, markdown, per_run } } => {
             anyhow::ensure!(runs >= 1 && sweep_seeds >= 1, "--runs and --sweep-seeds must be at least 1");
-            bench_fitting::fitting(runs, sweep_seeds, markdown.as_deref(), cli.quiet)?;
+            bench_fitting::fitting(runs, sweep_seeds, markdown.as_deref(), per_run.as_deref(), cli.quiet)?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Render { frames } } => {

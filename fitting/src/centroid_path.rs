@@ -1,8 +1,9 @@
 //! The mid-line centroid's path: forward speed over whole cycles and how much the path turns.
 //!
-//! The centroid of an undulating body oscillates at f and 2f about its mean path (recoil), so
-//! both are regressions with those harmonics in the model: x(t) = x₀ + v t (+ q t²) +
-//! Σ_{h=1,2} (a_h sin hωt + b_h cos hωt). What is left is tracking noise; its lag-one correlation
+//! The centroid of an undulating body oscillates at f and its harmonics about its mean path
+//! (recoil), so both are regressions with those harmonics in the model: x(t) = x₀ + v t +
+//! Σ_{h=1..H} (a_h sin hωt + b_h cos hωt), H up to four as the sampling resolves (a harmonic left
+//! out biases the slope: over whole cycles t sin 3ωt does not average out). What is left is tracking noise; its lag-one correlation
 //! ρ inflates the slope's variance by (1 + ρ)/(1 − ρ). Straightness compares cycle-averaged
 //! positions, which the recoil does not move.
 
@@ -37,18 +38,24 @@ pub fn regress(design: &[f64], p: usize, y: &[f64]) -> Option<Regression> {
     Some(Regression { coef: coef.iter().copied().collect(), se: (0..p).map(|i| (inv[(i, i)] * sigma2).max(0.0).sqrt()).collect(), residual_rms: (rss / n as f64).sqrt() })
 }
 
-/// Design rows [1, t, sin ωt, cos ωt, sin 2ωt, cos 2ωt] with t relative to `t0`.
+/// Most harmonics of ω in the recoil model.
+const MAX_HARMONICS: usize = 4;
+
+/// Design rows [1, t, sin ωt, cos ωt, …, sin Hωt, cos Hωt] with t relative to `t0`.
 fn design(t: &[f64], t0: f64, omega: f64) -> (Vec<f64>, usize) {
-    let mut d = Vec::with_capacity(t.len() * 6);
+    let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
+    let harmonics = crate::harmonics::resolved(t.len(), span, omega, MAX_HARMONICS, 2);
+    let p = 2 + 2 * harmonics;
+    let mut d = Vec::with_capacity(t.len() * p);
     for &ti in t {
         let u = ti - t0;
         d.extend([1.0, u]);
-        for h in 1..=2 {
+        for h in 1..=harmonics {
             let (s, c) = (h as f64 * omega * u).sin_cos();
             d.extend([s, c]);
         }
     }
-    (d, 6)
+    (d, p)
 }
 
 /// Mean forward speed (and SE) of positions `x` (mm along the travel axis) at times `t`.

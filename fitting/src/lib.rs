@@ -7,6 +7,7 @@
 //! [`marker_fit`] (marker-only runs).
 
 pub mod centroid_path;
+pub mod harmonics;
 pub mod groups;
 pub mod marker_fit;
 pub mod midline_series;

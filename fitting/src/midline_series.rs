@@ -10,6 +10,42 @@ pub fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
     [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
 }
 
+/// The centroid of the mid-line's first `length` mm from the snout (arc-length weighted): the
+/// line cut there, or carried on along its last segment if it is shorter. A tapered tail fades
+/// into noise, so how much of it a tracker finds changes from frame to frame and drifts over a
+/// run; the plain mean of the stations follows that and carries it into the body's speed and the
+/// wave's phase. Anchored at the snout with one length for the whole run, it is a body-fixed point.
+pub fn anchored_centroid(p: &[[f64; 2]], length: f64) -> [f64; 2] {
+    let (mut acc, mut left) = ([0.0, 0.0], length);
+    for w in p.windows(2) {
+        let (a, b) = (w[0], w[1]);
+        let seg = (b[0] - a[0]).hypot(b[1] - a[1]);
+        if seg <= 0.0 {
+            continue;
+        }
+        let used = seg.min(left);
+        let u = 0.5 * used / seg;
+        acc[0] += used * (a[0] + u * (b[0] - a[0]));
+        acc[1] += used * (a[1] + u * (b[1] - a[1]));
+        left -= used;
+        if left <= 0.0 {
+            break;
+        }
+    }
+    if left > 0.0 && p.len() >= 2 {
+        // Shorter than `length`: carried on straight from the last station.
+        let (a, b) = (p[p.len() - 2], p[p.len() - 1]);
+        let seg = (b[0] - a[0]).hypot(b[1] - a[1]).max(1e-12);
+        let dir = [(b[0] - a[0]) / seg, (b[1] - a[1]) / seg];
+        acc[0] += left * (b[0] + 0.5 * left * dir[0]);
+        acc[1] += left * (b[1] + 0.5 * left * dir[1]);
+    }
+    if length <= 0.0 {
+        return centroid(p);
+    }
+    [acc[0] / length, acc[1] / length]
+}
+
 /// Frames × stations, stations stored flat (`frame * k + station`).
 #[derive(Clone, Debug, Default)]
 pub struct MidlineSeries {
@@ -132,6 +168,21 @@ impl MidlineSeries {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn anchored_centroid_ignores_how_much_tail_was_found() {
+        // A bent line; the same body with its last 3 mm missing has the same anchored centroid.
+        let line: Vec<[f64; 2]> = (0..=40).map(|i| { let s = i as f64 * 2.0; [s, 5.0 * (s / 13.0).sin()] }).collect();
+        let len: f64 = line.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum();
+        let cut = &line[..39];
+        let a = anchored_centroid(&line, 0.9 * len);
+        let b = anchored_centroid(cut, 0.9 * len);
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9, "{a:?} {b:?}");
+        assert!((centroid(&line)[0] - centroid(cut)[0]).abs() > 0.5);
+        // A straight line carried on past its end.
+        let a = anchored_centroid(&[[0.0, 0.0], [10.0, 0.0]], 20.0);
+        assert!((a[0] - 10.0).abs() < 1e-12 && a[1].abs() < 1e-12, "{a:?}");
+    }
 
     #[test]
     fn reads_frames_and_flags() {

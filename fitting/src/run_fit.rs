@@ -3,7 +3,7 @@
 //! for long runs, and the thesis' acceptance rules.
 
 use crate::centroid_path::{forward_speed, mean_path, turn_deg};
-use crate::midline_series::{centroid, MidlineSeries};
+use crate::midline_series::{anchored_centroid, MidlineSeries};
 use crate::sinusoid::{fit_frame, FrameWave};
 use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
 use serde::Serialize;
@@ -159,12 +159,14 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     if usable.len() < 8 {
         return Err(format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()));
     }
-    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| centroid(series.stations(i))).collect();
+    let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(series.stations(i))).collect();
+    let midline_length = median(&mut lengths.clone());
+    // The body's position: the centroid of its median length from the snout (see
+    // `anchored_centroid`: the tail tip a tracker finds comes and goes).
+    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| anchored_centroid(series.stations(i), midline_length)).collect();
     let (first, last) = (cents[0], cents[cents.len() - 1]);
     let d = [last[0] - first[0], last[1] - first[1]];
     let mut notes = Vec::new();
-    let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(series.stations(i))).collect();
-    let midline_length = median(&mut lengths.clone());
     let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
         d[1].atan2(d[0])
     } else {
@@ -226,7 +228,7 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     let in_window: Vec<&Framed> = window_idx.iter().map(|&i| &framed[i]).collect();
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
     let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
-    let (joint, settled) = fit_window(&in_window, k0, omega0, &start, JOINT_ROUNDS).ok_or("the joint traveling-wave fit did not converge")?;
+    let (joint, settled) = fit_window(&in_window, k0, omega0, &start).ok_or("the joint traveling-wave fit did not converge")?;
     // The settled yaws start the per-window fits; frames outside the window keep their own.
     let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
     for (&i, &yaw) in window_idx.iter().zip(&settled) {
@@ -240,11 +242,17 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
 
     let (a, a_se) = (joint.amplitude, joint.amplitude_se);
     let (lambda, lambda_se) = (joint.wavelength(), joint.wavelength_se());
-    let (f, f_se) = (joint.frequency().abs(), joint.frequency_se());
+    // The wave's phase is read in a frame moving at the body's mean speed, itself estimated:
+    // an error u in that speed turns the phase by k·u per second, so ω carries k·SE(v_x) on top
+    // of its own fit's SE — and the same u is v_x's error, which η = v_x / (f λ) partly cancels.
+    let f_fit_se = joint.frequency_se();
+    let f_frame_se = joint.k * vx_se / TAU;
+    let (f, f_se) = (joint.frequency().abs(), f_fit_se.hypot(f_frame_se));
     let vw = f * lambda;
     let vw_se = vw * ((f_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
     let eta = vx / vw;
-    let eta_se = eta.abs() * ((vx_se / vx).powi(2) + (vw_se / vw).powi(2)).sqrt();
+    // ∂η/∂u = η/v_x − (η/f)(k/2π) = (η/v_x)(1 − η).
+    let eta_se = eta.abs() * (((1.0 - eta) * vx_se / vx).powi(2) + (f_fit_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
     let aol = a / lambda;
     let aol_se = aol * ((a_se / a).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
     let lengths_in: Vec<f64> = in_window.iter().map(|f| f.length).collect();
@@ -305,10 +313,9 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
 
 /// The joint fit of a window's frames. Each frame is placed relative to the centroid's mean path
 /// (constant velocity: a frame moving with the body at its mean speed, in which the wave is
-/// y = A sin(kx + ωt + φ) + c) and turned about its centroid by its own yaw. Yaw and wave are
-/// settled in turn: the wave fitted with the frames' yaws held, then each frame's yaw fitted
-/// against that wave (golden section), four times.
-fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64], rounds: usize) -> Option<(WaveFit, Vec<f64>)> {
+/// y = A sin(kx + ωt + φ) + c) and turned about its centroid by its own yaw, fitted with the
+/// wave from `start_yaws`. Returns the fit and the yaws.
+fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> Option<(WaveFit, Vec<f64>)> {
     let t: Vec<f64> = frames.iter().map(|f| f.t).collect();
     let t0 = t.iter().sum::<f64>() / t.len() as f64;
     let path = |c: usize| {
@@ -316,53 +323,13 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64], roun
         mean_path(&t, &v, omega0.abs()).map(|(m, rate, _)| (m, rate))
     };
     let (px, py) = (path(0)?, path(1)?);
-    let offsets: Vec<[f64; 2]> = frames.iter().map(|f| [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))]).collect();
-    let place = |f: &Framed, off: [f64; 2], yaw: f64| -> Vec<[f64; 2]> { f.body.iter().map(|p| { let q = rotate(*p, -yaw); [q[0] + off[0], q[1] + off[1]] }).collect() };
-    let mut yaws = start_yaws.to_vec();
-    let (mut k, mut omega) = (k0, omega0);
-    let mut fit = None;
-    for round in 0..rounds {
-        let pts: Vec<FramePoints> = frames.iter().zip(&offsets).zip(&yaws).map(|((f, off), &yaw)| FramePoints { t_s: f.t, xy: place(f, *off, yaw) }).collect();
-        let w = fit_traveling_wave(&pts, k, omega)?;
-        (k, omega) = (w.k, w.omega);
-        fit = Some(w);
-        if round + 1 == rounds {
-            break;
-        }
-        use rayon::prelude::*;
-        frames.par_iter().zip(offsets.par_iter()).zip(yaws.par_iter_mut()).for_each(|((f, off), yaw)| *yaw = settle_yaw(f, *off, *yaw, &w));
-    }
-    fit.map(|f| (f, yaws))
+    let pts: Vec<FramePoints> = frames
+        .iter()
+        .zip(start_yaws)
+        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body.clone(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
+        .collect();
+    fit_traveling_wave(&pts, k0, omega0, true)
 }
-
-/// The frame's yaw against the shared wave: Gauss–Newton on ψ (three steps of at most 0.3 rad).
-/// Turning the points by −ψ moves them by ∂x′/∂ψ = y′, ∂y′/∂ψ = −x′ (before the offset), so the
-/// residual r = y′ − F(x′) changes by −x′ − F′(x′) y′.
-fn settle_yaw(f: &Framed, off: [f64; 2], mut yaw: f64, w: &WaveFit) -> f64 {
-    for _ in 0..3 {
-        let (mut num, mut den) = (0.0, 0.0);
-        for p in &f.body {
-            let q = rotate(*p, -yaw);
-            let (x, y) = (q[0] + off[0], q[1] + off[1]);
-            let r = y - w.model(x, f.t);
-            let d = -q[0] - w.model_dx(x, f.t) * q[1];
-            num += r * d;
-            den += d * d;
-        }
-        if den <= 0.0 {
-            break;
-        }
-        let step = (-num / den).clamp(-0.3, 0.3);
-        yaw += step;
-        if step.abs() < 1e-7 {
-            break;
-        }
-    }
-    yaw
-}
-
-/// Rounds of the joint fit (wave, then yaws); the per-window fits start from its yaws and take two.
-const JOINT_ROUNDS: usize = 5;
 
 fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
     let (t0, t1) = (framed[0].t, framed[framed.len() - 1].t);
@@ -376,7 +343,7 @@ fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], h
             let k0 = median(&mut w.iter().map(|f| f.wave.k).collect::<Vec<_>>());
             let phases = unwrap(&w.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
             let times: Vec<f64> = w.iter().map(|f| f.t).collect();
-            if let Some((fit, _)) = fit_window(&w, k0, slope(&times, &phases), &start_yaws, 2) {
+            if let Some((fit, _)) = fit_window(&w, k0, slope(&times, &phases), &start_yaws) {
                 let x: Vec<f64> = w.iter().map(|f| (f.centroid[0] - origin[0]) * heading.cos() + (f.centroid[1] - origin[1]) * heading.sin()).collect();
                 let v = forward_speed(&times, &x, fit.omega.abs()).map_or(f64::NAN, |v| v.0);
                 let (lambda, f) = (fit.wavelength(), fit.frequency().abs());

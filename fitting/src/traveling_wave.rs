@@ -1,15 +1,18 @@
 //! The joint spatiotemporal fit y(x, t) = A sin(k x + ω τ + φ + δ(τ)) + c(τ) over all stations
 //! of all frames in a window, τ = t − t̄, x and y in a frame moving with the body at its mean
-//! speed (each frame turned by its own yaw): the body's own undulation, so ω is the frequency
+//! speed (each frame turned by its own yaw, fitted with the wave): the body's own undulation, so ω is the frequency
 //! the body undulates at, not the (1 − η) f a lab-fixed point would see.
 //!
 //! The body's origin in that frame wobbles with its shape (the centroid is not fixed in the
 //! wave), which shifts each frame's phase and offset periodically: δ(τ) and c(τ) are harmonics
 //! at ω and 2ω, fitted with the wave — a linear trend of phase (ω) stays separate from them.
 //!
-//! Levenberg–Marquardt on the 13 parameters (a, b, k, ω, c₀, four of δ, four of c) with
-//! y = a sin u + b cos u + c, started from the per-frame fits (median k; ω from the unwrapped
-//! phase regression). The tracker's errors are smooth along the body and in time, so N points
+//! Levenberg–Marquardt on the 13 shared parameters (a, b, k, ω, c₀, four of δ, four of c) with
+//! y = a sin u + b cos u + c and one yaw per frame, started from the per-frame fits (median k;
+//! ω from the unwrapped phase regression). A yaw touches only its frame's points, so the yaws
+//! are eliminated from each step (Schur complement) and the shared parameters' covariance
+//! carries their uncertainty. (Settling yaw and wave in turn instead converges slowly where a
+//! tracked line is shorter than the body, and stops biased: +0.3 % in A and λ.) The tracker's errors are smooth along the body and in time, so N points
 //! carry fewer than N independent errors: the model covariance σ² (JᵀJ)⁻¹ is inflated by the
 //! AR(1) factors (1 + ρ)/(1 − ρ) of the lag-one residual correlations along the body and in
 //! time. It does not see errors that stay with a run throughout (a background model's residue
@@ -19,11 +22,28 @@
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
 
-/// Points of one frame in its body frame.
+/// Points of one frame: its stations about its own origin, turned by −`yaw` and moved by
+/// `offset` into the frame the wave is fitted in. `yaw` is where the fit starts; with
+/// `fit_yaws` it is a parameter of the fit.
 #[derive(Clone, Debug)]
 pub struct FramePoints {
     pub t_s: f64,
     pub xy: Vec<[f64; 2]>,
+    pub offset: [f64; 2],
+    pub yaw: f64,
+}
+
+impl FramePoints {
+    /// Points already in the wave's frame.
+    pub fn placed(t_s: f64, xy: Vec<[f64; 2]>) -> FramePoints {
+        FramePoints { t_s, xy, offset: [0.0; 2], yaw: 0.0 }
+    }
+}
+
+/// The frame's points turned by −ψ about its origin (before the offset is added).
+fn turned(p: [f64; 2], yaw: f64) -> [f64; 2] {
+    let (s, c) = yaw.sin_cos();
+    [c * p[0] + s * p[1], -s * p[0] + c * p[1]]
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -59,33 +79,28 @@ impl WaveFit {
     pub fn frequency(&self) -> f64 {
         self.omega / TAU
     }
-    /// ∂y/∂x of the fitted wave at `x`, `t_s`.
-    pub fn model_dx(&self, x: f64, t_s: f64) -> f64 {
-        let p = &self.params;
-        let tm = Temporal::at(p, t_s - self.t_mid);
-        let (su, cu) = tm.phase(p, x).sin_cos();
-        p[2] * (p[0] * cu - p[1] * su)
-    }
-
-    /// The fitted wave at body-frame `x` (mm) and time `t_s`.
-    pub fn model(&self, x: f64, t_s: f64) -> f64 {
-        Temporal::at(&self.params, t_s - self.t_mid).model(&self.params, x)
-    }
     pub fn frequency_se(&self) -> f64 {
         self.omega_se / TAU
     }
 }
 
-/// Parameters: a, b, k, ω, c₀, then the phase jitter (d₁ₛ, d₁c, d₂ₛ, d₂c) and the lateral
-/// offset's recoil (c₁ₛ, c₁c, c₂ₛ, c₂c) at ω and 2ω.
-const P: usize = 13;
+/// Parameters: a, b, k, ω, c₀, then for each harmonic hω (h = 1..H) the phase jitter's and the
+/// lateral offset's sine and cosine terms (dₕₛ, dₕc, cₕₛ, cₕc).
+const P: usize = 5 + 4 * H;
+
+/// Harmonics of ω in the phase jitter and the lateral offset, at most (a window fits as many as
+/// its frames per cycle resolve, see [`crate::harmonics`]). Two leave the body's recoil in the residuals
+/// (0.12 mm RMS on a rendered run's true mid-lines, and A, λ that shift by 0.2 % when the tips
+/// are left out); four take it to 0.03 mm.
+const H: usize = 4;
 
 /// What the model is at one time τ = t − t̄, whatever the station: ωτ, its harmonics, the phase
 /// jitter and lateral offset, and their derivatives with respect to ω (computed once a frame).
 struct Temporal {
     tau: f64,
     w: f64,
-    h: [f64; 4],
+    /// sin hωτ, cos hωτ for h = 1..H.
+    h: [f64; 2 * H],
     jitter: f64,
     offset: f64,
     djitter: f64,
@@ -95,17 +110,19 @@ struct Temporal {
 impl Temporal {
     fn at(p: &[f64; P], tau: f64) -> Temporal {
         let w = p[3] * tau;
-        let (s1, c1) = w.sin_cos();
-        let (s2, c2) = (2.0 * w).sin_cos();
-        Temporal {
-            tau,
-            w,
-            h: [s1, c1, s2, c2],
-            jitter: p[5] * s1 + p[6] * c1 + p[7] * s2 + p[8] * c2,
-            offset: p[4] + p[9] * s1 + p[10] * c1 + p[11] * s2 + p[12] * c2,
-            djitter: tau * (p[5] * c1 - p[6] * s1 + 2.0 * (p[7] * c2 - p[8] * s2)),
-            doffset: tau * (p[9] * c1 - p[10] * s1 + 2.0 * (p[11] * c2 - p[12] * s2)),
+        let mut t = Temporal { tau, w, h: [0.0; 2 * H], jitter: 0.0, offset: p[4], djitter: 0.0, doffset: 0.0 };
+        for j in 0..H {
+            let m = (j + 1) as f64;
+            let (s, c) = (m * w).sin_cos();
+            t.h[2 * j] = s;
+            t.h[2 * j + 1] = c;
+            let (ds, dc, os, oc) = (p[5 + 4 * j], p[6 + 4 * j], p[7 + 4 * j], p[8 + 4 * j]);
+            t.jitter += ds * s + dc * c;
+            t.offset += os * s + oc * c;
+            t.djitter += tau * m * (ds * c - dc * s);
+            t.doffset += tau * m * (os * c - oc * s);
         }
+        t
     }
 
     /// The wave's phase at body-frame x.
@@ -121,67 +138,118 @@ impl Temporal {
     }
 }
 
-/// Residuals (data − model) of every point, frame by frame.
-fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], t_mid: f64) -> impl Iterator<Item = f64> + 'a {
+/// Residuals (data − model) of every point, frame by frame, with the frames' yaws `yaws`.
+fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], yaws: &'a [f64], t_mid: f64) -> impl Iterator<Item = f64> + 'a {
     let p = *p;
-    frames.iter().flat_map(move |f| {
+    frames.iter().zip(yaws).flat_map(move |(f, &yaw)| {
         let tm = Temporal::at(&p, f.t_s - t_mid);
-        f.xy.iter().map(move |q| q[1] - tm.model(&p, q[0]))
+        f.xy.iter().map(move |q| {
+            let r = turned(*q, yaw);
+            r[1] + f.offset[1] - tm.model(&p, r[0] + f.offset[0])
+        })
     })
 }
 
-/// Frames a window needs before the recoil harmonics are fitted (twelve temporal parameters
-/// in all); shorter windows fit the plain wave.
-const FRAMES_FOR_HARMONICS: usize = 16;
+/// The parameters a window fits: the wave's five and four per harmonic it resolves.
+fn active_params(frames: &[FramePoints], omega: f64) -> usize {
+    let span = frames[frames.len() - 1].t_s - frames[0].t_s;
+    5 + 4 * crate::harmonics::resolved(frames.len(), span, omega, H, 4)
+}
 
-/// Calls `visit(j, r)` for each point of frame `f`: the model's analytic Jacobian row and the
-/// residual (data − model).
-fn for_each_point(f: &FramePoints, p: &[f64; P], t_mid: f64, mut visit: impl FnMut(&[f64; P], f64)) {
+/// Calls `visit(j, j_yaw, r)` for each point of frame `f` turned by its yaw: the model's
+/// analytic Jacobian row for the shared parameters, its derivative with respect to the frame's
+/// yaw, and the residual (data − model). Turning by −ψ moves a point by ∂x/∂ψ = y′,
+/// ∂y/∂ψ = −x′ (x′, y′ before the offset), so the model minus the data changes by x′ + F′ y′.
+fn for_each_point(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit: impl FnMut(&[f64; P], f64, f64)) {
     let tm = Temporal::at(p, f.t_s - t_mid);
-    let [s1, c1, s2, c2] = tm.h;
     for q in &f.xy {
-        let (su, cu) = tm.phase(p, q[0]).sin_cos();
-        let r = q[1] - (p[0] * su + p[1] * cu + tm.offset);
+        let t = turned(*q, yaw);
+        let (x, y) = (t[0] + f.offset[0], t[1] + f.offset[1]);
+        let (su, cu) = tm.phase(p, x).sin_cos();
+        let r = y - (p[0] * su + p[1] * cu + tm.offset);
         let g = p[0] * cu - p[1] * su;
-        visit(&[su, cu, g * q[0], g * (tm.tau + tm.djitter) + tm.doffset, 1.0, g * s1, g * c1, g * s2, g * c2, s1, c1, s2, c2], r);
+        let mut j = [0.0; P];
+        j[..5].copy_from_slice(&[su, cu, g * x, g * (tm.tau + tm.djitter) + tm.doffset, 1.0]);
+        for m in 0..H {
+            let (s, c) = (tm.h[2 * m], tm.h[2 * m + 1]);
+            j[5 + 4 * m..9 + 4 * m].copy_from_slice(&[g * s, g * c, s, c]);
+        }
+        visit(&j, t[0] + p[2] * g * t[1], r);
     }
 }
 
-fn active_params(frames: &[FramePoints]) -> usize {
-    if frames.len() >= FRAMES_FOR_HARMONICS { P } else { 5 }
+/// The normal equations of the shared parameters and the frames' yaws. Each yaw touches only
+/// its own frame's points, so JᵀJ is the shared block `g`, a column `c[i]` coupling frame i's
+/// yaw to the shared parameters and a diagonal `d[i]`; `r`, `r_yaw` are Jᵀ(data − model).
+struct Normal {
+    g: [[f64; P]; P],
+    r: [f64; P],
+    c: Vec<[f64; P]>,
+    d: Vec<f64>,
+    r_yaw: Vec<f64>,
+    rss: f64,
 }
 
-/// JᵀJ, Jᵀr and the residual sum of squares.
-fn normal_equations(frames: &[FramePoints], p: &[f64; P], t_mid: f64) -> (DMatrix<f64>, DVector<f64>, f64) {
-    let active = active_params(frames);
-    // Accumulated in fixed arrays (the hot loop), converted once.
-    let mut ata = [[0.0f64; P]; P];
-    let mut atr = [0.0f64; P];
-    let mut rss = 0.0;
-    for f in frames {
-        for_each_point(f, p, t_mid, |j, r| {
-            for r_ in 0..active {
-                atr[r_] += j[r_] * r;
-                for c in r_..active {
-                    ata[r_][c] += j[r_] * j[c];
+fn normal_equations(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64) -> Normal {
+    let mut n = Normal { g: [[0.0; P]; P], r: [0.0; P], c: vec![[0.0; P]; frames.len()], d: vec![1.0; frames.len()], r_yaw: vec![0.0; frames.len()], rss: 0.0 };
+    for (i, f) in frames.iter().enumerate() {
+        let (mut c, mut d, mut ry) = ([0.0; P], 0.0, 0.0);
+        for_each_point(f, p, yaws[i], t_mid, |j, jy, r| {
+            for a in 0..active {
+                n.r[a] += j[a] * r;
+                for b in a..active {
+                    n.g[a][b] += j[a] * j[b];
                 }
+                c[a] += j[a] * jy;
             }
-            rss += r * r;
+            d += jy * jy;
+            ry += jy * r;
+            n.rss += r * r;
         });
+        if fit_yaws && d > 0.0 {
+            (n.c[i], n.d[i], n.r_yaw[i]) = (c, d, ry);
+        }
     }
-    let mut jtj = DMatrix::<f64>::zeros(P, P);
-    let jtr = DVector::<f64>::from_column_slice(&atr);
-    for r_ in 0..P {
-        for c in r_..P {
-            jtj[(r_, c)] = ata[r_][c];
-            jtj[(c, r_)] = ata[r_][c];
+    for a in 0..P {
+        for b in 0..a {
+            n.g[a][b] = n.g[b][a];
         }
     }
     // Inactive parameters stay at zero: no gradient, unit curvature.
-    for i in active..P {
-        jtj[(i, i)] = 1.0;
+    for a in active..P {
+        n.g[a][a] = 1.0;
     }
-    (jtj, jtr, rss)
+    n
+}
+
+impl Normal {
+    /// The shared block with the yaws eliminated, G − Σ cᵢcᵢᵀ/dᵢ (each diagonal scaled by
+    /// 1 + `damping`), and its right-hand side.
+    fn reduced(&self, damping: f64) -> (DMatrix<f64>, DVector<f64>) {
+        let mut m = DMatrix::<f64>::from_fn(P, P, |a, b| self.g[a][b]);
+        let mut v = DVector::<f64>::from_column_slice(&self.r);
+        for a in 0..P {
+            m[(a, a)] = m[(a, a)] * (1.0 + damping) + 1e-12;
+        }
+        for ((c, &d), &ry) in self.c.iter().zip(&self.d).zip(&self.r_yaw) {
+            let d = d * (1.0 + damping);
+            for a in 0..P {
+                v[a] -= c[a] * ry / d;
+                for b in 0..P {
+                    m[(a, b)] -= c[a] * c[b] / d;
+                }
+            }
+        }
+        (m, v)
+    }
+
+    /// A damped Gauss–Newton step: the shared parameters' and each yaw's.
+    fn step(&self, damping: f64) -> Option<(DVector<f64>, Vec<f64>)> {
+        let (m, v) = self.reduced(damping);
+        let dp = m.lu().solve(&v)?;
+        let dyaw = self.c.iter().zip(&self.d).zip(&self.r_yaw).map(|((c, &d), &ry)| (ry - (0..P).map(|a| c[a] * dp[a]).sum::<f64>()) / (d * (1.0 + damping))).collect();
+        Some((dp, dyaw))
+    }
 }
 
 /// Lag-one correlation of residual pairs.
@@ -200,16 +268,20 @@ fn lag_one(pairs: impl Iterator<Item = (f64, f64)>) -> f64 {
 }
 
 /// Fits the window. `k0`, `omega0` start the search; `frames` (in time order) must hold ≥ 4
-/// frames with the same number of stations.
-pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Option<WaveFit> {
-    if frames.len() < 3 {
+/// frames with the same number of stations. With `fit_yaws` each frame's yaw is fitted with
+/// the wave (starting from its `yaw`); the yaws come back with the fit.
+pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws: bool) -> Option<(WaveFit, Vec<f64>)> {
+    if frames.len() < 4 {
         return None;
     }
     let t_mid = frames.iter().map(|f| f.t_s).sum::<f64>() / frames.len() as f64;
     let n: usize = frames.iter().map(|f| f.xy.len()).sum();
-    if n <= 2 * P || frames.len() < 4 {
+    let unknowns = active_params(frames, omega0) + if fit_yaws { frames.len() } else { 0 };
+    if n <= 2 * unknowns {
         return None;
     }
+    let mut yaws: Vec<f64> = frames.iter().map(|f| f.yaw).collect();
+    let active = active_params(frames, omega0);
     // Linear start at (k0, ω0): a, b, c₀ by least squares.
     let mut p = [0.0; P];
     p[2] = k0;
@@ -220,10 +292,11 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
         for f in frames {
             let dt = f.t_s - t_mid;
             for q in &f.xy {
-                let (s, c) = (k0 * q[0] + omega0 * dt).sin_cos();
+                let t = turned(*q, f.yaw);
+                let (s, c) = (k0 * (t[0] + f.offset[0]) + omega0 * dt).sin_cos();
                 let row = nalgebra::Vector3::new(s, c, 1.0);
                 m += row * row.transpose();
-                v += row * q[1];
+                v += row * (t[1] + f.offset[1]);
             }
         }
         let sol = m.lu().solve(&v)?;
@@ -232,23 +305,20 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
         p[4] = sol[2];
     }
     let mut lambda = 1e-3;
-    let (mut jtj, mut jtr, mut rss) = normal_equations(frames, &p, t_mid);
-    for _ in 0..60 {
-        let mut a = jtj.clone();
-        for i in 0..P {
-            a[(i, i)] *= 1.0 + lambda;
-            a[(i, i)] += 1e-12;
-        }
-        let Some(step) = a.lu().solve(&jtr) else { break };
+    let mut normal = normal_equations(frames, &p, &yaws, fit_yaws, active, t_mid);
+    for _ in 0..100 {
+        let Some((dp, dyaw)) = normal.step(lambda) else { break };
         let mut trial = p;
         for i in 0..P {
-            trial[i] += step[i];
+            trial[i] += dp[i];
         }
-        let trss: f64 = residuals(frames, &trial, t_mid).map(|r| r * r).sum();
-        if trss < rss {
-            let converged = (rss - trss) < 1e-10 * rss.max(1e-30);
+        let trial_yaws: Vec<f64> = yaws.iter().zip(&dyaw).map(|(y, d)| y + d).collect();
+        let trss: f64 = residuals(frames, &trial, &trial_yaws, t_mid).map(|r| r * r).sum();
+        if trss < normal.rss {
+            let converged = (normal.rss - trss) < 1e-10 * normal.rss.max(1e-30);
             p = trial;
-            (jtj, jtr, rss) = normal_equations(frames, &p, t_mid);
+            yaws = trial_yaws;
+            normal = normal_equations(frames, &p, &yaws, fit_yaws, active, t_mid);
             lambda = (lambda * 0.3).max(1e-9);
             if converged {
                 break;
@@ -260,31 +330,25 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
             }
         }
     }
-    if p[2] < 0.0 {
-        // k < 0: the same wave written with the opposite sign of x; keep k > 0.
-        p[2] = -p[2];
-        p[3] = -p[3];
-        p[0] = -p[0];
-        for d in &mut p[5..9] {
-            *d = -*d;
-        }
-    }
-    let res: Vec<f64> = residuals(frames, &p, t_mid).collect();
+    let res: Vec<f64> = residuals(frames, &p, &yaws, t_mid).collect();
     // Residual correlations: along the body within frames, and in time at each station.
     let k = frames[0].xy.len();
     let same_k = frames.iter().all(|f| f.xy.len() == k);
     let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
     let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
-    let sigma2 = rss / (n - active_params(frames)) as f64;
-    let cov = jtj.try_inverse()? * (sigma2 * inflation);
-    let mean = frames.iter().flat_map(|f| f.xy.iter().map(|q| q[1])).sum::<f64>() / n as f64;
-    let tss: f64 = frames.iter().flat_map(|f| f.xy.iter().map(move |q| (q[1] - mean).powi(2))).sum();
+    let rss = normal.rss;
+    let sigma2 = rss / (n - active - if fit_yaws { frames.len() } else { 0 }) as f64;
+    // The shared parameters' covariance with the yaws' uncertainty carried (the Schur complement).
+    let cov = normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation);
+    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
+    let mean = placed.iter().sum::<f64>() / n as f64;
+    let tss: f64 = placed.iter().map(|y| (y - mean).powi(2)).sum();
     let amplitude = p[0].hypot(p[1]);
     // SE of A = √(a² + b²) by the delta method.
     let g = [p[0] / amplitude, p[1] / amplitude];
     let var_a = g[0] * g[0] * cov[(0, 0)] + 2.0 * g[0] * g[1] * cov[(0, 1)] + g[1] * g[1] * cov[(1, 1)];
-    Some(WaveFit {
+    let fit = WaveFit {
         params: p,
         amplitude,
         amplitude_se: var_a.max(0.0).sqrt(),
@@ -298,7 +362,8 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64) -> Optio
         rho_s,
         rho_t,
         points: n,
-    })
+    };
+    Some((fit, yaws))
 }
 
 #[cfg(test)]
@@ -312,11 +377,37 @@ mod tests {
         let frames: Vec<FramePoints> = (0..100)
             .map(|i| {
                 let t = i as f64 / 250.0;
-                FramePoints { t_s: t, xy: (0..41).map(|s| { let x = -45.0 + 90.0 * s as f64 / 40.0; [x, a * (k * x + w * t + 0.4).sin()] }).collect() }
+                FramePoints::placed(t, (0..41).map(|s| { let x = -45.0 + 90.0 * s as f64 / 40.0; [x, a * (k * x + w * t + 0.4).sin()] }).collect())
             })
             .collect();
-        let fit = fit_traveling_wave(&frames, k * 1.05, w * 0.97).unwrap();
+        let (fit, _) = fit_traveling_wave(&frames, k * 1.05, w * 0.97, false).unwrap();
         assert!((fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8, "{fit:?}");
         assert!(fit.r2 > 0.999999);
+    }
+
+    #[test]
+    fn fits_each_frames_yaw_with_the_wave() {
+        // Each frame of a traveling wave turned by its own yaw (up to ±0.15 rad) and started
+        // from zero yaw: the fit recovers wave and yaws.
+        let (a, lambda, f) = (15.0, 90.0, 3.0);
+        let (k, w) = (TAU / lambda, TAU * f);
+        let yaw_of = |i: usize| 0.15 * (0.37 * i as f64).sin();
+        let frames: Vec<FramePoints> = (0..120)
+            .map(|i| {
+                let t = i as f64 / 250.0;
+                let (s, c) = yaw_of(i).sin_cos();
+                // Points in the wave's frame, turned by +yaw (the fit turns them back by −yaw).
+                let xy = (0..41).map(|j| { let x = -50.0 + 100.0 * j as f64 / 40.0; let y = a * (k * x + w * t + 0.4).sin(); [c * x - s * y, s * x + c * y] }).collect();
+                FramePoints { t_s: t, xy, offset: [0.0; 2], yaw: 0.0 }
+            })
+            .collect();
+        let (fit, yaws) = fit_traveling_wave(&frames, k * 1.03, w * 0.98, true).unwrap();
+        assert!((fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8, "{fit:?}");
+        for (i, y) in yaws.iter().enumerate() {
+            assert!((y - yaw_of(i)).abs() < 1e-8, "frame {i}: {y} vs {}", yaw_of(i));
+        }
+        // Held at zero instead, the turned frames cannot be fitted as well.
+        let (held, _) = fit_traveling_wave(&frames, k, w, false).unwrap();
+        assert!(held.r2 < fit.r2 - 1e-3, "{} {}", held.r2, fit.r2);
     }
 }

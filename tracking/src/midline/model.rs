@@ -28,43 +28,76 @@ impl MidlineExtractor for Model {
         let mut pts = resample(&seed, k);
         let hw = half_width(seg, super::polyline_length(&pts));
         let reach = 1.6 * hw + 1.0;
-        let step = 0.5;
         let mut residual = 0.0;
         for _ in 0..3 {
-            let mut moved = pts.clone();
-            residual = 0.0;
-            for i in 1..k - 1 {
-                let (a, b) = (pts[i - 1], pts[i + 1]);
-                let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
-                let l = (tx * tx + ty * ty).sqrt().max(1e-9);
-                let n = [-ty / l, tx / l];
-                let t = [tx / l, ty / l];
-                let mut c = 0.0;
-                for _ in 0..3 {
-                    let (mut m0, mut m1) = (0.0, 0.0);
-                    // Three profiles 2 px apart along the line share the work against noise.
-                    for along in [-2.0, 0.0, 2.0] {
-                        let base = [pts[i][0] + along * t[0], pts[i][1] + along * t[1]];
-                        let mut s = c - reach;
-                        while s <= c + reach {
-                            let v = seg.diff_at(base[0] + s * n[0], base[1] + s * n[1]).max(0.0);
-                            m0 += v;
-                            m1 += v * s;
-                            s += step;
-                        }
-                    }
-                    if m0 <= 0.0 {
-                        break;
-                    }
-                    c = (m1 / m0).clamp(-reach, reach);
-                }
-                residual += c * c;
-                moved[i] = [pts[i][0] + c * n[0], pts[i][1] + c * n[1]];
-            }
+            let moved;
+            (moved, residual) = centre_pass(seg, &pts, reach);
             let line = taubin(&moved[1..k - 1], 2);
             pts = resample(&refine_tips(seg, &line, hw), k);
         }
+        // The tip search leaves the last half-width at each end straight along the body's end
+        // direction; one more pass moves those stations onto the centre too (the tips stay).
+        let (moved, _) = centre_pass(seg, &pts, reach);
+        let mut line = taubin(&moved[1..k - 1], 2);
+        line.insert(0, pts[0]);
+        line.push(pts[k - 1]);
+        pts = resample(&line, k);
         let rms = (residual / (k - 2) as f64).sqrt();
         Some(Midline { points: pts, quality: (1.0 / (1.0 + rms)).clamp(0.0, 1.0) })
     }
+}
+
+/// Each inner station moved along its normal to the centroid of the body's brightness across
+/// it; returns the moved line and the sum of squared moves.
+fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64) -> (Vec<[f64; 2]>, f64) {
+    let k = pts.len();
+    let step = 0.5;
+    let mut moved = pts.to_vec();
+    let mut residual = 0.0;
+    for i in 1..k - 1 {
+        let (a, b) = (pts[i - 1], pts[i + 1]);
+        let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+        let l = (tx * tx + ty * ty).sqrt().max(1e-9);
+        let n = [-ty / l, tx / l];
+        let t = [tx / l, ty / l];
+        // The line near the station as a parabola through its neighbours, b = c₁a + c₂a²
+        // in the station's (tangent, normal) frame: the side profiles start on the line
+        // and run along its normal there, not along a tangent that a bend leaves behind
+        // (which would pull every station towards the inside of its bend).
+        let local = |q: [f64; 2]| {
+            let d = [q[0] - pts[i][0], q[1] - pts[i][1]];
+            (d[0] * t[0] + d[1] * t[1], d[0] * n[0] + d[1] * n[1])
+        };
+        let ((a1, b1), (a0, b0)) = (local(b), local(a));
+        let det = a1 * a0 * (a0 - a1);
+        let (c1, c2) = if det.abs() > 1e-9 { ((b1 * a0 * a0 - b0 * a1 * a1) / det, (b0 * a1 - b1 * a0) / det) } else { (0.0, 0.0) };
+        let profiles = [-2.0f64, 0.0, 2.0].map(|along| {
+            let off = c1 * along + c2 * along * along;
+            let base = [pts[i][0] + along * t[0] + off * n[0], pts[i][1] + along * t[1] + off * n[1]];
+            let slope = c1 + 2.0 * c2 * along;
+            let norm = (1.0 + slope * slope).sqrt();
+            (base, [(n[0] - slope * t[0]) / norm, (n[1] - slope * t[1]) / norm])
+        });
+        let mut c = 0.0;
+        for _ in 0..3 {
+            let (mut m0, mut m1) = (0.0, 0.0);
+            // Three profiles 2 px apart along the line share the work against noise.
+            for (base, dir) in &profiles {
+                let mut s = c - reach;
+                while s <= c + reach {
+                    let v = seg.diff_at(base[0] + s * dir[0], base[1] + s * dir[1]).max(0.0);
+                    m0 += v;
+                    m1 += v * s;
+                    s += step;
+                }
+            }
+            if m0 <= 0.0 {
+                break;
+            }
+            c = (m1 / m0).clamp(-reach, reach);
+        }
+        residual += c * c;
+        moved[i] = [pts[i][0] + c * n[0], pts[i][1] + c * n[1]];
+    }
+    (moved, residual)
 }
