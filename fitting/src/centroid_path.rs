@@ -44,7 +44,7 @@ const MAX_HARMONICS: usize = 4;
 /// Design rows [1, t, sin ωt, cos ωt, …, sin Hωt, cos Hωt] with t relative to `t0`.
 fn design(t: &[f64], t0: f64, omega: f64) -> (Vec<f64>, usize) {
     let span = t.last().copied().unwrap_or(0.0) - t.first().copied().unwrap_or(0.0);
-    let harmonics = crate::harmonics::resolved(t.len(), span, omega, MAX_HARMONICS, 2);
+    let harmonics = crate::harmonics::resolved(t.len(), span, omega, MAX_HARMONICS, 2, 8);
     let p = 2 + 2 * harmonics;
     let mut d = Vec::with_capacity(t.len() * p);
     for &ti in t {

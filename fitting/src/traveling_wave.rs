@@ -153,7 +153,7 @@ fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], yaws: &'a [f64], t_mid
 /// The parameters a window fits: the wave's five and four per harmonic it resolves.
 fn active_params(frames: &[FramePoints], omega: f64) -> usize {
     let span = frames[frames.len() - 1].t_s - frames[0].t_s;
-    5 + 4 * crate::harmonics::resolved(frames.len(), span, omega, H, 4)
+    5 + 4 * crate::harmonics::resolved(frames.len(), span, omega, H, 4, 16)
 }
 
 /// Calls `visit(j, j_yaw, r)` for each point of frame `f` turned by its yaw: the model's

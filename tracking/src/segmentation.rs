@@ -1,5 +1,7 @@
-//! Segmentation: background subtraction with the body's contrast polarity, the intensifier's
-//! circular field masked out, a threshold between noise and body, closing, and the body blob
+//! Segmentation: background subtraction with the body's contrast polarity (read flat-fielded by
+//! the mid-lines: an intensifier's vignetting scales the body's contrast with its place in the
+//! field, so an unnormalised difference moves the found snout as the animal crosses the field),
+//! the intensifier's circular field masked out, a threshold between noise and body, closing, and the body blob
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
 use crate::background::{deghost, temporal_median, temporal_quantile};
@@ -17,6 +19,10 @@ pub struct Segmenter {
     pub w: usize,
     pub h: usize,
     pub background: Gray,
+    /// Flat-field gain per pixel: the background's median over its local mean (clamped to
+    /// 0.25–4), so the difference is the body's contrast relative to the shading of the field,
+    /// in the grey levels of a median pixel.
+    pub gain: std::sync::Arc<[f32]>,
     /// +1: the body is lighter than the background; −1: darker.
     pub sign: f32,
     /// 1 inside the usable field of view.
@@ -37,6 +43,9 @@ pub struct Segmentation {
     pub roi: Rect,
     /// Smoothed, polarity-signed difference from the background.
     pub diff: Vec<f32>,
+    /// The run's flat-field gain (whole image, `gain_w` wide; see [`Segmenter::gain`]).
+    pub gain: std::sync::Arc<[f32]>,
+    pub gain_w: usize,
     /// The chosen body (pieces rejoined), 0/1.
     pub mask: Vec<u8>,
     /// The chosen blob in image coordinates (area, box, centroid).
@@ -61,7 +70,9 @@ impl Segmentation {
     pub fn h(&self) -> usize {
         self.roi.height()
     }
-    /// The smoothed difference at a sub-pixel image point.
+    /// The smoothed difference at a sub-pixel image point, flat-fielded: the body's contrast
+    /// relative to the field's shading there, so a profile across the body is not tilted by
+    /// vignetting (which would move every centre towards the brighter side of the field).
     pub fn diff_at(&self, x: f64, y: f64) -> f64 {
         let (lx, ly) = (x - self.roi.x0 as f64, y - self.roi.y0 as f64);
         let (w, h) = (self.w(), self.h());
@@ -74,7 +85,8 @@ impl Segmentation {
         let d = &self.diff;
         let top = d[y0 * w + x0] * (1.0 - fx) + d[y0 * w + x1] * fx;
         let bottom = d[y1 * w + x0] * (1.0 - fx) + d[y1 * w + x1] * fx;
-        (top * (1.0 - fy) + bottom * fy) as f64
+        let g = self.gain.get((self.roi.y0 + y0) * self.gain_w + self.roi.x0 + x0).copied().unwrap_or(1.0);
+        ((top * (1.0 - fy) + bottom * fy) * g) as f64
     }
 }
 
@@ -85,15 +97,53 @@ pub struct Continuity {
     pub area: Option<f64>,
 }
 
-/// [1 2 1]/4 smoothing in x and y of a region of `img` (σ ≈ 0.7 px), times `sign`, minus the
-/// background: the difference image the thresholds and mid-lines work on.
+/// The flat-field gain of a background (see [`Segmenter::gain`]), from its large-scale shading
+/// only: the mean over a 33 px box of the pixels inside the field (an intensifier's vignetting
+/// varies over hundreds of pixels; the bed's grain texture, a few, is left alone so the gain does
+/// not amplify noise where the sand happens to be thick).
+fn flat_field_gain(bg: &Gray, median: f32, inside: impl Fn(f32) -> bool) -> Vec<f32> {
+    const R: usize = 16;
+    let (w, h) = (bg.w, bg.h);
+    // Integral images of the in-field values and of their count.
+    let mut sum = vec![0f64; (w + 1) * (h + 1)];
+    let mut cnt = vec![0u32; (w + 1) * (h + 1)];
+    for y in 0..h {
+        let (mut rs, mut rc) = (0f64, 0u32);
+        for x in 0..w {
+            let v = bg.data[y * w + x];
+            if inside(v) {
+                rs += v as f64;
+                rc += 1;
+            }
+            sum[(y + 1) * (w + 1) + x + 1] = sum[y * (w + 1) + x + 1] + rs;
+            cnt[(y + 1) * (w + 1) + x + 1] = cnt[y * (w + 1) + x + 1] + rc;
+        }
+    }
+    let mut gain = vec![1f32; w * h];
+    for y in 0..h {
+        let (y0, y1) = (y.saturating_sub(R), (y + R + 1).min(h));
+        for x in 0..w {
+            let (x0, x1) = (x.saturating_sub(R), (x + R + 1).min(w));
+            let at = |yy: usize, xx: usize| (sum[yy * (w + 1) + xx], cnt[yy * (w + 1) + xx]);
+            let (a, b, c, d) = (at(y1, x1), at(y0, x1), at(y1, x0), at(y0, x0));
+            let (s, n) = (a.0 - b.0 - c.0 + d.0, a.1 + d.1 - b.1 - c.1);
+            gain[y * w + x] = if n > 0 && s > 0.0 { (median as f64 * n as f64 / s).clamp(0.25, 4.0) as f32 } else { 1.0 };
+        }
+    }
+    gain
+}
+
+/// [1 2 1]/4 smoothing in x and y of a region of `img` (σ ≈ 0.7 px) minus the background, times
+/// `sign`: the difference image the thresholds work on (mid-lines read it flat-fielded, see
+/// [`Segmentation::diff_at`]).
 fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     let (w, rw, rh) = (img.w, r.width(), r.height());
     let mut d = vec![0f32; rw * rh];
     for y in 0..rh {
         let row = (r.y0 + y) * w + r.x0;
-        for x in 0..rw {
-            d[y * rw + x] = sign * (img.data[row + x] - bg.data[row + x]);
+        let (src, b) = (&img.data[row..row + rw], &bg.data[row..row + rw]);
+        for (x, out) in d[y * rw..(y + 1) * rw].iter_mut().enumerate() {
+            *out = sign * (src[x] - b[x]);
         }
     }
     let mut t = vec![0f32; rw * rh];
@@ -211,6 +261,7 @@ impl Segmenter {
         let med = percentile(&mut sorted, 0.5);
         let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
         // Saturated pixels (the bright air above the sand in a side view) carry no contrast.
+        let gain: std::sync::Arc<[f32]> = flat_field_gain(&background, med, |v| (!xray || v > 0.25 * med) && v < 250.0).into();
         let mut fov: Vec<u8> = background.data.iter().map(|&v| ((!xray || v > 0.25 * med) && v < 250.0) as u8).collect();
         fov = crate::morphology::erode_r(&fov, w, h, 3);
         let inner = crate::morphology::erode_r(&fov, w, h, 2);
@@ -245,7 +296,7 @@ impl Segmenter {
         };
         let peak = if sign > 0.0 { hi } else { lo };
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
-        Segmenter { w, h, background, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note }
+        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note }
     }
 
     /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.
@@ -269,7 +320,7 @@ impl Segmenter {
         let comps: Vec<Component> = comps.into_iter().filter(|c| c.area as f64 >= min_area).collect();
         if comps.is_empty() {
             flags.insert(Flags::NO_BODY);
-            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags };
+            return Segmentation { roi, diff, gain: self.gain.clone(), gain_w: self.w, mask: vec![0; rw * rh], body: None, flags };
         }
         // Continuity: the blob nearest the last centroid among those of plausible size.
         let chosen = match (prev.centroid, prev.area) {
@@ -346,7 +397,7 @@ impl Segmenter {
         body.x1 += roi.x0;
         body.y0 += roi.y0;
         body.y1 += roi.y0;
-        Segmentation { roi, diff, mask, body: Some(body), flags }
+        Segmentation { roi, diff, gain: self.gain.clone(), gain_w: self.w, mask, body: Some(body), flags }
     }
 
     /// The mask grown by one pixel (for drawing).

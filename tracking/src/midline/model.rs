@@ -31,13 +31,14 @@ impl MidlineExtractor for Model {
         let mut residual = 0.0;
         for _ in 0..3 {
             let moved;
-            (moved, residual) = centre_pass(seg, &pts, reach);
+            (moved, residual) = centre_pass(seg, &pts, reach, &[-2.0, 0.0, 2.0]);
             let line = taubin(&moved[1..k - 1], 2);
             pts = resample(&refine_tips(seg, &line, hw), k);
         }
         // The tip search leaves the last half-width at each end straight along the body's end
         // direction; one more pass moves those stations onto the centre too (the tips stay).
-        let (moved, _) = centre_pass(seg, &pts, reach);
+        // Five profiles instead of three: the tail is thin there and its profiles noisy.
+        let (moved, _) = centre_pass(seg, &pts, reach, &[-4.0, -2.0, 0.0, 2.0, 4.0]);
         let mut line = taubin(&moved[1..k - 1], 2);
         line.insert(0, pts[0]);
         line.push(pts[k - 1]);
@@ -48,8 +49,9 @@ impl MidlineExtractor for Model {
 }
 
 /// Each inner station moved along its normal to the centroid of the body's brightness across
-/// it; returns the moved line and the sum of squared moves.
-fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64) -> (Vec<[f64; 2]>, f64) {
+/// it, from profiles `along_offsets` px along the line on each side (sharing the work against
+/// noise); returns the moved line and the sum of squared moves.
+fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: &[f64]) -> (Vec<[f64; 2]>, f64) {
     let k = pts.len();
     let step = 0.5;
     let mut moved = pts.to_vec();
@@ -71,17 +73,16 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64) -> (Vec<[f64; 2
         let ((a1, b1), (a0, b0)) = (local(b), local(a));
         let det = a1 * a0 * (a0 - a1);
         let (c1, c2) = if det.abs() > 1e-9 { ((b1 * a0 * a0 - b0 * a1 * a1) / det, (b0 * a1 - b1 * a0) / det) } else { (0.0, 0.0) };
-        let profiles = [-2.0f64, 0.0, 2.0].map(|along| {
+        let profiles: Vec<([f64; 2], [f64; 2])> = along_offsets.iter().map(|&along| {
             let off = c1 * along + c2 * along * along;
             let base = [pts[i][0] + along * t[0] + off * n[0], pts[i][1] + along * t[1] + off * n[1]];
             let slope = c1 + 2.0 * c2 * along;
             let norm = (1.0 + slope * slope).sqrt();
             (base, [(n[0] - slope * t[0]) / norm, (n[1] - slope * t[1]) / norm])
-        });
+        }).collect();
         let mut c = 0.0;
         for _ in 0..3 {
             let (mut m0, mut m1) = (0.0, 0.0);
-            // Three profiles 2 px apart along the line share the work against noise.
             for (base, dir) in &profiles {
                 let mut s = c - reach;
                 while s <= c + reach {
