@@ -44,6 +44,12 @@ fn rendered_runs_give_back_their_kinematics() {
     let eta = get(long, "wave_efficiency");
     assert!((eta - t("wave_efficiency")).abs() < 0.01, "η {eta} vs {}", t("wave_efficiency"));
     assert!(get(long, "r2") > 0.99);
+    // The standard errors mean what they say: calibrated 95 % intervals (docs/fitting.md) put a
+    // run's error beyond 4 SEs about once in 16 000 runs per quantity.
+    for key in ["amplitude_mm", "wavelength_mm", "amplitude_to_wavelength", "frequency_hz", "forward_speed_mm_s", "wave_efficiency"] {
+        let (got, se, want) = (get(long, key), get(long, &format!("{key}_se")), t(key));
+        assert!((got - want).abs() < 4.0 * se, "{key}: {got} ± {se} vs truth {want}: {:.1} SEs off", (got - want).abs() / se);
+    }
     let short = rows.iter().find(|r| r["run"] == "short/xray-dorsal").unwrap();
     assert_eq!(short["status"], "rejected", "{short:?}");
     assert!(short["reason"].contains("tracked cycles"), "{short:?}");

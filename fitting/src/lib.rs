@@ -6,6 +6,7 @@
 //! (forward speed and straightness), [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
 //! [`marker_fit`] (marker-only runs).
 
+pub mod ar1_sandwich;
 pub mod centroid_path;
 pub mod harmonics;
 pub mod groups;

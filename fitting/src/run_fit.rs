@@ -254,7 +254,7 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     // ∂η/∂u = η/v_x − (η/f)(k/2π) = (η/v_x)(1 − η).
     let eta_se = eta.abs() * (((1.0 - eta) * vx_se / vx).powi(2) + (f_fit_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
     let aol = a / lambda;
-    let aol_se = aol * ((a_se / a).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
+    let aol_se = joint.amplitude_to_wavelength_se;
     let lengths_in: Vec<f64> = in_window.iter().map(|f| f.length).collect();
     let length_in = median(&mut lengths_in.clone());
     let length_se = {
@@ -311,10 +311,20 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     })
 }
 
+/// Stations at the tail's tip the joint fit leaves out: the last 5 % of the body (2 of 41). A
+/// tapered tail fades into noise and every tracker finds it worst (0.4–0.6 px RMS there against
+/// 0.1–0.15 px along the trunk in docs/tracking.md's renders), and its error does not average
+/// out over a run: with it the fitted λ came out 0.04 % long, a bias of 1.2 SEs in every run.
+/// The fit is exact on partial bodies (the true mid-lines give the same A and λ either way).
+fn tail_left_out(stations: usize) -> usize {
+    ((stations as f64 * 0.05).round() as usize).min(stations.saturating_sub(8) / 2)
+}
+
 /// The joint fit of a window's frames. Each frame is placed relative to the centroid's mean path
 /// (constant velocity: a frame moving with the body at its mean speed, in which the wave is
 /// y = A sin(kx + ωt + φ) + c) and turned about its centroid by its own yaw, fitted with the
-/// wave from `start_yaws`. Returns the fit and the yaws.
+/// wave from `start_yaws`, its tail tip left out ([`tail_left_out`]). Returns the fit and the
+/// yaws.
 fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> Option<(WaveFit, Vec<f64>)> {
     let t: Vec<f64> = frames.iter().map(|f| f.t).collect();
     let t0 = t.iter().sum::<f64>() / t.len() as f64;
@@ -326,7 +336,7 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
     let pts: Vec<FramePoints> = frames
         .iter()
         .zip(start_yaws)
-        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body.clone(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
+        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
         .collect();
     fit_traveling_wave(&pts, k0, omega0, true)
 }

@@ -1,23 +1,23 @@
 //! The joint spatiotemporal fit y(x, t) = A sin(k x + ω τ + φ + δ(τ)) + c(τ) over all stations
 //! of all frames in a window, τ = t − t̄, x and y in a frame moving with the body at its mean
-//! speed (each frame turned by its own yaw, fitted with the wave): the body's own undulation, so ω is the frequency
-//! the body undulates at, not the (1 − η) f a lab-fixed point would see.
+//! speed (each frame turned by its own yaw, fitted with the wave): the body's own undulation,
+//! so ω is the frequency the body undulates at, not the (1 − η) f a lab-fixed point would see.
 //!
 //! The body's origin in that frame wobbles with its shape (the centroid is not fixed in the
 //! wave), which shifts each frame's phase and offset periodically: δ(τ) and c(τ) are harmonics
-//! at ω and 2ω, fitted with the wave — a linear trend of phase (ω) stays separate from them.
+//! of ω (up to four, as the sampling resolves), fitted with the wave — a linear trend of phase
+//! (ω) stays separate from them.
 //!
-//! Levenberg–Marquardt on the 13 shared parameters (a, b, k, ω, c₀, four of δ, four of c) with
-//! y = a sin u + b cos u + c and one yaw per frame, started from the per-frame fits (median k;
-//! ω from the unwrapped phase regression). A yaw touches only its frame's points, so the yaws
-//! are eliminated from each step (Schur complement) and the shared parameters' covariance
-//! carries their uncertainty. (Settling yaw and wave in turn instead converges slowly where a
-//! tracked line is shorter than the body, and stops biased: +0.3 % in A and λ.) The tracker's errors are smooth along the body and in time, so N points
-//! carry fewer than N independent errors: the model covariance σ² (JᵀJ)⁻¹ is inflated by the
-//! AR(1) factors (1 + ρ)/(1 − ρ) of the lag-one residual correlations along the body and in
-//! time. It does not see errors that stay with a run throughout (a background model's residue
-//! the body keeps crossing, a tracker's bias at bends); `docs/fitting.md` measures how often the
-//! intervals cover the truth.
+//! Levenberg–Marquardt on the 5 + 4H shared parameters (a, b, k, ω, c₀, then per harmonic δ's
+//! and c's sine and cosine) with y = a sin u + b cos u + c and one yaw per frame, started from
+//! the per-frame fits (median k; ω from the unwrapped phase regression). A yaw touches only its
+//! frame's points, so the yaws are eliminated from each step (Schur complement) and the shared
+//! parameters' covariance carries their uncertainty. (Settling yaw and wave in turn instead
+//! converges slowly where a tracked line is shorter than the body, and stops biased: +0.3 % in A
+//! and λ.) The tracker's errors are smooth along the body and in time, so N points carry fewer
+//! than N independent errors: the covariance is a sandwich with the residuals' AR(1)
+//! correlations along the body and in time ([`crate::ar1_sandwich`]); `docs/fitting.md`
+//! measures how often the intervals cover the truth.
 
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
@@ -50,6 +50,8 @@ fn turned(p: [f64; 2], yaw: f64) -> [f64; 2] {
 pub struct WaveFit {
     pub amplitude: f64,
     pub amplitude_se: f64,
+    /// SE of A/λ (from A's and k's joint covariance).
+    pub amplitude_to_wavelength_se: f64,
     /// rad/mm
     pub k: f64,
     pub k_se: f64,
@@ -336,11 +338,17 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     let same_k = frames.iter().all(|f| f.xy.len() == k);
     let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
-    let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
     let rss = normal.rss;
     let sigma2 = rss / (n - active - if fit_yaws { frames.len() } else { 0 }) as f64;
-    // The shared parameters' covariance with the yaws' uncertainty carried (the Schur complement).
-    let cov = normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation);
+    // The shared parameters' covariance, with the yaws' uncertainty carried and the residuals'
+    // correlation along the body and in time (see `ar1_sandwich`); frames of unequal station
+    // counts fall back to one AR(1) inflation factor.
+    let cov = if same_k {
+        sandwich_cov(frames, &p, &yaws, fit_yaws, active, t_mid, rho_s, rho_t)? * sigma2
+    } else {
+        let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
+        normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation)
+    };
     let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
     let mean = placed.iter().sum::<f64>() / n as f64;
     let tss: f64 = placed.iter().map(|y| (y - mean).powi(2)).sum();
@@ -348,10 +356,14 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     // SE of A = √(a² + b²) by the delta method.
     let g = [p[0] / amplitude, p[1] / amplitude];
     let var_a = g[0] * g[0] * cov[(0, 0)] + 2.0 * g[0] * g[1] * cov[(0, 1)] + g[1] * g[1] * cov[(1, 1)];
+    // A/λ = A k / 2π, with A's and k's covariance (their errors are correlated).
+    let grad = [p[2] * g[0] / TAU, p[2] * g[1] / TAU, amplitude / TAU];
+    let var_aol: f64 = (0..3).flat_map(|r| (0..3).map(move |c| (r, c))).map(|(r, c)| grad[r] * grad[c] * cov[(r, c)]).sum();
     let fit = WaveFit {
         params: p,
         amplitude,
         amplitude_se: var_a.max(0.0).sqrt(),
+        amplitude_to_wavelength_se: var_aol.max(0.0).sqrt(),
         k: p[2],
         k_se: cov[(2, 2)].max(0.0).sqrt(),
         omega: p[3],
@@ -364,6 +376,73 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         points: n,
     };
     Some((fit, yaws))
+}
+
+/// [(JᵀJ)⁻¹ Jᵀ R J (JᵀJ)⁻¹] for the shared parameters (P × P, zero outside the active ones),
+/// R = R_t ⊗ R_s, J = [G | Y] with G the shared parameters' columns and Y the yaws' (column f
+/// nonzero only on frame f). With D = diag(YᵀY), C = (GᵀY) D⁻¹ and S = GᵀG − C (YᵀG) the Schur
+/// complement, the shared rows of (JᵀJ)⁻¹ are S⁻¹ [I, −C], so the block is
+/// S⁻¹ (B_gg − C B_yg − B_gy Cᵀ + C B_yy Cᵀ) S⁻¹ with B = JᵀRJ.
+#[allow(clippy::too_many_arguments)]
+fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64, rho_s: f64, rho_t: f64) -> Option<DMatrix<f64>> {
+    use crate::ar1_sandwich::{apply_correlation, apply_separable};
+    let k = frames[0].xy.len();
+    let nf = frames.len();
+    let n = nf * k;
+    let mut g = vec![0.0; active * n]; // column-major: g[c * n + i]
+    let mut y = vec![0.0; n];
+    for (fi, f) in frames.iter().enumerate() {
+        let mut s = 0;
+        for_each_point(f, p, yaws[fi], t_mid, |j, jy, _| {
+            let i = fi * k + s;
+            for c in 0..active {
+                g[c * n + i] = j[c];
+            }
+            y[i] = if fit_yaws { jy } else { 0.0 };
+            s += 1;
+        });
+    }
+    // R G, column by column.
+    let mut rg = g.clone();
+    for c in 0..active {
+        apply_separable(&mut rg[c * n..(c + 1) * n], k, rho_s, rho_t);
+    }
+    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
+    let hgg = DMatrix::from_fn(active, active, |r, c| dot(&g[r * n..(r + 1) * n], &g[c * n..(c + 1) * n]));
+    let bgg = DMatrix::from_fn(active, active, |r, c| dot(&g[r * n..(r + 1) * n], &rg[c * n..(c + 1) * n]));
+    let ny = if fit_yaws { nf } else { 0 };
+    // Per frame: GᵀY and (RG)ᵀY columns, YᵀY, and R_s y_f for B_yy.
+    let mut hgy = DMatrix::<f64>::zeros(active, ny);
+    let mut bgy = DMatrix::<f64>::zeros(active, ny);
+    let mut d = vec![1.0; ny];
+    let mut u = vec![0.0; n];
+    for f in 0..ny {
+        let rows = f * k..(f + 1) * k;
+        for c in 0..active {
+            hgy[(c, f)] = dot(&g[c * n + rows.start..c * n + rows.end], &y[rows.clone()]);
+            bgy[(c, f)] = dot(&rg[c * n + rows.start..c * n + rows.end], &y[rows.clone()]);
+        }
+        d[f] = dot(&y[rows.clone()], &y[rows.clone()]).max(1e-300);
+        u[rows.clone()].copy_from_slice(&y[rows.clone()]);
+        apply_correlation(&mut u[rows], rho_s);
+    }
+    let c = DMatrix::from_fn(active, ny, |r, f| hgy[(r, f)] / d[f]);
+    let schur = &hgg - &c * hgy.transpose();
+    let s_inv = schur.try_inverse()?;
+    let mut middle = &bgg - &c * bgy.transpose() - &bgy * c.transpose();
+    if ny > 0 {
+        // C B_yy Cᵀ with B_yy[f, f'] = ρ_t^|f−f'| (R_s y_f)·y_f'.
+        let byy = DMatrix::from_fn(ny, ny, |a, b| rho_t.powi((a as i32 - b as i32).abs()) * dot(&u[a * k..(a + 1) * k], &y[b * k..(b + 1) * k]));
+        middle += &c * byy * c.transpose();
+    }
+    let block = &s_inv * middle * &s_inv;
+    let mut cov = DMatrix::<f64>::zeros(P, P);
+    for r in 0..active {
+        for c in 0..active {
+            cov[(r, c)] = block[(r, c)];
+        }
+    }
+    Some(cov)
 }
 
 #[cfg(test)]

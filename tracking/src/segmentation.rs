@@ -1,5 +1,5 @@
-//! Segmentation: background subtraction with the body's contrast polarity (read flat-fielded by
-//! the mid-lines: an intensifier's vignetting scales the body's contrast with its place in the
+//! Segmentation: background subtraction with the body's contrast polarity (flat-fielded for the
+//! mid-lines after thresholding: an intensifier's vignetting scales the body's contrast with its place in the
 //! field, so an unnormalised difference moves the found snout as the animal crosses the field),
 //! the intensifier's circular field masked out, a threshold between noise and body, closing, and the body blob
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
@@ -22,7 +22,7 @@ pub struct Segmenter {
     /// Flat-field gain per pixel: the background's median over its local mean (clamped to
     /// 0.25–4), so the difference is the body's contrast relative to the shading of the field,
     /// in the grey levels of a median pixel.
-    pub gain: std::sync::Arc<[f32]>,
+    pub gain: Vec<f32>,
     /// +1: the body is lighter than the background; −1: darker.
     pub sign: f32,
     /// 1 inside the usable field of view.
@@ -41,11 +41,11 @@ pub struct Segmenter {
 #[derive(Clone, Debug)]
 pub struct Segmentation {
     pub roi: Rect,
-    /// Smoothed, polarity-signed difference from the background.
+    /// Smoothed, polarity-signed difference from the background, flat-fielded (times
+    /// [`Segmenter::gain`]): the body's contrast relative to the field's shading, so a profile
+    /// across the body is not tilted by vignetting (which would move every centre towards the
+    /// brighter side of the field). The threshold is applied before the gain.
     pub diff: Vec<f32>,
-    /// The run's flat-field gain (whole image, `gain_w` wide; see [`Segmenter::gain`]).
-    pub gain: std::sync::Arc<[f32]>,
-    pub gain_w: usize,
     /// The chosen body (pieces rejoined), 0/1.
     pub mask: Vec<u8>,
     /// The chosen blob in image coordinates (area, box, centroid).
@@ -70,9 +70,7 @@ impl Segmentation {
     pub fn h(&self) -> usize {
         self.roi.height()
     }
-    /// The smoothed difference at a sub-pixel image point, flat-fielded: the body's contrast
-    /// relative to the field's shading there, so a profile across the body is not tilted by
-    /// vignetting (which would move every centre towards the brighter side of the field).
+    /// The smoothed, flat-fielded difference at a sub-pixel image point.
     pub fn diff_at(&self, x: f64, y: f64) -> f64 {
         let (lx, ly) = (x - self.roi.x0 as f64, y - self.roi.y0 as f64);
         let (w, h) = (self.w(), self.h());
@@ -85,8 +83,7 @@ impl Segmentation {
         let d = &self.diff;
         let top = d[y0 * w + x0] * (1.0 - fx) + d[y0 * w + x1] * fx;
         let bottom = d[y1 * w + x0] * (1.0 - fx) + d[y1 * w + x1] * fx;
-        let g = self.gain.get((self.roi.y0 + y0) * self.gain_w + self.roi.x0 + x0).copied().unwrap_or(1.0);
-        ((top * (1.0 - fy) + bottom * fy) * g) as f64
+        (top * (1.0 - fy) + bottom * fy) as f64
     }
 }
 
@@ -261,7 +258,7 @@ impl Segmenter {
         let med = percentile(&mut sorted, 0.5);
         let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
         // Saturated pixels (the bright air above the sand in a side view) carry no contrast.
-        let gain: std::sync::Arc<[f32]> = flat_field_gain(&background, med, |v| (!xray || v > 0.25 * med) && v < 250.0).into();
+        let gain = flat_field_gain(&background, med, |v| (!xray || v > 0.25 * med) && v < 250.0);
         let mut fov: Vec<u8> = background.data.iter().map(|&v| ((!xray || v > 0.25 * med) && v < 250.0) as u8).collect();
         fov = crate::morphology::erode_r(&fov, w, h, 3);
         let inner = crate::morphology::erode_r(&fov, w, h, 2);
@@ -302,12 +299,14 @@ impl Segmenter {
     /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.
     pub fn segment(&self, frame: &Gray, roi: Rect, prev: &Continuity) -> Segmentation {
         let (rw, rh) = (roi.width(), roi.height());
-        let diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
+        let mut diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
         let mut raw = vec![0u8; rw * rh];
         for y in 0..rh {
+            let row = (roi.y0 + y) * self.w + roi.x0;
             for x in 0..rw {
                 let i = y * rw + x;
-                raw[i] = (diff[i] > self.threshold && self.fov[(roi.y0 + y) * self.w + roi.x0 + x] == 1) as u8;
+                raw[i] = (diff[i] > self.threshold && self.fov[row + x] == 1) as u8;
+                diff[i] *= self.gain[row + x];
             }
         }
         let closed = close(&raw, rw, rh);
@@ -320,7 +319,7 @@ impl Segmenter {
         let comps: Vec<Component> = comps.into_iter().filter(|c| c.area as f64 >= min_area).collect();
         if comps.is_empty() {
             flags.insert(Flags::NO_BODY);
-            return Segmentation { roi, diff, gain: self.gain.clone(), gain_w: self.w, mask: vec![0; rw * rh], body: None, flags };
+            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags };
         }
         // Continuity: the blob nearest the last centroid among those of plausible size.
         let chosen = match (prev.centroid, prev.area) {
@@ -397,7 +396,7 @@ impl Segmenter {
         body.x1 += roi.x0;
         body.y0 += roi.y0;
         body.y1 += roi.y0;
-        Segmentation { roi, diff, gain: self.gain.clone(), gain_w: self.w, mask, body: Some(body), flags }
+        Segmentation { roi, diff, mask, body: Some(body), flags }
     }
 
     /// The mask grown by one pixel (for drawing).
