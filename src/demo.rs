@@ -29,6 +29,15 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     for (path, text) in SCENES {
         scenes.extend(Scene::parse(text, Path::new(path))?);
     }
+    // The study is processed as a folder: anything else in it would join its groups.
+    let ours: std::collections::HashSet<String> = scenes.iter().map(|s| s.name.clone()).collect();
+    let strangers: Vec<String> = std::fs::read_dir(&runs_dir)
+        .with_context(|| format!("cannot read {}", runs_dir.display()))?
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| !ours.contains(n))
+        .collect();
+    anyhow::ensure!(strangers.is_empty(), "{} holds runs that are not the demo's ({}): they would be processed and grouped with it; give an empty --out, or remove them", runs_dir.display(), strangers.join(", "));
     let frames: usize = scenes.iter().map(|s| s.times().len() * s.views.len()).sum();
     let progress = Progress::new(quiet);
     let bar = progress.overall(frames, "frames rendered");
