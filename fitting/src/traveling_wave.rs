@@ -381,60 +381,61 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
 /// [(JᵀJ)⁻¹ Jᵀ R J (JᵀJ)⁻¹] for the shared parameters (P × P, zero outside the active ones),
 /// R = R_t ⊗ R_s, J = [G | Y] with G the shared parameters' columns and Y the yaws' (column f
 /// nonzero only on frame f). With D = diag(YᵀY), C = (GᵀY) D⁻¹ and S = GᵀG − C (YᵀG) the Schur
-/// complement, the shared rows of (JᵀJ)⁻¹ are S⁻¹ [I, −C], so the block is
-/// S⁻¹ (B_gg − C B_yg − B_gy Cᵀ + C B_yy Cᵀ) S⁻¹ with B = JᵀRJ.
+/// complement, the shared rows of (JᵀJ)⁻¹ are S⁻¹ [I, −C], so the block is S⁻¹ Eᵀ R E S⁻¹ with
+/// E = G − Y Cᵀ: each shared column less its projection on its frame's yaw column. O(n) in the
+/// points (R is applied as two recursions).
 #[allow(clippy::too_many_arguments)]
 fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64, rho_s: f64, rho_t: f64) -> Option<DMatrix<f64>> {
-    use crate::ar1_sandwich::{apply_correlation, apply_separable};
+    use crate::ar1_sandwich::apply_separable;
     let k = frames[0].xy.len();
-    let nf = frames.len();
-    let n = nf * k;
-    let mut g = vec![0.0; active * n]; // column-major: g[c * n + i]
-    let mut y = vec![0.0; n];
+    let n = frames.len() * k;
+    let mut e = vec![0.0; active * n]; // column-major: e[c * n + i]
+    let mut hgg = DMatrix::<f64>::zeros(active, active);
+    let mut y = vec![0.0; k];
     for (fi, f) in frames.iter().enumerate() {
         let mut s = 0;
         for_each_point(f, p, yaws[fi], t_mid, |j, jy, _| {
-            let i = fi * k + s;
             for c in 0..active {
-                g[c * n + i] = j[c];
+                e[c * n + fi * k + s] = j[c];
             }
-            y[i] = if fit_yaws { jy } else { 0.0 };
+            y[s] = jy;
             s += 1;
         });
-    }
-    // R G, column by column.
-    let mut rg = g.clone();
-    for c in 0..active {
-        apply_separable(&mut rg[c * n..(c + 1) * n], k, rho_s, rho_t);
-    }
-    let dot = |a: &[f64], b: &[f64]| a.iter().zip(b).map(|(x, y)| x * y).sum::<f64>();
-    let hgg = DMatrix::from_fn(active, active, |r, c| dot(&g[r * n..(r + 1) * n], &g[c * n..(c + 1) * n]));
-    let bgg = DMatrix::from_fn(active, active, |r, c| dot(&g[r * n..(r + 1) * n], &rg[c * n..(c + 1) * n]));
-    let ny = if fit_yaws { nf } else { 0 };
-    // Per frame: GᵀY and (RG)ᵀY columns, YᵀY, and R_s y_f for B_yy.
-    let mut hgy = DMatrix::<f64>::zeros(active, ny);
-    let mut bgy = DMatrix::<f64>::zeros(active, ny);
-    let mut d = vec![1.0; ny];
-    let mut u = vec![0.0; n];
-    for f in 0..ny {
-        let rows = f * k..(f + 1) * k;
-        for c in 0..active {
-            hgy[(c, f)] = dot(&g[c * n + rows.start..c * n + rows.end], &y[rows.clone()]);
-            bgy[(c, f)] = dot(&rg[c * n + rows.start..c * n + rows.end], &y[rows.clone()]);
+        let rows = fi * k..(fi + 1) * k;
+        for r in 0..active {
+            for c in r..active {
+                let v: f64 = (rows.clone()).map(|i| e[r * n + i] * e[c * n + i]).sum();
+                hgg[(r, c)] += v;
+            }
         }
-        d[f] = dot(&y[rows.clone()], &y[rows.clone()]).max(1e-300);
-        u[rows.clone()].copy_from_slice(&y[rows.clone()]);
-        apply_correlation(&mut u[rows], rho_s);
+        if fit_yaws {
+            // This frame's yaw eliminated: GᵀG − Σ_f (Gᵀy_f)(y_fᵀG)/(y_fᵀy_f), and each column
+            // less its projection on y_f.
+            let d: f64 = y.iter().map(|v| v * v).sum();
+            if d > 0.0 {
+                let gy: Vec<f64> = (0..active).map(|c| (0..k).map(|s| e[c * n + fi * k + s] * y[s]).sum::<f64>()).collect();
+                for r in 0..active {
+                    for c in r..active {
+                        hgg[(r, c)] -= gy[r] * gy[c] / d;
+                    }
+                    for s in 0..k {
+                        e[r * n + fi * k + s] -= gy[r] / d * y[s];
+                    }
+                }
+            }
+        }
     }
-    let c = DMatrix::from_fn(active, ny, |r, f| hgy[(r, f)] / d[f]);
-    let schur = &hgg - &c * hgy.transpose();
-    let s_inv = schur.try_inverse()?;
-    let mut middle = &bgg - &c * bgy.transpose() - &bgy * c.transpose();
-    if ny > 0 {
-        // C B_yy Cᵀ with B_yy[f, f'] = ρ_t^|f−f'| (R_s y_f)·y_f'.
-        let byy = DMatrix::from_fn(ny, ny, |a, b| rho_t.powi((a as i32 - b as i32).abs()) * dot(&u[a * k..(a + 1) * k], &y[b * k..(b + 1) * k]));
-        middle += &c * byy * c.transpose();
+    for r in 0..active {
+        for c in 0..r {
+            hgg[(r, c)] = hgg[(c, r)];
+        }
     }
+    let s_inv = hgg.try_inverse()?;
+    let mut re = e.clone();
+    for c in 0..active {
+        apply_separable(&mut re[c * n..(c + 1) * n], k, rho_s, rho_t);
+    }
+    let middle = DMatrix::from_fn(active, active, |r, c| e[r * n..(r + 1) * n].iter().zip(&re[c * n..(c + 1) * n]).map(|(a, b)| a * b).sum::<f64>());
     let block = &s_inv * middle * &s_inv;
     let mut cov = DMatrix::<f64>::zeros(P, P);
     for r in 0..active {
