@@ -4,6 +4,9 @@
 /// One pass along rows (`horizontal`) or columns: out = 1 where the window of ±r holds at least
 /// `need(window_len)` set pixels. Outside the image counts as `outside`.
 fn pass(m: &[u8], w: usize, h: usize, r: usize, horizontal: bool, outside: u8, dilate: bool) -> Vec<u8> {
+    if r == 1 && w >= 2 && h >= 2 {
+        return pass3(m, w, h, horizontal, outside, dilate);
+    }
     if !horizontal {
         return vertical_pass(m, w, h, r, outside, dilate);
     }
@@ -18,6 +21,30 @@ fn pass(m: &[u8], w: usize, h: usize, r: usize, horizontal: bool, outside: u8, d
             dst[i] = if dilate { (count > 0) as u8 } else { (count == win) as u8 };
             count += src.get(i + r + 1).map_or(o, |&v| v as usize);
             count -= if i >= r { src[i - r] as usize } else { o };
+        }
+    }
+    out
+}
+
+/// A pass with r = 1 (every 3×3 closing of every segmentation): each pixel with its two
+/// neighbours OR-ed (dilation) or AND-ed (erosion) as bytes, written once (no zeroing), in
+/// loops the compiler vectorises.
+fn pass3(m: &[u8], w: usize, h: usize, horizontal: bool, outside: u8, dilate: bool) -> Vec<u8> {
+    let op = |a: u8, b: u8, c: u8| if dilate { a | b | c } else { a & b & c };
+    let mut out = Vec::with_capacity(w * h);
+    if horizontal {
+        for row in m.chunks_exact(w) {
+            out.push(op(outside, row[0], row[1]));
+            out.extend(row.windows(3).map(|t| op(t[0], t[1], t[2])));
+            out.push(op(row[w - 2], row[w - 1], outside));
+        }
+    } else {
+        let edge = vec![outside; w];
+        for y in 0..h {
+            let above = if y > 0 { &m[(y - 1) * w..y * w] } else { &edge[..] };
+            let below = if y + 1 < h { &m[(y + 1) * w..(y + 2) * w] } else { &edge[..] };
+            let cur = &m[y * w..(y + 1) * w];
+            out.extend(above.iter().zip(cur).zip(below).map(|((a, b), c)| op(*a, *b, *c)));
         }
     }
     out

@@ -135,30 +135,37 @@ fn flat_field_gain(bg: &Gray, median: f32, inside: impl Fn(f32) -> bool) -> Vec<
 /// [`Segmentation::diff_at`]).
 fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     let (w, rw, rh) = (img.w, r.width(), r.height());
-    let mut d = vec![0f32; rw * rh];
+    if rw < 2 || rh < 2 {
+        return signed_smoothed_diff_small(img, bg, sign, r);
+    }
+    // Difference and the row pass together, edges replicated; then the column pass. Written
+    // once into fresh vectors, in loops over slices the compiler vectorises (the hottest
+    // per-pixel work of every frame).
+    let mut t = Vec::with_capacity(rw * rh);
+    let mut d = vec![0f32; rw];
     for y in 0..rh {
         let row = (r.y0 + y) * w + r.x0;
         let (src, b) = (&img.data[row..row + rw], &bg.data[row..row + rw]);
-        for (x, out) in d[y * rw..(y + 1) * rw].iter_mut().enumerate() {
-            *out = sign * (src[x] - b[x]);
-        }
+        d.iter_mut().zip(src.iter().zip(b)).for_each(|(o, (s, b))| *o = sign * (s - b));
+        t.push(0.25 * (3.0 * d[0] + d[1]));
+        t.extend(d.windows(3).map(|q| 0.25 * (q[0] + 2.0 * q[1] + q[2])));
+        t.push(0.25 * (d[rw - 2] + 3.0 * d[rw - 1]));
     }
-    let mut t = vec![0f32; rw * rh];
-    for y in 0..rh {
-        let s = &d[y * rw..(y + 1) * rw];
-        let o = &mut t[y * rw..(y + 1) * rw];
-        for x in 0..rw {
-            let (a, b) = (s[x.saturating_sub(1)], s[(x + 1).min(rw - 1)]);
-            o[x] = 0.25 * (a + 2.0 * s[x] + b);
-        }
-    }
+    let mut out = Vec::with_capacity(rw * rh);
     for y in 0..rh {
         let (up, dn) = (y.saturating_sub(1), (y + 1).min(rh - 1));
-        for x in 0..rw {
-            d[y * rw + x] = 0.25 * (t[up * rw + x] + 2.0 * t[y * rw + x] + t[dn * rw + x]);
-        }
+        let (a, c, e) = (&t[up * rw..(up + 1) * rw], &t[y * rw..(y + 1) * rw], &t[dn * rw..(dn + 1) * rw]);
+        out.extend(a.iter().zip(c).zip(e).map(|((a, c), e)| 0.25 * (a + 2.0 * c + e)));
     }
-    d
+    out
+}
+
+/// The same for a region under two pixels wide or high.
+fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
+    let (w, rw, rh) = (img.w, r.width(), r.height());
+    let at = |x: usize, y: usize| sign * (img.data[(r.y0 + y) * w + r.x0 + x] - bg.data[(r.y0 + y) * w + r.x0 + x]);
+    let t: Vec<f32> = (0..rh).flat_map(|y| (0..rw).map(move |x| (y, x))).map(|(y, x)| 0.25 * (at(x.saturating_sub(1), y) + 2.0 * at(x, y) + at((x + 1).min(rw - 1), y))).collect();
+    (0..rh).flat_map(|y| (0..rw).map(move |x| (y, x))).map(|(y, x)| 0.25 * (t[y.saturating_sub(1) * rw + x] + 2.0 * t[y * rw + x] + t[(y + 1).min(rh - 1) * rw + x])).collect()
 }
 
 fn percentile(values: &mut [f32], q: f64) -> f32 {
@@ -300,14 +307,12 @@ impl Segmenter {
     pub fn segment(&self, frame: &Gray, roi: Rect, prev: &Continuity) -> Segmentation {
         let (rw, rh) = (roi.width(), roi.height());
         let mut diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
-        let mut raw = vec![0u8; rw * rh];
-        for y in 0..rh {
+        let mut raw = Vec::with_capacity(rw * rh);
+        for (y, drow) in diff.chunks_exact_mut(rw).enumerate() {
             let row = (roi.y0 + y) * self.w + roi.x0;
-            for x in 0..rw {
-                let i = y * rw + x;
-                raw[i] = (diff[i] > self.threshold && self.fov[row + x] == 1) as u8;
-                diff[i] *= self.gain[row + x];
-            }
+            let (fov, gain) = (&self.fov[row..row + rw], &self.gain[row..row + rw]);
+            raw.extend(drow.iter().zip(fov).map(|(d, f)| (*d > self.threshold && *f == 1) as u8));
+            drow.iter_mut().zip(gain).for_each(|(d, g)| *d *= g);
         }
         let closed = close(&raw, rw, rh);
         let (labels, comps) = label(&closed, rw, rh);
@@ -368,26 +373,29 @@ impl Segmenter {
             flags.insert(Flags::SEVERAL_BODIES);
         }
         // Touching the field's edge or the frame's border: the body may be cut.
-        let touches = (0..rh).any(|y| {
-            (0..rw).any(|x| {
-                mask[y * rw + x] == 1 && {
-                    let (ix, iy) = (roi.x0 + x, roi.y0 + y);
-                    ix == 0 || iy == 0 || ix + 1 == self.w || iy + 1 == self.h || self.fov_edge[iy * self.w + ix] == 1
-                }
-            })
-        });
-        if touches {
-            flags.insert(Flags::AT_EDGE);
-        }
-        let (mut sx, mut sy, mut n) = (0.0, 0.0, 0usize);
-        for y in 0..rh {
-            for x in 0..rw {
-                if mask[y * rw + x] == 1 {
-                    sx += x as f64;
-                    sy += y as f64;
-                    n += 1;
+        let (mut touches, mut sx, mut sy, mut n) = (false, 0.0, 0.0, 0usize);
+        for (y, mrow) in mask.chunks_exact(rw).enumerate() {
+            let iy = roi.y0 + y;
+            let edge = &self.fov_edge[iy * self.w + roi.x0..iy * self.w + roi.x0 + rw];
+            let border_row = iy == 0 || iy + 1 == self.h;
+            let (mut row_n, mut row_sx) = (0usize, 0usize);
+            for (x, (&m, &e)) in mrow.iter().zip(edge).enumerate() {
+                if m == 1 {
+                    row_n += 1;
+                    row_sx += x;
+                    touches |= e == 1;
                 }
             }
+            if row_n > 0 {
+                let (first, last) = (mrow.iter().position(|&m| m == 1).unwrap_or(0), rw - 1 - mrow.iter().rev().position(|&m| m == 1).unwrap_or(0));
+                touches |= border_row || roi.x0 + first == 0 || roi.x0 + last + 1 == self.w;
+                n += row_n;
+                sx += row_sx as f64;
+                sy += (y * row_n) as f64;
+            }
+        }
+        if touches {
+            flags.insert(Flags::AT_EDGE);
         }
         body.area = n;
         body.cx = sx / n as f64 + roi.x0 as f64;
@@ -440,6 +448,25 @@ fn bridge(mask: &mut [u8], w: usize, a: (usize, usize), b: (usize, usize), r: f6
             let d = ((x as f64 - ax - u * dx).powi(2) + (y as f64 - ay - u * dy).powi(2)).sqrt();
             if d <= r {
                 mask[y * w + x] = 1;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn smoothed_difference_fast_path_matches_the_plain_one() {
+        let (w, h) = (13, 9);
+        let img = Gray { w, h, data: (0..w * h).map(|i| ((i * 37 % 17) as f32) * 1.5).collect() };
+        let bg = Gray { w, h, data: (0..w * h).map(|i| (i % 5) as f32).collect() };
+        for r in [Rect { x0: 2, y0: 1, x1: 11, y1: 8 }, Rect::full(w, h), Rect { x0: 0, y0: 3, x1: 2, y1: 5 }] {
+            let (fast, plain) = (signed_smoothed_diff(&img, &bg, -1.0, r), signed_smoothed_diff_small(&img, &bg, -1.0, r));
+            assert_eq!(fast.len(), plain.len());
+            for (a, b) in fast.iter().zip(&plain) {
+                assert!((a - b).abs() < 1e-5, "{a} {b} in {r:?}");
             }
         }
     }

@@ -378,7 +378,12 @@ impl<'a> Follower<'a> {
             Gray::from_frame_region(frame, self.roi, &mut self.work);
             std::mem::replace(&mut self.work, Gray { w: 0, h: 0, data: Vec::new() })
         };
-        let seg = self.segmenter.segment(&g, self.roi, &self.cont);
+        let mut seg = self.segmenter.segment(&g, self.roi, &self.cont);
+        if seg.body.as_ref().is_some_and(|b| cut_by(b, self.roi, w, h)) {
+            // The body reached the region's edge (a fast tail, a jump): segment the whole frame.
+            let full = if keep_image { g.clone() } else { Gray::from_frame(frame) };
+            seg = self.segmenter.segment(&full, Rect::full(w, h), &self.cont);
+        }
         let mut flags = seg.flags;
         let mut line = None;
         if let Some(body) = &seg.body {
@@ -415,8 +420,9 @@ impl<'a> Follower<'a> {
                 }
             }
             self.cont = Continuity { centroid: Some((body.cx, body.cy)), area: Some(body.area as f64) };
-            // The body moves a few pixels a frame: a margin of 10 % of its extent and 12 px.
-            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.1) as usize + 12;
+            // The body moves a few pixels a frame: a margin of 4 % of its extent and 8 px (a
+            // body that reaches the margin's edge is segmented again in the whole frame).
+            let grow = ((body.x1 - body.x0).max(body.y1 - body.y0) as f64 * 0.04) as usize + 8;
             self.roi = Rect { x0: body.x0, y0: body.y0, x1: body.x1 + 1, y1: body.y1 + 1 }.grow(grow, w, h);
         } else {
             self.roi = Rect::full(w, h);
@@ -698,4 +704,9 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
         ));
     }
     Ok(report)
+}
+
+/// Whether a body found in `roi` touches one of its sides that is not the frame's own border.
+fn cut_by(body: &crate::components::Component, roi: Rect, w: usize, h: usize) -> bool {
+    (body.x0 == roi.x0 && roi.x0 > 0) || (body.y0 == roi.y0 && roi.y0 > 0) || (body.x1 + 1 == roi.x1 && roi.x1 < w) || (body.y1 + 1 == roi.y1 && roi.y1 < h)
 }
