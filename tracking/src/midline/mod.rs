@@ -190,7 +190,8 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
         let t = unit(inside[(i + 1).min(inside.len() - 1)], inside[i.saturating_sub(1)]);
         samples.push((-(i as f64), inside[i], [-t[1], t[0]]));
     }
-    let inside_peak = samples.iter().map(|(_, p, n)| cross_mass(seg, *p, *n, reach)).fold(0.0, f64::max);
+    let inside_mass: Vec<f64> = samples.iter().map(|(_, p, n)| cross_mass(seg, *p, *n, reach)).collect();
+    let inside_peak = inside_mass.iter().copied().fold(0.0, f64::max);
     let inside_samples = samples;
     // Outside: straight on along the body's axis at its end — first the principal axis of the
     // body's brightness within two half-widths of the end (the path's own last direction bends
@@ -199,7 +200,7 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     // part of a curled body).
     let dir = end_axis(seg, end, 2.0 * half_width + 2.0).map(|a| if a[0] * out_dir[0] + a[1] * out_dir[1] < 0.0 { [-a[0], -a[1]] } else { a }).unwrap_or(out_dir);
     // No tip found: leave the path's end as it was.
-    let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, end, dir, reach, inside_peak) else { return vec![original_end] };
+    let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else { return vec![original_end] };
     if s_tip < 0.0 {
         // The tip lies inside the path's end: cut the path back to it.
         return vec![point_at(inward, (-s_tip).min(polyline_length(inward)))];
@@ -231,8 +232,11 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
 
 /// Where along `dir` from `end` the body ends, in px (negative: inside), from the mass profile
 /// of `inside` samples followed by samples straight out along `dir`.
-fn tip_along(seg: &Segmentation, inside: &[Sample], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<Sample>)> {
+/// `inside_mass` holds the inside samples' cross masses (computed once by the caller).
+#[allow(clippy::too_many_arguments)]
+fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<Sample>)> {
     let mut samples = inside.to_vec();
+    let mut masses = inside_mass.to_vec();
     const STEP: f64 = 1.0;
     // Along the ridge: each 0.5 px step recentres on the brightness across it within a window
     // as narrow as the body is there (its mass says how wide), so a bending snout is followed
@@ -251,6 +255,7 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], end: [f64; 2], dir: [f64; 2]
             break;
         }
         samples.push((s, pos, nrm));
+        masses.push(m);
         if m < 0.3 * inside_peak {
             low = low.min(m);
         }
@@ -283,7 +288,7 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], end: [f64; 2], dir: [f64; 2]
         pos = next;
         s += STEP;
     }
-    let m: Vec<(f64, f64)> = samples.iter().map(|(s, p, n)| (*s, cross_mass(seg, *p, *n, reach))).collect();
+    let m: Vec<(f64, f64)> = samples.iter().zip(&masses).map(|((s, _, _), v)| (*s, *v)).collect();
     // The plateau: a high percentile of the inside masses (the maximum would follow the noise).
     let mut inside_m: Vec<f64> = m.iter().filter(|(s, _)| *s < 0.0).map(|(_, v)| *v).collect();
     if inside_m.is_empty() {
