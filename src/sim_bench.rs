@@ -30,16 +30,23 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         engine.step();
     }
     let settle_s = settle.elapsed().as_secs_f64();
+    let builds_before = engine.neighbour_builds();
+    let split_before = (engine.time_neighbours_s, engine.time_forces_s, engine.time_integrate_s);
     let timed = std::time::Instant::now();
     for _ in 0..steps {
         engine.step();
     }
     let secs = timed.elapsed().as_secs_f64();
+    let builds = engine.neighbour_builds() - builds_before;
+    let split = (engine.time_neighbours_s - split_before.0, engine.time_forces_s - split_before.1, engine.time_integrate_s - split_before.2);
     let rate = particles as f64 * steps as f64 / secs;
     if !quiet {
         let top = engine.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max);
         println!("settled {steps} steps in {settle_s:.2} s; timed {steps} steps in {secs:.2} s; bed top {:.1} mm, kinetic energy {:.3e} J", top * 1e3, engine.kinetic_energy());
-        println!("state: {} bytes per particle (position, velocity, spin, radius, mass, force, torque) plus the cell list", 3 * 24 + 16 + 2 * 24 + 8);
+        println!("neighbour lists built {builds} times in the timed steps (skin {} diameters)", sandswim_sim::dem::engine::SKIN);
+        let pct = |t: f64| 100.0 * t / secs;
+        println!("time split: neighbour search {:.1} %, contact forces {:.1} %, integration {:.1} %", pct(split.0), pct(split.1), pct(split.2));
+        println!("memory: {:.0} bytes per particle (position, velocity, spin, radius, mass, force, torque, and the neighbour lists)", engine.bytes_per_particle());
     }
     println!("particle_steps_per_s={rate:.0}");
     Ok(())

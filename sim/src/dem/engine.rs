@@ -1,18 +1,19 @@
 //! The DEM engine: spheres in flat arrays, in a box open at the top, under gravity, stepped by
 //! velocity Verlet (translation and rotation) with the thesis' contact law.
 //!
-//! Each step: half kick, drift, neighbour search (a cell list rebuilt every step; the arrays are
-//! reordered by cell every [`REORDER_EVERY`] steps so neighbours sit together in memory), forces,
-//! half kick. Forces are *gathered*: each particle sums its own contacts, in the fixed order the
+//! Each step: half kick, drift, neighbour search (Verlet lists with a skin of [`SKIN`] diameters,
+//! rebuilt through a cell list when a particle has moved half the skin — and then the arrays are
+//! reordered by cell so neighbours sit together in memory), forces, half kick. Forces are *gathered*: each particle sums its own contacts, in the fixed order the
 //! cells give, in parallel over particles — so the result does not depend on the thread count
 //! (each pair is evaluated from both sides; the two evaluations are exact mirrors).
 
 use super::cell_list::{CellGrid, CellList};
 use super::contact::ContactLaw;
+use super::neighbour_list::NeighbourList;
 use rayon::prelude::*;
 
-/// Steps between reorderings of the particle arrays by cell.
-pub const REORDER_EVERY: usize = 50;
+/// The neighbour lists' skin, in largest diameters.
+pub const SKIN: f64 = 0.1;
 
 /// Particle state, one entry per sphere (SI units).
 #[derive(Clone, Debug, Default, PartialEq)]
@@ -109,33 +110,57 @@ pub struct Engine {
     pub dt: f64,
     pub steps: usize,
     grid: CellGrid,
+    neighbours: NeighbourList,
     force: Vec<[f64; 3]>,
     torque: Vec<[f64; 3]>,
+    /// Wall time (s) spent in neighbour search (staleness checks, reordering, list builds), in
+    /// forces and in the integration's kicks and drift.
+    pub time_neighbours_s: f64,
+    pub time_forces_s: f64,
+    pub time_integrate_s: f64,
 }
 
 impl Engine {
     pub fn new(particles: Particles, law: ContactLaw, wall_law: ContactLaw, size: [f64; 3], dt: f64) -> Engine {
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
-        // Cells one diameter wide; the box's height doubled so a splashing grain stays binned.
-        let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max);
+        // Cells one diameter and the skin wide; the box's height doubled so a splashing grain
+        // stays binned.
+        let skin = SKIN * 2.0 * r_max;
+        let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        let mut e = Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, grid, force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n] };
+        let mut e = Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 };
         e.reorder();
         e.compute_forces();
         e
     }
 
-    /// Reorders the particle arrays by cell.
+    /// Reorders the particle arrays by cell (and rebuilds the neighbour lists for the new order).
     fn reorder(&mut self) {
         let list = CellList::build(&self.grid, &self.particles.pos);
         self.particles.permute(&list.order);
+        self.neighbours.build(&self.grid, &self.particles.pos, &self.particles.radius);
+    }
+
+    /// Times the neighbour lists have been built.
+    pub fn neighbour_builds(&self) -> usize {
+        self.neighbours.builds
+    }
+
+    /// Bytes per particle: its state and force arrays, and its share of the neighbour lists.
+    pub fn bytes_per_particle(&self) -> f64 {
+        // pos, vel, omega (3 × 24), radius, mass (2 × 8), force, torque (2 × 24).
+        (3 * 24 + 2 * 8 + 2 * 24) as f64 + self.neighbours.bytes_per_particle()
     }
 
     fn compute_forces(&mut self) {
-        let list = CellList::build(&self.grid, &self.particles.pos);
+        let started = std::time::Instant::now();
+        if self.neighbours.stale(&self.particles.pos) {
+            self.reorder();
+        }
+        self.time_neighbours_s += started.elapsed().as_secs_f64();
+        let started = std::time::Instant::now();
         let p = &self.particles;
-        let (grid, law, wall, size, g) = (&self.grid, &self.law, &self.wall_law, self.size, self.gravity);
-        let [nx, ny, nz] = grid.dims;
+        let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         self.force.par_iter_mut().zip(self.torque.par_iter_mut()).enumerate().for_each(|(i, (f, t))| {
             let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
             let mut force = [0.0, 0.0, -p.mass[i] * g];
@@ -146,30 +171,18 @@ impl Engine {
                     torque[k] += dt[k];
                 }
             };
-            let c = grid.cell_of(xi);
-            let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
-            for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
-                for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                    for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                        let cell = (z * ny + y) * nx + x;
-                        for &j in &list.order[list.start[cell] as usize..list.start[cell + 1] as usize] {
-                            let j = j as usize;
-                            if j == i {
-                                continue;
-                            }
-                            let d = sub(p.pos[j], xi);
-                            let dist2 = dot(d, d);
-                            let reach = ri + p.radius[j];
-                            if dist2 >= reach * reach || dist2 == 0.0 {
-                                continue;
-                            }
-                            let dist = dist2.sqrt();
-                            let n = scale(d, 1.0 / dist);
-                            let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                            add(contact(law, n, reach - dist, ri, vi, wi, v_other));
-                        }
-                    }
+            for &j in neighbours.of(i) {
+                let j = j as usize;
+                let d = sub(p.pos[j], xi);
+                let dist2 = dot(d, d);
+                let reach = ri + p.radius[j];
+                if dist2 >= reach * reach || dist2 == 0.0 {
+                    continue;
                 }
+                let dist = dist2.sqrt();
+                let n = scale(d, 1.0 / dist);
+                let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                add(contact(law, n, reach - dist, ri, vi, wi, v_other));
             }
             // Walls: the floor and the four sides (the top is open).
             let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
@@ -181,10 +194,12 @@ impl Engine {
             *f = force;
             *t = torque;
         });
+        self.time_forces_s += started.elapsed().as_secs_f64();
     }
 
     /// One velocity-Verlet step.
     pub fn step(&mut self) {
+        let started = std::time::Instant::now();
         let dt = self.dt;
         let kick = |p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]]| {
             p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(force.par_iter().zip(torque.par_iter())).zip(p.mass.par_iter().zip(p.radius.par_iter())).for_each(|(((v, w), (f, t)), (m, r))| {
@@ -203,12 +218,13 @@ impl Engine {
             }
         });
         self.steps += 1;
-        if self.steps % REORDER_EVERY == 0 {
-            self.reorder();
-            // The force arrays are stale after the permutation; they are recomputed next.
-        }
+        self.time_integrate_s += started.elapsed().as_secs_f64();
+        // New lists when a particle has moved half the skin (the arrays reordered by cell first;
+        // the force arrays are recomputed next).
         self.compute_forces();
+        let started = std::time::Instant::now();
         kick(&mut self.particles, &self.force, &self.torque);
+        self.time_integrate_s += started.elapsed().as_secs_f64();
     }
 
     /// Kinetic energy (translation and rotation), J.

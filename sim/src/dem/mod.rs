@@ -3,7 +3,8 @@
 //! as LIGGGHTS keeps its pair styles), [`media`] (the thesis' tables 1 and 4),
 //! [`binary_collision`] (two spheres meeting head on: the integrator against an independent
 //! high-accuracy solution of the same contact ODE — validation test 1), [`cell_list`] (the
-//! neighbour search, particles binned and ordered by cell) and [`engine`] (spheres in a box
+//! neighbour search, particles binned and ordered by cell), [`neighbour_list`] (Verlet lists
+//! with a skin, rebuilt when a particle has moved half of it) and [`engine`] (spheres in a box
 //! under gravity, velocity Verlet, forces gathered per particle in parallel).
 
 pub mod binary_collision;
@@ -11,3 +12,4 @@ pub mod cell_list;
 pub mod contact;
 pub mod engine;
 pub mod media;
+pub mod neighbour_list;
