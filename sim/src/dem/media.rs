@@ -1,12 +1,24 @@
 //! Granular media of the thesis, from the simulation columns of its tables 1 (3 mm glass) and 4
 //! (6 mm plastic): grain size and density, and the contact laws between grains and between a
-//! grain and a body.
+//! grain and a body — and custom media from TOML, starting from a preset or from scratch:
+//!
+//! ```toml
+//! name = "glass-3mm-rough"
+//! base = "glass-3mm"        # optional: start from a preset, then override
+//! diameter_mm = 3.0
+//! density_g_cm3 = 2.47
+//! k = 2e6                   # N/m^1.5 (eq. 2)
+//! g_n = 15.0                # N·s/m^1.5
+//! mu_pp = 0.10              # particle–particle friction
+//! mu_pb = 0.40              # particle–body friction
+//! v_reg_m_s = 1e-4          # friction regularisation speed (optional)
+//! ```
 
 use super::contact::ContactLaw;
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
-    pub name: &'static str,
+    pub name: String,
     pub diameter_m: f64,
     pub density_kg_m3: f64,
     pub particle_particle: ContactLaw,
@@ -20,7 +32,7 @@ impl Medium {
     /// 3 mm glass beads (table 1): k = 2·10⁶, G_n = 15, μ_pp = 0.10, μ_pb = 0.27, 2.47 g/cm³.
     pub fn glass_3mm() -> Medium {
         Medium {
-            name: "glass-3mm",
+            name: "glass-3mm".into(),
             diameter_m: 3e-3,
             density_kg_m3: 2470.0,
             particle_particle: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.10, v_reg: V_REG },
@@ -31,7 +43,7 @@ impl Medium {
     /// 6 mm plastic spheres (table 4): k = 2·10⁵, G_n = 5, μ_pp = 0.08, μ_pb = 0.27, 1.03 g/cm³.
     pub fn plastic_6mm() -> Medium {
         Medium {
-            name: "plastic-6mm",
+            name: "plastic-6mm".into(),
             diameter_m: 6e-3,
             density_kg_m3: 1030.0,
             particle_particle: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.08, v_reg: V_REG },
@@ -47,7 +59,86 @@ impl Medium {
         }
     }
 
+    /// A medium from TOML text (keys as in the module's example; `source` names the file in
+    /// errors). Without `base`, every key but `v_reg_m_s` is required.
+    pub fn from_toml(text: &str, source: &str) -> Result<Medium, String> {
+        let table: toml::Table = text.parse().map_err(|e| format!("{source}: not valid TOML: {e}"))?;
+        const KEYS: [&str; 9] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb", "v_reg_m_s"];
+        if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
+            return Err(format!("{source}: unknown key `{k}` (expected one of {})", KEYS.join(", ")));
+        }
+        let number = |key: &str| -> Result<Option<f64>, String> {
+            match table.get(key) {
+                None => Ok(None),
+                Some(v) => match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
+                    Some(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
+                    _ => Err(format!("{source}: key `{key}`: expected a positive number, found `{v}`")),
+                },
+            }
+        };
+        let name = match table.get("name") {
+            Some(v) => v.as_str().ok_or_else(|| format!("{source}: key `name`: expected a string"))?.to_string(),
+            None => return Err(format!("{source}: key `name`: missing")),
+        };
+        let base = match table.get("base") {
+            None => None,
+            Some(v) => {
+                let b = v.as_str().ok_or_else(|| format!("{source}: key `base`: expected a string"))?;
+                Some(Medium::by_name(b).ok_or_else(|| format!("{source}: key `base`: `{b}` is not a preset (glass-3mm, plastic-6mm)"))?)
+            }
+        };
+        let need = |key: &str, from_base: Option<f64>| -> Result<f64, String> { number(key)?.or(from_base).ok_or_else(|| format!("{source}: key `{key}`: missing (and no `base` to take it from)")) };
+        let b = base.as_ref();
+        let v_reg = number("v_reg_m_s")?.or(b.map(|m| m.particle_particle.v_reg)).unwrap_or(V_REG);
+        // In the order of the module's example, so the first key missing is the one named.
+        let diameter_m = need("diameter_mm", b.map(|m| m.diameter_m * 1e3))? * 1e-3;
+        let density_kg_m3 = need("density_g_cm3", b.map(|m| m.density_kg_m3 / 1e3))? * 1e3;
+        let (k, g_n) = (need("k", b.map(|m| m.particle_particle.k))?, need("g_n", b.map(|m| m.particle_particle.g_n))?);
+        Ok(Medium {
+            name,
+            diameter_m,
+            density_kg_m3,
+            particle_particle: ContactLaw { k, g_n, mu: need("mu_pp", b.map(|m| m.particle_particle.mu))?, v_reg },
+            particle_body: ContactLaw { k, g_n, mu: need("mu_pb", b.map(|m| m.particle_body.mu))?, v_reg },
+        })
+    }
+
+    /// A medium from a TOML file (see [`Medium::from_toml`]).
+    pub fn load(path: &std::path::Path) -> Result<Medium, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+        Medium::from_toml(&text, &path.display().to_string())
+    }
+
     pub fn particle_mass(&self) -> f64 {
         self.density_kg_m3 * std::f64::consts::PI / 6.0 * self.diameter_m.powi(3)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn custom_media_from_toml() {
+        // A preset with one law changed.
+        let rough = Medium::from_toml("name = \"glass-rough\"\nbase = \"glass-3mm\"\nmu_pb = 0.4\n", "rough.toml").unwrap();
+        let glass = Medium::glass_3mm();
+        assert_eq!(rough.particle_body.mu, 0.4);
+        assert_eq!((rough.diameter_m, rough.density_kg_m3, rough.particle_particle), (glass.diameter_m, glass.density_kg_m3, glass.particle_particle));
+        // From scratch, the table 4 values give the preset back.
+        let text = "name = \"p\"\ndiameter_mm = 6\ndensity_g_cm3 = 1.03\nk = 2e5\ng_n = 5\nmu_pp = 0.08\nmu_pb = 0.27\n";
+        let p = Medium::from_toml(text, "p.toml").unwrap();
+        let plastic = Medium::plastic_6mm();
+        assert!((p.diameter_m - plastic.diameter_m).abs() < 1e-15 && (p.density_kg_m3 - plastic.density_kg_m3).abs() < 1e-9);
+        assert_eq!((p.particle_particle, p.particle_body), (plastic.particle_particle, plastic.particle_body));
+        // Errors name the file and the key.
+        let e = Medium::from_toml("name = \"x\"\ndiameter_mm = 3\n", "x.toml").unwrap_err();
+        assert!(e.contains("x.toml") && e.contains("density_g_cm3") && e.contains("missing"), "{e}");
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nmu_pp = -1\n", "x.toml").unwrap_err();
+        assert!(e.contains("mu_pp") && e.contains("positive"), "{e}");
+        let e = Medium::from_toml("name = \"x\"\nbase = \"sand\"\n", "x.toml").unwrap_err();
+        assert!(e.contains("`sand` is not a preset"), "{e}");
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfriction = 1\n", "x.toml").unwrap_err();
+        assert!(e.contains("unknown key `friction`"), "{e}");
     }
 }
