@@ -344,7 +344,8 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     // correlation along the body and in time (see `ar1_sandwich`); frames of unequal station
     // counts fall back to one AR(1) inflation factor.
     let cov = if same_k {
-        sandwich_cov(frames, &p, &yaws, fit_yaws, active, t_mid, rho_s, rho_t)? * sigma2
+        let s_inv = normal.reduced(0.0).0.try_inverse()?;
+        sandwich_cov(frames, &p, &yaws, fit_yaws, active, t_mid, rho_s, rho_t, &s_inv) * sigma2
     } else {
         let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
         normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation)
@@ -381,16 +382,16 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
 /// [(JᵀJ)⁻¹ Jᵀ R J (JᵀJ)⁻¹] for the shared parameters (P × P, zero outside the active ones),
 /// R = R_t ⊗ R_s, J = [G | Y] with G the shared parameters' columns and Y the yaws' (column f
 /// nonzero only on frame f). With D = diag(YᵀY), C = (GᵀY) D⁻¹ and S = GᵀG − C (YᵀG) the Schur
-/// complement, the shared rows of (JᵀJ)⁻¹ are S⁻¹ [I, −C], so the block is S⁻¹ Eᵀ R E S⁻¹ with
-/// E = G − Y Cᵀ: each shared column less its projection on its frame's yaw column. O(n) in the
-/// points (R is applied as two recursions).
+/// complement (`s_inv` its inverse, from the normal equations the fit already has), the shared
+/// rows of (JᵀJ)⁻¹ are S⁻¹ [I, −C], so the block is S⁻¹ Eᵀ R E S⁻¹ with E = G − Y Cᵀ: each
+/// shared column less its projection on its frame's yaw column. O(n) in the points (R is
+/// applied as two recursions).
 #[allow(clippy::too_many_arguments)]
-fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64, rho_s: f64, rho_t: f64) -> Option<DMatrix<f64>> {
+fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64, rho_s: f64, rho_t: f64, s_inv: &DMatrix<f64>) -> DMatrix<f64> {
     use crate::ar1_sandwich::apply_separable;
     let k = frames[0].xy.len();
     let n = frames.len() * k;
     let mut e = vec![0.0; active * n]; // column-major: e[c * n + i]
-    let mut hgg = DMatrix::<f64>::zeros(active, active);
     let mut y = vec![0.0; k];
     for (fi, f) in frames.iter().enumerate() {
         let mut s = 0;
@@ -401,23 +402,12 @@ fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bo
             y[s] = jy;
             s += 1;
         });
-        let rows = fi * k..(fi + 1) * k;
-        for r in 0..active {
-            for c in r..active {
-                let v: f64 = (rows.clone()).map(|i| e[r * n + i] * e[c * n + i]).sum();
-                hgg[(r, c)] += v;
-            }
-        }
         if fit_yaws {
-            // This frame's yaw eliminated: GᵀG − Σ_f (Gᵀy_f)(y_fᵀG)/(y_fᵀy_f), and each column
-            // less its projection on y_f.
+            // This frame's yaw eliminated: each column less its projection on y_f.
             let d: f64 = y.iter().map(|v| v * v).sum();
             if d > 0.0 {
                 let gy: Vec<f64> = (0..active).map(|c| (0..k).map(|s| e[c * n + fi * k + s] * y[s]).sum::<f64>()).collect();
                 for r in 0..active {
-                    for c in r..active {
-                        hgg[(r, c)] -= gy[r] * gy[c] / d;
-                    }
                     for s in 0..k {
                         e[r * n + fi * k + s] -= gy[r] / d * y[s];
                     }
@@ -425,25 +415,17 @@ fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bo
             }
         }
     }
-    for r in 0..active {
-        for c in 0..r {
-            hgg[(r, c)] = hgg[(c, r)];
-        }
-    }
-    let s_inv = hgg.try_inverse()?;
     let mut re = e.clone();
     for c in 0..active {
         apply_separable(&mut re[c * n..(c + 1) * n], k, rho_s, rho_t);
     }
     let middle = DMatrix::from_fn(active, active, |r, c| e[r * n..(r + 1) * n].iter().zip(&re[c * n..(c + 1) * n]).map(|(a, b)| a * b).sum::<f64>());
-    let block = &s_inv * middle * &s_inv;
+    // S⁻¹'s active block (the inactive parameters are uncoupled: unit rows of their own).
+    let s_act = s_inv.view((0, 0), (active, active));
+    let block = s_act * middle * s_act;
     let mut cov = DMatrix::<f64>::zeros(P, P);
-    for r in 0..active {
-        for c in 0..active {
-            cov[(r, c)] = block[(r, c)];
-        }
-    }
-    Some(cov)
+    cov.view_mut((0, 0), (active, active)).copy_from(&block);
+    cov
 }
 
 #[cfg(test)]
