@@ -9,7 +9,9 @@
 
 use super::cell_list::{CellGrid, CellList};
 use super::contact::ContactLaw;
+use super::intruder::Intruder;
 use super::neighbour_list::NeighbourList;
+use super::vec3::{cross, dot, scale, sub};
 use rayon::prelude::*;
 
 /// The neighbour lists' skin, in largest diameters.
@@ -23,6 +25,9 @@ pub struct Particles {
     pub omega: Vec<[f64; 3]>,
     pub radius: Vec<f64>,
     pub mass: Vec<f64>,
+    /// A label that follows each particle through the engine's reorderings (its index when it
+    /// was pushed), so snapshots can follow the same grains.
+    pub id: Vec<u32>,
 }
 
 impl Particles {
@@ -38,6 +43,7 @@ impl Particles {
         self.omega.push([0.0; 3]);
         self.radius.push(radius);
         self.mass.push(density * 4.0 / 3.0 * std::f64::consts::PI * radius.powi(3));
+        self.id.push(self.id.len() as u32);
     }
     /// Keeps the first `n` particles.
     pub fn truncate(&mut self, n: usize) {
@@ -46,6 +52,12 @@ impl Particles {
         self.omega.truncate(n);
         self.radius.truncate(n);
         self.mass.truncate(n);
+        self.id.truncate(n);
+    }
+    /// Keeps the particles for which `keep(index)` holds.
+    pub fn retain(&mut self, keep: impl Fn(usize) -> bool) {
+        let order: Vec<u32> = (0..self.len()).filter(|&i| keep(i)).map(|i| i as u32).collect();
+        self.permute(&order);
     }
     fn permute(&mut self, order: &[u32]) {
         fn take<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
@@ -56,24 +68,8 @@ impl Particles {
         self.omega = take(&self.omega, order);
         self.radius = take(&self.radius, order);
         self.mass = take(&self.mass, order);
+        self.id = take(&self.id, order);
     }
-}
-
-#[inline]
-fn sub(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[0] - b[0], a[1] - b[1], a[2] - b[2]]
-}
-#[inline]
-fn dot(a: [f64; 3], b: [f64; 3]) -> f64 {
-    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-}
-#[inline]
-fn cross(a: [f64; 3], b: [f64; 3]) -> [f64; 3] {
-    [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-}
-#[inline]
-fn scale(a: [f64; 3], s: f64) -> [f64; 3] {
-    [a[0] * s, a[1] * s, a[2] * s]
 }
 
 /// Velocity of the point at `arm` from the centre of a sphere moving at `v` and spinning at `w`.
@@ -100,7 +96,11 @@ fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f
     (force, cross(arm, fs))
 }
 
-/// A box [0, size] open at the top, with its particles, law, gravity and time step.
+/// Particles per block of the force loop: the intruders' forces are summed per block, then the
+/// blocks in order, so the sum does not depend on how many threads share the blocks.
+const BLOCK: usize = 512;
+
+/// A box [0, size] open at the top, with its particles, intruders, laws, gravity and time step.
 pub struct Engine {
     pub particles: Particles,
     pub law: ContactLaw,
@@ -109,10 +109,11 @@ pub struct Engine {
     pub gravity: f64,
     pub dt: f64,
     pub steps: usize,
+    pub intruders: Vec<Intruder>,
     grid: CellGrid,
-    neighbours: NeighbourList,
-    force: Vec<[f64; 3]>,
-    torque: Vec<[f64; 3]>,
+    pub(crate) neighbours: NeighbourList,
+    pub(crate) force: Vec<[f64; 3]>,
+    pub(crate) torque: Vec<[f64; 3]>,
     /// Wall time (s) spent in neighbour search (staleness checks, reordering, list builds), in
     /// forces and in the integration's kicks and drift.
     pub time_neighbours_s: f64,
@@ -122,16 +123,26 @@ pub struct Engine {
 
 impl Engine {
     pub fn new(particles: Particles, law: ContactLaw, wall_law: ContactLaw, size: [f64; 3], dt: f64) -> Engine {
+        let mut e = Engine::unforced(particles, law, wall_law, size, dt);
+        e.reorder();
+        e.compute_forces();
+        e
+    }
+
+    /// The engine without its first force evaluation (a checkpoint supplies the forces).
+    pub(crate) fn unforced(particles: Particles, law: ContactLaw, wall_law: ContactLaw, size: [f64; 3], dt: f64) -> Engine {
         let r_max = particles.radius.iter().cloned().fold(0.0, f64::max);
         // Cells one diameter and the skin wide; the box's height doubled so a splashing grain
         // stays binned.
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        let mut e = Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 };
-        e.reorder();
-        e.compute_forces();
-        e
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
+    }
+
+    /// Simulated time (s).
+    pub fn time(&self) -> f64 {
+        self.steps as f64 * self.dt
     }
 
     /// Reorders the particle arrays by cell (and rebuilds the neighbour lists for the new order).
@@ -141,6 +152,42 @@ impl Engine {
         self.neighbours.build(&self.grid, &self.particles.pos, &self.particles.radius);
     }
 
+    /// Rebuilds the neighbour lists from the positions they were last built at (a checkpoint's
+    /// resume: the same lists, so the same sums, as the run that saved it).
+    pub(crate) fn rebuild_lists_at(&mut self, built_at: &[[f64; 3]]) {
+        self.neighbours.build(&self.grid, built_at, &self.particles.radius);
+    }
+
+    pub(crate) fn lists_built_at(&self) -> &[[f64; 3]] {
+        self.neighbours.built_at()
+    }
+
+    /// Removes the particles for which `remove(position, radius)` holds (carving room for an
+    /// intruder placed in a bed) and recomputes the forces.
+    pub fn remove_particles(&mut self, remove: impl Fn([f64; 3], f64) -> bool) -> usize {
+        let before = self.particles.len();
+        let p = &self.particles;
+        let keep: Vec<bool> = (0..p.len()).map(|i| !remove(p.pos[i], p.radius[i])).collect();
+        self.particles.retain(|i| keep[i]);
+        let n = self.particles.len();
+        self.force = vec![[0.0; 3]; n];
+        self.torque = vec![[0.0; 3]; n];
+        self.reorder();
+        self.compute_forces();
+        before - n
+    }
+
+    /// Adds an intruder (forces recomputed so its first step starts from them).
+    pub fn add_intruder(&mut self, intruder: Intruder) {
+        self.intruders.push(intruder);
+        self.compute_forces();
+    }
+
+    /// Sets the particle–particle friction (bed preparation settles under its own friction).
+    pub fn set_friction(&mut self, mu: f64) {
+        self.law.mu = mu;
+    }
+
     /// Times the neighbour lists have been built.
     pub fn neighbour_builds(&self) -> usize {
         self.neighbours.builds
@@ -148,11 +195,11 @@ impl Engine {
 
     /// Bytes per particle: its state and force arrays, and its share of the neighbour lists.
     pub fn bytes_per_particle(&self) -> f64 {
-        // pos, vel, omega (3 × 24), radius, mass (2 × 8), force, torque (2 × 24).
-        (3 * 24 + 2 * 8 + 2 * 24) as f64 + self.neighbours.bytes_per_particle()
+        // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24).
+        (3 * 24 + 2 * 8 + 4 + 2 * 24) as f64 + self.neighbours.bytes_per_particle()
     }
 
-    fn compute_forces(&mut self) {
+    pub(crate) fn compute_forces(&mut self) {
         let started = std::time::Instant::now();
         if self.neighbours.stale(&self.particles.pos) {
             self.reorder();
@@ -161,39 +208,78 @@ impl Engine {
         let started = std::time::Instant::now();
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
-        self.force.par_iter_mut().zip(self.torque.par_iter_mut()).enumerate().for_each(|(i, (f, t))| {
-            let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
-            let mut force = [0.0, 0.0, -p.mass[i] * g];
-            let mut torque = [0.0; 3];
-            let mut add = |(df, dt): ([f64; 3], [f64; 3])| {
+        let intruders = &self.intruders;
+        // Per block: each particle's own force and torque, and the block's share of each
+        // intruder's (force, torque about its centre).
+        let shares: Vec<Vec<([f64; 3], [f64; 3])>> = self
+            .force
+            .par_chunks_mut(BLOCK)
+            .zip(self.torque.par_chunks_mut(BLOCK))
+            .enumerate()
+            .map(|(b, (fs, ts))| {
+                let mut share = vec![([0.0; 3], [0.0; 3]); intruders.len()];
+                for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
+                    let i = b * BLOCK + k;
+                    let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
+                    let mut force = [0.0, 0.0, -p.mass[i] * g];
+                    let mut torque = [0.0; 3];
+                    let mut add = |(df, dt): ([f64; 3], [f64; 3])| {
+                        for k in 0..3 {
+                            force[k] += df[k];
+                            torque[k] += dt[k];
+                        }
+                    };
+                    for &j in neighbours.of(i) {
+                        let j = j as usize;
+                        let d = sub(p.pos[j], xi);
+                        let dist2 = dot(d, d);
+                        let reach = ri + p.radius[j];
+                        if dist2 >= reach * reach || dist2 == 0.0 {
+                            continue;
+                        }
+                        let dist = dist2.sqrt();
+                        let n = scale(d, 1.0 / dist);
+                        let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                        add(contact(law, n, reach - dist, ri, vi, wi, v_other));
+                    }
+                    // Walls: the floor and the four sides (the top is open).
+                    let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
+                    for (n, gap) in walls {
+                        if gap < ri {
+                            add(contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3]));
+                        }
+                    }
+                    for (body, acc) in intruders.iter().zip(share.iter_mut()) {
+                        if let Some((delta, n, point)) = body.touch(xi, ri) {
+                            let (df, dt) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point));
+                            add((df, dt));
+                            // The reaction on the body, at the contact point.
+                            let arm = sub(point, body.pos);
+                            let reaction = scale(df, -1.0);
+                            let tq = cross(arm, reaction);
+                            for k in 0..3 {
+                                acc.0[k] += reaction[k];
+                                acc.1[k] += tq[k];
+                            }
+                        }
+                    }
+                    *f = force;
+                    *t = torque;
+                }
+                share
+            })
+            .collect();
+        for (b, body) in self.intruders.iter_mut().enumerate() {
+            let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+            for share in &shares {
                 for k in 0..3 {
-                    force[k] += df[k];
-                    torque[k] += dt[k];
-                }
-            };
-            for &j in neighbours.of(i) {
-                let j = j as usize;
-                let d = sub(p.pos[j], xi);
-                let dist2 = dot(d, d);
-                let reach = ri + p.radius[j];
-                if dist2 >= reach * reach || dist2 == 0.0 {
-                    continue;
-                }
-                let dist = dist2.sqrt();
-                let n = scale(d, 1.0 / dist);
-                let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                add(contact(law, n, reach - dist, ri, vi, wi, v_other));
-            }
-            // Walls: the floor and the four sides (the top is open).
-            let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
-            for (n, gap) in walls {
-                if gap < ri {
-                    add(contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3]));
+                    f[k] += share[b].0[k];
+                    t[k] += share[b].1[k];
                 }
             }
-            *f = force;
-            *t = torque;
-        });
+            body.force = f;
+            body.torque = t;
+        }
         self.time_forces_s += started.elapsed().as_secs_f64();
     }
 
@@ -211,6 +297,10 @@ impl Engine {
             });
         };
         kick(&mut self.particles, &self.force, &self.torque);
+        let g = self.gravity;
+        for body in &mut self.intruders {
+            body.kick_and_drift(dt, g);
+        }
         let p = &mut self.particles;
         p.pos.par_iter_mut().zip(p.vel.par_iter()).for_each(|(x, v)| {
             for k in 0..3 {
@@ -224,6 +314,9 @@ impl Engine {
         self.compute_forces();
         let started = std::time::Instant::now();
         kick(&mut self.particles, &self.force, &self.torque);
+        for body in &mut self.intruders {
+            body.half_kick(dt, g);
+        }
         self.time_integrate_s += started.elapsed().as_secs_f64();
     }
 
@@ -231,6 +324,11 @@ impl Engine {
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.particles;
         (0..p.len()).map(|i| 0.5 * p.mass[i] * dot(p.vel[i], p.vel[i]) + 0.5 * 0.4 * p.mass[i] * p.radius[i].powi(2) * dot(p.omega[i], p.omega[i])).sum()
+    }
+
+    /// Largest particle speed (m/s).
+    pub fn max_speed(&self) -> f64 {
+        self.particles.vel.par_iter().map(|v| dot(*v, *v)).reduce(|| 0.0, f64::max).sqrt()
     }
 }
 

@@ -8,8 +8,12 @@
 //! under gravity, velocity Verlet, forces gathered per particle in parallel).
 
 pub mod binary_collision;
+pub mod checkpoint;
 pub mod cell_list;
 pub mod contact;
 pub mod engine;
+pub mod intruder;
 pub mod media;
 pub mod neighbour_list;
+pub mod solid;
+pub mod vec3;

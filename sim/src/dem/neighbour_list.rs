@@ -93,6 +93,11 @@ impl NeighbourList {
         self.builds += 1;
     }
 
+    /// The positions the list was built at.
+    pub fn built_at(&self) -> &[[f64; 3]] {
+        &self.built_at
+    }
+
     /// Particle `i`'s candidates.
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {

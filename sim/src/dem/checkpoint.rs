@@ -1,0 +1,316 @@
+//! Checkpoints: the whole engine state in one binary file, so a long run killed part way resumes
+//! where its last checkpoint left it and gives the same bits as a run never stopped.
+//!
+//! The file holds every particle array (in the engine's current order), the forces of the last
+//! evaluation (velocity Verlet's next half kick needs them), the positions the neighbour lists
+//! were built at (so resuming rebuilds the same lists and sums each particle's contacts in the
+//! same order), the laws, the box and the intruders. All numbers are stored as their IEEE bits,
+//! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
+//! previous checkpoint in place, never half of one.
+
+use super::contact::ContactLaw;
+use super::engine::{Engine, Particles};
+use super::intruder::{Intruder, Motion};
+use super::solid::{Section, Solid};
+use std::path::Path;
+
+const MAGIC: &[u8; 8] = b"SSDEMCK1";
+
+#[derive(Default)]
+struct Out(Vec<u8>);
+
+impl Out {
+    fn f(&mut self, x: f64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn u(&mut self, x: u64) {
+        self.0.extend_from_slice(&x.to_le_bytes());
+    }
+    fn v3s(&mut self, v: &[[f64; 3]]) {
+        self.u(v.len() as u64);
+        for x in v {
+            x.iter().for_each(|&c| self.f(c));
+        }
+    }
+    fn fs(&mut self, v: &[f64]) {
+        self.u(v.len() as u64);
+        v.iter().for_each(|&c| self.f(c));
+    }
+    fn s(&mut self, s: &str) {
+        self.u(s.len() as u64);
+        self.0.extend_from_slice(s.as_bytes());
+    }
+    fn law(&mut self, l: &ContactLaw) {
+        [l.k, l.g_n, l.mu, l.v_reg].iter().for_each(|&x| self.f(x));
+    }
+}
+
+struct In<'a> {
+    data: &'a [u8],
+    at: usize,
+    path: &'a Path,
+}
+
+impl<'a> In<'a> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+        if self.at + n > self.data.len() {
+            return Err(format!("{}: checkpoint truncated at byte {} (expected {} more bytes)", self.path.display(), self.at, n));
+        }
+        let s = &self.data[self.at..self.at + n];
+        self.at += n;
+        Ok(s)
+    }
+    fn f(&mut self) -> Result<f64, String> {
+        Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn u(&mut self) -> Result<u64, String> {
+        Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
+    }
+    fn len(&mut self) -> Result<usize, String> {
+        let n = self.u()? as usize;
+        if n > self.data.len() {
+            return Err(format!("{}: corrupt checkpoint (a count of {n} at byte {})", self.path.display(), self.at - 8));
+        }
+        Ok(n)
+    }
+    fn v3s(&mut self) -> Result<Vec<[f64; 3]>, String> {
+        let n = self.len()?;
+        (0..n).map(|_| Ok([self.f()?, self.f()?, self.f()?])).collect()
+    }
+    fn v3(&mut self) -> Result<[f64; 3], String> {
+        Ok([self.f()?, self.f()?, self.f()?])
+    }
+    fn fs(&mut self) -> Result<Vec<f64>, String> {
+        let n = self.len()?;
+        (0..n).map(|_| self.f()).collect()
+    }
+    fn s(&mut self) -> Result<String, String> {
+        let n = self.len()?;
+        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
+    }
+    fn law(&mut self) -> Result<ContactLaw, String> {
+        Ok(ContactLaw { k: self.f()?, g_n: self.f()?, mu: self.f()?, v_reg: self.f()? })
+    }
+}
+
+fn put_solid(o: &mut Out, s: &Solid) {
+    match s {
+        Solid::Sphere { radius } => {
+            o.u(0);
+            o.f(*radius);
+        }
+        Solid::Prism { section, half_length } => {
+            o.u(1);
+            o.f(*half_length);
+            match section {
+                Section::Rect { half } => {
+                    o.u(0);
+                    o.f(half[0]);
+                    o.f(half[1]);
+                }
+                Section::Circle { radius } => {
+                    o.u(1);
+                    o.f(*radius);
+                }
+                Section::Polygon { vertices } => {
+                    o.u(2);
+                    o.u(vertices.len() as u64);
+                    for v in vertices {
+                        o.f(v[0]);
+                        o.f(v[1]);
+                    }
+                }
+            }
+        }
+    }
+}
+
+fn get_solid(i: &mut In) -> Result<Solid, String> {
+    let bad = |what: &str, path: &Path| format!("{}: corrupt checkpoint (unknown {what} kind)", path.display());
+    Ok(match i.u()? {
+        0 => Solid::Sphere { radius: i.f()? },
+        1 => {
+            let half_length = i.f()?;
+            let section = match i.u()? {
+                0 => Section::Rect { half: [i.f()?, i.f()?] },
+                1 => Section::Circle { radius: i.f()? },
+                2 => {
+                    let n = i.len()?;
+                    Section::Polygon { vertices: (0..n).map(|_| Ok([i.f()?, i.f()?])).collect::<Result<_, String>>()? }
+                }
+                _ => return Err(bad("section", i.path)),
+            };
+            Solid::Prism { section, half_length }
+        }
+        _ => return Err(bad("solid", i.path)),
+    })
+}
+
+/// The engine's state as checkpoint bytes.
+pub fn encode(e: &Engine) -> Vec<u8> {
+    let mut o = Out::default();
+    o.0.extend_from_slice(MAGIC);
+    let p = &e.particles;
+    o.v3s(&p.pos);
+    o.v3s(&p.vel);
+    o.v3s(&p.omega);
+    o.fs(&p.radius);
+    o.fs(&p.mass);
+    o.u(p.id.len() as u64);
+    p.id.iter().for_each(|&i| o.u(i as u64));
+    o.v3s(&e.force);
+    o.v3s(&e.torque);
+    o.v3s(e.lists_built_at());
+    o.law(&e.law);
+    o.law(&e.wall_law);
+    e.size.iter().for_each(|&x| o.f(x));
+    o.f(e.gravity);
+    o.f(e.dt);
+    o.u(e.steps as u64);
+    o.u(e.intruders.len() as u64);
+    for b in &e.intruders {
+        o.s(&b.name);
+        put_solid(&mut o, &b.solid);
+        for v in [b.pos, b.rot[0], b.rot[1], b.rot[2], b.vel, b.omega, b.force, b.torque] {
+            v.iter().for_each(|&x| o.f(x));
+        }
+        o.law(&b.law);
+        match &b.motion {
+            Motion::Prescribed => o.u(0),
+            Motion::Free { mass, inertia, rotate } => {
+                o.u(1);
+                o.f(*mass);
+                inertia.iter().for_each(|&x| o.f(x));
+                o.u(*rotate as u64);
+            }
+        }
+    }
+    o.0
+}
+
+/// An engine from checkpoint bytes (`path` names the file in errors).
+pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
+    if data.len() < 8 || &data[..8] != MAGIC {
+        return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
+    }
+    let mut i = In { data, at: 8, path };
+    let (pos, vel, omega, radius, mass) = (i.v3s()?, i.v3s()?, i.v3s()?, i.fs()?, i.fs()?);
+    let n = i.len()?;
+    let id = (0..n).map(|_| Ok(i.u()? as u32)).collect::<Result<Vec<_>, String>>()?;
+    let (force, torque, built_at) = (i.v3s()?, i.v3s()?, i.v3s()?);
+    let count = pos.len();
+    if [vel.len(), omega.len(), radius.len(), mass.len(), id.len(), force.len(), torque.len(), built_at.len()].iter().any(|&l| l != count) {
+        return Err(format!("{}: corrupt checkpoint (particle arrays of different lengths)", path.display()));
+    }
+    let (law, wall_law) = (i.law()?, i.law()?);
+    let size = i.v3()?;
+    let (gravity, dt, steps) = (i.f()?, i.f()?, i.u()? as usize);
+    let bodies = i.len()?;
+    let mut intruders = Vec::with_capacity(bodies);
+    for _ in 0..bodies {
+        let name = i.s()?;
+        let solid = get_solid(&mut i)?;
+        let (pos, r0, r1, r2, vel, omega, force, torque) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
+        let law = i.law()?;
+        let motion = match i.u()? {
+            0 => Motion::Prescribed,
+            1 => Motion::Free { mass: i.f()?, inertia: i.v3()?, rotate: i.u()? != 0 },
+            _ => return Err(format!("{}: corrupt checkpoint (unknown motion kind)", path.display())),
+        };
+        intruders.push(Intruder { name, solid, pos, rot: [r0, r1, r2], vel, omega, motion, law, force, torque });
+    }
+    if i.at != data.len() {
+        return Err(format!("{}: corrupt checkpoint ({} bytes after the end)", path.display(), data.len() - i.at));
+    }
+    let particles = Particles { pos, vel, omega, radius, mass, id };
+    let mut e = Engine::unforced(particles, law, wall_law, size, dt);
+    e.gravity = gravity;
+    e.steps = steps;
+    e.intruders = intruders;
+    e.force = force;
+    e.torque = torque;
+    e.rebuild_lists_at(&built_at);
+    Ok(e)
+}
+
+/// Writes a checkpoint atomically (a temporary file in the same folder, then renamed).
+pub fn save(e: &Engine, path: &Path) -> Result<(), String> {
+    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir).map_err(|err| format!("{}: {err}", dir.display()))?;
+    let tmp = path.with_extension("ck-partial");
+    std::fs::write(&tmp, encode(e)).map_err(|err| format!("{}: {err}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|err| format!("{}: {err}", path.display()))
+}
+
+pub fn load(path: &Path) -> Result<Engine, String> {
+    let data = std::fs::read(path).map_err(|err| format!("{}: {err}", path.display()))?;
+    decode(&data, path)
+}
+
+/// Runs `engine` until `steps` steps in all, checkpointing to `path` every `every` steps (and at
+/// the end); `each` sees the engine after every step (records, progress) and may stop the run by
+/// returning false — as a kill would, after the last checkpoint.
+pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut each: impl FnMut(&Engine) -> bool) -> Result<bool, String> {
+    while engine.steps < steps {
+        engine.step();
+        if !each(engine) {
+            return Ok(false);
+        }
+        if engine.steps % every.max(1) == 0 || engine.steps == steps {
+            save(engine, path)?;
+        }
+    }
+    Ok(true)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::engine::lattice_bed;
+    use crate::dem::media::Medium;
+    use crate::dem::vec3;
+
+    fn engine() -> Engine {
+        let m = Medium::glass_3mm();
+        let p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0184, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
+        let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.02, 0.02, 0.03], 1e-5);
+        let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.004 }, [0.01, 0.01, 0.026], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 0.002, inertia: [1e-8; 3], rotate: true });
+        ball.vel = [0.0, 0.0, -0.5];
+        e.add_intruder(ball);
+        e
+    }
+
+    /// A run stopped after a checkpoint and resumed from the file ends with the same bits as
+    /// one that never stopped.
+    #[test]
+    fn resume_after_a_kill_gives_identical_results() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("bed.ck");
+        let mut whole = engine();
+        for _ in 0..1500 {
+            whole.step();
+        }
+        let mut killed = engine();
+        // Checkpoints every 400 steps; "killed" at step 1000, so the file holds step 800.
+        let finished = run(&mut killed, 1500, 400, &path, |e| e.steps < 1000).unwrap();
+        assert!(!finished);
+        let mut resumed = load(&path).unwrap();
+        assert_eq!(resumed.steps, 800);
+        assert!(run(&mut resumed, 1500, 400, &path, |_| true).unwrap());
+        assert_eq!(resumed.particles, whole.particles);
+        assert_eq!(resumed.intruders, whole.intruders);
+        // The ball has met the grains: it is no longer in free fall.
+        let free_fall = -0.5 - 9.81 * whole.time();
+        assert!((resumed.intruders[0].vel[2] - free_fall).abs() > 0.05, "{:?}", resumed.intruders[0].vel);
+    }
+
+    #[test]
+    fn damaged_files_are_refused_with_their_name() {
+        let bytes = encode(&engine());
+        let p = Path::new("run/bed.ck");
+        let err = decode(&bytes[..bytes.len() / 2], p).err().unwrap();
+        assert!(err.contains("run/bed.ck") && err.contains("truncated"), "{err}");
+        let err = decode(b"not a checkpoint", p).err().unwrap();
+        assert!(err.contains("not a sandswim DEM checkpoint"), "{err}");
+    }
+}
