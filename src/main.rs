@@ -9,6 +9,7 @@ mod groups;
 mod process;
 mod progress;
 mod sim_bench;
+mod sim_validate;
 mod simulate;
 
 use anyhow::Context;
@@ -95,7 +96,7 @@ enum Command {
         #[arg(long, default_value_t = 256)]
         size: u32,
     },
-    /// The DEM granular medium (so far: its benchmark).
+    /// The DEM granular medium: its validation suite and its benchmark.
     Sim {
         #[command(subcommand)]
         what: SimCommand,
@@ -109,6 +110,15 @@ enum Command {
 
 #[derive(Subcommand)]
 enum SimCommand {
+    /// The DEM validation suite (binary collision, packing, rod drag, wedge drag, sphere impact,
+    /// time-step convergence): tables, figures and validation.md in DIR; exits 1 on a failure.
+    Validate {
+        /// Small versions of every test (under about a minute).
+        #[arg(long)]
+        quick: bool,
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
     /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
     Bench {
@@ -213,6 +223,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
             Ok(0)
         }
+        Command::Sim { what: SimCommand::Validate { quick, out } } => sim_validate::validate(quick, &out, cli.quiet),
         Command::Sim { what: SimCommand::Bench { particles, steps } } => {
             sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)

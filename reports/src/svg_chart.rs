@@ -47,6 +47,79 @@ pub fn scatter(title: &str, xlabel: &str, ylabel: &str, points: &[(String, f64, 
     s
 }
 
+/// "Nice" tick values covering [lo, hi]: about five, at 1, 2 or 5 × a power of ten.
+fn ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let span = (hi - lo).max(1e-12);
+    let raw = span / 5.0;
+    let p = 10f64.powf(raw.log10().floor());
+    let step = [1.0, 2.0, 5.0, 10.0].iter().map(|m| m * p).find(|s| *s >= raw).unwrap_or(10.0 * p);
+    let mut t = (lo / step).floor() * step;
+    let mut out = Vec::new();
+    while t <= hi + 1e-9 * step {
+        out.push(t);
+        t += step;
+    }
+    out
+}
+
+/// A line chart on linear axes: each series a labelled polyline with its points marked (zero
+/// drawn when the range spans it).
+pub fn lines(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f64, f64)>)]) -> String {
+    let (w, h, l, r, t, b) = (760.0, 460.0, 80.0, 170.0, 40.0, 60.0);
+    let pts = series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
+    let (mut x0, mut x1, mut y0, mut y1) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
+    for p in pts {
+        x0 = x0.min(p.0);
+        x1 = x1.max(p.0);
+        y0 = y0.min(p.1);
+        y1 = y1.max(p.1);
+    }
+    if x0 > x1 {
+        (x0, x1, y0, y1) = (0.0, 1.0, 0.0, 1.0);
+    }
+    let y0 = y0.min(0.0);
+    let pad = 0.05 * (y1 - y0).max(1e-12);
+    let (y0, y1) = (y0 - if y0 < 0.0 { pad } else { 0.0 }, y1 + pad);
+    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    let px = |x: f64| l + (x - x0) / (x1 - x0) * (w - l - r);
+    let py = |y: f64| h - b - (y - y0) / (y1 - y0) * (h - t - b);
+    let palette = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a", "#66a61e", "#e6ab02", "#a6761d", "#666666"];
+    let mut s = format!("<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"{w}\" height=\"{h}\" font-family=\"sans-serif\" font-size=\"12\">\n<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n");
+    s.push_str(&format!("<text x=\"{l}\" y=\"22\" font-size=\"14\">{title}</text>\n"));
+    s.push_str(&format!("<line x1=\"{l}\" y1=\"{}\" x2=\"{}\" y2=\"{}\" stroke=\"black\"/>\n<line x1=\"{l}\" y1=\"{t}\" x2=\"{l}\" y2=\"{}\" stroke=\"black\"/>\n", h - b, w - r, h - b, h - b));
+    for x in ticks(x0, x1) {
+        if x < x0 - 1e-12 {
+            continue;
+        }
+        s.push_str(&format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"black\"/><text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>\n", px(x), h - b, h - b + 5.0, h - b + 20.0, x));
+    }
+    for y in ticks(y0, y1) {
+        if y < y0 - 1e-12 {
+            continue;
+        }
+        s.push_str(&format!("<line x1=\"{}\" y1=\"{1:.1}\" x2=\"{l}\" y2=\"{1:.1}\" stroke=\"black\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{4}</text>\n", l - 5.0, py(y), l - 8.0, py(y) + 4.0, (y * 1e6).round() / 1e6));
+    }
+    if y0 < 0.0 && y1 > 0.0 {
+        s.push_str(&format!("<line x1=\"{l}\" y1=\"{0:.1}\" x2=\"{1}\" y2=\"{0:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n", py(0.0), w - r));
+    }
+    s.push_str(&format!("<text x=\"{}\" y=\"{}\" text-anchor=\"middle\">{xlabel}</text>\n", (l + w - r) / 2.0, h - 15.0));
+    s.push_str(&format!("<text transform=\"translate(20,{}) rotate(-90)\" text-anchor=\"middle\">{ylabel}</text>\n", (t + h - b) / 2.0));
+    for (k, (label, points)) in series.iter().enumerate() {
+        let c = palette[k % palette.len()];
+        let path: Vec<String> = points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()).map(|p| format!("{:.1},{:.1}", px(p.0), py(p.1))).collect();
+        s.push_str(&format!("<polyline fill=\"none\" stroke=\"{c}\" stroke-width=\"1.5\" points=\"{}\"/>\n", path.join(" ")));
+        if points.len() <= 40 {
+            for p in points.iter().filter(|p| p.0.is_finite() && p.1.is_finite()) {
+                s.push_str(&format!("<circle cx=\"{:.1}\" cy=\"{:.1}\" r=\"3.5\" fill=\"{c}\"><title>{label}: {}, {:.4}</title></circle>\n", px(p.0), py(p.1), p.0, p.1));
+            }
+        }
+        let y = t + 20.0 + 20.0 * k as f64;
+        s.push_str(&format!("<line x1=\"{}\" y1=\"{y}\" x2=\"{}\" y2=\"{y}\" stroke=\"{c}\" stroke-width=\"2\"/><text x=\"{}\" y=\"{}\">{label}</text>\n", w - r + 15.0, w - r + 35.0, w - r + 40.0, y + 4.0));
+    }
+    s.push_str("</svg>\n");
+    s
+}
+
 #[cfg(test)]
 mod tests {
     #[test]
@@ -55,5 +128,15 @@ mod tests {
         let svg = super::scatter("t", "x", "y", &pts);
         assert_eq!(svg.matches("<circle cx").count(), 3 + 2);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn lines_draw_each_series_with_zero_when_spanned() {
+        let s = vec![("drag".to_string(), vec![(0.0, 1.0), (45.0, 2.0), (90.0, 3.0)]), ("lift".to_string(), vec![(0.0, 0.5), (90.0, -0.4)])];
+        let svg = super::lines("t", "x", "y", &s);
+        assert_eq!(svg.matches("<polyline").count(), 2);
+        assert_eq!(svg.matches("<circle").count(), 5);
+        assert!(svg.contains("stroke-dasharray"), "zero line drawn");
+        assert_eq!(super::ticks(0.0, 90.0), vec![0.0, 20.0, 40.0, 60.0, 80.0]);
     }
 }

@@ -4,8 +4,14 @@
 //! δ is the overlap of the two surfaces, v_n the normal component of their relative velocity,
 //! positive when they separate (so the viscous term adds to the repulsion while they approach
 //! and takes from it while they part: it dissipates). The normal force never pulls (F_n ≥ 0).
-//! The Coulomb force is regularised at vanishing slip, μ F_n tanh(|v_t| / v_reg), so a contact
-//! at rest does not chatter between ±μ F_n from one step to the next.
+//! The Coulomb force is regularised at vanishing slip: it is never more than the force that
+//! would stop the slip within one time step, m_t |v_t| / dt (m_t the contact's tangential
+//! effective mass, 2/7 of the reduced mass for spheres that also roll). So a contact at rest
+//! does not chatter between ±μ F_n from one step to the next — the force follows the slip down
+//! to zero smoothly — and a contact that needs less than μ F_n to hold does hold, as static
+//! friction does (a regularisation by a slip speed, μ F_n tanh(|v_t|/v_reg), cannot: its
+//! contacts creep at about v_reg under any load, and it chatters when μ F_n dt / (m v_reg) > 2,
+//! which a 3 mm bed reaches 20 grains down). `v_reg` can still be set (> 0) to smooth further.
 
 /// The law's parameters (SI: k in N/m^{3/2}, G_n in N·s/m^{3/2}).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -14,7 +20,7 @@ pub struct ContactLaw {
     pub g_n: f64,
     /// Friction coefficient of this pair of materials (particle–particle or particle–body).
     pub mu: f64,
-    /// Slip speed (m/s) below which friction is scaled down smoothly.
+    /// Slip speed (m/s) below which friction is also scaled by tanh(|v_t|/v_reg); 0 for none.
     pub v_reg: f64,
 }
 
@@ -29,15 +35,18 @@ impl ContactLaw {
         (self.k * delta * root - self.g_n * v_sep * root).max(0.0)
     }
 
-    /// Tangential force (N) opposing the slip velocity `v_t` (m/s, in the contact plane).
+    /// Tangential force (N) opposing the slip velocity `v_t` (m/s, in the contact plane);
+    /// `stop` = m_t / dt (kg/s), so the force is at most what stops the slip in one step.
     #[inline]
-    pub fn friction(&self, f_n: f64, v_t: [f64; 3]) -> [f64; 3] {
+    pub fn friction(&self, f_n: f64, v_t: [f64; 3], stop: f64) -> [f64; 3] {
         let s = (v_t[0] * v_t[0] + v_t[1] * v_t[1] + v_t[2] * v_t[2]).sqrt();
         if s <= 0.0 || f_n <= 0.0 {
             return [0.0; 3];
         }
-        let mag = self.mu * f_n * (s / self.v_reg).tanh() / s;
-        [-mag * v_t[0], -mag * v_t[1], -mag * v_t[2]]
+        let coulomb = if self.v_reg > 0.0 { self.mu * f_n * (s / self.v_reg).tanh() } else { self.mu * f_n };
+        // Per unit slip speed: the Coulomb force, or the force that stops the slip in a step.
+        let per = (coulomb / s).min(stop);
+        [-per * v_t[0], -per * v_t[1], -per * v_t[2]]
     }
 
     /// Duration (s) of an undamped head-on contact at impact speed `v` (m/s) for reduced mass
@@ -79,9 +88,11 @@ mod tests {
         assert!(law.normal_force(1e-5, -0.5) > elastic, "approaching adds to the repulsion");
         assert!(law.normal_force(1e-5, 0.5) < elastic, "separating takes from it");
         assert_eq!(law.normal_force(1e-5, 1e3), 0.0, "never pulls");
-        let f = law.friction(1.0, [0.3, 0.0, -0.4]);
+        let f = law.friction(1.0, [0.3, 0.0, -0.4], 1e3);
         assert!((f[0] + 0.1 * 0.6).abs() < 1e-9 && (f[2] - 0.1 * 0.8).abs() < 1e-9);
-        let slow = law.friction(1.0, [1e-6, 0.0, 0.0]);
-        assert!(slow[0].abs() < 0.1 * 0.01, "regularised near zero slip");
+        let slow = law.friction(1.0, [1e-6, 0.0, 0.0], 1e3);
+        assert!((slow[0] + 1e-3).abs() < 1e-12, "near zero slip, the force that stops it in a step: {slow:?}");
+        let smooth = ContactLaw { v_reg: 1e-3, ..law }.friction(1.0, [1e-4, 0.0, 0.0], 1e9);
+        assert!((smooth[0] + 0.1 * (0.1f64).tanh()).abs() < 1e-9, "{smooth:?}");
     }
 }

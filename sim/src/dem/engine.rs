@@ -81,9 +81,10 @@ fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
 
 /// Force and torque on a sphere (centre `c`, radius `r`, velocity `v`, spin `w`) touching a
 /// surface along unit normal `n` (from the sphere towards the surface) with overlap `delta`, the
-/// surface moving at `v_other` at the contact point.
+/// surface moving at `v_other` at the contact point; `stop` = m_t / dt caps the friction (see
+/// [`ContactLaw::friction`]).
 #[inline]
-fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f64; 3], v_other: [f64; 3]) -> ([f64; 3], [f64; 3]) {
+fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f64; 3], v_other: [f64; 3], stop: f64) -> ([f64; 3], [f64; 3]) {
     let arm = scale(n, r);
     // Velocity of the other surface relative to this sphere's contact point.
     let rel = sub(v_other, surface_velocity(v, w, arm));
@@ -91,7 +92,7 @@ fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f
     let f_n = law.normal_force(delta, v_sep);
     let vt = sub(rel, scale(n, v_sep));
     // This sphere slides at −vt against the other surface: friction along +vt.
-    let fs = law.friction(f_n, [-vt[0], -vt[1], -vt[2]]);
+    let fs = law.friction(f_n, [-vt[0], -vt[1], -vt[2]], stop);
     let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
     (force, cross(arm, fs))
 }
@@ -110,6 +111,9 @@ pub struct Engine {
     pub dt: f64,
     pub steps: usize,
     pub intruders: Vec<Intruder>,
+    /// Drag on every grain, −m·air_drag·v (1/s): the air of a fluidised bed while it is prepared
+    /// (0 otherwise).
+    pub air_drag: f64,
     grid: CellGrid,
     pub(crate) neighbours: NeighbourList,
     pub(crate) force: Vec<[f64; 3]>,
@@ -137,7 +141,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
     }
 
     /// Simulated time (s).
@@ -208,7 +212,9 @@ impl Engine {
         let started = std::time::Instant::now();
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
-        let intruders = &self.intruders;
+        let (intruders, air) = (&self.intruders, self.air_drag);
+        // Tangential effective mass over dt: 2/7 of the reduced mass (sliding and rolling).
+        let stop_per_mass = 2.0 / 7.0 / self.dt;
         // Per block: each particle's own force and torque, and the block's share of each
         // intruder's (force, torque about its centre).
         let shares: Vec<Vec<([f64; 3], [f64; 3])>> = self
@@ -221,7 +227,8 @@ impl Engine {
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let i = b * BLOCK + k;
                     let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
-                    let mut force = [0.0, 0.0, -p.mass[i] * g];
+                    let mi = p.mass[i];
+                    let mut force = [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])];
                     let mut torque = [0.0; 3];
                     let mut add = |(df, dt): ([f64; 3], [f64; 3])| {
                         for k in 0..3 {
@@ -240,18 +247,19 @@ impl Engine {
                         let dist = dist2.sqrt();
                         let n = scale(d, 1.0 / dist);
                         let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                        add(contact(law, n, reach - dist, ri, vi, wi, v_other));
+                        let mj = p.mass[j];
+                        add(contact(law, n, reach - dist, ri, vi, wi, v_other, stop_per_mass * mi * mj / (mi + mj)));
                     }
                     // Walls: the floor and the four sides (the top is open).
                     let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
                     for (n, gap) in walls {
                         if gap < ri {
-                            add(contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3]));
+                            add(contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], stop_per_mass * mi));
                         }
                     }
                     for (body, acc) in intruders.iter().zip(share.iter_mut()) {
                         if let Some((delta, n, point)) = body.touch(xi, ri) {
-                            let (df, dt) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point));
+                            let (df, dt) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), stop_per_mass * mi);
                             add((df, dt));
                             // The reaction on the body, at the contact point.
                             let arm = sub(point, body.pos);

@@ -11,7 +11,7 @@
 //! g_n = 15.0                # N·s/m^1.5
 //! mu_pp = 0.10              # particle–particle friction
 //! mu_pb = 0.40              # particle–body friction
-//! v_reg_m_s = 1e-4          # friction regularisation speed (optional)
+//! v_reg_m_s = 1e-4          # extra tanh smoothing of friction below this slip (optional, default none)
 //! ```
 
 use super::contact::ContactLaw;
@@ -25,8 +25,9 @@ pub struct Medium {
     pub particle_body: ContactLaw,
 }
 
-/// Friction regularisation speed for the presets (m/s).
-const V_REG: f64 = 1e-4;
+/// Friction regularisation speed for the presets (m/s): none — the friction is regularised by
+/// never exceeding the force that stops the slip in a step (see [`ContactLaw::friction`]).
+const V_REG: f64 = 0.0;
 
 impl Medium {
     /// 3 mm glass beads (table 1): k = 2·10⁶, G_n = 15, μ_pp = 0.10, μ_pb = 0.27, 2.47 g/cm³.
@@ -107,6 +108,19 @@ impl Medium {
     pub fn load(path: &std::path::Path) -> Result<Medium, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Medium::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Duration of a head-on grain–grain contact at impact speed `v` (m/s), undamped.
+    pub fn contact_time(&self, v: f64) -> f64 {
+        self.particle_particle.contact_time(self.particle_mass() / 2.0, v)
+    }
+
+    /// The time step the engine uses by default: a tenth of the contact time at 1 m/s (faster
+    /// than grains move in these tests), rounded down to one significant figure.
+    pub fn default_dt(&self) -> f64 {
+        let dt = self.contact_time(1.0) / 10.0;
+        let p = 10f64.powf(dt.log10().floor());
+        (dt / p).floor() * p
     }
 
     pub fn particle_mass(&self) -> f64 {

@@ -7,6 +7,7 @@
 //! with a skin, rebuilt when a particle has moved half of it) and [`engine`] (spheres in a box
 //! under gravity, velocity Verlet, forces gathered per particle in parallel).
 
+pub mod bed;
 pub mod binary_collision;
 pub mod checkpoint;
 pub mod cell_list;
@@ -16,4 +17,5 @@ pub mod intruder;
 pub mod media;
 pub mod neighbour_list;
 pub mod solid;
+pub mod validation;
 pub mod vec3;

@@ -1,0 +1,189 @@
+//! Test 3: the thesis' drag rod (Fig. 35–36, §3.1). A stainless steel cylinder, 15.8 mm across
+//! and 40 mm long, rod–grain friction 0.15, its centre 76.2 mm below the surface of the loose
+//! 3 mm glass bed, dragged horizontally at 5 cm/s with its axis at ψ to the motion (0° along it,
+//! 90° across); and across the motion at 1–30 cm/s. The drag is the grains' force against the
+//! motion averaged once the rod has moved its steady-state distance.
+//!
+//! Criteria: drag rises with ψ (broadside at least 1.2× end-on, and increasing with ψ in rank
+//! order, ρ ≥ 0.8, in the full suite), and at every speed within 10 % of the drag at 5 cm/s.
+//! The quick suite drags a half-size rod 20 mm deep in a small bed.
+
+use super::packing::glass_bed;
+use super::trial::{self, BedInfo, Trial, Until};
+use super::{cells, mean, Figure, Options, Outcome, Series, Table};
+use crate::dem::bed::Packing;
+use crate::dem::contact::ContactLaw;
+use crate::dem::intruder::{Intruder, Motion};
+use crate::dem::media::Medium;
+use crate::dem::solid::Solid;
+use crate::dem::vec3;
+
+/// The rod and its drag, scaled for the suite.
+#[derive(Clone, Copy, Debug)]
+pub struct Rod {
+    pub diameter: f64,
+    pub length: f64,
+    pub depth: f64,
+    pub mu: f64,
+    /// Start of the centre (x, m), distance dragged, and from where on the force is averaged.
+    pub start_x: f64,
+    pub travel: f64,
+    pub steady_from: f64,
+}
+
+pub fn rod(opts: &Options) -> Rod {
+    if opts.quick {
+        Rod { diameter: 0.0079, length: 0.02, depth: 0.02, mu: 0.15, start_x: 0.016, travel: 0.008, steady_from: 0.004 }
+    } else {
+        Rod { diameter: 0.0158, length: 0.04, depth: 0.0762, mu: 0.15, start_x: 0.035, travel: 0.03, steady_from: 0.01 }
+    }
+}
+
+/// Angles ψ (degrees) and speeds (m/s) of the sweep.
+pub fn angles(opts: &Options) -> Vec<f64> {
+    if opts.quick {
+        vec![0.0, 90.0]
+    } else {
+        vec![0.0, 22.5, 45.0, 67.5, 90.0]
+    }
+}
+pub fn speeds(opts: &Options) -> Vec<f64> {
+    if opts.quick {
+        vec![0.05, 0.2]
+    } else {
+        vec![0.01, 0.05, 0.1, 0.2, 0.3]
+    }
+}
+
+/// What one drag gives.
+#[derive(Clone, Debug)]
+pub struct Drag {
+    /// Mean force against the motion, lift (up) and sideways (N), over the steady part.
+    pub drag: f64,
+    pub lift: f64,
+    pub side: f64,
+    /// Standard error of the drag's mean (blocks of records, N).
+    pub drag_se: f64,
+    /// Drag against distance travelled (m, N), every record.
+    pub trace: Vec<(f64, f64)>,
+    pub particles: usize,
+    pub steps: usize,
+    pub wall_s: f64,
+}
+
+/// Drags `solid` at `rot` from (start_x, mid y, surface − depth) along +x at `speed` over
+/// `travel`, averaging from `steady_from`.
+#[allow(clippy::too_many_arguments)]
+pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::M3, depth: f64, speed: f64, start_x: f64, travel: f64, steady_from: f64, law: ContactLaw, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
+    let mut body = Intruder::new(name, solid, [start_x, bed.floor[1] / 2.0, bed.surface_z - depth], rot, law, Motion::Prescribed);
+    body.vel = [speed, 0.0, 0.0];
+    let steps = (travel / speed / dt).round() as usize;
+    let record_every = ((0.0005 / speed / dt).round() as usize).max(1); // every 0.5 mm
+    let t = Trial { name: name.into(), bed: bed.clone(), intruder: body, dt, until: Until::Steps(steps), record_every, snapshots: 8 };
+    let out = trial::run(opts, &t, progress)?;
+    let steady: Vec<&trial::Record> = out.records.iter().filter(|r| r.pos[0] - start_x >= steady_from).collect();
+    if steady.len() < 4 {
+        return Err(format!("{name}: only {} records in the steady part of the drag", steady.len()));
+    }
+    let drag: Vec<f64> = steady.iter().map(|r| -r.force[0]).collect();
+    // Standard error from four blocks (neighbouring records are correlated).
+    let blocks: Vec<f64> = drag.chunks(drag.len().div_ceil(4)).map(mean).collect();
+    let bm = mean(&blocks);
+    let se = (blocks.iter().map(|b| (b - bm).powi(2)).sum::<f64>() / (blocks.len() as f64 * (blocks.len() as f64 - 1.0).max(1.0))).sqrt();
+    Ok(Drag {
+        drag: mean(&drag),
+        lift: mean(&steady.iter().map(|r| r.force[2]).collect::<Vec<_>>()),
+        side: mean(&steady.iter().map(|r| r.force[1]).collect::<Vec<_>>()),
+        drag_se: se,
+        trace: out.records.iter().map(|r| (r.pos[0] - start_x, -r.force[0])).collect(),
+        particles: out.particles,
+        steps: out.steps,
+        wall_s: out.wall_s,
+    })
+}
+
+/// The rod at angle ψ (degrees) to the motion: its axis (the body's y) turned to (cos ψ, sin ψ, 0).
+pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
+    vec3::about_z(psi_deg.to_radians() - std::f64::consts::FRAC_PI_2)
+}
+
+/// One rod drag at angle ψ and speed (m/s), at time step `dt`.
+pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
+    let r = rod(opts);
+    let travel = if speed < 0.03 { r.travel / 2.0 } else { r.travel };
+    let steady = if speed < 0.03 { r.steady_from * 0.7 } else { r.steady_from };
+    let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
+    let mut law = Medium::glass_3mm().particle_body;
+    law.mu = r.mu;
+    drag(opts, &name, bed, Solid::cylinder(r.diameter, r.length), rod_rotation(psi), r.depth, speed, r.start_x, travel, steady, law, dt, progress)
+}
+
+/// Spearman's rank correlation (no ties expected).
+pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
+    let rank = |v: &[f64]| {
+        let mut idx: Vec<usize> = (0..v.len()).collect();
+        idx.sort_by(|&a, &b| v[a].total_cmp(&v[b]));
+        let mut r = vec![0.0; v.len()];
+        for (k, &i) in idx.iter().enumerate() {
+            r[i] = k as f64;
+        }
+        r
+    };
+    let (rx, ry) = (rank(x), rank(y));
+    let n = x.len() as f64;
+    let d2: f64 = rx.iter().zip(&ry).map(|(a, b)| (a - b).powi(2)).sum();
+    1.0 - 6.0 * d2 / (n * (n * n - 1.0))
+}
+
+pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+    let mut out = Outcome { number: 3, name: "rod drag".into(), ..Default::default() };
+    let bed = glass_bed(opts, Packing::Loose, progress)?;
+    let dt = Medium::glass_3mm().default_dt();
+    let mut by_angle = Table { name: "rod-drag-angle".into(), columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
+    let mut fig = Figure { name: "rod-drag-angle".into(), title: format!("Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)", 1e3 * rod(opts).diameter, 1e3 * rod(opts).length, 1e3 * rod(opts).depth), x_label: "ψ (degrees)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
+    let mut trace = Figure { name: "rod-drag-trace".into(), title: "Rod drag against distance dragged".into(), x_label: "distance (mm)".into(), y_label: "drag (N)".into(), series: Vec::new() };
+    let (mut psis, mut forces) = (Vec::new(), Vec::new());
+    for psi in angles(opts) {
+        let d = rod_drag(opts, &bed, psi, 0.05, dt, progress)?;
+        progress(&format!("rod ψ = {psi:.0}°: drag {:.3} ± {:.3} N", d.drag, d.drag_se));
+        let mut row = cells(&[psi, 0.05, d.drag, d.drag_se, d.lift, d.side]);
+        row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
+        by_angle.rows.push(row);
+        fig.series[0].points.push((psi, d.drag));
+        fig.series[1].points.push((psi, d.lift));
+        if psi == 0.0 || psi == 90.0 {
+            trace.series.push(Series { label: format!("ψ = {psi:.0}°"), points: d.trace.iter().map(|p| (1e3 * p.0, p.1)).collect() });
+        }
+        psis.push(psi);
+        forces.push(d.drag);
+        out.particles = out.particles.max(d.particles);
+        out.steps += d.steps;
+        out.wall_s += d.wall_s;
+    }
+    let (end_on, broadside) = (forces[0], *forces.last().unwrap());
+    out.check(broadside > 1.2 * end_on, format!("broadside drag ≥ 1.2× end-on ({broadside:.3} N vs {end_on:.3} N)"));
+    if psis.len() > 2 {
+        let rho = spearman(&psis, &forces);
+        out.check(rho >= 0.8, format!("drag increases with ψ (Spearman ρ = {rho:.2} ≥ 0.8)"));
+    }
+    let mut by_speed = Table { name: "rod-drag-speed".into(), columns: by_angle.columns.clone(), rows: Vec::new() };
+    let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
+    let mut worst: f64 = 0.0;
+    for v in speeds(opts) {
+        let d = rod_drag(opts, &bed, 90.0, v, dt, progress)?;
+        progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
+        let mut row = cells(&[90.0, v, d.drag, d.drag_se, d.lift, d.side]);
+        row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
+        by_speed.rows.push(row);
+        fig_v.series[0].points.push((100.0 * v, d.drag));
+        worst = worst.max((d.drag / broadside - 1.0).abs());
+        if v != 0.05 {
+            out.steps += d.steps;
+            out.wall_s += d.wall_s;
+        }
+    }
+    out.check(worst <= 0.10, format!("drag at every speed within 10 % of the drag at 5 cm/s (worst {:.1} %)", 100.0 * worst));
+    out.tables.extend([by_angle, by_speed]);
+    out.figures.extend([fig, fig_v, trace]);
+    Ok(out)
+}

@@ -1,0 +1,34 @@
+//! Test 6: time-step convergence. The rod of test 3 (ψ = 90°, 5 cm/s) dragged at the default
+//! time step and at half of it; criterion: the drag changes by under 2 %.
+
+use super::packing::glass_bed;
+use super::rod_drag::rod_drag;
+use super::{cells, Options, Outcome, Table};
+use crate::dem::bed::Packing;
+use crate::dem::media::Medium;
+
+pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+    let mut out = Outcome { number: 6, name: "time-step convergence".into(), ..Default::default() };
+    let bed = glass_bed(opts, Packing::Loose, progress)?;
+    let dt = Medium::glass_3mm().default_dt();
+    let mut table = Table { name: "time-step".into(), columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
+    let mut drags = Vec::new();
+    for step in [dt, dt / 2.0] {
+        let d = rod_drag(opts, &bed, 90.0, 0.05, step, progress)?;
+        progress(&format!("rod at dt = {step:.1e} s: drag {:.4} N", d.drag));
+        let mut row = vec![format!("{step:.2e}")];
+        row.extend(cells(&[d.drag, d.drag_se, d.lift]));
+        row.extend([d.steps.to_string(), format!("{:.1}", d.wall_s)]);
+        table.rows.push(row);
+        out.particles = out.particles.max(d.particles);
+        if step < dt {
+            out.steps += d.steps;
+            out.wall_s += d.wall_s;
+        }
+        drags.push(d.drag);
+    }
+    let change = (drags[1] / drags[0] - 1.0).abs();
+    out.check(change < 0.02, format!("halving dt ({dt:.0e} → {:.0e} s) changes the drag by {:.2} % (< 2 %)", dt / 2.0, 100.0 * change));
+    out.tables.push(table);
+    Ok(out)
+}

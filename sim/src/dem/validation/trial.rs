@@ -1,0 +1,261 @@
+//! The runs the validation tests are made of. A **bed** is prepared once ([`bed`]) and kept as a
+//! checkpoint with its measured φ and surface; a **trial** ([`run`]) loads it, carves room for
+//! an intruder, adds the intruder and steps, recording the intruder's state and the grains' mean
+//! force on it every `record_every` steps, with sampled grain snapshots. A trial checkpoints as it
+//! goes (the engine and its records so far), so a killed suite resumes each trial where it was;
+//! a finished trial leaves `trials/NAME.csv` (its records) and `trials/NAME.mcap` (the intruder's
+//! state and forces, and grain snapshots, for Foxglove), and is read back instead of rerun.
+
+use super::Options;
+use crate::dem::bed::{self, BedSpec};
+use crate::dem::checkpoint;
+use crate::dem::engine::Engine;
+use crate::dem::intruder::Intruder;
+use crate::dem::vec3::{dot, sub, V3};
+use sandswim_ingest::mcap_writer::McapWriter;
+use serde::{Deserialize, Serialize};
+use std::path::{Path, PathBuf};
+
+/// A prepared bed on disk.
+#[derive(Clone, Debug, Serialize, Deserialize)]
+pub struct BedInfo {
+    pub name: String,
+    /// The preparation's parameters, as text: a bed on disk prepared otherwise is prepared again.
+    pub spec: String,
+    pub particles: usize,
+    /// Box floor (x, y), m.
+    pub floor: [f64; 2],
+    pub phi: f64,
+    pub surface_z: f64,
+    pub steps: usize,
+    pub wall_s: f64,
+    pub checkpoint: PathBuf,
+}
+
+fn describe(spec: &BedSpec) -> String {
+    format!("{:?}", spec)
+}
+
+/// The bed `name` prepared by `spec`, from `DIR/beds/` when it is there already.
+pub fn bed(opts: &Options, name: &str, spec: &BedSpec, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
+    let dir = opts.dir.join("beds");
+    let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
+    if let Ok(text) = std::fs::read_to_string(&info_path) {
+        if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
+            if info.spec == describe(spec) && ck.exists() {
+                return Ok(info);
+            }
+        }
+    }
+    let started = std::time::Instant::now();
+    let mut last = 0.0;
+    let b = bed::prepare(spec, &mut |t| {
+        if t - last >= 0.05 {
+            last = t;
+            progress(&format!("preparing the {name} bed: {:.2} s simulated", t));
+        }
+    })
+    .map_err(|e| format!("bed {name}: {e}"))?;
+    checkpoint::save(&b.engine, &ck)?;
+    let info = BedInfo { name: name.into(), spec: describe(spec), particles: b.engine.particles.len(), floor: spec.floor, phi: b.phi, surface_z: b.surface_z, steps: b.steps, wall_s: started.elapsed().as_secs_f64(), checkpoint: ck };
+    write_atomic(&info_path, serde_json::to_string_pretty(&info).unwrap().as_bytes())?;
+    Ok(info)
+}
+
+/// The intruder's state at a record: time, pose, velocity, and the grains' force and torque on
+/// it averaged over the steps since the last record.
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Record {
+    pub t: f64,
+    pub pos: V3,
+    pub vel: V3,
+    pub force: V3,
+    pub torque: V3,
+}
+
+/// Grains near the intruder at one instant (every `stride`-th by id).
+#[derive(Clone, Debug, Serialize, Deserialize, PartialEq)]
+pub struct Snapshot {
+    pub t: f64,
+    pub id: Vec<u32>,
+    pub x: Vec<f32>,
+    pub y: Vec<f32>,
+    pub z: Vec<f32>,
+    pub radius: Vec<f32>,
+}
+
+/// When a trial ends.
+#[derive(Clone, Copy, Debug)]
+pub enum Until {
+    Steps(usize),
+    /// The intruder has stopped moving down (vertical velocity above −`slow` m/s) and `settle`
+    /// steps more have passed, or `max` steps.
+    Stopped { slow: f64, settle: usize, max: usize },
+}
+
+pub struct Trial {
+    /// File stem under `DIR/trials/`.
+    pub name: String,
+    pub bed: BedInfo,
+    pub intruder: Intruder,
+    pub dt: f64,
+    pub until: Until,
+    pub record_every: usize,
+    pub snapshots: usize,
+}
+
+#[derive(Clone, Debug, Serialize, Deserialize, Default)]
+pub struct Outcome {
+    pub records: Vec<Record>,
+    pub snapshots: Vec<Snapshot>,
+    pub particles: usize,
+    pub carved: usize,
+    pub steps: usize,
+    pub wall_s: f64,
+}
+
+/// Partial records kept beside a trial's checkpoint.
+#[derive(Serialize, Deserialize)]
+struct Partial {
+    step: usize,
+    outcome: Outcome,
+    sum: [f64; 6],
+    summed: usize,
+    stopped_at: Option<usize>,
+}
+
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
+    if let Some(dir) = path.parent() {
+        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+    }
+    let tmp = path.with_extension("partial");
+    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// Steps between a trial's checkpoints.
+const CHECKPOINT_EVERY: usize = 20_000;
+
+fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
+    let p = &e.particles;
+    let mut s = Snapshot { t: e.time(), id: vec![], x: vec![], y: vec![], z: vec![], radius: vec![] };
+    for i in 0..p.len() {
+        let d = sub(p.pos[i], centre);
+        if p.id[i] % stride == 0 && dot(d, d) < reach * reach {
+            s.id.push(p.id[i]);
+            s.x.push(p.pos[i][0] as f32);
+            s.y.push(p.pos[i][1] as f32);
+            s.z.push(p.pos[i][2] as f32);
+            s.radius.push(p.radius[i] as f32);
+        }
+    }
+    s
+}
+
+/// Runs (or resumes, or reads back) a trial.
+pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+    let dir = opts.dir.join("trials");
+    let (csv, mcap, ck, partial_path) = (dir.join(format!("{}.csv", trial.name)), dir.join(format!("{}.mcap", trial.name)), dir.join(format!("{}.ck", trial.name)), dir.join(format!("{}.records.json", trial.name)));
+    let done = dir.join(format!("{}.json", trial.name));
+    if let (Ok(text), true) = (std::fs::read_to_string(&done), csv.exists()) {
+        if let Ok(o) = serde_json::from_str::<Outcome>(&text) {
+            return Ok(o);
+        }
+    }
+    let started = std::time::Instant::now();
+    let resumed = match (checkpoint::load(&ck), std::fs::read_to_string(&partial_path)) {
+        (Ok(e), Ok(text)) => serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps).map(|p| (e, p)),
+        _ => None,
+    };
+    let (mut e, mut part) = match resumed {
+        Some((e, p)) => {
+            progress(&format!("{}: resuming from its checkpoint at step {}", trial.name, p.step));
+            (e, p)
+        }
+        None => {
+            let mut e = checkpoint::load(&trial.bed.checkpoint)?;
+            e.steps = 0;
+            e.dt = trial.dt;
+            let body = trial.intruder.clone();
+            let carved = e.remove_particles(|x, r| body.holds(x, r));
+            e.add_intruder(body);
+            let outcome = Outcome { particles: e.particles.len(), carved, ..Default::default() };
+            (e, Partial { step: 0, outcome, sum: [0.0; 6], summed: 0, stopped_at: None })
+        }
+    };
+    let total = match trial.until {
+        Until::Steps(n) => n,
+        Until::Stopped { max, .. } => max,
+    };
+    let snap_every = (total / trial.snapshots.max(1)).max(1);
+    let reach = 3.0 * trial.intruder.solid.bound();
+    let stride = ((e.particles.len() / 2000).max(1)) as u32;
+    let mut last_report = std::time::Instant::now();
+    while e.steps < total {
+        e.step();
+        let b = &e.intruders[0];
+        for k in 0..3 {
+            part.sum[k] += b.force[k];
+            part.sum[3 + k] += b.torque[k];
+        }
+        part.summed += 1;
+        if e.steps % trial.record_every == 0 {
+            let n = part.summed as f64;
+            part.outcome.records.push(Record { t: e.time(), pos: b.pos, vel: b.vel, force: [part.sum[0] / n, part.sum[1] / n, part.sum[2] / n], torque: [part.sum[3] / n, part.sum[4] / n, part.sum[5] / n] });
+            part.sum = [0.0; 6];
+            part.summed = 0;
+        }
+        if e.steps % snap_every == 0 {
+            let s = snapshot(&e, e.intruders[0].pos, reach, stride);
+            part.outcome.snapshots.push(s);
+        }
+        if let Until::Stopped { slow, settle, .. } = trial.until {
+            if part.stopped_at.is_none() && e.steps > 10 && e.intruders[0].vel[2] >= -slow {
+                part.stopped_at = Some(e.steps);
+            }
+            if part.stopped_at.is_some_and(|s| e.steps >= s + settle) {
+                break;
+            }
+        }
+        if e.steps % CHECKPOINT_EVERY == 0 {
+            part.step = e.steps;
+            checkpoint::save(&e, &ck)?;
+            write_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes())?;
+        }
+        if last_report.elapsed().as_secs_f64() > 2.0 {
+            last_report = std::time::Instant::now();
+            progress(&format!("{}: step {} of {} ({} grains)", trial.name, e.steps, total, e.particles.len()));
+        }
+    }
+    let mut out = part.outcome;
+    out.steps = e.steps;
+    out.wall_s += started.elapsed().as_secs_f64();
+    write_records(&out, trial, &csv, &mcap)?;
+    write_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes())?;
+    let _ = std::fs::remove_file(&ck);
+    let _ = std::fs::remove_file(&partial_path);
+    Ok(out)
+}
+
+fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
+    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm\n");
+    for r in &out.records {
+        let v: Vec<String> = [r.t].iter().chain(&r.pos).chain(&r.vel).chain(&r.force).chain(&r.torque).map(|x| format!("{x:.9e}")).collect();
+        text.push_str(&v.join(","));
+        text.push('\n');
+    }
+    write_atomic(csv, text.as_bytes())?;
+    let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
+    let mut w = McapWriter::create(mcap).map_err(err)?;
+    let body = w.add_json_channel("/dem/intruder", "sandswim.IntruderState", r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"torque_nm":{"type":"array"}}}"#).map_err(err)?;
+    let grains = w.add_json_channel("/dem/particles", "sandswim.ParticleSnapshot", r#"{"type":"object","properties":{"t_s":{"type":"number"},"id":{"type":"array"},"x_m":{"type":"array"},"y_m":{"type":"array"},"z_m":{"type":"array"},"radius_m":{"type":"array"}}}"#).map_err(err)?;
+    for r in &out.records {
+        let j = serde_json::json!({"name": trial.intruder.name, "t_s": r.t, "position_m": r.pos, "velocity_m_s": r.vel, "force_n": r.force, "torque_nm": r.torque});
+        w.write_json(body, r.t, j.to_string().as_bytes()).map_err(err)?;
+    }
+    for s in &out.snapshots {
+        let j = serde_json::json!({"t_s": s.t, "id": s.id, "x_m": s.x, "y_m": s.y, "z_m": s.z, "radius_m": s.radius});
+        w.write_json(grains, s.t, j.to_string().as_bytes()).map_err(err)?;
+    }
+    w.finish().map_err(err)
+}

@@ -1,0 +1,108 @@
+//! `sandswim sim validate [--quick] --out DIR`: the DEM validation suite (tests 1–6 of the
+//! `sandswim_sim::dem::validation` module), each test's tables as CSV, its figures as SVG, and
+//! `validation.md` (criteria, tables, figures, cost) in DIR. Beds and finished trials stay in
+//! DIR (`beds/`, `trials/`, with MCAP records), so a killed or repeated run resumes. Exits 1
+//! when a test fails; the last line is a one-line summary.
+
+use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome};
+use std::fmt::Write as _;
+use std::path::Path;
+
+pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
+    std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    let opts = Options { quick, dir: out.to_path_buf() };
+    let started = std::time::Instant::now();
+    let bar = indicatif::ProgressBar::new_spinner();
+    if quiet {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let mut say = |m: &str| bar.set_message(m.to_owned());
+    type Test = fn(&Options, &mut dyn FnMut(&str)) -> Result<Outcome, String>;
+    let tests: [(usize, &str, Test); 6] = [
+        (1, "binary collision", |o, _| Ok(collision::run(o))),
+        (2, "packing fractions", packing::run),
+        (3, "rod drag", rod_drag::run),
+        (4, "wedge drag", wedge_drag::run),
+        (5, "sphere impact", sphere_impact::run),
+        (6, "time-step convergence", time_step::run),
+    ];
+    let mut outcomes = Vec::new();
+    for (number, name, test) in tests {
+        let t0 = std::time::Instant::now();
+        let outcome = match test(&opts, &mut say) {
+            Ok(o) => o,
+            Err(e) => {
+                let mut o = Outcome { number, name: name.into(), ..Default::default() };
+                o.check(false, format!("could not run: {e}"));
+                o
+            }
+        };
+        let secs = t0.elapsed().as_secs_f64();
+        bar.suspend(|| {
+            println!("test {number} {name}: {} ({secs:.0} s)", if outcome.passed() { "passed" } else { "FAILED" });
+            for (what, ok) in &outcome.criteria {
+                println!("  {} {what}", if *ok { "ok  " } else { "FAIL" });
+            }
+        });
+        write_outputs(&outcome, out)?;
+        outcomes.push((outcome, secs));
+    }
+    bar.finish_and_clear();
+    write_report(&outcomes, quick, out)?;
+    let passed = outcomes.iter().filter(|o| o.0.passed()).count();
+    let failed: Vec<String> = outcomes.iter().filter(|o| !o.0.passed()).map(|o| o.0.number.to_string()).collect();
+    let secs = started.elapsed().as_secs_f64();
+    let mode = if quick { "quick" } else { "full" };
+    if failed.is_empty() {
+        println!("validate ({mode}): {passed} of {} tests passed in {secs:.0} s; report in {}", outcomes.len(), out.join("validation.md").display());
+        Ok(0)
+    } else {
+        println!("validate ({mode}): FAILED — {passed} of {} tests passed, failed: {} ({secs:.0} s); report in {}", outcomes.len(), failed.join(", "), out.join("validation.md").display());
+        Ok(1)
+    }
+}
+
+fn write_outputs(o: &Outcome, out: &Path) -> anyhow::Result<()> {
+    for t in &o.tables {
+        let mut text = t.columns.join(",") + "\n";
+        for r in &t.rows {
+            text.push_str(&r.join(","));
+            text.push('\n');
+        }
+        sandswim_sim::dem::validation::trial::write_atomic(&out.join(format!("{}.csv", t.name)), text.as_bytes()).map_err(anyhow::Error::msg)?;
+    }
+    for f in &o.figures {
+        let series: Vec<(String, Vec<(f64, f64)>)> = f.series.iter().map(|s| (s.label.clone(), s.points.clone())).collect();
+        let svg = sandswim_reports::svg_chart::lines(&f.title, &f.x_label, &f.y_label, &series);
+        sandswim_sim::dem::validation::trial::write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes()).map_err(anyhow::Error::msg)?;
+    }
+    Ok(())
+}
+
+fn write_report(outcomes: &[(Outcome, f64)], quick: bool, out: &Path) -> anyhow::Result<()> {
+    let mut md = String::new();
+    let cmd = if quick { "sandswim sim validate --quick --out DIR" } else { "sandswim sim validate --out DIR" };
+    let _ = writeln!(md, "# DEM validation ({})\n\nMade by `{cmd}` on {} thread(s).\n", if quick { "quick" } else { "full" }, rayon::current_num_threads());
+    let _ = writeln!(md, "| test | result | largest bed (grains) | steps | wall time (s) |\n|---|---|---|---|---|");
+    for (o, secs) in outcomes {
+        let _ = writeln!(md, "| {} {} | {} | {} | {} | {secs:.0} |", o.number, o.name, if o.passed() { "passed" } else { "**failed**" }, o.particles, o.steps);
+    }
+    for (o, _) in outcomes {
+        let _ = writeln!(md, "\n## {} {}\n", o.number, o.name);
+        for (what, ok) in &o.criteria {
+            let _ = writeln!(md, "- {} {what}", if *ok { "✓" } else { "✗" });
+        }
+        for t in &o.tables {
+            let _ = writeln!(md, "\n`{}.csv`:\n\n| {} |\n|{}|", t.name, t.columns.join(" | "), t.columns.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+            for r in &t.rows {
+                let _ = writeln!(md, "| {} |", r.join(" | "));
+            }
+        }
+        for f in &o.figures {
+            let _ = writeln!(md, "\n![{}]({}.svg)", f.title, f.name);
+        }
+    }
+    sandswim_sim::dem::validation::trial::write_atomic(&out.join("validation.md"), md.as_bytes()).map_err(anyhow::Error::msg)?;
+    Ok(())
+}
