@@ -26,13 +26,20 @@ use super::vec3::dot;
 use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
+/// Version of the preparation protocol (a bed kept on disk by another version is made again).
+pub const PROTOCOL: u32 = 2;
+
 /// A bed whose grains move slower than this on average (m/s) counts as at rest.
 pub const REST_SPEED: f64 = 0.002;
 
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum Packing {
+    /// Settled with more friction than the medium's (the fluidised bed slowly de-fluidised).
     Loose,
+    /// Settled, then tapped (the air pulses).
     Close,
+    /// Settled with the medium's friction, no taps (the thesis' "as-poured" robot bed).
+    Poured,
 }
 
 impl Packing {
@@ -40,6 +47,7 @@ impl Packing {
         match self {
             Packing::Loose => "loose",
             Packing::Close => "close",
+            Packing::Poured => "poured",
         }
     }
 }
@@ -66,11 +74,12 @@ pub struct BedSpec {
 
 impl BedSpec {
     /// The protocol's defaults for a packing: loose settles with μ = 0.5 and no taps; close
-    /// with the medium's μ and 3 taps; both sediment at 0.2 m/s at most.
+    /// with the medium's μ and 3 taps; poured with the medium's μ and none; all sediment at 0.2 m/s at most.
     pub fn new(medium: Medium, floor: [f64; 2], depth: f64, packing: Packing, dt: f64, seed: u64) -> BedSpec {
         let (settle_mu, taps) = match packing {
             Packing::Loose => (0.5, 0),
             Packing::Close => (medium.particle_particle.mu, 3),
+            Packing::Poured => (medium.particle_particle.mu, 0),
         };
         BedSpec { medium, floor, depth, packing, spread: 0.1, seed, dt, settle_mu, taps, air_speed: 0.2 }
     }
@@ -97,8 +106,8 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
     let v_mean = std::f64::consts::PI / 6.0 * d.powi(3) * (1.0 + spec.spread * spec.spread); // E[d³] for uniform ±spread
     let n = (0.6 * spec.floor[0] * spec.floor[1] * spec.depth / v_mean).round() as usize;
     let s = 1.02 * d_max;
-    let nx = ((spec.floor[0] - s) / s).floor() as usize;
-    let ny = ((spec.floor[1] - s) / s).floor() as usize;
+    let nx = (spec.floor[0] / s).floor() as usize;
+    let ny = (spec.floor[1] / s).floor() as usize;
     let layers = n.div_ceil(nx * ny);
     let mut p = Particles::default();
     'fill: for k in 0..layers {
@@ -108,7 +117,7 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
                     break 'fill;
                 }
                 let jit = |r: &mut Xoshiro256PlusPlus| 0.04 * d * (2.0 * r.random::<f64>() - 1.0);
-                let x = [s * (i as f64 + 1.0) + jit(&mut rng), s * (j as f64 + 1.0) + jit(&mut rng), s * (k as f64 + 0.5) + jit(&mut rng)];
+                let x = [s * (i as f64 + 0.5) + jit(&mut rng), s * (j as f64 + 0.5) + jit(&mut rng), s * (k as f64 + 0.5) + jit(&mut rng)];
                 let dia = d * (1.0 + spec.spread * (2.0 * rng.random::<f64>() - 1.0));
                 p.push(x, dia / 2.0, m.density_kg_m3);
                 let v = [0, 1, 2].map(|_| 0.05 * (2.0 * rng.random::<f64>() - 1.0));
@@ -148,6 +157,9 @@ pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), Strin
         }
         progress(e.time());
         if e.time() - start > 0.02 && mean_speed(&e.particles) < REST_SPEED {
+            if std::env::var_os("SANDSWIM_DEBUG_SETTLE").is_some() {
+                eprintln!("settled in {:.3} s (to {:.3} s), phi-ish surface {:.1} mm", e.time() - start, e.time(), 1e3 * e.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max));
+            }
             return Ok(());
         }
         if e.time() - start > 3.0 {

@@ -18,16 +18,16 @@ pub const THESIS_CLOSE: f64 = 0.62;
 pub fn glass_spec(opts: &Options, packing: Packing) -> BedSpec {
     let m = Medium::glass_3mm();
     let dt = m.default_dt();
-    let (floor, depth) = if opts.quick { ([0.05, 0.04], 0.036) } else { ([0.12, 0.08], 0.105) };
+    let (floor, depth) = if opts.quick { ([0.044, 0.036], 0.032) } else { ([0.12, 0.08], 0.105) };
     BedSpec::new(m, floor, depth, packing, dt, 2010)
 }
 
-/// The 6 mm plastic bed: as poured and tapped (the thesis' robot bed is "as-poured", φ 0.62).
+/// The 6 mm plastic bed, as poured (the thesis' robot bed: "as-poured", φ 0.62 ± 0.01).
 pub fn plastic_spec(opts: &Options) -> BedSpec {
     let m = Medium::plastic_6mm();
     let dt = m.default_dt();
-    let (floor, depth) = if opts.quick { ([0.12, 0.09], 0.075) } else { ([0.28, 0.20], 0.15) };
-    BedSpec::new(m, floor, depth, Packing::Close, dt, 2010)
+    let (floor, depth) = if opts.quick { ([0.10, 0.08], 0.075) } else { ([0.28, 0.20], 0.15) };
+    BedSpec::new(m, floor, depth, Packing::Poured, dt, 2010)
 }
 
 pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
@@ -35,7 +35,7 @@ pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut dyn FnMut(&str
 }
 
 pub fn plastic_bed(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
-    trial::bed(opts, "plastic-6mm-close", &plastic_spec(opts), progress)
+    trial::bed(opts, "plastic-6mm-poured", &plastic_spec(opts), progress)
 }
 
 pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {

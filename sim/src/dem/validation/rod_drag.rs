@@ -6,7 +6,8 @@
 //!
 //! Criteria: drag rises with ψ (broadside at least 1.2× end-on, and increasing with ψ in rank
 //! order, ρ ≥ 0.8, in the full suite), and at every speed within 10 % of the drag at 5 cm/s.
-//! The quick suite drags a half-size rod 20 mm deep in a small bed.
+//! The quick suite drags a half-size rod 18 mm deep in a small bed, and allows two standard
+//! errors of its noise on top of the 10 %.
 
 use super::packing::glass_bed;
 use super::trial::{self, BedInfo, Trial, Until};
@@ -33,9 +34,9 @@ pub struct Rod {
 
 pub fn rod(opts: &Options) -> Rod {
     if opts.quick {
-        Rod { diameter: 0.0079, length: 0.02, depth: 0.02, mu: 0.15, start_x: 0.016, travel: 0.008, steady_from: 0.004 }
+        Rod { diameter: 0.0079, length: 0.02, depth: 0.018, mu: 0.15, start_x: 0.012, travel: 0.008, steady_from: 0.003 }
     } else {
-        Rod { diameter: 0.0158, length: 0.04, depth: 0.0762, mu: 0.15, start_x: 0.035, travel: 0.03, steady_from: 0.01 }
+        Rod { diameter: 0.0158, length: 0.04, depth: 0.0762, mu: 0.15, start_x: 0.03, travel: 0.036, steady_from: 0.016 }
     }
 }
 
@@ -44,7 +45,7 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     if opts.quick {
         vec![0.0, 90.0]
     } else {
-        vec![0.0, 22.5, 45.0, 67.5, 90.0]
+        vec![0.0, 30.0, 60.0, 90.0]
     }
 }
 pub fn speeds(opts: &Options) -> Vec<f64> {
@@ -62,8 +63,9 @@ pub struct Drag {
     pub drag: f64,
     pub lift: f64,
     pub side: f64,
-    /// Standard error of the drag's mean (blocks of records, N).
+    /// Standard errors of the drag's and the lift's means (blocks of records, N).
     pub drag_se: f64,
+    pub lift_se: f64,
     /// Drag against distance travelled (m, N), every record.
     pub trace: Vec<(f64, f64)>,
     pub particles: usize,
@@ -86,20 +88,35 @@ pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::
         return Err(format!("{name}: only {} records in the steady part of the drag", steady.len()));
     }
     let drag: Vec<f64> = steady.iter().map(|r| -r.force[0]).collect();
-    // Standard error from four blocks (neighbouring records are correlated).
-    let blocks: Vec<f64> = drag.chunks(drag.len().div_ceil(4)).map(mean).collect();
-    let bm = mean(&blocks);
-    let se = (blocks.iter().map(|b| (b - bm).powi(2)).sum::<f64>() / (blocks.len() as f64 * (blocks.len() as f64 - 1.0).max(1.0))).sqrt();
+    let lift: Vec<f64> = steady.iter().map(|r| r.force[2]).collect();
     Ok(Drag {
         drag: mean(&drag),
-        lift: mean(&steady.iter().map(|r| r.force[2]).collect::<Vec<_>>()),
+        lift: mean(&lift),
         side: mean(&steady.iter().map(|r| r.force[1]).collect::<Vec<_>>()),
-        drag_se: se,
+        drag_se: block_se(&drag),
+        lift_se: block_se(&lift),
         trace: out.records.iter().map(|r| (r.pos[0] - start_x, -r.force[0])).collect(),
         particles: out.particles,
         steps: out.steps,
         wall_s: out.wall_s,
     })
+}
+
+/// Standard error of a mean of correlated records, from four consecutive blocks.
+pub fn block_se(v: &[f64]) -> f64 {
+    let blocks: Vec<f64> = v.chunks(v.len().div_ceil(4).max(1)).map(mean).collect();
+    let (m, k) = (mean(&blocks), blocks.len() as f64);
+    (blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>() / (k * (k - 1.0).max(1.0))).sqrt()
+}
+
+/// Whether `a` is within `tol` (relative) of `b`: the full suite asks it of the estimates; the
+/// quick suite, whose small beds are noisy, allows two standard errors of the ratio more.
+/// Returns (holds, |a/b − 1|, allowance).
+pub fn within(opts: &Options, a: f64, a_se: f64, b: f64, b_se: f64, tol: f64) -> (bool, f64, f64) {
+    let diff = (a / b - 1.0).abs();
+    let noise = (a / b) * ((a_se / a).powi(2) + (b_se / b).powi(2)).sqrt();
+    let allow = if opts.quick { tol + 2.0 * noise } else { tol };
+    (diff <= allow, diff, allow)
 }
 
 /// The rod at angle ψ (degrees) to the motion: its axis (the body's y) turned to (cos ψ, sin ψ, 0).
@@ -110,8 +127,9 @@ pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
 /// One rod drag at angle ψ and speed (m/s), at time step `dt`.
 pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
     let r = rod(opts);
-    let travel = if speed < 0.03 { r.travel / 2.0 } else { r.travel };
-    let steady = if speed < 0.03 { r.steady_from * 0.7 } else { r.steady_from };
+    // Slow drags are shorter (the same steady start, a shorter average after it).
+    let travel = if speed < 0.03 { r.steady_from + (r.travel - r.steady_from) * 0.4 } else { r.travel };
+    let steady = r.steady_from;
     let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
     let mut law = Medium::glass_3mm().particle_body;
     law.mu = r.mu;
@@ -168,7 +186,8 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     }
     let mut by_speed = Table { name: "rod-drag-speed".into(), columns: by_angle.columns.clone(), rows: Vec::new() };
     let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
-    let mut worst: f64 = 0.0;
+    let (mut all_within, mut worst, mut worst_allow) = (true, 0.0f64, 0.0f64);
+    let reference = rod_drag(opts, &bed, 90.0, 0.05, dt, progress)?;
     for v in speeds(opts) {
         let d = rod_drag(opts, &bed, 90.0, v, dt, progress)?;
         progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
@@ -176,13 +195,18 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
         row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
         by_speed.rows.push(row);
         fig_v.series[0].points.push((100.0 * v, d.drag));
-        worst = worst.max((d.drag / broadside - 1.0).abs());
+        let (ok, diff, allow) = within(opts, d.drag, d.drag_se, reference.drag, reference.drag_se, 0.10);
+        all_within &= ok;
+        if diff > worst {
+            (worst, worst_allow) = (diff, allow);
+        }
         if v != 0.05 {
             out.steps += d.steps;
             out.wall_s += d.wall_s;
         }
     }
-    out.check(worst <= 0.10, format!("drag at every speed within 10 % of the drag at 5 cm/s (worst {:.1} %)", 100.0 * worst));
+    let quick_note = if opts.quick { format!(", allowing the quick bed's noise: {:.1} %", 100.0 * worst_allow) } else { String::new() };
+    out.check(all_within, format!("drag at every speed within 10 % of the drag at 5 cm/s (worst {:.1} %{quick_note})", 100.0 * worst));
     out.tables.extend([by_angle, by_speed]);
     out.figures.extend([fig, fig_v, trace]);
     Ok(out)

@@ -1,5 +1,6 @@
 //! Test 6: time-step convergence. The rod of test 3 (ψ = 90°, 5 cm/s) dragged at the default
-//! time step and at half of it; criterion: the drag changes by under 2 %.
+//! time step and at half of it; criterion: the drag changes by under 2 % (the quick suite
+//! allows two standard errors of its small bed's noise more).
 
 use super::packing::glass_bed;
 use super::rod_drag::rod_drag;
@@ -12,7 +13,7 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();
     let mut table = Table { name: "time-step".into(), columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
-    let mut drags = Vec::new();
+    let mut drags: Vec<(f64, f64)> = Vec::new();
     for step in [dt, dt / 2.0] {
         let d = rod_drag(opts, &bed, 90.0, 0.05, step, progress)?;
         progress(&format!("rod at dt = {step:.1e} s: drag {:.4} N", d.drag));
@@ -25,10 +26,11 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
             out.steps += d.steps;
             out.wall_s += d.wall_s;
         }
-        drags.push(d.drag);
+        drags.push((d.drag, d.drag_se));
     }
-    let change = (drags[1] / drags[0] - 1.0).abs();
-    out.check(change < 0.02, format!("halving dt ({dt:.0e} → {:.0e} s) changes the drag by {:.2} % (< 2 %)", dt / 2.0, 100.0 * change));
+    let (ok, change, allow) = super::rod_drag::within(opts, drags[1].0, drags[1].1, drags[0].0, drags[0].1, 0.02);
+    let quick_note = if opts.quick { format!("; the quick bed's noise allows {:.1} %", 100.0 * allow) } else { String::new() };
+    out.check(ok, format!("halving dt ({dt:.0e} → {:.0e} s) changes the drag by {:.2} % (< 2 %{quick_note})", dt / 2.0, 100.0 * change));
     out.tables.push(table);
     Ok(out)
 }

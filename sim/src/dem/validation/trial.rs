@@ -33,7 +33,7 @@ pub struct BedInfo {
 }
 
 fn describe(spec: &BedSpec) -> String {
-    format!("{:?}", spec)
+    format!("protocol {} {:?}", bed::PROTOCOL, spec)
 }
 
 /// The bed `name` prepared by `spec`, from `DIR/beds/` when it is there already.
@@ -106,6 +106,8 @@ pub struct Trial {
 
 #[derive(Clone, Debug, Serialize, Deserialize, Default)]
 pub struct Outcome {
+    /// What the trial was (bed, intruder, dt, end): records on disk made otherwise are not reused.
+    pub key: String,
     pub records: Vec<Record>,
     pub snapshots: Vec<Snapshot>,
     pub particles: usize,
@@ -157,14 +159,17 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
     let dir = opts.dir.join("trials");
     let (csv, mcap, ck, partial_path) = (dir.join(format!("{}.csv", trial.name)), dir.join(format!("{}.mcap", trial.name)), dir.join(format!("{}.ck", trial.name)), dir.join(format!("{}.records.json", trial.name)));
     let done = dir.join(format!("{}.json", trial.name));
+    let key = format!("{} | {:?} | dt {:e} | {:?} | every {}", trial.bed.spec, trial.intruder, trial.dt, trial.until, trial.record_every);
     if let (Ok(text), true) = (std::fs::read_to_string(&done), csv.exists()) {
         if let Ok(o) = serde_json::from_str::<Outcome>(&text) {
-            return Ok(o);
+            if o.key == key {
+                return Ok(o);
+            }
         }
     }
     let started = std::time::Instant::now();
     let resumed = match (checkpoint::load(&ck), std::fs::read_to_string(&partial_path)) {
-        (Ok(e), Ok(text)) => serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps).map(|p| (e, p)),
+        (Ok(e), Ok(text)) => serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps && p.outcome.key == key).map(|p| (e, p)),
         _ => None,
     };
     let (mut e, mut part) = match resumed {
@@ -179,7 +184,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
             let body = trial.intruder.clone();
             let carved = e.remove_particles(|x, r| body.holds(x, r));
             e.add_intruder(body);
-            let outcome = Outcome { particles: e.particles.len(), carved, ..Default::default() };
+            let outcome = Outcome { key: key.clone(), particles: e.particles.len(), carved, ..Default::default() };
             (e, Partial { step: 0, outcome, sum: [0.0; 6], summed: 0, stopped_at: None })
         }
     };
