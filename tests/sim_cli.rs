@@ -14,3 +14,41 @@ fn sim_bench_prints_particle_steps_last() {
     let msg = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
     assert!(msg.contains("--particles must be between 1 and"), "{msg}");
 }
+
+/// `sandswim sim validate --quick`: the six tests run on small beds, each says what it checked,
+/// the report, tables, figures and the trials' MCAP records are written, the exit code says
+/// whether all passed, and the last line sums it up. Run again in the same folder, the beds and
+/// trials are read back (the same numbers, much faster).
+#[test]
+fn sim_validate_quick_runs_the_suite_and_resumes() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("v");
+    let run = || {
+        let started = std::time::Instant::now();
+        let o = Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "validate", "--quick", "--out"]).arg(&out).output().unwrap();
+        (o, started.elapsed().as_secs_f64())
+    };
+    let (first, first_s) = run();
+    let text = String::from_utf8_lossy(&first.stdout).into_owned();
+    let last = text.lines().last().unwrap_or("");
+    assert!(last.starts_with("validate (quick): "), "{text}\n{}", String::from_utf8_lossy(&first.stderr));
+    let all_passed = !last.contains("FAILED");
+    assert_eq!(first.status.code(), Some(if all_passed { 0 } else { 1 }), "{text}");
+    // Everything but the packing fractions passes (the loose bed's φ is not the thesis' 0.58:
+    // docs/dem-validation.md); the seeds are fixed and the engine deterministic, so this holds
+    // on any machine.
+    for n in [1, 3, 4, 5, 6] {
+        assert!(text.lines().any(|l| l.starts_with(&format!("test {n} ")) && l.contains(": passed")), "test {n}:\n{text}");
+    }
+    for f in ["validation.md", "collision.csv", "packing.csv", "rod-drag-angle.csv", "rod-drag-speed.csv", "wedge-drag.csv", "sphere-impact.csv", "time-step.csv", "rod-drag-angle.svg", "wedge-drag.svg", "sphere-impact.svg"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let mcap = std::fs::read(out.join("trials/rod-psi90-v5-dt1e-5.mcap")).unwrap();
+    assert!(mcap.starts_with(b"\x89MCAP0\r\n") && mcap.ends_with(b"\x89MCAP0\r\n"), "a complete MCAP file");
+    let tables: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"].iter().map(|f| std::fs::read_to_string(out.join(f)).unwrap()).collect();
+    let (second, second_s) = run();
+    assert_eq!(second.status.code(), first.status.code());
+    let again: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"].iter().map(|f| std::fs::read_to_string(out.join(f)).unwrap()).collect();
+    assert_eq!(tables, again, "read back, not rerun");
+    assert!(second_s < 0.5 * first_s, "the second run reuses the beds and trials ({second_s:.1} s vs {first_s:.1} s)");
+}

@@ -200,3 +200,36 @@ pub fn packing_fraction(p: &Particles, lo: [f64; 3], hi: [f64; 3]) -> f64 {
 pub fn mean_speed(p: &Particles) -> f64 {
     p.vel.iter().map(|v| dot(*v, *v).sqrt()).sum::<f64>() / p.len().max(1) as f64
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A small bed pours and settles: every grain in the box, the surface near the depth aimed
+    /// at, φ a random packing's (between loose and crystalline), and the same bed from the same
+    /// seed.
+    #[test]
+    fn a_small_bed_settles_into_a_random_packing() {
+        let spec = BedSpec::new(Medium::plastic_6mm(), [0.06, 0.05], 0.05, Packing::Poured, Medium::plastic_6mm().default_dt(), 7);
+        let bed = prepare(&spec, &mut |_| {}).unwrap();
+        for x in &bed.engine.particles.pos {
+            assert!(x[0] > 0.0 && x[0] < 0.06 && x[1] > 0.0 && x[1] < 0.05 && x[2] > 0.0, "{x:?}");
+        }
+        assert!((bed.surface_z / 0.05 - 1.0).abs() < 0.2, "surface {}", bed.surface_z);
+        assert!(bed.phi > 0.55 && bed.phi < 0.68, "phi {}", bed.phi);
+        assert!(mean_speed(&bed.engine.particles) < REST_SPEED);
+        let again = prepare(&spec, &mut |_| {}).unwrap();
+        assert_eq!(again.engine.particles, bed.engine.particles);
+        let err = prepare(&BedSpec { floor: [0.02, 0.05], ..spec }, &mut |_| {}).err().unwrap();
+        assert!(err.contains("too small"), "{err}");
+    }
+
+    #[test]
+    fn packing_fraction_counts_the_grains_in_the_region() {
+        let mut p = Particles::default();
+        p.push([0.5, 0.5, 0.5], 0.1, 1.0);
+        p.push([1.5, 0.5, 0.5], 0.1, 1.0);
+        let phi = packing_fraction(&p, [0.0; 3], [1.0, 1.0, 1.0]);
+        assert!((phi - 4.0 / 3.0 * std::f64::consts::PI * 1e-3).abs() < 1e-12);
+    }
+}

@@ -90,7 +90,7 @@ mod tests {
         assert_eq!(law.normal_force(1e-5, 1e3), 0.0, "never pulls");
         let f = law.friction(1.0, [0.3, 0.0, -0.4], 1e3);
         assert!((f[0] + 0.1 * 0.6).abs() < 1e-9 && (f[2] - 0.1 * 0.8).abs() < 1e-9);
-        let slow = law.friction(1.0, [1e-6, 0.0, 0.0], 1e3);
+        let slow = ContactLaw { v_reg: 0.0, ..law }.friction(1.0, [1e-6, 0.0, 0.0], 1e3);
         assert!((slow[0] + 1e-3).abs() < 1e-12, "near zero slip, the force that stops it in a step: {slow:?}");
         let smooth = ContactLaw { v_reg: 1e-3, ..law }.friction(1.0, [1e-4, 0.0, 0.0], 1e9);
         assert!((smooth[0] + 0.1 * (0.1f64).tanh()).abs() < 1e-9, "{smooth:?}");

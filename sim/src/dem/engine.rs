@@ -367,16 +367,30 @@ mod tests {
         assert_eq!(p.len(), 48 * 32 * 19);
     }
 
-    fn small_bed(threads: usize) -> Particles {
+    fn small_bed(threads: usize, intruders: bool) -> (Particles, Vec<Intruder>) {
+        use crate::dem::intruder::Motion;
+        use crate::dem::solid::Solid;
+        use crate::dem::vec3;
         let m = Medium::glass_3mm();
         let p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
+            if intruders {
+                // A plate pushed through the top layers and a ball dropped beside it.
+                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
+                plate.vel = [0.2, 0.0, 0.0];
+                plate.omega = [0.0, 0.0, 1.0];
+                let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [0.022, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
+                ball.vel = [0.0, 0.0, -0.3];
+                e.remove_particles(|x, r| plate.holds(x, r));
+                e.add_intruder(plate);
+                e.add_intruder(ball);
+            }
             for _ in 0..3000 {
                 e.step();
             }
-            e.particles
+            (e.particles, e.intruders)
         })
     }
 
@@ -384,8 +398,8 @@ mod tests {
     /// bit on one thread and on several.
     #[test]
     fn a_bed_settles_the_same_on_any_number_of_threads() {
-        let one = small_bed(1);
-        let three = small_bed(3);
+        let (one, _) = small_bed(1, false);
+        let (three, _) = small_bed(3, false);
         assert_eq!(one, three);
         for (x, r) in one.pos.iter().zip(&one.radius) {
             assert!(x[0] > 0.0 && x[0] < 0.03 && x[1] > 0.0 && x[1] < 0.02 && x[2] > 0.5 * r, "{x:?}");
@@ -393,5 +407,22 @@ mod tests {
         // The lattice drops ~0.05 mm (no gaps to fall into); nothing is flung out of it.
         let top = one.pos.iter().map(|x| x[2]).fold(0.0, f64::max);
         assert!(top < 0.0305, "{top}");
+    }
+
+    /// With intruders moving through it (one prescribed, one free), the grains and the
+    /// intruders' forces are still the same bits on any thread count, and the intruders feel
+    /// the grains.
+    #[test]
+    fn intruders_are_deterministic_and_pushed_back() {
+        let (p1, b1) = small_bed(1, true);
+        let (p3, b3) = small_bed(3, true);
+        assert_eq!(p1, p3);
+        assert_eq!(b1, b3);
+        let plate = &b1[0];
+        assert!(plate.force[0] < 0.0, "the grains resist the plate: {:?}", plate.force);
+        // 3000 steps of 10 µs at 0.2 m/s: 6 mm along x, turned by 0.03 rad.
+        assert!((plate.pos[0] - 0.012).abs() < 1e-12, "{:?}", plate.pos);
+        let ball = &b1[1];
+        assert!(ball.vel[2] > -0.3 - 9.81 * 0.03 + 0.05, "the ball was slowed by the grains: {:?}", ball.vel);
     }
 }
