@@ -216,7 +216,11 @@ mod tests {
             assert!(x[0] > 0.0 && x[0] < 0.06 && x[1] > 0.0 && x[1] < 0.05 && x[2] > 0.0, "{x:?}");
         }
         assert!((bed.surface_z / 0.05 - 1.0).abs() < 0.2, "surface {}", bed.surface_z);
-        assert!(bed.phi > 0.55 && bed.phi < 0.68, "phi {}", bed.phi);
+        // This bed is too small for the three-diameter bulk region to hold many grains: φ over
+        // a region 1.5 diameters in from the walls.
+        let d = 0.009;
+        let phi = packing_fraction(&bed.engine.particles, [d, d, d], [0.06 - d, 0.05 - d, bed.surface_z - d]);
+        assert!(phi > 0.55 && phi < 0.67, "phi {phi}");
         assert!(mean_speed(&bed.engine.particles) < REST_SPEED);
         let again = prepare(&spec, &mut |_| {}).unwrap();
         assert_eq!(again.engine.particles, bed.engine.particles);

@@ -3,14 +3,15 @@
 //!
 //! Each step: half kick, drift, neighbour search (Verlet lists with a skin of [`SKIN`] diameters,
 //! rebuilt through a cell list when a particle has moved half the skin — and then the arrays are
-//! reordered by cell so neighbours sit together in memory), forces, half kick. Forces are *gathered*: each particle sums its own contacts, in the fixed order the
-//! cells give, in parallel over particles — so the result does not depend on the thread count
-//! (each pair is evaluated from both sides; the two evaluations are exact mirrors).
+//! reordered by cell so neighbours sit together in memory), forces, half kick. Each pair is
+//! evaluated once (half lists) and its force given to both, in parallel over fixed blocks of
+//! particles, with the pairs that cross blocks passed through slots in an order fixed when the
+//! lists are built — so the result does not depend on the thread count.
 
 use super::cell_list::{CellGrid, CellList};
 use super::contact::ContactLaw;
 use super::intruder::Intruder;
-use super::neighbour_list::NeighbourList;
+use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::vec3::{cross, dot, scale, sub};
 use rayon::prelude::*;
 
@@ -97,9 +98,6 @@ fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f
     (force, cross(arm, fs))
 }
 
-/// Particles per block of the force loop: the intruders' forces are summed per block, then the
-/// blocks in order, so the sum does not depend on how many threads share the blocks.
-const BLOCK: usize = 512;
 
 /// A box [0, size] open at the top, with its particles, intruders, laws, gravity and time step.
 pub struct Engine {
@@ -118,6 +116,8 @@ pub struct Engine {
     pub(crate) neighbours: NeighbourList,
     pub(crate) force: Vec<[f64; 3]>,
     pub(crate) torque: Vec<[f64; 3]>,
+    /// The shares (force, torque) of the pairs whose second particle is in a later block.
+    slots: Vec<([f64; 3], [f64; 3])>,
     /// Wall time (s) spent in neighbour search (staleness checks, reordering, list builds), in
     /// forces and in the integration's kicks and drift.
     pub time_neighbours_s: f64,
@@ -141,7 +141,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
     }
 
     /// Simulated time (s).
@@ -215,19 +215,31 @@ impl Engine {
         let (intruders, air) = (&self.intruders, self.air_drag);
         // Tangential effective mass over dt: 2/7 of the reduced mass (sliding and rolling).
         let stop_per_mass = 2.0 / 7.0 / self.dt;
-        // Per block: each particle's own force and torque, and the block's share of each
-        // intruder's (force, torque about its centre).
+        // The slots of the pairs that cross blocks, cut by the block that writes them.
+        self.slots.resize(neighbours.slots(), ([0.0; 3], [0.0; 3]));
+        let mut slot_chunks: Vec<&mut [([f64; 3], [f64; 3])]> = Vec::with_capacity(neighbours.slot_start.len());
+        let mut rest = &mut self.slots[..];
+        for w in neighbours.slot_start.windows(2) {
+            let (head, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
+            slot_chunks.push(head);
+            rest = tail;
+        }
+        // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
+        // its particles' half lists once — j's share added on the spot in the same block, put
+        // in its slot otherwise — and the block's share of each intruder's force and torque.
         let shares: Vec<Vec<([f64; 3], [f64; 3])>> = self
             .force
             .par_chunks_mut(BLOCK)
             .zip(self.torque.par_chunks_mut(BLOCK))
+            .zip(slot_chunks.into_par_iter())
             .enumerate()
-            .map(|(b, (fs, ts))| {
+            .map(|(b, ((fs, ts), out))| {
+                let lo = b * BLOCK;
+                let first_slot = neighbours.slot_start[b] as usize;
                 let mut share = vec![([0.0; 3], [0.0; 3]); intruders.len()];
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
-                    let i = b * BLOCK + k;
-                    let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
-                    let mi = p.mass[i];
+                    let i = lo + k;
+                    let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
                     let mut force = [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])];
                     let mut torque = [0.0; 3];
                     let mut add = |(df, dt): ([f64; 3], [f64; 3])| {
@@ -236,20 +248,6 @@ impl Engine {
                             torque[k] += dt[k];
                         }
                     };
-                    for &j in neighbours.of(i) {
-                        let j = j as usize;
-                        let d = sub(p.pos[j], xi);
-                        let dist2 = dot(d, d);
-                        let reach = ri + p.radius[j];
-                        if dist2 >= reach * reach || dist2 == 0.0 {
-                            continue;
-                        }
-                        let dist = dist2.sqrt();
-                        let n = scale(d, 1.0 / dist);
-                        let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                        let mj = p.mass[j];
-                        add(contact(law, n, reach - dist, ri, vi, wi, v_other, stop_per_mass * mi * mj / (mi + mj)));
-                    }
                     // Walls: the floor and the four sides (the top is open).
                     let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
                     for (n, gap) in walls {
@@ -274,9 +272,65 @@ impl Engine {
                     *f = force;
                     *t = torque;
                 }
+                for k in 0..fs.len() {
+                    let i = lo + k;
+                    let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
+                    let (mut force, mut torque) = ([0.0; 3], [0.0; 3]);
+                    for (&j, &slot) in neighbours.of(i).iter().zip(neighbours.slots_of(i)) {
+                        let j = j as usize;
+                        let d = sub(p.pos[j], xi);
+                        let dist2 = dot(d, d);
+                        let reach = ri + p.radius[j];
+                        if dist2 >= reach * reach || dist2 == 0.0 {
+                            if slot != SAME_BLOCK {
+                                out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
+                            }
+                            continue;
+                        }
+                        let share = {
+                            let dist = dist2.sqrt();
+                            let n = scale(d, 1.0 / dist);
+                            let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                            let mj = p.mass[j];
+                            let (df, dt) = contact(law, n, reach - dist, ri, vi, wi, v_other, stop_per_mass * mi * mj / (mi + mj));
+                            for c in 0..3 {
+                                force[c] += df[c];
+                                torque[c] += dt[c];
+                            }
+                            // j feels the opposite force; its torque is i's scaled by r_j / r_i
+                            // (both arms along the normal, the friction opposite).
+                            (scale(df, -1.0), scale(dt, p.radius[j] / ri))
+                        };
+                        if slot == SAME_BLOCK {
+                            for c in 0..3 {
+                                fs[j - lo][c] += share.0[c];
+                                ts[j - lo][c] += share.1[c];
+                            }
+                        } else {
+                            out[slot as usize - first_slot] = share;
+                        }
+                    }
+                    for c in 0..3 {
+                        fs[k][c] += force[c];
+                        ts[k][c] += torque[c];
+                    }
+                }
                 share
             })
             .collect();
+        // Each block adds the shares other blocks left it, in the order the lists fixed.
+        let slots = &self.slots;
+        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (fs, ts))| {
+            let lo = b * BLOCK;
+            for &(slot, j) in &neighbours.incoming[neighbours.in_start[b] as usize..neighbours.in_start[b + 1] as usize] {
+                let (f, t) = &slots[slot as usize];
+                let j = j as usize - lo;
+                for c in 0..3 {
+                    fs[j][c] += f[c];
+                    ts[j][c] += t[c];
+                }
+            }
+        });
         for (b, body) in self.intruders.iter_mut().enumerate() {
             let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
             for share in &shares {
@@ -424,5 +478,62 @@ mod tests {
         assert!((plate.pos[0] - 0.012).abs() < 1e-12, "{:?}", plate.pos);
         let ball = &b1[1];
         assert!(ball.vel[2] > -0.3 - 9.81 * 0.03 + 0.05, "the ball was slowed by the grains: {:?}", ball.vel);
+    }
+
+    /// The forces the blocks and slots give are the direct sum over every touching pair
+    /// (brute force, each particle gathering its own), to rounding — for a jumble of grains
+    /// spread over several blocks, touching, moving and spinning.
+    #[test]
+    fn forces_match_a_brute_force_sum() {
+        let m = Medium::glass_3mm();
+        let mut p = Particles::default();
+        let mut state = 99u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..1500 {
+            p.push([0.04 * next(), 0.03 * next(), 0.03 * next()], 0.0015 * (0.9 + 0.2 * next()), 2470.0);
+            *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];
+            *p.omega.last_mut().unwrap() = [100.0 * (next() - 0.5), 100.0 * (next() - 0.5), 0.0];
+        }
+        let e = Engine::new(p, m.particle_particle, m.particle_particle, [0.04, 0.03, 0.03], 1e-5);
+        let p = &e.particles;
+        let stop_per_mass = 2.0 / 7.0 / e.dt;
+        let mut touching = 0;
+        for i in 0..p.len() {
+            let mut f = [0.0, 0.0, -p.mass[i] * e.gravity];
+            let mut t = [0.0; 3];
+            let xi = p.pos[i];
+            let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], e.size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], e.size[1] - xi[1])];
+            for (n, gap) in walls {
+                if gap < p.radius[i] {
+                    let (df, dt) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], stop_per_mass * p.mass[i]);
+                    (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
+                }
+            }
+            for j in 0..p.len() {
+                let d = sub(p.pos[j], xi);
+                let dist = dot(d, d).sqrt();
+                let reach = p.radius[i] + p.radius[j];
+                if j == i || dist >= reach {
+                    continue;
+                }
+                touching += 1;
+                let n = scale(d, 1.0 / dist);
+                let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                let (mi, mj) = (p.mass[i], p.mass[j]);
+                let (df, dt) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, stop_per_mass * mi * mj / (mi + mj));
+                (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
+            }
+            let scale_f = f.iter().chain(&e.force[i]).map(|x| x.abs()).fold(1e-9, f64::max);
+            let scale_t = t.iter().chain(&e.torque[i]).map(|x| x.abs()).fold(1e-12, f64::max);
+            for c in 0..3 {
+                assert!((f[c] - e.force[i][c]).abs() < 1e-9 * scale_f, "particle {i}: force {:?} vs brute force {f:?}", e.force[i]);
+                assert!((t[c] - e.torque[i][c]).abs() < 1e-9 * scale_t, "particle {i}: torque {:?} vs brute force {t:?}", e.torque[i]);
+            }
+        }
+        assert!(touching > 1000, "{touching} touching pairs");
+        assert!(p.len() > 2 * BLOCK);
     }
 }

@@ -4,18 +4,35 @@
 //! then visit a handful of candidates per particle instead of 27 cells' worth, and the cells
 //! are rebuilt only with the list.
 //!
-//! Each particle's candidates are kept in the order the cell scan meets them (cells z, y, x,
-//! then the cell's particles in array order), so the forces are summed in the same fixed order
-//! whatever the thread count.
+//! The lists are *half* lists: particle i lists only the j > i, so each pair is evaluated once
+//! and its force given to both. For the parallel force loop the particles are cut into fixed
+//! blocks of [`BLOCK`]; a pair within one block is added to both on the spot, a pair reaching
+//! into a later block writes j's share into a slot of its own (slots laid out by source block,
+//! assigned here), and each block then adds its incoming slots in the order recorded here. Each
+//! particle's candidates are kept in the order the cell scan meets them (cells z, y, x, then the
+//! cell's particles in array order). So every sum has one fixed order whatever the thread count.
 
 use super::cell_list::{CellGrid, CellList};
 use rayon::prelude::*;
 
-/// Candidates per particle, flat: `index[start[i]..start[i + 1]]`.
+/// Particles per block of the force loop.
+pub const BLOCK: usize = 512;
+
+/// No slot: the pair's two particles share a block.
+pub const SAME_BLOCK: u32 = u32::MAX;
+
+/// Candidates per particle, flat: `index[start[i]..start[i + 1]]` (all > i), and for each the
+/// slot j's share goes to when j is in a later block.
 #[derive(Clone, Debug, Default)]
 pub struct NeighbourList {
     pub start: Vec<u32>,
     pub index: Vec<u32>,
+    pub slot: Vec<u32>,
+    /// Slots written by block a: `slot_start[a]..slot_start[a + 1]`.
+    pub slot_start: Vec<u32>,
+    /// Slots read by block b, in order: `incoming[in_start[b]..in_start[b + 1]]` as (slot, j).
+    pub in_start: Vec<u32>,
+    pub incoming: Vec<(u32, u32)>,
     /// Positions when the list was built.
     built_at: Vec<[f64; 3]>,
     pub skin: f64,
@@ -59,7 +76,7 @@ impl NeighbourList {
                         for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
                             let cell = (z * ny + y) * nx + x;
                             for &j in &list.order[list.start[cell] as usize..list.start[cell + 1] as usize] {
-                                if j as usize == i {
+                                if j as usize <= i {
                                     continue;
                                 }
                                 let q = pos[j as usize];
@@ -88,6 +105,36 @@ impl NeighbourList {
         for v in per {
             self.index.extend_from_slice(&v);
         }
+        // Slots for the pairs that cross blocks, by source block; the incoming lists by target.
+        let blocks = pos.len().div_ceil(BLOCK);
+        self.slot.clear();
+        self.slot.reserve(self.index.len());
+        self.slot_start.clear();
+        let mut by_target: Vec<Vec<(u32, u32)>> = vec![Vec::new(); blocks];
+        let mut next = 0u32;
+        for i in 0..pos.len() {
+            if i % BLOCK == 0 {
+                self.slot_start.push(next);
+            }
+            for k in self.start[i] as usize..self.start[i + 1] as usize {
+                let j = self.index[k];
+                if j as usize / BLOCK == i / BLOCK {
+                    self.slot.push(SAME_BLOCK);
+                } else {
+                    self.slot.push(next);
+                    by_target[j as usize / BLOCK].push((next, j));
+                    next += 1;
+                }
+            }
+        }
+        self.slot_start.push(next);
+        self.in_start.clear();
+        self.incoming.clear();
+        self.in_start.push(0);
+        for v in by_target {
+            self.incoming.extend_from_slice(&v);
+            self.in_start.push(self.incoming.len() as u32);
+        }
         self.built_at.clear();
         self.built_at.extend_from_slice(pos);
         self.builds += 1;
@@ -98,16 +145,28 @@ impl NeighbourList {
         &self.built_at
     }
 
-    /// Particle `i`'s candidates.
+    /// Particle `i`'s candidates (all > i).
     #[inline]
     pub fn of(&self, i: usize) -> &[u32] {
         &self.index[self.start[i] as usize..self.start[i + 1] as usize]
     }
 
-    /// Bytes held per particle (the list, its offsets and the positions it was built at).
+    /// The slots of particle `i`'s candidates ([`SAME_BLOCK`] or an index).
+    #[inline]
+    pub fn slots_of(&self, i: usize) -> &[u32] {
+        &self.slot[self.start[i] as usize..self.start[i + 1] as usize]
+    }
+
+    /// Number of slots (pairs crossing blocks).
+    pub fn slots(&self) -> usize {
+        *self.slot_start.last().unwrap_or(&0) as usize
+    }
+
+    /// Bytes held per particle (the lists, slots, offsets, incoming lists, the positions they
+    /// were built at, and the slots' force and torque).
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.built_at.len().max(1) as f64;
-        (self.index.len() * 4 + self.start.len() * 4 + self.built_at.len() * 24) as f64 / n
+        (self.index.len() * 8 + self.start.len() * 4 + self.incoming.len() * 8 + self.built_at.len() * 24 + self.slots() * 48) as f64 / n
     }
 }
 
@@ -115,7 +174,8 @@ impl NeighbourList {
 mod tests {
     use super::*;
 
-    /// Every pair within range appears in both particles' lists, and nothing beyond range + skin.
+    /// Every pair within range appears once, in the lower index's list, and nothing beyond
+    /// range + skin; every pair crossing blocks has a slot, read by the higher one's block.
     #[test]
     fn lists_hold_exactly_the_pairs_in_range() {
         let mut pos = Vec::new();
@@ -139,10 +199,21 @@ mod tests {
                 }
                 let d: f64 = (0..3).map(|k| (pos[i][k] - pos[j][k]).powi(2)).sum::<f64>().sqrt();
                 let listed = nl.of(i).contains(&(j as u32));
-                assert_eq!(listed, d < radius[i] + radius[j] + skin, "pair {i} {j} at {d}");
+                assert_eq!(listed, j > i && d < radius[i] + radius[j] + skin, "pair {i} {j} at {d}");
             }
         }
         assert!(!nl.stale(&pos));
+        let mut read = 0;
+        for b in 0..pos.len().div_ceil(BLOCK) {
+            for &(slot, j) in &nl.incoming[nl.in_start[b] as usize..nl.in_start[b + 1] as usize] {
+                assert_eq!(j as usize / BLOCK, b);
+                let (i, k) = (0..pos.len()).flat_map(|i| (0..nl.of(i).len()).map(move |k| (i, k))).find(|&(i, k)| nl.slots_of(i)[k] == slot).unwrap();
+                assert_eq!(nl.of(i)[k], j);
+                assert!(i / BLOCK < b);
+                read += 1;
+            }
+        }
+        assert_eq!(read, nl.slots());
         let mut moved = pos.clone();
         moved[7][0] += 0.6 * skin;
         assert!(nl.stale(&moved));
