@@ -15,10 +15,8 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
     bed.truncate(particles);
     let dt = 1e-5;
     let law = medium.particle_particle;
-    let m_eff = medium.particle_mass() / 2.0;
-    let t_c = law.contact_time(m_eff, 1.0);
-    if dt > 0.1 * t_c {
-        eprintln!("warning: dt = {dt:e} s is more than a tenth of the contact time at 1 m/s ({t_c:.2e} s)");
+    if let Some(w) = medium.dt_warning(dt) {
+        eprintln!("{w}");
     }
     let mut engine = Engine::new(bed, law, law, size, dt);
     let threads = rayon::current_num_threads();

@@ -10,7 +10,7 @@ use std::path::Path;
 
 pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
-    let opts = Options { quick, dir: out.to_path_buf() };
+    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new_spinner();
     if quiet {

@@ -101,6 +101,9 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
     if spec.floor[0] < 8.0 * d || spec.floor[1] < 8.0 * d || spec.depth < 8.0 * d {
         return Err(format!("a bed of {:.0}×{:.0} mm, {:.0} mm deep is too small for {} grains (at least 8 diameters each way)", 1e3 * spec.floor[0], 1e3 * spec.floor[1], 1e3 * spec.depth, m.name));
     }
+    if let Some(w) = m.dt_warning(spec.dt) {
+        eprintln!("{w}");
+    }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
     let d_max = d * (1.0 + spec.spread);
     let v_mean = std::f64::consts::PI / 6.0 * d.powi(3) * (1.0 + spec.spread * spec.spread); // E[d³] for uniform ±spread

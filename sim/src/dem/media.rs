@@ -115,6 +115,12 @@ impl Medium {
         self.particle_particle.contact_time(self.particle_mass() / 2.0, v)
     }
 
+    /// A warning when `dt` exceeds a tenth of the contact time at 1 m/s.
+    pub fn dt_warning(&self, dt: f64) -> Option<String> {
+        let t_c = self.contact_time(1.0);
+        (dt > 0.1 * t_c).then(|| format!("warning: dt = {dt:e} s is more than a tenth of {}'s contact time at 1 m/s ({t_c:.2e} s)", self.name))
+    }
+
     /// The time step the engine uses by default: a tenth of the contact time at 1 m/s (faster
     /// than grains move in these tests), rounded down to one significant figure.
     pub fn default_dt(&self) -> f64 {
@@ -131,6 +137,16 @@ impl Medium {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn default_time_steps_are_a_tenth_of_the_contact_time_or_less() {
+        for m in [Medium::glass_3mm(), Medium::plastic_6mm()] {
+            let dt = m.default_dt();
+            assert!(dt <= 0.1 * m.contact_time(1.0) && dt > 0.05 * m.contact_time(1.0), "{}: {dt}", m.name);
+            assert!(m.dt_warning(dt).is_none() && m.dt_warning(3.0 * dt).is_some());
+        }
+        assert_eq!(Medium::glass_3mm().default_dt(), 1e-5);
+    }
 
     #[test]
     fn custom_media_from_toml() {

@@ -29,6 +29,9 @@ pub struct Options {
     pub quick: bool,
     /// Output folder: beds, trials, tables.
     pub dir: PathBuf,
+    /// Stop a trial once it has run this many steps, as a kill would (its last checkpoint
+    /// stays); for testing resumption. None in use.
+    pub stop_after: Option<usize>,
 }
 
 /// A line of a figure: label and points.

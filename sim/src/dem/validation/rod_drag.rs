@@ -81,7 +81,7 @@ pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::
     body.vel = [speed, 0.0, 0.0];
     let steps = (travel / speed / dt).round() as usize;
     let record_every = ((0.0005 / speed / dt).round() as usize).max(1); // every 0.5 mm
-    let t = Trial { name: name.into(), bed: bed.clone(), intruder: body, dt, until: Until::Steps(steps), record_every, snapshots: 8 };
+    let t = Trial { name: name.into(), bed: bed.clone(), intruder: body, dt, until: Until::Steps(steps), record_every, snapshots: 8, checkpoint_every: trial::CHECKPOINT_EVERY };
     let out = trial::run(opts, &t, progress)?;
     let steady: Vec<&trial::Record> = out.records.iter().filter(|r| r.pos[0] - start_x >= steady_from).collect();
     if steady.len() < 4 {

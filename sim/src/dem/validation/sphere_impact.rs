@@ -43,7 +43,7 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
             b
         };
         let record_every = ((0.0002 / dt).round() as usize).max(1); // every 0.2 ms
-        let t = Trial { name: format!("impact-v{:.1}", v0), bed: bed.clone(), intruder: body, dt, until: Until::Stopped { slow: 0.02 * v0, settle: (0.02 / dt) as usize, max: (0.5 / dt) as usize }, record_every, snapshots: 10 };
+        let t = Trial { name: format!("impact-v{:.1}", v0), bed: bed.clone(), intruder: body, dt, until: Until::Stopped { slow: 0.02 * v0, settle: (0.02 / dt) as usize, max: (0.5 / dt) as usize }, record_every, snapshots: 10, checkpoint_every: trial::CHECKPOINT_EVERY };
         let o = trial::run(opts, &t, progress)?;
         let start_z = bed.surface_z + diameter / 2.0;
         let accel: Vec<(f64, f64)> = o.records.iter().map(|r| (1e3 * r.t, r.force[2] / (mass * g) - 1.0)).collect();

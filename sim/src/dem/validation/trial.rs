@@ -102,6 +102,8 @@ pub struct Trial {
     pub until: Until,
     pub record_every: usize,
     pub snapshots: usize,
+    /// Steps between checkpoints.
+    pub checkpoint_every: usize,
 }
 
 #[derive(Clone, Debug, Serialize, Deserialize, Default)]
@@ -135,8 +137,8 @@ pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
     std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
 }
 
-/// Steps between a trial's checkpoints.
-const CHECKPOINT_EVERY: usize = 20_000;
+/// Steps between a trial's checkpoints by default.
+pub const CHECKPOINT_EVERY: usize = 20_000;
 
 fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
     let p = &e.particles;
@@ -222,10 +224,13 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
                 break;
             }
         }
-        if e.steps % CHECKPOINT_EVERY == 0 {
+        if e.steps % trial.checkpoint_every.max(1) == 0 {
             part.step = e.steps;
             checkpoint::save(&e, &ck)?;
             write_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes())?;
+        }
+        if opts.stop_after.is_some_and(|n| e.steps >= n) {
+            return Err(format!("{}: stopped at step {} (as if killed)", trial.name, e.steps));
         }
         if last_report.elapsed().as_secs_f64() > 2.0 {
             last_report = std::time::Instant::now();
@@ -240,6 +245,51 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
     let _ = std::fs::remove_file(&ck);
     let _ = std::fs::remove_file(&partial_path);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::bed::Packing;
+    use crate::dem::intruder::Motion;
+    use crate::dem::media::Medium;
+    use crate::dem::solid::Solid;
+    use crate::dem::vec3;
+
+    /// A trial killed after a checkpoint resumes from it and ends with the records, snapshots
+    /// and files of a trial never stopped; a finished trial is read back, not rerun.
+    #[test]
+    fn a_killed_trial_resumes_with_identical_records() {
+        let dir = tempfile::tempdir().unwrap();
+        let m = Medium::plastic_6mm();
+        let spec = BedSpec::new(m.clone(), [0.06, 0.05], 0.05, Packing::Poured, m.default_dt(), 3);
+        let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None };
+        let bed_info = bed(&once, "b", &spec, &mut |_| {}).unwrap();
+        let mut plate = Intruder::new("plate", Solid::cuboid([0.006, 0.02, 0.015]), [0.015, 0.025, bed_info.surface_z - 0.02], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
+        plate.vel = [0.05, 0.0, 0.0];
+        let trial = Trial { name: "drag".into(), bed: bed_info.clone(), intruder: plate, dt: m.default_dt(), until: Until::Steps(900), record_every: 50, snapshots: 3, checkpoint_every: 300 };
+        let whole = run(&once, &trial, &mut |_| {}).unwrap();
+        assert_eq!(whole.records.len(), 18);
+        assert!(whole.records.iter().any(|r| r.force[0] < 0.0), "the plate meets the grains");
+
+        // The same bed, copied; the trial killed at step 700 (its checkpoint at 600).
+        let killed_dir = dir.path().join("killed");
+        std::fs::create_dir_all(killed_dir.join("beds")).unwrap();
+        std::fs::copy(&bed_info.checkpoint, killed_dir.join("beds/b.ck")).unwrap();
+        let bed2 = BedInfo { checkpoint: killed_dir.join("beds/b.ck"), ..bed_info };
+        let trial2 = Trial { bed: bed2, ..trial };
+        let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700) };
+        let err = run(&killed, &trial2, &mut |_| {}).err().unwrap();
+        assert!(err.contains("stopped at step 700"), "{err}");
+        assert!(killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(), "nothing finished is left looking complete");
+        let mut said = Vec::new();
+        let resumed = run(&Options { stop_after: None, ..killed }, &trial2, &mut |m| said.push(m.to_owned())).unwrap();
+        assert!(said.iter().any(|m| m.contains("resuming from its checkpoint at step 600")), "{said:?}");
+        assert_eq!(resumed.records, whole.records);
+        assert_eq!(resumed.snapshots, whole.snapshots);
+        assert_eq!(std::fs::read(killed_dir.join("trials/drag.csv")).unwrap(), std::fs::read(dir.path().join("once/trials/drag.csv")).unwrap());
+        assert!(!killed_dir.join("trials/drag.ck").exists(), "the checkpoint goes once the trial is done");
+    }
 }
 
 fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
