@@ -19,12 +19,13 @@ pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let mut say = |m: &str| bar.set_message(m.to_owned());
     type Test = fn(&Options, &mut dyn FnMut(&str)) -> Result<Outcome, String>;
+    // Run in this order (the 6 mm plastic tests are cheaper than the rod's), reported by number.
     let tests: [(usize, &str, Test); 6] = [
         (1, "binary collision", |o, _| Ok(collision::run(o))),
         (2, "packing fractions", packing::run),
-        (3, "rod drag", rod_drag::run),
         (4, "wedge drag", wedge_drag::run),
         (5, "sphere impact", sphere_impact::run),
+        (3, "rod drag", rod_drag::run),
         (6, "time-step convergence", time_step::run),
     ];
     let mut outcomes = Vec::new();
@@ -49,6 +50,7 @@ pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
         outcomes.push((outcome, secs));
     }
     bar.finish_and_clear();
+    outcomes.sort_by_key(|o| o.0.number);
     write_report(&outcomes, quick, out)?;
     let passed = outcomes.iter().filter(|o| o.0.passed()).count();
     let failed: Vec<String> = outcomes.iter().filter(|o| !o.0.passed()).map(|o| o.0.number.to_string()).collect();

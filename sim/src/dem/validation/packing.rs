@@ -26,7 +26,7 @@ pub fn glass_spec(opts: &Options, packing: Packing) -> BedSpec {
 pub fn plastic_spec(opts: &Options) -> BedSpec {
     let m = Medium::plastic_6mm();
     let dt = m.default_dt();
-    let (floor, depth) = if opts.quick { ([0.10, 0.08], 0.075) } else { ([0.28, 0.20], 0.15) };
+    let (floor, depth) = if opts.quick { ([0.10, 0.08], 0.075) } else { ([0.24, 0.20], 0.15) };
     BedSpec::new(m, floor, depth, Packing::Poured, dt, 2010)
 }
 

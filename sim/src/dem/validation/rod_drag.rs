@@ -45,14 +45,14 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     if opts.quick {
         vec![0.0, 90.0]
     } else {
-        vec![0.0, 30.0, 60.0, 90.0]
+        vec![0.0, 45.0, 90.0]
     }
 }
 pub fn speeds(opts: &Options) -> Vec<f64> {
     if opts.quick {
         vec![0.05, 0.2]
     } else {
-        vec![0.01, 0.05, 0.1, 0.2, 0.3]
+        vec![0.01, 0.05, 0.1, 0.3]
     }
 }
 
@@ -128,7 +128,7 @@ pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
 pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
     let r = rod(opts);
     // Slow drags are shorter (the same steady start, a shorter average after it).
-    let travel = if speed < 0.03 { r.steady_from + (r.travel - r.steady_from) * 0.4 } else { r.travel };
+    let travel = if speed < 0.03 { r.steady_from + (r.travel - r.steady_from) * 0.25 } else { r.travel };
     let steady = r.steady_from;
     let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
     let mut law = Medium::glass_3mm().particle_body;

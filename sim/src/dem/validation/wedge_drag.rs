@@ -21,7 +21,7 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     if opts.quick {
         vec![40.0, 90.0, 140.0]
     } else {
-        vec![25.0, 40.0, 60.0, 80.0, 90.0, 100.0, 120.0, 140.0, 155.0]
+        vec![40.0, 60.0, 90.0, 100.0, 140.0, 155.0]
     }
 }
 
@@ -31,7 +31,7 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     let medium = Medium::plastic_6mm();
     let s = if opts.quick { 0.5 } else { 1.0 };
     let (height, width, mean_length, top_depth) = (0.05 * s, 0.055 * s, 0.06 * s, 0.04 * s);
-    let (start_x, travel, steady) = if opts.quick { (0.032, 0.025, 0.01) } else { (0.1, 0.06, 0.02) };
+    let (start_x, travel, steady) = if opts.quick { (0.032, 0.025, 0.01) } else { (0.09, 0.045, 0.015) };
     let mut table = Table { name: "wedge-drag".into(), columns: ["alpha_deg", "drag_n", "drag_se_n", "lift_n", "side_n", "lift_over_drag", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut fig = Figure { name: "wedge-drag".into(), title: format!("Wedge lift and drag against wedge angle α ({:.0} mm high, top {:.0} mm deep, 5 cm/s, 6 mm plastic)", 1e3 * height, 1e3 * top_depth), x_label: "wedge angle α (degrees)".into(), y_label: "force (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
     let mut results = Vec::new();
