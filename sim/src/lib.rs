@@ -19,6 +19,7 @@ pub mod error;
 pub mod gait;
 pub mod kinematic;
 pub mod render;
+pub mod rft;
 pub mod scene;
 pub mod shape;
 pub mod simulate;

@@ -1,0 +1,248 @@
+//! The RFT tier's swimmer: granular swimming is non-inertial, so at each instant the body's
+//! rigid-body velocity — the shape frame's (U_x, U_y) and its turning rate Ω — is the one at
+//! which the grains' forces on all its elements sum to zero force and zero torque. The shape and
+//! its rate of change come from the gait; each element's velocity is the frame's motion plus its
+//! own in the frame; the [`ForceLaw`] gives its force.
+//!
+//! Written in the shape frame the balance does not depend on where the body is or which way it
+//! faces, so it is solved once per instant of one cycle (Newton's method, warm-started from the
+//! instant before) and the frame's path integrated from those velocities (RK4 over the cycle's
+//! instants, the solution periodic in time). Speeds over whole cycles give η = v / (f λ).
+
+use super::force_law::ForceLaw;
+use crate::body::Body;
+use crate::gait::Gait;
+use crate::shape::{shape_at, Shape};
+
+/// What a run of the RFT tier gives.
+#[derive(Clone, Debug)]
+pub struct RftSwim {
+    /// Frame velocity in the shape frame (mm/s, mm/s, rad/s) at `solve_times` over one cycle.
+    pub solve_times: Vec<f64>,
+    pub frame_velocity: Vec<[f64; 3]>,
+    /// The centre of mass in the world (mm) and the frame's heading (rad) after each cycle.
+    pub centre_per_cycle: Vec<[f64; 2]>,
+    pub heading_per_cycle: Vec<f64>,
+    pub forward_speed_mm_s: f64,
+    pub wave_efficiency: f64,
+    pub bl_per_cycle: f64,
+    pub wavelength_mm: f64,
+    /// Largest force residual of the balance (N) over the solves, against the body's typical
+    /// force (the sum of its elements' broadside forces).
+    pub worst_residual: f64,
+    pub force_scale: f64,
+}
+
+/// One element at an instant, in the shape frame: centre (mm), velocity (mm/s), unit tangent,
+/// length (m).
+struct Element {
+    r: [f64; 2],
+    v: [f64; 2],
+    t: [f64; 2],
+    length_m: f64,
+}
+
+fn elements(body: &Body, gait: &Gait, t: f64, h: f64) -> Vec<Element> {
+    let (a, s, b): (Shape, Shape, Shape) = (shape_at(body, gait, t - h), shape_at(body, gait, t), shape_at(body, gait, t + h));
+    (0..body.segments())
+        .map(|i| {
+            let (pa, p, pb) = (a.segment_centre(i), s.segment_centre(i), b.segment_centre(i));
+            Element { r: p, v: [(pb[0] - pa[0]) / (2.0 * h), (pb[1] - pa[1]) / (2.0 * h)], t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
+        })
+        .collect()
+}
+
+/// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω).
+fn balance(law: &ForceLaw, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3] {
+    let mut out = [0.0; 3];
+    for e in els {
+        let v = [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
+        let f = law.force(e.t, v, v_soft);
+        out[0] += f[0] * e.length_m;
+        out[1] += f[1] * e.length_m;
+        out[2] += (e.r[0] * f[1] - e.r[1] * f[0]) * 1e-3 * e.length_m;
+    }
+    out
+}
+
+/// The frame velocity at which the elements' forces balance, from the guess `q`.
+fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], speed: f64, length_mm: f64) -> ([f64; 3], f64) {
+    let v_soft = 1e-3 * speed;
+    // Torque in N·m over the body length in m: comparable with the forces.
+    let scaled = |q: [f64; 3]| {
+        let b = balance(law, els, q, v_soft);
+        [b[0], b[1], b[2] / (length_mm * 1e-3)]
+    };
+    let norm = |r: [f64; 3]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
+    let mut r = scaled(q);
+    let steps = [1e-7 * speed, 1e-7 * speed, 1e-7 * speed / length_mm];
+    for _ in 0..60 {
+        if norm(r) < 1e-12 {
+            break;
+        }
+        let mut jac = [[0.0; 3]; 3];
+        for k in 0..3 {
+            let mut qk = q;
+            qk[k] += steps[k];
+            let rk = scaled(qk);
+            for m in 0..3 {
+                jac[m][k] = (rk[m] - r[m]) / steps[k];
+            }
+        }
+        let Some(dq) = solve3(jac, [-r[0], -r[1], -r[2]]) else { break };
+        // Backtrack until the residual falls.
+        let mut a = 1.0;
+        loop {
+            let trial = [q[0] + a * dq[0], q[1] + a * dq[1], q[2] + a * dq[2]];
+            let rt = scaled(trial);
+            if norm(rt) < norm(r) || a < 1e-4 {
+                q = trial;
+                r = rt;
+                break;
+            }
+            a *= 0.5;
+        }
+    }
+    (q, norm(r))
+}
+
+fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+    let det = |m: [[f64; 3]; 3]| m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    let d = det(a);
+    if d.abs() < 1e-300 || !d.is_finite() {
+        return None;
+    }
+    let mut x = [0.0; 3];
+    for k in 0..3 {
+        let mut m = a;
+        for r in 0..3 {
+            m[r][k] = b[r];
+        }
+        x[k] = det(m) / d;
+    }
+    Some(x)
+}
+
+/// The body's wavelength (mm): eq. 3's geometry, or the body length over its periods.
+pub fn wavelength_mm(body: &Body, gait: &Gait) -> f64 {
+    gait.traveling_wave_geometry(body.length_mm).map(|g| g.0).unwrap_or(body.length_mm / gait.periods_on_body())
+}
+
+/// Swims `cycles` whole cycles with `per_cycle` instants solved per cycle.
+pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
+    let f = gait.frequency_hz();
+    let period = 1.0 / f;
+    let lambda = wavelength_mm(body, gait);
+    let speed = f * lambda;
+    let n = 2 * per_cycle.max(8);
+    let dt = period / n as f64;
+    let h = 1e-4 * period;
+    let (mut times, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let mut q = [0.0; 3];
+    let mut worst: f64 = 0.0;
+    let force_scale: f64 = (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
+    // Two passes over the cycle: the first warms the guesses up.
+    for pass in 0..2 {
+        for k in 0..n {
+            let t = k as f64 * dt;
+            let els = elements(body, gait, t, h);
+            let (sol, res) = solve(law, &els, q, speed, body.length_mm);
+            q = sol;
+            if pass == 1 {
+                worst = worst.max(res);
+                times.push(t);
+                vel.push(q);
+            }
+        }
+    }
+    if worst > 1e-6 * force_scale.max(1e-12) {
+        return Err(format!("RFT: the force balance did not converge (residual {worst:.3e} N against the body's {force_scale:.3e} N)"));
+    }
+    // The centre of mass in the shape frame over the cycle.
+    let m_total: f64 = body.segment_mass_g.iter().sum();
+    let com_at = |t: f64| {
+        let s = shape_at(body, gait, t);
+        let mut c = [0.0, 0.0];
+        for (i, m) in body.segment_mass_g.iter().enumerate() {
+            let p = s.segment_centre(i);
+            c[0] += m * p[0] / m_total;
+            c[1] += m * p[1] / m_total;
+        }
+        c
+    };
+    // RK4 with the solved instants: steps of 2 dt, midpoints at the odd instants.
+    let (mut x, mut y, mut phi) = (0.0f64, 0.0f64, 0.0f64);
+    let rate = |phi: f64, q: [f64; 3]| {
+        let (s, c) = phi.sin_cos();
+        [c * q[0] - s * q[1], s * q[0] + c * q[1], q[2]]
+    };
+    let (mut centres, mut headings) = (Vec::new(), Vec::new());
+    let place = |x: f64, y: f64, phi: f64, t: f64| {
+        let c = com_at(t);
+        let (s, co) = phi.sin_cos();
+        [x + co * c[0] - s * c[1], y + s * c[0] + co * c[1]]
+    };
+    centres.push(place(x, y, phi, 0.0));
+    headings.push(0.0);
+    for _ in 0..cycles {
+        for k in (0..n).step_by(2) {
+            let (q0, q1, q2) = (vel[k], vel[k + 1], vel[(k + 2) % n]);
+            let hstep = 2.0 * dt;
+            let k1 = rate(phi, q0);
+            let k2 = rate(phi + 0.5 * hstep * k1[2], q1);
+            let k3 = rate(phi + 0.5 * hstep * k2[2], q1);
+            let k4 = rate(phi + hstep * k3[2], q2);
+            x += hstep / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
+            y += hstep / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
+            phi += hstep / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]);
+        }
+        centres.push(place(x, y, phi, 0.0));
+        headings.push(phi);
+    }
+    let (a, b) = (centres[0], centres[centres.len() - 1]);
+    let dist = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
+    let v = dist / (cycles as f64 * period);
+    Ok(RftSwim { solve_times: times, frame_velocity: vel, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::body::sandfish;
+
+    fn law(perp_over_par: f64) -> ForceLaw {
+        let psi: Vec<f64> = (0..=6).map(|k| 15.0 * k as f64).collect();
+        // Resistance k times larger across than along: perp = k c sin ψ, par = c cos ψ (k = 1:
+        // the same every way).
+        let perp = psi.iter().map(|p: &f64| 10.0 * perp_over_par * p.to_radians().sin()).collect();
+        let par = psi.iter().map(|p: &f64| if *p == 90.0 { 0.0 } else { 10.0 * p.to_radians().cos() }).collect();
+        ForceLaw { medium: "test".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: psi, perp_n_per_m: perp, par_n_per_m: par }
+    }
+
+    fn gait(a_over_lambda: f64) -> Gait {
+        Gait::TravelingWave { amplitude_to_wavelength: a_over_lambda, periods_on_body: 1.0, frequency_hz: 2.0 }
+    }
+
+    /// The balance holds at every instant; a body whose elements are pushed harder across than
+    /// along swims forward (head first), and more so the more anisotropic the drag; with drag
+    /// the same every way it does not move on average.
+    #[test]
+    fn anisotropic_drag_propels_head_first() {
+        let body = sandfish(50);
+        let weak = swim(&body, &gait(0.2), &law(1.5), 2, 64).unwrap();
+        let strong = swim(&body, &gait(0.2), &law(3.0), 2, 64).unwrap();
+        assert!(weak.worst_residual < 1e-6 * weak.force_scale);
+        assert!(strong.wave_efficiency > weak.wave_efficiency && weak.wave_efficiency > 0.05, "{} {}", weak.wave_efficiency, strong.wave_efficiency);
+        assert!(strong.wave_efficiency < 1.0);
+        let none = swim(&body, &gait(0.2), &law(1.0), 2, 64).unwrap();
+        assert!(none.wave_efficiency < 0.02, "isotropic drag: η = {}", none.wave_efficiency);
+        // Head first: the snout is at +x of the shape frame; the frame moves along +x on average.
+        let mean_ux: f64 = strong.frame_velocity.iter().map(|q| q[0]).sum::<f64>() / strong.frame_velocity.len() as f64;
+        assert!(mean_ux > 0.0, "{mean_ux}");
+        // Periodic: the second cycle advances as the first.
+        let c = &strong.centre_per_cycle;
+        let d1 = ((c[1][0] - c[0][0]).powi(2) + (c[1][1] - c[0][1]).powi(2)).sqrt();
+        let d2 = ((c[2][0] - c[1][0]).powi(2) + (c[2][1] - c[1][1]).powi(2)).sqrt();
+        assert!((d1 / d2 - 1.0).abs() < 1e-3, "{d1} {d2}");
+    }
+}
