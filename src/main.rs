@@ -9,6 +9,7 @@ mod groups;
 mod process;
 mod progress;
 mod sim_bench;
+mod sim_calibrate;
 mod sim_validate;
 mod simulate;
 
@@ -96,7 +97,7 @@ enum Command {
         #[arg(long, default_value_t = 256)]
         size: u32,
     },
-    /// The DEM granular medium: its validation suite and its benchmark.
+    /// The DEM granular medium: its validation suite, RFT calibration and benchmark.
     Sim {
         #[command(subcommand)]
         what: SimCommand,
@@ -110,6 +111,18 @@ enum Command {
 
 #[derive(Subcommand)]
 enum SimCommand {
+    /// The RFT force law of a medium from DEM drags of a body element at ψ = 0–90°:
+    /// rft-MEDIUM.toml (+ .csv, .svg) in DIR.
+    CalibrateRft {
+        /// glass-3mm (the sandfish's element) or plastic-6mm (the robot's).
+        #[arg(long)]
+        medium: String,
+        /// A small element in a small bed, three angles (a minute or so).
+        #[arg(long)]
+        quick: bool,
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// The DEM validation suite (binary collision, packing, rod drag, wedge drag, sphere impact,
     /// time-step convergence): tables, figures and validation.md in DIR; exits 1 on a failure.
     Validate {
@@ -221,6 +234,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         Command::Bench { what: BenchCommand::Tracking { frames, markdown, svg } } => {
             anyhow::ensure!(frames >= 20, "--frames must be at least 20");
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
+            Ok(0)
+        }
+        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, out } } => {
+            sim_calibrate::calibrate_rft(&medium, quick, &out, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::Validate { quick, out } } => sim_validate::validate(quick, &out, cli.quiet),

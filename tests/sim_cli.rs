@@ -52,3 +52,21 @@ fn sim_validate_quick_runs_the_suite_and_resumes() {
     assert_eq!(tables, again, "read back, not rerun");
     assert!(second_s < 0.5 * first_s, "the second run reuses the beds and trials ({second_s:.1} s vs {first_s:.1} s)");
 }
+
+/// `sandswim sim calibrate-rft --quick`: a force law from small DEM drags — across the element
+/// it grows from nothing end-on, along it from nothing broadside — written as TOML the RFT tier
+/// reads; an unknown medium is refused by name.
+#[test]
+fn calibrate_rft_quick_writes_a_force_law() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--out"]).arg(dir.path()).assert().success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    assert!(text.lines().last().unwrap_or("").starts_with("calibrated glass-3mm"), "{text}");
+    let law = sandswim_sim::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(dir.path().join("rft-glass-3mm.toml")).unwrap(), "rft-glass-3mm.toml").unwrap();
+    let n = law.psi_deg.len();
+    assert!(law.perp_n_per_m[n - 1] > 0.0 && law.par_n_per_m[0] > 0.0, "{law:?}");
+    assert!(law.perp_n_per_m[n - 1] > law.par_n_per_m[0], "broadside resists more than end-on: {law:?}");
+    assert!(dir.path().join("rft-glass-3mm.svg").is_file() && dir.path().join("rft-glass-3mm.csv").is_file());
+    let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "mud", "--out"]).arg(dir.path()).assert().failure();
+    assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("unknown medium \"mud\""));
+}

@@ -3,5 +3,6 @@
 //! so that those forces balance at every instant ([`swimmer`]). The force laws come from DEM
 //! drag tests of a short element in a prepared bed.
 
+pub mod calibration;
 pub mod force_law;
 pub mod swimmer;

@@ -1,0 +1,36 @@
+//! `sandswim sim calibrate-rft --medium M [--quick] --out DIR`: the RFT force law of a medium
+//! from DEM drags of a body element (`sandswim_sim::rft::calibration`): `DIR/rft-M.toml` (the
+//! law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law against ψ). The bed
+//! and each drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
+
+use sandswim_sim::dem::validation::{trial::write_atomic, Options};
+use sandswim_sim::rft::calibration::{calibrate, setup};
+use std::path::Path;
+
+pub fn calibrate_rft(medium: &str, quick: bool, out: &Path, quiet: bool) -> anyhow::Result<()> {
+    let s = setup(medium, quick).map_err(anyhow::Error::msg)?;
+    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
+    let bar = indicatif::ProgressBar::new_spinner();
+    if quiet {
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+    }
+    bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    let command = format!("sandswim sim calibrate-rft --medium {medium}{}", if quick { " --quick" } else { "" });
+    let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
+    bar.finish_and_clear();
+    let err = |e: String| anyhow::anyhow!(e);
+    write_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes()).map_err(err)?;
+    let mut csv = String::from("psi_deg,drag_n,side_n,perp_n_per_m,par_n_per_m\n");
+    for r in &c.rows {
+        csv.push_str(&format!("{},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4]));
+    }
+    write_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes()).map_err(err)?;
+    let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[3])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect())];
+    let title = format!("RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s", 1e3 * s.element[0], 1e3 * s.element[1], 1e3 * s.depth);
+    write_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::svg_chart::lines(&title, "ψ (degrees)", "force per length (N/m)", &series).as_bytes()).map_err(err)?;
+    for r in &c.rows {
+        println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m", r[0], r[3], r[4]);
+    }
+    println!("calibrated {medium} ({} grains, {} steps, {:.0} s): {}", c.particles, c.steps, c.wall_s, out.join(format!("rft-{medium}.toml")).display());
+    Ok(())
+}
