@@ -27,21 +27,29 @@ impl Shape {
 
 /// The shape of `body` under `gait` at time `t`.
 pub fn shape_at(body: &Body, gait: &Gait, t: f64) -> Shape {
+    shape_with(body, gait, gait.traveling_wave_geometry(body.length_mm), t)
+}
+
+/// [`shape_at`] with eq. 3's wavelength and amplitude (mm) worked out already (they take an
+/// arc-length quadrature): for callers that need many instants of one gait.
+pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> Shape {
     let n = body.segments();
     let mut joints = Vec::with_capacity(n + 1);
     let mut theta = Vec::with_capacity(n);
     match gait {
         Gait::TravelingWave { frequency_hz, .. } => {
-            let (lambda, amp) = gait.traveling_wave_geometry(body.length_mm).expect("traveling wave");
+            let (lambda, amp) = geometry.expect("traveling wave geometry");
             // Eq. 3 with x_i the position of segment i along the wave's axis, taken at the
             // segment's centre (midpoint rule: the chain stays on the sinusoid to O(ℓ²) instead of
             // drifting off it as a front-joint rule would).
             let tangent = |x: f64| traveling_wave_tangent(amp, lambda, *frequency_hz, x, t);
             let mut p = [0.0, amp * (std::f64::consts::TAU * frequency_hz * t).sin()];
             joints.push(p);
+            let mut prev = tangent(p[0]);
             for &l in &body.segment_length_mm {
-                // Fixed point θ = tangent(x_i − ℓ/2 cos θ): a contraction (|dθ/dx| ℓ/2 ≪ 1).
-                let mut th = tangent(p[0]);
+                // Fixed point θ = tangent(x_i − ℓ/2 cos θ): a contraction (|dθ/dx| ℓ/2 ≪ 1),
+                // started from the segment before's angle (a step or two from converged).
+                let mut th = tangent(p[0] - 0.5 * l * prev.cos());
                 for _ in 0..30 {
                     let next = tangent(p[0] - 0.5 * l * th.cos());
                     let done = (next - th).abs() < 1e-14;
@@ -51,6 +59,7 @@ pub fn shape_at(body: &Body, gait: &Gait, t: f64) -> Shape {
                     }
                 }
                 theta.push(th);
+                prev = th;
                 p = [p[0] - l * th.cos(), p[1] - l * th.sin()];
                 joints.push(p);
             }

@@ -160,9 +160,6 @@ pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), Strin
         }
         progress(e.time());
         if e.time() - start > 0.02 && mean_speed(&e.particles) < REST_SPEED {
-            if std::env::var_os("SANDSWIM_DEBUG_SETTLE").is_some() {
-                eprintln!("settled in {:.3} s (to {:.3} s), phi-ish surface {:.1} mm", e.time() - start, e.time(), 1e3 * e.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max));
-            }
             return Ok(());
         }
         if e.time() - start > 3.0 {

@@ -5,14 +5,14 @@
 //! own in the frame; the [`ForceLaw`] gives its force.
 //!
 //! Written in the shape frame the balance does not depend on where the body is or which way it
-//! faces, so it is solved once per instant of one cycle (Newton's method, warm-started from the
+//! faces, so it is solved once per instant of one cycle (Broyden's method, warm-started from the
 //! instant before) and the frame's path integrated from those velocities (RK4 over the cycle's
 //! instants, the solution periodic in time). Speeds over whole cycles give η = v / (f λ).
 
 use super::force_law::ForceLaw;
 use crate::body::Body;
 use crate::gait::Gait;
-use crate::shape::{shape_at, Shape};
+use crate::shape::{shape_with, Shape};
 
 /// What a run of the RFT tier gives.
 #[derive(Clone, Debug)]
@@ -42,12 +42,25 @@ struct Element {
     length_m: f64,
 }
 
-fn elements(body: &Body, gait: &Gait, t: f64, h: f64) -> Vec<Element> {
-    let (a, s, b): (Shape, Shape, Shape) = (shape_at(body, gait, t - h), shape_at(body, gait, t), shape_at(body, gait, t + h));
-    (0..body.segments())
-        .map(|i| {
-            let (pa, p, pb) = (a.segment_centre(i), s.segment_centre(i), b.segment_centre(i));
-            Element { r: p, v: [(pb[0] - pa[0]) / (2.0 * h), (pb[1] - pa[1]) / (2.0 * h)], t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
+/// The elements at each of `n` instants evenly over a cycle: shapes once per instant, their
+/// velocities by the five-point central difference around the cycle (the gait is periodic;
+/// error ~ (2π/n)⁴/30 of the speed).
+fn elements_over_cycle(body: &Body, gait: &Gait, n: usize) -> Vec<Vec<Element>> {
+    let period = 1.0 / gait.frequency_hz();
+    let dt = period / n as f64;
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let shapes: Vec<Shape> = (0..n).map(|k| shape_with(body, gait, geometry, k as f64 * dt)).collect();
+    let centre = |k: usize, i: usize| shapes[k % n].segment_centre(i);
+    (0..n)
+        .map(|k| {
+            let s = &shapes[k];
+            (0..body.segments())
+                .map(|i| {
+                    let (m2, m1, p1, p2) = (centre(k + n - 2, i), centre(k + n - 1, i), centre(k + 1, i), centre(k + 2, i));
+                    let d = |c: usize| (m2[c] - 8.0 * m1[c] + 8.0 * p1[c] - p2[c]) / (12.0 * dt);
+                    Element { r: s.segment_centre(i), v: [d(0), d(1)], t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
+                })
+                .collect()
         })
         .collect()
 }
@@ -65,8 +78,10 @@ fn balance(law: &ForceLaw, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3
     out
 }
 
-/// The frame velocity at which the elements' forces balance, from the guess `q`.
-fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], speed: f64, length_mm: f64) -> ([f64; 3], f64) {
+/// The frame velocity at which the elements' forces balance, from the guess `q`, by Broyden's
+/// method: `jac` is the Jacobian carried over from the instant before (built by finite
+/// differences when there is none, or when a step fails), updated by rank one each step.
+fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64; 3]; 3]>, speed: f64, length_mm: f64) -> ([f64; 3], f64) {
     let v_soft = 1e-3 * speed;
     // Torque in N·m over the body length in m: comparable with the forces.
     let scaled = |q: [f64; 3]| {
@@ -74,24 +89,57 @@ fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], speed: f64, length_mm
         [b[0], b[1], b[2] / (length_mm * 1e-3)]
     };
     let norm = |r: [f64; 3]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let mut r = scaled(q);
     let steps = [1e-7 * speed, 1e-7 * speed, 1e-7 * speed / length_mm];
-    for _ in 0..60 {
-        if norm(r) < 1e-12 {
-            break;
-        }
-        let mut jac = [[0.0; 3]; 3];
+    let jacobian = |q: [f64; 3], r: [f64; 3]| {
+        let mut j = [[0.0; 3]; 3];
         for k in 0..3 {
             let mut qk = q;
             qk[k] += steps[k];
             let rk = scaled(qk);
             for m in 0..3 {
-                jac[m][k] = (rk[m] - r[m]) / steps[k];
+                j[m][k] = (rk[m] - r[m]) / steps[k];
             }
         }
-        let Some(dq) = solve3(jac, [-r[0], -r[1], -r[2]]) else { break };
-        // Backtrack until the residual falls.
-        let mut a = 1.0;
+        j
+    };
+    let mut r = scaled(q);
+    let mut j = jac.unwrap_or_else(|| jacobian(q, r));
+    let mut fresh = jac.is_none();
+    for _ in 0..100 {
+        if norm(r) < 1e-12 {
+            break;
+        }
+        let Some(dq) = solve3(j, [-r[0], -r[1], -r[2]]) else {
+            j = jacobian(q, r);
+            fresh = true;
+            continue;
+        };
+        let trial = [q[0] + dq[0], q[1] + dq[1], q[2] + dq[2]];
+        let rt = scaled(trial);
+        if norm(rt) < norm(r) {
+            // Broyden: J += (Δr − J Δq) Δqᵀ / |Δq|².
+            let dr = [rt[0] - r[0], rt[1] - r[1], rt[2] - r[2]];
+            let dd: f64 = dq.iter().map(|x| x * x).sum();
+            if dd > 0.0 {
+                for m in 0..3 {
+                    let jdq: f64 = (0..3).map(|k| j[m][k] * dq[k]).sum();
+                    for k in 0..3 {
+                        j[m][k] += (dr[m] - jdq) * dq[k] / dd;
+                    }
+                }
+            }
+            q = trial;
+            r = rt;
+            fresh = false;
+            continue;
+        }
+        if !fresh {
+            j = jacobian(q, r);
+            fresh = true;
+            continue;
+        }
+        // A fresh Jacobian and still no better: backtrack along its step.
+        let mut a = 0.5;
         loop {
             let trial = [q[0] + a * dq[0], q[1] + a * dq[1], q[2] + a * dq[2]];
             let rt = scaled(trial);
@@ -102,7 +150,9 @@ fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], speed: f64, length_mm
             }
             a *= 0.5;
         }
+        j = jacobian(q, r);
     }
+    *jac = Some(j);
     (q, norm(r))
 }
 
@@ -136,24 +186,19 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let speed = f * lambda;
     let n = 2 * per_cycle.max(8);
     let dt = period / n as f64;
-    let h = 1e-4 * period;
+    let instants = elements_over_cycle(body, gait, n);
     let (mut times, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut q = [0.0; 3];
     let mut worst: f64 = 0.0;
     let force_scale: f64 = (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
-    // Two passes over the cycle: the first warms the guesses up.
-    for pass in 0..2 {
-        for k in 0..n {
-            let t = k as f64 * dt;
-            let els = elements(body, gait, t, h);
-            let (sol, res) = solve(law, &els, q, speed, body.length_mm);
-            q = sol;
-            if pass == 1 {
-                worst = worst.max(res);
-                times.push(t);
-                vel.push(q);
-            }
-        }
+    // One pass over the cycle, each instant's solve started from the one before.
+    let mut jac = None;
+    for (k, els) in instants.iter().enumerate() {
+        let (sol, res) = solve(law, els, q, &mut jac, speed, body.length_mm);
+        q = sol;
+        worst = worst.max(res);
+        times.push(k as f64 * dt);
+        vel.push(q);
     }
     if worst > 1e-6 * force_scale.max(1e-12) {
         return Err(format!("RFT: the force balance did not converge (residual {worst:.3e} N against the body's {force_scale:.3e} N)"));
@@ -161,7 +206,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     // The centre of mass in the shape frame over the cycle.
     let m_total: f64 = body.segment_mass_g.iter().sum();
     let com_at = |t: f64| {
-        let s = shape_at(body, gait, t);
+        let s = shape_with(body, gait, gait.traveling_wave_geometry(body.length_mm), t);
         let mut c = [0.0, 0.0];
         for (i, m) in body.segment_mass_g.iter().enumerate() {
             let p = s.segment_centre(i);
