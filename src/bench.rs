@@ -71,7 +71,7 @@ pub fn render(frames: usize) -> anyhow::Result<()> {
     let spec = &scene.views[0];
     let mut scene = scene.clone();
     scene.duration_s = frames as f64 / scene.fps;
-    let motion = sandswim_sim::simulate::motion(&scene);
+    let motion = sandswim_sim::simulate::motion(&scene)?;
     let cam = Camera { width: 512, height: 512, mm_per_px: spec.mm_per_px, centre_mm: motion.centre_mm };
     let look = MediumLook { grain_mm: scene.medium.grain_mm, packing_fraction: scene.medium.packing_fraction };
     let setup = Instant::now();

@@ -122,3 +122,41 @@ fn process_tracks_rendered_runs_head_first() {
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
     assert!(summary.lines().next().unwrap().contains("frames_tracked"));
 }
+
+/// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the
+/// swim gave, and processing the render gives that η back (within 0.02) and its A/λ (2 %). The
+/// force law here is a test table (across three times along), not a calibrated one; a scene
+/// whose law is missing is refused naming the file and how to make it.
+#[test]
+fn rft_scene_round_trips_through_process() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scenes = tmp.path().join("scenes");
+    std::fs::create_dir_all(tmp.path().join("media")).unwrap();
+    std::fs::create_dir_all(&scenes).unwrap();
+    let psi: Vec<f64> = (0..=6).map(|k| 15.0 * k as f64).collect();
+    let perp: Vec<String> = psi.iter().map(|p| format!("{}", 30.0 * p.to_radians().sin())).collect();
+    let par: Vec<String> = psi.iter().map(|p| format!("{}", if *p == 90.0 { 0.0 } else { 10.0 * p.to_radians().cos() })).collect();
+    let law = format!("medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test table\"\npsi_deg = [{}]\nperp_n_per_m = [{}]\npar_n_per_m = [{}]\n", psi.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", "), perp.join(", "), par.join(", "));
+    std::fs::write(tmp.path().join("media/rft-glass-3mm.toml"), law).unwrap();
+    let scene = "name = \"sandfish-rft-test\"\nbody = \"sandfish\"\ntier = \"rft\"\ncycles = 2.5\nfps = 200\nseed = 3\nheading_deg = 10\ndepth_mm = 25\n\n[gait]\nkind = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = 2.0\n\n[medium]\nname = \"glass-3mm\"\n\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 512\nheight = 512\nmm_per_px = 0.5\n";
+    std::fs::write(scenes.join("rft.toml"), scene).unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    sandswim().arg("simulate").arg(scenes.join("rft.toml")).arg("--out").arg(&sim).assert().success();
+    let run = sim.join("sandfish-rft-test/xray-dorsal");
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("truth.json")).unwrap()).unwrap();
+    let eta = truth["wave_efficiency"].as_f64().unwrap();
+    assert!(eta > 0.1 && eta < 0.9, "{eta}");
+    assert!(std::fs::read_to_string(run.join("run.toml")).unwrap().contains("tier = \"rft\""));
+    assert_eq!(truth["frames"], truth["frames_in_view"]);
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
+    let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-rft-test/xray-dorsal/fit.json")).unwrap()).unwrap();
+    let got = fit["fit"]["wave_efficiency"]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
+    assert!((got - eta).abs() < 0.02, "fitted η {got} vs simulated {eta}");
+    let a_l = fit["fit"]["amplitude_to_wavelength"]["value"].as_f64().unwrap();
+    assert!((a_l / truth["amplitude_to_wavelength"].as_f64().unwrap() - 1.0).abs() < 0.02, "A/λ {a_l}");
+
+    std::fs::remove_file(tmp.path().join("media/rft-glass-3mm.toml")).unwrap();
+    let err = sandswim().arg("simulate").arg(scenes.join("rft.toml")).arg("--out").arg(&sim).assert().failure();
+    let msg = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
+    assert!(msg.contains("rft-glass-3mm.toml") && msg.contains("calibrate-rft"), "{msg}");
+}

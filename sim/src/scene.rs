@@ -40,6 +40,18 @@ use std::path::{Path, PathBuf};
 pub enum Tier {
     /// Prescribed η, no forces.
     Kinematic,
+    /// Resistive force theory: the body moves so the grains' forces on it balance
+    /// ([`crate::rft`]), with the medium's force law from DEM drags.
+    Rft,
+}
+
+impl Tier {
+    pub fn name(self) -> &'static str {
+        match self {
+            Tier::Kinematic => "kinematic",
+            Tier::Rft => "rft",
+        }
+    }
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -49,6 +61,9 @@ pub struct Medium {
     pub packing_fraction: f64,
     /// `loose` or `close` (or any label), carried into outputs.
     pub packing: String,
+    /// The RFT tier's force law (`rft_law`, a path from the scene's folder; by default
+    /// `../media/rft-NAME.toml`, as `sandswim sim calibrate-rft` writes it).
+    pub rft_law: Option<crate::rft::force_law::ForceLaw>,
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -146,8 +161,9 @@ impl Scene {
         body.markers.extend(beads(&k, &body)?);
         let tier = match k.string("tier")?.as_deref() {
             None | Some("kinematic") => Tier::Kinematic,
-            Some(s @ ("rft" | "dem")) => return Err(k.err("tier", &format!("the `{s}` tier is not built yet; use `kinematic`")).into()),
-            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic)")).into()),
+            Some("rft") => Tier::Rft,
+            Some("dem") => return Err(k.err("tier", "the `dem` tier is not built yet; use `kinematic` or `rft`").into()),
+            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft)")).into()),
         };
 
         let g = k.sub("gait", "gait.", &empty)?;
@@ -180,20 +196,36 @@ impl Scene {
             }
             other => return Err(g.err("kind", &format!("`{other}` is not one of traveling-wave, serpenoid, standing-wave")).into()),
         };
-        let wave_efficiency = g.number("wave_efficiency")?.ok_or_else(|| g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η"))?;
-        if !(0.0..=1.0).contains(&wave_efficiency) {
+        let wave_efficiency = match (tier, g.number("wave_efficiency")?) {
+            (Tier::Kinematic, None) => return Err(g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η").into()),
+            (Tier::Kinematic, Some(eta)) => eta,
+            (Tier::Rft, None) => f64::NAN,
+            (Tier::Rft, Some(_)) => return Err(g.err("wave_efficiency", "the rft tier works η out; give it only for the kinematic tier").into()),
+        };
+        if tier == Tier::Kinematic && !(0.0..=1.0).contains(&wave_efficiency) {
             return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
         }
 
         let m = k.sub("medium", "medium.", &empty)?;
-        m.only(&["name", "grain_mm", "packing_fraction", "packing"])?;
+        m.only(&["name", "grain_mm", "packing_fraction", "packing", "rft_law"])?;
         let default_grain = if body_kind == BodyKind::Robot { 6.0 } else { 3.0 };
         let medium = Medium {
             name: m.string("name")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "plastic-6mm".into() } else { "glass-3mm".into() }),
             grain_mm: m.positive("grain_mm")?.unwrap_or(default_grain),
             packing_fraction: m.positive("packing_fraction")?.unwrap_or(0.6),
             packing: m.string("packing")?.unwrap_or_else(|| "loose".into()),
+            rft_law: None,
         };
+        let mut medium = medium;
+        if tier == Tier::Rft {
+            let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+            let law_path = match m.string("rft_law")? {
+                Some(p) => dir.join(p),
+                None => dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)),
+            };
+            let text = std::fs::read_to_string(&law_path).map_err(|e| m.err("rft_law", &format!("the rft tier needs the medium's force law: {}: {e} (make it with `sandswim sim calibrate-rft --medium {} --out DIR`)", law_path.display(), medium.name)))?;
+            medium.rft_law = Some(crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(|e| m.err("rft_law", &e))?);
+        }
         if medium.packing_fraction >= 0.75 {
             return Err(m.err("packing_fraction", "must be below 0.75 (random close packing of spheres is 0.64)").into());
         }

@@ -28,14 +28,21 @@ pub struct Motion {
 }
 
 /// Places the scene's body at its frame times with the scene's tier.
-pub fn motion(scene: &Scene) -> Motion {
+pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
-    let speed_mm_s = match scene.tier {
-        Tier::Kinematic => scene.wave_efficiency * scene.gait.frequency_hz() * wavelength_mm,
-    };
     let heading_rad = scene.heading_deg.to_radians();
     let dir = [heading_rad.cos(), heading_rad.sin()];
-    let poses = place(&scene.body, &scene.gait, scene.recoil, speed_mm_s, heading_rad, [0.0, 0.0], &scene.times());
+    let (poses, speed_mm_s) = match scene.tier {
+        Tier::Kinematic => {
+            let speed_mm_s = scene.wave_efficiency * scene.gait.frequency_hz() * wavelength_mm;
+            (place(&scene.body, &scene.gait, scene.recoil, speed_mm_s, heading_rad, [0.0, 0.0], &scene.times()), speed_mm_s)
+        }
+        Tier::Rft => {
+            let law = scene.medium.rft_law.as_ref().expect("an rft scene carries its force law");
+            let (poses, swim) = crate::rft::swimmer::place(&scene.body, &scene.gait, law, heading_rad, [0.0, 0.0], &scene.times()).map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
+            (poses, swim.forward_speed_mm_s)
+        }
+    };
     let half = speed_mm_s * scene.duration_s / 2.0;
     let centre_mm = [half * dir[0], half * dir[1]];
     // The path dives at the entry angle from where the head starts, down to the swimming depth.
@@ -51,7 +58,7 @@ pub fn motion(scene: &Scene) -> Motion {
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm }
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm })
 }
 
 /// What `simulate` wrote.
@@ -68,7 +75,7 @@ enum Renderer {
 
 /// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
 pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<Written, SimError> {
-    let m = motion(scene);
+    let m = motion(scene)?;
     let mut written = Written { runs: Vec::new(), notes: Vec::new() };
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     for spec in &scene.views {
@@ -206,7 +213,7 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
     let mut meta: BTreeMap<String, String> = BTreeMap::new();
     meta.insert("scene".into(), scene.name.clone());
     meta.insert("subject".into(), format!("sim:{}", scene.body.kind.name()));
-    meta.insert("tier".into(), "kinematic".into());
+    meta.insert("tier".into(), scene.tier.name().into());
     meta.insert("recoil".into(), format!("{:?}", scene.recoil).to_lowercase());
     meta.insert("gait".into(), scene.gait.name().into());
     meta.insert("medium".into(), scene.medium.name.clone());

@@ -20,6 +20,8 @@ pub struct RftSwim {
     /// Frame velocity in the shape frame (mm/s, mm/s, rad/s) at `solve_times` over one cycle.
     pub solve_times: Vec<f64>,
     pub frame_velocity: Vec<[f64; 3]>,
+    /// The shape frame's path: (t s, x mm, y mm, heading rad) at every solved step of every cycle.
+    pub frame_path: Vec<[f64; 4]>,
     /// The centre of mass in the world (mm) and the frame's heading (rad) after each cycle.
     pub centre_per_cycle: Vec<[f64; 2]>,
     pub heading_per_cycle: Vec<f64>,
@@ -229,7 +231,8 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     };
     centres.push(place(x, y, phi, 0.0));
     headings.push(0.0);
-    for _ in 0..cycles {
+    let mut path = vec![[0.0, x, y, phi]];
+    for c in 0..cycles {
         for k in (0..n).step_by(2) {
             let (q0, q1, q2) = (vel[k], vel[k + 1], vel[(k + 2) % n]);
             let hstep = 2.0 * dt;
@@ -240,6 +243,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
             x += hstep / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
             y += hstep / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
             phi += hstep / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]);
+            path.push([c as f64 * period + (k + 2) as f64 * dt, x, y, phi]);
         }
         centres.push(place(x, y, phi, 0.0));
         headings.push(phi);
@@ -247,7 +251,49 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let (a, b) = (centres[0], centres[centres.len() - 1]);
     let dist = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
     let v = dist / (cycles as f64 * period);
-    Ok(RftSwim { solve_times: times, frame_velocity: vel, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale })
+    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale })
+}
+
+/// The body placed at each of `times` (s) by an RFT swim: its net path turned to `heading_rad`
+/// and started with its centre of mass at `start` (mm). Returns the poses and the swim.
+pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: [f64; 2], times: &[f64]) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
+    let period = 1.0 / gait.frequency_hz();
+    let end = times.iter().cloned().fold(0.0, f64::max);
+    let cycles = ((end / period).ceil() as usize).max(1);
+    let swim = swim(body, gait, law, cycles, 64)?;
+    // The net direction of travel over whole cycles, turned onto the heading.
+    let (a, b) = (swim.centre_per_cycle[0], swim.centre_per_cycle[cycles]);
+    let turn = heading_rad - (b[1] - a[1]).atan2(b[0] - a[0]);
+    let (ts, tc) = turn.sin_cos();
+    let rot = |p: [f64; 2]| [tc * p[0] - ts * p[1], ts * p[0] + tc * p[1]];
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let m_total: f64 = body.segment_mass_g.iter().sum();
+    let path = &swim.frame_path;
+    let poses = times
+        .iter()
+        .map(|&t| {
+            // The frame at t, linear between the solved steps.
+            let k = path.partition_point(|p| p[0] <= t).clamp(1, path.len() - 1);
+            let (p, q) = (path[k - 1], path[k]);
+            let u = ((t - p[0]) / (q[0] - p[0])).clamp(0.0, 1.0);
+            let f = [p[1] + u * (q[1] - p[1]), p[2] + u * (q[2] - p[2]), p[3] + u * (q[3] - p[3])];
+            let (s, c) = f[2].sin_cos();
+            let shape = shape_with(body, gait, geometry, t);
+            let to_world = |r: [f64; 2]| {
+                let w = rot([f[0] + c * r[0] - s * r[1] - a[0], f[1] + s * r[0] + c * r[1] - a[1]]);
+                [start[0] + w[0], start[1] + w[1]]
+            };
+            let joints: Vec<[f64; 2]> = shape.joints.iter().map(|&r| to_world(r)).collect();
+            let mut com = [0.0, 0.0];
+            for (i, m) in body.segment_mass_g.iter().enumerate() {
+                let r = shape.segment_centre(i);
+                com[0] += m * r[0] / m_total;
+                com[1] += m * r[1] / m_total;
+            }
+            crate::kinematic::Pose { t_s: t, joints, theta: shape.theta.iter().map(|th| th + f[2] + turn).collect(), centre_of_mass: to_world(com), yaw: f[2] + turn - heading_rad }
+        })
+        .collect();
+    Ok((poses, swim))
 }
 
 #[cfg(test)]
@@ -289,5 +335,27 @@ mod tests {
         let d1 = ((c[1][0] - c[0][0]).powi(2) + (c[1][1] - c[0][1]).powi(2)).sqrt();
         let d2 = ((c[2][0] - c[1][0]).powi(2) + (c[2][1] - c[1][1]).powi(2)).sqrt();
         assert!((d1 / d2 - 1.0).abs() < 1e-3, "{d1} {d2}");
+    }
+
+    /// Placed poses keep the body's length, start at the start point, and travel along the
+    /// heading at the swim's speed.
+    #[test]
+    fn placed_poses_travel_along_the_heading() {
+        let body = sandfish(50);
+        let g = gait(0.2);
+        let times: Vec<f64> = (0..=200).map(|k| k as f64 / 100.0).collect();
+        let (poses, swim) = place(&body, &g, &law(3.0), 0.5, [10.0, 20.0], &times).unwrap();
+        let c0 = poses[0].centre_of_mass;
+        assert!((c0[0] - 10.0).abs() < 1e-9 && (c0[1] - 20.0).abs() < 1e-9, "{c0:?}");
+        // Four whole cycles at 2 Hz: the centre of mass advances v·t along the heading.
+        let c = poses[200].centre_of_mass;
+        let (dx, dy) = (c[0] - c0[0], c[1] - c0[1]);
+        let along = dx * 0.5f64.cos() + dy * 0.5f64.sin();
+        assert!((along / (swim.forward_speed_mm_s * 2.0) - 1.0).abs() < 1e-3, "{along} vs {}", swim.forward_speed_mm_s * 2.0);
+        assert!((dy * 0.5f64.cos() - dx * 0.5f64.sin()).abs() < 1e-6 * along.abs().max(1.0), "no sideways drift over whole cycles");
+        for p in poses.iter().step_by(37) {
+            let len: f64 = p.joints.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum();
+            assert!((len - body.length_mm).abs() < 1e-6, "{len}");
+        }
     }
 }
