@@ -97,7 +97,7 @@ fn true_midlines_lie_on_the_rendered_centre_line() {
 
 fn check_centre_line(text: &str, range: std::ops::Range<usize>) {
     let s = scene(text);
-    let m = motion(&s);
+    let m = motion(&s).unwrap();
     let spec = &s.views[0];
     let cam = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: m.centre_mm };
     let quiet = XraySettings { photons_per_px: 0.0, grain_texture: 0.0, blur_px: 0.0, vignetting: 0.0, field_of_view: 0.0, ..XraySettings::default() };
@@ -136,7 +136,7 @@ fn check_centre_line(text: &str, range: std::ops::Range<usize>) {
 fn body_length_is_constant() {
     for text in [SCENE.to_string(), SCENE.replace("body = \"sandfish\"", "body = \"robot\"").replace("amplitude_to_wavelength = 0.25", "amplitude_to_wavelength = 0.2\nkind = \"serpenoid\"").replace("mm_per_px = 0.5", "mm_per_px = 1.5")] {
         let s = scene(&text);
-        let m = motion(&s);
+        let m = motion(&s).unwrap();
         let mut chords = Vec::new();
         for pose in &m.poses {
             let joints_len: f64 = pose.joints.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum();
