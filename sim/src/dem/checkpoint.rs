@@ -235,11 +235,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
 
 /// Writes a checkpoint atomically (a temporary file in the same folder, then renamed).
 pub fn save(e: &Engine, path: &Path) -> Result<(), String> {
-    let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir).map_err(|err| format!("{}: {err}", dir.display()))?;
-    let tmp = path.with_extension("ck-partial");
-    std::fs::write(&tmp, encode(e)).map_err(|err| format!("{}: {err}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|err| format!("{}: {err}", path.display()))
+    sandswim_ingest::atomic_file::write_bytes_atomic(path, &encode(e)).map_err(|err| err.to_string())
 }
 
 pub fn load(path: &Path) -> Result<Engine, String> {

@@ -128,13 +128,9 @@ struct Partial {
     stopped_at: Option<usize>,
 }
 
+/// Writes a file atomically (ingest's temporary file, then rename), errors as text.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    if let Some(dir) = path.parent() {
-        std::fs::create_dir_all(dir).map_err(|e| format!("{}: {e}", dir.display()))?;
-    }
-    let tmp = path.with_extension("partial");
-    std::fs::write(&tmp, bytes).map_err(|e| format!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, path).map_err(|e| format!("{}: {e}", path.display()))
+    sandswim_ingest::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
 /// Steps between a trial's checkpoints by default.
