@@ -129,6 +129,10 @@ enum SimCommand {
         /// Small versions of every test (under about a minute).
         #[arg(long)]
         quick: bool,
+        /// Run only these tests (numbers 1–6, comma separated), e.g. `--only 3,6`; the report
+        /// then lists only them.
+        #[arg(long, value_delimiter = ',')]
+        only: Vec<usize>,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -240,7 +244,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             sim_calibrate::calibrate_rft(&medium, quick, &out, cli.quiet)?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::Validate { quick, out } } => sim_validate::validate(quick, &out, cli.quiet),
+        Command::Sim { what: SimCommand::Validate { quick, only, out } } => sim_validate::validate(quick, &only, &out, cli.quiet),
         Command::Sim { what: SimCommand::Bench { particles, steps } } => {
             sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)

@@ -1,4 +1,4 @@
-//! `sandswim sim validate [--quick] --out DIR`: the DEM validation suite (tests 1–6 of the
+//! `sandswim sim validate [--quick] [--only 3,6] --out DIR`: the DEM validation suite (tests 1–6 of the
 //! `sandswim_sim::dem::validation` module), each test's tables as CSV, its figures as SVG, and
 //! `validation.md` (criteria, tables, figures, cost) in DIR. Beds and finished trials stay in
 //! DIR (`beds/`, `trials/`, with MCAP records), so a killed or repeated run resumes. Exits 1
@@ -8,7 +8,10 @@ use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact,
 use std::fmt::Write as _;
 use std::path::Path;
 
-pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
+pub fn validate(quick: bool, only: &[usize], out: &Path, quiet: bool) -> anyhow::Result<i32> {
+    if let Some(bad) = only.iter().find(|&&n| !(1..=6).contains(&n)) {
+        anyhow::bail!("--only {bad}: the suite's tests are numbered 1 to 6");
+    }
     std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
     let started = std::time::Instant::now();
@@ -30,6 +33,9 @@ pub fn validate(quick: bool, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     ];
     let mut outcomes = Vec::new();
     for (number, name, test) in tests {
+        if !only.is_empty() && !only.contains(&number) {
+            continue;
+        }
         let t0 = std::time::Instant::now();
         let outcome = match test(&opts, &mut say) {
             Ok(o) => o,

@@ -27,7 +27,7 @@ use rand::{Rng, SeedableRng};
 use rand_xoshiro::Xoshiro256PlusPlus;
 
 /// Version of the preparation protocol (a bed kept on disk by another version is made again).
-pub const PROTOCOL: u32 = 2;
+pub const PROTOCOL: u32 = 3;
 
 /// A bed whose grains move slower than this on average (m/s) counts as at rest.
 pub const REST_SPEED: f64 = 0.002;

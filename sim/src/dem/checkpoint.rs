@@ -4,7 +4,7 @@
 //! The file holds every particle array (in the engine's current order), the forces of the last
 //! evaluation (velocity Verlet's next half kick needs them), the positions the neighbour lists
 //! were built at (so resuming rebuilds the same lists and sums each particle's contacts in the
-//! same order), the laws, the box and the intruders. All numbers are stored as their IEEE bits,
+//! same order), the contacts' tangential springs, the laws, the box and the intruders. All numbers are stored as their IEEE bits,
 //! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
 //! previous checkpoint in place, never half of one.
 
@@ -14,7 +14,7 @@ use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SSDEMCK1";
+const MAGIC: &[u8; 8] = b"SSDEMCK2";
 
 #[derive(Default)]
 struct Out(Vec<u8>);
@@ -41,7 +41,7 @@ impl Out {
         self.0.extend_from_slice(s.as_bytes());
     }
     fn law(&mut self, l: &ContactLaw) {
-        [l.k, l.g_n, l.mu, l.v_reg].iter().for_each(|&x| self.f(x));
+        [l.k, l.g_n, l.mu].iter().for_each(|&x| self.f(x));
     }
 }
 
@@ -89,7 +89,7 @@ impl<'a> In<'a> {
         String::from_utf8(self.take(n)?.to_vec()).map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
     }
     fn law(&mut self) -> Result<ContactLaw, String> {
-        Ok(ContactLaw { k: self.f()?, g_n: self.f()?, mu: self.f()?, v_reg: self.f()? })
+        Ok(ContactLaw { k: self.f()?, g_n: self.f()?, mu: self.f()? })
     }
 }
 
@@ -161,6 +161,12 @@ pub fn encode(e: &Engine) -> Vec<u8> {
     o.v3s(&e.force);
     o.v3s(&e.torque);
     o.v3s(e.lists_built_at());
+    o.v3s(&e.pair_springs);
+    o.u(e.surface_springs.len() as u64);
+    for (key, s) in &e.surface_springs {
+        o.u(*key);
+        s.iter().for_each(|&x| o.f(x));
+    }
     o.law(&e.law);
     o.law(&e.wall_law);
     e.size.iter().for_each(|&x| o.f(x));
@@ -197,7 +203,9 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     let (pos, vel, omega, radius, mass) = (i.v3s()?, i.v3s()?, i.v3s()?, i.fs()?, i.fs()?);
     let n = i.len()?;
     let id = (0..n).map(|_| Ok(i.u()? as u32)).collect::<Result<Vec<_>, String>>()?;
-    let (force, torque, built_at) = (i.v3s()?, i.v3s()?, i.v3s()?);
+    let (force, torque, built_at, pair_springs) = (i.v3s()?, i.v3s()?, i.v3s()?, i.v3s()?);
+    let n_surface = i.len()?;
+    let surface_springs = (0..n_surface).map(|_| Ok((i.u()?, i.v3()?))).collect::<Result<Vec<_>, String>>()?;
     let count = pos.len();
     if [vel.len(), omega.len(), radius.len(), mass.len(), id.len(), force.len(), torque.len(), built_at.len()].iter().any(|&l| l != count) {
         return Err(format!("{}: corrupt checkpoint (particle arrays of different lengths)", path.display()));
@@ -230,6 +238,11 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     e.force = force;
     e.torque = torque;
     e.rebuild_lists_at(&built_at);
+    if pair_springs.len() != e.pair_springs.len() {
+        return Err(format!("{}: corrupt checkpoint ({} contact springs for {} listed pairs)", path.display(), pair_springs.len(), e.pair_springs.len()));
+    }
+    e.pair_springs = pair_springs;
+    e.surface_springs = surface_springs;
     Ok(e)
 }
 

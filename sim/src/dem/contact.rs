@@ -4,14 +4,22 @@
 //! δ is the overlap of the two surfaces, v_n the normal component of their relative velocity,
 //! positive when they separate (so the viscous term adds to the repulsion while they approach
 //! and takes from it while they part: it dissipates). The normal force never pulls (F_n ≥ 0).
-//! The Coulomb force is regularised at vanishing slip: it is never more than the force that
-//! would stop the slip within one time step, m_t |v_t| / dt (m_t the contact's tangential
-//! effective mass, 2/7 of the reduced mass for spheres that also roll). So a contact at rest
-//! does not chatter between ±μ F_n from one step to the next — the force follows the slip down
-//! to zero smoothly — and a contact that needs less than μ F_n to hold does hold, as static
-//! friction does (a regularisation by a slip speed, μ F_n tanh(|v_t|/v_reg), cannot: its
-//! contacts creep at about v_reg under any load, and it chatters when μ F_n dt / (m v_reg) > 2,
-//! which a 3 mm bed reaches 20 grains down). `v_reg` can still be set (> 0) to smooth further.
+//!
+//! The Coulomb force is regularised at vanishing slip by a tangential spring per contact (the
+//! Cundall–Strack history, as LIGGGHTS' `tangential history`): the contact remembers how far its
+//! surfaces have slid, ξ, since they touched; the friction is −k_t ξ − γ_t v_t, and where that
+//! exceeds μ F_n it is cut to μ F_n and the spring to what that force stretches. So a contact
+//! that needs less than μ F_n to hold holds (static friction, no creep), a sliding contact
+//! carries the full μ F_n at any slip speed (granular drag is rate independent), and neither
+//! depends on the time step — which a cap per step (the force that stops the slip in one step,
+//! m_t |v_t| / dt) did: its threshold slip, μ F_n dt / m_t, scaled with dt and made drag rate
+//! dependent below a few mm/s. The spring follows the normal stiffness, k_t = (2/7) dF_n/dδ =
+//! (2/7)(3/2) k δ^{1/2}, and the damping the normal damping, γ_t = (2/7) G_n δ^{1/2}: with the
+//! tangential effective mass 2/7 of the reduced mass (a sphere that slides also rolls), the
+//! tangential oscillation has the normal one's frequency and damping ratio, so the time step the
+//! normal contact needs serves both.
+
+use super::vec3::{dot, scale, sub, V3};
 
 /// The law's parameters (SI: k in N/m^{3/2}, G_n in N·s/m^{3/2}).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -20,9 +28,10 @@ pub struct ContactLaw {
     pub g_n: f64,
     /// Friction coefficient of this pair of materials (particle–particle or particle–body).
     pub mu: f64,
-    /// Slip speed (m/s) below which friction is also scaled by tanh(|v_t|/v_reg); 0 for none.
-    pub v_reg: f64,
 }
+
+/// k_t / (dF_n/dδ) and γ_t / (G_n δ^{1/2}): the tangential effective mass over the reduced mass.
+pub const TANGENTIAL_RATIO: f64 = 2.0 / 7.0;
 
 impl ContactLaw {
     /// Normal force magnitude (N) at overlap `delta` (m) and separation speed `v_sep` (m/s).
@@ -35,18 +44,28 @@ impl ContactLaw {
         (self.k * delta * root - self.g_n * v_sep * root).max(0.0)
     }
 
-    /// Tangential force (N) opposing the slip velocity `v_t` (m/s, in the contact plane);
-    /// `stop` = m_t / dt (kg/s), so the force is at most what stops the slip in one step.
+    /// Friction (N) on a surface sliding at `slip` (m/s, in the contact plane, relative to the
+    /// other surface) whose spring, turned into the contact plane and advanced by this step's
+    /// slip, is `shear` (m); at overlap `delta` under normal force `f_n`. Returns the force and
+    /// the spring to carry to the next step (shortened when the contact slides).
     #[inline]
-    pub fn friction(&self, f_n: f64, v_t: [f64; 3], stop: f64) -> [f64; 3] {
-        let s = (v_t[0] * v_t[0] + v_t[1] * v_t[1] + v_t[2] * v_t[2]).sqrt();
-        if s <= 0.0 || f_n <= 0.0 {
-            return [0.0; 3];
+    pub fn friction(&self, f_n: f64, delta: f64, slip: V3, shear: V3) -> (V3, V3) {
+        if f_n <= 0.0 || delta <= 0.0 {
+            return ([0.0; 3], [0.0; 3]);
         }
-        let coulomb = if self.v_reg > 0.0 { self.mu * f_n * (s / self.v_reg).tanh() } else { self.mu * f_n };
-        // Per unit slip speed: the Coulomb force, or the force that stops the slip in a step.
-        let per = (coulomb / s).min(stop);
-        [-per * v_t[0], -per * v_t[1], -per * v_t[2]]
+        let root = delta.sqrt();
+        let k_t = TANGENTIAL_RATIO * 1.5 * self.k * root;
+        let gamma_t = TANGENTIAL_RATIO * self.g_n * root;
+        let trial = [-k_t * shear[0] - gamma_t * slip[0], -k_t * shear[1] - gamma_t * slip[1], -k_t * shear[2] - gamma_t * slip[2]];
+        let size = dot(trial, trial).sqrt();
+        let limit = self.mu * f_n;
+        if size <= limit {
+            return (trial, shear);
+        }
+        // Sliding: the force cut to μ F_n, the spring to the length that gives it.
+        let force = scale(trial, limit / size);
+        let spring = [-(force[0] + gamma_t * slip[0]) / k_t, -(force[1] + gamma_t * slip[1]) / k_t, -(force[2] + gamma_t * slip[2]) / k_t];
+        (force, spring)
     }
 
     /// Duration (s) of an undamped head-on contact at impact speed `v` (m/s) for reduced mass
@@ -56,6 +75,21 @@ impl ContactLaw {
         let delta_max = (5.0 * m_eff * v * v / (4.0 * self.k)).powf(0.4);
         2.0 * HERTZ_INTEGRAL * delta_max / v
     }
+}
+
+/// A contact's spring carried into the contact plane of unit normal `n` (the surfaces have
+/// turned since the last step), keeping its length, then advanced by `slip · dt`.
+#[inline]
+pub fn advance_spring(shear: V3, n: V3, slip: V3, dt: f64) -> V3 {
+    let before = dot(shear, shear);
+    let mut s = sub(shear, scale(n, dot(shear, n)));
+    if before > 0.0 {
+        let after = dot(s, s);
+        if after > 0.0 {
+            s = scale(s, (before / after).sqrt());
+        }
+    }
+    [s[0] + slip[0] * dt, s[1] + slip[1] * dt, s[2] + slip[2] * dt]
 }
 
 /// ∫₀¹ (1 − u^{5/2})^{−1/2} du = (2/5) B(2/5, 1/2) = (2/5) Γ(2/5) √π / Γ(9/10) (checked by
@@ -80,19 +114,45 @@ mod tests {
     }
 
     #[test]
-    fn force_signs() {
-        let law = ContactLaw { k: 2e6, g_n: 15.0, mu: 0.1, v_reg: 1e-3 };
+    fn normal_force_signs() {
+        let law = ContactLaw { k: 2e6, g_n: 15.0, mu: 0.1 };
         assert_eq!(law.normal_force(-1e-6, 0.0), 0.0);
         let elastic = law.normal_force(1e-5, 0.0);
         assert!((elastic - 2e6 * 1e-5f64.powf(1.5)).abs() < 1e-12);
         assert!(law.normal_force(1e-5, -0.5) > elastic, "approaching adds to the repulsion");
         assert!(law.normal_force(1e-5, 0.5) < elastic, "separating takes from it");
         assert_eq!(law.normal_force(1e-5, 1e3), 0.0, "never pulls");
-        let f = law.friction(1.0, [0.3, 0.0, -0.4], 1e3);
-        assert!((f[0] + 0.1 * 0.6).abs() < 1e-9 && (f[2] - 0.1 * 0.8).abs() < 1e-9);
-        let slow = ContactLaw { v_reg: 0.0, ..law }.friction(1.0, [1e-6, 0.0, 0.0], 1e3);
-        assert!((slow[0] + 1e-3).abs() < 1e-12, "near zero slip, the force that stops it in a step: {slow:?}");
-        let smooth = ContactLaw { v_reg: 1e-3, ..law }.friction(1.0, [1e-4, 0.0, 0.0], 1e9);
-        assert!((smooth[0] + 0.1 * (0.1f64).tanh()).abs() < 1e-9, "{smooth:?}");
+    }
+
+    /// A held contact pulls back with its spring (and no more than μ F_n); a sliding one gives
+    /// μ F_n whatever the slip speed, and its spring is cut to the length of that force.
+    #[test]
+    fn friction_sticks_then_slides_at_mu_f_n() {
+        let law = ContactLaw { k: 2e6, g_n: 15.0, mu: 0.1 };
+        let (delta, f_n): (f64, f64) = (1e-5, 1.0);
+        let k_t = TANGENTIAL_RATIO * 1.5 * 2e6 * delta.sqrt();
+        // A tiny stretch at rest: Hooke.
+        let (f, s) = law.friction(f_n, delta, [0.0; 3], [1e-8, 0.0, 0.0]);
+        assert!((f[0] + k_t * 1e-8).abs() < 1e-15 && s == [1e-8, 0.0, 0.0], "{f:?}");
+        // Stretched past the limit, at slips of 1 µm/s and 1 m/s: μ F_n against the stretch.
+        for slip in [1e-6, 1.0] {
+            let (f, s) = law.friction(f_n, delta, [0.0, slip, 0.0], [0.0, 1e-3, 0.0]);
+            assert!((f[1] + 0.1).abs() < 1e-12 && f[0] == 0.0, "{f:?}");
+            assert!(s[1] > 0.0 && s[1] < 1e-3, "the spring is cut back: {s:?}");
+            // The next step starts from the spring at the limit: still μ F_n, no more.
+            let (again, _) = law.friction(f_n, delta, [0.0, slip, 0.0], s);
+            assert!((again[1] + 0.1).abs() < 1e-9, "{again:?}");
+        }
+        assert_eq!(law.friction(0.0, delta, [1.0; 3], [1e-3; 3]).0, [0.0; 3]);
+    }
+
+    #[test]
+    fn springs_turn_with_the_contact_plane() {
+        // A spring along x, the normal tilted to (1, 0, 1)/√2: it lies in the new plane, as long.
+        let n = [0.5f64.sqrt(), 0.0, 0.5f64.sqrt()];
+        let s = advance_spring([1e-4, 0.0, 0.0], n, [0.0; 3], 1e-5);
+        assert!(dot(s, n).abs() < 1e-18 && (dot(s, s).sqrt() - 1e-4).abs() < 1e-16, "{s:?}");
+        let s = advance_spring([0.0; 3], [0.0, 0.0, 1.0], [0.2, 0.0, 0.0], 1e-5);
+        assert!((s[0] - 2e-6).abs() < 1e-18);
     }
 }

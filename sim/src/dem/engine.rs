@@ -6,13 +6,15 @@
 //! reordered by cell so neighbours sit together in memory), forces, half kick. Each pair is
 //! evaluated once (half lists) and its force given to both, in parallel over fixed blocks of
 //! particles, with the pairs that cross blocks passed through slots in an order fixed when the
-//! lists are built — so the result does not depend on the thread count.
+//! lists are built — so the result does not depend on the thread count. Every contact carries
+//! its tangential spring from step to step ([`super::spring_history`]).
 
 use super::cell_list::{CellGrid, CellList};
-use super::contact::ContactLaw;
+use super::contact::{advance_spring, ContactLaw};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
-use super::vec3::{cross, dot, scale, sub};
+use super::spring_history::{self, surface_key, surface_spring, WALLS};
+use super::vec3::{cross, dot, scale, sub, V3};
 use rayon::prelude::*;
 
 /// The neighbour lists' skin, in largest diameters.
@@ -60,7 +62,7 @@ impl Particles {
         let order: Vec<u32> = (0..self.len()).filter(|&i| keep(i)).map(|i| i as u32).collect();
         self.permute(&order);
     }
-    fn permute(&mut self, order: &[u32]) {
+    pub(crate) fn permute(&mut self, order: &[u32]) {
         fn take<T: Copy>(v: &[T], order: &[u32]) -> Vec<T> {
             order.iter().map(|&i| v[i as usize]).collect()
         }
@@ -80,22 +82,26 @@ fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
     [v[0] + spin[0], v[1] + spin[1], v[2] + spin[2]]
 }
 
-/// Force and torque on a sphere (centre `c`, radius `r`, velocity `v`, spin `w`) touching a
-/// surface along unit normal `n` (from the sphere towards the surface) with overlap `delta`, the
-/// surface moving at `v_other` at the contact point; `stop` = m_t / dt caps the friction (see
-/// [`ContactLaw::friction`]).
+/// Force and torque on a sphere (radius `r`, velocity `v`, spin `w`) touching a surface along
+/// unit normal `n` (from the sphere towards the surface) with overlap `delta`, the surface moving
+/// at `v_other` at the contact point, with the contact's tangential `spring` from the last step
+/// advanced by `dt` of slip (0 to evaluate without advancing). Returns force, torque and the
+/// spring to keep.
 #[inline]
-fn contact(law: &ContactLaw, n: [f64; 3], delta: f64, r: f64, v: [f64; 3], w: [f64; 3], v_other: [f64; 3], stop: f64) -> ([f64; 3], [f64; 3]) {
+#[allow(clippy::too_many_arguments)]
+fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
     let arm = scale(n, r);
     // Velocity of the other surface relative to this sphere's contact point.
     let rel = sub(v_other, surface_velocity(v, w, arm));
     let v_sep = dot(rel, n);
     let f_n = law.normal_force(delta, v_sep);
     let vt = sub(rel, scale(n, v_sep));
-    // This sphere slides at −vt against the other surface: friction along +vt.
-    let fs = law.friction(f_n, [-vt[0], -vt[1], -vt[2]], stop);
+    // This sphere slides at −vt against the other surface.
+    let slip = [-vt[0], -vt[1], -vt[2]];
+    let spring = advance_spring(spring, n, slip, dt);
+    let (fs, spring) = law.friction(f_n, delta, slip, spring);
     let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
-    (force, cross(arm, fs))
+    (force, cross(arm, fs), spring)
 }
 
 
@@ -118,6 +124,10 @@ pub struct Engine {
     pub(crate) torque: Vec<[f64; 3]>,
     /// The shares (force, torque) of the pairs whose second particle is in a later block.
     slots: Vec<([f64; 3], [f64; 3])>,
+    /// Tangential springs (m): one per neighbour-list entry (zero when apart), and one per grain
+    /// touching a wall or intruder, sorted by [`surface_key`].
+    pub(crate) pair_springs: Vec<V3>,
+    pub(crate) surface_springs: Vec<(u64, V3)>,
     /// Wall time (s) spent in neighbour search (staleness checks, reordering, list builds), in
     /// forces and in the integration's kicks and drift.
     pub time_neighbours_s: f64,
@@ -128,8 +138,8 @@ pub struct Engine {
 impl Engine {
     pub fn new(particles: Particles, law: ContactLaw, wall_law: ContactLaw, size: [f64; 3], dt: f64) -> Engine {
         let mut e = Engine::unforced(particles, law, wall_law, size, dt);
-        e.reorder();
-        e.compute_forces();
+        e.reorder(None);
+        e.compute_forces(false);
         e
     }
 
@@ -141,7 +151,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
     }
 
     /// Simulated time (s).
@@ -149,17 +159,27 @@ impl Engine {
         self.steps as f64 * self.dt
     }
 
-    /// Reorders the particle arrays by cell (and rebuilds the neighbour lists for the new order).
-    fn reorder(&mut self) {
+    /// Reorders the particle arrays by cell and rebuilds the neighbour lists for the new order,
+    /// carrying the pairs' springs over. `prior` is a permutation already applied since the
+    /// lists were built (new index → old), if any.
+    fn reorder(&mut self, prior: Option<Vec<u32>>) {
         let list = CellList::build(&self.grid, &self.particles.pos);
         self.particles.permute(&list.order);
+        let old_of_new: Vec<u32> = match prior {
+            Some(p) => list.order.iter().map(|&k| p[k as usize]).collect(),
+            None => list.order.clone(),
+        };
+        let old_start = std::mem::take(&mut self.neighbours.start);
+        let old_index = std::mem::take(&mut self.neighbours.index);
         self.neighbours.build(&self.grid, &self.particles.pos, &self.particles.radius);
+        self.pair_springs = spring_history::carry_pairs(&old_start, &old_index, &self.pair_springs, &old_of_new, &self.neighbours);
     }
 
     /// Rebuilds the neighbour lists from the positions they were last built at (a checkpoint's
     /// resume: the same lists, so the same sums, as the run that saved it).
     pub(crate) fn rebuild_lists_at(&mut self, built_at: &[[f64; 3]]) {
         self.neighbours.build(&self.grid, built_at, &self.particles.radius);
+        self.pair_springs = vec![[0.0; 3]; self.neighbours.index.len()];
     }
 
     pub(crate) fn lists_built_at(&self) -> &[[f64; 3]] {
@@ -171,20 +191,20 @@ impl Engine {
     pub fn remove_particles(&mut self, remove: impl Fn([f64; 3], f64) -> bool) -> usize {
         let before = self.particles.len();
         let p = &self.particles;
-        let keep: Vec<bool> = (0..p.len()).map(|i| !remove(p.pos[i], p.radius[i])).collect();
-        self.particles.retain(|i| keep[i]);
+        let kept: Vec<u32> = (0..p.len()).filter(|&i| !remove(p.pos[i], p.radius[i])).map(|i| i as u32).collect();
+        self.particles.permute(&kept);
         let n = self.particles.len();
         self.force = vec![[0.0; 3]; n];
         self.torque = vec![[0.0; 3]; n];
-        self.reorder();
-        self.compute_forces();
+        self.reorder(Some(kept));
+        self.compute_forces(false);
         before - n
     }
 
     /// Adds an intruder (forces recomputed so its first step starts from them).
     pub fn add_intruder(&mut self, intruder: Intruder) {
         self.intruders.push(intruder);
-        self.compute_forces();
+        self.compute_forces(false);
     }
 
     /// Sets the particle–particle friction (bed preparation settles under its own friction).
@@ -199,22 +219,38 @@ impl Engine {
 
     /// Bytes per particle: its state and force arrays, and its share of the neighbour lists.
     pub fn bytes_per_particle(&self) -> f64 {
-        // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24).
-        (3 * 24 + 2 * 8 + 4 + 2 * 24) as f64 + self.neighbours.bytes_per_particle()
+        // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24); the
+        // springs of its pairs and surface contacts.
+        let n = self.particles.len().max(1) as f64;
+        let springs = (self.pair_springs.len() * 24 + self.surface_springs.len() * 32) as f64 / n;
+        (3 * 24 + 2 * 8 + 4 + 2 * 24) as f64 + self.neighbours.bytes_per_particle() + springs
     }
 
-    pub(crate) fn compute_forces(&mut self) {
+    /// Forces and torques at the current state; `advance` moves each contact's spring on by a
+    /// step of slip (a step does; an evaluation after placing particles or intruders does not).
+    pub(crate) fn compute_forces(&mut self, advance: bool) {
         let started = std::time::Instant::now();
         if self.neighbours.stale(&self.particles.pos) {
-            self.reorder();
+            self.reorder(None);
         }
+        let h = if advance { self.dt } else { 0.0 };
         self.time_neighbours_s += started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
-        // Tangential effective mass over dt: 2/7 of the reduced mass (sliding and rolling).
-        let stop_per_mass = 2.0 / 7.0 / self.dt;
+        let old_surface = std::mem::take(&mut self.surface_springs);
+        let old_surface = &old_surface;
+        // The pairs' springs, cut by block as the lists are.
+        let mut spring_chunks: Vec<&mut [V3]> = Vec::with_capacity(neighbours.slot_start.len());
+        let mut rest = &mut self.pair_springs[..];
+        let n_particles = p.len();
+        for b in 0..n_particles.div_ceil(BLOCK) {
+            let (lo, hi) = (neighbours.start[b * BLOCK], neighbours.start[((b + 1) * BLOCK).min(n_particles)]);
+            let (head, tail) = rest.split_at_mut((hi - lo) as usize);
+            spring_chunks.push(head);
+            rest = tail;
+        }
         // The slots of the pairs that cross blocks, cut by the block that writes them.
         self.slots.resize(neighbours.slots(), ([0.0; 3], [0.0; 3]));
         let mut slot_chunks: Vec<&mut [([f64; 3], [f64; 3])]> = Vec::with_capacity(neighbours.slot_start.len());
@@ -227,22 +263,25 @@ impl Engine {
         // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
         // its particles' half lists once — j's share added on the spot in the same block, put
         // in its slot otherwise — and the block's share of each intruder's force and torque.
-        let shares: Vec<Vec<([f64; 3], [f64; 3])>> = self
+        type BlockOut = (Vec<(V3, V3)>, Vec<(u64, V3)>);
+        let per_block: Vec<BlockOut> = self
             .force
             .par_chunks_mut(BLOCK)
             .zip(self.torque.par_chunks_mut(BLOCK))
-            .zip(slot_chunks.into_par_iter())
+            .zip(slot_chunks.into_par_iter().zip(spring_chunks.into_par_iter()))
             .enumerate()
-            .map(|(b, ((fs, ts), out))| {
+            .map(|(b, ((fs, ts), (out, springs)))| {
                 let lo = b * BLOCK;
                 let first_slot = neighbours.slot_start[b] as usize;
+                let first_pair = neighbours.start[lo] as usize;
                 let mut share = vec![([0.0; 3], [0.0; 3]); intruders.len()];
+                let mut touching = Vec::new();
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let i = lo + k;
                     let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
                     let mut force = [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])];
                     let mut torque = [0.0; 3];
-                    let mut add = |(df, dt): ([f64; 3], [f64; 3])| {
+                    let mut add = |df: V3, dt: V3| {
                         for k in 0..3 {
                             force[k] += df[k];
                             torque[k] += dt[k];
@@ -250,15 +289,20 @@ impl Engine {
                     };
                     // Walls: the floor and the four sides (the top is open).
                     let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
-                    for (n, gap) in walls {
+                    for (w, (n, gap)) in walls.into_iter().enumerate() {
                         if gap < ri {
-                            add(contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], stop_per_mass * mi));
+                            let key = surface_key(p.id[i], w as u64);
+                            let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h);
+                            add(df, dt);
+                            touching.push((key, spring));
                         }
                     }
-                    for (body, acc) in intruders.iter().zip(share.iter_mut()) {
+                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate() {
                         if let Some((delta, n, point)) = body.touch(xi, ri) {
-                            let (df, dt) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), stop_per_mass * mi);
-                            add((df, dt));
+                            let key = surface_key(p.id[i], WALLS + s as u64);
+                            let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
+                            add(df, dt);
+                            touching.push((key, spring));
                             // The reaction on the body, at the contact point.
                             let arm = sub(point, body.pos);
                             let reaction = scale(df, -1.0);
@@ -274,9 +318,12 @@ impl Engine {
                 }
                 for k in 0..fs.len() {
                     let i = lo + k;
-                    let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
+                    let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
                     let (mut force, mut torque) = ([0.0; 3], [0.0; 3]);
-                    for (&j, &slot) in neighbours.of(i).iter().zip(neighbours.slots_of(i)) {
+                    let at = neighbours.start[i] as usize - first_pair;
+                    let list = neighbours.of(i);
+                    let spring_of = &mut springs[at..at + list.len()];
+                    for ((&j, &slot), spring) in list.iter().zip(neighbours.slots_of(i)).zip(spring_of.iter_mut()) {
                         let j = j as usize;
                         let d = sub(p.pos[j], xi);
                         let dist2 = dot(d, d);
@@ -285,14 +332,15 @@ impl Engine {
                             if slot != SAME_BLOCK {
                                 out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
                             }
+                            *spring = [0.0; 3];
                             continue;
                         }
                         let share = {
                             let dist = dist2.sqrt();
                             let n = scale(d, 1.0 / dist);
                             let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                            let mj = p.mass[j];
-                            let (df, dt) = contact(law, n, reach - dist, ri, vi, wi, v_other, stop_per_mass * mi * mj / (mi + mj));
+                            let (df, dt, kept) = contact(law, n, reach - dist, ri, vi, wi, v_other, *spring, h);
+                            *spring = kept;
                             for c in 0..3 {
                                 force[c] += df[c];
                                 torque[c] += dt[c];
@@ -315,9 +363,17 @@ impl Engine {
                         ts[k][c] += torque[c];
                     }
                 }
-                share
+                (share, touching)
             })
             .collect();
+        let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
+        let mut shares = Vec::with_capacity(per_block.len());
+        for (share, touching) in per_block {
+            shares.push(share);
+            surface.extend(touching);
+        }
+        surface.sort_unstable_by_key(|e| e.0);
+        self.surface_springs = surface;
         // Each block adds the shares other blocks left it, in the order the lists fixed.
         let slots = &self.slots;
         self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (fs, ts))| {
@@ -373,7 +429,7 @@ impl Engine {
         self.time_integrate_s += started.elapsed().as_secs_f64();
         // New lists when a particle has moved half the skin (the arrays reordered by cell first;
         // the force arrays are recomputed next).
-        self.compute_forces();
+        self.compute_forces(true);
         let started = std::time::Instant::now();
         kick(&mut self.particles, &self.force, &self.torque);
         for body in &mut self.intruders {
@@ -499,7 +555,6 @@ mod tests {
         }
         let e = Engine::new(p, m.particle_particle, m.particle_particle, [0.04, 0.03, 0.03], 1e-5);
         let p = &e.particles;
-        let stop_per_mass = 2.0 / 7.0 / e.dt;
         let mut touching = 0;
         for i in 0..p.len() {
             let mut f = [0.0, 0.0, -p.mass[i] * e.gravity];
@@ -508,7 +563,7 @@ mod tests {
             let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], e.size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], e.size[1] - xi[1])];
             for (n, gap) in walls {
                 if gap < p.radius[i] {
-                    let (df, dt) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], stop_per_mass * p.mass[i]);
+                    let (df, dt, _) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0);
                     (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
                 }
             }
@@ -522,8 +577,7 @@ mod tests {
                 touching += 1;
                 let n = scale(d, 1.0 / dist);
                 let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                let (mi, mj) = (p.mass[i], p.mass[j]);
-                let (df, dt) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, stop_per_mass * mi * mj / (mi + mj));
+                let (df, dt, _) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, [0.0; 3], 0.0);
                 (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
             }
             let scale_f = f.iter().chain(&e.force[i]).map(|x| x.abs()).fold(1e-9, f64::max);
@@ -535,5 +589,49 @@ mod tests {
         }
         assert!(touching > 1000, "{touching} touching pairs");
         assert!(p.len() > 2 * BLOCK);
+    }
+
+    /// The springs follow their contacts through a reordering of the arrays and a rebuild of
+    /// the lists: the forces after it are the forces before it, grain by grain — and the springs
+    /// matter (without them the forces differ).
+    #[test]
+    fn springs_survive_a_reordering() {
+        let m = Medium::glass_3mm();
+        let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
+        // Stirred, so the grains slide and roll on each other as they settle.
+        let mut state = 7u64;
+        for v in p.vel.iter_mut() {
+            for c in v.iter_mut() {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+            }
+        }
+        let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
+        for _ in 0..2000 {
+            e.step();
+        }
+        let by_id = |e: &Engine| {
+            let mut f = vec![[0.0; 3]; e.particles.len()];
+            for (i, &id) in e.particles.id.iter().enumerate() {
+                f[id as usize] = e.force[i];
+            }
+            f
+        };
+        e.compute_forces(false);
+        let before = by_id(&e);
+        let reverse: Vec<u32> = (0..e.particles.len() as u32).rev().collect();
+        e.particles.permute(&reverse);
+        e.reorder(Some(reverse));
+        e.compute_forces(false);
+        let after = by_id(&e);
+        let worst = before.iter().zip(&after).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        let weight = 2470.0 * 4.0 / 3.0 * std::f64::consts::PI * 0.0015f64.powi(3) * 9.81;
+        assert!(worst < 1e-9 * weight, "forces changed by {worst} N through the reordering");
+        e.pair_springs.iter_mut().for_each(|s| *s = [0.0; 3]);
+        e.surface_springs.clear();
+        e.compute_forces(false);
+        let unsprung = by_id(&e);
+        let change = before.iter().zip(&unsprung).map(|(a, b)| (0..3).map(|c| (a[c] - b[c]).abs()).fold(0.0, f64::max)).fold(0.0, f64::max);
+        assert!(change > 0.01 * weight, "the springs carry force: {change} N");
     }
 }

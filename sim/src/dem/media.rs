@@ -11,7 +11,6 @@
 //! g_n = 15.0                # N·s/m^1.5
 //! mu_pp = 0.10              # particle–particle friction
 //! mu_pb = 0.40              # particle–body friction
-//! v_reg_m_s = 1e-4          # extra tanh smoothing of friction below this slip (optional, default none)
 //! ```
 
 use super::contact::ContactLaw;
@@ -25,10 +24,6 @@ pub struct Medium {
     pub particle_body: ContactLaw,
 }
 
-/// Friction regularisation speed for the presets (m/s): none — the friction is regularised by
-/// never exceeding the force that stops the slip in a step (see [`ContactLaw::friction`]).
-const V_REG: f64 = 0.0;
-
 impl Medium {
     /// 3 mm glass beads (table 1): k = 2·10⁶, G_n = 15, μ_pp = 0.10, μ_pb = 0.27, 2.47 g/cm³.
     pub fn glass_3mm() -> Medium {
@@ -36,8 +31,8 @@ impl Medium {
             name: "glass-3mm".into(),
             diameter_m: 3e-3,
             density_kg_m3: 2470.0,
-            particle_particle: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.10, v_reg: V_REG },
-            particle_body: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.27, v_reg: V_REG },
+            particle_particle: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.10 },
+            particle_body: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.27 },
         }
     }
 
@@ -47,8 +42,8 @@ impl Medium {
             name: "plastic-6mm".into(),
             diameter_m: 6e-3,
             density_kg_m3: 1030.0,
-            particle_particle: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.08, v_reg: V_REG },
-            particle_body: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.27, v_reg: V_REG },
+            particle_particle: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.08 },
+            particle_body: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.27 },
         }
     }
 
@@ -61,10 +56,10 @@ impl Medium {
     }
 
     /// A medium from TOML text (keys as in the module's example; `source` names the file in
-    /// errors). Without `base`, every key but `v_reg_m_s` is required.
+    /// errors). Without `base`, every key is required.
     pub fn from_toml(text: &str, source: &str) -> Result<Medium, String> {
         let table: toml::Table = text.parse().map_err(|e| format!("{source}: not valid TOML: {e}"))?;
-        const KEYS: [&str; 9] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb", "v_reg_m_s"];
+        const KEYS: [&str; 8] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb"];
         if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
             return Err(format!("{source}: unknown key `{k}` (expected one of {})", KEYS.join(", ")));
         }
@@ -90,7 +85,6 @@ impl Medium {
         };
         let need = |key: &str, from_base: Option<f64>| -> Result<f64, String> { number(key)?.or(from_base).ok_or_else(|| format!("{source}: key `{key}`: missing (and no `base` to take it from)")) };
         let b = base.as_ref();
-        let v_reg = number("v_reg_m_s")?.or(b.map(|m| m.particle_particle.v_reg)).unwrap_or(V_REG);
         // In the order of the module's example, so the first key missing is the one named.
         let diameter_m = need("diameter_mm", b.map(|m| m.diameter_m * 1e3))? * 1e-3;
         let density_kg_m3 = need("density_g_cm3", b.map(|m| m.density_kg_m3 / 1e3))? * 1e3;
@@ -99,8 +93,8 @@ impl Medium {
             name,
             diameter_m,
             density_kg_m3,
-            particle_particle: ContactLaw { k, g_n, mu: need("mu_pp", b.map(|m| m.particle_particle.mu))?, v_reg },
-            particle_body: ContactLaw { k, g_n, mu: need("mu_pb", b.map(|m| m.particle_body.mu))?, v_reg },
+            particle_particle: ContactLaw { k, g_n, mu: need("mu_pp", b.map(|m| m.particle_particle.mu))? },
+            particle_body: ContactLaw { k, g_n, mu: need("mu_pb", b.map(|m| m.particle_body.mu))? },
         })
     }
 

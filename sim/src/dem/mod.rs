@@ -17,5 +17,6 @@ pub mod intruder;
 pub mod media;
 pub mod neighbour_list;
 pub mod solid;
+pub mod spring_history;
 pub mod validation;
 pub mod vec3;

@@ -1,0 +1,63 @@
+//! The tangential springs' memory (see [`super::contact`]): one spring per touching pair, kept
+//! beside the pair's entry in the neighbour lists, and one per grain touching a wall or an
+//! intruder, kept by the grain's id and the surface.
+//!
+//! When the lists are rebuilt — and the particle arrays reordered by cell with them — each new
+//! pair takes its spring from the old lists, found through the permutation, with its sign turned
+//! when the pair's two particles swapped which one lists the other.
+
+use super::neighbour_list::NeighbourList;
+use super::vec3::V3;
+use rayon::prelude::*;
+
+/// The surfaces a grain can touch besides another grain: the floor and four side walls, then
+/// the intruders in order.
+pub const WALLS: u64 = 5;
+
+/// The key of grain `id`'s contact with surface `surface` (a wall 0–4, intruder b at 5 + b).
+#[inline]
+pub fn surface_key(id: u32, surface: u64) -> u64 {
+    ((id as u64) << 16) | surface
+}
+
+/// The spring of a surface contact in `springs` (sorted by key), zero when it is new.
+#[inline]
+pub fn surface_spring(springs: &[(u64, V3)], key: u64) -> V3 {
+    match springs.binary_search_by_key(&key, |e| e.0) {
+        Ok(at) => springs[at].1,
+        Err(_) => [0.0; 3],
+    }
+}
+
+/// The pairs' springs for the `new` lists, from the `old` lists (`old_start`, `old_index`) and
+/// their springs; `old_of_new[i]` is new particle i's index in the old arrays. Empty history
+/// (all zero) when the old lists do not fit the permutation.
+pub fn carry_pairs(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old_of_new: &[u32], new: &NeighbourList) -> Vec<V3> {
+    let old_n = old_start.len().saturating_sub(1);
+    let fits = old_springs.len() == old_index.len() && old_of_new.iter().all(|&o| (o as usize) < old_n);
+    if !fits || old_springs.iter().all(|s| *s == [0.0; 3]) {
+        return vec![[0.0; 3]; new.index.len()];
+    }
+    let find = |a: u32, b: u32| -> V3 {
+        let (lo, hi) = (old_start[a as usize] as usize, old_start[a as usize + 1] as usize);
+        match old_index[lo..hi].iter().position(|&j| j == b) {
+            Some(k) => old_springs[lo + k],
+            None => [0.0; 3],
+        }
+    };
+    (0..old_of_new.len())
+        .into_par_iter()
+        .flat_map_iter(|i| {
+            let oi = old_of_new[i];
+            new.of(i).iter().map(move |&j| {
+                let oj = old_of_new[j as usize];
+                if oi < oj {
+                    find(oi, oj)
+                } else {
+                    let s = find(oj, oi);
+                    [-s[0], -s[1], -s[2]]
+                }
+            })
+        })
+        .collect()
+}
