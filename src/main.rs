@@ -10,6 +10,7 @@ mod process;
 mod progress;
 mod sim_bench;
 mod sim_calibrate;
+mod sim_bench_rft;
 mod sim_validate;
 mod simulate;
 
@@ -138,6 +139,20 @@ enum SimCommand {
     },
     /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
     /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
+    /// Milliseconds per simulated cycle of the RFT tier (the sandfish, one thread); the last line
+    /// is `ms_per_cycle=<number>`.
+    BenchRft {
+        #[arg(long, default_value_t = 50)]
+        segments: usize,
+        /// RK4 steps per cycle (default: as scenes do; the balance is solved at twice as many instants).
+        #[arg(long, default_value_t = sandswim_sim::rft::swimmer::PER_CYCLE)]
+        steps: usize,
+        #[arg(long, default_value_t = 200)]
+        repeats: usize,
+        /// The force law (TOML, from `sandswim sim calibrate-rft`).
+        #[arg(long, default_value = "media/rft-glass-3mm.toml")]
+        law: std::path::PathBuf,
+    },
     Bench {
         #[arg(long, default_value_t = 29184)]
         particles: usize,
@@ -242,6 +257,10 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
         }
         Command::Sim { what: SimCommand::CalibrateRft { medium, quick, out } } => {
             sim_calibrate::calibrate_rft(&medium, quick, &out, cli.quiet)?;
+            Ok(0)
+        }
+        Command::Sim { what: SimCommand::BenchRft { segments, steps, repeats, law } } => {
+            sim_bench_rft::bench_rft(segments, steps, repeats, &law, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::Validate { quick, only, out } } => sim_validate::validate(quick, &only, &out, cli.quiet),

@@ -2,7 +2,7 @@
 //! shape frame (head at the origin, the wave's axis along +x, head forward).
 
 use crate::body::Body;
-use crate::gait::{traveling_wave_tangent, Gait};
+use crate::gait::Gait;
 
 /// The chain at time t: `joints[0]` is the snout tip, `joints[n]` the tail tip; segment i runs
 /// from `joints[i]` back to `joints[i + 1]` with forward tangent angle `theta[i]`.
@@ -42,25 +42,37 @@ pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64
             // Eq. 3 with x_i the position of segment i along the wave's axis, taken at the
             // segment's centre (midpoint rule: the chain stays on the sinusoid to O(ℓ²) instead of
             // drifting off it as a front-joint rule would).
-            let tangent = |x: f64| traveling_wave_tangent(amp, lambda, *frequency_hz, x, t);
-            let mut p = [0.0, amp * (std::f64::consts::TAU * frequency_hz * t).sin()];
+            // The tangent's slope m = tan θ = A k cos(k x + ωt) of eq. 3; the segment's angle
+            // solves m = A k cos(k (x_i − ℓ/2 cos θ) + ωt) with cos θ = (1 + m²)^{−1/2}: Newton's
+            // method on h(m) = m − A k cos φ(m), h' = 1 + A k² sin φ · (ℓ/2) m (1 + m²)^{−3/2}
+            // (near 1: |dθ/dx| ℓ/2 ≪ 1), started from the line through the two segments
+            // before. It converges quadratically, so a step under 1e-9 leaves an error near
+            // 1e-18: done. Slopes rather than angles keep the loop to one sin_cos per step.
+            let k = std::f64::consts::TAU / lambda;
+            let (ak, omega_t) = (amp * k, std::f64::consts::TAU * frequency_hz * t);
+            let mut p = [0.0, amp * omega_t.sin()];
             joints.push(p);
-            let mut prev = tangent(p[0]);
+            let (mut m, mut earlier) = (ak * omega_t.cos(), None);
             for &l in &body.segment_length_mm {
-                // Fixed point θ = tangent(x_i − ℓ/2 cos θ): a contraction (|dθ/dx| ℓ/2 ≪ 1),
-                // started from the segment before's angle (a step or two from converged).
-                let mut th = tangent(p[0] - 0.5 * l * prev.cos());
+                let last = m;
+                if let Some(e) = earlier {
+                    m = 2.0 * last - e;
+                }
+                let (mut cos, mut sin) = (0.0, 0.0);
                 for _ in 0..30 {
-                    let next = tangent(p[0] - 0.5 * l * th.cos());
-                    let done = (next - th).abs() < 1e-14;
-                    th = next;
-                    if done {
+                    let root = 1.0 / (1.0 + m * m).sqrt();
+                    let (s_phi, c_phi) = (k * (p[0] - 0.5 * l * root) + omega_t).sin_cos();
+                    let step = (m - ak * c_phi) / (1.0 + ak * k * s_phi * 0.5 * l * m * root * root * root);
+                    m -= step;
+                    cos = 1.0 / (1.0 + m * m).sqrt();
+                    sin = m * cos;
+                    if step.abs() < 1e-9 {
                         break;
                     }
                 }
-                theta.push(th);
-                prev = th;
-                p = [p[0] - l * th.cos(), p[1] - l * th.sin()];
+                theta.push(m.atan());
+                earlier = Some(last);
+                p = [p[0] - l * cos, p[1] - l * sin];
                 joints.push(p);
             }
         }
@@ -104,7 +116,7 @@ pub fn stations(joints: &[[f64; 2]], segment_length: &[f64], k: usize) -> Vec<[f
 mod tests {
     use super::*;
     use crate::body::{robot, sandfish};
-    use crate::gait::{serpenoid_angle, standing_wave_angle};
+    use crate::gait::{serpenoid_angle, standing_wave_angle, traveling_wave_tangent};
 
     fn arc_length(s: &Shape) -> f64 {
         s.joints.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()

@@ -68,27 +68,105 @@ impl ForceLaw {
         (lerp(&self.perp_n_per_m), lerp(&self.par_n_per_m))
     }
 
+    /// The table prepared for fast reading: angles in radians, each segment's slopes, and for
+    /// each of 256 equal cells of [0, π/2] the segment its start falls in.
+    pub fn lookup(&self) -> Lookup {
+        let psi: Vec<f64> = self.psi_deg.iter().map(|d| d.to_radians()).collect();
+        let n = psi.len();
+        let slope = |v: &[f64]| (1..n).map(|k| (v[k] - v[k - 1]) / (psi[k] - psi[k - 1])).collect::<Vec<f64>>();
+        let cells = 256;
+        let per_cell = cells as f64 / std::f64::consts::FRAC_PI_2;
+        let cell_segment = (0..=cells).map(|c| (psi.partition_point(|&p| p <= c as f64 / per_cell).clamp(1, n - 1) - 1) as u16).collect();
+        Lookup { perp_slope: slope(&self.perp_n_per_m), par_slope: slope(&self.par_n_per_m), psi, perp: self.perp_n_per_m.clone(), par: self.par_n_per_m.clone(), per_cell, cell_segment }
+    }
+
     /// Force per unit length (N/m) on an element with unit tangent `t` moving at `v` (any unit:
     /// only its direction matters), softened below the speed `v_soft` (same unit) so a body's
     /// force balance is smooth enough to solve: the force scales by |v| / (|v| + v_soft).
+    #[inline]
+    pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
+        let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
+        if speed == 0.0 {
+            return [0.0, 0.0];
+        }
+        // Along the element and across it (towards its normal n = (−t_y, t_x)).
+        let along = v[0] * t[0] + v[1] * t[1];
+        let across = v[1] * t[0] - v[0] * t[1];
+        let (perp, par) = self.at(angle_of(across.abs(), along.abs()));
+        compose(t, along, across, perp, par, speed / (speed + v_soft))
+    }
+}
+
+/// The force from its magnitudes: `par` against the motion along the element, `perp` against
+/// the motion across it, scaled by `soft`.
+#[inline]
+fn compose(t: [f64; 2], along: f64, across: f64, perp: f64, par: f64, soft: f64) -> [f64; 2] {
+    let (fa, fc) = (-par * along.signum() * soft, if across == 0.0 { 0.0 } else { -perp * across.signum() * soft });
+    [fa * t[0] - fc * t[1], fa * t[1] + fc * t[0]]
+}
+
+/// A [`ForceLaw`] ready for the force balance's inner loop ([`ForceLaw::lookup`]): the same
+/// values, read without a search.
+#[derive(Clone, Debug)]
+pub struct Lookup {
+    psi: Vec<f64>,
+    perp: Vec<f64>,
+    par: Vec<f64>,
+    perp_slope: Vec<f64>,
+    par_slope: Vec<f64>,
+    per_cell: f64,
+    cell_segment: Vec<u16>,
+}
+
+impl Lookup {
+    /// (perp, par) (N/m) at ψ ∈ [0, π/2] (radians), as [`ForceLaw::at`].
+    #[inline]
+    pub fn at(&self, psi: f64) -> (f64, f64) {
+        let psi = psi.clamp(0.0, std::f64::consts::FRAC_PI_2);
+        let mut k = self.cell_segment[((psi * self.per_cell) as usize).min(self.cell_segment.len() - 1)] as usize;
+        // A breakpoint inside the cell: the next segment.
+        if k + 2 < self.psi.len() && psi > self.psi[k + 1] {
+            k += 1;
+        }
+        let d = psi - self.psi[k];
+        (self.perp[k] + d * self.perp_slope[k], self.par[k] + d * self.par_slope[k])
+    }
+
+    /// As [`ForceLaw::force`].
+    #[inline]
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
         let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
         if speed == 0.0 {
             return [0.0, 0.0];
         }
         let along = v[0] * t[0] + v[1] * t[1];
-        let across = [v[0] - along * t[0], v[1] - along * t[1]];
-        let across_len = (across[0] * across[0] + across[1] * across[1]).sqrt();
-        let psi = across_len.atan2(along.abs());
-        let (perp, par) = self.at(psi);
-        let soft = speed / (speed + v_soft);
-        let sign = along.signum();
-        let mut f = [-par * sign * t[0] * soft, -par * sign * t[1] * soft];
-        if across_len > 0.0 {
-            f[0] -= perp * across[0] / across_len * soft;
-            f[1] -= perp * across[1] / across_len * soft;
-        }
-        f
+        let across = v[1] * t[0] - v[0] * t[1];
+        let (perp, par) = self.at(angle_of(across.abs(), along.abs()));
+        compose(t, along, across, perp, par, speed / (speed + v_soft))
+    }
+}
+
+/// atan2(y, x) for y, x ≥ 0 (not both 0), to 4·10⁻⁸ rad: the polynomial of Abramowitz & Stegun
+/// 4.4.49 on [0, 1] and π/2 − atan(x/y) above it — a sixth of libm's cost in the force balance,
+/// whose solves call it for every element several times per instant.
+#[inline]
+fn angle_of(y: f64, x: f64) -> f64 {
+    const A: [f64; 8] = [0.999_999_332_9, -0.333_298_560_5, 0.199_465_359_9, -0.139_085_335_1, 0.096_420_044_1, -0.055_909_886_1, 0.021_861_228_8, -0.004_054_058_0];
+    let (small, big) = if y <= x { (y, x) } else { (x, y) };
+    if big == 0.0 {
+        return 0.0;
+    }
+    let r = small / big;
+    let r2 = r * r;
+    let mut p = A[7];
+    for &c in A[..7].iter().rev() {
+        p = p * r2 + c;
+    }
+    let a = p * r;
+    if y <= x {
+        a
+    } else {
+        std::f64::consts::FRAC_PI_2 - a
     }
 }
 
@@ -109,9 +187,9 @@ mod tests {
         // Broadside: only the normal force.
         let f = l.force([1.0, 0.0], [0.0, -3.0], 0.0);
         assert!(f[0].abs() < 1e-12 && (f[1] - 60.0).abs() < 1e-12);
-        // At 45°: both, halfway in the table between its points at 22.5°... here exactly 45°.
+        // At 45°: both, the table's point (ψ read to 4e-8 rad: ~2e-6 N/m here).
         let f = l.force([1.0, 0.0], [1.0, 1.0], 0.0);
-        assert!((f[0] + 15.0).abs() < 1e-9 && (f[1] + 40.0).abs() < 1e-9, "{f:?}");
+        assert!((f[0] + 15.0).abs() < 1e-5 && (f[1] + 40.0).abs() < 1e-5, "{f:?}");
         // Speed independent, and a power never positive.
         let g = l.force([0.6, 0.8], [0.3, -0.1], 0.0);
         let h = l.force([0.6, 0.8], [30.0, -10.0], 0.0);
@@ -119,6 +197,36 @@ mod tests {
         assert!(g[0] * 0.3 + g[1] * -0.1 < 0.0);
         let (perp, par) = l.at(30f64.to_radians());
         assert!((perp - 40.0 * 30.0 / 45.0).abs() < 1e-12 && (par - (20.0 - 5.0 * 30.0 / 45.0)).abs() < 1e-12);
+    }
+
+    #[test]
+    fn the_fast_angle_is_atan2() {
+        let mut worst: f64 = 0.0;
+        for k in 0..=20_000 {
+            let a = std::f64::consts::FRAC_PI_2 * k as f64 / 20_000.0;
+            let (y, x) = (3.0 * a.sin(), 3.0 * a.cos());
+            worst = worst.max((angle_of(y.abs(), x.abs()) - y.abs().atan2(x.abs())).abs());
+        }
+        assert!(worst < 5e-8, "{worst}");
+        assert_eq!(angle_of(0.0, 0.0), 0.0);
+    }
+
+    /// The lookup gives the table's values, breakpoints off its cells included.
+    #[test]
+    fn the_lookup_reads_the_table() {
+        let mut l = law();
+        l.psi_deg = vec![0.0, 13.7, 45.0, 90.0];
+        l.perp_n_per_m = vec![0.0, 31.0, 40.0, 60.0];
+        l.par_n_per_m = vec![20.0, 19.0, 15.0, 0.0];
+        let fast = l.lookup();
+        for k in 0..=9000 {
+            let psi = (k as f64 / 100.0).to_radians();
+            let (a, b) = (l.at(psi), fast.at(psi));
+            assert!((a.0 - b.0).abs() < 1e-9 && (a.1 - b.1).abs() < 1e-9, "ψ = {psi}: {a:?} vs {b:?}");
+        }
+        let (t, v) = ([0.6, 0.8], [0.3, -0.1]);
+        let (a, b) = (l.force(t, v, 0.01), fast.force(t, v, 0.01));
+        assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
     }
 
     #[test]

@@ -9,10 +9,14 @@
 //! instant before) and the frame's path integrated from those velocities (RK4 over the cycle's
 //! instants, the solution periodic in time). Speeds over whole cycles give η = v / (f λ).
 
-use super::force_law::ForceLaw;
+use super::force_law::{ForceLaw, Lookup};
 use crate::body::Body;
 use crate::gait::Gait;
 use crate::shape::{shape_with, Shape};
+
+/// RK4 steps per cycle in a scene's swim: the balance is solved at twice as many instants (each
+/// step's ends and midpoint).
+pub const PER_CYCLE: usize = 16;
 
 /// What a run of the RFT tier gives.
 #[derive(Clone, Debug)]
@@ -68,7 +72,7 @@ fn elements_over_cycle(body: &Body, gait: &Gait, n: usize) -> Vec<Vec<Element>> 
 }
 
 /// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω).
-fn balance(law: &ForceLaw, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3] {
+fn balance(law: &Lookup, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3] {
     let mut out = [0.0; 3];
     for e in els {
         let v = [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
@@ -83,7 +87,8 @@ fn balance(law: &ForceLaw, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3
 /// The frame velocity at which the elements' forces balance, from the guess `q`, by Broyden's
 /// method: `jac` is the Jacobian carried over from the instant before (built by finite
 /// differences when there is none, or when a step fails), updated by rank one each step.
-fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64; 3]; 3]>, speed: f64, length_mm: f64) -> ([f64; 3], f64) {
+/// Solves to a residual of `tol` (N).
+fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64; 3]; 3]>, speed: f64, length_mm: f64, tol: f64) -> ([f64; 3], f64) {
     let v_soft = 1e-3 * speed;
     // Torque in N·m over the body length in m: comparable with the forces.
     let scaled = |q: [f64; 3]| {
@@ -108,7 +113,7 @@ fn solve(law: &ForceLaw, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f6
     let mut j = jac.unwrap_or_else(|| jacobian(q, r));
     let mut fresh = jac.is_none();
     for _ in 0..100 {
-        if norm(r) < 1e-12 {
+        if norm(r) < tol {
             break;
         }
         let Some(dq) = solve3(j, [-r[0], -r[1], -r[2]]) else {
@@ -194,9 +199,16 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let mut worst: f64 = 0.0;
     let force_scale: f64 = (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
     // One pass over the cycle, each instant's solve started from the one before.
+    // Solved to 1e-9 of the body's force (the swim is refused above 1e-6); each instant
+    // started from the line through the two before.
+    let tol = 1e-9 * force_scale.max(1e-12);
     let mut jac = None;
+    let mut before = q;
+    let lookup = law.lookup();
     for (k, els) in instants.iter().enumerate() {
-        let (sol, res) = solve(law, els, q, &mut jac, speed, body.length_mm);
+        let guess = if k >= 2 { [2.0 * q[0] - before[0], 2.0 * q[1] - before[1], 2.0 * q[2] - before[2]] } else { q };
+        let (sol, res) = solve(&lookup, els, guess, &mut jac, speed, body.length_mm, tol);
+        before = q;
         q = sol;
         worst = worst.max(res);
         times.push(k as f64 * dt);
@@ -207,8 +219,9 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     }
     // The centre of mass in the shape frame over the cycle.
     let m_total: f64 = body.segment_mass_g.iter().sum();
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
     let com_at = |t: f64| {
-        let s = shape_with(body, gait, gait.traveling_wave_geometry(body.length_mm), t);
+        let s = shape_with(body, gait, geometry, t);
         let mut c = [0.0, 0.0];
         for (i, m) in body.segment_mass_g.iter().enumerate() {
             let p = s.segment_centre(i);
@@ -260,7 +273,7 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: 
     let period = 1.0 / gait.frequency_hz();
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
-    let swim = swim(body, gait, law, cycles, 64)?;
+    let swim = swim(body, gait, law, cycles, PER_CYCLE)?;
     // The net direction of travel over whole cycles, turned onto the heading.
     let (a, b) = (swim.centre_per_cycle[0], swim.centre_per_cycle[cycles]);
     let turn = heading_rad - (b[1] - a[1]).atan2(b[0] - a[0]);
