@@ -3,6 +3,7 @@
 
 mod bench;
 mod bench_fitting;
+mod compare;
 mod demo;
 mod fit;
 mod groups;
@@ -56,6 +57,20 @@ enum Command {
         /// Metadata keys (run.toml) whose values group runs in OUT/groups.csv, e.g. packing,medium.
         #[arg(long, value_delimiter = ',')]
         group_by: Vec<String>,
+    },
+    /// Simulated runs beside measured ones: two `process` outputs grouped by metadata, with the
+    /// differences of η, A/λ, f and speed (SIM_OUT/compare.csv).
+    Compare {
+        /// `sandswim process` output of simulated runs.
+        sim_out: PathBuf,
+        /// `sandswim process` output of measured runs.
+        measured_out: PathBuf,
+        /// Metadata keys (run.toml) that line runs up.
+        #[arg(long, value_delimiter = ',', default_value = "medium,packing")]
+        by: Vec<String>,
+        /// Where the table goes (default SIM_OUT/compare.csv).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Preview segmentation and mid-line on a few sampled frames of a run, with the parameters
     /// `process` would use (images and a table), to tune run.toml before a batch.
@@ -234,6 +249,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
+        Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
             demo::demo(&out, cli.quiet)
         }

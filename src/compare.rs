@@ -1,0 +1,104 @@
+//! `sandswim compare SIM_OUT MEASURED_OUT [--by medium,packing]`: simulated runs beside measured
+//! ones. Both folders are `sandswim process` outputs (one `RUN/summary.json` per run); the
+//! accepted runs of each are grouped by the metadata keys `--by` (from each run's run.toml —
+//! a simulated run's carries its scene's medium, packing, gait and sweep values), and each group
+//! found on both sides gets one line: runs on each side, and for η (the runs' mean and the slope
+//! of v_x/λ against f), A/λ, f and the speed in body lengths per second, the simulated and
+//! measured means and their difference. Groups on one side only are listed as unmatched. The
+//! table is printed and written to `--out` (default SIM_OUT/compare.csv).
+
+use crate::groups::{groups, Group};
+use sandswim_reports::{read_row_json, SummaryRow};
+use std::path::Path;
+
+/// The processed rows in `dir` (its `*/summary.json`), or an error naming the folder.
+pub fn read_rows(dir: &Path) -> anyhow::Result<Vec<SummaryRow>> {
+    std::fs::read_dir(dir).map_err(|e| anyhow::anyhow!("{}: {e} (expected a `sandswim process` output folder)", dir.display()))?;
+    // Runs sit at any depth (a scene's views are RUN/VIEW).
+    let mut found = Vec::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for e in std::fs::read_dir(&d).map_err(|e| anyhow::anyhow!("{}: {e}", d.display()))?.flatten() {
+            let p = e.path();
+            if p.is_dir() {
+                stack.push(p);
+            } else if p.file_name().is_some_and(|n| n == "summary.json") {
+                found.push(p);
+            }
+        }
+    }
+    found.sort();
+    let mut rows: Vec<SummaryRow> = Vec::new();
+    for path in found {
+        rows.push(read_row_json(&path).ok_or_else(|| anyhow::anyhow!("{}: not a run summary (expected the JSON `sandswim process` writes)", path.display()))?);
+    }
+    anyhow::ensure!(!rows.is_empty(), "{}: no processed runs (expected RUN/summary.json files, as `sandswim process --out {}` writes)", dir.display(), dir.display());
+    Ok(rows)
+}
+
+/// The compared quantities of a group: (column name, value).
+fn quantities(g: &Group) -> [(&'static str, f64); 5] {
+    let s = &g.stats;
+    let mean_eta = g.etas.iter().sum::<f64>() / g.etas.len().max(1) as f64;
+    [("eta_mean", mean_eta), ("eta_slope", s.eta_slope), ("amplitude_to_wavelength", s.amplitude_to_wavelength_mean), ("frequency_hz", s.frequency_hz_mean), ("forward_speed_bl_s", s.forward_speed_bl_s_mean)]
+}
+
+/// One line of the comparison: the group's key, runs on each side, and per quantity
+/// (simulated, measured).
+pub struct Line {
+    pub key: Vec<String>,
+    pub runs: (usize, usize),
+    pub values: Vec<(&'static str, f64, f64)>,
+}
+
+/// Lines up the groups of `sim` and `measured` by `keys`; returns the matched lines and the
+/// keys of the groups found on one side only (side, key).
+pub fn line_up(sim: &[SummaryRow], measured: &[SummaryRow], keys: &[String]) -> (Vec<Line>, Vec<(&'static str, Vec<String>)>) {
+    let (a, b) = (groups(sim, keys), groups(measured, keys));
+    let mut lines = Vec::new();
+    let mut unmatched = Vec::new();
+    for g in &a {
+        match b.iter().find(|h| h.key == g.key) {
+            Some(h) => lines.push(Line { key: g.key.clone(), runs: (g.etas.len(), h.etas.len()), values: quantities(g).iter().zip(quantities(h).iter()).map(|(x, y)| (x.0, x.1, y.1)).collect() }),
+            None => unmatched.push(("simulated", g.key.clone())),
+        }
+    }
+    for h in b.iter().filter(|h| !a.iter().any(|g| g.key == h.key)) {
+        unmatched.push(("measured", h.key.clone()));
+    }
+    (lines, unmatched)
+}
+
+pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option<&Path>) -> anyhow::Result<i32> {
+    anyhow::ensure!(!keys.is_empty(), "--by needs at least one metadata key");
+    let (sim, measured) = (read_rows(sim_out)?, read_rows(measured_out)?);
+    let (lines, unmatched) = line_up(&sim, &measured, keys);
+    let num = |v: f64| if v.is_finite() { format!("{v:.4}") } else { String::new() };
+    let mut header: Vec<String> = keys.to_vec();
+    header.extend(["sim_runs".into(), "measured_runs".into()]);
+    if let Some(l) = lines.first() {
+        for (name, _, _) in &l.values {
+            header.extend([format!("{name}_sim"), format!("{name}_measured"), format!("{name}_diff")]);
+        }
+    }
+    let mut csv = header.join(",") + "\n";
+    println!("{} simulated and {} measured runs, grouped by {}", sim.len(), measured.len(), keys.join(", "));
+    for l in &lines {
+        let mut cells: Vec<String> = l.key.clone();
+        cells.extend([l.runs.0.to_string(), l.runs.1.to_string()]);
+        let mut text = format!("{} ({} sim, {} measured):", l.key.join(" / "), l.runs.0, l.runs.1);
+        for (name, s, m) in &l.values {
+            cells.extend([num(*s), num(*m), num(s - m)]);
+            text.push_str(&format!(" {name} {} vs {} ({:+.3})", num(*s), num(*m), s - m));
+        }
+        csv.push_str(&(cells.iter().map(|c| if c.contains(',') { format!("{c:?}") } else { c.clone() }).collect::<Vec<_>>().join(",") + "\n"));
+        println!("  {text}");
+    }
+    for (side, key) in &unmatched {
+        println!("  unmatched ({side} only): {}", key.join(" / "));
+    }
+    let path = out.map(Path::to_path_buf).unwrap_or_else(|| sim_out.join("compare.csv"));
+    sandswim_ingest::atomic_file::write_bytes_atomic(&path, csv.as_bytes())?;
+    println!("compare: {} matched group(s), {} unmatched; table in {}", lines.len(), unmatched.len(), path.display());
+    Ok(if lines.is_empty() { 1 } else { 0 })
+}
