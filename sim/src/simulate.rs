@@ -25,10 +25,14 @@ pub struct Motion {
     pub heading_rad: f64,
     /// World point at the middle of the path (cameras centre on it).
     pub centre_mm: [f64; 2],
+    /// Grains simulated (0 for the kinematic and RFT tiers) and the wall time of the motion (s).
+    pub particles: usize,
+    pub wall_s: f64,
 }
 
 /// Places the scene's body at its frame times with the scene's tier.
 pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
+    let started = std::time::Instant::now();
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
     let heading_rad = scene.heading_deg.to_radians();
     let dir = [heading_rad.cos(), heading_rad.sin()];
@@ -58,7 +62,7 @@ pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, wall_s: started.elapsed().as_secs_f64() })
 }
 
 /// What `simulate` wrote.
@@ -181,9 +185,13 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         frequency_hz: scene.gait.frequency_hz(),
         wave_speed_mm_s: scene.gait.frequency_hz() * m.wavelength_mm,
         forward_speed_mm_s: m.speed_mm_s,
+        forward_speed_bl_per_cycle: m.speed_mm_s / (scene.gait.frequency_hz() * body.length_mm),
         wave_efficiency: m.speed_mm_s / (scene.gait.frequency_hz() * m.wavelength_mm),
         periods_on_body: scene.gait.periods_on_body(),
         body_length_mm: body.length_mm,
+        tier: scene.tier.name().to_string(),
+        particles: m.particles,
+        model_wall_s: m.wall_s,
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,
         depth_mm: scene.depth_mm,

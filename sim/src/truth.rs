@@ -129,9 +129,16 @@ pub struct Truth {
     pub frequency_hz: f64,
     pub wave_speed_mm_s: f64,
     pub forward_speed_mm_s: f64,
+    /// Forward speed in body lengths per cycle.
+    pub forward_speed_bl_per_cycle: f64,
     pub wave_efficiency: f64,
     pub periods_on_body: f64,
     pub body_length_mm: f64,
+    /// The tier that moved the body (kinematic, rft, dem), the grains it simulated (0 without a
+    /// granular medium) and the wall time (s) its motion took.
+    pub tier: String,
+    pub particles: usize,
+    pub model_wall_s: f64,
     pub mm_per_px: f64,
     pub heading_deg: f64,
     pub depth_mm: f64,

@@ -116,11 +116,18 @@ fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64;
         if norm(r) < tol {
             break;
         }
-        let Some(dq) = solve3(j, [-r[0], -r[1], -r[2]]) else {
+        let Some(mut dq) = solve3(j, [-r[0], -r[1], -r[2]]) else {
             j = jacobian(q, r);
             fresh = true;
             continue;
         };
+        // A trust region of one wave speed per step (Ω by the body length): the forces do not
+        // grow with speed, so the balance flattens far out and an unbounded step can run off
+        // to a 'solution at infinity'.
+        let size = (dq[0] * dq[0] + dq[1] * dq[1] + (dq[2] * length_mm).powi(2)).sqrt();
+        if size > speed {
+            dq = dq.map(|x| x * speed / size);
+        }
         let trial = [q[0] + dq[0], q[1] + dq[1], q[2] + dq[2]];
         let rt = scaled(trial);
         if norm(rt) < norm(r) {
@@ -207,7 +214,19 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let lookup = law.lookup();
     for (k, els) in instants.iter().enumerate() {
         let guess = if k >= 2 { [2.0 * q[0] - before[0], 2.0 * q[1] - before[1], 2.0 * q[2] - before[2]] } else { q };
-        let (sol, res) = solve(&lookup, els, guess, &mut jac, speed, body.length_mm, tol);
+        let (mut sol, mut res) = solve(&lookup, els, guess, &mut jac, speed, body.length_mm, tol);
+        // Lost (the extrapolation overshot into a flat or kinked part of the balance): again
+        // from the instant before and from rest, each with a fresh Jacobian.
+        for start in [q, [0.0; 3]] {
+            if res <= tol {
+                break;
+            }
+            jac = None;
+            let (s2, r2) = solve(&lookup, els, start, &mut jac, speed, body.length_mm, tol);
+            if r2 < res {
+                (sol, res) = (s2, r2);
+            }
+        }
         before = q;
         q = sol;
         worst = worst.max(res);
