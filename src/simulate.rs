@@ -4,7 +4,7 @@
 use crate::progress::Progress;
 use anyhow::Context;
 use rayon::prelude::*;
-use sandswim_sim::simulate::simulate as simulate_scene;
+use sandswim_sim::simulate::{simulate as simulate_scene, simulate_with};
 use sandswim_sim::Scene;
 use std::path::Path;
 
@@ -14,7 +14,28 @@ pub fn simulate(scene_path: &Path, out: &Path, quiet: bool) -> anyhow::Result<i3
     let frames: usize = scenes.iter().map(|s| s.times().len() * s.views.len()).sum();
     let progress = Progress::new(quiet);
     let bar = progress.overall(frames, "frames");
-    let results: Vec<_> = scenes.par_iter().map(|s| simulate_scene(s, out, &|| bar.inc(1))).collect();
+    // DEM runs one after another (each uses every core); the others in parallel.
+    let dem = scenes.iter().any(|s| s.tier == sandswim_sim::scene::Tier::Dem);
+    let results: Vec<_> = if dem {
+        scenes
+            .iter()
+            .enumerate()
+            .map(|(k, s)| {
+                let label = if s.label.is_empty() { s.name.clone() } else { format!("{} {}", s.name, s.label) };
+                let r = simulate_with(s, out, &|| bar.inc(1), &mut |m| bar.set_message(format!("run {} of {} ({label}): {m}", k + 1, scenes.len())));
+                if let Ok(w) = &r {
+                    if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
+                        if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {
+                            bar.println(format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains, {:.0} s", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["model_wall_s"].as_f64().unwrap_or(f64::NAN)));
+                        }
+                    }
+                }
+                r
+            })
+            .collect()
+    } else {
+        scenes.par_iter().map(|s| simulate_scene(s, out, &|| bar.inc(1))).collect()
+    };
     bar.finish_and_clear();
     let mut runs = Vec::new();
     for r in results {

@@ -43,6 +43,21 @@ pub enum Tier {
     /// Resistive force theory: the body moves so the grains' forces on it balance
     /// ([`crate::rft`]), with the medium's force law from DEM drags.
     Rft,
+    /// The body's segments in a DEM bed of the medium ([`crate::dem::swimmer`]).
+    Dem,
+}
+
+/// The DEM tier's options (`[dem]`): clearance to the walls and floor, the travel the bed is
+/// long enough for (a fraction of wave speed × duration), the time step (default: the
+/// medium's), the bed's seed, and particle–body friction in place of the medium's.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DemOptions {
+    pub margin_mm: Option<f64>,
+    pub travel_allowance: f64,
+    pub dt_s: Option<f64>,
+    pub seed: u64,
+    pub mu_pb: Option<f64>,
+    pub mu_pp: Option<f64>,
 }
 
 impl Tier {
@@ -50,6 +65,7 @@ impl Tier {
         match self {
             Tier::Kinematic => "kinematic",
             Tier::Rft => "rft",
+            Tier::Dem => "dem",
         }
     }
 }
@@ -101,11 +117,12 @@ pub struct Scene {
     pub seed: u64,
     pub views: Vec<ViewSpec>,
     pub metadata: BTreeMap<String, String>,
+    pub dem: DemOptions,
 }
 
 const TOP_KEYS: &[&str] = &[
     "name", "body", "segments", "tier", "cycles", "duration_s", "fps", "seed", "heading_deg", "depth_mm", "entry_angle_deg", "stations", "gait", "medium", "view", "sweep",
-    "limbs", "markers", "metadata", "recoil",
+    "limbs", "markers", "metadata", "recoil", "dem",
 ];
 
 impl Scene {
@@ -162,8 +179,8 @@ impl Scene {
         let tier = match k.string("tier")?.as_deref() {
             None | Some("kinematic") => Tier::Kinematic,
             Some("rft") => Tier::Rft,
-            Some("dem") => return Err(k.err("tier", "the `dem` tier is not built yet; use `kinematic` or `rft`").into()),
-            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft)")).into()),
+            Some("dem") => Tier::Dem,
+            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem)")).into()),
         };
 
         let g = k.sub("gait", "gait.", &empty)?;
@@ -199,8 +216,8 @@ impl Scene {
         let wave_efficiency = match (tier, g.number("wave_efficiency")?) {
             (Tier::Kinematic, None) => return Err(g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η").into()),
             (Tier::Kinematic, Some(eta)) => eta,
-            (Tier::Rft, None) => f64::NAN,
-            (Tier::Rft, Some(_)) => return Err(g.err("wave_efficiency", "the rft tier works η out; give it only for the kinematic tier").into()),
+            (Tier::Rft | Tier::Dem, None) => f64::NAN,
+            (Tier::Rft | Tier::Dem, Some(_)) => return Err(g.err("wave_efficiency", "the rft and dem tiers work η out; give it only for the kinematic tier").into()),
         };
         if tier == Tier::Kinematic && !(0.0..=1.0).contains(&wave_efficiency) {
             return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
@@ -242,6 +259,15 @@ impl Scene {
             return Err(k.err("fps", &format!("{frames} frames: between 2 and a million expected")).into());
         }
         let views = views(&k, body_kind)?;
+        let d = k.sub("dem", "dem.", &empty)?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp"])?;
+        if tier != Tier::Dem && t.contains_key("dem") {
+            return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
+        }
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")? };
+        if tier == Tier::Dem && crate::dem::media::Medium::by_name(&medium.name).is_none() {
+            return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
+        }
         let mut metadata = BTreeMap::new();
         if let Some(toml::Value::Table(meta)) = t.get("metadata") {
             for (key, v) in meta {
@@ -278,6 +304,7 @@ impl Scene {
             },
             views,
             metadata,
+            dem,
         })
     }
 

@@ -30,8 +30,16 @@ pub struct Motion {
     pub wall_s: f64,
 }
 
-/// Places the scene's body at its frame times with the scene's tier.
+/// Places the scene's body at its frame times with the scene's tier (not the DEM tier, which
+/// needs an output folder: [`motion_in`]).
 pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
+    motion_in(scene, None, &mut |_| {})
+}
+
+/// [`motion`] for a run under `out`: the DEM tier keeps its beds in `out/beds/` (reused by
+/// later runs) and writes the body's records to `out/SCENE[/LABEL]/trajectory.{mcap,csv}`; its
+/// progress goes to `progress`.
+pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&str)) -> Result<Motion, SimError> {
     let started = std::time::Instant::now();
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
     let heading_rad = scene.heading_deg.to_radians();
@@ -46,7 +54,72 @@ pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
             let (poses, swim) = crate::rft::swimmer::place(&scene.body, &scene.gait, law, heading_rad, [0.0, 0.0], &scene.times()).map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
             (poses, swim.forward_speed_mm_s)
         }
+        Tier::Dem => {
+            let out = out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
+            let dem = dem_swim(scene, out, progress)?;
+            let whole = dem.centre_per_cycle.len() - 1;
+            let from = if whole >= 2 { 1 } else { 0 };
+            let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
+            let (particles, wall_s) = (dem.particles, dem.wall_s);
+            let speed = dem.forward_speed_mm_s;
+            write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
+            let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, started)?;
+            m.particles = particles;
+            m.wall_s = wall_s;
+            return Ok(m);
+        }
     };
+    finish(scene, poses, speed_mm_s, amplitude_mm, wavelength_mm, heading_rad, dir, started)
+}
+
+/// The DEM tier's swim of a scene.
+pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<crate::dem::swimmer::DemSwim, SimError> {
+    use crate::dem::bed::Packing;
+    let err = |e: String| SimError::Model(format!("{}: {e}", scene.path.display()));
+    let mut medium = crate::dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
+    if let Some(mu) = scene.dem.mu_pb {
+        medium.particle_body.mu = mu;
+    }
+    if let Some(mu) = scene.dem.mu_pp {
+        medium.particle_particle.mu = mu;
+    }
+    let packing = match scene.medium.packing.as_str() {
+        "loose" => Packing::Loose,
+        "close" => Packing::Close,
+        _ => Packing::Poured,
+    };
+    let mut setup = crate::dem::swimmer::Setup::new(medium, packing, 1e-3 * scene.depth_mm, scene.duration_s * scene.gait.frequency_hz());
+    if let Some(m) = scene.dem.margin_mm {
+        setup.margin = 1e-3 * m;
+    }
+    setup.travel_allowance = scene.dem.travel_allowance;
+    setup.dt = scene.dem.dt_s;
+    setup.seed = scene.dem.seed;
+    crate::dem::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
+}
+
+/// `trajectory.mcap` and `trajectory.csv` beside a DEM scene's view folders: the body's centre
+/// of mass, yaw and the grains' force and torque on it, every record.
+fn write_dem_records(dem: &crate::dem::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
+    use sandswim_ingest::mcap_writer::McapWriter;
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
+    let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm\n");
+    for r in &dem.records {
+        csv.push_str(&format!("{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e}\n", r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z));
+    }
+    write_bytes_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
+    let path = dir.join("trajectory.mcap");
+    let mut w = McapWriter::create(&path)?;
+    let ch = w.add_json_channel("/dem/swimmer", "sandswim.SwimmerState", r#"{"type":"object","properties":{"t":{"type":"number"},"com":{"type":"array"},"yaw":{"type":"number"},"force":{"type":"array"},"torque_z":{"type":"number"}}}"#)?;
+    for r in &dem.records {
+        w.write_json(ch, r.t, serde_json::to_string(r).expect("a record serialises").as_bytes())?;
+    }
+    w.finish()?;
+    Ok(())
+}
+
+#[allow(clippy::too_many_arguments)]
+fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, amplitude_mm: f64, wavelength_mm: f64, heading_rad: f64, dir: [f64; 2], started: std::time::Instant) -> Result<Motion, SimError> {
     let half = speed_mm_s * scene.duration_s / 2.0;
     let centre_mm = [half * dir[0], half * dir[1]];
     // The path dives at the entry angle from where the head starts, down to the swimming depth.
@@ -79,7 +152,12 @@ enum Renderer {
 
 /// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
 pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<Written, SimError> {
-    let m = motion(scene)?;
+    simulate_with(scene, out, tick, &mut |_| {})
+}
+
+/// [`simulate`], the DEM tier's progress told to `progress`.
+pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut dyn FnMut(&str)) -> Result<Written, SimError> {
+    let m = motion_in(scene, Some(out), progress)?;
     let mut written = Written { runs: Vec::new(), notes: Vec::new() };
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     for spec in &scene.views {

@@ -239,6 +239,11 @@ impl Engine {
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
+        // The box that holds every intruder (their bounding spheres).
+        let reach = intruders.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| {
+            let r = b.solid.bound();
+            ([0, 1, 2].map(|k| lo[k].min(b.pos[k] - r)), [0, 1, 2].map(|k| hi[k].max(b.pos[k] + r)))
+        });
         let old_surface = std::mem::take(&mut self.surface_springs);
         let old_surface = &old_surface;
         // The pairs' springs, cut by block as the lists are.
@@ -297,7 +302,9 @@ impl Engine {
                             touching.push((key, spring));
                         }
                     }
-                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate() {
+                    // The intruders' common bounding box first: most grains are far from all.
+                    let near = xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
+                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate().filter(|_| near) {
                         if let Some((delta, n, point)) = body.touch(xi, ri) {
                             let key = surface_key(p.id[i], WALLS + s as u64);
                             let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);

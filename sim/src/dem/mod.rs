@@ -18,5 +18,6 @@ pub mod media;
 pub mod neighbour_list;
 pub mod solid;
 pub mod spring_history;
+pub mod swimmer;
 pub mod validation;
 pub mod vec3;

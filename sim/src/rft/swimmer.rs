@@ -293,15 +293,34 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: 
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
     let swim = swim(body, gait, law, cycles, PER_CYCLE)?;
-    // The net direction of travel over whole cycles, turned onto the heading.
-    let (a, b) = (swim.centre_per_cycle[0], swim.centre_per_cycle[cycles]);
-    let turn = heading_rad - (b[1] - a[1]).atan2(b[0] - a[0]);
+    let poses = poses_on_path(body, gait, &swim.frame_path, swim.centre_per_cycle[0], swim.centre_per_cycle[cycles], heading_rad, start, times);
+    Ok((poses, swim))
+}
+
+/// The body's poses at `times` along a shape frame's `path` ((t s, x mm, y mm, heading rad),
+/// linear between its points), the whole turned so the net travel from the centre of mass at
+/// `from` to `to` (mm, the path's coordinates) points along `heading_rad`, and moved so the path
+/// starts with the centre of mass at `start` (mm).
+#[allow(clippy::too_many_arguments)]
+pub fn poses_on_path(body: &Body, gait: &Gait, path: &[[f64; 4]], from: [f64; 2], to: [f64; 2], heading_rad: f64, start: [f64; 2], times: &[f64]) -> Vec<crate::kinematic::Pose> {
+    let turn = heading_rad - (to[1] - from[1]).atan2(to[0] - from[0]);
     let (ts, tc) = turn.sin_cos();
     let rot = |p: [f64; 2]| [tc * p[0] - ts * p[1], ts * p[0] + tc * p[1]];
     let geometry = gait.traveling_wave_geometry(body.length_mm);
     let m_total: f64 = body.segment_mass_g.iter().sum();
-    let path = &swim.frame_path;
-    let poses = times
+    // The centre of mass at the path's start, in the path's coordinates.
+    let first = {
+        let shape = shape_with(body, gait, geometry, path[0][0]);
+        let (s, c) = path[0][3].sin_cos();
+        let mut com = [0.0, 0.0];
+        for (i, m) in body.segment_mass_g.iter().enumerate() {
+            let r = shape.segment_centre(i);
+            com[0] += m * (path[0][1] + c * r[0] - s * r[1]) / m_total;
+            com[1] += m * (path[0][2] + s * r[0] + c * r[1]) / m_total;
+        }
+        com
+    };
+    times
         .iter()
         .map(|&t| {
             // The frame at t, linear between the solved steps.
@@ -312,7 +331,7 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: 
             let (s, c) = f[2].sin_cos();
             let shape = shape_with(body, gait, geometry, t);
             let to_world = |r: [f64; 2]| {
-                let w = rot([f[0] + c * r[0] - s * r[1] - a[0], f[1] + s * r[0] + c * r[1] - a[1]]);
+                let w = rot([f[0] + c * r[0] - s * r[1] - first[0], f[1] + s * r[0] + c * r[1] - first[1]]);
                 [start[0] + w[0], start[1] + w[1]]
             };
             let joints: Vec<[f64; 2]> = shape.joints.iter().map(|&r| to_world(r)).collect();
@@ -324,8 +343,7 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: 
             }
             crate::kinematic::Pose { t_s: t, joints, theta: shape.theta.iter().map(|th| th + f[2] + turn).collect(), centre_of_mass: to_world(com), yaw: f[2] + turn - heading_rad }
         })
-        .collect();
-    Ok((poses, swim))
+        .collect()
 }
 
 #[cfg(test)]

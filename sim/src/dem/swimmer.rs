@@ -1,0 +1,330 @@
+//! The DEM tier's swimmer: the multi-segment body in a prepared granular bed. Each segment is a
+//! rigid box (its length, the body's width at its centre — tapered for the sandfish — and the
+//! body's height) touching the grains with the particle–body law (μ_pb); the joint angles follow
+//! the gait exactly; the body's planar rigid motion (x, y, yaw) follows Newton–Euler from the
+//! grains' forces on all segments, its depth, roll and pitch held fixed (thesis §3.2: the model
+//! was kept from rolling out of its plane of motion).
+//!
+//! The rigid motion is carried as the centre of mass C with the momentum P, and the yaw φ of the
+//! shape frame with the angular momentum L about C: with the shape (segment centres r_i and
+//! angles θ_i in the frame, their rates from the gait) given at every instant,
+//! Ċ = P / M, Ω = (L − L_shape) / J, where J = Σ m_i |ρ_i|² + I_i and L_shape =
+//! Σ m_i ρ_i × R(ṙ_i − ċ) + I_i θ̇_i (ρ_i the segment's arm from C), and Ṗ = F, L̇ = τ from the
+//! grains (symplectic Euler at the DEM's step). Each step the segments are placed at their poses
+//! with their velocities, the grains stepped, and the forces read back.
+//!
+//! The bed spans what the body sweeps plus a margin — its length, a travel allowance ahead, its
+//! lateral reach — not a lab container; a body that comes within the margin of an end wall stops
+//! the run with an error that says so.
+
+use super::bed::{BedSpec, Packing};
+use super::checkpoint;
+use super::intruder::{Intruder, Motion};
+use super::media::Medium;
+use super::solid::Solid;
+use super::validation::{trial, Options};
+use super::vec3;
+use crate::body::Body;
+use crate::gait::Gait;
+use crate::shape::{shape_with, Shape};
+use std::path::Path;
+
+/// How the body is placed in the bed and for how long it swims (lengths in m).
+#[derive(Clone, Debug)]
+pub struct Setup {
+    pub medium: Medium,
+    pub packing: Packing,
+    /// Depth of the body's mid-plane below the surface.
+    pub depth: f64,
+    /// Clearance between the body's reach and the walls, and below it to the floor.
+    pub margin: f64,
+    /// Travel allowed for, as a fraction of the wave speed × the duration (η ≤ this).
+    pub travel_allowance: f64,
+    pub cycles: f64,
+    /// Time step (s); the medium's default when None.
+    pub dt: Option<f64>,
+    pub seed: u64,
+    /// Records of the body every this many seconds.
+    pub record_every_s: f64,
+}
+
+impl Setup {
+    pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
+        let margin = (8.0 * medium.diameter_m).max(0.02);
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3 }
+    }
+}
+
+/// One record of the body: time (s), centre of mass (m, world), frame yaw (rad), the grains'
+/// total force (N, x y z) and torque about the centre of mass (N m, z).
+#[derive(Clone, Copy, Debug, serde::Serialize)]
+pub struct Record {
+    pub t: f64,
+    pub com: [f64; 2],
+    pub yaw: f64,
+    pub force: [f64; 3],
+    pub torque_z: f64,
+}
+
+/// What a DEM swim gives.
+#[derive(Clone, Debug)]
+pub struct DemSwim {
+    /// The shape frame's path: (t s, x mm, y mm, heading rad), origin where the frame started.
+    pub frame_path: Vec<[f64; 4]>,
+    /// Centre of mass (mm, same origin) after each whole cycle, from t = 0.
+    pub centre_per_cycle: Vec<[f64; 2]>,
+    pub records: Vec<Record>,
+    /// Speed over the cycles after the first (the start from rest is a transient), or over the
+    /// first when there is only one.
+    pub forward_speed_mm_s: f64,
+    pub wave_efficiency: f64,
+    pub bl_per_cycle: f64,
+    pub wavelength_mm: f64,
+    pub particles: usize,
+    pub bed_particles: usize,
+    pub bed_phi: f64,
+    pub steps: usize,
+    pub dt: f64,
+    /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
+    pub wall_s: f64,
+    pub bed_wall_s: f64,
+}
+
+/// The shape at t in metres: segment centres, angles, centre of mass and the yaw inertia terms.
+struct Frame {
+    centre: Vec<[f64; 2]>,
+    theta: Vec<f64>,
+    com: [f64; 2],
+}
+
+fn frame_at(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64, mass: &[f64]) -> Frame {
+    let s: Shape = shape_with(body, gait, geometry, t);
+    let centre: Vec<[f64; 2]> = (0..body.segments()).map(|i| s.segment_centre(i)).map(|c| [1e-3 * c[0], 1e-3 * c[1]]).collect();
+    let m: f64 = mass.iter().sum();
+    let mut com = [0.0; 2];
+    for (c, mi) in centre.iter().zip(mass) {
+        com[0] += mi * c[0] / m;
+        com[1] += mi * c[1] / m;
+    }
+    Frame { centre, theta: s.theta, com }
+}
+
+#[inline]
+fn turn(phi: f64, v: [f64; 2]) -> [f64; 2] {
+    let (s, c) = phi.sin_cos();
+    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
+}
+
+/// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
+pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemSwim, String> {
+    let started = std::time::Instant::now();
+    let m = &setup.medium;
+    let dt = setup.dt.unwrap_or_else(|| m.default_dt());
+    let f = gait.frequency_hz();
+    let period = 1.0 / f;
+    let duration = setup.cycles * period;
+    let steps = (duration / dt).round() as usize;
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let lambda_mm = crate::rft::swimmer::wavelength_mm(body, gait);
+    let n = body.segments();
+    let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
+    let total_mass: f64 = mass.iter().sum();
+    let (height, lengths) = (1e-3 * body.height_mm, body.segment_length_mm.iter().map(|l| 1e-3 * l).collect::<Vec<f64>>());
+    let widths: Vec<f64> = {
+        let mut s0 = 0.0;
+        body.segment_length_mm.iter().map(|l| {
+            let w = body.width_at(s0 + l / 2.0);
+            s0 += l;
+            1e-3 * w
+        }).collect()
+    };
+    let inertia: Vec<f64> = (0..n).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
+
+    // The region the body sweeps: its reach over a cycle in the frame, the travel ahead.
+    let mut lo = [f64::MAX; 2];
+    let mut hi = [f64::MIN; 2];
+    for k in 0..32 {
+        let fr = frame_at(body, gait, geometry, k as f64 * period / 32.0, &mass);
+        for (i, c) in fr.centre.iter().enumerate() {
+            let reach = 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt();
+            for d in 0..2 {
+                lo[d] = lo[d].min(c[d] - reach);
+                hi[d] = hi[d].max(c[d] + reach);
+            }
+        }
+    }
+    let travel = setup.travel_allowance * f * lambda_mm * 1e-3 * duration;
+    // The body's yaw swings its reach sideways as it goes: half a body width more each side.
+    let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
+    let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side];
+    let bed_depth = setup.depth + height / 2.0 + setup.margin;
+    let spec = BedSpec::new(m.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
+    let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None };
+    let name = format!("swim-{}-{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
+    let bed_started = std::time::Instant::now();
+    let bed = trial::bed(&opts, &name, &spec, progress)?;
+    let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
+    let mut e = checkpoint::load(&bed.checkpoint)?;
+    e.steps = 0;
+    e.dt = dt;
+    let z = bed.surface_z - setup.depth;
+    if z - height / 2.0 < 3.0 * m.diameter_m {
+        return Err(format!("the body at {:.0} mm deep would touch the floor of the {:.0} mm bed", 1e3 * setup.depth, 1e3 * bed.surface_z));
+    }
+
+    // Start: the frame's origin placed so the body's reach starts a margin from the back wall.
+    let origin = [setup.margin - lo[0], floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
+    let mut phi = 0.0f64;
+    let h = dt;
+    let mut prev = frame_at(body, gait, geometry, -h, &mass);
+    let mut now = frame_at(body, gait, geometry, 0.0, &mass);
+    let mut next = frame_at(body, gait, geometry, h, &mass);
+    let mut com_w = [origin[0] + now.com[0], origin[1] + now.com[1]];
+    let mut momentum = [0.0f64; 2];
+    let mut ang_momentum = 0.0f64;
+    let pose = |fr: &Frame, com_w: [f64; 2], phi: f64, i: usize| -> [f64; 3] {
+        let arm = turn(phi, [fr.centre[i][0] - fr.com[0], fr.centre[i][1] - fr.com[1]]);
+        [com_w[0] + arm[0], com_w[1] + arm[1], z]
+    };
+    let segments: Vec<Intruder> = (0..n)
+        .map(|i| Intruder::new(&format!("segment{i}"), Solid::cuboid([lengths[i], widths[i], height]), pose(&now, com_w, phi, i), vec3::about_z(now.theta[i] + phi), m.particle_body, Motion::Prescribed))
+        .collect();
+    let carved = e.remove_particles(|x, r| segments.iter().any(|s| s.holds(x, r)));
+    for s in segments {
+        e.add_intruder(s);
+    }
+    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s", e.particles.len(), carved));
+
+    let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
+    let mut records = Vec::new();
+    let mut frame_path = Vec::new();
+    let frame_origin = |com_w: [f64; 2], fr: &Frame, phi: f64| {
+        let c = turn(phi, fr.com);
+        [1e3 * (com_w[0] - c[0] - origin[0]), 1e3 * (com_w[1] - c[1] - origin[1])]
+    };
+    let mut centre_per_cycle = vec![[1e3 * now.com[0], 1e3 * now.com[1]]];
+    let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
+    let mut cycle = 1;
+    for step in 0..steps {
+        let t = step as f64 * dt;
+        // The shape's rates (central differences over ±dt), the frame's from the momenta.
+        let mut l_shape = 0.0;
+        let mut j = 0.0;
+        let cdot = [(next.com[0] - prev.com[0]) / (2.0 * h), (next.com[1] - prev.com[1]) / (2.0 * h)];
+        let rates: Vec<([f64; 2], f64)> = (0..n).map(|i| ([(next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0], (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1]], (next.theta[i] - prev.theta[i]) / (2.0 * h))).collect();
+        for i in 0..n {
+            let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
+            let v = turn(phi, rates[i].0);
+            l_shape += mass[i] * (rho[0] * v[1] - rho[1] * v[0]) + inertia[i] * rates[i].1;
+            j += mass[i] * (rho[0] * rho[0] + rho[1] * rho[1]) + inertia[i];
+        }
+        let omega = (ang_momentum - l_shape) / j;
+        let vel = [momentum[0] / total_mass, momentum[1] / total_mass];
+        for (i, s) in e.intruders.iter_mut().enumerate() {
+            let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
+            let v = turn(phi, rates[i].0);
+            s.pos = pose(&now, com_w, phi, i);
+            s.rot = vec3::about_z(now.theta[i] + phi);
+            s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
+            s.omega = [0.0, 0.0, omega + rates[i].1];
+        }
+        e.step();
+        // The grains' force and torque about the centre of mass (the segments were moved by
+        // their velocities over the step; their arms are taken there).
+        let (mut force, mut torque) = ([0.0; 3], 0.0);
+        let com_next = [com_w[0] + vel[0] * dt, com_w[1] + vel[1] * dt];
+        for s in &e.intruders {
+            for k in 0..3 {
+                force[k] += s.force[k];
+            }
+            let arm = [s.pos[0] - com_next[0], s.pos[1] - com_next[1]];
+            torque += arm[0] * s.force[1] - arm[1] * s.force[0] + s.torque[2];
+        }
+        momentum[0] += force[0] * dt;
+        momentum[1] += force[1] * dt;
+        ang_momentum += torque * dt;
+        com_w = [com_w[0] + momentum[0] / total_mass * dt, com_w[1] + momentum[1] / total_mass * dt];
+        // Ω over the step from the updated momentum, with the shape terms of this instant.
+        phi += (ang_momentum - l_shape) / j * dt;
+        prev = now;
+        now = next;
+        next = frame_at(body, gait, geometry, t + 2.0 * h, &mass);
+        if (step + 1) % record_every == 0 {
+            let o = frame_origin(com_w, &now, phi);
+            frame_path.push([t + dt, o[0], o[1], phi]);
+            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque });
+        }
+        if step + 1 == next_cycle_step(cycle) {
+            centre_per_cycle.push([1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]);
+            cycle += 1;
+            progress(&format!("DEM swim: cycle {} of {} ({:.0} s)", cycle - 1, setup.cycles, started.elapsed().as_secs_f64()));
+        }
+        // The far wall: the body's front within the margin of it.
+        if step % 1000 == 0 {
+            let front = e.intruders.iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
+            if front > floor[0] - 0.5 * setup.margin {
+                return Err(format!("the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave speed the bed allowed for; raise travel_allowance)", 1e3 * floor[0], t, setup.travel_allowance));
+            }
+        }
+        if !com_w[0].is_finite() || !phi.is_finite() {
+            return Err(format!("the body's motion diverged at t = {t:.4} s"));
+        }
+    }
+    frame_path.insert(0, [0.0, 0.0, 0.0, 0.0]);
+    let whole = centre_per_cycle.len() - 1;
+    if whole == 0 {
+        return Err(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles));
+    }
+    let from = if whole >= 2 { 1 } else { 0 };
+    let (a, b) = (centre_per_cycle[from], centre_per_cycle[whole]);
+    let v = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / ((whole - from) as f64 * period);
+    Ok(DemSwim {
+        frame_path,
+        centre_per_cycle,
+        records,
+        forward_speed_mm_s: v,
+        wave_efficiency: v / (f * lambda_mm),
+        bl_per_cycle: v / (f * body.length_mm),
+        wavelength_mm: lambda_mm,
+        particles: e.particles.len(),
+        bed_particles: bed.particles,
+        bed_phi: bed.phi,
+        steps,
+        dt,
+        wall_s: started.elapsed().as_secs_f64(),
+        bed_wall_s,
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
+    /// push it forward, head first, by a fraction of the wave speed; a kept bed is reused; the
+    /// run repeats bit for bit.
+    #[test]
+    fn a_small_swimmer_moves_head_first() {
+        let mut body = crate::body::sandfish(8);
+        let k = 40.0 / body.length_mm;
+        body.length_mm *= k;
+        body.height_mm *= k * 1.5;
+        body.max_width_mm *= k * 1.5;
+        body.segment_length_mm.iter_mut().for_each(|l| *l *= k);
+        body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
+        body.width_knots.iter_mut().for_each(|w| *w = (w.0 * k, w.1 * k * 1.5));
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 10.0 };
+        let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.012, 1.0);
+        setup.margin = 0.01;
+        let dir = tempfile::tempdir().unwrap();
+        let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        assert!(a.bed_particles > 500 && a.particles < a.bed_particles, "{} of {}", a.particles, a.bed_particles);
+        assert!(a.wave_efficiency > 0.05 && a.wave_efficiency < 1.0, "η = {}", a.wave_efficiency);
+        let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
+        assert!(c1[0] - c0[0] > 0.5 * (c1[1] - c0[1]).abs(), "forward along +x: {c0:?} → {c1:?}");
+        assert_eq!(a.records.len(), a.steps / 100);
+        let b = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        assert_eq!(b.bed_wall_s, 0.0, "the bed was kept");
+        assert_eq!(a.centre_per_cycle, b.centre_per_cycle);
+    }
+}
