@@ -9,6 +9,7 @@ mod fit;
 mod groups;
 mod process;
 mod progress;
+mod reproduce;
 mod sim_bench;
 mod sim_calibrate;
 mod sim_bench_rft;
@@ -57,6 +58,18 @@ enum Command {
         /// Metadata keys (run.toml) whose values group runs in OUT/groups.csv, e.g. packing,medium.
         #[arg(long, value_delimiter = ',')]
         group_by: Vec<String>,
+    },
+    /// The thesis' swimming results from one tier: run its scenes and sweeps, process the renders,
+    /// and write reproduction.md, reproduction.csv and one figure per thesis figure in OUT.
+    Reproduce {
+        /// rft or dem.
+        #[arg(long)]
+        tier: String,
+        /// Folder of the scene files.
+        #[arg(long, default_value = "scenes")]
+        scenes: PathBuf,
+        #[arg(long, short)]
+        out: PathBuf,
     },
     /// Simulated runs beside measured ones: two `process` outputs grouped by metadata, with the
     /// differences of η, A/λ, f and speed (SIM_OUT/compare.csv).
@@ -249,6 +262,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
+        Command::Reproduce { tier, scenes, out } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
             demo::demo(&out, cli.quiet)

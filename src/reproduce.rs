@@ -1,0 +1,168 @@
+//! `sandswim reproduce --tier rft|dem --out DIR`: the thesis' swimming results from one tier.
+//! Runs the tier's scenes (`scenes/sandfish-T.toml`, `robot-T.toml`, the sweeps
+//! `sweep-{frequency,amplitude,periods,segments}-T.toml`, and for the DEM `sweep-friction-dem`
+//! and `sandfish-flat-head-dem`) into `DIR/runs`, processes every run (`DIR/processed`), and
+//! writes `DIR/reproduction.csv` (each run's simulated numbers, and what `process` measured on
+//! its render), one SVG per thesis figure, and `DIR/reproduction.md`. Scenes missing from the
+//! folder are skipped and said so.
+
+use anyhow::Context;
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One simulated run: its scene, sweep label, truth and what processing its render gave.
+struct Run {
+    scene: String,
+    label: String,
+    truth: serde_json::Value,
+    segments: usize,
+    mu: (Option<f64>, Option<f64>),
+    measured_eta: Option<f64>,
+    measured_a_l: Option<f64>,
+}
+
+fn num(v: &serde_json::Value, k: &str) -> f64 {
+    v[k].as_f64().unwrap_or(f64::NAN)
+}
+
+pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyhow::Result<i32> {
+    anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
+    let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments"].iter().map(|s| format!("{s}-{tier}")).collect();
+    if tier == "dem" {
+        names.extend(["sweep-friction-dem".to_string(), "sandfish-flat-head-dem".to_string()]);
+    }
+    let runs_dir = out.join("runs");
+    let mut ran = Vec::new();
+    for name in &names {
+        let path = scenes_dir.join(format!("{name}.toml"));
+        if !path.is_file() {
+            eprintln!("reproduce: {} is missing; skipped", path.display());
+            continue;
+        }
+        if !quiet {
+            println!("reproduce: {}", path.display());
+        }
+        let started = std::time::Instant::now();
+        crate::simulate::simulate(&path, &runs_dir, true).with_context(|| format!("simulating {}", path.display()))?;
+        ran.push((name.clone(), path, started.elapsed().as_secs_f64()));
+    }
+    anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
+    let opts = sandswim_tracking::TrackOptions::default();
+    let (_, rows) = crate::process::process(&[runs_dir.clone()], &out.join("processed"), false, &opts, &[], true)?;
+    let measured: BTreeMap<String, &sandswim_reports::SummaryRow> = rows.iter().map(|r| (r.run.clone(), r)).collect();
+
+    // One run per scene × sweep point: its first view's truth.
+    let mut runs = Vec::new();
+    for (name, path, _) in &ran {
+        let scenes = sandswim_sim::Scene::load(path)?;
+        for s in scenes {
+            let base: PathBuf = if s.label.is_empty() { runs_dir.join(&s.name) } else { runs_dir.join(&s.name).join(&s.label) };
+            let view = s.views[0].view.name();
+            let dir = base.join(view);
+            let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth.json")).with_context(|| format!("{}", dir.display()))?)?;
+            let run_name = dir.strip_prefix(&runs_dir).unwrap_or(&dir).to_string_lossy().into_owned();
+            let m = measured.get(&run_name).filter(|r| r.status == sandswim_reports::RunStatus::Ok);
+            runs.push(Run {
+                scene: name.clone(),
+                label: s.label.clone(),
+                truth,
+                segments: s.body.segments(),
+                mu: (s.dem.mu_pb, s.dem.mu_pp),
+                measured_eta: m.and_then(|r| r.kinematics.wave_efficiency.value),
+                measured_a_l: m.and_then(|r| r.kinematics.amplitude_to_wavelength.value),
+            });
+        }
+    }
+
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength\n");
+    let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
+    for r in &runs {
+        let t = &r.truth;
+        let _ = writeln!(
+            csv,
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.2},{},{}",
+            r.scene,
+            r.label,
+            t["tier"].as_str().unwrap_or(""),
+            r.segments,
+            num(t, "amplitude_to_wavelength"),
+            num(t, "periods_on_body"),
+            num(t, "frequency_hz"),
+            opt(r.mu.0),
+            opt(r.mu.1),
+            num(t, "wave_efficiency"),
+            num(t, "forward_speed_mm_s"),
+            num(t, "forward_speed_bl_per_cycle"),
+            t["particles"],
+            num(t, "model_wall_s"),
+            opt(r.measured_eta),
+            opt(r.measured_a_l)
+        );
+    }
+    sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
+
+    // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
+    type Pick = fn(&Run) -> f64;
+    let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 6] = [
+        ("speed-frequency", "Forward speed against frequency (Fig. 39)", "f (Hz)", "v_x (mm/s)", "sweep-frequency", |r| num(&r.truth, "frequency_hz"), |r| num(&r.truth, "forward_speed_mm_s")),
+        ("eta-amplitude", "Wave efficiency against A/λ (Fig. 40–42)", "A/λ", "η", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "wave_efficiency")),
+        ("blcycle-amplitude", "Body lengths per cycle against A/λ (Fig. 43)", "A/λ", "bl/cycle", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
+        ("blcycle-periods", "Body lengths per cycle against ξ (Fig. 44)", "ξ (periods on the body)", "bl/cycle", "sweep-periods", |r| num(&r.truth, "periods_on_body"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
+        ("eta-segments", "Robot: η against segment number (Fig. 58)", "segments N", "η", "sweep-segments", |r| r.segments as f64, |r| num(&r.truth, "wave_efficiency")),
+        ("speed-friction", "Speed against μ_pb, one line per μ_pp (Fig. 45)", "μ_pb", "v_x (mm/s)", "sweep-friction", |r| r.mu.0.unwrap_or(f64::NAN), |r| num(&r.truth, "forward_speed_mm_s")),
+    ];
+    let mut md = format!("# Reproduction, {tier} tier\n\nMade by `sandswim reproduce --tier {tier} --out DIR`: every run's numbers in `reproduction.csv`.\n\n");
+    for (file, title, xl, yl, scene, fx, fy) in figures {
+        let scene = format!("{scene}-{tier}");
+        let mut by_line: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
+        for r in runs.iter().filter(|r| r.scene == scene) {
+            let line = if file == "speed-friction" { format!("μ_pp = {}", r.mu.1.unwrap_or(f64::NAN)) } else { tier.to_string() };
+            by_line.entry(line).or_default().push((fx(r), fy(r)));
+        }
+        if by_line.is_empty() {
+            continue;
+        }
+        let series: Vec<(String, Vec<(f64, f64)>)> = by_line.into_iter().map(|(k, mut v)| {
+            v.sort_by(|a, b| a.0.total_cmp(&b.0));
+            (k, v)
+        }).collect();
+        let svg = sandswim_reports::svg_chart::lines(&format!("{title}, {tier}"), xl, yl, &series);
+        sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("{file}.svg")), svg.as_bytes())?;
+        let _ = writeln!(md, "## {title}\n\n![{file}]({file}.svg)\n\n| {xl} | {yl} |\n|---|---|");
+        for (_, pts) in &series {
+            for p in pts {
+                let _ = writeln!(md, "| {:.3} | {:.4} |", p.0, p.1);
+            }
+        }
+        md.push('\n');
+    }
+    // η as the slope of v_x/λ against f over the frequency sweep (the thesis' definition).
+    let sweep: Vec<&Run> = runs.iter().filter(|r| r.scene == format!("sweep-frequency-{tier}")).collect();
+    if sweep.len() >= 2 {
+        let (sxy, sxx): (f64, f64) = sweep.iter().map(|r| (num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"), num(&r.truth, "frequency_hz").powi(2))).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let _ = writeln!(md, "η from the slope of v_x/λ against f over the frequency sweep: **{:.3}**\n", sxy / sxx);
+    }
+    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains | model wall (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|");
+    let mut worst = (0.0f64, 0.0f64);
+    for r in &runs {
+        let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
+        if let Some(m) = r.measured_eta {
+            worst.0 = worst.0.max((m - eta).abs());
+        }
+        if let Some(m) = r.measured_a_l {
+            worst.1 = worst.1.max((m / al - 1.0).abs());
+        }
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} | {:.2} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "model_wall_s"), opt(r.measured_eta), opt(r.measured_a_l), al);
+    }
+    let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
+    let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
+    sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
+    if !quiet {
+        for (name, _, s) in &ran {
+            println!("  {name}: {s:.1} s");
+        }
+        println!("reproduce ({tier}): {} runs; η round trip within {:.4}, A/λ within {:.2} %; {}", runs.len(), worst.0, 100.0 * worst.1, out.join("reproduction.md").display());
+    }
+    Ok(0)
+}
