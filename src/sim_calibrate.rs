@@ -20,16 +20,16 @@ pub fn calibrate_rft(medium: &str, quick: bool, out: &Path, quiet: bool) -> anyh
     bar.finish_and_clear();
     let err = |e: String| anyhow::anyhow!(e);
     write_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes()).map_err(err)?;
-    let mut csv = String::from("psi_deg,drag_n,side_n,perp_n_per_m,par_n_per_m\n");
+    let mut csv = String::from("psi_deg,drag_n,side_n,ends_drag_n,perp_n_per_m,par_n_per_m\n");
     for r in &c.rows {
-        csv.push_str(&format!("{},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4]));
+        csv.push_str(&format!("{},{:.5},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4], r[5]));
     }
     write_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes()).map_err(err)?;
-    let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[3])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect())];
+    let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect())];
     let title = format!("RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s", 1e3 * s.element[0], 1e3 * s.element[1], 1e3 * s.depth);
     write_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::svg_chart::lines(&title, "ψ (degrees)", "force per length (N/m)", &series).as_bytes()).map_err(err)?;
     for r in &c.rows {
-        println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m", r[0], r[3], r[4]);
+        println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);
     }
     println!("calibrated {medium} ({} grains, {} steps, {:.0} s): {}", c.particles, c.steps, c.wall_s, out.join(format!("rft-{medium}.toml")).display());
     Ok(())

@@ -515,6 +515,8 @@ mm_per_px = 0.5
         let e = Scene::parse(&bad, Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("`view.zoom`") && e.contains("unknown"), "{e}");
         let e = Scene::parse(&SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\""), Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.contains("not built yet"), "{e}");
+        assert!(e.contains("`gait.wave_efficiency`") && e.contains("work η out"), "a dem scene gives no η: {e}");
+        let e = Scene::parse(&format!("{SCENE}\n[dem]\nmargin_mm = 5\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`dem`"), "[dem] in a kinematic scene: {e}");
     }
 }

@@ -14,7 +14,7 @@ use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SSDEMCK2";
+const MAGIC: &[u8; 8] = b"SSDEMCK3";
 
 #[derive(Default)]
 struct Out(Vec<u8>);
@@ -177,7 +177,7 @@ pub fn encode(e: &Engine) -> Vec<u8> {
     for b in &e.intruders {
         o.s(&b.name);
         put_solid(&mut o, &b.solid);
-        for v in [b.pos, b.rot[0], b.rot[1], b.rot[2], b.vel, b.omega, b.force, b.torque] {
+        for v in [b.pos, b.rot[0], b.rot[1], b.rot[2], b.vel, b.omega, b.force, b.torque, b.force_ends] {
             v.iter().for_each(|&x| o.f(x));
         }
         o.law(&b.law);
@@ -218,14 +218,14 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     for _ in 0..bodies {
         let name = i.s()?;
         let solid = get_solid(&mut i)?;
-        let (pos, r0, r1, r2, vel, omega, force, torque) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
+        let (pos, r0, r1, r2, vel, omega, force, torque, force_ends) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
         let law = i.law()?;
         let motion = match i.u()? {
             0 => Motion::Prescribed,
             1 => Motion::Free { mass: i.f()?, inertia: i.v3()?, rotate: i.u()? != 0 },
             _ => return Err(format!("{}: corrupt checkpoint (unknown motion kind)", path.display())),
         };
-        intruders.push(Intruder { name, solid, pos, rot: [r0, r1, r2], vel, omega, motion, law, force, torque });
+        intruders.push(Intruder { name, solid, pos, rot: [r0, r1, r2], vel, omega, motion, law, force, torque, force_ends });
     }
     if i.at != data.len() {
         return Err(format!("{}: corrupt checkpoint ({} bytes after the end)", path.display(), data.len() - i.at));

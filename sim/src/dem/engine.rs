@@ -268,7 +268,7 @@ impl Engine {
         // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
         // its particles' half lists once — j's share added on the spot in the same block, put
         // in its slot otherwise — and the block's share of each intruder's force and torque.
-        type BlockOut = (Vec<(V3, V3)>, Vec<(u64, V3)>);
+        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>);
         let per_block: Vec<BlockOut> = self
             .force
             .par_chunks_mut(BLOCK)
@@ -279,7 +279,7 @@ impl Engine {
                 let lo = b * BLOCK;
                 let first_slot = neighbours.slot_start[b] as usize;
                 let first_pair = neighbours.start[lo] as usize;
-                let mut share = vec![([0.0; 3], [0.0; 3]); intruders.len()];
+                let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); intruders.len()];
                 let mut touching = Vec::new();
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let i = lo + k;
@@ -314,9 +314,13 @@ impl Engine {
                             let arm = sub(point, body.pos);
                             let reaction = scale(df, -1.0);
                             let tq = cross(arm, reaction);
+                            let end = body.on_end(point);
                             for k in 0..3 {
                                 acc.0[k] += reaction[k];
                                 acc.1[k] += tq[k];
+                                if end {
+                                    acc.2[k] += reaction[k];
+                                }
                             }
                         }
                     }
@@ -395,15 +399,17 @@ impl Engine {
             }
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
-            let (mut f, mut t) = ([0.0; 3], [0.0; 3]);
+            let (mut f, mut t, mut ends) = ([0.0; 3], [0.0; 3], [0.0; 3]);
             for share in &shares {
                 for k in 0..3 {
                     f[k] += share[b].0[k];
                     t[k] += share[b].1[k];
+                    ends[k] += share[b].2[k];
                 }
             }
             body.force = f;
             body.torque = t;
+            body.force_ends = ends;
         }
         self.time_forces_s += started.elapsed().as_secs_f64();
     }

@@ -33,11 +33,15 @@ pub struct Intruder {
     /// Force (N) and torque about `pos` (N m) from the grains at the last force evaluation.
     pub force: V3,
     pub torque: V3,
+    /// The part of `force` on a prism's end faces (across its axis; none on a sphere): a body
+    /// segment's ends are joined to its neighbours, so an RFT law per unit length leaves them
+    /// out, and the front one is the head's drag.
+    pub force_ends: V3,
 }
 
 impl Intruder {
     pub fn new(name: &str, solid: Solid, pos: V3, rot: M3, law: ContactLaw, motion: Motion) -> Intruder {
-        Intruder { name: name.into(), solid, pos, rot, vel: [0.0; 3], omega: [0.0; 3], motion, law, force: [0.0; 3], torque: [0.0; 3] }
+        Intruder { name: name.into(), solid, pos, rot, vel: [0.0; 3], omega: [0.0; 3], motion, law, force: [0.0; 3], torque: [0.0; 3], force_ends: [0.0; 3] }
     }
 
     /// Contact with a grain at `c` of radius `r`: the overlap, the unit normal from the grain
@@ -58,6 +62,15 @@ impl Intruder {
         // The surface point: the grain's centre moved back along the outward normal.
         let point = sub(c, scale(n_world, near.distance));
         Some((r - near.distance, scale(n_world, -1.0), point))
+    }
+
+    /// Whether a contact point (world, on the surface) lies on an end face of a prism.
+    #[inline]
+    pub fn on_end(&self, point: V3) -> bool {
+        match &self.solid {
+            Solid::Prism { half_length, .. } => vec3::apply_t(&self.rot, sub(point, self.pos))[1].abs() >= half_length * (1.0 - 1e-9),
+            Solid::Sphere { .. } => false,
+        }
     }
 
     /// Velocity of the body's material point at `point` (world).
@@ -97,5 +110,25 @@ impl Intruder {
                 self.omega = vec3::apply(&self.rot, w);
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem::media::Medium;
+
+    /// A box's end faces are the ones across its axis (its y), wherever it is turned; a
+    /// sphere has none.
+    #[test]
+    fn end_faces_are_across_the_axis() {
+        let law = Medium::glass_3mm().particle_body;
+        // 4 × 20 × 6 mm, its axis turned from y onto x.
+        let b = Intruder::new("box", Solid::cuboid([0.004, 0.02, 0.006]), [0.1, 0.1, 0.05], vec3::about_z(-std::f64::consts::FRAC_PI_2), law, Motion::Prescribed);
+        assert!(b.on_end([0.11, 0.1, 0.05]), "the face 10 mm along the axis");
+        assert!(b.on_end([0.09, 0.1005, 0.051]));
+        assert!(!b.on_end([0.105, 0.102, 0.05]), "a side face");
+        let ball = Intruder::new("ball", Solid::Sphere { radius: 0.01 }, [0.0; 3], vec3::IDENTITY, law, Motion::Prescribed);
+        assert!(!ball.on_end([0.0, 0.01, 0.0]));
     }
 }

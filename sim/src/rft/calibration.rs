@@ -1,7 +1,10 @@
 //! `sandswim sim calibrate-rft`: the RFT force laws from the DEM. A short element of the body's
 //! cross-section is dragged through a prepared bed at the body's depth, its axis at ψ = 0–90° to
-//! the motion, 5 cm/s; the grains' mean force on it, split into the part against the motion
-//! along the element and the part across it, per unit length, is the table of a [`ForceLaw`].
+//! the motion, 5 cm/s; the grains' mean force on its sides (its two end faces left out: a body
+//! segment's ends are joined to its neighbours), split into the part against the motion along
+//! the element and the part across it, per unit length, is the table of a [`ForceLaw`]. The end
+//! faces' drag at ψ = 0 is kept as the law's head drag (the front face of a body moving head
+//! first).
 //!
 //! - glass-3mm: the sandfish's 16 × 16 mm section, an element 32 mm long, its centre 29 mm deep
 //!   (the back's top 21 mm down: thesis §2.2.6, 2.1 ± 0.5 cm), in the loose bed.
@@ -50,10 +53,11 @@ pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, String> {
     Ok(s)
 }
 
-/// A calibrated law and the drags it came from: (ψ, drag N, sideways N, perp N/m, par N/m).
+/// A calibrated law and the drags it came from: (ψ, drag N, sideways N, the end faces' drag N,
+/// perp N/m, par N/m).
 pub struct Calibration {
     pub law: ForceLaw,
-    pub rows: Vec<[f64; 5]>,
+    pub rows: Vec<[f64; 6]>,
     pub particles: usize,
     pub steps: usize,
     pub wall_s: f64,
@@ -67,24 +71,29 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut dy
     let [w, h, l] = setup.element;
     let (mut rows, mut perp, mut par) = (Vec::new(), Vec::new(), Vec::new());
     let (mut particles, mut steps, mut wall) = (0, 0, 0.0);
+    let mut head_drag = None;
     for &psi in &setup.angles_deg {
         let solid = Solid::cuboid([w, l, h]);
         let d = drag(opts, &format!("rft-element-psi{psi}"), &bed, solid, rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)?;
         let (s, c) = psi.to_radians().sin_cos();
-        // The grains' force F = (−drag, side); along the axis t = (cos ψ, sin ψ) against the
-        // motion: −F·t; across, n = (sin ψ, −cos ψ): −F·n.
-        let along = (d.drag * c - d.side * s) / l;
-        let across = (d.drag * s + d.side * c) / l;
+        // The grains' force on the sides F = (−drag, side); along the axis t = (cos ψ, sin ψ)
+        // against the motion: −F·t; across, n = (sin ψ, −cos ψ): −F·n.
+        let (drag, side) = (d.drag - d.ends_drag, d.side - d.ends_side);
+        let along = (drag * c - side * s) / l;
+        let across = (drag * s + side * c) / l;
+        if psi == 0.0 {
+            head_drag = Some(d.ends_drag / 2.0);
+        }
         progress(&format!("element at ψ = {psi}°: {across:.1} N/m across, {along:.1} N/m along"));
         let (p, q) = (if psi == 0.0 { 0.0 } else { across.max(0.0) }, if psi == 90.0 { 0.0 } else { along.max(0.0) });
-        rows.push([psi, d.drag, d.side, p, q]);
+        rows.push([psi, d.drag, d.side, d.ends_drag, p, q]);
         perp.push(p);
         par.push(q);
         particles = particles.max(d.particles);
         steps += d.steps;
         wall += d.wall_s;
     }
-    let law = ForceLaw { medium: m.name.clone(), width_mm: 1e3 * w, depth_mm: 1e3 * setup.depth, source: command.into(), psi_deg: setup.angles_deg.clone(), perp_n_per_m: perp, par_n_per_m: par };
+    let law = ForceLaw { medium: m.name.clone(), width_mm: 1e3 * w, depth_mm: 1e3 * setup.depth, source: command.into(), psi_deg: setup.angles_deg.clone(), perp_n_per_m: perp, par_n_per_m: par, head_drag_n: head_drag };
     law.validate("calibration")?;
     Ok(Calibration { law, rows, particles, steps, wall_s: wall })
 }

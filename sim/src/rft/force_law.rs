@@ -28,6 +28,11 @@ pub struct ForceLaw {
     pub psi_deg: Vec<f64>,
     pub perp_n_per_m: Vec<f64>,
     pub par_n_per_m: Vec<f64>,
+    /// Drag (N) on one end face of the calibration element moving along its axis: the head's
+    /// drag for a body of that cross-section moving head first (the swimmer's `head_drag`
+    /// option adds it at the snout).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub head_drag_n: Option<f64>,
 }
 
 impl ForceLaw {
@@ -175,7 +180,7 @@ mod tests {
     use super::*;
 
     fn law() -> ForceLaw {
-        ForceLaw { medium: "m".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: vec![0.0, 45.0, 90.0], perp_n_per_m: vec![0.0, 40.0, 60.0], par_n_per_m: vec![20.0, 15.0, 0.0] }
+        ForceLaw { medium: "m".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: vec![0.0, 45.0, 90.0], perp_n_per_m: vec![0.0, 40.0, 60.0], par_n_per_m: vec![20.0, 15.0, 0.0], head_drag_n: None }
     }
 
     #[test]

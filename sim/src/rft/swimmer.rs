@@ -357,7 +357,7 @@ mod tests {
         // the same every way).
         let perp = psi.iter().map(|p: &f64| 10.0 * perp_over_par * p.to_radians().sin()).collect();
         let par = psi.iter().map(|p: &f64| if *p == 90.0 { 0.0 } else { 10.0 * p.to_radians().cos() }).collect();
-        ForceLaw { medium: "test".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: psi, perp_n_per_m: perp, par_n_per_m: par }
+        ForceLaw { medium: "test".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: psi, perp_n_per_m: perp, par_n_per_m: par, head_drag_n: None }
     }
 
     fn gait(a_over_lambda: f64) -> Gait {

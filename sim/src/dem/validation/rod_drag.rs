@@ -66,6 +66,9 @@ pub struct Drag {
     /// Standard errors of the drag's and the lift's means (blocks of records, N).
     pub drag_se: f64,
     pub lift_se: f64,
+    /// The part of the mean force on the end faces, as (drag, sideways) (N).
+    pub ends_drag: f64,
+    pub ends_side: f64,
     /// Drag against distance travelled (m, N), every record.
     pub trace: Vec<(f64, f64)>,
     pub particles: usize,
@@ -95,6 +98,8 @@ pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::
         side: mean(&steady.iter().map(|r| r.force[1]).collect::<Vec<_>>()),
         drag_se: block_se(&drag),
         lift_se: block_se(&lift),
+        ends_drag: mean(&steady.iter().map(|r| -r.force_ends[0]).collect::<Vec<_>>()),
+        ends_side: mean(&steady.iter().map(|r| r.force_ends[1]).collect::<Vec<_>>()),
         trace: out.records.iter().map(|r| (r.pos[0] - start_x, -r.force[0])).collect(),
         particles: out.particles,
         steps: out.steps,

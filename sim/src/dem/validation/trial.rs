@@ -71,6 +71,9 @@ pub struct Record {
     pub vel: V3,
     pub force: V3,
     pub torque: V3,
+    /// The part of `force` on the end faces (see [`Intruder::force_ends`]).
+    #[serde(default)]
+    pub force_ends: V3,
 }
 
 /// Grains near the intruder at one instant (every `stride`-th by id).
@@ -123,7 +126,7 @@ pub struct Outcome {
 struct Partial {
     step: usize,
     outcome: Outcome,
-    sum: [f64; 6],
+    sum: [f64; 9],
     summed: usize,
     stopped_at: Option<usize>,
 }
@@ -183,7 +186,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
             let carved = e.remove_particles(|x, r| body.holds(x, r));
             e.add_intruder(body);
             let outcome = Outcome { key: key.clone(), particles: e.particles.len(), carved, ..Default::default() };
-            (e, Partial { step: 0, outcome, sum: [0.0; 6], summed: 0, stopped_at: None })
+            (e, Partial { step: 0, outcome, sum: [0.0; 9], summed: 0, stopped_at: None })
         }
     };
     let total = match trial.until {
@@ -200,12 +203,13 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Res
         for k in 0..3 {
             part.sum[k] += b.force[k];
             part.sum[3 + k] += b.torque[k];
+            part.sum[6 + k] += b.force_ends[k];
         }
         part.summed += 1;
         if e.steps % trial.record_every == 0 {
             let n = part.summed as f64;
-            part.outcome.records.push(Record { t: e.time(), pos: b.pos, vel: b.vel, force: [part.sum[0] / n, part.sum[1] / n, part.sum[2] / n], torque: [part.sum[3] / n, part.sum[4] / n, part.sum[5] / n] });
-            part.sum = [0.0; 6];
+            part.outcome.records.push(Record { t: e.time(), pos: b.pos, vel: b.vel, force: [part.sum[0] / n, part.sum[1] / n, part.sum[2] / n], torque: [part.sum[3] / n, part.sum[4] / n, part.sum[5] / n], force_ends: [part.sum[6] / n, part.sum[7] / n, part.sum[8] / n] });
+            part.sum = [0.0; 9];
             part.summed = 0;
         }
         if e.steps % snap_every == 0 {
@@ -289,9 +293,9 @@ mod tests {
 }
 
 fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
-    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm\n");
+    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
     for r in &out.records {
-        let v: Vec<String> = [r.t].iter().chain(&r.pos).chain(&r.vel).chain(&r.force).chain(&r.torque).map(|x| format!("{x:.9e}")).collect();
+        let v: Vec<String> = [r.t].iter().chain(&r.pos).chain(&r.vel).chain(&r.force).chain(&r.torque).chain(&r.force_ends).map(|x| format!("{x:.9e}")).collect();
         text.push_str(&v.join(","));
         text.push('\n');
     }
