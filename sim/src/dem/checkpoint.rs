@@ -15,6 +15,8 @@ use super::solid::{Section, Solid};
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SSDEMCK3";
+/// The version before the intruders' end-face force (read, its end-face forces zero).
+const MAGIC_2: &[u8; 8] = b"SSDEMCK2";
 
 #[derive(Default)]
 struct Out(Vec<u8>);
@@ -196,7 +198,8 @@ pub fn encode(e: &Engine) -> Vec<u8> {
 
 /// An engine from checkpoint bytes (`path` names the file in errors).
 pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
-    if data.len() < 8 || &data[..8] != MAGIC {
+    let v2 = data.len() >= 8 && &data[..8] == MAGIC_2;
+    if data.len() < 8 || (&data[..8] != MAGIC && !v2) {
         return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
     }
     let mut i = In { data, at: 8, path };
@@ -218,7 +221,8 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     for _ in 0..bodies {
         let name = i.s()?;
         let solid = get_solid(&mut i)?;
-        let (pos, r0, r1, r2, vel, omega, force, torque, force_ends) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
+        let (pos, r0, r1, r2, vel, omega, force, torque) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
+        let force_ends = if v2 { [0.0; 3] } else { i.v3()? };
         let law = i.law()?;
         let motion = match i.u()? {
             0 => Motion::Prescribed,
