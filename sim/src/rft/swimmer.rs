@@ -15,8 +15,11 @@ use crate::gait::Gait;
 use crate::shape::{shape_with, Shape};
 
 /// RK4 steps per cycle in a scene's swim: the balance is solved at twice as many instants (each
-/// step's ends and midpoint).
-pub const PER_CYCLE: usize = 16;
+/// step's ends and midpoint). The frame's velocity switches quickly a few times a cycle (the
+/// speed-independent law behaves like Coulomb friction), so η needs this many: with the
+/// calibrated glass law 16 and 32 steps give η 2 % low, 64 within 0.2 % of 128
+/// (`sandswim sim bench-rft --steps N`, docs/rft.md).
+pub const PER_CYCLE: usize = 64;
 
 /// What a run of the RFT tier gives.
 #[derive(Clone, Debug)]
