@@ -163,7 +163,11 @@ fn same_seed_same_files_other_seed_other_noise() {
     let read = |dir: &Path| -> Vec<Vec<u8>> {
         let mut files: Vec<_> = std::fs::read_dir(dir.join("truth-test/xray-dorsal/frames")).unwrap().flatten().map(|e| e.path()).collect();
         files.sort();
-        files.iter().map(|f| std::fs::read(f).unwrap()).chain([std::fs::read(dir.join("truth-test/xray-dorsal/truth.json")).unwrap()]).collect()
+        // truth.json but for the model's wall time, which is the one thing a rerun may change.
+        let mut truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth-test/xray-dorsal/truth.json")).unwrap()).unwrap();
+        assert!(truth["model_wall_s"].as_f64().unwrap() >= 0.0);
+        truth.as_object_mut().unwrap().remove("model_wall_s");
+        files.iter().map(|f| std::fs::read(f).unwrap()).chain([serde_json::to_vec(&truth).unwrap()]).collect()
     };
     for (i, seed) in [1, 1, 2].iter().enumerate() {
         let s = scene(&format!("seed = {seed}\n{small}"));
