@@ -1,6 +1,6 @@
 //! `sandswim reproduce --tier rft|dem --out DIR`: the thesis' swimming results from one tier.
 //! Runs the tier's scenes (`scenes/sandfish-T.toml`, `robot-T.toml`, the sweeps
-//! `sweep-{frequency,amplitude,periods,segments}-T.toml`, and for the DEM `sweep-friction-dem`
+//! `sweep-{frequency,amplitude,periods,segments,robot-amplitude}-T.toml`, and for the DEM `sweep-friction-dem`
 //! and `sandfish-flat-head-dem`) into `DIR/runs`, processes every run (`DIR/processed`), and
 //! writes `DIR/reproduction.csv` (each run's simulated numbers, and what `process` measured on
 //! its render), one SVG per thesis figure, and `DIR/reproduction.md`. Scenes missing from the
@@ -28,7 +28,7 @@ fn num(v: &serde_json::Value, k: &str) -> f64 {
 
 pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
-    let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments"].iter().map(|s| format!("{s}-{tier}")).collect();
+    let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"].iter().map(|s| format!("{s}-{tier}")).collect();
     if tier == "dem" {
         names.extend(["sweep-friction-dem".to_string(), "sandfish-flat-head-dem".to_string()]);
     }
@@ -104,12 +104,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;
-    let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 6] = [
+    let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 7] = [
         ("speed-frequency", "Forward speed against frequency (Fig. 39)", "f (Hz)", "v_x (mm/s)", "sweep-frequency", |r| num(&r.truth, "frequency_hz"), |r| num(&r.truth, "forward_speed_mm_s")),
         ("eta-amplitude", "Wave efficiency against A/λ (Fig. 40–42)", "A/λ", "η", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "wave_efficiency")),
         ("blcycle-amplitude", "Body lengths per cycle against A/λ (Fig. 43)", "A/λ", "bl/cycle", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
         ("blcycle-periods", "Body lengths per cycle against ξ (Fig. 44)", "ξ (periods on the body)", "bl/cycle", "sweep-periods", |r| num(&r.truth, "periods_on_body"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
         ("eta-segments", "Robot: η against segment number (Fig. 58)", "segments N", "η", "sweep-segments", |r| r.segments as f64, |r| num(&r.truth, "wave_efficiency")),
+        ("robot-blcycle-amplitude", "Robot: body lengths per cycle against A/λ (Fig. 60)", "A/λ", "bl/cycle", "sweep-robot-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
         ("speed-friction", "Speed against μ_pb, one line per μ_pp (Fig. 45)", "μ_pb", "v_x (mm/s)", "sweep-friction", |r| r.mu.0.unwrap_or(f64::NAN), |r| num(&r.truth, "forward_speed_mm_s")),
     ];
     let mut md = format!("# Reproduction, {tier} tier\n\nMade by `sandswim reproduce --tier {tier} --out DIR`: every run's numbers in `reproduction.csv`.\n\n");
