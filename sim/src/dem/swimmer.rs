@@ -211,22 +211,26 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         let mut l_shape = 0.0;
         let mut j = 0.0;
         let cdot = [(next.com[0] - prev.com[0]) / (2.0 * h), (next.com[1] - prev.com[1]) / (2.0 * h)];
-        let rates: Vec<([f64; 2], f64)> = (0..n).map(|i| ([(next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0], (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1]], (next.theta[i] - prev.theta[i]) / (2.0 * h))).collect();
-        for i in 0..n {
-            let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
-            let v = turn(phi, rates[i].0);
-            l_shape += mass[i] * (rho[0] * v[1] - rho[1] * v[0]) + inertia[i] * rates[i].1;
+        // Per segment, in the world: its arm from the centre of mass, its velocity in the shape
+        // frame relative to the centre of mass, and its turning rate.
+        let arms: Vec<([f64; 2], [f64; 2], f64)> = (0..n)
+            .map(|i| {
+                let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
+                let v = turn(phi, [(next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0], (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1]]);
+                (rho, v, (next.theta[i] - prev.theta[i]) / (2.0 * h))
+            })
+            .collect();
+        for (i, (rho, v, spin)) in arms.iter().enumerate() {
+            l_shape += mass[i] * (rho[0] * v[1] - rho[1] * v[0]) + inertia[i] * spin;
             j += mass[i] * (rho[0] * rho[0] + rho[1] * rho[1]) + inertia[i];
         }
         let omega = (ang_momentum - l_shape) / j;
         let vel = [momentum[0] / total_mass, momentum[1] / total_mass];
-        for (i, s) in e.intruders.iter_mut().enumerate() {
-            let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
-            let v = turn(phi, rates[i].0);
-            s.pos = pose(&now, com_w, phi, i);
+        for (i, (s, (rho, v, spin))) in e.intruders.iter_mut().zip(&arms).enumerate() {
+            s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
             s.rot = vec3::about_z(now.theta[i] + phi);
             s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
-            s.omega = [0.0, 0.0, omega + rates[i].1];
+            s.omega = [0.0, 0.0, omega + spin];
         }
         e.step();
         // The grains' force and torque about the centre of mass (the segments were moved by

@@ -88,24 +88,24 @@ impl ForceLaw {
     /// Force per unit length (N/m) on an element with unit tangent `t` moving at `v` (any unit:
     /// only its direction matters), softened below the speed `v_soft` (same unit) so a body's
     /// force balance is smooth enough to solve: the force scales by |v| / (|v| + v_soft).
-    #[inline]
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
-        let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
-        if speed == 0.0 {
-            return [0.0, 0.0];
-        }
-        // Along the element and across it (towards its normal n = (−t_y, t_x)).
-        let along = v[0] * t[0] + v[1] * t[1];
-        let across = v[1] * t[0] - v[0] * t[1];
-        let (perp, par) = self.at(angle_of(across.abs(), along.abs()));
-        compose(t, along, across, perp, par, speed / (speed + v_soft))
+        element_force(|psi| self.at(psi), t, v, v_soft)
     }
 }
 
-/// The force from its magnitudes: `par` against the motion along the element, `perp` against
-/// the motion across it, scaled by `soft`.
+/// The force per unit length on an element of unit tangent `t` moving at `v`, softened below
+/// `v_soft`, with the table read by `at(ψ)`: `par` against the motion along the element, `perp`
+/// against the motion across it (towards its normal n = (−t_y, t_x)).
 #[inline]
-fn compose(t: [f64; 2], along: f64, across: f64, perp: f64, par: f64, soft: f64) -> [f64; 2] {
+fn element_force(at: impl Fn(f64) -> (f64, f64), t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
+    let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    if speed == 0.0 {
+        return [0.0, 0.0];
+    }
+    let along = v[0] * t[0] + v[1] * t[1];
+    let across = v[1] * t[0] - v[0] * t[1];
+    let (perp, par) = at(angle_of(across.abs(), along.abs()));
+    let soft = speed / (speed + v_soft);
     let (fa, fc) = (-par * along.signum() * soft, if across == 0.0 { 0.0 } else { -perp * across.signum() * soft });
     [fa * t[0] - fc * t[1], fa * t[1] + fc * t[0]]
 }
@@ -140,14 +140,7 @@ impl Lookup {
     /// As [`ForceLaw::force`].
     #[inline]
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
-        let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
-        if speed == 0.0 {
-            return [0.0, 0.0];
-        }
-        let along = v[0] * t[0] + v[1] * t[1];
-        let across = v[1] * t[0] - v[0] * t[1];
-        let (perp, par) = self.at(angle_of(across.abs(), along.abs()));
-        compose(t, along, across, perp, par, speed / (speed + v_soft))
+        element_force(|psi| self.at(psi), t, v, v_soft)
     }
 }
 
