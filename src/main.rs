@@ -165,22 +165,23 @@ enum SimCommand {
         #[arg(long)]
         out: std::path::PathBuf,
     },
-    /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
-    /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
     /// Milliseconds per simulated cycle of the RFT tier (the sandfish, one thread); the last line
     /// is `ms_per_cycle=<number>`.
     BenchRft {
         #[arg(long, default_value_t = 50)]
         segments: usize,
-        /// RK4 steps per cycle (default: as scenes do; the balance is solved at twice as many instants).
-        #[arg(long, default_value_t = sandswim_sim::rft::swimmer::PER_CYCLE)]
-        steps: usize,
+        /// Instants per cycle at which the balance is solved (default: as scenes do, 1.6 N + 40
+        /// for N segments).
+        #[arg(long)]
+        instants: Option<usize>,
         #[arg(long, default_value_t = 200)]
         repeats: usize,
         /// The force law (TOML, from `sandswim sim calibrate-rft`).
         #[arg(long, default_value = "media/rft-glass-3mm.toml")]
         law: std::path::PathBuf,
     },
+    /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
+    /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
     Bench {
         #[arg(long, default_value_t = 29184)]
         particles: usize,
@@ -289,8 +290,8 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             sim_calibrate::calibrate_rft(&medium, quick, &out, cli.quiet)?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::BenchRft { segments, steps, repeats, law } } => {
-            sim_bench_rft::bench_rft(segments, steps, repeats, &law, cli.quiet)?;
+        Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {
+            sim_bench_rft::bench_rft(segments, instants, repeats, &law, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::Validate { quick, only, out } } => sim_validate::validate(quick, &only, &out, cli.quiet),

@@ -33,53 +33,14 @@ pub fn shape_at(body: &Body, gait: &Gait, t: f64) -> Shape {
 /// [`shape_at`] with eq. 3's wavelength and amplitude (mm) worked out already (they take an
 /// arc-length quadrature): for callers that need many instants of one gait.
 pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> Shape {
-    let n = body.segments();
-    let mut joints = Vec::with_capacity(n + 1);
-    let mut theta = Vec::with_capacity(n);
     match gait {
-        Gait::TravelingWave { frequency_hz, .. } => {
-            let (lambda, amp) = geometry.expect("traveling wave geometry");
-            // Eq. 3 with x_i the position of segment i along the wave's axis, taken at the
-            // segment's centre (midpoint rule: the chain stays on the sinusoid to O(ℓ²) instead of
-            // drifting off it as a front-joint rule would).
-            // The tangent's slope m = tan θ = A k cos(k x + ωt) of eq. 3; the segment's angle
-            // solves m = A k cos(k (x_i − ℓ/2 cos θ) + ωt) with cos θ = (1 + m²)^{−1/2}: Newton's
-            // method on h(m) = m − A k cos φ(m), h' = 1 + A k² sin φ · (ℓ/2) m (1 + m²)^{−3/2}
-            // (near 1: |dθ/dx| ℓ/2 ≪ 1), started from the line through the two segments
-            // before. It converges quadratically, so a step under 1e-9 leaves an error near
-            // 1e-18: done. Slopes rather than angles keep the loop to one sin_cos per step.
-            let k = std::f64::consts::TAU / lambda;
-            let (ak, omega_t) = (amp * k, std::f64::consts::TAU * frequency_hz * t);
-            let mut p = [0.0, amp * omega_t.sin()];
-            joints.push(p);
-            let (mut m, mut earlier) = (ak * omega_t.cos(), None);
-            for &l in &body.segment_length_mm {
-                let last = m;
-                if let Some(e) = earlier {
-                    m = 2.0 * last - e;
-                }
-                let (mut cos, mut sin) = (0.0, 0.0);
-                for _ in 0..30 {
-                    let root = 1.0 / (1.0 + m * m).sqrt();
-                    let (s_phi, c_phi) = (k * (p[0] - 0.5 * l * root) + omega_t).sin_cos();
-                    let step = (m - ak * c_phi) / (1.0 + ak * k * s_phi * 0.5 * l * m * root * root * root);
-                    m -= step;
-                    cos = 1.0 / (1.0 + m * m).sqrt();
-                    sin = m * cos;
-                    if step.abs() < 1e-9 {
-                        break;
-                    }
-                }
-                theta.push(m.atan());
-                earlier = Some(last);
-                p = [p[0] - l * cos, p[1] - l * sin];
-                joints.push(p);
-            }
-        }
+        Gait::TravelingWave { frequency_hz, .. } => traveling_wave_shape(body, geometry, *frequency_hz, t).0,
         _ => {
             let nj = body.joints();
             let mut th = 0.0;
             let mut p = [0.0, 0.0];
+            let mut joints = Vec::with_capacity(body.segments() + 1);
+            let mut theta = Vec::with_capacity(body.segments());
             joints.push(p);
             for (i, &l) in body.segment_length_mm.iter().enumerate() {
                 if i > 0 {
@@ -89,9 +50,86 @@ pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64
                 p = [p[0] - l * th.cos(), p[1] - l * th.sin()];
                 joints.push(p);
             }
+            Shape { joints, theta }
         }
     }
-    Shape { joints, theta }
+}
+
+/// [`shape_with`] and the velocities of its joints in the shape frame (mm/s): for eq. 3 exact
+/// (the slope's equation differentiated in time along the chain), for the prescribed joint
+/// angles of eqs. 5–6 by the five-point central difference over 10⁻⁴ of a period (error ~10⁻¹³
+/// of the speed for the few harmonics a chain's motion holds).
+pub fn shape_and_joint_velocities(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> (Shape, Vec<[f64; 2]>) {
+    if let Gait::TravelingWave { frequency_hz, .. } = gait {
+        return traveling_wave_shape(body, geometry, *frequency_hz, t);
+    }
+    let h = 1e-4 / gait.frequency_hz();
+    let around: Vec<Shape> = [-2.0, -1.0, 1.0, 2.0].iter().map(|k| shape_with(body, gait, geometry, t + k * h)).collect();
+    let rates = (0..=body.segments())
+        .map(|j| {
+            let d = |c: usize| (around[0].joints[j][c] - 8.0 * around[1].joints[j][c] + 8.0 * around[2].joints[j][c] - around[3].joints[j][c]) / (12.0 * h);
+            [d(0), d(1)]
+        })
+        .collect();
+    (shape_with(body, gait, geometry, t), rates)
+}
+
+/// Eq. 3's chain at time t, and its joints' velocities (mm/s).
+///
+/// Eq. 3 with x_i the position of segment i along the wave's axis, taken at the segment's centre
+/// (midpoint rule: the chain stays on the sinusoid to O(ℓ²) instead of drifting off it as a
+/// front-joint rule would). The tangent's slope m = tan θ = A k cos(k x + ωt) of eq. 3; the
+/// segment's angle solves h(m, t) = m − A k cos φ = 0, φ = k (x_i − ℓ/2 cos θ) + ωt with
+/// cos θ = (1 + m²)^{−1/2}: Newton's method, h' = ∂h/∂m = 1 + A k² sin φ · (ℓ/2) m (1 + m²)^{−3/2}
+/// (near 1: |dθ/dx| ℓ/2 ≪ 1), started from the line through the two segments before. It
+/// converges quadratically, so a step under 1e-9 leaves an error near 1e-18: done. Slopes rather
+/// than angles keep the loop to one sin_cos per step. In time: ṁ = −(∂h/∂t)/h' with ∂h/∂t =
+/// A k sin φ (k ẋ_i + ω), θ̇ = ṁ / (1 + m²), and each joint moves as the one before it plus
+/// ℓ θ̇ (sin θ, −cos θ).
+fn traveling_wave_shape(body: &Body, geometry: Option<(f64, f64)>, frequency_hz: f64, t: f64) -> (Shape, Vec<[f64; 2]>) {
+    let n = body.segments();
+    let mut joints = Vec::with_capacity(n + 1);
+    let mut rates = Vec::with_capacity(n + 1);
+    let mut theta = Vec::with_capacity(n);
+    let (lambda, amp) = geometry.expect("traveling wave geometry");
+    let k = std::f64::consts::TAU / lambda;
+    let omega = std::f64::consts::TAU * frequency_hz;
+    let (ak, omega_t) = (amp * k, omega * t);
+    let mut p = [0.0, amp * omega_t.sin()];
+    let mut p_dot = [0.0, amp * omega * omega_t.cos()];
+    joints.push(p);
+    rates.push(p_dot);
+    let (mut m, mut earlier) = (ak * omega_t.cos(), None);
+    for &l in &body.segment_length_mm {
+        let last = m;
+        if let Some(e) = earlier {
+            m = 2.0 * last - e;
+        }
+        let (mut cos, mut sin) = (0.0, 0.0);
+        let (mut s_phi, mut h_m) = (0.0, 1.0);
+        for _ in 0..30 {
+            let root = 1.0 / (1.0 + m * m).sqrt();
+            let c_phi;
+            (s_phi, c_phi) = (k * (p[0] - 0.5 * l * root) + omega_t).sin_cos();
+            h_m = 1.0 + ak * k * s_phi * 0.5 * l * m * root * root * root;
+            let step = (m - ak * c_phi) / h_m;
+            m -= step;
+            cos = 1.0 / (1.0 + m * m).sqrt();
+            sin = m * cos;
+            if step.abs() < 1e-9 {
+                break;
+            }
+        }
+        let m_dot = -ak * s_phi * (k * p_dot[0] + omega) / h_m;
+        let theta_dot = m_dot * cos * cos;
+        theta.push(m.atan());
+        earlier = Some(last);
+        p = [p[0] - l * cos, p[1] - l * sin];
+        p_dot = [p_dot[0] + l * sin * theta_dot, p_dot[1] - l * cos * theta_dot];
+        joints.push(p);
+        rates.push(p_dot);
+    }
+    (Shape { joints, theta }, rates)
 }
 
 /// Points at `k` arc lengths uniform from snout (0) to tail tip (L) along the joint polyline.
@@ -120,6 +158,29 @@ mod tests {
 
     fn arc_length(s: &Shape) -> f64 {
         s.joints.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()
+    }
+
+    /// The joints' velocities are the time derivatives of their positions, for eq. 3 (exact)
+    /// and for a prescribed-angle gait.
+    #[test]
+    fn joint_velocities_are_the_shape_s_rate() {
+        let gaits = [(sandfish(50), Gait::TravelingWave { amplitude_to_wavelength: 0.22, periods_on_body: 1.0, frequency_hz: 3.0 }), (robot(7), Gait::Serpenoid { beta0_rad: 0.6, periods_on_body: 1.0, frequency_hz: 0.5 })];
+        for (body, gait) in gaits {
+            let geometry = gait.traveling_wave_geometry(body.length_mm);
+            let h = 1e-5 / gait.frequency_hz();
+            for t in [0.0, 0.07, 0.19, 0.61] {
+                let (shape, rates) = shape_and_joint_velocities(&body, &gait, geometry, t);
+                assert_eq!(shape, shape_with(&body, &gait, geometry, t));
+                let (a, b) = (shape_with(&body, &gait, geometry, t - h), shape_with(&body, &gait, geometry, t + h));
+                let scale = rates.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
+                for (j, r) in rates.iter().enumerate() {
+                    for c in 0..2 {
+                        let fd = (b.joints[j][c] - a.joints[j][c]) / (2.0 * h);
+                        assert!((r[c] - fd).abs() < 1e-6 * scale, "{} joint {j} at t = {t}: {} vs {fd}", gait.name(), r[c]);
+                    }
+                }
+            }
+        }
     }
 
     #[test]

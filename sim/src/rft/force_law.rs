@@ -142,6 +142,55 @@ impl Lookup {
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
         element_force(|psi| self.at(psi), t, v, v_soft)
     }
+
+    /// (perp, par, dperp/dψ, dpar/dψ) at ψ ∈ [0, π/2]: the table's value and its segment's slope.
+    #[inline]
+    fn at_with_slope(&self, psi: f64) -> [f64; 4] {
+        let psi = psi.clamp(0.0, std::f64::consts::FRAC_PI_2);
+        let mut k = self.cell_segment[((psi * self.per_cell) as usize).min(self.cell_segment.len() - 1)] as usize;
+        if k + 2 < self.psi.len() && psi > self.psi[k + 1] {
+            k += 1;
+        }
+        let d = psi - self.psi[k];
+        [self.perp[k] + d * self.perp_slope[k], self.par[k] + d * self.par_slope[k], self.perp_slope[k], self.par_slope[k]]
+    }
+
+    /// [`Lookup::force`] and its derivative with respect to the velocity, ∂f_m/∂v_k (N/m per
+    /// unit of `v`), for Newton's method on a body's force balance. Along the element (a = v·t)
+    /// and across it (c = v·n) the force is f_a = −par(ψ) sgn(a) σ, f_c = −perp(ψ) sgn(c) σ with
+    /// ψ = atan2(|c|, |a|) and σ = s / (s + v_soft); ∂ψ/∂a = −|c| sgn(a) / s², ∂ψ/∂c =
+    /// |a| sgn(c) / s², ∂σ/∂(a, c) = v_soft (a, c) / (s (s + v_soft)²). The sign switches do not
+    /// break the derivative: par vanishes where a does and perp where c does (a valid table).
+    #[inline]
+    pub fn force_and_jacobian(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> ([f64; 2], [[f64; 2]; 2]) {
+        let s2 = v[0] * v[0] + v[1] * v[1];
+        if s2 == 0.0 {
+            return ([0.0; 2], [[0.0; 2]; 2]);
+        }
+        let s = s2.sqrt();
+        let n = [-t[1], t[0]];
+        let (a, c) = (v[0] * t[0] + v[1] * t[1], v[0] * n[0] + v[1] * n[1]);
+        let [perp, par, dperp, dpar] = self.at_with_slope(angle_of(c.abs(), a.abs()));
+        let soft = s / (s + v_soft);
+        let dsoft = v_soft / (s * (s + v_soft) * (s + v_soft));
+        let (sa, sc) = (if a > 0.0 { 1.0 } else if a < 0.0 { -1.0 } else { 0.0 }, if c > 0.0 { 1.0 } else if c < 0.0 { -1.0 } else { 0.0 });
+        let (fa, fc) = (-par * sa * soft, -perp * sc * soft);
+        // ∂(f_a, f_c)/∂(a, c); sgn(a)² = 1 wherever it matters.
+        let (psi_a, psi_c) = (-c.abs() * sa / s2, a.abs() * sc / s2);
+        let j_aa = -sa * (dpar * psi_a * soft + par * dsoft * a);
+        let j_ac = -sa * (dpar * psi_c * soft + par * dsoft * c);
+        let j_ca = -sc * (dperp * psi_a * soft + perp * dsoft * a);
+        let j_cc = -sc * (dperp * psi_c * soft + perp * dsoft * c);
+        // Back to x, y: f = f_a t + f_c n, with a = v·t and c = v·n.
+        let f = [fa * t[0] + fc * n[0], fa * t[1] + fc * n[1]];
+        let mut jac = [[0.0; 2]; 2];
+        for m in 0..2 {
+            for k in 0..2 {
+                jac[m][k] = t[m] * (j_aa * t[k] + j_ac * n[k]) + n[m] * (j_ca * t[k] + j_cc * n[k]);
+            }
+        }
+        (f, jac)
+    }
 }
 
 /// atan2(y, x) for y, x ≥ 0 (not both 0), to 4·10⁻⁸ rad: the polynomial of Abramowitz & Stegun
@@ -225,6 +274,30 @@ mod tests {
         let (t, v) = ([0.6, 0.8], [0.3, -0.1]);
         let (a, b) = (l.force(t, v, 0.01), fast.force(t, v, 0.01));
         assert!((a[0] - b[0]).abs() < 1e-9 && (a[1] - b[1]).abs() < 1e-9);
+    }
+
+    /// The analytic derivative matches central differences of the force, away from the
+    /// table's kinks.
+    #[test]
+    fn the_force_derivative_is_the_force_s_slope() {
+        let fast = law().lookup();
+        let t = [0.6, 0.8];
+        for v in [[0.3, -0.1], [-2.0, 0.7], [0.05, 0.9], [1.0, -1.3]] {
+            let (f, j) = fast.force_and_jacobian(t, v, 0.01);
+            let plain = fast.force(t, v, 0.01);
+            assert!((f[0] - plain[0]).abs() < 1e-12 && (f[1] - plain[1]).abs() < 1e-12);
+            for k in 0..2 {
+                let h = 1e-6;
+                let (mut up, mut down) = (v, v);
+                up[k] += h;
+                down[k] -= h;
+                let (fu, fd) = (fast.force(t, up, 0.01), fast.force(t, down, 0.01));
+                for m in 0..2 {
+                    let fd_slope = (fu[m] - fd[m]) / (2.0 * h);
+                    assert!((j[m][k] - fd_slope).abs() < 1e-4 * (1.0 + fd_slope.abs()), "v {v:?}: ∂f{m}/∂v{k} {} vs {fd_slope}", j[m][k]);
+                }
+            }
+        }
     }
 
     #[test]

@@ -4,5 +4,6 @@
 //! drag tests of a short element in a prepared bed.
 
 pub mod calibration;
+pub mod cycle_path;
 pub mod force_law;
 pub mod swimmer;

@@ -5,21 +5,28 @@
 //! own in the frame; the [`ForceLaw`] gives its force.
 //!
 //! Written in the shape frame the balance does not depend on where the body is or which way it
-//! faces, so it is solved once per instant of one cycle (Broyden's method, warm-started from the
-//! instant before) and the frame's path integrated from those velocities (RK4 over the cycle's
-//! instants, the solution periodic in time). Speeds over whole cycles give η = v / (f λ).
+//! faces, so it is solved once per instant of one cycle (Newton's method with the exact Jacobian,
+//! warm-started from the instants before) and the frame's path integrated from those velocities
+//! ([`super::cycle_path`], the solution periodic in time). Speeds over whole cycles give
+//! η = v / (f λ).
 
+use super::cycle_path::cycle_path;
 use super::force_law::{ForceLaw, Lookup};
 use crate::body::Body;
 use crate::gait::Gait;
-use crate::shape::{shape_with, Shape};
+use crate::shape::{shape_and_joint_velocities, shape_with};
 
-/// RK4 steps per cycle in a scene's swim: the balance is solved at twice as many instants (each
-/// step's ends and midpoint). The frame's velocity switches quickly a few times a cycle (the
-/// speed-independent law behaves like Coulomb friction), so η needs this many: with the
-/// calibrated glass law 16 and 32 steps give η 2 % low, 64 within 0.2 % of 128
-/// (`sandswim sim bench-rft --steps N`, docs/rft.md).
-pub const PER_CYCLE: usize = 64;
+/// Instants per cycle at which a scene's swim solves the balance, for a body of `segments`
+/// segments. A chain of N rigid segments swims with a ripple in a band around the N-th harmonic
+/// of the cycle (its joints passing the wave's crests, modulated by the wave's own harmonics:
+/// for the 50-segment sandfish harmonics ~40–80, up to 0.4 mm/s on a 28 mm/s mean), and
+/// sampled at n instants the harmonics at multiples of n fold onto the mean speed. N + 40
+/// instants clear the band: η within 0.35 % of 1024 instants' for 7–100 segments (64 instants,
+/// inside the band, are 2 % low for the sandfish; `sandswim sim bench-rft --instants N
+/// --segments S`, docs/rft.md).
+pub fn instants_per_cycle(segments: usize) -> usize {
+    (segments + 40).max(48)
+}
 
 /// What a run of the RFT tier gives.
 #[derive(Clone, Debug)]
@@ -27,7 +34,8 @@ pub struct RftSwim {
     /// Frame velocity in the shape frame (mm/s, mm/s, rad/s) at `solve_times` over one cycle.
     pub solve_times: Vec<f64>,
     pub frame_velocity: Vec<[f64; 3]>,
-    /// The shape frame's path: (t s, x mm, y mm, heading rad) at every solved step of every cycle.
+    /// The shape frame's path: (t s, x mm, y mm, heading rad) at every solved instant of every
+    /// cycle.
     pub frame_path: Vec<[f64; 4]>,
     /// The centre of mass in the world (mm) and the frame's heading (rad) after each cycle.
     pub centre_per_cycle: Vec<[f64; 2]>,
@@ -40,6 +48,8 @@ pub struct RftSwim {
     /// force (the sum of its elements' broadside forces).
     pub worst_residual: f64,
     pub force_scale: f64,
+    /// Evaluations of the force balance (each with its Jacobian) over the solves.
+    pub evaluations: usize,
 }
 
 /// One element at an instant, in the shape frame: centre (mm), velocity (mm/s), unit tangent,
@@ -51,78 +61,73 @@ struct Element {
     length_m: f64,
 }
 
-/// The elements at each of `n` instants evenly over a cycle: shapes once per instant, their
-/// velocities by the five-point central difference around the cycle (the gait is periodic;
-/// error ~ (2π/n)⁴/30 of the speed).
+/// The elements at each of `n` instants evenly over a cycle, with their velocities in the
+/// shape frame from the shape's own rate ([`shape_and_joint_velocities`]).
 fn elements_over_cycle(body: &Body, gait: &Gait, n: usize) -> Vec<Vec<Element>> {
-    let period = 1.0 / gait.frequency_hz();
-    let dt = period / n as f64;
+    let dt = 1.0 / (gait.frequency_hz() * n as f64);
     let geometry = gait.traveling_wave_geometry(body.length_mm);
-    let shapes: Vec<Shape> = (0..n).map(|k| shape_with(body, gait, geometry, k as f64 * dt)).collect();
-    let centre = |k: usize, i: usize| shapes[k % n].segment_centre(i);
     (0..n)
         .map(|k| {
-            let s = &shapes[k];
+            let (s, rates) = shape_and_joint_velocities(body, gait, geometry, k as f64 * dt);
             (0..body.segments())
                 .map(|i| {
-                    let (m2, m1, p1, p2) = (centre(k + n - 2, i), centre(k + n - 1, i), centre(k + 1, i), centre(k + 2, i));
-                    let d = |c: usize| (m2[c] - 8.0 * m1[c] + 8.0 * p1[c] - p2[c]) / (12.0 * dt);
-                    Element { r: s.segment_centre(i), v: [d(0), d(1)], t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
+                    let v = [(rates[i][0] + rates[i + 1][0]) / 2.0, (rates[i][1] + rates[i + 1][1]) / 2.0];
+                    Element { r: s.segment_centre(i), v, t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
                 })
                 .collect()
         })
         .collect()
 }
 
-/// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω).
-fn balance(law: &Lookup, els: &[Element], q: [f64; 3], v_soft: f64) -> [f64; 3] {
+/// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω),
+/// and their Jacobian with respect to q from each element's force derivative: the
+/// element moves at v = (U_x − Ω r_y, U_y + Ω r_x) + its own velocity, so ∂v/∂q = [[1, 0, −r_y],
+/// [0, 1, r_x]].
+fn balance_and_jacobian(law: &Lookup, els: &[Element], q: [f64; 3], v_soft: f64) -> ([f64; 3], [[f64; 3]; 3]) {
     let mut out = [0.0; 3];
+    let mut jac = [[0.0; 3]; 3];
     for e in els {
         let v = [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
-        let f = law.force(e.t, v, v_soft);
-        out[0] += f[0] * e.length_m;
-        out[1] += f[1] * e.length_m;
-        out[2] += (e.r[0] * f[1] - e.r[1] * f[0]) * 1e-3 * e.length_m;
+        let (f, dfdv) = law.force_and_jacobian(e.t, v, v_soft);
+        let (l, arm) = (e.length_m, 1e-3 * e.length_m);
+        out[0] += f[0] * l;
+        out[1] += f[1] * l;
+        out[2] += (e.r[0] * f[1] - e.r[1] * f[0]) * arm;
+        // ∂(f_x, f_y, τ)/∂v, then by ∂v/∂q.
+        let rows = [[dfdv[0][0] * l, dfdv[0][1] * l], [dfdv[1][0] * l, dfdv[1][1] * l], [(e.r[0] * dfdv[1][0] - e.r[1] * dfdv[0][0]) * arm, (e.r[0] * dfdv[1][1] - e.r[1] * dfdv[0][1]) * arm]];
+        for (m, row) in rows.iter().enumerate() {
+            jac[m][0] += row[0];
+            jac[m][1] += row[1];
+            jac[m][2] += -row[0] * e.r[1] + row[1] * e.r[0];
+        }
     }
-    out
+    (out, jac)
 }
 
-/// The frame velocity at which the elements' forces balance, from the guess `q`, by Broyden's
-/// method: `jac` is the Jacobian carried over from the instant before (built by finite
-/// differences when there is none, or when a step fails), updated by rank one each step.
-/// Solves to a residual of `tol` (N).
-fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64; 3]; 3]>, speed: f64, length_mm: f64, tol: f64) -> ([f64; 3], f64) {
+/// The frame velocity at which the elements' forces balance, from the guess `q`, by Newton's
+/// method with the balance's exact Jacobian, each step held to a trust region and halved until
+/// the residual falls. Solves to a residual of `tol` (N); returns the solution, its residual and
+/// the balance evaluations it took.
+fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], speed: f64, length_mm: f64, tol: f64) -> ([f64; 3], f64, usize) {
     let v_soft = 1e-3 * speed;
     // Torque in N·m over the body length in m: comparable with the forces.
+    let to_m = length_mm * 1e-3;
     let scaled = |q: [f64; 3]| {
-        let b = balance(law, els, q, v_soft);
-        [b[0], b[1], b[2] / (length_mm * 1e-3)]
+        let (b, mut j) = balance_and_jacobian(law, els, q, v_soft);
+        for x in j[2].iter_mut() {
+            *x /= to_m;
+        }
+        ([b[0], b[1], b[2] / to_m], j)
     };
     let norm = |r: [f64; 3]| (r[0] * r[0] + r[1] * r[1] + r[2] * r[2]).sqrt();
-    let steps = [1e-7 * speed, 1e-7 * speed, 1e-7 * speed / length_mm];
-    let jacobian = |q: [f64; 3], r: [f64; 3]| {
-        let mut j = [[0.0; 3]; 3];
-        for k in 0..3 {
-            let mut qk = q;
-            qk[k] += steps[k];
-            let rk = scaled(qk);
-            for m in 0..3 {
-                j[m][k] = (rk[m] - r[m]) / steps[k];
-            }
-        }
-        j
-    };
-    let mut r = scaled(q);
-    let mut j = jac.unwrap_or_else(|| jacobian(q, r));
-    let mut fresh = jac.is_none();
+    let (mut r, mut j) = scaled(q);
+    let mut evaluations = 1;
     for _ in 0..100 {
         if norm(r) < tol {
             break;
         }
         let Some(mut dq) = solve3(j, [-r[0], -r[1], -r[2]]) else {
-            j = jacobian(q, r);
-            fresh = true;
-            continue;
+            break;
         };
         // A trust region of one wave speed per step (Ω by the body length): the forces do not
         // grow with speed, so the balance flattens far out and an unbounded step can run off
@@ -131,46 +136,19 @@ fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], jac: &mut Option<[[f64;
         if size > speed {
             dq = dq.map(|x| x * speed / size);
         }
-        let trial = [q[0] + dq[0], q[1] + dq[1], q[2] + dq[2]];
-        let rt = scaled(trial);
-        if norm(rt) < norm(r) {
-            // Broyden: J += (Δr − J Δq) Δqᵀ / |Δq|².
-            let dr = [rt[0] - r[0], rt[1] - r[1], rt[2] - r[2]];
-            let dd: f64 = dq.iter().map(|x| x * x).sum();
-            if dd > 0.0 {
-                for m in 0..3 {
-                    let jdq: f64 = (0..3).map(|k| j[m][k] * dq[k]).sum();
-                    for k in 0..3 {
-                        j[m][k] += (dr[m] - jdq) * dq[k] / dd;
-                    }
-                }
-            }
-            q = trial;
-            r = rt;
-            fresh = false;
-            continue;
-        }
-        if !fresh {
-            j = jacobian(q, r);
-            fresh = true;
-            continue;
-        }
-        // A fresh Jacobian and still no better: backtrack along its step.
-        let mut a = 0.5;
+        let mut a = 1.0;
         loop {
             let trial = [q[0] + a * dq[0], q[1] + a * dq[1], q[2] + a * dq[2]];
-            let rt = scaled(trial);
+            let (rt, jt) = scaled(trial);
+            evaluations += 1;
             if norm(rt) < norm(r) || a < 1e-4 {
-                q = trial;
-                r = rt;
+                (q, r, j) = (trial, rt, jt);
                 break;
             }
             a *= 0.5;
         }
-        j = jacobian(q, r);
     }
-    *jac = Some(j);
-    (q, norm(r))
+    (q, norm(r), evaluations)
 }
 
 fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
@@ -195,13 +173,13 @@ pub fn wavelength_mm(body: &Body, gait: &Gait) -> f64 {
     gait.traveling_wave_geometry(body.length_mm).map(|g| g.0).unwrap_or(body.length_mm / gait.periods_on_body())
 }
 
-/// Swims `cycles` whole cycles with `per_cycle` instants solved per cycle.
+/// Swims `cycles` whole cycles with the balance solved at `per_cycle` instants per cycle.
 pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
     let f = gait.frequency_hz();
     let period = 1.0 / f;
     let lambda = wavelength_mm(body, gait);
     let speed = f * lambda;
-    let n = 2 * per_cycle.max(8);
+    let n = per_cycle.max(8);
     let dt = period / n as f64;
     let instants = elements_over_cycle(body, gait, n);
     let (mut times, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
@@ -212,20 +190,21 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     // Solved to 1e-9 of the body's force (the swim is refused above 1e-6); each instant
     // started from the line through the two before.
     let tol = 1e-9 * force_scale.max(1e-12);
-    let mut jac = None;
     let mut before = q;
     let lookup = law.lookup();
+    let mut evaluations = 0;
     for (k, els) in instants.iter().enumerate() {
         let guess = if k >= 2 { [2.0 * q[0] - before[0], 2.0 * q[1] - before[1], 2.0 * q[2] - before[2]] } else { q };
-        let (mut sol, mut res) = solve(&lookup, els, guess, &mut jac, speed, body.length_mm, tol);
+        let (mut sol, mut res, used) = solve(&lookup, els, guess, speed, body.length_mm, tol);
+        evaluations += used;
         // Lost (the extrapolation overshot into a flat or kinked part of the balance): again
-        // from the instant before and from rest, each with a fresh Jacobian.
+        // from the instant before and from rest.
         for start in [q, [0.0; 3]] {
             if res <= tol {
                 break;
             }
-            jac = None;
-            let (s2, r2) = solve(&lookup, els, start, &mut jac, speed, body.length_mm, tol);
+            let (s2, r2, used) = solve(&lookup, els, start, speed, body.length_mm, tol);
+            evaluations += used;
             if r2 < res {
                 (sol, res) = (s2, r2);
             }
@@ -252,12 +231,10 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
         }
         c
     };
-    // RK4 with the solved instants: steps of 2 dt, midpoints at the odd instants.
+    // One cycle's path in the frame it starts in (exact for the samples' band), then the
+    // cycles one after another: each starts where and as the last ended.
+    let one = cycle_path(&vel, period);
     let (mut x, mut y, mut phi) = (0.0f64, 0.0f64, 0.0f64);
-    let rate = |phi: f64, q: [f64; 3]| {
-        let (s, c) = phi.sin_cos();
-        [c * q[0] - s * q[1], s * q[0] + c * q[1], q[2]]
-    };
     let (mut centres, mut headings) = (Vec::new(), Vec::new());
     let place = |x: f64, y: f64, phi: f64, t: f64| {
         let c = com_at(t);
@@ -268,25 +245,19 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     headings.push(0.0);
     let mut path = vec![[0.0, x, y, phi]];
     for c in 0..cycles {
-        for k in (0..n).step_by(2) {
-            let (q0, q1, q2) = (vel[k], vel[k + 1], vel[(k + 2) % n]);
-            let hstep = 2.0 * dt;
-            let k1 = rate(phi, q0);
-            let k2 = rate(phi + 0.5 * hstep * k1[2], q1);
-            let k3 = rate(phi + 0.5 * hstep * k2[2], q1);
-            let k4 = rate(phi + hstep * k3[2], q2);
-            x += hstep / 6.0 * (k1[0] + 2.0 * k2[0] + 2.0 * k3[0] + k4[0]);
-            y += hstep / 6.0 * (k1[1] + 2.0 * k2[1] + 2.0 * k3[1] + k4[1]);
-            phi += hstep / 6.0 * (k1[2] + 2.0 * k2[2] + 2.0 * k3[2] + k4[2]);
-            path.push([c as f64 * period + (k + 2) as f64 * dt, x, y, phi]);
+        let (s, co) = phi.sin_cos();
+        for (k, p) in one.iter().enumerate().skip(1) {
+            path.push([c as f64 * period + k as f64 * dt, x + co * p[0] - s * p[1], y + s * p[0] + co * p[1], phi + p[2]]);
         }
+        let last = path[path.len() - 1];
+        (x, y, phi) = (last[1], last[2], last[3]);
         centres.push(place(x, y, phi, 0.0));
         headings.push(phi);
     }
     let (a, b) = (centres[0], centres[centres.len() - 1]);
     let dist = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
     let v = dist / (cycles as f64 * period);
-    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale })
+    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale, evaluations })
 }
 
 /// The body placed at each of `times` (s) by an RFT swim: its net path turned to `heading_rad`
@@ -295,7 +266,7 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: 
     let period = 1.0 / gait.frequency_hz();
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
-    let swim = swim(body, gait, law, cycles, PER_CYCLE)?;
+    let swim = swim(body, gait, law, cycles, instants_per_cycle(body.segments()))?;
     let poses = poses_on_path(body, gait, &swim.frame_path, swim.centre_per_cycle[0], swim.centre_per_cycle[cycles], heading_rad, start, times);
     Ok((poses, swim))
 }
