@@ -29,7 +29,7 @@ pub fn bench_rft(segments: usize, instants: Option<usize>, repeats: usize, law_p
     anyhow::ensure!(eta == first.wave_efficiency, "the swim is not repeatable ({eta} then {})", first.wave_efficiency);
     if !quiet {
         println!("RFT bench: sandfish of {segments} segments, A/λ = 0.2, ξ = 1, f = 2 Hz, law {} ({}), the balance solved at {instants} instants per cycle (scenes: {scenes_use}), {repeats} repeats, 1 thread", law_path.display(), law.medium);
-        println!("η = {:.4}, {:.4} bl/cycle, worst force residual {:.1e} N of {:.2} N, {:.1} balance evaluations per solve", first.wave_efficiency, first.bl_per_cycle, first.worst_residual, first.force_scale, first.evaluations as f64 / instants as f64);
+        println!("η = {:.4}, {:.4} bl/cycle, worst force residual {:.1e} N of {:.2} N, {} instants solved (the rest mirrored), {:.1} balance evaluations per solve", first.wave_efficiency, first.bl_per_cycle, first.worst_residual, first.force_scale, first.solved_instants, first.evaluations as f64 / first.solved_instants as f64);
     }
     println!("ms_per_cycle={ms:.4}");
     Ok(())

@@ -34,7 +34,7 @@ pub fn shape_at(body: &Body, gait: &Gait, t: f64) -> Shape {
 /// arc-length quadrature): for callers that need many instants of one gait.
 pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> Shape {
     match gait {
-        Gait::TravelingWave { frequency_hz, .. } => traveling_wave_shape(body, geometry, *frequency_hz, t).0,
+        Gait::TravelingWave { frequency_hz, .. } => traveling_wave_shape(body, geometry, *frequency_hz, t).shape,
         _ => {
             let nj = body.joints();
             let mut th = 0.0;
@@ -55,23 +55,33 @@ pub fn shape_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64
     }
 }
 
+/// A shape with its joints' velocities in the shape frame (mm/s) and its segments' unit
+/// tangents (cos θ, sin θ).
+pub struct MovingShape {
+    pub shape: Shape,
+    pub joint_velocity: Vec<[f64; 2]>,
+    pub tangent: Vec<[f64; 2]>,
+}
+
 /// [`shape_with`] and the velocities of its joints in the shape frame (mm/s): for eq. 3 exact
 /// (the slope's equation differentiated in time along the chain), for the prescribed joint
 /// angles of eqs. 5–6 by the five-point central difference over 10⁻⁴ of a period (error ~10⁻¹³
 /// of the speed for the few harmonics a chain's motion holds).
-pub fn shape_and_joint_velocities(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> (Shape, Vec<[f64; 2]>) {
+pub fn moving_shape(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64) -> MovingShape {
     if let Gait::TravelingWave { frequency_hz, .. } = gait {
         return traveling_wave_shape(body, geometry, *frequency_hz, t);
     }
     let h = 1e-4 / gait.frequency_hz();
     let around: Vec<Shape> = [-2.0, -1.0, 1.0, 2.0].iter().map(|k| shape_with(body, gait, geometry, t + k * h)).collect();
-    let rates = (0..=body.segments())
+    let joint_velocity = (0..=body.segments())
         .map(|j| {
             let d = |c: usize| (around[0].joints[j][c] - 8.0 * around[1].joints[j][c] + 8.0 * around[2].joints[j][c] - around[3].joints[j][c]) / (12.0 * h);
             [d(0), d(1)]
         })
         .collect();
-    (shape_with(body, gait, geometry, t), rates)
+    let shape = shape_with(body, gait, geometry, t);
+    let tangent = shape.theta.iter().map(|th| [th.cos(), th.sin()]).collect();
+    MovingShape { shape, joint_velocity, tangent }
 }
 
 /// Eq. 3's chain at time t, and its joints' velocities (mm/s).
@@ -86,10 +96,11 @@ pub fn shape_and_joint_velocities(body: &Body, gait: &Gait, geometry: Option<(f6
 /// than angles keep the loop to one sin_cos per step. In time: ṁ = −(∂h/∂t)/h' with ∂h/∂t =
 /// A k sin φ (k ẋ_i + ω), θ̇ = ṁ / (1 + m²), and each joint moves as the one before it plus
 /// ℓ θ̇ (sin θ, −cos θ).
-fn traveling_wave_shape(body: &Body, geometry: Option<(f64, f64)>, frequency_hz: f64, t: f64) -> (Shape, Vec<[f64; 2]>) {
+fn traveling_wave_shape(body: &Body, geometry: Option<(f64, f64)>, frequency_hz: f64, t: f64) -> MovingShape {
     let n = body.segments();
     let mut joints = Vec::with_capacity(n + 1);
     let mut rates = Vec::with_capacity(n + 1);
+    let mut tangent = Vec::with_capacity(n);
     let mut theta = Vec::with_capacity(n);
     let (lambda, amp) = geometry.expect("traveling wave geometry");
     let k = std::f64::consts::TAU / lambda;
@@ -123,13 +134,14 @@ fn traveling_wave_shape(body: &Body, geometry: Option<(f64, f64)>, frequency_hz:
         let m_dot = -ak * s_phi * (k * p_dot[0] + omega) / h_m;
         let theta_dot = m_dot * cos * cos;
         theta.push(m.atan());
+        tangent.push([cos, sin]);
         earlier = Some(last);
         p = [p[0] - l * cos, p[1] - l * sin];
         p_dot = [p_dot[0] + l * sin * theta_dot, p_dot[1] - l * cos * theta_dot];
         joints.push(p);
         rates.push(p_dot);
     }
-    (Shape { joints, theta }, rates)
+    MovingShape { shape: Shape { joints, theta }, joint_velocity: rates, tangent }
 }
 
 /// Points at `k` arc lengths uniform from snout (0) to tail tip (L) along the joint polyline.
@@ -169,8 +181,12 @@ mod tests {
             let geometry = gait.traveling_wave_geometry(body.length_mm);
             let h = 1e-5 / gait.frequency_hz();
             for t in [0.0, 0.07, 0.19, 0.61] {
-                let (shape, rates) = shape_and_joint_velocities(&body, &gait, geometry, t);
+                let moving = moving_shape(&body, &gait, geometry, t);
+                let (shape, rates) = (moving.shape, moving.joint_velocity);
                 assert_eq!(shape, shape_with(&body, &gait, geometry, t));
+                for (th, tg) in shape.theta.iter().zip(&moving.tangent) {
+                    assert!((th.cos() - tg[0]).abs() < 1e-12 && (th.sin() - tg[1]).abs() < 1e-12);
+                }
                 let (a, b) = (shape_with(&body, &gait, geometry, t - h), shape_with(&body, &gait, geometry, t + h));
                 let scale = rates.iter().map(|r| r[0].hypot(r[1])).fold(0.0, f64::max);
                 for (j, r) in rates.iter().enumerate() {

@@ -42,15 +42,19 @@ fn harmonics(n: usize) -> Vec<(i64, f64)> {
 }
 
 /// Coefficient of harmonic h of samples `z` (complex): (1/n) Σ z_k e^{−2πi h k / n}, with the
-/// table `tw[m] = e^{2πi m / n}`.
+/// table `tw[m] = e^{2πi m / n}` (the index stepped by −h mod n, no division in the loop).
 fn coefficient(z: &[C], h: i64, tw: &[C]) -> C {
-    let n = z.len() as i64;
-    let mut acc = [0.0, 0.0];
-    for (k, zk) in z.iter().enumerate() {
-        let m = (-h * k as i64).rem_euclid(n) as usize;
+    let n = z.len();
+    let step = (-h).rem_euclid(n as i64) as usize;
+    let (mut acc, mut m) = ([0.0, 0.0], 0usize);
+    for zk in z {
         let p = mul(*zk, tw[m]);
         acc[0] += p[0];
         acc[1] += p[1];
+        m += step;
+        if m >= n {
+            m -= n;
+        }
     }
     [acc[0] / n as f64, acc[1] / n as f64]
 }
@@ -71,19 +75,23 @@ pub fn cycle_path(velocity: &[[f64; 3]], period: f64) -> Vec<[f64; 3]> {
         (h, [w * c[0], w * c[1]])
     }).collect();
     let mean_turn = coefficients[0].1[0];
-    let heading: Vec<f64> = (0..=n)
-        .map(|j| {
-            let mut phi = mean_turn * t_at(j);
-            for &(h, c) in &coefficients[1..] {
-                let e = tw[(h * j as i64).rem_euclid(n as i64) as usize];
-                // (e − 1) / (i h ω) = (e − 1) · (−i) / (h ω).
-                let num = [e[0] - 1.0, e[1]];
-                let q = [num[1] / (h as f64 * omega), -num[0] / (h as f64 * omega)];
-                phi += mul(c, q)[0];
+    // Harmonic by harmonic: c_h (e^{ihωt} − 1) / (ihω) = Re[g_h e^{ihωt}] − Re[g_h] with
+    // g_h = c_h / (ihω) = c_h · (−i) / (hω).
+    let mut heading: Vec<f64> = (0..=n).map(|j| mean_turn * t_at(j)).collect();
+    for &(h, c) in &coefficients[1..] {
+        let hw = h as f64 * omega;
+        let g = [c[1] / hw, -c[0] / hw];
+        let step = h.rem_euclid(n as i64) as usize;
+        let mut m = 0usize;
+        for phi in heading.iter_mut() {
+            let e = tw[m];
+            *phi += g[0] * e[0] - g[1] * e[1] - g[0];
+            m += step;
+            if m >= n {
+                m -= n;
             }
-            phi
-        })
-        .collect();
+        }
+    }
     // The velocity in the cycle's starting axes, less the steady turn: w = e^{i(φ − Ω̄t)} (U_x + i U_y),
     // periodic; the position is ∫ e^{iΩ̄t} w dt, each harmonic integrated exactly.
     let w: Vec<C> = (0..n)
@@ -96,33 +104,53 @@ pub fn cycle_path(velocity: &[[f64; 3]], period: f64) -> Vec<[f64; 3]> {
         let c = coefficient(&w, h, &tw);
         (h, [wt * c[0], wt * c[1]])
     }).collect();
-    (0..=n)
-        .map(|j| {
-            let t = t_at(j);
-            let mut z = [0.0, 0.0];
-            for &(h, c) in &wc {
-                let p = mul(c, integral_of_exp(h as f64 * omega + mean_turn, t));
-                z[0] += p[0];
-                z[1] += p[1];
+    // ∫₀ᵗ W_h e^{i(hω + Ω̄)s} ds harmonic by harmonic; with no steady turn (under 10⁻⁹ rad a
+    // cycle, as a symmetric gait's) that is W_h (e^{ihωt} − 1) / (ihω) (the twiddle table
+    // again), and W_0 t.
+    let steady = (mean_turn * period).abs() >= 1e-9;
+    let mut path: Vec<[f64; 3]> = (0..=n).map(|j| [0.0, 0.0, heading[j]]).collect();
+    for &(h, c) in &wc {
+        let a = h as f64 * omega + mean_turn;
+        if !steady && h != 0 {
+            let a = h as f64 * omega;
+            let g = [c[1] / a, -c[0] / a];
+            let step = h.rem_euclid(n as i64) as usize;
+            let mut m = 0usize;
+            for p in path.iter_mut() {
+                let e = tw[m];
+                let z = mul(g, [e[0] - 1.0, e[1]]);
+                p[0] += z[0];
+                p[1] += z[1];
+                m += step;
+                if m >= n {
+                    m -= n;
+                }
             }
-            [z[0], z[1], heading[j]]
-        })
-        .collect()
+        } else {
+            for (j, p) in path.iter_mut().enumerate() {
+                let z = mul(c, integral_of_exp(a, t_at(j)));
+                p[0] += z[0];
+                p[1] += z[1];
+            }
+        }
+    }
+    path
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    /// A frame driven at U = (u0 + u1 cos ωt, u2 sin 3ωt), Ω = a cos ωt + b: against a fine
+    /// A frame driven at U = (u0 + u1 cos ωt, u2 sin 3ωt), Ω = a cos ωt + b (b = 0 too, a
+    /// symmetric gait's case): against a fine
     /// numerical integration of the same velocity, to near rounding with 16 samples (the
     /// velocity holds few harmonics, the heading's exponential many, all resolved).
     #[test]
     fn the_path_of_a_band_limited_velocity_is_exact() {
         let period = 0.5;
         let w = TAU / period;
-        let vel = |t: f64| [20.0 + 5.0 * (w * t).cos(), 100.0 * (3.0 * w * t).sin(), 0.3 * (w * t).cos() + 0.2];
-        for n in [16usize, 17, 40] {
+        for (n, steady) in [(16usize, 0.2), (17, 0.2), (40, 0.2), (16, 0.0), (17, 0.0)] {
+            let vel = |t: f64| [20.0 + 5.0 * (w * t).cos(), 100.0 * (3.0 * w * t).sin(), 0.3 * (w * t).cos() + steady];
             let samples: Vec<[f64; 3]> = (0..n).map(|k| vel(period * k as f64 / n as f64)).collect();
             let path = cycle_path(&samples, period);
             // RK4 on 20 000 steps.

@@ -14,7 +14,7 @@ use super::cycle_path::cycle_path;
 use super::force_law::{ForceLaw, Lookup};
 use crate::body::Body;
 use crate::gait::Gait;
-use crate::shape::{shape_and_joint_velocities, shape_with};
+use crate::shape::{moving_shape, shape_with};
 
 /// Instants per cycle at which a scene's swim solves the balance, for a body of `segments`
 /// segments. A chain of N rigid segments swims with a ripple in a band around the N-th harmonic
@@ -48,7 +48,9 @@ pub struct RftSwim {
     /// force (the sum of its elements' broadside forces).
     pub worst_residual: f64,
     pub force_scale: f64,
-    /// Evaluations of the force balance (each with its Jacobian) over the solves.
+    /// Instants at which the balance was solved (half the cycle's when it mirrors itself) and
+    /// the evaluations of the balance (each with its Jacobian) over those solves.
+    pub solved_instants: usize,
     pub evaluations: usize,
 }
 
@@ -61,22 +63,39 @@ struct Element {
     length_m: f64,
 }
 
-/// The elements at each of `n` instants evenly over a cycle, with their velocities in the
-/// shape frame from the shape's own rate ([`shape_and_joint_velocities`]).
-fn elements_over_cycle(body: &Body, gait: &Gait, n: usize) -> Vec<Vec<Element>> {
+/// The elements at each of the first `count` of `n` instants evenly over a cycle, with their
+/// velocities in the shape frame from the shape's own rate ([`moving_shape`]).
+fn elements_over_cycle(body: &Body, gait: &Gait, n: usize, count: usize) -> Vec<Vec<Element>> {
     let dt = 1.0 / (gait.frequency_hz() * n as f64);
     let geometry = gait.traveling_wave_geometry(body.length_mm);
-    (0..n)
+    (0..count)
         .map(|k| {
-            let (s, rates) = shape_and_joint_velocities(body, gait, geometry, k as f64 * dt);
+            let m = moving_shape(body, gait, geometry, k as f64 * dt);
+            let rates = &m.joint_velocity;
             (0..body.segments())
                 .map(|i| {
                     let v = [(rates[i][0] + rates[i + 1][0]) / 2.0, (rates[i][1] + rates[i + 1][1]) / 2.0];
-                    Element { r: s.segment_centre(i), v, t: [s.theta[i].cos(), s.theta[i].sin()], length_m: body.segment_length_mm[i] * 1e-3 }
+                    Element { r: m.shape.segment_centre(i), v, t: m.tangent[i], length_m: body.segment_length_mm[i] * 1e-3 }
                 })
                 .collect()
         })
         .collect()
+}
+
+/// Whether half a cycle on, the body is its own mirror image (y → −y in the shape frame) and
+/// moves as its mirror image, checked at a few instants: so for eqs. 3, 5 and 6, whose angles
+/// change sign over half a period. Then the balance at t + T/2 is the mirror of the balance at
+/// t, its solution (U_x, −U_y, −Ω), and half the cycle's solves suffice.
+fn mirrors_over_half_a_cycle(body: &Body, gait: &Gait) -> bool {
+    let period = 1.0 / gait.frequency_hz();
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let tol = 1e-9 * body.length_mm;
+    [0.0, 0.123, 0.377].iter().all(|&u| {
+        let (a, b) = (moving_shape(body, gait, geometry, u * period), moving_shape(body, gait, geometry, (u + 0.5) * period));
+        let mirrored = |p: &[f64; 2], q: &[f64; 2], scale: f64| (p[0] - q[0]).abs() <= scale && (p[1] + q[1]).abs() <= scale;
+        let speed_tol = tol * gait.frequency_hz() * std::f64::consts::TAU;
+        a.shape.joints.iter().zip(&b.shape.joints).all(|(p, q)| mirrored(p, q, tol)) && a.joint_velocity.iter().zip(&b.joint_velocity).all(|(p, q)| mirrored(p, q, speed_tol))
+    })
 }
 
 /// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω),
@@ -181,7 +200,10 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let speed = f * lambda;
     let n = per_cycle.max(8);
     let dt = period / n as f64;
-    let instants = elements_over_cycle(body, gait, n);
+    // Half a cycle solved and the other half mirrored when the gait allows it.
+    let mirror = n % 2 == 0 && mirrors_over_half_a_cycle(body, gait);
+    let solved = if mirror { n / 2 } else { n };
+    let instants = elements_over_cycle(body, gait, n, solved);
     let (mut times, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut q = [0.0; 3];
     let mut worst: f64 = 0.0;
@@ -212,9 +234,13 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
         before = q;
         q = sol;
         worst = worst.max(res);
-        times.push(k as f64 * dt);
         vel.push(q);
     }
+    for k in solved..n {
+        let q = vel[k - solved];
+        vel.push([q[0], -q[1], -q[2]]);
+    }
+    times.extend((0..n).map(|k| k as f64 * dt));
     if worst > 1e-6 * force_scale.max(1e-12) {
         return Err(format!("RFT: the force balance did not converge (residual {worst:.3e} N against the body's {force_scale:.3e} N)"));
     }
@@ -257,7 +283,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     let (a, b) = (centres[0], centres[centres.len() - 1]);
     let dist = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
     let v = dist / (cycles as f64 * period);
-    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale, evaluations })
+    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale, solved_instants: solved, evaluations })
 }
 
 /// The body placed at each of `times` (s) by an RFT swim: its net path turned to `heading_rad`
@@ -359,6 +385,29 @@ mod tests {
         let d1 = ((c[1][0] - c[0][0]).powi(2) + (c[1][1] - c[0][1]).powi(2)).sqrt();
         let d2 = ((c[2][0] - c[1][0]).powi(2) + (c[2][1] - c[1][1]).powi(2)).sqrt();
         assert!((d1 / d2 - 1.0).abs() < 1e-3, "{d1} {d2}");
+    }
+
+    /// The second half of the cycle, mirrored from the first, balances: its velocities give
+    /// zero net force and torque on the body as it is then.
+    #[test]
+    fn the_mirrored_half_cycle_balances() {
+        let body = sandfish(20);
+        let g = gait(0.25);
+        let n = 40;
+        let swim = swim(&body, &g, &law(3.0), 1, n).unwrap();
+        assert_eq!(swim.solved_instants, n / 2);
+        let all = elements_over_cycle(&body, &g, n, n);
+        let lookup = law(3.0).lookup();
+        let speed = g.frequency_hz() * wavelength_mm(&body, &g);
+        for k in n / 2..n {
+            let (r, _) = balance_and_jacobian(&lookup, &all[k], swim.frame_velocity[k], 1e-3 * speed);
+            let size = (r[0] * r[0] + r[1] * r[1] + (r[2] / (body.length_mm * 1e-3)).powi(2)).sqrt();
+            assert!(size < 1e-6 * swim.force_scale, "instant {k}: residual {size:e} N");
+        }
+        // An odd count cannot be mirrored: every instant is solved, and η agrees.
+        let odd = super::swim(&body, &g, &law(3.0), 1, n + 1).unwrap();
+        assert_eq!(odd.solved_instants, n + 1);
+        assert!((odd.wave_efficiency - swim.wave_efficiency).abs() < 1e-3, "{} vs {}", odd.wave_efficiency, swim.wave_efficiency);
     }
 
     /// Placed poses keep the body's length, start at the start point, and travel along the
