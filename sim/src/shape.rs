@@ -92,7 +92,7 @@ pub fn moving_shape(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f
 /// segment's angle solves h(m, t) = m − A k cos φ = 0, φ = k (x_i − ℓ/2 cos θ) + ωt with
 /// cos θ = (1 + m²)^{−1/2}: Newton's method, h' = ∂h/∂m = 1 + A k² sin φ · (ℓ/2) m (1 + m²)^{−3/2}
 /// (near 1: |dθ/dx| ℓ/2 ≪ 1), started from the line through the two segments before. It
-/// converges quadratically, so a step under 1e-9 leaves an error near 1e-18: done. Slopes rather
+/// converges quadratically, so a step under 1e-7 leaves an error near 1e-14: done. Slopes rather
 /// than angles keep the loop to one sin_cos per step. In time: ṁ = −(∂h/∂t)/h' with ∂h/∂t =
 /// A k sin φ (k ẋ_i + ω), θ̇ = ṁ / (1 + m²), and each joint moves as the one before it plus
 /// ℓ θ̇ (sin θ, −cos θ).
@@ -127,7 +127,7 @@ fn traveling_wave_shape(body: &Body, geometry: Option<(f64, f64)>, frequency_hz:
             m -= step;
             cos = 1.0 / (1.0 + m * m).sqrt();
             sin = m * cos;
-            if step.abs() < 1e-9 {
+            if step.abs() < 1e-7 {
                 break;
             }
         }

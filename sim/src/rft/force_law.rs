@@ -170,25 +170,25 @@ impl Lookup {
         let s = s2.sqrt();
         let n = [-t[1], t[0]];
         let (a, c) = (v[0] * t[0] + v[1] * t[1], v[0] * n[0] + v[1] * n[1]);
-        let [perp, par, dperp, dpar] = self.at_with_slope(angle_of(c.abs(), a.abs()));
-        let soft = s / (s + v_soft);
-        let dsoft = v_soft / (s * (s + v_soft) * (s + v_soft));
-        let (sa, sc) = (if a > 0.0 { 1.0 } else if a < 0.0 { -1.0 } else { 0.0 }, if c > 0.0 { 1.0 } else if c < 0.0 { -1.0 } else { 0.0 });
+        let (aa, ca) = (a.abs(), c.abs());
+        let [perp, par, dperp, dpar] = self.at_with_slope(angle_of(ca, aa));
+        let inv = 1.0 / (s + v_soft);
+        let soft = s * inv;
+        let dsoft = v_soft * inv * inv / s;
+        // The signs: where a (or c) is 0, par (or perp) is too, so either sign serves.
+        let (sa, sc) = (a.signum(), c.signum());
         let (fa, fc) = (-par * sa * soft, -perp * sc * soft);
-        // ∂(f_a, f_c)/∂(a, c); sgn(a)² = 1 wherever it matters.
-        let (psi_a, psi_c) = (-c.abs() * sa / s2, a.abs() * sc / s2);
-        let j_aa = -sa * (dpar * psi_a * soft + par * dsoft * a);
-        let j_ac = -sa * (dpar * psi_c * soft + par * dsoft * c);
-        let j_ca = -sc * (dperp * psi_a * soft + perp * dsoft * a);
-        let j_cc = -sc * (dperp * psi_c * soft + perp * dsoft * c);
-        // Back to x, y: f = f_a t + f_c n, with a = v·t and c = v·n.
+        // ∂(f_a, f_c)/∂(a, c), the signs' squares taken out.
+        let k = soft / s2;
+        let j_aa = dpar * ca * k - par * dsoft * aa;
+        let j_ac = -sa * (sc * dpar * aa * k + par * dsoft * c);
+        let j_ca = sc * (sa * dperp * ca * k - perp * dsoft * a);
+        let j_cc = -dperp * aa * k - perp * dsoft * ca;
+        // Back to x, y: f = f_a t + f_c n, with a = v·t and c = v·n: J = [t n] J_ac [t n]ᵀ.
         let f = [fa * t[0] + fc * n[0], fa * t[1] + fc * n[1]];
-        let mut jac = [[0.0; 2]; 2];
-        for m in 0..2 {
-            for k in 0..2 {
-                jac[m][k] = t[m] * (j_aa * t[k] + j_ac * n[k]) + n[m] * (j_ca * t[k] + j_cc * n[k]);
-            }
-        }
+        let u = [j_aa * t[0] + j_ac * n[0], j_aa * t[1] + j_ac * n[1]];
+        let w = [j_ca * t[0] + j_cc * n[0], j_ca * t[1] + j_cc * n[1]];
+        let jac = [[t[0] * u[0] + n[0] * w[0], t[0] * u[1] + n[0] * w[1]], [t[1] * u[0] + n[1] * w[0], t[1] * u[1] + n[1] * w[1]]];
         (f, jac)
     }
 }

@@ -65,9 +65,8 @@ struct Element {
 
 /// The elements at each of the first `count` of `n` instants evenly over a cycle, with their
 /// velocities in the shape frame from the shape's own rate ([`moving_shape`]).
-fn elements_over_cycle(body: &Body, gait: &Gait, n: usize, count: usize) -> Vec<Vec<Element>> {
+fn elements_over_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, n: usize, count: usize) -> Vec<Vec<Element>> {
     let dt = 1.0 / (gait.frequency_hz() * n as f64);
-    let geometry = gait.traveling_wave_geometry(body.length_mm);
     (0..count)
         .map(|k| {
             let m = moving_shape(body, gait, geometry, k as f64 * dt);
@@ -83,14 +82,13 @@ fn elements_over_cycle(body: &Body, gait: &Gait, n: usize, count: usize) -> Vec<
 }
 
 /// Whether half a cycle on, the body is its own mirror image (y → −y in the shape frame) and
-/// moves as its mirror image, checked at a few instants: so for eqs. 3, 5 and 6, whose angles
-/// change sign over half a period. Then the balance at t + T/2 is the mirror of the balance at
+/// moves as its mirror image, checked at an instant: so for eqs. 3, 5 and 6, whose angles change
+/// sign over half a period (and the chain is built the same way from either). Then the balance at t + T/2 is the mirror of the balance at
 /// t, its solution (U_x, −U_y, −Ω), and half the cycle's solves suffice.
-fn mirrors_over_half_a_cycle(body: &Body, gait: &Gait) -> bool {
+fn mirrors_over_half_a_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>) -> bool {
     let period = 1.0 / gait.frequency_hz();
-    let geometry = gait.traveling_wave_geometry(body.length_mm);
     let tol = 1e-9 * body.length_mm;
-    [0.0, 0.123, 0.377].iter().all(|&u| {
+    [0.123].iter().all(|&u| {
         let (a, b) = (moving_shape(body, gait, geometry, u * period), moving_shape(body, gait, geometry, (u + 0.5) * period));
         let mirrored = |p: &[f64; 2], q: &[f64; 2], scale: f64| (p[0] - q[0]).abs() <= scale && (p[1] + q[1]).abs() <= scale;
         let speed_tol = tol * gait.frequency_hz() * std::f64::consts::TAU;
@@ -189,22 +187,29 @@ fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
 
 /// The body's wavelength (mm): eq. 3's geometry, or the body length over its periods.
 pub fn wavelength_mm(body: &Body, gait: &Gait) -> f64 {
-    gait.traveling_wave_geometry(body.length_mm).map(|g| g.0).unwrap_or(body.length_mm / gait.periods_on_body())
+    wavelength_with(body, gait, gait.traveling_wave_geometry(body.length_mm))
+}
+
+/// [`wavelength_mm`] with eq. 3's geometry worked out already.
+fn wavelength_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>) -> f64 {
+    geometry.map(|g| g.0).unwrap_or(body.length_mm / gait.periods_on_body())
 }
 
 /// Swims `cycles` whole cycles with the balance solved at `per_cycle` instants per cycle.
 pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
     let f = gait.frequency_hz();
     let period = 1.0 / f;
-    let lambda = wavelength_mm(body, gait);
+    // Eq. 3's wavelength and amplitude take an arc-length quadrature: once.
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let lambda = wavelength_with(body, gait, geometry);
     let speed = f * lambda;
     let n = per_cycle.max(8);
     let dt = period / n as f64;
     // Half a cycle solved and the other half mirrored when the gait allows it.
-    let mirror = n % 2 == 0 && mirrors_over_half_a_cycle(body, gait);
+    let mirror = n % 2 == 0 && mirrors_over_half_a_cycle(body, gait, geometry);
     let solved = if mirror { n / 2 } else { n };
-    let instants = elements_over_cycle(body, gait, n, solved);
-    let (mut times, mut vel) = (Vec::with_capacity(n), Vec::with_capacity(n));
+    let instants = elements_over_cycle(body, gait, geometry, n, solved);
+    let (mut times, mut vel): (Vec<f64>, Vec<[f64; 3]>) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut q = [0.0; 3];
     let mut worst: f64 = 0.0;
     let force_scale: f64 = (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
@@ -212,11 +217,11 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     // Solved to 1e-9 of the body's force (the swim is refused above 1e-6); each instant
     // started from the line through the two before.
     let tol = 1e-9 * force_scale.max(1e-12);
-    let mut before = q;
     let lookup = law.lookup();
     let mut evaluations = 0;
     for (k, els) in instants.iter().enumerate() {
-        let guess = if k >= 2 { [2.0 * q[0] - before[0], 2.0 * q[1] - before[1], 2.0 * q[2] - before[2]] } else { q };
+        // The line through the two instants before (a parabola through three does worse).
+        let guess = if k >= 2 { [0, 1, 2].map(|c| 2.0 * vel[k - 1][c] - vel[k - 2][c]) } else { q };
         let (mut sol, mut res, used) = solve(&lookup, els, guess, speed, body.length_mm, tol);
         evaluations += used;
         // Lost (the extrapolation overshot into a flat or kinked part of the balance): again
@@ -231,7 +236,6 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
                 (sol, res) = (s2, r2);
             }
         }
-        before = q;
         q = sol;
         worst = worst.max(res);
         vel.push(q);
@@ -246,7 +250,6 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     }
     // The centre of mass in the shape frame over the cycle.
     let m_total: f64 = body.segment_mass_g.iter().sum();
-    let geometry = gait.traveling_wave_geometry(body.length_mm);
     let com_at = |t: f64| {
         let s = shape_with(body, gait, geometry, t);
         let mut c = [0.0, 0.0];
@@ -396,7 +399,7 @@ mod tests {
         let n = 40;
         let swim = swim(&body, &g, &law(3.0), 1, n).unwrap();
         assert_eq!(swim.solved_instants, n / 2);
-        let all = elements_over_cycle(&body, &g, n, n);
+        let all = elements_over_cycle(&body, &g, g.traveling_wave_geometry(body.length_mm), n, n);
         let lookup = law(3.0).lookup();
         let speed = g.frequency_hz() * wavelength_mm(&body, &g);
         for k in n / 2..n {
