@@ -5,7 +5,7 @@
 
 use sandswim_sim::gait::Gait;
 use sandswim_sim::rft::force_law::ForceLaw;
-use sandswim_sim::rft::swimmer::{instants_per_cycle, swim};
+use sandswim_sim::rft::swimmer::{instants_per_cycle, swim, RftOptions};
 use std::path::Path;
 
 pub fn bench_rft(segments: usize, instants: Option<usize>, repeats: usize, law_path: &Path, quiet: bool) -> anyhow::Result<()> {
@@ -19,11 +19,11 @@ pub fn bench_rft(segments: usize, instants: Option<usize>, repeats: usize, law_p
     let body = sandswim_sim::body::sandfish(segments);
     let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 2.0 };
     // One untimed run (caches, page faults), then the timed ones.
-    let first = swim(&body, &gait, &law, 1, instants).map_err(anyhow::Error::msg)?;
+    let first = swim(&body, &gait, &law, RftOptions::default(), 1, instants).map_err(anyhow::Error::msg)?;
     let started = std::time::Instant::now();
     let mut eta = 0.0;
     for _ in 0..repeats {
-        eta = swim(&body, &gait, &law, 1, instants).map_err(anyhow::Error::msg)?.wave_efficiency;
+        eta = swim(&body, &gait, &law, RftOptions::default(), 1, instants).map_err(anyhow::Error::msg)?.wave_efficiency;
     }
     let ms = 1e3 * started.elapsed().as_secs_f64() / repeats as f64;
     anyhow::ensure!(eta == first.wave_efficiency, "the swim is not repeatable ({eta} then {})", first.wave_efficiency);

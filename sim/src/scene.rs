@@ -118,11 +118,14 @@ pub struct Scene {
     pub views: Vec<ViewSpec>,
     pub metadata: BTreeMap<String, String>,
     pub dem: DemOptions,
+    /// The RFT tier's options (`[rft]`: `head = "tapered" | "flat"`, `limbs = "along" |
+    /// "out"`).
+    pub rft: crate::rft::swimmer::RftOptions,
 }
 
 const TOP_KEYS: &[&str] = &[
     "name", "body", "segments", "tier", "cycles", "duration_s", "fps", "seed", "heading_deg", "depth_mm", "entry_angle_deg", "stations", "gait", "medium", "view", "sweep",
-    "limbs", "markers", "metadata", "recoil", "dem",
+    "limbs", "markers", "metadata", "recoil", "dem", "rft",
 ];
 
 impl Scene {
@@ -268,6 +271,24 @@ impl Scene {
         if tier == Tier::Dem && crate::dem::media::Medium::by_name(&medium.name).is_none() {
             return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
         }
+        let r = k.sub("rft", "rft.", &empty)?;
+        r.only(&["head", "limbs"])?;
+        if tier != Tier::Rft && t.contains_key("rft") {
+            return Err(k.err("rft", "options for the rft tier in a scene of another tier").into());
+        }
+        let rft = crate::rft::swimmer::RftOptions {
+            flat_head: match r.string("head")?.as_deref() {
+                None | Some("tapered") => false,
+                Some("flat") => true,
+                Some(s) => return Err(r.err("head", &format!("`{s}` is not one of tapered, flat")).into()),
+            },
+            limbs: match r.string("limbs")?.as_deref() {
+                None | Some("along") => false,
+                Some("out") if body.limbs.is_empty() => return Err(r.err("limbs", "`out`, but the body has no [[limbs]]").into()),
+                Some("out") => true,
+                Some(s) => return Err(r.err("limbs", &format!("`{s}` is not one of along (laid along the sides), out")).into()),
+            },
+        };
         let mut metadata = BTreeMap::new();
         if let Some(toml::Value::Table(meta)) = t.get("metadata") {
             for (key, v) in meta {
@@ -305,6 +326,7 @@ impl Scene {
             views,
             metadata,
             dem,
+            rft,
         })
     }
 
@@ -516,6 +538,18 @@ mm_per_px = 0.5
         assert!(e.contains("`view.zoom`") && e.contains("unknown"), "{e}");
         let e = Scene::parse(&SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\""), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("`gait.wave_efficiency`") && e.contains("work η out"), "a dem scene gives no η: {e}");
+        let dir = tempfile::tempdir().unwrap();
+        let law = crate::rft::force_law::ForceLaw { medium: "m".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: vec![0.0, 90.0], perp_n_per_m: vec![0.0, 30.0], par_n_per_m: vec![10.0, 0.0], head_drag_n: None };
+        std::fs::write(dir.path().join("law.toml"), toml::to_string(&law).unwrap()).unwrap();
+        let rft = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"rft\"").replace("wave_efficiency = 0.5\n", "") + &format!("[medium]\nname = \"m\"\nrft_law = {:?}\n", dir.path().join("law.toml").display().to_string());
+        let ok = &Scene::parse(&format!("{rft}\n[rft]\nhead = \"flat\"\n"), Path::new("s.toml")).unwrap()[0];
+        assert!(ok.rft.flat_head && !ok.rft.limbs);
+        let e = Scene::parse(&format!("{rft}\n[rft]\nhead = \"round\"\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`rft.head`") && e.contains("tapered, flat"), "{e}");
+        let e = Scene::parse(&format!("{rft}\n[rft]\nlimbs = \"out\"\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`rft.limbs`") && e.contains("no [[limbs]]"), "{e}");
+        let e = Scene::parse(&format!("{SCENE}\n[rft]\nhead = \"flat\"\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("`rft`"), "[rft] in a kinematic scene: {e}");
         let e = Scene::parse(&format!("{SCENE}\n[dem]\nmargin_mm = 5\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("`dem`"), "[dem] in a kinematic scene: {e}");
     }

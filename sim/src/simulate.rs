@@ -51,7 +51,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
         }
         Tier::Rft => {
             let law = scene.medium.rft_law.as_ref().expect("an rft scene carries its force law");
-            let (poses, swim) = crate::rft::swimmer::place(&scene.body, &scene.gait, law, heading_rad, [0.0, 0.0], &scene.times()).map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
+            let (poses, swim) = crate::rft::swimmer::place(&scene.body, &scene.gait, law, scene.rft, heading_rad, [0.0, 0.0], &scene.times()).map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
             (poses, swim.forward_speed_mm_s)
         }
         Tier::Dem => {
@@ -300,6 +300,10 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
     meta.insert("scene".into(), scene.name.clone());
     meta.insert("subject".into(), format!("sim:{}", scene.body.kind.name()));
     meta.insert("tier".into(), scene.tier.name().into());
+    if scene.tier == Tier::Rft {
+        meta.insert("head".into(), if scene.rft.flat_head { "flat" } else { "tapered" }.into());
+        meta.insert("limbs".into(), if scene.rft.limbs { "out" } else { "along" }.into());
+    }
     meta.insert("recoil".into(), format!("{:?}", scene.recoil).to_lowercase());
     meta.insert("gait".into(), scene.gait.name().into());
     meta.insert("medium".into(), scene.medium.name.clone());

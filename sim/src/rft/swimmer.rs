@@ -28,6 +28,21 @@ pub fn instants_per_cycle(segments: usize) -> usize {
     (segments + 40).max(48)
 }
 
+/// The thesis' variations of the RFT body (ch. III: a square-tube head against the tapered one,
+/// and limbs held out against limbs laid along the sides).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct RftOptions {
+    /// A blunt head: the snout's end face pushes grains ahead, the law's `head_drag_n` (the
+    /// calibration element's end face, moving along its axis) against the head's forward
+    /// motion, scaled by cos ψ and nothing when the head backs. Without it the head is tapered
+    /// to a point and feels only its sides' drag.
+    pub flat_head: bool,
+    /// The body's limbs held out at their angles: each a rod (both sides) moving with its
+    /// segment, its force per length the law's scaled by its width over the law element's
+    /// (broadside drag goes with the face that pushes the grains).
+    pub limbs: bool,
+}
+
 /// What a run of the RFT tier gives.
 #[derive(Clone, Debug)]
 pub struct RftSwim {
@@ -60,23 +75,61 @@ struct Element {
     r: [f64; 2],
     v: [f64; 2],
     t: [f64; 2],
+    /// The length (m) the law's force per length acts over (a limb's scaled by its width).
     length_m: f64,
 }
 
-/// The elements at each of the first `count` of `n` instants evenly over a cycle, with their
+/// The body at an instant: its elements, and with a flat head the snout's point, velocity and
+/// forward tangent.
+struct Instant {
+    elements: Vec<Element>,
+    snout: Option<Element>,
+}
+
+/// The body at each of the first `count` of `n` instants evenly over a cycle, its elements'
 /// velocities in the shape frame from the shape's own rate ([`moving_shape`]).
-fn elements_over_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, n: usize, count: usize) -> Vec<Vec<Element>> {
+fn elements_over_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, n: usize, count: usize, options: RftOptions, law_width_mm: f64) -> Vec<Instant> {
     let dt = 1.0 / (gait.frequency_hz() * n as f64);
     (0..count)
         .map(|k| {
             let m = moving_shape(body, gait, geometry, k as f64 * dt);
-            let rates = &m.joint_velocity;
-            (0..body.segments())
+            let (joints, rates) = (&m.shape.joints, &m.joint_velocity);
+            let mut elements: Vec<Element> = (0..body.segments())
                 .map(|i| {
                     let v = [(rates[i][0] + rates[i + 1][0]) / 2.0, (rates[i][1] + rates[i + 1][1]) / 2.0];
                     Element { r: m.shape.segment_centre(i), v, t: m.tangent[i], length_m: body.segment_length_mm[i] * 1e-3 }
                 })
-                .collect()
+                .collect();
+            if options.limbs {
+                for limb in &body.limbs {
+                    // The segment the limb hangs from, the point on it, and that segment's
+                    // turning rate θ̇ = −(ė · n) / ℓ (e = joint i+1 − joint i = −ℓ t).
+                    let (mut i, mut s0) = (0, 0.0);
+                    while i + 1 < body.segments() && limb.s_mm > s0 + body.segment_length_mm[i] {
+                        s0 += body.segment_length_mm[i];
+                        i += 1;
+                    }
+                    let (l, t) = (body.segment_length_mm[i], m.tangent[i]);
+                    let u = ((limb.s_mm - s0) / l).clamp(0.0, 1.0);
+                    let lerp = |a: [f64; 2], b: [f64; 2]| [a[0] + u * (b[0] - a[0]), a[1] + u * (b[1] - a[1])];
+                    let (p, vp) = (lerp(joints[i], joints[i + 1]), lerp(rates[i], rates[i + 1]));
+                    let n = [-t[1], t[0]];
+                    let e_dot = [rates[i + 1][0] - rates[i][0], rates[i + 1][1] - rates[i][1]];
+                    let spin = -(e_dot[0] * n[0] + e_dot[1] * n[1]) / l;
+                    let half = body.width_at(limb.s_mm) / 2.0;
+                    let a = limb.angle_deg.to_radians();
+                    for side in [-1.0, 1.0] {
+                        let out = [n[0] * side, n[1] * side];
+                        let dir = [-t[0] * a.cos() + out[0] * a.sin(), -t[1] * a.cos() + out[1] * a.sin()];
+                        let arm = [out[0] * half + dir[0] * limb.length_mm / 2.0, out[1] * half + dir[1] * limb.length_mm / 2.0];
+                        let r = [p[0] + arm[0], p[1] + arm[1]];
+                        let v = [vp[0] - spin * arm[1], vp[1] + spin * arm[0]];
+                        elements.push(Element { r, v, t: dir, length_m: limb.length_mm * 1e-3 * limb.width_mm / law_width_mm });
+                    }
+                }
+            }
+            let snout = options.flat_head.then(|| Element { r: joints[0], v: rates[0], t: m.tangent[0], length_m: 0.0 });
+            Instant { elements, snout }
         })
         .collect()
 }
@@ -96,17 +149,35 @@ fn mirrors_over_half_a_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f6
     })
 }
 
-/// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω),
-/// and their Jacobian with respect to q from each element's force derivative: the
+/// A flat head's drag (N) at the snout, of tangent `t` (forward) moving at `v`: −H cos ψ t while
+/// the head moves forward (cos ψ = v̂·t > 0), nothing while it backs, softened as the elements'
+/// forces are; with its derivative by v (∂ cos ψ / ∂v = (t − cos ψ v̂) / |v|).
+fn head_force_and_jacobian(h: f64, t: [f64; 2], v: [f64; 2], v_soft: f64) -> ([f64; 2], [[f64; 2]; 2]) {
+    let s = (v[0] * v[0] + v[1] * v[1]).sqrt();
+    let along = v[0] * t[0] + v[1] * t[1];
+    if s == 0.0 || along <= 0.0 {
+        return ([0.0; 2], [[0.0; 2]; 2]);
+    }
+    let (cos, soft) = (along / s, s / (s + v_soft));
+    let dsoft = v_soft / ((s + v_soft) * (s + v_soft));
+    let size = h * cos * soft;
+    // ∂size/∂v_k = h (soft ∂cos/∂v_k + cos ∂soft/∂v_k), ∂soft/∂v_k = dsoft v_k / s.
+    let grad = [0, 1].map(|k| h * (soft * (t[k] - cos * v[k] / s) / s + cos * dsoft * v[k] / s));
+    ([-size * t[0], -size * t[1]], [[-t[0] * grad[0], -t[0] * grad[1]], [-t[1] * grad[0], -t[1] * grad[1]]])
+}
+
+/// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω)
+/// (a flat head's drag `head_drag_n` included when the body has a snout face), and their Jacobian with respect to q from each element's force derivative: the
 /// element moves at v = (U_x − Ω r_y, U_y + Ω r_x) + its own velocity, so ∂v/∂q = [[1, 0, −r_y],
 /// [0, 1, r_x]].
-fn balance_and_jacobian(law: &Lookup, els: &[Element], q: [f64; 3], v_soft: f64) -> ([f64; 3], [[f64; 3]; 3]) {
+fn balance_and_jacobian(law: &Lookup, body: &Instant, head_drag_n: f64, q: [f64; 3], v_soft: f64) -> ([f64; 3], [[f64; 3]; 3]) {
     let mut out = [0.0; 3];
     let mut jac = [[0.0; 3]; 3];
-    for e in els {
+    let head = body.snout.as_ref().map(|e| (e, true));
+    for (e, is_head) in body.elements.iter().map(|e| (e, false)).chain(head) {
         let v = [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
-        let (f, dfdv) = law.force_and_jacobian(e.t, v, v_soft);
-        let (l, arm) = (e.length_m, 1e-3 * e.length_m);
+        let (f, dfdv, l) = if is_head { let (f, j) = head_force_and_jacobian(head_drag_n, e.t, v, v_soft); (f, j, 1.0) } else { let (f, j) = law.force_and_jacobian(e.t, v, v_soft); (f, j, e.length_m) };
+        let arm = 1e-3 * l;
         out[0] += f[0] * l;
         out[1] += f[1] * l;
         out[2] += (e.r[0] * f[1] - e.r[1] * f[0]) * arm;
@@ -125,12 +196,12 @@ fn balance_and_jacobian(law: &Lookup, els: &[Element], q: [f64; 3], v_soft: f64)
 /// method with the balance's exact Jacobian, each step held to a trust region and halved until
 /// the residual falls. Solves to a residual of `tol` (N); returns the solution, its residual and
 /// the balance evaluations it took.
-fn solve(law: &Lookup, els: &[Element], mut q: [f64; 3], speed: f64, length_mm: f64, tol: f64) -> ([f64; 3], f64, usize) {
+fn solve(law: &Lookup, body: &Instant, head_drag_n: f64, mut q: [f64; 3], speed: f64, length_mm: f64, tol: f64) -> ([f64; 3], f64, usize) {
     let v_soft = 1e-3 * speed;
     // Torque in N·m over the body length in m: comparable with the forces.
     let to_m = length_mm * 1e-3;
     let scaled = |q: [f64; 3]| {
-        let (b, mut j) = balance_and_jacobian(law, els, q, v_soft);
+        let (b, mut j) = balance_and_jacobian(law, body, head_drag_n, q, v_soft);
         for x in j[2].iter_mut() {
             *x /= to_m;
         }
@@ -196,7 +267,12 @@ fn wavelength_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>) -> f6
 }
 
 /// Swims `cycles` whole cycles with the balance solved at `per_cycle` instants per cycle.
-pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
+pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
+    let head_drag_n = match (options.flat_head, law.head_drag_n) {
+        (false, _) => 0.0,
+        (true, Some(h)) => h,
+        (true, None) => return Err(format!("a flat head needs the law's head_drag_n (the end face's drag), which the {} law ({}) has not: recalibrate it", law.medium, law.source)),
+    };
     let f = gait.frequency_hz();
     let period = 1.0 / f;
     // Eq. 3's wavelength and amplitude take an arc-length quadrature: once.
@@ -208,7 +284,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     // Half a cycle solved and the other half mirrored when the gait allows it.
     let mirror = n % 2 == 0 && mirrors_over_half_a_cycle(body, gait, geometry);
     let solved = if mirror { n / 2 } else { n };
-    let instants = elements_over_cycle(body, gait, geometry, n, solved);
+    let instants = elements_over_cycle(body, gait, geometry, n, solved, options, law.width_mm);
     let (mut times, mut vel): (Vec<f64>, Vec<[f64; 3]>) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut q = [0.0; 3];
     let mut worst: f64 = 0.0;
@@ -222,7 +298,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
     for (k, els) in instants.iter().enumerate() {
         // The line through the two instants before (a parabola through three does worse).
         let guess = if k >= 2 { [0, 1, 2].map(|c| 2.0 * vel[k - 1][c] - vel[k - 2][c]) } else { q };
-        let (mut sol, mut res, used) = solve(&lookup, els, guess, speed, body.length_mm, tol);
+        let (mut sol, mut res, used) = solve(&lookup, els, head_drag_n, guess, speed, body.length_mm, tol);
         evaluations += used;
         // Lost (the extrapolation overshot into a flat or kinked part of the balance): again
         // from the instant before and from rest.
@@ -230,7 +306,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
             if res <= tol {
                 break;
             }
-            let (s2, r2, used) = solve(&lookup, els, start, speed, body.length_mm, tol);
+            let (s2, r2, used) = solve(&lookup, els, head_drag_n, start, speed, body.length_mm, tol);
             evaluations += used;
             if r2 < res {
                 (sol, res) = (s2, r2);
@@ -291,11 +367,11 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, cycles: usize, per_cycle: 
 
 /// The body placed at each of `times` (s) by an RFT swim: its net path turned to `heading_rad`
 /// and started with its centre of mass at `start` (mm). Returns the poses and the swim.
-pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, heading_rad: f64, start: [f64; 2], times: &[f64]) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
+pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, heading_rad: f64, start: [f64; 2], times: &[f64]) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
     let period = 1.0 / gait.frequency_hz();
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
-    let swim = swim(body, gait, law, cycles, instants_per_cycle(body.segments()))?;
+    let swim = swim(body, gait, law, options, cycles, instants_per_cycle(body.segments()))?;
     let poses = poses_on_path(body, gait, &swim.frame_path, swim.centre_per_cycle[0], swim.centre_per_cycle[cycles], heading_rad, start, times);
     Ok((poses, swim))
 }
@@ -373,12 +449,12 @@ mod tests {
     #[test]
     fn anisotropic_drag_propels_head_first() {
         let body = sandfish(50);
-        let weak = swim(&body, &gait(0.2), &law(1.5), 2, 64).unwrap();
-        let strong = swim(&body, &gait(0.2), &law(3.0), 2, 64).unwrap();
+        let weak = swim(&body, &gait(0.2), &law(1.5), RftOptions::default(), 2, 64).unwrap();
+        let strong = swim(&body, &gait(0.2), &law(3.0), RftOptions::default(), 2, 64).unwrap();
         assert!(weak.worst_residual < 1e-6 * weak.force_scale);
         assert!(strong.wave_efficiency > weak.wave_efficiency && weak.wave_efficiency > 0.05, "{} {}", weak.wave_efficiency, strong.wave_efficiency);
         assert!(strong.wave_efficiency < 1.0);
-        let none = swim(&body, &gait(0.2), &law(1.0), 2, 64).unwrap();
+        let none = swim(&body, &gait(0.2), &law(1.0), RftOptions::default(), 2, 64).unwrap();
         assert!(none.wave_efficiency < 0.02, "isotropic drag: η = {}", none.wave_efficiency);
         // Head first: the snout is at +x of the shape frame; the frame moves along +x on average.
         let mean_ux: f64 = strong.frame_velocity.iter().map(|q| q[0]).sum::<f64>() / strong.frame_velocity.len() as f64;
@@ -397,20 +473,60 @@ mod tests {
         let body = sandfish(20);
         let g = gait(0.25);
         let n = 40;
-        let swim = swim(&body, &g, &law(3.0), 1, n).unwrap();
+        let swim = swim(&body, &g, &law(3.0), RftOptions::default(), 1, n).unwrap();
         assert_eq!(swim.solved_instants, n / 2);
-        let all = elements_over_cycle(&body, &g, g.traveling_wave_geometry(body.length_mm), n, n);
+        let all = elements_over_cycle(&body, &g, g.traveling_wave_geometry(body.length_mm), n, n, RftOptions::default(), 10.0);
         let lookup = law(3.0).lookup();
         let speed = g.frequency_hz() * wavelength_mm(&body, &g);
         for k in n / 2..n {
-            let (r, _) = balance_and_jacobian(&lookup, &all[k], swim.frame_velocity[k], 1e-3 * speed);
+            let (r, _) = balance_and_jacobian(&lookup, &all[k], 0.0, swim.frame_velocity[k], 1e-3 * speed);
             let size = (r[0] * r[0] + r[1] * r[1] + (r[2] / (body.length_mm * 1e-3)).powi(2)).sqrt();
             assert!(size < 1e-6 * swim.force_scale, "instant {k}: residual {size:e} N");
         }
         // An odd count cannot be mirrored: every instant is solved, and η agrees.
-        let odd = super::swim(&body, &g, &law(3.0), 1, n + 1).unwrap();
+        let odd = super::swim(&body, &g, &law(3.0), RftOptions::default(), 1, n + 1).unwrap();
         assert_eq!(odd.solved_instants, n + 1);
         assert!((odd.wave_efficiency - swim.wave_efficiency).abs() < 1e-3, "{} vs {}", odd.wave_efficiency, swim.wave_efficiency);
+    }
+
+    /// A blunt head's drag and limbs held out both slow the body (thesis ch. III: the square-tube
+    /// head and the extended limbs lower η); a flat head needs the law's end-face drag.
+    #[test]
+    fn a_flat_head_and_limbs_out_slow_the_body() {
+        let mut body = sandfish(30);
+        body.limbs = vec![crate::body::Limb { s_mm: 25.0, length_mm: 12.0, width_mm: 3.0, angle_deg: 90.0 }, crate::body::Limb { s_mm: 60.0, length_mm: 14.0, width_mm: 3.0, angle_deg: 90.0 }];
+        let mut l = law(3.0);
+        let g = gait(0.2);
+        let plain = swim(&body, &g, &l, RftOptions::default(), 1, 70).unwrap().wave_efficiency;
+        let err = swim(&body, &g, &l, RftOptions { flat_head: true, limbs: false }, 1, 70).unwrap_err();
+        assert!(err.contains("head_drag_n"), "{err}");
+        l.head_drag_n = Some(0.2);
+        let flat = swim(&body, &g, &l, RftOptions { flat_head: true, limbs: false }, 1, 70).unwrap();
+        let limbs = swim(&body, &g, &l, RftOptions { flat_head: false, limbs: true }, 1, 70).unwrap();
+        assert!(flat.wave_efficiency < 0.97 * plain && flat.wave_efficiency > 0.0, "flat head {} vs {plain}", flat.wave_efficiency);
+        assert!(limbs.wave_efficiency < 0.97 * plain && limbs.wave_efficiency > 0.0, "limbs out {} vs {plain}", limbs.wave_efficiency);
+        assert!(flat.worst_residual < 1e-6 * flat.force_scale && limbs.worst_residual < 1e-6 * limbs.force_scale);
+    }
+
+    #[test]
+    fn the_head_drag_derivative_is_its_slope() {
+        let t = [0.8, 0.6];
+        for v in [[1.0, 0.2], [0.3, 0.9], [2.0, -1.0]] {
+            let (f, j) = head_force_and_jacobian(0.5, t, v, 0.01);
+            assert!(f[0] * t[0] + f[1] * t[1] < 0.0, "against the head's forward motion");
+            for k in 0..2 {
+                let h = 1e-6;
+                let (mut up, mut down) = (v, v);
+                up[k] += h;
+                down[k] -= h;
+                let (fu, fd) = (head_force_and_jacobian(0.5, t, up, 0.01).0, head_force_and_jacobian(0.5, t, down, 0.01).0);
+                for m in 0..2 {
+                    let slope = (fu[m] - fd[m]) / (2.0 * h);
+                    assert!((j[m][k] - slope).abs() < 1e-5 * (1.0 + slope.abs()), "{v:?}: {} vs {slope}", j[m][k]);
+                }
+            }
+        }
+        assert_eq!(head_force_and_jacobian(0.5, t, [-1.0, 0.1], 0.01).0, [0.0, 0.0], "a backing head pushes no grains ahead");
     }
 
     /// Placed poses keep the body's length, start at the start point, and travel along the
@@ -420,7 +536,7 @@ mod tests {
         let body = sandfish(50);
         let g = gait(0.2);
         let times: Vec<f64> = (0..=200).map(|k| k as f64 / 100.0).collect();
-        let (poses, swim) = place(&body, &g, &law(3.0), 0.5, [10.0, 20.0], &times).unwrap();
+        let (poses, swim) = place(&body, &g, &law(3.0), RftOptions::default(), 0.5, [10.0, 20.0], &times).unwrap();
         let c0 = poses[0].centre_of_mass;
         assert!((c0[0] - 10.0).abs() < 1e-9 && (c0[1] - 20.0).abs() < 1e-9, "{c0:?}");
         // Four whole cycles at 2 Hz: the centre of mass advances v·t along the heading.
