@@ -15,6 +15,7 @@ mod sim_calibrate;
 mod sim_bench_rft;
 mod sim_validate;
 mod simulate;
+mod tiers;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
@@ -70,6 +71,18 @@ enum Command {
         scenes: PathBuf,
         #[arg(long, short)]
         out: PathBuf,
+    },
+    /// The RFT tier against the DEM on the same scenes, from a `reproduce` of each: η, bl/cycle
+    /// and cost side by side, and where the RFT agrees (η within 10 %) — the table
+    /// (media/tier-agreement.csv) that `tier = "auto"` chooses from.
+    Tiers {
+        /// `sandswim reproduce --tier rft` output.
+        rft_out: PathBuf,
+        /// `sandswim reproduce --tier dem` output.
+        dem_out: PathBuf,
+        /// Where the table goes (default RFT_OUT/tier-agreement.csv).
+        #[arg(long)]
+        out: Option<PathBuf>,
     },
     /// Simulated runs beside measured ones: two `process` outputs grouped by metadata, with the
     /// differences of η, A/λ, f and speed (SIM_OUT/compare.csv).
@@ -264,6 +277,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
         Command::Reproduce { tier, scenes, out } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet),
+        Command::Tiers { rft_out, dem_out, out } => tiers::tiers(&rft_out, &dem_out, out.as_deref()),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
             demo::demo(&out, cli.quiet)

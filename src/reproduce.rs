@@ -1,7 +1,7 @@
 //! `sandswim reproduce --tier rft|dem --out DIR`: the thesis' swimming results from one tier.
 //! Runs the tier's scenes (`scenes/sandfish-T.toml`, `robot-T.toml`, the sweeps
-//! `sweep-{frequency,amplitude,periods,segments,robot-amplitude}-T.toml`, and for the DEM `sweep-friction-dem`
-//! and `sandfish-flat-head-dem`) into `DIR/runs`, processes every run (`DIR/processed`), and
+//! `sweep-{frequency,amplitude,periods,segments,robot-amplitude}-T.toml`, for the DEM `sweep-friction-dem`
+//! and `sandfish-flat-head-dem`, for the RFT `sandfish-flat-head-rft` and `sandfish-limbs-rft`) into `DIR/runs`, processes every run (`DIR/processed`), and
 //! writes `DIR/reproduction.csv` (each run's simulated numbers, and what `process` measured on
 //! its render), one SVG per thesis figure, and `DIR/reproduction.md`. Scenes missing from the
 //! folder are skipped and said so.
@@ -15,6 +15,8 @@ use std::path::{Path, PathBuf};
 struct Run {
     scene: String,
     label: String,
+    body: String,
+    medium: String,
     truth: serde_json::Value,
     segments: usize,
     mu: (Option<f64>, Option<f64>),
@@ -31,6 +33,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
     let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"].iter().map(|s| format!("{s}-{tier}")).collect();
     if tier == "dem" {
         names.extend(["sweep-friction-dem".to_string(), "sandfish-flat-head-dem".to_string()]);
+    } else {
+        names.extend(["sandfish-flat-head-rft".to_string(), "sandfish-limbs-rft".to_string()]);
     }
     let runs_dir = out.join("runs");
     let mut ran = Vec::new();
@@ -66,6 +70,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
             runs.push(Run {
                 scene: name.clone(),
                 label: s.label.clone(),
+                body: s.body.kind.name().to_string(),
+                medium: s.medium.name.clone(),
                 truth,
                 segments: s.body.segments(),
                 mu: (s.dem.mu_pb, s.dem.mu_pp),
@@ -75,13 +81,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         }
     }
 
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength\n");
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.2},{},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.2},{},{},{},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),
@@ -97,7 +103,9 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
             t["particles"],
             num(t, "model_wall_s"),
             opt(r.measured_eta),
-            opt(r.measured_a_l)
+            opt(r.measured_a_l),
+            r.body,
+            r.medium
         );
     }
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;

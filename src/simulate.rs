@@ -10,6 +10,11 @@ use std::path::Path;
 
 pub fn simulate(scene_path: &Path, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     let scenes = Scene::load(scene_path)?;
+    if let Some(why) = scenes.first().and_then(|s| s.tier_reason.as_ref()) {
+        if !quiet {
+            println!("{}: tier auto → {} ({why})", scene_path.display(), scenes[0].tier.name());
+        }
+    }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let frames: usize = scenes.iter().map(|s| s.times().len() * s.views.len()).sum();
     let progress = Progress::new(quiet);

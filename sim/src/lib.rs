@@ -10,6 +10,8 @@
 //! - [`kinematic`]: the `kinematic` tier: forward at a prescribed η f λ, with the yaw and recoil
 //!   of a free body (zero net force and torque about its centre);
 //! - [`render`]: dorsal and sagittal x-ray and overhead visible video, with truth;
+//! - [`rft`] and [`dem`]: the physical tiers (resistive forces; grains), and [`tier_choice`]:
+//!   which of them a scene's `tier = "auto"` runs;
 //! - [`scene`] and [`simulate`]: scene files to run folders.
 
 pub mod body;
@@ -23,6 +25,7 @@ pub mod rft;
 pub mod scene;
 pub mod shape;
 pub mod simulate;
+pub mod tier_choice;
 pub mod truth;
 
 pub use body::{Body, BodyKind};

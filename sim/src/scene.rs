@@ -121,6 +121,8 @@ pub struct Scene {
     /// The RFT tier's options (`[rft]`: `head = "tapered" | "flat"`, `limbs = "along" |
     /// "out"`).
     pub rft: crate::rft::swimmer::RftOptions,
+    /// With `tier = "auto"`: why the tier it runs was chosen ([`crate::tier_choice`]).
+    pub tier_reason: Option<String>,
 }
 
 const TOP_KEYS: &[&str] = &[
@@ -179,12 +181,21 @@ impl Scene {
         };
         body.limbs = limbs(&k, &body)?;
         body.markers.extend(beads(&k, &body)?);
-        let tier = match k.string("tier")?.as_deref() {
-            None | Some("kinematic") => Tier::Kinematic,
-            Some("rft") => Tier::Rft,
-            Some("dem") => Tier::Dem,
-            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem)")).into()),
+        let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+        let medium_name = k.sub("medium", "medium.", &empty)?.string("name")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "plastic-6mm".into() } else { "glass-3mm".into() });
+        let (tier, tier_reason) = match k.string("tier")?.as_deref() {
+            None | Some("kinematic") => (Tier::Kinematic, None),
+            Some("rft") => (Tier::Rft, None),
+            Some("dem") => (Tier::Dem, None),
+            Some("auto") => {
+                let table = dir.join("..").join("media").join("tier-agreement.csv");
+                let rows = crate::tier_choice::read_table(&table).map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
+                let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), &medium_name);
+                (tier, Some(why))
+            }
+            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem, auto)")).into()),
         };
+        let auto = tier_reason.is_some();
 
         let g = k.sub("gait", "gait.", &empty)?;
         g.only(&["kind", "amplitude_to_wavelength", "periods_on_body", "frequency_hz", "beta0_deg", "wave_efficiency"])?;
@@ -230,7 +241,7 @@ impl Scene {
         m.only(&["name", "grain_mm", "packing_fraction", "packing", "rft_law"])?;
         let default_grain = if body_kind == BodyKind::Robot { 6.0 } else { 3.0 };
         let medium = Medium {
-            name: m.string("name")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "plastic-6mm".into() } else { "glass-3mm".into() }),
+            name: medium_name,
             grain_mm: m.positive("grain_mm")?.unwrap_or(default_grain),
             packing_fraction: m.positive("packing_fraction")?.unwrap_or(0.6),
             packing: m.string("packing")?.unwrap_or_else(|| "loose".into()),
@@ -238,7 +249,6 @@ impl Scene {
         };
         let mut medium = medium;
         if tier == Tier::Rft {
-            let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
             let law_path = match m.string("rft_law")? {
                 Some(p) => dir.join(p),
                 None => dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)),
@@ -264,7 +274,7 @@ impl Scene {
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
         d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp"])?;
-        if tier != Tier::Dem && t.contains_key("dem") {
+        if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
         let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")? };
@@ -273,7 +283,7 @@ impl Scene {
         }
         let r = k.sub("rft", "rft.", &empty)?;
         r.only(&["head", "limbs"])?;
-        if tier != Tier::Rft && t.contains_key("rft") {
+        if tier != Tier::Rft && !auto && t.contains_key("rft") {
             return Err(k.err("rft", "options for the rft tier in a scene of another tier").into());
         }
         let rft = crate::rft::swimmer::RftOptions {
@@ -327,6 +337,7 @@ impl Scene {
             metadata,
             dem,
             rft,
+            tier_reason,
         })
     }
 

@@ -300,6 +300,9 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
     meta.insert("scene".into(), scene.name.clone());
     meta.insert("subject".into(), format!("sim:{}", scene.body.kind.name()));
     meta.insert("tier".into(), scene.tier.name().into());
+    if let Some(why) = &scene.tier_reason {
+        meta.insert("tier_chosen".into(), format!("auto: {why}"));
+    }
     if scene.tier == Tier::Rft {
         meta.insert("head".into(), if scene.rft.flat_head { "flat" } else { "tapered" }.into());
         meta.insert("limbs".into(), if scene.rft.limbs { "out" } else { "along" }.into());

@@ -1,0 +1,123 @@
+//! Which tier a scene's `tier = "auto"` runs: the RFT where it has been shown to agree with the
+//! DEM, the DEM where it has not — model no more than a scene needs, and no less.
+//!
+//! The evidence is the tier-agreement table (`media/tier-agreement.csv`, written by
+//! `sandswim tiers RFT_OUT DEM_OUT` from a `reproduce` of each tier): one row per scene run in
+//! both, with both η. For a scene's body and medium the RFT is chosen when every row of that
+//! body in that medium agrees within [`AGREES_WITHIN`] on η; with no row, or any disagreeing,
+//! the DEM.
+
+use std::path::Path;
+
+/// The RFT agrees when its η is within this fraction of the DEM's.
+pub const AGREES_WITHIN: f64 = 0.10;
+
+/// One scene (and sweep point) run in both tiers.
+#[derive(Clone, Debug, PartialEq)]
+pub struct AgreementRow {
+    pub body: String,
+    pub medium: String,
+    pub scene: String,
+    pub label: String,
+    pub eta_rft: f64,
+    pub eta_dem: f64,
+    pub bl_rft: f64,
+    pub bl_dem: f64,
+    pub wall_rft_s: f64,
+    pub wall_dem_s: f64,
+    pub particles_dem: usize,
+}
+
+impl AgreementRow {
+    pub const HEADER: &'static str = "body,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
+
+    /// The RFT's η relative to the DEM's, minus 1.
+    pub fn difference(&self) -> f64 {
+        self.eta_rft / self.eta_dem - 1.0
+    }
+
+    pub fn agrees(&self) -> bool {
+        self.difference().abs() <= AGREES_WITHIN
+    }
+
+    pub fn csv(&self) -> String {
+        format!("{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}", self.body, self.medium, self.scene, self.label, self.eta_rft, self.eta_dem, self.difference(), self.agrees(), self.bl_rft, self.bl_dem, self.wall_rft_s, self.wall_dem_s, self.particles_dem)
+    }
+}
+
+/// Reads a tier-agreement table.
+pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)", path.display()))?;
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or("");
+    if header.trim() != AgreementRow::HEADER {
+        return Err(format!("{}: expected the header `{}`", path.display(), AgreementRow::HEADER));
+    }
+    lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| {
+            let f: Vec<&str> = l.split(',').collect();
+            let bad = || format!("{}: line {}: expected {} fields of numbers where the header has them", path.display(), i + 2, AgreementRow::HEADER.split(',').count());
+            if f.len() != 13 {
+                return Err(bad());
+            }
+            let n = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
+            Ok(AgreementRow { body: f[0].into(), medium: f[1].into(), scene: f[2].into(), label: f[3].into(), eta_rft: n(4)?, eta_dem: n(5)?, bl_rft: n(8)?, bl_dem: n(9)?, wall_rft_s: n(10)?, wall_dem_s: n(11)?, particles_dem: f[12].parse().map_err(|_| bad())? })
+        })
+        .collect()
+}
+
+/// The tier for a body in a medium, and why.
+pub fn choose(rows: &[AgreementRow], body: &str, medium: &str) -> (crate::scene::Tier, String) {
+    use crate::scene::Tier;
+    let mine: Vec<&AgreementRow> = rows.iter().filter(|r| r.body == body && r.medium == medium).collect();
+    if mine.is_empty() {
+        return (Tier::Dem, format!("no scene of the {body} in {medium} has been run in both tiers: the DEM"));
+    }
+    let worst = mine.iter().map(|r| r.difference()).fold(0.0f64, |a, d| if d.abs() > a.abs() { d } else { a });
+    if mine.iter().all(|r| r.agrees()) {
+        (Tier::Rft, format!("the RFT's η is within {:.0} % of the DEM's on all {} scenes of the {body} in {medium} (worst {:+.1} %): the RFT", 100.0 * AGREES_WITHIN, mine.len(), 100.0 * worst))
+    } else {
+        (Tier::Dem, format!("the RFT's η differs from the DEM's by up to {:+.0} % for the {body} in {medium} (more than {:.0} %): the DEM", 100.0 * worst, 100.0 * AGREES_WITHIN))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::Tier;
+
+    fn row(body: &str, rft: f64, dem: f64) -> AgreementRow {
+        AgreementRow { body: body.into(), medium: "glass-3mm".into(), scene: "s".into(), label: String::new(), eta_rft: rft, eta_dem: dem, bl_rft: 0.3, bl_dem: 0.3, wall_rft_s: 0.001, wall_dem_s: 900.0, particles_dem: 70_000 }
+    }
+
+    #[test]
+    fn auto_picks_the_rft_only_where_it_agrees() {
+        let rows = vec![row("sandfish", 0.50, 0.48), row("sandfish", 0.41, 0.44), row("robot", 0.60, 0.36)];
+        assert_eq!(choose(&rows, "sandfish", "glass-3mm").0, Tier::Rft);
+        let (tier, why) = choose(&rows, "robot", "glass-3mm");
+        assert_eq!(tier, Tier::Dem);
+        assert!(why.contains("+67 %"), "{why}");
+        assert_eq!(choose(&rows, "sandfish", "plastic-6mm").0, Tier::Dem, "no evidence: the DEM");
+        let mut rows = rows;
+        rows.push(row("sandfish", 0.30, 0.44));
+        assert_eq!(choose(&rows, "sandfish", "glass-3mm").0, Tier::Dem, "one disagreeing scene is enough");
+    }
+
+    #[test]
+    fn tables_round_trip_and_bad_ones_name_the_line() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("t.csv");
+        let rows = vec![row("sandfish", 0.5, 0.48), row("robot", 0.6, 0.36)];
+        let text = format!("{}\n{}\n{}\n", AgreementRow::HEADER, rows[0].csv(), rows[1].csv());
+        std::fs::write(&path, &text).unwrap();
+        let back = read_table(&path).unwrap();
+        assert_eq!(back.len(), 2);
+        assert!((back[1].eta_dem - 0.36).abs() < 1e-9 && back[1].body == "robot");
+        std::fs::write(&path, text.replace("0.36000", "zero")).unwrap();
+        let err = read_table(&path).unwrap_err();
+        assert!(err.contains("line 3"), "{err}");
+        assert!(read_table(&dir.path().join("none.csv")).unwrap_err().contains("sandswim tiers"));
+    }
+}

@@ -1,0 +1,68 @@
+//! `sandswim tiers RFT_OUT DEM_OUT [--out FILE]`: the cheap tier against the full one on the same
+//! scenes. Reads the `reproduction.csv` of a `reproduce --tier rft` and a `reproduce --tier dem`,
+//! pairs their runs by scene (the name without its `-rft`/`-dem`) and sweep point, and writes
+//! each pair's η, bl/cycle and cost with the RFT's difference from the DEM, and whether the RFT
+//! agrees (η within [`AGREES_WITHIN`]). That table (shipped as `media/tier-agreement.csv`) is
+//! what a scene's `tier = "auto"` reads ([`sandswim_sim::tier_choice`]).
+
+use anyhow::Context;
+use sandswim_sim::tier_choice::{AgreementRow, AGREES_WITHIN};
+use std::collections::BTreeMap;
+use std::fmt::Write as _;
+use std::path::Path;
+
+/// The rows of a reproduction.csv by column name.
+fn read_reproduction(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
+    let path = dir.join("reproduction.csv");
+    let text = std::fs::read_to_string(&path).with_context(|| format!("{}: expected the reproduction.csv of `sandswim reproduce`", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().with_context(|| format!("{}: empty", path.display()))?.split(',').map(str::to_string).collect();
+    for need in ["scene", "label", "tier", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles", "body", "medium"] {
+        anyhow::ensure!(header.iter().any(|h| h == need), "{}: no column `{need}` (written by an older `reproduce`? run it again)", path.display());
+    }
+    Ok(lines.filter(|l| !l.trim().is_empty()).map(|l| header.iter().cloned().zip(l.split(',').map(str::to_string)).collect()).collect())
+}
+
+fn stem(scene: &str) -> &str {
+    scene.strip_suffix("-rft").or_else(|| scene.strip_suffix("-dem")).unwrap_or(scene)
+}
+
+pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>) -> anyhow::Result<i32> {
+    let (r_rows, d_rows) = (read_reproduction(rft)?, read_reproduction(dem)?);
+    let key = |r: &BTreeMap<String, String>| (stem(&r["scene"]).to_string(), r["label"].clone());
+    let dem_by: BTreeMap<(String, String), &BTreeMap<String, String>> = d_rows.iter().filter(|r| r["tier"] == "dem").map(|r| (key(r), r)).collect();
+    let num = |r: &BTreeMap<String, String>, k: &str| r.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let mut rows = Vec::new();
+    for r in r_rows.iter().filter(|r| r["tier"] == "rft") {
+        let Some(d) = dem_by.get(&key(r)) else { continue };
+        rows.push(AgreementRow {
+            body: r["body"].clone(),
+            medium: r["medium"].clone(),
+            scene: stem(&r["scene"]).to_string(),
+            label: r["label"].clone(),
+            eta_rft: num(r, "wave_efficiency"),
+            eta_dem: num(d, "wave_efficiency"),
+            bl_rft: num(r, "forward_speed_bl_per_cycle"),
+            bl_dem: num(d, "forward_speed_bl_per_cycle"),
+            wall_rft_s: num(r, "model_wall_s"),
+            wall_dem_s: num(d, "model_wall_s"),
+            particles_dem: num(d, "particles") as usize,
+        });
+    }
+    anyhow::ensure!(!rows.is_empty(), "no scene of {} has a partner in {} (pairs are sandfish-rft with sandfish-dem, and so on)", rft.join("reproduction.csv").display(), dem.join("reproduction.csv").display());
+    let target = out.map(Path::to_path_buf).unwrap_or_else(|| rft.join("tier-agreement.csv"));
+    let mut csv = String::from(AgreementRow::HEADER);
+    csv.push('\n');
+    for row in &rows {
+        csv.push_str(&row.csv());
+        csv.push('\n');
+    }
+    sandswim_ingest::atomic_file::write_bytes_atomic(&target, csv.as_bytes())?;
+    let mut md = format!("| scene | point | η RFT | η DEM | RFT − DEM | bl/cycle RFT | bl/cycle DEM | RFT agrees (±{:.0} %) | RFT wall (s) | DEM wall (s), grains |\n|---|---|---|---|---|---|---|---|---|---|\n", 100.0 * AGREES_WITHIN);
+    for r in &rows {
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {:+.0} % | {:.3} | {:.3} | {} | {:.4} | {:.0}, {} |", r.scene, r.label, r.eta_rft, r.eta_dem, 100.0 * r.difference(), r.bl_rft, r.bl_dem, if r.agrees() { "yes" } else { "no" }, r.wall_rft_s, r.wall_dem_s, r.particles_dem);
+    }
+    print!("{md}");
+    println!("tiers: {} pairs, {} where the RFT agrees; {}", rows.len(), rows.iter().filter(|r| r.agrees()).count(), target.display());
+    Ok(0)
+}
