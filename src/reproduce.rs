@@ -152,6 +152,20 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         let (sxy, sxx): (f64, f64) = sweep.iter().map(|r| (num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"), num(&r.truth, "frequency_hz").powi(2))).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
         let _ = writeln!(md, "η from the slope of v_x/λ against f over the frequency sweep: **{:.3}**\n", sxy / sxx);
     }
+    // The body's variations (thesis §3.3.1: a flat head η ≈ 0.45 against 0.57 tapered; limbs out
+    // ≈ 15 % lower).
+    let plain = runs.iter().find(|r| r.scene == format!("sandfish-{tier}")).map(|r| num(&r.truth, "wave_efficiency"));
+    let variants: Vec<(&str, f64)> = [("flat head", format!("sandfish-flat-head-{tier}")), ("limbs out", format!("sandfish-limbs-{tier}"))]
+        .iter()
+        .filter_map(|(what, scene)| runs.iter().find(|r| &r.scene == scene).map(|r| (*what, num(&r.truth, "wave_efficiency"))))
+        .collect();
+    if let (Some(eta0), false) = (plain, variants.is_empty()) {
+        let _ = writeln!(md, "## The sandfish's head and limbs (§3.3.1)\n\n| body | η | against the tapered body |\n|---|---|---|\n| tapered, limbs along the sides | {eta0:.3} | |");
+        for (what, eta) in variants {
+            let _ = writeln!(md, "| {what} | {eta:.3} | {:+.0} % |", 100.0 * (eta / eta0 - 1.0));
+        }
+        md.push('\n');
+    }
     let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains | model wall (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|");
     let mut worst = (0.0f64, 0.0f64);
     for r in &runs {
