@@ -166,7 +166,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains | model wall (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains | model wall (s) | wall per simulated cycle (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
     let mut worst = (0.0f64, 0.0f64);
     for r in &runs {
         let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
@@ -176,7 +176,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         if let Some(m) = r.measured_a_l {
             worst.1 = worst.1.max((m / al - 1.0).abs());
         }
-        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} | {:.2} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "model_wall_s"), opt(r.measured_eta), opt(r.measured_a_l), al);
+        let per_cycle = num(&r.truth, "model_wall_s") / num(&r.truth, "cycles");
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
