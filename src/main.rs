@@ -76,9 +76,9 @@ enum Command {
     /// and cost side by side, and where the RFT agrees (η within 10 %) — the table
     /// (media/tier-agreement.csv) that `tier = "auto"` chooses from.
     Tiers {
-        /// `sandswim reproduce --tier rft` output.
+        /// `sandswim reproduce --tier rft` output (or `simulate` output of RFT scenes).
         rft_out: PathBuf,
-        /// `sandswim reproduce --tier dem` output.
+        /// `sandswim reproduce --tier dem` output (or `simulate` output of DEM scenes).
         dem_out: PathBuf,
         /// Where the table goes (default RFT_OUT/tier-agreement.csv).
         #[arg(long)]

@@ -87,7 +87,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.2},{},{},{},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.5},{},{},{},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),

@@ -1,6 +1,6 @@
 //! `sandswim tiers RFT_OUT DEM_OUT [--out FILE]`: the cheap tier against the full one on the same
-//! scenes. Reads the `reproduction.csv` of a `reproduce --tier rft` and a `reproduce --tier dem`,
-//! pairs their runs by scene (the name without its `-rft`/`-dem`) and sweep point, and writes
+//! scenes. Reads the `reproduction.csv` of a `reproduce --tier rft` and a `reproduce --tier dem`
+//! (or the run folders of a `simulate` of each tier's scenes), pairs their runs by scene (the name without its `-rft`/`-dem`) and sweep point, and writes
 //! each pair's η, bl/cycle and cost with the RFT's difference from the DEM, and whether the RFT
 //! agrees (η within [`AGREES_WITHIN`]). That table (shipped as `media/tier-agreement.csv`) is
 //! what a scene's `tier = "auto"` reads ([`sandswim_sim::tier_choice`]).
@@ -10,6 +10,53 @@ use sandswim_sim::tier_choice::{AgreementRow, AGREES_WITHIN};
 use std::collections::BTreeMap;
 use std::fmt::Write as _;
 use std::path::Path;
+
+/// A tier's runs as rows by column name: its `reproduction.csv` when it has one (a `reproduce`
+/// output), else every run folder under it (a `simulate` output: each run's truth.json and the
+/// metadata of its run.toml; one view per scene and sweep point).
+fn read_runs(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
+    if dir.join("reproduction.csv").is_file() {
+        return read_reproduction(dir);
+    }
+    let mut truths = Vec::new();
+    find_truths(dir, &mut truths)?;
+    truths.sort();
+    anyhow::ensure!(!truths.is_empty(), "{}: neither a reproduction.csv nor run folders with truth.json (a `sandswim reproduce` or `sandswim simulate` output expected)", dir.display());
+    let mut rows: Vec<BTreeMap<String, String>> = Vec::new();
+    for truth_path in truths {
+        let run = truth_path.parent().unwrap_or(dir);
+        let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(&truth_path)?).with_context(|| format!("{}: not JSON", truth_path.display()))?;
+        let meta_path = run.join("run.toml");
+        let meta: toml::Table = std::fs::read_to_string(&meta_path).with_context(|| format!("{}: missing beside truth.json", meta_path.display()))?.parse().with_context(|| format!("{}: not TOML", meta_path.display()))?;
+        let text = |k: &str| meta.get(k).and_then(|v| v.as_str()).unwrap_or("").to_string();
+        let n = |k: &str| truth[k].as_f64().map(|x| x.to_string()).unwrap_or_default();
+        let mut row = BTreeMap::new();
+        row.insert("scene".into(), text("scene"));
+        row.insert("label".into(), text("trial"));
+        row.insert("tier".into(), truth["tier"].as_str().unwrap_or("").to_string());
+        row.insert("body".into(), text("subject").trim_start_matches("sim:").to_string());
+        row.insert("medium".into(), text("medium"));
+        for k in ["wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles"] {
+            row.insert(k.into(), n(k));
+        }
+        if !rows.iter().any(|r| r["scene"] == row["scene"] && r["label"] == row["label"]) {
+            rows.push(row);
+        }
+    }
+    Ok(rows)
+}
+
+fn find_truths(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
+        let path = entry?.path();
+        if path.is_dir() {
+            find_truths(&path, out)?;
+        } else if path.file_name().is_some_and(|f| f == "truth.json") {
+            out.push(path);
+        }
+    }
+    Ok(())
+}
 
 /// The rows of a reproduction.csv by column name.
 fn read_reproduction(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
@@ -28,7 +75,7 @@ fn stem(scene: &str) -> &str {
 }
 
 pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>) -> anyhow::Result<i32> {
-    let (r_rows, d_rows) = (read_reproduction(rft)?, read_reproduction(dem)?);
+    let (r_rows, d_rows) = (read_runs(rft)?, read_runs(dem)?);
     let key = |r: &BTreeMap<String, String>| (stem(&r["scene"]).to_string(), r["label"].clone());
     let dem_by: BTreeMap<(String, String), &BTreeMap<String, String>> = d_rows.iter().filter(|r| r["tier"] == "dem").map(|r| (key(r), r)).collect();
     let num = |r: &BTreeMap<String, String>, k: &str| r.get(k).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);

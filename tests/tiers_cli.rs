@@ -33,6 +33,17 @@ fn the_table_pairs_the_tiers_and_auto_follows_it() {
     assert!(text.contains("| sandfish |  | 0.470 | 0.444 | +6 % |"), "{text}");
     assert!(text.contains("| robot |  | 0.610 | 0.360 | +69 % |"), "{text}");
 
+    // A `simulate` output serves as well: run folders with truth.json and run.toml.
+    let run = t.join("dem-runs/sandfish-dem/xray-dorsal");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(run.join("truth.json"), r#"{"tier":"dem","wave_efficiency":0.5,"forward_speed_bl_per_cycle":0.3,"model_wall_s":1000.0,"particles":70000}"#).unwrap();
+    std::fs::write(run.join("run.toml"), "scene = \"sandfish-dem\"\nsubject = \"sim:sandfish\"\nmedium = \"glass-3mm\"\n").unwrap();
+    let out = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(t.join("t2.csv")).assert().success().get_output().stdout.clone();
+    let text = String::from_utf8_lossy(&out);
+    assert!(text.contains("| sandfish |  | 0.470 | 0.500 | -6 % |") && text.contains("1 pairs, 1 where"), "{text}");
+    let err = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("media")).assert().failure().get_output().stderr.clone();
+    assert!(String::from_utf8_lossy(&err).contains("neither a reproduction.csv nor run folders"));
+
     // The sandfish in glass: the RFT (its law in media/); the robot in plastic would be the DEM.
     let law = "medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test\"\npsi_deg = [0.0, 45.0, 90.0]\nperp_n_per_m = [0.0, 40.0, 60.0]\npar_n_per_m = [20.0, 15.0, 0.0]\n";
     std::fs::write(t.join("media/rft-glass-3mm.toml"), law).unwrap();
