@@ -115,6 +115,40 @@ fn turn(phi: f64, v: [f64; 2]) -> [f64; 2] {
     [c * v[0] - s * v[1], s * v[0] + c * v[1]]
 }
 
+/// The mean direction of the body in its shape frame: 0 for eq. 3 (whose frame lies along the
+/// wave's axis), the mass-weighted mean segment angle for the joint-angle gaits (eqs. 5–6, whose
+/// frame is the head's).
+fn mean_axis(fr: &Frame, mass: &[f64], head_frame: bool) -> f64 {
+    if !head_frame {
+        return 0.0;
+    }
+    fr.theta.iter().zip(mass).map(|(th, mi)| th * mi).sum::<f64>() / mass.iter().sum::<f64>()
+}
+
+/// The region the body sweeps over a cycle (m): its segments' reach, for eq. 3 in the shape
+/// frame's own coordinates, for eqs. 5–6 about the centre of mass in axes along the body's mean
+/// direction — the head frame swings with the head, a free body's mean axis keeps its direction
+/// (the robot's bed is then a third as wide as the head frame's sweep would make it).
+fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], lengths: &[f64], widths: &[f64]) -> ([f64; 2], [f64; 2]) {
+    let period = 1.0 / gait.frequency_hz();
+    let head_frame = geometry.is_none();
+    let mut lo = [f64::MAX; 2];
+    let mut hi = [f64::MIN; 2];
+    for k in 0..32 {
+        let fr = frame_at(body, gait, geometry, k as f64 * period / 32.0, mass);
+        let (alpha, about) = if head_frame { (mean_axis(&fr, mass, true), fr.com) } else { (0.0, [0.0, 0.0]) };
+        for (i, c) in fr.centre.iter().enumerate() {
+            let c = turn(-alpha, [c[0] - about[0], c[1] - about[1]]);
+            let reach = 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt();
+            for d in 0..2 {
+                lo[d] = lo[d].min(c[d] - reach);
+                hi[d] = hi[d].max(c[d] + reach);
+            }
+        }
+    }
+    (lo, hi)
+}
+
 /// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
 pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemSwim, String> {
     let started = std::time::Instant::now();
@@ -140,19 +174,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     };
     let inertia: Vec<f64> = (0..n).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
 
-    // The region the body sweeps: its reach over a cycle in the frame, the travel ahead.
-    let mut lo = [f64::MAX; 2];
-    let mut hi = [f64::MIN; 2];
-    for k in 0..32 {
-        let fr = frame_at(body, gait, geometry, k as f64 * period / 32.0, &mass);
-        for (i, c) in fr.centre.iter().enumerate() {
-            let reach = 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt();
-            for d in 0..2 {
-                lo[d] = lo[d].min(c[d] - reach);
-                hi[d] = hi[d].max(c[d] + reach);
-            }
-        }
-    }
+    let head_frame = geometry.is_none();
+    let mean_axis = |fr: &Frame| mean_axis(fr, &mass, head_frame);
+    let (lo, hi) = sweep(body, gait, geometry, &mass, &lengths, &widths);
     let travel = setup.travel_allowance * f * lambda_mm * 1e-3 * duration;
     // The body's yaw swings its reach sideways as it goes: half a body width more each side.
     let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
@@ -172,14 +196,22 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         return Err(format!("the body at {:.0} mm deep would touch the floor of the {:.0} mm bed", 1e3 * setup.depth, 1e3 * bed.surface_z));
     }
 
-    // Start: the frame's origin placed so the body's reach starts a margin from the back wall.
-    let origin = [setup.margin - lo[0], floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
-    let mut phi = 0.0f64;
+    // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
+    // its mean axis along the bed; `origin` is where the shape frame's origin starts.
     let h = dt;
     let mut prev = frame_at(body, gait, geometry, -h, &mass);
     let mut now = frame_at(body, gait, geometry, 0.0, &mass);
     let mut next = frame_at(body, gait, geometry, h, &mass);
-    let mut com_w = [origin[0] + now.com[0], origin[1] + now.com[1]];
+    let mut phi = -mean_axis(&now);
+    let start = [setup.margin - lo[0], floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
+    // Eq. 3's reach is in frame coordinates (start is the frame's origin), the others' about the
+    // centre of mass (start is the centre of mass).
+    let (origin, mut com_w) = if head_frame {
+        let c = turn(phi, now.com);
+        ([start[0] - c[0], start[1] - c[1]], start)
+    } else {
+        (start, [start[0] + now.com[0], start[1] + now.com[1]])
+    };
     let mut momentum = [0.0f64; 2];
     let mut ang_momentum = 0.0f64;
     let pose = |fr: &Frame, com_w: [f64; 2], phi: f64, i: usize| -> [f64; 3] {
@@ -303,6 +335,27 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The robot's serpenoid frame is its head's: its sweep, taken along the body's mean axis,
+    /// spans about the wave's lateral excursion (2A plus a segment's reach), not the head
+    /// frame's swing of the whole body.
+    #[test]
+    fn the_robot_sweeps_its_wave_not_its_head_s_swing() {
+        let body = crate::body::robot(7);
+        let gait = Gait::Serpenoid { beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(), periods_on_body: 1.0, frequency_hz: 0.5 };
+        let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
+        let lengths: Vec<f64> = body.segment_length_mm.iter().map(|l| 1e-3 * l).collect();
+        let widths = vec![1e-3 * body.max_width_mm; body.segments()];
+        let (lo, hi) = sweep(&body, &gait, None, &mass, &lengths, &widths);
+        let amplitude = 0.2 * crate::rft::swimmer::wavelength_mm(&body, &gait) * 1e-3;
+        let reach = 0.5 * (lengths[0].powi(2) + widths[0].powi(2)).sqrt();
+        let lateral = hi[1] - lo[1];
+        assert!(lateral < 2.0 * amplitude + 2.0 * reach + 0.02, "lateral sweep {lateral} m against 2A = {}", 2.0 * amplitude);
+        assert!(hi[0] - lo[0] < 1e-3 * body.length_mm + 2.0 * reach, "{lo:?} {hi:?}");
+        // The head frame's own sweep would be far wider.
+        let head_frame_lateral = (0..32).map(|k| frame_at(&body, &gait, None, k as f64 / 16.0, &mass)).flat_map(|fr| fr.centre.into_iter().map(|c| c[1])).fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
+        assert!(head_frame_lateral.1 - head_frame_lateral.0 > 1.5 * lateral, "{head_frame_lateral:?} vs {lateral}");
+    }
 
     /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
     /// push it forward, head first, by a fraction of the wave speed; a kept bed is reused; the
