@@ -41,22 +41,37 @@ fn harmonics(n: usize) -> Vec<(i64, f64)> {
     out
 }
 
-/// Coefficient of harmonic h of samples `z` (complex): (1/n) Σ z_k e^{−2πi h k / n}, with the
-/// table `tw[m] = e^{2πi m / n}` (the index stepped by −h mod n, no division in the loop).
-fn coefficient(z: &[C], h: i64, tw: &[C]) -> C {
-    let n = z.len();
-    let step = (-h).rem_euclid(n as i64) as usize;
-    let (mut acc, mut m) = ([0.0, 0.0], 0usize);
-    for zk in z {
-        let p = mul(*zk, tw[m]);
-        acc[0] += p[0];
-        acc[1] += p[1];
+/// e^{2πi h j / n} for j = 0, 1, 2, … from the table `tw[m] = e^{2πi m / n}` (the index stepped
+/// by h mod n: no division in the loop).
+fn twiddles(tw: &[C], h: i64) -> impl Iterator<Item = C> + '_ {
+    let n = tw.len();
+    let step = h.rem_euclid(n as i64) as usize;
+    let mut m = 0usize;
+    std::iter::repeat_with(move || {
+        let e = tw[m];
         m += step;
         if m >= n {
             m -= n;
         }
-    }
-    [acc[0] / n as f64, acc[1] / n as f64]
+        e
+    })
+}
+
+/// The weighted coefficients (h, w_h c_h) of samples `z` (complex) for the harmonics `hs`:
+/// c_h = (1/n) Σ z_k e^{−2πi h k / n}.
+fn coefficients(z: &[C], hs: &[(i64, f64)], tw: &[C]) -> Vec<(i64, C)> {
+    let n = z.len() as f64;
+    hs.iter()
+        .map(|&(h, w)| {
+            let mut acc = [0.0, 0.0];
+            for (zk, e) in z.iter().zip(twiddles(tw, -h)) {
+                let p = mul(*zk, e);
+                acc[0] += p[0];
+                acc[1] += p[1];
+            }
+            (h, [w * acc[0] / n, w * acc[1] / n])
+        })
+        .collect()
 }
 
 /// The frame's pose (x, y, φ) in the frame it started the cycle in, at the n + 1 instants
@@ -70,26 +85,16 @@ pub fn cycle_path(velocity: &[[f64; 3]], period: f64) -> Vec<[f64; 3]> {
     let turn: Vec<C> = velocity.iter().map(|q| [q[2], 0.0]).collect();
     let hs = harmonics(n);
     // φ(t) = Ω̄ t + Σ_h c_h (e^{ihωt} − 1) / (ihω).
-    let coefficients: Vec<(i64, C)> = hs.iter().map(|&(h, w)| {
-        let c = coefficient(&turn, h, &tw);
-        (h, [w * c[0], w * c[1]])
-    }).collect();
-    let mean_turn = coefficients[0].1[0];
+    let turn_coefficients = coefficients(&turn, &hs, &tw);
+    let mean_turn = turn_coefficients[0].1[0];
     // Harmonic by harmonic: c_h (e^{ihωt} − 1) / (ihω) = Re[g_h e^{ihωt}] − Re[g_h] with
     // g_h = c_h / (ihω) = c_h · (−i) / (hω).
     let mut heading: Vec<f64> = (0..=n).map(|j| mean_turn * t_at(j)).collect();
-    for &(h, c) in &coefficients[1..] {
+    for &(h, c) in &turn_coefficients[1..] {
         let hw = h as f64 * omega;
         let g = [c[1] / hw, -c[0] / hw];
-        let step = h.rem_euclid(n as i64) as usize;
-        let mut m = 0usize;
-        for phi in heading.iter_mut() {
-            let e = tw[m];
+        for (phi, e) in heading.iter_mut().zip(twiddles(&tw, h)) {
             *phi += g[0] * e[0] - g[1] * e[1] - g[0];
-            m += step;
-            if m >= n {
-                m -= n;
-            }
         }
     }
     // The velocity in the cycle's starting axes, less the steady turn: w = e^{i(φ − Ω̄t)} (U_x + i U_y),
@@ -100,33 +105,23 @@ pub fn cycle_path(velocity: &[[f64; 3]], period: f64) -> Vec<[f64; 3]> {
             mul([p.cos(), p.sin()], [velocity[k][0], velocity[k][1]])
         })
         .collect();
-    let wc: Vec<(i64, C)> = hs.iter().map(|&(h, wt)| {
-        let c = coefficient(&w, h, &tw);
-        (h, [wt * c[0], wt * c[1]])
-    }).collect();
+    let wc = coefficients(&w, &hs, &tw);
     // ∫₀ᵗ W_h e^{i(hω + Ω̄)s} ds harmonic by harmonic; with no steady turn (under 10⁻⁹ rad a
     // cycle, as a symmetric gait's) that is W_h (e^{ihωt} − 1) / (ihω) (the twiddle table
     // again), and W_0 t.
     let steady = (mean_turn * period).abs() >= 1e-9;
     let mut path: Vec<[f64; 3]> = (0..=n).map(|j| [0.0, 0.0, heading[j]]).collect();
     for &(h, c) in &wc {
-        let a = h as f64 * omega + mean_turn;
         if !steady && h != 0 {
             let a = h as f64 * omega;
             let g = [c[1] / a, -c[0] / a];
-            let step = h.rem_euclid(n as i64) as usize;
-            let mut m = 0usize;
-            for p in path.iter_mut() {
-                let e = tw[m];
+            for (p, e) in path.iter_mut().zip(twiddles(&tw, h)) {
                 let z = mul(g, [e[0] - 1.0, e[1]]);
                 p[0] += z[0];
                 p[1] += z[1];
-                m += step;
-                if m >= n {
-                    m -= n;
-                }
             }
         } else {
+            let a = h as f64 * omega + mean_turn;
             for (j, p) in path.iter_mut().enumerate() {
                 let z = mul(c, integral_of_exp(a, t_at(j)));
                 p[0] += z[0];

@@ -173,10 +173,9 @@ fn head_force_and_jacobian(h: f64, t: [f64; 2], v: [f64; 2], v_soft: f64) -> ([f
 fn balance_and_jacobian(law: &Lookup, body: &Instant, head_drag_n: f64, q: [f64; 3], v_soft: f64) -> ([f64; 3], [[f64; 3]; 3]) {
     let mut out = [0.0; 3];
     let mut jac = [[0.0; 3]; 3];
-    let head = body.snout.as_ref().map(|e| (e, true));
-    for (e, is_head) in body.elements.iter().map(|e| (e, false)).chain(head) {
-        let v = [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
-        let (f, dfdv, l) = if is_head { let (f, j) = head_force_and_jacobian(head_drag_n, e.t, v, v_soft); (f, j, 1.0) } else { let (f, j) = law.force_and_jacobian(e.t, v, v_soft); (f, j, e.length_m) };
+    let velocity = |e: &Element| [q[0] - q[2] * e.r[1] + e.v[0], q[1] + q[2] * e.r[0] + e.v[1]];
+    // Adds a force f (per length l, acting at e.r) and its derivative by the velocity there.
+    let mut add = |e: &Element, f: [f64; 2], dfdv: [[f64; 2]; 2], l: f64| {
         let arm = 1e-3 * l;
         out[0] += f[0] * l;
         out[1] += f[1] * l;
@@ -188,6 +187,14 @@ fn balance_and_jacobian(law: &Lookup, body: &Instant, head_drag_n: f64, q: [f64;
             jac[m][1] += row[1];
             jac[m][2] += -row[0] * e.r[1] + row[1] * e.r[0];
         }
+    };
+    for e in &body.elements {
+        let (f, dfdv) = law.force_and_jacobian(e.t, velocity(e), v_soft);
+        add(e, f, dfdv, e.length_m);
+    }
+    if let Some(e) = &body.snout {
+        let (f, dfdv) = head_force_and_jacobian(head_drag_n, e.t, velocity(e), v_soft);
+        add(e, f, dfdv, 1.0);
     }
     (out, jac)
 }
