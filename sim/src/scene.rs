@@ -49,7 +49,9 @@ pub enum Tier {
 
 /// The DEM tier's options (`[dem]`): clearance to the walls and floor, the travel the bed is
 /// long enough for (a fraction of wave speed × duration), the time step (default: the
-/// medium's), the bed's seed, and particle–body friction in place of the medium's.
+/// medium's), the bed's seed, particle–body friction in place of the medium's, and whether only
+/// the grains within the margin of the body are simulated (`window`, default true: the domain
+/// moves with the body, see [`crate::dem::engine::Window`]).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemOptions {
     pub margin_mm: Option<f64>,
@@ -58,6 +60,7 @@ pub struct DemOptions {
     pub seed: u64,
     pub mu_pb: Option<f64>,
     pub mu_pp: Option<f64>,
+    pub window: bool,
 }
 
 impl Tier {
@@ -273,11 +276,11 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "window"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")? };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, window: d.boolean("window")?.unwrap_or(true) };
         if tier == Tier::Dem && crate::dem::media::Medium::by_name(&medium.name).is_none() {
             return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
         }

@@ -27,6 +27,8 @@ pub struct Motion {
     pub centre_mm: [f64; 2],
     /// Grains simulated (0 for the kinematic and RFT tiers) and the wall time of the motion (s).
     pub particles: usize,
+    /// Grains simulated at a time (the DEM's moving window), on average.
+    pub active_particles: f64,
     pub wall_s: f64,
 }
 
@@ -60,11 +62,12 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             let whole = dem.centre_per_cycle.len() - 1;
             let from = if whole >= 2 { 1 } else { 0 };
             let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
-            let (particles, wall_s) = (dem.particles, dem.wall_s);
+            let (particles, active, wall_s) = (dem.particles, dem.mean_active_particles, dem.wall_s);
             let speed = dem.forward_speed_mm_s;
             write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
             let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, started)?;
             m.particles = particles;
+            m.active_particles = active;
             m.wall_s = wall_s;
             return Ok(m);
         }
@@ -95,6 +98,7 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> 
     setup.travel_allowance = scene.dem.travel_allowance;
     setup.dt = scene.dem.dt_s;
     setup.seed = scene.dem.seed;
+    setup.window = scene.dem.window;
     crate::dem::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
 }
 
@@ -135,7 +139,7 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, wall_s: started.elapsed().as_secs_f64() })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64() })
 }
 
 /// What `simulate` wrote.
@@ -269,6 +273,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         body_length_mm: body.length_mm,
         tier: scene.tier.name().to_string(),
         particles: m.particles,
+        active_particles: m.active_particles,
         model_wall_s: m.wall_s,
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,

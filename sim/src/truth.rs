@@ -138,6 +138,9 @@ pub struct Truth {
     /// granular medium) and the wall time (s) its motion took.
     pub tier: String,
     pub particles: usize,
+    /// The grains simulated at a time, averaged over the run (the DEM's moving window holds
+    /// the others fixed; equal to `particles` without it).
+    pub active_particles: f64,
     pub model_wall_s: f64,
     pub mm_per_px: f64,
     pub heading_deg: f64,

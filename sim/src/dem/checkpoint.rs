@@ -4,18 +4,20 @@
 //! The file holds every particle array (in the engine's current order), the forces of the last
 //! evaluation (velocity Verlet's next half kick needs them), the positions the neighbour lists
 //! were built at (so resuming rebuilds the same lists and sums each particle's contacts in the
-//! same order), the contacts' tangential springs, the laws, the box and the intruders. All numbers are stored as their IEEE bits,
+//! same order), the contacts' tangential springs, the laws, the box, the intruders and the simulated window. All numbers are stored as their IEEE bits,
 //! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
 //! previous checkpoint in place, never half of one.
 
 use super::contact::ContactLaw;
-use super::engine::{Engine, Particles};
+use super::engine::{Engine, Particles, Window};
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SSDEMCK3";
-/// The version before the intruders' end-face force (read, its end-face forces zero).
+const MAGIC: &[u8; 8] = b"SSDEMCK4";
+/// The version before the simulated window (read, no window).
+const MAGIC_3: &[u8; 8] = b"SSDEMCK3";
+/// The version before the intruders' end-face force (read, its end-face forces zero, no window).
 const MAGIC_2: &[u8; 8] = b"SSDEMCK2";
 
 #[derive(Default)]
@@ -193,13 +195,21 @@ pub fn encode(e: &Engine) -> Vec<u8> {
             }
         }
     }
+    match e.window() {
+        None => o.u(0),
+        Some(w) => {
+            o.u(1);
+            w.lo.iter().chain(&w.hi).for_each(|&x| o.f(x));
+        }
+    }
     o.0
 }
 
 /// An engine from checkpoint bytes (`path` names the file in errors).
 pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     let v2 = data.len() >= 8 && &data[..8] == MAGIC_2;
-    if data.len() < 8 || (&data[..8] != MAGIC && !v2) {
+    let v3 = data.len() >= 8 && &data[..8] == MAGIC_3;
+    if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3) {
         return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
     }
     let mut i = In { data, at: 8, path };
@@ -231,6 +241,15 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
         };
         intruders.push(Intruder { name, solid, pos, rot: [r0, r1, r2], vel, omega, motion, law, force, torque, force_ends });
     }
+    let window = if v2 || v3 {
+        None
+    } else {
+        match i.u()? {
+            0 => None,
+            1 => Some(Window { lo: i.v3()?, hi: i.v3()? }),
+            _ => return Err(format!("{}: corrupt checkpoint (unknown window flag)", path.display())),
+        }
+    };
     if i.at != data.len() {
         return Err(format!("{}: corrupt checkpoint ({} bytes after the end)", path.display(), data.len() - i.at));
     }
@@ -247,6 +266,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     }
     e.pair_springs = pair_springs;
     e.surface_springs = surface_springs;
+    e.set_window(window);
     Ok(e)
 }
 
@@ -290,6 +310,8 @@ mod tests {
         let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.004 }, [0.01, 0.01, 0.026], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 0.002, inertia: [1e-8; 3], rotate: true });
         ball.vel = [0.0, 0.0, -0.5];
         e.add_intruder(ball);
+        // Only the grains at x < 15 mm simulated: the window is part of the state.
+        e.set_window(Some(Window { lo: [-1.0; 3], hi: [0.015, 1.0, 1.0] }));
         e
     }
 

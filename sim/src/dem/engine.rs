@@ -133,6 +133,27 @@ pub struct Engine {
     pub time_neighbours_s: f64,
     pub time_forces_s: f64,
     pub time_integrate_s: f64,
+    /// The region simulated, when not the whole box ([`Engine::set_window`]), and which grains
+    /// lie outside it (held fixed), in the arrays' current order (empty when there is none).
+    window: Option<Window>,
+    frozen: Vec<bool>,
+}
+
+/// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
+/// at rest where they are, not stepped, their contacts with each other not evaluated — and act
+/// on the grains inside as a rough, rigid boundary. A swimmer's window moves with it: the
+/// domain grows ahead of the body and is trimmed behind it.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Window {
+    pub lo: V3,
+    pub hi: V3,
+}
+
+impl Window {
+    #[inline]
+    pub fn holds(&self, x: V3) -> bool {
+        (0..3).all(|k| x[k] >= self.lo[k] && x[k] <= self.hi[k])
+    }
 }
 
 impl Engine {
@@ -151,7 +172,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0 }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new() }
     }
 
     /// Simulated time (s).
@@ -173,6 +194,43 @@ impl Engine {
         let old_index = std::mem::take(&mut self.neighbours.index);
         self.neighbours.build(&self.grid, &self.particles.pos, &self.particles.radius);
         self.pair_springs = spring_history::carry_pairs(&old_start, &old_index, &self.pair_springs, &old_of_new, &self.neighbours);
+        self.refreeze();
+    }
+
+    /// Simulates only the grains inside `window` from now on (None: all of them again). Grains
+    /// outside are stopped where they are; a grain the window reaches starts from rest.
+    pub fn set_window(&mut self, window: Option<Window>) {
+        self.window = window;
+        self.refreeze();
+    }
+
+    pub fn window(&self) -> Option<Window> {
+        self.window
+    }
+
+    /// Grains held fixed now.
+    pub fn frozen_count(&self) -> usize {
+        self.frozen.iter().filter(|&&f| f).count()
+    }
+
+    /// The frozen flags from the window and the current positions; a grain newly outside loses
+    /// its velocity and spin (held fixed), and its force and torque (not kicked).
+    fn refreeze(&mut self) {
+        let Some(w) = self.window else {
+            self.frozen.clear();
+            return;
+        };
+        let p = &mut self.particles;
+        self.frozen = p.pos.par_iter().map(|&x| !w.holds(x)).collect();
+        let frozen = &self.frozen;
+        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(self.force.par_iter_mut().zip(self.torque.par_iter_mut())).enumerate().for_each(|(i, ((v, w), (f, t)))| {
+            if frozen[i] {
+                *v = [0.0; 3];
+                *w = [0.0; 3];
+                *f = [0.0; 3];
+                *t = [0.0; 3];
+            }
+        });
     }
 
     /// Rebuilds the neighbour lists from the positions they were last built at (a checkpoint's
@@ -239,11 +297,14 @@ impl Engine {
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
+        let frozen = &self.frozen;
+        let is_frozen = |i: usize| !frozen.is_empty() && frozen[i];
         // The box that holds every intruder (their bounding spheres).
-        let reach = intruders.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), b| {
-            let r = b.solid.bound();
+        let bounds: Vec<f64> = intruders.iter().map(|b| b.solid.bound()).collect();
+        let reach = intruders.iter().zip(&bounds).fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), (b, &r)| {
             ([0, 1, 2].map(|k| lo[k].min(b.pos[k] - r)), [0, 1, 2].map(|k| hi[k].max(b.pos[k] + r)))
         });
+        let bounds = &bounds;
         let old_surface = std::mem::take(&mut self.surface_springs);
         let old_surface = &old_surface;
         // The pairs' springs, cut by block as the lists are.
@@ -283,6 +344,11 @@ impl Engine {
                 let mut touching = Vec::new();
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let i = lo + k;
+                    if is_frozen(i) {
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
+                        continue;
+                    }
                     let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
                     let mut force = [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])];
                     let mut torque = [0.0; 3];
@@ -305,7 +371,7 @@ impl Engine {
                     // The intruders' common bounding box first: most grains are far from all.
                     let near = xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
                     for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate().filter(|_| near) {
-                        if let Some((delta, n, point)) = body.touch(xi, ri) {
+                        if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
                             let key = surface_key(p.id[i], WALLS + s as u64);
                             let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
                             add(df, dt);
@@ -334,8 +400,16 @@ impl Engine {
                     let at = neighbours.start[i] as usize - first_pair;
                     let list = neighbours.of(i);
                     let spring_of = &mut springs[at..at + list.len()];
+                    let i_frozen = is_frozen(i);
                     for ((&j, &slot), spring) in list.iter().zip(neighbours.slots_of(i)).zip(spring_of.iter_mut()) {
                         let j = j as usize;
+                        // Two held grains: their contact is held as it is.
+                        if i_frozen && is_frozen(j) {
+                            if slot != SAME_BLOCK {
+                                out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
+                            }
+                            continue;
+                        }
                         let d = sub(p.pos[j], xi);
                         let dist2 = dot(d, d);
                         let reach = ri + p.radius[j];
@@ -386,6 +460,7 @@ impl Engine {
         surface.sort_unstable_by_key(|e| e.0);
         self.surface_springs = surface;
         // Each block adds the shares other blocks left it, in the order the lists fixed.
+        // Held grains keep no force (their contacts with free grains act on the free grain only).
         let slots = &self.slots;
         self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (fs, ts))| {
             let lo = b * BLOCK;
@@ -395,6 +470,14 @@ impl Engine {
                 for c in 0..3 {
                     fs[j][c] += f[c];
                     ts[j][c] += t[c];
+                }
+            }
+            if !frozen.is_empty() {
+                for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
+                    if frozen[lo + k] {
+                        *f = [0.0; 3];
+                        *t = [0.0; 3];
+                    }
                 }
             }
         });
@@ -418,24 +501,18 @@ impl Engine {
     pub fn step(&mut self) {
         let started = std::time::Instant::now();
         let dt = self.dt;
-        let kick = |p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]]| {
-            p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(force.par_iter().zip(torque.par_iter())).zip(p.mass.par_iter().zip(p.radius.par_iter())).for_each(|(((v, w), (f, t)), (m, r))| {
-                let inv_i = 1.0 / (0.4 * m * r * r);
-                for k in 0..3 {
-                    v[k] += 0.5 * dt * f[k] / m;
-                    w[k] += 0.5 * dt * t[k] * inv_i;
-                }
-            });
-        };
-        kick(&mut self.particles, &self.force, &self.torque);
+        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, dt);
         let g = self.gravity;
         for body in &mut self.intruders {
             body.kick_and_drift(dt, g);
         }
         let p = &mut self.particles;
-        p.pos.par_iter_mut().zip(p.vel.par_iter()).for_each(|(x, v)| {
-            for k in 0..3 {
-                x[k] += dt * v[k];
+        let frozen = &self.frozen;
+        p.pos.par_iter_mut().zip(p.vel.par_iter()).enumerate().for_each(|(i, (x, v))| {
+            if frozen.is_empty() || !frozen[i] {
+                for k in 0..3 {
+                    x[k] += dt * v[k];
+                }
             }
         });
         self.steps += 1;
@@ -444,7 +521,7 @@ impl Engine {
         // the force arrays are recomputed next).
         self.compute_forces(true);
         let started = std::time::Instant::now();
-        kick(&mut self.particles, &self.force, &self.torque);
+        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, dt);
         for body in &mut self.intruders {
             body.half_kick(dt, g);
         }
@@ -461,6 +538,20 @@ impl Engine {
     pub fn max_speed(&self) -> f64 {
         self.particles.vel.par_iter().map(|v| dot(*v, *v)).reduce(|| 0.0, f64::max).sqrt()
     }
+}
+
+/// Velocity Verlet's half kick of every grain not held fixed (`frozen`, empty when none is).
+fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bool], dt: f64) {
+    p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(force.par_iter().zip(torque.par_iter())).zip(p.mass.par_iter().zip(p.radius.par_iter())).enumerate().for_each(|(i, (((v, w), (f, t)), (m, r)))| {
+        if !frozen.is_empty() && frozen[i] {
+            return;
+        }
+        let inv_i = 1.0 / (0.4 * m * r * r);
+        for k in 0..3 {
+            v[k] += 0.5 * dt * f[k] / m;
+            w[k] += 0.5 * dt * t[k] * inv_i;
+        }
+    });
 }
 
 /// The benchmark bed of `../shared/bench/liggghts-bed.in`: spheres of `diameter` on the simple
@@ -547,6 +638,59 @@ mod tests {
         assert!((plate.pos[0] - 0.012).abs() < 1e-12, "{:?}", plate.pos);
         let ball = &b1[1];
         assert!(ball.vel[2] > -0.3 - 9.81 * 0.03 + 0.05, "the ball was slowed by the grains: {:?}", ball.vel);
+    }
+
+    /// A window over the whole box changes nothing, bit for bit; a window over part of it holds
+    /// the grains outside exactly where they were (and at rest) while those inside move — the
+    /// same on any number of threads.
+    #[test]
+    fn a_window_holds_the_grains_outside_it() {
+        let m = Medium::glass_3mm();
+        let run = |threads: usize, window: Option<Window>| {
+            let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
+            let mut state = 3u64;
+            for v in p.vel.iter_mut() {
+                for c in v.iter_mut() {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+                }
+            }
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
+                for _ in 0..500 {
+                    e.step();
+                }
+                let before = e.particles.clone();
+                e.set_window(window);
+                for _ in 0..1500 {
+                    e.step();
+                }
+                (before, e.particles.clone(), e.frozen_count())
+            })
+        };
+        let (_, free, _) = run(1, None);
+        let (_, whole, held) = run(1, Some(Window { lo: [-1.0; 3], hi: [1.0; 3] }));
+        assert_eq!(free, whole, "a window over the whole box");
+        assert_eq!(held, 0);
+        let half = Window { lo: [-1.0; 3], hi: [0.015, 1.0, 1.0] };
+        let (before, after, held) = run(1, Some(half));
+        assert!(held > 100 && held < after.len() - 100, "{held} of {} held", after.len());
+        let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
+        let (mut still, mut moved) = (0, 0);
+        for (k, &id) in before.id.iter().enumerate() {
+            let j = at(&after, id);
+            if before.pos[k][0] > 0.015 {
+                assert_eq!(after.pos[j], before.pos[k], "grain {id} outside the window moved");
+                assert_eq!(after.vel[j], [0.0; 3]);
+                still += 1;
+            } else if after.pos[j] != before.pos[k] {
+                moved += 1;
+            }
+        }
+        assert!(still > 100 && moved > 100, "{still} held, {moved} moved");
+        let (_, three, _) = run(3, Some(half));
+        assert_eq!(after, three, "the same on 3 threads");
     }
 
     /// The forces the blocks and slots give are the direct sum over every touching pair

@@ -48,8 +48,15 @@ impl Intruder {
     /// towards the surface, and the contact point (on the surface), or None when apart.
     #[inline]
     pub fn touch(&self, c: V3, r: f64) -> Option<(f64, V3, V3)> {
+        self.touch_within(c, r, self.solid.bound())
+    }
+
+    /// [`Intruder::touch`] with the solid's bounding radius `bound` given (the engine computes
+    /// it once per step, not once per grain: it costs two square roots).
+    #[inline]
+    pub fn touch_within(&self, c: V3, r: f64, bound: f64) -> Option<(f64, V3, V3)> {
         let d = sub(c, self.pos);
-        let reach = self.solid.bound() + r;
+        let reach = bound + r;
         if vec3::dot(d, d) >= reach * reach {
             return None;
         }

@@ -15,7 +15,10 @@
 //!
 //! The bed spans what the body sweeps plus a margin — its length, a travel allowance ahead, its
 //! lateral reach — not a lab container; a body that comes within the margin of an end wall stops
-//! the run with an error that says so.
+//! the run with an error that says so. The bed is prepared once along the whole path (and kept),
+//! but only the grains within the margin of the body's reach along it are simulated: a window
+//! moved with the body at every record, the grains ahead of it joining from rest as it comes,
+//! those behind held where the body left them ([`super::engine::Window`]).
 
 use super::bed::{BedSpec, Packing};
 use super::checkpoint;
@@ -23,6 +26,7 @@ use super::intruder::{Intruder, Motion};
 use super::media::Medium;
 use super::solid::Solid;
 use super::validation::{trial, Options};
+use super::engine::Window;
 use super::vec3;
 use crate::body::Body;
 use crate::gait::Gait;
@@ -44,14 +48,17 @@ pub struct Setup {
     /// Time step (s); the medium's default when None.
     pub dt: Option<f64>,
     pub seed: u64,
-    /// Records of the body every this many seconds.
+    /// Records of the body every this many seconds (and the window moved with it as often).
     pub record_every_s: f64,
+    /// Whether only the grains within `margin` of the body's reach along the bed are simulated
+    /// (the rest held fixed): the domain moves with the body — grown ahead, trimmed behind.
+    pub window: bool,
 }
 
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3 }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: true }
     }
 }
 
@@ -85,6 +92,8 @@ pub struct DemSwim {
     pub bed_phi: f64,
     pub steps: usize,
     pub dt: f64,
+    /// Grains simulated (not held fixed outside the window), averaged over the run's steps.
+    pub mean_active_particles: f64,
     /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
     pub wall_s: f64,
     pub bed_wall_s: f64,
@@ -225,7 +234,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     for s in segments {
         e.add_intruder(s);
     }
-    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s", e.particles.len(), carved));
+    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{}", e.particles.len(), carved, if setup.window { format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin) } else { String::new() }));
 
     let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
     let mut records = Vec::new();
@@ -235,6 +244,18 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         [1e3 * (com_w[0] - c[0] - origin[0]), 1e3 * (com_w[1] - c[1] - origin[1])]
     };
     let mut centre_per_cycle = vec![[1e3 * now.com[0], 1e3 * now.com[1]]];
+    // The simulated window: the bed's whole width and depth, along it the body's reach plus the
+    // margin each way, moved with the body at every record.
+    let reach: Vec<f64> = (0..n).map(|i| 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt()).collect();
+    let window_of = |segments: &[Intruder]| {
+        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+        for (s, r) in segments.iter().zip(&reach) {
+            lo = lo.min(s.pos[0] - r);
+            hi = hi.max(s.pos[0] + r);
+        }
+        Window { lo: [lo - setup.margin, f64::MIN, f64::MIN], hi: [hi + setup.margin, f64::MAX, f64::MAX] }
+    };
+    let (mut active_sum, mut active_samples) = (0.0, 0usize);
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
     for step in 0..steps {
@@ -263,6 +284,13 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             s.rot = vec3::about_z(now.theta[i] + phi);
             s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
             s.omega = [0.0, 0.0, omega + spin];
+        }
+        if step % record_every == 0 {
+            if setup.window {
+                e.set_window(Some(window_of(&e.intruders)));
+            }
+            active_sum += (e.particles.len() - e.frozen_count()) as f64;
+            active_samples += 1;
         }
         e.step();
         // The grains' force and torque about the centre of mass (the segments were moved by
@@ -327,6 +355,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         bed_phi: bed.phi,
         steps,
         dt,
+        mean_active_particles: active_sum / active_samples.max(1) as f64,
         wall_s: started.elapsed().as_secs_f64(),
         bed_wall_s,
     })
@@ -383,5 +412,17 @@ mod tests {
         let b = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         assert_eq!(b.bed_wall_s, 0.0, "the bed was kept");
         assert_eq!(a.centre_per_cycle, b.centre_per_cycle);
+        // The moving window simulated fewer grains than the bed holds; the whole bed swims the
+        // body too. In a bed this small (a 4 cm body, 3 grains of margin) η spreads by ±30 %
+        // from seed to seed with or without the window (the window's mean over 6 seeds and
+        // margins: 0.163, the whole bed's 0.168), so only a gross failure — grains outside
+        // pushing on the body, or none ahead joining — is caught here; the full-size comparison
+        // is in docs/reproduction.md.
+        assert!(a.mean_active_particles < 0.9 * a.particles as f64, "{} of {} simulated", a.mean_active_particles, a.particles);
+        setup.window = false;
+        let whole = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        assert_eq!(whole.mean_active_particles, whole.particles as f64);
+        let ratio = a.wave_efficiency / whole.wave_efficiency;
+        assert!(ratio > 0.5 && ratio < 2.0, "η {} with the window, {} without", a.wave_efficiency, whole.wave_efficiency);
     }
 }
