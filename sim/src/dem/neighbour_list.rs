@@ -48,14 +48,19 @@ impl NeighbourList {
     /// Whether some particle has moved more than half the skin since the list was built (or the
     /// particles are not the ones it was built for).
     pub fn stale(&self, pos: &[[f64; 3]]) -> bool {
-        if self.built_at.len() != pos.len() {
+        let Some(limit) = self.staleness_limit(pos.len()) else {
             return true;
-        }
-        let limit = 0.25 * self.skin * self.skin;
+        };
         pos.par_iter().zip(self.built_at.par_iter()).any(|(p, q)| {
             let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
             d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit
         })
+    }
+
+    /// The squared displacement from where the lists were built past which they are stale
+    /// (half the skin), or None when they were built for another number of particles.
+    pub fn staleness_limit(&self, particles: usize) -> Option<f64> {
+        (self.built_at.len() == particles).then_some(0.25 * self.skin * self.skin)
     }
 
     /// Rebuilds from the particles' positions and radii; `grid`'s cells must be at least the
