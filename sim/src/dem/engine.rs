@@ -371,18 +371,25 @@ impl Engine {
                     };
                     // Walls: the floor and the four sides (the top is open) — most grains touch none.
                     let by_wall = xi[2] < ri || xi[0] < ri || size[0] - xi[0] < ri || xi[1] < ri || size[1] - xi[1] < ri;
-                    let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
-                    for (w, (n, gap)) in walls.into_iter().enumerate().filter(|_| by_wall) {
-                        if gap < ri {
-                            let key = surface_key(p.id[i], w as u64);
-                            let (df, nf, spring) = contact(wall, n, ri - gap, relative_to_sphere([0.0; 3], vi, wi, ri, n), surface_spring(old_surface, key), h);
-                            add(df, scale(nf, ri));
-                            touching.push((key, spring));
+                    if by_wall {
+                        let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
+                        for (w, (n, gap)) in walls.into_iter().enumerate() {
+                            if gap < ri {
+                                let key = surface_key(p.id[i], w as u64);
+                                let (df, nf, spring) = contact(wall, n, ri - gap, relative_to_sphere([0.0; 3], vi, wi, ri, n), surface_spring(old_surface, key), h);
+                                add(df, scale(nf, ri));
+                                touching.push((key, spring));
+                            }
                         }
                     }
                     // The intruders' common bounding box first: most grains are far from all.
                     let near = xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
-                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate().filter(|_| near) {
+                    if !near {
+                        *f = force;
+                        *t = torque;
+                        continue;
+                    }
+                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate() {
                         if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
                             let key = surface_key(p.id[i], WALLS + s as u64);
                             let (df, nf, spring) = contact(&body.law, n, delta, relative_to_sphere(body.velocity_at(point), vi, wi, ri, n), surface_spring(old_surface, key), h);
