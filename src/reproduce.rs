@@ -81,13 +81,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         }
     }
 
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium\n");
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.5},{},{},{},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),
@@ -101,6 +101,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
             num(t, "forward_speed_mm_s"),
             num(t, "forward_speed_bl_per_cycle"),
             t["particles"],
+            num(t, "active_particles"),
             num(t, "model_wall_s"),
             opt(r.measured_eta),
             opt(r.measured_a_l),
@@ -166,7 +167,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains | model wall (s) | wall per simulated cycle (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per simulated cycle (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
     let mut worst = (0.0f64, 0.0f64);
     for r in &runs {
         let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
@@ -177,7 +178,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
             worst.1 = worst.1.max((m / al - 1.0).abs());
         }
         let per_cycle = num(&r.truth, "model_wall_s") / num(&r.truth, "cycles");
-        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());

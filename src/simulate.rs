@@ -31,7 +31,7 @@ pub fn simulate(scene_path: &Path, out: &Path, quiet: bool) -> anyhow::Result<i3
                 if let Ok(w) = &r {
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
                         if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {
-                            bar.println(format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains, {:.0} s", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["model_wall_s"].as_f64().unwrap_or(f64::NAN)));
+                            bar.println(format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains ({:.0} simulated at a time), {:.0} s", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["active_particles"].as_f64().unwrap_or(f64::NAN), t["model_wall_s"].as_f64().unwrap_or(f64::NAN)));
                         }
                     }
                 }

@@ -146,7 +146,8 @@ pub struct Engine {
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
 /// at rest where they are, not stepped, their contacts with each other not evaluated — and act
-/// on the grains inside as a rough, rigid boundary. A swimmer's window moves with it: the
+/// on the grains inside as a rough, rigid boundary (they touch neither walls nor intruders, so
+/// a window must hold every intruder with a margin). A swimmer's window moves with it: the
 /// domain grows ahead of the body and is trimmed behind it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Window {
