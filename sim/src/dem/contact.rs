@@ -40,13 +40,8 @@ impl ContactLaw {
         if delta <= 0.0 {
             return 0.0;
         }
-        self.normal_force_at(delta, delta.sqrt(), v_sep)
-    }
-
-    /// [`ContactLaw::normal_force`] for a positive overlap whose square root `root` is known.
-    #[inline]
-    pub fn normal_force_at(&self, delta: f64, root: f64, v_sep: f64) -> f64 {
-        ((self.k * delta - self.g_n * v_sep) * root).max(0.0)
+        let root = delta.sqrt();
+        (self.k * delta * root - self.g_n * v_sep * root).max(0.0)
     }
 
     /// Friction (N) on a surface sliding at `slip` (m/s, in the contact plane, relative to the
@@ -55,18 +50,10 @@ impl ContactLaw {
     /// the spring to carry to the next step (shortened when the contact slides).
     #[inline]
     pub fn friction(&self, f_n: f64, delta: f64, slip: V3, shear: V3) -> (V3, V3) {
-        if delta <= 0.0 {
+        if f_n <= 0.0 || delta <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
         }
-        self.friction_at(f_n, delta.sqrt(), slip, shear)
-    }
-
-    /// [`ContactLaw::friction`] for a positive overlap whose square root `root` is known.
-    #[inline]
-    pub fn friction_at(&self, f_n: f64, root: f64, slip: V3, shear: V3) -> (V3, V3) {
-        if f_n <= 0.0 {
-            return ([0.0; 3], [0.0; 3]);
-        }
+        let root = delta.sqrt();
         let k_t = TANGENTIAL_RATIO * 1.5 * self.k * root;
         let gamma_t = TANGENTIAL_RATIO * self.g_n * root;
         let trial = [-k_t * shear[0] - gamma_t * slip[0], -k_t * shear[1] - gamma_t * slip[1], -k_t * shear[2] - gamma_t * slip[2]];
@@ -77,8 +64,7 @@ impl ContactLaw {
         }
         // Sliding: the force cut to μ F_n, the spring to the length that gives it.
         let force = scale(trial, limit / size);
-        let inv_k = -1.0 / k_t;
-        let spring = [(force[0] + gamma_t * slip[0]) * inv_k, (force[1] + gamma_t * slip[1]) * inv_k, (force[2] + gamma_t * slip[2]) * inv_k];
+        let spring = [-(force[0] + gamma_t * slip[0]) / k_t, -(force[1] + gamma_t * slip[1]) / k_t, -(force[2] + gamma_t * slip[2]) / k_t];
         (force, spring)
     }
 

@@ -75,40 +75,35 @@ impl Particles {
     }
 }
 
-/// Force on a sphere touching a surface along unit normal `n` (from the sphere towards the
-/// surface) with overlap `delta`, the surface's contact point moving at `rel` relative to the
-/// sphere's, with the contact's tangential `spring` from the last step advanced by `dt` of slip
-/// (0 to evaluate without advancing). Returns the force, n × the friction (the torque about the
-/// sphere's centre over its radius: its arm is r n) and the spring to keep.
+/// Velocity of the point at `arm` from the centre of a sphere moving at `v` and spinning at `w`.
 #[inline]
-fn contact(law: &ContactLaw, n: V3, delta: f64, rel: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
-    let root = delta.sqrt();
+fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
+    let spin = cross(w, arm);
+    [v[0] + spin[0], v[1] + spin[1], v[2] + spin[2]]
+}
+
+/// Force and torque on a sphere (radius `r`, velocity `v`, spin `w`) touching a surface along
+/// unit normal `n` (from the sphere towards the surface) with overlap `delta`, the surface moving
+/// at `v_other` at the contact point, with the contact's tangential `spring` from the last step
+/// advanced by `dt` of slip (0 to evaluate without advancing). Returns force, torque and the
+/// spring to keep.
+#[inline]
+#[allow(clippy::too_many_arguments)]
+fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
+    let arm = scale(n, r);
+    // Velocity of the other surface relative to this sphere's contact point.
+    let rel = sub(v_other, surface_velocity(v, w, arm));
     let v_sep = dot(rel, n);
-    let f_n = law.normal_force_at(delta, root, v_sep);
-    // This sphere slides at −(rel's tangential part) against the other surface.
-    let slip = [n[0] * v_sep - rel[0], n[1] * v_sep - rel[1], n[2] * v_sep - rel[2]];
+    let f_n = law.normal_force(delta, v_sep);
+    let vt = sub(rel, scale(n, v_sep));
+    // This sphere slides at −vt against the other surface.
+    let slip = [-vt[0], -vt[1], -vt[2]];
     let spring = advance_spring(spring, n, slip, dt);
-    let (fs, spring) = law.friction_at(f_n, root, slip, spring);
+    let (fs, spring) = law.friction(f_n, delta, slip, spring);
     let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
-    (force, cross(n, fs), spring)
+    (force, cross(arm, fs), spring)
 }
 
-/// The velocity of a surface moving at `v_other` at the contact point relative to the contact
-/// point of a sphere (velocity `v`, spin `w`, radius `r`) touching it along `n`.
-#[inline]
-fn relative_to_sphere(v_other: V3, v: V3, w: V3, r: f64, n: V3) -> V3 {
-    let spin = cross(w, n);
-    [v_other[0] - v[0] - r * spin[0], v_other[1] - v[1] - r * spin[1], v_other[2] - v[2] - r * spin[2]]
-}
-
-/// The velocity of sphere j's contact point relative to sphere i's, the normal `n` from i to j:
-/// (v_j + ω_j × (−r_j n)) − (v_i + ω_i × r_i n) = v_j − v_i − (r_i ω_i + r_j ω_j) × n.
-#[inline]
-fn relative_of_pair(vi: V3, wi: V3, ri: f64, vj: V3, wj: V3, rj: f64, n: V3) -> V3 {
-    let w = [ri * wi[0] + rj * wj[0], ri * wi[1] + rj * wj[1], ri * wi[2] + rj * wj[2]];
-    let spin = cross(w, n);
-    [vj[0] - vi[0] - spin[0], vj[1] - vi[1] - spin[1], vj[2] - vi[2] - spin[2]]
-}
 
 /// A box [0, size] open at the top, with its particles, intruders, laws, gravity and time step.
 pub struct Engine {
@@ -377,8 +372,8 @@ impl Engine {
                         for (w, (n, gap)) in walls.into_iter().enumerate() {
                             if gap < ri {
                                 let key = surface_key(p.id[i], w as u64);
-                                let (df, nf, spring) = contact(wall, n, ri - gap, relative_to_sphere([0.0; 3], vi, wi, ri, n), surface_spring(old_surface, key), h);
-                                add(df, scale(nf, ri));
+                                let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h);
+                                add(df, dt);
                                 touching.push((key, spring));
                             }
                         }
@@ -393,8 +388,8 @@ impl Engine {
                     for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate() {
                         if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
                             let key = surface_key(p.id[i], WALLS + s as u64);
-                            let (df, nf, spring) = contact(&body.law, n, delta, relative_to_sphere(body.velocity_at(point), vi, wi, ri, n), surface_spring(old_surface, key), h);
-                            add(df, scale(nf, ri));
+                            let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
+                            add(df, dt);
                             touching.push((key, spring));
                             // The reaction on the body, at the contact point.
                             let arm = sub(point, body.pos);
@@ -443,17 +438,16 @@ impl Engine {
                         let share = {
                             let dist = dist2.sqrt();
                             let n = scale(d, 1.0 / dist);
-                            let rj = p.radius[j];
-                            let rel = relative_of_pair(vi, wi, ri, p.vel[j], p.omega[j], rj, n);
-                            let (df, nf, kept) = contact(law, n, reach - dist, rel, *spring, h);
+                            let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                            let (df, dt, kept) = contact(law, n, reach - dist, ri, vi, wi, v_other, *spring, h);
                             *spring = kept;
                             for c in 0..3 {
                                 force[c] += df[c];
-                                torque[c] += ri * nf[c];
+                                torque[c] += dt[c];
                             }
-                            // j feels the opposite force at the arm −r_j n: its torque is
-                            // (−r_j n) × (−F_s) = r_j n × F_s.
-                            (scale(df, -1.0), scale(nf, rj))
+                            // j feels the opposite force; its torque is i's scaled by r_j / r_i
+                            // (both arms along the normal, the friction opposite).
+                            (scale(df, -1.0), scale(dt, p.radius[j] / ri))
                         };
                         if slot == SAME_BLOCK {
                             for c in 0..3 {
@@ -577,10 +571,10 @@ fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bo
         if !frozen.is_empty() && frozen[i] {
             return;
         }
-        let (a, alpha) = (0.5 * dt / m, 0.5 * dt / (0.4 * m * r * r));
+        let inv_i = 1.0 / (0.4 * m * r * r);
         for k in 0..3 {
-            v[k] += a * f[k];
-            w[k] += alpha * t[k];
+            v[k] += 0.5 * dt * f[k] / m;
+            w[k] += 0.5 * dt * t[k] * inv_i;
         }
     });
 }
@@ -724,11 +718,6 @@ mod tests {
         assert_eq!(after, three, "the same on 3 threads");
     }
 
-    /// Velocity of the point at `arm` from the centre of a sphere moving at `v`, spinning at `w`.
-    fn point_velocity(v: V3, w: V3, arm: V3) -> V3 {
-        crate::dem::vec3::add(v, cross(w, arm))
-    }
-
     /// The forces the blocks and slots give are the direct sum over every touching pair
     /// (brute force, each particle gathering its own), to rounding — for a jumble of grains
     /// spread over several blocks, touching, moving and spinning.
@@ -756,10 +745,7 @@ mod tests {
             let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], e.size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], e.size[1] - xi[1])];
             for (n, gap) in walls {
                 if gap < p.radius[i] {
-                    let arm = scale(n, p.radius[i]);
-                    let (df, _, _) = contact(&e.wall_law, n, p.radius[i] - gap, sub([0.0; 3], point_velocity(p.vel[i], p.omega[i], arm)), [0.0; 3], 0.0);
-                    // The torque of the contact force at the arm (the normal part has none).
-                    let dt = cross(arm, df);
+                    let (df, dt, _) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0);
                     (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
                 }
             }
@@ -772,10 +758,8 @@ mod tests {
                 }
                 touching += 1;
                 let n = scale(d, 1.0 / dist);
-                let arm = scale(n, p.radius[i]);
-                let rel = sub(point_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j])), point_velocity(p.vel[i], p.omega[i], arm));
-                let (df, _, _) = contact(&e.law, n, reach - dist, rel, [0.0; 3], 0.0);
-                let dt = cross(arm, df);
+                let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
+                let (df, dt, _) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, [0.0; 3], 0.0);
                 (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
             }
             let scale_f = f.iter().chain(&e.force[i]).map(|x| x.abs()).fold(1e-9, f64::max);
