@@ -567,4 +567,15 @@ mm_per_px = 0.5
         let e = Scene::parse(&format!("{SCENE}\n[dem]\nmargin_mm = 5\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("`dem`"), "[dem] in a kinematic scene: {e}");
     }
+
+    /// `[dem] window`: on unless a scene turns it off; a value that is not true/false is
+    /// refused by name.
+    #[test]
+    fn dem_window_option() {
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        assert!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.window);
+        assert!(!Scene::parse(&format!("{dem}\n[dem]\nwindow = false\n"), Path::new("s.toml")).unwrap()[0].dem.window);
+        let e = Scene::parse(&format!("{dem}\n[dem]\nwindow = 3\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("dem.window"), "{e}");
+    }
 }
