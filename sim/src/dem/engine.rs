@@ -304,8 +304,8 @@ impl Engine {
         let p = &self.particles;
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
-        let frozen = &self.frozen;
-        let is_frozen = |i: usize| !frozen.is_empty() && frozen[i];
+        let frozen = &self.frozen[..];
+        let is_frozen = |i: usize| held(frozen, i);
         // The box that holds every intruder (their bounding spheres).
         let bounds: Vec<f64> = intruders.iter().map(|b| b.solid.bound()).collect();
         let reach = intruders.iter().zip(&bounds).fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), (b, &r)| {
@@ -529,7 +529,7 @@ impl Engine {
             Some(limit) => {
                 let built_at = self.neighbours.built_at();
                 p.pos.par_iter_mut().zip(p.vel.par_iter()).zip(built_at.par_iter()).enumerate().map(|(i, ((x, v), q))| {
-                    if !frozen.is_empty() && frozen[i] {
+                    if held(frozen, i) {
                         return false;
                     }
                     for k in 0..3 {
@@ -565,10 +565,16 @@ impl Engine {
     }
 }
 
+/// Whether grain `i` is held fixed, from the engine's flags (`frozen`, empty when none is).
+#[inline]
+fn held(frozen: &[bool], i: usize) -> bool {
+    !frozen.is_empty() && frozen[i]
+}
+
 /// Velocity Verlet's half kick of every grain not held fixed (`frozen`, empty when none is).
 fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bool], dt: f64) {
     p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(force.par_iter().zip(torque.par_iter())).zip(p.mass.par_iter().zip(p.radius.par_iter())).enumerate().for_each(|(i, (((v, w), (f, t)), (m, r)))| {
-        if !frozen.is_empty() && frozen[i] {
+        if held(frozen, i) {
             return;
         }
         let inv_i = 1.0 / (0.4 * m * r * r);

@@ -134,6 +134,12 @@ fn mean_axis(fr: &Frame, mass: &[f64], head_frame: bool) -> f64 {
     fr.theta.iter().zip(mass).map(|(th, mi)| th * mi).sum::<f64>() / mass.iter().sum::<f64>()
 }
 
+/// How far a segment of `length` by `width` reaches from its centre in the plane: half its
+/// diagonal.
+fn segment_reach(length: f64, width: f64) -> f64 {
+    0.5 * (length * length + width * width).sqrt()
+}
+
 /// The region the body sweeps over a cycle (m): its segments' reach, for eq. 3 in the shape
 /// frame's own coordinates, for eqs. 5–6 about the centre of mass in axes along the body's mean
 /// direction — the head frame swings with the head, a free body's mean axis keeps its direction
@@ -148,7 +154,7 @@ fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], l
         let (alpha, about) = if head_frame { (mean_axis(&fr, mass, true), fr.com) } else { (0.0, [0.0, 0.0]) };
         for (i, c) in fr.centre.iter().enumerate() {
             let c = turn(-alpha, [c[0] - about[0], c[1] - about[1]]);
-            let reach = 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt();
+            let reach = segment_reach(lengths[i], widths[i]);
             for d in 0..2 {
                 lo[d] = lo[d].min(c[d] - reach);
                 hi[d] = hi[d].max(c[d] + reach);
@@ -246,7 +252,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let mut centre_per_cycle = vec![[1e3 * now.com[0], 1e3 * now.com[1]]];
     // The simulated window: the bed's whole width and depth, along it the body's reach plus the
     // margin each way, moved with the body at every record.
-    let reach: Vec<f64> = (0..n).map(|i| 0.5 * (lengths[i].powi(2) + widths[i].powi(2)).sqrt()).collect();
+    let reach: Vec<f64> = (0..n).map(|i| segment_reach(lengths[i], widths[i])).collect();
     let window_of = |segments: &[Intruder]| {
         let (mut lo, mut hi) = (f64::MAX, f64::MIN);
         for (s, r) in segments.iter().zip(&reach) {
