@@ -2,8 +2,31 @@
 //! the bins laid out by a counting sort (cell-ordered index, flat arrays), and each pair within
 //! range found by looking at a cell and its 13 "forward" neighbours — every pair once.
 //!
-//! Cells are numbered x fastest, then y, then z; the particle order the sort gives is the order
-//! the engine will reorder its arrays by, so neighbouring particles sit near each other in memory.
+//! Cells are numbered x fastest, then y, then z ([`CellOrder::Layers`]), or z fastest, then y,
+//! then x ([`CellOrder::Slabs`]: slabs across x, for a domain simulated in a window moving along
+//! x — the grains outside it then sit in whole runs of the arrays); the particle order the sort
+//! gives is the order the engine will reorder its arrays by, so neighbouring particles sit near
+//! each other in memory.
+
+/// How cells are numbered: which axis varies slowest.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum CellOrder {
+    /// z slowest, x fastest: horizontal layers.
+    #[default]
+    Layers,
+    /// x slowest, z fastest: slabs across x.
+    Slabs,
+}
+
+impl CellOrder {
+    /// The axes from slowest to fastest.
+    fn axes(self) -> [usize; 3] {
+        match self {
+            CellOrder::Layers => [2, 1, 0],
+            CellOrder::Slabs => [0, 1, 2],
+        }
+    }
+}
 
 /// Cells of a box `[lo, hi]` (m) of side at least `range`.
 #[derive(Clone, Debug)]
@@ -11,6 +34,7 @@ pub struct CellGrid {
     pub lo: [f64; 3],
     pub cell: f64,
     pub dims: [usize; 3],
+    pub order: CellOrder,
 }
 
 impl CellGrid {
@@ -19,7 +43,7 @@ impl CellGrid {
         // Cells at least `range` wide: the box divided into whole cells.
         let cell = (0..3).map(|d| (hi[d] - lo[d]) / dims[d] as f64).fold(f64::INFINITY, f64::min).max(range);
         let dims = [0, 1, 2].map(|d| (((hi[d] - lo[d]) / cell).ceil() as usize).max(1));
-        CellGrid { lo, cell, dims }
+        CellGrid { lo, cell, dims, order: CellOrder::Layers }
     }
 
     pub fn cells(&self) -> usize {
@@ -30,8 +54,20 @@ impl CellGrid {
     /// border cells and still meet their neighbours).
     #[inline]
     pub fn cell_of(&self, p: [f64; 3]) -> usize {
-        let c = [0, 1, 2].map(|d| (((p[d] - self.lo[d]) / self.cell).floor().max(0.0) as usize).min(self.dims[d] - 1));
-        (c[2] * self.dims[1] + c[1]) * self.dims[0] + c[0]
+        self.index(self.coords_of(p))
+    }
+
+    /// The cell coordinates (x, y, z) of a point, clamped into the box as [`CellGrid::cell_of`].
+    #[inline]
+    pub fn coords_of(&self, p: [f64; 3]) -> [usize; 3] {
+        [0, 1, 2].map(|d| (((p[d] - self.lo[d]) / self.cell).floor().max(0.0) as usize).min(self.dims[d] - 1))
+    }
+
+    /// The number of the cell at coordinates `c` (x, y, z), in the grid's order.
+    #[inline]
+    pub fn index(&self, c: [usize; 3]) -> usize {
+        let [a, b, f] = self.order.axes();
+        (c[a] * self.dims[b] + c[b]) * self.dims[f] + c[f]
     }
 }
 
@@ -92,7 +128,7 @@ impl CellList {
         for z in 0..nz {
             for y in 0..ny {
                 for x in 0..nx {
-                    let c = (z * ny + y) * nx + x;
+                    let c = grid.index([x, y, z]);
                     let here = members(c);
                     for (k, &a) in here.iter().enumerate() {
                         for &b in &here[k + 1..] {
@@ -106,7 +142,7 @@ impl CellList {
                         if xx < 0 || yy < 0 || zz < 0 || xx >= nx as isize || yy >= ny as isize || zz >= nz as isize {
                             continue;
                         }
-                        let other = members((zz as usize * ny + yy as usize) * nx + xx as usize);
+                        let other = members(grid.index([xx as usize, yy as usize, zz as usize]));
                         for &a in here {
                             for &b in other {
                                 if close(a as usize, b as usize) {
@@ -135,7 +171,10 @@ mod tests {
             let range = 0.003 + 0.001 * (trial % 3) as f64;
             let (lo, hi) = ([0.0, 0.0, 0.0], [0.03, 0.02, 0.025]);
             let pts: Vec<[f64; 3]> = (0..n).map(|_| [rng.random_range(-0.001..0.031), rng.random_range(0.0..0.02), rng.random_range(0.0..0.026)]).collect();
-            let grid = CellGrid::new(lo, hi, range);
+            let mut grid = CellGrid::new(lo, hi, range);
+            if trial % 2 == 1 {
+                grid.order = CellOrder::Slabs;
+            }
             assert!(grid.cell >= range);
             let list = CellList::build(&grid, &pts);
             let mut found = Vec::new();

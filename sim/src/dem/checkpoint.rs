@@ -4,17 +4,20 @@
 //! The file holds every particle array (in the engine's current order), the forces of the last
 //! evaluation (velocity Verlet's next half kick needs them), the positions the neighbour lists
 //! were built at (so resuming rebuilds the same lists and sums each particle's contacts in the
-//! same order), the contacts' tangential springs, the laws, the box, the intruders and the simulated window. All numbers are stored as their IEEE bits,
+//! same order), the contacts' tangential springs, the laws, the box, the intruders, the simulated window and the cell order. All numbers are stored as their IEEE bits,
 //! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
 //! previous checkpoint in place, never half of one.
 
 use super::contact::ContactLaw;
+use super::cell_list::CellOrder;
 use super::engine::{Engine, Particles, Window};
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SSDEMCK4";
+const MAGIC: &[u8; 8] = b"SSDEMCK5";
+/// The version before the cell order (read, cells in layers).
+const MAGIC_4: &[u8; 8] = b"SSDEMCK4";
 /// The version before the simulated window (read, no window).
 const MAGIC_3: &[u8; 8] = b"SSDEMCK3";
 /// The version before the intruders' end-face force (read, its end-face forces zero, no window).
@@ -202,6 +205,10 @@ pub fn encode(e: &Engine) -> Vec<u8> {
             w.lo.iter().chain(&w.hi).for_each(|&x| o.f(x));
         }
     }
+    o.u(match e.cell_order() {
+        CellOrder::Layers => 0,
+        CellOrder::Slabs => 1,
+    });
     o.0
 }
 
@@ -209,7 +216,8 @@ pub fn encode(e: &Engine) -> Vec<u8> {
 pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     let v2 = data.len() >= 8 && &data[..8] == MAGIC_2;
     let v3 = data.len() >= 8 && &data[..8] == MAGIC_3;
-    if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3) {
+    let v4 = data.len() >= 8 && &data[..8] == MAGIC_4;
+    if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3 && !v4) {
         return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
     }
     let mut i = In { data, at: 8, path };
@@ -250,6 +258,15 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
             _ => return Err(format!("{}: corrupt checkpoint (unknown window flag)", path.display())),
         }
     };
+    let order = if v2 || v3 || v4 {
+        CellOrder::Layers
+    } else {
+        match i.u()? {
+            0 => CellOrder::Layers,
+            1 => CellOrder::Slabs,
+            _ => return Err(format!("{}: corrupt checkpoint (unknown cell order)", path.display())),
+        }
+    };
     if i.at != data.len() {
         return Err(format!("{}: corrupt checkpoint ({} bytes after the end)", path.display(), data.len() - i.at));
     }
@@ -260,6 +277,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     e.intruders = intruders;
     e.force = force;
     e.torque = torque;
+    e.set_cell_order_unlisted(order);
     e.rebuild_lists_at(&built_at);
     if pair_springs.len() != e.pair_springs.len() {
         return Err(format!("{}: corrupt checkpoint ({} contact springs for {} listed pairs)", path.display(), pair_springs.len(), e.pair_springs.len()));
@@ -310,7 +328,9 @@ mod tests {
         let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.004 }, [0.01, 0.01, 0.026], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 0.002, inertia: [1e-8; 3], rotate: true });
         ball.vel = [0.0, 0.0, -0.5];
         e.add_intruder(ball);
-        // Only the grains at x < 15 mm simulated: the window is part of the state.
+        // Only the grains at x < 15 mm simulated, the arrays in slabs across x: the window and
+        // the cell order are part of the state.
+        e.set_cell_order(CellOrder::Slabs);
         e.set_window(Some(Window { lo: [-1.0; 3], hi: [0.015, 1.0, 1.0] }));
         e
     }

@@ -9,7 +9,7 @@
 //! lists are built — so the result does not depend on the thread count. Every contact carries
 //! its tangential spring from step to step ([`super::spring_history`]).
 
-use super::cell_list::{CellGrid, CellList};
+use super::cell_list::{CellGrid, CellList, CellOrder};
 use super::contact::{advance_spring, ContactLaw};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
@@ -137,6 +137,11 @@ pub struct Engine {
     /// lie outside it (held fixed), in the arrays' current order (empty when there is none).
     window: Option<Window>,
     frozen: Vec<bool>,
+    /// Per block of [`BLOCK`] grains, whether any of them is simulated or within contact reach
+    /// of one (empty when every block is): the others are skipped outright.
+    busy: Vec<bool>,
+    /// Whether idle blocks are skipped (the tests compare against not skipping them).
+    skip_idle: bool,
 }
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
@@ -173,7 +178,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new() }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true }
     }
 
     /// Simulated time (s).
@@ -209,6 +214,31 @@ impl Engine {
         self.window
     }
 
+    /// Numbers the cells (and so orders the arrays) by `order` from now on: [`CellOrder::Slabs`]
+    /// for a window moving along x puts the held grains in whole blocks, which are then skipped.
+    /// The arrays are reordered and the forces evaluated again (springs not advanced).
+    pub fn set_cell_order(&mut self, order: CellOrder) {
+        if self.grid.order != order {
+            self.grid.order = order;
+            self.reorder(None);
+            self.compute_forces(false);
+        }
+    }
+
+    pub fn cell_order(&self) -> CellOrder {
+        self.grid.order
+    }
+
+    /// Sets the cell order without reordering (a checkpoint's resume, whose arrays are in it).
+    pub(crate) fn set_cell_order_unlisted(&mut self, order: CellOrder) {
+        self.grid.order = order;
+    }
+
+    /// Blocks skipped outright now (all their grains held, none within reach of a simulated one).
+    pub fn idle_blocks(&self) -> usize {
+        self.busy.iter().filter(|&&b| !b).count()
+    }
+
     /// Grains held fixed now.
     pub fn frozen_count(&self) -> usize {
         self.frozen.iter().filter(|&&f| f).count()
@@ -219,10 +249,17 @@ impl Engine {
     fn refreeze(&mut self) {
         let Some(w) = self.window else {
             self.frozen.clear();
+            self.busy.clear();
             return;
         };
         let p = &mut self.particles;
         self.frozen = p.pos.par_iter().map(|&x| !w.holds(x)).collect();
+        // A held grain listed with a simulated one is within a contact range and a skin of it
+        // now (each has moved less than half a skin since the lists were built): a block with no
+        // grain within a cell and a skin of the window pairs only held grains with held grains.
+        let m = self.grid.cell + self.neighbours.skin;
+        let reach = Window { lo: w.lo.map(|x| x - m), hi: w.hi.map(|x| x + m) };
+        self.busy = if self.skip_idle { p.pos.par_chunks(BLOCK).map(|block| block.iter().any(|&x| reach.holds(x))).collect() } else { Vec::new() };
         let frozen = &self.frozen;
         p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(self.force.par_iter_mut().zip(self.torque.par_iter_mut())).enumerate().for_each(|(i, ((v, w), (f, t)))| {
             if frozen[i] {
@@ -306,6 +343,7 @@ impl Engine {
         let (intruders, air) = (&self.intruders, self.air_drag);
         let frozen = &self.frozen[..];
         let is_frozen = |i: usize| held(frozen, i);
+        let busy = &self.busy[..];
         // The box that holds every intruder (their bounding spheres).
         let bounds: Vec<f64> = intruders.iter().map(|b| b.solid.bound()).collect();
         let reach = intruders.iter().zip(&bounds).fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), (b, &r)| {
@@ -344,6 +382,10 @@ impl Engine {
             .zip(slot_chunks.into_par_iter().zip(spring_chunks.into_par_iter()))
             .enumerate()
             .map(|(b, ((fs, ts), (out, springs)))| {
+                if !busy_block(busy, b) {
+                    // All held, paired only with held grains: forces zero since they were held.
+                    return (Vec::new(), Vec::new());
+                }
                 let lo = b * BLOCK;
                 let first_slot = neighbours.slot_start[b] as usize;
                 let first_pair = neighbours.start[lo] as usize;
@@ -477,7 +519,11 @@ impl Engine {
         // Each block adds the shares other blocks left it, in the order the lists fixed.
         // Held grains keep no force (their contacts with free grains act on the free grain only).
         let slots = &self.slots;
+        let busy = &self.busy[..];
         self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (fs, ts))| {
+            if !busy_block(busy, b) {
+                return;
+            }
             let lo = b * BLOCK;
             for &(slot, j) in &neighbours.incoming[neighbours.in_start[b] as usize..neighbours.in_start[b + 1] as usize] {
                 let (f, t) = &slots[slot as usize];
@@ -498,7 +544,7 @@ impl Engine {
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
             let (mut f, mut t, mut ends) = ([0.0; 3], [0.0; 3], [0.0; 3]);
-            for share in &shares {
+            for share in shares.iter().filter(|s| !s.is_empty()) {
                 for k in 0..3 {
                     f[k] += share[b].0[k];
                     t[k] += share[b].1[k];
@@ -516,27 +562,34 @@ impl Engine {
     pub fn step(&mut self) {
         let started = std::time::Instant::now();
         let dt = self.dt;
-        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, dt);
+        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, &self.busy, dt);
         let g = self.gravity;
         for body in &mut self.intruders {
             body.kick_and_drift(dt, g);
         }
         // The drift, and whether a grain has moved half the skin since the lists were built.
         let p = &mut self.particles;
-        let frozen = &self.frozen;
+        let (frozen, busy) = (&self.frozen, &self.busy);
         let stale = match self.neighbours.staleness_limit(p.len()) {
             None => true,
             Some(limit) => {
                 let built_at = self.neighbours.built_at();
-                p.pos.par_iter_mut().zip(p.vel.par_iter()).zip(built_at.par_iter()).enumerate().map(|(i, ((x, v), q))| {
-                    if held(frozen, i) {
+                p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks(BLOCK)).zip(built_at.par_chunks(BLOCK)).enumerate().map(|(b, ((xs, vs), qs))| {
+                    if !busy_block(busy, b) {
                         return false;
                     }
-                    for k in 0..3 {
-                        x[k] += dt * v[k];
+                    let mut stale = false;
+                    for (k, ((x, v), q)) in xs.iter_mut().zip(vs).zip(qs).enumerate() {
+                        if held(frozen, b * BLOCK + k) {
+                            continue;
+                        }
+                        for c in 0..3 {
+                            x[c] += dt * v[c];
+                        }
+                        let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+                        stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
                     }
-                    let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-                    d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit
+                    stale
                 }).reduce(|| false, |a, b| a || b)
             }
         };
@@ -546,7 +599,7 @@ impl Engine {
         // the force arrays are recomputed next).
         self.compute_forces_knowing(true, Some(stale));
         let started = std::time::Instant::now();
-        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, dt);
+        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, &self.busy, dt);
         for body in &mut self.intruders {
             body.half_kick(dt, g);
         }
@@ -571,16 +624,29 @@ fn held(frozen: &[bool], i: usize) -> bool {
     !frozen.is_empty() && frozen[i]
 }
 
-/// Velocity Verlet's half kick of every grain not held fixed (`frozen`, empty when none is).
-fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bool], dt: f64) {
-    p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(force.par_iter().zip(torque.par_iter())).zip(p.mass.par_iter().zip(p.radius.par_iter())).enumerate().for_each(|(i, (((v, w), (f, t)), (m, r)))| {
-        if held(frozen, i) {
+/// Whether block `b` is stepped, from the engine's flags (`busy`, empty when all are).
+#[inline]
+fn busy_block(busy: &[bool], b: usize) -> bool {
+    busy.is_empty() || busy[b]
+}
+
+/// Velocity Verlet's half kick of every grain not held fixed (`frozen`, empty when none is),
+/// blocks not `busy` skipped.
+fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bool], busy: &[bool], dt: f64) {
+    let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
+    grains.enumerate().for_each(|(b, (((vs, ws), (fs, ts)), (ms, rs)))| {
+        if !busy_block(busy, b) {
             return;
         }
-        let inv_i = 1.0 / (0.4 * m * r * r);
-        for k in 0..3 {
-            v[k] += 0.5 * dt * f[k] / m;
-            w[k] += 0.5 * dt * t[k] * inv_i;
+        for (k, ((((v, w), f), t), (m, r))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs).zip(ts).zip(ms.iter().zip(rs)).enumerate() {
+            if held(frozen, b * BLOCK + k) {
+                continue;
+            }
+            let inv_i = 1.0 / (0.4 * m * r * r);
+            for c in 0..3 {
+                v[c] += 0.5 * dt * f[c] / m;
+                w[c] += 0.5 * dt * t[c] * inv_i;
+            }
         }
     });
 }
@@ -722,6 +788,59 @@ mod tests {
         assert!(still > 100 && moved > 100, "{still} held, {moved} moved");
         let (_, three, _) = run(3, Some(half));
         assert_eq!(after, three, "the same on 3 threads");
+    }
+
+    /// With the arrays in slabs across x, a window over the first third of a bed of several
+    /// blocks leaves whole blocks idle; skipping them gives the same bits as stepping them (and
+    /// the same on 3 threads), the held grains exactly where they were.
+    #[test]
+    fn idle_blocks_are_skipped_without_changing_a_bit() {
+        let m = Medium::glass_3mm();
+        let run = |threads: usize, skip: bool| {
+            let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.1484, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
+            let mut state = 5u64;
+            for v in p.vel.iter_mut() {
+                for c in v.iter_mut() {
+                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                    *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+                }
+            }
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.15, 0.02, 0.03], 1e-5);
+                e.skip_idle = skip;
+                e.set_cell_order(CellOrder::Slabs);
+                for _ in 0..300 {
+                    e.step();
+                }
+                let before = e.particles.clone();
+                let mut idle = 0;
+                // The window moves along x as a swimmer's does.
+                for k in 0..1200 {
+                    if k % 100 == 0 {
+                        let x0 = 0.01 + 0.01 * (k / 100) as f64 / 12.0;
+                        e.set_window(Some(Window { lo: [x0 - 0.01, -1.0, -1.0], hi: [x0 + 0.02, 1.0, 1.0] }));
+                        idle = idle.max(e.idle_blocks());
+                    }
+                    e.step();
+                }
+                (before, e.particles.clone(), e.force.clone(), idle)
+            })
+        };
+        let (before, skipped, force, idle) = run(1, true);
+        assert!(idle >= 2, "{idle} blocks idle of {}", skipped.len().div_ceil(BLOCK));
+        let (_, stepped, stepped_force, none) = run(1, false);
+        assert_eq!(none, 0);
+        assert_eq!(skipped, stepped, "skipping idle blocks changed the grains");
+        assert_eq!(force, stepped_force);
+        let (_, three, _, _) = run(3, true);
+        assert_eq!(skipped, three, "the same on 3 threads");
+        let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
+        let far = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.05).map(|(k, &id)| (k, at(&skipped, id))).collect::<Vec<_>>();
+        assert!(far.len() > 300);
+        for (k, j) in far {
+            assert_eq!(skipped.pos[j], before.pos[k]);
+        }
     }
 
     /// The forces the blocks and slots give are the direct sum over every touching pair

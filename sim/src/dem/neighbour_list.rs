@@ -73,13 +73,12 @@ impl NeighbourList {
             .into_par_iter()
             .map(|i| {
                 let (xi, ri) = (pos[i], radius[i]);
-                let c = grid.cell_of(xi);
-                let (cx, cy, cz) = (c % nx, (c / nx) % ny, c / (nx * ny));
+                let [cx, cy, cz] = grid.coords_of(xi);
                 let mut out = Vec::with_capacity(16);
                 for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
                     for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
                         for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                            let cell = (z * ny + y) * nx + x;
+                            let cell = grid.index([x, y, z]);
                             for &j in &list.order[list.start[cell] as usize..list.start[cell + 1] as usize] {
                                 if j as usize <= i {
                                     continue;

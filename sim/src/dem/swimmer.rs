@@ -26,6 +26,7 @@ use super::intruder::{Intruder, Motion};
 use super::media::Medium;
 use super::solid::Solid;
 use super::validation::{trial, Options};
+use super::cell_list::CellOrder;
 use super::engine::Window;
 use super::vec3;
 use crate::body::Body;
@@ -97,6 +98,10 @@ pub struct DemSwim {
     /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
     pub wall_s: f64,
     pub bed_wall_s: f64,
+    /// The swim's engine time (s) in neighbour search, contact forces and integration, and how
+    /// many times its neighbour lists were built.
+    pub split_s: [f64; 3],
+    pub neighbour_builds: usize,
 }
 
 /// The shape at t in metres: segment centres, angles, centre of mass and the yaw inertia terms.
@@ -204,6 +209,11 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let bed = trial::bed(&opts, &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
     let mut e = checkpoint::load(&bed.checkpoint)?;
+    if setup.window {
+        // The window moves along x: cells in slabs across x put the grains it holds in whole
+        // blocks, skipped outright.
+        e.set_cell_order(CellOrder::Slabs);
+    }
     e.steps = 0;
     e.dt = dt;
     let z = bed.surface_z - setup.depth;
@@ -262,6 +272,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         Window { lo: [lo - setup.margin, f64::MIN, f64::MIN], hi: [hi + setup.margin, f64::MAX, f64::MAX] }
     };
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
+    let split0 = [e.time_neighbours_s, e.time_forces_s, e.time_integrate_s];
+    let builds0 = e.neighbour_builds();
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
     for step in 0..steps {
@@ -327,7 +339,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if step + 1 == next_cycle_step(cycle) {
             centre_per_cycle.push([1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]);
             cycle += 1;
-            progress(&format!("DEM swim: cycle {} of {} ({:.0} s)", cycle - 1, setup.cycles, started.elapsed().as_secs_f64()));
+        }
+        if (step + 1) % (50 * record_every) == 0 || step + 1 == steps {
+            progress(&format!("DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration {:.0} s; lists built {} times)", t + dt, cycle, started.elapsed().as_secs_f64(), e.time_neighbours_s - split0[0], e.time_forces_s - split0[1], e.time_integrate_s - split0[2], e.neighbour_builds() - builds0));
         }
         // The far wall: the body's front within the margin of it.
         if step % 1000 == 0 {
@@ -364,6 +378,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         mean_active_particles: active_sum / active_samples.max(1) as f64,
         wall_s: started.elapsed().as_secs_f64(),
         bed_wall_s,
+        split_s: [e.time_neighbours_s - split0[0], e.time_forces_s - split0[1], e.time_integrate_s - split0[2]],
+        neighbour_builds: e.neighbour_builds() - builds0,
     })
 }
 
