@@ -191,6 +191,22 @@ impl Engine {
     /// lists were built (new index → old), if any.
     fn reorder(&mut self, prior: Option<Vec<u32>>) {
         let list = CellList::build(&self.grid, &self.particles.pos);
+        if prior.is_none() {
+            if let Some((from, to)) = self.part_to_rebuild(&list) {
+                self.particles.permute(&list.order);
+                let (old_start, old_index) = (self.neighbours.start.clone(), self.neighbours.index.clone());
+                self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
+                let carried = spring_history::carry_pairs_of(&old_start, &old_index, &self.pair_springs, &list.order, &self.neighbours, from..to);
+                let (head, tail) = (old_start[from] as usize, old_start[to] as usize);
+                let mut springs = Vec::with_capacity(self.neighbours.index.len());
+                springs.extend_from_slice(&self.pair_springs[..head]);
+                springs.extend_from_slice(&carried);
+                springs.extend_from_slice(&self.pair_springs[tail..]);
+                self.pair_springs = springs;
+                self.refreeze();
+                return;
+            }
+        }
         self.particles.permute(&list.order);
         let old_of_new: Vec<u32> = match prior {
             Some(p) => list.order.iter().map(|&k| p[k as usize]).collect(),
@@ -201,6 +217,19 @@ impl Engine {
         self.neighbours.build(&self.grid, &self.particles.pos, &self.particles.radius);
         self.pair_springs = spring_history::carry_pairs(&old_start, &old_index, &self.pair_springs, &old_of_new, &self.neighbours);
         self.refreeze();
+    }
+
+    /// The particles whose lists a reordering by `list` must rebuild, when the others' can be
+    /// kept ([`NeighbourList::plan_part`]): those from the first busy block to the last.
+    fn part_to_rebuild(&self, list: &CellList) -> Option<(usize, usize)> {
+        let n = self.particles.len();
+        let first = self.busy.iter().position(|&b| b)?;
+        let last = self.busy.iter().rposition(|&b| b)?;
+        let (a, b) = (first * BLOCK, ((last + 1) * BLOCK).min(n));
+        if self.pair_springs.len() != self.neighbours.index.len() {
+            return None;
+        }
+        self.neighbours.plan_part(&self.grid, list, &self.particles.pos, a, b).map(|from| (from, b))
     }
 
     /// Simulates only the grains inside `window` from now on (None: all of them again). Grains
@@ -220,6 +249,8 @@ impl Engine {
     pub fn set_cell_order(&mut self, order: CellOrder) {
         if self.grid.order != order {
             self.grid.order = order;
+            // Every list is rebuilt in the new order.
+            self.busy.clear();
             self.reorder(None);
             self.compute_forces(false);
         }
@@ -791,8 +822,9 @@ mod tests {
     }
 
     /// With the arrays in slabs across x, a window over the first third of a bed of several
-    /// blocks leaves whole blocks idle; skipping them gives the same bits as stepping them (and
-    /// the same on 3 threads), the held grains exactly where they were.
+    /// blocks leaves whole blocks idle; skipping them — and rebuilding only the busy blocks'
+    /// lists — gives the same bits as stepping them and rebuilding every list (and the same on
+    /// 3 threads), the held grains exactly where they were.
     #[test]
     fn idle_blocks_are_skipped_without_changing_a_bit() {
         let m = Medium::glass_3mm();
@@ -824,16 +856,17 @@ mod tests {
                     }
                     e.step();
                 }
-                (before, e.particles.clone(), e.force.clone(), idle)
+                (before, e.particles.clone(), e.force.clone(), idle, e.neighbours.part_builds)
             })
         };
-        let (before, skipped, force, idle) = run(1, true);
+        let (before, skipped, force, idle, part) = run(1, true);
         assert!(idle >= 2, "{idle} blocks idle of {}", skipped.len().div_ceil(BLOCK));
-        let (_, stepped, stepped_force, none) = run(1, false);
-        assert_eq!(none, 0);
+        assert!(part > 0, "no list rebuilt only in part");
+        let (_, stepped, stepped_force, none, whole) = run(1, false);
+        assert_eq!((none, whole), (0, 0));
         assert_eq!(skipped, stepped, "skipping idle blocks changed the grains");
         assert_eq!(force, stepped_force);
-        let (_, three, _, _) = run(3, true);
+        let (_, three, _, _, _) = run(3, true);
         assert_eq!(skipped, three, "the same on 3 threads");
         let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
         let far = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.05).map(|(k, &id)| (k, at(&skipped, id))).collect::<Vec<_>>();

@@ -12,7 +12,7 @@
 //! particle's candidates are kept in the order the cell scan meets them (cells z, y, x, then the
 //! cell's particles in array order). So every sum has one fixed order whatever the thread count.
 
-use super::cell_list::{CellGrid, CellList};
+use super::cell_list::{CellGrid, CellList, CellOrder};
 use rayon::prelude::*;
 
 /// Particles per block of the force loop.
@@ -36,8 +36,9 @@ pub struct NeighbourList {
     /// Positions when the list was built.
     built_at: Vec<[f64; 3]>,
     pub skin: f64,
-    /// How many times it has been built.
+    /// How many times it has been built, and of those how many only in part.
     pub builds: usize,
+    pub part_builds: usize,
 }
 
 impl NeighbourList {
@@ -67,56 +68,79 @@ impl NeighbourList {
     /// largest diameter plus the skin wide.
     pub fn build(&mut self, grid: &CellGrid, pos: &[[f64; 3]], radius: &[f64]) {
         let list = CellList::build(grid, pos);
-        let [nx, ny, nz] = grid.dims;
-        let skin = self.skin;
-        let per: Vec<Vec<u32>> = (0..pos.len())
-            .into_par_iter()
-            .map(|i| {
-                let (xi, ri) = (pos[i], radius[i]);
-                let [cx, cy, cz] = grid.coords_of(xi);
-                let mut out = Vec::with_capacity(16);
-                for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
-                    for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
-                        for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
-                            let cell = grid.index([x, y, z]);
-                            for &j in &list.order[list.start[cell] as usize..list.start[cell + 1] as usize] {
-                                if j as usize <= i {
-                                    continue;
-                                }
-                                let q = pos[j as usize];
-                                let d = [q[0] - xi[0], q[1] - xi[1], q[2] - xi[2]];
-                                let range = ri + radius[j as usize] + skin;
-                                if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < range * range {
-                                    out.push(j);
-                                }
-                            }
-                        }
-                    }
-                }
-                out
-            })
-            .collect();
+        // Arrays already in cell order (as after a reordering) are scanned without the index.
+        let sorted = list.order.par_iter().enumerate().all(|(k, &i)| k == i as usize);
+        let chunks = scan(grid, &list.start, if sorted { None } else { Some(&list.order) }, pos, radius, self.skin, 0..pos.len());
         self.start.clear();
         self.start.reserve(pos.len() + 1);
         self.start.push(0);
-        let mut total = 0u32;
-        for v in &per {
-            total += v.len() as u32;
-            self.start.push(total);
-        }
         self.index.clear();
-        self.index.reserve(total as usize);
-        for v in per {
-            self.index.extend_from_slice(&v);
+        append(&mut self.start, &mut self.index, chunks);
+        self.assign_slots(pos.len());
+        self.built_at.clear();
+        self.built_at.extend_from_slice(pos);
+        self.builds += 1;
+    }
+
+    /// Rebuilds the lists of particles `from..to` only, the others' kept: exactly what
+    /// [`NeighbourList::build`] would give when the arrays are in cell order (`cell_start`, the
+    /// cell list's starts), the particles outside `from..to` are where the lists were built and
+    /// keep their indices, and their lists name none of the particles in `from..to` that could
+    /// have changed — as [`NeighbourList::plan_part`] checks.
+    pub fn build_part(&mut self, grid: &CellGrid, cell_start: &[u32], pos: &[[f64; 3]], radius: &[f64], from: usize, to: usize) {
+        let chunks = scan(grid, cell_start, None, pos, radius, self.skin, from..to);
+        let (lo, hi) = (self.start[from] as usize, self.start[to] as usize);
+        let tail_index = self.index.split_off(hi);
+        let tail_start: Vec<u32> = self.start[to + 1..].iter().map(|&s| s - hi as u32).collect();
+        self.index.truncate(lo);
+        self.start.truncate(from + 1);
+        append(&mut self.start, &mut self.index, chunks);
+        let shift = *self.start.last().unwrap();
+        self.start.extend(tail_start.iter().map(|&s| s + shift));
+        self.index.extend_from_slice(&tail_index);
+        self.assign_slots(pos.len());
+        self.built_at[from..to].copy_from_slice(&pos[from..to]);
+        self.builds += 1;
+        self.part_builds += 1;
+    }
+
+    /// Whether a reordering by `list` (the cell list of `pos`, before it is applied) can keep
+    /// the lists of all but the particles from `a` to `b` and some before `a`, and rebuild only
+    /// those ([`NeighbourList::build_part`], after the reordering): the particles outside `a..b`
+    /// must keep their places in the order and be where the lists were built, and the kept lists
+    /// must name none of the particles that may move. Returns where the rebuilt lists start:
+    /// a cell's reach before the span (the first cell whose neighbours may lie in it).
+    pub fn plan_part(&self, grid: &CellGrid, list: &CellList, pos: &[[f64; 3]], a: usize, b: usize) -> Option<usize> {
+        let n = pos.len();
+        if a >= b || b > n || self.built_at.len() != n || self.start.len() != n + 1 {
+            return None;
         }
-        // Slots for the pairs that cross blocks, by source block; the incoming lists by target.
-        let blocks = pos.len().div_ceil(BLOCK);
+        let built_at = &self.built_at;
+        let kept = |k: usize| list.order[k] as usize == k && pos[k] == built_at[k];
+        if !(0..a).into_par_iter().chain((b..n).into_par_iter()).all(kept) {
+            return None;
+        }
+        // The span's first particle after the reordering has the lowest cell in it; a cell's
+        // neighbours are numbered at most one step of each axis below it.
+        let [d_mid, d_fast] = match grid.order {
+            CellOrder::Layers => [grid.dims[1], grid.dims[0]],
+            CellOrder::Slabs => [grid.dims[1], grid.dims[2]],
+        };
+        let lowest = grid.cell_of(pos[list.order[a] as usize]);
+        let from = list.start[lowest.saturating_sub(d_mid * d_fast + d_fast + 1)] as usize;
+        let hold = self.index[..self.start[from.min(a)] as usize].par_iter().all(|&j| (j as usize) < a);
+        (from <= a && hold).then_some(from)
+    }
+
+    /// Slots for the pairs that cross blocks, by source block; the incoming lists by target.
+    fn assign_slots(&mut self, n: usize) {
+        let blocks = n.div_ceil(BLOCK);
         self.slot.clear();
         self.slot.reserve(self.index.len());
         self.slot_start.clear();
         let mut by_target: Vec<Vec<(u32, u32)>> = vec![Vec::new(); blocks];
         let mut next = 0u32;
-        for i in 0..pos.len() {
+        for i in 0..n {
             if i % BLOCK == 0 {
                 self.slot_start.push(next);
             }
@@ -139,9 +163,6 @@ impl NeighbourList {
             self.incoming.extend_from_slice(&v);
             self.in_start.push(self.incoming.len() as u32);
         }
-        self.built_at.clear();
-        self.built_at.extend_from_slice(pos);
-        self.builds += 1;
     }
 
     /// The positions the list was built at.
@@ -171,6 +192,68 @@ impl NeighbourList {
     pub fn bytes_per_particle(&self) -> f64 {
         let n = self.built_at.len().max(1) as f64;
         (self.index.len() * 8 + self.start.len() * 4 + self.incoming.len() * 8 + self.built_at.len() * 24 + self.slots() * 48) as f64 / n
+    }
+}
+
+/// Particles `range`'s candidates, in chunks (counts per particle, candidates flat): the cells
+/// around each particle scanned z, y, x, each cell's particles in array order (`order`, or the
+/// arrays themselves when None — already in cell order, when a cell numbered before a
+/// particle's own holds only particles before it and is passed over whole).
+fn scan(grid: &CellGrid, cell_start: &[u32], order: Option<&[u32]>, pos: &[[f64; 3]], radius: &[f64], skin: f64, range: std::ops::Range<usize>) -> Vec<(Vec<u32>, Vec<u32>)> {
+    const CHUNK: usize = 2048;
+    let [nx, ny, nz] = grid.dims;
+    let first = range.start;
+    (0..range.len().div_ceil(CHUNK))
+        .into_par_iter()
+        .map(|c| {
+            let (lo, hi) = (first + c * CHUNK, (first + (c + 1) * CHUNK).min(range.end));
+            let mut counts = Vec::with_capacity(hi - lo);
+            let mut out = Vec::with_capacity(8 * (hi - lo));
+            for i in lo..hi {
+                let before = out.len();
+                let (xi, ri) = (pos[i], radius[i]);
+                let [cx, cy, cz] = grid.coords_of(xi);
+                let own = grid.index([cx, cy, cz]);
+                let mut consider = |j: usize| {
+                    if j <= i {
+                        return;
+                    }
+                    let q = pos[j];
+                    let d = [q[0] - xi[0], q[1] - xi[1], q[2] - xi[2]];
+                    let reach = ri + radius[j] + skin;
+                    if d[0] * d[0] + d[1] * d[1] + d[2] * d[2] < reach * reach {
+                        out.push(j as u32);
+                    }
+                };
+                for z in cz.saturating_sub(1)..=(cz + 1).min(nz - 1) {
+                    for y in cy.saturating_sub(1)..=(cy + 1).min(ny - 1) {
+                        for x in cx.saturating_sub(1)..=(cx + 1).min(nx - 1) {
+                            let cell = grid.index([x, y, z]);
+                            let members = cell_start[cell] as usize..cell_start[cell + 1] as usize;
+                            match order {
+                                Some(order) => order[members].iter().for_each(|&j| consider(j as usize)),
+                                None if cell >= own => members.for_each(&mut consider),
+                                None => {}
+                            }
+                        }
+                    }
+                }
+                counts.push((out.len() - before) as u32);
+            }
+            (counts, out)
+        })
+        .collect()
+}
+
+/// Appends scanned chunks to flat lists (`start` holds its first offset already).
+fn append(start: &mut Vec<u32>, index: &mut Vec<u32>, chunks: Vec<(Vec<u32>, Vec<u32>)>) {
+    let mut total = *start.last().unwrap();
+    for (counts, v) in chunks {
+        for c in counts {
+            total += c;
+            start.push(total);
+        }
+        index.extend_from_slice(&v);
     }
 }
 
@@ -221,5 +304,54 @@ mod tests {
         let mut moved = pos.clone();
         moved[7][0] += 0.6 * skin;
         assert!(nl.stale(&moved));
+    }
+
+    /// Rebuilding only a span of the lists (particles moved only in it) gives exactly the lists
+    /// of a whole rebuild — starts, candidates in order, slots and incoming lists — in either
+    /// cell order, for spans that start mid-block and clouds where the span's particles change
+    /// cells.
+    #[test]
+    fn a_part_rebuild_equals_a_whole_one() {
+        let mut state = 777u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        let (skin, r) = (0.0003, 0.0015);
+        let mut planned = 0;
+        for trial in 0..12 {
+            let mut grid = CellGrid::new([0.0; 3], [0.12, 0.02, 0.03], 2.0 * r + skin);
+            grid.order = if trial % 2 == 0 { CellOrder::Slabs } else { CellOrder::Layers };
+            let mut pos: Vec<[f64; 3]> = (0..3000).map(|_| [0.12 * next(), 0.02 * next(), 0.015 * next()]).collect();
+            let radius = vec![r; pos.len()];
+            let sort = |pos: &mut Vec<[f64; 3]>| {
+                let list = CellList::build(&grid, pos);
+                *pos = list.order.iter().map(|&k| pos[k as usize]).collect();
+            };
+            sort(&mut pos);
+            let mut kept = NeighbourList::new(skin);
+            kept.build(&grid, &pos, &radius);
+            let (a, b) = (700 + 37 * trial, 2100 + 11 * trial);
+            // Only the span's inner particles move (its edges, like a window's, are held).
+            for x in &mut pos[a + 150..b - 150] {
+                for c in 0..3 {
+                    x[c] += 0.3 * skin * (next() - 0.5) * if trial < 6 { 1.0 } else { 6.0 };
+                }
+            }
+            let list = CellList::build(&grid, &pos);
+            let Some(from) = kept.plan_part(&grid, &list, &pos, a, b) else {
+                continue;
+            };
+            planned += 1;
+            let moved: Vec<[f64; 3]> = list.order.iter().map(|&k| pos[k as usize]).collect();
+            kept.build_part(&grid, &list.start, &moved, &radius, from, b);
+            let mut whole = NeighbourList::new(skin);
+            whole.build(&grid, &moved, &radius);
+            assert!(from < a, "trial {trial}: rebuilt from {from}, span from {a}");
+            assert_eq!((&kept.start, &kept.index, &kept.slot), (&whole.start, &whole.index, &whole.slot), "trial {trial}");
+            assert_eq!((&kept.slot_start, &kept.in_start, &kept.incoming), (&whole.slot_start, &whole.in_start, &whole.incoming), "trial {trial}");
+            assert_eq!(kept.built_at(), whole.built_at());
+        }
+        assert!(planned >= 6, "{planned} of 12 trials could rebuild in part");
     }
 }

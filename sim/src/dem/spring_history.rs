@@ -33,10 +33,15 @@ pub fn surface_spring(springs: &[(u64, V3)], key: u64) -> V3 {
 /// their springs; `old_of_new[i]` is new particle i's index in the old arrays. Empty history
 /// (all zero) when the old lists do not fit the permutation.
 pub fn carry_pairs(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old_of_new: &[u32], new: &NeighbourList) -> Vec<V3> {
+    carry_pairs_of(old_start, old_index, old_springs, old_of_new, new, 0..old_of_new.len())
+}
+
+/// [`carry_pairs`] for the lists of new particles `range` only (their entries, in order).
+pub fn carry_pairs_of(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old_of_new: &[u32], new: &NeighbourList, range: std::ops::Range<usize>) -> Vec<V3> {
     let old_n = old_start.len().saturating_sub(1);
     let fits = old_springs.len() == old_index.len() && old_of_new.iter().all(|&o| (o as usize) < old_n);
     if !fits || old_springs.iter().all(|s| *s == [0.0; 3]) {
-        return vec![[0.0; 3]; new.index.len()];
+        return vec![[0.0; 3]; (new.start[range.end] - new.start[range.start]) as usize];
     }
     let find = |a: u32, b: u32| -> V3 {
         let (lo, hi) = (old_start[a as usize] as usize, old_start[a as usize + 1] as usize);
@@ -45,7 +50,7 @@ pub fn carry_pairs(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old
             None => [0.0; 3],
         }
     };
-    (0..old_of_new.len())
+    range
         .into_par_iter()
         .flat_map_iter(|i| {
             let oi = old_of_new[i];
