@@ -30,6 +30,8 @@ pub struct Motion {
     /// Grains simulated at a time (the DEM's moving window), on average.
     pub active_particles: f64,
     pub wall_s: f64,
+    /// The DEM's wall time in parts.
+    pub cost: Option<crate::truth::DemCost>,
 }
 
 /// Places the scene's body at its frame times with the scene's tier (not the DEM tier, which
@@ -69,6 +71,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             m.particles = particles;
             m.active_particles = active;
             m.wall_s = wall_s;
+            m.cost = Some(crate::truth::DemCost { bed_s: dem.bed_wall_s, neighbours_s: dem.split_s[0], forces_s: dem.split_s[1], integration_s: dem.split_s[2], neighbour_builds: dem.neighbour_builds });
             return Ok(m);
         }
     };
@@ -139,7 +142,7 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64() })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None })
 }
 
 /// What `simulate` wrote.
@@ -275,6 +278,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         particles: m.particles,
         active_particles: m.active_particles,
         model_wall_s: m.wall_s,
+        model_cost: m.cost,
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,
         depth_mm: scene.depth_mm,

@@ -115,6 +115,18 @@ pub struct MarkerTracks {
 }
 
 /// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
+/// Where a DEM run's wall time went: preparing its bed (0 when it was kept from an earlier
+/// run; within `model_wall_s`), and the swim's engine time in neighbour search, contact forces
+/// and integration (s), with how many times the neighbour lists were built.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct DemCost {
+    pub bed_s: f64,
+    pub neighbours_s: f64,
+    pub forces_s: f64,
+    pub integration_s: f64,
+    pub neighbour_builds: usize,
+}
+
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
     pub run: String,
@@ -142,6 +154,9 @@ pub struct Truth {
     /// the others fixed; equal to `particles` without it).
     pub active_particles: f64,
     pub model_wall_s: f64,
+    /// The DEM's cost in parts (absent for the other tiers).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_cost: Option<DemCost>,
     pub mm_per_px: f64,
     pub heading_deg: f64,
     pub depth_mm: f64,

@@ -200,7 +200,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let travel = setup.travel_allowance * f * lambda_mm * 1e-3 * duration;
     // The body's yaw swings its reach sideways as it goes: half a body width more each side.
     let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
-    let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side];
+    // Rounded up to a tenth of a millimetre, so runs whose reach differs only by rounding (the
+    // points of a frequency sweep) find the same bed.
+    let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side].map(|x| (x * 1e4).ceil() / 1e4);
     let bed_depth = setup.depth + height / 2.0 + setup.margin;
     let spec = BedSpec::new(m.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
     let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None };
