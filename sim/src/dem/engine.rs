@@ -8,6 +8,11 @@
 //! particles, with the pairs that cross blocks passed through slots in an order fixed when the
 //! lists are built — so the result does not depend on the thread count. Every contact carries
 //! its tangential spring from step to step ([`super::spring_history`]).
+//!
+//! A [`Window`] holds the grains outside it fixed. A block none of whose grains is within reach
+//! of the window is idle: every pass skips it, and a list rebuild keeps the idle span's lists
+//! when it can ([`NeighbourList::plan_part`]) — with the same bits as stepping it. Cells in
+//! slabs across x ([`CellOrder::Slabs`]) make a window moving along x leave whole blocks idle.
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
 use super::contact::{advance_spring, ContactLaw};
@@ -375,11 +380,8 @@ impl Engine {
         let frozen = &self.frozen[..];
         let is_frozen = |i: usize| held(frozen, i);
         let busy = &self.busy[..];
-        // The box that holds every intruder (their bounding spheres).
+        // The intruders' bounding spheres.
         let bounds: Vec<f64> = intruders.iter().map(|b| b.solid.bound()).collect();
-        let reach = intruders.iter().zip(&bounds).fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), (b, &r)| {
-            ([0, 1, 2].map(|k| lo[k].min(b.pos[k] - r)), [0, 1, 2].map(|k| hi[k].max(b.pos[k] + r)))
-        });
         let bounds = &bounds;
         let old_surface = std::mem::take(&mut self.surface_springs);
         let old_surface = &old_surface;
@@ -422,6 +424,32 @@ impl Engine {
                 let first_pair = neighbours.start[lo] as usize;
                 let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); intruders.len()];
                 let mut touching = Vec::new();
+                // The intruders whose bounding spheres reach the box of this block's simulated
+                // grains (most blocks meet a few of a body's segments, or none), and the box
+                // that holds those: a grain outside it touches none.
+                let nearby = {
+                    let (mut blo, mut bhi) = ([f64::MAX; 3], [f64::MIN; 3]);
+                    for i in lo..lo + fs.len() {
+                        if !is_frozen(i) {
+                            let (x, r) = (p.pos[i], p.radius[i]);
+                            for c in 0..3 {
+                                blo[c] = blo[c].min(x[c] - r);
+                                bhi[c] = bhi[c].max(x[c] + r);
+                            }
+                        }
+                    }
+                    (0..intruders.len())
+                        .filter(|&s| {
+                            let c = intruders[s].pos;
+                            let gap2: f64 = (0..3).map(|k| (blo[k] - c[k]).max(c[k] - bhi[k]).max(0.0).powi(2)).sum();
+                            gap2 < bounds[s] * bounds[s]
+                        })
+                        .collect::<Vec<usize>>()
+                };
+                let reach = nearby.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), &s| {
+                    let (c, r) = (intruders[s].pos, bounds[s]);
+                    ([0, 1, 2].map(|k| lo[k].min(c[k] - r)), [0, 1, 2].map(|k| hi[k].max(c[k] + r)))
+                });
                 for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
                     let i = lo + k;
                     if is_frozen(i) {
@@ -451,14 +479,15 @@ impl Engine {
                             }
                         }
                     }
-                    // The intruders' common bounding box first: most grains are far from all.
+                    // The nearby intruders' common bounding box first: most grains are far from all.
                     let near = xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
                     if !near {
                         *f = force;
                         *t = torque;
                         continue;
                     }
-                    for (s, (body, acc)) in intruders.iter().zip(share.iter_mut()).enumerate() {
+                    for &s in &nearby {
+                        let (body, acc) = (&intruders[s], &mut share[s]);
                         if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
                             let key = surface_key(p.id[i], WALLS + s as u64);
                             let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);

@@ -11,6 +11,10 @@
 //! assigned here), and each block then adds its incoming slots in the order recorded here. Each
 //! particle's candidates are kept in the order the cell scan meets them (cells z, y, x, then the
 //! cell's particles in array order). So every sum has one fixed order whatever the thread count.
+//!
+//! When only a span of the particles can have moved (the rest held fixed outside a window), the
+//! lists can be rebuilt over that span alone ([`NeighbourList::plan_part`], then
+//! [`NeighbourList::build_part`]), giving exactly the lists a whole rebuild would.
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
 use rayon::prelude::*;
