@@ -71,7 +71,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             m.particles = particles;
             m.active_particles = active;
             m.wall_s = wall_s;
-            m.cost = Some(crate::truth::DemCost { bed_s: dem.bed_wall_s, neighbours_s: dem.split_s[0], forces_s: dem.split_s[1], integration_s: dem.split_s[2], neighbour_builds: dem.neighbour_builds });
+            m.cost = Some(dem.cost);
             return Ok(m);
         }
     };

@@ -114,7 +114,6 @@ pub struct MarkerTracks {
     pub y_px: Vec<f64>,
 }
 
-/// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
 /// Where a DEM run's wall time went: preparing its bed (0 when it was kept from an earlier
 /// run; within `model_wall_s`), and the swim's engine time in neighbour search, contact forces
 /// and integration (s), with how many times the neighbour lists were built.
@@ -127,6 +126,7 @@ pub struct DemCost {
     pub neighbour_builds: usize,
 }
 
+/// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
     pub run: String,

@@ -199,8 +199,7 @@ impl Engine {
         if prior.is_none() {
             if let Some((from, to)) = self.part_to_rebuild(&list) {
                 self.particles.permute(&list.order);
-                let (old_start, old_index) = (self.neighbours.start.clone(), self.neighbours.index.clone());
-                self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
+                let (old_start, old_index) = self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
                 let carried = spring_history::carry_pairs_of(&old_start, &old_index, &self.pair_springs, &list.order, &self.neighbours, from..to);
                 let (head, tail) = (old_start[from] as usize, old_start[to] as usize);
                 let mut springs = Vec::with_capacity(self.neighbours.index.len());
@@ -738,6 +737,17 @@ mod tests {
         assert_eq!(p.len(), 48 * 32 * 19);
     }
 
+    /// Gives every grain a velocity of up to ±0.1 m/s on each axis, from a seeded sequence.
+    fn stir(p: &mut Particles, seed: u64) {
+        let mut state = seed;
+        for v in p.vel.iter_mut() {
+            for c in v.iter_mut() {
+                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+                *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
+            }
+        }
+    }
+
     fn small_bed(threads: usize, intruders: bool) -> (Particles, Vec<Intruder>) {
         use crate::dem::intruder::Motion;
         use crate::dem::solid::Solid;
@@ -805,13 +815,7 @@ mod tests {
         let m = Medium::glass_3mm();
         let run = |threads: usize, window: Option<Window>| {
             let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
-            let mut state = 3u64;
-            for v in p.vel.iter_mut() {
-                for c in v.iter_mut() {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
-                }
-            }
+            stir(&mut p, 3);
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
                 let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
@@ -859,13 +863,7 @@ mod tests {
         let m = Medium::glass_3mm();
         let run = |threads: usize, skip: bool| {
             let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.1484, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
-            let mut state = 5u64;
-            for v in p.vel.iter_mut() {
-                for c in v.iter_mut() {
-                    state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                    *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
-                }
-            }
+            stir(&mut p, 5);
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
                 let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.15, 0.02, 0.03], 1e-5);
@@ -968,13 +966,7 @@ mod tests {
         let m = Medium::glass_3mm();
         let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
         // Stirred, so the grains slide and roll on each other as they settle.
-        let mut state = 7u64;
-        for v in p.vel.iter_mut() {
-            for c in v.iter_mut() {
-                state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-                *c = 0.2 * ((state >> 11) as f64 / (1u64 << 53) as f64 - 0.5);
-            }
-        }
+        stir(&mut p, 7);
         let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
         for _ in 0..2000 {
             e.step();

@@ -90,22 +90,23 @@ impl NeighbourList {
     /// [`NeighbourList::build`] would give when the arrays are in cell order (`cell_start`, the
     /// cell list's starts), the particles outside `from..to` are where the lists were built and
     /// keep their indices, and their lists name none of the particles in `from..to` that could
-    /// have changed — as [`NeighbourList::plan_part`] checks.
-    pub fn build_part(&mut self, grid: &CellGrid, cell_start: &[u32], pos: &[[f64; 3]], radius: &[f64], from: usize, to: usize) {
+    /// have changed — as [`NeighbourList::plan_part`] checks. Returns the lists it replaced
+    /// (starts, candidates), for the springs to be carried from.
+    pub fn build_part(&mut self, grid: &CellGrid, cell_start: &[u32], pos: &[[f64; 3]], radius: &[f64], from: usize, to: usize) -> (Vec<u32>, Vec<u32>) {
         let chunks = scan(grid, cell_start, None, pos, radius, self.skin, from..to);
-        let (lo, hi) = (self.start[from] as usize, self.start[to] as usize);
-        let tail_index = self.index.split_off(hi);
-        let tail_start: Vec<u32> = self.start[to + 1..].iter().map(|&s| s - hi as u32).collect();
-        self.index.truncate(lo);
-        self.start.truncate(from + 1);
+        let (old_start, old_index) = (std::mem::take(&mut self.start), std::mem::take(&mut self.index));
+        let (lo, hi) = (old_start[from] as usize, old_start[to] as usize);
+        self.start.extend_from_slice(&old_start[..=from]);
+        self.index.extend_from_slice(&old_index[..lo]);
         append(&mut self.start, &mut self.index, chunks);
-        let shift = *self.start.last().unwrap();
-        self.start.extend(tail_start.iter().map(|&s| s + shift));
-        self.index.extend_from_slice(&tail_index);
+        let shift = *self.start.last().unwrap() as i64 - hi as i64;
+        self.start.extend(old_start[to + 1..].iter().map(|&s| (s as i64 + shift) as u32));
+        self.index.extend_from_slice(&old_index[hi..]);
         self.assign_slots(pos.len());
         self.built_at[from..to].copy_from_slice(&pos[from..to]);
         self.builds += 1;
         self.part_builds += 1;
+        (old_start, old_index)
     }
 
     /// Whether a reordering by `list` (the cell list of `pos`, before it is applied) can keep
@@ -348,7 +349,7 @@ mod tests {
             };
             planned += 1;
             let moved: Vec<[f64; 3]> = list.order.iter().map(|&k| pos[k as usize]).collect();
-            kept.build_part(&grid, &list.start, &moved, &radius, from, b);
+            let _ = kept.build_part(&grid, &list.start, &moved, &radius, from, b);
             let mut whole = NeighbourList::new(skin);
             whole.build(&grid, &moved, &radius);
             assert!(from < a, "trial {trial}: rebuilt from {from}, span from {a}");

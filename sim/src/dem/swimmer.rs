@@ -27,7 +27,8 @@ use super::media::Medium;
 use super::solid::Solid;
 use super::validation::{trial, Options};
 use super::cell_list::CellOrder;
-use super::engine::Window;
+use super::engine::{Engine, Window};
+use crate::truth::DemCost;
 use super::vec3;
 use crate::body::Body;
 use crate::gait::Gait;
@@ -97,11 +98,9 @@ pub struct DemSwim {
     pub mean_active_particles: f64,
     /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
     pub wall_s: f64,
-    pub bed_wall_s: f64,
-    /// The swim's engine time (s) in neighbour search, contact forces and integration, and how
-    /// many times its neighbour lists were built.
-    pub split_s: [f64; 3],
-    pub neighbour_builds: usize,
+    /// Where the wall time went: the bed (0 when it was kept from before), and the swim's engine
+    /// time by part.
+    pub cost: DemCost,
 }
 
 /// The shape at t in metres: segment centres, angles, centre of mass and the yaw inertia terms.
@@ -276,6 +275,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
     let split0 = [e.time_neighbours_s, e.time_forces_s, e.time_integrate_s];
     let builds0 = e.neighbour_builds();
+    let cost_so_far = |e: &Engine| DemCost { bed_s: bed_wall_s, neighbours_s: e.time_neighbours_s - split0[0], forces_s: e.time_forces_s - split0[1], integration_s: e.time_integrate_s - split0[2], neighbour_builds: e.neighbour_builds() - builds0 };
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
     for step in 0..steps {
@@ -343,7 +343,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             cycle += 1;
         }
         if (step + 1) % (50 * record_every) == 0 || step + 1 == steps {
-            progress(&format!("DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration {:.0} s; lists built {} times)", t + dt, cycle, started.elapsed().as_secs_f64(), e.time_neighbours_s - split0[0], e.time_forces_s - split0[1], e.time_integrate_s - split0[2], e.neighbour_builds() - builds0));
+            let c = cost_so_far(&e);
+            progress(&format!("DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration {:.0} s; lists built {} times)", t + dt, cycle, started.elapsed().as_secs_f64(), c.neighbours_s, c.forces_s, c.integration_s, c.neighbour_builds));
         }
         // The far wall: the body's front within the margin of it.
         if step % 1000 == 0 {
@@ -379,9 +380,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         dt,
         mean_active_particles: active_sum / active_samples.max(1) as f64,
         wall_s: started.elapsed().as_secs_f64(),
-        bed_wall_s,
-        split_s: [e.time_neighbours_s - split0[0], e.time_forces_s - split0[1], e.time_integrate_s - split0[2]],
-        neighbour_builds: e.neighbour_builds() - builds0,
+        cost: cost_so_far(&e),
     })
 }
 
@@ -434,7 +433,7 @@ mod tests {
         assert!(c1[0] - c0[0] > 0.5 * (c1[1] - c0[1]).abs(), "forward along +x: {c0:?} → {c1:?}");
         assert_eq!(a.records.len(), a.steps / 100);
         let b = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
-        assert_eq!(b.bed_wall_s, 0.0, "the bed was kept");
+        assert_eq!(b.cost.bed_s, 0.0, "the bed was kept");
         assert_eq!(a.centre_per_cycle, b.centre_per_cycle);
         // The moving window simulated fewer grains than the bed holds; the whole bed swims the
         // body too. In a bed this small (a 4 cm body, 3 grains of margin) η spreads by ±30 %
