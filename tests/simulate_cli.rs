@@ -14,6 +14,16 @@ fn repo(p: &str) -> std::path::PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join(p)
 }
 
+/// The fitter's result on a run's true mid-lines (`truth.json`'s `midlines`, in mm).
+fn fit_true_midlines(truth: &serde_json::Value) -> sandswim_fitting::RunFit {
+    let column = |k: &str| truth["midlines"][k].as_array().unwrap().iter().map(|v| v.as_f64().unwrap()).collect::<Vec<f64>>();
+    let (frame, t, x, y) = (column("frame"), column("t_s"), column("x_mm"), column("y_mm"));
+    let k = frame.iter().filter(|&&f| f == frame[0]).count();
+    let frames: Vec<Vec<[f64; 2]>> = (0..frame.len() / k).map(|i| (0..k).map(|s| [x[i * k + s], y[i * k + s]]).collect()).collect();
+    let times = (0..frames.len()).map(|i| t[i * k]).collect();
+    sandswim_fitting::fit_run(&sandswim_fitting::MidlineSeries::from_frames(times, frames), &sandswim_fitting::Acceptance::default()).unwrap()
+}
+
 #[test]
 fn shipped_scenes_simulate_and_process() {
     let tmp = tempfile::tempdir().unwrap();
@@ -33,7 +43,14 @@ fn shipped_scenes_simulate_and_process() {
         }
     }
     let robot: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
-    assert!((robot["amplitude_to_wavelength"].as_f64().unwrap() - 0.2).abs() < 1e-6);
+    // The robot's truth is its chain's fitted sinusoid: what the fitter makes of its true
+    // mid-lines, not the extent A/λ of 0.2 that set its β0.
+    let fitted = fit_true_midlines(&robot);
+    for (key, value) in [("amplitude_mm", fitted.amplitude_mm.value), ("wavelength_mm", fitted.wavelength_mm.value), ("amplitude_to_wavelength", fitted.amplitude_to_wavelength.value)] {
+        let truth = robot[key].as_f64().unwrap();
+        assert!((truth / value - 1.0).abs() < 0.01, "robot {key}: truth {truth}, fit of the true mid-lines {value}");
+    }
+    assert!((robot["amplitude_to_wavelength"].as_f64().unwrap() - 0.2).abs() > 0.01, "a 7-link chain is not a sinusoid: its fitted A/λ is not its extent's");
     assert_eq!(robot["markers"]["name"].as_array().unwrap().len(), 2 * robot["frames"].as_u64().unwrap() as usize);
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();

@@ -7,10 +7,33 @@ use crate::shape::shape_at;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
-/// Wave geometry of a shape over one cycle, measured from the chain itself: each instant's
-/// joints are put in their principal-axis frame; λ is the extent along the axis over ξ, A half
-/// the lateral range; both are averaged over 32 instants of the cycle.
-pub fn geometric_wave(body: &Body, gait: &Gait) -> (f64, f64) {
+/// Wave geometry of a jointed chain over one cycle, as a tracker and fitter would report it:
+/// at each of 32 instants the best sinusoid y = A sin(kx + φ) + c through the centre line's
+/// stations (the last 2 of 41, the tail's tip, left out as the fitter leaves them), its axis
+/// (yaw) and k searched and A, φ, c solved for; A and λ = 2π/k averaged over the instants.
+/// `tests/simulate_cli.rs` checks it against the fitter on a run's true mid-lines (within 1 %). A chain's corners are not a sinusoid, so this is not [`extent_wave`] (for the
+/// 7-segment robot at an extent A/λ of 0.2 it is 0.234, its λ 13 % shorter); it is what
+/// `process` measures, so it is what a run's truth reports.
+pub fn fitted_wave(body: &Body, gait: &Gait) -> (f64, f64) {
+    let n = 32;
+    let period = 1.0 / gait.frequency_hz();
+    let (mut amp, mut lambda) = (0.0, 0.0);
+    for q in 0..n {
+        let s = shape_at(body, gait, period * q as f64 / n as f64);
+        let line = crate::centre_line::CentreLine::of(body, &s.joints).stations(FIT_STATIONS);
+        let (a, l) = best_sinusoid(&line[..FIT_STATIONS - 2], gait.periods_on_body());
+        amp += a;
+        lambda += l;
+    }
+    (amp / n as f64, lambda / n as f64)
+}
+
+/// Wave geometry of a chain over one cycle from its extent: each instant's joints are put in
+/// their principal-axis frame; λ is the extent along the axis over ξ, A half the lateral range;
+/// both are averaged over 32 instants of the cycle. What a scene's A/λ sets β0 by
+/// ([`serpenoid_beta0_for`]): it grows with β0 for every chain of 4–48 segments up to the
+/// amplitudes the sweeps ask, where a fitted sinusoid cannot reach A/λ 0.2 on 4 or 5 segments.
+pub fn extent_wave(body: &Body, gait: &Gait) -> (f64, f64) {
     let n = 32;
     let period = 1.0 / gait.frequency_hz();
     let (mut amp, mut lambda) = (0.0, 0.0);
@@ -42,20 +65,104 @@ pub fn geometric_wave(body: &Body, gait: &Gait) -> (f64, f64) {
     (amp / n as f64, lambda / n as f64)
 }
 
-/// Amplitude and wavelength of a run: prescribed for eq. 3, measured from the chain for eq. 5/6.
+/// Stations along the centre line for [`fitted_wave`]'s fits (as many as a scene's truth).
+const FIT_STATIONS: usize = 41;
+
+/// The least-squares sinusoid through `points` (a centre line holding about `periods` waves):
+/// (A, λ). The axis angle θ and wavenumber k are searched (Nelder–Mead from the principal axis
+/// and the extent along it); for each, y = a sin kx + b cos kx + c is linear and solved.
+pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
+    let m = points.len() as f64;
+    let mean = [points.iter().map(|p| p[0]).sum::<f64>() / m, points.iter().map(|p| p[1]).sum::<f64>() / m];
+    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
+    for p in points {
+        let (dx, dy) = (p[0] - mean[0], p[1] - mean[1]);
+        sxx += dx * dx;
+        sxy += dx * dy;
+        syy += dy * dy;
+    }
+    let axis = 0.5 * (2.0 * sxy).atan2(sxx - syy);
+    let along = |theta: f64| {
+        let (sn, cs) = theta.sin_cos();
+        points.iter().map(move |p| ((p[0] - mean[0]) * cs + (p[1] - mean[1]) * sn, -(p[0] - mean[0]) * sn + (p[1] - mean[1]) * cs))
+    };
+    let (lo, hi) = along(axis).fold((f64::MAX, f64::MIN), |(lo, hi), (x, _)| (lo.min(x), hi.max(x)));
+    let k0 = std::f64::consts::TAU * periods / (hi - lo);
+    // For an axis and wavenumber: the linear coefficients and the squared residual.
+    let solve = |theta: f64, k: f64| -> ([f64; 3], f64) {
+        let mut ata = [[0.0; 3]; 3];
+        let mut aty = [0.0; 3];
+        for (x, y) in along(theta) {
+            let row = [(k * x).sin(), (k * x).cos(), 1.0];
+            for r in 0..3 {
+                aty[r] += row[r] * y;
+                for c in 0..3 {
+                    ata[r][c] += row[r] * row[c];
+                }
+            }
+        }
+        let coef = crate::rft::swimmer::solve3(ata, aty).unwrap_or([0.0; 3]);
+        let sse = along(theta).map(|(x, y)| (y - coef[0] * (k * x).sin() - coef[1] * (k * x).cos() - coef[2]).powi(2)).sum();
+        (coef, sse)
+    };
+    let cost = |v: [f64; 2]| if v[1] > 0.0 { solve(v[0], v[1]).1 } else { f64::MAX };
+    let best = nelder_mead(cost, [axis, k0], [0.1, 0.1 * k0], 400);
+    let (coef, _) = solve(best[0], best[1]);
+    (coef[0].hypot(coef[1]), std::f64::consts::TAU / best[1])
+}
+
+/// Nelder–Mead in two dimensions from `start` with initial steps `step`, for `iterations`.
+fn nelder_mead(f: impl Fn([f64; 2]) -> f64, start: [f64; 2], step: [f64; 2], iterations: usize) -> [f64; 2] {
+    let mut simplex = [start, [start[0] + step[0], start[1]], [start[0], start[1] + step[1]]].map(|p| (p, f(p)));
+    let lerp = |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
+    for _ in 0..iterations {
+        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+        if (simplex[2].1 - simplex[0].1).abs() <= 1e-14 * simplex[0].1.abs().max(1e-300) {
+            break;
+        }
+        let centroid = lerp(simplex[0].0, simplex[1].0, 0.5);
+        let worst = simplex[2];
+        let reflected = lerp(centroid, worst.0, -1.0);
+        let fr = f(reflected);
+        if fr < simplex[0].1 {
+            let expanded = lerp(centroid, worst.0, -2.0);
+            let fe = f(expanded);
+            simplex[2] = if fe < fr { (expanded, fe) } else { (reflected, fr) };
+        } else if fr < simplex[1].1 {
+            simplex[2] = (reflected, fr);
+        } else {
+            let contracted = lerp(centroid, worst.0, 0.5);
+            let fc = f(contracted);
+            if fc < worst.1 {
+                simplex[2] = (contracted, fc);
+            } else {
+                let best = simplex[0].0;
+                for v in simplex.iter_mut().skip(1) {
+                    let p = lerp(best, v.0, 0.5);
+                    *v = (p, f(p));
+                }
+            }
+        }
+    }
+    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
+    simplex[0].0
+}
+
+/// Amplitude and wavelength of a run: prescribed for eq. 3, the chain's fitted sinusoid for
+/// eq. 5/6.
 pub fn wave_geometry(body: &Body, gait: &Gait) -> (f64, f64) {
     match gait.traveling_wave_geometry(body.length_mm) {
         Some((lambda, amp)) => (amp, lambda),
-        None => geometric_wave(body, gait),
+        None => fitted_wave(body, gait),
     }
 }
 
-/// The serpenoid amplitude β0 that gives the chain a geometric A/λ of `target` (the thesis
-/// calibrated the robot's β0 to A/λ the same way, by tracking its shape).
+/// The serpenoid amplitude β0 that gives the chain an extent A/λ ([`extent_wave`]) of
+/// `target`.
 pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Result<f64, String> {
     let ratio = |b: f64| {
         let g = Gait::Serpenoid { beta0_rad: b, periods_on_body, frequency_hz: 1.0 };
-        let (a, l) = geometric_wave(body, &g);
+        let (a, l) = extent_wave(body, &g);
         a / l
     };
     let (mut lo, mut hi) = (1e-4, 1.5);

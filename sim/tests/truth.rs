@@ -179,11 +179,24 @@ fn same_seed_same_files_other_seed_other_noise() {
 }
 
 #[test]
+fn best_sinusoid_finds_a_turned_sampled_sine() {
+    let (amp, lambda, turn) = (11.0, 83.0, 0.4f64);
+    let (s, c) = turn.sin_cos();
+    let points: Vec<[f64; 2]> = (0..41).map(|i| {
+        let x = 1.1 * lambda * i as f64 / 40.0 - 30.0;
+        let y = amp * (std::f64::consts::TAU * x / lambda + 0.7).sin() + 5.0;
+        [c * x - s * y + 12.0, s * x + c * y - 3.0]
+    }).collect();
+    let (a, l) = sandswim_sim::truth::best_sinusoid(&points, 1.1);
+    assert!((a / amp - 1.0).abs() < 1e-6 && (l / lambda - 1.0).abs() < 1e-6, "A {a}, λ {l}");
+}
+
+#[test]
 fn serpenoid_calibrated_to_the_asked_amplitude() {
     let body = sandswim_sim::body::robot(7);
     let b0 = sandswim_sim::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap();
     let g = sandswim_sim::Gait::Serpenoid { beta0_rad: b0, periods_on_body: 1.0, frequency_hz: 1.0 };
-    let (a, l) = sandswim_sim::truth::geometric_wave(&body, &g);
+    let (a, l) = sandswim_sim::truth::extent_wave(&body, &g);
     assert!((a / l - 0.2).abs() < 1e-6);
     assert!(sandswim_sim::truth::serpenoid_beta0_for(&body, 0.9, 1.0).is_err());
 }

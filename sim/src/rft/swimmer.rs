@@ -246,7 +246,7 @@ fn solve(law: &Lookup, body: &Instant, head_drag_n: f64, mut q: [f64; 3], speed:
     (q, norm(r), evaluations)
 }
 
-fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
+pub(crate) fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
     let det = |m: [[f64; 3]; 3]| m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
     let d = det(a);
     if d.abs() < 1e-300 || !d.is_finite() {
