@@ -51,7 +51,9 @@ pub enum Tier {
 /// long enough for (a fraction of wave speed × duration), the time step (default: the
 /// medium's), the bed's seed, particle–body friction in place of the medium's, and whether only
 /// the grains within the margin of the body are simulated (`window`, default true: the domain
-/// moves with the body, see [`crate::dem::engine::Window`]).
+/// moves with the body, see [`crate::dem::engine::Window`]), and whether the body starts turned
+/// so that it travels along the bed (`align`, default true: by the direction the medium's RFT
+/// law predicts, when `media/rft-<medium>.toml` or the medium's `rft_law` is there).
 #[derive(Clone, Debug, PartialEq)]
 pub struct DemOptions {
     pub margin_mm: Option<f64>,
@@ -61,6 +63,7 @@ pub struct DemOptions {
     pub mu_pb: Option<f64>,
     pub mu_pp: Option<f64>,
     pub window: bool,
+    pub align: bool,
 }
 
 impl Tier {
@@ -276,11 +279,24 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "window"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "window", "align"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, window: d.boolean("window")?.unwrap_or(true) };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
+        if tier == Tier::Dem && dem.align {
+            // The RFT's predicted heading, for the start's turn: the law given, or the shipped
+            // one if it is there (a missing shipped law leaves the body along its mean axis).
+            let (law_path, given) = match m.string("rft_law")? {
+                Some(p) => (dir.join(p), true),
+                None => (dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)), false),
+            };
+            match std::fs::read_to_string(&law_path) {
+                Ok(text) => medium.rft_law = Some(crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(|e| m.err("rft_law", &e))?),
+                Err(e) if given => return Err(m.err("rft_law", &format!("{}: {e}", law_path.display())).into()),
+                Err(_) => {}
+            }
+        }
         if tier == Tier::Dem && crate::dem::media::Medium::by_name(&medium.name).is_none() {
             return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
         }
@@ -577,5 +593,22 @@ mm_per_px = 0.5
         assert!(!Scene::parse(&format!("{dem}\n[dem]\nwindow = false\n"), Path::new("s.toml")).unwrap()[0].dem.window);
         let e = Scene::parse(&format!("{dem}\n[dem]\nwindow = 3\n"), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("dem.window"), "{e}");
+    }
+
+    /// `[dem] align`: a DEM scene beside the shipped media carries the medium's RFT law (for
+    /// its start's heading) unless it turns alignment off; a scene without one has none, and a
+    /// named law that is missing is an error naming it.
+    #[test]
+    fn dem_align_option() {
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/s.toml");
+        let s = &Scene::parse(&dem, &shipped).unwrap()[0];
+        assert!(s.dem.align && s.medium.rft_law.is_some());
+        let off = &Scene::parse(&format!("{dem}\n[dem]\nalign = false\n"), &shipped).unwrap()[0];
+        assert!(!off.dem.align && off.medium.rft_law.is_none());
+        assert!(Scene::parse(&dem, Path::new("/nowhere/s.toml")).unwrap()[0].medium.rft_law.is_none());
+        let named = dem.replace("name = \"glass-3mm\"\n", "name = \"glass-3mm\"\nrft_law = \"no-such-law.toml\"\n");
+        let e = Scene::parse(&named, Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("no-such-law.toml"), "{e}");
     }
 }

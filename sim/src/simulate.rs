@@ -102,6 +102,14 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> 
     setup.dt = scene.dem.dt_s;
     setup.seed = scene.dem.seed;
     setup.window = scene.dem.window;
+    match (&scene.medium.rft_law, scene.dem.align) {
+        (Some(law), true) => {
+            setup.travel_turn = crate::dem::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;
+            progress(&format!("DEM swim: started turned {:.1}° from its mean axis, so that it travels along the bed (the {} RFT law's heading)", -setup.travel_turn.to_degrees(), scene.medium.name));
+        }
+        (None, true) => progress(&format!("DEM swim: no RFT law for {} to predict its heading: started along its mean axis", scene.medium.name)),
+        _ => {}
+    }
     crate::dem::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
 }
 

@@ -55,12 +55,16 @@ pub struct Setup {
     /// Whether only the grains within `margin` of the body's reach along the bed are simulated
     /// (the rest held fixed): the domain moves with the body — grown ahead, trimmed behind.
     pub window: bool,
+    /// The angle (rad) from the body's mean axis at t = 0 to the direction it will travel
+    /// ([`predicted_travel_turn`]): the body starts turned back by it, so that it travels along
+    /// the bed rather than drifting towards a side wall.
+    pub travel_turn: f64,
 }
 
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: true }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: true, travel_turn: 0.0 }
     }
 }
 
@@ -147,8 +151,9 @@ fn segment_reach(length: f64, width: f64) -> f64 {
 /// The region the body sweeps over a cycle (m): its segments' reach, for eq. 3 in the shape
 /// frame's own coordinates, for eqs. 5–6 about the centre of mass in axes along the body's mean
 /// direction — the head frame swings with the head, a free body's mean axis keeps its direction
-/// (the robot's bed is then a third as wide as the head frame's sweep would make it).
-fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], lengths: &[f64], widths: &[f64]) -> ([f64; 2], [f64; 2]) {
+/// (the robot's bed is then a third as wide as the head frame's sweep would make it); both
+/// turned by `turn_by` (the start's turn back from its travel, [`Setup::travel_turn`]).
+fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], lengths: &[f64], widths: &[f64], turn_by: f64) -> ([f64; 2], [f64; 2]) {
     let period = 1.0 / gait.frequency_hz();
     let head_frame = geometry.is_none();
     let mut lo = [f64::MAX; 2];
@@ -157,7 +162,7 @@ fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], l
         let fr = frame_at(body, gait, geometry, k as f64 * period / 32.0, mass);
         let (alpha, about) = if head_frame { (mean_axis(&fr, mass, true), fr.com) } else { (0.0, [0.0, 0.0]) };
         for (i, c) in fr.centre.iter().enumerate() {
-            let c = turn(-alpha, [c[0] - about[0], c[1] - about[1]]);
+            let c = turn(turn_by, turn(-alpha, [c[0] - about[0], c[1] - about[1]]));
             let reach = segment_reach(lengths[i], widths[i]);
             for d in 0..2 {
                 lo[d] = lo[d].min(c[d] - reach);
@@ -166,6 +171,20 @@ fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], l
         }
     }
     (lo, hi)
+}
+
+/// The angle from the body's mean axis at t = 0 to the direction it travels over its first
+/// cycle, as the RFT tier predicts it with `law` (< 1 ms): the serpenoid robot's head frame
+/// travels 10° off its mean axis, the sandfish's wave axis −5.6°. The DEM swims then drift
+/// 12° and −11° off the bed's axis when started along it (docs/reproduction.md).
+pub fn predicted_travel_turn(body: &Body, gait: &Gait, law: &crate::rft::force_law::ForceLaw, options: crate::rft::swimmer::RftOptions) -> Result<f64, String> {
+    let rft = crate::rft::swimmer::swim(body, gait, law, options, 1, body.segments() + 40)?;
+    let (a, b) = (rft.centre_per_cycle[0], rft.centre_per_cycle[1]);
+    let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
+    let geometry = gait.traveling_wave_geometry(body.length_mm);
+    let axis = mean_axis(&frame_at(body, gait, geometry, 0.0, &mass), &mass, geometry.is_none());
+    let turn = (b[1] - a[1]).atan2(b[0] - a[0]) - axis;
+    Ok((turn + std::f64::consts::PI).rem_euclid(std::f64::consts::TAU) - std::f64::consts::PI)
 }
 
 /// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
@@ -195,7 +214,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
 
     let head_frame = geometry.is_none();
     let mean_axis = |fr: &Frame| mean_axis(fr, &mass, head_frame);
-    let (lo, hi) = sweep(body, gait, geometry, &mass, &lengths, &widths);
+    let (lo, hi) = sweep(body, gait, geometry, &mass, &lengths, &widths, -setup.travel_turn);
     let travel = setup.travel_allowance * f * lambda_mm * 1e-3 * duration;
     // The body's yaw swings its reach sideways as it goes: half a body width more each side.
     let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
@@ -223,12 +242,13 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     }
 
     // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
-    // its mean axis along the bed; `origin` is where the shape frame's origin starts.
+    // its mean axis along the bed turned back by the travel turn; `origin` is where the shape frame's origin starts.
     let h = dt;
     let mut prev = frame_at(body, gait, geometry, -h, &mass);
     let mut now = frame_at(body, gait, geometry, 0.0, &mass);
     let mut next = frame_at(body, gait, geometry, h, &mass);
-    let mut phi = -mean_axis(&now);
+    let mut phi = -mean_axis(&now) - setup.travel_turn;
+    let phi0 = phi;
     let start = [setup.margin - lo[0], floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
     // Eq. 3's reach is in frame coordinates (start is the frame's origin), the others' about the
     // centre of mass (start is the centre of mass).
@@ -260,7 +280,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         let c = turn(phi, fr.com);
         [1e3 * (com_w[0] - c[0] - origin[0]), 1e3 * (com_w[1] - c[1] - origin[1])]
     };
-    let mut centre_per_cycle = vec![[1e3 * now.com[0], 1e3 * now.com[1]]];
+    // Both in the coordinates of the later records: from `origin`, the frame turned by φ.
+    let mut centre_per_cycle = vec![[1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]];
     // The simulated window: the bed's whole width and depth, along it the body's reach plus the
     // margin each way, moved with the body at every record.
     let reach: Vec<f64> = (0..n).map(|i| segment_reach(lengths[i], widths[i])).collect();
@@ -357,7 +378,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             return Err(format!("the body's motion diverged at t = {t:.4} s"));
         }
     }
-    frame_path.insert(0, [0.0, 0.0, 0.0, 0.0]);
+    frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
     let whole = centre_per_cycle.len() - 1;
     if whole == 0 {
         return Err(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles));
@@ -398,7 +419,7 @@ mod tests {
         let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
         let lengths: Vec<f64> = body.segment_length_mm.iter().map(|l| 1e-3 * l).collect();
         let widths = vec![1e-3 * body.max_width_mm; body.segments()];
-        let (lo, hi) = sweep(&body, &gait, None, &mass, &lengths, &widths);
+        let (lo, hi) = sweep(&body, &gait, None, &mass, &lengths, &widths, 0.0);
         let amplitude = 0.2 * crate::rft::swimmer::wavelength_mm(&body, &gait) * 1e-3;
         let reach = 0.5 * (lengths[0].powi(2) + widths[0].powi(2)).sqrt();
         let lateral = hi[1] - lo[1];
@@ -407,6 +428,46 @@ mod tests {
         // The head frame's own sweep would be far wider.
         let head_frame_lateral = (0..32).map(|k| frame_at(&body, &gait, None, k as f64 / 16.0, &mass)).flat_map(|fr| fr.centre.into_iter().map(|c| c[1])).fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
         assert!(head_frame_lateral.1 - head_frame_lateral.0 > 1.5 * lateral, "{head_frame_lateral:?} vs {lateral}");
+    }
+
+    /// The robot's head frame starts turned (its mean axis along the bed): the path and the
+    /// centres it reports start from that pose, not from an unturned frame — one bad first
+    /// frame had set the measured travel axis 27° off and the speed along it 9 % low.
+    #[test]
+    fn a_turned_start_is_the_path_s_first_pose() {
+        let mut body = crate::body::robot(4);
+        let k = 40.0 / body.length_mm;
+        body.length_mm *= k;
+        body.height_mm *= k;
+        body.max_width_mm *= k;
+        body.segment_length_mm.iter_mut().for_each(|l| *l *= k);
+        body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
+        let gait = Gait::Serpenoid { beta0_rad: 0.9, periods_on_body: 1.0, frequency_hz: 10.0 };
+        let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.012, 1.0);
+        setup.margin = 0.01;
+        setup.travel_turn = 0.2;
+        let dir = tempfile::tempdir().unwrap();
+        let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        let (p0, p1) = (a.frame_path[0], a.frame_path[1]);
+        let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
+        let axis = mean_axis(&frame_at(&body, &gait, None, 0.0, &mass), &mass, true);
+        assert!(axis.abs() > 0.1 && (p0[3] + axis + 0.2).abs() < 1e-12, "the head frame starts turned by its mean axis and the travel turn: {p0:?}, axis {axis}");
+        assert!((p1[3] - p0[3]).abs() < 0.05 && (p1[1] - p0[1]).hypot(p1[2] - p0[2]) < 0.5, "first pose {p0:?}, a millisecond later {p1:?}");
+        // The first centre in the later ones' coordinates: a cycle's travel from it is short.
+        let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
+        assert!((c1[0] - c0[0]).hypot(c1[1] - c0[1]) < 0.5 * body.length_mm, "{c0:?} → {c1:?}");
+    }
+
+    /// The RFT's heading for the serpenoid robot in plastic: its head frame travels about 10°
+    /// off its mean axis at t = 0 (the DEM drifted 12° when started along that axis).
+    #[test]
+    fn the_robot_s_predicted_travel_is_off_its_mean_axis() {
+        let body = crate::body::robot(7);
+        let gait = Gait::Serpenoid { beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(), periods_on_body: 1.0, frequency_hz: 0.5 };
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../media/rft-plastic-6mm.toml");
+        let law = crate::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(&path).unwrap(), "plastic").unwrap();
+        let turn = predicted_travel_turn(&body, &gait, &law, Default::default()).unwrap().to_degrees();
+        assert!(turn > 5.0 && turn < 15.0, "{turn}°");
     }
 
     /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
