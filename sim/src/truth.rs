@@ -11,21 +11,15 @@ use std::collections::BTreeMap;
 /// at each of 32 instants the best sinusoid y = A sin(kx + φ) + c through the centre line's
 /// stations (the last 2 of 41, the tail's tip, left out as the fitter leaves them), its axis
 /// (yaw) and k searched and A, φ, c solved for; A and λ = 2π/k averaged over the instants.
-/// `tests/simulate_cli.rs` checks it against the fitter on a run's true mid-lines (within 1 %). A chain's corners are not a sinusoid, so this is not [`extent_wave`] (for the
-/// 7-segment robot at an extent A/λ of 0.2 it is 0.234, its λ 13 % shorter); it is what
-/// `process` measures, so it is what a run's truth reports.
+/// `tests/simulate_cli.rs` checks it against the fitter on a run's true mid-lines (within 1 %).
+/// A chain's corners are not a sinusoid, so this is not [`extent_wave`] (for the 7-segment
+/// robot at an extent A/λ of 0.2 it is 0.234, its λ 13 % shorter); it is what `process`
+/// measures, so it is what a run's truth reports.
 pub fn fitted_wave(body: &Body, gait: &Gait) -> (f64, f64) {
-    let n = 32;
-    let period = 1.0 / gait.frequency_hz();
-    let (mut amp, mut lambda) = (0.0, 0.0);
-    for q in 0..n {
-        let s = shape_at(body, gait, period * q as f64 / n as f64);
-        let line = crate::centre_line::CentreLine::of(body, &s.joints).stations(FIT_STATIONS);
-        let (a, l) = best_sinusoid(&line[..FIT_STATIONS - 2], gait.periods_on_body());
-        amp += a;
-        lambda += l;
-    }
-    (amp / n as f64, lambda / n as f64)
+    over_cycle(body, gait, |joints| {
+        let line = crate::centre_line::CentreLine::of(body, joints).stations(FIT_STATIONS);
+        best_sinusoid(&line[..FIT_STATIONS - 2], gait.periods_on_body())
+    })
 }
 
 /// Wave geometry of a chain over one cycle from its extent: each instant's joints are put in
@@ -34,44 +28,28 @@ pub fn fitted_wave(body: &Body, gait: &Gait) -> (f64, f64) {
 /// ([`serpenoid_beta0_for`]): it grows with β0 for every chain of 4–48 segments up to the
 /// amplitudes the sweeps ask, where a fitted sinusoid cannot reach A/λ 0.2 on 4 or 5 segments.
 pub fn extent_wave(body: &Body, gait: &Gait) -> (f64, f64) {
+    over_cycle(body, gait, |joints| {
+        let (mean, angle) = principal_axis(joints);
+        let (along, lateral) = ranges(in_axes(joints, mean, angle));
+        ((lateral[1] - lateral[0]) / 2.0, (along[1] - along[0]) / gait.periods_on_body())
+    })
+}
+
+/// The means of `per_instant`'s (A, λ) over the chain's joints at 32 instants of a cycle.
+fn over_cycle(body: &Body, gait: &Gait, per_instant: impl Fn(&[[f64; 2]]) -> (f64, f64)) -> (f64, f64) {
     let n = 32;
     let period = 1.0 / gait.frequency_hz();
     let (mut amp, mut lambda) = (0.0, 0.0);
     for q in 0..n {
-        let s = shape_at(body, gait, period * q as f64 / n as f64);
-        let m = s.joints.len() as f64;
-        let (mx, my) = (s.joints.iter().map(|p| p[0]).sum::<f64>() / m, s.joints.iter().map(|p| p[1]).sum::<f64>() / m);
-        let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-        for p in &s.joints {
-            let (dx, dy) = (p[0] - mx, p[1] - my);
-            sxx += dx * dx;
-            sxy += dx * dy;
-            syy += dy * dy;
-        }
-        let angle = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-        let (sn, cs) = angle.sin_cos();
-        let (mut lo_a, mut hi_a, mut lo_l, mut hi_l) = (f64::MAX, f64::MIN, f64::MAX, f64::MIN);
-        for p in &s.joints {
-            let (dx, dy) = (p[0] - mx, p[1] - my);
-            let (along, lateral) = (dx * cs + dy * sn, -dx * sn + dy * cs);
-            lo_a = lo_a.min(along);
-            hi_a = hi_a.max(along);
-            lo_l = lo_l.min(lateral);
-            hi_l = hi_l.max(lateral);
-        }
-        lambda += (hi_a - lo_a) / gait.periods_on_body();
-        amp += (hi_l - lo_l) / 2.0;
+        let (a, l) = per_instant(&shape_at(body, gait, period * q as f64 / n as f64).joints);
+        amp += a;
+        lambda += l;
     }
     (amp / n as f64, lambda / n as f64)
 }
 
-/// Stations along the centre line for [`fitted_wave`]'s fits (as many as a scene's truth).
-const FIT_STATIONS: usize = 41;
-
-/// The least-squares sinusoid through `points` (a centre line holding about `periods` waves):
-/// (A, λ). The axis angle θ and wavenumber k are searched (Nelder–Mead from the principal axis
-/// and the extent along it); for each, y = a sin kx + b cos kx + c is linear and solved.
-pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
+/// The points' mean and the angle of their principal (long) axis.
+fn principal_axis(points: &[[f64; 2]]) -> ([f64; 2], f64) {
     let m = points.len() as f64;
     let mean = [points.iter().map(|p| p[0]).sum::<f64>() / m, points.iter().map(|p| p[1]).sum::<f64>() / m];
     let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
@@ -81,13 +59,31 @@ pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
         sxy += dx * dy;
         syy += dy * dy;
     }
-    let axis = 0.5 * (2.0 * sxy).atan2(sxx - syy);
-    let along = |theta: f64| {
-        let (sn, cs) = theta.sin_cos();
-        points.iter().map(move |p| ((p[0] - mean[0]) * cs + (p[1] - mean[1]) * sn, -(p[0] - mean[0]) * sn + (p[1] - mean[1]) * cs))
-    };
-    let (lo, hi) = along(axis).fold((f64::MAX, f64::MIN), |(lo, hi), (x, _)| (lo.min(x), hi.max(x)));
-    let k0 = std::f64::consts::TAU * periods / (hi - lo);
+    (mean, 0.5 * (2.0 * sxy).atan2(sxx - syy))
+}
+
+/// The points about `mean` in axes turned by `angle`: (along, lateral).
+fn in_axes(points: &[[f64; 2]], mean: [f64; 2], angle: f64) -> impl Iterator<Item = (f64, f64)> + '_ {
+    let (sn, cs) = angle.sin_cos();
+    points.iter().map(move |p| ((p[0] - mean[0]) * cs + (p[1] - mean[1]) * sn, -(p[0] - mean[0]) * sn + (p[1] - mean[1]) * cs))
+}
+
+/// The ranges [lo, hi] of both coordinates.
+fn ranges(points: impl Iterator<Item = (f64, f64)>) -> ([f64; 2], [f64; 2]) {
+    points.fold(([f64::MAX, f64::MIN], [f64::MAX, f64::MIN]), |(a, l), (x, y)| ([a[0].min(x), a[1].max(x)], [l[0].min(y), l[1].max(y)]))
+}
+
+/// Stations along the centre line for [`fitted_wave`]'s fits (as many as a scene's truth).
+const FIT_STATIONS: usize = 41;
+
+/// The least-squares sinusoid through `points` (a centre line holding about `periods` waves):
+/// (A, λ). The axis angle θ and wavenumber k are searched (Nelder–Mead from the principal axis
+/// and the extent along it); for each, y = a sin kx + b cos kx + c is linear and solved.
+pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
+    let (mean, axis) = principal_axis(points);
+    let along = |theta: f64| in_axes(points, mean, theta);
+    let (range, _) = ranges(along(axis));
+    let k0 = std::f64::consts::TAU * periods / (range[1] - range[0]);
     // For an axis and wavenumber: the linear coefficients and the squared residual.
     let solve = |theta: f64, k: f64| -> ([f64; 3], f64) {
         let mut ata = [[0.0; 3]; 3];
