@@ -71,6 +71,9 @@ enum Command {
         scenes: PathBuf,
         #[arg(long, short)]
         out: PathBuf,
+        /// Run DEM runs again even where OUT holds them finished for the same scene.
+        #[arg(long)]
+        force: bool,
     },
     /// The RFT tier against the DEM on the same scenes, from a `reproduce` of each: η, bl/cycle
     /// and cost side by side, and where the RFT agrees (η within 10 %) — the table
@@ -126,6 +129,10 @@ enum Command {
         /// Output folder: one run folder per view (and per sweep combination).
         #[arg(long, short)]
         out: PathBuf,
+        /// Run DEM runs again even where OUT holds them finished for the same scene (they are
+        /// kept otherwise: a stopped sweep goes on where it stopped).
+        #[arg(long)]
+        force: bool,
     },
     /// Write sample runs (every frame format, plus broken runs) to try `process` on.
     SampleRuns {
@@ -276,7 +283,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
-        Command::Reproduce { tier, scenes, out } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet),
+        Command::Reproduce { tier, scenes, out, force } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force),
         Command::Tiers { rft_out, dem_out, out } => tiers::tiers(&rft_out, &dem_out, out.as_deref()),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
@@ -322,6 +329,6 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             bench::render(frames)?;
             Ok(0)
         }
-        Command::Simulate { scene, out } => simulate::simulate(&scene, &out, cli.quiet),
+        Command::Simulate { scene, out, force } => simulate::simulate(&scene, &out, cli.quiet, force),
     }
 }

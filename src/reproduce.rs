@@ -28,7 +28,7 @@ fn num(v: &serde_json::Value, k: &str) -> f64 {
     v[k].as_f64().unwrap_or(f64::NAN)
 }
 
-pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyhow::Result<i32> {
+pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool) -> anyhow::Result<i32> {
     anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
     let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"].iter().map(|s| format!("{s}-{tier}")).collect();
     if tier == "dem" {
@@ -48,7 +48,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool) -> anyh
             println!("reproduce: {}", path.display());
         }
         let started = std::time::Instant::now();
-        crate::simulate::simulate(&path, &runs_dir, true).with_context(|| format!("simulating {}", path.display()))?;
+        crate::simulate::simulate(&path, &runs_dir, true, force).with_context(|| format!("simulating {}", path.display()))?;
         ran.push((name.clone(), path, started.elapsed().as_secs_f64()));
     }
     anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());

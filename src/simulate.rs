@@ -1,5 +1,6 @@
 //! `sandswim simulate SCENE --out OUT`: every run of a scene (its views × its sweep), with a
-//! progress bar over frames.
+//! progress bar over frames; DEM runs already finished for the same scene are kept unless
+//! `--force`.
 
 use crate::progress::Progress;
 use anyhow::Context;
@@ -8,7 +9,7 @@ use sandswim_sim::simulate::{simulate as simulate_scene, simulate_with};
 use sandswim_sim::Scene;
 use std::path::Path;
 
-pub fn simulate(scene_path: &Path, out: &Path, quiet: bool) -> anyhow::Result<i32> {
+pub fn simulate(scene_path: &Path, out: &Path, quiet: bool, force: bool) -> anyhow::Result<i32> {
     let scenes = Scene::load(scene_path)?;
     if let Some(why) = scenes.first().and_then(|s| s.tier_reason.as_ref()) {
         if !quiet {
@@ -27,7 +28,7 @@ pub fn simulate(scene_path: &Path, out: &Path, quiet: bool) -> anyhow::Result<i3
             .enumerate()
             .map(|(k, s)| {
                 let label = if s.label.is_empty() { s.name.clone() } else { format!("{} {}", s.name, s.label) };
-                let r = simulate_with(s, out, &|| bar.inc(1), &mut |m| bar.set_message(format!("run {} of {} ({label}): {m}", k + 1, scenes.len())));
+                let r = simulate_with(s, out, &|| bar.inc(1), &mut |m| bar.set_message(format!("run {} of {} ({label}): {m}", k + 1, scenes.len())), force);
                 if let Ok(w) = &r {
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
                         if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {

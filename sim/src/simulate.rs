@@ -167,14 +167,23 @@ enum Renderer {
 
 /// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
 pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<Written, SimError> {
-    simulate_with(scene, out, tick, &mut |_| {})
+    simulate_with(scene, out, tick, &mut |_| {}, false)
 }
 
-/// [`simulate`], the DEM tier's progress told to `progress`.
-pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut dyn FnMut(&str)) -> Result<Written, SimError> {
+/// [`simulate`], the DEM tier's progress told to `progress`. A DEM run (minutes to an hour)
+/// whose every view folder already holds the truth of this very scene is kept, not run again,
+/// unless `force`: a long sweep stopped part-way goes on where it stopped.
+pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut dyn FnMut(&str), force: bool) -> Result<Written, SimError> {
+    let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
+    if scene.tier == Tier::Dem && !force {
+        if let Some(runs) = kept_runs(scene, &base) {
+            let note = format!("{}: kept from an earlier run of the same scene (--force runs it again)", base.display());
+            progress(&note);
+            return Ok(Written { runs, notes: vec![note] });
+        }
+    }
     let m = motion_in(scene, Some(out), progress)?;
     let mut written = Written { runs: Vec::new(), notes: Vec::new() };
-    let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     for spec in &scene.views {
         let dir = base.join(spec.view.name());
         let note = write_view(scene, &m, spec, &dir, tick)?;
@@ -182,6 +191,36 @@ pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progre
         written.runs.push(dir);
     }
     Ok(written)
+}
+
+/// A digest of everything a scene sets (not where its file lies): a run's `truth.json` keeps
+/// it, so a later `simulate` knows the run as this scene's (FNV-1a over the parsed scene).
+pub fn scene_digest(scene: &Scene) -> String {
+    let mut s = scene.clone();
+    s.path = PathBuf::new();
+    s.tier_reason = None;
+    let text = format!("{s:?}");
+    let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+    for b in text.bytes() {
+        h ^= u64::from(b);
+        h = h.wrapping_mul(0x0000_0100_0000_01b3);
+    }
+    format!("{h:016x}")
+}
+
+/// The run folders of `scene` under `base` when every view's `truth.json` is there and was
+/// written for this scene (its digest), None otherwise.
+pub(crate) fn kept_runs(scene: &Scene, base: &Path) -> Option<Vec<PathBuf>> {
+    let digest = scene_digest(scene);
+    scene
+        .views
+        .iter()
+        .map(|spec| {
+            let dir = base.join(spec.view.name());
+            let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth.json")).ok()?).ok()?;
+            (truth["scene_digest"].as_str() == Some(digest.as_str())).then_some(dir)
+        })
+        .collect()
 }
 
 fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Option<String>, SimError> {
@@ -266,6 +305,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
     settings.insert("overhead".to_string(), serde_json::to_value(&spec.overhead).unwrap_or_default());
     settings.insert("seed".to_string(), serde_json::json!(scene.seed));
     let truth = Truth {
+        scene_digest: scene_digest(scene),
         run: dir.file_name().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default(),
         view: spec.view.name().to_string(),
         frames: n,
@@ -300,8 +340,9 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         midlines: mid,
         markers,
     };
-    write_bytes_atomic(&dir.join("truth.json"), &serde_json::to_vec(&truth).expect("truth serialises"))?;
+    // The frames first: a truth.json marks a finished run (what a kept DEM run is known by).
     writer.finish()?;
+    write_bytes_atomic(&dir.join("truth.json"), &serde_json::to_vec(&truth).expect("truth serialises"))?;
     Ok((in_view < n).then(|| format!("{}: the body is fully in view in {in_view} of {n} frames", dir.display())))
 }
 
@@ -341,4 +382,40 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
         t.push_str(&format!("{key} = {v:?}\n"));
     }
     t
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const DEM: &str = "name = \"k\"\nbody = \"sandfish\"\ntier = \"dem\"\ncycles = 2\nfps = 50\n[gait]\nkind = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = 2.0\n[medium]\nname = \"glass-3mm\"\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n[[view]]\nkind = \"xray-sagittal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n";
+
+    /// A finished DEM run is known by its views' truth.json of the same scene digest; another
+    /// scene, a missing view or a run without a digest is not kept.
+    #[test]
+    fn finished_dem_runs_are_kept_by_their_scene() {
+        let scene = &Scene::parse(DEM, Path::new("/a/k.toml")).unwrap()[0];
+        let elsewhere = &Scene::parse(DEM, Path::new("/b/k.toml")).unwrap()[0];
+        let other = &Scene::parse(&DEM.replace("frequency_hz = 2.0", "frequency_hz = 3.0"), Path::new("/a/k.toml")).unwrap()[0];
+        assert_eq!(scene_digest(scene), scene_digest(elsewhere), "where the file lies does not count");
+        assert_ne!(scene_digest(scene), scene_digest(other));
+        let tmp = tempfile::tempdir().unwrap();
+        let base = tmp.path().join("k");
+        let write = |view: &str, digest: &str| {
+            let dir = base.join(view);
+            std::fs::create_dir_all(&dir).unwrap();
+            std::fs::write(dir.join("truth.json"), format!("{{\"scene_digest\": \"{digest}\"}}")).unwrap();
+        };
+        write("xray-dorsal", &scene_digest(scene));
+        assert!(kept_runs(scene, &base).is_none(), "one view still to render");
+        write("xray-sagittal", "0123");
+        assert!(kept_runs(scene, &base).is_none(), "a view of another scene");
+        write("xray-sagittal", &scene_digest(scene));
+        assert_eq!(kept_runs(scene, &base).unwrap(), vec![base.join("xray-dorsal"), base.join("xray-sagittal")]);
+        assert!(kept_runs(other, &base).is_none());
+        // simulate keeps them without running anything (a run would take minutes and a bed).
+        let w = simulate_with(scene, tmp.path(), &|| {}, &mut |_| {}, false).unwrap();
+        assert_eq!(w.runs.len(), 2);
+        assert!(w.notes[0].contains("kept"), "{:?}", w.notes);
+    }
 }

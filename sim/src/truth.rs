@@ -232,6 +232,8 @@ pub struct DemCost {
 /// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
+    /// [`crate::simulate::scene_digest`] of the scene that made the run.
+    pub scene_digest: String,
     pub run: String,
     pub view: String,
     pub frames: usize,
