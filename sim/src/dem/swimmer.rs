@@ -242,7 +242,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     }
 
     // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
-    // its mean axis along the bed turned back by the travel turn; `origin` is where the shape frame's origin starts.
+    // its mean axis along the bed turned back by the travel turn; `origin` is where the shape
+    // frame's origin starts.
     let h = dt;
     let mut prev = frame_at(body, gait, geometry, -h, &mass);
     let mut now = frame_at(body, gait, geometry, 0.0, &mass);
