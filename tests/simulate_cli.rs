@@ -106,6 +106,26 @@ fn bad_scene_names_file_and_key() {
     assert!(err.contains("bad.toml") && err.contains("gait.amplitude_to_wavelength"), "{err}");
 }
 
+/// A slow swimmer: the kinematic robot (η 0.34 at 0.5 Hz, 100 fps) moves 0.03 body lengths in
+/// the tracker's first 32 frames, too little to tell its untapered ends apart; the tracker waits
+/// for more motion, and tracks every frame head first.
+#[test]
+fn a_slow_untapered_swimmer_is_tracked_head_first() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo("scenes/robot-kinematic.toml")).unwrap();
+    let view = text.find("[[view]]").unwrap();
+    let scene = tmp.path().join("robot-xray.toml");
+    std::fs::write(&scene, format!("{}[[view]]\nkind = \"xray-dorsal\"\nwidth = 640\nheight = 480\nmm_per_px = 1.5\n", &text[..view])).unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
+    let run = sim.join("robot-kinematic/xray-dorsal");
+    let errors = sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &out.join("robot-kinematic/xray-dorsal/midlines.csv")).unwrap();
+    let frames = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"].as_u64().unwrap() as usize;
+    assert!(errors.len() * 100 >= frames * 99, "{} of {frames} frames tracked", errors.len());
+    assert_eq!(errors.iter().filter(|e| e.swapped).count(), 0, "head swapped");
+}
+
 #[test]
 fn process_tracks_rendered_runs_head_first() {
     let tmp = tempfile::tempdir().unwrap();

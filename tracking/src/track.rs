@@ -56,8 +56,11 @@ pub struct TrackSummary {
 
 /// How many frames to sample for the background.
 pub const BACKGROUND_SAMPLES: usize = 31;
-/// Frames buffered before head and tail are settled.
+/// Frames buffered before head and tail are settled: at least the first, and up to the second
+/// while neither the taper nor the motion has told them apart (a slow swimmer — the robot at
+/// 100 fps moves under 0.05 body lengths in 32 frames).
 const ORIENTATION_FRAMES: usize = 32;
+const ORIENTATION_MAX_FRAMES: usize = 256;
 
 /// One frame's result, waiting to be written.
 pub struct Tracked {
@@ -306,7 +309,8 @@ impl Emitter<'_> {
                     Some(_) => emit(t, self.summary, self.sink, &mut self.all_lengths)?,
                     None => {
                         self.pending.push(t);
-                        if self.pending.iter().filter(|p| p.line.is_some()).count() >= ORIENTATION_FRAMES {
+                        let lines = self.pending.iter().filter(|p| p.line.is_some()).count();
+                        if lines >= ORIENTATION_MAX_FRAMES || (lines >= ORIENTATION_FRAMES && orientation(&self.pending).1) {
                             let reverse = settle(&mut self.pending, self.summary);
                             self.decided = Some(reverse);
                             if reverse {
@@ -444,6 +448,19 @@ impl<'a> Follower<'a> {
 
 /// Settles head and tail over the buffered frames: reverses them if needed, marks certainty.
 fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
+    let (reverse, certain) = orientation(pending);
+    summary.head_certain = certain;
+    if reverse {
+        for t in pending.iter_mut() {
+            t.line = t.line.take().map(|l| l.reversed());
+        }
+    }
+    reverse
+}
+
+/// Whether the buffered frames' lines run tail first, and whether that is certain: by their
+/// taper and by the motion of the centroid along the line ([`crate::head_tail::decide`]).
+fn orientation(pending: &[Tracked]) -> (bool, bool) {
     let taper: Vec<f64> = pending.iter().filter_map(|p| p.taper).collect();
     let with: Vec<&Tracked> = pending.iter().filter(|p| p.line.is_some() && p.centroid.is_some()).collect();
     let motion = match (with.first(), with.last()) {
@@ -458,14 +475,7 @@ fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
         }
         _ => 0.0,
     };
-    let (reverse, certain) = decide(&taper, motion);
-    summary.head_certain = certain;
-    if reverse {
-        for t in pending.iter_mut() {
-            t.line = t.line.take().map(|l| l.reversed());
-        }
-    }
-    reverse
+    decide(&taper, motion)
 }
 
 /// Writes a settled frame: its last flags, its counts, its rows.
