@@ -254,14 +254,6 @@ impl Scene {
             rft_law: None,
         };
         let mut medium = medium;
-        if tier == Tier::Rft {
-            let law_path = match m.string("rft_law")? {
-                Some(p) => dir.join(p),
-                None => dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)),
-            };
-            let text = std::fs::read_to_string(&law_path).map_err(|e| m.err("rft_law", &format!("the rft tier needs the medium's force law: {}: {e} (make it with `sandswim sim calibrate-rft --medium {} --out DIR`)", law_path.display(), medium.name)))?;
-            medium.rft_law = Some(crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(|e| m.err("rft_law", &e))?);
-        }
         if medium.packing_fraction >= 0.75 {
             return Err(m.err("packing_fraction", "must be below 0.75 (random close packing of spheres is 0.64)").into());
         }
@@ -284,15 +276,22 @@ impl Scene {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
         let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
-        if tier == Tier::Dem && dem.align {
-            // The RFT's predicted heading, for the start's turn: the law given, or the shipped
-            // one if it is there (a missing shipped law leaves the body along its mean axis).
+        // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
+        // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
+        // (without a shipped law it starts along its mean axis).
+        let law_use = match tier {
+            Tier::Rft => Some(true),
+            Tier::Dem if dem.align => Some(false),
+            _ => None,
+        };
+        if let Some(required) = law_use {
             let (law_path, given) = match m.string("rft_law")? {
                 Some(p) => (dir.join(p), true),
                 None => (dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)), false),
             };
             match std::fs::read_to_string(&law_path) {
                 Ok(text) => medium.rft_law = Some(crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(|e| m.err("rft_law", &e))?),
+                Err(e) if required => return Err(m.err("rft_law", &format!("the rft tier needs the medium's force law: {}: {e} (make it with `sandswim sim calibrate-rft --medium {} --out DIR`)", law_path.display(), medium.name)).into()),
                 Err(e) if given => return Err(m.err("rft_law", &format!("{}: {e}", law_path.display())).into()),
                 Err(_) => {}
             }
