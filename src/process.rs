@@ -125,7 +125,7 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, opts: &TrackOptions, pro
         }),
     };
     if let Err(e) = write_row_json(&marker, &row) {
-        progress.println(&format!("warning: {e}"));
+        progress.warn(&e.to_string());
     }
     (row, false)
 }

@@ -39,10 +39,29 @@ impl Progress {
         bar
     }
 
-    /// Prints a line above the bars.
+    /// Prints a line above the bars (on stdout when they are not drawn: no terminal).
     pub fn println(&self, line: &str) {
-        if !self.quiet {
+        if self.quiet {
+            return;
+        }
+        if self.multi.is_hidden() {
+            println!("{line}");
+        } else {
             let _ = self.multi.println(line);
         }
+    }
+
+    /// A warning above the bars (on stderr when they are not drawn), even with `--quiet`.
+    pub fn warn(&self, line: &str) {
+        if self.multi.is_hidden() {
+            eprintln!("warning: {line}");
+        } else {
+            let _ = self.multi.println(format!("warning: {line}"));
+        }
+    }
+
+    /// Whether the bars are not drawn (`--quiet`, or no terminal to draw them on).
+    pub fn is_hidden(&self) -> bool {
+        self.multi.is_hidden()
     }
 }

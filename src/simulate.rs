@@ -28,11 +28,26 @@ pub fn simulate(scene_path: &Path, out: &Path, quiet: bool, force: bool) -> anyh
             .enumerate()
             .map(|(k, s)| {
                 let label = if s.label.is_empty() { s.name.clone() } else { format!("{} {}", s.name, s.label) };
-                let r = simulate_with(s, out, &|| bar.inc(1), &mut |m| bar.set_message(format!("run {} of {} ({label}): {m}", k + 1, scenes.len())), force);
+                // Without a terminal the bar is not drawn: its message goes to the log instead, at
+                // most every half minute (a DEM run takes minutes to an hour).
+                let mut logged: Option<std::time::Instant> = None;
+                let mut tell = |m: &str| {
+                    let line = format!("run {} of {} ({label}): {m}", k + 1, scenes.len());
+                    if progress.is_hidden() && !quiet {
+                        if logged.is_none_or(|at| at.elapsed().as_secs() >= 30) {
+                            eprintln!("{line}");
+                            logged = Some(std::time::Instant::now());
+                        }
+                    } else {
+                        bar.set_message(line);
+                    }
+                };
+                let r = simulate_with(s, out, &|| bar.inc(1), &mut tell, force);
                 if let Ok(w) = &r {
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
                         if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {
-                            bar.println(format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains ({:.0} simulated at a time), {:.0} s", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["active_particles"].as_f64().unwrap_or(f64::NAN), t["model_wall_s"].as_f64().unwrap_or(f64::NAN)));
+                            let kept = if w.kept { " (kept from an earlier run of the same scene; --force runs it again)" } else { "" };
+                            progress.println(&format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains ({:.0} simulated at a time), {:.0} s{kept}", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["active_particles"].as_f64().unwrap_or(f64::NAN), t["model_wall_s"].as_f64().unwrap_or(f64::NAN)));
                         }
                     }
                 }

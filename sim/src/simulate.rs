@@ -157,6 +157,8 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
 pub struct Written {
     pub runs: Vec<PathBuf>,
     pub notes: Vec<String>,
+    /// Whether the runs were kept from an earlier run of the same scene, not run again.
+    pub kept: bool,
 }
 
 enum Renderer {
@@ -177,13 +179,12 @@ pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progre
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     if scene.tier == Tier::Dem && !force {
         if let Some(runs) = kept_runs(scene, &base) {
-            let note = format!("{}: kept from an earlier run of the same scene (--force runs it again)", base.display());
-            progress(&note);
-            return Ok(Written { runs, notes: vec![note] });
+            progress(&format!("{}: kept from an earlier run of the same scene (--force runs it again)", base.display()));
+            return Ok(Written { runs, notes: Vec::new(), kept: true });
         }
     }
     let m = motion_in(scene, Some(out), progress)?;
-    let mut written = Written { runs: Vec::new(), notes: Vec::new() };
+    let mut written = Written { runs: Vec::new(), notes: Vec::new(), kept: false };
     for spec in &scene.views {
         let dir = base.join(spec.view.name());
         let note = write_view(scene, &m, spec, &dir, tick)?;
@@ -416,6 +417,6 @@ mod tests {
         // simulate keeps them without running anything (a run would take minutes and a bed).
         let w = simulate_with(scene, tmp.path(), &|| {}, &mut |_| {}, false).unwrap();
         assert_eq!(w.runs.len(), 2);
-        assert!(w.notes[0].contains("kept"), "{:?}", w.notes);
+        assert!(w.kept && w.notes.is_empty(), "{:?}", w.notes);
     }
 }
