@@ -8,6 +8,8 @@
 //! gives is the order the engine will reorder its arrays by, so neighbouring particles sit near
 //! each other in memory.
 
+use rayon::prelude::*;
+
 /// How cells are numbered: which axis varies slowest.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
 pub enum CellOrder {
@@ -82,7 +84,7 @@ impl CellList {
     /// Bins `positions` by a counting sort (stable: within a cell, particles keep their order).
     pub fn build(grid: &CellGrid, positions: &[[f64; 3]]) -> CellList {
         let n_cells = grid.cells();
-        let cell: Vec<u32> = positions.iter().map(|p| grid.cell_of(*p) as u32).collect();
+        let cell: Vec<u32> = positions.par_iter().with_min_len(4096).map(|p| grid.cell_of(*p) as u32).collect();
         let mut start = vec![0u32; n_cells + 1];
         for &c in &cell {
             start[c as usize + 1] += 1;

@@ -78,6 +78,20 @@ impl Particles {
         self.mass = take(&self.mass, order);
         self.id = take(&self.id, order);
     }
+    /// [`Particles::permute`] for an `order` that is the identity outside `lo..hi` (and so maps
+    /// that span onto itself): only the span is moved.
+    pub(crate) fn permute_span(&mut self, order: &[u32], lo: usize, hi: usize) {
+        fn take_span<T: Copy + Send + Sync>(v: &mut [T], order: &[u32], lo: usize, hi: usize) {
+            let span: Vec<T> = order[lo..hi].par_iter().map(|&i| v[i as usize]).collect();
+            v[lo..hi].copy_from_slice(&span);
+        }
+        take_span(&mut self.pos, order, lo, hi);
+        take_span(&mut self.vel, order, lo, hi);
+        take_span(&mut self.omega, order, lo, hi);
+        take_span(&mut self.radius, order, lo, hi);
+        take_span(&mut self.mass, order, lo, hi);
+        take_span(&mut self.id, order, lo, hi);
+    }
 }
 
 /// Velocity of the point at `arm` from the centre of a sphere moving at `v` and spinning at `w`.
@@ -197,16 +211,13 @@ impl Engine {
     fn reorder(&mut self, prior: Option<Vec<u32>>) {
         let list = CellList::build(&self.grid, &self.particles.pos);
         if prior.is_none() {
-            if let Some((from, to)) = self.part_to_rebuild(&list) {
-                self.particles.permute(&list.order);
+            if let Some((from, moved, to)) = self.part_to_rebuild(&list) {
+                // Outside `moved..to` the order is the identity (the plan checked it).
+                self.particles.permute_span(&list.order, moved, to);
                 let (old_start, old_index) = self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
                 let carried = spring_history::carry_pairs_of(&old_start, &old_index, &self.pair_springs, &list.order, &self.neighbours, from..to);
                 let (head, tail) = (old_start[from] as usize, old_start[to] as usize);
-                let mut springs = Vec::with_capacity(self.neighbours.index.len());
-                springs.extend_from_slice(&self.pair_springs[..head]);
-                springs.extend_from_slice(&carried);
-                springs.extend_from_slice(&self.pair_springs[tail..]);
-                self.pair_springs = springs;
+                self.pair_springs.splice(head..tail, carried);
                 self.refreeze();
                 return;
             }
@@ -225,7 +236,8 @@ impl Engine {
 
     /// The particles whose lists a reordering by `list` must rebuild, when the others' can be
     /// kept ([`NeighbourList::plan_part`]): those from the first busy block to the last.
-    fn part_to_rebuild(&self, list: &CellList) -> Option<(usize, usize)> {
+    /// Returns where the rebuilt lists start, the first busy particle and the end of the span.
+    fn part_to_rebuild(&self, list: &CellList) -> Option<(usize, usize, usize)> {
         let n = self.particles.len();
         let first = self.busy.iter().position(|&b| b)?;
         let last = self.busy.iter().rposition(|&b| b)?;
@@ -233,7 +245,7 @@ impl Engine {
         if self.pair_springs.len() != self.neighbours.index.len() {
             return None;
         }
-        self.neighbours.plan_part(&self.grid, list, &self.particles.pos, a, b).map(|from| (from, b))
+        self.neighbours.plan_part(&self.grid, list, &self.particles.pos, a, b).map(|from| (from, a, b))
     }
 
     /// Simulates only the grains inside `window` from now on (None: all of them again). Grains

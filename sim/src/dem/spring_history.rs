@@ -39,9 +39,11 @@ pub fn carry_pairs(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old
 /// [`carry_pairs`] for the lists of new particles `range` only (their entries, in order).
 pub fn carry_pairs_of(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old_of_new: &[u32], new: &NeighbourList, range: std::ops::Range<usize>) -> Vec<V3> {
     let old_n = old_start.len().saturating_sub(1);
-    let fits = old_springs.len() == old_index.len() && old_of_new.iter().all(|&o| (o as usize) < old_n);
-    if !fits || old_springs.iter().all(|s| *s == [0.0; 3]) {
-        return vec![[0.0; 3]; (new.start[range.end] - new.start[range.start]) as usize];
+    let fits = old_springs.len() == old_index.len() && old_of_new.par_iter().all(|&o| (o as usize) < old_n);
+    let first = new.start[range.start] as usize;
+    let mut carried = vec![[0.0; 3]; new.start[range.end] as usize - first];
+    if !fits || old_springs.par_iter().all(|s| *s == [0.0; 3]) {
+        return carried;
     }
     let find = |a: u32, b: u32| -> V3 {
         let (lo, hi) = (old_start[a as usize] as usize, old_start[a as usize + 1] as usize);
@@ -50,19 +52,31 @@ pub fn carry_pairs_of(old_start: &[u32], old_index: &[u32], old_springs: &[V3], 
             None => [0.0; 3],
         }
     };
-    range
-        .into_par_iter()
-        .flat_map_iter(|i| {
+    // In chunks of particles, each filling its own part of the output.
+    const CHUNK: usize = 2048;
+    let mut parts = Vec::with_capacity(range.len().div_ceil(CHUNK));
+    let mut rest = &mut carried[..];
+    for lo in range.clone().step_by(CHUNK) {
+        let hi = (lo + CHUNK).min(range.end);
+        let (part, tail) = rest.split_at_mut((new.start[hi] - new.start[lo]) as usize);
+        parts.push((lo..hi, part));
+        rest = tail;
+    }
+    parts.into_par_iter().for_each(|(particles, part)| {
+        let mut k = 0;
+        for i in particles {
             let oi = old_of_new[i];
-            new.of(i).iter().map(move |&j| {
+            for &j in new.of(i) {
                 let oj = old_of_new[j as usize];
-                if oi < oj {
+                part[k] = if oi < oj {
                     find(oi, oj)
                 } else {
                     let s = find(oj, oi);
                     [-s[0], -s[1], -s[2]]
-                }
-            })
-        })
-        .collect()
+                };
+                k += 1;
+            }
+        }
+    });
+    carried
 }
