@@ -123,6 +123,16 @@ impl Medium {
         (dt / p).floor() * p
     }
 
+    /// The time step of a run recorded every `interval` seconds: the longest that is at most a
+    /// tenth of the contact time at 1 m/s and divides `interval` a whole number of times (the
+    /// records fall on steps). Up to a fifth longer than [`Medium::default_dt`]'s round figure
+    /// (12.0 µs against 10 µs for the 3 mm glass, 47.6 µs against 40 µs for the 6 mm plastic),
+    /// so a swim takes that many fewer steps for the same bound on the contact's resolution.
+    pub fn step_dividing(&self, interval: f64) -> f64 {
+        let limit = self.contact_time(1.0) / 10.0;
+        interval / (interval / limit).ceil()
+    }
+
     pub fn particle_mass(&self) -> f64 {
         self.density_kg_m3 * std::f64::consts::PI / 6.0 * self.diameter_m.powi(3)
     }
@@ -140,6 +150,20 @@ mod tests {
             assert!(m.dt_warning(dt).is_none() && m.dt_warning(3.0 * dt).is_some());
         }
         assert_eq!(Medium::glass_3mm().default_dt(), 1e-5);
+    }
+
+    #[test]
+    fn a_swim_s_step_is_the_longest_within_the_bound_that_divides_its_records() {
+        for m in [Medium::glass_3mm(), Medium::plastic_6mm()] {
+            let (interval, limit) = (1e-3, 0.1 * m.contact_time(1.0));
+            let dt = m.step_dividing(interval);
+            let per_record = interval / dt;
+            assert!((per_record - per_record.round()).abs() < 1e-9, "{}: {per_record} steps per record", m.name);
+            assert!(dt <= limit && m.dt_warning(dt).is_none(), "{}: {dt} over {limit}", m.name);
+            let longer = interval / (per_record.round() - 1.0);
+            assert!(longer > limit, "{}: {longer} would do", m.name);
+            assert!(dt >= m.default_dt(), "{}", m.name);
+        }
     }
 
     #[test]

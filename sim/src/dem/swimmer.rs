@@ -47,7 +47,8 @@ pub struct Setup {
     /// Travel allowed for, as a fraction of the wave speed × the duration (η ≤ this).
     pub travel_allowance: f64,
     pub cycles: f64,
-    /// Time step (s); the medium's default when None.
+    /// Time step (s); when None the longest within a tenth of the medium's contact time that
+    /// divides the record interval ([`Medium::step_dividing`]).
     pub dt: Option<f64>,
     pub seed: u64,
     /// Records of the body every this many seconds (and the window moved with it as often).
@@ -191,7 +192,7 @@ pub fn predicted_travel_turn(body: &Body, gait: &Gait, law: &crate::rft::force_l
 pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemSwim, String> {
     let started = std::time::Instant::now();
     let m = &setup.medium;
-    let dt = setup.dt.unwrap_or_else(|| m.default_dt());
+    let dt = setup.dt.unwrap_or_else(|| m.step_dividing(setup.record_every_s));
     let f = gait.frequency_hz();
     let period = 1.0 / f;
     let duration = setup.cycles * period;
@@ -493,7 +494,10 @@ mod tests {
         assert!(a.wave_efficiency > 0.05 && a.wave_efficiency < 1.0, "η = {}", a.wave_efficiency);
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
         assert!(c1[0] - c0[0] > 0.5 * (c1[1] - c0[1]).abs(), "forward along +x: {c0:?} → {c1:?}");
-        assert_eq!(a.records.len(), a.steps / 100);
+        // A record every millisecond, on a step: the step divides it.
+        let per_record = (setup.record_every_s / a.dt).round() as usize;
+        assert!((per_record as f64 * a.dt - setup.record_every_s).abs() < 1e-15 && a.dt > Medium::glass_3mm().default_dt(), "dt {}", a.dt);
+        assert_eq!(a.records.len(), a.steps / per_record);
         let b = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         assert_eq!(b.cost.bed_s, 0.0, "the bed was kept");
         assert_eq!(a.centre_per_cycle, b.centre_per_cycle);
