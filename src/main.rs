@@ -74,6 +74,10 @@ enum Command {
         /// Run DEM runs again even where OUT holds them finished for the same scene.
         #[arg(long)]
         force: bool,
+        /// An earlier reproduction's reproduction.csv (repeatable): its runs of scenes and points
+        /// not run here join this one's table and figures (a DEM sweep reproduced in parts).
+        #[arg(long)]
+        earlier: Vec<PathBuf>,
     },
     /// The RFT tier against the DEM on the same scenes, from a `reproduce` of each: η, bl/cycle
     /// and cost side by side, and where the RFT agrees (η within 10 %) — the table
@@ -283,7 +287,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
-        Command::Reproduce { tier, scenes, out, force } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force),
+        Command::Reproduce { tier, scenes, out, force, earlier } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force, &earlier),
         Command::Tiers { rft_out, dem_out, out } => tiers::tiers(&rft_out, &dem_out, out.as_deref()),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {

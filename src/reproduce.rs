@@ -4,7 +4,8 @@
 //! and `sandfish-flat-head-dem`, for the RFT `sandfish-flat-head-rft` and `sandfish-limbs-rft`) into `DIR/runs`, processes every run (`DIR/processed`), and
 //! writes `DIR/reproduction.csv` (each run's simulated numbers, and what `process` measured on
 //! its render), one SVG per thesis figure, and `DIR/reproduction.md`. Scenes missing from the
-//! folder are skipped and said so.
+//! folder are skipped and said so. `--earlier CSV` brings in an earlier reproduction's runs of the
+//! scenes and points not run this time, so a sweep longer than one sitting is reproduced in parts.
 
 use anyhow::Context;
 use std::collections::BTreeMap;
@@ -13,6 +14,9 @@ use std::path::{Path, PathBuf};
 
 /// One simulated run: its scene, sweep label, truth and what processing its render gave.
 struct Run {
+    /// Where an earlier reproduction's run came from (its `reproduction.csv`); None for a run of
+    /// this one.
+    earlier: Option<String>,
     scene: String,
     label: String,
     body: String,
@@ -28,7 +32,58 @@ fn num(v: &serde_json::Value, k: &str) -> f64 {
     v[k].as_f64().unwrap_or(f64::NAN)
 }
 
-pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool) -> anyhow::Result<i32> {
+/// The truth columns of `reproduction.csv`, in its order after scene, label and tier.
+const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
+
+/// The runs of an earlier reproduction (its `reproduction.csv`) of `tier`, to stand beside this
+/// one's where it did not run the same scene and point: a DEM sweep longer than one sitting is
+/// reproduced in parts.
+fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the earlier reproduction {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let col = |name: &str| header.iter().position(|h| *h == name);
+    for need in ["scene", "label", "tier", "segments", "particles", "model_wall_s"].iter().chain(TRUTH_COLUMNS.iter()) {
+        anyhow::ensure!(col(need).is_some(), "{}: not a reproduction.csv (no column {need})", path.display());
+    }
+    let mut runs = Vec::new();
+    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
+        let cells: Vec<&str> = line.split(',').collect();
+        anyhow::ensure!(cells.len() == header.len(), "{} line {}: {} fields where the header has {}", path.display(), k + 2, cells.len(), header.len());
+        let get = |name: &str| col(name).map(|c| cells[c]).unwrap_or("");
+        let number = |name: &str| -> anyhow::Result<Option<f64>> {
+            let v = get(name);
+            if v.is_empty() {
+                return Ok(None);
+            }
+            v.parse::<f64>().map(Some).map_err(|_| anyhow::anyhow!("{} line {}: {name} is {v:?}, not a number", path.display(), k + 2))
+        };
+        anyhow::ensure!(get("tier") == tier, "{} line {}: a {} run, where this reproduction is of the {tier} tier", path.display(), k + 2, get("tier"));
+        let mut truth = serde_json::Map::new();
+        truth.insert("tier".into(), tier.into());
+        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles"].iter()) {
+            if let Some(v) = number(name)? {
+                truth.insert(name.to_string(), v.into());
+            }
+        }
+        truth.insert("particles".into(), get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null));
+        runs.push(Run {
+            earlier: Some(path.display().to_string()),
+            scene: get("scene").to_string(),
+            label: get("label").to_string(),
+            body: get("body").to_string(),
+            medium: get("medium").to_string(),
+            truth: serde_json::Value::Object(truth),
+            segments: get("segments").parse().with_context(|| format!("{} line {}: segments", path.display(), k + 2))?,
+            mu: (number("mu_pb")?, number("mu_pp")?),
+            measured_eta: number("processed_wave_efficiency")?,
+            measured_a_l: number("processed_amplitude_to_wavelength")?,
+        });
+    }
+    Ok(runs)
+}
+
+pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool, earlier: &[PathBuf]) -> anyhow::Result<i32> {
     anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
     let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"].iter().map(|s| format!("{s}-{tier}")).collect();
     if tier == "dem" {
@@ -48,7 +103,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             println!("reproduce: {}", path.display());
         }
         let started = std::time::Instant::now();
-        crate::simulate::simulate(&path, &runs_dir, true, force).with_context(|| format!("simulating {}", path.display()))?;
+        crate::simulate::simulate_logged(&path, &runs_dir, quiet, false, force).with_context(|| format!("simulating {}", path.display()))?;
         ran.push((name.clone(), path, started.elapsed().as_secs_f64()));
     }
     anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
@@ -68,6 +123,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             let run_name = dir.strip_prefix(&runs_dir).unwrap_or(&dir).to_string_lossy().into_owned();
             let m = measured.get(&run_name).filter(|r| r.status == sandswim_reports::RunStatus::Ok);
             runs.push(Run {
+                earlier: None,
                 scene: name.clone(),
                 label: s.label.clone(),
                 body: s.body.kind.name().to_string(),
@@ -81,13 +137,23 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         }
     }
 
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium\n");
+    // An earlier reproduction's runs of the scenes and points this one did not run.
+    let mut carried = 0;
+    for path in earlier {
+        for r in earlier_runs(path, tier)? {
+            if !runs.iter().any(|o| o.scene == r.scene && o.label == r.label) {
+                runs.push(r);
+                carried += 1;
+            }
+        }
+    }
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),
@@ -106,7 +172,9 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             opt(r.measured_eta),
             opt(r.measured_a_l),
             r.body,
-            r.medium
+            r.medium,
+            num(t, "wavelength_mm"),
+            opt(t["cycles"].as_f64())
         );
     }
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
@@ -123,6 +191,9 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         ("speed-friction", "Speed against μ_pb, one line per μ_pp (Fig. 45)", "μ_pb", "v_x (mm/s)", "sweep-friction", |r| r.mu.0.unwrap_or(f64::NAN), |r| num(&r.truth, "forward_speed_mm_s")),
     ];
     let mut md = format!("# Reproduction, {tier} tier\n\nMade by `sandswim reproduce --tier {tier} --out DIR`: every run's numbers in `reproduction.csv`.\n\n");
+    if carried > 0 {
+        let _ = writeln!(md, "{carried} of the {} runs below are an earlier reproduction's (`--earlier`; marked in the table of every run), the rest this one's.\n", runs.len());
+    }
     for (file, title, xl, yl, scene, fx, fy) in figures {
         let scene = format!("{scene}-{tier}");
         let mut by_line: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
@@ -178,7 +249,11 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             worst.1 = worst.1.max((m / al - 1.0).abs());
         }
         let per_cycle = num(&r.truth, "model_wall_s") / num(&r.truth, "cycles");
-        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, r.label, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
+        let point = match &r.earlier {
+            Some(from) => format!("{} (earlier: {from})", r.label),
+            None => r.label.clone(),
+        };
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());

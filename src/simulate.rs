@@ -10,6 +10,12 @@ use sandswim_sim::Scene;
 use std::path::Path;
 
 pub fn simulate(scene_path: &Path, out: &Path, quiet: bool, force: bool) -> anyhow::Result<i32> {
+    simulate_logged(scene_path, out, quiet, !quiet, force)
+}
+
+/// [`simulate`], with the progress and each run's result line unless `quiet`, and the list of
+/// the run folders written only when `list` (`reproduce` runs many scenes and lists its own).
+pub fn simulate_logged(scene_path: &Path, out: &Path, quiet: bool, list: bool, force: bool) -> anyhow::Result<i32> {
     let scenes = Scene::load(scene_path)?;
     if let Some(why) = scenes.first().and_then(|s| s.tier_reason.as_ref()) {
         if !quiet {
@@ -66,7 +72,7 @@ pub fn simulate(scene_path: &Path, out: &Path, quiet: bool, force: bool) -> anyh
         }
         runs.extend(w.runs);
     }
-    if !quiet {
+    if list {
         println!("{} runs written ({} frames):", runs.len(), frames);
         for r in &runs {
             println!("  {}", r.display());

@@ -1,0 +1,61 @@
+//! `sandswim reproduce --earlier CSV`: an earlier reproduction's runs join this one's table,
+//! figures and report where this one did not run the same scene and point; a run of this one
+//! replaces an earlier one of the same point; an earlier table of another tier is refused.
+
+use assert_cmd::Command;
+
+fn sandswim() -> Command {
+    Command::cargo_bin("sandswim").unwrap()
+}
+
+const LAW: &str = "medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test\"\npsi_deg = [0.0, 45.0, 90.0]\nperp_n_per_m = [0.0, 40.0, 60.0]\npar_n_per_m = [20.0, 15.0, 0.0]\n";
+
+const SCENE: &str = "name = \"sandfish-rft\"\nbody = \"sandfish\"\nsegments = 20\ntier = \"rft\"\ncycles = 2\nfps = 40\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\n[medium]\nname = \"glass-3mm\"\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 200\nheight = 200\nmm_per_px = 0.8\n";
+
+#[test]
+fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    std::fs::create_dir_all(t.join("media")).unwrap();
+    std::fs::write(t.join("media/rft-glass-3mm.toml"), LAW).unwrap();
+    std::fs::create_dir_all(t.join("scenes")).unwrap();
+    std::fs::write(t.join("scenes/sandfish-rft.toml"), SCENE).unwrap();
+    // An earlier part: the sandfish (to be replaced by this run's) and two amplitude points.
+    let header = "scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium";
+    let rows = [
+        "sandfish-rft,,rft,20,0.2000,1.0000,2.0000,,,0.11111,10.000,0.05000,0,0,0.00100,,,sandfish,glass-3mm",
+        "sweep-amplitude-rft,a0.1,rft,20,0.1000,1.0000,2.0000,,,0.30000,40.000,0.20000,0,0,0.00100,0.30500,0.10100,sandfish,glass-3mm",
+        "sweep-amplitude-rft,a0.3,rft,20,0.3000,1.0000,2.0000,,,0.70000,60.000,0.30000,0,0,0.00100,,,sandfish,glass-3mm",
+    ];
+    let earlier = t.join("earlier.csv");
+    std::fs::write(&earlier, format!("{header}\n{}\n", rows.join("\n"))).unwrap();
+
+    let out = t.join("out");
+    sandswim().arg("--quiet").arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(&out).arg("--earlier").arg(&earlier).assert().success();
+    let csv = std::fs::read_to_string(out.join("reproduction.csv")).unwrap();
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 4, "{csv}");
+    let sandfish: Vec<&&str> = lines.iter().filter(|l| l.starts_with("sandfish-rft,")).collect();
+    assert_eq!(sandfish.len(), 1, "{csv}");
+    assert!(!sandfish[0].contains("0.11111"), "this run's sandfish replaces the earlier one: {csv}");
+    assert!(csv.contains("sweep-amplitude-rft,a0.1,rft,20,0.1000,1.0000,2.0000,,,0.30000,40.000,0.20000") && csv.contains("sweep-amplitude-rft,a0.3,"), "{csv}");
+    let md = std::fs::read_to_string(out.join("reproduction.md")).unwrap();
+    assert!(md.contains("2 of the 3 runs below are an earlier reproduction's") && md.contains("a0.3 (earlier: "), "{md}");
+    // The earlier points make the amplitude figure (this run has no amplitude sweep).
+    let svg = std::fs::read_to_string(out.join("eta-amplitude.svg")).unwrap();
+    assert!(svg.contains("<svg"), "{svg}");
+    // The merged table serves as an earlier one in turn (its added columns read back).
+    let again = t.join("again");
+    sandswim().arg("--quiet").arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(&again).arg("--earlier").arg(out.join("reproduction.csv")).assert().success();
+    assert_eq!(std::fs::read_to_string(again.join("reproduction.csv")).unwrap().lines().count(), 4);
+
+    // Another tier's table, or something else, is refused with the file named.
+    let dem = t.join("dem.csv");
+    std::fs::write(&dem, format!("{header}\n{}\n", rows[1].replace(",rft,", ",dem,"))).unwrap();
+    let err = sandswim().arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(t.join("bad")).arg("--earlier").arg(&dem).assert().failure().get_output().stderr.clone();
+    let err = String::from_utf8_lossy(&err);
+    assert!(err.contains("dem.csv line 2: a dem run, where this reproduction is of the rft tier"), "{err}");
+    std::fs::write(&dem, "nonsense\n1,2\n").unwrap();
+    let err = sandswim().arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(t.join("bad")).arg("--earlier").arg(&dem).assert().failure().get_output().stderr.clone();
+    assert!(String::from_utf8_lossy(&err).contains("not a reproduction.csv (no column scene)"), "{}", String::from_utf8_lossy(&err));
+}
