@@ -1,5 +1,5 @@
 //! `sandswim sim bench`: runs the DEM engine on (part of) the LIGGGHTS benchmark bed and ends
-//! with its figure; a bed larger than the box is refused with the limit.
+//! with its figure, after the state's digest (the same on any thread count); a bed larger than the box is refused with the limit.
 
 use assert_cmd::Command;
 
@@ -10,6 +10,10 @@ fn sim_bench_prints_particle_steps_last() {
     let last = text.lines().last().unwrap_or("");
     let rate: f64 = last.strip_prefix("particle_steps_per_s=").unwrap_or_else(|| panic!("last line: {last}")).parse().unwrap();
     assert!(rate > 0.0);
+    // The state's digest: the same bits on two threads as on one.
+    let digest = |text: &str| text.lines().find_map(|l| l.strip_prefix("state digest ").map(|d| d.split(' ').next().unwrap().to_string())).unwrap_or_else(|| panic!("no digest in {text}"));
+    let two = Command::cargo_bin("sandswim").unwrap().args(["--threads", "2", "sim", "bench", "--particles", "600", "--steps", "20"]).assert().success();
+    assert_eq!(digest(&text), digest(&String::from_utf8_lossy(&two.get_output().stdout)));
     let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "bench", "--particles", "10000000", "--steps", "1"]).assert().failure();
     let msg = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
     assert!(msg.contains("--particles must be between 1 and"), "{msg}");
