@@ -78,6 +78,19 @@ impl Particles {
         self.mass = take(&self.mass, order);
         self.id = take(&self.id, order);
     }
+    /// FNV-1a over the bits of every position, velocity and spin, in array order: equal for
+    /// bit-identical states (any thread count), changed by any change of the arithmetic.
+    pub fn digest(&self) -> u64 {
+        let mut h: u64 = 0xcbf2_9ce4_8422_2325;
+        for v in self.pos.iter().chain(&self.vel).chain(&self.omega) {
+            for x in v {
+                for b in x.to_bits().to_le_bytes() {
+                    h = (h ^ b as u64).wrapping_mul(0x0100_0000_01b3);
+                }
+            }
+        }
+        h
+    }
     /// [`Particles::permute`] for an `order` that is the identity outside `lo..hi` (and so maps
     /// that span onto itself): only the span is moved.
     pub(crate) fn permute_span(&mut self, order: &[u32], lo: usize, hi: usize) {
