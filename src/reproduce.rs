@@ -32,7 +32,7 @@ fn num(v: &serde_json::Value, k: &str) -> f64 {
     v[k].as_f64().unwrap_or(f64::NAN)
 }
 
-/// The truth columns of `reproduction.csv`, in its order after scene, label and tier.
+/// The truth columns every `reproduction.csv` holds (read back from an earlier one).
 const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
 
 /// The runs of an earlier reproduction (its `reproduction.csv`) of `tier`, to stand beside this
