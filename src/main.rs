@@ -10,6 +10,7 @@ mod groups;
 mod process;
 mod progress;
 mod reproduce;
+mod reproduction_csv;
 mod sim_bench;
 mod sim_calibrate;
 mod sim_bench_rft;

@@ -39,26 +39,18 @@ const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", 
 /// one's where it did not run the same scene and point: a DEM sweep longer than one sitting is
 /// reproduced in parts.
 fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read the earlier reproduction {}", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
-    let col = |name: &str| header.iter().position(|h| *h == name);
-    for need in ["scene", "label", "tier", "segments", "particles", "model_wall_s"].iter().chain(TRUTH_COLUMNS.iter()) {
-        anyhow::ensure!(col(need).is_some(), "{}: not a reproduction.csv (no column {need})", path.display());
-    }
+    let need: Vec<&str> = ["scene", "label", "tier", "segments", "particles", "model_wall_s"].into_iter().chain(TRUTH_COLUMNS).collect();
     let mut runs = Vec::new();
-    for (k, line) in lines.enumerate().filter(|(_, l)| !l.trim().is_empty()) {
-        let cells: Vec<&str> = line.split(',').collect();
-        anyhow::ensure!(cells.len() == header.len(), "{} line {}: {} fields where the header has {}", path.display(), k + 2, cells.len(), header.len());
-        let get = |name: &str| col(name).map(|c| cells[c]).unwrap_or("");
+    for row in crate::reproduction_csv::read(path, &need)? {
+        let at = || format!("{} line {}", path.display(), row.line);
         let number = |name: &str| -> anyhow::Result<Option<f64>> {
-            let v = get(name);
+            let v = row.get(name);
             if v.is_empty() {
                 return Ok(None);
             }
-            v.parse::<f64>().map(Some).map_err(|_| anyhow::anyhow!("{} line {}: {name} is {v:?}, not a number", path.display(), k + 2))
+            v.parse::<f64>().map(Some).map_err(|_| anyhow::anyhow!("{}: {name} is {v:?}, not a number", at()))
         };
-        anyhow::ensure!(get("tier") == tier, "{} line {}: a {} run, where this reproduction is of the {tier} tier", path.display(), k + 2, get("tier"));
+        anyhow::ensure!(row.get("tier") == tier, "{}: a {} run, where this reproduction is of the {tier} tier", at(), row.get("tier"));
         let mut truth = serde_json::Map::new();
         truth.insert("tier".into(), tier.into());
         for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles"].iter()) {
@@ -66,15 +58,15 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
                 truth.insert(name.to_string(), v.into());
             }
         }
-        truth.insert("particles".into(), get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null));
+        truth.insert("particles".into(), row.get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null));
         runs.push(Run {
             earlier: Some(path.display().to_string()),
-            scene: get("scene").to_string(),
-            label: get("label").to_string(),
-            body: get("body").to_string(),
-            medium: get("medium").to_string(),
+            scene: row.get("scene").to_string(),
+            label: row.get("label").to_string(),
+            body: row.get("body").to_string(),
+            medium: row.get("medium").to_string(),
             truth: serde_json::Value::Object(truth),
-            segments: get("segments").parse().with_context(|| format!("{} line {}: segments", path.display(), k + 2))?,
+            segments: row.get("segments").parse().with_context(|| format!("{}: segments", at()))?,
             mu: (number("mu_pb")?, number("mu_pp")?),
             measured_eta: number("processed_wave_efficiency")?,
             measured_a_l: number("processed_amplitude_to_wavelength")?,

@@ -60,14 +60,8 @@ fn find_truths(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<
 
 /// The rows of a reproduction.csv by column name.
 fn read_reproduction(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
-    let path = dir.join("reproduction.csv");
-    let text = std::fs::read_to_string(&path).with_context(|| format!("{}: expected the reproduction.csv of `sandswim reproduce`", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<String> = lines.next().with_context(|| format!("{}: empty", path.display()))?.split(',').map(str::to_string).collect();
-    for need in ["scene", "label", "tier", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles", "body", "medium"] {
-        anyhow::ensure!(header.iter().any(|h| h == need), "{}: no column `{need}` (written by an older `reproduce`? run it again)", path.display());
-    }
-    Ok(lines.filter(|l| !l.trim().is_empty()).map(|l| header.iter().cloned().zip(l.split(',').map(str::to_string)).collect()).collect())
+    let need = ["scene", "label", "tier", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles", "body", "medium"];
+    Ok(crate::reproduction_csv::read(&dir.join("reproduction.csv"), &need)?.into_iter().map(|row| row.cells).collect())
 }
 
 fn stem(scene: &str) -> &str {
