@@ -32,6 +32,12 @@ fn num(v: &serde_json::Value, k: &str) -> f64 {
     v[k].as_f64().unwrap_or(f64::NAN)
 }
 
+/// How long a DEM run crushed grains against its body (s; `truth.json`'s `model_health`), when
+/// known: such a run's forces and η are not sound, and it is left out of the figures.
+fn crushed_s(r: &Run) -> Option<f64> {
+    r.truth["model_health"]["crushed_s"].as_f64()
+}
+
 /// The truth columns every `reproduction.csv` holds (read back from an earlier one).
 const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
 
@@ -53,10 +59,13 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
         anyhow::ensure!(row.get("tier") == tier, "{}: a {} run, where this reproduction is of the {tier} tier", at(), row.get("tier"));
         let mut truth = serde_json::Map::new();
         truth.insert("tier".into(), tier.into());
-        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles"].iter()) {
+        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles", "tightest_bend_to_half_width"].iter()) {
             if let Some(v) = number(name)? {
                 truth.insert(name.to_string(), v.into());
             }
+        }
+        if let Some(v) = number("crushed_s")? {
+            truth.insert("model_health".into(), serde_json::json!({ "crushed_s": v }));
         }
         truth.insert("particles".into(), row.get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null));
         runs.push(Run {
@@ -139,13 +148,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             }
         }
     }
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles\n");
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{},{},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),
@@ -166,7 +175,9 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             r.body,
             r.medium,
             num(t, "wavelength_mm"),
-            opt(t["cycles"].as_f64())
+            opt(t["cycles"].as_f64()),
+            opt(t["tightest_bend_to_half_width"].as_f64()),
+            opt(crushed_s(r))
         );
     }
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
@@ -189,7 +200,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     for (file, title, xl, yl, scene, fx, fy) in figures {
         let scene = format!("{scene}-{tier}");
         let mut by_line: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-        for r in runs.iter().filter(|r| r.scene == scene) {
+        for r in runs.iter().filter(|r| r.scene == scene && crushed_s(r).is_none_or(|c| c == 0.0)) {
             let line = if file == "speed-friction" { format!("μ_pp = {}", r.mu.1.unwrap_or(f64::NAN)) } else { tier.to_string() };
             by_line.entry(line).or_default().push((fx(r), fy(r)));
         }
@@ -246,6 +257,14 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             None => r.label.clone(),
         };
         let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
+    }
+    let unsound: Vec<&Run> = runs.iter().filter(|r| crushed_s(r).is_some_and(|c| c > 0.0)).collect();
+    if !unsound.is_empty() {
+        let _ = writeln!(md, "\nLeft out of the figures, their grains crushed against the body (overlaps past the contact law's range; their forces, paths and η are not sound):\n");
+        for r in unsound {
+            let bend = r.truth["tightest_bend_to_half_width"].as_f64().map(|b| format!("; its tightest bend's radius is {b:.2} of its half-width{}", if b < 1.0 { ": the body folds onto itself" } else { "" })).unwrap_or_default();
+            let _ = writeln!(md, "- {} {}: crushed for {:.0} ms{bend}", r.scene, r.label, 1e3 * crushed_s(r).unwrap_or(0.0));
+        }
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());

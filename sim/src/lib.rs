@@ -6,7 +6,8 @@
 //!   (ch. IV, table 3): segment lengths, masses, width profile, markers, limbs;
 //! - [`gait`]: joint angles in time: the traveling wave of eq. 3, the serpenoid of eq. 5 and the
 //!   standing wave of eq. 6;
-//! - [`shape`]: joint angles to the inextensible chain in the body frame;
+//! - [`shape`]: joint angles to the inextensible chain in the body frame, and [`bend`]: its
+//!   tightest bend against its width (where a body would fold onto itself);
 //! - [`kinematic`]: the `kinematic` tier: forward at a prescribed η f λ, with the yaw and recoil
 //!   of a free body (zero net force and torque about its centre);
 //! - [`render`]: dorsal and sagittal x-ray and overhead visible video, with truth;
@@ -14,6 +15,7 @@
 //!   which of them a scene's `tier = "auto"` runs;
 //! - [`scene`] and [`simulate`]: scene files to run folders.
 
+pub mod bend;
 pub mod body;
 pub mod centre_line;
 pub mod dem;

@@ -30,8 +30,11 @@ pub struct Motion {
     /// Grains simulated at a time (the DEM's moving window), on average.
     pub active_particles: f64,
     pub wall_s: f64,
-    /// The DEM's wall time in parts.
+    /// The DEM's wall time in parts, and how sound its contacts were.
     pub cost: Option<crate::truth::DemCost>,
+    pub health: Option<crate::truth::DemHealth>,
+    /// What the run's log should warn of (a body folding onto itself, crushed grains).
+    pub notes: Vec<String>,
 }
 
 /// Places the scene's body at its frame times with the scene's tier (not the DEM tier, which
@@ -60,7 +63,19 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
         }
         Tier::Dem => {
             let out = out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
+            let bend = crate::bend::tightest_bend(&scene.body, &scene.gait, 64);
+            let mut notes = Vec::new();
+            if bend.folds() {
+                progress(&format!("warning: {}", bend.warning()));
+                notes.push(format!("{}: {}", scene.path.display(), bend.warning()));
+            }
             let dem = dem_swim(scene, out, progress)?;
+            if dem.crushed_s > 0.0 {
+                notes.push(format!(
+                    "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, where the contact law holds for well under 1 %): its forces, path and η are not sound",
+                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap
+                ));
+            }
             let whole = dem.centre_per_cycle.len() - 1;
             let from = if whole >= 2 { 1 } else { 0 };
             let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
@@ -72,6 +87,8 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             m.active_particles = active;
             m.wall_s = wall_s;
             m.cost = Some(dem.cost);
+            m.health = Some(crate::truth::DemHealth { peak_overlap_to_radius: dem.peak_overlap, crushed_s: dem.crushed_s });
+            m.notes = notes;
             return Ok(m);
         }
     };
@@ -118,14 +135,14 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> 
 fn write_dem_records(dem: &crate::dem::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
     use sandswim_ingest::mcap_writer::McapWriter;
     std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
-    let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm\n");
+    let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm,peak_overlap_to_radius\n");
     for r in &dem.records {
-        csv.push_str(&format!("{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e}\n", r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z));
+        csv.push_str(&format!("{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.4e}\n", r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z, r.peak_overlap));
     }
     write_bytes_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let path = dir.join("trajectory.mcap");
     let mut w = McapWriter::create(&path)?;
-    let ch = w.add_json_channel("/dem/swimmer", "sandswim.SwimmerState", r#"{"type":"object","properties":{"t":{"type":"number"},"com":{"type":"array"},"yaw":{"type":"number"},"force":{"type":"array"},"torque_z":{"type":"number"}}}"#)?;
+    let ch = w.add_json_channel("/dem/swimmer", "sandswim.SwimmerState", r#"{"type":"object","properties":{"t":{"type":"number"},"com":{"type":"array"},"yaw":{"type":"number"},"force":{"type":"array"},"torque_z":{"type":"number"},"peak_overlap":{"type":"number"}}}"#)?;
     for r in &dem.records {
         w.write_json(ch, r.t, serde_json::to_string(r).expect("a record serialises").as_bytes())?;
     }
@@ -150,7 +167,7 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, notes: Vec::new() })
 }
 
 /// What `simulate` wrote.
@@ -184,7 +201,7 @@ pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progre
         }
     }
     let m = motion_in(scene, Some(out), progress)?;
-    let mut written = Written { runs: Vec::new(), notes: Vec::new(), kept: false };
+    let mut written = Written { runs: Vec::new(), notes: m.notes.clone(), kept: false };
     for spec in &scene.views {
         let dir = base.join(spec.view.name());
         let note = write_view(scene, &m, spec, &dir, tick)?;
@@ -328,6 +345,8 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         active_particles: m.active_particles,
         model_wall_s: m.wall_s,
         model_cost: m.cost,
+        model_health: m.health,
+        tightest_bend_to_half_width: Some(crate::bend::tightest_bend(body, &scene.gait, 64).ratio()).filter(|r| r.is_finite()),
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,
         depth_mm: scene.depth_mm,

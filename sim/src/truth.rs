@@ -229,6 +229,15 @@ pub struct DemCost {
     pub neighbour_builds: usize,
 }
 
+/// How sound a DEM run's contacts were: the deepest grain–segment overlap (fraction of the
+/// grain's radius) and the simulated time (s) over which grains were crushed
+/// ([`crate::dem::swimmer::CRUSHED_OVERLAP`]); a run with crushed grains says so in its log.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct DemHealth {
+    pub peak_overlap_to_radius: f64,
+    pub crushed_s: f64,
+}
+
 /// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
@@ -262,6 +271,11 @@ pub struct Truth {
     /// The DEM's cost in parts (absent for the other tiers).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_cost: Option<DemCost>,
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_health: Option<DemHealth>,
+    /// The tightest bend's radius of curvature over the body's half-width there
+    /// ([`crate::bend`]; below 1 the body folds onto itself; absent for a straight body).
+    pub tightest_bend_to_half_width: Option<f64>,
     pub mm_per_px: f64,
     pub heading_deg: f64,
     pub depth_mm: f64,

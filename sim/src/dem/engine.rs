@@ -174,6 +174,9 @@ pub struct Engine {
     busy: Vec<bool>,
     /// Whether idle blocks are skipped (the tests compare against not skipping them).
     skip_idle: bool,
+    /// The deepest overlap of a grain with an intruder since [`Engine::take_peak_intruder_overlap`],
+    /// as a fraction of the grain's radius (a diagnostic: not part of the state).
+    peak_intruder_overlap: f64,
 }
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
@@ -210,7 +213,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, peak_intruder_overlap: 0.0 }
     }
 
     /// Simulated time (s).
@@ -431,7 +434,7 @@ impl Engine {
         // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
         // its particles' half lists once — j's share added on the spot in the same block, put
         // in its slot otherwise — and the block's share of each intruder's force and torque.
-        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>);
+        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>, f64);
         let per_block: Vec<BlockOut> = self
             .force
             .par_chunks_mut(BLOCK)
@@ -441,13 +444,14 @@ impl Engine {
             .map(|(b, ((fs, ts), (out, springs)))| {
                 if !busy_block(busy, b) {
                     // All held, paired only with held grains: forces zero since they were held.
-                    return (Vec::new(), Vec::new());
+                    return (Vec::new(), Vec::new(), 0.0);
                 }
                 let lo = b * BLOCK;
                 let first_slot = neighbours.slot_start[b] as usize;
                 let first_pair = neighbours.start[lo] as usize;
                 let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); intruders.len()];
                 let mut touching = Vec::new();
+                let mut peak_overlap = 0.0f64;
                 // The intruders whose bounding spheres reach the box of this block's simulated
                 // grains (most blocks meet a few of a body's segments, or none), and the box
                 // that holds those: a grain outside it touches none.
@@ -513,6 +517,7 @@ impl Engine {
                     for &s in &nearby {
                         let (body, acc) = (&intruders[s], &mut share[s]);
                         if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
+                            peak_overlap = peak_overlap.max(delta / ri);
                             let key = surface_key(p.id[i], WALLS + s as u64);
                             let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
                             add(df, dt);
@@ -589,12 +594,13 @@ impl Engine {
                         ts[k][c] += torque[c];
                     }
                 }
-                (share, touching)
+                (share, touching, peak_overlap)
             })
             .collect();
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
         let mut shares = Vec::with_capacity(per_block.len());
-        for (share, touching) in per_block {
+        for (share, touching, peak) in per_block {
+            self.peak_intruder_overlap = self.peak_intruder_overlap.max(peak);
             shares.push(share);
             surface.extend(touching);
         }
@@ -643,6 +649,14 @@ impl Engine {
     }
 
     /// One velocity-Verlet step.
+    /// The deepest overlap of a grain with an intruder since the last call (fraction of the
+    /// grain's radius), and starts the next watch. The contact law holds for small overlaps (the
+    /// thesis chose its hardness to keep them under 0.4 % of a radius); far deeper ones mean grains
+    /// crushed between surfaces closing on them.
+    pub fn take_peak_intruder_overlap(&mut self) -> f64 {
+        std::mem::take(&mut self.peak_intruder_overlap)
+    }
+
     pub fn step(&mut self) {
         let started = std::time::Instant::now();
         let dt = self.dt;

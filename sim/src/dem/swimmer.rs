@@ -70,7 +70,8 @@ impl Setup {
 }
 
 /// One record of the body: time (s), centre of mass (m, world), frame yaw (rad), the grains'
-/// total force (N, x y z) and torque about the centre of mass (N m, z).
+/// total force (N, x y z) and torque about the centre of mass (N m, z), and the deepest overlap
+/// of a grain with a segment since the last record (fraction of the grain's radius).
 #[derive(Clone, Copy, Debug, serde::Serialize)]
 pub struct Record {
     pub t: f64,
@@ -78,7 +79,15 @@ pub struct Record {
     pub yaw: f64,
     pub force: [f64; 3],
     pub torque_z: f64,
+    pub peak_overlap: f64,
 }
+
+/// A grain–segment overlap deeper than this fraction of the grain's radius counts as a crushed
+/// grain: over ten times what the thesis' hardness allows (< 0.4 %, §3.2), and far beyond what a
+/// body pushing through the bed makes (see [`DemSwim::peak_overlap`]). Only segments closing on
+/// a grain from both sides — a body bent tighter than its half-width folds its inside onto
+/// itself ([`crate::bend`]) — press that deep; the crushed grain's reaction kicks the body.
+pub const CRUSHED_OVERLAP: f64 = 0.05;
 
 /// What a DEM swim gives.
 #[derive(Clone, Debug)]
@@ -103,6 +112,10 @@ pub struct DemSwim {
     pub mean_active_particles: f64,
     /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
     pub wall_s: f64,
+    /// The deepest grain–segment overlap of the run (fraction of a radius) and the simulated time
+    /// (s) over which records saw one deeper than [`CRUSHED_OVERLAP`].
+    pub peak_overlap: f64,
+    pub crushed_s: f64,
     /// Where the wall time went: the bed (0 when it was kept from before), and the swim's engine
     /// time by part.
     pub cost: DemCost,
@@ -359,7 +372,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if (step + 1) % record_every == 0 {
             let o = frame_origin(com_w, &now, phi);
             frame_path.push([t + dt, o[0], o[1], phi]);
-            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque });
+            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: e.take_peak_intruder_overlap() });
         }
         if step + 1 == next_cycle_step(cycle) {
             centre_per_cycle.push([1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]);
@@ -387,6 +400,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     }
     let from = if whole >= 2 { 1 } else { 0 };
     let (a, b) = (centre_per_cycle[from], centre_per_cycle[whole]);
+    let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
+    let crushed_s = records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64 * record_every as f64 * dt;
     let v = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / ((whole - from) as f64 * period);
     Ok(DemSwim {
         frame_path,
@@ -403,6 +418,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         dt,
         mean_active_particles: active_sum / active_samples.max(1) as f64,
         wall_s: started.elapsed().as_secs_f64(),
+        peak_overlap,
+        crushed_s,
         cost: cost_so_far(&e),
     })
 }
@@ -472,11 +489,26 @@ mod tests {
         assert!(turn > 5.0 && turn < 15.0, "{turn}°");
     }
 
-    /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
-    /// push it forward, head first, by a fraction of the wave speed; a kept bed is reused; the
-    /// run repeats bit for bit.
+    /// Grains crushed in a fold are caught: the small sandfish below bent tighter than its width
+    /// allows (A/λ 0.4: a 2.9 mm radius against its 4 mm half-width) presses grains far past the
+    /// contact law's range — where at A/λ 0.2, unfolded, it does not
+    /// ([`a_small_swimmer_moves_head_first`]).
     #[test]
-    fn a_small_swimmer_moves_head_first() {
+    fn grains_caught_in_a_fold_are_reported_crushed() {
+        let body = small_sandfish();
+        let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.012, 1.0);
+        setup.margin = 0.01;
+        let dir = tempfile::tempdir().unwrap();
+        let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.4, periods_on_body: 1.0, frequency_hz: 10.0 };
+        let bend = crate::bend::tightest_bend(&body, &gait, 64);
+        assert!(bend.ratio() < 0.8, "{bend:?}");
+        let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        assert!(a.crushed_s > 0.0 && a.peak_overlap > 1.5 * CRUSHED_OVERLAP, "peak overlap {} of a radius, crushed for {} s", a.peak_overlap, a.crushed_s);
+        assert_eq!(a.crushed_s, a.records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64 * 1e-3);
+    }
+
+    /// The sandfish shrunk to 4 cm (8 segments), widened 1.5× so a few grains span it.
+    fn small_sandfish() -> Body {
         let mut body = crate::body::sandfish(8);
         let k = 40.0 / body.length_mm;
         body.length_mm *= k;
@@ -485,11 +517,23 @@ mod tests {
         body.segment_length_mm.iter_mut().for_each(|l| *l *= k);
         body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
         body.width_knots.iter_mut().for_each(|w| *w = (w.0 * k, w.1 * k * 1.5));
+        body
+    }
+
+    /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
+    /// push it forward, head first, by a fraction of the wave speed; a kept bed is reused; the
+    /// run repeats bit for bit.
+    #[test]
+    fn a_small_swimmer_moves_head_first() {
+        let body = small_sandfish();
         let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 10.0 };
         let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.012, 1.0);
         setup.margin = 0.01;
         let dir = tempfile::tempdir().unwrap();
         let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        // Unfolded, the body's deepest overlap with a grain stays in the contact law's range.
+        let bend = crate::bend::tightest_bend(&body, &gait, 64);
+        assert!(!bend.folds() && a.crushed_s == 0.0 && a.peak_overlap < CRUSHED_OVERLAP, "{bend:?}: peak overlap {} of a radius", a.peak_overlap);
         assert!(a.bed_particles > 500 && a.particles < a.bed_particles, "{} of {}", a.particles, a.bed_particles);
         assert!(a.wave_efficiency > 0.05 && a.wave_efficiency < 1.0, "η = {}", a.wave_efficiency);
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
