@@ -5,8 +5,9 @@
 //! contact law's small-overlap range, [`crate::dem::swimmer::CRUSHED_OVERLAP`]) — their reaction
 //! kicks the body. For the traveling wave of eq. 3 the curvature peaks at A k² = 4π² (A/λ)/λ,
 //! and with ξ = 1 on the 120 mm sandfish (half-width 8 mm) the radius reaches the half-width
-//! at A/λ ≈ 0.256 (radius over half-width 1.44 at A/λ 0.2, 0.78 at 0.3, 0.49 at 0.4): the upper
-//! half of the thesis' amplitude sweep bends the model tighter than its width allows.
+//! near A/λ 0.26 (on the 50-segment chain, radius over half-width 1.45 at A/λ 0.2, 1.06 at
+//! 0.25, 0.81 at 0.3, 0.52 at 0.4; at A/λ 0.2 it is 0.92 with ξ = 1.6): the upper half of the
+//! thesis' amplitude sweep bends the model tighter than its width allows.
 
 use crate::body::Body;
 use crate::gait::Gait;

@@ -43,3 +43,28 @@ fn every_shipped_scene_loads() {
     }
     assert!(seen >= 16, "{seen} scenes");
 }
+
+/// Which shipped DEM scenes bend the body tighter than its width allows ([`sandswim_sim::bend`]):
+/// the amplitude sweep's points from A/λ 0.3 (radius over half-width 0.81; 1.06 at 0.25) and
+/// the periods sweep's ξ 1.6 (0.92) — runs that crush grains in the fold — and none of the single
+/// scenes, the frequency, friction, segment or robot sweeps.
+#[test]
+fn only_the_upper_amplitude_and_periods_sweeps_fold_the_body() {
+    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes");
+    let mut folded = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap().flatten() {
+        let path = entry.path();
+        let name = path.file_stem().unwrap().to_string_lossy().into_owned();
+        if !name.ends_with("-dem") {
+            continue;
+        }
+        for s in Scene::load(&path).unwrap() {
+            let bend = sandswim_sim::bend::tightest_bend(&s.body, &s.gait, 64);
+            if bend.folds() {
+                folded.push(format!("{name} {}", s.label));
+            }
+        }
+    }
+    folded.sort();
+    assert_eq!(folded, ["sweep-amplitude-dem al0.3", "sweep-amplitude-dem al0.35", "sweep-amplitude-dem al0.4", "sweep-amplitude-dem al0.5", "sweep-periods-dem xi1.6"]);
+}
