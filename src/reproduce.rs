@@ -38,6 +38,10 @@ fn crushed_s(r: &Run) -> Option<f64> {
     r.truth["model_health"]["crushed_s"].as_f64()
 }
 
+fn crushed(r: &Run) -> bool {
+    crushed_s(r).is_some_and(|c| c > 0.0)
+}
+
 /// The truth columns every `reproduction.csv` holds (read back from an earlier one).
 const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
 
@@ -200,7 +204,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     for (file, title, xl, yl, scene, fx, fy) in figures {
         let scene = format!("{scene}-{tier}");
         let mut by_line: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
-        for r in runs.iter().filter(|r| r.scene == scene && crushed_s(r).is_none_or(|c| c == 0.0)) {
+        for r in runs.iter().filter(|r| r.scene == scene && !crushed(r)) {
             let line = if file == "speed-friction" { format!("μ_pp = {}", r.mu.1.unwrap_or(f64::NAN)) } else { tier.to_string() };
             by_line.entry(line).or_default().push((fx(r), fy(r)));
         }
@@ -258,7 +262,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         };
         let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
     }
-    let unsound: Vec<&Run> = runs.iter().filter(|r| crushed_s(r).is_some_and(|c| c > 0.0)).collect();
+    let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
     if !unsound.is_empty() {
         let _ = writeln!(md, "\nLeft out of the figures, their grains crushed against the body (overlaps past the contact law's range; their forces, paths and η are not sound):\n");
         for r in unsound {

@@ -33,6 +33,8 @@ pub struct Motion {
     /// The DEM's wall time in parts, and how sound its contacts were.
     pub cost: Option<crate::truth::DemCost>,
     pub health: Option<crate::truth::DemHealth>,
+    /// The body's tightest bend over a cycle of its gait ([`crate::bend`]).
+    pub bend: crate::bend::Bend,
     /// What the run's log should warn of (a body folding onto itself, crushed grains).
     pub notes: Vec<String>,
 }
@@ -49,6 +51,7 @@ pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
 pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&str)) -> Result<Motion, SimError> {
     let started = std::time::Instant::now();
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
+    let bend = crate::bend::tightest_bend(&scene.body, &scene.gait, 64);
     let heading_rad = scene.heading_deg.to_radians();
     let dir = [heading_rad.cos(), heading_rad.sin()];
     let (poses, speed_mm_s) = match scene.tier {
@@ -63,7 +66,6 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
         }
         Tier::Dem => {
             let out = out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
-            let bend = crate::bend::tightest_bend(&scene.body, &scene.gait, 64);
             let mut notes = Vec::new();
             if bend.folds() {
                 progress(&format!("warning: {}", bend.warning()));
@@ -82,7 +84,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             let (particles, active, wall_s) = (dem.particles, dem.mean_active_particles, dem.wall_s);
             let speed = dem.forward_speed_mm_s;
             write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
-            let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, started)?;
+            let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)?;
             m.particles = particles;
             m.active_particles = active;
             m.wall_s = wall_s;
@@ -92,7 +94,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
             return Ok(m);
         }
     };
-    finish(scene, poses, speed_mm_s, amplitude_mm, wavelength_mm, heading_rad, dir, started)
+    finish(scene, poses, speed_mm_s, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)
 }
 
 /// The DEM tier's swim of a scene.
@@ -151,7 +153,7 @@ fn write_dem_records(dem: &crate::dem::swimmer::DemSwim, dir: &Path) -> Result<(
 }
 
 #[allow(clippy::too_many_arguments)]
-fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, amplitude_mm: f64, wavelength_mm: f64, heading_rad: f64, dir: [f64; 2], started: std::time::Instant) -> Result<Motion, SimError> {
+fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, amplitude_mm: f64, wavelength_mm: f64, heading_rad: f64, dir: [f64; 2], bend: crate::bend::Bend, started: std::time::Instant) -> Result<Motion, SimError> {
     let half = speed_mm_s * scene.duration_s / 2.0;
     let centre_mm = [half * dir[0], half * dir[1]];
     // The path dives at the entry angle from where the head starts, down to the swimming depth.
@@ -167,7 +169,7 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, notes: Vec::new() })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, bend, notes: Vec::new() })
 }
 
 /// What `simulate` wrote.
@@ -346,7 +348,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         model_wall_s: m.wall_s,
         model_cost: m.cost,
         model_health: m.health,
-        tightest_bend_to_half_width: Some(crate::bend::tightest_bend(body, &scene.gait, 64).ratio()).filter(|r| r.is_finite()),
+        tightest_bend_to_half_width: Some(m.bend.ratio()).filter(|r| r.is_finite()),
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,
         depth_mm: scene.depth_mm,
