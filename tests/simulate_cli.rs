@@ -160,6 +160,31 @@ fn process_tracks_rendered_runs_head_first() {
     assert!(summary.lines().next().unwrap().contains("frames_tracked"));
 }
 
+/// A body that barely advances (A/λ 0.05 at η 0.05, as the DEM sandfish at its smallest
+/// amplitude) covers the core of its path in every frame the background is built from; it
+/// still round-trips: η within 0.02 and A/λ within 2 % (with a ghost of it left in the
+/// background, A/λ came back 23 % high).
+#[test]
+fn a_barely_moving_swimmer_round_trips() {
+    let tmp = tempfile::tempdir().unwrap();
+    let text = std::fs::read_to_string(repo("scenes/sandfish-kinematic.toml")).unwrap();
+    let text = text.replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05").replace("wave_efficiency = 0.54", "wave_efficiency = 0.05").replace("frequency_hz = 3.0", "frequency_hz = 2.0");
+    let view = text.find("[[view]]\nkind = \"xray-sagittal\"").unwrap();
+    let scene = tmp.path().join("slow.toml");
+    std::fs::write(&scene, text[..view].replace("cycles = 2.5", "cycles = 2")).unwrap();
+    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
+    sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
+    sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("sandfish-kinematic/xray-dorsal/truth.json")).unwrap()).unwrap();
+    let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-kinematic/xray-dorsal/fit.json")).unwrap()).unwrap();
+    let got = |k: &str| fit["fit"][k]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
+    let want = |k: &str| truth[k].as_f64().unwrap();
+    assert!((got("wave_efficiency") - want("wave_efficiency")).abs() < 0.02, "η {} vs {}", got("wave_efficiency"), want("wave_efficiency"));
+    let a_l = got("amplitude_to_wavelength") / want("amplitude_to_wavelength") - 1.0;
+    eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", got("wave_efficiency"), want("wave_efficiency"), got("amplitude_to_wavelength"), want("amplitude_to_wavelength"));
+    assert!(a_l.abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", got("amplitude_to_wavelength"), want("amplitude_to_wavelength"), 100.0 * a_l);
+}
+
 /// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the
 /// swim gave, and processing the render gives that η back (within 0.02) and its A/λ (2 %). The
 /// force law here is a test table (across three times along), not a calibrated one; a scene

@@ -49,33 +49,46 @@ pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
 /// Removes ghosts from a background: where a body covered a pixel in nearly every sample, the
 /// temporal estimate keeps the body. The bed behind is smooth apart from fine grain texture, so
 /// pixels that stand out from a coarse (16 px block median) version of the background by more
-/// than 4 robust σ on the body's side (`sign`) take the coarse value. Returns the cleaned
+/// than 4 robust σ on the body's side (`sign`) take the coarse value. Pixels `suspect` ≥ 1 (a
+/// body lay there in much of the run) are left out of the block medians, so a ghost wider
+/// than a block does not make its own coarse value (a block left with too few pixels takes the
+/// mean of its neighbours'); at `suspect` 2 (most of the run) 2 σ suffice. Returns the cleaned
 /// background and how many pixels were replaced.
-pub fn deghost(bg: &Gray, sign: f32, fov: &[u8]) -> (Gray, usize) {
+pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gray, usize) {
     let (w, h) = (bg.w, bg.h);
     let b = 16usize;
     let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
     let mut grid = vec![0f32; gw * gh];
+    // Blocks inside the field whose pixels are mostly suspect, to fill from their neighbours.
+    let mut unknown = vec![false; gw * gh];
     let mut cell = Vec::with_capacity(b * b);
     for gy in 0..gh {
         for gx in 0..gw {
             cell.clear();
+            let mut in_field = 0;
             for y in gy * b..((gy + 1) * b).min(h) {
                 for x in gx * b..((gx + 1) * b).min(w) {
                     if fov[y * w + x] == 1 {
-                        cell.push(bg.data[y * w + x]);
+                        in_field += 1;
+                        if suspect.is_none_or(|s| s[y * w + x] == 0) {
+                            cell.push(bg.data[y * w + x]);
+                        }
                     }
                 }
             }
-            grid[gy * gw + gx] = if cell.len() * 2 >= b * b {
+            grid[gy * gw + gx] = if in_field * 2 < b * b {
+                f32::NAN
+            } else if cell.len() * 4 < b * b {
+                unknown[gy * gw + gx] = true;
+                f32::NAN
+            } else {
                 let mid = cell.len() / 2;
                 cell.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
                 cell[mid]
-            } else {
-                f32::NAN
             };
         }
     }
+    fill_blocks(&mut grid, &mut unknown, gw, gh);
     let coarse = |x: usize, y: usize| -> f32 {
         let (fx, fy) = ((x as f32 + 0.5) / b as f32 - 0.5, (y as f32 + 0.5) / b as f32 - 0.5);
         let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
@@ -88,7 +101,9 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8]) -> (Gray, usize) {
     let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
     let sigma = crate::threshold::robust_sigma(&mut resid).max(1e-3);
     // Blocks mostly outside the field of view (NaN) are left alone.
-    let mut ghost: Vec<u8> = bg.data.iter().zip(&smooth).zip(fov).map(|((a, s), f)| (*f == 1 && s.is_finite() && sign * (a - s) > 4.0 * sigma) as u8).collect();
+    // Where a body lay in most of the run a ghost is expected: a fainter one is taken there.
+    let limit = |i: usize| if suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
+    let mut ghost: Vec<u8> = (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
     ghost = crate::morphology::dilate_r(&ghost, w, h, 2);
     let mut out = bg.clone();
     let mut n = 0;
@@ -99,6 +114,80 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8]) -> (Gray, usize) {
         }
     }
     (out, n)
+}
+
+/// Gives each unknown block of a grid the mean of its known neighbours (8-connected), layer by
+/// layer from the known ones inward; blocks with no known block anywhere stay NaN.
+fn fill_blocks(grid: &mut [f32], unknown: &mut [bool], gw: usize, gh: usize) {
+    loop {
+        let layer: Vec<(usize, f32)> = (0..gw * gh)
+            .filter(|&i| unknown[i])
+            .filter_map(|i| {
+                let (x, y) = (i % gw, i / gw);
+                let (mut sum, mut n) = (0f32, 0u32);
+                for yy in y.saturating_sub(1)..(y + 2).min(gh) {
+                    for xx in x.saturating_sub(1)..(x + 2).min(gw) {
+                        let v = grid[yy * gw + xx];
+                        if !unknown[yy * gw + xx] && v.is_finite() {
+                            sum += v;
+                            n += 1;
+                        }
+                    }
+                }
+                (n > 0).then(|| (i, sum / n as f32))
+            })
+            .collect();
+        if layer.is_empty() {
+            return;
+        }
+        for (i, v) in layer {
+            grid[i] = v;
+            unknown[i] = false;
+        }
+    }
+}
+
+/// Fills the pixels of `bg` flagged in `unknown` (a body covered them in nearly every sample:
+/// the samples hold no view of the bed there) from the known pixels around them, from the edge
+/// of each unknown region inward: each pixel takes the mean of the known pixels in its 5×5
+/// window, then counts as known. The bed behind a body is smooth apart from its grain texture,
+/// which the fill leaves out. Returns how many pixels were filled (any with no known pixel
+/// anywhere keep their values).
+pub fn inpaint(bg: &mut Gray, unknown: &[u8]) -> usize {
+    let (w, h) = (bg.w, bg.h);
+    let mut known: Vec<bool> = unknown.iter().map(|&u| u == 0).collect();
+    let mut todo: Vec<usize> = (0..w * h).filter(|&i| !known[i]).collect();
+    let mut filled = 0;
+    while !todo.is_empty() {
+        // This layer: the unknown pixels with a known pixel in their window, from the values
+        // known before it.
+        let layer: Vec<(usize, f32)> = todo
+            .iter()
+            .filter_map(|&i| {
+                let (x, y) = (i % w, i / w);
+                let (mut sum, mut n) = (0f32, 0u32);
+                for yy in y.saturating_sub(2)..(y + 3).min(h) {
+                    for xx in x.saturating_sub(2)..(x + 3).min(w) {
+                        if known[yy * w + xx] {
+                            sum += bg.data[yy * w + xx];
+                            n += 1;
+                        }
+                    }
+                }
+                (n > 0).then(|| (i, sum / n as f32))
+            })
+            .collect();
+        if layer.is_empty() {
+            break;
+        }
+        for &(i, v) in &layer {
+            bg.data[i] = v;
+            known[i] = true;
+        }
+        filled += layer.len();
+        todo.retain(|&i| !known[i]);
+    }
+    filled
 }
 
 /// Indices of `k` frames spread evenly over `n`.
@@ -126,5 +215,28 @@ mod tests {
         let m = temporal_median(&frames);
         assert!(m.data.iter().all(|&v| v == 50.0));
         assert_eq!(sample_indices(100, 5), vec![0, 24, 49, 74, 99]);
+    }
+
+    #[test]
+    fn inpainting_fills_an_unseen_patch_from_around_it() {
+        // A bed shaded along x, an unseen 6×6 patch holding a ghost at 200.
+        let (w, h) = (20, 16);
+        let mut g = Gray::new(w, h);
+        let mut unknown = vec![0u8; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let inside = (7..13).contains(&x) && (5..11).contains(&y);
+                g.data[y * w + x] = if inside { 200.0 } else { 50.0 + x as f32 };
+                unknown[y * w + x] = inside as u8;
+            }
+        }
+        assert_eq!(inpaint(&mut g, &unknown), 36);
+        for y in 5..11 {
+            for x in 7..13 {
+                let v = g.data[y * w + x];
+                assert!((v - (50.0 + x as f32)).abs() < 3.0, "({x}, {y}): {v}");
+            }
+        }
+        assert_eq!(g.data[0], 50.0, "known pixels are left alone");
     }
 }

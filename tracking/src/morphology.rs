@@ -108,9 +108,62 @@ pub fn close(m: &[u8], w: usize, h: usize) -> Vec<u8> {
     erode(&dilate(m, w, h), w, h)
 }
 
+/// Closing by a (2r+1)² square: seals gaps and notches up to 2r pixels wide.
+pub fn close_r(m: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
+    erode_r(&dilate_r(m, w, h, r), w, h, r)
+}
+
+/// The mask with its holes filled: unset regions not connected (through 4-neighbours) to the
+/// image's border are set.
+pub fn fill_holes(m: &[u8], w: usize, h: usize) -> Vec<u8> {
+    let mut outside = vec![false; w * h];
+    let mut stack: Vec<usize> = Vec::new();
+    let mut reach = |i: usize, outside: &mut Vec<bool>, stack: &mut Vec<usize>| {
+        if m[i] == 0 && !outside[i] {
+            outside[i] = true;
+            stack.push(i);
+        }
+    };
+    for x in 0..w {
+        reach(x, &mut outside, &mut stack);
+        reach((h - 1) * w + x, &mut outside, &mut stack);
+    }
+    for y in 0..h {
+        reach(y * w, &mut outside, &mut stack);
+        reach(y * w + w - 1, &mut outside, &mut stack);
+    }
+    while let Some(i) = stack.pop() {
+        let (x, y) = (i % w, i / w);
+        if x > 0 {
+            reach(i - 1, &mut outside, &mut stack);
+        }
+        if x + 1 < w {
+            reach(i + 1, &mut outside, &mut stack);
+        }
+        if y > 0 {
+            reach(i - w, &mut outside, &mut stack);
+        }
+        if y + 1 < h {
+            reach(i + w, &mut outside, &mut stack);
+        }
+    }
+    m.iter().zip(&outside).map(|(&v, &o)| (v == 1 || !o) as u8).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn holes_are_filled_and_bays_are_not() {
+        // A ring with a hole at (2, 2), and a bay at (4, 1)–(4, 2) open to the top border.
+        let rows = ["0000000", "0111010", "0101010", "0111110", "0000000"];
+        let m: Vec<u8> = rows.iter().flat_map(|r| r.bytes().map(|b| b - b'0')).collect();
+        let f = fill_holes(&m, 7, 5);
+        assert_eq!(f[2 * 7 + 2], 1, "the enclosed hole");
+        assert_eq!((f[7 + 4], f[2 * 7 + 4]), (0, 0), "the bay open to the top border stays open");
+        assert_eq!(f.iter().map(|&v| v as usize).sum::<usize>(), m.iter().map(|&v| v as usize).sum::<usize>() + 1);
+    }
 
     /// Brute-force square dilation and erosion against the separable versions.
     #[test]

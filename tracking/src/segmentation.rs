@@ -4,11 +4,11 @@
 //! the intensifier's circular field masked out, a threshold between noise and body, closing, and the body blob
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
-use crate::background::{deghost, temporal_median, temporal_quantile};
+use crate::background::{deghost, inpaint, temporal_median, temporal_quantile};
 use crate::components::{label, Component};
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
-use crate::morphology::{close, dilate};
+use crate::morphology::{close, close_r, dilate, fill_holes};
 use crate::threshold::robust_sigma;
 use sandswim_ingest::run_config::Polarity;
 use sandswim_ingest::View;
@@ -187,27 +187,33 @@ impl Segmenter {
         // A body that moves less than its length over the run covers some pixels in most
         // samples and leaves a ghost in the median. So: start from the quantile on the
         // background's side of the body's contrast (the 20th percentile for a light body), find
-        // the body in each sample against it, and take each pixel's median over the samples
-        // where it is not body; three times.
+        // the body in each sample against it (its mask sealed and filled), take each pixel's
+        // median over the samples where it is not body, fill from around the pixels it hid in
+        // all but two samples, and de-ghost where bodies lay much of the run; four times (a
+        // body that advances less than its width needs the fourth).
         let median = temporal_median(samples);
         let first = Segmenter::estimate(samples, median.clone(), polarity, view);
         let q = if first.sign > 0.0 { 0.2 } else { 0.8 };
-        let (start, _) = deghost(&temporal_quantile(samples, q), first.sign, &first.fov);
+        let (start, _) = deghost(&temporal_quantile(samples, q), first.sign, &first.fov, None);
         let mut seg = Segmenter::estimate(samples, start, polarity, view);
         seg.sign = first.sign;
         seg.polarity_note = first.polarity_note.clone();
         // Each sample is segmented in full once; later rounds look only around where its body
         // was (the region grown by a margin well beyond the mask's dilation).
         let mut rois = vec![Rect::full(w, h); samples.len()];
-        for _ in 0..3 {
-            let mut covered = vec![0u8; w * h];
+        for _ in 0..4 {
+            // How many samples' bodies (grown) cover each pixel.
+            let mut covered = vec![0u16; w * h];
             use rayon::prelude::*;
             let masks: Vec<(Rect, Vec<u8>)> = samples
                 .par_iter()
                 .zip(rois.par_iter_mut())
                 .map(|(f, roi)| {
                     let s = seg.segment(f, *roi, &Continuity::default());
-                    let dilated = crate::morphology::dilate_r(&s.mask, s.w(), s.h(), 4);
+                    // Against a background that still holds a ghost, the body's mask loses
+                    // its core: sealed and filled, it covers the whole body.
+                    let whole = fill_holes(&close_r(&s.mask, s.w(), s.h(), 3), s.w(), s.h());
+                    let dilated = crate::morphology::dilate_r(&whole, s.w(), s.h(), 4);
                     let this = *roi;
                     *roi = match &s.body {
                         Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16, w, h),
@@ -220,13 +226,18 @@ impl Segmenter {
             for m in &masks {
                 for y in m.0.y0..m.0.y1 {
                     for x in m.0.x0..m.0.x1 {
-                        covered[y * w + x] |= m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0];
+                        covered[y * w + x] += m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] as u16;
                     }
                 }
             }
             // Where no sample's body lies the masked median is the plain median.
+            // Pixels the body hid in all but a quarter of the samples are filled from the bed
+            // around them (the few samples left are too easily spoilt by a mask that missed
+            // part of the body).
+            let min_seen = 3;
             let mut bg = seg.background.clone();
-            bg.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+            let mut unseen = vec![0u8; w * h];
+            bg.data.par_chunks_mut(w).zip(unseen.par_chunks_mut(w)).enumerate().for_each(|(y, (row, unseen))| {
                 let mut col = Vec::with_capacity(samples.len());
                 for (x, out) in row.iter_mut().enumerate() {
                     let i = y * w + x;
@@ -236,16 +247,23 @@ impl Segmenter {
                     }
                     col.clear();
                     col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
-                    if col.len() >= 3 {
+                    if col.len() >= min_seen {
                         let mid = col.len() / 2;
                         col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
                         *out = col[mid];
+                    } else {
+                        unseen[x] = 1;
                     }
                 }
             });
+            inpaint(&mut bg, &unseen);
             let sign = seg.sign;
             let note = seg.polarity_note.clone();
-            let (bg, _) = deghost(&bg, sign, &seg.fov);
+            // A body in half the samples or more may have left its ghost there (1), in three
+            // quarters or more a faint one is likely (2).
+            let n = samples.len();
+            let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
+            let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
             seg = Segmenter::estimate(samples, bg, polarity, view);
             // Polarity was settled against the median; keep it.
             if seg.sign != sign {
