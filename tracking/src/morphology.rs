@@ -118,7 +118,7 @@ pub fn close_r(m: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
 pub fn fill_holes(m: &[u8], w: usize, h: usize) -> Vec<u8> {
     let mut outside = vec![false; w * h];
     let mut stack: Vec<usize> = Vec::new();
-    let mut reach = |i: usize, outside: &mut Vec<bool>, stack: &mut Vec<usize>| {
+    let reach = |i: usize, outside: &mut Vec<bool>, stack: &mut Vec<usize>| {
         if m[i] == 0 && !outside[i] {
             outside[i] = true;
             stack.push(i);
