@@ -88,7 +88,8 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
             };
         }
     }
-    fill_blocks(&mut grid, &mut unknown, gw, gh);
+    // Each unknown block from its known neighbours' mean (blocks outside the field stay NaN).
+    fill_inward(&mut grid, &unknown, gw, gh, 1);
     let coarse = |x: usize, y: usize| -> f32 {
         let (fx, fy) = ((x as f32 + 0.5) / b as f32 - 0.5, (y as f32 + 0.5) / b as f32 - 0.5);
         let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
@@ -116,60 +117,27 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
     (out, n)
 }
 
-/// Gives each unknown block of a grid the mean of its known neighbours (8-connected), layer by
-/// layer from the known ones inward; blocks with no known block anywhere stay NaN.
-fn fill_blocks(grid: &mut [f32], unknown: &mut [bool], gw: usize, gh: usize) {
-    loop {
-        let layer: Vec<(usize, f32)> = (0..gw * gh)
-            .filter(|&i| unknown[i])
-            .filter_map(|i| {
-                let (x, y) = (i % gw, i / gw);
-                let (mut sum, mut n) = (0f32, 0u32);
-                for yy in y.saturating_sub(1)..(y + 2).min(gh) {
-                    for xx in x.saturating_sub(1)..(x + 2).min(gw) {
-                        let v = grid[yy * gw + xx];
-                        if !unknown[yy * gw + xx] && v.is_finite() {
-                            sum += v;
-                            n += 1;
-                        }
-                    }
-                }
-                (n > 0).then(|| (i, sum / n as f32))
-            })
-            .collect();
-        if layer.is_empty() {
-            return;
-        }
-        for (i, v) in layer {
-            grid[i] = v;
-            unknown[i] = false;
-        }
-    }
-}
-
-/// Fills the pixels of `bg` flagged in `unknown` (a body covered them in nearly every sample:
-/// the samples hold no view of the bed there) from the known pixels around them, from the edge
-/// of each unknown region inward: each pixel takes the mean of the known pixels in its 5×5
-/// window, then counts as known. The bed behind a body is smooth apart from its grain texture,
-/// which the fill leaves out. Returns how many pixels were filled (any with no known pixel
-/// anywhere keep their values).
-pub fn inpaint(bg: &mut Gray, unknown: &[u8]) -> usize {
-    let (w, h) = (bg.w, bg.h);
-    let mut known: Vec<bool> = unknown.iter().map(|&u| u == 0).collect();
+/// Fills the unknown values of a `w`×`h` grid from the known ones around them, from the edge of
+/// each unknown region inward: each takes the mean of the known, finite values in its
+/// (2r+1)² window, then counts as known. Values with no known one anywhere stay as they were.
+/// Returns how many were filled.
+fn fill_inward(values: &mut [f32], unknown: &[bool], w: usize, h: usize, r: usize) -> usize {
+    let mut known: Vec<bool> = unknown.iter().map(|&u| !u).collect();
     let mut todo: Vec<usize> = (0..w * h).filter(|&i| !known[i]).collect();
     let mut filled = 0;
     while !todo.is_empty() {
-        // This layer: the unknown pixels with a known pixel in their window, from the values
+        // This layer: the unknown values with a known one in their window, from the values
         // known before it.
         let layer: Vec<(usize, f32)> = todo
             .iter()
             .filter_map(|&i| {
                 let (x, y) = (i % w, i / w);
                 let (mut sum, mut n) = (0f32, 0u32);
-                for yy in y.saturating_sub(2)..(y + 3).min(h) {
-                    for xx in x.saturating_sub(2)..(x + 3).min(w) {
-                        if known[yy * w + xx] {
-                            sum += bg.data[yy * w + xx];
+                for yy in y.saturating_sub(r)..(y + r + 1).min(h) {
+                    for xx in x.saturating_sub(r)..(x + r + 1).min(w) {
+                        let v = values[yy * w + xx];
+                        if known[yy * w + xx] && v.is_finite() {
+                            sum += v;
                             n += 1;
                         }
                     }
@@ -181,13 +149,23 @@ pub fn inpaint(bg: &mut Gray, unknown: &[u8]) -> usize {
             break;
         }
         for &(i, v) in &layer {
-            bg.data[i] = v;
+            values[i] = v;
             known[i] = true;
         }
         filled += layer.len();
         todo.retain(|&i| !known[i]);
     }
     filled
+}
+
+/// Fills the pixels of `bg` flagged in `unknown` (a body covered them in nearly every sample:
+/// the samples hold no view of the bed there) from the known pixels around them, from the edge
+/// of each unknown region inward, each from the mean of the known pixels in its 5×5 window
+/// ([`fill_inward`]). The bed behind a body is smooth apart from its grain texture, which the
+/// fill leaves out. Returns how many pixels were filled.
+pub fn inpaint(bg: &mut Gray, unknown: &[u8]) -> usize {
+    let unknown: Vec<bool> = unknown.iter().map(|&u| u == 1).collect();
+    fill_inward(&mut bg.data, &unknown, bg.w, bg.h, 2)
 }
 
 /// Indices of `k` frames spread evenly over `n`.
