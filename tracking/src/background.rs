@@ -49,17 +49,58 @@ pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
 /// Removes ghosts from a background: where a body covered a pixel in nearly every sample, the
 /// temporal estimate keeps the body. The bed behind is smooth apart from fine grain texture, so
 /// pixels that stand out from a coarse (16 px block median) version of the background by more
-/// than 4 robust σ on the body's side (`sign`) take the coarse value. Pixels `suspect` ≥ 1 (a
-/// body lay there in much of the run) are left out of the block medians, so a ghost wider
-/// than a block does not make its own coarse value (a block left with too few pixels takes the
-/// mean of its neighbours'); at `suspect` 2 (most of the run) 2 σ suffice. Returns the cleaned
-/// background and how many pixels were replaced.
+/// than 4 robust σ on the body's side (`sign`) take the coarse value. A ghost wider than a block
+/// makes its own block median, so with `suspect` (1 where a body lay in much of the run, 2 in
+/// most of it) each block's median is also taken without the suspect pixels (a block left with
+/// too few takes the mean of its neighbours'); where that is lower by over 4 σ on the body's side
+/// the block holds a ghost, takes the lower value, and its pixels at `suspect` 2 count as ghost
+/// from 2 σ. Elsewhere the block keeps its full median, so a bed rightly seen behind a moving
+/// body keeps its texture (a lower bar smooths that texture away: at 1 σ it cost moving bodies
+/// 0.22 → 0.30 px, or low-contrast bodies a step of the contrast they hold to). Returns the
+/// cleaned background and how many pixels were replaced.
 pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gray, usize) {
     let (w, h) = (bg.w, bg.h);
     let b = 16usize;
     let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
+    let mut grid = block_medians(bg, fov, b, |_| true, true);
+    let sigma = {
+        let smooth = interpolate(&grid, gw, gh, b, w, h);
+        let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
+        crate::threshold::robust_sigma(&mut resid).max(1e-3)
+    };
+    let mut ghosted = vec![false; gw * gh];
+    if let Some(suspect) = suspect {
+        let clean = block_medians(bg, fov, b, |i| suspect[i] == 0, true);
+        for ((g, c), gh) in grid.iter_mut().zip(&clean).zip(ghosted.iter_mut()) {
+            if g.is_finite() && c.is_finite() && sign * (*g - c) > 4.0 * sigma {
+                *g = *c;
+                *gh = true;
+            }
+        }
+    }
+    let smooth = interpolate(&grid, gw, gh, b, w, h);
+    // Blocks mostly outside the field of view (NaN) are left alone.
+    let limit = |i: usize| if ghosted[(i / w / b) * gw + (i % w) / b] && suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
+    let mut ghost: Vec<u8> = (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
+    ghost = crate::morphology::dilate_r(&ghost, w, h, 2);
+    let mut out = bg.clone();
+    let mut n = 0;
+    for i in 0..w * h {
+        if ghost[i] == 1 && smooth[i].is_finite() {
+            out.data[i] = smooth[i];
+            n += 1;
+        }
+    }
+    (out, n)
+}
+
+/// The median of each `b`×`b` block of `bg` over its in-field pixels that `keep` (by index):
+/// NaN for a block mostly outside the field; a block inside it with under a quarter of its
+/// pixels kept takes the mean of its neighbours' ([`fill_inward`]) if `fill`, else is NaN.
+fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool, fill: bool) -> Vec<f32> {
+    let (w, h) = (bg.w, bg.h);
+    let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
     let mut grid = vec![0f32; gw * gh];
-    // Blocks inside the field whose pixels are mostly suspect, to fill from their neighbours.
     let mut unknown = vec![false; gw * gh];
     let mut cell = Vec::with_capacity(b * b);
     for gy in 0..gh {
@@ -70,7 +111,7 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
                 for x in gx * b..((gx + 1) * b).min(w) {
                     if fov[y * w + x] == 1 {
                         in_field += 1;
-                        if suspect.is_none_or(|s| s[y * w + x] == 0) {
+                        if keep(y * w + x) {
                             cell.push(bg.data[y * w + x]);
                         }
                     }
@@ -88,8 +129,15 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
             };
         }
     }
-    // Each unknown block from its known neighbours' mean (blocks outside the field stay NaN).
-    fill_inward(&mut grid, &unknown, gw, gh, 1);
+    if fill {
+        fill_inward(&mut grid, &unknown, gw, gh, 1);
+    }
+    grid
+}
+
+/// A `gw`×`gh` grid of `b`-pixel block values interpolated bilinearly between block centres
+/// over a `w`×`h` image.
+fn interpolate(grid: &[f32], gw: usize, gh: usize, b: usize, w: usize, h: usize) -> Vec<f32> {
     let coarse = |x: usize, y: usize| -> f32 {
         let (fx, fy) = ((x as f32 + 0.5) / b as f32 - 0.5, (y as f32 + 0.5) / b as f32 - 0.5);
         let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
@@ -98,23 +146,7 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
         let g = |a: usize, c: usize| grid[c * gw + a];
         (g(x0, y0) * (1.0 - tx) + g(x1, y0) * tx) * (1.0 - ty) + (g(x0, y1) * (1.0 - tx) + g(x1, y1) * tx) * ty
     };
-    let smooth: Vec<f32> = (0..w * h).map(|i| coarse(i % w, i / w)).collect();
-    let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
-    let sigma = crate::threshold::robust_sigma(&mut resid).max(1e-3);
-    // Blocks mostly outside the field of view (NaN) are left alone.
-    // Where a body lay in most of the run a ghost is expected: a fainter one is taken there.
-    let limit = |i: usize| if suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
-    let mut ghost: Vec<u8> = (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
-    ghost = crate::morphology::dilate_r(&ghost, w, h, 2);
-    let mut out = bg.clone();
-    let mut n = 0;
-    for i in 0..w * h {
-        if ghost[i] == 1 && smooth[i].is_finite() {
-            out.data[i] = smooth[i];
-            n += 1;
-        }
-    }
-    (out, n)
+    (0..w * h).map(|i| coarse(i % w, i / w)).collect()
 }
 
 /// Fills the unknown values of a `w`×`h` grid from the known ones around them, from the edge of
