@@ -62,15 +62,15 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
     let (w, h) = (bg.w, bg.h);
     let b = 16usize;
     let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
-    let mut grid = block_medians(bg, fov, b, |_| true, true);
+    let mut grid = block_medians(bg, fov, b, |_| true);
+    let mut smooth = interpolate(&grid, gw, gh, b, w, h);
     let sigma = {
-        let smooth = interpolate(&grid, gw, gh, b, w, h);
         let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
         crate::threshold::robust_sigma(&mut resid).max(1e-3)
     };
     let mut ghosted = vec![false; gw * gh];
     if let Some(suspect) = suspect {
-        let clean = block_medians(bg, fov, b, |i| suspect[i] == 0, true);
+        let clean = block_medians(bg, fov, b, |i| suspect[i] == 0);
         for ((g, c), gh) in grid.iter_mut().zip(&clean).zip(ghosted.iter_mut()) {
             if g.is_finite() && c.is_finite() && sign * (*g - c) > 4.0 * sigma {
                 *g = *c;
@@ -78,7 +78,9 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
             }
         }
     }
-    let smooth = interpolate(&grid, gw, gh, b, w, h);
+    if ghosted.contains(&true) {
+        smooth = interpolate(&grid, gw, gh, b, w, h);
+    }
     // Blocks mostly outside the field of view (NaN) are left alone.
     let limit = |i: usize| if ghosted[(i / w / b) * gw + (i % w) / b] && suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
     let mut ghost: Vec<u8> = (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
@@ -96,8 +98,8 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
 
 /// The median of each `b`×`b` block of `bg` over its in-field pixels that `keep` (by index):
 /// NaN for a block mostly outside the field; a block inside it with under a quarter of its
-/// pixels kept takes the mean of its neighbours' ([`fill_inward`]) if `fill`, else is NaN.
-fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool, fill: bool) -> Vec<f32> {
+/// pixels kept takes the mean of its neighbours' ([`fill_inward`]).
+fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool) -> Vec<f32> {
     let (w, h) = (bg.w, bg.h);
     let (gw, gh) = (w.div_ceil(b), h.div_ceil(b));
     let mut grid = vec![0f32; gw * gh];
@@ -129,9 +131,7 @@ fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool, 
             };
         }
     }
-    if fill {
-        fill_inward(&mut grid, &unknown, gw, gh, 1);
-    }
+    fill_inward(&mut grid, &unknown, gw, gh, 1);
     grid
 }
 

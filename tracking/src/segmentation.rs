@@ -230,30 +230,29 @@ impl Segmenter {
                     }
                 }
             }
-            // Where no sample's body lies the masked median is the plain median.
-            // Pixels the body hid in all but a quarter of the samples are filled from the bed
-            // around them (the few samples left are too easily spoilt by a mask that missed
-            // part of the body).
-            let min_seen = 3;
+            // Where no sample's body lies the masked median is the plain median. A pixel is
+            // seen in the samples whose grown body misses it, n − covered of them; one seen in
+            // fewer than three (the few left are too easily spoilt by a mask that missed part
+            // of the body) is filled from the bed around it.
+            let n = samples.len();
+            let unseen: Vec<u8> = covered.iter().map(|&c| (n - (c as usize) < 3) as u8).collect();
             let mut bg = seg.background.clone();
-            let mut unseen = vec![0u8; w * h];
-            bg.data.par_chunks_mut(w).zip(unseen.par_chunks_mut(w)).enumerate().for_each(|(y, (row, unseen))| {
-                let mut col = Vec::with_capacity(samples.len());
+            bg.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+                let mut col = Vec::with_capacity(n);
                 for (x, out) in row.iter_mut().enumerate() {
                     let i = y * w + x;
                     if covered[i] == 0 {
                         *out = median.data[i];
                         continue;
                     }
+                    if unseen[i] == 1 {
+                        continue;
+                    }
                     col.clear();
                     col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
-                    if col.len() >= min_seen {
-                        let mid = col.len() / 2;
-                        col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-                        *out = col[mid];
-                    } else {
-                        unseen[x] = 1;
-                    }
+                    let mid = col.len() / 2;
+                    col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+                    *out = col[mid];
                 }
             });
             inpaint(&mut bg, &unseen);
@@ -261,7 +260,6 @@ impl Segmenter {
             let note = seg.polarity_note.clone();
             // A body in half the samples or more may have left its ghost there (1), in three
             // quarters or more a faint one is likely (2).
-            let n = samples.len();
             let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
             let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
             seg = Segmenter::estimate(samples, bg, polarity, view);
