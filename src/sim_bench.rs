@@ -42,6 +42,8 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         let top = engine.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max);
         println!("settled {steps} steps in {settle_s:.2} s; timed {steps} steps in {secs:.2} s; bed top {:.1} mm, kinetic energy {:.3e} J", top * 1e3, engine.kinetic_energy());
         println!("neighbour lists built {builds} times in the timed steps (skin {} diameters)", sandswim_sim::dem::engine::SKIN);
+        let (listed, touching) = engine.listed_and_touching_pairs();
+        println!("pairs per grain at the end: {:.2} listed, {:.2} touching", listed as f64 / particles as f64, touching as f64 / particles as f64);
         let pct = |t: f64| 100.0 * t / secs;
         println!("time split: neighbour search {:.1} %, contact forces {:.1} %, integration {:.1} %", pct(split.0), pct(split.1), pct(split.2));
         println!("state digest {:016x} (the same bits on any thread count; any change of the arithmetic changes it)", engine.particles.digest());

@@ -376,6 +376,22 @@ impl Engine {
         self.neighbours.builds
     }
 
+    /// Pairs in the neighbour lists, and how many of them touch now.
+    pub fn listed_and_touching_pairs(&self) -> (usize, usize) {
+        let p = &self.particles;
+        let touching = (0..p.len())
+            .into_par_iter()
+            .map(|i| {
+                self.neighbours.of(i).iter().filter(|&&j| {
+                    let d = sub(p.pos[j as usize], p.pos[i]);
+                    let reach = p.radius[i] + p.radius[j as usize];
+                    dot(d, d) < reach * reach
+                }).count()
+            })
+            .sum();
+        (self.neighbours.index.len(), touching)
+    }
+
     /// Bytes per particle: its state and force arrays, and its share of the neighbour lists.
     pub fn bytes_per_particle(&self) -> f64 {
         // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24); the
@@ -388,12 +404,15 @@ impl Engine {
     /// Forces and torques at the current state; `advance` moves each contact's spring on by a
     /// step of slip (a step does; an evaluation after placing particles or intruders does not).
     pub(crate) fn compute_forces(&mut self, advance: bool) {
-        self.compute_forces_knowing(advance, None);
+        self.compute_forces_knowing(advance, None, None);
     }
 
     /// [`Engine::compute_forces`], told whether the lists are stale when the caller knows (the
-    /// drift checks each grain's displacement as it moves it).
-    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>) {
+    /// drift checks each grain's displacement as it moves it), and given the time step of the
+    /// half kick that follows a step's forces (`kick_dt`), which each block then does as soon as
+    /// its grains' forces are whole — the same arithmetic as a pass of its own, one pass fewer
+    /// over the arrays.
+    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>) {
         let started = std::time::Instant::now();
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
@@ -455,7 +474,9 @@ impl Engine {
                 // The intruders whose bounding spheres reach the box of this block's simulated
                 // grains (most blocks meet a few of a body's segments, or none), and the box
                 // that holds those: a grain outside it touches none.
-                let nearby = {
+                let nearby = if intruders.is_empty() {
+                    Vec::new()
+                } else {
                     let (mut blo, mut bhi) = ([f64::MAX; 3], [f64::MIN; 3]);
                     for i in lo..lo + fs.len() {
                         if !is_frozen(i) {
@@ -508,7 +529,7 @@ impl Engine {
                         }
                     }
                     // The nearby intruders' common bounding box first: most grains are far from all.
-                    let near = xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
+                    let near = !nearby.is_empty() && xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
                     if !near {
                         *f = force;
                         *t = torque;
@@ -608,9 +629,12 @@ impl Engine {
         self.surface_springs = surface;
         // Each block adds the shares other blocks left it, in the order the lists fixed.
         // Held grains keep no force (their contacts with free grains act on the free grain only).
+        // Then, in a step, the block's half kick.
         let slots = &self.slots;
         let busy = &self.busy[..];
-        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).enumerate().for_each(|(b, (fs, ts))| {
+        let p = &mut self.particles;
+        let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
+        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().for_each(|(b, ((fs, ts), ((vs, ws), (ms, rs))))| {
             if !busy_block(busy, b) {
                 return;
             }
@@ -630,6 +654,9 @@ impl Engine {
                         *t = [0.0; 3];
                     }
                 }
+            }
+            if let Some(dt) = kick_dt {
+                kick_block(vs, ws, fs, ts, ms, rs, frozen, lo, dt);
             }
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
@@ -660,48 +687,53 @@ impl Engine {
     pub fn step(&mut self) {
         let started = std::time::Instant::now();
         let dt = self.dt;
-        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, &self.busy, dt);
         let g = self.gravity;
         for body in &mut self.intruders {
             body.kick_and_drift(dt, g);
         }
-        // The drift, and whether a grain has moved half the skin since the lists were built.
+        // The half kick and the drift in one pass, and whether a grain has moved half the skin
+        // since the lists were built.
         let p = &mut self.particles;
         let (frozen, busy) = (&self.frozen, &self.busy);
-        let stale = match self.neighbours.staleness_limit(p.len()) {
-            None => true,
-            Some(limit) => {
-                let built_at = self.neighbours.built_at();
-                p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks(BLOCK)).zip(built_at.par_chunks(BLOCK)).enumerate().map(|(b, ((xs, vs), qs))| {
-                    if !busy_block(busy, b) {
-                        return false;
+        let limit = self.neighbours.staleness_limit(p.len());
+        let built_at = self.neighbours.built_at();
+        let (force, torque) = (&self.force, &self.torque);
+        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK))).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
+        let stale = grains
+            .enumerate()
+            .map(|(b, (((xs, (vs, ws)), (fs, ts)), (ms, rs)))| {
+                if !busy_block(busy, b) {
+                    return false;
+                }
+                let lo = b * BLOCK;
+                kick_block(vs, ws, fs, ts, ms, rs, frozen, lo, dt);
+                let mut stale = false;
+                for (k, (x, v)) in xs.iter_mut().zip(vs.iter()).enumerate() {
+                    if held(frozen, lo + k) {
+                        continue;
                     }
-                    let mut stale = false;
-                    for (k, ((x, v), q)) in xs.iter_mut().zip(vs).zip(qs).enumerate() {
-                        if held(frozen, b * BLOCK + k) {
-                            continue;
-                        }
-                        for c in 0..3 {
-                            x[c] += dt * v[c];
-                        }
+                    for c in 0..3 {
+                        x[c] += dt * v[c];
+                    }
+                    if let Some(limit) = limit {
+                        let q = built_at[lo + k];
                         let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
                         stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
                     }
-                    stale
-                }).reduce(|| false, |a, b| a || b)
-            }
-        };
+                }
+                stale
+            })
+            .reduce(|| false, |a, b| a || b)
+            || limit.is_none();
         self.steps += 1;
         self.time_integrate_s += started.elapsed().as_secs_f64();
         // New lists when a particle has moved half the skin (the arrays reordered by cell first;
-        // the force arrays are recomputed next).
-        self.compute_forces_knowing(true, Some(stale));
-        let started = std::time::Instant::now();
-        kick(&mut self.particles, &self.force, &self.torque, &self.frozen, &self.busy, dt);
+        // the force arrays are recomputed next); each block's second half kick follows its
+        // forces (counted in their time).
+        self.compute_forces_knowing(true, Some(stale), Some(dt));
         for body in &mut self.intruders {
             body.half_kick(dt, g);
         }
-        self.time_integrate_s += started.elapsed().as_secs_f64();
     }
 
     /// Kinetic energy (translation and rotation), J.
@@ -728,25 +760,21 @@ fn busy_block(busy: &[bool], b: usize) -> bool {
     busy.is_empty() || busy[b]
 }
 
-/// Velocity Verlet's half kick of every grain not held fixed (`frozen`, empty when none is),
-/// blocks not `busy` skipped.
-fn kick(p: &mut Particles, force: &[[f64; 3]], torque: &[[f64; 3]], frozen: &[bool], busy: &[bool], dt: f64) {
-    let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
-    grains.enumerate().for_each(|(b, (((vs, ws), (fs, ts)), (ms, rs)))| {
-        if !busy_block(busy, b) {
-            return;
+/// Velocity Verlet's half kick of one block's grains (from index `lo`) not held fixed
+/// (`frozen`, empty when none is).
+#[allow(clippy::too_many_arguments)]
+#[inline]
+fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ms: &[f64], rs: &[f64], frozen: &[bool], lo: usize, dt: f64) {
+    for (k, ((((v, w), f), t), (m, r))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs).zip(ts).zip(ms.iter().zip(rs)).enumerate() {
+        if held(frozen, lo + k) {
+            continue;
         }
-        for (k, ((((v, w), f), t), (m, r))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs).zip(ts).zip(ms.iter().zip(rs)).enumerate() {
-            if held(frozen, b * BLOCK + k) {
-                continue;
-            }
-            let inv_i = 1.0 / (0.4 * m * r * r);
-            for c in 0..3 {
-                v[c] += 0.5 * dt * f[c] / m;
-                w[c] += 0.5 * dt * t[c] * inv_i;
-            }
+        let inv_i = 1.0 / (0.4 * m * r * r);
+        for c in 0..3 {
+            v[c] += 0.5 * dt * f[c] / m;
+            w[c] += 0.5 * dt * t[c] * inv_i;
         }
-    });
+    }
 }
 
 /// The benchmark bed of `../shared/bench/liggghts-bed.in`: spheres of `diameter` on the simple
