@@ -174,6 +174,13 @@ enum SimCommand {
         /// A small element in a small bed, three angles (a minute or so).
         #[arg(long)]
         quick: bool,
+        /// Particle–particle friction instead of the medium's (the bed is prepared with it; the
+        /// files are named after it): how the law moves with μ_pp.
+        #[arg(long)]
+        mu_pp: Option<f64>,
+        /// Particle–body friction instead of the medium's.
+        #[arg(long)]
+        mu_pb: Option<f64>,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -312,8 +319,8 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, out } } => {
-            sim_calibrate::calibrate_rft(&medium, quick, &out, cli.quiet)?;
+        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, out } } => {
+            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, &out, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {

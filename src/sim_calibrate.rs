@@ -1,21 +1,38 @@
-//! `sandswim sim calibrate-rft --medium M [--quick] --out DIR`: the RFT force law of a medium
-//! from DEM drags of a body element (`sandswim_sim::rft::calibration`): `DIR/rft-M.toml` (the
-//! law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law against ψ). The bed
-//! and each drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
+//! `sandswim sim calibrate-rft --medium M [--quick] [--mu-pp X] [--mu-pb Y] --out DIR`: the RFT
+//! force law of a medium from DEM drags of a body element (`sandswim_sim::rft::calibration`):
+//! `DIR/rft-M.toml` (the law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law
+//! against ψ); with a friction given, `rft-M-muppX-mupbY.*`. The bed and each drag are kept in
+//! DIR (`beds/`, `trials/`), so a killed run resumes.
 
 use sandswim_sim::dem::validation::{trial::write_atomic, Options};
 use sandswim_sim::rft::calibration::{calibrate, setup};
 use std::path::Path;
 
-pub fn calibrate_rft(medium: &str, quick: bool, out: &Path, quiet: bool) -> anyhow::Result<()> {
-    let s = setup(medium, quick).map_err(anyhow::Error::msg)?;
+pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: Option<f64>, out: &Path, quiet: bool) -> anyhow::Result<()> {
+    let mut s = setup(medium_name, quick).map_err(anyhow::Error::msg)?;
+    for (what, mu) in [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)] {
+        if let Some(mu) = mu {
+            anyhow::ensure!(mu.is_finite() && (0.0..=2.0).contains(&mu), "{what} {mu}: a friction coefficient between 0 and 2 is expected");
+        }
+    }
+    if let Some(mu) = mu_pp {
+        s.medium.particle_particle.mu = mu;
+    }
+    if let Some(mu) = mu_pb {
+        s.medium.particle_body.mu = mu;
+    }
+    // Files (and the bed and drags kept in DIR) named after the frictions when they are not the
+    // medium's own.
+    let medium = if mu_pp.is_some() || mu_pb.is_some() { format!("{medium_name}-mupp{}-mupb{}", s.medium.particle_particle.mu, s.medium.particle_body.mu) } else { medium_name.to_string() };
+    let medium = medium.as_str();
     let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
     let bar = indicatif::ProgressBar::new_spinner();
     if quiet {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    let command = format!("sandswim sim calibrate-rft --medium {medium}{}", if quick { " --quick" } else { "" });
+    let frictions: String = [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)].iter().filter_map(|(w, m)| m.map(|m| format!(" {w} {m}"))).collect();
+    let command = format!("sandswim sim calibrate-rft --medium {medium_name}{}{frictions}", if quick { " --quick" } else { "" });
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let err = |e: String| anyhow::anyhow!(e);

@@ -73,4 +73,6 @@ fn calibrate_rft_quick_writes_a_force_law() {
     assert!(dir.path().join("rft-glass-3mm.svg").is_file() && dir.path().join("rft-glass-3mm.csv").is_file());
     let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "mud", "--out"]).arg(dir.path()).assert().failure();
     assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("unknown medium \"mud\""));
+    let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--mu-pp", "3", "--out"]).arg(dir.path()).assert().failure();
+    assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("--mu-pp 3: a friction coefficient between 0 and 2 is expected"));
 }

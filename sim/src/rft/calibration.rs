@@ -67,14 +67,21 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut dy
     let m = &setup.medium;
     let dt = m.default_dt();
     let spec = BedSpec::new(m.clone(), setup.floor, setup.bed_depth, setup.packing, dt, 2009);
-    let bed = trial::bed(opts, &format!("rft-{}-{}", m.name, setup.packing.name()), &spec, progress)?;
+    // The frictions in the names when they are not the medium's own (a bed or drag kept in the
+    // same folder under other frictions is not taken for this one's).
+    let own = Medium::by_name(&m.name);
+    let tag = match own {
+        Some(o) if o.particle_particle.mu == m.particle_particle.mu && o.particle_body.mu == m.particle_body.mu => String::new(),
+        _ => format!("-mupp{}-mupb{}", m.particle_particle.mu, m.particle_body.mu),
+    };
+    let bed = trial::bed(opts, &format!("rft-{}-{}{tag}", m.name, setup.packing.name()), &spec, progress)?;
     let [w, h, l] = setup.element;
     let (mut rows, mut perp, mut par) = (Vec::new(), Vec::new(), Vec::new());
     let (mut particles, mut steps, mut wall) = (0, 0, 0.0);
     let mut head_drag = None;
     for &psi in &setup.angles_deg {
         let solid = Solid::cuboid([w, l, h]);
-        let d = drag(opts, &format!("rft-element-psi{psi}"), &bed, solid, rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)?;
+        let d = drag(opts, &format!("rft-element-psi{psi}{tag}"), &bed, solid, rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)?;
         let (s, c) = psi.to_radians().sin_cos();
         // The grains' force on the sides F = (−drag, side); along the axis t = (cos ψ, sin ψ)
         // against the motion: −F·t; across, n = (sin ψ, −cos ψ): −F·n.
