@@ -492,11 +492,18 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
             "wave_efficiency" => "eta",
             other => other,
         };
+        // A label names a run's folder: a path swept (a force law's file, say) is named by its
+        // file stem, or by the whole path with its separators turned to `_` when two stems agree.
+        let stem = |s: &str| std::path::Path::new(s).file_stem().map(|x| x.to_string_lossy().into_owned()).unwrap_or_default();
+        let stems: Vec<String> = arr.iter().filter_map(|v| v.as_str()).map(stem).collect();
+        let distinct = stems.iter().all(|a| !a.is_empty() && stems.iter().filter(|b| *b == a).count() == 1);
         let mut next = Vec::new();
         for (label, set) in &combos {
             for value in arr {
                 let text = match value {
-                    toml::Value::String(s) => s.clone(),
+                    toml::Value::String(s) if !s.contains(['/', '\\']) => s.clone(),
+                    toml::Value::String(s) if distinct => stem(s),
+                    toml::Value::String(s) => s.trim_start_matches(['/', '\\']).replace(['/', '\\'], "_"),
                     other => other.to_string(),
                 };
                 let label = if label.is_empty() { format!("{short}{text}") } else { format!("{label}-{short}{text}") };
@@ -552,6 +559,14 @@ mm_per_px = 0.5
         assert_eq!(swept[5].label, "f2.0-seed3");
         assert_eq!(swept[5].gait.frequency_hz(), 2.0);
         assert_eq!(swept[5].seed, 3);
+    }
+
+    #[test]
+    fn swept_paths_label_runs_by_their_file() {
+        let sweep = |paths: &str| Scene::parse(&format!("{SCENE}[sweep]\n\"medium.rft_law\" = [{paths}]\n"), Path::new("s.toml")).unwrap().iter().map(|s| s.label.clone()).collect::<Vec<_>>();
+        assert_eq!(sweep("\"laws/a.toml\", \"/x/b.toml\""), ["rft_lawa", "rft_lawb"]);
+        // Two files of one name in different folders: the whole path, no separator left.
+        assert_eq!(sweep("\"p/law.toml\", \"/q/law.toml\""), ["rft_lawp_law.toml", "rft_lawq_law.toml"]);
     }
 
     #[test]
