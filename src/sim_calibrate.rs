@@ -1,11 +1,11 @@
 //! `sandswim sim calibrate-rft --medium M [--quick] [--mu-pp X] [--mu-pb Y] --out DIR`: the RFT
 //! force law of a medium from DEM drags of a body element (`sandswim_sim::rft::calibration`):
 //! `DIR/rft-M.toml` (the law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law
-//! against ψ); with a friction given, `rft-M-muppX-mupbY.*`. The bed and each drag are kept in
-//! DIR (`beds/`, `trials/`), so a killed run resumes.
+//! against ψ); with frictions other than the medium's, `rft-M-muppX-mupbY.*`. The bed and each
+//! drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
 
 use sandswim_sim::dem::validation::{trial::write_atomic, Options};
-use sandswim_sim::rft::calibration::{calibrate, setup};
+use sandswim_sim::rft::calibration::{calibrate, friction_tag, setup};
 use std::path::Path;
 
 pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: Option<f64>, out: &Path, quiet: bool) -> anyhow::Result<()> {
@@ -21,9 +21,8 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     if let Some(mu) = mu_pb {
         s.medium.particle_body.mu = mu;
     }
-    // Files (and the bed and drags kept in DIR) named after the frictions when they are not the
-    // medium's own.
-    let medium = if mu_pp.is_some() || mu_pb.is_some() { format!("{medium_name}-mupp{}-mupb{}", s.medium.particle_particle.mu, s.medium.particle_body.mu) } else { medium_name.to_string() };
+    // Files named after the frictions when they are not the medium's own, as its bed and drags.
+    let medium = format!("{medium_name}{}", friction_tag(&s.medium));
     let medium = medium.as_str();
     let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
     let bar = indicatif::ProgressBar::new_spinner();

@@ -53,6 +53,15 @@ pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, String> {
     Ok(s)
 }
 
+/// `-muppX-mupbY` when `m`'s frictions are not those of the preset of its name, else empty: what
+/// the calibration's bed, drags and files are named with.
+pub fn friction_tag(m: &Medium) -> String {
+    match Medium::by_name(&m.name) {
+        Some(o) if o.particle_particle.mu == m.particle_particle.mu && o.particle_body.mu == m.particle_body.mu => String::new(),
+        _ => format!("-mupp{}-mupb{}", m.particle_particle.mu, m.particle_body.mu),
+    }
+}
+
 /// A calibrated law and the drags it came from: (ψ, drag N, sideways N, the end faces' drag N,
 /// perp N/m, par N/m).
 pub struct Calibration {
@@ -67,13 +76,8 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut dy
     let m = &setup.medium;
     let dt = m.default_dt();
     let spec = BedSpec::new(m.clone(), setup.floor, setup.bed_depth, setup.packing, dt, 2009);
-    // The frictions in the names when they are not the medium's own (a bed or drag kept in the
-    // same folder under other frictions is not taken for this one's).
-    let own = Medium::by_name(&m.name);
-    let tag = match own {
-        Some(o) if o.particle_particle.mu == m.particle_particle.mu && o.particle_body.mu == m.particle_body.mu => String::new(),
-        _ => format!("-mupp{}-mupb{}", m.particle_particle.mu, m.particle_body.mu),
-    };
+    // A bed or drag kept in the same folder under other frictions is not taken for this one's.
+    let tag = friction_tag(m);
     let bed = trial::bed(opts, &format!("rft-{}-{}{tag}", m.name, setup.packing.name()), &spec, progress)?;
     let [w, h, l] = setup.element;
     let (mut rows, mut perp, mut par) = (Vec::new(), Vec::new(), Vec::new());
