@@ -6,8 +6,9 @@
 //!
 //! Criteria: drag rises with ψ (broadside at least 1.2× end-on, and increasing with ψ in rank
 //! order, ρ ≥ 0.8, in the full suite), and at every speed within 10 % of the drag at 5 cm/s.
-//! The quick suite drags a half-size rod 18 mm deep in a small bed, and allows two standard
-//! errors of its noise on top of the 10 %.
+//! The quick suite drags a half-size rod 18 mm deep in a small bed, at the speeds that give its
+//! shear the full-size rod's inertial numbers ([`quick_speed`]), and allows two standard errors
+//! of its noise on top of the 10 %.
 
 use super::packing::glass_bed;
 use super::trial::{self, BedInfo, Trial, Until};
@@ -33,7 +34,12 @@ pub struct Rod {
 }
 
 pub fn rod(opts: &Options) -> Rod {
-    if opts.quick {
+    rod_of(opts.quick)
+}
+
+/// The quick suite's rod (`quick`) or the thesis' full-size one.
+pub fn rod_of(quick: bool) -> Rod {
+    if quick {
         Rod { diameter: 0.0079, length: 0.02, depth: 0.018, mu: 0.15, start_x: 0.012, travel: 0.008, steady_from: 0.003 }
     } else {
         Rod { diameter: 0.0158, length: 0.04, depth: 0.0762, mu: 0.15, start_x: 0.03, travel: 0.036, steady_from: 0.016 }
@@ -48,11 +54,37 @@ pub fn angles(opts: &Options) -> Vec<f64> {
         vec![0.0, 45.0, 90.0]
     }
 }
+///
+///
+/// The quick suite's rod is half the size and a quarter as deep, so at one speed it shears the
+/// grains faster under less pressure: more inertial. Its speeds are the full suite's at the same
+/// inertial number ([`quick_speed`]): 10 and 30 cm/s become 2.4 and 7.3 cm/s, and its 5 cm/s
+/// drag (of the orientation sweep, read back) matches 21 cm/s. The 5 cm/s match, 1.2 cm/s, would
+/// take 66 000 steps, more than the rest of the test, so the quick reference is the 10 cm/s match.
 pub fn speeds(opts: &Options) -> Vec<f64> {
     if opts.quick {
-        vec![0.05, 0.2]
+        vec![quick_speed(0.1), 0.05, quick_speed(0.3)]
     } else {
         vec![0.01, 0.05, 0.1, 0.3]
+    }
+}
+
+/// The speed at which the quick suite's rod shears its bed at the inertial number the full-size
+/// rod reaches at `full_speed`. The inertial number of the shear about a rod of diameter D at
+/// depth h is I = (v / D) d / √(φ g h) (d the grain size): equal for
+/// v_quick = v_full (D_quick / D_full) √(h_quick / h_full).
+pub fn quick_speed(full_speed: f64) -> f64 {
+    let (q, f) = (rod_of(true), rod_of(false));
+    full_speed * (q.diameter / f.diameter) * (q.depth / f.depth).sqrt()
+}
+
+/// The drags against speed are compared with the drag at this one (5 cm/s; quick: the match of
+/// 10 cm/s, see [`speeds`]).
+pub fn reference_speed(opts: &Options) -> f64 {
+    if opts.quick {
+        quick_speed(0.1)
+    } else {
+        0.05
     }
 }
 
@@ -133,7 +165,8 @@ pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
 pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
     let r = rod(opts);
     // Slow drags are shorter (the same steady start, a shorter average after it).
-    let travel = if speed < 0.03 { r.steady_from + (r.travel - r.steady_from) * 0.25 } else { r.travel };
+    let slow = if opts.quick { quick_speed(0.03) } else { 0.03 };
+    let travel = if speed < slow { r.steady_from + (r.travel - r.steady_from) * 0.25 } else { r.travel };
     let steady = r.steady_from;
     let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
     let mut law = Medium::glass_3mm().particle_body;
@@ -192,7 +225,8 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     let mut by_speed = Table { name: "rod-drag-speed".into(), columns: by_angle.columns.clone(), rows: Vec::new() };
     let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
     let (mut all_within, mut worst, mut worst_allow) = (true, 0.0f64, 0.0f64);
-    let reference = rod_drag(opts, &bed, 90.0, 0.05, dt, progress)?;
+    let v_ref = reference_speed(opts);
+    let reference = rod_drag(opts, &bed, 90.0, v_ref, dt, progress)?;
     for v in speeds(opts) {
         let d = rod_drag(opts, &bed, 90.0, v, dt, progress)?;
         progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
@@ -210,9 +244,29 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
             out.wall_s += d.wall_s;
         }
     }
-    let quick_note = if opts.quick { format!(", allowing the quick bed's noise: {:.1} %", 100.0 * worst_allow) } else { String::new() };
-    out.check(all_within, format!("drag at every speed within 10 % of the drag at 5 cm/s (worst {:.1} %{quick_note})", 100.0 * worst));
+    let quick_note = if opts.quick { format!(", allowing the quick bed's noise: {:.1} %; speeds at the full rod's inertial numbers", 100.0 * worst_allow) } else { String::new() };
+    out.check(all_within, format!("drag at every speed within 10 % of the drag at {:.1} cm/s (worst {:.1} %{quick_note})", 100.0 * v_ref, 100.0 * worst));
     out.tables.extend([by_angle, by_speed]);
     out.figures.extend([fig, fig_v, trace]);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The shear rate over the square root of the pressure, (v / D) / √h, is what the inertial
+    /// number depends on for one medium: a quick speed gives the full rod's.
+    #[test]
+    fn quick_speeds_match_the_full_rods_inertial_numbers() {
+        let inertial = |r: Rod, v: f64| (v / r.diameter) / r.depth.sqrt();
+        for v in [0.01, 0.05, 0.3] {
+            let (q, f) = (inertial(rod_of(true), quick_speed(v)), inertial(rod_of(false), v));
+            assert!((q / f - 1.0).abs() < 1e-12, "{v} m/s: {q} against {f}");
+        }
+        let quick = Options { quick: true, dir: std::path::PathBuf::new(), stop_after: None };
+        let v = speeds(&quick);
+        assert!(v.windows(2).all(|w| w[0] < w[1]) && v.contains(&reference_speed(&quick)), "{v:?}");
+        assert!((quick_speed(0.3) - 0.0729).abs() < 5e-4, "30 cm/s matches {} m/s", quick_speed(0.3));
+    }
 }
