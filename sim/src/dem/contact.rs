@@ -57,13 +57,13 @@ impl ContactLaw {
         let k_t = TANGENTIAL_RATIO * 1.5 * self.k * root;
         let gamma_t = TANGENTIAL_RATIO * self.g_n * root;
         let trial = [-k_t * shear[0] - gamma_t * slip[0], -k_t * shear[1] - gamma_t * slip[1], -k_t * shear[2] - gamma_t * slip[2]];
-        let size = dot(trial, trial).sqrt();
+        let size2 = dot(trial, trial);
         let limit = self.mu * f_n;
-        if size <= limit {
+        if size2 <= limit * limit {
             return (trial, shear);
         }
         // Sliding: the force cut to μ F_n, the spring to the length that gives it.
-        let force = scale(trial, limit / size);
+        let force = scale(trial, limit / size2.sqrt());
         let spring = [-(force[0] + gamma_t * slip[0]) / k_t, -(force[1] + gamma_t * slip[1]) / k_t, -(force[2] + gamma_t * slip[2]) / k_t];
         (force, spring)
     }

@@ -122,9 +122,13 @@ fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
 #[inline]
 #[allow(clippy::too_many_arguments)]
 fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
-    let arm = scale(n, r);
     // Velocity of the other surface relative to this sphere's contact point.
-    let rel = sub(v_other, surface_velocity(v, w, arm));
+    contact_at(law, n, delta, r, sub(v_other, surface_velocity(v, w, scale(n, r))), spring, dt)
+}
+
+/// [`contact`] given the other surface's velocity relative to this sphere's contact point.
+#[inline]
+fn contact_at(law: &ContactLaw, n: V3, delta: f64, r: f64, rel: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
     let v_sep = dot(rel, n);
     let f_n = law.normal_force(delta, v_sep);
     let vt = sub(rel, scale(n, v_sep));
@@ -133,7 +137,7 @@ fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V
     let spring = advance_spring(spring, n, slip, dt);
     let (fs, spring) = law.friction(f_n, delta, slip, spring);
     let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
-    (force, cross(arm, fs), spring)
+    (force, scale(cross(n, fs), r), spring)
 }
 
 
@@ -499,75 +503,73 @@ impl Engine {
                     let (c, r) = (intruders[s].pos, bounds[s]);
                     ([0, 1, 2].map(|k| lo[k].min(c[k] - r)), [0, 1, 2].map(|k| hi[k].max(c[k] + r)))
                 });
-                for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
-                    let i = lo + k;
-                    if is_frozen(i) {
-                        *f = [0.0; 3];
-                        *t = [0.0; 3];
-                        continue;
-                    }
-                    let (xi, ri, vi, wi, mi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i], p.mass[i]);
-                    let mut force = if air == 0.0 { [0.0, 0.0, -mi * g] } else { [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])] };
-                    let mut torque = [0.0; 3];
-                    let mut add = |df: V3, dt: V3| {
-                        for k in 0..3 {
-                            force[k] += df[k];
-                            torque[k] += dt[k];
-                        }
-                    };
-                    // Walls: the floor and the four sides (the top is open) — most grains touch none.
-                    let by_wall = xi[2] < ri || xi[0] < ri || size[0] - xi[0] < ri || xi[1] < ri || size[1] - xi[1] < ri;
-                    if by_wall {
-                        let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
-                        for (w, (n, gap)) in walls.into_iter().enumerate() {
-                            if gap < ri {
-                                let key = surface_key(p.id[i], w as u64);
-                                let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h);
-                                add(df, dt);
-                                touching.push((key, spring));
-                            }
-                        }
-                    }
-                    // The nearby intruders' common bounding box first: most grains are far from all.
-                    let near = !nearby.is_empty() && xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
-                    if !near {
-                        *f = force;
-                        *t = torque;
-                        continue;
-                    }
-                    for &s in &nearby {
-                        let (body, acc) = (&intruders[s], &mut share[s]);
-                        if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
-                            peak_overlap = peak_overlap.max(delta / ri);
-                            let key = surface_key(p.id[i], WALLS + s as u64);
-                            let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
-                            add(df, dt);
-                            touching.push((key, spring));
-                            // The reaction on the body, at the contact point.
-                            let arm = sub(point, body.pos);
-                            let reaction = scale(df, -1.0);
-                            let tq = cross(arm, reaction);
-                            let end = body.on_end(point);
-                            for k in 0..3 {
-                                acc.0[k] += reaction[k];
-                                acc.1[k] += tq[k];
-                                if end {
-                                    acc.2[k] += reaction[k];
-                                }
-                            }
-                        }
-                    }
-                    *f = force;
-                    *t = torque;
-                }
+                // One pass over the block's grains: each grain's own forces (gravity, air, walls,
+                // intruders), then its half list's pairs — j's share added on the spot in the
+                // same block (the block's sums start from zero), put in its slot otherwise.
+                fs.fill([0.0; 3]);
+                ts.fill([0.0; 3]);
                 for k in 0..fs.len() {
                     let i = lo + k;
                     let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
-                    let (mut force, mut torque) = ([0.0; 3], [0.0; 3]);
+                    let i_frozen = is_frozen(i);
+                    // A held grain's own forces are not needed (it is not kicked); its pairs
+                    // with simulated grains act on those.
+                    let (mut force, mut torque) = if i_frozen {
+                        ([0.0; 3], [0.0; 3])
+                    } else {
+                        let mi = p.mass[i];
+                        let mut force = if air == 0.0 { [0.0, 0.0, -mi * g] } else { [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])] };
+                        let mut torque = [0.0; 3];
+                        let mut add = |df: V3, dt: V3| {
+                            for k in 0..3 {
+                                force[k] += df[k];
+                                torque[k] += dt[k];
+                            }
+                        };
+                        // Walls: the floor and the four sides (the top is open) — most grains touch none.
+                        let by_wall = xi[2] < ri || xi[0] < ri || size[0] - xi[0] < ri || xi[1] < ri || size[1] - xi[1] < ri;
+                        if by_wall {
+                            let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
+                            for (w, (n, gap)) in walls.into_iter().enumerate() {
+                                if gap < ri {
+                                    let key = surface_key(p.id[i], w as u64);
+                                    let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h);
+                                    add(df, dt);
+                                    touching.push((key, spring));
+                                }
+                            }
+                        }
+                        // The nearby intruders' common bounding box first: most grains are far from all.
+                        let near = !nearby.is_empty() && xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
+                        if near {
+                            for &s in &nearby {
+                                let (body, acc) = (&intruders[s], &mut share[s]);
+                                if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
+                                    peak_overlap = peak_overlap.max(delta / ri);
+                                    let key = surface_key(p.id[i], WALLS + s as u64);
+                                    let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
+                                    add(df, dt);
+                                    touching.push((key, spring));
+                                    // The reaction on the body, at the contact point.
+                                    let arm = sub(point, body.pos);
+                                    let reaction = scale(df, -1.0);
+                                    let tq = cross(arm, reaction);
+                                    let end = body.on_end(point);
+                                    for k in 0..3 {
+                                        acc.0[k] += reaction[k];
+                                        acc.1[k] += tq[k];
+                                        if end {
+                                            acc.2[k] += reaction[k];
+                                        }
+                                    }
+                                }
+                            }
+                        }
+                        (force, torque)
+                    };
                     let at = neighbours.start[i] as usize - first_pair;
                     let list = neighbours.of(i);
                     let spring_of = &mut springs[at..at + list.len()];
-                    let i_frozen = is_frozen(i);
                     for ((&j, &slot), spring) in list.iter().zip(neighbours.slots_of(i)).zip(spring_of.iter_mut()) {
                         let j = j as usize;
                         // Two held grains: their contact is held as it is.
@@ -579,7 +581,8 @@ impl Engine {
                         }
                         let d = sub(p.pos[j], xi);
                         let dist2 = dot(d, d);
-                        let reach = ri + p.radius[j];
+                        let rj = p.radius[j];
+                        let reach = ri + rj;
                         if dist2 >= reach * reach || dist2 == 0.0 {
                             if slot != SAME_BLOCK {
                                 out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
@@ -590,8 +593,11 @@ impl Engine {
                         let share = {
                             let dist = dist2.sqrt();
                             let n = scale(d, 1.0 / dist);
-                            let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                            let (df, dt, kept) = contact(law, n, reach - dist, ri, vi, wi, v_other, *spring, h);
+                            // j's surface point relative to i's: v_j − v_i − (r_j ω_j + r_i ω_i) × n.
+                            let (vj, wj) = (p.vel[j], p.omega[j]);
+                            let spin = cross([rj * wj[0] + ri * wi[0], rj * wj[1] + ri * wi[1], rj * wj[2] + ri * wi[2]], n);
+                            let rel = [vj[0] - vi[0] - spin[0], vj[1] - vi[1] - spin[1], vj[2] - vi[2] - spin[2]];
+                            let (df, dt, kept) = contact_at(law, n, reach - dist, ri, rel, *spring, h);
                             *spring = kept;
                             for c in 0..3 {
                                 force[c] += df[c];
@@ -599,7 +605,7 @@ impl Engine {
                             }
                             // j feels the opposite force; its torque is i's scaled by r_j / r_i
                             // (both arms along the normal, the friction opposite).
-                            (scale(df, -1.0), scale(dt, p.radius[j] / ri))
+                            (scale(df, -1.0), scale(dt, rj / ri))
                         };
                         if slot == SAME_BLOCK {
                             for c in 0..3 {
@@ -769,10 +775,11 @@ fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ms: &[f64], rs
         if held(frozen, lo + k) {
             continue;
         }
-        let inv_i = 1.0 / (0.4 * m * r * r);
+        // Two divisions per grain, not four.
+        let (dv, dw) = (0.5 * dt / m, 0.5 * dt / (0.4 * m * r * r));
         for c in 0..3 {
-            v[c] += 0.5 * dt * f[c] / m;
-            w[c] += 0.5 * dt * t[c] * inv_i;
+            v[c] += dv * f[c];
+            w[c] += dw * t[c];
         }
     }
 }
