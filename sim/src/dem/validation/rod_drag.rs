@@ -78,6 +78,14 @@ pub fn quick_speed(full_speed: f64) -> f64 {
     full_speed * (q.diameter / f.diameter) * (q.depth / f.depth).sqrt()
 }
 
+/// The inertial number of the shear about `rod` at `speed` in a bed of packing fraction `phi`
+/// and grain diameter `grain` (m): I = (v / D) d / √(φ g h), the shear rate v/D over the grains'
+/// rearrangement rate under the pressure at the rod's depth. Granular friction rises with it
+/// (the μ(I) rheology); it is what the quick suite's speeds match.
+pub fn inertial_number(rod: Rod, speed: f64, phi: f64, grain: f64) -> f64 {
+    (speed / rod.diameter) * grain / (phi * 9.81 * rod.depth).sqrt()
+}
+
 /// The drags against speed are compared with the drag at this one (5 cm/s; quick: the match of
 /// 10 cm/s, see [`speeds`]).
 pub fn reference_speed(opts: &Options) -> f64 {
@@ -222,7 +230,9 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
         let rho = spearman(&psis, &forces);
         out.check(rho >= 0.8, format!("drag increases with ψ (Spearman ρ = {rho:.2} ≥ 0.8)"));
     }
-    let mut by_speed = Table { name: "rod-drag-speed".into(), columns: by_angle.columns.clone(), rows: Vec::new() };
+    let mut columns = by_angle.columns.clone();
+    columns.push("inertial_number".into());
+    let mut by_speed = Table { name: "rod-drag-speed".into(), columns, rows: Vec::new() };
     let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
     let (mut all_within, mut worst, mut worst_allow) = (true, 0.0f64, 0.0f64);
     let v_ref = reference_speed(opts);
@@ -231,7 +241,7 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
         let d = rod_drag(opts, &bed, 90.0, v, dt, progress)?;
         progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
         let mut row = cells(&[90.0, v, d.drag, d.drag_se, d.lift, d.side]);
-        row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
+        row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s), format!("{:.4}", inertial_number(rod(opts), v, bed.phi, Medium::glass_3mm().diameter_m))]);
         by_speed.rows.push(row);
         fig_v.series[0].points.push((100.0 * v, d.drag));
         let (ok, diff, allow) = within(opts, d.drag, d.drag_se, reference.drag, reference.drag_se, 0.10);
@@ -268,5 +278,9 @@ mod tests {
         let v = speeds(&quick);
         assert!(v.windows(2).all(|w| w[0] < w[1]) && v.contains(&reference_speed(&quick)), "{v:?}");
         assert!((quick_speed(0.3) - 0.0729).abs() < 5e-4, "30 cm/s matches {} m/s", quick_speed(0.3));
+        // And the inertial number itself: the full rod at 30 cm/s in a bed of φ 0.61.
+        let i = inertial_number(rod_of(false), 0.3, 0.61, 0.003);
+        assert!((i - 0.0844).abs() < 5e-4, "I = {i}");
+        assert!((inertial_number(rod_of(true), quick_speed(0.3), 0.61, 0.003) / i - 1.0).abs() < 1e-12);
     }
 }
