@@ -181,6 +181,10 @@ enum SimCommand {
         /// Particle–body friction instead of the medium's.
         #[arg(long)]
         mu_pb: Option<f64>,
+        /// The grains' tangential law: `spring` (a spring per contact cut to μF_n, the default)
+        /// or `coulomb` (eq. 2's μF_n against the slip, capped at what stops it in a step).
+        #[arg(long, default_value = "spring", value_parser = ["spring", "coulomb"])]
+        friction: String,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -319,8 +323,8 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, out } } => {
-            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, &out, cli.quiet)?;
+        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, friction, out } } => {
+            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, friction == "coulomb", &out, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {

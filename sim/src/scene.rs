@@ -54,7 +54,7 @@ pub enum Tier {
 /// moves with the body, see [`crate::dem::engine::Window`]), and whether the body starts turned
 /// so that it travels along the bed (`align`, default true: by the direction the medium's RFT
 /// law predicts, when `media/rft-<medium>.toml` or the medium's `rft_law` is there).
-#[derive(Clone, Debug, PartialEq)]
+#[derive(Clone, PartialEq)]
 pub struct DemOptions {
     pub margin_mm: Option<f64>,
     pub travel_allowance: f64,
@@ -62,8 +62,23 @@ pub struct DemOptions {
     pub seed: u64,
     pub mu_pb: Option<f64>,
     pub mu_pp: Option<f64>,
+    /// The grains' tangential law (`friction = "spring"` (default) or `"coulomb"`).
+    pub friction: crate::dem::contact::Tangential,
     pub window: bool,
     pub align: bool,
+}
+
+/// As derived, but the default springs left out: a run's `scene_digest` hashes this text, and
+/// runs made before the friction could be chosen (all with springs) keep theirs.
+impl std::fmt::Debug for DemOptions {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("DemOptions");
+        d.field("margin_mm", &self.margin_mm).field("travel_allowance", &self.travel_allowance).field("dt_s", &self.dt_s).field("seed", &self.seed).field("mu_pb", &self.mu_pb).field("mu_pp", &self.mu_pp);
+        if self.friction != crate::dem::contact::Tangential::Spring {
+            d.field("friction", &self.friction);
+        }
+        d.field("window", &self.window).field("align", &self.align).finish()
+    }
 }
 
 impl Tier {
@@ -271,11 +286,17 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "window", "align"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "align"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
+        use crate::dem::contact::Tangential;
+        let friction = match d.string("friction")?.as_deref() {
+            None | Some("spring") => Tangential::Spring,
+            Some("coulomb") => Tangential::Coulomb,
+            Some(other) => return Err(d.err("friction", &format!("`{other}`: expected \"spring\" or \"coulomb\"")).into()),
+        };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -559,6 +580,21 @@ mm_per_px = 0.5
         assert_eq!(swept[5].label, "f2.0-seed3");
         assert_eq!(swept[5].gait.frequency_hz(), 2.0);
         assert_eq!(swept[5].seed, 3);
+    }
+
+    /// `[dem] friction`: springs by default — with the options' text (hashed into a run's scene
+    /// digest) as before the key existed — Coulomb's law when asked, anything else refused.
+    #[test]
+    fn dem_friction_is_springs_unless_asked() {
+        let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
+        let d = dem("").unwrap();
+        assert_eq!(d.friction, crate::dem::contact::Tangential::Spring);
+        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: true, align: true }");
+        let c = dem("friction = \"coulomb\"\n").unwrap();
+        assert_eq!(c.friction, crate::dem::contact::Tangential::Coulomb);
+        assert!(format!("{c:?}").contains("friction: Coulomb"));
+        let e = dem("friction = \"sticky\"\n").unwrap_err().to_string();
+        assert!(e.contains("friction") && e.contains("sticky") && e.contains("coulomb"), "{e}");
     }
 
     #[test]

@@ -97,7 +97,7 @@ mod tests {
     /// Without damping the reference conserves energy (e = 1) and lasts the analytic t_c.
     #[test]
     fn reference_is_exact_without_damping() {
-        let law = ContactLaw { k: 2e6, g_n: 0.0, mu: 0.0 };
+        let law = ContactLaw::new(2e6, 0.0, 0.0);
         let m_eff = Medium::glass_3mm().particle_mass() / 2.0;
         let c = reference(&law, m_eff, 1.0);
         assert!((c.restitution - 1.0).abs() < 1e-6, "{c:?}");

@@ -8,14 +8,16 @@
 //! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
 //! previous checkpoint in place, never half of one.
 
-use super::contact::ContactLaw;
+use super::contact::{ContactLaw, Tangential};
 use super::cell_list::CellOrder;
 use super::engine::{Engine, Particles, Window};
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use std::path::Path;
 
-const MAGIC: &[u8; 8] = b"SSDEMCK5";
+const MAGIC: &[u8; 8] = b"SSDEMCK6";
+/// The version before the tangential law's choice (read, springs).
+const MAGIC_5: &[u8; 8] = b"SSDEMCK5";
 /// The version before the cell order (read, cells in layers).
 const MAGIC_4: &[u8; 8] = b"SSDEMCK4";
 /// The version before the simulated window (read, no window).
@@ -49,6 +51,10 @@ impl Out {
     }
     fn law(&mut self, l: &ContactLaw) {
         [l.k, l.g_n, l.mu].iter().for_each(|&x| self.f(x));
+        self.u(match l.tangential {
+            Tangential::Spring => 0,
+            Tangential::Coulomb => 1,
+        });
     }
 }
 
@@ -95,8 +101,15 @@ impl<'a> In<'a> {
         let n = self.len()?;
         String::from_utf8(self.take(n)?.to_vec()).map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
     }
-    fn law(&mut self) -> Result<ContactLaw, String> {
-        Ok(ContactLaw { k: self.f()?, g_n: self.f()?, mu: self.f()? })
+    /// A law; `chosen` when the checkpoint records the tangential law (springs before).
+    fn law(&mut self, chosen: bool) -> Result<ContactLaw, String> {
+        let (k, g_n, mu) = (self.f()?, self.f()?, self.f()?);
+        let tangential = match if chosen { self.u()? } else { 0 } {
+            0 => Tangential::Spring,
+            1 => Tangential::Coulomb,
+            t => return Err(format!("{}: corrupt checkpoint (tangential law {t}, expected 0 or 1)", self.path.display())),
+        };
+        Ok(ContactLaw { k, g_n, mu, tangential })
     }
 }
 
@@ -217,7 +230,8 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     let v2 = data.len() >= 8 && &data[..8] == MAGIC_2;
     let v3 = data.len() >= 8 && &data[..8] == MAGIC_3;
     let v4 = data.len() >= 8 && &data[..8] == MAGIC_4;
-    if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3 && !v4) {
+    let v5 = data.len() >= 8 && &data[..8] == MAGIC_5;
+    if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3 && !v4 && !v5) {
         return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
     }
     let mut i = In { data, at: 8, path };
@@ -231,7 +245,8 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     if [vel.len(), omega.len(), radius.len(), mass.len(), id.len(), force.len(), torque.len(), built_at.len()].iter().any(|&l| l != count) {
         return Err(format!("{}: corrupt checkpoint (particle arrays of different lengths)", path.display()));
     }
-    let (law, wall_law) = (i.law()?, i.law()?);
+    let chosen = !(v2 || v3 || v4 || v5);
+    let (law, wall_law) = (i.law(chosen)?, i.law(chosen)?);
     let size = i.v3()?;
     let (gravity, dt, steps) = (i.f()?, i.f()?, i.u()? as usize);
     let bodies = i.len()?;
@@ -241,7 +256,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
         let solid = get_solid(&mut i)?;
         let (pos, r0, r1, r2, vel, omega, force, torque) = (i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?, i.v3()?);
         let force_ends = if v2 { [0.0; 3] } else { i.v3()? };
-        let law = i.law()?;
+        let law = i.law(chosen)?;
         let motion = match i.u()? {
             0 => Motion::Prescribed,
             1 => Motion::Free { mass: i.f()?, inertia: i.v3()?, rotate: i.u()? != 0 },
@@ -357,6 +372,23 @@ mod tests {
         // The ball has met the grains: it is no longer in free fall.
         let free_fall = -0.5 - 9.81 * whole.time();
         assert!((resumed.intruders[0].vel[2] - free_fall).abs() > 0.05, "{:?}", resumed.intruders[0].vel);
+    }
+
+    /// The tangential law is part of the state: Coulomb's comes back as Coulomb's, and a run
+    /// with it differs from one with the springs (the law is used, not only stored).
+    #[test]
+    fn the_tangential_law_is_kept_and_used() {
+        let coulomb = |l: ContactLaw| ContactLaw { tangential: Tangential::Coulomb, ..l };
+        let mut e = engine();
+        (e.law, e.wall_law, e.intruders[0].law) = (coulomb(e.law), coulomb(e.wall_law), coulomb(e.intruders[0].law));
+        let back = decode(&encode(&e), Path::new("c.ck")).unwrap();
+        assert_eq!((back.law, back.wall_law, back.intruders[0].law), (e.law, e.wall_law, e.intruders[0].law));
+        let mut springs = engine();
+        for _ in 0..1500 {
+            e.step();
+            springs.step();
+        }
+        assert_ne!(e.particles.vel, springs.particles.vel);
     }
 
     #[test]

@@ -18,22 +18,67 @@
 //! tangential effective mass 2/7 of the reduced mass (a sphere that slides also rolls), the
 //! tangential oscillation has the normal one's frequency and damping ratio, so the time step the
 //! normal contact needs serves both.
+//!
+//! [`Tangential::Coulomb`] is the other choice, eq. 2 as the thesis writes it: F_s = μ F_n
+//! against the slip with no memory, regularised at vanishing slip by capping it at the force
+//! that stops the slip within one step, m_t |v_t| / dt (m_t = 2/7 of the reduced mass) — the
+//! engine's friction before the springs. It holds no static load (a contact under less than
+//! μ F_n creeps at the slip that cap gives), and its threshold slip μ F_n dt / m_t scales with
+//! dt: the rod drags of `docs/dem-validation.md` measured both.
 
 use super::vec3::{dot, scale, sub, V3};
 
+/// How the tangential force holds at vanishing slip (see the module's text).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum Tangential {
+    /// A spring per contact, cut to μ F_n (Cundall–Strack): static friction without creep.
+    #[default]
+    Spring,
+    /// μ F_n against the slip, capped at the force that stops the slip in a step: no memory.
+    Coulomb,
+}
+
+impl Tangential {
+    pub fn name(self) -> &'static str {
+        match self {
+            Tangential::Spring => "spring",
+            Tangential::Coulomb => "coulomb",
+        }
+    }
+}
+
 /// The law's parameters (SI: k in N/m^{3/2}, G_n in N·s/m^{3/2}).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, PartialEq)]
 pub struct ContactLaw {
     pub k: f64,
     pub g_n: f64,
     /// Friction coefficient of this pair of materials (particle–particle or particle–body).
     pub mu: f64,
+    pub tangential: Tangential,
+}
+
+/// As derived, but the default tangential law left out: a prepared bed is recognised by its
+/// spec's text, and beds prepared before the choice existed (all with springs) still are.
+impl std::fmt::Debug for ContactLaw {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let mut d = f.debug_struct("ContactLaw");
+        d.field("k", &self.k).field("g_n", &self.g_n).field("mu", &self.mu);
+        if self.tangential != Tangential::Spring {
+            d.field("tangential", &self.tangential);
+        }
+        d.finish()
+    }
 }
 
 /// k_t / (dF_n/dδ) and γ_t / (G_n δ^{1/2}): the tangential effective mass over the reduced mass.
 pub const TANGENTIAL_RATIO: f64 = 2.0 / 7.0;
 
 impl ContactLaw {
+    /// The law with tangential springs.
+    pub fn new(k: f64, g_n: f64, mu: f64) -> ContactLaw {
+        ContactLaw { k, g_n, mu, tangential: Tangential::Spring }
+    }
+
     /// Normal force magnitude (N) at overlap `delta` (m) and separation speed `v_sep` (m/s).
     #[inline]
     pub fn normal_force(&self, delta: f64, v_sep: f64) -> f64 {
@@ -47,11 +92,21 @@ impl ContactLaw {
     /// Friction (N) on a surface sliding at `slip` (m/s, in the contact plane, relative to the
     /// other surface) whose spring, turned into the contact plane and advanced by this step's
     /// slip, is `shear` (m); at overlap `delta` under normal force `f_n`. Returns the force and
-    /// the spring to carry to the next step (shortened when the contact slides).
+    /// the spring to carry to the next step (shortened when the contact slides). `stop` is
+    /// m_t / dt (kg/s), the Coulomb law's cap per unit slip (unused by the springs).
     #[inline]
-    pub fn friction(&self, f_n: f64, delta: f64, slip: V3, shear: V3) -> (V3, V3) {
+    pub fn friction(&self, f_n: f64, delta: f64, slip: V3, shear: V3, stop: f64) -> (V3, V3) {
         if f_n <= 0.0 || delta <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
+        }
+        if self.tangential == Tangential::Coulomb {
+            let s = dot(slip, slip).sqrt();
+            if s <= 0.0 {
+                return ([0.0; 3], [0.0; 3]);
+            }
+            // Per unit slip speed: Coulomb's force, or the force that stops the slip in a step.
+            let per = (self.mu * f_n / s).min(stop);
+            return (scale(slip, -per), [0.0; 3]);
         }
         let root = delta.sqrt();
         let k_t = TANGENTIAL_RATIO * 1.5 * self.k * root;
@@ -115,7 +170,7 @@ mod tests {
 
     #[test]
     fn normal_force_signs() {
-        let law = ContactLaw { k: 2e6, g_n: 15.0, mu: 0.1 };
+        let law = ContactLaw::new(2e6, 15.0, 0.1);
         assert_eq!(law.normal_force(-1e-6, 0.0), 0.0);
         let elastic = law.normal_force(1e-5, 0.0);
         assert!((elastic - 2e6 * 1e-5f64.powf(1.5)).abs() < 1e-12);
@@ -128,22 +183,37 @@ mod tests {
     /// μ F_n whatever the slip speed, and its spring is cut to the length of that force.
     #[test]
     fn friction_sticks_then_slides_at_mu_f_n() {
-        let law = ContactLaw { k: 2e6, g_n: 15.0, mu: 0.1 };
+        let law = ContactLaw::new(2e6, 15.0, 0.1);
         let (delta, f_n): (f64, f64) = (1e-5, 1.0);
         let k_t = TANGENTIAL_RATIO * 1.5 * 2e6 * delta.sqrt();
         // A tiny stretch at rest: Hooke.
-        let (f, s) = law.friction(f_n, delta, [0.0; 3], [1e-8, 0.0, 0.0]);
+        let (f, s) = law.friction(f_n, delta, [0.0; 3], [1e-8, 0.0, 0.0], 0.0);
         assert!((f[0] + k_t * 1e-8).abs() < 1e-15 && s == [1e-8, 0.0, 0.0], "{f:?}");
         // Stretched past the limit, at slips of 1 µm/s and 1 m/s: μ F_n against the stretch.
         for slip in [1e-6, 1.0] {
-            let (f, s) = law.friction(f_n, delta, [0.0, slip, 0.0], [0.0, 1e-3, 0.0]);
+            let (f, s) = law.friction(f_n, delta, [0.0, slip, 0.0], [0.0, 1e-3, 0.0], 0.0);
             assert!((f[1] + 0.1).abs() < 1e-12 && f[0] == 0.0, "{f:?}");
             assert!(s[1] > 0.0 && s[1] < 1e-3, "the spring is cut back: {s:?}");
             // The next step starts from the spring at the limit: still μ F_n, no more.
-            let (again, _) = law.friction(f_n, delta, [0.0, slip, 0.0], s);
+            let (again, _) = law.friction(f_n, delta, [0.0, slip, 0.0], s, 0.0);
             assert!((again[1] + 0.1).abs() < 1e-9, "{again:?}");
         }
-        assert_eq!(law.friction(0.0, delta, [1.0; 3], [1e-3; 3]).0, [0.0; 3]);
+        assert_eq!(law.friction(0.0, delta, [1.0; 3], [1e-3; 3], 0.0).0, [0.0; 3]);
+    }
+
+    /// The Coulomb law: μ F_n against a fast slip, the stopping force m_t |v_t| / dt against a
+    /// slow one, no spring kept — and the spring law's Debug text unchanged by the choice.
+    #[test]
+    fn coulomb_friction_is_capped_by_the_stopping_force() {
+        let law = ContactLaw { tangential: Tangential::Coulomb, ..ContactLaw::new(2e6, 15.0, 0.1) };
+        let (delta, f_n, stop) = (1e-5, 1.0, 50.0);
+        let (f, s) = law.friction(f_n, delta, [0.0, 1.0, 0.0], [0.0, 1e-3, 0.0], stop);
+        assert!((f[1] + 0.1).abs() < 1e-12 && f[0] == 0.0 && s == [0.0; 3], "{f:?} {s:?}");
+        let (f, _) = law.friction(f_n, delta, [1e-4, 0.0, 0.0], [0.0; 3], stop);
+        assert!((f[0] + 50.0 * 1e-4).abs() < 1e-15, "slow slip: the stopping force, {f:?}");
+        assert_eq!(law.friction(f_n, delta, [0.0; 3], [1e-3, 0.0, 0.0], stop).0, [0.0; 3], "no memory");
+        assert_eq!(format!("{:?}", ContactLaw::new(2e6, 15.0, 0.1)), "ContactLaw { k: 2000000.0, g_n: 15.0, mu: 0.1 }");
+        assert!(format!("{law:?}").contains("tangential: Coulomb"));
     }
 
     #[test]

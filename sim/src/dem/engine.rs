@@ -15,7 +15,7 @@
 //! slabs across x ([`CellOrder::Slabs`]) make a window moving along x leave whole blocks idle.
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
-use super::contact::{advance_spring, ContactLaw};
+use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::spring_history::{self, surface_key, surface_spring, WALLS};
@@ -117,25 +117,37 @@ fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
 /// Force and torque on a sphere (radius `r`, velocity `v`, spin `w`) touching a surface along
 /// unit normal `n` (from the sphere towards the surface) with overlap `delta`, the surface moving
 /// at `v_other` at the contact point, with the contact's tangential `spring` from the last step
-/// advanced by `dt` of slip (0 to evaluate without advancing). Returns force, torque and the
-/// spring to keep.
+/// advanced by `dt` of slip (0 to evaluate without advancing); `stop` is the Coulomb law's cap
+/// per unit slip ([`stop_of`]). Returns force, torque and the spring to keep.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
+fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64, stop: f64) -> (V3, V3, V3) {
     // Velocity of the other surface relative to this sphere's contact point.
-    contact_at(law, n, delta, r, sub(v_other, surface_velocity(v, w, scale(n, r))), spring, dt)
+    contact_at(law, n, delta, r, sub(v_other, surface_velocity(v, w, scale(n, r))), spring, dt, stop)
+}
+
+/// m_t / dt for the Coulomb law's cap (the force per unit slip that stops a slip in one step of
+/// `dt`), m_t being 2/7 of the reduced mass `m_red`; 0 for the springs, which do not use it.
+#[inline]
+fn stop_of(law: &ContactLaw, m_red: impl FnOnce() -> f64, dt: f64) -> f64 {
+    if law.tangential == Tangential::Coulomb {
+        TANGENTIAL_RATIO * m_red() / dt
+    } else {
+        0.0
+    }
 }
 
 /// [`contact`] given the other surface's velocity relative to this sphere's contact point.
 #[inline]
-fn contact_at(law: &ContactLaw, n: V3, delta: f64, r: f64, rel: V3, spring: V3, dt: f64) -> (V3, V3, V3) {
+#[allow(clippy::too_many_arguments)]
+fn contact_at(law: &ContactLaw, n: V3, delta: f64, r: f64, rel: V3, spring: V3, dt: f64, stop: f64) -> (V3, V3, V3) {
     let v_sep = dot(rel, n);
     let f_n = law.normal_force(delta, v_sep);
     let vt = sub(rel, scale(n, v_sep));
     // This sphere slides at −vt against the other surface.
     let slip = [-vt[0], -vt[1], -vt[2]];
     let spring = advance_spring(spring, n, slip, dt);
-    let (fs, spring) = law.friction(f_n, delta, slip, spring);
+    let (fs, spring) = law.friction(f_n, delta, slip, spring, stop);
     let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
     (force, scale(cross(n, fs), r), spring)
 }
@@ -421,7 +433,7 @@ impl Engine {
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
         }
-        let h = if advance { self.dt } else { 0.0 };
+        let (h, step_dt) = (if advance { self.dt } else { 0.0 }, self.dt);
         self.time_neighbours_s += started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
         let p = &self.particles;
@@ -533,7 +545,7 @@ impl Engine {
                             for (w, (n, gap)) in walls.into_iter().enumerate() {
                                 if gap < ri {
                                     let key = surface_key(p.id[i], w as u64);
-                                    let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h);
+                                    let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h, stop_of(wall, || mi, step_dt));
                                     add(df, dt);
                                     touching.push((key, spring));
                                 }
@@ -547,7 +559,7 @@ impl Engine {
                                 if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
                                     peak_overlap = peak_overlap.max(delta / ri);
                                     let key = surface_key(p.id[i], WALLS + s as u64);
-                                    let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h);
+                                    let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h, stop_of(&body.law, || mi, step_dt));
                                     add(df, dt);
                                     touching.push((key, spring));
                                     // The reaction on the body, at the contact point.
@@ -597,7 +609,8 @@ impl Engine {
                             let (vj, wj) = (p.vel[j], p.omega[j]);
                             let spin = cross([rj * wj[0] + ri * wi[0], rj * wj[1] + ri * wi[1], rj * wj[2] + ri * wi[2]], n);
                             let rel = [vj[0] - vi[0] - spin[0], vj[1] - vi[1] - spin[1], vj[2] - vi[2] - spin[2]];
-                            let (df, dt, kept) = contact_at(law, n, reach - dist, ri, rel, *spring, h);
+                            let stop = stop_of(law, || p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]), step_dt);
+                            let (df, dt, kept) = contact_at(law, n, reach - dist, ri, rel, *spring, h, stop);
                             *spring = kept;
                             for c in 0..3 {
                                 force[c] += df[c];
@@ -1004,7 +1017,7 @@ mod tests {
             let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], e.size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], e.size[1] - xi[1])];
             for (n, gap) in walls {
                 if gap < p.radius[i] {
-                    let (df, dt, _) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0);
+                    let (df, dt, _) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0, 0.0);
                     (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
                 }
             }
@@ -1018,7 +1031,7 @@ mod tests {
                 touching += 1;
                 let n = scale(d, 1.0 / dist);
                 let v_other = surface_velocity(p.vel[j], p.omega[j], scale(n, -p.radius[j]));
-                let (df, dt, _) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, [0.0; 3], 0.0);
+                let (df, dt, _) = contact(&e.law, n, reach - dist, p.radius[i], p.vel[i], p.omega[i], v_other, [0.0; 3], 0.0, 0.0);
                 (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
             }
             let scale_f = f.iter().chain(&e.force[i]).map(|x| x.abs()).fold(1e-9, f64::max);

@@ -11,9 +11,10 @@
 //! g_n = 15.0                # N·s/m^1.5
 //! mu_pp = 0.10              # particle–particle friction
 //! mu_pb = 0.40              # particle–body friction
+//! friction = "spring"       # optional: "spring" (default) or "coulomb" (contact::Tangential)
 //! ```
 
-use super::contact::ContactLaw;
+use super::contact::{ContactLaw, Tangential};
 
 #[derive(Clone, Debug, PartialEq)]
 pub struct Medium {
@@ -31,8 +32,8 @@ impl Medium {
             name: "glass-3mm".into(),
             diameter_m: 3e-3,
             density_kg_m3: 2470.0,
-            particle_particle: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.10 },
-            particle_body: ContactLaw { k: 2e6, g_n: 15.0, mu: 0.27 },
+            particle_particle: ContactLaw::new(2e6, 15.0, 0.10),
+            particle_body: ContactLaw::new(2e6, 15.0, 0.27),
         }
     }
 
@@ -42,8 +43,8 @@ impl Medium {
             name: "plastic-6mm".into(),
             diameter_m: 6e-3,
             density_kg_m3: 1030.0,
-            particle_particle: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.08 },
-            particle_body: ContactLaw { k: 2e5, g_n: 5.0, mu: 0.27 },
+            particle_particle: ContactLaw::new(2e5, 5.0, 0.08),
+            particle_body: ContactLaw::new(2e5, 5.0, 0.27),
         }
     }
 
@@ -59,7 +60,7 @@ impl Medium {
     /// errors). Without `base`, every key is required.
     pub fn from_toml(text: &str, source: &str) -> Result<Medium, String> {
         let table: toml::Table = text.parse().map_err(|e| format!("{source}: not valid TOML: {e}"))?;
-        const KEYS: [&str; 8] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb"];
+        const KEYS: [&str; 9] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb", "friction"];
         if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
             return Err(format!("{source}: unknown key `{k}` (expected one of {})", KEYS.join(", ")));
         }
@@ -89,12 +90,21 @@ impl Medium {
         let diameter_m = need("diameter_mm", b.map(|m| m.diameter_m * 1e3))? * 1e-3;
         let density_kg_m3 = need("density_g_cm3", b.map(|m| m.density_kg_m3 / 1e3))? * 1e3;
         let (k, g_n) = (need("k", b.map(|m| m.particle_particle.k))?, need("g_n", b.map(|m| m.particle_particle.g_n))?);
+        let (mu_pp, mu_pb) = (need("mu_pp", b.map(|m| m.particle_particle.mu))?, need("mu_pb", b.map(|m| m.particle_body.mu))?);
+        let tangential = match table.get("friction") {
+            None => b.map(|m| m.particle_particle.tangential).unwrap_or_default(),
+            Some(v) => match v.as_str() {
+                Some("spring") => Tangential::Spring,
+                Some("coulomb") => Tangential::Coulomb,
+                _ => return Err(format!("{source}: key `friction`: expected \"spring\" or \"coulomb\", found `{v}`")),
+            },
+        };
         Ok(Medium {
             name,
             diameter_m,
             density_kg_m3,
-            particle_particle: ContactLaw { k, g_n, mu: need("mu_pp", b.map(|m| m.particle_particle.mu))? },
-            particle_body: ContactLaw { k, g_n, mu: need("mu_pb", b.map(|m| m.particle_body.mu))? },
+            particle_particle: ContactLaw { k, g_n, mu: mu_pp, tangential },
+            particle_body: ContactLaw { k, g_n, mu: mu_pb, tangential },
         })
     }
 
@@ -186,7 +196,14 @@ mod tests {
         assert!(e.contains("mu_pp") && e.contains("positive"), "{e}");
         let e = Medium::from_toml("name = \"x\"\nbase = \"sand\"\n", "x.toml").unwrap_err();
         assert!(e.contains("`sand` is not a preset"), "{e}");
-        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfriction = 1\n", "x.toml").unwrap_err();
-        assert!(e.contains("unknown key `friction`"), "{e}");
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfrictions = 1\n", "x.toml").unwrap_err();
+        assert!(e.contains("unknown key `frictions`"), "{e}");
+        // The tangential law: springs by default, Coulomb's on both laws when asked, else refused.
+        assert_eq!(rough.particle_particle.tangential, Tangential::Spring);
+        let c = Medium::from_toml("name = \"c\"\nbase = \"glass-3mm\"\nfriction = \"coulomb\"\n", "c.toml").unwrap();
+        assert_eq!((c.particle_particle.tangential, c.particle_body.tangential), (Tangential::Coulomb, Tangential::Coulomb));
+        assert_eq!(ContactLaw { tangential: Tangential::Spring, ..c.particle_particle }, glass.particle_particle);
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfriction = \"sticky\"\n", "x.toml").unwrap_err();
+        assert!(e.contains("x.toml") && e.contains("`friction`") && e.contains("coulomb"), "{e}");
     }
 }

@@ -53,13 +53,16 @@ pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, String> {
     Ok(s)
 }
 
-/// `-muppX-mupbY` when `m`'s frictions are not those of the preset of its name, else empty: what
-/// the calibration's bed, drags and files are named with.
+/// `-muppX-mupbY` when `m`'s frictions are not those of the preset of its name, then `-coulomb`
+/// when its tangential law is Coulomb's, else empty: what the calibration's bed, drags and files
+/// are named with.
 pub fn friction_tag(m: &Medium) -> String {
-    match Medium::by_name(&m.name) {
+    let mu = match Medium::by_name(&m.name) {
         Some(o) if o.particle_particle.mu == m.particle_particle.mu && o.particle_body.mu == m.particle_body.mu => String::new(),
         _ => format!("-mupp{}-mupb{}", m.particle_particle.mu, m.particle_body.mu),
-    }
+    };
+    let law = if m.particle_particle.tangential == crate::dem::contact::Tangential::Coulomb { "-coulomb" } else { "" };
+    format!("{mu}{law}")
 }
 
 /// A calibrated law and the drags it came from: (ψ, drag N, sideways N, the end faces' drag N,
