@@ -198,6 +198,10 @@ enum SimCommand {
         /// then lists only them.
         #[arg(long, value_delimiter = ',')]
         only: Vec<usize>,
+        /// The beds' seed: another seed, another sample of every bed and drag (give each seed
+        /// its own --out).
+        #[arg(long, default_value_t = sandswim_sim::dem::validation::SEED)]
+        seed: u64,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -331,7 +335,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             sim_bench_rft::bench_rft(segments, instants, repeats, &law, cli.quiet)?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::Validate { quick, only, out } } => sim_validate::validate(quick, &only, &out, cli.quiet),
+        Command::Sim { what: SimCommand::Validate { quick, only, seed, out } } => sim_validate::validate(quick, &only, seed, &out, cli.quiet),
         Command::Sim { what: SimCommand::Bench { particles, steps } } => {
             sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)

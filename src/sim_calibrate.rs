@@ -29,7 +29,7 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     // Files named after the frictions when they are not the medium's own, as its bed and drags.
     let medium = format!("{medium_name}{}", friction_tag(&s.medium));
     let medium = medium.as_str();
-    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
+    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None, seed: sandswim_sim::dem::validation::SEED };
     let bar = indicatif::ProgressBar::new_spinner();
     if quiet {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());

@@ -8,12 +8,12 @@ use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact,
 use std::fmt::Write as _;
 use std::path::Path;
 
-pub fn validate(quick: bool, only: &[usize], out: &Path, quiet: bool) -> anyhow::Result<i32> {
+pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool) -> anyhow::Result<i32> {
     if let Some(bad) = only.iter().find(|&&n| !(1..=6).contains(&n)) {
         anyhow::bail!("--only {bad}: the suite's tests are numbered 1 to 6");
     }
     std::fs::create_dir_all(out).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
-    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None };
+    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None, seed };
     let started = std::time::Instant::now();
     let bar = indicatif::ProgressBar::new_spinner();
     if quiet {

@@ -32,7 +32,13 @@ pub struct Options {
     /// Stop a trial once it has run this many steps, as a kill would (its last checkpoint
     /// stays); for testing resumption. None in use.
     pub stop_after: Option<usize>,
+    /// The beds' seed ([`SEED`] by default): another seed, another sample of every bed and of
+    /// the chaotic flow in every drag (in a folder of its own: beds and trials are kept by name).
+    pub seed: u64,
 }
+
+/// The suite's bed seed unless `--seed` says otherwise.
+pub const SEED: u64 = 2010;
 
 /// A line of a figure: label and points.
 #[derive(Clone, Debug, Default)]

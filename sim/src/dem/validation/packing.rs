@@ -19,7 +19,7 @@ pub fn glass_spec(opts: &Options, packing: Packing) -> BedSpec {
     let m = Medium::glass_3mm();
     let dt = m.default_dt();
     let (floor, depth) = if opts.quick { ([0.044, 0.036], 0.032) } else { ([0.12, 0.08], 0.105) };
-    BedSpec::new(m, floor, depth, packing, dt, 2010)
+    BedSpec::new(m, floor, depth, packing, dt, opts.seed)
 }
 
 /// The 6 mm plastic bed, as poured (the thesis' robot bed: "as-poured", φ 0.62 ± 0.01).
@@ -27,7 +27,7 @@ pub fn plastic_spec(opts: &Options) -> BedSpec {
     let m = Medium::plastic_6mm();
     let dt = m.default_dt();
     let (floor, depth) = if opts.quick { ([0.10, 0.08], 0.075) } else { ([0.24, 0.20], 0.15) };
-    BedSpec::new(m, floor, depth, Packing::Poured, dt, 2010)
+    BedSpec::new(m, floor, depth, Packing::Poured, dt, opts.seed)
 }
 
 pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
@@ -56,4 +56,22 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     out.check((plastic.phi - THESIS_CLOSE).abs() <= 0.015, format!("6 mm plastic bed φ = {:.3} within 0.015 of the robot bed's {THESIS_CLOSE}", plastic.phi));
     out.tables.push(table);
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// `--seed` reaches every bed of the suite (so a bed kept under another seed is prepared
+    /// again, its spec's text differing).
+    #[test]
+    fn the_suite_s_seed_reaches_its_beds() {
+        let opts = |seed| Options { quick: true, dir: std::path::PathBuf::new(), stop_after: None, seed };
+        for packing in [Packing::Loose, Packing::Close] {
+            assert_eq!(glass_spec(&opts(super::super::SEED), packing).seed, 2010);
+            assert_eq!(glass_spec(&opts(7), packing).seed, 7);
+            assert_ne!(format!("{:?}", glass_spec(&opts(7), packing)), format!("{:?}", glass_spec(&opts(2010), packing)));
+        }
+        assert_eq!(plastic_spec(&opts(7)).seed, 7);
+    }
 }

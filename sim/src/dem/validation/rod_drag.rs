@@ -274,7 +274,7 @@ mod tests {
             let (q, f) = (inertial(rod_of(true), quick_speed(v)), inertial(rod_of(false), v));
             assert!((q / f - 1.0).abs() < 1e-12, "{v} m/s: {q} against {f}");
         }
-        let quick = Options { quick: true, dir: std::path::PathBuf::new(), stop_after: None };
+        let quick = Options { quick: true, dir: std::path::PathBuf::new(), stop_after: None, seed: super::super::SEED };
         let v = speeds(&quick);
         assert!(v.windows(2).all(|w| w[0] < w[1]) && v.contains(&reference_speed(&quick)), "{v:?}");
         assert!((quick_speed(0.3) - 0.0729).abs() < 5e-4, "30 cm/s matches {} m/s", quick_speed(0.3));

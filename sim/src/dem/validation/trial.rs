@@ -263,7 +263,7 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let m = Medium::plastic_6mm();
         let spec = BedSpec::new(m.clone(), [0.06, 0.05], 0.05, Packing::Poured, m.default_dt(), 3);
-        let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None };
+        let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None, seed: crate::dem::validation::SEED };
         let bed_info = bed(&once, "b", &spec, &mut |_| {}).unwrap();
         let mut plate = Intruder::new("plate", Solid::cuboid([0.006, 0.02, 0.015]), [0.015, 0.025, bed_info.surface_z - 0.02], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
         plate.vel = [0.05, 0.0, 0.0];
@@ -278,7 +278,7 @@ mod tests {
         std::fs::copy(&bed_info.checkpoint, killed_dir.join("beds/b.ck")).unwrap();
         let bed2 = BedInfo { checkpoint: killed_dir.join("beds/b.ck"), ..bed_info };
         let trial2 = Trial { bed: bed2, ..trial };
-        let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700) };
+        let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700), seed: crate::dem::validation::SEED };
         let err = run(&killed, &trial2, &mut |_| {}).err().unwrap();
         assert!(err.contains("stopped at step 700"), "{err}");
         assert!(killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(), "nothing finished is left looking complete");
