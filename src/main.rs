@@ -183,8 +183,8 @@ enum SimCommand {
         mu_pb: Option<f64>,
         /// The grains' tangential law: `spring` (a spring per contact cut to μF_n, the default)
         /// or `coulomb` (eq. 2's μF_n against the slip, capped at what stops it in a step).
-        #[arg(long, default_value = "spring", value_parser = ["spring", "coulomb"])]
-        friction: String,
+        #[arg(long, default_value = "spring", value_parser = sandswim_sim::dem::contact::Tangential::parse)]
+        friction: sandswim_sim::dem::contact::Tangential,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -328,7 +328,7 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
             Ok(0)
         }
         Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, friction, out } } => {
-            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, friction == "coulomb", &out, cli.quiet)?;
+            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, friction, &out, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {

@@ -4,12 +4,13 @@
 //! against ψ); with frictions other than the medium's, `rft-M-muppX-mupbY.*`. The bed and each
 //! drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
 
+use sandswim_sim::dem::contact::Tangential;
 use sandswim_sim::dem::validation::{trial::write_atomic, Options};
 use sandswim_sim::rft::calibration::{calibrate, friction_tag, setup};
 use std::path::Path;
 
 #[allow(clippy::too_many_arguments)]
-pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: Option<f64>, coulomb: bool, out: &Path, quiet: bool) -> anyhow::Result<()> {
+pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: Option<f64>, friction: Tangential, out: &Path, quiet: bool) -> anyhow::Result<()> {
     let mut s = setup(medium_name, quick).map_err(anyhow::Error::msg)?;
     for (what, mu) in [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)] {
         if let Some(mu) = mu {
@@ -22,10 +23,7 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     if let Some(mu) = mu_pb {
         s.medium.particle_body.mu = mu;
     }
-    if coulomb {
-        s.medium.particle_particle.tangential = sandswim_sim::dem::contact::Tangential::Coulomb;
-        s.medium.particle_body.tangential = sandswim_sim::dem::contact::Tangential::Coulomb;
-    }
+    s.medium.set_tangential(friction);
     // Files named after the frictions when they are not the medium's own, as its bed and drags.
     let medium = format!("{medium_name}{}", friction_tag(&s.medium));
     let medium = medium.as_str();
@@ -36,7 +34,7 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let frictions: String = [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)].iter().filter_map(|(w, m)| m.map(|m| format!(" {w} {m}"))).collect();
-    let command = format!("sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{}", if quick { " --quick" } else { "" }, if coulomb { " --friction coulomb" } else { "" });
+    let command = format!("sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{}", if quick { " --quick" } else { "" }, if friction == Tangential::default() { String::new() } else { format!(" --friction {}", friction.name()) });
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let err = |e: String| anyhow::anyhow!(e);

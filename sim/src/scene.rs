@@ -290,11 +290,9 @@ impl Scene {
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
-        use crate::dem::contact::Tangential;
-        let friction = match d.string("friction")?.as_deref() {
-            None | Some("spring") => Tangential::Spring,
-            Some("coulomb") => Tangential::Coulomb,
-            Some(other) => return Err(d.err("friction", &format!("`{other}`: expected \"spring\" or \"coulomb\"")).into()),
+        let friction = match d.string("friction")? {
+            None => crate::dem::contact::Tangential::default(),
+            Some(name) => crate::dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e))?,
         };
         let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT

@@ -108,8 +108,7 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> 
     if let Some(mu) = scene.dem.mu_pp {
         medium.particle_particle.mu = mu;
     }
-    medium.particle_particle.tangential = scene.dem.friction;
-    medium.particle_body.tangential = scene.dem.friction;
+    medium.set_tangential(scene.dem.friction);
     let packing = match scene.medium.packing.as_str() {
         "loose" => Packing::Loose,
         "close" => Packing::Close,

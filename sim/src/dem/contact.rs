@@ -39,10 +39,27 @@ pub enum Tangential {
 }
 
 impl Tangential {
+    pub const ALL: [Tangential; 2] = [Tangential::Spring, Tangential::Coulomb];
+
+    /// Its name in media and scene files and on the command line.
     pub fn name(self) -> &'static str {
         match self {
             Tangential::Spring => "spring",
             Tangential::Coulomb => "coulomb",
+        }
+    }
+
+    /// The law of a name, or an error listing the names.
+    pub fn parse(name: &str) -> Result<Tangential, String> {
+        Tangential::ALL.into_iter().find(|t| t.name() == name).ok_or_else(|| format!("`{name}`: expected \"spring\" or \"coulomb\""))
+    }
+
+    /// What beds, drags and files made with this law add to their names: nothing for the
+    /// default springs, `-coulomb` otherwise.
+    pub fn tag(self) -> &'static str {
+        match self {
+            Tangential::Spring => "",
+            Tangential::Coulomb => "-coulomb",
         }
     }
 }

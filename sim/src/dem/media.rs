@@ -93,11 +93,7 @@ impl Medium {
         let (mu_pp, mu_pb) = (need("mu_pp", b.map(|m| m.particle_particle.mu))?, need("mu_pb", b.map(|m| m.particle_body.mu))?);
         let tangential = match table.get("friction") {
             None => b.map(|m| m.particle_particle.tangential).unwrap_or_default(),
-            Some(v) => match v.as_str() {
-                Some("spring") => Tangential::Spring,
-                Some("coulomb") => Tangential::Coulomb,
-                _ => return Err(format!("{source}: key `friction`: expected \"spring\" or \"coulomb\", found `{v}`")),
-            },
+            Some(v) => Tangential::parse(v.as_str().unwrap_or_default()).map_err(|e| format!("{source}: key `friction`: found `{v}`: {e}"))?,
         };
         Ok(Medium {
             name,
@@ -112,6 +108,12 @@ impl Medium {
     pub fn load(path: &std::path::Path) -> Result<Medium, String> {
         let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
         Medium::from_toml(&text, &path.display().to_string())
+    }
+
+    /// Both laws (grain–grain and grain–body) with the tangential law `t`.
+    pub fn set_tangential(&mut self, t: Tangential) {
+        self.particle_particle.tangential = t;
+        self.particle_body.tangential = t;
     }
 
     /// Duration of a head-on grain–grain contact at impact speed `v` (m/s), undamped.

@@ -238,8 +238,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let bed_depth = setup.depth + height / 2.0 + setup.margin;
     let spec = BedSpec::new(m.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
     let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None, seed: setup.seed };
-    let coulomb = if m.particle_particle.tangential == crate::dem::contact::Tangential::Coulomb { "-coulomb" } else { "" };
-    let name = format!("swim-{}-{}-mupp{}{coulomb}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), m.particle_particle.mu, setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
+    let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), m.particle_particle.mu, m.particle_particle.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
     let bed_started = std::time::Instant::now();
     let bed = trial::bed(&opts, &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };

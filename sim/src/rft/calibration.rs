@@ -61,8 +61,7 @@ pub fn friction_tag(m: &Medium) -> String {
         Some(o) if o.particle_particle.mu == m.particle_particle.mu && o.particle_body.mu == m.particle_body.mu => String::new(),
         _ => format!("-mupp{}-mupb{}", m.particle_particle.mu, m.particle_body.mu),
     };
-    let law = if m.particle_particle.tangential == crate::dem::contact::Tangential::Coulomb { "-coulomb" } else { "" };
-    format!("{mu}{law}")
+    format!("{mu}{}", m.particle_particle.tangential.tag())
 }
 
 /// A calibrated law and the drags it came from: (ψ, drag N, sideways N, the end faces' drag N,

@@ -54,7 +54,8 @@ pub fn angles(opts: &Options) -> Vec<f64> {
         vec![0.0, 45.0, 90.0]
     }
 }
-///
+
+/// Speeds (m/s) of the drags across the motion (ψ = 90°).
 ///
 /// The quick suite's rod is half the size and a quarter as deep, so at one speed it shears the
 /// grains faster under less pressure: more inertial. Its speeds are the full suite's at the same
@@ -72,10 +73,11 @@ pub fn speeds(opts: &Options) -> Vec<f64> {
 /// The speed at which the quick suite's rod shears its bed at the inertial number the full-size
 /// rod reaches at `full_speed`. The inertial number of the shear about a rod of diameter D at
 /// depth h is I = (v / D) d / √(φ g h) (d the grain size): equal for
-/// v_quick = v_full (D_quick / D_full) √(h_quick / h_full).
+/// v_quick = v_full (D_quick / D_full) √(h_quick / h_full) ([`inertial_number`] per unit speed of
+/// each rod; the bed's φ and grain size cancel).
 pub fn quick_speed(full_speed: f64) -> f64 {
-    let (q, f) = (rod_of(true), rod_of(false));
-    full_speed * (q.diameter / f.diameter) * (q.depth / f.depth).sqrt()
+    let per_unit_speed = |rod| inertial_number(rod, 1.0, 1.0, 1.0);
+    full_speed * per_unit_speed(rod_of(false)) / per_unit_speed(rod_of(true))
 }
 
 /// The inertial number of the shear about `rod` at `speed` in a bed of packing fraction `phi`
