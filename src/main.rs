@@ -293,11 +293,19 @@ fn main() {
     }
 }
 
+/// Runs the command on a thread of its pool: the steppers' parallel loops then start as work
+/// on the calling worker instead of each being handed to the pool from outside and waited for
+/// (a wake-up and a sleep per loop, which small beds step thousands of times a second).
 fn run(cli: Cli) -> anyhow::Result<i32> {
-    if let Some(n) = cli.threads {
-        anyhow::ensure!(n >= 1, "--threads must be at least 1");
-        rayon::ThreadPoolBuilder::new().num_threads(n).build_global().context("cannot start the thread pool")?;
+    if cli.threads == Some(0) {
+        anyhow::bail!("--threads must be at least 1");
     }
+    // 0: rayon's default (the machine's cores, or RAYON_NUM_THREADS).
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(cli.threads.unwrap_or(0)).build().context("cannot start the thread pool")?;
+    pool.install(|| run_command(cli))
+}
+
+fn run_command(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         Command::Process { inputs, out, force, method, overlay_video, overlay_frames, group_by } => {
             let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
