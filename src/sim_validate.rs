@@ -2,9 +2,12 @@
 //! `sandswim_sim::dem::validation` module), each test's tables as CSV, its figures as SVG, and
 //! `validation.md` (criteria, tables, figures, cost) in DIR. Beds and finished trials stay in
 //! DIR (`beds/`, `trials/`, with MCAP records), so a killed or repeated run resumes. Exits 1
-//! when a test fails; the last line is a one-line summary.
+//! when a test fails; the last line is a one-line summary. The beds are made side by side
+//! first, then the tests run side by side, and so do the drags and drops within a test (each
+//! engine's loops on the pool's threads as they come free; the results do not depend on it).
 
-use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome};
+use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome, Progress};
+use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -20,24 +23,32 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
-    let mut say = |m: &str| bar.set_message(m.to_owned());
-    type Test = fn(&Options, &mut dyn FnMut(&str)) -> Result<Outcome, String>;
-    // Run in this order (the 6 mm plastic tests are cheaper than the rod's), reported by number.
+    let say = |m: &str| bar.set_message(m.to_owned());
+    type Test = fn(&Options, &mut Progress) -> Result<Outcome, String>;
     let tests: [(usize, &str, Test); 6] = [
         (1, "binary collision", |o, _| Ok(collision::run(o))),
         (2, "packing fractions", packing::run),
+        (3, "rod drag", rod_drag::run),
         (4, "wedge drag", wedge_drag::run),
         (5, "sphere impact", sphere_impact::run),
-        (3, "rod drag", rod_drag::run),
         (6, "time-step convergence", time_step::run),
     ];
-    let mut outcomes = Vec::new();
-    for (number, name, test) in tests {
-        if !only.is_empty() && !only.contains(&number) {
-            continue;
-        }
+    let chosen: Vec<usize> = (1..=6).filter(|n| only.is_empty() || only.contains(n)).collect();
+    // The beds first, side by side (a bed that fails is tried again, and reported, by its tests).
+    let beds = packing::beds_of_tests(&opts, &chosen);
+    let t0 = std::time::Instant::now();
+    let prepared: Vec<bool> = beds.par_iter().map(|b| packing::bed(&opts, b, &mut { say }).is_ok()).collect();
+    if !beds.is_empty() {
+        let secs = t0.elapsed().as_secs_f64();
+        bar.suspend(|| println!("beds: {} of {} ready ({}) ({secs:.0} s)", prepared.iter().filter(|&&ok| ok).count(), beds.len(), beds.iter().map(|b| b.0.as_str()).collect::<Vec<_>>().join(", ")));
+    }
+    let beds_s = t0.elapsed().as_secs_f64();
+    // Then the tests side by side, each on the pool's threads as they come free (a trial two of
+    // them ask for is made once: see `trial::run`).
+    let run_test = |number: usize| -> anyhow::Result<(Outcome, f64)> {
+        let (_, name, test) = tests[number - 1];
         let t0 = std::time::Instant::now();
-        let outcome = match test(&opts, &mut say) {
+        let outcome = match test(&opts, &mut { say }) {
             Ok(o) => o,
             Err(e) => {
                 let mut o = Outcome { number, name: name.into(), ..Default::default() };
@@ -53,11 +64,12 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
             }
         });
         write_outputs(&outcome, out)?;
-        outcomes.push((outcome, secs));
-    }
+        Ok((outcome, secs))
+    };
+    let mut outcomes = chosen.par_iter().map(|&n| run_test(n)).collect::<anyhow::Result<Vec<_>>>()?;
     bar.finish_and_clear();
     outcomes.sort_by_key(|o| o.0.number);
-    write_report(&outcomes, quick, out)?;
+    write_report(&outcomes, beds_s, quick, out)?;
     let passed = outcomes.iter().filter(|o| o.0.passed()).count();
     let failed: Vec<String> = outcomes.iter().filter(|o| !o.0.passed()).map(|o| o.0.number.to_string()).collect();
     let secs = started.elapsed().as_secs_f64();
@@ -88,10 +100,11 @@ fn write_outputs(o: &Outcome, out: &Path) -> anyhow::Result<()> {
     Ok(())
 }
 
-fn write_report(outcomes: &[(Outcome, f64)], quick: bool, out: &Path) -> anyhow::Result<()> {
+fn write_report(outcomes: &[(Outcome, f64)], beds_s: f64, quick: bool, out: &Path) -> anyhow::Result<()> {
     let mut md = String::new();
     let cmd = if quick { "sandswim sim validate --quick --out DIR" } else { "sandswim sim validate --out DIR" };
     let _ = writeln!(md, "# DEM validation ({})\n\nMade by `{cmd}` on {} thread(s).\n", if quick { "quick" } else { "full" }, rayon::current_num_threads());
+    let _ = writeln!(md, "The beds were made first, side by side ({beds_s:.0} s), then the tests ran side by side, so their wall times overlap (test 2 only measures its beds: their own walls are in its table).\n");
     let _ = writeln!(md, "| test | result | largest bed (grains) | steps | wall time (s) |\n|---|---|---|---|---|");
     for (o, secs) in outcomes {
         let _ = writeln!(md, "| {} {} | {} | {} | {} | {secs:.0} |", o.number, o.name, if o.passed() { "passed" } else { "**failed**" }, o.particles, o.steps);

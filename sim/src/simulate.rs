@@ -48,7 +48,7 @@ pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
 /// [`motion`] for a run under `out`: the DEM tier keeps its beds in `out/beds/` (reused by
 /// later runs) and writes the body's records to `out/SCENE[/LABEL]/trajectory.{mcap,csv}`; its
 /// progress goes to `progress`.
-pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&str)) -> Result<Motion, SimError> {
+pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::validation::Progress) -> Result<Motion, SimError> {
     let started = std::time::Instant::now();
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
     let bend = crate::bend::tightest_bend(&scene.body, &scene.gait, 64);
@@ -98,7 +98,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut dyn FnMut(&st
 }
 
 /// The DEM tier's swim of a scene.
-pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<crate::dem::swimmer::DemSwim, SimError> {
+pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validation::Progress) -> Result<crate::dem::swimmer::DemSwim, SimError> {
     use crate::dem::bed::Packing;
     let err = |e: String| SimError::Model(format!("{}: {e}", scene.path.display()));
     let mut medium = crate::dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
@@ -195,7 +195,7 @@ pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<W
 /// [`simulate`], the DEM tier's progress told to `progress`. A DEM run (minutes to an hour)
 /// whose every view folder already holds the truth of this very scene is kept, not run again,
 /// unless `force`: a long sweep stopped part-way goes on where it stopped.
-pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut dyn FnMut(&str), force: bool) -> Result<Written, SimError> {
+pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut crate::dem::validation::Progress, force: bool) -> Result<Written, SimError> {
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     if scene.tier == Tier::Dem && !force {
         if let Some(runs) = kept_runs(scene, &base) {

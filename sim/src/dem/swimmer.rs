@@ -202,7 +202,7 @@ pub fn predicted_travel_turn(body: &Body, gait: &Gait, law: &crate::rft::force_l
 }
 
 /// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
-pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut dyn FnMut(&str)) -> Result<DemSwim, String> {
+pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut crate::dem::validation::Progress) -> Result<DemSwim, String> {
     let started = std::time::Instant::now();
     let m = &setup.medium;
     let dt = setup.dt.unwrap_or_else(|| m.step_dividing(setup.record_every_s));

@@ -15,6 +15,7 @@
 //! By symmetry an element moving along itself feels no force across, and one moving across
 //! itself none along: the table's perp(0°) and par(90°) are set to zero.
 
+use crate::dem::validation::Progress;
 use super::force_law::ForceLaw;
 use crate::dem::bed::{BedSpec, Packing};
 use crate::dem::media::Medium;
@@ -74,7 +75,7 @@ pub struct Calibration {
     pub wall_s: f64,
 }
 
-pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut dyn FnMut(&str)) -> Result<Calibration, String> {
+pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Progress) -> Result<Calibration, String> {
     let m = &setup.medium;
     let dt = m.default_dt();
     let spec = BedSpec::new(m.clone(), setup.floor, setup.bed_depth, setup.packing, dt, 2009);
@@ -85,9 +86,11 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut dy
     let (mut rows, mut perp, mut par) = (Vec::new(), Vec::new(), Vec::new());
     let (mut particles, mut steps, mut wall) = (0, 0, 0.0);
     let mut head_drag = None;
-    for &psi in &setup.angles_deg {
-        let solid = Solid::cuboid([w, l, h]);
-        let d = drag(opts, &format!("rft-element-psi{psi}{tag}"), &bed, solid, rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)?;
+    // The drags side by side, each in its own copy of the bed.
+    let drags = crate::dem::validation::par_trials(&setup.angles_deg, progress, |&psi, progress| {
+        drag(opts, &format!("rft-element-psi{psi}{tag}"), &bed, Solid::cuboid([w, l, h]), rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)
+    })?;
+    for (&psi, d) in setup.angles_deg.iter().zip(drags) {
         let (s, c) = psi.to_radians().sin_cos();
         // The grains' force on the sides F = (−drag, side); along the axis t = (cos ψ, sin ψ)
         // against the motion: −F·t; across, n = (sin ψ, −cos ψ): −F·n.

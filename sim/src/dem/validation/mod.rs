@@ -37,6 +37,24 @@ pub struct Options {
     pub seed: u64,
 }
 
+/// Where a test says how far it has got: a message at a time, from whichever thread its trials
+/// run on (trials of a test run side by side, see [`par_trials`]).
+pub type Progress<'a> = dyn FnMut(&str) + Send + 'a;
+
+/// Runs `run` on each item side by side (each trial's engine on the pool's threads as they come
+/// free), its progress through one lock; the results in the items' order.
+pub fn par_trials<T: Sync, R: Send>(items: &[T], progress: &mut Progress, run: impl Fn(&T, &mut Progress) -> Result<R, String> + Sync) -> Result<Vec<R>, String> {
+    use rayon::prelude::*;
+    let shared = std::sync::Mutex::new(progress);
+    items
+        .par_iter()
+        .map(|item| {
+            let mut say = |m: &str| (shared.lock().unwrap_or_else(|e| e.into_inner()))(m);
+            run(item, &mut say)
+        })
+        .collect()
+}
+
 /// The suite's bed seed unless `--seed` says otherwise.
 pub const SEED: u64 = 2010;
 

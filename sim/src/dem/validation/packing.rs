@@ -5,6 +5,7 @@
 //! a few thousand grains. Criteria: φ within 0.015 of the thesis' loose (0.58) and close (0.62)
 //! states, and the close bed denser than the loose by at least 0.02.
 
+use super::Progress;
 use super::trial::{self, BedInfo};
 use super::{Options, Outcome, Table};
 use crate::dem::bed::{BedSpec, Packing};
@@ -30,15 +31,81 @@ pub fn plastic_spec(opts: &Options) -> BedSpec {
     BedSpec::new(m, floor, depth, Packing::Poured, dt, opts.seed)
 }
 
-pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
-    trial::bed(opts, &format!("glass-3mm-{}", packing.name()), &glass_spec(opts, packing), progress)
+/// Test 5's bed: the full suite's ball at 3 m/s would reach the 150 mm plastic bed's floor
+/// (its bottom 149 mm down there, the floor's reaction its 31 g "peak"), so it falls into the
+/// same poured bed made 240 mm deep — 40 grains, the penetration's trend over 0.5–2 m/s
+/// (86–137 mm, about 34 mm per m/s) carried to 3 m/s (≈ 170 mm) plus more than a ball's
+/// diameter. The thesis' container was 23 grains deep (§4.2), where our 3 m/s ball would touch
+/// the floor as well. The quick suite's half-size ball stops well inside the small bed, which
+/// it shares with test 4.
+pub fn impact_spec(opts: &Options) -> BedSpec {
+    let mut spec = plastic_spec(opts);
+    if !opts.quick {
+        spec.depth = 0.24;
+    }
+    spec
 }
 
-pub fn plastic_bed(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
-    trial::bed(opts, "plastic-6mm-poured", &plastic_spec(opts), progress)
+/// A bed to prepare: the name it is kept under in `DIR/beds/`, and its spec.
+pub type NamedBed = (String, BedSpec);
+
+fn glass(opts: &Options, packing: Packing) -> NamedBed {
+    (format!("glass-3mm-{}", packing.name()), glass_spec(opts, packing))
 }
 
-pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+fn plastic(opts: &Options) -> NamedBed {
+    ("plastic-6mm-poured".into(), plastic_spec(opts))
+}
+
+fn impact(opts: &Options) -> NamedBed {
+    if opts.quick {
+        plastic(opts)
+    } else {
+        ("plastic-6mm-poured-deep".into(), impact_spec(opts))
+    }
+}
+
+/// The beds each test stands in: test 2 measures three, 3 and 6 drag the rod through the loose
+/// glass bed, 4 the wedges through the plastic one, 5 drops its ball into [`impact_spec`]'s.
+pub fn beds_of(opts: &Options, test: usize) -> Vec<NamedBed> {
+    match test {
+        2 => vec![glass(opts, Packing::Loose), glass(opts, Packing::Close), plastic(opts)],
+        3 | 6 => vec![glass(opts, Packing::Loose)],
+        4 => vec![plastic(opts)],
+        5 => vec![impact(opts)],
+        _ => Vec::new(),
+    }
+}
+
+/// The beds of a set of tests, each once (to prepare them side by side before the tests run).
+pub fn beds_of_tests(opts: &Options, tests: &[usize]) -> Vec<NamedBed> {
+    let mut beds: Vec<NamedBed> = Vec::new();
+    for b in tests.iter().flat_map(|&t| beds_of(opts, t)) {
+        if !beds.iter().any(|k| k.0 == b.0) {
+            beds.push(b);
+        }
+    }
+    beds
+}
+
+/// A bed kept in the suite's folder, or prepared now.
+pub fn bed(opts: &Options, (name, spec): &NamedBed, progress: &mut Progress) -> Result<BedInfo, String> {
+    trial::bed(opts, name, spec, progress)
+}
+
+pub fn impact_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, String> {
+    bed(opts, &impact(opts), progress)
+}
+
+pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut Progress) -> Result<BedInfo, String> {
+    bed(opts, &glass(opts, packing), progress)
+}
+
+pub fn plastic_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, String> {
+    bed(opts, &plastic(opts), progress)
+}
+
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 2, name: "packing fractions".into(), ..Default::default() };
     let loose = glass_bed(opts, Packing::Loose, progress)?;
     let close = glass_bed(opts, Packing::Close, progress)?;
@@ -73,5 +140,20 @@ mod tests {
             assert_ne!(format!("{:?}", glass_spec(&opts(7), packing)), format!("{:?}", glass_spec(&opts(2010), packing)));
         }
         assert_eq!(plastic_spec(&opts(7)).seed, 7);
+    }
+
+    /// Test 5's full bed is deeper than test 4's and kept under a name of its own; the quick
+    /// suite's two plastic tests share one bed; every test's beds are among test 2's or 5's.
+    #[test]
+    fn each_test_names_the_beds_it_stands_in() {
+        let opts = |quick| Options { quick, dir: std::path::PathBuf::new(), stop_after: None, seed: 2010 };
+        let full = beds_of(&opts(false), 5);
+        assert_eq!(full[0].0, "plastic-6mm-poured-deep");
+        assert!(full[0].1.depth > beds_of(&opts(false), 4)[0].1.depth + 0.05);
+        assert_eq!(beds_of(&opts(true), 5)[0].0, beds_of(&opts(true), 4)[0].0);
+        let names = |q, t| beds_of_tests(&opts(q), t).into_iter().map(|b| b.0).collect::<Vec<_>>();
+        assert_eq!(names(true, &[1, 2, 3, 4, 5, 6]), ["glass-3mm-loose", "glass-3mm-close", "plastic-6mm-poured"]);
+        assert_eq!(names(false, &[3, 5, 6]), ["glass-3mm-loose", "plastic-6mm-poured-deep"]);
+        assert!(names(false, &[1]).is_empty());
     }
 }

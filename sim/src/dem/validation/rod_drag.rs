@@ -10,6 +10,7 @@
 //! shear the full-size rod's inertial numbers ([`quick_speed`]), and allows two standard errors
 //! of its noise on top of the 10 %.
 
+use super::Progress;
 use super::packing::glass_bed;
 use super::trial::{self, BedInfo, Trial, Until};
 use super::{cells, mean, Figure, Options, Outcome, Series, Table};
@@ -121,7 +122,7 @@ pub struct Drag {
 /// Drags `solid` at `rot` from (start_x, mid y, surface − depth) along +x at `speed` over
 /// `travel`, averaging from `steady_from`.
 #[allow(clippy::too_many_arguments)]
-pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::M3, depth: f64, speed: f64, start_x: f64, travel: f64, steady_from: f64, law: ContactLaw, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
+pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::M3, depth: f64, speed: f64, start_x: f64, travel: f64, steady_from: f64, law: ContactLaw, dt: f64, progress: &mut Progress) -> Result<Drag, String> {
     let mut body = Intruder::new(name, solid, [start_x, bed.floor[1] / 2.0, bed.surface_z - depth], rot, law, Motion::Prescribed);
     body.vel = [speed, 0.0, 0.0];
     let steps = (travel / speed / dt).round() as usize;
@@ -172,7 +173,7 @@ pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
 }
 
 /// One rod drag at angle ψ and speed (m/s), at time step `dt`.
-pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut dyn FnMut(&str)) -> Result<Drag, String> {
+pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut Progress) -> Result<Drag, String> {
     let r = rod(opts);
     // Slow drags are shorter (the same steady start, a shorter average after it).
     let slow = if opts.quick { quick_speed(0.03) } else { 0.03 };
@@ -201,13 +202,22 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
     1.0 - 6.0 * d2 / (n * (n * n - 1.0))
 }
 
-pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 3, name: "rod drag".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();
     let mut by_angle = Table { name: "rod-drag-angle".into(), columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut fig = Figure { name: "rod-drag-angle".into(), title: format!("Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)", 1e3 * rod(opts).diameter, 1e3 * rod(opts).length, 1e3 * rod(opts).depth), x_label: "ψ (degrees)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
     let mut trace = Figure { name: "rod-drag-trace".into(), title: "Rod drag against distance dragged".into(), x_label: "distance (mm)".into(), y_label: "drag (N)".into(), series: Vec::new() };
+    // Every drag of the test side by side first (ψ = 90° at 5 cm/s leading: test 6 asks for it
+    // too); the tables below read them back.
+    let mut wanted: Vec<(f64, f64)> = vec![(90.0, 0.05)];
+    for w in angles(opts).into_iter().map(|psi| (psi, 0.05)).chain(std::iter::once((90.0, reference_speed(opts)))).chain(speeds(opts).into_iter().map(|v| (90.0, v))) {
+        if !wanted.contains(&w) {
+            wanted.push(w);
+        }
+    }
+    super::par_trials(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
     let (mut psis, mut forces) = (Vec::new(), Vec::new());
     for psi in angles(opts) {
         let d = rod_drag(opts, &bed, psi, 0.05, dt, progress)?;

@@ -5,9 +5,11 @@
 //!
 //! Criteria: the ball comes to rest (under 2 % of its impact speed) inside the bed (above its floor by at least two grains),
 //! and the peak deceleration and the penetration both grow with impact speed. The quick suite
-//! drops a half-size ball (an eighth of the mass) at 1 and 2 m/s into the small bed.
+//! drops a half-size ball (an eighth of the mass) at 1 and 2 m/s into the small bed. The full
+//! suite's bed is deeper than test 4's ([`super::packing::impact_spec`]).
 
-use super::packing::plastic_bed;
+use super::Progress;
+use super::packing::impact_bed;
 use super::trial::{self, Trial, Until};
 use super::{cells, Figure, Options, Outcome, Series, Table};
 use crate::dem::intruder::{Intruder, Motion};
@@ -23,18 +25,18 @@ pub fn speeds(opts: &Options) -> Vec<f64> {
     }
 }
 
-pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 5, name: "sphere impact".into(), ..Default::default() };
-    let bed = plastic_bed(opts, progress)?;
+    let bed = impact_bed(opts, progress)?;
     let medium = Medium::plastic_6mm();
     let dt = medium.default_dt();
     let s = if opts.quick { 0.5 } else { 1.0 };
     let (diameter, mass) = (0.0635 * s, 0.385 * s * s * s);
     let g = 9.81;
     let mut table = Table { name: "sphere-impact".into(), columns: ["impact_m_s", "peak_deceleration_g", "time_to_peak_ms", "stop_time_ms", "penetration_mm", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
-    let mut fig = Figure { name: "sphere-impact".into(), title: format!("Ball ({:.1} mm, {:.0} g) into 6 mm plastic: acceleration against time", 1e3 * diameter, 1e3 * mass), x_label: "time from impact (ms)".into(), y_label: "acceleration (g)".into(), series: Vec::new() };
+    let mut fig = Figure { name: "sphere-impact".into(), title: format!("Ball ({:.1} mm, {:.0} g) into 6 mm plastic ({:.0} mm deep, φ {:.3}): acceleration against time", 1e3 * diameter, 1e3 * mass, 1e3 * bed.surface_z, bed.phi), x_label: "time from impact (ms)".into(), y_label: "acceleration (g)".into(), series: Vec::new() };
     let mut peaks = Vec::new();
-    for v0 in speeds(opts) {
+    let trial_at = |v0: f64| {
         let body = {
             let solid = Solid::Sphere { radius: diameter / 2.0 };
             let inertia = solid.inertia(mass);
@@ -43,8 +45,11 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
             b
         };
         let record_every = ((0.0002 / dt).round() as usize).max(1); // every 0.2 ms
-        let t = Trial { name: format!("impact-v{:.1}", v0), bed: bed.clone(), intruder: body, dt, until: Until::Stopped { slow: 0.02 * v0, settle: (0.02 / dt) as usize, max: (0.5 / dt) as usize }, record_every, snapshots: 10, checkpoint_every: trial::CHECKPOINT_EVERY };
-        let o = trial::run(opts, &t, progress)?;
+        Trial { name: format!("impact-v{:.1}", v0), bed: bed.clone(), intruder: body, dt, until: Until::Stopped { slow: 0.02 * v0, settle: (0.02 / dt) as usize, max: (0.5 / dt) as usize }, record_every, snapshots: 10, checkpoint_every: trial::CHECKPOINT_EVERY }
+    };
+    let impacts = speeds(opts);
+    let trials = super::par_trials(&impacts, progress, |&v0, progress| trial::run(opts, &trial_at(v0), progress))?;
+    for (v0, o) in impacts.into_iter().zip(trials) {
         let start_z = bed.surface_z + diameter / 2.0;
         let accel: Vec<(f64, f64)> = o.records.iter().map(|r| (1e3 * r.t, r.force[2] / (mass * g) - 1.0)).collect();
         let (i_peak, peak) = accel.iter().enumerate().fold((0, f64::MIN), |b, (i, p)| if p.1 > b.1 { (i, p.1) } else { b });

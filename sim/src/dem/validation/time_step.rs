@@ -2,20 +2,23 @@
 //! time step and at half of it; criterion: the drag changes by under 2 % (the quick suite
 //! allows two standard errors of its small bed's noise more).
 
+use super::Progress;
 use super::packing::glass_bed;
 use super::rod_drag::rod_drag;
 use super::{cells, Options, Outcome, Table};
 use crate::dem::bed::Packing;
 use crate::dem::media::Medium;
 
-pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 6, name: "time-step convergence".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();
     let mut table = Table { name: "time-step".into(), columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut drags: Vec<(f64, f64)> = Vec::new();
-    for step in [dt, dt / 2.0] {
-        let d = rod_drag(opts, &bed, 90.0, 0.05, step, progress)?;
+    // dt/2 first: the drag at dt is test 3's, which, side by side with this test, it is making.
+    let half = rod_drag(opts, &bed, 90.0, 0.05, dt / 2.0, progress)?;
+    let whole = rod_drag(opts, &bed, 90.0, 0.05, dt, progress)?;
+    for (step, d) in [(dt, whole), (dt / 2.0, half)] {
         progress(&format!("rod at dt = {step:.1e} s: drag {:.4} N", d.drag));
         let mut row = vec![format!("{step:.2e}")];
         row.extend(cells(&[d.drag, d.drag_se, d.lift]));

@@ -6,6 +6,7 @@
 //! a finished trial leaves `trials/NAME.csv` (its records) and `trials/NAME.mcap` (the intruder's
 //! state and forces, and grain snapshots, for Foxglove), and is read back instead of rerun.
 
+use super::Progress;
 use super::Options;
 use crate::dem::bed::{self, BedSpec};
 use crate::dem::checkpoint;
@@ -37,8 +38,10 @@ fn describe(spec: &BedSpec) -> String {
 }
 
 /// The bed `name` prepared by `spec`, from `DIR/beds/` when it is there already.
-pub fn bed(opts: &Options, name: &str, spec: &BedSpec, progress: &mut dyn FnMut(&str)) -> Result<BedInfo, String> {
+pub fn bed(opts: &Options, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
     let dir = opts.dir.join("beds");
+    let lock = held_name(&dir.join(name));
+    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
     let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
     if let Ok(text) = std::fs::read_to_string(&info_path) {
         if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
@@ -156,7 +159,27 @@ fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
 }
 
 /// Runs (or resumes, or reads back) a trial.
-pub fn run(opts: &Options, trial: &Trial, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
+    // Tests run side by side and two may ask for one trial (6 reuses a drag of 3): the second
+    // waits for the first and then reads what it wrote.
+    let lock = held_name(&opts.dir.join("trials").join(&trial.name));
+    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
+    run_unlocked(opts, trial, progress)
+}
+
+/// One lock per trial file stem in this process.
+fn held_name(path: &std::path::Path) -> std::sync::Arc<std::sync::Mutex<()>> {
+    static HELD: std::sync::Mutex<Vec<(PathBuf, std::sync::Arc<std::sync::Mutex<()>>)>> = std::sync::Mutex::new(Vec::new());
+    let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
+    if let Some((_, l)) = held.iter().find(|(p, _)| p == path) {
+        return l.clone();
+    }
+    let l = std::sync::Arc::new(std::sync::Mutex::new(()));
+    held.push((path.to_path_buf(), l.clone()));
+    l
+}
+
+fn run_unlocked(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
     let dir = opts.dir.join("trials");
     let (csv, mcap, ck, partial_path) = (dir.join(format!("{}.csv", trial.name)), dir.join(format!("{}.mcap", trial.name)), dir.join(format!("{}.ck", trial.name)), dir.join(format!("{}.records.json", trial.name)));
     let done = dir.join(format!("{}.json", trial.name));

@@ -10,6 +10,7 @@
 //! 15 % of the drag at 90° and 100°), negative above ~120°: lift > 0 at every α ≤ 60° and < 0 at
 //! every α ≥ 140°. The quick suite drags half-size wedges at 40°, 90° and 140°.
 
+use super::Progress;
 use super::packing::plastic_bed;
 use super::rod_drag::drag;
 use super::{cells, Figure, Options, Outcome, Series, Table};
@@ -25,7 +26,7 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     }
 }
 
-pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 4, name: "wedge drag".into(), ..Default::default() };
     let bed = plastic_bed(opts, progress)?;
     let medium = Medium::plastic_6mm();
@@ -35,10 +36,13 @@ pub fn run(opts: &Options, progress: &mut dyn FnMut(&str)) -> Result<Outcome, St
     let mut table = Table { name: "wedge-drag".into(), columns: ["alpha_deg", "drag_n", "drag_se_n", "lift_n", "side_n", "lift_over_drag", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut fig = Figure { name: "wedge-drag".into(), title: format!("Wedge lift and drag against wedge angle α ({:.0} mm high, top {:.0} mm deep, 5 cm/s, 6 mm plastic)", 1e3 * height, 1e3 * top_depth), x_label: "wedge angle α (degrees)".into(), y_label: "force (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
     let mut results = Vec::new();
-    for alpha in angles(opts) {
+    let alphas = angles(opts);
+    let drags = super::par_trials(&alphas, progress, |&alpha, progress| {
         // [`Solid::wedge`] takes the angle inside the solid at the base's leading corner.
         let solid = Solid::wedge(std::f64::consts::PI - alpha.to_radians(), height, width, mean_length)?;
-        let d = drag(opts, &format!("wedge-alpha{alpha:.0}"), &bed, solid, vec3::IDENTITY, top_depth + height / 2.0, 0.05, start_x, travel, steady, medium.particle_body, medium.default_dt(), progress)?;
+        drag(opts, &format!("wedge-alpha{alpha:.0}"), &bed, solid, vec3::IDENTITY, top_depth + height / 2.0, 0.05, start_x, travel, steady, medium.particle_body, medium.default_dt(), progress)
+    })?;
+    for (alpha, d) in alphas.into_iter().zip(drags) {
         progress(&format!("wedge α = {alpha:.0}°: drag {:.3} N, lift {:+.3} N", d.drag, d.lift));
         let mut row = cells(&[alpha, d.drag, d.drag_se, d.lift, d.side, d.lift / d.drag]);
         row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
