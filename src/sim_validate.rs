@@ -34,7 +34,7 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
         (6, "time-step convergence", time_step::run),
     ];
     let chosen: Vec<usize> = (1..=6).filter(|n| only.is_empty() || only.contains(n)).collect();
-    // The beds first, side by side (a bed that fails is tried again, and reported, by its tests).
+    // The beds first, side by side (a bed that fails is reported by the tests that stand in it).
     let beds = packing::beds_of_tests(&opts, &chosen);
     let t0 = std::time::Instant::now();
     let prepared: Vec<bool> = beds.par_iter().map(|b| packing::bed(&opts, b, &mut { say }).is_ok()).collect();
@@ -43,8 +43,11 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
         bar.suspend(|| println!("beds: {} of {} ready ({}) ({secs:.0} s)", prepared.iter().filter(|&&ok| ok).count(), beds.len(), beds.iter().map(|b| b.0.as_str()).collect::<Vec<_>>().join(", ")));
     }
     let beds_s = t0.elapsed().as_secs_f64();
-    // Then the tests side by side, each on the pool's threads as they come free (a trial two of
-    // them ask for is made once: see `trial::run`).
+    // Then the tests side by side, each on the pool's threads as they come free; 6 after 3, whose
+    // 5 cm/s drag at the default step it reads back (no two tasks make one trial at once: a
+    // waiting thread of the pool may take up another test, so a lock could be waited on by its
+    // own holder).
+    let chains: Vec<Vec<usize>> = [vec![1], vec![2], vec![3, 6], vec![4], vec![5]].into_iter().map(|c| c.into_iter().filter(|n| chosen.contains(n)).collect::<Vec<_>>()).filter(|c| !c.is_empty()).collect();
     let run_test = |number: usize| -> anyhow::Result<(Outcome, f64)> {
         let (_, name, test) = tests[number - 1];
         let t0 = std::time::Instant::now();
@@ -66,7 +69,10 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
         write_outputs(&outcome, out)?;
         Ok((outcome, secs))
     };
-    let mut outcomes = chosen.par_iter().map(|&n| run_test(n)).collect::<anyhow::Result<Vec<_>>>()?;
+    let mut outcomes = Vec::new();
+    for chain in chains.par_iter().map(|c| c.iter().map(|&n| run_test(n)).collect::<anyhow::Result<Vec<_>>>()).collect::<anyhow::Result<Vec<_>>>()? {
+        outcomes.extend(chain);
+    }
     bar.finish_and_clear();
     outcomes.sort_by_key(|o| o.0.number);
     write_report(&outcomes, beds_s, quick, out)?;

@@ -209,8 +209,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut by_angle = Table { name: "rod-drag-angle".into(), columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut fig = Figure { name: "rod-drag-angle".into(), title: format!("Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)", 1e3 * rod(opts).diameter, 1e3 * rod(opts).length, 1e3 * rod(opts).depth), x_label: "ψ (degrees)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
     let mut trace = Figure { name: "rod-drag-trace".into(), title: "Rod drag against distance dragged".into(), x_label: "distance (mm)".into(), y_label: "drag (N)".into(), series: Vec::new() };
-    // Every drag of the test side by side first (ψ = 90° at 5 cm/s leading: test 6 asks for it
-    // too); the tables below read them back.
+    // Every drag of the test side by side first, each once; the tables below read them back.
     let mut wanted: Vec<(f64, f64)> = vec![(90.0, 0.05)];
     for w in angles(opts).into_iter().map(|psi| (psi, 0.05)).chain(std::iter::once((90.0, reference_speed(opts)))).chain(speeds(opts).into_iter().map(|v| (90.0, v))) {
         if !wanted.contains(&w) {

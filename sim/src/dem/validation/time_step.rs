@@ -15,10 +15,10 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let dt = Medium::glass_3mm().default_dt();
     let mut table = Table { name: "time-step".into(), columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut drags: Vec<(f64, f64)> = Vec::new();
-    // dt/2 first: the drag at dt is test 3's, which, side by side with this test, it is making.
-    let half = rod_drag(opts, &bed, 90.0, 0.05, dt / 2.0, progress)?;
-    let whole = rod_drag(opts, &bed, 90.0, 0.05, dt, progress)?;
-    for (step, d) in [(dt, whole), (dt / 2.0, half)] {
+    // The drag at dt is test 3's (kept when that test has run: the suite runs 6 after 3).
+    let steps = [dt, dt / 2.0];
+    let drags_at = super::par_trials(&steps, progress, |&step, progress| rod_drag(opts, &bed, 90.0, 0.05, step, progress))?;
+    for (step, d) in steps.into_iter().zip(drags_at) {
         progress(&format!("rod at dt = {step:.1e} s: drag {:.4} N", d.drag));
         let mut row = vec![format!("{step:.2e}")];
         row.extend(cells(&[d.drag, d.drag_se, d.lift]));

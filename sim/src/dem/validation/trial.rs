@@ -40,8 +40,22 @@ fn describe(spec: &BedSpec) -> String {
 /// The bed `name` prepared by `spec`, from `DIR/beds/` when it is there already.
 pub fn bed(opts: &Options, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
     let dir = opts.dir.join("beds");
-    let lock = held_name(&dir.join(name));
-    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
+    // A bed that failed in this process fails again the same way (the engine is deterministic):
+    // say so at once instead of preparing it again.
+    static FAILED: std::sync::Mutex<Vec<(PathBuf, String, String)>> = std::sync::Mutex::new(Vec::new());
+    let (at, what) = (dir.join(name), describe(spec));
+    if let Some(f) = FAILED.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|f| f.0 == at && f.1 == what) {
+        return Err(f.2.clone());
+    }
+    let made = prepared(opts, name, spec, progress);
+    if let Err(e) = &made {
+        FAILED.lock().unwrap_or_else(|e| e.into_inner()).push((at, what, e.clone()));
+    }
+    made
+}
+
+fn prepared(opts: &Options, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
+    let dir = opts.dir.join("beds");
     let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
     if let Ok(text) = std::fs::read_to_string(&info_path) {
         if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
@@ -160,26 +174,6 @@ fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
 
 /// Runs (or resumes, or reads back) a trial.
 pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
-    // Tests run side by side and two may ask for one trial (6 reuses a drag of 3): the second
-    // waits for the first and then reads what it wrote.
-    let lock = held_name(&opts.dir.join("trials").join(&trial.name));
-    let _held = lock.lock().unwrap_or_else(|e| e.into_inner());
-    run_unlocked(opts, trial, progress)
-}
-
-/// One lock per trial file stem in this process.
-fn held_name(path: &std::path::Path) -> std::sync::Arc<std::sync::Mutex<()>> {
-    static HELD: std::sync::Mutex<Vec<(PathBuf, std::sync::Arc<std::sync::Mutex<()>>)>> = std::sync::Mutex::new(Vec::new());
-    let mut held = HELD.lock().unwrap_or_else(|e| e.into_inner());
-    if let Some((_, l)) = held.iter().find(|(p, _)| p == path) {
-        return l.clone();
-    }
-    let l = std::sync::Arc::new(std::sync::Mutex::new(()));
-    held.push((path.to_path_buf(), l.clone()));
-    l
-}
-
-fn run_unlocked(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
     let dir = opts.dir.join("trials");
     let (csv, mcap, ck, partial_path) = (dir.join(format!("{}.csv", trial.name)), dir.join(format!("{}.mcap", trial.name)), dir.join(format!("{}.ck", trial.name)), dir.join(format!("{}.records.json", trial.name)));
     let done = dir.join(format!("{}.json", trial.name));
