@@ -520,7 +520,7 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
         for (label, set) in &combos {
             for value in arr {
                 let text = match value {
-                    toml::Value::String(s) if !s.contains(['/', '\\']) => s.clone(),
+                    toml::Value::String(s) if !s.contains(['/', '\\']) && !(distinct && names_a_file(s)) => s.clone(),
                     toml::Value::String(s) if distinct => stem(s),
                     toml::Value::String(s) => s.trim_start_matches(['/', '\\']).replace(['/', '\\'], "_"),
                     other => other.to_string(),
@@ -534,6 +534,12 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
         combos = next;
     }
     Ok(combos)
+}
+
+/// Whether a swept string reads as a file's name (`law.toml`): a stem and an alphabetic extension.
+fn names_a_file(s: &str) -> bool {
+    let p = std::path::Path::new(s);
+    p.file_stem().is_some_and(|x| !x.is_empty()) && p.extension().is_some_and(|e| !e.is_empty() && e.to_string_lossy().chars().all(|c| c.is_ascii_alphabetic()))
 }
 
 fn set_dotted(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
@@ -601,6 +607,8 @@ mm_per_px = 0.5
         assert_eq!(sweep("\"laws/a.toml\", \"/x/b.toml\""), ["rft_lawa", "rft_lawb"]);
         // Two files of one name in different folders: the whole path, no separator left.
         assert_eq!(sweep("\"p/law.toml\", \"/q/law.toml\""), ["rft_lawp_law.toml", "rft_lawq_law.toml"]);
+        // Bare file names (beside the scene) by their stems too.
+        assert_eq!(sweep("\"a.toml\", \"b.toml\""), ["rft_lawa", "rft_lawb"]);
     }
 
     #[test]
