@@ -36,14 +36,10 @@ pub fn plastic_spec(opts: &Options) -> BedSpec {
 /// same poured bed made 240 mm deep — 40 grains, the penetration's trend over 0.5–2 m/s
 /// (86–137 mm, about 34 mm per m/s) carried to 3 m/s (≈ 170 mm) plus more than a ball's
 /// diameter. The thesis' container was 23 grains deep (§4.2), where our 3 m/s ball would touch
-/// the floor as well. The quick suite's half-size ball stops well inside the small bed, which
-/// it shares with test 4.
+/// the floor as well. (The quick suite's half-size ball stops well inside the small bed, which
+/// it shares with test 4: see [`beds_of`].)
 pub fn impact_spec(opts: &Options) -> BedSpec {
-    let mut spec = plastic_spec(opts);
-    if !opts.quick {
-        spec.depth = 0.24;
-    }
-    spec
+    BedSpec { depth: 0.24, ..plastic_spec(opts) }
 }
 
 /// A bed to prepare: the name it is kept under in `DIR/beds/`, and its spec.

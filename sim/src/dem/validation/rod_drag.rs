@@ -209,17 +209,18 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut by_angle = Table { name: "rod-drag-angle".into(), columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
     let mut fig = Figure { name: "rod-drag-angle".into(), title: format!("Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)", 1e3 * rod(opts).diameter, 1e3 * rod(opts).length, 1e3 * rod(opts).depth), x_label: "ψ (degrees)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
     let mut trace = Figure { name: "rod-drag-trace".into(), title: "Rod drag against distance dragged".into(), x_label: "distance (mm)".into(), y_label: "drag (N)".into(), series: Vec::new() };
-    // Every drag of the test side by side first, each once; the tables below read them back.
+    // Every drag of the test side by side first, each once; the tables below take them from here.
     let mut wanted: Vec<(f64, f64)> = vec![(90.0, 0.05)];
     for w in angles(opts).into_iter().map(|psi| (psi, 0.05)).chain(std::iter::once((90.0, reference_speed(opts)))).chain(speeds(opts).into_iter().map(|v| (90.0, v))) {
         if !wanted.contains(&w) {
             wanted.push(w);
         }
     }
-    super::par_trials(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
+    let drags = super::par_trials(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
+    let drag_at = |psi: f64, v: f64| drags[wanted.iter().position(|&w| w == (psi, v)).expect("every drag asked for is in `wanted`")].clone();
     let (mut psis, mut forces) = (Vec::new(), Vec::new());
     for psi in angles(opts) {
-        let d = rod_drag(opts, &bed, psi, 0.05, dt, progress)?;
+        let d = drag_at(psi, 0.05);
         progress(&format!("rod ψ = {psi:.0}°: drag {:.3} ± {:.3} N", d.drag, d.drag_se));
         let mut row = cells(&[psi, 0.05, d.drag, d.drag_se, d.lift, d.side]);
         row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s)]);
@@ -247,9 +248,9 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
     let (mut all_within, mut worst, mut worst_allow) = (true, 0.0f64, 0.0f64);
     let v_ref = reference_speed(opts);
-    let reference = rod_drag(opts, &bed, 90.0, v_ref, dt, progress)?;
+    let reference = drag_at(90.0, v_ref);
     for v in speeds(opts) {
-        let d = rod_drag(opts, &bed, 90.0, v, dt, progress)?;
+        let d = drag_at(90.0, v);
         progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
         let mut row = cells(&[90.0, v, d.drag, d.drag_se, d.lift, d.side]);
         row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s), format!("{:.4}", inertial_number(rod(opts), v, bed.phi, Medium::glass_3mm().diameter_m))]);
