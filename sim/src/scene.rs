@@ -50,8 +50,8 @@ pub enum Tier {
 /// The DEM tier's options (`[dem]`): clearance to the walls and floor, the travel the bed is
 /// long enough for (a fraction of wave speed × duration), the time step (default: the
 /// medium's), the bed's seed, particle–body friction in place of the medium's, and whether only
-/// the grains within the margin of the body are simulated (`window`, default true: the domain
-/// moves with the body, see [`crate::dem::engine::Window`]), and whether the body starts turned
+/// the grains near the body are simulated (`window`: those within the margin of a segment by
+/// default, see [`crate::dem::swimmer::SwimWindow`]; the domain moves with the body), and whether the body starts turned
 /// so that it travels along the bed (`align`, default true: by the direction the medium's RFT
 /// law predicts, when `media/rft-<medium>.toml` or the medium's `rft_law` is there).
 #[derive(Clone, PartialEq)]
@@ -64,7 +64,7 @@ pub struct DemOptions {
     pub mu_pp: Option<f64>,
     /// The grains' tangential law (`friction = "spring"` (default) or `"coulomb"`).
     pub friction: crate::dem::contact::Tangential,
-    pub window: bool,
+    pub window: crate::dem::swimmer::SwimWindow,
     pub align: bool,
 }
 
@@ -294,7 +294,11 @@ impl Scene {
             None => crate::dem::contact::Tangential::default(),
             Some(name) => crate::dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e))?,
         };
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window: d.boolean("window")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
+        let window = match d.table.get("window") {
+            None => crate::dem::swimmer::SwimWindow::Around,
+            Some(v) => crate::dem::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
+        };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, align: d.boolean("align")?.unwrap_or(true) };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -593,7 +597,7 @@ mm_per_px = 0.5
         let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
         let d = dem("").unwrap();
         assert_eq!(d.friction, crate::dem::contact::Tangential::Spring);
-        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: true, align: true }");
+        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, align: true }");
         let c = dem("friction = \"coulomb\"\n").unwrap();
         assert_eq!(c.friction, crate::dem::contact::Tangential::Coulomb);
         assert!(format!("{c:?}").contains("friction: Coulomb"));
@@ -640,15 +644,21 @@ mm_per_px = 0.5
         assert!(e.contains("`dem`"), "[dem] in a kinematic scene: {e}");
     }
 
-    /// `[dem] window`: on unless a scene turns it off; a value that is not true/false is
-    /// refused by name.
+    /// `[dem] window`: around the body unless a scene asks for the span along the bed or the
+    /// whole bed; another value is refused by name.
     #[test]
     fn dem_window_option() {
         let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
-        assert!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.window);
-        assert!(!Scene::parse(&format!("{dem}\n[dem]\nwindow = false\n"), Path::new("s.toml")).unwrap()[0].dem.window);
-        let e = Scene::parse(&format!("{dem}\n[dem]\nwindow = 3\n"), Path::new("s.toml")).unwrap_err().to_string();
-        assert!(e.contains("dem.window"), "{e}");
+        use crate::dem::swimmer::SwimWindow;
+        let window = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.window);
+        assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.window, SwimWindow::Around);
+        assert_eq!(window("window = true").unwrap(), SwimWindow::Around);
+        assert_eq!(window("window = \"along\"").unwrap(), SwimWindow::Along);
+        assert_eq!(window("window = false").unwrap(), SwimWindow::Whole);
+        for bad in ["window = 3", "window = \"box\""] {
+            let e = window(bad).unwrap_err().to_string();
+            assert!(e.contains("dem.window") && e.contains("\"along\""), "{e}");
+        }
     }
 
     /// `[dem] align`: a DEM scene beside the shipped media carries the medium's RFT law (for

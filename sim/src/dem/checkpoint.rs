@@ -214,8 +214,11 @@ pub fn encode(e: &Engine) -> Vec<u8> {
     match e.window() {
         None => o.u(0),
         Some(w) => {
-            o.u(1);
+            o.u(if w.around.is_some() { 2 } else { 1 });
             w.lo.iter().chain(&w.hi).for_each(|&x| o.f(x));
+            if let Some(around) = w.around {
+                o.f(around);
+            }
         }
     }
     o.u(match e.cell_order() {
@@ -269,7 +272,8 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     } else {
         match i.u()? {
             0 => None,
-            1 => Some(Window { lo: i.v3()?, hi: i.v3()? }),
+            1 => Some(Window::boxed(i.v3()?, i.v3()?)),
+            2 => Some(Window { lo: i.v3()?, hi: i.v3()?, around: Some(i.f()?) }),
             _ => return Err(format!("{}: corrupt checkpoint (unknown window flag)", path.display())),
         }
     };
@@ -346,7 +350,7 @@ mod tests {
         // Only the grains at x < 15 mm simulated, the arrays in slabs across x: the window and
         // the cell order are part of the state.
         e.set_cell_order(CellOrder::Slabs);
-        e.set_window(Some(Window { lo: [-1.0; 3], hi: [0.015, 1.0, 1.0] }));
+        e.set_window(Some(Window::boxed([-1.0; 3], [0.015, 1.0, 1.0])));
         e
     }
 

@@ -200,16 +200,37 @@ pub struct Engine {
 /// on the grains inside as a rough, rigid boundary (they touch neither walls nor intruders, so
 /// a window must hold every intruder with a margin). A swimmer's window moves with it: the
 /// domain grows ahead of the body and is trimmed behind it.
+///
+/// With `around` set, a grain inside the box is simulated only while its centre lies within
+/// that distance (m) of an intruder's surface: the region a moving body can disturb, rather
+/// than the box around it (a swimmer's wave fills a fraction of its bounding box).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Window {
     pub lo: V3,
     pub hi: V3,
+    pub around: Option<f64>,
 }
 
 impl Window {
+    /// The box alone.
+    pub fn boxed(lo: V3, hi: V3) -> Window {
+        Window { lo, hi, around: None }
+    }
+
+    /// Whether a grain at `x` is simulated, the window grown by `extra` (m) every way; `bodies`
+    /// are the engine's intruders with their bounding radii.
     #[inline]
-    pub fn holds(&self, x: V3) -> bool {
-        (0..3).all(|k| x[k] >= self.lo[k] && x[k] <= self.hi[k])
+    pub fn simulates(&self, x: V3, bodies: &[(&Intruder, f64)], extra: f64) -> bool {
+        if !(0..3).all(|k| x[k] >= self.lo[k] - extra && x[k] <= self.hi[k] + extra) {
+            return false;
+        }
+        let Some(around) = self.around else { return true };
+        let within = around + extra;
+        bodies.iter().any(|&(b, bound)| {
+            let d = sub(x, b.pos);
+            let reach = bound + within;
+            dot(d, d) < reach * reach && b.holds(x, within)
+        })
     }
 }
 
@@ -332,13 +353,15 @@ impl Engine {
             return;
         };
         let p = &mut self.particles;
-        self.frozen = p.pos.par_iter().map(|&x| !w.holds(x)).collect();
+        let bodies: Vec<(&Intruder, f64)> = self.intruders.iter().map(|b| (b, b.solid.bound())).collect();
+        let bodies = &bodies[..];
+        self.frozen = p.pos.par_iter().map(|&x| !w.simulates(x, bodies, 0.0)).collect();
         // A held grain listed with a simulated one is within a contact range and a skin of it
         // now (each has moved less than half a skin since the lists were built): a block with no
-        // grain within a cell and a skin of the window pairs only held grains with held grains.
+        // grain within a cell and a skin of the window pairs only held grains with held grains
+        // (within that of a simulated grain is within the window grown by it).
         let m = self.grid.cell + self.neighbours.skin;
-        let reach = Window { lo: w.lo.map(|x| x - m), hi: w.hi.map(|x| x + m) };
-        self.busy = if self.skip_idle { p.pos.par_chunks(BLOCK).map(|block| block.iter().any(|&x| reach.holds(x))).collect() } else { Vec::new() };
+        self.busy = if self.skip_idle { p.pos.par_chunks(BLOCK).map(|block| block.iter().any(|&x| w.simulates(x, bodies, m))).collect() } else { Vec::new() };
         let frozen = &self.frozen;
         p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(self.force.par_iter_mut().zip(self.torque.par_iter_mut())).enumerate().for_each(|(i, ((v, w), (f, t)))| {
             if frozen[i] {
@@ -918,10 +941,10 @@ mod tests {
             })
         };
         let (_, free, _) = run(1, None);
-        let (_, whole, held) = run(1, Some(Window { lo: [-1.0; 3], hi: [1.0; 3] }));
+        let (_, whole, held) = run(1, Some(Window::boxed([-1.0; 3], [1.0; 3])));
         assert_eq!(free, whole, "a window over the whole box");
         assert_eq!(held, 0);
-        let half = Window { lo: [-1.0; 3], hi: [0.015, 1.0, 1.0] };
+        let half = Window::boxed([-1.0; 3], [0.015, 1.0, 1.0]);
         let (before, after, held) = run(1, Some(half));
         assert!(held > 100 && held < after.len() - 100, "{held} of {} held", after.len());
         let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
@@ -965,7 +988,7 @@ mod tests {
                 for k in 0..1200 {
                     if k % 100 == 0 {
                         let x0 = 0.01 + 0.01 * (k / 100) as f64 / 12.0;
-                        e.set_window(Some(Window { lo: [x0 - 0.01, -1.0, -1.0], hi: [x0 + 0.02, 1.0, 1.0] }));
+                        e.set_window(Some(Window::boxed([x0 - 0.01, -1.0, -1.0], [x0 + 0.02, 1.0, 1.0])));
                         idle = idle.max(e.idle_blocks());
                     }
                     e.step();
@@ -984,6 +1007,63 @@ mod tests {
         assert_eq!(skipped, three, "the same on 3 threads");
         let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
         let far = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.05).map(|(k, &id)| (k, at(&skipped, id))).collect::<Vec<_>>();
+        assert!(far.len() > 300);
+        for (k, j) in far {
+            assert_eq!(skipped.pos[j], before.pos[k]);
+        }
+    }
+
+    /// A window around a body simulates exactly the grains within its distance of the body's
+    /// surface (moved with the body), holds the others where they are, and skipping the blocks
+    /// that leaves idle gives the same bits as stepping them — on any number of threads.
+    #[test]
+    fn a_window_around_a_body_follows_it() {
+        use crate::dem::intruder::Motion;
+        use crate::dem::solid::Solid;
+        use crate::dem::vec3;
+        let m = Medium::glass_3mm();
+        let around = 0.008;
+        let run = |threads: usize, skip: bool| {
+            let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.1484, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
+            stir(&mut p, 7);
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.15, 0.02, 0.03], 1e-5);
+                e.skip_idle = skip;
+                e.set_cell_order(CellOrder::Slabs);
+                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.008, 0.008]), [0.03, 0.01, 0.012], vec3::about_z(0.4), m.particle_body, Motion::Prescribed);
+                plate.vel = [0.5, 0.0, 0.0];
+                e.remove_particles(|x, r| plate.holds(x, r));
+                e.add_intruder(plate);
+                let before = e.particles.clone();
+                let (mut idle, mut held) = (0, 0);
+                for k in 0..1200 {
+                    if k % 100 == 0 {
+                        e.set_window(Some(Window { lo: [-1.0; 3], hi: [1.0; 3], around: Some(around) }));
+                        let body = &e.intruders[0];
+                        for (i, &x) in e.particles.pos.iter().enumerate() {
+                            assert_eq!(e.frozen[i], !body.holds(x, around), "grain {i} at {x:?}");
+                        }
+                        idle = idle.max(e.idle_blocks());
+                        held = held.max(e.frozen_count());
+                    }
+                    e.step();
+                }
+                (before, e.particles.clone(), e.intruders[0].force, idle, held)
+            })
+        };
+        let (before, skipped, force, idle, held) = run(1, true);
+        assert!(idle >= 2, "{idle} blocks idle of {}", skipped.len().div_ceil(BLOCK));
+        assert!(held > skipped.len() / 2 && held < skipped.len() - 100, "{held} of {} held", skipped.len());
+        assert!(force[0] < 0.0, "the grains resist the plate: {force:?}");
+        let (_, stepped, stepped_force, none, _) = run(1, false);
+        assert_eq!(none, 0);
+        assert_eq!((&skipped, force), (&stepped, stepped_force), "skipping idle blocks changed the grains");
+        let (_, three, three_force, _, _) = run(3, true);
+        assert_eq!((&skipped, force), (&three, three_force), "the same on 3 threads");
+        // Grains that never came within reach of the plate's path (6 mm along x) stayed put.
+        let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
+        let far: Vec<(usize, usize)> = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.07).map(|(k, &id)| (k, at(&skipped, id))).collect();
         assert!(far.len() > 300);
         for (k, j) in far {
             assert_eq!(skipped.pos[j], before.pos[k]);

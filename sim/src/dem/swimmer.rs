@@ -16,9 +16,9 @@
 //! The bed spans what the body sweeps plus a margin — its length, a travel allowance ahead, its
 //! lateral reach — not a lab container; a body that comes within the margin of an end wall stops
 //! the run with an error that says so. The bed is prepared once along the whole path (and kept),
-//! but only the grains within the margin of the body's reach along it are simulated: a window
-//! moved with the body at every record, the grains ahead of it joining from rest as it comes,
-//! those behind held where the body left them ([`super::engine::Window`]).
+//! but only the grains within the margin of the body are simulated: a window moved with the
+//! body at every record, the grains it comes near joining from rest, those it leaves held where
+//! they are ([`super::engine::Window`], [`SwimWindow`]).
 
 use super::bed::{BedSpec, Packing};
 use super::checkpoint;
@@ -53,19 +53,45 @@ pub struct Setup {
     pub seed: u64,
     /// Records of the body every this many seconds (and the window moved with it as often).
     pub record_every_s: f64,
-    /// Whether only the grains within `margin` of the body's reach along the bed are simulated
-    /// (the rest held fixed): the domain moves with the body — grown ahead, trimmed behind.
-    pub window: bool,
+    /// Which grains are simulated (the rest held fixed): the domain moves with the body.
+    pub window: SwimWindow,
     /// The angle (rad) from the body's mean axis at t = 0 to the direction it will travel
     /// ([`predicted_travel_turn`]): the body starts turned back by it, so that it travels along
     /// the bed rather than drifting towards a side wall.
     pub travel_turn: f64,
 }
 
+/// Which of a swim's grains are simulated, the others held fixed where they are (`[dem] window`
+/// of a scene: `"around"`, the default, or `true`; `"along"`; `false`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum SwimWindow {
+    /// Every grain of the bed.
+    Whole,
+    /// The grains within the margin of the body's reach along the bed (x), across the bed's
+    /// whole width and depth.
+    Along,
+    /// The grains within the margin of a segment's surface: the swath the body can disturb now
+    /// (a travelling wave fills a fraction of its bounding box).
+    Around,
+}
+
+impl SwimWindow {
+    /// The window of a scene's `[dem] window` value.
+    pub fn parse(value: &toml::Value) -> Result<SwimWindow, String> {
+        match value {
+            toml::Value::Boolean(false) => Ok(SwimWindow::Whole),
+            toml::Value::Boolean(true) => Ok(SwimWindow::Around),
+            toml::Value::String(s) if s == "around" => Ok(SwimWindow::Around),
+            toml::Value::String(s) if s == "along" => Ok(SwimWindow::Along),
+            other => Err(format!("expected \"around\", \"along\", true or false, found {other}")),
+        }
+    }
+}
+
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: true, travel_turn: 0.0 }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, travel_turn: 0.0 }
     }
 }
 
@@ -243,7 +269,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let bed = trial::bed(&opts, &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
     let mut e = checkpoint::load(&bed.checkpoint)?;
-    if setup.window {
+    if setup.window != SwimWindow::Whole {
         // The window moves along x: cells in slabs across x put the grains it holds in whole
         // blocks, skipped outright.
         e.set_cell_order(CellOrder::Slabs);
@@ -286,7 +312,11 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     for s in segments {
         e.add_intruder(s);
     }
-    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{}", e.particles.len(), carved, if setup.window { format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin) } else { String::new() }));
+    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{}", e.particles.len(), carved, match setup.window {
+        SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
+        SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
+        SwimWindow::Whole => String::new(),
+    }));
 
     let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
     let mut records = Vec::new();
@@ -298,7 +328,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     // Both in the coordinates of the later records: from `origin`, the frame turned by φ.
     let mut centre_per_cycle = vec![[1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]];
     // The simulated window: the bed's whole width and depth, along it the body's reach plus the
-    // margin each way, moved with the body at every record.
+    // margin each way — and within that, with `Around`, only the grains within the margin of a
+    // segment — moved with the body at every record.
     let reach: Vec<f64> = (0..n).map(|i| segment_reach(lengths[i], widths[i])).collect();
     let window_of = |segments: &[Intruder]| {
         let (mut lo, mut hi) = (f64::MAX, f64::MIN);
@@ -306,7 +337,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             lo = lo.min(s.pos[0] - r);
             hi = hi.max(s.pos[0] + r);
         }
-        Window { lo: [lo - setup.margin, f64::MIN, f64::MIN], hi: [hi + setup.margin, f64::MAX, f64::MAX] }
+        Window { lo: [lo - setup.margin, f64::MIN, f64::MIN], hi: [hi + setup.margin, f64::MAX, f64::MAX], around: (setup.window == SwimWindow::Around).then_some(setup.margin) }
     };
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
     let split0 = [e.time_neighbours_s, e.time_forces_s, e.time_integrate_s];
@@ -342,7 +373,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             s.omega = [0.0, 0.0, omega + spin];
         }
         if step % record_every == 0 {
-            if setup.window {
+            if setup.window != SwimWindow::Whole {
                 e.set_window(Some(window_of(&e.intruders)));
             }
             active_sum += (e.particles.len() - e.frozen_count()) as f64;
@@ -552,7 +583,7 @@ mod tests {
         // pushing on the body, or none ahead joining — is caught here; the full-size comparison
         // is in docs/reproduction.md.
         assert!(a.mean_active_particles < 0.9 * a.particles as f64, "{} of {} simulated", a.mean_active_particles, a.particles);
-        setup.window = false;
+        setup.window = SwimWindow::Whole;
         let whole = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         assert_eq!(whole.mean_active_particles, whole.particles as f64);
         let ratio = a.wave_efficiency / whole.wave_efficiency;
