@@ -65,6 +65,9 @@ pub struct DemOptions {
     /// The grains' tangential law (`friction = "spring"` (default) or `"coulomb"`).
     pub friction: crate::dem::contact::Tangential,
     pub window: crate::dem::swimmer::SwimWindow,
+    /// Whether the joints that open wide enough to take a grain wear caps (`joint_caps`, default
+    /// true: [`crate::dem::joint_cap`]).
+    pub joint_caps: bool,
     pub align: bool,
 }
 
@@ -77,7 +80,7 @@ impl std::fmt::Debug for DemOptions {
         if self.friction != crate::dem::contact::Tangential::Spring {
             d.field("friction", &self.friction);
         }
-        d.field("window", &self.window).field("align", &self.align).finish()
+        d.field("window", &self.window).field("joint_caps", &self.joint_caps).field("align", &self.align).finish()
     }
 }
 
@@ -286,7 +289,7 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "align"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "joint_caps", "align"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
@@ -298,7 +301,7 @@ impl Scene {
             None => crate::dem::swimmer::SwimWindow::Around,
             Some(v) => crate::dem::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
         };
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, align: d.boolean("align")?.unwrap_or(true) };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -597,7 +600,7 @@ mm_per_px = 0.5
         let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
         let d = dem("").unwrap();
         assert_eq!(d.friction, crate::dem::contact::Tangential::Spring);
-        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, align: true }");
+        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, joint_caps: true, align: true }");
         let c = dem("friction = \"coulomb\"\n").unwrap();
         assert_eq!(c.friction, crate::dem::contact::Tangential::Coulomb);
         assert!(format!("{c:?}").contains("friction: Coulomb"));

@@ -395,6 +395,24 @@ mod tests {
         assert_ne!(e.particles.vel, springs.particles.vel);
     }
 
+    /// A window around the bodies comes back as it was, holds the same grains, and the run
+    /// goes on with the same bits.
+    #[test]
+    fn a_window_around_the_bodies_is_kept() {
+        let mut e = engine();
+        e.set_window(Some(Window { lo: [-1.0; 3], hi: [1.0; 3], around: Some(0.005) }));
+        let back = decode(&encode(&e), Path::new("c.ck")).unwrap();
+        assert_eq!(back.window(), e.window());
+        assert!(e.frozen_count() > 10 && e.frozen_count() < e.particles.len() - 10, "{} held", e.frozen_count());
+        assert_eq!(back.frozen_count(), e.frozen_count());
+        let (mut a, mut b) = (e, back);
+        for _ in 0..300 {
+            a.step();
+            b.step();
+        }
+        assert_eq!(a.particles, b.particles);
+    }
+
     #[test]
     fn damaged_files_are_refused_with_their_name() {
         let bytes = encode(&engine());

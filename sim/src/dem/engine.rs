@@ -19,7 +19,7 @@ use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::spring_history::{self, surface_key, surface_spring, WALLS};
-use super::vec3::{cross, dot, scale, sub, V3};
+use super::vec3::{self, cross, dot, scale, sub, V3};
 use rayon::prelude::*;
 
 /// The neighbour lists' skin, in largest diameters.
@@ -192,7 +192,16 @@ pub struct Engine {
     skip_idle: bool,
     /// The deepest overlap of a grain with an intruder since [`Engine::take_peak_intruder_overlap`],
     /// as a fraction of the grain's radius (a diagnostic: not part of the state).
-    peak_intruder_overlap: f64,
+    peak_intruder_overlap: PeakOverlap,
+}
+
+/// A grain's deepest overlap with an intruder (fraction of the grain's radius), which intruder,
+/// and where on it (the contact point in the intruder's frame, m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PeakOverlap {
+    pub fraction: f64,
+    pub intruder: usize,
+    pub local: V3,
 }
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
@@ -250,7 +259,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, peak_intruder_overlap: 0.0 }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, peak_intruder_overlap: PeakOverlap::default() }
     }
 
     /// Simulated time (s).
@@ -492,7 +501,7 @@ impl Engine {
         // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
         // its particles' half lists once — j's share added on the spot in the same block, put
         // in its slot otherwise — and the block's share of each intruder's force and torque.
-        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>, f64);
+        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>, PeakOverlap);
         let per_block: Vec<BlockOut> = self
             .force
             .par_chunks_mut(BLOCK)
@@ -502,14 +511,14 @@ impl Engine {
             .map(|(b, ((fs, ts), (out, springs)))| {
                 if !busy_block(busy, b) {
                     // All held, paired only with held grains: forces zero since they were held.
-                    return (Vec::new(), Vec::new(), 0.0);
+                    return (Vec::new(), Vec::new(), PeakOverlap::default());
                 }
                 let lo = b * BLOCK;
                 let first_slot = neighbours.slot_start[b] as usize;
                 let first_pair = neighbours.start[lo] as usize;
                 let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); intruders.len()];
                 let mut touching = Vec::new();
-                let mut peak_overlap = 0.0f64;
+                let mut peak_overlap = PeakOverlap::default();
                 // The intruders whose bounding spheres reach the box of this block's simulated
                 // grains (most blocks meet a few of a body's segments, or none), and the box
                 // that holds those: a grain outside it touches none.
@@ -580,7 +589,9 @@ impl Engine {
                             for &s in &nearby {
                                 let (body, acc) = (&intruders[s], &mut share[s]);
                                 if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
-                                    peak_overlap = peak_overlap.max(delta / ri);
+                                    if delta / ri > peak_overlap.fraction {
+                                        peak_overlap = PeakOverlap { fraction: delta / ri, intruder: s, local: vec3::apply_t(&body.rot, sub(point, body.pos)) };
+                                    }
                                     let key = surface_key(p.id[i], WALLS + s as u64);
                                     let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h, stop_of(&body.law, || mi, step_dt));
                                     add(df, dt);
@@ -663,7 +674,9 @@ impl Engine {
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
         let mut shares = Vec::with_capacity(per_block.len());
         for (share, touching, peak) in per_block {
-            self.peak_intruder_overlap = self.peak_intruder_overlap.max(peak);
+            if peak.fraction > self.peak_intruder_overlap.fraction {
+                self.peak_intruder_overlap = peak;
+            }
             shares.push(share);
             surface.extend(touching);
         }
@@ -723,7 +736,12 @@ impl Engine {
     /// thesis chose its hardness to keep them under 0.4 % of a radius); far deeper ones mean grains
     /// crushed between surfaces closing on them.
     pub fn take_peak_intruder_overlap(&mut self) -> f64 {
-        std::mem::take(&mut self.peak_intruder_overlap)
+        std::mem::take(&mut self.peak_intruder_overlap).fraction
+    }
+
+    /// Where that deepest overlap is (not reset): the intruder and the contact point in its frame.
+    pub fn peak_intruder_contact(&self) -> PeakOverlap {
+        self.peak_intruder_overlap
     }
 
     pub fn step(&mut self) {

@@ -14,6 +14,7 @@ pub mod cell_list;
 pub mod contact;
 pub mod engine;
 pub mod intruder;
+pub mod joint_cap;
 pub mod media;
 pub mod neighbour_list;
 pub mod solid;

@@ -23,6 +23,7 @@
 use super::bed::{BedSpec, Packing};
 use super::checkpoint;
 use super::intruder::{Intruder, Motion};
+use super::joint_cap::{self, JointCap};
 use super::media::Medium;
 use super::solid::Solid;
 use super::validation::{trial, Options};
@@ -55,6 +56,8 @@ pub struct Setup {
     pub record_every_s: f64,
     /// Which grains are simulated (the rest held fixed): the domain moves with the body.
     pub window: SwimWindow,
+    /// Whether the joints that open wide enough to take a grain wear a cap ([`super::joint_cap`]).
+    pub joint_caps: bool,
     /// The angle (rad) from the body's mean axis at t = 0 to the direction it will travel
     /// ([`predicted_travel_turn`]): the body starts turned back by it, so that it travels along
     /// the bed rather than drifting towards a side wall.
@@ -91,7 +94,7 @@ impl SwimWindow {
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, travel_turn: 0.0 }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0 }
     }
 }
 
@@ -252,6 +255,14 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     };
     let inertia: Vec<f64> = (0..n).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
 
+    // Caps over the joints that open wide enough over a cycle to take a grain.
+    let caps: Vec<JointCap> = if setup.joint_caps {
+        let angles: Vec<Vec<f64>> = (0..32).map(|k| frame_at(body, gait, geometry, k as f64 * period / 32.0, &mass).theta).collect();
+        joint_cap::caps_needed(&angles, &widths, m.diameter_m / 2.0)
+    } else {
+        Vec::new()
+    };
+
     let head_frame = geometry.is_none();
     let mean_axis = |fr: &Frame| mean_axis(fr, &mass, head_frame);
     let (lo, hi) = sweep(body, gait, geometry, &mass, &lengths, &widths, -setup.travel_turn);
@@ -308,11 +319,23 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let segments: Vec<Intruder> = (0..n)
         .map(|i| Intruder::new(&format!("segment{i}"), Solid::cuboid([lengths[i], widths[i], height]), pose(&now, com_w, phi, i), vec3::about_z(now.theta[i] + phi), m.particle_body, Motion::Prescribed))
         .collect();
-    let carved = e.remove_particles(|x, r| segments.iter().any(|s| s.holds(x, r)));
-    for s in segments {
+    let joint_at = |fr: &Frame, c: &JointCap| joint_cap::joint_point(&fr.centre, &fr.theta, &lengths, c.joint);
+    let cap_bodies: Vec<Intruder> = caps
+        .iter()
+        .map(|c| {
+            let (solid, rot) = joint_cap::cap_solid(c, height);
+            let p = joint_at(&now, c);
+            let arm = turn(phi, [p[0] - now.com[0], p[1] - now.com[1]]);
+            Intruder::new(&format!("joint{}", c.joint), solid, [com_w[0] + arm[0], com_w[1] + arm[1], z], rot, m.particle_body, Motion::Prescribed)
+        })
+        .collect();
+    let carved = e.remove_particles(|x, r| segments.iter().chain(&cap_bodies).any(|s| s.holds(x, r)));
+    // The segments first (intruders 0..n), then the caps.
+    for s in segments.into_iter().chain(cap_bodies) {
         e.add_intruder(s);
     }
-    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{}", e.particles.len(), carved, match setup.window {
+    let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
+    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{capped}{}", e.particles.len(), carved, match setup.window {
         SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
         SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
         SwimWindow::Whole => String::new(),
@@ -345,6 +368,8 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let cost_so_far = |e: &Engine| DemCost { bed_s: bed_wall_s, neighbours_s: e.time_neighbours_s - split0[0], forces_s: e.time_forces_s - split0[1], integration_s: e.time_integrate_s - split0[2], neighbour_builds: e.neighbour_builds() - builds0 };
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
+    // Records whose deepest overlap (a crushed grain) was on each intruder.
+    let mut crushed_on = vec![0usize; e.intruders.len()];
     for step in 0..steps {
         let t = step as f64 * dt;
         // The shape's rates (central differences over ±dt), the frame's from the momenta.
@@ -369,6 +394,16 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         for (i, (s, (rho, v, spin))) in e.intruders.iter_mut().zip(&arms).enumerate() {
             s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
             s.rot = vec3::about_z(now.theta[i] + phi);
+            s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
+            s.omega = [0.0, 0.0, omega + spin];
+        }
+        // The caps move with their joints, turning at the mean of their two segments' rates.
+        for (c, s) in caps.iter().zip(e.intruders[n..].iter_mut()) {
+            let (p, before, after) = (joint_at(&now, c), joint_at(&prev, c), joint_at(&next, c));
+            let rho = turn(phi, [p[0] - now.com[0], p[1] - now.com[1]]);
+            let v = turn(phi, [(after[0] - before[0]) / (2.0 * h) - cdot[0], (after[1] - before[1]) / (2.0 * h) - cdot[1]]);
+            let spin = 0.5 * (arms[c.joint].2 + arms[c.joint + 1].2);
+            s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
             s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
             s.omega = [0.0, 0.0, omega + spin];
         }
@@ -403,6 +438,14 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if (step + 1) % record_every == 0 {
             let o = frame_origin(com_w, &now, phi);
             frame_path.push([t + dt, o[0], o[1], phi]);
+            let at = e.peak_intruder_contact();
+            if at.fraction > CRUSHED_OVERLAP {
+                crushed_on[at.intruder] += 1;
+                if crushed_on.iter().sum::<usize>() <= 3 {
+                    let (b, l) = (&e.intruders[at.intruder], at.local);
+                    progress(&format!("DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm in the {} frame", b.name, t + dt, 100.0 * at.fraction, 1e3 * l[0], 1e3 * l[1], 1e3 * l[2], b.name));
+                }
+            }
             records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: e.take_peak_intruder_overlap() });
         }
         if step + 1 == next_cycle_step(cycle) {
@@ -423,6 +466,10 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if !com_w[0].is_finite() || !phi.is_finite() {
             return Err(format!("the body's motion diverged at t = {t:.4} s"));
         }
+    }
+    if crushed_on.iter().any(|&c| c > 0) {
+        let on: Vec<String> = e.intruders.iter().zip(&crushed_on).filter(|(_, &c)| c > 0).map(|(b, c)| format!("{} {c}", b.name)).collect();
+        progress(&format!("DEM swim: records with a crushed grain, by where: {}", on.join(", ")));
     }
     frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
     let whole = centre_per_cycle.len() - 1;
