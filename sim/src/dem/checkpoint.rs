@@ -400,7 +400,7 @@ mod tests {
     #[test]
     fn a_window_around_the_bodies_is_kept() {
         let mut e = engine();
-        e.set_window(Some(Window { lo: [-1.0; 3], hi: [1.0; 3], around: Some(0.005) }));
+        e.set_window(Some(Window { lo: [-1.0; 3], hi: [1.0; 3], around: Some(0.01) }));
         let back = decode(&encode(&e), Path::new("c.ck")).unwrap();
         assert_eq!(back.window(), e.window());
         assert!(e.frozen_count() > 10 && e.frozen_count() < e.particles.len() - 10, "{} held", e.frozen_count());
