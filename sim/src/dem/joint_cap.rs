@@ -99,6 +99,65 @@ mod tests {
         assert!(caps_needed(&wrapped, &[0.028, 0.028], 0.003).is_empty());
     }
 
+    /// A box swinging ±50° about its joint with a fixed one, in a bed of 3 mm glass: bare, the
+    /// wedge that opens at the outer corners takes grains and crushes them as it closes (overlaps
+    /// far past [`crate::dem::swimmer::CRUSHED_OVERLAP`]); capped, the same swing crushes none.
+    #[test]
+    fn a_cap_keeps_grains_out_of_a_closing_joint() {
+        use crate::dem::engine::{lattice_bed, Engine};
+        use crate::dem::intruder::{Intruder, Motion};
+        use crate::dem::media::Medium;
+        use crate::dem::swimmer::CRUSHED_OVERLAP;
+        let m = Medium::glass_3mm();
+        let (length, width, height) = (0.02, 0.01, 0.01);
+        let joint = [0.03, 0.02, 0.014];
+        let (amp, f) = (50f64.to_radians(), 4.0);
+        let mut settled = Engine::new(lattice_bed([0.0016; 3], [0.0584, 0.0384, 0.03], 0.00305, 0.003, 2470.0), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
+        for _ in 0..3000 {
+            settled.step();
+        }
+        let crushed = |capped: bool| {
+            let mut e = Engine::new(settled.particles.clone(), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
+            let fixed = Intruder::new("fixed", Solid::cuboid([length, width, height]), [joint[0] - length / 2.0, joint[1], joint[2]], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
+            let swing = Intruder::new("swing", Solid::cuboid([length, width, height]), [joint[0] + length / 2.0, joint[1], joint[2]], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
+            let mut bodies = vec![fixed, swing];
+            if capped {
+                let (solid, rot) = cap_solid(&JointCap { joint: 0, diameter: width }, height);
+                bodies.push(Intruder::new("cap", solid, joint, rot, m.particle_body, Motion::Prescribed));
+            }
+            e.remove_particles(|x, r| bodies.iter().any(|b| b.holds(x, r)));
+            for b in bodies {
+                e.add_intruder(b);
+            }
+            let (mut records, mut peak) = (0, 0.0f64);
+            let steps = (1.0 / f / e.dt).round() as usize;
+            for k in 0..steps {
+                let t = k as f64 * e.dt;
+                let (beta, rate) = (amp * (std::f64::consts::TAU * f * t).sin(), amp * std::f64::consts::TAU * f * (std::f64::consts::TAU * f * t).cos());
+                let arm = [0.5 * length * beta.cos(), 0.5 * length * beta.sin(), 0.0];
+                let s = &mut e.intruders[1];
+                s.pos = [joint[0] + arm[0], joint[1] + arm[1], joint[2]];
+                s.rot = vec3::about_z(beta);
+                s.vel = [-rate * arm[1], rate * arm[0], 0.0];
+                s.omega = [0.0, 0.0, rate];
+                if capped {
+                    e.intruders[2].omega = [0.0, 0.0, 0.5 * rate];
+                }
+                e.step();
+                if (k + 1) % 83 == 0 {
+                    let p = e.take_peak_intruder_overlap();
+                    peak = peak.max(p);
+                    records += (p > CRUSHED_OVERLAP) as usize;
+                }
+            }
+            (records, peak)
+        };
+        let (bare, bare_peak) = crushed(false);
+        let (capped, capped_peak) = crushed(true);
+        assert!(bare > 0 && bare_peak > 2.0 * CRUSHED_OVERLAP, "bare: {bare} records crushed, peak {bare_peak}");
+        assert!(capped == 0 && capped_peak < CRUSHED_OVERLAP, "capped: {capped} records crushed, peak {capped_peak}");
+    }
+
     /// The cap stands upright: its surface is the body's height tall and the width across.
     #[test]
     fn the_cap_stands_upright() {
