@@ -18,7 +18,8 @@
 //! the run with an error that says so. The bed is prepared once along the whole path (and kept),
 //! but only the grains within the margin of the body are simulated: a window moved with the
 //! body at every record, the grains it comes near joining from rest, those it leaves held where
-//! they are ([`super::engine::Window`], [`SwimWindow`]).
+//! they are ([`super::engine::Window`], [`SwimWindow`]). Joints whose wedge opens wide enough to
+//! take a grain wear caps ([`super::joint_cap`]), as the thesis' robot wears a skin.
 
 use super::bed::{BedSpec, Packing};
 use super::checkpoint;
@@ -580,9 +581,15 @@ mod tests {
         let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.4, periods_on_body: 1.0, frequency_hz: 10.0 };
         let bend = crate::bend::tightest_bend(&body, &gait, 64);
         assert!(bend.ratio() < 0.8, "{bend:?}");
-        let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
-        assert!(a.crushed_s > 0.0 && a.peak_overlap > 1.5 * CRUSHED_OVERLAP, "peak overlap {} of a radius, crushed for {} s", a.peak_overlap, a.crushed_s);
-        assert_eq!(a.crushed_s, a.records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64 * 1e-3);
+        let mut said = Vec::new();
+        let a = swim(&body, &gait, &setup, dir.path(), &mut |m| said.push(m.to_string())).unwrap();
+        // Its joints are capped (they open wide at this bend), and the fold's inside still
+        // closes on grains; the log says on which part of the body.
+        assert!(said.iter().any(|m| m.contains("joints capped")), "{said:?}");
+        assert!(said.iter().any(|m| m.contains("records with a crushed grain, by where: segment")), "{said:?}");
+        assert!(a.crushed_s > 0.0 && a.peak_overlap > CRUSHED_OVERLAP, "peak overlap {} of a radius, crushed for {} s", a.peak_overlap, a.crushed_s);
+        let records = a.records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64;
+        assert!((a.crushed_s - records * 1e-3).abs() < 1e-12, "{} s against {records} records", a.crushed_s);
     }
 
     /// The sandfish shrunk to 4 cm (8 segments), widened 1.5× so a few grains span it.
