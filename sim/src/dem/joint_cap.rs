@@ -1,17 +1,18 @@
 //! Caps over a DEM body's joints: a vertical cylinder of the body's width at each joint whose
-//! wedge can take a grain.
+//! wedge can take a grain whole.
 //!
 //! A chain of box segments hinged at their ends opens a wedge on the outside of every bent
 //! joint: the two end faces part by `w · sin(|β| / 2)` at the outer corners (w the narrower
-//! segment's width, β the joint angle). Where that gap passes a grain's radius, grains slip in
+//! segment's width, β the joint angle). Where that gap passes a grain's diameter, grains slip in
 //! while the joint opens and are crushed between the end faces when it closes — far past the
 //! contact law's range, and their reaction kicks the body (the 7-segment robot's joints swing
 //! ±50°: 12 mm at the corners for 6 mm grains). The thesis' robot wears a skin over its joints
 //! (Lycra over latex, §4.1.2) that keeps grains out; a cylinder of the segment's width centred on
 //! the joint fills the wedge up to the corners, so the body's outline is closed, as that skin's
 //! is. The caps are massless: they carry the grains' forces to the body and add nothing to its
-//! inertia. A joint that never opens so wide (the 50-segment sandfish's, a tenth of that) gets no
-//! cap.
+//! inertia. A joint that never opens so wide gets no cap: the 50-segment sandfish's open 1.7 mm
+//! at most (A/λ 0.2), where a 3 mm grain pokes in a quarter of a millimetre and its swims crushed
+//! none.
 
 use super::solid::Solid;
 use super::vec3::{self, M3};
@@ -47,14 +48,14 @@ pub fn joint_point(centre: &[[f64; 2]], theta: &[f64], lengths: &[f64], j: usize
 }
 
 /// The joints that need a cap: those whose largest angle over `angles` (the segments' angles at
-/// instants over a cycle) opens the outer corners wider than `grain_radius`.
-pub fn caps_needed(angles: &[Vec<f64>], widths: &[f64], grain_radius: f64) -> Vec<JointCap> {
+/// instants over a cycle) opens the outer corners wider than `grain_diameter`.
+pub fn caps_needed(angles: &[Vec<f64>], widths: &[f64], grain_diameter: f64) -> Vec<JointCap> {
     let n = widths.len();
     (0..n.saturating_sub(1))
         .filter_map(|j| {
             let beta = angles.iter().map(|th| wrap(th[j + 1] - th[j]).abs()).fold(0.0, f64::max);
             let w = widths[j].min(widths[j + 1]);
-            (w * (beta / 2.0).sin() > grain_radius).then_some(JointCap { joint: j, diameter: w })
+            (w * (beta / 2.0).sin() > grain_diameter).then_some(JointCap { joint: j, diameter: w })
         })
         .collect()
 }
@@ -87,16 +88,18 @@ mod tests {
     }
 
     /// A joint swinging ±50° with 28 mm segments opens 12 mm at the corners: capped for 6 mm
-    /// grains; one swinging ±0.16 rad with 16 mm segments opens 1.3 mm: not capped for 3 mm.
+    /// grains; one swinging ±0.22 rad with 16 mm segments opens 1.7 mm: not capped for 3 mm.
     #[test]
     fn wide_openings_are_capped_narrow_ones_not() {
         let swing = |amp: f64| (0..32).map(|k| vec![0.0, amp * (k as f64 / 32.0 * std::f64::consts::TAU).sin()]).collect::<Vec<_>>();
-        let caps = caps_needed(&swing(50f64.to_radians()), &[0.028, 0.028], 0.003);
+        let caps = caps_needed(&swing(50f64.to_radians()), &[0.028, 0.028], 0.006);
         assert_eq!(caps, vec![JointCap { joint: 0, diameter: 0.028 }]);
-        assert!(caps_needed(&swing(0.16), &[0.016, 0.016], 0.0015).is_empty());
+        assert!(caps_needed(&swing(0.22), &[0.016, 0.016], 0.003).is_empty());
+        // 35° with 12 mm segments opens 3.6 mm: capped for 3 mm grains.
+        assert_eq!(caps_needed(&swing(35f64.to_radians()), &[0.012, 0.012], 0.003).len(), 1);
         // Angles that wrap past ±π are the same small bend.
         let wrapped = vec![vec![3.1, -3.1]];
-        assert!(caps_needed(&wrapped, &[0.028, 0.028], 0.003).is_empty());
+        assert!(caps_needed(&wrapped, &[0.028, 0.028], 0.006).is_empty());
     }
 
     /// A box swinging ±50° about its joint with a fixed one, in a bed of 3 mm glass: bare, the

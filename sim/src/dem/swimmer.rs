@@ -259,7 +259,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     // Caps over the joints that open wide enough over a cycle to take a grain.
     let caps: Vec<JointCap> = if setup.joint_caps {
         let angles: Vec<Vec<f64>> = (0..32).map(|k| frame_at(body, gait, geometry, k as f64 * period / 32.0, &mass).theta).collect();
-        joint_cap::caps_needed(&angles, &widths, m.diameter_m / 2.0)
+        joint_cap::caps_needed(&angles, &widths, m.diameter_m)
     } else {
         Vec::new()
     };
