@@ -732,16 +732,11 @@ impl Engine {
 
     /// One velocity-Verlet step.
     /// The deepest overlap of a grain with an intruder since the last call (fraction of the
-    /// grain's radius), and starts the next watch. The contact law holds for small overlaps (the
+    /// grain's radius, on which intruder and where), and starts the next watch. The contact law holds for small overlaps (the
     /// thesis chose its hardness to keep them under 0.4 % of a radius); far deeper ones mean grains
     /// crushed between surfaces closing on them.
-    pub fn take_peak_intruder_overlap(&mut self) -> f64 {
-        std::mem::take(&mut self.peak_intruder_overlap).fraction
-    }
-
-    /// Where that deepest overlap is (not reset): the intruder and the contact point in its frame.
-    pub fn peak_intruder_contact(&self) -> PeakOverlap {
-        self.peak_intruder_overlap
+    pub fn take_peak_intruder_overlap(&mut self) -> PeakOverlap {
+        std::mem::take(&mut self.peak_intruder_overlap)
     }
 
     pub fn step(&mut self) {

@@ -148,7 +148,7 @@ mod tests {
                 }
                 e.step();
                 if (k + 1) % 83 == 0 {
-                    let p = e.take_peak_intruder_overlap();
+                    let p = e.take_peak_intruder_overlap().fraction;
                     peak = peak.max(p);
                     records += (p > CRUSHED_OVERLAP) as usize;
                 }

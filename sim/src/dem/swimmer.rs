@@ -321,12 +321,16 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         .map(|i| Intruder::new(&format!("segment{i}"), Solid::cuboid([lengths[i], widths[i], height]), pose(&now, com_w, phi, i), vec3::about_z(now.theta[i] + phi), m.particle_body, Motion::Prescribed))
         .collect();
     let joint_at = |fr: &Frame, c: &JointCap| joint_cap::joint_point(&fr.centre, &fr.theta, &lengths, c.joint);
+    // A joint's arm from the centre of mass in the world, the frame turned by φ.
+    let joint_arm = |fr: &Frame, c: &JointCap, phi: f64| {
+        let p = joint_at(fr, c);
+        turn(phi, [p[0] - fr.com[0], p[1] - fr.com[1]])
+    };
     let cap_bodies: Vec<Intruder> = caps
         .iter()
         .map(|c| {
             let (solid, rot) = joint_cap::cap_solid(c, height);
-            let p = joint_at(&now, c);
-            let arm = turn(phi, [p[0] - now.com[0], p[1] - now.com[1]]);
+            let arm = joint_arm(&now, c, phi);
             Intruder::new(&format!("joint{}", c.joint), solid, [com_w[0] + arm[0], com_w[1] + arm[1], z], rot, m.particle_body, Motion::Prescribed)
         })
         .collect();
@@ -400,8 +404,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         }
         // The caps move with their joints, turning at the mean of their two segments' rates.
         for (c, s) in caps.iter().zip(e.intruders[n..].iter_mut()) {
-            let (p, before, after) = (joint_at(&now, c), joint_at(&prev, c), joint_at(&next, c));
-            let rho = turn(phi, [p[0] - now.com[0], p[1] - now.com[1]]);
+            let (rho, before, after) = (joint_arm(&now, c, phi), joint_at(&prev, c), joint_at(&next, c));
             let v = turn(phi, [(after[0] - before[0]) / (2.0 * h) - cdot[0], (after[1] - before[1]) / (2.0 * h) - cdot[1]]);
             let spin = 0.5 * (arms[c.joint].2 + arms[c.joint + 1].2);
             s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
@@ -439,7 +442,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if (step + 1) % record_every == 0 {
             let o = frame_origin(com_w, &now, phi);
             frame_path.push([t + dt, o[0], o[1], phi]);
-            let at = e.peak_intruder_contact();
+            let at = e.take_peak_intruder_overlap();
             if at.fraction > CRUSHED_OVERLAP {
                 crushed_on[at.intruder] += 1;
                 if crushed_on.iter().sum::<usize>() <= 3 {
@@ -447,7 +450,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
                     progress(&format!("DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm in the {} frame", b.name, t + dt, 100.0 * at.fraction, 1e3 * l[0], 1e3 * l[1], 1e3 * l[2], b.name));
                 }
             }
-            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: e.take_peak_intruder_overlap() });
+            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: at.fraction });
         }
         if step + 1 == next_cycle_step(cycle) {
             centre_per_cycle.push([1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]);
