@@ -91,6 +91,10 @@ enum Command {
         /// Where the table goes (default RFT_OUT/tier-agreement.csv).
         #[arg(long)]
         out: Option<PathBuf>,
+        /// Keep the table's other rows: the pairs found here replace the rows of the same
+        /// scene and point, or are added (to rerun one scene without rerunning them all).
+        #[arg(long)]
+        update: bool,
     },
     /// Simulated runs beside measured ones: two `process` outputs grouped by metadata, with the
     /// differences of η, A/λ, f and speed (SIM_OUT/compare.csv).
@@ -312,7 +316,7 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
         Command::Reproduce { tier, scenes, out, force, earlier } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force, &earlier),
-        Command::Tiers { rft_out, dem_out, out } => tiers::tiers(&rft_out, &dem_out, out.as_deref()),
+        Command::Tiers { rft_out, dem_out, out, update } => tiers::tiers(&rft_out, &dem_out, out.as_deref(), update),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
             demo::demo(&out, cli.quiet)

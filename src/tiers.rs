@@ -68,7 +68,22 @@ fn stem(scene: &str) -> &str {
     scene.strip_suffix("-rft").or_else(|| scene.strip_suffix("-dem")).unwrap_or(scene)
 }
 
-pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>) -> anyhow::Result<i32> {
+/// `fresh` over the rows of `kept`: a fresh pair takes the place of the kept row of the same body,
+/// medium, scene and point; the rest of both are kept in order (kept rows first).
+fn merged(kept: Vec<AgreementRow>, fresh: Vec<AgreementRow>) -> Vec<AgreementRow> {
+    let same = |a: &AgreementRow, b: &AgreementRow| (&a.body, &a.medium, &a.scene, &a.label) == (&b.body, &b.medium, &b.scene, &b.label);
+    let mut rows: Vec<AgreementRow> = kept.into_iter().map(|k| fresh.iter().find(|f| same(f, &k)).cloned().unwrap_or(k)).collect();
+    for f in fresh {
+        if !rows.iter().any(|r| same(r, &f)) {
+            rows.push(f);
+        }
+    }
+    rows
+}
+
+/// Pairs the tiers' runs into the table at `out` (default RFT_OUT/tier-agreement.csv); with
+/// `update` the table's other rows are kept and only the pairs found here replaced or added.
+pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow::Result<i32> {
     let (r_rows, d_rows) = (read_runs(rft)?, read_runs(dem)?);
     let key = |r: &BTreeMap<String, String>| (stem(&r["scene"]).to_string(), r["label"].clone());
     let dem_by: BTreeMap<(String, String), &BTreeMap<String, String>> = d_rows.iter().filter(|r| r["tier"] == "dem").map(|r| (key(r), r)).collect();
@@ -92,6 +107,11 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>) -> anyhow::Result<i32> 
     }
     anyhow::ensure!(!rows.is_empty(), "no scene of {} has a partner in {} (pairs are sandfish-rft with sandfish-dem, and so on)", rft.join("reproduction.csv").display(), dem.join("reproduction.csv").display());
     let target = out.map(Path::to_path_buf).unwrap_or_else(|| rft.join("tier-agreement.csv"));
+    let fresh = rows.len();
+    if update {
+        let kept = sandswim_sim::tier_choice::read_table(&target).map_err(|e| anyhow::anyhow!("--update keeps the rows of the table there: {e}"))?;
+        rows = merged(kept, rows);
+    }
     let mut csv = String::from(AgreementRow::HEADER);
     csv.push('\n');
     for row in &rows {
@@ -104,6 +124,7 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>) -> anyhow::Result<i32> 
         let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {:+.0} % | {:.3} | {:.3} | {} | {:.4} | {:.0}, {} |", r.scene, r.label, r.eta_rft, r.eta_dem, 100.0 * r.difference(), r.bl_rft, r.bl_dem, if r.agrees() { "yes" } else { "no" }, r.wall_rft_s, r.wall_dem_s, r.particles_dem);
     }
     print!("{md}");
-    println!("tiers: {} pairs, {} where the RFT agrees; {}", rows.len(), rows.iter().filter(|r| r.agrees()).count(), target.display());
+    let updated = if update { format!(" ({fresh} paired here, the rest kept)") } else { String::new() };
+    println!("tiers: {} pairs{updated}, {} where the RFT agrees; {}", rows.len(), rows.iter().filter(|r| r.agrees()).count(), target.display());
     Ok(0)
 }

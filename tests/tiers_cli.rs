@@ -41,6 +41,14 @@ fn the_table_pairs_the_tiers_and_auto_follows_it() {
     let out = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(t.join("t2.csv")).assert().success().get_output().stdout.clone();
     let text = String::from_utf8_lossy(&out);
     assert!(text.contains("| sandfish |  | 0.470 | 0.500 | -6 % |") && text.contains("1 pairs, 1 where"), "{text}");
+    // --update replaces the sandfish's row of the first table and keeps the robot's.
+    let out = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(&table).arg("--update").assert().success().get_output().stdout.clone();
+    let text = String::from_utf8_lossy(&out);
+    assert!(text.contains("2 pairs (1 paired here, the rest kept), 1 where"), "{text}");
+    let rows = std::fs::read_to_string(&table).unwrap();
+    assert!(rows.lines().nth(1).unwrap().starts_with("sandfish,glass-3mm,sandfish,,0.47000,0.50000,") && rows.lines().nth(2).unwrap().starts_with("robot,plastic-6mm,robot,,0.61000,0.36000,") && rows.lines().count() == 3, "{rows}");
+    let err = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(t.join("none.csv")).arg("--update").assert().failure().get_output().stderr.clone();
+    assert!(String::from_utf8_lossy(&err).contains("none.csv"), "{}", String::from_utf8_lossy(&err));
     let err = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("media")).assert().failure().get_output().stderr.clone();
     assert!(String::from_utf8_lossy(&err).contains("neither a reproduction.csv nor run folders"));
 
