@@ -162,12 +162,11 @@ fn process_tracks_rendered_runs_head_first() {
 
 /// A body that barely advances (A/λ 0.05 at η 0.05, as the DEM sandfish at its smallest
 /// amplitude) covers the core of its path in every frame the background is built from. With
-/// the whole ghost of it left in the background its A/λ came back 44 % high; now +6.4 %, η
-/// within 0.002. The round trip's 2 % is not met here: the faint ghost left (under 4 σ of the
-/// bed's texture) is not removed, as removing it smooths the bed behind moving and
-/// low-contrast bodies too (docs/tracking.md, "Run length"). This guards the 10 % it holds.
+/// the whole ghost of it left in the background its A/λ came back 44 % high, with de-ghosting
+/// +6.4 %; with each sample's body also found against the bed without the bodies (blind to the
+/// ghost) +1.4 %, η within 0.001: the round trip's 2 % holds here too.
 #[test]
-fn a_barely_moving_swimmer_round_trips_within_ten_percent() {
+fn a_barely_moving_swimmer_round_trips_within_two_percent() {
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo("scenes/sandfish-kinematic.toml")).unwrap();
     let text = text.replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05").replace("wave_efficiency = 0.54", "wave_efficiency = 0.05").replace("frequency_hz = 3.0", "frequency_hz = 2.0");
@@ -184,7 +183,7 @@ fn a_barely_moving_swimmer_round_trips_within_ten_percent() {
     assert!((got("wave_efficiency") - want("wave_efficiency")).abs() < 0.02, "η {} vs {}", got("wave_efficiency"), want("wave_efficiency"));
     let a_l = got("amplitude_to_wavelength") / want("amplitude_to_wavelength") - 1.0;
     eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", got("wave_efficiency"), want("wave_efficiency"), got("amplitude_to_wavelength"), want("amplitude_to_wavelength"));
-    assert!(a_l.abs() < 0.10, "A/λ {} vs {} ({:+.1} %)", got("amplitude_to_wavelength"), want("amplitude_to_wavelength"), 100.0 * a_l);
+    assert!(a_l.abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", got("amplitude_to_wavelength"), want("amplitude_to_wavelength"), 100.0 * a_l);
 }
 
 /// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the

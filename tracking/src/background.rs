@@ -96,6 +96,23 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
     (out, n)
 }
 
+/// The bed without the bodies: the median of each 16 px block of `bg` over its pixels not
+/// `suspect` (bodies lay there in half the samples or more; a block left with too few takes its
+/// neighbours' mean), interpolated between block centres; outside the field `bg` as it is. No
+/// grain texture, and no ghost of a body that never uncovered the core of its path.
+pub fn bed_without(bg: &Gray, fov: &[u8], suspect: &[u8]) -> Gray {
+    let b = 16usize;
+    let (gw, gh) = (bg.w.div_ceil(b), bg.h.div_ceil(b));
+    let smooth = interpolate(&block_medians(bg, fov, b, |i| suspect[i] == 0), gw, gh, b, bg.w, bg.h);
+    let mut out = bg.clone();
+    for (o, s) in out.data.iter_mut().zip(smooth) {
+        if s.is_finite() {
+            *o = s;
+        }
+    }
+    out
+}
+
 /// The median of each `b`×`b` block of `bg` over its in-field pixels that `keep` (by index):
 /// NaN for a block mostly outside the field; a block inside it with under a quarter of its
 /// pixels kept takes the mean of its neighbours' ([`fill_inward`]).

@@ -4,7 +4,7 @@
 //! the intensifier's circular field masked out, a threshold between noise and body, closing, and the body blob
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
-use crate::background::{deghost, inpaint, temporal_median, temporal_quantile};
+use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal_quantile};
 use crate::components::{label, Component};
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
@@ -201,27 +201,33 @@ impl Segmenter {
         // Each sample is segmented in full once; later rounds look only around where its body
         // was (the region grown by a margin well beyond the mask's dilation).
         let mut rois = vec![Rect::full(w, h); samples.len()];
-        for _ in 0..4 {
+        // A body that never uncovers the core of its path leaves there a ghost bright enough
+        // that each sample's mask, against it, misses the body's core — and the pixels so
+        // "seen" keep the ghost in the median, round after round. So after the first round,
+        // where bodies lay in half the samples or more, each sample is also segmented against
+        // the bed without them (the block medians of the pixels bodies seldom covered): that
+        // mask is blind to the ghost, and a pixel counts as body where either mask has it.
+        let mut beside_ghost: Option<Vec<(Rect, Vec<u8>)>> = None;
+        for round in 0..4 {
             // How many samples' bodies (grown) cover each pixel.
             let mut covered = vec![0u16; w * h];
             use rayon::prelude::*;
-            let masks: Vec<(Rect, Vec<u8>)> = samples
+            let mut masks: Vec<(Rect, Vec<u8>)> = samples
                 .par_iter()
                 .zip(rois.par_iter_mut())
                 .map(|(f, roi)| {
                     let s = seg.segment(f, *roi, &Continuity::default());
-                    // Against a background that still holds a ghost, the body's mask loses
-                    // its core: sealed and filled, it covers the whole body.
-                    let whole = fill_holes(&close_r(&s.mask, s.w(), s.h(), 3), s.w(), s.h());
-                    let dilated = crate::morphology::dilate_r(&whole, s.w(), s.h(), 4);
                     let this = *roi;
                     *roi = match &s.body {
                         Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16, w, h),
                         None => Rect::full(w, h),
                     };
-                    (this, dilated)
+                    (this, grown_body(&s))
                 })
                 .collect();
+            if let Some(extra) = &beside_ghost {
+                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
+            }
             let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1;
             for m in &masks {
                 for y in m.0.y0..m.0.y1 {
@@ -261,6 +267,11 @@ impl Segmenter {
             // A body in half the samples or more may have left its ghost there (1), in three
             // quarters or more a faint one is likely (2).
             let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
+            if round == 0 && suspect.iter().any(|&v| v > 0) {
+                let mut plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), polarity, view);
+                plain.sign = sign;
+                beside_ghost = Some(samples.par_iter().zip(&rois).map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default())))).collect());
+            }
             let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
             seg = Segmenter::estimate(samples, bg, polarity, view);
             // Polarity was settled against the median; keep it.
@@ -428,6 +439,28 @@ impl Segmenter {
         let d = dilate(&seg.mask, seg.w(), seg.h());
         d.iter().zip(&seg.mask).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect()
     }
+}
+
+/// A sample's body mask for the background: against a background that still holds a ghost the
+/// mask loses its core, so it is sealed (closing, 3 px) and its holes filled, then grown by 4 px
+/// (the blur at its edge).
+fn grown_body(s: &Segmentation) -> Vec<u8> {
+    let whole = fill_holes(&close_r(&s.mask, s.w(), s.h(), 3), s.w(), s.h());
+    crate::morphology::dilate_r(&whole, s.w(), s.h(), 4)
+}
+
+/// Two masks (each on its own rectangle) as one on the rectangle holding both.
+fn union(a: &(Rect, Vec<u8>), b: &(Rect, Vec<u8>)) -> (Rect, Vec<u8>) {
+    let r = Rect { x0: a.0.x0.min(b.0.x0), y0: a.0.y0.min(b.0.y0), x1: a.0.x1.max(b.0.x1), y1: a.0.y1.max(b.0.y1) };
+    let mut mask = vec![0u8; r.width() * r.height()];
+    for (rect, m) in [a, b] {
+        for y in rect.y0..rect.y1 {
+            for x in rect.x0..rect.x1 {
+                mask[(y - r.y0) * r.width() + x - r.x0] |= m[(y - rect.y0) * rect.width() + x - rect.x0];
+            }
+        }
+    }
+    (r, mask)
 }
 
 /// The closest pixels of two labelled components (brute force over their boundary samples).

@@ -130,13 +130,13 @@ fn visible_light_runs_track_dark_on_light() {
 
 /// A body that barely advances (η 0.05 at A/λ 0.05: it moves less than its width over the
 /// run) covers the core of its path in every background sample; the background must not keep
-/// a ghost of it, or the mask loses the body's core (a ghost left the model 3.7 px and the
-/// contour 4.4 px off the true centre line; now 0.76 and 1.07 px). The bed under that core is
-/// never seen: filled smooth, it lacks the grain texture the frames show there, and a faint
-/// ghost (under 4 σ of the bed's texture) is left around it, so the bounds are looser than a
-/// moving body's.
+/// a ghost of it, or the mask loses the body's core (a whole ghost left the model 3.7 px and the
+/// contour 4.4 px off the true centre line; de-ghosting, 0.76 and 1.07 px; with each sample's
+/// mask also taken against the bed without the bodies, 0.44 and 0.77 px). The bed under that
+/// core is never seen: filled smooth, it lacks the grain texture the frames show there, so the
+/// bounds are looser than a moving body's.
 #[test]
 fn a_body_that_barely_moves_leaves_no_ghost() {
     let slow = SCENE.replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05").replace("wave_efficiency = 0.54", "wave_efficiency = 0.05");
-    check_methods(&slow, "acc-slow", &[(Method::Model, 0.9), (Method::Contour, 1.3)]);
+    check_methods(&slow, "acc-slow", &[(Method::Model, 0.6), (Method::Contour, 1.0)]);
 }
