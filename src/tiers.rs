@@ -68,14 +68,16 @@ fn stem(scene: &str) -> &str {
     scene.strip_suffix("-rft").or_else(|| scene.strip_suffix("-dem")).unwrap_or(scene)
 }
 
-/// `fresh` over the rows of `kept`: a fresh pair takes the place of the kept row of the same body,
-/// medium, scene and point; the rest of both are kept in order (kept rows first).
-fn merged(kept: Vec<AgreementRow>, fresh: Vec<AgreementRow>) -> Vec<AgreementRow> {
+/// `fresh` over the rows of `kept` (each with its line as written): a fresh pair takes the place
+/// of the kept row of the same body, medium, scene and point; the rest of both are kept in order
+/// (kept rows first, their lines as they were).
+fn merged(kept: Vec<(AgreementRow, String)>, fresh: Vec<AgreementRow>) -> Vec<(AgreementRow, String)> {
     let same = |a: &AgreementRow, b: &AgreementRow| (&a.body, &a.medium, &a.scene, &a.label) == (&b.body, &b.medium, &b.scene, &b.label);
-    let mut rows: Vec<AgreementRow> = kept.into_iter().map(|k| fresh.iter().find(|f| same(f, &k)).cloned().unwrap_or(k)).collect();
+    let mut rows: Vec<(AgreementRow, String)> = kept.into_iter().map(|k| fresh.iter().find(|f| same(f, &k.0)).map(|f| (f.clone(), f.csv())).unwrap_or(k)).collect();
     for f in fresh {
-        if !rows.iter().any(|r| same(r, &f)) {
-            rows.push(f);
+        if !rows.iter().any(|r| same(&r.0, &f)) {
+            let line = f.csv();
+            rows.push((f, line));
         }
     }
     rows
@@ -108,14 +110,22 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
     anyhow::ensure!(!rows.is_empty(), "no scene of {} has a partner in {} (pairs are sandfish-rft with sandfish-dem, and so on)", rft.join("reproduction.csv").display(), dem.join("reproduction.csv").display());
     let target = out.map(Path::to_path_buf).unwrap_or_else(|| rft.join("tier-agreement.csv"));
     let fresh = rows.len();
-    if update {
+    let lines: Vec<(AgreementRow, String)> = if update {
         let kept = sandswim_sim::tier_choice::read_table(&target).map_err(|e| anyhow::anyhow!("--update keeps the rows of the table there: {e}"))?;
-        rows = merged(kept, rows);
-    }
+        let text = std::fs::read_to_string(&target)?;
+        let written = text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(str::to_string);
+        merged(kept.into_iter().zip(written).collect(), rows)
+    } else {
+        rows.into_iter().map(|r| {
+            let line = r.csv();
+            (r, line)
+        }).collect()
+    };
+    let rows: Vec<AgreementRow> = lines.iter().map(|(r, _)| r.clone()).collect();
     let mut csv = String::from(AgreementRow::HEADER);
     csv.push('\n');
-    for row in &rows {
-        csv.push_str(&row.csv());
+    for (_, line) in &lines {
+        csv.push_str(line);
         csv.push('\n');
     }
     sandswim_ingest::atomic_file::write_bytes_atomic(&target, csv.as_bytes())?;

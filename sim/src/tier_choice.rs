@@ -77,7 +77,8 @@ pub fn choose(rows: &[AgreementRow], body: &str, medium: &str) -> (crate::scene:
     }
     let worst = mine.iter().map(|r| r.difference()).fold(0.0f64, |a, d| if d.abs() > a.abs() { d } else { a });
     if mine.iter().all(|r| r.agrees()) {
-        (Tier::Rft, format!("the RFT's η is within {:.0} % of the DEM's on all {} scenes of the {body} in {medium} (worst {:+.1} %): the RFT", 100.0 * AGREES_WITHIN, mine.len(), 100.0 * worst))
+        let scenes = if mine.len() == 1 { "the one scene".to_string() } else { format!("all {} scenes", mine.len()) };
+        (Tier::Rft, format!("the RFT's η is within {:.0} % of the DEM's on {scenes} of the {body} in {medium} run in both (worst {:+.1} %): the RFT", 100.0 * AGREES_WITHIN, 100.0 * worst))
     } else {
         (Tier::Dem, format!("the RFT's η differs from the DEM's by up to {:+.0} % for the {body} in {medium} (more than {:.0} %): the DEM", 100.0 * worst, 100.0 * AGREES_WITHIN))
     }
