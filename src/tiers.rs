@@ -111,8 +111,9 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
     let target = out.map(Path::to_path_buf).unwrap_or_else(|| rft.join("tier-agreement.csv"));
     let fresh = rows.len();
     let lines: Vec<(AgreementRow, String)> = if update {
-        let kept = sandswim_sim::tier_choice::read_table(&target).map_err(|e| anyhow::anyhow!("--update keeps the rows of the table there: {e}"))?;
-        let text = std::fs::read_to_string(&target)?;
+        let keeps = |e: String| anyhow::anyhow!("--update keeps the rows of the table there: {e}");
+        let text = std::fs::read_to_string(&target).map_err(|e| keeps(format!("{}: {e}", target.display())))?;
+        let kept = sandswim_sim::tier_choice::parse_table(&text, &target).map_err(keeps)?;
         let written = text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(str::to_string);
         merged(kept.into_iter().zip(written).collect(), rows)
     } else {

@@ -48,6 +48,12 @@ impl AgreementRow {
 /// Reads a tier-agreement table.
 pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, String> {
     let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)", path.display()))?;
+    parse_table(&text, path)
+}
+
+/// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order:
+/// one per non-empty line after the header.
+pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String> {
     let mut lines = text.lines();
     let header = lines.next().unwrap_or("");
     if header.trim() != AgreementRow::HEADER {
