@@ -74,8 +74,8 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::v
             let dem = dem_swim(scene, out, progress)?;
             if dem.crushed_s > 0.0 {
                 notes.push(format!(
-                    "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, where the contact law holds for well under 1 %): its forces, path and η are not sound",
-                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap
+                    "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, past the {:.0} % that carries {:.0} times the grain's weight: loads a grain caught between closing surfaces takes, not one the bed presses on the body): its forces, path and η are not sound",
+                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap, 100.0 * dem.crushing_overlap, crate::dem::crush::crushing_load_in_weights()
                 ));
             }
             let whole = dem.centre_per_cycle.len() - 1;
@@ -89,7 +89,7 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::v
             m.active_particles = active;
             m.wall_s = wall_s;
             m.cost = Some(dem.cost);
-            m.health = Some(crate::truth::DemHealth { peak_overlap_to_radius: dem.peak_overlap, crushed_s: dem.crushed_s });
+            m.health = Some(crate::truth::DemHealth { peak_overlap_to_radius: dem.peak_overlap, crushing_overlap_to_radius: dem.crushing_overlap, crushed_s: dem.crushed_s });
             m.notes = notes;
             return Ok(m);
         }

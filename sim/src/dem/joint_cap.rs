@@ -104,14 +104,14 @@ mod tests {
 
     /// A box swinging ±50° about its joint with a fixed one, in a bed of 3 mm glass: bare, the
     /// wedge that opens at the outer corners takes grains and crushes them as it closes (overlaps
-    /// far past [`crate::dem::swimmer::CRUSHED_OVERLAP`]); capped, the same swing crushes none.
+    /// far past [`crate::dem::crush::crushing_overlap`]); capped, the same swing crushes none.
     #[test]
     fn a_cap_keeps_grains_out_of_a_closing_joint() {
         use crate::dem::engine::{lattice_bed, Engine};
         use crate::dem::intruder::{Intruder, Motion};
         use crate::dem::media::Medium;
-        use crate::dem::swimmer::CRUSHED_OVERLAP;
         let m = Medium::glass_3mm();
+        let crushing = crate::dem::crush::crushing_overlap(&m);
         let (length, width, height) = (0.02, 0.01, 0.01);
         let joint = [0.03, 0.02, 0.014];
         let (amp, f) = (50f64.to_radians(), 4.0);
@@ -150,15 +150,15 @@ mod tests {
                 if (k + 1) % 83 == 0 {
                     let p = e.take_peak_intruder_overlap().fraction;
                     peak = peak.max(p);
-                    records += (p > CRUSHED_OVERLAP) as usize;
+                    records += (p > crushing) as usize;
                 }
             }
             (records, peak)
         };
         let (bare, bare_peak) = crushed(false);
         let (capped, capped_peak) = crushed(true);
-        assert!(bare > 0 && bare_peak > 2.0 * CRUSHED_OVERLAP, "bare: {bare} records crushed, peak {bare_peak}");
-        assert!(capped == 0 && capped_peak < CRUSHED_OVERLAP, "capped: {capped} records crushed, peak {capped_peak}");
+        assert!(bare > 0 && bare_peak > 2.0 * crushing, "bare: {bare} records crushed past {crushing}, peak {bare_peak}");
+        assert!(capped == 0 && capped_peak < crushing, "capped: {capped} records crushed past {crushing}, peak {capped_peak}");
     }
 
     /// The cap stands upright: its surface is the body's height tall and the width across.

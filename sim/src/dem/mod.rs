@@ -12,6 +12,7 @@ pub mod binary_collision;
 pub mod checkpoint;
 pub mod cell_list;
 pub mod contact;
+pub mod crush;
 pub mod engine;
 pub mod intruder;
 pub mod joint_cap;

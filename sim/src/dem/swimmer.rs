@@ -112,13 +112,6 @@ pub struct Record {
     pub peak_overlap: f64,
 }
 
-/// A grain–segment overlap deeper than this fraction of the grain's radius counts as a crushed
-/// grain: over ten times what the thesis' hardness allows (< 0.4 %, §3.2), and far beyond what a
-/// body pushing through the bed makes (see [`DemSwim::peak_overlap`]). Only segments closing on
-/// a grain from both sides — a body bent tighter than its half-width folds its inside onto
-/// itself ([`crate::bend`]) — press that deep; the crushed grain's reaction kicks the body.
-pub const CRUSHED_OVERLAP: f64 = 0.05;
-
 /// What a DEM swim gives.
 #[derive(Clone, Debug)]
 pub struct DemSwim {
@@ -142,9 +135,11 @@ pub struct DemSwim {
     pub mean_active_particles: f64,
     /// Wall time of the swim (s) and of preparing its bed (0 when it was kept from before).
     pub wall_s: f64,
-    /// The deepest grain–segment overlap of the run (fraction of a radius) and the simulated time
-    /// (s) over which records saw one deeper than [`CRUSHED_OVERLAP`].
+    /// The deepest grain–segment overlap of the run (fraction of a radius), the overlap that
+    /// means a crushed grain of this medium ([`super::crush`]), and the simulated time
+    /// (s) over which records saw one deeper.
     pub peak_overlap: f64,
+    pub crushing_overlap: f64,
     pub crushed_s: f64,
     /// Where the wall time went: the bed (0 when it was kept from before), and the swim's engine
     /// time by part.
@@ -375,6 +370,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let mut cycle = 1;
     // Records whose deepest overlap (a crushed grain) was on each intruder.
     let mut crushed_on = vec![0usize; e.intruders.len()];
+    let crushing = super::crush::crushing_overlap(m);
     for step in 0..steps {
         let t = step as f64 * dt;
         // The shape's rates (central differences over ±dt), the frame's from the momenta.
@@ -443,7 +439,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             let o = frame_origin(com_w, &now, phi);
             frame_path.push([t + dt, o[0], o[1], phi]);
             let at = e.take_peak_intruder_overlap();
-            if at.fraction > CRUSHED_OVERLAP {
+            if at.fraction > crushing {
                 crushed_on[at.intruder] += 1;
                 if crushed_on.iter().sum::<usize>() <= 3 {
                     let (b, l) = (&e.intruders[at.intruder], at.local);
@@ -483,7 +479,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let from = if whole >= 2 { 1 } else { 0 };
     let (a, b) = (centre_per_cycle[from], centre_per_cycle[whole]);
     let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
-    let crushed_s = records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64 * record_every as f64 * dt;
+    let crushed_s = records.iter().filter(|r| r.peak_overlap > crushing).count() as f64 * record_every as f64 * dt;
     let v = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / ((whole - from) as f64 * period);
     Ok(DemSwim {
         frame_path,
@@ -501,6 +497,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         mean_active_particles: active_sum / active_samples.max(1) as f64,
         wall_s: started.elapsed().as_secs_f64(),
         peak_overlap,
+        crushing_overlap: crushing,
         crushed_s,
         cost: cost_so_far(&e),
     })
@@ -590,8 +587,8 @@ mod tests {
         // closes on grains; the log says on which part of the body.
         assert!(said.iter().any(|m| m.contains("joints capped")), "{said:?}");
         assert!(said.iter().any(|m| m.contains("records with a crushed grain, by where: segment")), "{said:?}");
-        assert!(a.crushed_s > 0.0 && a.peak_overlap > CRUSHED_OVERLAP, "peak overlap {} of a radius, crushed for {} s", a.peak_overlap, a.crushed_s);
-        let records = a.records.iter().filter(|r| r.peak_overlap > CRUSHED_OVERLAP).count() as f64;
+        assert!(a.crushed_s > 0.0 && a.peak_overlap > a.crushing_overlap, "peak overlap {} of a radius (crushed past {}), crushed for {} s", a.peak_overlap, a.crushing_overlap, a.crushed_s);
+        let records = a.records.iter().filter(|r| r.peak_overlap > a.crushing_overlap).count() as f64;
         assert!((a.crushed_s - records * 1e-3).abs() < 1e-12, "{} s against {records} records", a.crushed_s);
     }
 
@@ -621,7 +618,7 @@ mod tests {
         let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         // Unfolded, the body's deepest overlap with a grain stays in the contact law's range.
         let bend = crate::bend::tightest_bend(&body, &gait, 64);
-        assert!(!bend.folds() && a.crushed_s == 0.0 && a.peak_overlap < CRUSHED_OVERLAP, "{bend:?}: peak overlap {} of a radius", a.peak_overlap);
+        assert!(!bend.folds() && a.crushed_s == 0.0 && a.peak_overlap < a.crushing_overlap, "{bend:?}: peak overlap {} of a radius (crushed past {})", a.peak_overlap, a.crushing_overlap);
         assert!(a.bed_particles > 500 && a.particles < a.bed_particles, "{} of {}", a.particles, a.bed_particles);
         assert!(a.wave_efficiency > 0.05 && a.wave_efficiency < 1.0, "η = {}", a.wave_efficiency);
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
