@@ -160,18 +160,14 @@ fn process_tracks_rendered_runs_head_first() {
     assert!(summary.lines().next().unwrap().contains("frames_tracked"));
 }
 
-/// A body that barely advances (A/λ 0.05 at η 0.05, as the DEM sandfish at its smallest
-/// amplitude) covers the core of its path in every frame the background is built from. With
-/// the whole ghost of it left in the background its A/λ came back 44 % high, with de-ghosting
-/// +6.4 %; with each sample's body also found against the bed without the bodies (blind to the
-/// ghost) +1.4 %, η within 0.001: the round trip's 2 % holds here too.
-#[test]
-fn a_barely_moving_swimmer_round_trips_within_two_percent() {
+/// The kinematic sandfish's dorsal render, 2 cycles at A/λ `a_l`, η `eta`, 2 Hz, processed:
+/// the fitted and the true η and A/λ.
+fn kinematic_round_trip(a_l: &str, eta: &str) -> ([f64; 2], [f64; 2]) {
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo("scenes/sandfish-kinematic.toml")).unwrap();
-    let text = text.replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05").replace("wave_efficiency = 0.54", "wave_efficiency = 0.05").replace("frequency_hz = 3.0", "frequency_hz = 2.0");
+    let text = text.replace("amplitude_to_wavelength = 0.22", &format!("amplitude_to_wavelength = {a_l}")).replace("wave_efficiency = 0.54", &format!("wave_efficiency = {eta}")).replace("frequency_hz = 3.0", "frequency_hz = 2.0");
     let view = text.find("[[view]]\nkind = \"xray-sagittal\"").unwrap();
-    let scene = tmp.path().join("slow.toml");
+    let scene = tmp.path().join("scene.toml");
     std::fs::write(&scene, text[..view].replace("cycles = 2.5", "cycles = 2")).unwrap();
     let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
     sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
@@ -180,10 +176,33 @@ fn a_barely_moving_swimmer_round_trips_within_two_percent() {
     let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-kinematic/xray-dorsal/fit.json")).unwrap()).unwrap();
     let got = |k: &str| fit["fit"][k]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
     let want = |k: &str| truth[k].as_f64().unwrap();
-    assert!((got("wave_efficiency") - want("wave_efficiency")).abs() < 0.02, "η {} vs {}", got("wave_efficiency"), want("wave_efficiency"));
-    let a_l = got("amplitude_to_wavelength") / want("amplitude_to_wavelength") - 1.0;
     eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", got("wave_efficiency"), want("wave_efficiency"), got("amplitude_to_wavelength"), want("amplitude_to_wavelength"));
-    assert!(a_l.abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", got("amplitude_to_wavelength"), want("amplitude_to_wavelength"), 100.0 * a_l);
+    ([got("wave_efficiency"), want("wave_efficiency")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")])
+}
+
+/// A body that barely advances (A/λ 0.05 at η 0.05, as the DEM sandfish at its smallest
+/// amplitude) covers the core of its path in every frame the background is built from. With
+/// the whole ghost of it left in the background its A/λ came back 44 % high, with de-ghosting
+/// +6.4 %; with each sample's body also found against the bed without the bodies (blind to the
+/// ghost) +1.4 %, η within 0.001: the round trip's 2 % holds here too.
+#[test]
+fn a_barely_moving_swimmer_round_trips_within_two_percent() {
+    let (eta, a_l) = kinematic_round_trip("0.05", "0.05");
+    assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
+    assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
+}
+
+/// A body bent tighter than its width (A/λ 0.4: the radius of curvature half the half-width
+/// at the crests) folds the inside of each bend onto itself, and another part of the body lies
+/// within a body width of the crest's inside: the model tracker's profiles across the body
+/// there take their centroid only over the station's own cross-section (within the radius,
+/// and short of a dip before another part), or the crests come back pulled inwards (A/λ 4 %
+/// low).
+#[test]
+fn a_tightly_bent_swimmer_round_trips_within_two_percent() {
+    let (eta, a_l) = kinematic_round_trip("0.4", "0.87");
+    assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
+    assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
 }
 
 /// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the

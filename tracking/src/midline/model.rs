@@ -80,16 +80,55 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
             let norm = (1.0 + slope * slope).sqrt();
             (base, [(n[0] - slope * t[0]) / norm, (n[1] - slope * t[1]) / norm])
         }).collect();
+        // The brightness across the body, summed over the profiles, sampled once.
+        let span = 2.0 * reach;
+        let n_s = (2.0 * span / step).round() as usize + 1;
+        let at = |k: usize| -span + k as f64 * step;
+        let mut across = vec![0.0; n_s];
+        for (base, dir) in &profiles {
+            for (k, v) in across.iter_mut().enumerate() {
+                let s = at(k);
+                *v += seg.diff_at(base[0] + s * dir[0], base[1] + s * dir[1]).max(0.0);
+            }
+        }
+        // Past the bend's centre of curvature, on its inside, the normal leaves the station's
+        // own cross-section for those of its neighbours (a tight bend folds the body's inside
+        // onto itself), and in a tight wave another part of the body lies within the reach on
+        // the inside: both pull the centroid inwards. So the centroid is taken over a window
+        // symmetric about the centre that stops at the radius of curvature and at the bottom
+        // of a dip between the station's cross-section and another part.
+        let radius = (1.0 + c1 * c1).powf(1.5) / (2.0 * c2.abs()).max(1e-12);
         let mut c = 0.0;
         for _ in 0..3 {
+            let centre = ((c + span) / step).round() as usize;
+            // Outward from the centre the brightness rises to the cross-section's top (while
+            // the centre is still off it), then falls; a dip below half the top that rises
+            // again by a fifth of it is the gap before another part of the body.
+            let own = |dir: isize| -> f64 {
+                let (mut top, mut k) = (across[centre], centre as isize);
+                let (mut low, mut low_k) = (top, centre);
+                loop {
+                    k += dir;
+                    if k < 0 || k as usize >= n_s {
+                        return (at((k - dir) as usize) - c).abs();
+                    }
+                    let v = across[k as usize];
+                    if v > top && low == top {
+                        (top, low, low_k) = (v, v, k as usize);
+                    } else if v < low {
+                        (low, low_k) = (v, k as usize);
+                    } else if low < 0.5 * top && v > low + 0.2 * top {
+                        return (at(low_k) - c).abs();
+                    }
+                }
+            };
+            let window = reach.min(radius).min(own(-1)).min(own(1)).max(step);
             let (mut m0, mut m1) = (0.0, 0.0);
-            for (base, dir) in &profiles {
-                let mut s = c - reach;
-                while s <= c + reach {
-                    let v = seg.diff_at(base[0] + s * dir[0], base[1] + s * dir[1]).max(0.0);
+            for (k, &v) in across.iter().enumerate() {
+                let s = at(k);
+                if (s - c).abs() <= window {
                     m0 += v;
                     m1 += v * s;
-                    s += step;
                 }
             }
             if m0 <= 0.0 {
