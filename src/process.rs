@@ -204,6 +204,8 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                 if let Some(problem) = t.problem.clone() {
                     if t.frames_tracked == 0 {
                         status = RunStatus::Failed;
+                    } else if t.unusable {
+                        status = RunStatus::Rejected;
                     }
                     reason = if reason.is_empty() { problem } else { format!("{problem}; {reason}") };
                 }

@@ -47,6 +47,9 @@ pub struct TrackSummary {
     pub head_certain: bool,
     /// Why tracking could not follow the body, where it could not: the stage, the cause, what to try.
     pub problem: Option<String>,
+    /// The problem makes the tracks unfit to measure from (a marker that is not one): the run
+    /// is rejected, not fitted.
+    pub unusable: bool,
     pub outputs: Vec<PathBuf>,
     /// Seconds building the background, polarity and threshold from the samples.
     pub setup_s: f64,
@@ -625,8 +628,41 @@ fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
             "markers: all {n} markers found in only {tracked} of {} frames (threshold {:.1}, contrast {:.1}); check the markers are in view and brighter than the surface",
             summary.frames, seg.threshold, seg.peak
         ));
+    } else if let Some((i, still, moving)) = still_marker(&rows) {
+        summary.unusable = true;
+        let name = &names[order.iter().position(|&o| o == i).unwrap_or(0)];
+        summary.problem = Some(format!(
+            "markers: `{name}` stood still in {still} of the {moving} frames in which another marker moved: markers on one body travel together, so it is not one of them (a still blob taken for a marker that left the view?); check the body stays in view"
+        ));
     }
     Ok(summary)
+}
+
+/// A marker that stands still while another moves, in over half the frames where one moves
+/// (over a pixel since the frame before, the still one under a fifth of that): markers on one
+/// body travel together, so such a track is something else — a still blob taken for a marker
+/// that left the view. Its index, the frames it stood still and those where one moved.
+fn still_marker(rows: &[(usize, f64, Vec<Option<[f64; 2]>>)]) -> Option<(usize, usize, usize)> {
+    let n = rows.first()?.2.len();
+    let (mut still, mut moving) = (vec![0usize; n], 0usize);
+    for w in rows.windows(2) {
+        let step: Vec<Option<f64>> = (0..n).map(|i| match (w[0].2[i], w[1].2[i]) {
+            (Some(a), Some(b)) => Some((b[0] - a[0]).hypot(b[1] - a[1])),
+            _ => None,
+        }).collect();
+        let fastest = step.iter().flatten().cloned().fold(0.0, f64::max);
+        if fastest <= 1.0 {
+            continue;
+        }
+        moving += 1;
+        for (i, d) in step.iter().enumerate() {
+            if d.is_some_and(|d| d < 0.2 * fastest) {
+                still[i] += 1;
+            }
+        }
+    }
+    let (i, &most) = still.iter().enumerate().max_by_key(|(_, &c)| c)?;
+    (n > 1 && moving >= 10 && most * 2 > moving).then_some((i, most, moving))
 }
 
 /// The frame in colour with the mid-line (green), every 5th station, the head (red) and flags.
@@ -719,4 +755,31 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
 /// Whether a body found in `roi` touches one of its sides that is not the frame's own border.
 fn cut_by(body: &crate::components::Component, roi: Rect, w: usize, h: usize) -> bool {
     (body.x0 == roi.x0 && roi.x0 > 0) || (body.y0 == roi.y0 && roi.y0 > 0) || (body.x1 + 1 == roi.x1 && roi.x1 < w) || (body.y1 + 1 == roi.y1 && roi.y1 < h)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::still_marker;
+
+    /// Two masts on one body travel together; a still blob beside a moving mast is found, and
+    /// so is the marker it stood in for, whichever slot it has.
+    #[test]
+    fn a_still_blob_is_not_a_marker() {
+        let rows = |still_tail: bool| -> Vec<(usize, f64, Vec<Option<[f64; 2]>>)> {
+            (0..40)
+                .map(|k| {
+                    let x = 100.0 + 2.0 * k as f64;
+                    let sway = 3.0 * (0.3 * k as f64).sin();
+                    let tail = if still_tail { [60.0, 40.0] } else { [x - 80.0, 50.0 - sway] };
+                    (k, k as f64 * 0.01, vec![Some(tail), Some([x, 50.0 + sway])])
+                })
+                .collect()
+        };
+        assert_eq!(still_marker(&rows(false)), None);
+        let (i, still, moving) = still_marker(&rows(true)).unwrap();
+        assert_eq!((i, still, moving), (0, 39, 39));
+        // A body at rest: nothing moves, nothing is judged.
+        let rest: Vec<_> = (0..40).map(|k| (k, k as f64, vec![Some([10.0, 10.0]), Some([50.0, 10.0])])).collect();
+        assert_eq!(still_marker(&rest), None);
+    }
 }
