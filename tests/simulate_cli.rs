@@ -161,8 +161,8 @@ fn process_tracks_rendered_runs_head_first() {
 }
 
 /// The kinematic sandfish's dorsal render, 2 cycles at A/λ `a_l`, η `eta`, 2 Hz, processed:
-/// the fitted and the true η and A/λ.
-fn kinematic_round_trip(a_l: &str, eta: &str) -> ([f64; 2], [f64; 2]) {
+/// the fitted η within 0.02 of the true, and A/λ within 2 %.
+fn assert_kinematic_round_trip(a_l: &str, eta: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo("scenes/sandfish-kinematic.toml")).unwrap();
     let text = text.replace("amplitude_to_wavelength = 0.22", &format!("amplitude_to_wavelength = {a_l}")).replace("wave_efficiency = 0.54", &format!("wave_efficiency = {eta}")).replace("frequency_hz = 3.0", "frequency_hz = 2.0");
@@ -176,8 +176,10 @@ fn kinematic_round_trip(a_l: &str, eta: &str) -> ([f64; 2], [f64; 2]) {
     let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-kinematic/xray-dorsal/fit.json")).unwrap()).unwrap();
     let got = |k: &str| fit["fit"][k]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
     let want = |k: &str| truth[k].as_f64().unwrap();
-    eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", got("wave_efficiency"), want("wave_efficiency"), got("amplitude_to_wavelength"), want("amplitude_to_wavelength"));
-    ([got("wave_efficiency"), want("wave_efficiency")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")])
+    let (eta, a_l) = ([got("wave_efficiency"), want("wave_efficiency")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")]);
+    eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", eta[0], eta[1], a_l[0], a_l[1]);
+    assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
+    assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
 }
 
 /// A body that barely advances (A/λ 0.05 at η 0.05, as the DEM sandfish at its smallest
@@ -187,9 +189,7 @@ fn kinematic_round_trip(a_l: &str, eta: &str) -> ([f64; 2], [f64; 2]) {
 /// ghost) +1.4 %, η within 0.001: the round trip's 2 % holds here too.
 #[test]
 fn a_barely_moving_swimmer_round_trips_within_two_percent() {
-    let (eta, a_l) = kinematic_round_trip("0.05", "0.05");
-    assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
-    assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
+    assert_kinematic_round_trip("0.05", "0.05");
 }
 
 /// A body bent tighter than its width (A/λ 0.4: the radius of curvature half the half-width
@@ -200,9 +200,7 @@ fn a_barely_moving_swimmer_round_trips_within_two_percent() {
 /// low).
 #[test]
 fn a_tightly_bent_swimmer_round_trips_within_two_percent() {
-    let (eta, a_l) = kinematic_round_trip("0.4", "0.87");
-    assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
-    assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
+    assert_kinematic_round_trip("0.4", "0.87");
 }
 
 /// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the
