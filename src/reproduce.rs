@@ -63,7 +63,7 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
         anyhow::ensure!(row.get("tier") == tier, "{}: a {} run, where this reproduction is of the {tier} tier", at(), row.get("tier"));
         let mut truth = serde_json::Map::new();
         truth.insert("tier".into(), tier.into());
-        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles", "tightest_bend_to_half_width"].iter()) {
+        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles", "tightest_bend_to_half_width", "wave_efficiency_over_run"].iter()) {
             if let Some(v) = number(name)? {
                 truth.insert(name.to_string(), v.into());
             }
@@ -152,13 +152,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             }
         }
     }
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s\n");
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s,wave_efficiency_over_run\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
         let _ = writeln!(
             csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{},{},{}",
+            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{},{},{},{}",
             r.scene,
             r.label,
             t["tier"].as_str().unwrap_or(""),
@@ -181,7 +181,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             num(t, "wavelength_mm"),
             opt(t["cycles"].as_f64()),
             opt(t["tightest_bend_to_half_width"].as_f64()),
-            opt(crushed_s(r))
+            opt(crushed_s(r)),
+            opt(t["wave_efficiency_over_run"].as_f64())
         );
     }
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
@@ -245,12 +246,15 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per simulated cycle (s) | η from its render | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per simulated cycle (s) | η from its render (simulated over the whole run, the start included) | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
     let mut worst = (0.0f64, 0.0f64);
     for r in &runs {
         let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
+        // The render shows the whole run, a DEM run's start from rest with it: its η is what
+        // processing it should give back (older truths without it: the steady η).
+        let eta_run = r.truth["wave_efficiency_over_run"].as_f64().unwrap_or(eta);
         if let Some(m) = r.measured_eta {
-            worst.0 = worst.0.max((m - eta).abs());
+            worst.0 = worst.0.max((m - eta_run).abs());
         }
         if let Some(m) = r.measured_a_l {
             worst.1 = worst.1.max((m / al - 1.0).abs());
@@ -260,7 +264,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             Some(from) => format!("{} (earlier: {from})", r.label),
             None => r.label.clone(),
         };
-        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
+        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} ({eta_run:.3}) | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
     }
     let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
     if !unsound.is_empty() {
@@ -271,7 +275,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         }
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
-    let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
+    let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
     if !quiet {
         for (name, _, s) in &ran {

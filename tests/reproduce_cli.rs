@@ -21,13 +21,13 @@ fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
     std::fs::create_dir_all(t.join("scenes")).unwrap();
     std::fs::write(t.join("scenes/sandfish-rft.toml"), SCENE).unwrap();
     // An earlier part: the sandfish (to be replaced by this run's) and two amplitude points.
-    let header = "scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,tightest_bend_to_half_width,crushed_s";
+    let header = "scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,tightest_bend_to_half_width,crushed_s,wave_efficiency_over_run";
     let rows = [
-        "sandfish-rft,,rft,20,0.2000,1.0000,2.0000,,,0.11111,10.000,0.05000,0,0,0.00100,,,sandfish,glass-3mm,1.44,",
-        "sweep-amplitude-rft,a0.1,rft,20,0.1000,1.0000,2.0000,,,0.30000,40.000,0.20000,0,0,0.00100,0.30500,0.10100,sandfish,glass-3mm,3.48,",
-        "sweep-amplitude-rft,a0.3,rft,20,0.3000,1.0000,2.0000,,,0.70000,60.000,0.30000,0,0,0.00100,,,sandfish,glass-3mm,0.78,0",
+        "sandfish-rft,,rft,20,0.2000,1.0000,2.0000,,,0.11111,10.000,0.05000,0,0,0.00100,,,sandfish,glass-3mm,1.44,,",
+        "sweep-amplitude-rft,a0.1,rft,20,0.1000,1.0000,2.0000,,,0.30000,40.000,0.20000,0,0,0.00100,0.30500,0.10100,sandfish,glass-3mm,3.48,,0.29",
+        "sweep-amplitude-rft,a0.3,rft,20,0.3000,1.0000,2.0000,,,0.70000,60.000,0.30000,0,0,0.00100,,,sandfish,glass-3mm,0.78,0,",
         // A run whose grains were crushed (a DEM run's `model_health`): reported, not drawn.
-        "sweep-amplitude-rft,a0.4,rft,20,0.4000,1.0000,2.0000,,,0.90000,60.000,0.30000,0,0,0.00100,,,sandfish,glass-3mm,0.49,0.012",
+        "sweep-amplitude-rft,a0.4,rft,20,0.4000,1.0000,2.0000,,,0.90000,60.000,0.30000,0,0,0.00100,,,sandfish,glass-3mm,0.49,0.012,",
     ];
     let earlier = t.join("earlier.csv");
     std::fs::write(&earlier, format!("{header}\n{}\n", rows.join("\n"))).unwrap();
@@ -43,6 +43,9 @@ fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
     assert!(csv.contains("sweep-amplitude-rft,a0.1,rft,20,0.1000,1.0000,2.0000,,,0.30000,40.000,0.20000") && csv.contains("sweep-amplitude-rft,a0.3,"), "{csv}");
     let md = std::fs::read_to_string(out.join("reproduction.md")).unwrap();
     assert!(md.contains("3 of the 4 runs below are an earlier reproduction's") && md.contains("a0.3 (earlier: "), "{md}");
+    // A render is held to the η over the whole run it shows (a DEM run's start from rest
+    // included); a run without one, to its steady η.
+    assert!(md.contains("| 0.30500 (0.290) |") && md.contains("|  (0.700) |"), "{md}");
     assert!(md.contains("- sweep-amplitude-rft a0.4: crushed for 12 ms; its tightest bend's radius is 0.49 of its half-width: the body folds onto itself") && !md.contains("- sweep-amplitude-rft a0.3:"), "{md}");
     // The earlier points make the amplitude figure (this run has no amplitude sweep).
     let svg = std::fs::read_to_string(out.join("eta-amplitude.svg")).unwrap();
@@ -52,7 +55,7 @@ fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
     sandswim().arg("--quiet").arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(&again).arg("--earlier").arg(out.join("reproduction.csv")).assert().success();
     let again_csv = std::fs::read_to_string(again.join("reproduction.csv")).unwrap();
     assert_eq!(again_csv.lines().count(), 5);
-    assert!(again_csv.contains(",0.490,0.01200\n") || again_csv.contains(",0.49000,0.01200\n"), "{again_csv}");
+    assert!(again_csv.contains(",0.490,0.01200,\n") || again_csv.contains(",0.49000,0.01200,\n"), "{again_csv}");
 
     // Another tier's table, or something else, is refused with the file named.
     let dem = t.join("dem.csv");

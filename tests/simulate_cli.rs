@@ -226,6 +226,8 @@ fn rft_scene_round_trips_through_process() {
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("truth.json")).unwrap()).unwrap();
     let eta = truth["wave_efficiency"].as_f64().unwrap();
     assert!(eta > 0.1 && eta < 0.9, "{eta}");
+    // Granular swimming is non-inertial: the RFT body swims its steady speed from the start.
+    assert_eq!(truth["wave_efficiency_over_run"], truth["wave_efficiency"]);
     assert!(std::fs::read_to_string(run.join("run.toml")).unwrap().contains("tier = \"rft\""));
     assert_eq!(truth["frames"], truth["frames_in_view"]);
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();

@@ -22,6 +22,9 @@ pub struct Motion {
     pub amplitude_mm: f64,
     pub wavelength_mm: f64,
     pub speed_mm_s: f64,
+    /// The speed over every whole cycle from the start, as the frames show it: `speed_mm_s`
+    /// but for a DEM run's start from rest, which `speed_mm_s` leaves out.
+    pub speed_over_run_mm_s: f64,
     pub heading_rad: f64,
     /// World point at the middle of the path (cameras centre on it).
     pub centre_mm: [f64; 2],
@@ -79,12 +82,13 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::v
                 ));
             }
             let whole = dem.centre_per_cycle.len() - 1;
-            let from = if whole >= 2 { 1 } else { 0 };
+            let from = crate::dem::swimmer::steady_from_cycle(whole);
             let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
             let (particles, active, wall_s) = (dem.particles, dem.mean_active_particles, dem.wall_s);
             let speed = dem.forward_speed_mm_s;
             write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
             let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)?;
+            m.speed_over_run_mm_s = dem.forward_speed_over_run_mm_s;
             m.particles = particles;
             m.active_particles = active;
             m.wall_s = wall_s;
@@ -171,7 +175,7 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, bend, notes: Vec::new() })
+    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, speed_over_run_mm_s: speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, bend, notes: Vec::new() })
 }
 
 /// What `simulate` wrote.
@@ -342,6 +346,8 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         forward_speed_mm_s: m.speed_mm_s,
         forward_speed_bl_per_cycle: m.speed_mm_s / (scene.gait.frequency_hz() * body.length_mm),
         wave_efficiency: m.speed_mm_s / (scene.gait.frequency_hz() * m.wavelength_mm),
+        forward_speed_over_run_mm_s: m.speed_over_run_mm_s,
+        wave_efficiency_over_run: m.speed_over_run_mm_s / (scene.gait.frequency_hz() * m.wavelength_mm),
         periods_on_body: scene.gait.periods_on_body(),
         body_length_mm: body.length_mm,
         tier: scene.tier.name().to_string(),

@@ -260,6 +260,12 @@ pub struct Truth {
     /// Forward speed in body lengths per cycle.
     pub forward_speed_bl_per_cycle: f64,
     pub wave_efficiency: f64,
+    /// Speed and η over every whole cycle from t = 0, the span the frames show: what `process`
+    /// on them gives back. The same as the two above but for a DEM run, whose speed above
+    /// leaves out the first cycle, the start from rest (robot N = 15: 257 mm/s over it, 274
+    /// over the second).
+    pub forward_speed_over_run_mm_s: f64,
+    pub wave_efficiency_over_run: f64,
     pub periods_on_body: f64,
     pub body_length_mm: f64,
     /// The tier that moved the body (kinematic, rft, dem), the grains it simulated (0 without a

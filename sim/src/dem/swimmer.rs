@@ -125,6 +125,9 @@ pub struct DemSwim {
     pub forward_speed_mm_s: f64,
     pub wave_efficiency: f64,
     pub bl_per_cycle: f64,
+    /// Speed over every whole cycle from t = 0, the start from rest included: what a render of
+    /// the whole run shows, and so what `process` on it measures ([`cycle_speeds`]).
+    pub forward_speed_over_run_mm_s: f64,
     pub wavelength_mm: f64,
     pub particles: usize,
     pub bed_particles: usize,
@@ -476,11 +479,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     if whole == 0 {
         return Err(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles));
     }
-    let from = if whole >= 2 { 1 } else { 0 };
-    let (a, b) = (centre_per_cycle[from], centre_per_cycle[whole]);
+    let (v, v_run) = cycle_speeds(&centre_per_cycle, period);
     let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
     let crushed_s = records.iter().filter(|r| r.peak_overlap > crushing).count() as f64 * record_every as f64 * dt;
-    let v = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() / ((whole - from) as f64 * period);
     Ok(DemSwim {
         frame_path,
         centre_per_cycle,
@@ -488,6 +489,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         forward_speed_mm_s: v,
         wave_efficiency: v / (f * lambda_mm),
         bl_per_cycle: v / (f * body.length_mm),
+        forward_speed_over_run_mm_s: v_run,
         wavelength_mm: lambda_mm,
         particles: e.particles.len(),
         bed_particles: bed.particles,
@@ -501,6 +503,24 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         crushed_s,
         cost: cost_so_far(&e),
     })
+}
+
+/// The first whole cycle a swim's speed is taken from: the second when there are two or more
+/// (the start from rest is a transient), else the first.
+pub fn steady_from_cycle(whole_cycles: usize) -> usize {
+    usize::from(whole_cycles >= 2)
+}
+
+/// The speeds (mm/s) between the centres of mass after each whole cycle (`centres[k]` at t = k
+/// periods): over the cycles after the first ([`steady_from_cycle`]), and over every whole cycle
+/// from the start.
+pub fn cycle_speeds(centres: &[[f64; 2]], period: f64) -> (f64, f64) {
+    let whole = centres.len() - 1;
+    let over = |from: usize| {
+        let (a, b) = (centres[from], centres[whole]);
+        (b[0] - a[0]).hypot(b[1] - a[1]) / ((whole - from) as f64 * period)
+    };
+    (over(steady_from_cycle(whole)), over(0))
 }
 
 #[cfg(test)]
@@ -603,6 +623,17 @@ mod tests {
         body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
         body.width_knots.iter_mut().for_each(|w| *w = (w.0 * k, w.1 * k * 1.5));
         body
+    }
+
+    /// The steady speed leaves out the first cycle (the start from rest) once there are two;
+    /// the run's speed keeps it: a slow first cycle lowers only the second.
+    #[test]
+    fn the_start_from_rest_counts_only_in_the_run_s_speed() {
+        let centres = [[0.0, 0.0], [30.0, 40.0], [90.0, 120.0], [150.0, 200.0]];
+        let (steady, run) = cycle_speeds(&centres, 0.5);
+        assert!((steady - 200.0).abs() < 1e-9 && (run - 250.0 / 1.5).abs() < 1e-9, "{steady} {run}");
+        let (one, one_run) = cycle_speeds(&centres[..2], 0.5);
+        assert!((one - 100.0).abs() < 1e-9 && one == one_run, "one cycle: {one} {one_run}");
     }
 
     /// A sandfish shrunk to 4 cm in a small bed of 3 mm glass, one cycle at 10 Hz: the grains
