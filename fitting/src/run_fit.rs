@@ -149,6 +149,8 @@ struct Framed {
     centroid_travel: [f64; 2],
     body: Vec<[f64; 2]>,
     wave: FrameWave,
+    /// The tail-to-head chord's angle to the travel axis (rad; 0 when steeper than 1.2).
+    chord: f64,
     length: f64,
 }
 
@@ -191,7 +193,7 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
             let turned: Vec<[f64; 2]> = body.iter().map(|p| rotate(*p, -chord)).collect();
             fit_frame(&turned).map(|mut wave| {
                 wave.yaw += chord;
-                Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, length }
+                Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, chord, length }
             })
         })
         .collect();
@@ -338,7 +340,13 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
         .zip(start_yaws)
         .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
         .collect();
-    fit_traveling_wave(&pts, k0, omega0, true)
+    // Two starts, the better kept: each frame turned by its own fit's yaw, and by its chord's
+    // alone. One frame cannot tell a turned body from a longer wave, so at high A/λ its own
+    // yaw can start the fit far off: at A/λ 0.5 the true mid-lines less 1 mm at the snout and
+    // 2 mm at the tail give per-frame fits of λ 62 mm for 52 and tilts to match, from which the
+    // joint fit settled on another minimum (R² 0.08); from the chords, A/λ 0.498.
+    let chords: Vec<FramePoints> = pts.iter().zip(frames).map(|(p, f)| FramePoints { yaw: f.chord, ..p.clone() }).collect();
+    [fit_traveling_wave(&pts, k0, omega0, true), fit_traveling_wave(&chords, k0, omega0, true)].into_iter().flatten().max_by(|a, b| a.0.r2.total_cmp(&b.0.r2))
 }
 
 fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
@@ -372,6 +380,13 @@ mod tests {
     /// A run of an ideal traveling wave along an arc-length-parameterised sinusoid, moving at
     /// η f λ along `heading`.
     fn ideal_run(a_over_l: f64, xi: f64, f: f64, eta: f64, fps: f64, cycles: f64, heading: f64) -> (MidlineSeries, f64, f64) {
+        trimmed_ideal_run(a_over_l, xi, f, eta, fps, cycles, heading, [0.0, 0.0])
+    }
+
+    /// [`ideal_run`] with its stations spread over the body less `trim` mm at the head and
+    /// the tail (what a tracker that finds the tips short gives).
+    #[allow(clippy::too_many_arguments)]
+    fn trimmed_ideal_run(a_over_l: f64, xi: f64, f: f64, eta: f64, fps: f64, cycles: f64, heading: f64, trim: [f64; 2]) -> (MidlineSeries, f64, f64) {
         let length = 120.0;
         let lambda = length / (xi * arc_per_wavelength(a_over_l));
         let (a, k, w) = (a_over_l * lambda, TAU / lambda, TAU * f);
@@ -388,7 +403,7 @@ mod tests {
             }
             let stations: Vec<[f64; 2]> = (0..41)
                 .map(|s| {
-                    let target = length * s as f64 / 40.0;
+                    let target = trim[0] + (length - trim[0] - trim[1]) * s as f64 / 40.0;
                     let j = cum.partition_point(|&c| c < target).min(fine.len() - 1);
                     let p = fine[j];
                     let shifted = [p[0] + eta * f * lambda * t, p[1]];
@@ -412,6 +427,17 @@ mod tests {
         assert!((fit.periods_on_body.value - 1.0).abs() < 0.02, "ξ {}", fit.periods_on_body.value);
         assert!(fit.rejected.is_none(), "{:?}", fit.rejected);
         assert!(fit.r2 > 0.99);
+    }
+
+    /// At A/λ 0.5 a line a little short of the body starts each frame's own fit far off (a
+    /// turned body or a longer wave); the joint fit still finds the wave.
+    #[test]
+    fn a_steep_wave_short_of_its_tips_is_recovered() {
+        let (series, a, lambda) = trimmed_ideal_run(0.5, 1.0, 2.0, 0.85, 250.0, 2.2, 0.2, [1.0, 2.0]);
+        let fit = fit_run(&series, &Acceptance::default()).unwrap();
+        assert!(fit.rejected.is_none() && fit.r2 > 0.99, "{:?}, R² {}", fit.rejected, fit.r2);
+        assert!((fit.amplitude_to_wavelength.value / 0.5 - 1.0).abs() < 0.01, "A/λ {} (A {} for {a}, λ {} for {lambda})", fit.amplitude_to_wavelength.value, fit.amplitude_mm.value, fit.wavelength_mm.value);
+        assert!((fit.wave_efficiency.value - 0.85).abs() < 0.005, "η {}", fit.wave_efficiency.value);
     }
 
     #[test]
