@@ -169,15 +169,21 @@ fn assert_kinematic_round_trip(a_l: &str, eta: &str) {
     let view = text.find("[[view]]\nkind = \"xray-sagittal\"").unwrap();
     let scene = tmp.path().join("scene.toml");
     std::fs::write(&scene, text[..view].replace("cycles = 2.5", "cycles = 2")).unwrap();
-    let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
-    sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
+    assert_scene_round_trips(&scene, tmp.path(), "sandfish-kinematic/xray-dorsal");
+}
+
+/// `simulate` of `scene` into `dir`, then `process` of its runs: the render `run` gives back
+/// the η it shows (over the whole run) within 0.02, and its A/λ within 2 %.
+fn assert_scene_round_trips(scene: &std::path::Path, dir: &std::path::Path, run: &str) {
+    let (sim, out) = (dir.join("sim"), dir.join("out"));
+    sandswim().arg("simulate").arg(scene).arg("--out").arg(&sim).assert().success();
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("sandfish-kinematic/xray-dorsal/truth.json")).unwrap()).unwrap();
-    let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-kinematic/xray-dorsal/fit.json")).unwrap()).unwrap();
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join(run).join("truth.json")).unwrap()).unwrap();
+    let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join(run).join("fit.json")).unwrap()).unwrap();
     let got = |k: &str| fit["fit"][k]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
     let want = |k: &str| truth[k].as_f64().unwrap();
-    let (eta, a_l) = ([got("wave_efficiency"), want("wave_efficiency")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")]);
-    eprintln!("η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", eta[0], eta[1], a_l[0], a_l[1]);
+    let (eta, a_l) = ([got("wave_efficiency"), want("wave_efficiency_over_run")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")]);
+    eprintln!("{run}: η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", eta[0], eta[1], a_l[0], a_l[1]);
     assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
     assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
 }
@@ -201,6 +207,16 @@ fn a_barely_moving_swimmer_round_trips_within_two_percent() {
 #[test]
 fn a_tightly_bent_swimmer_round_trips_within_two_percent() {
     assert_kinematic_round_trip("0.4", "0.87");
+}
+
+/// The shipped flat-head RFT scene: a square tube, blunt at both ends. Where an end bends,
+/// the cross-sections beyond its face still cut the body's side, so the mass across the body
+/// falls to a third within the blur and levels there; the tip search took that for no tip and
+/// left each end a body width short (the line 143 px for 185: A/λ 2.4 % low, η 0.0195 off).
+#[test]
+fn the_blunt_ended_sandfish_round_trips() {
+    let tmp = tempfile::tempdir().unwrap();
+    assert_scene_round_trips(&repo("scenes/sandfish-flat-head-rft.toml"), tmp.path(), "sandfish-flat-head-rft/xray-dorsal");
 }
 
 /// An `rft` scene: the body swims where its force law balances, `truth.json` holds the η the

@@ -304,16 +304,22 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
     // near its end the fall is closest to the straight line of a linear taper (further in, the
     // attenuation's curvature and the body's bend round it off).
     let first_below = |from: usize, level: f64| m[from..].iter().position(|(_, v)| *v < level).map(|j| from + j);
-    let Some(hi_idx) = first_below(peak_idx, 0.3 * peak) else { return None };
-    // Where the fall stops short of 5 % (the ridge ran into something), its lowest point.
-    let lowest = (hi_idx..m.len()).min_by(|&i, &j| m[i].1.total_cmp(&m[j].1)).filter(|&i| m[i].1 < 0.2 * peak && i > hi_idx);
-    let lo_idx = first_below(hi_idx, 0.05 * peak).or(lowest)?;
-    let (s_hi, s_lo) = (m[hi_idx].0, m[lo_idx].0);
     let crossing = |level: f64| -> f64 {
         let j = (peak_idx..m.len() - 1).find(|&j| m[j + 1].1 < level).unwrap_or(peak_idx);
         let (a, b) = (m[j], m[j + 1]);
         a.0 + (b.0 - a.0) * ((a.1 - level) / (a.1 - b.1).max(1e-9)).clamp(0.0, 1.0)
     };
+    // Where the fall stalls — above 30 % of the plateau, or above a fifth before the ridge
+    // runs into another part of the body — the end is blunt and turned from the axis it is
+    // sought along, so the cross-sections beyond it still cut the body's side (the flat-head
+    // sandfish's square snout and tail at a bend: 470 → 130–150 within 4 px, then level):
+    // the edge is half-way down, as at any blunt end, if the mass gets there.
+    let blunt = || first_below(peak_idx, 0.5 * peak).map(|_| (crossing(0.5 * peak), samples.clone()));
+    let Some(hi_idx) = first_below(peak_idx, 0.3 * peak) else { return blunt() };
+    // Where the fall stops short of 5 % (the ridge ran into something), its lowest point.
+    let lowest = (hi_idx..m.len()).min_by(|&i, &j| m[i].1.total_cmp(&m[j].1)).filter(|&i| m[i].1 < 0.2 * peak && i > hi_idx);
+    let Some(lo_idx) = first_below(hi_idx, 0.05 * peak).or(lowest) else { return blunt() };
+    let (s_hi, s_lo) = (m[hi_idx].0, m[lo_idx].0);
     let tip_s = if s_lo - s_hi < 3.0 {
         // Blunt: the fall is the blur's; the edge is half-way down.
         crossing(0.5 * peak)
