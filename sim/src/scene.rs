@@ -69,6 +69,9 @@ pub struct DemOptions {
     /// true: [`crate::dem::joint_cap`]).
     pub joint_caps: bool,
     pub align: bool,
+    /// How a tapered body's segments take the taper (`taper = "smooth"`, the default, or
+    /// `"stepped"`: [`crate::dem::swimmer::Taper`]).
+    pub taper: crate::dem::swimmer::Taper,
 }
 
 /// As derived, but the default springs left out: a run's `scene_digest` hashes this text, and
@@ -80,7 +83,8 @@ impl std::fmt::Debug for DemOptions {
         if self.friction != crate::dem::contact::Tangential::Spring {
             d.field("friction", &self.friction);
         }
-        d.field("window", &self.window).field("joint_caps", &self.joint_caps).field("align", &self.align).finish()
+        // The taper is always in: runs before it (stepped) are not the default's.
+        d.field("window", &self.window).field("joint_caps", &self.joint_caps).field("align", &self.align).field("taper", &self.taper).finish()
     }
 }
 
@@ -289,7 +293,7 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "joint_caps", "align"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "joint_caps", "align", "taper"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
@@ -301,7 +305,11 @@ impl Scene {
             None => crate::dem::swimmer::SwimWindow::Around,
             Some(v) => crate::dem::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
         };
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true) };
+        let taper = match d.string("taper")? {
+            None => crate::dem::swimmer::Taper::Smooth,
+            Some(name) => crate::dem::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
+        };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true), taper };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -600,7 +608,7 @@ mm_per_px = 0.5
         let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
         let d = dem("").unwrap();
         assert_eq!(d.friction, crate::dem::contact::Tangential::Spring);
-        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, joint_caps: true, align: true }");
+        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, joint_caps: true, align: true, taper: Smooth }");
         let c = dem("friction = \"coulomb\"\n").unwrap();
         assert_eq!(c.friction, crate::dem::contact::Tangential::Coulomb);
         assert!(format!("{c:?}").contains("friction: Coulomb"));
@@ -662,6 +670,19 @@ mm_per_px = 0.5
             let e = window(bad).unwrap_err().to_string();
             assert!(e.contains("dem.window") && e.contains("\"along\""), "{e}");
         }
+    }
+
+    /// `[dem] taper`: smooth unless a scene asks for the stepped boxes; another value is
+    /// refused by name.
+    #[test]
+    fn dem_taper_option() {
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        use crate::dem::swimmer::Taper;
+        let taper = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.taper);
+        assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.taper, Taper::Smooth);
+        assert_eq!(taper("taper = \"stepped\"").unwrap(), Taper::Stepped);
+        let e = taper("taper = \"round\"").unwrap_err().to_string();
+        assert!(e.contains("dem.taper") && e.contains("\"stepped\""), "{e}");
     }
 
     /// `[dem] align`: a DEM scene beside the shipped media carries the medium's RFT law (for

@@ -127,6 +127,7 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validati
     setup.seed = scene.dem.seed;
     setup.window = scene.dem.window;
     setup.joint_caps = scene.dem.joint_caps;
+    setup.taper = scene.dem.taper;
     match (&scene.medium.rft_law, scene.dem.align) {
         (Some(law), true) => {
             setup.travel_turn = crate::dem::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;

@@ -7,7 +7,11 @@
 //!
 //! Everything is in the body frame: the shape's centre at the origin.
 
-use super::vec3::V3;
+use super::vec3::{M3, V3};
+
+/// The turn that lays a prism extruded along its y flat, its extrusion upright and its
+/// section's z across: (x, y, z) → (x, −z, y) ([`Solid::tapered_block`]).
+pub const LYING_FLAT: M3 = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
 
 /// A convex cross-section in the body's (x, z) plane.
 #[derive(Clone, Debug, PartialEq)]
@@ -146,6 +150,25 @@ impl Solid {
         Solid::Prism { section: Section::Rect { half: [size[0] / 2.0, size[2] / 2.0] }, half_length: size[1] / 2.0 }
     }
 
+    /// A block tapered in plan, lying flat: `length` along x, `height` along z, its width (y)
+    /// running linearly from `width_back` at x = −length/2 to `width_front` at +length/2 — a
+    /// segment of a body tapered in the coronal plane, whose sides then run on into the next
+    /// segment's instead of stepping at every joint. Its trapezoid (a triangle where a width is
+    /// zero) is a prism's section, so the solid is built with the extrusion along the height:
+    /// place it turned by the returned rotation (solid y → z, solid z → −y) before its own pose.
+    pub fn tapered_block(length: f64, width_back: f64, width_front: f64, height: f64) -> (Solid, M3) {
+        let (x, b, f) = (length / 2.0, width_back / 2.0, width_front / 2.0);
+        // Counter-clockwise in the section's (x, z'), z' being the block's width.
+        let mut vertices = vec![[-x, -b], [x, -f]];
+        if f > 0.0 {
+            vertices.push([x, f]);
+        }
+        if b > 0.0 {
+            vertices.push([-x, b]);
+        }
+        (Solid::Prism { section: Section::Polygon { vertices }, half_length: height / 2.0 }, LYING_FLAT)
+    }
+
     /// The thesis' group I wedge heads (Fig. 65 A), moving along +x: height `height`, width
     /// `width` (y), a flat base and a vertical trailing face, the leading face at `alpha` (rad)
     /// to the base, and the side (x–z) area fixed at `height × mean_length` whatever `alpha`:
@@ -278,6 +301,28 @@ mod tests {
         let (a, ixx, izz) = poly.moments();
         let (ra, rixx, rizz) = rect.moments();
         assert!(close(a, ra) && close(ixx, rixx) && close(izz, rizz));
+    }
+
+    /// A tapered block laid flat: as wide as the cuboid between its two widths at its middle,
+    /// narrowing towards its front, its sides sloping; with a width of zero, a triangle.
+    #[test]
+    fn a_tapered_block_narrows_along_its_length() {
+        use super::super::vec3::{apply, apply_t};
+        let (b, r) = Solid::tapered_block(0.004, 0.016, 0.008, 0.01);
+        let at = |p: V3| b.nearest(apply_t(&r, p));
+        // Beside the middle, 1 mm out from the 6 mm half-width: the side runs from 8 mm at
+        // the back to 4 mm at the front, so it lies 1/√2 mm away along a normal leaning forward.
+        let side = at([0.0, 0.007, 0.0]);
+        let n = apply(&r, side.normal);
+        let h = std::f64::consts::FRAC_1_SQRT_2;
+        assert!(close(side.distance, 0.001 * h) && close(n[0], h) && close(n[1], h) && n[2].abs() < 1e-12, "{side:?} {n:?}");
+        // Above and below: the height's faces.
+        assert!(close(at([0.0, 0.0, 0.006]).distance, 0.001) && close(apply(&r, at([0.0, 0.0, 0.006]).normal)[2], 1.0));
+        assert!(close(b.volume(), 0.004 * 0.012 * 0.01));
+        let (tip, _) = Solid::tapered_block(0.004, 0.008, 0.0, 0.01);
+        assert!(close(tip.volume(), 0.004 * 0.004 * 0.01));
+        // Past the point, the distance to the point's edge.
+        assert!(close(tip.nearest(apply_t(&r, [0.003, 0.0, 0.0])).distance, 0.001));
     }
 
     #[test]

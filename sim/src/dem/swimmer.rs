@@ -63,6 +63,29 @@ pub struct Setup {
     /// ([`predicted_travel_turn`]): the body starts turned back by it, so that it travels along
     /// the bed rather than drifting towards a side wall.
     pub travel_turn: f64,
+    pub taper: Taper,
+}
+
+/// How a tapered body's segments take its taper (`[dem] taper` of a scene).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Taper {
+    /// Each segment a block whose width runs from the body's width at its back joint to that at
+    /// its front one ([`Solid::tapered_block`]): the sides run on from segment to segment, as
+    /// the thesis' model tapers "uniformly" (the default).
+    Smooth,
+    /// Each segment a box of the body's width at its centre: the width steps at every joint,
+    /// each step a ledge facing forward along the snout's taper (what the tier did before).
+    Stepped,
+}
+
+impl Taper {
+    pub fn parse(name: &str) -> Result<Taper, String> {
+        match name {
+            "smooth" => Ok(Taper::Smooth),
+            "stepped" => Ok(Taper::Stepped),
+            other => Err(format!("expected \"smooth\" or \"stepped\", found \"{other}\"")),
+        }
+    }
 }
 
 /// Which of a swim's grains are simulated, the others held fixed where they are (`[dem] window`
@@ -95,7 +118,7 @@ impl SwimWindow {
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0 }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0, taper: Taper::Smooth }
     }
 }
 
@@ -252,6 +275,26 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             1e-3 * w
         }).collect()
     };
+    // Each segment's solid and the turn that lays it in the segment's frame: a box where the
+    // body's width does not change along it (or with `Taper::Stepped`), a tapered block where
+    // it does. Segment i runs forward from its back joint to its front one (snout side).
+    let solids: Vec<(Solid, Option<vec3::M3>)> = {
+        let mut s0 = 0.0;
+        body.segment_length_mm.iter().zip(&widths).map(|(l, &w)| {
+            let (front, back) = (1e-3 * body.width_at(s0), 1e-3 * body.width_at(s0 + l));
+            s0 += l;
+            if setup.taper == Taper::Stepped || (front - back).abs() < 1e-9 {
+                (Solid::cuboid([1e-3 * l, w, height]), None)
+            } else {
+                let (solid, lay) = Solid::tapered_block(1e-3 * l, back, front, height);
+                (solid, Some(lay))
+            }
+        }).collect()
+    };
+    let segment_rot = |i: usize, yaw: f64| match &solids[i].1 {
+        Some(lay) => vec3::matmul(&vec3::about_z(yaw), lay),
+        None => vec3::about_z(yaw),
+    };
     let inertia: Vec<f64> = (0..n).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
 
     // Caps over the joints that open wide enough over a cycle to take a grain.
@@ -316,7 +359,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         [com_w[0] + arm[0], com_w[1] + arm[1], z]
     };
     let segments: Vec<Intruder> = (0..n)
-        .map(|i| Intruder::new(&format!("segment{i}"), Solid::cuboid([lengths[i], widths[i], height]), pose(&now, com_w, phi, i), vec3::about_z(now.theta[i] + phi), m.particle_body, Motion::Prescribed))
+        .map(|i| Intruder::new(&format!("segment{i}"), solids[i].0.clone(), pose(&now, com_w, phi, i), segment_rot(i, now.theta[i] + phi), m.particle_body, Motion::Prescribed))
         .collect();
     let joint_at = |fr: &Frame, c: &JointCap| joint_cap::joint_point(&fr.centre, &fr.theta, &lengths, c.joint);
     // A joint's arm from the centre of mass in the world, the frame turned by φ.
@@ -397,7 +440,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         let vel = [momentum[0] / total_mass, momentum[1] / total_mass];
         for (i, (s, (rho, v, spin))) in e.intruders.iter_mut().zip(&arms).enumerate() {
             s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
-            s.rot = vec3::about_z(now.theta[i] + phi);
+            s.rot = segment_rot(i, now.theta[i] + phi);
             s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
             s.omega = [0.0, 0.0, omega + spin];
         }
