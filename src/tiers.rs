@@ -36,6 +36,10 @@ fn read_runs(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
         row.insert("tier".into(), truth["tier"].as_str().unwrap_or("").to_string());
         row.insert("body".into(), text("subject").trim_start_matches("sim:").to_string());
         row.insert("medium".into(), text("medium"));
+        // Truths before the count was written: a segments sweep's point, else the body's own.
+        let segments = truth["segments"].as_u64().map(|n| n.to_string()).or_else(|| meta.get("sweep.segments").and_then(|v| v.as_str()).map(str::to_string));
+        let body_default = || sandswim_sim::body::BodyKind::parse(&row["body"]).map(|b| b.default_segments().to_string()).unwrap_or_default();
+        row.insert("segments".into(), segments.unwrap_or_else(body_default));
         for k in ["wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles"] {
             row.insert(k.into(), n(k));
         }
@@ -60,7 +64,7 @@ fn find_truths(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<
 
 /// The rows of a reproduction.csv by column name.
 fn read_reproduction(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
-    let need = ["scene", "label", "tier", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles", "body", "medium"];
+    let need = ["scene", "label", "tier", "segments", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles", "body", "medium"];
     Ok(crate::reproduction_csv::read(&dir.join("reproduction.csv"), &need)?.into_iter().map(|row| row.cells).collect())
 }
 
@@ -93,8 +97,12 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
     let mut rows = Vec::new();
     for r in r_rows.iter().filter(|r| r["tier"] == "rft") {
         let Some(d) = dem_by.get(&key(r)) else { continue };
+        let count = |row: &BTreeMap<String, String>| row["segments"].parse::<usize>().with_context(|| format!("{}: segments is {:?}, not a count", row["scene"], row["segments"]));
+        let segments = count(r)?;
+        anyhow::ensure!(count(d)? == segments, "{} ({}) has {} segments in the RFT's runs but {} in the DEM's: not the same body", stem(&r["scene"]), r["label"], segments, d["segments"]);
         rows.push(AgreementRow {
             body: r["body"].clone(),
+            segments,
             medium: r["medium"].clone(),
             scene: stem(&r["scene"]).to_string(),
             label: r["label"].clone(),

@@ -1,5 +1,5 @@
 //! `sandswim tiers` pairs a `reproduce` of each tier into the tier-agreement table, and a scene's
-//! `tier = "auto"` runs the tier that table picks for its body and medium.
+//! `tier = "auto"` runs the tier that table picks for its body (of its number of segments) and medium.
 
 use assert_cmd::Command;
 
@@ -14,7 +14,8 @@ fn reproduction(dir: &std::path::Path, tier: &str, rows: &[(&str, &str, f64, &st
     let mut text = format!("{HEADER}\n");
     for (scene, label, eta, body, medium) in rows {
         let particles = if tier == "dem" { 70000 } else { 0 };
-        text += &format!("{scene}-{tier},{label},{tier},50,0.2,1,2,,,{eta},80,0.33,{particles},{},,,{body},{medium}\n", if tier == "dem" { 900.0 } else { 0.001 });
+        let segments = if *body == "robot" { 7 } else { 20 };
+        text += &format!("{scene}-{tier},{label},{tier},{segments},0.2,1,2,,,{eta},80,0.33,{particles},{},,,{body},{medium}\n", if tier == "dem" { 900.0 } else { 0.001 });
     }
     std::fs::write(dir.join("reproduction.csv"), text).unwrap();
 }
@@ -36,7 +37,7 @@ fn the_table_pairs_the_tiers_and_auto_follows_it() {
     // A `simulate` output serves as well: run folders with truth.json and run.toml.
     let run = t.join("dem-runs/sandfish-dem/xray-dorsal");
     std::fs::create_dir_all(&run).unwrap();
-    std::fs::write(run.join("truth.json"), r#"{"tier":"dem","wave_efficiency":0.5,"forward_speed_bl_per_cycle":0.3,"model_wall_s":1000.0,"particles":70000}"#).unwrap();
+    std::fs::write(run.join("truth.json"), r#"{"tier":"dem","segments":20,"wave_efficiency":0.5,"forward_speed_bl_per_cycle":0.3,"model_wall_s":1000.0,"particles":70000}"#).unwrap();
     std::fs::write(run.join("run.toml"), "scene = \"sandfish-dem\"\nsubject = \"sim:sandfish\"\nmedium = \"glass-3mm\"\n").unwrap();
     let out = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(t.join("t2.csv")).assert().success().get_output().stdout.clone();
     let text = String::from_utf8_lossy(&out);
@@ -46,7 +47,7 @@ fn the_table_pairs_the_tiers_and_auto_follows_it() {
     let text = String::from_utf8_lossy(&out);
     assert!(text.contains("2 pairs (1 paired here, the rest kept), 1 where"), "{text}");
     let rows = std::fs::read_to_string(&table).unwrap();
-    assert!(rows.lines().nth(1).unwrap().starts_with("sandfish,glass-3mm,sandfish,,0.47000,0.50000,") && rows.lines().nth(2).unwrap().starts_with("robot,plastic-6mm,robot,,0.61000,0.36000,") && rows.lines().count() == 3, "{rows}");
+    assert!(rows.lines().nth(1).unwrap().starts_with("sandfish,20,glass-3mm,sandfish,,0.47000,0.50000,") && rows.lines().nth(2).unwrap().starts_with("robot,7,plastic-6mm,robot,,0.61000,0.36000,") && rows.lines().count() == 3, "{rows}");
     let err = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("dem-runs")).arg("--out").arg(t.join("none.csv")).arg("--update").assert().failure().get_output().stderr.clone();
     assert!(String::from_utf8_lossy(&err).contains("none.csv"), "{}", String::from_utf8_lossy(&err));
     let err = sandswim().arg("tiers").arg(t.join("rft")).arg(t.join("media")).assert().failure().get_output().stderr.clone();

@@ -197,8 +197,7 @@ impl Scene {
             None => return Err(k.err("body", &format!("missing: one of {}", kinds.join(", "))).into()),
             Some(s) => BodyKind::parse(&s).ok_or_else(|| k.err("body", &format!("`{s}` is not one of {}", kinds.join(", "))))?,
         };
-        let default_segments = if body_kind == BodyKind::Robot { 7 } else { 50 };
-        let segments = k.count("segments")?.unwrap_or(default_segments) as usize;
+        let segments = k.count("segments")?.map_or(body_kind.default_segments(), |n| n as usize);
         if segments < 2 {
             return Err(k.err("segments", "a body needs at least 2 segments").into());
         }
@@ -218,7 +217,7 @@ impl Scene {
             Some("auto") => {
                 let table = dir.join("..").join("media").join("tier-agreement.csv");
                 let rows = crate::tier_choice::read_table(&table).map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
-                let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), &medium_name);
+                let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), segments, &medium_name);
                 (tier, Some(why))
             }
             Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem, auto)")).into()),

@@ -351,6 +351,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         wave_efficiency_over_run: m.speed_over_run_mm_s / (scene.gait.frequency_hz() * m.wavelength_mm),
         periods_on_body: scene.gait.periods_on_body(),
         body_length_mm: body.length_mm,
+        segments: body.segments(),
         tier: scene.tier.name().to_string(),
         particles: m.particles,
         active_particles: m.active_particles,

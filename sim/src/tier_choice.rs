@@ -3,9 +3,10 @@
 //!
 //! The evidence is the tier-agreement table (`media/tier-agreement.csv`, written by
 //! `sandswim tiers RFT_OUT DEM_OUT` from a `reproduce` of each tier): one row per scene run in
-//! both, with both η. For a scene's body and medium the RFT is chosen when every row of that
-//! body in that medium agrees within [`AGREES_WITHIN`] on η; with no row, or any disagreeing,
-//! the DEM.
+//! both, with both η. For a scene's body (of its number of segments) and medium the RFT is
+//! chosen when every row of that body in that medium agrees within [`AGREES_WITHIN`] on η; with
+//! no row, or any disagreeing, the DEM. A robot of 4 segments is not the robot of 7: the RFT
+//! misses its η by 13 % where it holds to 5 % on the 7-segment robot's three scenes.
 
 use std::path::Path;
 
@@ -16,6 +17,7 @@ pub const AGREES_WITHIN: f64 = 0.10;
 #[derive(Clone, Debug, PartialEq)]
 pub struct AgreementRow {
     pub body: String,
+    pub segments: usize,
     pub medium: String,
     pub scene: String,
     pub label: String,
@@ -29,7 +31,7 @@ pub struct AgreementRow {
 }
 
 impl AgreementRow {
-    pub const HEADER: &'static str = "body,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
+    pub const HEADER: &'static str = "body,segments,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
 
     /// The RFT's η relative to the DEM's, minus 1.
     pub fn difference(&self) -> f64 {
@@ -41,7 +43,7 @@ impl AgreementRow {
     }
 
     pub fn csv(&self) -> String {
-        format!("{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}", self.body, self.medium, self.scene, self.label, self.eta_rft, self.eta_dem, self.difference(), self.agrees(), self.bl_rft, self.bl_dem, self.wall_rft_s, self.wall_dem_s, self.particles_dem)
+        format!("{},{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}", self.body, self.segments, self.medium, self.scene, self.label, self.eta_rft, self.eta_dem, self.difference(), self.agrees(), self.bl_rft, self.bl_dem, self.wall_rft_s, self.wall_dem_s, self.particles_dem)
     }
 }
 
@@ -65,19 +67,20 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String>
         .map(|(i, l)| {
             let f: Vec<&str> = l.split(',').collect();
             let bad = || format!("{}: line {}: expected {} fields of numbers where the header has them", path.display(), i + 2, AgreementRow::HEADER.split(',').count());
-            if f.len() != 13 {
+            if f.len() != 14 {
                 return Err(bad());
             }
             let n = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
-            Ok(AgreementRow { body: f[0].into(), medium: f[1].into(), scene: f[2].into(), label: f[3].into(), eta_rft: n(4)?, eta_dem: n(5)?, bl_rft: n(8)?, bl_dem: n(9)?, wall_rft_s: n(10)?, wall_dem_s: n(11)?, particles_dem: f[12].parse().map_err(|_| bad())? })
+            Ok(AgreementRow { body: f[0].into(), segments: f[1].parse().map_err(|_| bad())?, medium: f[2].into(), scene: f[3].into(), label: f[4].into(), eta_rft: n(5)?, eta_dem: n(6)?, bl_rft: n(9)?, bl_dem: n(10)?, wall_rft_s: n(11)?, wall_dem_s: n(12)?, particles_dem: f[13].parse().map_err(|_| bad())? })
         })
         .collect()
 }
 
-/// The tier for a body in a medium, and why.
-pub fn choose(rows: &[AgreementRow], body: &str, medium: &str) -> (crate::scene::Tier, String) {
+/// The tier for a body of `segments` segments in a medium, and why.
+pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) -> (crate::scene::Tier, String) {
     use crate::scene::Tier;
-    let mine: Vec<&AgreementRow> = rows.iter().filter(|r| r.body == body && r.medium == medium).collect();
+    let mine: Vec<&AgreementRow> = rows.iter().filter(|r| r.body == body && r.segments == segments && r.medium == medium).collect();
+    let body = format!("{segments}-segment {body}");
     if mine.is_empty() {
         return (Tier::Dem, format!("no scene of the {body} in {medium} has been run in both tiers: the DEM"));
     }
@@ -96,20 +99,23 @@ mod tests {
     use crate::scene::Tier;
 
     fn row(body: &str, rft: f64, dem: f64) -> AgreementRow {
-        AgreementRow { body: body.into(), medium: "glass-3mm".into(), scene: "s".into(), label: String::new(), eta_rft: rft, eta_dem: dem, bl_rft: 0.3, bl_dem: 0.3, wall_rft_s: 0.001, wall_dem_s: 900.0, particles_dem: 70_000 }
+        AgreementRow { body: body.into(), segments: 50, medium: "glass-3mm".into(), scene: "s".into(), label: String::new(), eta_rft: rft, eta_dem: dem, bl_rft: 0.3, bl_dem: 0.3, wall_rft_s: 0.001, wall_dem_s: 900.0, particles_dem: 70_000 }
     }
 
     #[test]
     fn auto_picks_the_rft_only_where_it_agrees() {
         let rows = vec![row("sandfish", 0.50, 0.48), row("sandfish", 0.41, 0.44), row("robot", 0.60, 0.36)];
-        assert_eq!(choose(&rows, "sandfish", "glass-3mm").0, Tier::Rft);
-        let (tier, why) = choose(&rows, "robot", "glass-3mm");
+        assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm").0, Tier::Rft);
+        let (tier, why) = choose(&rows, "robot", 50, "glass-3mm");
         assert_eq!(tier, Tier::Dem);
         assert!(why.contains("+67 %"), "{why}");
-        assert_eq!(choose(&rows, "sandfish", "plastic-6mm").0, Tier::Dem, "no evidence: the DEM");
+        assert_eq!(choose(&rows, "sandfish", 50, "plastic-6mm").0, Tier::Dem, "no evidence: the DEM");
+        // Another number of segments is another body: no evidence for it.
+        let (tier, why) = choose(&rows, "sandfish", 20, "glass-3mm");
+        assert!(tier == Tier::Dem && why.contains("20-segment sandfish"), "{why}");
         let mut rows = rows;
         rows.push(row("sandfish", 0.30, 0.44));
-        assert_eq!(choose(&rows, "sandfish", "glass-3mm").0, Tier::Dem, "one disagreeing scene is enough");
+        assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm").0, Tier::Dem, "one disagreeing scene is enough");
     }
 
     #[test]

@@ -268,6 +268,7 @@ pub struct Truth {
     pub wave_efficiency_over_run: f64,
     pub periods_on_body: f64,
     pub body_length_mm: f64,
+    pub segments: usize,
     /// The tier that moved the body (kinematic, rft, dem), the grains it simulated (0 without a
     /// granular medium) and the wall time (s) its motion took.
     pub tier: String,

@@ -27,6 +27,15 @@ impl BodyKind {
     pub fn parse(s: &str) -> Option<BodyKind> {
         BodyKind::ALL.into_iter().find(|k| k.name() == s)
     }
+    /// The segments a scene's body has unless it says (`segments`): the thesis' 7-segment
+    /// robot and 50-segment sandfish.
+    pub fn default_segments(self) -> usize {
+        if self == BodyKind::Robot {
+            7
+        } else {
+            50
+        }
+    }
 }
 
 /// Cross-section, which decides the thickness an x-ray beam crosses.
