@@ -62,6 +62,12 @@ fn ticks(lo: f64, hi: f64) -> Vec<f64> {
     out
 }
 
+/// A tick's value as it is labelled: rounded to a millionth, so that steps of 0.05 read 0.15,
+/// not 0.15000000000000002.
+fn tick_label(v: f64) -> f64 {
+    (v * 1e6).round() / 1e6
+}
+
 /// A line chart on linear axes: each series a labelled polyline with its points marked (zero
 /// drawn when the range spans it).
 pub fn lines(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f64, f64)>)]) -> String {
@@ -91,13 +97,13 @@ pub fn lines(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f6
         if x < x0 - 1e-12 {
             continue;
         }
-        s.push_str(&format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"black\"/><text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>\n", px(x), h - b, h - b + 5.0, h - b + 20.0, x));
+        s.push_str(&format!("<line x1=\"{0:.1}\" y1=\"{1}\" x2=\"{0:.1}\" y2=\"{2}\" stroke=\"black\"/><text x=\"{0:.1}\" y=\"{3}\" text-anchor=\"middle\">{4}</text>\n", px(x), h - b, h - b + 5.0, h - b + 20.0, tick_label(x)));
     }
     for y in ticks(y0, y1) {
         if y < y0 - 1e-12 {
             continue;
         }
-        s.push_str(&format!("<line x1=\"{}\" y1=\"{1:.1}\" x2=\"{l}\" y2=\"{1:.1}\" stroke=\"black\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{4}</text>\n", l - 5.0, py(y), l - 8.0, py(y) + 4.0, (y * 1e6).round() / 1e6));
+        s.push_str(&format!("<line x1=\"{}\" y1=\"{1:.1}\" x2=\"{l}\" y2=\"{1:.1}\" stroke=\"black\"/><text x=\"{2}\" y=\"{3:.1}\" text-anchor=\"end\">{4}</text>\n", l - 5.0, py(y), l - 8.0, py(y) + 4.0, tick_label(y)));
     }
     if y0 < 0.0 && y1 > 0.0 {
         s.push_str(&format!("<line x1=\"{l}\" y1=\"{0:.1}\" x2=\"{1}\" y2=\"{0:.1}\" stroke=\"#999\" stroke-dasharray=\"4 3\"/>\n", py(0.0), w - r));
@@ -128,6 +134,14 @@ mod tests {
         let svg = super::scatter("t", "x", "y", &pts);
         assert_eq!(svg.matches("<circle cx").count(), 3 + 2);
         assert!(svg.starts_with("<svg") && svg.trim_end().ends_with("</svg>"));
+    }
+
+    #[test]
+    fn tick_labels_carry_no_rounding_error() {
+        let s = vec![("eta".to_string(), vec![(0.1, 0.35), (0.15, 0.52), (0.25, 0.61)])];
+        let svg = super::lines("t", "x", "y", &s);
+        assert!(svg.contains(">0.15</text>"), "{svg}");
+        assert!(!svg.contains("0000000"), "{svg}");
     }
 
     #[test]
