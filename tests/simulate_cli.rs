@@ -209,6 +209,16 @@ fn a_tightly_bent_swimmer_round_trips_within_two_percent() {
     assert_kinematic_round_trip("0.4", "0.87");
 }
 
+/// At A/λ 0.5 the body folds onto itself: the crests' radius of curvature is 0.38 half-widths
+/// and the limbs either side of each crest touch, so the inside of every cross-section there
+/// is filled and no window about the centre is free of it (the centroid came back inward: A/λ
+/// 3.0 % low). The model tracker keeps the clean side's edge there, the body's half-width
+/// (from the clean sections along the line) inside it.
+#[test]
+fn a_folding_swimmer_round_trips_within_two_percent() {
+    assert_kinematic_round_trip("0.5", "0.88");
+}
+
 /// The shipped flat-head RFT scene: a square tube, blunt at both ends. Where an end bends,
 /// the cross-sections beyond its face still cut the body's side, so the mass across the body
 /// falls to a third within the blur and levels there; the tip search took that for no tip and

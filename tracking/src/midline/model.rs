@@ -3,7 +3,9 @@
 //! body's brightness profile across it — which is symmetric about the centre line — within a
 //! window that recentres as it goes; the line is then smoothed, its tips found along its axis,
 //! and it is resampled uniform in arc length. No threshold enters the fit, so noise averages out
-//! over the whole cross-section instead of moving an edge.
+//! over the whole cross-section instead of moving an edge — except where a fold or another part
+//! of the body fills one side of a cross-section: there the clean side's edge is the evidence
+//! (see [`centre_pass`]).
 
 use super::{half_width, refine_tips, resample, taubin, Midline, MidlineExtractor, Skeleton};
 use crate::segmentation::Segmentation;
@@ -48,14 +50,146 @@ impl MidlineExtractor for Model {
     }
 }
 
-/// Each inner station moved along its normal to the centroid of the body's brightness across
+/// The brightness across the body at one station, sampled every `step` px along its normal
+/// from −`span` to +`span`.
+struct Across {
+    values: Vec<f64>,
+    span: f64,
+    step: f64,
+}
+
+impl Across {
+    fn at(&self, k: usize) -> f64 {
+        -self.span + k as f64 * self.step
+    }
+
+    fn index(&self, s: f64) -> usize {
+        (((s + self.span) / self.step).round().max(0.0) as usize).min(self.values.len() - 1)
+    }
+
+    /// Going `dir` (±1) from `c`: the distance from `c` to the bottom of a dip below half the
+    /// cross-section's top that rises again by a fifth of it (the gap before another part of
+    /// the body), or to the end of the samples. The brightness first rises to the top (while
+    /// `c` is still off it), then falls.
+    fn to_gap(&self, c: f64, dir: isize) -> f64 {
+        let centre = self.index(c);
+        let (mut top, mut k) = (self.values[centre], centre as isize);
+        let (mut low, mut low_k) = (top, centre);
+        loop {
+            k += dir;
+            if k < 0 || k as usize >= self.values.len() {
+                return (self.at((k - dir) as usize) - c).abs();
+            }
+            let v = self.values[k as usize];
+            if v > top && low == top {
+                (top, low, low_k) = (v, v, k as usize);
+            } else if v < low {
+                (low, low_k) = (v, k as usize);
+            } else if low < 0.5 * top && v > low + 0.2 * top {
+                return (self.at(low_k) - c).abs();
+            }
+        }
+    }
+
+    /// Going `dir` from `c`: where the brightness first falls below `level` times the highest
+    /// value met so far (or below `absolute`, when given), between samples; the distance from
+    /// `c`. On a side that a fold or another part of the body fills, it falls late or never.
+    fn fall(&self, c: f64, dir: isize, level: f64, absolute: Option<f64>) -> Option<f64> {
+        let centre = self.index(c);
+        let (mut top, mut k) = (self.values[centre], centre as isize);
+        loop {
+            k += dir;
+            if k < 0 || k as usize >= self.values.len() {
+                return None;
+            }
+            let v = self.values[k as usize];
+            top = top.max(v);
+            let bar = absolute.unwrap_or(level * top);
+            if v < bar {
+                let before = self.values[(k - dir) as usize];
+                let u = ((before - bar) / (before - v).max(1e-12)).clamp(0.0, 1.0);
+                return Some((self.at((k - dir) as usize) + dir as f64 * u * self.step - c).abs());
+            }
+        }
+    }
+
+    /// The highest value within `w` of `c`.
+    fn top(&self, c: f64, w: f64) -> f64 {
+        let (lo, hi) = (self.index(c - w), self.index(c + w));
+        self.values[lo..=hi].iter().copied().fold(0.0, f64::max)
+    }
+
+    /// The centroid within `window` of `c`, each sample weighed by how much of its step lies
+    /// inside, so the centroid moves smoothly with the window's edges.
+    fn centroid(&self, c: f64, window: f64) -> Option<f64> {
+        let (mut m0, mut m1) = (0.0, 0.0);
+        for (k, &v) in self.values.iter().enumerate() {
+            let s = self.at(k);
+            let w = ((window - (s - c).abs()) / self.step + 0.5).clamp(0.0, 1.0);
+            m0 += w * v;
+            m1 += w * v * s;
+        }
+        (m0 > 0.0).then(|| m1 / m0)
+    }
+}
+
+/// What one station's cross-section says: the centre found on its normal (px from the
+/// station), whether one side of it is filled by a fold or another part of the body
+/// (`lopsided`, with the clean side's direction), and — for a clean section — its top and the
+/// half-width at half that top.
+struct Section {
+    c: f64,
+    lopsided: bool,
+    clean_dir: isize,
+    top: f64,
+    half_width: f64,
+}
+
+/// The centre of one cross-section. The centroid of a symmetric profile is its centre, taken
+/// over a window symmetric about the centre that stops where the brightness has fallen to a
+/// tenth of its top on the nearer side, at the bottom of a dip before another part of the
+/// body, and at the bend's radius of curvature (past the centre of curvature, on the inside,
+/// the normal leaves the station's own cross-section for its neighbours'). Iterated to
+/// convergence.
+fn section(across: &Across, reach: f64, radius: f64) -> Section {
+    let step = across.step;
+    let (mut c, mut lopsided, mut clean_dir) = (0.0, false, 1);
+    let (mut h, mut window) = ([0.0, 0.0], reach);
+    for _ in 0..30 {
+        let far = 2.0 * across.span;
+        let half = [across.fall(c, -1, 0.5, None).unwrap_or(far), across.fall(c, 1, 0.5, None).unwrap_or(far)];
+        let tenth = [across.fall(c, -1, 0.1, None).unwrap_or(far), across.fall(c, 1, 0.1, None).unwrap_or(far)];
+        lopsided = half[0].max(half[1]) > 1.25 * half[0].min(half[1]) || tenth[0].max(tenth[1]) > 1.25 * tenth[0].min(tenth[1]);
+        clean_dir = if tenth[0] < tenth[1] { -1 } else { 1 };
+        h = half;
+        window = reach.min(radius).min(across.to_gap(c, -1)).min(across.to_gap(c, 1)).min(tenth[0].min(tenth[1])).max(step);
+        let Some(next) = across.centroid(c, window) else { break };
+        let next = next.clamp(-reach, reach);
+        let done = (next - c).abs() < 1e-3;
+        c = next;
+        if done {
+            break;
+        }
+    }
+    Section { c, lopsided, clean_dir, top: across.top(c, window), half_width: 0.5 * (h[0] + h[1]) }
+}
+
+/// Each inner station moved along its normal to the centre of the body's brightness across
 /// it, from profiles `along_offsets` px along the line on each side (sharing the work against
 /// noise); returns the moved line and the sum of squared moves.
+///
+/// Where a fold or another part of the body fills one side of a cross-section (the crests of a
+/// wave tighter than the body is wide, and the limbs either side of them, which touch), no
+/// window about the centre is free of it, and the centroid is pulled towards it. There the
+/// clean side's edge is kept instead: the centre lies the body's half-width inside the point
+/// where the brightness falls to half the cross-section's top, both taken from the nearest
+/// clean sections along the line (the body's width does not change as it bends).
 fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: &[f64]) -> (Vec<[f64; 2]>, f64) {
     let k = pts.len();
     let step = 0.5;
-    let mut moved = pts.to_vec();
-    let mut residual = 0.0;
+    let mut normals = vec![[0.0, 0.0]; k];
+    let mut profiles_across: Vec<Across> = Vec::with_capacity(k);
+    let mut sections: Vec<Section> = Vec::with_capacity(k);
     for i in 1..k - 1 {
         let (a, b) = (pts[i - 1], pts[i + 1]);
         let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
@@ -83,61 +217,48 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
         // The brightness across the body, summed over the profiles, sampled once.
         let span = 2.0 * reach;
         let n_s = (2.0 * span / step).round() as usize + 1;
-        let at = |k: usize| -span + k as f64 * step;
-        let mut across = vec![0.0; n_s];
+        let mut across = Across { values: vec![0.0; n_s], span, step };
         for (base, dir) in &profiles {
-            for (k, v) in across.iter_mut().enumerate() {
-                let s = at(k);
-                *v += seg.diff_at(base[0] + s * dir[0], base[1] + s * dir[1]).max(0.0);
+            for kk in 0..n_s {
+                let s = across.at(kk);
+                across.values[kk] += seg.diff_at(base[0] + s * dir[0], base[1] + s * dir[1]).max(0.0);
             }
         }
-        // Past the bend's centre of curvature, on its inside, the normal leaves the station's
-        // own cross-section for those of its neighbours (a tight bend folds the body's inside
-        // onto itself), and in a tight wave another part of the body lies within the reach on
-        // the inside: both pull the centroid inwards. So the centroid is taken over a window
-        // symmetric about the centre that stops at the radius of curvature and at the bottom
-        // of a dip between the station's cross-section and another part.
         let radius = (1.0 + c1 * c1).powf(1.5) / (2.0 * c2.abs()).max(1e-12);
-        let mut c = 0.0;
-        for _ in 0..3 {
-            let centre = ((c + span) / step).round() as usize;
-            // Outward from the centre the brightness rises to the cross-section's top (while
-            // the centre is still off it), then falls; a dip below half the top that rises
-            // again by a fifth of it is the gap before another part of the body.
-            let own = |dir: isize| -> f64 {
-                let (mut top, mut k) = (across[centre], centre as isize);
-                let (mut low, mut low_k) = (top, centre);
-                loop {
-                    k += dir;
-                    if k < 0 || k as usize >= n_s {
-                        return (at((k - dir) as usize) - c).abs();
-                    }
-                    let v = across[k as usize];
-                    if v > top && low == top {
-                        (top, low, low_k) = (v, v, k as usize);
-                    } else if v < low {
-                        (low, low_k) = (v, k as usize);
-                    } else if low < 0.5 * top && v > low + 0.2 * top {
-                        return (at(low_k) - c).abs();
-                    }
+        sections.push(section(&across, reach, radius));
+        profiles_across.push(across);
+        normals[i] = n;
+    }
+    // The clean sections' top and half-width at a lopsided one, linear in the station index
+    // between the nearest clean ones on either side (or the one side's nearest).
+    let clean: Vec<usize> = (0..sections.len()).filter(|&j| !sections[j].lopsided).collect();
+    let mut moved = pts.to_vec();
+    let mut residual = 0.0;
+    for (j, sec) in sections.iter().enumerate() {
+        let mut c = sec.c;
+        if sec.lopsided && !clean.is_empty() {
+            let after = clean.partition_point(|&q| q < j);
+            let (top, half_width) = match (after.checked_sub(1).map(|q| clean[q]), clean.get(after).copied()) {
+                (Some(p), Some(q)) => {
+                    let u = (j - p) as f64 / (q - p) as f64;
+                    let (sp, sq) = (&sections[p], &sections[q]);
+                    (sp.top + u * (sq.top - sp.top), sp.half_width + u * (sq.half_width - sp.half_width))
                 }
+                (Some(p), None) | (None, Some(p)) => (sections[p].top, sections[p].half_width),
+                (None, None) => unreachable!("clean is not empty"),
             };
-            let window = reach.min(radius).min(own(-1)).min(own(1)).max(step);
-            let (mut m0, mut m1) = (0.0, 0.0);
-            for (k, &v) in across.iter().enumerate() {
-                let s = at(k);
-                if (s - c).abs() <= window {
-                    m0 += v;
-                    m1 += v * s;
+            if let Some(edge) = profiles_across[j].fall(c, sec.clean_dir, 0.5, Some(0.5 * top)) {
+                let from_edge = c + sec.clean_dir as f64 * (edge - half_width);
+                // An edge farther than half a body width from the centroid is not this
+                // section's (the clean side was misjudged): keep the centroid.
+                if (from_edge - c).abs() <= 0.5 * half_width {
+                    c = from_edge.clamp(-reach, reach);
                 }
             }
-            if m0 <= 0.0 {
-                break;
-            }
-            c = (m1 / m0).clamp(-reach, reach);
         }
+        let i = j + 1;
         residual += c * c;
-        moved[i] = [pts[i][0] + c * n[0], pts[i][1] + c * n[1]];
+        moved[i] = [pts[i][0] + c * normals[i][0], pts[i][1] + c * normals[i][1]];
     }
     (moved, residual)
 }
