@@ -91,26 +91,34 @@ impl Across {
         }
     }
 
-    /// Going `dir` from `c`: where the brightness first falls below `level` times the highest
-    /// value met so far (or below `absolute`, when given), between samples; the distance from
-    /// `c`. On a side that a fold or another part of the body fills, it falls late or never.
-    fn fall(&self, c: f64, dir: isize, level: f64, absolute: Option<f64>) -> Option<f64> {
+    /// Going `dir` from `c`: where the brightness first falls below each of `levels` times the
+    /// highest value met so far (or below `absolute`, when given), between samples; the distance
+    /// from `c`, or `None` past the samples' end. On a side that a fold or another part of the
+    /// body fills, it falls late or never. `levels` in falling order.
+    fn fall<const N: usize>(&self, c: f64, dir: isize, levels: [f64; N], absolute: Option<f64>) -> [Option<f64>; N] {
         let centre = self.index(c);
         let (mut top, mut k) = (self.values[centre], centre as isize);
-        loop {
+        let mut out = [None; N];
+        let mut next = 0;
+        while next < N {
             k += dir;
             if k < 0 || k as usize >= self.values.len() {
-                return None;
+                break;
             }
             let v = self.values[k as usize];
             top = top.max(v);
-            let bar = absolute.unwrap_or(level * top);
-            if v < bar {
+            while next < N {
+                let bar = absolute.unwrap_or(levels[next] * top);
+                if v >= bar {
+                    break;
+                }
                 let before = self.values[(k - dir) as usize];
                 let u = ((before - bar) / (before - v).max(1e-12)).clamp(0.0, 1.0);
-                return Some((self.at((k - dir) as usize) + dir as f64 * u * self.step - c).abs());
+                out[next] = Some((self.at((k - dir) as usize) + dir as f64 * u * self.step - c).abs());
+                next += 1;
             }
         }
+        out
     }
 
     /// The highest value within `w` of `c`.
@@ -123,7 +131,8 @@ impl Across {
     /// inside, so the centroid moves smoothly with the window's edges.
     fn centroid(&self, c: f64, window: f64) -> Option<f64> {
         let (mut m0, mut m1) = (0.0, 0.0);
-        for (k, &v) in self.values.iter().enumerate() {
+        let (lo, hi) = (self.index(c - window - self.step), self.index(c + window + self.step));
+        for (k, &v) in self.values.iter().enumerate().take(hi + 1).skip(lo) {
             let s = self.at(k);
             let w = ((window - (s - c).abs()) / self.step + 0.5).clamp(0.0, 1.0);
             m0 += w * v;
@@ -157,8 +166,9 @@ fn section(across: &Across, reach: f64, radius: f64) -> Section {
     let (mut h, mut window) = ([0.0, 0.0], reach);
     for _ in 0..30 {
         let far = 2.0 * across.span;
-        let half = [across.fall(c, -1, 0.5, None).unwrap_or(far), across.fall(c, 1, 0.5, None).unwrap_or(far)];
-        let tenth = [across.fall(c, -1, 0.1, None).unwrap_or(far), across.fall(c, 1, 0.1, None).unwrap_or(far)];
+        let [h0, t0] = across.fall(c, -1, [0.5, 0.1], None).map(|d| d.unwrap_or(far));
+        let [h1, t1] = across.fall(c, 1, [0.5, 0.1], None).map(|d| d.unwrap_or(far));
+        let (half, tenth) = ([h0, h1], [t0, t1]);
         lopsided = half[0].max(half[1]) > 1.25 * half[0].min(half[1]) || tenth[0].max(tenth[1]) > 1.25 * tenth[0].min(tenth[1]);
         clean_dir = if tenth[0] < tenth[1] { -1 } else { 1 };
         h = half;
@@ -230,29 +240,27 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
         normals[i] = n;
     }
     // The clean sections' top and half-width at a lopsided one, linear in the station index
-    // between the nearest clean ones on either side (or the one side's nearest).
+    // between the nearest clean ones on either side.
     let clean: Vec<usize> = (0..sections.len()).filter(|&j| !sections[j].lopsided).collect();
     let mut moved = pts.to_vec();
     let mut residual = 0.0;
     for (j, sec) in sections.iter().enumerate() {
         let mut c = sec.c;
-        if sec.lopsided && !clean.is_empty() {
+        if sec.lopsided {
             let after = clean.partition_point(|&q| q < j);
-            let (top, half_width) = match (after.checked_sub(1).map(|q| clean[q]), clean.get(after).copied()) {
-                (Some(p), Some(q)) => {
-                    let u = (j - p) as f64 / (q - p) as f64;
-                    let (sp, sq) = (&sections[p], &sections[q]);
-                    (sp.top + u * (sq.top - sp.top), sp.half_width + u * (sq.half_width - sp.half_width))
-                }
-                (Some(p), None) | (None, Some(p)) => (sections[p].top, sections[p].half_width),
-                (None, None) => unreachable!("clean is not empty"),
-            };
-            if let Some(edge) = profiles_across[j].fall(c, sec.clean_dir, 0.5, Some(0.5 * top)) {
-                let from_edge = c + sec.clean_dir as f64 * (edge - half_width);
-                // An edge farther than half a body width from the centroid is not this
-                // section's (the clean side was misjudged): keep the centroid.
-                if (from_edge - c).abs() <= 0.5 * half_width {
-                    c = from_edge.clamp(-reach, reach);
+            // Only between clean sections: towards the tips the body tapers, and the sections
+            // there, lopsided where a profile runs past the end, have nothing to go by.
+            if let (Some(p), Some(q)) = (after.checked_sub(1).map(|q| clean[q]), clean.get(after).copied()) {
+                let u = (j - p) as f64 / (q - p) as f64;
+                let (sp, sq) = (&sections[p], &sections[q]);
+                let (top, half_width) = (sp.top + u * (sq.top - sp.top), sp.half_width + u * (sq.half_width - sp.half_width));
+                if let [Some(edge)] = profiles_across[j].fall(c, sec.clean_dir, [0.5], Some(0.5 * top)) {
+                    let from_edge = c + sec.clean_dir as f64 * (edge - half_width);
+                    // An edge farther than half a body width from the centroid is not this
+                    // section's (the clean side was misjudged): keep the centroid.
+                    if (from_edge - c).abs() <= 0.5 * half_width {
+                        c = from_edge.clamp(-reach, reach);
+                    }
                 }
             }
         }
