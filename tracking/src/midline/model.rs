@@ -198,7 +198,8 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
     let k = pts.len();
     let step = 0.5;
     let mut normals = vec![[0.0, 0.0]; k];
-    let mut profiles_across: Vec<Across> = Vec::with_capacity(k);
+    // The profiles of lopsided sections, kept for their edges (the others' are done with).
+    let mut kept: Vec<Option<Across>> = Vec::with_capacity(k);
     let mut sections: Vec<Section> = Vec::with_capacity(k);
     for i in 1..k - 1 {
         let (a, b) = (pts[i - 1], pts[i + 1]);
@@ -235,8 +236,9 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
             }
         }
         let radius = (1.0 + c1 * c1).powf(1.5) / (2.0 * c2.abs()).max(1e-12);
-        sections.push(section(&across, reach, radius));
-        profiles_across.push(across);
+        let sec = section(&across, reach, radius);
+        kept.push(sec.lopsided.then_some(across));
+        sections.push(sec);
         normals[i] = n;
     }
     // The clean sections' top and half-width at a lopsided one, linear in the station index
@@ -254,7 +256,8 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
                 let u = (j - p) as f64 / (q - p) as f64;
                 let (sp, sq) = (&sections[p], &sections[q]);
                 let (top, half_width) = (sp.top + u * (sq.top - sp.top), sp.half_width + u * (sq.half_width - sp.half_width));
-                if let [Some(edge)] = profiles_across[j].fall(c, sec.clean_dir, [0.5], Some(0.5 * top)) {
+                let across = kept[j].as_ref().expect("a lopsided section keeps its profile");
+                if let [Some(edge)] = across.fall(c, sec.clean_dir, [0.5], Some(0.5 * top)) {
                     let from_edge = c + sec.clean_dir as f64 * (edge - half_width);
                     // An edge farther than half a body width from the centroid is not this
                     // section's (the clean side was misjudged): keep the centroid.
