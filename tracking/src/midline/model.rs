@@ -273,3 +273,57 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
     }
     (moved, residual)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An ellipse profile (a round body's chord) of half-width `r` centred at `c0`, plus `fill`
+    /// from `c0` outwards on the positive side to `fill_to` (a fold or a touching limb).
+    fn profile(c0: f64, r: f64, fill: f64, fill_to: f64) -> Across {
+        let (span, step) = (40.0, 0.5);
+        let n = (2.0 * span / step) as usize + 1;
+        let mut a = Across { values: vec![0.0; n], span, step };
+        for k in 0..n {
+            let s = a.at(k);
+            let d = (s - c0).abs() / r;
+            let body = if d < 1.0 { (1.0 - d * d).sqrt() } else { 0.0 };
+            let filled = if s > c0 && s < fill_to { fill } else { 0.0 };
+            a.values[k] = body.max(filled);
+        }
+        a
+    }
+
+    #[test]
+    fn a_symmetric_section_is_centred_and_clean() {
+        let sec = section(&profile(1.3, 10.0, 0.0, 0.0), 17.0, 1e9);
+        assert!((sec.c - 1.3).abs() < 0.02, "{}", sec.c);
+        assert!(!sec.lopsided);
+        assert!((sec.half_width - 10.0 * 0.75f64.sqrt()).abs() < 0.3, "{}", sec.half_width);
+    }
+
+    /// The inside of a tight crest: filled at 0.9 of the top out to 25 px. The section reads
+    /// lopsided, its clean side the other one; the window, held to the radius of curvature
+    /// (4 px), keeps the centroid on the centre (without it the centroid runs into the fill).
+    #[test]
+    fn a_filled_side_reads_lopsided_with_the_other_side_clean() {
+        let sec = section(&profile(0.0, 10.0, 0.9, 25.0), 17.0, 4.0);
+        assert!(sec.lopsided);
+        assert_eq!(sec.clean_dir, -1);
+        assert!(sec.c.abs() < 0.05, "{}", sec.c);
+        let free = section(&profile(0.0, 10.0, 0.9, 25.0), 17.0, 1e9);
+        assert!(free.c > 1.0, "{}", free.c);
+    }
+
+    /// `fall` finds both levels in one scan, between samples.
+    #[test]
+    fn fall_finds_each_level_between_samples() {
+        let a = profile(0.0, 10.0, 0.0, 0.0);
+        let [half, tenth] = a.fall(0.0, 1, [0.5, 0.1], None);
+        assert!((half.unwrap() - 10.0 * 0.75f64.sqrt()).abs() < 0.05, "{half:?}");
+        // The ellipse's edge is vertical: the line between samples crosses a tenth short of it.
+        assert!((tenth.unwrap() - 10.0 * 0.99f64.sqrt()).abs() < 0.25, "{tenth:?}");
+        let [none] = a.fall(0.0, 1, [0.5], Some(-1.0));
+        assert!(none.is_none());
+    }
+}
