@@ -92,10 +92,22 @@ impl Across {
     }
 
     /// Going `dir` from `c`: where the brightness first falls below each of `levels` times the
-    /// highest value met so far (or below `absolute`, when given), between samples; the distance
-    /// from `c`, or `None` past the samples' end. On a side that a fold or another part of the
-    /// body fills, it falls late or never. `levels` in falling order.
-    fn fall<const N: usize>(&self, c: f64, dir: isize, levels: [f64; N], absolute: Option<f64>) -> [Option<f64>; N] {
+    /// highest value met so far, between samples; the distance from `c`, or `None` past the
+    /// samples' end. On a side that a fold or another part of the body fills, it falls late or
+    /// never. `levels` in falling order.
+    fn fall<const N: usize>(&self, c: f64, dir: isize, levels: [f64; N]) -> [Option<f64>; N] {
+        self.fall_by(c, dir, |next, top| levels[next] * top)
+    }
+
+    /// As [`Across::fall`], to below the fixed brightness `bar`.
+    fn fall_below(&self, c: f64, dir: isize, bar: f64) -> Option<f64> {
+        let [d] = self.fall_by::<1>(c, dir, |_, _| bar);
+        d
+    }
+
+    /// The scan behind [`Across::fall`] and [`Across::fall_below`]: `bar(n, top)` is the n-th
+    /// level given the highest value met so far.
+    fn fall_by<const N: usize>(&self, c: f64, dir: isize, bar: impl Fn(usize, f64) -> f64) -> [Option<f64>; N] {
         let centre = self.index(c);
         let (mut top, mut k) = (self.values[centre], centre as isize);
         let mut out = [None; N];
@@ -108,7 +120,7 @@ impl Across {
             let v = self.values[k as usize];
             top = top.max(v);
             while next < N {
-                let bar = absolute.unwrap_or(levels[next] * top);
+                let bar = bar(next, top);
                 if v >= bar {
                     break;
                 }
@@ -166,8 +178,8 @@ fn section(across: &Across, reach: f64, radius: f64) -> Section {
     let (mut h, mut window) = ([0.0, 0.0], reach);
     for _ in 0..30 {
         let far = 2.0 * across.span;
-        let [h0, t0] = across.fall(c, -1, [0.5, 0.1], None).map(|d| d.unwrap_or(far));
-        let [h1, t1] = across.fall(c, 1, [0.5, 0.1], None).map(|d| d.unwrap_or(far));
+        let [h0, t0] = across.fall(c, -1, [0.5, 0.1]).map(|d| d.unwrap_or(far));
+        let [h1, t1] = across.fall(c, 1, [0.5, 0.1]).map(|d| d.unwrap_or(far));
         let (half, tenth) = ([h0, h1], [t0, t1]);
         lopsided = half[0].max(half[1]) > 1.25 * half[0].min(half[1]) || tenth[0].max(tenth[1]) > 1.25 * tenth[0].min(tenth[1]);
         clean_dir = if tenth[0] < tenth[1] { -1 } else { 1 };
@@ -257,7 +269,7 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
                 let (sp, sq) = (&sections[p], &sections[q]);
                 let (top, half_width) = (sp.top + u * (sq.top - sp.top), sp.half_width + u * (sq.half_width - sp.half_width));
                 let across = kept[j].as_ref().expect("a lopsided section keeps its profile");
-                if let [Some(edge)] = across.fall(c, sec.clean_dir, [0.5], Some(0.5 * top)) {
+                if let Some(edge) = across.fall_below(c, sec.clean_dir, 0.5 * top) {
                     let from_edge = c + sec.clean_dir as f64 * (edge - half_width);
                     // An edge farther than half a body width from the centroid is not this
                     // section's (the clean side was misjudged): keep the centroid.
@@ -319,11 +331,10 @@ mod tests {
     #[test]
     fn fall_finds_each_level_between_samples() {
         let a = profile(0.0, 10.0, 0.0, 0.0);
-        let [half, tenth] = a.fall(0.0, 1, [0.5, 0.1], None);
+        let [half, tenth] = a.fall(0.0, 1, [0.5, 0.1]);
         assert!((half.unwrap() - 10.0 * 0.75f64.sqrt()).abs() < 0.05, "{half:?}");
         // The ellipse's edge is vertical: the line between samples crosses a tenth short of it.
         assert!((tenth.unwrap() - 10.0 * 0.99f64.sqrt()).abs() < 0.25, "{tenth:?}");
-        let [none] = a.fall(0.0, 1, [0.5], Some(-1.0));
-        assert!(none.is_none());
+        assert!(a.fall_below(0.0, 1, -1.0).is_none());
     }
 }
