@@ -97,12 +97,18 @@ impl ContactLaw {
     }
 
     /// Normal force magnitude (N) at overlap `delta` (m) and separation speed `v_sep` (m/s).
-    #[inline]
+    #[inline(always)]
     pub fn normal_force(&self, delta: f64, v_sep: f64) -> f64 {
         if delta <= 0.0 {
             return 0.0;
         }
-        let root = delta.sqrt();
+        self.normal_force_rooted(delta, delta.sqrt(), v_sep)
+    }
+
+    /// [`ContactLaw::normal_force`] at a positive overlap whose square root `root` the caller
+    /// has (the friction needs it too: one root a contact).
+    #[inline(always)]
+    pub fn normal_force_rooted(&self, delta: f64, root: f64, v_sep: f64) -> f64 {
         (self.k * delta * root - self.g_n * v_sep * root).max(0.0)
     }
 
@@ -111,11 +117,18 @@ impl ContactLaw {
     /// slip, is `shear` (m); at overlap `delta` under normal force `f_n`. Returns the force and
     /// the spring to carry to the next step (shortened when the contact slides). `stop` is
     /// m_t / dt (kg/s), the Coulomb law's cap per unit slip (unused by the springs).
-    #[inline]
+    #[inline(always)]
     pub fn friction(&self, f_n: f64, delta: f64, slip: V3, shear: V3, stop: f64) -> (V3, V3) {
         if f_n <= 0.0 || delta <= 0.0 {
             return ([0.0; 3], [0.0; 3]);
         }
+        self.friction_rooted(f_n, delta.sqrt(), slip, shear, stop)
+    }
+
+    /// [`ContactLaw::friction`] at a positive overlap whose square root is `root`, under a
+    /// positive normal force `f_n`.
+    #[inline(always)]
+    pub fn friction_rooted(&self, f_n: f64, root: f64, slip: V3, shear: V3, stop: f64) -> (V3, V3) {
         if self.tangential == Tangential::Coulomb {
             let s = dot(slip, slip).sqrt();
             if s <= 0.0 {
@@ -125,7 +138,6 @@ impl ContactLaw {
             let per = (self.mu * f_n / s).min(stop);
             return (scale(slip, -per), [0.0; 3]);
         }
-        let root = delta.sqrt();
         let k_t = TANGENTIAL_RATIO * 1.5 * self.k * root;
         let gamma_t = TANGENTIAL_RATIO * self.g_n * root;
         let trial = [-k_t * shear[0] - gamma_t * slip[0], -k_t * shear[1] - gamma_t * slip[1], -k_t * shear[2] - gamma_t * slip[2]];
@@ -151,7 +163,7 @@ impl ContactLaw {
 
 /// A contact's spring carried into the contact plane of unit normal `n` (the surfaces have
 /// turned since the last step), keeping its length, then advanced by `slip · dt`.
-#[inline]
+#[inline(always)]
 pub fn advance_spring(shear: V3, n: V3, slip: V3, dt: f64) -> V3 {
     let before = dot(shear, shear);
     let mut s = sub(shear, scale(n, dot(shear, n)));

@@ -15,11 +15,12 @@
 //! slabs across x ([`CellOrder::Slabs`]) make a window moving along x leave whole blocks idle.
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
-use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
+use super::block_forces::{block_forces, BlockOut, Shared};
+use super::contact::ContactLaw;
 use super::intruder::Intruder;
-use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
-use super::spring_history::{self, surface_key, surface_spring, WALLS};
-use super::vec3::{self, cross, dot, scale, sub, V3};
+use super::neighbour_list::{NeighbourList, BLOCK};
+use super::spring_history;
+use super::vec3::{dot, sub, V3};
 use rayon::prelude::*;
 
 /// The neighbour lists' skin, in largest diameters.
@@ -107,52 +108,6 @@ impl Particles {
     }
 }
 
-/// Velocity of the point at `arm` from the centre of a sphere moving at `v` and spinning at `w`.
-#[inline]
-fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64; 3] {
-    let spin = cross(w, arm);
-    [v[0] + spin[0], v[1] + spin[1], v[2] + spin[2]]
-}
-
-/// Force and torque on a sphere (radius `r`, velocity `v`, spin `w`) touching a surface along
-/// unit normal `n` (from the sphere towards the surface) with overlap `delta`, the surface moving
-/// at `v_other` at the contact point, with the contact's tangential `spring` from the last step
-/// advanced by `dt` of slip (0 to evaluate without advancing); `stop` is the Coulomb law's cap
-/// per unit slip ([`stop_of`]). Returns force, torque and the spring to keep.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64, stop: f64) -> (V3, V3, V3) {
-    // Velocity of the other surface relative to this sphere's contact point.
-    contact_at(law, n, delta, r, sub(v_other, surface_velocity(v, w, scale(n, r))), spring, dt, stop)
-}
-
-/// m_t / dt for the Coulomb law's cap (the force per unit slip that stops a slip in one step of
-/// `dt`), m_t being 2/7 of the reduced mass `m_red`; 0 for the springs, which do not use it.
-#[inline]
-fn stop_of(law: &ContactLaw, m_red: impl FnOnce() -> f64, dt: f64) -> f64 {
-    if law.tangential == Tangential::Coulomb {
-        TANGENTIAL_RATIO * m_red() / dt
-    } else {
-        0.0
-    }
-}
-
-/// [`contact`] given the other surface's velocity relative to this sphere's contact point.
-#[inline]
-#[allow(clippy::too_many_arguments)]
-fn contact_at(law: &ContactLaw, n: V3, delta: f64, r: f64, rel: V3, spring: V3, dt: f64, stop: f64) -> (V3, V3, V3) {
-    let v_sep = dot(rel, n);
-    let f_n = law.normal_force(delta, v_sep);
-    let vt = sub(rel, scale(n, v_sep));
-    // This sphere slides at −vt against the other surface.
-    let slip = [-vt[0], -vt[1], -vt[2]];
-    let spring = advance_spring(spring, n, slip, dt);
-    let (fs, spring) = law.friction(f_n, delta, slip, spring, stop);
-    let force = [fs[0] - f_n * n[0], fs[1] - f_n * n[1], fs[2] - f_n * n[2]];
-    (force, scale(cross(n, fs), r), spring)
-}
-
-
 /// A box [0, size] open at the top, with its particles, intruders, laws, gravity and time step.
 pub struct Engine {
     pub particles: Particles,
@@ -190,6 +145,12 @@ pub struct Engine {
     busy: Vec<bool>,
     /// Whether idle blocks are skipped (the tests compare against not skipping them).
     skip_idle: bool,
+    /// Each grain's half-kick factors (0.5 dt / m, 0.5 dt / I), in the arrays' order, and the
+    /// (dt's bits, grains, reorderings) they were computed for ([`Engine::refresh_kicks`]).
+    kicks: Vec<[f64; 2]>,
+    kicks_for: (u64, usize, u64),
+    /// Reorderings of the arrays so far (the kick factors follow them).
+    reorders: u64,
     /// The deepest overlap of a grain with an intruder since [`Engine::take_peak_intruder_overlap`],
     /// as a fraction of the grain's radius (a diagnostic: not part of the state).
     peak_intruder_overlap: PeakOverlap,
@@ -259,7 +220,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, peak_intruder_overlap: PeakOverlap::default() }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, kicks: Vec::new(), kicks_for: (0, usize::MAX, 0), reorders: 0, peak_intruder_overlap: PeakOverlap::default() }
     }
 
     /// Simulated time (s).
@@ -271,6 +232,7 @@ impl Engine {
     /// carrying the pairs' springs over. `prior` is a permutation already applied since the
     /// lists were built (new index → old), if any.
     fn reorder(&mut self, prior: Option<Vec<u32>>) {
+        self.reorders += 1;
         let list = CellList::build(&self.grid, &self.particles.pos);
         if prior.is_none() {
             if let Some((from, moved, to)) = self.part_to_rebuild(&list) {
@@ -385,6 +347,7 @@ impl Engine {
     /// Rebuilds the neighbour lists from the positions they were last built at (a checkpoint's
     /// resume: the same lists, so the same sums, as the run that saved it).
     pub(crate) fn rebuild_lists_at(&mut self, built_at: &[[f64; 3]]) {
+        self.reorders += 1;
         self.neighbours.build(&self.grid, built_at, &self.particles.radius);
         self.pair_springs = vec![[0.0; 3]; self.neighbours.index.len()];
     }
@@ -451,6 +414,17 @@ impl Engine {
 
     /// Forces and torques at the current state; `advance` moves each contact's spring on by a
     /// step of slip (a step does; an evaluation after placing particles or intruders does not).
+    /// The half-kick factors for the current step and order: recomputed, with the same
+    /// expressions as a kick's own, when the step, the number of grains or their order changed.
+    fn refresh_kicks(&mut self) {
+        let key = (self.dt.to_bits(), self.particles.len(), self.reorders);
+        if self.kicks_for != key {
+            let (dt, p) = (self.dt, &self.particles);
+            self.kicks = p.mass.par_iter().zip(p.radius.par_iter()).map(|(&m, &r)| [0.5 * dt / m, 0.5 * dt / (0.4 * m * r * r)]).collect();
+            self.kicks_for = key;
+        }
+    }
+
     pub(crate) fn compute_forces(&mut self, advance: bool) {
         self.compute_forces_knowing(advance, None, None);
     }
@@ -465,6 +439,9 @@ impl Engine {
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
         }
+        // Always: the pass that adds the shares walks the factors beside the grains.
+        self.refresh_kicks();
+        debug_assert_eq!(self.kicks.len(), self.particles.len());
         let (h, step_dt) = (if advance { self.dt } else { 0.0 }, self.dt);
         self.time_neighbours_s += started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
@@ -472,7 +449,6 @@ impl Engine {
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
         let frozen = &self.frozen[..];
-        let is_frozen = |i: usize| held(frozen, i);
         let busy = &self.busy[..];
         // The intruders' bounding spheres.
         let bounds: Vec<f64> = intruders.iter().map(|b| b.solid.bound()).collect();
@@ -498,10 +474,8 @@ impl Engine {
             slot_chunks.push(head);
             rest = tail;
         }
-        // Per block: its particles' own forces (gravity, air, walls, intruders), every pair of
-        // its particles' half lists once — j's share added on the spot in the same block, put
-        // in its slot otherwise — and the block's share of each intruder's force and torque.
-        type BlockOut = (Vec<(V3, V3, V3)>, Vec<(u64, V3)>, PeakOverlap);
+        // Per block: its grains' own forces and its half lists' pairs ([`block_forces`]).
+        let shared = Shared { p, neighbours, law, wall, size, gravity: g, air, intruders, bounds, frozen, old_surface, advance: h, step_dt };
         let per_block: Vec<BlockOut> = self
             .force
             .par_chunks_mut(BLOCK)
@@ -513,162 +487,7 @@ impl Engine {
                     // All held, paired only with held grains: forces zero since they were held.
                     return (Vec::new(), Vec::new(), PeakOverlap::default());
                 }
-                let lo = b * BLOCK;
-                let first_slot = neighbours.slot_start[b] as usize;
-                let first_pair = neighbours.start[lo] as usize;
-                let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); intruders.len()];
-                let mut touching = Vec::new();
-                let mut peak_overlap = PeakOverlap::default();
-                // The intruders whose bounding spheres reach the box of this block's simulated
-                // grains (most blocks meet a few of a body's segments, or none), and the box
-                // that holds those: a grain outside it touches none.
-                let nearby = if intruders.is_empty() {
-                    Vec::new()
-                } else {
-                    let (mut blo, mut bhi) = ([f64::MAX; 3], [f64::MIN; 3]);
-                    for i in lo..lo + fs.len() {
-                        if !is_frozen(i) {
-                            let (x, r) = (p.pos[i], p.radius[i]);
-                            for c in 0..3 {
-                                blo[c] = blo[c].min(x[c] - r);
-                                bhi[c] = bhi[c].max(x[c] + r);
-                            }
-                        }
-                    }
-                    (0..intruders.len())
-                        .filter(|&s| {
-                            let c = intruders[s].pos;
-                            let gap2: f64 = (0..3).map(|k| (blo[k] - c[k]).max(c[k] - bhi[k]).max(0.0).powi(2)).sum();
-                            gap2 < bounds[s] * bounds[s]
-                        })
-                        .collect::<Vec<usize>>()
-                };
-                let reach = nearby.iter().fold(([f64::MAX; 3], [f64::MIN; 3]), |(lo, hi), &s| {
-                    let (c, r) = (intruders[s].pos, bounds[s]);
-                    ([0, 1, 2].map(|k| lo[k].min(c[k] - r)), [0, 1, 2].map(|k| hi[k].max(c[k] + r)))
-                });
-                // One pass over the block's grains: each grain's own forces (gravity, air, walls,
-                // intruders), then its half list's pairs — j's share added on the spot in the
-                // same block (the block's sums start from zero), put in its slot otherwise.
-                fs.fill([0.0; 3]);
-                ts.fill([0.0; 3]);
-                for k in 0..fs.len() {
-                    let i = lo + k;
-                    let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
-                    let i_frozen = is_frozen(i);
-                    // A held grain's own forces are not needed (it is not kicked); its pairs
-                    // with simulated grains act on those.
-                    let (mut force, mut torque) = if i_frozen {
-                        ([0.0; 3], [0.0; 3])
-                    } else {
-                        let mi = p.mass[i];
-                        let mut force = if air == 0.0 { [0.0, 0.0, -mi * g] } else { [-mi * air * vi[0], -mi * air * vi[1], -mi * (g + air * vi[2])] };
-                        let mut torque = [0.0; 3];
-                        let mut add = |df: V3, dt: V3| {
-                            for k in 0..3 {
-                                force[k] += df[k];
-                                torque[k] += dt[k];
-                            }
-                        };
-                        // Walls: the floor and the four sides (the top is open) — most grains touch none.
-                        let by_wall = xi[2] < ri || xi[0] < ri || size[0] - xi[0] < ri || xi[1] < ri || size[1] - xi[1] < ri;
-                        if by_wall {
-                            let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
-                            for (w, (n, gap)) in walls.into_iter().enumerate() {
-                                if gap < ri {
-                                    let key = surface_key(p.id[i], w as u64);
-                                    let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(old_surface, key), h, stop_of(wall, || mi, step_dt));
-                                    add(df, dt);
-                                    touching.push((key, spring));
-                                }
-                            }
-                        }
-                        // The nearby intruders' common bounding box first: most grains are far from all.
-                        let near = !nearby.is_empty() && xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
-                        if near {
-                            for &s in &nearby {
-                                let (body, acc) = (&intruders[s], &mut share[s]);
-                                if let Some((delta, n, point)) = body.touch_within(xi, ri, bounds[s]) {
-                                    if delta / ri > peak_overlap.fraction {
-                                        peak_overlap = PeakOverlap { fraction: delta / ri, intruder: s, local: vec3::apply_t(&body.rot, sub(point, body.pos)) };
-                                    }
-                                    let key = surface_key(p.id[i], WALLS + s as u64);
-                                    let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(old_surface, key), h, stop_of(&body.law, || mi, step_dt));
-                                    add(df, dt);
-                                    touching.push((key, spring));
-                                    // The reaction on the body, at the contact point.
-                                    let arm = sub(point, body.pos);
-                                    let reaction = scale(df, -1.0);
-                                    let tq = cross(arm, reaction);
-                                    let end = body.on_end(point);
-                                    for k in 0..3 {
-                                        acc.0[k] += reaction[k];
-                                        acc.1[k] += tq[k];
-                                        if end {
-                                            acc.2[k] += reaction[k];
-                                        }
-                                    }
-                                }
-                            }
-                        }
-                        (force, torque)
-                    };
-                    let at = neighbours.start[i] as usize - first_pair;
-                    let list = neighbours.of(i);
-                    let spring_of = &mut springs[at..at + list.len()];
-                    for ((&j, &slot), spring) in list.iter().zip(neighbours.slots_of(i)).zip(spring_of.iter_mut()) {
-                        let j = j as usize;
-                        // Two held grains: their contact is held as it is.
-                        if i_frozen && is_frozen(j) {
-                            if slot != SAME_BLOCK {
-                                out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
-                            }
-                            continue;
-                        }
-                        let d = sub(p.pos[j], xi);
-                        let dist2 = dot(d, d);
-                        let rj = p.radius[j];
-                        let reach = ri + rj;
-                        if dist2 >= reach * reach || dist2 == 0.0 {
-                            if slot != SAME_BLOCK {
-                                out[slot as usize - first_slot] = ([0.0; 3], [0.0; 3]);
-                            }
-                            *spring = [0.0; 3];
-                            continue;
-                        }
-                        let share = {
-                            let dist = dist2.sqrt();
-                            let n = scale(d, 1.0 / dist);
-                            // j's surface point relative to i's: v_j − v_i − (r_j ω_j + r_i ω_i) × n.
-                            let (vj, wj) = (p.vel[j], p.omega[j]);
-                            let spin = cross([rj * wj[0] + ri * wi[0], rj * wj[1] + ri * wi[1], rj * wj[2] + ri * wi[2]], n);
-                            let rel = [vj[0] - vi[0] - spin[0], vj[1] - vi[1] - spin[1], vj[2] - vi[2] - spin[2]];
-                            let stop = stop_of(law, || p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]), step_dt);
-                            let (df, dt, kept) = contact_at(law, n, reach - dist, ri, rel, *spring, h, stop);
-                            *spring = kept;
-                            for c in 0..3 {
-                                force[c] += df[c];
-                                torque[c] += dt[c];
-                            }
-                            // j feels the opposite force; its torque is i's scaled by r_j / r_i
-                            // (both arms along the normal, the friction opposite).
-                            (scale(df, -1.0), scale(dt, rj / ri))
-                        };
-                        if slot == SAME_BLOCK {
-                            for c in 0..3 {
-                                fs[j - lo][c] += share.0[c];
-                                ts[j - lo][c] += share.1[c];
-                            }
-                        } else {
-                            out[slot as usize - first_slot] = share;
-                        }
-                    }
-                    for c in 0..3 {
-                        fs[k][c] += force[c];
-                        ts[k][c] += torque[c];
-                    }
-                }
-                (share, touching, peak_overlap)
+                block_forces(&shared, b, fs, ts, out, springs)
             })
             .collect();
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
@@ -688,8 +507,8 @@ impl Engine {
         let slots = &self.slots;
         let busy = &self.busy[..];
         let p = &mut self.particles;
-        let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
-        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().for_each(|(b, ((fs, ts), ((vs, ws), (ms, rs))))| {
+        let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(self.kicks.par_chunks(BLOCK));
+        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().for_each(|(b, ((fs, ts), ((vs, ws), ks)))| {
             if !busy_block(busy, b) {
                 return;
             }
@@ -710,8 +529,8 @@ impl Engine {
                     }
                 }
             }
-            if let Some(dt) = kick_dt {
-                kick_block(vs, ws, fs, ts, ms, rs, frozen, lo, dt);
+            if kick_dt.is_some() {
+                kick_block(vs, ws, fs, ts, ks, frozen, lo);
             }
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
@@ -748,35 +567,42 @@ impl Engine {
         }
         // The half kick and the drift in one pass, and whether a grain has moved half the skin
         // since the lists were built.
+        self.refresh_kicks();
         let p = &mut self.particles;
         let (frozen, busy) = (&self.frozen, &self.busy);
         let limit = self.neighbours.staleness_limit(p.len());
         let built_at = self.neighbours.built_at();
         let (force, torque) = (&self.force, &self.torque);
-        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK))).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(p.mass.par_chunks(BLOCK).zip(p.radius.par_chunks(BLOCK)));
+        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK))).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(self.kicks.par_chunks(BLOCK));
         let stale = grains
             .enumerate()
-            .map(|(b, (((xs, (vs, ws)), (fs, ts)), (ms, rs)))| {
+            .map(|(b, (((xs, (vs, ws)), (fs, ts)), ks))| {
                 if !busy_block(busy, b) {
                     return false;
                 }
                 let lo = b * BLOCK;
-                kick_block(vs, ws, fs, ts, ms, rs, frozen, lo, dt);
-                let mut stale = false;
-                for (k, (x, v)) in xs.iter_mut().zip(vs.iter()).enumerate() {
-                    if held(frozen, lo + k) {
-                        continue;
-                    }
-                    for c in 0..3 {
-                        x[c] += dt * v[c];
-                    }
-                    if let Some(limit) = limit {
-                        let q = built_at[lo + k];
-                        let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-                        stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+                kick_block(vs, ws, fs, ts, ks, frozen, lo);
+                let block_held = if frozen.is_empty() { &[][..] } else { &frozen[lo..lo + xs.len()] };
+                match limit {
+                    Some(limit) if !block_held.iter().any(|&h| h) => drift_block(xs, vs, &built_at[lo..lo + xs.len()], dt, limit),
+                    _ => {
+                        let mut stale = false;
+                        for (k, (x, v)) in xs.iter_mut().zip(vs.iter()).enumerate() {
+                            if held(frozen, lo + k) {
+                                continue;
+                            }
+                            for c in 0..3 {
+                                x[c] += dt * v[c];
+                            }
+                            if let Some(limit) = limit {
+                                let q = built_at[lo + k];
+                                let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+                                stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+                            }
+                        }
+                        stale
                     }
                 }
-                stale
             })
             .reduce(|| false, |a, b| a || b)
             || limit.is_none();
@@ -816,21 +642,51 @@ fn busy_block(busy: &[bool], b: usize) -> bool {
 }
 
 /// Velocity Verlet's half kick of one block's grains (from index `lo`) not held fixed
-/// (`frozen`, empty when none is).
+/// (`frozen`, empty when none is), with their kick factors `ks` ([`Engine::refresh_kicks`]).
 #[allow(clippy::too_many_arguments)]
-#[inline]
-fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ms: &[f64], rs: &[f64], frozen: &[bool], lo: usize, dt: f64) {
-    for (k, ((((v, w), f), t), (m, r))) in vs.iter_mut().zip(ws.iter_mut()).zip(fs).zip(ts).zip(ms.iter().zip(rs)).enumerate() {
-        if held(frozen, lo + k) {
-            continue;
+#[inline(always)]
+fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ks: &[[f64; 2]], frozen: &[bool], lo: usize) {
+    let n = vs.len();
+    let (ws, fs, ts, ks) = (&mut ws[..n], &fs[..n], &ts[..n], &ks[..n]);
+    let held = if frozen.is_empty() { &[][..] } else { &frozen[lo..lo + n] };
+    if held.iter().any(|&h| h) {
+        for k in 0..n {
+            if !held[k] {
+                kick_one(&mut vs[k], &mut ws[k], fs[k], ts[k], ks[k]);
+            }
         }
-        // Two divisions per grain, not four.
-        let (dv, dw) = (0.5 * dt / m, 0.5 * dt / (0.4 * m * r * r));
-        for c in 0..3 {
-            v[c] += dv * f[c];
-            w[c] += dw * t[c];
+    } else {
+        for k in 0..n {
+            kick_one(&mut vs[k], &mut ws[k], fs[k], ts[k], ks[k]);
         }
     }
+}
+
+/// One grain's half kick by its factors `[dv, dw]` (0.5 dt / m, 0.5 dt / I).
+#[inline(always)]
+fn kick_one(v: &mut V3, w: &mut V3, f: V3, t: V3, [dv, dw]: [f64; 2]) {
+    for c in 0..3 {
+        v[c] += dv * f[c];
+        w[c] += dw * t[c];
+    }
+}
+
+/// The drift of a block none of whose grains is held, and whether one has moved more than
+/// √`limit` since the lists were built (`built_at`).
+#[inline(always)]
+fn drift_block(xs: &mut [V3], vs: &[V3], built_at: &[V3], dt: f64, limit: f64) -> bool {
+    let n = xs.len();
+    let (vs, built_at) = (&vs[..n], &built_at[..n]);
+    let mut stale = false;
+    for k in 0..n {
+        let (x, v, q) = (&mut xs[k], vs[k], built_at[k]);
+        for c in 0..3 {
+            x[c] += dt * v[c];
+        }
+        let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+        stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+    }
+    stale
 }
 
 /// The benchmark bed of `../shared/bench/liggghts-bed.in`: spheres of `diameter` on the simple
@@ -852,7 +708,9 @@ pub fn lattice_bed(lo: [f64; 3], hi: [f64; 3], spacing: f64, diameter: f64, dens
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::dem::block_forces::{contact, surface_velocity};
     use crate::dem::media::Medium;
+    use crate::dem::vec3::scale;
 
     #[test]
     fn the_benchmark_bed_has_29184_spheres() {

@@ -9,6 +9,7 @@
 
 pub mod bed;
 pub mod binary_collision;
+mod block_forces;
 pub mod checkpoint;
 pub mod cell_list;
 pub mod contact;
