@@ -47,7 +47,7 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         let pct = |t: f64| 100.0 * t / secs;
         println!("time split: neighbour search {:.1} %, contact forces {:.1} %, integration {:.1} %", pct(split.0), pct(split.1), pct(split.2));
         println!("state digest {:016x} (the same bits on any thread count; any change of the arithmetic changes it)", engine.particles.digest());
-        println!("memory: {:.0} bytes per particle (position, velocity, spin, radius, mass, force, torque, and the neighbour lists)", engine.bytes_per_particle());
+        println!("memory: {:.0} bytes per particle (position, velocity, spin, radius, mass, force, torque, kick factors, and the neighbour lists)", engine.bytes_per_particle());
     }
     println!("particle_steps_per_s={rate:.0}");
     Ok(())

@@ -405,15 +405,13 @@ impl Engine {
 
     /// Bytes per particle: its state and force arrays, and its share of the neighbour lists.
     pub fn bytes_per_particle(&self) -> f64 {
-        // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24); the
-        // springs of its pairs and surface contacts.
+        // pos, vel, omega (3 × 24), radius, mass (2 × 8), id (4), force, torque (2 × 24), the
+        // kick factors (16); the springs of its pairs and surface contacts.
         let n = self.particles.len().max(1) as f64;
         let springs = (self.pair_springs.len() * 24 + self.surface_springs.len() * 32) as f64 / n;
-        (3 * 24 + 2 * 8 + 4 + 2 * 24) as f64 + self.neighbours.bytes_per_particle() + springs
+        (3 * 24 + 2 * 8 + 4 + 2 * 24 + 16) as f64 + self.neighbours.bytes_per_particle() + springs
     }
 
-    /// Forces and torques at the current state; `advance` moves each contact's spring on by a
-    /// step of slip (a step does; an evaluation after placing particles or intruders does not).
     /// The half-kick factors for the current step and order: recomputed, with the same
     /// expressions as a kick's own, when the step, the number of grains or their order changed.
     fn refresh_kicks(&mut self) {
@@ -425,6 +423,8 @@ impl Engine {
         }
     }
 
+    /// Forces and torques at the current state; `advance` moves each contact's spring on by a
+    /// step of slip (a step does; an evaluation after placing particles or intruders does not).
     pub(crate) fn compute_forces(&mut self, advance: bool) {
         self.compute_forces_knowing(advance, None, None);
     }

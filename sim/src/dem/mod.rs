@@ -4,8 +4,10 @@
 //! [`binary_collision`] (two spheres meeting head on: the integrator against an independent
 //! high-accuracy solution of the same contact ODE — validation test 1), [`cell_list`] (the
 //! neighbour search, particles binned and ordered by cell), [`neighbour_list`] (Verlet lists
-//! with a skin, rebuilt when a particle has moved half of it) and [`engine`] (spheres in a box
-//! under gravity, velocity Verlet, forces gathered per particle in parallel).
+//! with a skin, rebuilt when a particle has moved half of it), [`engine`] (spheres in a box
+//! under gravity, velocity Verlet, forces gathered per particle in parallel) and `block_forces`
+//! (one block's pass over its grains and pairs, compiled apart for blocks with no held grain and
+//! no intruder near).
 
 pub mod bed;
 pub mod binary_collision;
