@@ -941,6 +941,41 @@ mod tests {
         }
     }
 
+    /// Each grain's kick factors are its own, 0.5 dt / m and 0.5 dt / I, through the
+    /// reorderings of the arrays, a removal of grains and a change of the step — in a bed of
+    /// grains of different sizes, where another grain's factors would differ.
+    #[test]
+    fn kick_factors_follow_the_grains() {
+        let m = Medium::glass_3mm();
+        let mut p = Particles::default();
+        let mut state = 7u64;
+        let mut next = || {
+            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+            (state >> 11) as f64 / (1u64 << 53) as f64
+        };
+        for _ in 0..1200 {
+            p.push([0.04 * next(), 0.03 * next(), 0.01 + 0.03 * next()], 0.0015 * (0.8 + 0.4 * next()), 2470.0);
+            *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];
+        }
+        let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.04, 0.03, 0.05], 1e-5);
+        let own = |e: &Engine| {
+            let p = &e.particles;
+            (0..p.len()).all(|i| e.kicks[i] == [0.5 * e.dt / p.mass[i], 0.5 * e.dt / (0.4 * p.mass[i] * p.radius[i] * p.radius[i])])
+        };
+        let builds = e.neighbour_builds();
+        for _ in 0..300 {
+            e.step();
+        }
+        assert!(e.neighbour_builds() > builds + 1, "the arrays were reordered");
+        assert!(own(&e), "after the reorderings");
+        e.remove_particles(|x, _| x[0] < 0.01);
+        e.step();
+        assert!(own(&e), "after a removal");
+        e.dt = 5e-6;
+        e.step();
+        assert!(own(&e), "after a change of the step");
+    }
+
     /// The forces the blocks and slots give are the direct sum over every touching pair
     /// (brute force, each particle gathering its own), to rounding — for a jumble of grains
     /// spread over several blocks, touching, moving and spinning.
