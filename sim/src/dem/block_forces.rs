@@ -3,10 +3,10 @@
 //! block (the block's sums start from zero), put in its slot otherwise — and the block's share
 //! of each intruder's force and torque.
 //!
-//! The pass is compiled three ways ([`block_forces`] picks): for a block with held grains, for
-//! one near an intruder, and for the plain block that has neither — most of a swim's blocks and
-//! all of the benchmark's — whose loop then carries no test for either. The arithmetic is the
-//! same in all three, so the bits do not depend on which one ran.
+//! The pass is compiled four ways ([`block_forces`] picks), by whether the block has held
+//! grains and whether an intruder is near it. The plain block, with neither — most of a swim's
+//! blocks and all of the benchmark's — runs a loop that carries no test for either. The
+//! arithmetic is the same in all four, so the bits do not depend on which one ran.
 
 use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
 use super::engine::{Particles, PeakOverlap};
