@@ -710,6 +710,7 @@ mod tests {
     use super::*;
     use crate::dem::block_forces::{contact, surface_velocity};
     use crate::dem::media::Medium;
+    use crate::dem::test_random::uniform;
     use crate::dem::vec3::scale;
 
     #[test]
@@ -948,11 +949,7 @@ mod tests {
     fn kick_factors_follow_the_grains() {
         let m = Medium::glass_3mm();
         let mut p = Particles::default();
-        let mut state = 7u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(7u64);
         for _ in 0..1200 {
             p.push([0.04 * next(), 0.03 * next(), 0.01 + 0.03 * next()], 0.0015 * (0.8 + 0.4 * next()), 2470.0);
             *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];
@@ -983,11 +980,7 @@ mod tests {
     fn forces_match_a_brute_force_sum() {
         let m = Medium::glass_3mm();
         let mut p = Particles::default();
-        let mut state = 99u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = uniform(99u64);
         for _ in 0..1500 {
             p.push([0.04 * next(), 0.03 * next(), 0.03 * next()], 0.0015 * (0.9 + 0.2 * next()), 2470.0);
             *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];

@@ -24,5 +24,7 @@ pub mod neighbour_list;
 pub mod solid;
 pub mod spring_history;
 pub mod swimmer;
+#[cfg(test)]
+mod test_random;
 pub mod validation;
 pub mod vec3;

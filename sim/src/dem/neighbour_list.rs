@@ -271,11 +271,7 @@ mod tests {
     #[test]
     fn lists_hold_exactly_the_pairs_in_range() {
         let mut pos = Vec::new();
-        let mut state = 12345u64;
-        let mut next = || {
-            state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
-            (state >> 11) as f64 / (1u64 << 53) as f64
-        };
+        let mut next = crate::dem::test_random::uniform(12345);
         for _ in 0..600 {
             pos.push([0.03 * next(), 0.02 * next(), 0.02 * next()]);
         }
