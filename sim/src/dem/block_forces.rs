@@ -4,8 +4,8 @@
 //! of each intruder's force and torque.
 //!
 //! The pass is compiled four ways ([`block_forces`] picks), by whether the block has held
-//! grains and whether an intruder is near it. The plain block, with neither — most of a swim's
-//! blocks and all of the benchmark's — runs a loop that carries no test for either. The
+//! grains and whether an intruder is near it. The plain block, with neither — every block of
+//! the benchmark — runs a loop that carries no test for either. The
 //! arithmetic is the same in all four, so the bits do not depend on which one ran.
 
 use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
