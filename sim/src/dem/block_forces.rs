@@ -9,7 +9,7 @@
 //! arithmetic is the same in all four, so the bits do not depend on which one ran.
 
 use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
-use super::engine::{Particles, PeakOverlap};
+use super::engine::{held, Particles, PeakOverlap};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::spring_history::{surface_key, surface_spring, WALLS};
@@ -67,7 +67,7 @@ fn nearby_intruders(s: &Shared, lo: usize, len: usize) -> Vec<usize> {
     }
     let (mut blo, mut bhi) = ([f64::MAX; 3], [f64::MIN; 3]);
     for i in lo..lo + len {
-        if !is_held(s.frozen, i) {
+        if !held(s.frozen, i) {
             let (x, r) = (s.p.pos[i], s.p.radius[i]);
             for c in 0..3 {
                 blo[c] = blo[c].min(x[c] - r);
@@ -82,12 +82,6 @@ fn nearby_intruders(s: &Shared, lo: usize, len: usize) -> Vec<usize> {
             gap2 < s.bounds[k] * s.bounds[k]
         })
         .collect()
-}
-
-/// Whether grain `i` is held, from the flags (empty when none is).
-#[inline(always)]
-fn is_held(frozen: &[bool], i: usize) -> bool {
-    !frozen.is_empty() && frozen[i]
 }
 
 /// What a block writes, and the intruders near it with the box that holds their bounding

@@ -530,7 +530,7 @@ impl Engine {
                 }
             }
             if kick_dt.is_some() {
-                kick_block(vs, ws, fs, ts, ks, frozen, lo);
+                kick_block(vs, ws, fs, ts, ks, if frozen.is_empty() { &[] } else { &frozen[lo..lo + vs.len()] });
             }
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
@@ -549,7 +549,6 @@ impl Engine {
         self.time_forces_s += started.elapsed().as_secs_f64();
     }
 
-    /// One velocity-Verlet step.
     /// The deepest overlap of a grain with an intruder since the last call (fraction of the
     /// grain's radius, on which intruder and where), and starts the next watch. The contact law holds for small overlaps (the
     /// thesis chose its hardness to keep them under 0.4 % of a radius); far deeper ones mean grains
@@ -558,6 +557,7 @@ impl Engine {
         std::mem::take(&mut self.peak_intruder_overlap)
     }
 
+    /// One velocity-Verlet step.
     pub fn step(&mut self) {
         let started = std::time::Instant::now();
         let dt = self.dt;
@@ -581,28 +581,9 @@ impl Engine {
                     return false;
                 }
                 let lo = b * BLOCK;
-                kick_block(vs, ws, fs, ts, ks, frozen, lo);
                 let block_held = if frozen.is_empty() { &[][..] } else { &frozen[lo..lo + xs.len()] };
-                match limit {
-                    Some(limit) if !block_held.iter().any(|&h| h) => drift_block(xs, vs, &built_at[lo..lo + xs.len()], dt, limit),
-                    _ => {
-                        let mut stale = false;
-                        for (k, (x, v)) in xs.iter_mut().zip(vs.iter()).enumerate() {
-                            if held(frozen, lo + k) {
-                                continue;
-                            }
-                            for c in 0..3 {
-                                x[c] += dt * v[c];
-                            }
-                            if let Some(limit) = limit {
-                                let q = built_at[lo + k];
-                                let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-                                stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
-                            }
-                        }
-                        stale
-                    }
-                }
+                kick_block(vs, ws, fs, ts, ks, block_held);
+                drift_block(xs, vs, &built_at[lo..], block_held, dt, limit)
             })
             .reduce(|| false, |a, b| a || b)
             || limit.is_none();
@@ -631,7 +612,7 @@ impl Engine {
 
 /// Whether grain `i` is held fixed, from the engine's flags (`frozen`, empty when none is).
 #[inline]
-fn held(frozen: &[bool], i: usize) -> bool {
+pub(super) fn held(frozen: &[bool], i: usize) -> bool {
     !frozen.is_empty() && frozen[i]
 }
 
@@ -641,50 +622,48 @@ fn busy_block(busy: &[bool], b: usize) -> bool {
     busy.is_empty() || busy[b]
 }
 
-/// Velocity Verlet's half kick of one block's grains (from index `lo`) not held fixed
-/// (`frozen`, empty when none is), with their kick factors `ks` ([`Engine::refresh_kicks`]).
-#[allow(clippy::too_many_arguments)]
+/// Velocity Verlet's half kick of one block's grains not held fixed (`held`, the block's flags,
+/// empty when none is), with their kick factors `ks` ([`Engine::refresh_kicks`]).
 #[inline(always)]
-fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ks: &[[f64; 2]], frozen: &[bool], lo: usize) {
+fn kick_block(vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ks: &[[f64; 2]], held: &[bool]) {
     let n = vs.len();
     let (ws, fs, ts, ks) = (&mut ws[..n], &fs[..n], &ts[..n], &ks[..n]);
-    let held = if frozen.is_empty() { &[][..] } else { &frozen[lo..lo + n] };
-    if held.iter().any(|&h| h) {
-        for k in 0..n {
-            if !held[k] {
-                kick_one(&mut vs[k], &mut ws[k], fs[k], ts[k], ks[k]);
-            }
+    // A block with no held grain runs its loop without the test.
+    let some_held = held.iter().any(|&h| h);
+    for k in 0..n {
+        if some_held && held[k] {
+            continue;
         }
-    } else {
-        for k in 0..n {
-            kick_one(&mut vs[k], &mut ws[k], fs[k], ts[k], ks[k]);
+        let [dv, dw] = ks[k];
+        for c in 0..3 {
+            vs[k][c] += dv * fs[k][c];
+            ws[k][c] += dw * ts[k][c];
         }
     }
 }
 
-/// One grain's half kick by its factors `[dv, dw]` (0.5 dt / m, 0.5 dt / I).
+/// The drift of one block's grains not held fixed (`held` as for [`kick_block`]), and whether
+/// one has moved more than √`limit` since the lists were built (`built_at`, from the block's
+/// first grain; no limit: the lists are to be rebuilt anyway).
 #[inline(always)]
-fn kick_one(v: &mut V3, w: &mut V3, f: V3, t: V3, [dv, dw]: [f64; 2]) {
-    for c in 0..3 {
-        v[c] += dv * f[c];
-        w[c] += dw * t[c];
-    }
-}
-
-/// The drift of a block none of whose grains is held, and whether one has moved more than
-/// √`limit` since the lists were built (`built_at`).
-#[inline(always)]
-fn drift_block(xs: &mut [V3], vs: &[V3], built_at: &[V3], dt: f64, limit: f64) -> bool {
+fn drift_block(xs: &mut [V3], vs: &[V3], built_at: &[V3], held: &[bool], dt: f64, limit: Option<f64>) -> bool {
     let n = xs.len();
-    let (vs, built_at) = (&vs[..n], &built_at[..n]);
+    let vs = &vs[..n];
+    let some_held = held.iter().any(|&h| h);
     let mut stale = false;
     for k in 0..n {
-        let (x, v, q) = (&mut xs[k], vs[k], built_at[k]);
-        for c in 0..3 {
-            x[c] += dt * v[c];
+        if some_held && held[k] {
+            continue;
         }
-        let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-        stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+        let x = &mut xs[k];
+        for c in 0..3 {
+            x[c] += dt * vs[k][c];
+        }
+        if let Some(limit) = limit {
+            let q = built_at[k];
+            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+            stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+        }
     }
     stale
 }
