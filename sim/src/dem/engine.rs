@@ -689,7 +689,7 @@ mod tests {
     use super::*;
     use crate::dem::block_forces::{contact, surface_velocity};
     use crate::dem::media::Medium;
-    use crate::dem::test_random::uniform;
+    use crate::dem::test_random::jumble;
     use crate::dem::vec3::scale;
 
     #[test]
@@ -927,12 +927,7 @@ mod tests {
     #[test]
     fn kick_factors_follow_the_grains() {
         let m = Medium::glass_3mm();
-        let mut p = Particles::default();
-        let mut next = uniform(7u64);
-        for _ in 0..1200 {
-            p.push([0.04 * next(), 0.03 * next(), 0.01 + 0.03 * next()], 0.0015 * (0.8 + 0.4 * next()), 2470.0);
-            *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];
-        }
+        let p = jumble(7, 1200, [0.0, 0.0, 0.01], [0.04, 0.03, 0.04], [0.0012, 0.0018], false);
         let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.04, 0.03, 0.05], 1e-5);
         let own = |e: &Engine| {
             let p = &e.particles;
@@ -958,13 +953,7 @@ mod tests {
     #[test]
     fn forces_match_a_brute_force_sum() {
         let m = Medium::glass_3mm();
-        let mut p = Particles::default();
-        let mut next = uniform(99u64);
-        for _ in 0..1500 {
-            p.push([0.04 * next(), 0.03 * next(), 0.03 * next()], 0.0015 * (0.9 + 0.2 * next()), 2470.0);
-            *p.vel.last_mut().unwrap() = [next() - 0.5, next() - 0.5, next() - 0.5];
-            *p.omega.last_mut().unwrap() = [100.0 * (next() - 0.5), 100.0 * (next() - 0.5), 0.0];
-        }
+        let p = jumble(99, 1500, [0.0; 3], [0.04, 0.03, 0.03], [0.00135, 0.00165], true);
         let e = Engine::new(p, m.particle_particle, m.particle_particle, [0.04, 0.03, 0.03], 1e-5);
         let p = &e.particles;
         let mut touching = 0;
