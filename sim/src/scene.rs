@@ -62,6 +62,9 @@ pub struct DemOptions {
     pub seed: u64,
     pub mu_pb: Option<f64>,
     pub mu_pp: Option<f64>,
+    /// The particle–particle friction the bed is prepared with, when not the swim's `mu_pp`
+    /// (`bed_mu_pp`): beds of one packing fraction, swum with different frictions.
+    pub bed_mu_pp: Option<f64>,
     /// The grains' tangential law (`friction = "spring"` (default) or `"coulomb"`).
     pub friction: crate::dem::contact::Tangential,
     pub window: crate::dem::swimmer::SwimWindow,
@@ -80,6 +83,9 @@ impl std::fmt::Debug for DemOptions {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("DemOptions");
         d.field("margin_mm", &self.margin_mm).field("travel_allowance", &self.travel_allowance).field("dt_s", &self.dt_s).field("seed", &self.seed).field("mu_pb", &self.mu_pb).field("mu_pp", &self.mu_pp);
+        if self.bed_mu_pp.is_some() {
+            d.field("bed_mu_pp", &self.bed_mu_pp);
+        }
         if self.friction != crate::dem::contact::Tangential::Spring {
             d.field("friction", &self.friction);
         }
@@ -292,7 +298,7 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "friction", "window", "joint_caps", "align", "taper"])?;
+        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "bed_mu_pp", "friction", "window", "joint_caps", "align", "taper"])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
@@ -308,7 +314,7 @@ impl Scene {
             None => crate::dem::swimmer::Taper::Smooth,
             Some(name) => crate::dem::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
         };
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true), taper };
+        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, bed_mu_pp: d.positive("bed_mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true), taper };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -613,6 +619,11 @@ mm_per_px = 0.5
         assert!(format!("{c:?}").contains("friction: Coulomb"));
         let e = dem("friction = \"sticky\"\n").unwrap_err().to_string();
         assert!(e.contains("friction") && e.contains("sticky") && e.contains("coulomb"), "{e}");
+        // A bed prepared with another friction: in the options' text only when given.
+        let b = dem("mu_pp = 0.2\nbed_mu_pp = 0.1\n").unwrap();
+        assert_eq!((b.mu_pp, b.bed_mu_pp), (Some(0.2), Some(0.1)));
+        assert!(format!("{b:?}").contains("bed_mu_pp: Some(0.1)"));
+        assert!(dem("bed_mu_pp = -0.1\n").unwrap_err().to_string().contains("bed_mu_pp"));
     }
 
     #[test]

@@ -123,6 +123,7 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validati
         setup.margin = 1e-3 * m;
     }
     setup.travel_allowance = scene.dem.travel_allowance;
+    setup.bed_mu_pp = scene.dem.bed_mu_pp;
     setup.dt = scene.dem.dt_s;
     setup.seed = scene.dem.seed;
     setup.window = scene.dem.window;

@@ -64,6 +64,9 @@ pub struct Setup {
     /// the bed rather than drifting towards a side wall.
     pub travel_turn: f64,
     pub taper: Taper,
+    /// The particle–particle friction the bed is prepared with, when not the medium's: the
+    /// bed's packing is then that friction's, and the swim runs with the medium's.
+    pub bed_mu_pp: Option<f64>,
 }
 
 /// How a tapered body's segments take its taper (`[dem] taper` of a scene).
@@ -118,7 +121,7 @@ impl SwimWindow {
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0, taper: Taper::Smooth }
+        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0, taper: Taper::Smooth, bed_mu_pp: None }
     }
 }
 
@@ -315,13 +318,22 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     // points of a frequency sweep) find the same bed.
     let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side].map(|x| (x * 1e4).ceil() / 1e4);
     let bed_depth = setup.depth + height / 2.0 + setup.margin;
-    let spec = BedSpec::new(m.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
+    let mut bed_medium = m.clone();
+    if let Some(mu) = setup.bed_mu_pp {
+        bed_medium.particle_particle.mu = mu;
+    }
+    let spec = BedSpec::new(bed_medium.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
     let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None, seed: setup.seed };
-    let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), m.particle_particle.mu, m.particle_particle.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
+    let bed_law = bed_medium.particle_particle;
+    let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), bed_law.mu, bed_law.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
     let bed_started = std::time::Instant::now();
     let bed = trial::bed(&opts, &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
     let mut e = checkpoint::load(&bed.checkpoint)?;
+    if setup.bed_mu_pp.is_some() {
+        // A bed prepared with another friction swims with the medium's.
+        e.law = m.particle_particle;
+    }
     if setup.window != SwimWindow::Whole {
         // The window moves along x: cells in slabs across x put the grains it holds in whole
         // blocks, skipped outright.
