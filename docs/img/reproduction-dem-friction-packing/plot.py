@@ -1,6 +1,6 @@
 """Speed against mu_pp at each packing (docs/reproduction.md, Fig. 45 at one packing).
 
-Reads the three runs' reproduction.csv beside this file, adds the rows that other folders
+Reads the runs' reproduction.csv in the folders beside this file, adds the rows that other folders
 hold (the loose beds of their own and the sandfish scene's mu_pp 0.1 point, from
 docs/img/reproduction-dem-friction-tapered/ and docs/reproduction.md), and writes
 speed-mupp.csv and speed-mupp.svg here:  python3 docs/img/reproduction-dem-friction-packing/plot.py
@@ -25,6 +25,7 @@ add("loose, each its own bed", 0.1, scene_v, 0.610)
 add("loose, one bed (phi 0.610)", 0.1, scene_v, 0.610)
 for folder, name, phis in [("close", "close, each its own bed", {0.05: 0.627, 0.2: 0.607}),
                            ("fixed-loose", "loose, one bed (phi 0.610)", None),
+                           ("fixed-loose-high", "loose, one bed (phi 0.610)", None),
                            ("fixed-close", "close, one bed (phi 0.627)", None)]:
     for r in csv.DictReader(open(os.path.join(here, folder, "reproduction.csv"))):
         mu = float(r["mu_pp"])
@@ -41,7 +42,7 @@ with open(os.path.join(here, "speed-mupp.csv"), "w", newline="") as f:
             w.writerow([name, mu, f"{v:.3f}", phi])
 
 W, H, L, R, T, B = 760, 460, 80, 250, 40, 60
-x0, x1, y0, y1 = 0.0, 0.25, 80.0, 125.0
+x0, x1, y0, y1 = 0.0, 0.55, 80.0, 125.0
 sx = lambda x: L + (x - x0) / (x1 - x0) * (W - L - R)
 sy = lambda y: H - B - (y - y0) / (y1 - y0) * (H - T - B)
 colours = ["#1b9e77", "#d95f02", "#7570b3", "#e7298a"]
@@ -50,7 +51,7 @@ out = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{W}" height="{H}" font-f
        f'<text x="{L}" y="22" font-size="14">DEM sandfish: speed against μ_pp (μ_pb 0.27), loose and close beds</text>',
        f'<line x1="{L}" y1="{H-B}" x2="{W-R}" y2="{H-B}" stroke="black"/>',
        f'<line x1="{L}" y1="{T}" x2="{L}" y2="{H-B}" stroke="black"/>']
-for x in [0.0, 0.05, 0.1, 0.15, 0.2, 0.25]:
+for x in [0.0, 0.1, 0.2, 0.3, 0.4, 0.5]:
     out.append(f'<line x1="{sx(x):.1f}" y1="{H-B}" x2="{sx(x):.1f}" y2="{H-B+5}" stroke="black"/><text x="{sx(x):.1f}" y="{H-B+20}" text-anchor="middle">{x:g}</text>')
 for y in range(80, 126, 10):
     out.append(f'<line x1="{L-5}" y1="{sy(y):.1f}" x2="{L}" y2="{sy(y):.1f}" stroke="black"/><text x="{L-8}" y="{sy(y)+4:.1f}" text-anchor="end">{y}</text>')
