@@ -530,7 +530,7 @@ impl Engine {
                 }
             }
             if kick_dt.is_some() {
-                kick_block(vs, ws, fs, ts, ks, if frozen.is_empty() { &[] } else { &frozen[lo..lo + vs.len()] });
+                kick_block(vs, ws, fs, ts, ks, block_held(frozen, lo, vs.len()));
             }
         });
         for (b, body) in self.intruders.iter_mut().enumerate() {
@@ -581,9 +581,9 @@ impl Engine {
                     return false;
                 }
                 let lo = b * BLOCK;
-                let block_held = if frozen.is_empty() { &[][..] } else { &frozen[lo..lo + xs.len()] };
-                kick_block(vs, ws, fs, ts, ks, block_held);
-                drift_block(xs, vs, &built_at[lo..], block_held, dt, limit)
+                let held = block_held(frozen, lo, xs.len());
+                kick_block(vs, ws, fs, ts, ks, held);
+                drift_block(xs, vs, &built_at[lo..], held, dt, limit)
             })
             .reduce(|| false, |a, b| a || b)
             || limit.is_none();
@@ -614,6 +614,16 @@ impl Engine {
 #[inline]
 pub(super) fn held(frozen: &[bool], i: usize) -> bool {
     !frozen.is_empty() && frozen[i]
+}
+
+/// The held flags of the `n` grains from `lo` (empty when none is held anywhere).
+#[inline]
+fn block_held(frozen: &[bool], lo: usize, n: usize) -> &[bool] {
+    if frozen.is_empty() {
+        &[]
+    } else {
+        &frozen[lo..lo + n]
+    }
 }
 
 /// Whether block `b` is stepped, from the engine's flags (`busy`, empty when all are).

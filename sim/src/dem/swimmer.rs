@@ -322,9 +322,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     if let Some(mu) = setup.bed_mu_pp {
         bed_medium.particle_particle.mu = mu;
     }
-    let spec = BedSpec::new(bed_medium.clone(), floor, bed_depth, setup.packing, dt, setup.seed);
-    let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None, seed: setup.seed };
     let bed_law = bed_medium.particle_particle;
+    let spec = BedSpec::new(bed_medium, floor, bed_depth, setup.packing, dt, setup.seed);
+    let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None, seed: setup.seed };
     let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), bed_law.mu, bed_law.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
     let bed_started = std::time::Instant::now();
     let bed = trial::bed(&opts, &name, &spec, progress)?;
