@@ -24,16 +24,12 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         println!("DEM bench: {particles} spheres of {} (eq. 2: k = {:e}, G_n = {}, μ = {}), dt = {dt:e} s, {threads} thread{}", medium.name, law.k, law.g_n, law.mu, if threads == 1 { "" } else { "s" });
     }
     let settle = std::time::Instant::now();
-    for _ in 0..steps {
-        engine.step();
-    }
+    engine.run(steps);
     let settle_s = settle.elapsed().as_secs_f64();
     let builds_before = engine.neighbour_builds();
     let split_before = (engine.time_neighbours_s, engine.time_forces_s, engine.time_integrate_s);
     let timed = std::time::Instant::now();
-    for _ in 0..steps {
-        engine.step();
-    }
+    engine.run(steps);
     let secs = timed.elapsed().as_secs_f64();
     let builds = engine.neighbour_builds() - builds_before;
     let split = (engine.time_neighbours_s - split_before.0, engine.time_forces_s - split_before.1, engine.time_integrate_s - split_before.2);

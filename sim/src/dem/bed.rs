@@ -155,9 +155,7 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
 pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), String> {
     let start = e.time();
     loop {
-        for _ in 0..100 {
-            e.step();
-        }
+        e.run(100);
         progress(e.time());
         if e.time() - start > 0.02 && mean_speed(&e.particles) < REST_SPEED {
             return Ok(());

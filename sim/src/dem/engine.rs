@@ -426,15 +426,17 @@ impl Engine {
     /// Forces and torques at the current state; `advance` moves each contact's spring on by a
     /// step of slip (a step does; an evaluation after placing particles or intruders does not).
     pub(crate) fn compute_forces(&mut self, advance: bool) {
-        self.compute_forces_knowing(advance, None, None);
+        self.compute_forces_knowing(advance, None, None, false);
     }
 
     /// [`Engine::compute_forces`], told whether the lists are stale when the caller knows (the
     /// drift checks each grain's displacement as it moves it), and given the time step of the
     /// half kick that follows a step's forces (`kick_dt`), which each block then does as soon as
     /// its grains' forces are whole — the same arithmetic as a pass of its own, one pass fewer
-    /// over the arrays.
-    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>) {
+    /// over the arrays. With `open_next`, each block then opens the next step as well (its half
+    /// kick and drift, [`Engine::run`]); returns whether a grain has then moved half the skin
+    /// since the lists were built (false when the next step is not opened).
+    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>, open_next: bool) -> bool {
         let started = std::time::Instant::now();
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
@@ -507,10 +509,11 @@ impl Engine {
         let slots = &self.slots;
         let busy = &self.busy[..];
         let p = &mut self.particles;
-        let grains = p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)).zip(self.kicks.par_chunks(BLOCK));
-        self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().for_each(|(b, ((fs, ts), ((vs, ws), ks)))| {
+        let (limit, built_at, dt) = (self.neighbours.staleness_limit(p.len()), self.neighbours.built_at(), self.dt);
+        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK)).zip(p.omega.par_chunks_mut(BLOCK)).zip(self.kicks.par_chunks(BLOCK));
+        let next_stale = self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().map(|(b, ((fs, ts), (((xs, vs), ws), ks)))| {
             if !busy_block(busy, b) {
-                return;
+                return false;
             }
             let lo = b * BLOCK;
             for &(slot, j) in &neighbours.incoming[neighbours.in_start[b] as usize..neighbours.in_start[b + 1] as usize] {
@@ -529,10 +532,17 @@ impl Engine {
                     }
                 }
             }
+            let held = block_held(frozen, lo, vs.len());
             if kick_dt.is_some() {
-                kick_block(vs, ws, fs, ts, ks, block_held(frozen, lo, vs.len()));
+                kick_block(vs, ws, fs, ts, ks, held);
+            }
+            // The next step's opening half kick and drift, with the same forces.
+            open_next && {
+                kick_block(vs, ws, fs, ts, ks, held);
+                drift_block(xs, vs, &built_at[lo..], held, dt, limit)
             }
         });
+        let next_stale = next_stale.reduce(|| false, |a, b| a || b) || (open_next && limit.is_none());
         for (b, body) in self.intruders.iter_mut().enumerate() {
             let (mut f, mut t, mut ends) = ([0.0; 3], [0.0; 3], [0.0; 3]);
             for share in shares.iter().filter(|s| !s.is_empty()) {
@@ -547,6 +557,7 @@ impl Engine {
             body.force_ends = ends;
         }
         self.time_forces_s += started.elapsed().as_secs_f64();
+        next_stale
     }
 
     /// The deepest overlap of a grain with an intruder since the last call (fraction of the
@@ -559,14 +570,47 @@ impl Engine {
 
     /// One velocity-Verlet step.
     pub fn step(&mut self) {
-        let started = std::time::Instant::now();
-        let dt = self.dt;
-        let g = self.gravity;
-        for body in &mut self.intruders {
-            body.kick_and_drift(dt, g);
+        self.run(1);
+    }
+
+    /// `n` velocity-Verlet steps, the same bits as `n` calls of [`Engine::step`] but with one
+    /// pass fewer over the grains a step: the pass that closes a step (the shares, the half kick)
+    /// opens the next one too (its half kick and drift — the same forces, the same operations
+    /// in the same order). Between the calls the state is whole, as after a step.
+    pub fn run(&mut self, n: usize) {
+        let (dt, g) = (self.dt, self.gravity);
+        // Whether the lists are stale, when this step's grains were kicked and drifted already.
+        let mut opened: Option<bool> = None;
+        for s in 0..n {
+            let started = std::time::Instant::now();
+            for body in &mut self.intruders {
+                body.kick_and_drift(dt, g);
+            }
+            let stale = match opened.take() {
+                Some(stale) => stale,
+                None => self.open_step(),
+            };
+            self.steps += 1;
+            self.time_integrate_s += started.elapsed().as_secs_f64();
+            // New lists when a particle has moved half the skin (the arrays reordered by cell
+            // first; the force arrays are recomputed next); each block's second half kick
+            // follows its forces (counted in their time), and before the last step the next
+            // step's first half kick and drift.
+            let ahead = s + 1 < n;
+            let next_stale = self.compute_forces_knowing(true, Some(stale), Some(dt), ahead);
+            for body in &mut self.intruders {
+                body.half_kick(dt, g);
+            }
+            if ahead {
+                opened = Some(next_stale);
+            }
         }
-        // The half kick and the drift in one pass, and whether a grain has moved half the skin
-        // since the lists were built.
+    }
+
+    /// A step's opening: the grains' half kick and drift in one pass, and whether a grain has
+    /// moved half the skin since the lists were built.
+    fn open_step(&mut self) -> bool {
+        let dt = self.dt;
         self.refresh_kicks();
         let p = &mut self.particles;
         let (frozen, busy) = (&self.frozen, &self.busy);
@@ -574,7 +618,7 @@ impl Engine {
         let built_at = self.neighbours.built_at();
         let (force, torque) = (&self.force, &self.torque);
         let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK))).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(self.kicks.par_chunks(BLOCK));
-        let stale = grains
+        grains
             .enumerate()
             .map(|(b, (((xs, (vs, ws)), (fs, ts)), ks))| {
                 if !busy_block(busy, b) {
@@ -586,16 +630,7 @@ impl Engine {
                 drift_block(xs, vs, &built_at[lo..], held, dt, limit)
             })
             .reduce(|| false, |a, b| a || b)
-            || limit.is_none();
-        self.steps += 1;
-        self.time_integrate_s += started.elapsed().as_secs_f64();
-        // New lists when a particle has moved half the skin (the arrays reordered by cell first;
-        // the force arrays are recomputed next); each block's second half kick follows its
-        // forces (counted in their time).
-        self.compute_forces_knowing(true, Some(stale), Some(dt));
-        for body in &mut self.intruders {
-            body.half_kick(dt, g);
-        }
+            || limit.is_none()
     }
 
     /// Kinetic energy (translation and rotation), J.
@@ -776,6 +811,52 @@ mod tests {
         assert!((plate.pos[0] - 0.012).abs() < 1e-12, "{:?}", plate.pos);
         let ball = &b1[1];
         assert!(ball.vel[2] > -0.3 - 9.81 * 0.03 + 0.05, "the ball was slowed by the grains: {:?}", ball.vel);
+    }
+
+    /// A run of n steps is n steps, bit for bit — grains, springs, forces and intruders — with
+    /// intruders moving, grains held outside a window and the lists rebuilt on the way, on any
+    /// number of threads; a run of no steps changes nothing.
+    #[test]
+    fn a_run_is_the_same_bits_as_its_steps() {
+        use crate::dem::intruder::Motion;
+        use crate::dem::solid::Solid;
+        use crate::dem::vec3;
+        let m = Medium::glass_3mm();
+        let go = |threads: usize, runs: &[usize]| {
+            let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
+            stir(&mut p, 11);
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
+            pool.install(|| {
+                let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
+                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
+                plate.vel = [0.2, 0.0, 0.0];
+                let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [0.018, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
+                ball.vel = [0.0, 0.0, -0.3];
+                e.remove_particles(|x, r| plate.holds(x, r));
+                e.add_intruder(plate);
+                e.add_intruder(ball);
+                e.set_window(Some(Window::boxed([-1.0; 3], [0.024, 1.0, 1.0])));
+                let builds = e.neighbour_builds();
+                for &n in runs {
+                    if n == usize::MAX {
+                        e.step();
+                    } else {
+                        e.run(n);
+                    }
+                }
+                assert!(e.neighbour_builds() > builds + 2, "the lists were rebuilt {} times", e.neighbour_builds() - builds);
+                assert!(e.frozen_count() > 0);
+                (e.steps, e.particles, e.intruders, e.force, e.torque, e.pair_springs, e.surface_springs)
+            })
+        };
+        let stepped = go(1, &[usize::MAX; 1200]);
+        assert_eq!(stepped.0, 1200);
+        assert_eq!(go(1, &[1200]), stepped);
+        assert_eq!(go(3, &[0, 1, 517, 0, 682]), stepped);
+        let mut e = Engine::new(lattice_bed([0.0016; 3], [0.0184; 3], 0.00305, 0.003, 2470.0), m.particle_particle, m.particle_particle, [0.02; 3], 1e-5);
+        let before = e.particles.clone();
+        e.run(0);
+        assert_eq!((e.steps, &e.particles), (0, &before));
     }
 
     /// A window over the whole box changes nothing, bit for bit; a window over part of it holds
