@@ -5,7 +5,7 @@ CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config
 DEMO_OUT ?= target/demo
 
-.PHONY: demo test deps bench
+.PHONY: demo test deps bench bench-dem
 
 deps:
 	@missing=""; \
@@ -33,3 +33,9 @@ bench: deps
 	$(CARGO) build --release --locked
 	./target/release/sandswim bench ingest
 	./target/release/sandswim bench render
+
+# The DEM engine against LIGGGHTS on the shared benchmark bed, in one go (installs LIGGGHTS when
+# missing); ROUNDS=5 for more rounds. See docs/dem-performance.md.
+bench-dem: deps
+	$(CARGO) build --release --locked
+	ROUNDS=$${ROUNDS:-3} ./bench/dem-vs-liggghts.sh

@@ -41,7 +41,9 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         let (listed, touching) = engine.listed_and_touching_pairs();
         println!("pairs per grain at the end: {:.2} listed, {:.2} touching", listed as f64 / particles as f64, touching as f64 / particles as f64);
         let pct = |t: f64| 100.0 * t / secs;
-        println!("time split: neighbour search {:.1} %, contact forces {:.1} %, integration {:.1} %", pct(split.0), pct(split.1), pct(split.2));
+        // In a run of steps the kicks and drift share the forces' passes (`Engine::run`): only
+        // the bodies' motion and the first step's opening are timed as integration.
+        println!("time split: neighbour search {:.1} %, contact forces with the grains' kicks and drift {:.1} %, other integration {:.1} %", pct(split.0), pct(split.1), pct(split.2));
         println!("state digest {:016x} (the same bits on any thread count; any change of the arithmetic changes it)", engine.particles.digest());
         println!("memory: {:.0} bytes per particle (position, velocity, spin, radius, mass, force, torque, kick factors, and the neighbour lists)", engine.bytes_per_particle());
     }
