@@ -483,6 +483,9 @@ impl Engine {
             .par_chunks_mut(BLOCK)
             .zip(self.torque.par_chunks_mut(BLOCK))
             .zip(slot_chunks.into_par_iter().zip(spring_chunks.into_par_iter()))
+            // One block a job: a thread that finishes early takes the next block rather than
+            // waiting on a half (the floor's blocks, with their wall contacts, weigh more).
+            .with_max_len(1)
             .enumerate()
             .map(|(b, ((fs, ts), (out, springs)))| {
                 if !busy_block(busy, b) {
@@ -511,7 +514,7 @@ impl Engine {
         let p = &mut self.particles;
         let (limit, built_at, dt) = (self.neighbours.staleness_limit(p.len()), self.neighbours.built_at(), self.dt);
         let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK)).zip(p.omega.par_chunks_mut(BLOCK)).zip(self.kicks.par_chunks(BLOCK));
-        let next_stale = self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).enumerate().map(|(b, ((fs, ts), (((xs, vs), ws), ks)))| {
+        let next_stale = self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).with_max_len(1).enumerate().map(|(b, ((fs, ts), (((xs, vs), ws), ks)))| {
             if !busy_block(busy, b) {
                 return false;
             }
