@@ -8,16 +8,30 @@
 //! the benchmark — runs a loop that carries no test for either. The
 //! arithmetic is the same in all four, so the bits do not depend on which one ran.
 
+use super::cells::Cells;
 use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
-use super::engine::{held, Particles, PeakOverlap};
+use super::engine::{held, PeakOverlap};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::spring_history::{surface_key, surface_spring, WALLS};
 use super::vec3::{self, cross, dot, scale, sub, V3};
 
+/// The grains as a force pass reads them: positions, velocities and spins shared with the
+/// threads that move their own blocks' grains meanwhile ([`Cells`]; a block reads only grains of
+/// its own and later blocks, which are not moved until their forces are whole).
+#[derive(Clone, Copy)]
+pub(super) struct Grains<'a> {
+    pub pos: Cells<'a, V3>,
+    pub vel: Cells<'a, V3>,
+    pub omega: Cells<'a, V3>,
+    pub radius: &'a [f64],
+    pub mass: &'a [f64],
+    pub id: &'a [u32],
+}
+
 /// What every block reads: the grains, their lists, the laws, the box and the bodies.
 pub(super) struct Shared<'a> {
-    pub p: &'a Particles,
+    pub p: Grains<'a>,
     pub neighbours: &'a NeighbourList,
     pub law: &'a ContactLaw,
     pub wall: &'a ContactLaw,
@@ -68,7 +82,7 @@ fn nearby_intruders(s: &Shared, lo: usize, len: usize) -> Vec<usize> {
     let (mut blo, mut bhi) = ([f64::MAX; 3], [f64::MIN; 3]);
     for i in lo..lo + len {
         if !held(s.frozen, i) {
-            let (x, r) = (s.p.pos[i], s.p.radius[i]);
+            let (x, r) = (s.p.pos.get(i), s.p.radius[i]);
             for c in 0..3 {
                 blo[c] = blo[c].min(x[c] - r);
                 bhi[c] = bhi[c].max(x[c] + r);
@@ -111,7 +125,7 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
     ts.fill([0.0; 3]);
     for k in 0..fs.len() {
         let i = lo + k;
-        let (xi, ri, vi, wi) = (p.pos[i], p.radius[i], p.vel[i], p.omega[i]);
+        let (xi, ri, vi, wi) = (p.pos.get(i), p.radius[i], p.vel.get(i), p.omega.get(i));
         let i_held = HELD && s.frozen[i];
         // A held grain's own forces are not needed (it is not kicked); its pairs with
         // simulated grains act on those.
@@ -182,7 +196,7 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
                 }
                 continue;
             }
-            let d = sub(p.pos[j], xi);
+            let d = sub(p.pos.get(j), xi);
             let dist2 = dot(d, d);
             let rj = p.radius[j];
             let reach = ri + rj;
@@ -197,7 +211,7 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
                 let dist = dist2.sqrt();
                 let n = scale(d, 1.0 / dist);
                 // j's surface point relative to i's: v_j − v_i − (r_j ω_j + r_i ω_i) × n.
-                let (vj, wj) = (p.vel[j], p.omega[j]);
+                let (vj, wj) = (p.vel.get(j), p.omega.get(j));
                 let spin = cross([rj * wj[0] + ri * wi[0], rj * wj[1] + ri * wi[1], rj * wj[2] + ri * wi[2]], n);
                 let rel = [vj[0] - vi[0] - spin[0], vj[1] - vi[1] - spin[1], vj[2] - vi[2] - spin[2]];
                 let stop = stop_of(law, || p.mass[i] * p.mass[j] / (p.mass[i] + p.mass[j]), step_dt);

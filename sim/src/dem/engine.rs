@@ -15,13 +15,17 @@
 //! slabs across x ([`CellOrder::Slabs`]) make a window moving along x leave whole blocks idle.
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
-use super::block_forces::{block_forces, BlockOut, Shared};
+use super::block_forces::{block_forces, BlockOut, Grains, Shared};
+use super::cells::Cells;
 use super::contact::ContactLaw;
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK};
 use super::spring_history;
 use super::vec3::{dot, sub, V3};
 use rayon::prelude::*;
+use super::team::Team;
+use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed, Ordering::SeqCst};
+use std::sync::Mutex;
 
 /// The neighbour lists' skin, in largest diameters.
 pub const SKIN: f64 = 0.1;
@@ -154,6 +158,9 @@ pub struct Engine {
     /// The deepest overlap of a grain with an intruder since [`Engine::take_peak_intruder_overlap`],
     /// as a fraction of the grain's radius (a diagnostic: not part of the state).
     peak_intruder_overlap: PeakOverlap,
+    /// Each block's time in the last force pass (ns), to cut the next pass's segments evenly
+    /// (timing only: the bits do not depend on the cut).
+    block_cost: Vec<f64>,
 }
 
 /// A grain's deepest overlap with an intruder (fraction of the grain's radius), which intruder,
@@ -220,7 +227,7 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, kicks: Vec::new(), kicks_for: (0, usize::MAX, 0), reorders: 0, peak_intruder_overlap: PeakOverlap::default() }
+        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, kicks: Vec::new(), kicks_for: (0, usize::MAX, 0), reorders: 0, peak_intruder_overlap: PeakOverlap::default(), block_cost: Vec::new() }
     }
 
     /// Simulated time (s).
@@ -426,7 +433,7 @@ impl Engine {
     /// Forces and torques at the current state; `advance` moves each contact's spring on by a
     /// step of slip (a step does; an evaluation after placing particles or intruders does not).
     pub(crate) fn compute_forces(&mut self, advance: bool) {
-        self.compute_forces_knowing(advance, None, None, false);
+        self.compute_forces_knowing(advance, None, None, false, None);
     }
 
     /// [`Engine::compute_forces`], told whether the lists are stale when the caller knows (the
@@ -436,7 +443,7 @@ impl Engine {
     /// over the arrays. With `open_next`, each block then opens the next step as well (its half
     /// kick and drift, [`Engine::run`]); returns whether a grain has then moved half the skin
     /// since the lists were built (false when the next step is not opened).
-    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>, open_next: bool) -> bool {
+    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>, open_next: bool, team: Option<&Team>) -> bool {
         let started = std::time::Instant::now();
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
@@ -447,7 +454,8 @@ impl Engine {
         let (h, step_dt) = (if advance { self.dt } else { 0.0 }, self.dt);
         self.time_neighbours_s += started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
-        let p = &self.particles;
+        let n_particles = self.particles.len();
+        let n_blocks = n_particles.div_ceil(BLOCK);
         let (neighbours, law, wall, size, g) = (&self.neighbours, &self.law, &self.wall_law, self.size, self.gravity);
         let (intruders, air) = (&self.intruders, self.air_drag);
         let frozen = &self.frozen[..];
@@ -457,44 +465,96 @@ impl Engine {
         let bounds = &bounds;
         let old_surface = std::mem::take(&mut self.surface_springs);
         let old_surface = &old_surface;
-        // The pairs' springs, cut by block as the lists are.
-        let mut spring_chunks: Vec<&mut [V3]> = Vec::with_capacity(neighbours.slot_start.len());
-        let mut rest = &mut self.pair_springs[..];
-        let n_particles = p.len();
-        for b in 0..n_particles.div_ceil(BLOCK) {
-            let (lo, hi) = (neighbours.start[b * BLOCK], neighbours.start[((b + 1) * BLOCK).min(n_particles)]);
-            let (head, tail) = rest.split_at_mut((hi - lo) as usize);
-            spring_chunks.push(head);
-            rest = tail;
-        }
-        // The slots of the pairs that cross blocks, cut by the block that writes them.
         self.slots.resize(neighbours.slots(), ([0.0; 3], [0.0; 3]));
-        let mut slot_chunks: Vec<&mut [([f64; 3], [f64; 3])]> = Vec::with_capacity(neighbours.slot_start.len());
-        let mut rest = &mut self.slots[..];
-        for w in neighbours.slot_start.windows(2) {
-            let (head, tail) = rest.split_at_mut((w[1] - w[0]) as usize);
-            slot_chunks.push(head);
-            rest = tail;
-        }
-        // Per block: its grains' own forces and its half lists' pairs ([`block_forces`]).
-        let shared = Shared { p, neighbours, law, wall, size, gravity: g, air, intruders, bounds, frozen, old_surface, advance: h, step_dt };
-        let per_block: Vec<BlockOut> = self
-            .force
-            .par_chunks_mut(BLOCK)
-            .zip(self.torque.par_chunks_mut(BLOCK))
-            .zip(slot_chunks.into_par_iter().zip(spring_chunks.into_par_iter()))
-            // One block a job: a thread that finishes early takes the next block rather than
-            // waiting on a half (the floor's blocks, with their wall contacts, weigh more).
-            .with_max_len(1)
-            .enumerate()
-            .map(|(b, ((fs, ts), (out, springs)))| {
+        // One pass over the blocks, cut into as many segments as threads, each walked in order
+        // by one thread: a block's forces ([`block_forces`]: its grains' own, and its half
+        // lists' pairs, whose second grains lie in it or in later blocks), then, once every
+        // block that leaves it shares has run, its finish ([`finish_block`]: the shares added,
+        // the half kick, and the next step's opening). Within a segment that is at once, but for
+        // the blocks that an earlier segment's pairs reach: those finish after every segment's
+        // forces, as they are read until then. A block reads only its own and later blocks'
+        // grains, and those move only when they finish, so no grain is read after it has moved;
+        // the sums and their order are a block's own, so the bits do not depend on the cut or
+        // on which thread ran what. A team's threads keep their segments from step to step, so
+        // each block's grains stay in the cache of the core that moves them.
+        let threads = team.map_or_else(rayon::current_num_threads, |t| t.threads());
+        let segments = segments(&self.block_cost, neighbours, busy, n_blocks, threads);
+        let segment_of: Vec<usize> = segments.iter().enumerate().flat_map(|(k, r)| r.clone().map(move |_| k)).collect();
+        let deferred: Vec<bool> = (0..n_blocks).map(|c| busy_block(busy, c) && first_source(neighbours, c) < segments[segment_of[c]].start).collect();
+        let p = &mut self.particles;
+        let grains = Grains { pos: Cells::new(&mut p.pos), vel: Cells::new(&mut p.vel), omega: Cells::new(&mut p.omega), radius: &p.radius, mass: &p.mass, id: &p.id };
+        let (force, torque, slots, springs) = (Cells::new(&mut self.force), Cells::new(&mut self.torque), Cells::new(&mut self.slots), Cells::new(&mut self.pair_springs));
+        let finish = Finish { neighbours, frozen, kicks: &self.kicks, slots, kick: kick_dt.is_some(), open_next, limit: neighbours.staleness_limit(n_particles), built_at: neighbours.built_at(), dt: self.dt };
+        let shared = Shared { p: grains, neighbours, law, wall, size, gravity: g, air, intruders, bounds, frozen, old_surface, advance: h, step_dt };
+        let range = |b: usize| (b * BLOCK, ((b + 1) * BLOCK).min(n_particles));
+        let next_stale = AtomicBool::new(false);
+        // SAFETY (the parts below): a segment is run by one thread, which alone touches its
+        // blocks' parts meanwhile; a block finishes after every block's forces that read its
+        // grains (the comment above).
+        let finish_one = |b: usize| {
+            let (lo, hi) = range(b);
+            let (xs, vs, ws) = unsafe { (grains.pos.part(lo, hi), grains.vel.part(lo, hi), grains.omega.part(lo, hi)) };
+            let (fs, ts) = unsafe { (force.part(lo, hi), torque.part(lo, hi)) };
+            if finish_block(&finish, b, fs, ts, xs, vs, ws) {
+                next_stale.store(true, SeqCst);
+            }
+        };
+        let outs: Vec<Mutex<Option<BlockOut>>> = (0..n_blocks).map(|_| Mutex::new(None)).collect();
+        let costs: Vec<AtomicU64> = (0..n_blocks).map(|_| AtomicU64::new(0)).collect();
+        let run_segment = |k: usize| {
+            for b in segments[k].clone() {
                 if !busy_block(busy, b) {
                     // All held, paired only with held grains: forces zero since they were held.
-                    return (Vec::new(), Vec::new(), PeakOverlap::default());
+                    continue;
                 }
-                block_forces(&shared, b, fs, ts, out, springs)
-            })
-            .collect();
+                let t0 = std::time::Instant::now();
+                let (lo, hi) = range(b);
+                let (pairs_lo, pairs_hi) = (neighbours.start[lo] as usize, neighbours.start[hi] as usize);
+                let (slots_lo, slots_hi) = (neighbours.slot_start[b] as usize, neighbours.slot_start[b + 1] as usize);
+                let (fs, ts) = unsafe { (force.part(lo, hi), torque.part(lo, hi)) };
+                let (out, spr) = unsafe { (slots.part(slots_lo, slots_hi), springs.part(pairs_lo, pairs_hi)) };
+                *outs[b].lock().unwrap() = Some(block_forces(&shared, b, fs, ts, out, spr));
+                if !deferred[b] {
+                    finish_one(b);
+                }
+                costs[b].store(t0.elapsed().as_nanos() as u64, Relaxed);
+            }
+        };
+        let finish_deferred = |k: usize| segments[k].clone().filter(|&b| deferred[b]).for_each(finish_one);
+        match team {
+            Some(team) => {
+                let claimed: Vec<AtomicBool> = segments.iter().map(|_| AtomicBool::new(false)).collect();
+                let forces_left = AtomicUsize::new(segments.len());
+                team.run(&|| {
+                    // This thread's own segment first, then any no thread has taken.
+                    let own = rayon::current_thread_index().unwrap_or(0) % segments.len();
+                    let mut mine = Vec::new();
+                    for k in (own..segments.len()).chain(0..own) {
+                        if !claimed[k].swap(true, SeqCst) {
+                            run_segment(k);
+                            forces_left.fetch_sub(1, SeqCst);
+                            mine.push(k);
+                        }
+                    }
+                    if mine.is_empty() {
+                        return;
+                    }
+                    // Every segment is taken by a thread that is running it: wait for them.
+                    while forces_left.load(SeqCst) > 0 {
+                        std::hint::spin_loop();
+                    }
+                    mine.into_iter().for_each(finish_deferred);
+                });
+            }
+            None => {
+                (0..segments.len()).into_par_iter().with_max_len(1).for_each(run_segment);
+                (0..segments.len()).for_each(finish_deferred);
+            }
+        }
+        self.block_cost = costs.into_iter().map(|c| c.into_inner() as f64).collect();
+        let per_block: Vec<BlockOut> = outs.into_iter().map(|o| o.into_inner().unwrap().unwrap_or_else(|| (Vec::new(), Vec::new(), PeakOverlap::default()))).collect();
+        let next_stale = next_stale.into_inner();
+        let next_stale = next_stale || (open_next && finish.limit.is_none());
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
         let mut shares = Vec::with_capacity(per_block.len());
         for (share, touching, peak) in per_block {
@@ -506,46 +566,6 @@ impl Engine {
         }
         surface.sort_unstable_by_key(|e| e.0);
         self.surface_springs = surface;
-        // Each block adds the shares other blocks left it, in the order the lists fixed.
-        // Held grains keep no force (their contacts with free grains act on the free grain only).
-        // Then, in a step, the block's half kick.
-        let slots = &self.slots;
-        let busy = &self.busy[..];
-        let p = &mut self.particles;
-        let (limit, built_at, dt) = (self.neighbours.staleness_limit(p.len()), self.neighbours.built_at(), self.dt);
-        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK)).zip(p.omega.par_chunks_mut(BLOCK)).zip(self.kicks.par_chunks(BLOCK));
-        let next_stale = self.force.par_chunks_mut(BLOCK).zip(self.torque.par_chunks_mut(BLOCK)).zip(grains).with_max_len(1).enumerate().map(|(b, ((fs, ts), (((xs, vs), ws), ks)))| {
-            if !busy_block(busy, b) {
-                return false;
-            }
-            let lo = b * BLOCK;
-            for &(slot, j) in &neighbours.incoming[neighbours.in_start[b] as usize..neighbours.in_start[b + 1] as usize] {
-                let (f, t) = &slots[slot as usize];
-                let j = j as usize - lo;
-                for c in 0..3 {
-                    fs[j][c] += f[c];
-                    ts[j][c] += t[c];
-                }
-            }
-            if !frozen.is_empty() {
-                for (k, (f, t)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
-                    if frozen[lo + k] {
-                        *f = [0.0; 3];
-                        *t = [0.0; 3];
-                    }
-                }
-            }
-            let held = block_held(frozen, lo, vs.len());
-            if kick_dt.is_some() {
-                kick_block(vs, ws, fs, ts, ks, held);
-            }
-            // The next step's opening half kick and drift, with the same forces.
-            open_next && {
-                kick_block(vs, ws, fs, ts, ks, held);
-                drift_block(xs, vs, &built_at[lo..], held, dt, limit)
-            }
-        });
-        let next_stale = next_stale.reduce(|| false, |a, b| a || b) || (open_next && limit.is_none());
         for (b, body) in self.intruders.iter_mut().enumerate() {
             let (mut f, mut t, mut ends) = ([0.0; 3], [0.0; 3], [0.0; 3]);
             for share in shares.iter().filter(|s| !s.is_empty()) {
@@ -581,6 +601,24 @@ impl Engine {
     /// opens the next one too (its half kick and drift — the same forces, the same operations
     /// in the same order). Between the calls the state is whole, as after a step.
     pub fn run(&mut self, n: usize) {
+        let helpers = rayon::current_num_threads() - 1;
+        if n < 2 || helpers == 0 {
+            return self.run_with(n, None);
+        }
+        // The pool's other threads wait for each step's force pass spinning ([`Team`]).
+        let team = Team::new(helpers);
+        rayon::scope(|scope| {
+            team.lead();
+            for _ in 0..helpers {
+                scope.spawn(|_| team.help());
+            }
+            self.run_with(n, Some(&team));
+            team.stop();
+        });
+    }
+
+    /// [`Engine::run`], its force passes run by `team` when there is one.
+    fn run_with(&mut self, n: usize, team: Option<&Team>) {
         let (dt, g) = (self.dt, self.gravity);
         // Whether the lists are stale, when this step's grains were kicked and drifted already.
         let mut opened: Option<bool> = None;
@@ -600,7 +638,7 @@ impl Engine {
             // follows its forces (counted in their time), and before the last step the next
             // step's first half kick and drift.
             let ahead = s + 1 < n;
-            let next_stale = self.compute_forces_knowing(true, Some(stale), Some(dt), ahead);
+            let next_stale = self.compute_forces_knowing(true, Some(stale), Some(dt), ahead, team);
             for body in &mut self.intruders {
                 body.half_kick(dt, g);
             }
@@ -662,6 +700,96 @@ fn block_held(frozen: &[bool], lo: usize, n: usize) -> &[bool] {
     } else {
         &frozen[lo..lo + n]
     }
+}
+
+/// What a block's finish reads besides its own grains ([`finish_block`]).
+struct Finish<'a> {
+    neighbours: &'a NeighbourList,
+    frozen: &'a [bool],
+    kicks: &'a [[f64; 2]],
+    slots: Cells<'a, (V3, V3)>,
+    /// The step's closing half kick, and the next step's opening half kick and drift.
+    kick: bool,
+    open_next: bool,
+    /// The squared displacement past which the lists are stale, and where they were built.
+    limit: Option<f64>,
+    built_at: &'a [V3],
+    dt: f64,
+}
+
+/// Block `b`'s finish, once every block has added its own pairs' shares: it adds the shares
+/// the earlier blocks left it, in the order the lists fixed; held grains keep no force (their
+/// contacts with free grains act on the free grain only); then, in a step, the half kick, and
+/// before a step that follows in the same run its opening half kick and drift. Returns whether
+/// a grain then lies half the skin from where the lists were built.
+fn finish_block(f: &Finish, b: usize, fs: &mut [V3], ts: &mut [V3], xs: &mut [V3], vs: &mut [V3], ws: &mut [V3]) -> bool {
+    let (lo, n) = (b * BLOCK, fs.len());
+    let nl = f.neighbours;
+    for &(slot, j) in &nl.incoming[nl.in_start[b] as usize..nl.in_start[b + 1] as usize] {
+        let (sf, st) = f.slots.get(slot as usize);
+        let j = j as usize - lo;
+        for c in 0..3 {
+            fs[j][c] += sf[c];
+            ts[j][c] += st[c];
+        }
+    }
+    if !f.frozen.is_empty() {
+        for (k, (fk, tk)) in fs.iter_mut().zip(ts.iter_mut()).enumerate() {
+            if f.frozen[lo + k] {
+                *fk = [0.0; 3];
+                *tk = [0.0; 3];
+            }
+        }
+    }
+    let (held, ks) = (block_held(f.frozen, lo, n), &f.kicks[lo..lo + n]);
+    if f.kick {
+        kick_block(vs, ws, fs, ts, ks, held);
+    }
+    // The next step's opening half kick and drift, with the same forces.
+    f.open_next && {
+        kick_block(vs, ws, fs, ts, ks, held);
+        drift_block(xs, vs, &f.built_at[lo..], held, f.dt, f.limit)
+    }
+}
+
+/// The first block that leaves block `c` shares (`c` when none does): the incoming slots are
+/// in the order of the blocks that write them.
+fn first_source(nl: &NeighbourList, c: usize) -> usize {
+    match nl.incoming.get(nl.in_start[c] as usize) {
+        Some(&(slot, _)) if nl.in_start[c] < nl.in_start[c + 1] => nl.slot_start.partition_point(|&s| s <= slot) - 1,
+        _ => c,
+    }
+}
+
+/// The blocks cut into up to `threads` runs of about equal cost: each busy block's time in the
+/// last pass (`cost`, when it has one a block), else its grains and listed pairs.
+fn segments(cost: &[f64], nl: &NeighbourList, busy: &[bool], n_blocks: usize, threads: usize) -> Vec<std::ops::Range<usize>> {
+    let weight: Vec<f64> = if cost.len() == n_blocks && cost.iter().any(|&c| c > 0.0) {
+        cost.to_vec()
+    } else {
+        (0..n_blocks)
+            .map(|b| {
+                let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(nl.start.len() - 1));
+                if busy_block(busy, b) { (hi - lo) as f64 + (nl.start[hi] - nl.start[lo]) as f64 } else { 0.0 }
+            })
+            .collect()
+    };
+    let total: f64 = weight.iter().sum();
+    let parts = threads.clamp(1, n_blocks.max(1));
+    let mut cuts = vec![0];
+    let mut sum = 0.0;
+    for (b, w) in weight.iter().enumerate() {
+        sum += w;
+        if cuts.len() < parts && sum >= total * cuts.len() as f64 / parts as f64 && b + 1 < n_blocks {
+            cuts.push(b + 1);
+        }
+    }
+    cuts.push(n_blocks);
+    let mut cut: Vec<std::ops::Range<usize>> = cuts.windows(2).filter(|w| w[1] > w[0]).map(|w| w[0]..w[1]).collect();
+    if cut.is_empty() {
+        cut.push(0..n_blocks);
+    }
+    cut
 }
 
 /// Whether block `b` is stepped, from the engine's flags (`busy`, empty when all are).

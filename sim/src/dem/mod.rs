@@ -12,6 +12,7 @@
 pub mod bed;
 pub mod binary_collision;
 mod block_forces;
+mod cells;
 pub mod checkpoint;
 pub mod cell_list;
 pub mod contact;
@@ -24,6 +25,7 @@ pub mod neighbour_list;
 pub mod solid;
 pub mod spring_history;
 pub mod swimmer;
+mod team;
 #[cfg(test)]
 mod test_random;
 pub mod validation;
