@@ -142,7 +142,8 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
                 }
             };
             // Walls: the floor and the four sides (the top is open) — most grains touch none.
-            let by_wall = xi[2] < ri || xi[0] < ri || size[0] - xi[0] < ri || xi[1] < ri || size[1] - xi[1] < ri;
+            // (`|`, not `||`: five compares and one branch, not five branches)
+            let by_wall = (xi[2] < ri) | (xi[0] < ri) | (size[0] - xi[0] < ri) | (xi[1] < ri) | (size[1] - xi[1] < ri);
             if by_wall {
                 let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
                 for (w, (n, gap)) in walls.into_iter().enumerate() {

@@ -742,14 +742,52 @@ fn finish_block(f: &Finish, b: usize, fs: &mut [V3], ts: &mut [V3], xs: &mut [V3
         }
     }
     let (held, ks) = (block_held(f.frozen, lo, n), &f.kicks[lo..lo + n]);
-    if f.kick {
-        kick_block(vs, ws, fs, ts, ks, held);
+    match (f.kick, f.open_next) {
+        // The step's closing half kick, then the next step's opening half kick and drift with
+        // the same forces, a grain at a time (each grain's operations as in three passes).
+        (true, true) => kick_kick_drift_block(xs, vs, ws, fs, ts, ks, held, &f.built_at[lo..], f.dt, f.limit),
+        (true, false) => {
+            kick_block(vs, ws, fs, ts, ks, held);
+            false
+        }
+        (false, open) => {
+            assert!(!open, "a step opened without the last one closed");
+            false
+        }
     }
-    // The next step's opening half kick and drift, with the same forces.
-    f.open_next && {
-        kick_block(vs, ws, fs, ts, ks, held);
-        drift_block(xs, vs, &f.built_at[lo..], held, f.dt, f.limit)
+}
+
+/// [`kick_block`] twice, then [`drift_block`], in one loop.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn kick_kick_drift_block(xs: &mut [V3], vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ks: &[[f64; 2]], held: &[bool], built_at: &[V3], dt: f64, limit: Option<f64>) -> bool {
+    let n = vs.len();
+    let (xs, ws, fs, ts, ks, built_at) = (&mut xs[..n], &mut ws[..n], &fs[..n], &ts[..n], &ks[..n], &built_at[..n]);
+    let some_held = held.iter().any(|&h| h);
+    let mut stale = false;
+    for k in 0..n {
+        if some_held && held[k] {
+            continue;
+        }
+        let [dv, dw] = ks[k];
+        let (mut v, mut w, mut x) = (vs[k], ws[k], xs[k]);
+        for c in 0..3 {
+            v[c] += dv * fs[k][c];
+            w[c] += dw * ts[k][c];
+        }
+        for c in 0..3 {
+            v[c] += dv * fs[k][c];
+            w[c] += dw * ts[k][c];
+            x[c] += dt * v[c];
+        }
+        (vs[k], ws[k], xs[k]) = (v, w, x);
+        if let Some(limit) = limit {
+            let q = built_at[k];
+            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+            stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+        }
     }
+    stale
 }
 
 /// The first block that leaves block `c` shares (`c` when none does): the incoming slots are
