@@ -9,6 +9,13 @@
 //! lists are built — so the result does not depend on the thread count. Every contact carries
 //! its tangential spring from step to step ([`super::spring_history`]).
 //!
+//! The forces, the closing half kick and, in a run of steps ([`Engine::run`]), the next step's
+//! opening half kick and drift are one pass over the blocks: a block is finished as soon as
+//! every block whose pairs reach it has its forces (a half list reaches only later grains). The
+//! blocks are cut into a segment per thread; during a run the pool's other threads wait for
+//! each pass spinning ([`super::team`]) and keep their segments, so the grains stay in the cache
+//! of the core that moves them.
+//!
 //! A [`Window`] holds the grains outside it fixed. A block none of whose grains is within reach
 //! of the window is idle: every pass skips it, and a list rebuild keeps the idle span's lists
 //! when it can ([`NeighbourList::plan_part`]) — with the same bits as stepping it. Cells in
