@@ -930,25 +930,30 @@ mod tests {
         }
     }
 
-    fn small_bed(threads: usize, intruders: bool) -> (Particles, Vec<Intruder>) {
+    /// A plate pushed through the top layers of the small beds at 0.2 m/s, turning at `spin`
+    /// rad/s, and a ball dropped at x = `ball_x` beside it.
+    fn plate_and_ball(e: &mut Engine, m: &Medium, spin: f64, ball_x: f64) {
         use crate::dem::intruder::Motion;
         use crate::dem::solid::Solid;
         use crate::dem::vec3;
+        let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
+        plate.vel = [0.2, 0.0, 0.0];
+        plate.omega = [0.0, 0.0, spin];
+        let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [ball_x, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
+        ball.vel = [0.0, 0.0, -0.3];
+        e.remove_particles(|x, r| plate.holds(x, r));
+        e.add_intruder(plate);
+        e.add_intruder(ball);
+    }
+
+    fn small_bed(threads: usize, intruders: bool) -> (Particles, Vec<Intruder>) {
         let m = Medium::glass_3mm();
         let p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
         let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
         pool.install(|| {
             let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
             if intruders {
-                // A plate pushed through the top layers and a ball dropped beside it.
-                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
-                plate.vel = [0.2, 0.0, 0.0];
-                plate.omega = [0.0, 0.0, 1.0];
-                let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [0.022, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
-                ball.vel = [0.0, 0.0, -0.3];
-                e.remove_particles(|x, r| plate.holds(x, r));
-                e.add_intruder(plate);
-                e.add_intruder(ball);
+                plate_and_ball(&mut e, &m, 1.0, 0.022);
             }
             for _ in 0..3000 {
                 e.step();
@@ -994,9 +999,6 @@ mod tests {
     /// number of threads; a run of no steps changes nothing.
     #[test]
     fn a_run_is_the_same_bits_as_its_steps() {
-        use crate::dem::intruder::Motion;
-        use crate::dem::solid::Solid;
-        use crate::dem::vec3;
         let m = Medium::glass_3mm();
         let go = |threads: usize, runs: &[usize]| {
             let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
@@ -1004,13 +1006,7 @@ mod tests {
             let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().unwrap();
             pool.install(|| {
                 let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5);
-                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
-                plate.vel = [0.2, 0.0, 0.0];
-                let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [0.018, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
-                ball.vel = [0.0, 0.0, -0.3];
-                e.remove_particles(|x, r| plate.holds(x, r));
-                e.add_intruder(plate);
-                e.add_intruder(ball);
+                plate_and_ball(&mut e, &m, 0.0, 0.018);
                 e.set_window(Some(Window::boxed([-1.0; 3], [0.024, 1.0, 1.0])));
                 let builds = e.neighbour_builds();
                 for &n in runs {
