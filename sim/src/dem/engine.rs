@@ -1031,6 +1031,35 @@ mod tests {
         assert_eq!((e.steps, &e.particles), (0, &before));
     }
 
+    /// Two runs at once in one pool of two threads — as sweep points and tests run — each
+    /// with its team: they end with the bits of the same runs one after the other. (Should
+    /// a thread pick up the other run's helper while it waits, the helper leaves after
+    /// `team::GIVE_UP`; this test does not force that interleaving.)
+    #[test]
+    fn two_runs_at_once_end_with_the_same_bits() {
+        let m = Medium::glass_3mm();
+        let bed = |seed: u64| {
+            let mut p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0284, 0.0184, 0.03], 0.00305, 0.003, 2470.0);
+            stir(&mut p, seed);
+            Engine::new(p, m.particle_particle, m.particle_particle, [0.03, 0.02, 0.04], 1e-5)
+        };
+        let pool = rayon::ThreadPoolBuilder::new().num_threads(2).build().unwrap();
+        let (mut a, mut b) = (bed(5), bed(6));
+        pool.install(|| {
+            for _ in 0..4 {
+                rayon::join(|| a.run(150), || b.run(150));
+            }
+        });
+        let (mut a1, mut b1) = (bed(5), bed(6));
+        pool.install(|| {
+            a1.run(600);
+            b1.run(600);
+        });
+        assert_eq!(a.particles, a1.particles);
+        assert_eq!(b.particles, b1.particles);
+        assert_ne!(a.particles, b.particles);
+    }
+
     /// A window over the whole box changes nothing, bit for bit; a window over part of it holds
     /// the grains outside exactly where they were (and at rest) while those inside move — the
     /// same on any number of threads.

@@ -5,10 +5,16 @@
 //! 29 184-grain pass is half a millisecond). A team's helpers instead wait for the next pass
 //! spinning — running any other rayon work meanwhile (the list rebuilds' loops) — and join it
 //! as soon as it is posted. Helpers that join late just find less left to do: the pass hands out
-//! its work itself, so who runs what does not change a bit.
+//! its work itself, so who runs what does not change a bit. A helper that sees no pass for
+//! [`GIVE_UP`] leaves (the run goes on with fewer threads): a rayon thread that picked up a
+//! helper's job while it waited on work of its own must get back to it.
 
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering::SeqCst};
 use std::sync::Mutex;
+
+/// How long a helper waits for a pass, with nothing else to run, before it leaves the team: far
+/// longer than a step's serial part, a list rebuild's included (10–20 ms for 30 000 grains).
+const GIVE_UP: std::time::Duration = std::time::Duration::from_millis(250);
 
 /// The pass being run, as the helpers see it.
 type Job = &'static (dyn Fn() + Sync);
@@ -44,15 +50,24 @@ impl Team {
             return;
         }
         let mut seen = self.posted.load(SeqCst);
+        let mut idle_since = std::time::Instant::now();
         while !self.stop.load(SeqCst) {
             let now = self.posted.load(SeqCst);
             if now == seen {
-                if rayon::yield_now() != Some(rayon::Yield::Executed) {
+                if rayon::yield_now() == Some(rayon::Yield::Executed) {
+                    idle_since = std::time::Instant::now();
+                } else if idle_since.elapsed() > GIVE_UP {
+                    // No pass for a while: this thread may be needed below on its own stack
+                    // (two runs each helping the other's team, each owner inside the other's
+                    // loop, would wait for each other for ever). The run goes on without it.
+                    return;
+                } else {
                     std::hint::spin_loop();
                 }
                 continue;
             }
             seen = now;
+            idle_since = std::time::Instant::now();
             self.active.fetch_add(1, SeqCst);
             let job = *self.job.lock().unwrap();
             if let Some(job) = job {
