@@ -35,7 +35,7 @@ bench: deps
 	./target/release/sandswim bench render
 
 # The DEM engine against LIGGGHTS on the shared benchmark bed, in one go (installs LIGGGHTS when
-# missing); ROUNDS=5 for more rounds. See docs/dem-performance.md.
+# missing); ROUNDS=5 make bench-dem for more rounds (3 by default). See docs/dem-performance.md.
 bench-dem: deps
 	$(CARGO) build --release --locked
-	ROUNDS=$${ROUNDS:-3} ./bench/dem-vs-liggghts.sh
+	./bench/dem-vs-liggghts.sh

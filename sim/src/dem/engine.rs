@@ -26,7 +26,7 @@ use super::block_forces::{block_forces, BlockOut, Grains, Shared};
 use super::cells::Cells;
 use super::contact::ContactLaw;
 use super::intruder::Intruder;
-use super::neighbour_list::{NeighbourList, BLOCK};
+use super::neighbour_list::{moved_past, NeighbourList, BLOCK};
 use super::spring_history;
 use super::vec3::{dot, sub, V3};
 use rayon::prelude::*;
@@ -486,8 +486,7 @@ impl Engine {
         // each block's grains stay in the cache of the core that moves them.
         let threads = team.map_or_else(rayon::current_num_threads, |t| t.threads());
         let segments = segments(&self.block_cost, neighbours, busy, n_blocks, threads);
-        let segment_of: Vec<usize> = segments.iter().enumerate().flat_map(|(k, r)| r.clone().map(move |_| k)).collect();
-        let deferred: Vec<bool> = (0..n_blocks).map(|c| busy_block(busy, c) && first_source(neighbours, c) < segments[segment_of[c]].start).collect();
+        let deferred: Vec<bool> = segments.iter().flat_map(|r| r.clone().map(|c| busy_block(busy, c) && first_source(neighbours, c) < r.start)).collect();
         let p = &mut self.particles;
         let grains = Grains { pos: Cells::new(&mut p.pos), vel: Cells::new(&mut p.vel), omega: Cells::new(&mut p.omega), radius: &p.radius, mass: &p.mass, id: &p.id };
         let (force, torque, slots, springs) = (Cells::new(&mut self.force), Cells::new(&mut self.torque), Cells::new(&mut self.slots), Cells::new(&mut self.pair_springs));
@@ -560,8 +559,7 @@ impl Engine {
         }
         self.block_cost = costs.into_iter().map(|c| c.into_inner() as f64).collect();
         let per_block: Vec<BlockOut> = outs.into_iter().map(|o| o.into_inner().unwrap().unwrap_or_else(|| (Vec::new(), Vec::new(), PeakOverlap::default()))).collect();
-        let next_stale = next_stale.into_inner();
-        let next_stale = next_stale || (open_next && finish.limit.is_none());
+        let next_stale = next_stale.into_inner() || (open_next && finish.limit.is_none());
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
         let mut shares = Vec::with_capacity(per_block.len());
         for (share, touching, peak) in per_block {
@@ -604,9 +602,10 @@ impl Engine {
     }
 
     /// `n` velocity-Verlet steps, the same bits as `n` calls of [`Engine::step`] but with one
-    /// pass fewer over the grains a step: the pass that closes a step (the shares, the half kick)
-    /// opens the next one too (its half kick and drift — the same forces, the same operations
-    /// in the same order). Between the calls the state is whole, as after a step.
+    /// pass over the grains a step: each block's forces are followed by its finish, which
+    /// closes the step (the shares, the half kick) and opens the next one (its half kick and
+    /// drift — the same forces, the same operations in the same order). Between the calls the
+    /// state is whole, as after a step.
     pub fn run(&mut self, n: usize) {
         let helpers = rayon::current_num_threads() - 1;
         if n < 2 || helpers == 0 {
@@ -789,9 +788,7 @@ fn kick_kick_drift_block(xs: &mut [V3], vs: &mut [V3], ws: &mut [V3], fs: &[V3],
         }
         (vs[k], ws[k], xs[k]) = (v, w, x);
         if let Some(limit) = limit {
-            let q = built_at[k];
-            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-            stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+            stale |= moved_past(x, built_at[k], limit);
         }
     }
     stale
@@ -881,9 +878,7 @@ fn drift_block(xs: &mut [V3], vs: &[V3], built_at: &[V3], held: &[bool], dt: f64
             x[c] += dt * vs[k][c];
         }
         if let Some(limit) = limit {
-            let q = built_at[k];
-            let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
-            stale |= d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit;
+            stale |= moved_past(*x, built_at[k], limit);
         }
     }
     stale

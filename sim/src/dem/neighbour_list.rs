@@ -56,10 +56,7 @@ impl NeighbourList {
         let Some(limit) = self.staleness_limit(pos.len()) else {
             return true;
         };
-        pos.par_iter().zip(self.built_at.par_iter()).any(|(p, q)| {
-            let d = [p[0] - q[0], p[1] - q[1], p[2] - q[2]];
-            d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit
-        })
+        pos.par_iter().zip(self.built_at.par_iter()).any(|(p, q)| moved_past(*p, *q, limit))
     }
 
     /// The squared displacement from where the lists were built past which they are stale
@@ -198,6 +195,14 @@ impl NeighbourList {
         let n = self.built_at.len().max(1) as f64;
         (self.index.len() * 8 + self.start.len() * 4 + self.incoming.len() * 8 + self.built_at.len() * 24 + self.slots() * 48) as f64 / n
     }
+}
+
+/// Whether a particle at `x`, listed at `q`, has moved farther than √`limit` (the squared
+/// displacement of [`NeighbourList::staleness_limit`]).
+#[inline(always)]
+pub fn moved_past(x: [f64; 3], q: [f64; 3], limit: f64) -> bool {
+    let d = [x[0] - q[0], x[1] - q[1], x[2] - q[2]];
+    d[0] * d[0] + d[1] * d[1] + d[2] * d[2] > limit
 }
 
 /// Particles `range`'s candidates, in chunks (counts per particle, candidates flat): the cells
