@@ -1,14 +1,14 @@
 //! From a tracked run's `midlines.csv` (or `markers.csv`) to its fitted kinematics, the summary
 //! row's columns and `fit.json`.
 
-use sandswim_fitting::{fit_markers, fit_run, Acceptance, Estimate, MarkerFit, MarkerSeries, MidlineSeries, RunFit};
+use sandswim_fitting::{fit_markers, fit_run_in_medium, Acceptance, Estimate, MarkerFit, MarkerSeries, MidlineSeries, RunFit};
 use sandswim_ingest::RunFolder;
 use sandswim_reports::{Kinematics, SummaryRow, Value};
 use serde::Serialize;
 use std::path::Path;
 
 /// Bumped when fitting changes what it reports, so `process` refits older outputs.
-pub const FIT_VERSION: u32 = 1;
+pub const FIT_VERSION: u32 = 2;
 
 pub enum Fitted {
     Midline(Box<RunFit>),
@@ -24,6 +24,14 @@ impl Fitted {
         match self {
             Fitted::Midline(f) => f.rejected.clone(),
             Fitted::Markers(f) => f.rejected.clone(),
+        }
+    }
+
+    /// Why η is left empty, where it is (the run is still fitted).
+    pub fn eta_missing(&self) -> Option<String> {
+        match self {
+            Fitted::Midline(f) => f.eta_missing.clone(),
+            Fitted::Markers(_) => None,
         }
     }
 
@@ -79,7 +87,7 @@ pub fn fit_tracked(folder: &RunFolder, run_out: &Path, mode: &str) -> anyhow::Re
         Ok(Fitted::Markers(fit_markers(&series, folder.config.wavelength_mm, &rules).map_err(anyhow::Error::msg)?))
     } else {
         let series = MidlineSeries::read_csv(&run_out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
-        Ok(Fitted::Midline(Box::new(fit_run(&series, &rules).map_err(anyhow::Error::msg)?)))
+        Ok(Fitted::Midline(Box::new(fit_run_in_medium(&series, &rules, folder.config.medium_speed_mm_s()).map_err(anyhow::Error::msg)?)))
     }
 }
 

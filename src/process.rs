@@ -216,6 +216,8 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                             if let Some(rule) = f.rejected() {
                                 status = RunStatus::Rejected;
                                 reason = if reason.is_empty() { rule } else { format!("{rule}; {reason}") };
+                            } else if let Some(why) = f.eta_missing() {
+                                reason = if reason.is_empty() { why } else { format!("{why}; {reason}") };
                             }
                             fitted = Some(f);
                         }

@@ -3,10 +3,11 @@
 //!
 //! Modules: [`midline_series`] (a run's mid-lines as read from `midlines.csv`), [`sinusoid`]
 //! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
-//! (forward speed and straightness), [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
+//! (forward speed and straightness), [`bouts`] (stretches of undulation between rests), [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
 //! [`marker_fit`] (marker-only runs).
 
 pub mod ar1_sandwich;
+pub mod bouts;
 pub mod centroid_path;
 pub mod harmonics;
 pub mod groups;
@@ -18,4 +19,4 @@ pub mod traveling_wave;
 
 pub use marker_fit::{fit_markers, MarkerFit, MarkerSeries};
 pub use midline_series::MidlineSeries;
-pub use run_fit::{fit_run, Acceptance, Estimate, RunFit, WindowFit};
+pub use run_fit::{fit_run, fit_run_in_medium, Acceptance, Estimate, RunFit, WindowFit};

@@ -81,9 +81,25 @@ pub struct RunFit {
     pub residual_rms_mm: f64,
     pub windows: Vec<WindowFit>,
     pub notes: Vec<String>,
+    /// The body moved under a fifth of its length over the fitted cycles: it holds station (a
+    /// flow tank, a treadmill, a head-fixed preparation). Its path has no direction to turn.
+    pub holds_station: bool,
+    /// The medium's speed past the frame (flow or belt, mm/s), added to the body's own speed in
+    /// the frame to give `forward_speed_mm_s`.
+    pub medium_speed_mm_s: Option<f64>,
+    /// Why η (and the forward speed) is left empty, where it is: a body holding station with no
+    /// medium speed given.
+    pub eta_missing: Option<String>,
+    /// The bouts of undulation found (first and last frame's time, s); where there is more than
+    /// one, or the one leaves out over a tenth of the frames, only the longest is fitted.
+    pub bouts: Vec<(f64, f64)>,
     /// `Some(rule)` when the run fails an acceptance rule.
     pub rejected: Option<String>,
 }
+
+/// Net travel over the fitted cycles, as a fraction of the body's length, under which the body
+/// holds station.
+const STATION_HOLDING: f64 = 0.2;
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -157,25 +173,50 @@ struct Framed {
 /// Fits a run. Errors are runs that cannot be fitted at all (too few frames); runs that can
 /// but fail a rule come back with `rejected` set.
 pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, String> {
+    fit_run_in_medium(series, rules, None)
+}
+
+/// As [`fit_run`], in a medium moving past the frame at `medium_speed_mm_s` (a flow tank's
+/// water, a treadmill's belt): the body's speed through the medium is its speed in the frame
+/// plus the medium's, so v_x and η mean what they mean for a free swimmer.
+pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_speed_mm_s: Option<f64>) -> Result<RunFit, String> {
     let usable = series.usable_frames();
     if usable.len() < 8 {
         return Err(format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()));
     }
     let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(series.stations(i))).collect();
     let midline_length = median(&mut lengths.clone());
+    // Frames whose line is over 15 % short of the run's median are cut (by the frame's border,
+    // the field's edge, a faint part lost): the fit uses the whole ones.
+    let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length).collect();
+    let mut notes = Vec::new();
+    if whole.len() < usable.len() {
+        notes.push(format!("{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)", usable.len() - whole.len(), usable.len(), midline_length));
+    }
+    let usable: Vec<usize> = whole.iter().map(|&j| usable[j]).collect();
+    let lengths: Vec<f64> = whole.iter().map(|&j| lengths[j]).collect();
+    if usable.len() < 8 {
+        return Err(format!("only {} frames with a whole mid-line (at least 8 needed to fit)", usable.len()));
+    }
     // The body's position: the centroid of its median length from the snout (see
     // `anchored_centroid`: the tail tip a tracker finds comes and goes).
     let cents: Vec<[f64; 2]> = usable.iter().map(|&i| anchored_centroid(series.stations(i), midline_length)).collect();
     let (first, last) = (cents[0], cents[cents.len() - 1]);
     let d = [last[0] - first[0], last[1] - first[1]];
-    let mut notes = Vec::new();
     let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
         d[1].atan2(d[0])
     } else {
-        // Barely moving: the head-to-tail direction stands in for the travel axis.
-        notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's tail-to-head direction", d[0].hypot(d[1])));
-        let s = series.stations(usable[0]);
-        (s[0][1] - s[s.len() - 1][1]).atan2(s[0][0] - s[s.len() - 1][0])
+        // Barely moving: the tail-to-head direction, averaged over the frames, stands in for
+        // the travel axis.
+        notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
+        let (mut ux, mut uy) = (0.0, 0.0);
+        for &i in &usable {
+            let s = series.stations(i);
+            let (dx, dy) = (s[0][0] - s[s.len() - 1][0], s[0][1] - s[s.len() - 1][1]);
+            let l = dx.hypot(dy).max(1e-12);
+            (ux, uy) = (ux + dx / l, uy + dy / l);
+        }
+        uy.atan2(ux)
     };
     use rayon::prelude::*;
     let framed: Vec<Framed> = usable
@@ -199,6 +240,20 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
         .collect();
     if framed.len() < 8 {
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
+    }
+    // Bouts: where the body rests between them, only the longest is fitted.
+    let found = crate::bouts::bouts(&framed.iter().map(|f| crate::bouts::bend(&f.body)).collect::<Vec<_>>());
+    let bout_spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
+    let in_bouts = found.len() > 1 || found.first().is_some_and(|b| (b.1 - b.0) * 10 < framed.len() * 9);
+    let mut framed = framed;
+    if in_bouts {
+        let &(a, b) = found.iter().max_by_key(|b| b.1 - b.0).expect("bouts were found");
+        notes.push(format!("{} bout{} of undulation between rests; the longest, {:.4}–{:.4} s ({} frames), is fitted", found.len(), if found.len() == 1 { "" } else { "s" }, framed[a].t, framed[b - 1].t, b - a));
+        framed.truncate(b);
+        framed.drain(..a);
+        if framed.len() < 8 {
+            return Err(format!("the longest bout of undulation holds {} frames (at least 8 needed to fit)", framed.len()));
+        }
     }
     // Head first means the head leads along the travel axis.
     let leads = framed.iter().filter(|f| f.body[0][0] > f.body[f.body.len() - 1][0]).count();
@@ -239,8 +294,26 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
     let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
     let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
-    let (vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
-    let turn = turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN);
+    let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
+    let holds_station = (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length;
+    let turn = if holds_station {
+        notes.push(format!("the body holds station (it travels {:.2} mm, under a fifth of its length, over the fitted cycles): its path has no direction to turn", (own_vx * (w1 - w0)).abs()));
+        f64::NAN
+    } else {
+        turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN)
+    };
+    let mut eta_missing = None;
+    let vx = match medium_speed_mm_s {
+        Some(u) => {
+            notes.push(format!("forward speed {own_vx:.2} mm/s in the frame plus the medium's {u:.2} mm/s"));
+            own_vx + u
+        }
+        None if holds_station => {
+            eta_missing = Some("η left empty: the body holds station and run.toml gives no flow_speed_mm_s or belt_speed_mm_s to add to its speed in the frame".to_string());
+            f64::NAN
+        }
+        None => own_vx,
+    };
 
     let (a, a_se) = (joint.amplitude, joint.amplitude_se);
     let (lambda, lambda_se) = (joint.wavelength(), joint.wavelength_se());
@@ -272,7 +345,9 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
 
     let windows = if span / period > 2.5 { window_fits(&framed, &yaw_of, period, first, heading) } else { Vec::new() };
     let cycles = f * tracked_s;
-    let rejected = if cycles < rules.min_cycles {
+    let rejected = if cycles < rules.min_cycles && in_bouts {
+        Some(format!("no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts)", rules.min_cycles, bout_spans.len()))
+    } else if cycles < rules.min_cycles {
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
         Some(format!("path not straight: it turns {turn:.0}° over the fitted cycles (max_turn_deg = {})", rules.max_turn_deg))
@@ -309,6 +384,10 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Str
         residual_rms_mm: joint.rms,
         windows,
         notes,
+        holds_station,
+        medium_speed_mm_s,
+        eta_missing,
+        bouts: bout_spans,
         rejected,
     })
 }

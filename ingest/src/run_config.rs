@@ -50,6 +50,34 @@ impl Polarity {
     }
 }
 
+/// Where the tracker's background (the field without the body) comes from.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub enum BackgroundChoice {
+    /// Measured per run: temporal where the body moves enough over the run, spatial where it
+    /// holds station, none where the field is flat and the body's contrast high.
+    Auto,
+    /// Each pixel's median over frames sampled across the run, the body masked out.
+    Temporal,
+    /// A smooth large-scale estimate that a body narrower than its scale cannot enter.
+    Spatial,
+    /// A flat field at its median level (backlit footage).
+    None,
+    /// A frame of the empty field (path resolved against the run folder).
+    File(PathBuf),
+}
+
+impl BackgroundChoice {
+    pub fn name(&self) -> String {
+        match self {
+            BackgroundChoice::Auto => "auto".into(),
+            BackgroundChoice::Temporal => "temporal".into(),
+            BackgroundChoice::Spatial => "spatial".into(),
+            BackgroundChoice::None => "none".into(),
+            BackgroundChoice::File(p) => p.display().to_string(),
+        }
+    }
+}
+
 /// A validated `run.toml`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConfig {
@@ -60,6 +88,12 @@ pub struct RunConfig {
     pub calibration: Option<CalibrationSpec>,
     pub view: View,
     pub polarity: Polarity,
+    pub background: BackgroundChoice,
+    /// Speed of the medium past the camera's frame (a flow tank's water, mm/s), added to the
+    /// body's own forward speed.
+    pub flow_speed_mm_s: Option<f64>,
+    /// Speed of a treadmill's belt (mm/s), added to the body's own forward speed.
+    pub belt_speed_mm_s: Option<f64>,
     pub body_length_mm: Option<f64>,
     pub wavelength_mm: Option<f64>,
     pub start_s: Option<f64>,
@@ -73,8 +107,8 @@ pub struct RunConfig {
 }
 
 const KNOWN_KEYS: &[&str] = &[
-    "fps", "mm_per_px", "calibration", "view", "polarity", "body_length_mm", "wavelength_mm",
-    "start_s", "end_s", "topic", "markers",
+    "fps", "mm_per_px", "calibration", "view", "polarity", "background", "flow_speed_mm_s",
+    "belt_speed_mm_s", "body_length_mm", "wavelength_mm", "start_s", "end_s", "topic", "markers",
 ];
 
 impl RunConfig {
@@ -116,6 +150,24 @@ impl RunConfig {
             None => Polarity::Auto,
             Some(s) => Polarity::parse(&s).ok_or_else(|| keys.err("polarity", &format!("`{s}` is not one of auto, light-on-dark, dark-on-light")))?,
         };
+        let background = match keys.string("background")?.as_deref() {
+            None | Some("auto") => BackgroundChoice::Auto,
+            Some("temporal") => BackgroundChoice::Temporal,
+            Some("spatial") => BackgroundChoice::Spatial,
+            Some("none") => BackgroundChoice::None,
+            Some("") => return Err(keys.err("background", "empty: one of auto, temporal, spatial, none, or an image of the empty field")),
+            Some(_) => {
+                let file = keys.path("background")?.expect("the key is present");
+                if !crate::image_sequence::is_image_file(&file) {
+                    return Err(keys.err("background", &format!("`{}` is not one of auto, temporal, spatial, none, nor an image file (png, tif, bmp, jpg) of the empty field", file.display())));
+                }
+                BackgroundChoice::File(file)
+            }
+        };
+        let (flow_speed_mm_s, belt_speed_mm_s) = (keys.number("flow_speed_mm_s")?, keys.number("belt_speed_mm_s")?);
+        if flow_speed_mm_s.is_some() && belt_speed_mm_s.is_some() {
+            return Err(keys.err("belt_speed_mm_s", "give flow_speed_mm_s (a flow tank) or belt_speed_mm_s (a treadmill), not both"));
+        }
         let start_s = keys.non_negative("start_s")?;
         let end_s = keys.non_negative("end_s")?;
         if let (Some(a), Some(b)) = (start_s, end_s) {
@@ -134,6 +186,9 @@ impl RunConfig {
             calibration,
             view,
             polarity,
+            background,
+            flow_speed_mm_s,
+            belt_speed_mm_s,
             body_length_mm: keys.positive("body_length_mm")?,
             wavelength_mm: keys.positive("wavelength_mm")?,
             start_s,
@@ -142,6 +197,12 @@ impl RunConfig {
             markers: table.get("markers").cloned(),
             metadata,
         })
+    }
+
+    /// The medium's speed past the frame (flow or belt), if any: what the body's forward speed
+    /// in the frame is added to.
+    pub fn medium_speed_mm_s(&self) -> Option<f64> {
+        self.flow_speed_mm_s.or(self.belt_speed_mm_s)
     }
 
     /// Whether time `t_s` lies in the `start_s`/`end_s` window.

@@ -30,7 +30,7 @@
 use crate::body::{robot, sandfish, sandfish_flat_head, Body, BodyKind, Limb, Marker};
 use crate::error::SimError;
 use crate::gait::Gait;
-use crate::render::{OverheadSettings, XraySettings};
+use crate::render::{OverheadSettings, VisibleSettings, XraySettings};
 use sandswim_ingest::{FrameFormat, IngestError, TableKeys, View};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
@@ -125,6 +125,10 @@ pub struct ViewSpec {
     pub format: FrameFormat,
     pub xray: XraySettings,
     pub overhead: OverheadSettings,
+    pub visible: VisibleSettings,
+    /// The camera's centre offset (mm, image axes) from the middle of the path: a body that
+    /// enters the field, or fills it and touches its border.
+    pub offset_mm: [f64; 2],
 }
 
 #[derive(Clone, Debug, PartialEq)]
@@ -449,26 +453,25 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
     for v in &tables {
         v.only(&[
             "kind", "width", "height", "mm_per_px", "format", "bit_depth", "photons_per_px", "background_grey", "blur_px", "vignetting", "field_of_view", "pincushion_k1", "path_mm",
-            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief", "mu_body_per_mm", "mu_grain_per_mm",
+            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief", "mu_body_per_mm", "mu_grain_per_mm", "offset_x_mm", "offset_y_mm",
+            "field_grey", "body_grey", "shading", "speckle", "speckle_px", "noise_grey", "debris", "dark_corner",
         ])?;
         let view = match v.string("kind")?.as_deref() {
-            Some(s) => View::parse(s).ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead")))?,
+            Some(s) => View::parse(s).ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead, visible")))?,
             None => return Err(v.err("kind", "missing")),
         };
-        if view == View::Visible {
-            return Err(v.err("kind", "the `visible` (side camera) renderer is not built; use xray-dorsal, xray-sagittal or overhead"));
-        }
         if view == View::Overhead && body != BodyKind::Robot {
             return Err(v.err("kind", "overhead views show the robot's mast balls: use body = \"robot\""));
         }
         let mut xray = XraySettings::default();
         let mut overhead = OverheadSettings::default();
+        let mut visible = VisibleSettings::default();
         if let Some(b) = v.count("bit_depth")? {
             if b != 8 && b != 16 {
                 return Err(v.err("bit_depth", "8 or 16"));
             }
-            if b == 16 && view == View::Overhead {
-                return Err(v.err("bit_depth", "overhead video is 8-bit"));
+            if b == 16 && matches!(view, View::Overhead | View::Visible) {
+                return Err(v.err("bit_depth", "overhead and visible video is 8-bit"));
             }
             xray.bit_depth = b as u8;
         }
@@ -496,6 +499,21 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
         num("light_azimuth_deg", &mut overhead.light_azimuth_deg)?;
         num("light_elevation_deg", &mut overhead.light_elevation_deg)?;
         num("relief", &mut overhead.relief)?;
+        num("blur_px", &mut visible.blur_px)?;
+        num("field_grey", &mut visible.field_grey)?;
+        num("body_grey", &mut visible.body_grey)?;
+        num("shading", &mut visible.shading)?;
+        num("speckle", &mut visible.speckle)?;
+        num("speckle_px", &mut visible.speckle_px)?;
+        num("noise_grey", &mut visible.noise_grey)?;
+        num("dark_corner", &mut visible.dark_corner)?;
+        if let Some(n) = v.count("debris")? {
+            visible.debris = n;
+        }
+        if visible.field_grey > 255.0 || visible.body_grey > 255.0 {
+            return Err(v.err(if visible.field_grey > 255.0 { "field_grey" } else { "body_grey" }, "must be ≤ 255 (8-bit video)"));
+        }
+        let offset_mm = [v.number("offset_x_mm")?.unwrap_or(0.0), v.number("offset_y_mm")?.unwrap_or(0.0)];
         if let Some(k1) = v.number("pincushion_k1")? {
             xray.pincushion_k1 = k1;
         }
@@ -511,6 +529,8 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
             format,
             xray,
             overhead,
+            visible,
+            offset_mm,
         });
     }
     Ok(out)

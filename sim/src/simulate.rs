@@ -4,7 +4,7 @@
 use crate::error::SimError;
 use crate::kinematic::{place, Pose};
 use crate::render::xray::{distort_point, MediumLook};
-use crate::render::{Camera, Overhead, XrayDorsal, XraySagittal};
+use crate::render::{Camera, Overhead, Visible, XrayDorsal, XraySagittal};
 use crate::scene::{Scene, Tier, ViewSpec};
 use crate::centre_line::CentreLine;
 use crate::render::xray::resample;
@@ -192,6 +192,7 @@ enum Renderer {
     Dorsal(XrayDorsal),
     Sagittal(XraySagittal),
     Overhead(Overhead),
+    Visible(Visible),
 }
 
 /// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
@@ -252,13 +253,13 @@ pub(crate) fn kept_runs(scene: &Scene, base: &Path) -> Option<Vec<PathBuf>> {
 }
 
 fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Option<String>, SimError> {
-    let camera = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: m.centre_mm };
+    let camera = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: [m.centre_mm[0] + spec.offset_mm[0], m.centre_mm[1] + spec.offset_mm[1]] };
     let look = MediumLook { grain_mm: scene.medium.grain_mm, packing_fraction: scene.medium.packing_fraction };
     let renderer = match spec.view {
         View::XrayDorsal => Renderer::Dorsal(XrayDorsal::new(camera, spec.xray.clone(), look, scene.seed)),
         View::XraySagittal => Renderer::Sagittal(XraySagittal::new(camera, spec.xray.clone(), look, m.heading_rad, scene.seed)),
         View::Overhead => Renderer::Overhead(Overhead::new(camera, spec.overhead.clone(), scene.medium.grain_mm, scene.seed)),
-        View::Visible => return Err(SimError::Model("the visible side-camera renderer is not built".into())),
+        View::Visible => Renderer::Visible(Visible::new(camera, spec.visible.clone(), &scene.body, scene.seed)),
     };
     let body = &scene.body;
     let n = m.poses.len();
@@ -294,7 +295,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
             let inside = p[0] >= margin && p[1] >= margin && p[0] <= w - 1.0 - margin && p[1] <= h - 1.0 - margin;
             let view_px = if spec.xray.pincushion_k1 != 0.0 { distort_point(*p, w as usize, h as usize, spec.xray.pincushion_k1) } else { *p };
             let r = ((view_px[0] - (w - 1.0) / 2.0).powi(2) + (view_px[1] - (h - 1.0) / 2.0).powi(2)).sqrt();
-            inside && (spec.view == View::Overhead || spec.xray.field_of_view == 0.0 || r <= fov - margin)
+            inside && (matches!(spec.view, View::Overhead | View::Visible) || spec.xray.field_of_view == 0.0 || r <= fov - margin)
         });
         in_view += visible as usize;
         mid.push_frame(i, pose.t_s, &px, body.length_mm, spec.mm_per_px, visible);
@@ -318,6 +319,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
                     Renderer::Dorsal(r) => r.render(i, body, pose, &m.depth_mm[i]),
                     Renderer::Sagittal(r) => r.render(i, body, pose, &m.depth_mm[i]),
                     Renderer::Overhead(r) => r.render(i, body, pose),
+                    Renderer::Visible(r) => r.render(i, body, pose),
                 };
                 tick();
                 f
@@ -331,6 +333,8 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
     let mut settings = BTreeMap::new();
     settings.insert("xray".to_string(), serde_json::to_value(&spec.xray).unwrap_or_default());
     settings.insert("overhead".to_string(), serde_json::to_value(&spec.overhead).unwrap_or_default());
+    settings.insert("visible".to_string(), serde_json::to_value(&spec.visible).unwrap_or_default());
+    settings.insert("offset_mm".to_string(), serde_json::json!(spec.offset_mm));
     settings.insert("seed".to_string(), serde_json::json!(scene.seed));
     let truth = Truth {
         scene_digest: scene_digest(scene),

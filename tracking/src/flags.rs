@@ -1,5 +1,6 @@
-//! Per-frame quality flags. A flagged frame stays in `midlines.csv` with its flags and is left
-//! out of fits; nothing is interpolated.
+//! Per-frame quality flags. A frame stays in `midlines.csv` with its flags; one with a
+//! disqualifying flag is left out of fits, while the informational ones (`rejoined`, `at-edge`,
+//! `low-contrast`) only say what the frame holds. Nothing is interpolated.
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Flags(pub u16);
@@ -7,8 +8,12 @@ pub struct Flags(pub u16);
 impl Flags {
     pub const NO_BODY: Flags = Flags(1);
     pub const SEVERAL_BODIES: Flags = Flags(2);
+    /// The body touches the frame's border or the field of view's edge (informational: a body
+    /// that fills a flow tank's frame is normal; one cut short there is flagged `length-jump`).
     pub const AT_EDGE: Flags = Flags(4);
     pub const LENGTH_JUMP: Flags = Flags(8);
+    /// The body's contrast is under 6 noise σ (informational: a coherent silhouette is tracked;
+    /// one that is not shows as `length-jump` or `no-body`).
     pub const LOW_CONTRAST: Flags = Flags(16);
     /// The mask was broken and its pieces rejoined along the body (informational).
     pub const REJOINED: Flags = Flags(32);
@@ -37,9 +42,12 @@ impl Flags {
         self.0 == 0
     }
 
+    /// The flags that say what a frame holds without disqualifying it.
+    pub const INFORMATIONAL: Flags = Flags(Flags::REJOINED.0 | Flags::AT_EDGE.0 | Flags::LOW_CONTRAST.0);
+
     /// Whether the frame's mid-line may enter fits: no flag but the informational ones.
     pub fn usable(self) -> bool {
-        self.0 & !(Flags::REJOINED.0) == 0
+        self.0 & !Flags::INFORMATIONAL.0 == 0
     }
 
     /// Parses `a|b` names (unknown names are ignored).

@@ -1,9 +1,7 @@
-//! Head and tail: which end of a mid-line is the snout, kept consistent over the run.
-//!
-//! Cues: the taper (the sandfish's snout tapers over 1/6 of its length, its tail over 2/5, so
-//! near the head end the body is fuller), the direction of motion (the head leads), and
-//! continuity (each line is turned to match the last). Never swapped silently: when the cues
-//! disagree or are too weak the frames are flagged.
+//! Head and tail, frame by frame: the taper cue (the sandfish's snout tapers over 1/6 of its
+//! length, its tail over 2/5, so near the head end the body is fuller) and continuity (each line
+//! turned to match the last). The run's verdict from these and its other cues is
+//! [`crate::head_identity`]'s.
 
 use crate::midline::Midline;
 use crate::segmentation::Segmentation;
@@ -45,23 +43,5 @@ pub fn align(line: Midline, prev: &Midline) -> Midline {
         r
     } else {
         line
-    }
-}
-
-/// The run's verdict from its first frames: whether to reverse them, and whether it is sure.
-/// `taper` are the frames' taper scores; `motion` the displacement of the body's centre over
-/// them projected on the first-station-minus-centre direction (positive: station 0 leads),
-/// in body lengths.
-pub fn decide(taper: &[f64], motion_bl: f64) -> (bool, bool) {
-    let t = if taper.is_empty() { 0.0 } else { taper.iter().sum::<f64>() / taper.len() as f64 };
-    let taper_says = (t.abs() > 0.08).then_some(t > 0.0);
-    let motion_says = (motion_bl.abs() > 0.05).then_some(motion_bl > 0.0);
-    match (taper_says, motion_says) {
-        (Some(a), Some(b)) if a == b => (!a, true),
-        // Disagreement: an animal swims head first, so motion wins — but say so.
-        (Some(_), Some(b)) => (!b, false),
-        (Some(a), None) => (!a, true),
-        (None, Some(b)) => (!b, true),
-        (None, None) => (false, false),
     }
 }

@@ -9,14 +9,19 @@
 
 pub mod accuracy;
 pub mod background;
+pub mod background_choice;
+pub mod blob_shape;
 pub mod components;
 pub mod flags;
 pub mod gray;
+pub mod head_identity;
 pub mod head_tail;
 pub mod markers;
 pub mod midline;
 pub mod morphology;
+pub mod polarity;
 pub mod segmentation;
+pub mod spatial_background;
 pub mod threshold;
 pub mod track;
 

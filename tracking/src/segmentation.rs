@@ -5,12 +5,16 @@
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
 use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal_quantile};
+use crate::background_choice::{spatial_scale, survey, BackgroundPlan};
+use crate::polarity::PolarityEvidence;
+use crate::spatial_background::spatial_background;
+use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
 use crate::morphology::{close, close_r, dilate, fill_holes};
 use crate::threshold::robust_sigma;
-use sandswim_ingest::run_config::Polarity;
+use sandswim_ingest::run_config::{BackgroundChoice, Polarity};
 use sandswim_ingest::View;
 
 /// What one run's frames share: background, polarity, field of view, threshold.
@@ -34,7 +38,33 @@ pub struct Segmenter {
     /// Typical body contrast of the smoothed difference image.
     pub peak: f32,
     pub threshold: f32,
+    /// The mask's lower level: pixels above it belong to a blob that has pixels above
+    /// `threshold` (hysteresis), so a faint part of the body (a larva's thin tail behind its
+    /// dark eyes) stays joined to the strong part that found it.
+    pub low_threshold: f32,
     pub polarity_note: String,
+    /// The background used and why.
+    pub plan: BackgroundPlan,
+    /// The polarity survey's evidence.
+    pub polarity: Option<PolarityEvidence>,
+}
+
+fn is_xray(view: View) -> bool {
+    matches!(view, View::XrayDorsal | View::XraySagittal)
+}
+
+/// The usable field of view: in an x-ray view, the intensifier's circle (background far darker
+/// than its median is outside it) less saturated pixels, eroded by 3 px; a camera's frame is
+/// usable throughout (its border is the frame's own, tested apart).
+fn field_of_view(background: &Gray, view: View) -> Vec<u8> {
+    let (w, h) = (background.w, background.h);
+    if !is_xray(view) {
+        return vec![1u8; w * h];
+    }
+    let mut sorted: Vec<f32> = background.data.clone();
+    let med = percentile(&mut sorted, 0.5);
+    let fov: Vec<u8> = background.data.iter().map(|&v| (v > 0.25 * med && v < 250.0) as u8).collect();
+    crate::morphology::erode_r(&fov, w, h, 3)
 }
 
 /// One frame's segmentation, in the coordinates of `roi`.
@@ -178,26 +208,84 @@ fn percentile(values: &mut [f32], q: f64) -> f32 {
 }
 
 impl Segmenter {
-    /// Builds the run's model from frames sampled across it.
-    pub fn from_samples(samples: &[Gray], polarity: Polarity, view: View) -> Result<Segmenter, String> {
+    /// Builds the run's model from frames sampled across it: polarity and the background as
+    /// `choice` says (`auto`: chosen by [`crate::background_choice`]); `empty_field` is the
+    /// frame of the empty field where `choice` names one.
+    pub fn from_samples(samples: &[Gray], polarity: Polarity, view: View, choice: &BackgroundChoice, empty_field: Option<&Gray>) -> Result<Segmenter, String> {
         if samples.is_empty() {
             return Err("no frames to build a background from".into());
         }
         let (w, h) = (samples[0].w, samples[0].h);
-        // A body that moves less than its length over the run covers some pixels in most
-        // samples and leaves a ghost in the median. So: start from the quantile on the
+        let median = temporal_median(samples);
+        let fov = field_of_view(&median, view);
+        let forced = match polarity {
+            Polarity::LightOnDark => Some(1.0),
+            Polarity::DarkOnLight => Some(-1.0),
+            Polarity::Auto => None,
+        };
+        let default_sign = if matches!(view, View::Overhead | View::Visible) { -1.0 } else { 1.0 };
+        let survey = survey(samples, &median, &fov, forced, default_sign);
+        let sign = survey.polarity.sign;
+        let polarity_note = match polarity {
+            Polarity::Auto => survey.polarity.note(),
+            _ => format!("{} (run.toml)", survey.polarity.name()),
+        };
+        let (kind, why) = match choice {
+            BackgroundChoice::Auto => {
+                let (k, why) = survey.choose();
+                (k, format!("auto: {why}"))
+            }
+            BackgroundChoice::Temporal => ("temporal", "run.toml".to_string()),
+            BackgroundChoice::Spatial => ("spatial", "run.toml".to_string()),
+            BackgroundChoice::None => ("none", "run.toml".to_string()),
+            BackgroundChoice::File(p) => ("file", format!("run.toml: {}", p.display())),
+        };
+        let mut plan = BackgroundPlan {
+            kind: kind.to_string(),
+            why,
+            held_fraction: Some(survey.held_fraction),
+            body_width_px: Some(survey.body_width_px),
+            scale_px: None,
+            field_spread_sigma: Some(survey.field_spread_sigma),
+        };
+        let built = |bg: Gray, plan: BackgroundPlan| {
+            let mut seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
+            seg.plan = plan;
+            seg.polarity = Some(survey.polarity.clone());
+            Ok(seg)
+        };
+        match kind {
+            "spatial" => {
+                let scale = spatial_scale(survey.body_width_px, w, h);
+                plan.scale_px = Some(scale);
+                return built(spatial_background(&median, scale, Some(&fov)), plan);
+            }
+            "none" => {
+                let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
+                let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
+                return built(Gray { w, h, data: vec![level; w * h] }, plan);
+            }
+            "file" => {
+                let bg = empty_field.ok_or("background: the empty field's image was not loaded")?;
+                if (bg.w, bg.h) != (w, h) {
+                    return Err(format!("background: the empty field's image is {}×{} px, the frames {w}×{h}", bg.w, bg.h));
+                }
+                return built(bg.clone(), plan);
+            }
+            _ => {}
+        }
+        // Temporal. A body that moves less than its length over the run covers some pixels in
+        // most samples and leaves a ghost in the median. So: start from the quantile on the
         // background's side of the body's contrast (the 20th percentile for a light body), find
         // the body in each sample against it (its mask sealed and filled), take each pixel's
         // median over the samples where it is not body, fill from around the pixels it hid in
         // all but two samples, and de-ghost where bodies lay much of the run; four times (a
         // body that advances less than its width needs the fourth).
-        let median = temporal_median(samples);
-        let first = Segmenter::estimate(samples, median.clone(), polarity, view);
-        let q = if first.sign > 0.0 { 0.2 } else { 0.8 };
-        let (start, _) = deghost(&temporal_quantile(samples, q), first.sign, &first.fov, None);
-        let mut seg = Segmenter::estimate(samples, start, polarity, view);
-        seg.sign = first.sign;
-        seg.polarity_note = first.polarity_note.clone();
+        let q = if sign > 0.0 { 0.2 } else { 0.8 };
+        let (start, _) = deghost(&temporal_quantile(samples, q), sign, &fov, None);
+        let mut seg = Segmenter::estimate(samples, start, sign, &polarity_note, view);
+        seg.plan = plan.clone();
+        seg.polarity = Some(survey.polarity.clone());
         // Each sample is segmented in full once; later rounds look only around where its body
         // was (the region grown by a margin well beyond the mask's dilation).
         let mut rois = vec![Rect::full(w, h); samples.len()];
@@ -262,72 +350,50 @@ impl Segmenter {
                 }
             });
             inpaint(&mut bg, &unseen);
-            let sign = seg.sign;
-            let note = seg.polarity_note.clone();
             // A body in half the samples or more may have left its ghost there (1), in three
             // quarters or more a faint one is likely (2).
             let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
             if round == 0 && suspect.iter().any(|&v| v > 0) {
-                let mut plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), polarity, view);
-                plain.sign = sign;
+                let plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), sign, &polarity_note, view);
                 beside_ghost = Some(samples.par_iter().zip(&rois).map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default())))).collect());
             }
             let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
-            seg = Segmenter::estimate(samples, bg, polarity, view);
-            // Polarity was settled against the median; keep it.
-            if seg.sign != sign {
-                seg.sign = sign;
-                seg.peak = if sign > 0.0 { seg.peak.max(0.0) } else { seg.peak };
-            }
-            seg.polarity_note = note;
+            seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
+            seg.plan = plan.clone();
+            seg.polarity = Some(survey.polarity.clone());
         }
         Ok(seg)
     }
 
-    /// Field of view, polarity, noise and threshold against a given background.
-    fn estimate(samples: &[Gray], background: Gray, polarity: Polarity, view: View) -> Segmenter {
+    /// Field of view, noise and threshold against a given background, for a body of `sign`.
+    fn estimate(samples: &[Gray], background: Gray, sign: f32, polarity_note: &str, view: View) -> Segmenter {
         let (w, h) = (samples[0].w, samples[0].h);
-        // The intensifier's field: background far darker than its median is outside it.
         let mut sorted: Vec<f32> = background.data.clone();
         let med = percentile(&mut sorted, 0.5);
-        let xray = matches!(view, View::XrayDorsal | View::XraySagittal);
+        let xray = is_xray(view);
         // Saturated pixels (the bright air above the sand in a side view) carry no contrast.
         let gain = flat_field_gain(&background, med, |v| (!xray || v > 0.25 * med) && v < 250.0);
-        let mut fov: Vec<u8> = background.data.iter().map(|&v| ((!xray || v > 0.25 * med) && v < 250.0) as u8).collect();
-        fov = crate::morphology::erode_r(&fov, w, h, 3);
-        let inner = crate::morphology::erode_r(&fov, w, h, 2);
-        let fov_edge: Vec<u8> = fov.iter().zip(&inner).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect();
-        // Polarity: as told, else whichever tail of the difference is heavier, else the view's.
+        let fov = field_of_view(&background, view);
+        let fov_edge = if xray {
+            let inner = crate::morphology::erode_r(&fov, w, h, 2);
+            fov.iter().zip(&inner).map(|(a, b)| (*a == 1 && *b == 0) as u8).collect()
+        } else {
+            vec![0u8; w * h]
+        };
         let full = Rect::full(w, h);
-        let mut hi = Vec::new();
-        let mut lo = Vec::new();
+        let mut tail = Vec::new();
         let mut sig = Vec::new();
         for s in samples.iter().step_by((samples.len() / 8).max(1)) {
-            let mut d: Vec<f32> = signed_smoothed_diff(s, &background, 1.0, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
+            let mut d: Vec<f32> = signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
             let mut copy = d.clone();
             sig.push(robust_sigma(&mut copy));
-            hi.push(percentile(&mut d, 0.998));
-            lo.push(-percentile(&mut d, 0.002));
+            tail.push(percentile(&mut d, 0.998));
         }
         let median = |v: &mut Vec<f32>| percentile(v, 0.5);
-        let (hi, lo, noise_sigma) = (median(&mut hi), median(&mut lo), median(&mut sig).max(1e-3));
-        let default_sign = if matches!(view, View::Overhead | View::Visible) { -1.0 } else { 1.0 };
-        let (sign, polarity_note) = match polarity {
-            Polarity::LightOnDark => (1.0, "light-on-dark (run.toml)".to_string()),
-            Polarity::DarkOnLight => (-1.0, "dark-on-light (run.toml)".to_string()),
-            Polarity::Auto => {
-                if hi > 1.3 * lo {
-                    (1.0, format!("light-on-dark (detected: bright tail {hi:.1} vs dark {lo:.1} grey levels)"))
-                } else if lo > 1.3 * hi {
-                    (-1.0, format!("dark-on-light (detected: dark tail {lo:.1} vs bright {hi:.1} grey levels)"))
-                } else {
-                    (default_sign, format!("{} (the view's default: tails {hi:.1} / {lo:.1} too even to tell)", if default_sign > 0.0 { "light-on-dark" } else { "dark-on-light" }))
-                }
-            }
-        };
-        let peak = if sign > 0.0 { hi } else { lo };
+        let (peak, noise_sigma) = (median(&mut tail).max(0.0), median(&mut sig).max(1e-3));
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
-        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, polarity_note }
+        let low_threshold = (0.2 * peak).max(4.0 * noise_sigma).min(threshold);
+        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, low_threshold, polarity_note: polarity_note.to_string(), plan: BackgroundPlan::default(), polarity: None }
     }
 
     /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.
@@ -335,14 +401,24 @@ impl Segmenter {
         let (rw, rh) = (roi.width(), roi.height());
         let mut diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
         let mut raw = Vec::with_capacity(rw * rh);
+        let mut strong = Vec::with_capacity(rw * rh);
         for (y, drow) in diff.chunks_exact_mut(rw).enumerate() {
             let row = (roi.y0 + y) * self.w + roi.x0;
             let (fov, gain) = (&self.fov[row..row + rw], &self.gain[row..row + rw]);
-            raw.extend(drow.iter().zip(fov).map(|(d, f)| (*d > self.threshold && *f == 1) as u8));
+            raw.extend(drow.iter().zip(fov).map(|(d, f)| (*d > self.low_threshold && *f == 1) as u8));
+            strong.extend(drow.iter().map(|d| (*d > self.threshold) as u8));
             drow.iter_mut().zip(gain).for_each(|(d, g)| *d *= g);
         }
         let closed = close(&raw, rw, rh);
         let (labels, comps) = label(&closed, rw, rh);
+        // Hysteresis: only blobs holding a pixel above the threshold.
+        let mut has_strong = vec![false; comps.len() + 1];
+        for (l, s) in labels.iter().zip(&strong) {
+            if *s == 1 && *l > 0 {
+                has_strong[*l as usize] = true;
+            }
+        }
+        let comps: Vec<Component> = comps.into_iter().filter(|c| has_strong[c.label as usize]).collect();
         let mut flags = Flags::default();
         if self.peak < 6.0 * self.noise_sigma {
             flags.insert(Flags::LOW_CONTRAST);
@@ -353,6 +429,15 @@ impl Segmenter {
             flags.insert(Flags::NO_BODY);
             return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags };
         }
+        // Shapes, where there is a choice: the body is the strong elongated blob, not the
+        // largest (a dark corner, the tank's edge, debris).
+        let shapes = if comps.len() > 1 {
+            blob_shapes(&labels, rw, &comps, &diff)
+        } else {
+            Vec::new()
+        };
+        let shape_of = |c: &Component| shapes.iter().find(|s| s.label == c.label).copied();
+        let most_body_like = || comps.iter().max_by(|a, b| shape_of(a).map_or(0.0, |s| s.score()).total_cmp(&shape_of(b).map_or(0.0, |s| s.score()))).unwrap_or(&comps[0]).clone();
         // Continuity: the blob nearest the last centroid among those of plausible size.
         let chosen = match (prev.centroid, prev.area) {
             (Some((px, py)), Some(a)) => comps
@@ -362,9 +447,9 @@ impl Segmenter {
                     let d = |c: &Component| (c.cx + roi.x0 as f64 - px).powi(2) + (c.cy + roi.y0 as f64 - py).powi(2);
                     d(p).total_cmp(&d(q))
                 })
-                .unwrap_or(&comps[0])
-                .clone(),
-            _ => comps[0].clone(),
+                .cloned()
+                .unwrap_or_else(most_body_like),
+            _ => most_body_like(),
         };
         let mut mask: Vec<u8> = labels.iter().map(|&l| (l == chosen.label) as u8).collect();
         let mut body = chosen.clone();
@@ -392,7 +477,8 @@ impl Segmenter {
                     continue;
                 }
             }
-            if c.area as f64 > 0.3 * chosen.area as f64 {
+            // Another body: as large and as elongated (not debris or a corner).
+            if c.area as f64 > 0.3 * chosen.area as f64 && shape_of(c).is_none_or(|s| s.body_likeness() >= 0.5) {
                 others += 1;
             }
         }

@@ -4,7 +4,8 @@
 
 use crate::flags::Flags;
 use crate::gray::{Gray, Rect};
-use crate::head_tail::{align, decide, taper_score};
+use crate::head_identity::{FrameCue, SegmentVotes};
+use crate::head_tail::{align, taper_score};
 use crate::markers::{associate, find_markers};
 use crate::midline::{Method, Midline, MidlineExtractor};
 use crate::segmentation::{Continuity, Segmenter};
@@ -40,11 +41,18 @@ pub struct TrackSummary {
     pub frames_tracked: usize,
     pub flag_counts: BTreeMap<String, usize>,
     pub polarity: String,
+    /// The polarity survey's scores, where polarity was detected.
+    pub polarity_evidence: Option<crate::polarity::PolarityEvidence>,
+    /// The background used, and why.
+    pub background: crate::background_choice::BackgroundPlan,
     pub threshold: f32,
     pub noise_sigma: f32,
     pub contrast: f32,
     pub median_length_px: f64,
+    /// Every segment's head decided with agreeing cues.
     pub head_certain: bool,
+    /// Head and tail: each segment's cues, votes and verdict.
+    pub head: Vec<SegmentVotes>,
     /// Why tracking could not follow the body, where it could not: the stage, the cause, what to try.
     pub problem: Option<String>,
     /// The problem makes the tracks unfit to measure from (a marker that is not one): the run
@@ -59,11 +67,6 @@ pub struct TrackSummary {
 
 /// How many frames to sample for the background.
 pub const BACKGROUND_SAMPLES: usize = 31;
-/// Frames buffered before head and tail are settled: at least the first, and up to the second
-/// while neither the taper nor the motion has told them apart (a slow swimmer — the robot at
-/// 100 fps moves under 0.05 body lengths in 32 frames).
-const ORIENTATION_FRAMES: usize = 32;
-const ORIENTATION_MAX_FRAMES: usize = 256;
 
 /// One frame's result, waiting to be written.
 pub struct Tracked {
@@ -77,20 +80,23 @@ pub struct Tracked {
     image: Option<Gray>,
 }
 
-/// Output writers of one run (CSV streamed to a temporary file, renamed when complete).
+/// Output writers of one run (CSV streamed to a temporary file in the lines' as-tracked
+/// orientation, turned head first and renamed when the run is complete).
 struct Sink {
     csv: csv::Writer<std::io::BufWriter<tempfile::NamedTempFile>>,
     path: PathBuf,
     video: Option<opencv::videoio::VideoWriter>,
     overlay_dir: PathBuf,
     overlay_at: Vec<usize>,
+    /// The overlay frames, drawn once head and tail are decided, with their line's segment.
+    overlays: Vec<(Tracked, Option<u32>)>,
     mm_per_px: f64,
     stations: usize,
     written: Vec<PathBuf>,
 }
 
 impl Sink {
-    fn row(&mut self, t: &Tracked) -> Result<(), String> {
+    fn row(&mut self, t: Tracked, segment: Option<u32>) -> Result<(), String> {
         let k = self.stations;
         let flags = t.flags.names();
         let err = |e: csv::Error| e.to_string();
@@ -121,18 +127,37 @@ impl Sink {
             }
         }
         if let Some(img) = &t.image {
-            let drawn = crate::track::draw_overlay(img, t);
-            if self.overlay_at.contains(&t.index) {
-                let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
-                let mut buf = opencv::core::Vector::<u8>::new();
-                opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-                sandswim_ingest::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
-                self.written.push(path);
-            }
             if let Some(v) = &mut self.video {
+                // Drawn as the frame streams by, before head and tail are decided: both tips
+                // alike.
                 use opencv::prelude::*;
-                v.write(&drawn).map_err(|e| e.message)?;
+                v.write(&draw_overlay_marked(img, &t, None, false)).map_err(|e| e.message)?;
             }
+            if self.overlay_at.contains(&t.index) {
+                self.overlays.push((t, segment));
+            }
+        }
+        Ok(())
+    }
+
+    /// Draws the held overlay frames, each line turned as its segment's verdict says.
+    fn draw_overlays(&mut self, verdicts: &[SegmentVotes]) -> Result<(), String> {
+        for (mut t, segment) in std::mem::take(&mut self.overlays) {
+            if let Some(v) = segment.and_then(|s| verdicts.get(s as usize)) {
+                if v.flip {
+                    t.line = t.line.take().map(|l| l.reversed());
+                }
+                if !v.certain {
+                    t.flags.insert(Flags::HEAD_UNCERTAIN);
+                }
+            }
+            let img = t.image.as_ref().expect("an overlay frame keeps its image");
+            let drawn = draw_overlay(img, &t);
+            let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
+            let mut buf = opencv::core::Vector::<u8>::new();
+            opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
+            sandswim_ingest::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
+            self.written.push(path);
         }
         Ok(())
     }
@@ -151,18 +176,41 @@ pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>)
     Ok(out)
 }
 
+/// The run's segmenter from its sampled frames, with the background `run.toml` asks for (the
+/// empty field's image read, and undistorted as the frames are, where it names one).
+pub fn segmenter_for(folder: &RunFolder, calibration: Option<&Calibration>, grays: &[Gray]) -> Result<Segmenter, String> {
+    let empty = match &folder.config.background {
+        sandswim_ingest::run_config::BackgroundChoice::File(path) => {
+            let (w, h, pixels) = sandswim_ingest::image_sequence::decode_image_file(path).map_err(|e| format!("background = \"{}\": {e} (expected an image of the empty field)", path.display()))?;
+            let mut frame = Frame { index: 0, t_s: 0.0, width: w, height: h, pixels };
+            if let Some(c) = calibration {
+                c.undistort(&mut frame).map_err(|e| format!("background = \"{}\": {e}", path.display()))?;
+            }
+            Some(Gray::from_frame(&frame))
+        }
+        _ => None,
+    };
+    Segmenter::from_samples(grays, folder.config.polarity, folder.config.view, &folder.config.background, empty.as_ref())
+        .map_err(|e| match &folder.config.background {
+            sandswim_ingest::run_config::BackgroundChoice::File(p) => format!("{e} ({})", p.display()),
+            _ => e,
+        })
+}
+
 /// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
 /// them while it checks the run's frames), `out` the run's output folder.
 pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &(dyn Fn() + Sync)) -> Result<TrackSummary, String> {
     let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
-    let segmenter = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
+    let segmenter = segmenter_for(folder, calibration, &grays)?;
     let setup_s = setup.elapsed().as_secs_f64();
     let streaming = std::time::Instant::now();
     let mut summary = TrackSummary {
         setup_s,
         method: opts.method.name().into(),
         polarity: segmenter.polarity_note.clone(),
+        polarity_evidence: segmenter.polarity.clone(),
+        background: segmenter.plan.clone(),
         threshold: segmenter.threshold,
         noise_sigma: segmenter.noise_sigma,
         contrast: segmenter.peak,
@@ -195,7 +243,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     } else {
         None
     };
-    let mut sink = Sink { csv, path: csv_path.clone(), video, overlay_dir, overlay_at: overlay_at.clone(), mm_per_px, stations: opts.stations, written: Vec::new() };
+    let mut sink = Sink { csv, path: csv_path.clone(), video, overlay_dir, overlay_at: overlay_at.clone(), overlays: Vec::new(), mm_per_px, stations: opts.stations, written: Vec::new() };
 
     let (w, h) = (segmenter.w, segmenter.h);
     let sagittal = folder.config.view == View::XraySagittal;
@@ -225,7 +273,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
         }
         batch
     };
-    let mut emitter = Emitter { pending: Vec::new(), decided: None, last_line: None, all_lengths: Vec::new(), summary: &mut summary, sink: &mut sink };
+    let mut emitter = Emitter { last_line: None, gap: 0, all_lengths: Vec::new(), cues: Vec::new(), line_segments: Vec::new(), links: Vec::new(), segment: 0, sink: &mut sink };
     let mut read = 0usize;
     let mut batch = read_batch(&mut frames, &mut read);
     let mut done: Option<Vec<Vec<Tracked>>> = None;
@@ -243,16 +291,14 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                         .collect()
                 },
                 || {
-                    let emitted = done.take().map(|d| emitter.take(d)).transpose();
+                    let emitted = done.take().map_or(Ok(()), |d| emitter.take(d));
                     (read_batch(&mut frames, &mut read), emitted)
                 },
             )
         } else {
             let tracked: Vec<Vec<Tracked>> = vec![batch.iter().map(|fr| single.step(fr)).collect()];
-            if emitter.take(tracked)? {
-                single.prev = single.prev.take().map(|p| p.reversed());
-            }
-            (Vec::new(), (read_batch(&mut frames, &mut read), Ok(None)))
+            emitter.take(tracked)?;
+            (Vec::new(), (read_batch(&mut frames, &mut read), Ok(())))
         };
         emitted?;
         if !chunks.is_empty() {
@@ -263,13 +309,19 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     if let Some(d) = done.take() {
         emitter.take(d)?;
     }
-    let all_lengths = emitter.finish()?;
+    let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
     summary.frames = read;
     summary.median_length_px = median(&all_lengths);
-    // Close the outputs: the CSV appears under its name only now.
+    // Head and tail, once for the run: each segment's verdict from all its frames.
+    let verdicts = crate::head_identity::decide(&cues, &links);
+    summary.head_certain = !verdicts.is_empty() && verdicts.iter().all(|v| v.certain);
+    sink.draw_overlays(&verdicts)?;
+    // Close the outputs: the CSV, turned head first, appears under its name only now.
     let Sink { csv, path, video, written, .. } = sink;
     let tmp = csv.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())?;
-    sandswim_ingest::atomic_file::publish(tmp, &path).map_err(|e| e.to_string())?;
+    let oriented = orient_rows(tmp.path(), out, &line_segments, &verdicts, &mut summary)?;
+    summary.head = verdicts;
+    sandswim_ingest::atomic_file::publish(oriented, &path).map_err(|e| e.to_string())?;
     if let Some(mut v) = video {
         use opencv::prelude::*;
         v.release().map_err(|e| e.message)?;
@@ -282,66 +334,149 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     Ok(summary)
 }
 
-/// Follows the body from frame to frame: region of interest, continuity, the last good line,
-/// recent lengths.
-/// Writes tracked frames out in order: each line turned to continue the last good one (chunks
-/// start afresh), held back until head and tail are settled over the first frames.
+/// Writes tracked frames out in order, each line turned to continue the last good one (chunks
+/// start afresh), and gathers what decides head and tail: each usable line's cues, and the
+/// segments continuity links (a new one where a line could continue the last either way round).
 struct Emitter<'s> {
-    pending: Vec<Tracked>,
-    decided: Option<bool>,
     last_line: Option<Midline>,
+    /// Frames since the last usable line.
+    gap: usize,
     all_lengths: Vec<f64>,
-    summary: &'s mut TrackSummary,
+    cues: Vec<FrameCue>,
+    /// The segment of every frame with a line, in order.
+    line_segments: Vec<u32>,
+    /// Between segment s and s + 1: 1 weakly linked, 0 not (see [`continue_line`]).
+    links: Vec<i8>,
+    segment: usize,
     sink: &'s mut Sink,
 }
 
 impl Emitter<'_> {
-    /// Emits a batch's chunks; true when head and tail were settled reversed just now.
-    fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<bool, String> {
-        let mut reversed_now = false;
+    /// Emits a batch's chunks.
+    fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<(), String> {
         for chunk in chunks {
             for mut t in chunk {
-                if let Some(last) = &self.last_line {
-                    t.line = t.line.take().map(|l| align(l, last));
-                }
-                if let Some(l) = t.line.as_ref().filter(|_| t.flags.usable()) {
-                    self.last_line = Some(l.clone());
-                }
-                match self.decided {
-                    // Settled: continuity (each line aligned to the last) keeps the orientation.
-                    Some(_) => emit(t, self.summary, self.sink, &mut self.all_lengths)?,
-                    None => {
-                        self.pending.push(t);
-                        let lines = self.pending.iter().filter(|p| p.line.is_some()).count();
-                        if lines >= ORIENTATION_MAX_FRAMES || (lines >= ORIENTATION_FRAMES && orientation(&self.pending).1) {
-                            let reverse = settle(&mut self.pending, self.summary);
-                            self.decided = Some(reverse);
-                            if reverse {
-                                reversed_now = true;
-                                self.last_line = self.last_line.take().map(|p| p.reversed());
+                let mut segment = None;
+                if let Some(line) = t.line.take() {
+                    let line = match &self.last_line {
+                        Some(last) => {
+                            let (line, link) = continue_line(line, last, self.gap);
+                            if link != Link::Sure {
+                                self.segment += 1;
+                                self.links.push((link == Link::Weak) as i8);
                             }
-                            for t in self.pending.drain(..) {
-                                emit(t, self.summary, self.sink, &mut self.all_lengths)?;
-                            }
+                            line
                         }
+                        None => line,
+                    };
+                    segment = Some(self.segment as u32);
+                    self.line_segments.push(self.segment as u32);
+                    self.all_lengths.push(line.length());
+                    if t.flags.usable() {
+                        let c = t.centroid.map(|c| [c.0, c.1]).unwrap_or_else(|| centre(&line.points));
+                        self.cues.push(FrameCue::of(&line.points, c, t.taper, self.segment));
+                        self.last_line = Some(line.clone());
+                        self.gap = 0;
                     }
+                    t.line = Some(line);
                 }
+                if segment.is_none() || !t.flags.usable() {
+                    self.gap += 1;
+                }
+                self.sink.row(t, segment)?;
             }
         }
-        Ok(reversed_now)
+        Ok(())
     }
+}
 
-    /// Writes out what is still held back (a run too short to settle head and tail the usual
-    /// way is settled on what it has); returns the lengths of the lines written.
-    fn finish(mut self) -> Result<Vec<f64>, String> {
-        if self.decided.is_none() {
-            let _ = settle(&mut self.pending, self.summary);
-            for t in self.pending.drain(..) {
-                emit(t, self.summary, self.sink, &mut self.all_lengths)?;
+/// How surely a line continues the last good one.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Link {
+    /// One way round matches far better.
+    Sure,
+    /// Better one way, not by much: a new segment, weakly linked.
+    Weak,
+    /// Either way round (or after a long gap): a new segment, unlinked.
+    None,
+}
+
+/// `line` turned to continue `last` (station by station the nearer way round), and how surely:
+/// sure where the other way is over four times as far (in summed squared distance), weak to
+/// 1.7 times; unlinked otherwise or after more than 50 frames without a usable line.
+fn continue_line(line: Midline, last: &Midline, gap: usize) -> (Midline, Link) {
+    let d = |l: &Midline| l.points.iter().zip(&last.points).map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sum::<f64>();
+    let r = line.reversed();
+    let (dl, dr) = (d(&line), d(&r));
+    let (best, near, far) = if dr < dl { (r, dr, dl) } else { (line, dl, dr) };
+    let link = if gap > 50 {
+        Link::None
+    } else if near * 4.0 < far {
+        Link::Sure
+    } else if near * 1.7 < far {
+        Link::Weak
+    } else {
+        Link::None
+    };
+    (best, link)
+}
+
+fn centre(p: &[[f64; 2]]) -> [f64; 2] {
+    let n = p.len().max(1) as f64;
+    [p.iter().map(|q| q[0]).sum::<f64>() / n, p.iter().map(|q| q[1]).sum::<f64>() / n]
+}
+
+/// Rewrites the as-tracked rows at `tmp` head first: the frames of a segment whose verdict
+/// flips have their stations' coordinates reversed, those of an uncertain one the
+/// `head-uncertain` flag; counts the frames into `summary`. Returns the new file (in `out`).
+fn orient_rows(tmp: &Path, out: &Path, line_segments: &[u32], verdicts: &[SegmentVotes], summary: &mut TrackSummary) -> Result<tempfile::NamedTempFile, String> {
+    let err = |e: csv::Error| format!("{}: {e}", tmp.display());
+    let mut reader = csv::Reader::from_path(tmp).map_err(err)?;
+    let header = reader.headers().map_err(err)?.clone();
+    let dest = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(dest));
+    writer.write_record(&header).map_err(|e| e.to_string())?;
+    let mut frame: Vec<csv::StringRecord> = Vec::new();
+    let mut next_line = 0usize;
+    let mut flush = |frame: &mut Vec<csv::StringRecord>, next_line: &mut usize, summary: &mut TrackSummary| -> Result<(), String> {
+        if frame.is_empty() {
+            return Ok(());
+        }
+        let has_line = !frame[0][4].is_empty();
+        let mut flags = Flags::parse(&frame[0][9]);
+        let mut flip = false;
+        if has_line {
+            let v = line_segments.get(*next_line).and_then(|&s| verdicts.get(s as usize));
+            *next_line += 1;
+            flip = v.is_some_and(|v| v.flip);
+            if v.is_none_or(|v| !v.certain) {
+                flags.insert(Flags::HEAD_UNCERTAIN);
             }
         }
-        Ok(self.all_lengths)
+        let names = flags.names();
+        let k = frame.len();
+        for i in 0..k {
+            let (own, src) = (&frame[i], &frame[if flip { k - 1 - i } else { i }]);
+            writer.write_record([&own[0], &own[1], &own[2], &own[3], &src[4], &src[5], &src[6], &src[7], &src[8], names.as_str()]).map_err(|e| e.to_string())?;
+        }
+        if has_line && flags.usable() {
+            summary.frames_tracked += 1;
+        }
+        for name in names.split('|').filter(|s| !s.is_empty()) {
+            *summary.flag_counts.entry(name.to_string()).or_default() += 1;
+        }
+        frame.clear();
+        Ok(())
+    };
+    for rec in reader.records() {
+        let rec = rec.map_err(err)?;
+        if frame.first().is_some_and(|f| f[0] != rec[0]) {
+            flush(&mut frame, &mut next_line, summary)?;
+        }
+        frame.push(rec);
     }
+    flush(&mut frame, &mut next_line, summary)?;
+    writer.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())
 }
 
 struct Follower<'a> {
@@ -449,63 +584,6 @@ impl<'a> Follower<'a> {
     }
 }
 
-/// Settles head and tail over the buffered frames: reverses them if needed, marks certainty.
-fn settle(pending: &mut [Tracked], summary: &mut TrackSummary) -> bool {
-    let (reverse, certain) = orientation(pending);
-    summary.head_certain = certain;
-    if reverse {
-        for t in pending.iter_mut() {
-            t.line = t.line.take().map(|l| l.reversed());
-        }
-    }
-    reverse
-}
-
-/// Whether the buffered frames' lines run tail first, and whether that is certain: by their
-/// taper and by the motion of the centroid along the line ([`crate::head_tail::decide`]).
-fn orientation(pending: &[Tracked]) -> (bool, bool) {
-    let taper: Vec<f64> = pending.iter().filter_map(|p| p.taper).collect();
-    let with: Vec<&Tracked> = pending.iter().filter(|p| p.line.is_some() && p.centroid.is_some()).collect();
-    let motion = match (with.first(), with.last()) {
-        (Some(a), Some(b)) if with.len() >= 2 => {
-            let (ca, cb) = (a.centroid.unwrap(), b.centroid.unwrap());
-            let l = a.line.as_ref().unwrap();
-            let head = l.points[0];
-            let (dx, dy) = (cb.0 - ca.0, cb.1 - ca.1);
-            let (hx, hy) = (head[0] - ca.0, head[1] - ca.1);
-            let hl = (hx * hx + hy * hy).sqrt().max(1e-9);
-            (dx * hx + dy * hy) / hl / l.length().max(1.0)
-        }
-        _ => 0.0,
-    };
-    decide(&taper, motion)
-}
-
-/// Writes a settled frame: its last flags, its counts, its rows.
-fn emit(mut t: Tracked, summary: &mut TrackSummary, sink: &mut Sink, lengths: &mut Vec<f64>) -> Result<(), String> {
-    if let Some(l) = &t.line {
-        lengths.push(l.length());
-    }
-    finish_flags(&mut t, summary.head_certain);
-    count(summary, &t);
-    sink.row(&t)
-}
-
-fn finish_flags(t: &mut Tracked, head_certain: bool) {
-    if !head_certain && t.line.is_some() {
-        t.flags.insert(Flags::HEAD_UNCERTAIN);
-    }
-}
-
-fn count(summary: &mut TrackSummary, t: &Tracked) {
-    if t.line.is_some() && t.flags.usable() {
-        summary.frames_tracked += 1;
-    }
-    for name in t.flags.names().split('|').filter(|s| !s.is_empty()) {
-        *summary.flag_counts.entry(name.to_string()).or_default() += 1;
-    }
-}
-
 fn median(v: &[f64]) -> f64 {
     if v.is_empty() {
         return 0.0;
@@ -535,16 +613,16 @@ fn diagnose(s: &TrackSummary, seg: &Segmenter) -> Option<String> {
             seg.polarity_note,
             if seg.sign > 0.0 { "dark-on-light" } else { "light-on-dark" }
         )
-    } else if c("at-edge") * 2 > n {
-        format!("segmentation: the body touches the field of view's edge or the frame border in {} of {n} frames; use start_s/end_s to keep the window where it is fully in view", c("at-edge"))
     } else if c("several-bodies") * 2 > n {
         format!("body selection: several bodies of similar size in {} of {n} frames; crop or mask the others", c("several-bodies"))
-    } else if c("low-contrast") * 2 > n {
-        format!("segmentation: contrast {:.1} is under 6 noise σ ({:.1}); the body is barely above the noise", seg.peak, seg.noise_sigma)
     } else if c("midline-failed") * 2 > n {
         format!("mid-line: the {} method failed on {} of {n} frames; try another method (--method)", s.method, c("midline-failed"))
+    } else if c("length-jump") * 2 > n && c("at-edge") * 2 > n {
+        format!("segmentation: the body touches the frame's border or the field of view's edge in {} of {n} frames and its mid-line is cut short or broken (over 15 % off its usual length) in {}; use start_s/end_s to keep the window where it is in view", c("at-edge"), c("length-jump"))
     } else if c("length-jump") * 2 > n {
-        format!("mid-line: its length jumps by over 15 % in {} of {n} frames (a broken or merged mask); try another method or threshold", c("length-jump"))
+        format!("mid-line: its length jumps by over 15 % in {} of {n} frames (a broken or merged mask{}); try another method or threshold", c("length-jump"), if c("low-contrast") * 2 > n { format!(", at a contrast of {:.1} grey levels, under 6 noise σ ({:.1})", seg.peak, seg.noise_sigma) } else { String::new() })
+    } else if c("head-uncertain") * 2 > n {
+        "head and tail: the cues (wave, motion, taper) disagree or are missing in most frames (see `head` in tracking.json)".to_string()
     } else {
         format!("only {} of {n} frames tracked without flags ({:?})", s.frames_tracked, s.flag_counts)
     };
@@ -667,11 +745,16 @@ fn still_marker(rows: &[(usize, f64, Vec<Option<[f64; 2]>>)]) -> Option<(usize, 
 
 /// The frame in colour with the mid-line (green), every 5th station, the head (red) and flags.
 pub fn draw_overlay(img: &Gray, t: &Tracked) -> opencv::core::Mat {
-    draw_overlay_with_mask(img, t, None)
+    draw_overlay_marked(img, t, None, true)
 }
 
 /// As [`draw_overlay`], with the segmentation's outline in blue.
 pub fn draw_overlay_with_mask(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation::Segmentation>) -> opencv::core::Mat {
+    draw_overlay_marked(img, t, seg, true)
+}
+
+/// The overlay, the head marked in red where `head_known` (else both tips alike, in yellow).
+fn draw_overlay_marked(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation::Segmentation>, head_known: bool) -> opencv::core::Mat {
     use opencv::core::{Mat, Point, Scalar, Vec3b, Vector};
     use opencv::imgproc;
     use opencv::prelude::*;
@@ -700,7 +783,13 @@ pub fn draw_overlay_with_mask(img: &Gray, t: &Tracked, seg: Option<&crate::segme
         for p in l.points.iter().step_by(5) {
             let _ = imgproc::circle(&mut bgr, sp(*p), 2 * 16, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, shift);
         }
-        let _ = imgproc::circle(&mut bgr, sp(l.points[0]), 5 * 16, Scalar::new(0.0, 0.0, 255.0, 0.0), 2, imgproc::LINE_AA, shift);
+        if head_known {
+            let _ = imgproc::circle(&mut bgr, sp(l.points[0]), 5 * 16, Scalar::new(0.0, 0.0, 255.0, 0.0), 2, imgproc::LINE_AA, shift);
+        } else {
+            for tip in [l.points[0], l.points[l.points.len() - 1]] {
+                let _ = imgproc::circle(&mut bgr, sp(tip), 4 * 16, Scalar::new(0.0, 255.0, 255.0, 0.0), 2, imgproc::LINE_AA, shift);
+            }
+        }
     }
     let text = format!("frame {}  {}", t.index, if t.flags.is_empty() { "ok".to_string() } else { t.flags.names() });
     let _ = imgproc::put_text(&mut bgr, &text, Point::new(8, 20), imgproc::FONT_HERSHEY_SIMPLEX, 0.5, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, false);
@@ -712,12 +801,14 @@ pub fn draw_overlay_with_mask(img: &Gray, t: &Tracked, seg: Option<&crate::segme
 /// frame).
 pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &[Frame], out: &Path, n: usize, method: Method) -> Result<String, String> {
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
-    let seg = Segmenter::from_samples(&grays, folder.config.polarity, folder.config.view)?;
+    let seg = segmenter_for(folder, calibration, &grays)?;
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let _ = calibration;
     let mut report = format!(
-        "{}: polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {}\n",
+        "{}: background {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {}\n",
         folder.dir.display(),
+        seg.plan.kind,
+        seg.plan.why,
         seg.polarity_note,
         seg.threshold,
         seg.noise_sigma,

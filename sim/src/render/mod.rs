@@ -10,10 +10,12 @@ pub mod noise;
 pub mod overhead;
 pub mod texture;
 pub mod tube_raster;
+pub mod visible;
 pub mod xray;
 
 pub use camera::Camera;
 pub use overhead::{Overhead, OverheadSettings};
+pub use visible::{Visible, VisibleSettings};
 pub use xray::{XrayDorsal, XraySagittal, XraySettings};
 
 /// A rendered frame before quantisation: intensities relative to the background.

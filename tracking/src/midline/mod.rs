@@ -198,7 +198,12 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     // with the thinning), then, twice, the axis of the part between the end and the tip found
     // so far — until the mass has fallen to the noise for 2 px (what lies beyond is another
     // part of a curled body).
-    let dir = end_axis(seg, end, 2.0 * half_width + 2.0).map(|a| if a[0] * out_dir[0] + a[1] * out_dir[1] < 0.0 { [-a[0], -a[1]] } else { a }).unwrap_or(out_dir);
+    // An axis more than 40° off the path's own direction is not the end's (a faint tail's few
+    // pixels against the noise, or a scratch across the field, weigh more than the tail there).
+    let dir = end_axis(seg, end, 2.0 * half_width + 2.0)
+        .map(|a| if a[0] * out_dir[0] + a[1] * out_dir[1] < 0.0 { [-a[0], -a[1]] } else { a })
+        .filter(|a| a[0] * out_dir[0] + a[1] * out_dir[1] > 40f64.to_radians().cos())
+        .unwrap_or(out_dir);
     // No tip found: leave the path's end as it was.
     let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else { return vec![original_end] };
     if s_tip < 0.0 {
