@@ -48,8 +48,10 @@ enum Command {
         /// Re-process runs whose outputs are complete and current.
         #[arg(long)]
         force: bool,
-        /// Mid-line method: model (accurate in noise), contour, skeleton (fastest).
-        #[arg(long, default_value = "model", value_parser = ["model", "contour", "skeleton"])]
+        /// Mid-line method: auto (the model unless its length is far less steady than the
+        /// skeleton's on the run's sampled frames), model (accurate in noise), contour, skeleton
+        /// (fastest).
+        #[arg(long, default_value = "auto", value_parser = ["auto", "model", "contour", "skeleton"])]
         method: String,
         /// Also write OUT/<run>/overlay.avi with the mid-line drawn on every frame.
         #[arg(long)]
@@ -121,7 +123,7 @@ enum Command {
         /// Frames to sample.
         #[arg(long, default_value_t = 4)]
         frames: usize,
-        #[arg(long, default_value = "model", value_parser = ["model", "contour", "skeleton"])]
+        #[arg(long, default_value = "auto", value_parser = ["auto", "model", "contour", "skeleton"])]
         method: String,
     },
     /// Render a small study (sandfish at three frequencies in two packings, one robot), process

@@ -1,39 +1,61 @@
 //! Bouts: the stretches of a run in which the body undulates, between rests. Real animals beat
 //! in bouts (a larva's tail beats for a few cycles and stops; a sandfish rests before it dives),
-//! and a traveling wave fitted across the rests fits nothing. A frame is active when its bend
-//! (the stations' RMS distance from the line's own principal axis) is over 40 % of the run's
-//! 90th percentile, taking the largest bend within two frames either side (a bend passes through
-//! a straighter shape twice a cycle); a bout is a run of active frames, rests shorter than three
-//! frames bridged.
+//! and a traveling wave fitted across the rests fits nothing. A frame's activity is how fast its
+//! line moves sideways: each station's distance from the frame before's line (motion along the
+//! line — a tracker's tips coming and going, a body sliding along its own track — does not
+//! count), its 75th percentile over the stations (a wave moves most of the body; a flicker of
+//! the tracked tip moves a few stations), so a resting body, straight or bent, holds still. A frame is active when the largest
+//! activity within two frames either side (duplicated frames, zero crossings) is over 40 % of
+//! the run's 90th percentile; a bout is a run of active frames, rests shorter than three frames
+//! bridged.
 
-/// The RMS distance (same units) of `points` from their principal axis: 0 for a straight body.
-pub fn bend(points: &[[f64; 2]]) -> f64 {
-    let n = points.len().max(1) as f64;
-    let (mx, my) = (points.iter().map(|p| p[0]).sum::<f64>() / n, points.iter().map(|p| p[1]).sum::<f64>() / n);
-    let (mut sxx, mut sxy, mut syy) = (0.0, 0.0, 0.0);
-    for p in points {
-        let (dx, dy) = (p[0] - mx, p[1] - my);
-        sxx += dx * dx;
-        sxy += dx * dy;
-        syy += dy * dy;
+/// Each frame's activity: the 75th percentile over its stations of their distance from the
+/// previous frame's line, per second (the stations in fixed axes). The first frame takes the
+/// second's.
+pub fn activity(stations: &[&[[f64; 2]]], t: &[f64]) -> Vec<f64> {
+    let n = stations.len();
+    let mut out: Vec<f64> = (1..n)
+        .map(|i| {
+            let (a, b) = (stations[i - 1], stations[i]);
+            let dt = (t[i] - t[i - 1]).abs().max(1e-12);
+            let mut d: Vec<f64> = b.iter().map(|q| distance_to_line(*q, a)).collect();
+            d.sort_by(f64::total_cmp);
+            d.get((d.len().saturating_sub(1) as f64 * 0.75).round() as usize).copied().unwrap_or(0.0) / dt
+        })
+        .collect();
+    if let Some(&first) = out.first() {
+        out.insert(0, first);
+    } else if n == 1 {
+        out.push(0.0);
     }
-    // The smaller eigenvalue of the scatter is the variance across the principal axis.
-    let (a, d, b) = (sxx / n, syy / n, sxy / n);
-    let minor = 0.5 * (a + d) - (0.25 * (a - d).powi(2) + b * b).sqrt();
-    minor.max(0.0).sqrt()
+    out
 }
 
-/// Index ranges `[start, end)` of the bouts in frames of bend `bends` (in time order).
-pub fn bouts(bends: &[f64]) -> Vec<(usize, usize)> {
-    let n = bends.len();
+/// The distance from `q` to the polyline `line`.
+fn distance_to_line(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
+    if line.len() == 1 {
+        return (q[0] - line[0][0]).hypot(q[1] - line[0][1]);
+    }
+    line.windows(2)
+        .map(|w| {
+            let (d, e) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [q[0] - w[0][0], q[1] - w[0][1]]);
+            let u = ((d[0] * e[0] + d[1] * e[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
+            (e[0] - u * d[0]).hypot(e[1] - u * d[1])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
+
+/// Index ranges `[start, end)` of the bouts in frames of `activity` (in time order).
+pub fn bouts(activity: &[f64]) -> Vec<(usize, usize)> {
+    let n = activity.len();
     if n == 0 {
         return Vec::new();
     }
-    let mut sorted = bends.to_vec();
+    let mut sorted = activity.to_vec();
     sorted.sort_by(f64::total_cmp);
     let p90 = sorted[((n - 1) as f64 * 0.9).round() as usize];
     let bar = 0.4 * p90;
-    let active: Vec<bool> = (0..n).map(|i| bends[i.saturating_sub(2)..(i + 3).min(n)].iter().cloned().fold(0.0, f64::max) > bar).collect();
+    let active: Vec<bool> = (0..n).map(|i| activity[i.saturating_sub(2)..(i + 3).min(n)].iter().cloned().fold(0.0, f64::max) > bar).collect();
     let mut out: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < n {
@@ -57,13 +79,16 @@ pub fn bouts(bends: &[f64]) -> Vec<(usize, usize)> {
 mod tests {
     use super::*;
 
+    /// A body at rest (bent or straight) has no activity; a wave passing along it has.
     #[test]
-    fn a_straight_line_has_no_bend_and_an_arc_has_some() {
-        let straight: Vec<[f64; 2]> = (0..20).map(|i| [i as f64, 2.0 * i as f64]).collect();
-        assert!(bend(&straight) < 1e-9);
-        let wave: Vec<[f64; 2]> = (0..40).map(|i| [i as f64, 3.0 * (i as f64 * 0.157).sin()]).collect();
-        // One period: the principal axis tilts to take up part of the sine (2.1 px RMS about x).
-        assert!(bend(&wave) > 1.0, "{}", bend(&wave));
+    fn a_resting_body_is_still_and_a_wave_is_not() {
+        let t: Vec<f64> = (0..20).map(|i| i as f64 * 0.01).collect();
+        // Bent, its tail tip coming and going along it (every station shifts along the line).
+        let bent: Vec<Vec<[f64; 2]>> = (0..20).map(|k| (0..30).map(|s| { let x = s as f64 * (1.0 + 0.02 * (k % 3) as f64); [x, 0.01 * x * x] }).collect()).collect();
+        let wave: Vec<Vec<[f64; 2]>> = (0..20).map(|k| (0..30).map(|s| [s as f64, 3.0 * (0.2 * s as f64 - 0.5 * k as f64).sin()]).collect()).collect();
+        let view = |v: &[Vec<[f64; 2]>]| -> Vec<f64> { activity(&v.iter().map(|f| f.as_slice()).collect::<Vec<_>>(), &t) };
+        assert!(view(&bent).iter().all(|&a| a < 0.5), "{:?}", view(&bent));
+        assert!(view(&wave).iter().all(|&a| a > 50.0), "{:?}", view(&wave));
     }
 
     /// Beats at 0–30, a rest, beats at 60–130: two bouts; a steady swimmer is one bout.

@@ -13,6 +13,7 @@ pub mod harmonics;
 pub mod groups;
 pub mod marker_fit;
 pub mod midline_series;
+pub mod periodogram;
 pub mod run_fit;
 pub mod sinusoid;
 pub mod traveling_wave;

@@ -242,7 +242,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
     }
     // Bouts: where the body rests between them, only the longest is fitted.
-    let found = crate::bouts::bouts(&framed.iter().map(|f| crate::bouts::bend(&f.body)).collect::<Vec<_>>());
+    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
+    let found = crate::bouts::bouts(&crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &framed.iter().map(|f| f.t).collect::<Vec<_>>()));
     let bout_spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
     let in_bouts = found.len() > 1 || found.first().is_some_and(|b| (b.1 - b.0) * 10 < framed.len() * 9);
     let mut framed = framed;
@@ -285,7 +286,26 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let in_window: Vec<&Framed> = window_idx.iter().map(|&i| &framed[i]).collect();
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
     let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
-    let (joint, settled) = fit_window(&in_window, k0, omega0, &start).ok_or("the joint traveling-wave fit did not converge")?;
+    let (mut joint, mut settled) = fit_window(&in_window, k0, omega0, &start).ok_or("the joint traveling-wave fit did not converge")?;
+    if joint.r2 <= rules.min_r2 {
+        // A poor fit may have started from a misleading frequency (per-frame phases at a few
+        // frames a cycle): start again from the periodogram's peak of the rear half's lateral
+        // motion, both ways round, and keep the best.
+        let ts: Vec<f64> = in_window.iter().map(|f| f.t).collect();
+        let k = in_window[0].body.len();
+        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).map(|s| in_window.iter().map(|f| f.body[s][1]).collect()).collect();
+        let nyquist = 0.5 / dt.max(1e-12);
+        if let Some(fd) = crate::periodogram::dominant_frequency(&ts, &series, 1.0 / (ts[ts.len() - 1] - ts[0]).max(dt), 0.95 * nyquist) {
+            for sign in [1.0, -1.0] {
+                if let Some((fit, yaws)) = fit_window(&in_window, k0, sign * TAU * fd, &start) {
+                    if fit.r2 > joint.r2 + 1e-3 {
+                        notes.push(format!("the joint fit started again from the lateral motion's dominant frequency, {fd:.2} Hz (R² {:.3} → {:.3})", joint.r2, fit.r2));
+                        (joint, settled) = (fit, yaws);
+                    }
+                }
+            }
+        }
+    }
     // The settled yaws start the per-window fits; frames outside the window keep their own.
     let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
     for (&i, &yaw) in window_idx.iter().zip(&settled) {

@@ -17,6 +17,7 @@ pub mod gray;
 pub mod head_identity;
 pub mod head_tail;
 pub mod markers;
+pub mod method_choice;
 pub mod midline;
 pub mod morphology;
 pub mod polarity;

@@ -258,7 +258,13 @@ impl Segmenter {
             "spatial" => {
                 let scale = spatial_scale(survey.body_width_px, w, h);
                 plan.scale_px = Some(scale);
-                return built(spatial_background(&median, scale, Some(&fov)), plan);
+                let mut bg = spatial_background(&median, scale, Some(&fov));
+                for ((b, m), &held) in bg.data.iter_mut().zip(&median.data).zip(&survey.held_mask) {
+                    if held == 0 {
+                        *b = *m;
+                    }
+                }
+                return built(bg, plan);
             }
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();

@@ -27,7 +27,7 @@ pub struct TrackOptions {
 
 impl Default for TrackOptions {
     fn default() -> Self {
-        TrackOptions { method: Method::Model, stations: 41, overlay_frames: 6, overlay_video: false }
+        TrackOptions { method: Method::Auto, stations: 41, overlay_frames: 6, overlay_video: false }
     }
 }
 
@@ -35,6 +35,8 @@ impl Default for TrackOptions {
 #[derive(Clone, Debug, Serialize, Default)]
 pub struct TrackSummary {
     pub method: String,
+    /// How the method was chosen (`--method auto`), or that it was given.
+    pub method_why: String,
     pub mode: String,
     pub frames: usize,
     /// Frames whose mid-line (or every marker) is usable for fits.
@@ -203,11 +205,17 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let segmenter = segmenter_for(folder, calibration, &grays)?;
+    let (method, method_why) = match opts.method {
+        Method::Auto => crate::method_choice::choose(&segmenter, &grays, opts.stations),
+        m => (m, "--method".to_string()),
+    };
+    let opts = &TrackOptions { method, ..opts.clone() };
     let setup_s = setup.elapsed().as_secs_f64();
     let streaming = std::time::Instant::now();
     let mut summary = TrackSummary {
         setup_s,
         method: opts.method.name().into(),
+        method_why,
         polarity: segmenter.polarity_note.clone(),
         polarity_evidence: segmenter.polarity.clone(),
         background: segmenter.plan.clone(),
@@ -540,9 +548,11 @@ impl<'a> Follower<'a> {
                     // In a side view the line is the body's projection, whose length changes
                     // as the body yaws and bends: no length rule there.
                     let med = if self.sagittal { 0.0 } else { median(&self.lengths) };
-                    // A line seeded by the last frame can lose a fast-moving tip: start afresh
-                    // (the method's own seed) before calling the length a jump.
-                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 && self.prev.is_some() {
+                    // A line seeded by the last frame can lose a fast-moving tip, or carry an
+                    // end caught on a feature (a larva's eye) from frame to frame: over 5 % off
+                    // the recent lengths, start afresh (the method's own seed) and keep the line
+                    // nearer the usual length, before calling it a jump.
+                    if med > 0.0 && (len / med - 1.0).abs() > 0.05 && self.prev.is_some() {
                         if let Some(fresh) = self.extractor.extract(&seg, self.segmenter.threshold, None, self.stations) {
                             let fresh = align(fresh, self.prev.as_ref().unwrap());
                             if (fresh.length() / med - 1.0).abs() < (len / med - 1.0).abs() {
@@ -553,11 +563,13 @@ impl<'a> Follower<'a> {
                     }
                     if med > 0.0 && (len / med - 1.0).abs() > 0.15 {
                         flags.insert(Flags::LENGTH_JUMP);
-                    } else {
-                        self.lengths.push(len);
-                        if self.lengths.len() > 15 {
-                            self.lengths.remove(0);
-                        }
+                    }
+                    // Every line's length enters the recent ones, jumps too: a lasting change (a
+                    // faint tail that comes into view, the first frames' line cut short) becomes
+                    // the reference within eight frames instead of flagging the rest of the run.
+                    self.lengths.push(len);
+                    if self.lengths.len() > 15 {
+                        self.lengths.remove(0);
                     }
                 }
             }
@@ -802,10 +814,14 @@ fn draw_overlay_marked(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation
 pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &[Frame], out: &Path, n: usize, method: Method) -> Result<String, String> {
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let seg = segmenter_for(folder, calibration, &grays)?;
+    let (method, method_why) = match method {
+        Method::Auto => crate::method_choice::choose(&seg, &grays, 41),
+        m => (m, "--method".to_string()),
+    };
     std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
     let _ = calibration;
     let mut report = format!(
-        "{}: background {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {}\n",
+        "{}: background {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {} ({})\n",
         folder.dir.display(),
         seg.plan.kind,
         seg.plan.why,
@@ -813,7 +829,8 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
         seg.threshold,
         seg.noise_sigma,
         seg.peak,
-        method.name()
+        method.name(),
+        method_why
     );
     report.push_str(&format!("{:>7} {:>9} {:>8} {:>10} {:>9}  flags\n", "frame", "t_s", "body_px", "length_px", "quality"));
     let mut extractor = method.extractor();

@@ -40,6 +40,11 @@ pub enum Method {
     /// A smooth centre line fitted to the grey levels across the body, seeded by the previous
     /// frame: the accurate one in noise.
     Model,
+    /// Chosen per run by [`crate::method_choice`]: the model unless its length is far less
+    /// steady than the skeleton's over the sampled frames (pigment patterns — a larva's eyes —
+    /// break the model's symmetric cross-sections). Resolved before tracking; its own
+    /// extractor is the model's.
+    Auto,
 }
 
 impl Method {
@@ -49,16 +54,17 @@ impl Method {
             Method::Skeleton => "skeleton",
             Method::Contour => "contour",
             Method::Model => "model",
+            Method::Auto => "auto",
         }
     }
     pub fn parse(s: &str) -> Option<Method> {
-        Method::ALL.into_iter().find(|m| m.name() == s)
+        Method::ALL.into_iter().chain([Method::Auto]).find(|m| m.name() == s)
     }
     pub fn extractor(self) -> Box<dyn MidlineExtractor> {
         match self {
             Method::Skeleton => Box::new(Skeleton),
             Method::Contour => Box::new(Contour),
-            Method::Model => Box::new(Model::default()),
+            Method::Model | Method::Auto => Box::new(Model::default()),
         }
     }
 }

@@ -1,0 +1,67 @@
+//! `--method auto`: which mid-line method a run gets, by measurement. The model method fits the
+//! brightness across the body, assuming a cross-section symmetric about the centre line — true
+//! of an x-ray's attenuation (∝ thickness) and of a plain silhouette, false of a body patterned
+//! in pigment (a larva's two dark eyes either side of its head, where the model's sections lock
+//! onto one eye and its end jumps between them from frame to frame). So both the model and the
+//! skeleton are run on the sampled frames, and the model is kept unless it strays from the
+//! skeleton's line — its stations' mean distance from the skeleton's over a quarter of the
+//! body's half-width, median over the samples (on a rendered sandfish the two agree to a
+//! twentieth) — or its mid-line's length is far less steady than the skeleton's (a coefficient
+//! of variation over 3 % and over twice the skeleton's).
+
+use crate::gray::{Gray, Rect};
+use crate::midline::Method;
+use crate::segmentation::{Continuity, Segmenter};
+
+/// The method for a run whose sampled frames are `samples`, and why.
+pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Method, String) {
+    let (mut model, mut skeleton) = (Method::Model.extractor(), Method::Skeleton.extractor());
+    let (mut lm, mut ls, mut apart) = (Vec::new(), Vec::new(), Vec::new());
+    for g in samples {
+        let seg = segmenter.segment(g, Rect::full(segmenter.w, segmenter.h), &Continuity::default());
+        if seg.body.is_none() {
+            continue;
+        }
+        if let (Some(a), Some(b)) = (model.extract(&seg, segmenter.threshold, None, stations), skeleton.extract(&seg, segmenter.threshold, None, stations)) {
+            lm.push(a.length());
+            ls.push(b.length());
+            let hw = crate::midline::half_width(&seg, b.length());
+            let d: f64 = a.points.iter().map(|&q| distance_to_line(q, &b.points)).sum::<f64>() / a.points.len() as f64;
+            apart.push(d / hw);
+        }
+    }
+    if lm.len() < 3 {
+        return (Method::Model, format!("auto: the model (only {} sampled frames with a body to compare the methods on)", lm.len()));
+    }
+    let (cm, cs) = (cv(&lm), cv(&ls));
+    apart.sort_by(|a, b| a.total_cmp(b));
+    let strays = apart[apart.len() / 2];
+    if strays > 0.25 {
+        (Method::Skeleton, format!("auto: the skeleton — the model's stations lie {:.2} half-widths from the skeleton's line (median over {} sampled frames; a patterned body: the model's symmetric sections do not hold)", strays, apart.len()))
+    } else if cm > 0.03 && cm > 2.0 * cs {
+        (Method::Skeleton, format!("auto: the skeleton — the model's mid-line length varies by {:.1} % over {} sampled frames, the skeleton's by {:.1} % (a patterned body: the model's symmetric sections do not hold)", 100.0 * cm, lm.len(), 100.0 * cs))
+    } else {
+        (Method::Model, format!("auto: the model — within {:.2} half-widths of the skeleton's line, its mid-line length varying by {:.1} % over {} sampled frames (the skeleton's by {:.1} %)", strays, 100.0 * cm, lm.len(), 100.0 * cs))
+    }
+}
+
+/// Coefficient of variation, robust: 1.4826 × MAD over the median.
+fn cv(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(|a, b| a.total_cmp(b));
+    let med = s[s.len() / 2];
+    let mut dev: Vec<f64> = s.iter().map(|x| (x - med).abs()).collect();
+    dev.sort_by(|a, b| a.total_cmp(b));
+    1.4826 * dev[dev.len() / 2] / med.max(1e-9)
+}
+
+/// The distance from `q` to the polyline `line`.
+fn distance_to_line(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
+    line.windows(2)
+        .map(|w| {
+            let (d, e) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [q[0] - w[0][0], q[1] - w[0][1]]);
+            let u = ((d[0] * e[0] + d[1] * e[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
+            (e[0] - u * d[0]).hypot(e[1] - u * d[1])
+        })
+        .fold(f64::INFINITY, f64::min)
+}
