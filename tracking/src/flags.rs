@@ -1,6 +1,6 @@
 //! Per-frame quality flags. A frame stays in `midlines.csv` with its flags; one with a
 //! disqualifying flag is left out of fits, while the informational ones (`rejoined`, `at-edge`,
-//! `low-contrast`) only say what the frame holds. Nothing is interpolated.
+//! `cut`, `low-contrast`) only say what the frame holds. Nothing is interpolated.
 
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Serialize)]
 pub struct Flags(pub u16);
@@ -20,8 +20,11 @@ impl Flags {
     /// Head and tail could not be told apart with confidence.
     pub const HEAD_UNCERTAIN: Flags = Flags(64);
     pub const MIDLINE_FAILED: Flags = Flags(128);
+    /// At the edge and cut there: the body runs on out of view across over half its width
+    /// (informational: the fit leaves out lines short of the run's usual length).
+    pub const CUT: Flags = Flags(256);
 
-    const NAMES: [(Flags, &'static str); 8] = [
+    const NAMES: [(Flags, &'static str); 9] = [
         (Flags::NO_BODY, "no-body"),
         (Flags::SEVERAL_BODIES, "several-bodies"),
         (Flags::AT_EDGE, "at-edge"),
@@ -30,6 +33,7 @@ impl Flags {
         (Flags::REJOINED, "rejoined"),
         (Flags::HEAD_UNCERTAIN, "head-uncertain"),
         (Flags::MIDLINE_FAILED, "midline-failed"),
+        (Flags::CUT, "cut"),
     ];
 
     pub fn contains(self, other: Flags) -> bool {
@@ -43,7 +47,7 @@ impl Flags {
     }
 
     /// The flags that say what a frame holds without disqualifying it.
-    pub const INFORMATIONAL: Flags = Flags(Flags::REJOINED.0 | Flags::AT_EDGE.0 | Flags::LOW_CONTRAST.0);
+    pub const INFORMATIONAL: Flags = Flags(Flags::REJOINED.0 | Flags::AT_EDGE.0 | Flags::LOW_CONTRAST.0 | Flags::CUT.0);
 
     /// Whether the frame's mid-line may enter fits: no flag but the informational ones.
     pub fn usable(self) -> bool {

@@ -491,23 +491,31 @@ impl Segmenter {
         if others > 0 {
             flags.insert(Flags::SEVERAL_BODIES);
         }
-        // Touching the field's edge or the frame's border: the body may be cut.
+        // Touching the field's edge or the frame's border: the body may be cut. Cut where the
+        // contact (mask pixels on the frame's border, or on the field's edge band) runs over
+        // half the body's width: the body goes on out of view, not a tip brushing the border.
         let (mut touches, mut sx, mut sy, mut n) = (false, 0.0, 0.0, 0usize);
+        let mut contact = 0usize;
         for (y, mrow) in mask.chunks_exact(rw).enumerate() {
             let iy = roi.y0 + y;
             let edge = &self.fov_edge[iy * self.w + roi.x0..iy * self.w + roi.x0 + rw];
             let border_row = iy == 0 || iy + 1 == self.h;
             let (mut row_n, mut row_sx) = (0usize, 0usize);
+            let mut on_edge = 0usize;
             for (x, (&m, &e)) in mrow.iter().zip(edge).enumerate() {
                 if m == 1 {
                     row_n += 1;
                     row_sx += x;
-                    touches |= e == 1;
+                    on_edge += (e == 1) as usize;
                 }
             }
             if row_n > 0 {
                 let (first, last) = (mrow.iter().position(|&m| m == 1).unwrap_or(0), rw - 1 - mrow.iter().rev().position(|&m| m == 1).unwrap_or(0));
-                touches |= border_row || roi.x0 + first == 0 || roi.x0 + last + 1 == self.w;
+                let sides = (roi.x0 + first == 0) as usize + (roi.x0 + last + 1 == self.w) as usize;
+                // The field's edge band is a few pixels deep: a crossing body lights about a
+                // third of its pixels per row crossed.
+                contact += if border_row { row_n } else { sides + on_edge.div_ceil(3) };
+                touches |= border_row || sides > 0 || on_edge > 0;
                 n += row_n;
                 sx += row_sx as f64;
                 sy += (y * row_n) as f64;
@@ -515,6 +523,9 @@ impl Segmenter {
         }
         if touches {
             flags.insert(Flags::AT_EDGE);
+            if contact as f64 >= (0.5 * width).max(2.0) {
+                flags.insert(Flags::CUT);
+            }
         }
         body.area = n;
         body.cx = sx / n as f64 + roi.x0 as f64;

@@ -41,6 +41,8 @@ pub struct TrackSummary {
     pub frames: usize,
     /// Frames whose mid-line (or every marker) is usable for fits.
     pub frames_tracked: usize,
+    /// Of those, the frames whose body runs out of view (`cut`).
+    pub frames_cut: usize,
     pub flag_counts: BTreeMap<String, usize>,
     pub polarity: String,
     /// The polarity survey's scores, where polarity was detected.
@@ -337,7 +339,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     }
     summary.outputs.push(path);
     summary.outputs.extend(written);
-    summary.problem = diagnose(&summary, &segmenter);
+    summary.problem = diagnose(&mut summary, &segmenter);
     summary.track_s = streaming.elapsed().as_secs_f64();
     Ok(summary)
 }
@@ -469,6 +471,7 @@ fn orient_rows(tmp: &Path, out: &Path, line_segments: &[u32], verdicts: &[Segmen
         }
         if has_line && flags.usable() {
             summary.frames_tracked += 1;
+            summary.frames_cut += flags.contains(Flags::CUT) as usize;
         }
         for name in names.split('|').filter(|s| !s.is_empty()) {
             *summary.flag_counts.entry(name.to_string()).or_default() += 1;
@@ -606,9 +609,14 @@ fn median(v: &[f64]) -> f64 {
 }
 
 /// Why the body was lost, at which stage, and what to try.
-fn diagnose(s: &TrackSummary, seg: &Segmenter) -> Option<String> {
+fn diagnose(s: &mut TrackSummary, seg: &Segmenter) -> Option<String> {
     if s.frames == 0 {
         return Some("no frames reached tracking".into());
+    }
+    if s.frames_tracked > 0 && s.frames_cut == s.frames_tracked {
+        // Every tracked line runs out of the frame: lengths, λ and ξ would all come out short.
+        s.unusable = true;
+        return Some(format!("the animal never fully appears: its body runs out of the frame's border or the field's edge in every one of the {} frames tracked; use a recording where it is whole in view for part of the run", s.frames_tracked));
     }
     if s.frames_tracked * 2 >= s.frames {
         return None;

@@ -213,7 +213,12 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     // No tip found: leave the path's end as it was.
     let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else { return vec![original_end] };
     if s_tip < 0.0 {
-        // The tip lies inside the path's end: cut the path back to it.
+        // The tip lies inside the path's end: cut the path back to it — unless by more than two
+        // half-widths, where the body's mass has not tapered but stepped down (a larva's faint
+        // thin tail behind its dark head): the segmented body goes on, so the path's end stands.
+        if -s_tip > 2.0 * half_width + 2.0 {
+            return vec![original_end];
+        }
         return vec![point_at(inward, (-s_tip).min(polyline_length(inward)))];
     }
     let outside: Vec<&Sample> = ridge.iter().filter(|(s, _, _)| *s >= 0.0).collect();
