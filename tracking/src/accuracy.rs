@@ -21,16 +21,20 @@ pub struct FrameError {
     pub rms_px: f64,
     pub length_error: f64,
     pub swapped: bool,
+    /// The whole body is in view in the truth (the renderer's frame and field).
+    pub in_view: bool,
 }
 
 pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<Vec<FrameError>, String> {
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(truth_json).map_err(|e| format!("{}: {e}", truth_json.display()))?).map_err(|e| format!("{}: {e}", truth_json.display()))?;
     let m = &truth["midlines"];
     let col = |k: &str| -> Vec<f64> { m[k].as_array().map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()).unwrap_or_default() };
-    let (tf, tx, ty) = (col("frame"), col("x_px"), col("y_px"));
+    let (tf, tx, ty, tq) = (col("frame"), col("x_px"), col("y_px"), col("quality"));
     let mut truth_by_frame: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
+    let mut whole: std::collections::BTreeMap<usize, bool> = Default::default();
     for i in 0..tf.len() {
         truth_by_frame.entry(tf[i] as usize).or_default().push((tx[i], ty[i]));
+        *whole.entry(tf[i] as usize).or_insert(true) &= tq.get(i).is_none_or(|&q| q >= 1.0);
     }
     let mut rdr = csv::Reader::from_path(midlines_csv).map_err(|e| format!("{}: {e}", midlines_csv.display()))?;
     let mut rows: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
@@ -55,6 +59,7 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
                 rms_px: (pts.iter().map(|p| distance_to_polyline(*p, t).powi(2)).sum::<f64>() / pts.len() as f64).sqrt(),
                 length_error: line(pts) / line(t) - 1.0,
                 swapped: d(&rev) < d(pts),
+                in_view: whole.get(f).copied().unwrap_or(true),
             })
         })
         .collect())

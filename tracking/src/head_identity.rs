@@ -62,9 +62,8 @@ impl FrameCue {
 /// One segment's cues, votes and verdict.
 #[derive(Clone, Debug, Serialize)]
 pub struct SegmentVotes {
-    /// Index of the segment's first and last cue.
+    /// Index of the segment's first cue (of those usable lines with cues), and how many it has.
     pub first: usize,
-    pub last: usize,
     pub frames: usize,
     /// Mean taper score (positive: station 0 fuller).
     pub taper: f64,
@@ -89,35 +88,34 @@ const TAPER_VOTE: f64 = 0.08;
 const MOTION_VOTE: f64 = 0.1;
 const WAVE_VOTE: f64 = 0.3;
 
-/// The verdict of every segment of `cues` (grouped by `segment`, in order). `links[s]` is the
-/// continuity between segment `s` and `s + 1`: +1 they were aligned with confidence as tracked,
-/// 0 no link (their relative orientation is unknown).
-pub fn decide(cues: &[FrameCue], links: &[i8]) -> Vec<SegmentVotes> {
-    let mut segments: Vec<SegmentVotes> = Vec::new();
+/// The verdict of each of `segments` segments (ids 0 to `segments` − 1; `cues` in order of
+/// their segment, a segment with no usable line holding none). `links[s]` is the continuity
+/// between segment `s` and `s + 1`: 1 weakly linked (better aligned one way round), 0 not.
+pub fn decide(cues: &[FrameCue], links: &[i8], segments: usize) -> Vec<SegmentVotes> {
+    let mut out: Vec<SegmentVotes> = Vec::with_capacity(segments);
     let mut start = 0;
-    while start < cues.len() {
-        let s = cues[start].segment;
+    for s in 0..segments {
         let end = cues[start..].iter().position(|c| c.segment != s).map_or(cues.len(), |p| start + p);
-        segments.push(votes(&cues[start..end], start));
+        out.push(votes(&cues[start..end], start));
         start = end;
     }
     // Segments with no vote take their linked neighbour's orientation, outward from the decided.
-    let decided: Vec<bool> = segments.iter().map(|v| v.taper_vote != 0 || v.motion_vote != 0 || v.wave_vote != 0).collect();
+    let decided: Vec<bool> = out.iter().map(|v| v.taper_vote != 0 || v.motion_vote != 0 || v.wave_vote != 0).collect();
     for pass in 0..2 {
-        for i in 0..segments.len() {
-            let i = if pass == 0 { i } else { segments.len() - 1 - i };
-            if decided[i] || segments[i].certain {
+        for i in 0..out.len() {
+            let i = if pass == 0 { i } else { out.len() - 1 - i };
+            if decided[i] || out[i].certain {
                 continue;
             }
-            let neighbour = if pass == 0 { i.checked_sub(1).filter(|&j| links.get(j) == Some(&1)) } else { Some(i + 1).filter(|&j| j < segments.len() && links.get(i) == Some(&1)) };
-            if let Some(j) = neighbour.filter(|&j| decided[j] || segments[j].certain) {
-                segments[i].flip = segments[j].flip;
-                segments[i].certain = segments[j].certain;
-                segments[i].why = format!("no cue of its own; continuity with the segment from cue {}", segments[j].first);
+            let neighbour = if pass == 0 { i.checked_sub(1).filter(|&j| links.get(j) == Some(&1)) } else { Some(i + 1).filter(|&j| j < out.len() && links.get(i) == Some(&1)) };
+            if let Some(j) = neighbour.filter(|&j| decided[j] || out[j].certain) {
+                out[i].flip = out[j].flip;
+                out[i].certain = out[j].certain;
+                out[i].why = format!("no cue of its own; continuity with segment {j}");
             }
         }
     }
-    segments
+    out
 }
 
 /// The votes of one segment's cues (`offset`: the first cue's index).
@@ -152,7 +150,7 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
     let cast: Vec<i8> = [taper_vote, motion_vote, wave_vote].into_iter().filter(|&v| v != 0).collect();
     let agree = cast.windows(2).all(|w| w[0] == w[1]);
     let (flip, certain, why) = if cast.is_empty() {
-        (false, false, "no cue: the body neither moved, tapered nor undulated clearly".to_string())
+        (false, false, if cues.is_empty() { "no usable line".to_string() } else { "no cue: the body neither moved, tapered nor undulated clearly".to_string() })
     } else if score == 0 {
         (false, false, "the cues cancel".to_string())
     } else if agree {
@@ -160,7 +158,7 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
     } else {
         (score < 0, false, "the cues disagree: the wave (weight 3), motion (2) and taper (1) decide by weight".to_string())
     };
-    SegmentVotes { first: offset, last: offset + cues.len() - 1, frames: cues.len(), taper, motion_bl, wave, taper_vote, motion_vote, wave_vote, flip, certain, why }
+    SegmentVotes { first: offset, frames: cues.len(), taper, motion_bl, wave, taper_vote, motion_vote, wave_vote, flip, certain, why }
 }
 
 #[cfg(test)]
@@ -190,7 +188,7 @@ mod tests {
     #[test]
     fn every_cue_votes_for_the_head() {
         for reversed in [false, true] {
-            let v = &decide(&cues(reversed, 1.0, 0.2), &[])[0];
+            let v = &decide(&cues(reversed, 1.0, 0.2), &[], 1)[0];
             let s = if reversed { -1 } else { 1 };
             assert_eq!((v.wave_vote, v.motion_vote, v.taper_vote), (s, s, s), "{v:?}");
             assert_eq!(v.flip, reversed);
@@ -202,12 +200,12 @@ mod tests {
     /// wins but the segment is uncertain.
     #[test]
     fn the_wave_decides_a_station_holder() {
-        let v = &decide(&cues(true, 0.0, 0.0), &[])[0];
+        let v = &decide(&cues(true, 0.0, 0.0), &[], 1)[0];
         assert_eq!((v.wave_vote, v.motion_vote, v.taper_vote), (-1, 0, 0));
         assert!(v.flip && v.certain);
-        let v = &decide(&cues(true, 0.0, -0.3), &[])[0];
+        let v = &decide(&cues(true, 0.0, -0.3), &[], 1)[0];
         assert!(v.flip && v.certain, "taper agrees: {v:?}");
-        let v = &decide(&cues(true, 0.0, 0.3), &[])[0];
+        let v = &decide(&cues(true, 0.0, 0.3), &[], 1)[0];
         assert!(v.flip && !v.certain, "taper disagrees: {v:?}");
     }
 
@@ -217,9 +215,9 @@ mod tests {
         let mut all = cues(true, 1.0, 0.2);
         let last = all[59];
         all.extend((0..5).map(|_| FrameCue { segment: 1, lateral: [0.0, 0.0], taper: None, ..last }));
-        let v = decide(&all, &[1]);
+        let v = decide(&all, &[1], 2);
         assert!(v[1].flip && v[1].certain, "{:?}", v[1]);
-        let v = decide(&all, &[0]);
+        let v = decide(&all, &[0], 2);
         assert!(!v[1].certain, "{:?}", v[1]);
     }
 }

@@ -6,8 +6,8 @@
 //! skeleton are run on the sampled frames, and the model is kept unless it strays from the
 //! skeleton's line — its stations' mean distance from the skeleton's over a quarter of the
 //! body's half-width, median over the samples (on a rendered sandfish the two agree to a
-//! twentieth) — or its mid-line's length is far less steady than the skeleton's (a coefficient
-//! of variation over 3 % and over twice the skeleton's).
+//! twentieth) — with a length less steady than the skeleton's, or its length is far less steady
+//! (a coefficient of variation over 3 % and over twice the skeleton's).
 
 use crate::gray::{Gray, Rect};
 use crate::midline::Method;
@@ -36,12 +36,13 @@ pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Meth
     let (cm, cs) = (cv(&lm), cv(&ls));
     apart.sort_by(|a, b| a.total_cmp(b));
     let strays = apart[apart.len() / 2];
-    if strays > 0.25 {
-        (Method::Skeleton, format!("auto: the skeleton — the model's stations lie {:.2} half-widths from the skeleton's line (median over {} sampled frames; a patterned body: the model's symmetric sections do not hold)", strays, apart.len()))
-    } else if cm > 0.03 && cm > 2.0 * cs {
-        (Method::Skeleton, format!("auto: the skeleton — the model's mid-line length varies by {:.1} % over {} sampled frames, the skeleton's by {:.1} % (a patterned body: the model's symmetric sections do not hold)", 100.0 * cm, lm.len(), 100.0 * cs))
+    let numbers = format!("the model's stations lie {strays:.2} half-widths from the skeleton's line (median over {} sampled frames), its length varies by {:.1} %, the skeleton's by {:.1} %", apart.len(), 100.0 * cm, 100.0 * cs);
+    // Straying alone is not enough: in noise the skeleton's own line wanders (the model, fitted
+    // to the whole cross-section, is the steadier one there).
+    if (strays > 0.25 && cm > cs) || (cm > 0.03 && cm > 2.0 * cs) {
+        (Method::Skeleton, format!("auto: the skeleton — {numbers} (a patterned body: the model's symmetric sections do not hold)"))
     } else {
-        (Method::Model, format!("auto: the model — within {:.2} half-widths of the skeleton's line, its mid-line length varying by {:.1} % over {} sampled frames (the skeleton's by {:.1} %)", strays, 100.0 * cm, lm.len(), 100.0 * cs))
+        (Method::Model, format!("auto: the model — {numbers}"))
     }
 }
 

@@ -459,14 +459,17 @@ impl Segmenter {
         };
         let mut mask: Vec<u8> = labels.iter().map(|&l| (l == chosen.label) as u8).collect();
         let mut body = chosen.clone();
-        // Rejoin pieces of the body broken by a low-contrast gap: blobs within two body widths.
+        // Rejoin pieces of the body broken by a low-contrast gap: blobs within two body widths
+        // that look like a piece of a body — elongated, or over a tenth of its area (a compact
+        // blob beside it is debris, food, a grain).
         let width = (chosen.area as f64 / ((chosen.x1 - chosen.x0).max(chosen.y1 - chosen.y0) + 1) as f64).max(2.0);
         let gap = 2.0 * width;
         let mut others = 0;
         for c in comps.iter().filter(|c| c.label != chosen.label) {
             let dx = (c.x0 as f64 - body.x1 as f64).max(body.x0 as f64 - c.x1 as f64).max(0.0);
             let dy = (c.y0 as f64 - body.y1 as f64).max(body.y0 as f64 - c.y1 as f64).max(0.0);
-            if (dx * dx + dy * dy).sqrt() <= gap && (c.area as f64) < chosen.area as f64 {
+            let piece_like = shape_of(c).is_none_or(|sh| sh.elongation >= 2.0) || c.area * 10 > chosen.area;
+            if (dx * dx + dy * dy).sqrt() <= gap && (c.area as f64) < chosen.area as f64 && piece_like {
                 if let Some((a, b)) = nearest_pair(&labels, rw, rh, chosen.label, c.label) {
                     bridge(&mut mask, rw, a, b, (width / 2.0).max(1.0));
                     for (i, l) in labels.iter().enumerate() {

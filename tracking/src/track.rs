@@ -319,11 +319,12 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     if let Some(d) = done.take() {
         emitter.take(d)?;
     }
+    let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
     let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
     summary.frames = read;
     summary.median_length_px = median(&all_lengths);
     // Head and tail, once for the run: each segment's verdict from all its frames.
-    let verdicts = crate::head_identity::decide(&cues, &links);
+    let verdicts = crate::head_identity::decide(&cues, &links, segments);
     summary.head_certain = !verdicts.is_empty() && verdicts.iter().all(|v| v.certain);
     sink.draw_overlays(&verdicts)?;
     // Close the outputs: the CSV, turned head first, appears under its name only now.
