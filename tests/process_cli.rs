@@ -152,3 +152,71 @@ fn walk(dir: &Path) -> Vec<std::path::PathBuf> {
     }
     out
 }
+
+/// Footage with no usable body gets a named reason, and the other runs go on: an all-black
+/// video, a field with no animal, and an animal that never fully appears (its body runs out of
+/// the frame in every frame).
+#[test]
+fn footage_without_a_whole_body_gets_a_named_reason() {
+    use sandswim_ingest::{Frame, FrameFormat, RunWriter};
+    let tmp = tempfile::tempdir().unwrap();
+    let (study, out) = (tmp.path().join("study"), tmp.path().join("out"));
+    let toml = "fps = 100\nmm_per_px = 0.1\nview = \"visible\"\n";
+    let mut state = 12345u64;
+    let mut noise = move || {
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
+        ((state >> 33) % 9) as u8
+    };
+    for (name, grey) in [("black", None), ("empty", Some(180u8))] {
+        let mut w = RunWriter::create(&study.join(name), FrameFormat::Png, 100.0, toml).unwrap();
+        for i in 0..30 {
+            let px: Vec<u8> = (0..120 * 160).map(|_| grey.map_or(0, |g| g - 4 + noise())).collect();
+            w.write(&Frame::new_gray8(i, i as f64 / 100.0, 160, 120, px)).unwrap();
+        }
+        w.finish().unwrap();
+    }
+    let scene = tmp.path().join("never.toml");
+    std::fs::write(&scene, "name = \"never\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = 12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.3\n[[view]]\nkind = \"visible\"\nwidth = 200\nheight = 200\nmm_per_px = 0.5\noffset_x_mm = -60\n").unwrap();
+    sandswim().arg("simulate").arg(&scene).arg("--out").arg(study.join("sim")).assert().success();
+    sandswim().arg("process").arg(&study).arg("--out").arg(&out).assert().code(1);
+    let rows = summary(&out);
+    let row = |name: &str| rows.iter().find(|r| r["run"] == name).unwrap_or_else(|| panic!("no row {name} in {:?}", rows.iter().map(|r| &r["run"]).collect::<Vec<_>>()));
+    let black = row("black");
+    assert_eq!(black["status"], "failed");
+    assert!(black["reason"].contains("black or blank video"), "{}", black["reason"]);
+    let empty = row("empty");
+    assert_eq!(empty["status"], "failed");
+    assert!(empty["reason"].contains("no body") && empty["reason"].contains("in view"), "{}", empty["reason"]);
+    let never = row("sim/never/visible");
+    assert_eq!(never["status"], "rejected", "{}", never["reason"]);
+    assert!(never["reason"].contains("never fully appears"), "{}", never["reason"]);
+}
+
+/// A body undulating in place (η 0 in the frame): without a medium speed η is left empty with
+/// the reason; with `flow_speed_mm_s` the flow is added to its speed, so η is the flow over the
+/// wave speed.
+#[test]
+fn a_station_holder_gets_its_speed_from_the_flow() {
+    let tmp = tempfile::tempdir().unwrap();
+    let scene = tmp.path().join("hold.toml");
+    std::fs::write(&scene, "name = \"hold\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = 12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.0\n[[view]]\nkind = \"visible\"\nwidth = 400\nheight = 300\nmm_per_px = 0.5\n").unwrap();
+    let sim = tmp.path().join("sim");
+    sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
+    let run = sim.join("hold/visible");
+    let out = tmp.path().join("still");
+    sandswim().arg("process").arg(&run).arg("--out").arg(&out).assert().success();
+    let still = summary(&out).remove(0);
+    assert_eq!(still["status"], "ok", "{}", still["reason"]);
+    assert_eq!(still["wave_efficiency"], "");
+    assert!(still["reason"].contains("holds station") && still["reason"].contains("flow_speed_mm_s"), "{}", still["reason"]);
+    let f: f64 = still["frequency_hz"].parse().unwrap();
+    assert!((f - 2.0).abs() < 0.04, "f {f}");
+    // The flow at 60 mm/s past a wave of f λ ≈ 2 × 90.9 mm/s: η ≈ 0.33.
+    let toml = std::fs::read_to_string(run.join("run.toml")).unwrap();
+    std::fs::write(run.join("run.toml"), format!("{toml}\nflow_speed_mm_s = 60\n")).unwrap();
+    let out = tmp.path().join("flow");
+    sandswim().arg("process").arg(&run).arg("--out").arg(&out).assert().success();
+    let flow = summary(&out).remove(0);
+    let (eta, vw): (f64, f64) = (flow["wave_efficiency"].parse().unwrap(), flow["wave_speed_mm_s"].parse().unwrap());
+    assert!((eta - 60.0 / vw).abs() < 0.02, "η {eta} against {}", 60.0 / vw);
+}

@@ -81,7 +81,8 @@ pub struct RunFit {
     pub residual_rms_mm: f64,
     pub windows: Vec<WindowFit>,
     pub notes: Vec<String>,
-    /// The body moved under a fifth of its length over the fitted cycles: it holds station (a
+    /// The body moved under a tenth of its length over the fitted cycles, at under 3 % of the
+    /// wave speed: it holds station (a
     /// flow tank, a treadmill, a head-fixed preparation). Its path has no direction to turn.
     pub holds_station: bool,
     /// The medium's speed past the frame (flow or belt, mm/s), added to the body's own speed in
@@ -98,8 +99,10 @@ pub struct RunFit {
 }
 
 /// Net travel over the fitted cycles, as a fraction of the body's length, under which the body
-/// holds station.
-const STATION_HOLDING: f64 = 0.2;
+/// holds station (a slow swimmer at η 0.05 travels 0.13 of its length in 2 cycles).
+const STATION_HOLDING: f64 = 0.1;
+/// ... and its speed in the frame under this fraction of the wave speed.
+const STATION_HOLDING_ETA: f64 = 0.03;
 
 fn median(v: &mut [f64]) -> f64 {
     if v.is_empty() {
@@ -315,9 +318,12 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
     let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
-    let holds_station = (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length;
+    // Holding station: little travel, and little against the wave (a slow swimmer at η 0.05
+    // travels 0.1 of its length in two cycles, and swims).
+    let wave_speed = joint.frequency().abs() * joint.wavelength();
+    let holds_station = (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length && own_vx.abs() < STATION_HOLDING_ETA * wave_speed;
     let turn = if holds_station {
-        notes.push(format!("the body holds station (it travels {:.2} mm, under a fifth of its length, over the fitted cycles): its path has no direction to turn", (own_vx * (w1 - w0)).abs()));
+        notes.push(format!("the body holds station (it travels {:.2} mm, under a tenth of its length and 3 % of the wave's speed, over the fitted cycles): its path has no direction to turn", (own_vx * (w1 - w0)).abs()));
         f64::NAN
     } else {
         turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN)

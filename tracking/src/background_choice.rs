@@ -5,9 +5,10 @@
 //! - **temporal** (each pixel's median over the samples, the body masked out: keeps the field's
 //!   texture) where the body moves: its pixels are covered in under half the samples;
 //! - **spatial** where it holds station (flow tanks, treadmills, head-fixed preparations, an
-//!   animal resting): a temporal median would keep the body itself, so where the body lay in
-//!   over half the samples the field's large-scale level stands in for it (the temporal median
-//!   elsewhere, which keeps the field's fixed texture: scratches, speckle);
+//!   animal resting): a temporal median would keep the body itself, so the temporal estimate
+//!   also masks out each sample's body as found against the large-scale level, and fills the
+//!   pixels the body never uncovers from the field around them (the field's fixed texture —
+//!   scratches, speckle, sand grains — kept wherever the body ever uncovers it);
 //! - **none** (the field's median level) where it holds station on a flat field (backlit
 //!   footage), whose large-scale level varies by under two noise σ;
 //! - or what `run.toml` says (`background = "temporal" | "spatial" | "none" | "FILE"`).
@@ -39,9 +40,9 @@ pub struct BackgroundPlan {
 
 /// The survey's findings.
 pub struct Survey {
-    /// 1 where the body lay in over half the samples, grown by 3 px: what a temporal median
-    /// cannot see past.
-    pub held_mask: Vec<u8>,
+    /// Each sample's body found against the field's large-scale level (which a still body
+    /// cannot enter), grown by 4 px; `None` where the sample showed none.
+    pub masks: Vec<Option<Vec<u8>>>,
     pub polarity: PolarityEvidence,
     pub held_fraction: f64,
     pub body_width_px: f64,
@@ -115,9 +116,8 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
     let mut inside: Vec<f32> = level.data.iter().zip(fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
     inside.sort_by(|a, b| a.total_cmp(b));
     let spread = if inside.is_empty() { 0.0 } else { inside[(inside.len() - 1) * 98 / 100] - inside[(inside.len() - 1) * 2 / 100] };
-    let held_mask: Vec<u8> = covered.iter().map(|&c| (2 * c as usize > n) as u8).collect();
     Survey {
-        held_mask: crate::morphology::dilate_r(&held_mask, w, h, 3),
+        masks: masks.into_iter().map(|m| m.map(|m| crate::morphology::dilate_r(&m, w, h, 3))).collect(),
         polarity,
         held_fraction: med(&mut held),
         body_width_px: med(&mut widths),

@@ -203,9 +203,9 @@ mod tests {
         let v = &decide(&cues(true, 0.0, 0.0), &[], 1)[0];
         assert_eq!((v.wave_vote, v.motion_vote, v.taper_vote), (-1, 0, 0));
         assert!(v.flip && v.certain);
-        let v = &decide(&cues(true, 0.0, -0.3), &[], 1)[0];
-        assert!(v.flip && v.certain, "taper agrees: {v:?}");
         let v = &decide(&cues(true, 0.0, 0.3), &[], 1)[0];
+        assert!(v.flip && v.certain, "taper agrees: {v:?}");
+        let v = &decide(&cues(true, 0.0, -0.3), &[], 1)[0];
         assert!(v.flip && !v.certain, "taper disagrees: {v:?}");
     }
 

@@ -7,7 +7,6 @@
 use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal_quantile};
 use crate::background_choice::{spatial_scale, survey, BackgroundPlan};
 use crate::polarity::PolarityEvidence;
-use crate::spatial_background::spatial_background;
 use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
 use crate::flags::Flags;
@@ -40,7 +39,8 @@ pub struct Segmenter {
     pub threshold: f32,
     /// The mask's lower level: pixels above it belong to a blob that has pixels above
     /// `threshold` (hysteresis), so a faint part of the body (a larva's thin tail behind its
-    /// dark eyes) stays joined to the strong part that found it.
+    /// dark eyes) stays joined to the strong part that found it. `threshold` itself unless the
+    /// run's bodies have faint parts ([`Segmenter::with_faint_parts`]).
     pub low_threshold: f32,
     pub polarity_note: String,
     /// The background used and why.
@@ -252,20 +252,9 @@ impl Segmenter {
             let mut seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
             seg.plan = plan;
             seg.polarity = Some(survey.polarity.clone());
-            Ok(seg)
+            Ok(seg.with_faint_parts(samples))
         };
         match kind {
-            "spatial" => {
-                let scale = spatial_scale(survey.body_width_px, w, h);
-                plan.scale_px = Some(scale);
-                let mut bg = spatial_background(&median, scale, Some(&fov));
-                for ((b, m), &held) in bg.data.iter_mut().zip(&median.data).zip(&survey.held_mask) {
-                    if held == 0 {
-                        *b = *m;
-                    }
-                }
-                return built(bg, plan);
-            }
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
                 let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
@@ -302,6 +291,15 @@ impl Segmenter {
         // the bed without them (the block medians of the pixels bodies seldom covered): that
         // mask is blind to the ghost, and a pixel counts as body where either mask has it.
         let mut beside_ghost: Option<Vec<(Rect, Vec<u8>)>> = None;
+        // Spatial (a body holding station): a still body is in the temporal quantile too, so the
+        // masks found against it miss it; each sample's body found against the field's
+        // large-scale level (the survey's) is masked out as well, every round, and the pixels it
+        // never uncovers are filled from around them.
+        let still: Option<Vec<(Rect, Vec<u8>)>> = (kind == "spatial").then(|| {
+            plan.scale_px = Some(spatial_scale(survey.body_width_px, w, h));
+            survey.masks.iter().map(|m| (Rect::full(w, h), m.clone().unwrap_or_else(|| vec![0u8; w * h]))).collect()
+        });
+        seg.plan = plan.clone();
         for round in 0..4 {
             // How many samples' bodies (grown) cover each pixel.
             let mut covered = vec![0u16; w * h];
@@ -320,6 +318,9 @@ impl Segmenter {
                 })
                 .collect();
             if let Some(extra) = &beside_ghost {
+                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
+            }
+            if let Some(extra) = &still {
                 masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
             }
             let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1;
@@ -368,7 +369,7 @@ impl Segmenter {
             seg.plan = plan.clone();
             seg.polarity = Some(survey.polarity.clone());
         }
-        Ok(seg)
+        Ok(seg.with_faint_parts(samples))
     }
 
     /// Field of view, noise and threshold against a given background, for a body of `sign`.
@@ -398,8 +399,31 @@ impl Segmenter {
         let median = |v: &mut Vec<f32>| percentile(v, 0.5);
         let (peak, noise_sigma) = (median(&mut tail).max(0.0), median(&mut sig).max(1e-3));
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
-        let low_threshold = (0.2 * peak).max(4.0 * noise_sigma).min(threshold);
-        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, low_threshold, polarity_note: polarity_note.to_string(), plan: BackgroundPlan::default(), polarity: None }
+        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, low_threshold: threshold, polarity_note: polarity_note.to_string(), plan: BackgroundPlan::default(), polarity: None }
+    }
+
+    /// Lowers the mask's level (to a fifth of the body's contrast, at least 4 noise σ) where the
+    /// sampled bodies reach over a quarter further at it than at the threshold: a body with
+    /// faint parts (a larva's tail, four times fainter than its eyes). A body of even contrast
+    /// (the x-ray renders: 1.0–1.1 times as far) keeps the threshold, its mask's edge where it was.
+    fn with_faint_parts(mut self, samples: &[Gray]) -> Segmenter {
+        let low = (0.2 * self.peak).max(4.0 * self.noise_sigma).min(self.threshold);
+        if low >= self.threshold {
+            return self;
+        }
+        let extent = |seg: &Segmenter, g: &Gray| seg.segment(g, Rect::full(seg.w, seg.h), &Continuity::default()).body.map(|b| ((b.x1 - b.x0).max(b.y1 - b.y0) + 1) as f64);
+        let mut lowered = self.clone();
+        lowered.low_threshold = low;
+        let mut ratios: Vec<f64> = samples
+            .iter()
+            .step_by((samples.len() / 9).max(1))
+            .filter_map(|g| Some(extent(&lowered, g)? / extent(&self, g)?))
+            .collect();
+        ratios.sort_by(|a, b| a.total_cmp(b));
+        if ratios.get(ratios.len() / 2).is_some_and(|&r| r > 1.25) {
+            self.low_threshold = low;
+        }
+        self
     }
 
     /// Segments `frame` within `roi`, choosing the body by continuity with `prev`.

@@ -50,6 +50,8 @@ pub struct TrackSummary {
     /// The background used, and why.
     pub background: crate::background_choice::BackgroundPlan,
     pub threshold: f32,
+    /// The mask's lower level (hysteresis), where the bodies have faint parts; else the threshold.
+    pub low_threshold: f32,
     pub noise_sigma: f32,
     pub contrast: f32,
     pub median_length_px: f64,
@@ -222,6 +224,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
         polarity_evidence: segmenter.polarity.clone(),
         background: segmenter.plan.clone(),
         threshold: segmenter.threshold,
+        low_threshold: segmenter.low_threshold,
         noise_sigma: segmenter.noise_sigma,
         contrast: segmenter.peak,
         ..Default::default()
@@ -624,7 +627,9 @@ fn diagnose(s: &mut TrackSummary, seg: &Segmenter) -> Option<String> {
     }
     let c = |k: &str| s.flag_counts.get(k).copied().unwrap_or(0);
     let n = s.frames;
-    let hint = if c("no-body") * 2 > n {
+    let hint = if c("no-body") * 2 > n && seg.peak <= 1e-3 && seg.noise_sigma <= 1e-3 {
+        format!("segmentation: the frames hold no image — every sampled pixel is the same grey level ({:.0}): a black or blank video, or the camera's cap on", seg.background.data.first().copied().unwrap_or(0.0))
+    } else if c("no-body") * 2 > n {
         format!(
             "segmentation: no body above the threshold {:.1} (noise σ {:.1}, contrast {:.1} grey levels) in {} of {n} frames; polarity {}. Try polarity = \"{}\" in run.toml, or check the animal is in view",
             seg.threshold,
