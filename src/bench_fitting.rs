@@ -146,7 +146,9 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     })?;
     bar.finish_and_clear();
     let render_s = started.elapsed().as_secs_f64();
-    let opts = sandswim_tracking::TrackOptions { overlay_frames: 0, ..Default::default() };
+    // The model method named, not `auto`: the fitter's figures stay comparable from run to run
+    // whichever method auto would pick at each dose.
+    let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::Model, overlay_frames: 0, ..Default::default() };
     let (_, rows) = crate::process::process(&[sim.clone()], &tmp.path().join("out"), true, &opts, &[], true)?;
     let outcome = |name: &str| -> Option<Outcome> {
         let run = format!("{name}/xray-dorsal");
@@ -156,7 +158,7 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     };
 
     let mut md = String::new();
-    writeln!(md, "Rendered sandfish (dorsal x-ray 512×512 8-bit, 0.5 mm/px, free recoil, f = {FREQUENCY_HZ} Hz), tracked with the default `model` method and fitted; errors against each run's `truth.json`.\n")?;
+    writeln!(md, "Rendered sandfish (dorsal x-ray 512×512 8-bit, 0.5 mm/px, free recoil, f = {FREQUENCY_HZ} Hz), tracked with the `model` method and fitted; errors against each run's `truth.json`.\n")?;
     // Coverage.
     let cov: Vec<Outcome> = (1..=runs).filter_map(|s| outcome(&format!("cov-{s}"))).collect();
     let accepted = cov.iter().filter(|o| o.ok).count();
