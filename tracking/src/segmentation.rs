@@ -81,6 +81,9 @@ pub struct Segmentation {
     /// The chosen blob in image coordinates (area, box, centroid).
     pub body: Option<Component>,
     pub flags: Flags,
+    /// The noise σ of `diff` (grey levels; the run's): where a sum across the body stops
+    /// standing out of it.
+    pub noise_sigma: f32,
 }
 
 impl Segmentation {
@@ -96,6 +99,11 @@ impl Segmentation {
 
     pub fn w(&self) -> usize {
         self.roi.width()
+    }
+    /// Whether the image point (rounded to its pixel) lies in the body's mask.
+    pub fn in_mask(&self, x: f64, y: f64) -> bool {
+        let (lx, ly) = ((x - self.roi.x0 as f64).round(), (y - self.roi.y0 as f64).round());
+        lx >= 0.0 && ly >= 0.0 && (lx as usize) < self.w() && (ly as usize) < self.h() && self.mask[ly as usize * self.w() + lx as usize] == 1
     }
     pub fn h(&self) -> usize {
         self.roi.height()
@@ -457,7 +465,7 @@ impl Segmenter {
         let comps: Vec<Component> = comps.into_iter().filter(|c| c.area as f64 >= min_area).collect();
         if comps.is_empty() {
             flags.insert(Flags::NO_BODY);
-            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags };
+            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags, noise_sigma: self.noise_sigma };
         }
         // Shapes, where there is a choice: the body is the strong elongated blob, not the
         // largest (a dark corner, the tank's edge, debris).
@@ -561,7 +569,7 @@ impl Segmenter {
         body.x1 += roi.x0;
         body.y0 += roi.y0;
         body.y1 += roi.y0;
-        Segmentation { roi, diff, mask, body: Some(body), flags }
+        Segmentation { roi, diff, mask, body: Some(body), flags, noise_sigma: self.noise_sigma }
     }
 
     /// The mask grown by one pixel (for drawing).

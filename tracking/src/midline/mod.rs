@@ -263,8 +263,24 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
     let mut below = 0.0;
     let mut last_m = inside_peak;
     let mut low = f64::MAX;
+    // The body has ended where its cross mass falls to 3 % of the peak inside, or into the
+    // noise: twice the σ of a sum of 2·reach + 1 samples (a faint tail's own mass is small, and
+    // on a noisy field 3 % of it is well inside the noise; the ridge would wander on through it).
+    let floor = (0.03 * inside_peak).max(2.0 * seg.noise_sigma as f64 * (2.0 * reach + 1.0).sqrt());
+    // Nor does it run on far past its segmented mask: two half-widths and the blur's 2 px at
+    // most (a tapered tip lies a little beyond the mask's edge; a ridge followed further is the
+    // field's texture).
+    let (mut beyond, beyond_max) = (0.0, 2.0 * half + 2.0);
     while s <= 3.0 * reach + 10.0 {
         let nrm = [-dir[1], dir[0]];
+        if seg.in_mask(pos[0], pos[1]) {
+            beyond = 0.0;
+        } else {
+            beyond += STEP;
+            if beyond > beyond_max {
+                break;
+            }
+        }
         let m = cross_mass(seg, pos, nrm, reach);
         // Rising again after the fall: the ridge has run into another part of the body.
         if low < 0.3 * inside_peak && m > low + 0.2 * inside_peak {
@@ -275,7 +291,7 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
         if m < 0.3 * inside_peak {
             low = low.min(m);
         }
-        if m < 0.03 * inside_peak {
+        if m < floor {
             below += STEP;
             if below >= 2.0 {
                 break;
