@@ -83,6 +83,9 @@ pub struct Tracked {
     centroid: Option<(f64, f64)>,
     /// Taper cue of the frame's line, while head and tail are being settled.
     taper: Option<f64>,
+    /// How sure each station is, 0–1, in the line's order: the body's contrast there over the
+    /// segmentation's threshold (a faint tail's stations fall below 1 as it fades).
+    station_quality: Vec<f64>,
     image: Option<Gray>,
 }
 
@@ -120,7 +123,7 @@ impl Sink {
                             format!("{:.4}", p[1]),
                             format!("{:.5}", p[0] * self.mm_per_px),
                             format!("{:.5}", p[1] * self.mm_per_px),
-                            format!("{:.4}", l.quality),
+                            format!("{:.4}", l.quality * t.station_quality.get(i).copied().unwrap_or(1.0)),
                             flags.clone(),
                         ])
                         .map_err(err)?;
@@ -374,7 +377,10 @@ impl Emitter<'_> {
                 if let Some(line) = t.line.take() {
                     let line = match &self.last_line {
                         Some(last) => {
-                            let (line, link) = continue_line(line, last, self.gap);
+                            let (line, link, reversed) = continue_line(line, last, self.gap);
+                            if reversed {
+                                t.station_quality.reverse();
+                            }
                             if link != Link::Sure {
                                 self.segment += 1;
                                 self.links.push((link == Link::Weak) as i8);
@@ -418,11 +424,12 @@ enum Link {
 /// `line` turned to continue `last` (station by station the nearer way round), and how surely:
 /// sure where the other way is over four times as far (in summed squared distance), weak to
 /// 1.7 times; unlinked otherwise or after more than 50 frames without a usable line.
-fn continue_line(line: Midline, last: &Midline, gap: usize) -> (Midline, Link) {
+fn continue_line(line: Midline, last: &Midline, gap: usize) -> (Midline, Link, bool) {
     let d = |l: &Midline| l.points.iter().zip(&last.points).map(|(a, b)| (a[0] - b[0]).powi(2) + (a[1] - b[1]).powi(2)).sum::<f64>();
     let r = line.reversed();
     let (dl, dr) = (d(&line), d(&r));
-    let (best, near, far) = if dr < dl { (r, dr, dl) } else { (line, dl, dr) };
+    let reversed = dr < dl;
+    let (best, near, far) = if reversed { (r, dr, dl) } else { (line, dl, dr) };
     let link = if gap > 50 {
         Link::None
     } else if near * 4.0 < far {
@@ -432,7 +439,24 @@ fn continue_line(line: Midline, last: &Midline, gap: usize) -> (Midline, Link) {
     } else {
         Link::None
     };
-    (best, link)
+    (best, link, reversed)
+}
+
+/// Each station's sureness: the strongest contrast within a pixel of it across the line, over
+/// `level` (the mask's own level), capped at 1.
+fn station_quality(seg: &crate::segmentation::Segmentation, line: &Midline, level: f32) -> Vec<f64> {
+    let p = &line.points;
+    let k = p.len();
+    (0..k)
+        .map(|i| {
+            let (a, b) = (p[i.saturating_sub(1)], p[(i + 1).min(k - 1)]);
+            let (tx, ty) = (b[0] - a[0], b[1] - a[1]);
+            let l = tx.hypot(ty).max(1e-9);
+            let n = [-ty / l, tx / l];
+            let top = [-1.0, 0.0, 1.0].iter().map(|u| seg.diff_at(p[i][0] + u * n[0], p[i][1] + u * n[1])).fold(f64::MIN, f64::max);
+            (top / level.max(1e-3) as f64).clamp(0.0, 1.0)
+        })
+        .collect()
 }
 
 fn centre(p: &[[f64; 2]]) -> [f64; 2] {
@@ -599,7 +623,8 @@ impl<'a> Follower<'a> {
             self.work = g;
             None
         };
-        Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, image }
+        let station_quality = line.as_ref().map(|l| station_quality(&seg, l, self.segmenter.low_threshold)).unwrap_or_default();
+        Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, station_quality, image }
     }
 }
 
@@ -856,7 +881,7 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
         if s.body.is_some() && line.is_none() {
             flags.insert(Flags::MIDLINE_FAILED);
         }
-        let t = Tracked { index: f.index, t_s: f.t_s, line: line.clone(), flags, centroid: None, taper: None, image: None };
+        let t = Tracked { index: f.index, t_s: f.t_s, line: line.clone(), flags, centroid: None, taper: None, station_quality: Vec::new(), image: None };
         let drawn = draw_overlay_with_mask(g, &t, Some(&s));
         let mut buf = opencv::core::Vector::<u8>::new();
         opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;

@@ -108,12 +108,26 @@ fn limbs_stay_off_the_mid_line() {
     holds(&t, 1.5);
 }
 
-/// A light body on a black field with strong shading (a lizard on black cloth).
+/// A light body on a black field with strong shading (a lizard on black cloth). Its stations
+/// are as sure as its line along the trunk and less so at the tapered tail's tip.
 #[test]
 fn a_light_body_on_black() {
     let t = track(&scene("light", 0.5, "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5\nfield_grey = 25\nbody_grey = 190\nshading = 0.3", ""));
     assert!(t.summary.polarity.starts_with("light-on-dark (detected"), "{}", t.summary.polarity);
     holds(&t, 1.0);
+    let mut rdr = csv::Reader::from_path(t.out.join("midlines.csv")).unwrap();
+    let mut frames: std::collections::BTreeMap<usize, Vec<f64>> = Default::default();
+    for r in rdr.records().map(|r| r.unwrap()).filter(|r| !r[4].is_empty()) {
+        let q: f64 = r[8].parse().unwrap();
+        assert!((0.0..=1.0).contains(&q), "quality {q}");
+        frames.entry(r[0].parse().unwrap()).or_default().push(q);
+    }
+    // Along the trunk every station has the line's own quality (its stations' factor is 1).
+    let even = frames.values().filter(|q| q[5..=30].iter().all(|v| (v - q[20]).abs() < 1e-3)).count();
+    assert!(even * 100 >= 95 * frames.len(), "the trunk's stations differ in {} of {} frames", frames.len() - even, frames.len());
+    let (trunk, tip): (Vec<f64>, Vec<f64>) = frames.values().map(|q| (q[20], q[40])).unzip();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    assert!(mean(&tip) < mean(&trunk), "tail tip quality {} against the trunk's {}", mean(&tip), mean(&trunk));
 }
 
 /// A dorsal x-ray of a body barely brighter than the bed (about 6 noise σ), blurred by 2 px,
