@@ -4,10 +4,11 @@
 //! line moves sideways: each station's distance from the frame before's line (motion along the
 //! line — a tracker's tips coming and going, a body sliding along its own track — does not
 //! count), its 75th percentile over the stations (a wave moves most of the body; a flicker of
-//! the tracked tip moves a few stations), so a resting body, straight or bent, holds still. A frame is active when the largest
-//! activity within two frames either side (duplicated frames, zero crossings) is over 40 % of
-//! the run's 90th percentile; a bout is a run of active frames, rests shorter than three frames
-//! bridged.
+//! the tracked tip moves a few stations), so a resting body, straight or bent, holds still. A
+//! frame is active when its activity is over 40 % of the run's 90th percentile; a bout is a run
+//! of active frames, joined across stiller stretches shorter than a beat (the lateral motion's
+//! dominant period: a body that undulates passes through stiller phases, and duplicated frames
+//! hold still).
 
 /// Each frame's activity: the 75th percentile over its stations of their distance from the
 /// previous frame's line, per second (the stations in fixed axes). The first frame takes the
@@ -45,8 +46,10 @@ fn distance_to_line(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
         .fold(f64::INFINITY, f64::min)
 }
 
-/// Index ranges `[start, end)` of the bouts in frames of `activity` (in time order).
-pub fn bouts(activity: &[f64]) -> Vec<(usize, usize)> {
+/// Index ranges `[start, end)` of the bouts in frames of `activity` (in time order): runs of
+/// frames over the bar, joined across stiller stretches shorter than a beat (`reach` frames
+/// either side: half a beat).
+pub fn bouts(activity: &[f64], reach: usize) -> Vec<(usize, usize)> {
     let n = activity.len();
     if n == 0 {
         return Vec::new();
@@ -55,20 +58,20 @@ pub fn bouts(activity: &[f64]) -> Vec<(usize, usize)> {
     sorted.sort_by(f64::total_cmp);
     let p90 = sorted[((n - 1) as f64 * 0.9).round() as usize];
     let bar = 0.4 * p90;
-    let active: Vec<bool> = (0..n).map(|i| activity[i.saturating_sub(2)..(i + 3).min(n)].iter().cloned().fold(0.0, f64::max) > bar).collect();
+    let join = 2 * reach.max(1) + 1;
     let mut out: Vec<(usize, usize)> = Vec::new();
     let mut i = 0;
     while i < n {
-        if !active[i] {
+        if activity[i] <= bar {
             i += 1;
             continue;
         }
         let start = i;
-        while i < n && active[i] {
+        while i < n && activity[i] > bar {
             i += 1;
         }
         match out.last_mut() {
-            Some(last) if start - last.1 < 3 => last.1 = i,
+            Some(last) if start - last.1 < join => last.1 = i,
             _ => out.push((start, i)),
         }
     }
@@ -96,11 +99,11 @@ mod tests {
     fn bouts_are_found_between_rests() {
         let beat = |i: usize| if (0..30).contains(&i) || (60..130).contains(&i) { 5.0 * (0.8 * i as f64).sin().abs() + 0.3 } else { 0.2 };
         let b: Vec<f64> = (0..150).map(beat).collect();
-        let found = bouts(&b);
+        let found = bouts(&b, 2);
         assert_eq!(found.len(), 2, "{found:?}");
-        assert!(found[0].0 == 0 && (28..=33).contains(&found[0].1), "{found:?}");
-        assert!((57..=60).contains(&found[1].0) && (128..=133).contains(&found[1].1), "{found:?}");
+        assert!(found[0].0 <= 2 && (28..=33).contains(&found[0].1), "{found:?}");
+        assert!((57..=62).contains(&found[1].0) && (128..=133).contains(&found[1].1), "{found:?}");
         let steady: Vec<f64> = (0..150).map(|i| 4.0 + (0.5 * i as f64).sin()).collect();
-        assert_eq!(bouts(&steady), vec![(0, 150)]);
+        assert_eq!(bouts(&steady, 2), vec![(0, 150)]);
     }
 }

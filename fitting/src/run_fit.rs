@@ -246,7 +246,19 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     }
     // Bouts: where the body rests between them, only the longest is fitted.
     let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
-    let found = crate::bouts::bouts(&crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &framed.iter().map(|f| f.t).collect::<Vec<_>>()));
+    let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
+    let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
+    let frame_dt = median(&mut fdt);
+    // Half a beat, in frames, from the dominant frequency of the rear half's lateral velocity
+    // (its frame-to-frame steps: a swimmer's slow turns, which dominate its positions, weigh
+    // little in them).
+    let half_beat = {
+        let k = framed[0].body.len();
+        let series: Vec<Vec<f64>> = (k / 2..k).map(|s| framed.windows(2).map(|w| w[1].body[s][1] - w[0].body[s][1]).collect()).collect();
+        let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
+        crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12)).map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
+    };
+    let found = crate::bouts::bouts(&crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &ft), half_beat);
     let bout_spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
     let in_bouts = found.len() > 1 || found.first().is_some_and(|b| (b.1 - b.0) * 10 < framed.len() * 9);
     let mut framed = framed;

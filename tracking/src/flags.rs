@@ -23,8 +23,11 @@ impl Flags {
     /// At the edge and cut there: the body runs on out of view across over half its width
     /// (informational: the fit leaves out lines short of the run's usual length).
     pub const CUT: Flags = Flags(256);
+    /// The frame's pixels are the same as the frame before's: a camera or encoder that repeated
+    /// a frame. It holds no new capture (its time is not the body's), so it is left out.
+    pub const DUPLICATE: Flags = Flags(512);
 
-    const NAMES: [(Flags, &'static str); 9] = [
+    const NAMES: [(Flags, &'static str); 10] = [
         (Flags::NO_BODY, "no-body"),
         (Flags::SEVERAL_BODIES, "several-bodies"),
         (Flags::AT_EDGE, "at-edge"),
@@ -34,6 +37,7 @@ impl Flags {
         (Flags::HEAD_UNCERTAIN, "head-uncertain"),
         (Flags::MIDLINE_FAILED, "midline-failed"),
         (Flags::CUT, "cut"),
+        (Flags::DUPLICATE, "duplicate"),
     ];
 
     pub fn contains(self, other: Flags) -> bool {

@@ -2,7 +2,9 @@
 //! stretch of frames that continuity links (a *segment*), from every cue the stretch holds:
 //!
 //! - **wave**: the bending wave travels from head to tail in every undulator this tool is for, so
-//!   the lateral displacement at 70 % of the line lags the one at 30 % when station 0 is the head;
+//!   the lateral displacement at each of 30 %, 40 % … 80 % of the line lags the one a tenth of
+//!   the line before it when station 0 is the head (a tenth apart, the phase between them stays
+//!   under half a cycle up to five waves on the body);
 //! - **motion**: a swimmer moves head first;
 //! - **taper**: the body is fuller near its head ([`crate::head_tail::taper_score`]).
 //!
@@ -11,6 +13,9 @@
 //! decided neighbour, is flagged `head-uncertain`, its votes in `tracking.json`.
 
 use serde::Serialize;
+
+/// Stations the wave is read at: 20 % to 80 % of the line, a tenth apart.
+pub const LATERAL: usize = 7;
 
 /// What one tracked frame holds for the decision, in its line's as-tracked orientation.
 #[derive(Clone, Copy, Debug)]
@@ -21,9 +26,9 @@ pub struct FrameCue {
     /// Station 0 minus the line's centroid, over the line's length (the direction station 0 lies in).
     pub toward_first: [f64; 2],
     pub length: f64,
-    /// Lateral displacement (px) at 30 % and 70 % of the line from its principal axis, the axis
-    /// turned to point from the last station to the first.
-    pub lateral: [f64; 2],
+    /// Lateral displacement (px) at 20 %, 30 % … 80 % of the line from its principal axis, the
+    /// axis turned to point from the last station to the first.
+    pub lateral: [f64; LATERAL],
 }
 
 impl FrameCue {
@@ -54,7 +59,7 @@ impl FrameCue {
             centroid,
             toward_first: [(first[0] - mx) / length, (first[1] - my) / length],
             length,
-            lateral: [side((0.3 * (k - 1) as f64).round() as usize), side((0.7 * (k - 1) as f64).round() as usize)],
+            lateral: std::array::from_fn(|j| side(((0.2 + 0.1 * j as f64) * (k - 1) as f64).round() as usize)),
         }
     }
 }
@@ -129,14 +134,17 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
         let ul = u[0].hypot(u[1]).max(1e-9);
         (d[0] * u[0] + d[1] * u[1]) / ul / w[0].length
     }).sum();
-    // The wave: a = y(30 %), b = y(70 %); with b lagging a by φ, Σ (a_t b_{t+1} − b_t a_{t+1})
-    // ∝ sin φ > 0. Its coherence: the sum over the sum of the terms' magnitudes.
+    // The wave: for each pair a = y(s), b = y(s + a tenth), b lagging a by φ,
+    // Σ (a_t b_{t+1} − b_t a_{t+1}) ∝ sin φ > 0. Its coherence: the sum over the sum of the
+    // terms' magnitudes.
     let (mut sum, mut mag) = (0.0, 0.0);
     for w in cues.windows(2) {
-        let (a0, b0, a1, b1) = (w[0].lateral[0], w[0].lateral[1], w[1].lateral[0], w[1].lateral[1]);
-        let term = a0 * b1 - b0 * a1;
-        sum += term;
-        mag += term.abs();
+        for j in 0..LATERAL - 1 {
+            let (a0, b0, a1, b1) = (w[0].lateral[j], w[0].lateral[j + 1], w[1].lateral[j], w[1].lateral[j + 1]);
+            let term = a0 * b1 - b0 * a1;
+            sum += term;
+            mag += term.abs();
+        }
     }
     let wave = if mag > 0.0 { sum / mag } else { 0.0 };
     let pairs = cues.len().saturating_sub(1);
@@ -169,13 +177,18 @@ mod tests {
     /// A body along x, head at +x, its wave running head to tail, swimming towards +x at
     /// `speed` px a frame; `reversed` lists it tail first.
     fn cues(reversed: bool, speed: f64, taper: f64) -> Vec<FrameCue> {
+        cues_of(reversed, speed, taper, 1.0)
+    }
+
+    /// As [`cues`], with `waves` wavelengths on the body.
+    fn cues_of(reversed: bool, speed: f64, taper: f64, waves: f64) -> Vec<FrameCue> {
         (0..60)
             .map(|t| {
                 let pts: Vec<[f64; 2]> = (0..41)
                     .map(|i| {
                         let x = 100.0 - 2.5 * i as f64 + speed * t as f64;
                         // Station i lags the head by its distance along the body.
-                        [x, 6.0 * (TAU * (t as f64 / 12.0 - i as f64 / 40.0)).sin()]
+                        [x, 6.0 * (TAU * (t as f64 / 12.0 - waves * i as f64 / 40.0)).sin()]
                     })
                     .collect();
                 let pts: Vec<[f64; 2]> = if reversed { pts.into_iter().rev().collect() } else { pts };
@@ -209,12 +222,23 @@ mod tests {
         assert!(v.flip && !v.certain, "taper disagrees: {v:?}");
     }
 
+    /// Two waves on the body (ξ 2) and half a wave (ξ 0.5): the wave still votes for the head.
+    #[test]
+    fn the_wave_votes_right_from_half_a_wave_to_two() {
+        for waves in [0.5, 1.5, 2.0] {
+            for reversed in [false, true] {
+                let v = &decide(&cues_of(reversed, 0.0, 0.0, waves), &[], 1)[0];
+                assert_eq!(v.wave_vote, if reversed { -1 } else { 1 }, "ξ {waves}, reversed {reversed}: {v:?}");
+            }
+        }
+    }
+
     /// A still, straight segment takes its linked neighbour's verdict.
     #[test]
     fn a_segment_without_cues_follows_its_link() {
         let mut all = cues(true, 1.0, 0.2);
         let last = all[59];
-        all.extend((0..5).map(|_| FrameCue { segment: 1, lateral: [0.0, 0.0], taper: None, ..last }));
+        all.extend((0..5).map(|_| FrameCue { segment: 1, lateral: [0.0; LATERAL], taper: None, ..last }));
         let v = decide(&all, &[1], 2);
         assert!(v[1].flip && v[1].certain, "{:?}", v[1]);
         let v = decide(&all, &[0], 2);

@@ -75,6 +75,7 @@ pub struct TrackSummary {
 pub const BACKGROUND_SAMPLES: usize = 31;
 
 /// One frame's result, waiting to be written.
+#[derive(Clone)]
 pub struct Tracked {
     pub index: usize,
     pub t_s: f64,
@@ -300,9 +301,10 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 || {
                     batch
                         .par_chunks(CHUNK)
-                        .map(|c| {
+                        .enumerate()
+                        .map(|(ci, c)| {
                             let mut f = Follower::new(&segmenter, opts, sagittal, &overlay_at);
-                            c.iter().map(|fr| f.step(fr)).collect()
+                            c.iter().enumerate().map(|(i, fr)| f.step(fr, (ci * CHUNK + i).checked_sub(1).map(|j| &batch[j]))).collect()
                         })
                         .collect()
                 },
@@ -312,7 +314,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 },
             )
         } else {
-            let tracked: Vec<Vec<Tracked>> = vec![batch.iter().map(|fr| single.step(fr)).collect()];
+            let tracked: Vec<Vec<Tracked>> = vec![batch.iter().enumerate().map(|(i, fr)| single.step(fr, i.checked_sub(1).map(|j| &batch[j]))).collect()];
             emitter.take(tracked)?;
             (Vec::new(), (read_batch(&mut frames, &mut read), Ok(())))
         };
@@ -400,7 +402,7 @@ impl Emitter<'_> {
                     }
                     t.line = Some(line);
                 }
-                if segment.is_none() || !t.flags.usable() {
+                if (segment.is_none() || !t.flags.usable()) && !t.flags.contains(Flags::DUPLICATE) {
                     self.gap += 1;
                 }
                 self.sink.row(t, segment)?;
@@ -497,7 +499,9 @@ fn orient_rows(tmp: &Path, out: &Path, line_segments: &[u32], verdicts: &[Segmen
             let (own, src) = (&frame[i], &frame[if flip { k - 1 - i } else { i }]);
             writer.write_record([&own[0], &own[1], &own[2], &own[3], &src[4], &src[5], &src[6], &src[7], &src[8], names.as_str()]).map_err(|e| e.to_string())?;
         }
-        if has_line && flags.usable() {
+        // A repeated frame counts as tracked where the frame it repeats was (it is left out of
+        // fits: it holds no new capture).
+        if has_line && Flags(flags.0 & !Flags::DUPLICATE.0).usable() {
             summary.frames_tracked += 1;
             summary.frames_cut += flags.contains(Flags::CUT) as usize;
         }
@@ -528,6 +532,8 @@ struct Follower<'a> {
     roi: Rect,
     cont: Continuity,
     prev: Option<Midline>,
+    /// The last frame's result (its image dropped), for a repeat of that frame.
+    last: Option<Tracked>,
     lengths: Vec<f64>,
     work: Gray,
 }
@@ -544,12 +550,19 @@ impl<'a> Follower<'a> {
             roi: Rect::full(segmenter.w, segmenter.h),
             cont: Continuity::default(),
             prev: None,
+            last: None,
             lengths: Vec::new(),
             work: Gray::new(segmenter.w, segmenter.h),
         }
     }
 
-    fn step(&mut self, frame: &Frame) -> Tracked {
+    /// Tracks `frame`; `before` is the frame before it, where the batch holds it.
+    fn step(&mut self, frame: &Frame, before: Option<&Frame>) -> Tracked {
+        // A repeat of the frame before holds the body where that frame had it.
+        if let (true, Some(last)) = (before.is_some_and(|b| b.pixels == frame.pixels), &self.last) {
+            let image = (self.overlay_video || self.overlay_at.contains(&frame.index)).then(|| Gray::from_frame(frame));
+            return Tracked { index: frame.index, t_s: frame.t_s, image, flags: last.flags | Flags::DUPLICATE, ..last.clone() };
+        }
         let (w, h) = (self.segmenter.w, self.segmenter.h);
         let keep_image = self.overlay_video || self.overlay_at.contains(&frame.index);
         // Only the region being segmented is converted, unless the frame is drawn.
@@ -624,7 +637,9 @@ impl<'a> Follower<'a> {
             None
         };
         let station_quality = line.as_ref().map(|l| station_quality(&seg, l, self.segmenter.low_threshold)).unwrap_or_default();
-        Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, station_quality, image }
+        let t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, station_quality, image };
+        self.last = Some(Tracked { image: None, ..t.clone() });
+        t
     }
 }
 

@@ -141,3 +141,39 @@ fn a_low_contrast_blurred_body_entering_the_field() {
     assert!(t.summary.problem.is_none(), "{:?}", t.summary.problem);
     holds(&t, 1.5);
 }
+
+/// Every frame stored twice (a camera or encoder repeating frames, as in one of the real clips):
+/// the repeats are flagged `duplicate`, count as tracked, and carry the line of the frame they
+/// repeat.
+#[test]
+fn repeated_frames_are_flagged_and_keep_their_line() {
+    use sandswim_ingest::{FrameFormat, RunWriter};
+    let t = track(&scene("twice", 0.5, "kind = \"visible\"\nwidth = 320\nheight = 240\nmm_per_px = 0.6", "").replace("cycles = 2.5", "cycles = 1.5"));
+    let folder = RunFolder::open(&t.run).unwrap();
+    let doubled = t.out.parent().unwrap().join("doubled");
+    let mut w = RunWriter::create(&doubled, FrameFormat::Png, 200.0, "fps = 200\nmm_per_px = 0.6\nview = \"visible\"\n").unwrap();
+    let mut n = 0;
+    for f in folder.frames(None).unwrap() {
+        for _ in 0..2 {
+            w.write(&sandswim_ingest::Frame { index: n, t_s: n as f64 / 200.0, ..f.clone() }).unwrap();
+            n += 1;
+        }
+    }
+    w.finish().unwrap();
+    let folder = RunFolder::open(&doubled).unwrap();
+    let samples = background_samples(&folder, None).unwrap();
+    let out = doubled.join("out");
+    let s = track_run(&folder, None, 0.6, &samples, &out, &TrackOptions::default(), &|| {}).unwrap();
+    let repeats = s.flag_counts.get("duplicate").copied().unwrap_or(0);
+    eprintln!("{n} frames, {repeats} repeats, {} tracked, flags {:?}", s.frames_tracked, s.flag_counts);
+    // Each chunk's first frame has no frame before it in memory: it is tracked afresh.
+    assert!(repeats * 100 >= 45 * n && repeats * 2 <= n, "{repeats} of {n} frames flagged as repeats");
+    assert!(s.frames_tracked * 100 >= 95 * n, "{} of {n} tracked", s.frames_tracked);
+    let mut rdr = csv::Reader::from_path(out.join("midlines.csv")).unwrap();
+    let rows: Vec<csv::StringRecord> = rdr.records().map(|r| r.unwrap()).collect();
+    for pair in rows.chunks(41).collect::<Vec<_>>().windows(2) {
+        if pair[1][0][9].contains("duplicate") {
+            assert_eq!(&pair[1][0][4], &pair[0][0][4], "a repeat's head x differs from its frame's (frame {})", &pair[1][0][0]);
+        }
+    }
+}
