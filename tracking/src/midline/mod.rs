@@ -214,9 +214,11 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
     let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else { return vec![original_end] };
     if s_tip < 0.0 {
         // The tip lies inside the path's end: cut the path back to it — unless by more than two
-        // half-widths, where the body's mass has not tapered but stepped down (a larva's faint
-        // thin tail behind its dark head): the segmented body goes on, so the path's end stands.
-        if -s_tip > 2.0 * half_width + 2.0 {
+        // half-widths while the path's end is still on the segmented body: there the body's
+        // mass has not tapered but stepped down (a larva's faint thin tail behind its dark
+        // head), and the body goes on. (A path run past the body — a line seeded by the frame
+        // before, far off at a few frames a cycle — ends off the mask and is cut back.)
+        if -s_tip > 2.0 * half_width + 2.0 && seg.in_mask(original_end[0], original_end[1]) {
             return vec![original_end];
         }
         return vec![point_at(inward, (-s_tip).min(polyline_length(inward)))];
