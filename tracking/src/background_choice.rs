@@ -40,9 +40,9 @@ pub struct BackgroundPlan {
 
 /// The survey's findings.
 pub struct Survey {
-    /// Each sample's body found against the field's large-scale level (which a still body
-    /// cannot enter), grown by 4 px; `None` where the sample showed none.
-    pub masks: Vec<Option<Vec<u8>>>,
+    /// The field's large-scale level (which no body narrower than its scale enters, moving or
+    /// still) the bodies were found against.
+    pub level: Gray,
     pub polarity: PolarityEvidence,
     pub held_fraction: f64,
     pub body_width_px: f64,
@@ -71,19 +71,10 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
         polarity.detected = false;
     }
     let sign = polarity.sign;
-    // Each sample's body against the large-scale level: its strongest blob above the noise.
-    let mut noise = Vec::new();
-    let masks: Vec<Option<Vec<u8>>> = samples
-        .iter()
-        .map(|s| {
-            let d: Vec<f32> = s.data.iter().zip(&level.data).map(|(a, b)| sign * (a - b)).collect();
-            let mut inside: Vec<f32> = d.iter().zip(fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
-            let sigma = robust_sigma(&mut inside).max(1e-3);
-            noise.push(sigma);
-            body_mask(&d, fov, w, h, 4.0 * sigma)
-        })
-        .collect();
-    let n = samples.len();
+    // Sixteen samples at most: each one's body against the large-scale level.
+    let picked: Vec<Gray> = samples.iter().step_by(samples.len().div_ceil(16).max(1)).cloned().collect();
+    let (noise, masks): (Vec<f32>, Vec<Option<Vec<u8>>>) = bodies(&picked, &level, fov, sign).into_iter().unzip();
+    let n = picked.len();
     let mut covered = vec![0u16; w * h];
     for m in masks.iter().flatten() {
         for (c, &v) in covered.iter_mut().zip(m) {
@@ -117,7 +108,7 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
     inside.sort_by(|a, b| a.total_cmp(b));
     let spread = if inside.is_empty() { 0.0 } else { inside[(inside.len() - 1) * 98 / 100] - inside[(inside.len() - 1) * 2 / 100] };
     Survey {
-        masks: masks.into_iter().map(|m| m.map(|m| crate::morphology::dilate_r(&m, w, h, 3))).collect(),
+        level,
         polarity,
         held_fraction: med(&mut held),
         body_width_px: med(&mut widths),
@@ -126,7 +117,31 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
     }
 }
 
+/// Each sample's noise σ (of its difference from `level`, from every third pixel inside the
+/// field: as sure, and a third of the selection) and its strongest body-like blob above 4 σ,
+/// grown by a pixel.
+fn bodies(samples: &[Gray], level: &Gray, fov: &[u8], sign: f32) -> Vec<(f32, Option<Vec<u8>>)> {
+    let (w, h) = (level.w, level.h);
+    samples
+        .iter()
+        .map(|s| {
+            let d: Vec<f32> = s.data.iter().zip(&level.data).map(|(a, b)| sign * (a - b)).collect();
+            let mut inside: Vec<f32> = d.iter().zip(fov).step_by(3).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
+            let sigma = robust_sigma(&mut inside).max(1e-3);
+            (sigma, body_mask(&d, fov, w, h, 4.0 * sigma))
+        })
+        .collect()
+}
+
 impl Survey {
+    /// Every sample's body against the large-scale level, grown by 4 px (empty where none):
+    /// what a still body hides, for the spatial background.
+    pub fn body_masks(&self, samples: &[Gray], fov: &[u8]) -> Vec<Vec<u8>> {
+        let (w, h) = (self.level.w, self.level.h);
+        use rayon::prelude::*;
+        bodies(samples, &self.level, fov, self.polarity.sign).into_par_iter().map(|(_, m)| m.map_or_else(|| vec![0u8; w * h], |m| crate::morphology::dilate_r(&m, w, h, 3))).collect()
+    }
+
     /// `auto`'s choice: `temporal`, `spatial` or `none`, with the reason.
     pub fn choose(&self) -> (&'static str, String) {
         let held = self.held_fraction;

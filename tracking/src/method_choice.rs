@@ -15,21 +15,22 @@ use crate::segmentation::{Continuity, Segmenter};
 
 /// The method for a run whose sampled frames are `samples`, and why.
 pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Method, String) {
-    let (mut model, mut skeleton) = (Method::Model.extractor(), Method::Skeleton.extractor());
-    let (mut lm, mut ls, mut apart) = (Vec::new(), Vec::new(), Vec::new());
-    for g in samples {
-        let seg = segmenter.segment(g, Rect::full(segmenter.w, segmenter.h), &Continuity::default());
-        if seg.body.is_none() {
-            continue;
-        }
-        if let (Some(a), Some(b)) = (model.extract(&seg, segmenter.threshold, None, stations), skeleton.extract(&seg, segmenter.threshold, None, stations)) {
-            lm.push(a.length());
-            ls.push(b.length());
+    // Sixteen samples at most: enough for a median and a spread. (In sequence: done on the
+    // pool's threads, the setup's large buffers slowed the streaming after it by a tenth.)
+    let picked: Vec<&Gray> = samples.iter().step_by(samples.len().div_ceil(16).max(1)).collect();
+    let found: Vec<(f64, f64, f64)> = picked
+        .iter()
+        .filter_map(|g| {
+            let seg = segmenter.segment(g, Rect::full(segmenter.w, segmenter.h), &Continuity::default());
+            seg.body.as_ref()?;
+            let a = Method::Model.extractor().extract(&seg, segmenter.threshold, None, stations)?;
+            let b = Method::Skeleton.extractor().extract(&seg, segmenter.threshold, None, stations)?;
             let hw = crate::midline::half_width(&seg, b.length());
             let d: f64 = a.points.iter().map(|&q| distance_to_line(q, &b.points)).sum::<f64>() / a.points.len() as f64;
-            apart.push(d / hw);
-        }
-    }
+            Some((a.length(), b.length(), d / hw))
+        })
+        .collect();
+    let (lm, ls, mut apart): (Vec<f64>, Vec<f64>, Vec<f64>) = (found.iter().map(|f| f.0).collect(), found.iter().map(|f| f.1).collect(), found.iter().map(|f| f.2).collect());
     if lm.len() < 3 {
         return (Method::Model, format!("auto: the model (only {} sampled frames with a body to compare the methods on)", lm.len()));
     }

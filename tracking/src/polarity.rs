@@ -72,18 +72,19 @@ pub fn detect(samples: &[Gray], median: &Gray, level: &Gray, fov: &[u8], default
     PolarityEvidence { sign, light_score, dark_score, detected }
 }
 
-/// The median over (up to nine of) the samples of the strongest light and dark blob's score
+/// The median over (up to six of) the samples of the strongest light and dark blob's score
 /// against `background`.
 fn scores(samples: &[Gray], background: &Gray, fov: &[u8]) -> (f64, f64) {
-    let mut light = Vec::new();
-    let mut dark = Vec::new();
-    for s in samples.iter().step_by((samples.len() / 9).max(1)) {
-        let d: Vec<f32> = box3(s, background);
-        let mut inside: Vec<f32> = d.iter().zip(fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
-        let sigma = robust_sigma(&mut inside).max(1e-3);
-        light.push(strongest_blob(&d, fov, s.w, s.h, 1.0, 4.0 * sigma));
-        dark.push(strongest_blob(&d, fov, s.w, s.h, -1.0, 4.0 * sigma));
-    }
+    let picked: Vec<&Gray> = samples.iter().step_by(samples.len().div_ceil(6).max(1)).collect();
+    let (mut light, mut dark): (Vec<f64>, Vec<f64>) = picked
+        .iter()
+        .map(|s| {
+            let d: Vec<f32> = box3(s, background);
+            let mut inside: Vec<f32> = d.iter().zip(fov).step_by(3).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
+            let sigma = robust_sigma(&mut inside).max(1e-3);
+            (strongest_blob(&d, fov, s.w, s.h, 1.0, 4.0 * sigma), strongest_blob(&d, fov, s.w, s.h, -1.0, 4.0 * sigma))
+        })
+        .unzip();
     let med = |v: &mut Vec<f64>| {
         v.sort_by(|a, b| a.total_cmp(b));
         v.get(v.len() / 2).copied().unwrap_or(0.0)
@@ -91,20 +92,22 @@ fn scores(samples: &[Gray], background: &Gray, fov: &[u8]) -> (f64, f64) {
     (med(&mut light), med(&mut dark))
 }
 
-/// The difference of `img` from `bg`, averaged over 3×3 (edges replicated).
+/// The difference of `img` from `bg`, averaged over 3×3 (edges replicated), in two passes.
 fn box3(img: &Gray, bg: &Gray) -> Vec<f32> {
     let (w, h) = (img.w, img.h);
     let d: Vec<f32> = img.data.iter().zip(&bg.data).map(|(a, b)| a - b).collect();
+    let mut rows = vec![0f32; w * h];
+    for y in 0..h {
+        let r = &d[y * w..(y + 1) * w];
+        for x in 0..w {
+            rows[y * w + x] = r[x.saturating_sub(1)] + r[x] + r[(x + 1).min(w - 1)];
+        }
+    }
     let mut out = vec![0f32; w * h];
     for y in 0..h {
+        let (a, b, c) = (y.saturating_sub(1) * w, y * w, (y + 1).min(h - 1) * w);
         for x in 0..w {
-            let mut s = 0.0;
-            for yy in [y.saturating_sub(1), y, (y + 1).min(h - 1)] {
-                for xx in [x.saturating_sub(1), x, (x + 1).min(w - 1)] {
-                    s += d[yy * w + xx];
-                }
-            }
-            out[y * w + x] = s / 9.0;
+            out[b + x] = (rows[a + x] + rows[b + x] + rows[c + x]) / 9.0;
         }
     }
     out

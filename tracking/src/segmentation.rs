@@ -305,7 +305,7 @@ impl Segmenter {
         // never uncovers are filled from around them.
         let still: Option<Vec<(Rect, Vec<u8>)>> = (kind == "spatial").then(|| {
             plan.scale_px = Some(spatial_scale(survey.body_width_px, w, h));
-            survey.masks.iter().map(|m| (Rect::full(w, h), m.clone().unwrap_or_else(|| vec![0u8; w * h]))).collect()
+            survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect()
         });
         seg.plan = plan.clone();
         for round in 0..4 {
@@ -422,11 +422,8 @@ impl Segmenter {
         let extent = |seg: &Segmenter, g: &Gray| seg.segment(g, Rect::full(seg.w, seg.h), &Continuity::default()).body.map(|b| ((b.x1 - b.x0).max(b.y1 - b.y0) + 1) as f64);
         let mut lowered = self.clone();
         lowered.low_threshold = low;
-        let mut ratios: Vec<f64> = samples
-            .iter()
-            .step_by((samples.len() / 9).max(1))
-            .filter_map(|g| Some(extent(&lowered, g)? / extent(&self, g)?))
-            .collect();
+        let picked: Vec<&Gray> = samples.iter().step_by((samples.len() / 9).max(1)).collect();
+        let mut ratios: Vec<f64> = picked.iter().filter_map(|g| Some(extent(&lowered, g)? / extent(&self, g)?)).collect();
         ratios.sort_by(|a, b| a.total_cmp(b));
         if ratios.get(ratios.len() / 2).is_some_and(|&r| r > 1.25) {
             self.low_threshold = low;

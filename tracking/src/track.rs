@@ -412,6 +412,17 @@ impl Emitter<'_> {
     }
 }
 
+/// Whether two frames hold the same pixels: every 61st first (frames that differ, by noise if
+/// nothing else, differ there at once), then all.
+fn same_pixels(a: &Frame, b: &Frame) -> bool {
+    use sandswim_ingest::Pixels;
+    match (&a.pixels, &b.pixels) {
+        (Pixels::Gray8(p), Pixels::Gray8(q)) => p.len() == q.len() && p.iter().step_by(61).eq(q.iter().step_by(61)) && p == q,
+        (Pixels::Gray16(p), Pixels::Gray16(q)) => p.len() == q.len() && p.iter().step_by(61).eq(q.iter().step_by(61)) && p == q,
+        _ => false,
+    }
+}
+
 /// How surely a line continues the last good one.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Link {
@@ -559,7 +570,7 @@ impl<'a> Follower<'a> {
     /// Tracks `frame`; `before` is the frame before it, where the batch holds it.
     fn step(&mut self, frame: &Frame, before: Option<&Frame>) -> Tracked {
         // A repeat of the frame before holds the body where that frame had it.
-        if let (true, Some(last)) = (before.is_some_and(|b| b.pixels == frame.pixels), &self.last) {
+        if let (true, Some(last)) = (before.is_some_and(|b| same_pixels(b, frame)), &self.last) {
             let image = (self.overlay_video || self.overlay_at.contains(&frame.index)).then(|| Gray::from_frame(frame));
             return Tracked { index: frame.index, t_s: frame.t_s, image, flags: last.flags | Flags::DUPLICATE, ..last.clone() };
         }
