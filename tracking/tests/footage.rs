@@ -99,7 +99,7 @@ fn debris_and_a_dark_corner_are_not_the_body() {
 }
 
 /// Four limbs held out at 60° from the body: pruned from the axial mid-line. Their roots pull
-/// the line by about a pixel (1.0 px median against 0.1–0.16 px in the same frames without
+/// the line by about a pixel (0.9 px median against 0.1–0.16 px in the same frames without
 /// limbs); a line run out along a limb would be 10 px or more off.
 #[test]
 fn limbs_stay_off_the_mid_line() {
