@@ -10,6 +10,8 @@
 //! dominant period: a body that undulates passes through stiller phases, and duplicated frames
 //! hold still).
 
+use sandswim_tracking::midline::distance_to_polyline;
+
 /// Each frame's activity: the 75th percentile over its stations of their distance from the
 /// previous frame's line, per second (the stations in fixed axes). The first frame takes the
 /// second's.
@@ -19,7 +21,7 @@ pub fn activity(stations: &[&[[f64; 2]]], t: &[f64]) -> Vec<f64> {
         .map(|i| {
             let (a, b) = (stations[i - 1], stations[i]);
             let dt = (t[i] - t[i - 1]).abs().max(1e-12);
-            let mut d: Vec<f64> = b.iter().map(|q| distance_to_line(*q, a)).collect();
+            let mut d: Vec<f64> = b.iter().map(|q| distance_to_polyline(*q, a)).collect();
             d.sort_by(f64::total_cmp);
             d.get((d.len().saturating_sub(1) as f64 * 0.75).round() as usize).copied().unwrap_or(0.0) / dt
         })
@@ -30,20 +32,6 @@ pub fn activity(stations: &[&[[f64; 2]]], t: &[f64]) -> Vec<f64> {
         out.push(0.0);
     }
     out
-}
-
-/// The distance from `q` to the polyline `line`.
-fn distance_to_line(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
-    if line.len() == 1 {
-        return (q[0] - line[0][0]).hypot(q[1] - line[0][1]);
-    }
-    line.windows(2)
-        .map(|w| {
-            let (d, e) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [q[0] - w[0][0], q[1] - w[0][1]]);
-            let u = ((d[0] * e[0] + d[1] * e[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
-            (e[0] - u * d[0]).hypot(e[1] - u * d[1])
-        })
-        .fold(f64::INFINITY, f64::min)
 }
 
 /// Index ranges `[start, end)` of the bouts in frames of `activity` (in time order): runs of

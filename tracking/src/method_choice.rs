@@ -10,7 +10,7 @@
 //! (a coefficient of variation over 3 % and over twice the skeleton's).
 
 use crate::gray::{Gray, Rect};
-use crate::midline::Method;
+use crate::midline::{distance_to_polyline, Method};
 use crate::segmentation::{Continuity, Segmenter};
 
 /// The method for a run whose sampled frames are `samples`, and why.
@@ -26,7 +26,7 @@ pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Meth
             let a = Method::Model.extractor().extract(&seg, segmenter.threshold, None, stations)?;
             let b = Method::Skeleton.extractor().extract(&seg, segmenter.threshold, None, stations)?;
             let hw = crate::midline::half_width(&seg, b.length());
-            let d: f64 = a.points.iter().map(|&q| distance_to_line(q, &b.points)).sum::<f64>() / a.points.len() as f64;
+            let d: f64 = a.points.iter().map(|&q| distance_to_polyline(q, &b.points)).sum::<f64>() / a.points.len() as f64;
             Some((a.length(), b.length(), d / hw))
         })
         .collect();
@@ -55,15 +55,4 @@ fn cv(v: &[f64]) -> f64 {
     let mut dev: Vec<f64> = s.iter().map(|x| (x - med).abs()).collect();
     dev.sort_by(|a, b| a.total_cmp(b));
     1.4826 * dev[dev.len() / 2] / med.max(1e-9)
-}
-
-/// The distance from `q` to the polyline `line`.
-fn distance_to_line(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
-    line.windows(2)
-        .map(|w| {
-            let (d, e) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [q[0] - w[0][0], q[1] - w[0][1]]);
-            let u = ((d[0] * e[0] + d[1] * e[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
-            (e[0] - u * d[0]).hypot(e[1] - u * d[1])
-        })
-        .fold(f64::INFINITY, f64::min)
 }
