@@ -616,7 +616,10 @@ impl<'a> Follower<'a> {
                             }
                         }
                     }
-                    if med > 0.0 && (len / med - 1.0).abs() > 0.15 {
+                    // A body with faint parts (hysteresis on) shows more or less of them from
+                    // frame to frame: a jump is over a quarter off there, over 15 % elsewhere.
+                    let jump = if self.segmenter.low_threshold < self.segmenter.threshold { 0.25 } else { 0.15 };
+                    if med > 0.0 && (len / med - 1.0).abs() > jump {
                         flags.insert(Flags::LENGTH_JUMP);
                     }
                     // Every line's length enters the recent ones, jumps too: a lasting change (a
