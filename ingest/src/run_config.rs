@@ -66,18 +66,6 @@ pub enum BackgroundChoice {
     File(PathBuf),
 }
 
-impl BackgroundChoice {
-    pub fn name(&self) -> String {
-        match self {
-            BackgroundChoice::Auto => "auto".into(),
-            BackgroundChoice::Temporal => "temporal".into(),
-            BackgroundChoice::Spatial => "spatial".into(),
-            BackgroundChoice::None => "none".into(),
-            BackgroundChoice::File(p) => p.display().to_string(),
-        }
-    }
-}
-
 /// A validated `run.toml`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RunConfig {

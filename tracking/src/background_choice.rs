@@ -32,7 +32,7 @@ pub struct BackgroundPlan {
     pub held_fraction: Option<f64>,
     /// The body's width from the survey (px).
     pub body_width_px: Option<f64>,
-    /// The spatial estimate's scale (px), where it was used.
+    /// The scale (px) of the large-scale level the bodies were found against.
     pub scale_px: Option<usize>,
     /// The field's large-scale spread (98th − 2nd percentile of the spatial estimate) in noise σ.
     pub field_spread_sigma: Option<f64>,
@@ -43,6 +43,8 @@ pub struct Survey {
     /// The field's large-scale level (which no body narrower than its scale enters, moving or
     /// still) the bodies were found against.
     pub level: Gray,
+    /// Its scale (px): a quarter of the frame's shorter side, 24 to 128 px.
+    pub scale_px: usize,
     pub polarity: PolarityEvidence,
     pub held_fraction: f64,
     pub body_width_px: f64,
@@ -52,12 +54,6 @@ pub struct Survey {
 
 /// A body's pixels covered in over half the samples, above which the body holds station.
 const HELD: f64 = 0.5;
-
-/// The spatial estimate's scale for a body `width` px wide in a `w`×`h` frame: six widths (so
-/// the body covers a minority of any window however it lies), at least 24 px.
-pub fn spatial_scale(width: f64, w: usize, h: usize) -> usize {
-    ((6.0 * width).round() as usize).max(24).min(w.max(h))
-}
 
 /// Surveys `samples` inside `fov`: polarity (`forced` where run.toml gives it, else detected,
 /// `default_sign` where too even), the body's width and how much it holds station.
@@ -109,6 +105,7 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
     let spread = if inside.is_empty() { 0.0 } else { inside[(inside.len() - 1) * 98 / 100] - inside[(inside.len() - 1) * 2 / 100] };
     Survey {
         level,
+        scale_px: first_scale,
         polarity,
         held_fraction: med(&mut held),
         body_width_px: med(&mut widths),

@@ -5,7 +5,7 @@
 //! chosen with temporal continuity (not merely the largest), broken masks rejoined along the body.
 
 use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal_quantile};
-use crate::background_choice::{spatial_scale, survey, BackgroundPlan};
+use crate::background_choice::{survey, BackgroundPlan};
 use crate::polarity::PolarityEvidence;
 use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
@@ -248,12 +248,12 @@ impl Segmenter {
             BackgroundChoice::None => ("none", "run.toml".to_string()),
             BackgroundChoice::File(p) => ("file", format!("run.toml: {}", p.display())),
         };
-        let mut plan = BackgroundPlan {
+        let plan = BackgroundPlan {
             kind: kind.to_string(),
             why,
             held_fraction: Some(survey.held_fraction),
             body_width_px: Some(survey.body_width_px),
-            scale_px: None,
+            scale_px: Some(survey.scale_px),
             field_spread_sigma: Some(survey.field_spread_sigma),
         };
         let built = |bg: Gray, plan: BackgroundPlan| {
@@ -303,11 +303,7 @@ impl Segmenter {
         // masks found against it miss it; each sample's body found against the field's
         // large-scale level (the survey's) is masked out as well, every round, and the pixels it
         // never uncovers are filled from around them.
-        let still: Option<Vec<(Rect, Vec<u8>)>> = (kind == "spatial").then(|| {
-            plan.scale_px = Some(spatial_scale(survey.body_width_px, w, h));
-            survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect()
-        });
-        seg.plan = plan.clone();
+        let still: Option<Vec<(Rect, Vec<u8>)>> = (kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
         for round in 0..4 {
             // How many samples' bodies (grown) cover each pixel.
             let mut covered = vec![0u16; w * h];

@@ -75,7 +75,6 @@ pub struct TrackSummary {
 pub const BACKGROUND_SAMPLES: usize = 31;
 
 /// One frame's result, waiting to be written.
-#[derive(Clone)]
 pub struct Tracked {
     pub index: usize,
     pub t_s: f64,
@@ -88,6 +87,13 @@ pub struct Tracked {
     /// segmentation's threshold (a faint tail's stations fall below 1 as it fades).
     station_quality: Vec<f64>,
     image: Option<Gray>,
+}
+
+impl Tracked {
+    /// A copy without the frame's image (the image is not copied).
+    fn without_image(&self) -> Tracked {
+        Tracked { index: self.index, t_s: self.t_s, line: self.line.clone(), flags: self.flags, centroid: self.centroid, taper: self.taper, station_quality: self.station_quality.clone(), image: None }
+    }
 }
 
 /// Output writers of one run (CSV streamed to a temporary file in the lines' as-tracked
@@ -572,7 +578,7 @@ impl<'a> Follower<'a> {
         // A repeat of the frame before holds the body where that frame had it.
         if let (true, Some(last)) = (before.is_some_and(|b| same_pixels(b, frame)), &self.last) {
             let image = (self.overlay_video || self.overlay_at.contains(&frame.index)).then(|| Gray::from_frame(frame));
-            return Tracked { index: frame.index, t_s: frame.t_s, image, flags: last.flags | Flags::DUPLICATE, ..last.clone() };
+            return Tracked { index: frame.index, t_s: frame.t_s, image, flags: last.flags | Flags::DUPLICATE, ..last.without_image() };
         }
         let (w, h) = (self.segmenter.w, self.segmenter.h);
         let keep_image = self.overlay_video || self.overlay_at.contains(&frame.index);
@@ -652,7 +658,7 @@ impl<'a> Follower<'a> {
         };
         let station_quality = line.as_ref().map(|l| station_quality(&seg, l, self.segmenter.low_threshold)).unwrap_or_default();
         let t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, station_quality, image };
-        self.last = Some(Tracked { image: None, ..t.clone() });
+        self.last = Some(t.without_image());
         t
     }
 }
