@@ -287,7 +287,14 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
     // most (a tapered tip lies a little beyond the mask's edge; a ridge followed further is the
     // field's texture).
     let (mut beyond, beyond_max) = (0.0, 2.0 * half + 2.0);
+    // Nor does it run back along the body: a path whose end hooks round into one side of a
+    // wide, notched end (one of a larva's two eyes) points back at the trunk, and a ridge
+    // followed from it would run down the trunk.
+    let trunk: Vec<[f64; 2]> = inside.iter().filter(|(si, _, _)| *si < -(2.0 * half + 2.0)).map(|(_, p, _)| *p).collect();
     while s <= 3.0 * reach + 10.0 {
+        if s > 0.0 && trunk.iter().any(|q| (q[0] - pos[0]).powi(2) + (q[1] - pos[1]).powi(2) < half * half) {
+            break;
+        }
         let nrm = [-dir[1], dir[0]];
         if seg.in_mask(pos[0], pos[1]) {
             beyond = 0.0;
@@ -468,4 +475,46 @@ pub fn refine_tips(seg: &Segmentation, path: &[[f64; 2]], half_width: f64) -> Ve
 pub fn half_width(seg: &Segmentation, length: f64) -> f64 {
     let area = seg.mask.iter().filter(|&&v| v == 1).count() as f64;
     (area / (2.0 * length.max(1.0))).max(1.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::flags::Flags;
+    use crate::gray::Rect;
+
+    /// A larva's end: a thin trunk along y = 50 from x = 26 to 110, a head 20 px long and 18
+    /// wide, and two dark eyes either side of its axis at x = 24. The path runs in from its end
+    /// `hook`, then along the trunk.
+    fn larva(hook: &[[f64; 2]]) -> (Segmentation, Vec<[f64; 2]>) {
+        let (w, h) = (140usize, 100usize);
+        let mut diff = vec![0f32; w * h];
+        for y in 0..h {
+            for x in 0..w {
+                let (fx, fy) = (x as f64, y as f64);
+                let trunk = if (26.0..=110.0).contains(&fx) { (1.0 - ((fy - 50.0) / 3.0).powi(2)).max(0.0) * 40.0 } else { 0.0 };
+                let eye = |cy: f64| if (fx - 24.0).powi(2) + (fy - cy).powi(2) <= 16.0 { 100.0 } else { 0.0 };
+                let head = if ((fx - 30.0) / 10.0).powi(2) + ((fy - 50.0) / 9.0).powi(2) <= 1.0 { 50.0 } else { 0.0 };
+                diff[y * w + x] = trunk.max(head).max(eye(44.0)).max(eye(56.0)) as f32;
+            }
+        }
+        let mask = diff.iter().map(|&v| (v > 10.0) as u8).collect();
+        let seg = Segmentation { roi: Rect::full(w, h), diff, mask, body: None, flags: Flags::default(), noise_sigma: 1.0 };
+        let mut path = hook.to_vec();
+        path.extend((0..=40).map(|i| [30.0 + 2.0 * i as f64, 50.0]));
+        (seg, path)
+    }
+
+    /// A path whose end hooks into one eye and back towards the trunk: the tip lies no further
+    /// back along the body than the path's end (a ridge followed on from the hook ran across
+    /// the head and 7-8 px back along the body).
+    #[test]
+    fn a_tip_ridge_does_not_run_back_along_the_body() {
+        for hook in [&[[33.0, 57.0], [28.0, 58.0], [24.0, 56.0], [26.0, 52.0]][..], &[[31.0, 44.0], [27.0, 42.0], [23.0, 44.0], [25.0, 48.0]], &[[24.0, 56.0]]] {
+            let (seg, path) = larva(hook);
+            let ridge = find_tip_path(&seg, &path, 3.0);
+            let tip = *ridge.last().unwrap();
+            assert!(tip[0] <= hook[0][0] + 1.0, "from {:?}: tip {tip:?}, ridge {ridge:?}", hook[0]);
+        }
+    }
 }
