@@ -92,8 +92,12 @@ pub struct RunFit {
     /// medium speed given.
     pub eta_missing: Option<String>,
     /// The bouts of undulation found (first and last frame's time, s); where there is more than
-    /// one, or the one leaves out over a tenth of the frames, only the longest is fitted.
+    /// one, or the one leaves out over a tenth of the frames, only the one with the most motion
+    /// is fitted.
     pub bouts: Vec<(f64, f64)>,
+    /// The C-bends found (first and last frame's time, s): frames whose line turns by over
+    /// [`crate::c_bend::C_BEND_DEG`], split out of the bouts.
+    pub c_bends: Vec<(f64, f64)>,
     /// `Some(rule)` when the run fails an acceptance rule.
     pub rejected: Option<String>,
 }
@@ -196,6 +200,19 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     if whole.len() < usable.len() {
         notes.push(format!("{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)", usable.len() - whole.len(), usable.len(), midline_length));
     }
+    // C-bends (a C-start's curl) are not a steady wave: flagged, and the bouts split at them.
+    let c_bend_frames: Vec<(f64, f64)> = usable.iter().map(|&i| (series.t_s[i], crate::c_bend::bend_deg(series.stations(i)))).filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG).collect();
+    let c_bend_times: Vec<f64> = c_bend_frames.iter().map(|c| c.0).collect();
+    let c_bends: Vec<(f64, f64)> = {
+        let all_t: Vec<f64> = usable.iter().map(|&i| series.t_s[i]).collect();
+        let bent: Vec<bool> = all_t.iter().map(|t| c_bend_times.contains(t)).collect();
+        crate::c_bend::spans(&bent).into_iter().map(|(a, b)| (all_t[a], all_t[b])).collect()
+    };
+    if !c_bends.is_empty() {
+        let worst = c_bend_frames.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
+        let at: Vec<String> = c_bends.iter().map(|(a, b)| format!("{a:.4}–{b:.4} s")).collect();
+        notes.push(format!("C-bend{} at {} (the body curls through up to {worst:.0}°, over the {:.0}° no traveling wave reaches: a C-start, not a steady wave): left out of the bouts", if c_bends.len() == 1 { "" } else { "s" }, at.join(", "), crate::c_bend::C_BEND_DEG));
+    }
     let usable: Vec<usize> = whole.iter().map(|&j| usable[j]).collect();
     let lengths: Vec<f64> = whole.iter().map(|&j| lengths[j]).collect();
     if usable.len() < 8 {
@@ -244,7 +261,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     if framed.len() < 8 {
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
     }
-    // Bouts: where the body rests between them, only the longest is fitted.
+    // Bouts: where the body rests between them, only the one with the most motion is fitted.
     let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
     let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
     let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
@@ -258,17 +275,22 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
         crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12)).map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
     };
-    let found = crate::bouts::bouts(&crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &ft), half_beat);
+    let activity = crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &ft);
+    let found = crate::bouts::bouts(&activity, half_beat);
+    let found = crate::c_bend::split_bouts(&found, &ft, &c_bend_times);
     let bout_spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
     let in_bouts = found.len() > 1 || found.first().is_some_and(|b| (b.1 - b.0) * 10 < framed.len() * 9);
     let mut framed = framed;
     if in_bouts {
-        let &(a, b) = found.iter().max_by_key(|b| b.1 - b.0).expect("bouts were found");
-        notes.push(format!("{} bout{} of undulation between rests; the longest, {:.4}–{:.4} s ({} frames), is fitted", found.len(), if found.len() == 1 { "" } else { "s" }, framed[a].t, framed[b - 1].t, b - a));
+        // The bout with the most motion (its summed activity): a long stretch of a still body's
+        // tracking jitter, joined across its stiller frames, is not the swim.
+        let motion = |b: &(usize, usize)| activity[b.0..b.1].iter().sum::<f64>();
+        let &(a, b) = found.iter().max_by(|x, y| motion(x).total_cmp(&motion(y))).expect("bouts were found");
+        notes.push(format!("{} bout{} of undulation between rests; the one with the most motion, {:.4}–{:.4} s ({} frames), is fitted", found.len(), if found.len() == 1 { "" } else { "s" }, framed[a].t, framed[b - 1].t, b - a));
         framed.truncate(b);
         framed.drain(..a);
         if framed.len() < 8 {
-            return Err(format!("the longest bout of undulation holds {} frames (at least 8 needed to fit)", framed.len()));
+            return Err(format!("the bout of undulation with the most motion holds {} frames (at least 8 needed to fit)", framed.len()));
         }
     }
     // Head first means the head leads along the travel axis.
@@ -383,8 +405,9 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
 
     let windows = if span / period > 2.5 { window_fits(&framed, &yaw_of, period, first, heading) } else { Vec::new() };
     let cycles = f * tracked_s;
+    let c_bend_said = if c_bends.is_empty() { String::new() } else { format!("; {} C-bend{} left out", c_bends.len(), if c_bends.len() == 1 { "" } else { "s" }) };
     let rejected = if cycles < rules.min_cycles && in_bouts {
-        Some(format!("no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts)", rules.min_cycles, bout_spans.len()))
+        Some(format!("no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts{c_bend_said})", rules.min_cycles, bout_spans.len()))
     } else if cycles < rules.min_cycles {
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
@@ -426,6 +449,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         medium_speed_mm_s,
         eta_missing,
         bouts: bout_spans,
+        c_bends,
         rejected,
     })
 }
@@ -555,6 +579,29 @@ mod tests {
         assert!(fit.rejected.is_none() && fit.r2 > 0.99, "{:?}, R² {}", fit.rejected, fit.r2);
         assert!((fit.amplitude_to_wavelength.value / 0.5 - 1.0).abs() < 0.01, "A/λ {} (A {} for {a}, λ {} for {lambda})", fit.amplitude_to_wavelength.value, fit.amplitude_mm.value, fit.wavelength_mm.value);
         assert!((fit.wave_efficiency.value - 0.85).abs() < 0.005, "η {}", fit.wave_efficiency.value);
+    }
+
+    /// A swimmer that curls into a C for 20 frames (a C-start) half-way through four steady
+    /// cycles: the curl is flagged, and the fit takes one side of it, whole.
+    #[test]
+    fn a_c_bend_is_flagged_and_left_out() {
+        let (mut series, _, _) = ideal_run(0.2, 1.0, 2.0, 0.6, 250.0, 4.0, 0.0);
+        let k = series.k;
+        for i in 240..260 {
+            let c = series.stations(i)[k / 2];
+            for s in 0..k {
+                let a = (260.0f64 * s as f64 / (k - 1) as f64).to_radians();
+                let r = 120.0 / 260f64.to_radians();
+                series.xy_mm[i * k + s] = [c[0] + r * a.sin(), c[1] + r * (1.0 - a.cos())];
+            }
+        }
+        let fit = fit_run(&series, &Acceptance::default()).unwrap();
+        assert_eq!(fit.c_bends.len(), 1, "{:?}", fit.c_bends);
+        let (a, b) = fit.c_bends[0];
+        assert!((a - 0.96).abs() < 1e-6 && (b - 1.036).abs() < 1e-6, "{a} {b}");
+        assert!(fit.window_s.1 <= a + 1e-9 || fit.window_s.0 >= b - 1e-9, "window {:?}", fit.window_s);
+        assert!(fit.rejected.is_none(), "{:?}", fit.rejected);
+        assert!((fit.wave_efficiency.value - 0.6).abs() < 0.01, "η {}", fit.wave_efficiency.value);
     }
 
     #[test]
