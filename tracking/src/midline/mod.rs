@@ -374,6 +374,9 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
     // Where the fall stops short of 5 % (the ridge ran into something), its lowest point.
     let lowest = (hi_idx..m.len()).min_by(|&i, &j| m[i].1.total_cmp(&m[j].1)).filter(|&i| m[i].1 < 0.2 * peak && i > hi_idx);
     let Some(lo_idx) = first_below(hi_idx, 0.05 * peak).or(lowest) else { return blunt() };
+    if let Some(s_tip) = faint_part_end(seg, &samples[hi_idx..], half) {
+        return Some((s_tip, samples));
+    }
     let (s_hi, s_lo) = (m[hi_idx].0, m[lo_idx].0);
     let tip_s = if s_lo - s_hi < 3.0 {
         // Blunt: the fall is the blur's; the edge is half-way down.
@@ -394,6 +397,48 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
     // The tip cannot lie past where the mass has ended.
     let s_end = m.iter().skip(lo_idx).find(|(_, v)| *v < 0.03 * peak).map(|(s, _)| *s).unwrap_or(m[m.len() - 1].0);
     Some((tip_s.min(s_end + 1.0), samples))
+}
+
+/// Where a faint part at the body's end stops (arc position along `samples`, px), when it is
+/// one: a larva's thin tail behind its dark trunk is a long plateau of faint mass that ends in
+/// a step to the field, not a taper, and its mass lies near any fixed fraction of the trunk's
+/// over its whole length, so one noisy sample decides where it crosses. Here the brightness
+/// along the ridge's centre (±1.5 px across: matched to a thin part, against the ±reach sum's
+/// noise) is fitted with a step — a level, then the field's — over the samples from where the
+/// mass fell under 30 % of the plateau (`samples`), continued 12 px straight on past the last
+/// one. It is a faint part when the level before the step is flat (it falls by under half of
+/// itself along its length, where a taper falls by all of it), over two half-widths long, and
+/// stands over 3 noise σ above the field's.
+fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f64> {
+    let (&(s_last, p_last, n_last), _) = samples.split_last()?;
+    let along = [n_last[1], -n_last[0]];
+    let centre = |p: [f64; 2], n: [f64; 2]| (-2..=2).map(|j| seg.diff_at(p[0] + 0.75 * j as f64 * n[0], p[1] + 0.75 * j as f64 * n[1])).sum::<f64>() / 5.0;
+    let mut prof: Vec<(f64, f64)> = samples.iter().map(|(s, p, n)| (*s, centre(*p, *n))).collect();
+    for d in 1..=12 {
+        let d = d as f64;
+        prof.push((s_last + d, centre([p_last[0] + d * along[0], p_last[1] + d * along[1]], n_last)));
+    }
+    let n = prof.len();
+    if n < 12 {
+        return None;
+    }
+    // Prefix sums for the two levels' squared errors at every split.
+    let (mut c1, mut c2) = (vec![0.0; n + 1], vec![0.0; n + 1]);
+    for (i, (_, v)) in prof.iter().enumerate() {
+        c1[i + 1] = c1[i] + v;
+        c2[i + 1] = c2[i] + v * v;
+    }
+    let sse = |a: usize, b: usize| c2[b] - c2[a] - (c1[b] - c1[a]).powi(2) / (b - a) as f64;
+    let j = (3..n - 3).min_by(|&x, &y| (sse(0, x) + sse(x, n)).total_cmp(&(sse(0, y) + sse(y, n))))?;
+    let (level, field) = (c1[j] / j as f64, (c1[n] - c1[j]) / (n - j) as f64);
+    let length = prof[j - 1].0 - prof[0].0;
+    let sigma = seg.noise_sigma as f64 / 5f64.sqrt();
+    let (ms, mv) = (prof[..j].iter().map(|p| p.0).sum::<f64>() / j as f64, level);
+    let sxy: f64 = prof[..j].iter().map(|p| (p.0 - ms) * (p.1 - mv)).sum();
+    let sxx: f64 = prof[..j].iter().map(|p| (p.0 - ms).powi(2)).sum();
+    let fall = -(sxy / sxx.max(1e-9)) * length;
+    let faint = length >= 2.0 * half + 2.0 && fall < 0.5 * level && level - field > 3.0 * sigma;
+    faint.then(|| 0.5 * (prof[j - 1].0 + prof[j].0))
 }
 
 /// Principal axis of the positive difference within `radius` of `c` (unit vector, sign free).
@@ -516,5 +561,38 @@ mod tests {
             let tip = *ridge.last().unwrap();
             assert!(tip[0] <= hook[0][0] + 1.0, "from {:?}: tip {tip:?}, ridge {ridge:?}", hook[0]);
         }
+    }
+
+    /// A trunk with a faint thin tail behind it (a larva's): 40 px of tail at a fifth of the
+    /// trunk's contrast, ±1.5 px wide, ending at x = 120, on noise of σ 2 per pixel. From a
+    /// path that stops 10 px short of it, the tip is found within 3 px of the tail's end over
+    /// eight seeds of the noise (read off the fall of the mass instead, up to 36 px off).
+    #[test]
+    fn a_faint_tail_ends_where_its_plateau_steps_down() {
+        let (w, h) = (160usize, 100usize);
+        let mut worst: f64 = 0.0;
+        for seed in 0..8u64 {
+            let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
+            let mut noise = || {
+                // Sum of four uniforms: near-normal, σ 2.
+                (0..4).map(|_| { state ^= state << 13; state ^= state >> 7; state ^= state << 17; (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 }).sum::<f64>() * 2.0 * 3f64.sqrt()
+            };
+            let mut diff = vec![0f32; w * h];
+            for y in 0..h {
+                for x in 0..w {
+                    let (fx, fy) = (x as f64, y as f64);
+                    let trunk = if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / 4.0).powi(2)).max(0.0) * 50.0 } else { 0.0 };
+                    let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { 10.0 } else { 0.0 };
+                    diff[y * w + x] = (trunk.max(tail) + noise()) as f32;
+                }
+            }
+            let mask = (0..w * h).map(|i| { let (x, y) = ((i % w) as f64, (i / w) as f64); (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= 3.0) || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0)) as u8 }).collect();
+            let seg = Segmentation { roi: Rect::full(w, h), diff, mask, body: None, flags: Flags::default(), noise_sigma: 2.0 };
+            let inward: Vec<[f64; 2]> = (0..=45).map(|i| [110.0 - 2.0 * i as f64, 50.0]).collect();
+            let ridge = find_tip_path(&seg, &inward, 3.0);
+            let tip = *ridge.last().unwrap();
+            worst = worst.max((tip[0] - 120.0).abs());
+        }
+        assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 }
