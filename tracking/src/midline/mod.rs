@@ -407,8 +407,8 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
 /// noise) is fitted with a step — a level, then the field's — over the samples from where the
 /// mass fell under 30 % of the plateau (`samples`), continued 12 px straight on past the last
 /// one. It is a faint part when the level before the step is flat (it falls by under half of
-/// itself along its length, where a taper falls by all of it), over two half-widths long, and
-/// stands over 3 noise σ above the field's.
+/// itself along its length, where a taper falls by all of it), over four half-widths long (a
+/// tapered end read flat through the noise is 2–3), and stands over 3 noise σ above the field's.
 fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f64> {
     let (&(s_last, p_last, n_last), _) = samples.split_last()?;
     let along = [n_last[1], -n_last[0]];
@@ -437,7 +437,7 @@ fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f
     let sxy: f64 = prof[..j].iter().map(|p| (p.0 - ms) * (p.1 - mv)).sum();
     let sxx: f64 = prof[..j].iter().map(|p| (p.0 - ms).powi(2)).sum();
     let fall = -(sxy / sxx.max(1e-9)) * length;
-    let faint = length >= 2.0 * half + 2.0 && fall < 0.5 * level && level - field > 3.0 * sigma;
+    let faint = length >= 4.0 * half && fall < 0.5 * level && level - field > 3.0 * sigma;
     faint.then(|| 0.5 * (prof[j - 1].0 + prof[j].0))
 }
 
