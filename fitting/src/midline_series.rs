@@ -4,6 +4,13 @@
 use sandswim_tracking::Flags;
 use std::path::Path;
 
+/// A frame's stations that were found (finite), in order: a body part another tracker lost in
+/// one frame (below its likelihood cutoff, or not tracked) is NaN there and is left out of that
+/// frame's fits, station by station, while the frame keeps its others.
+pub fn found_stations(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
+    p.iter().copied().filter(|q| q[0].is_finite() && q[1].is_finite()).collect()
+}
+
 /// The mean of a frame's stations.
 pub fn centroid(p: &[[f64; 2]]) -> [f64; 2] {
     let n = p.len() as f64;

@@ -3,7 +3,7 @@
 //! for long runs, and the thesis' acceptance rules.
 
 use crate::centroid_path::{forward_speed, mean_path, turn_deg};
-use crate::midline_series::{anchored_centroid, MidlineSeries};
+use crate::midline_series::{anchored_centroid, found_stations, MidlineSeries};
 use crate::sinusoid::{fit_frame, FrameWave};
 use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
 use serde::Serialize;
@@ -191,17 +191,23 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     if usable.len() < 8 {
         return Err(format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()));
     }
-    let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(series.stations(i))).collect();
+    let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(&found_stations(series.stations(i)))).collect();
     let midline_length = median(&mut lengths.clone());
     // Frames whose line is over 15 % short of the run's median are cut (by the frame's border,
-    // the field's edge, a faint part lost): the fit uses the whole ones.
-    let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length).collect();
+    // the field's edge, a faint part lost): the fit uses the whole ones. (Where an end station is
+    // missing — a body part another tracker lost — the line is short by a known part, not cut
+    // at an unknown place: the frame keeps its other stations.)
+    let ends_found = |j: usize| {
+        let st = series.stations(usable[j]);
+        [st[0], st[st.len() - 1]].iter().all(|q| q[0].is_finite() && q[1].is_finite())
+    };
+    let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length || !ends_found(j)).collect();
     let mut notes = Vec::new();
     if whole.len() < usable.len() {
         notes.push(format!("{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)", usable.len() - whole.len(), usable.len(), midline_length));
     }
     // C-bends (a C-start's curl) are not a steady wave: flagged, and the bouts split at them.
-    let c_bend_frames: Vec<(f64, f64)> = usable.iter().map(|&i| (series.t_s[i], crate::c_bend::bend_deg(series.stations(i)))).filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG).collect();
+    let c_bend_frames: Vec<(f64, f64)> = usable.iter().map(|&i| (series.t_s[i], crate::c_bend::bend_deg(&found_stations(series.stations(i))))).filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG).collect();
     let c_bend_times: Vec<f64> = c_bend_frames.iter().map(|c| c.0).collect();
     let c_bends: Vec<(f64, f64)> = {
         let all_t: Vec<f64> = usable.iter().map(|&i| series.t_s[i]).collect();
@@ -220,7 +226,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     }
     // The body's position: the centroid of its median length from the snout (see
     // `anchored_centroid`: the tail tip a tracker finds comes and goes).
-    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| anchored_centroid(series.stations(i), midline_length)).collect();
+    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| anchored_centroid(&found_stations(series.stations(i)), midline_length)).collect();
     let (first, last) = (cents[0], cents[cents.len() - 1]);
     let d = [last[0] - first[0], last[1] - first[1]];
     let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
@@ -231,7 +237,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
         let (mut ux, mut uy) = (0.0, 0.0);
         for &i in &usable {
-            let s = series.stations(i);
+            let s = found_stations(series.stations(i));
             let (dx, dy) = (s[0][0] - s[s.len() - 1][0], s[0][1] - s[s.len() - 1][1]);
             let l = dx.hypot(dy).max(1e-12);
             (ux, uy) = (ux + dx / l, uy + dy / l);
@@ -248,10 +254,11 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             // Fitted in the frame of the tail-to-head chord (parallel to the wave's axis for a
             // whole number of periods, whatever the body's yaw); the yaw is the chord's angle
             // plus the fit's residual tilt.
-            let (head, tail) = (body[0], body[body.len() - 1]);
+            let shown = found_stations(&body);
+            let (&head, &tail) = (shown.first()?, shown.last()?);
             let chord = (head[1] - tail[1]).atan2(head[0] - tail[0]);
             let chord = if chord.abs() < 1.2 { chord } else { 0.0 };
-            let turned: Vec<[f64; 2]> = body.iter().map(|p| rotate(*p, -chord)).collect();
+            let turned: Vec<[f64; 2]> = shown.iter().map(|p| rotate(*p, -chord)).collect();
             fit_frame(&turned).map(|mut wave| {
                 wave.yaw += chord;
                 Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, chord, length }
@@ -262,7 +269,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
     }
     // Bouts: where the body rests between them, only the one with the most motion is fitted.
-    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
+    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| found_stations(&f.body).iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
     let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
     let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
     let frame_dt = median(&mut fdt);
@@ -271,7 +278,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     // little in them).
     let half_beat = {
         let k = framed[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k).map(|s| framed.windows(2).map(|w| w[1].body[s][1] - w[0].body[s][1]).collect()).collect();
+        let series: Vec<Vec<f64>> = (k / 2..k).map(|s| framed.windows(2).map(|w| w[1].body[s][1] - w[0].body[s][1]).collect::<Vec<f64>>()).filter(|v| v.iter().all(|d| d.is_finite())).collect();
         let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
         crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12)).map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
     };
@@ -294,7 +301,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         }
     }
     // Head first means the head leads along the travel axis.
-    let leads = framed.iter().filter(|f| f.body[0][0] > f.body[f.body.len() - 1][0]).count();
+    let leads = framed.iter().filter(|f| { let b = found_stations(&f.body); b[0][0] > b[b.len() - 1][0] }).count();
     if leads * 2 < framed.len() {
         notes.push("station 0 trails the motion in most frames: the animal backs up, or head and tail are swapped".into());
     }
@@ -330,7 +337,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         // motion, both ways round, and keep the best.
         let ts: Vec<f64> = in_window.iter().map(|f| f.t).collect();
         let k = in_window[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).map(|s| in_window.iter().map(|f| f.body[s][1]).collect()).collect();
+        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).map(|s| in_window.iter().map(|f| f.body[s][1]).collect::<Vec<f64>>()).filter(|v| v.iter().all(|y| y.is_finite())).collect();
         let nyquist = 0.5 / dt.max(1e-12);
         if let Some(fd) = crate::periodogram::dominant_frequency(&ts, &series, 1.0 / (ts[ts.len() - 1] - ts[0]).max(dt), 0.95 * nyquist) {
             for sign in [1.0, -1.0] {
@@ -479,7 +486,7 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
     let pts: Vec<FramePoints> = frames
         .iter()
         .zip(start_yaws)
-        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
+        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: found_stations(&f.body[..f.body.len() - tail_left_out(f.body.len())]), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
         .collect();
     // Two starts, the better kept: each frame turned by its own fit's yaw, and by its chord's
     // alone. One frame cannot tell a turned body from a longer wave, so at high A/λ its own
@@ -602,6 +609,32 @@ mod tests {
         assert!(fit.window_s.1 <= a + 1e-9 || fit.window_s.0 >= b - 1e-9, "window {:?}", fit.window_s);
         assert!(fit.rejected.is_none(), "{:?}", fit.rejected);
         assert!((fit.wave_efficiency.value - 0.6).abs() < 0.01, "η {}", fit.wave_efficiency.value);
+    }
+
+    /// Another tracker's body points, one in eight lost at random (ends included): each frame
+    /// keeps its others, and the fit is the complete run's within its standard errors.
+    #[test]
+    fn missing_stations_are_left_out_one_by_one() {
+        let (full, _, _) = ideal_run(0.2, 1.0, 2.0, 0.6, 100.0, 3.0, 0.3);
+        let mut holed = full.clone();
+        let mut state: u64 = 0x2545_F491_4F6C_DD1D;
+        let mut lost = 0;
+        for p in holed.xy_mm.iter_mut() {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            if state % 8 == 0 {
+                *p = [f64::NAN, f64::NAN];
+                lost += 1;
+            }
+        }
+        assert!(lost > holed.xy_mm.len() / 10, "{lost}");
+        let (a, b) = (fit_run(&full, &Acceptance::default()).unwrap(), fit_run(&holed, &Acceptance::default()).unwrap());
+        assert!(b.rejected.is_none(), "{:?}", b.rejected);
+        assert_eq!(b.frames_usable, a.frames_usable);
+        for (name, x, y) in [("A", a.amplitude_mm, b.amplitude_mm), ("λ", a.wavelength_mm, b.wavelength_mm), ("f", a.frequency_hz, b.frequency_hz), ("η", a.wave_efficiency, b.wave_efficiency)] {
+            assert!((x.value - y.value).abs() <= 2.0 * x.se.max(y.se).max(1e-9 * x.value.abs()), "{name}: {} ± {} complete, {} ± {} with points lost", x.value, x.se, y.value, y.se);
+        }
     }
 
     #[test]

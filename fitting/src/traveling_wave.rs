@@ -336,7 +336,10 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     // Residual correlations: along the body within frames, and in time at each station.
     let k = frames[0].xy.len();
     let same_k = frames.iter().all(|f| f.xy.len() == k);
-    let rho_s = lag_one((0..frames.len()).flat_map(|fi| (1..k).map(move |i| (fi, i))).map(|(fi, i)| (res[fi * k + i - 1], res[fi * k + i])));
+    // Each frame's first residual (frames may hold different counts: stations another tracker
+    // lost are left out).
+    let starts: Vec<usize> = frames.iter().scan(0, |at, f| { let s = *at; *at += f.xy.len(); Some(s) }).collect();
+    let rho_s = lag_one(frames.iter().zip(&starts).flat_map(|(f, &s0)| (1..f.xy.len()).map(move |i| (s0 + i - 1, s0 + i))).map(|(a, b)| (res[a], res[b])));
     let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
     let rss = normal.rss;
     let sigma2 = rss / (n - active - if fit_yaws { frames.len() } else { 0 }) as f64;
