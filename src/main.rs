@@ -6,6 +6,7 @@ mod bench_fitting;
 mod compare;
 mod demo;
 mod fit;
+mod fit_points;
 mod groups;
 mod process;
 mod progress;
@@ -111,6 +112,43 @@ enum Command {
         /// Where the table goes (default SIM_OUT/compare.csv).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Fit body points tracked by another program (DeepLabCut CSV, XMALab 2D points CSV) or a
+    /// sandswim midlines.csv: parts snout to tail through the same fitter, acceptance rules and
+    /// outputs as `process` (OUT/summary.csv, OUT/<name>/fit.json). Lost points (under the
+    /// likelihood cutoff, or untracked) are left out of their frame alone.
+    Fit {
+        /// The points file.
+        points: PathBuf,
+        /// dlc, xmalab or midlines.
+        #[arg(long, value_parser = ["dlc", "xmalab", "midlines"])]
+        format: String,
+        /// Frame rate (frames per second): the rows of a points file are frames.
+        #[arg(long)]
+        fps: Option<f64>,
+        /// Scale (mm per pixel) of the points.
+        #[arg(long)]
+        mm_per_px: Option<f64>,
+        /// Body parts snout to tail, e.g. snout,neck,mid,tail (default: the file's order).
+        #[arg(long, value_delimiter = ',')]
+        parts: Vec<String>,
+        /// DeepLabCut: points whose likelihood is under this are lost.
+        #[arg(long, default_value_t = 0.6)]
+        pcutoff: f64,
+        /// DeepLabCut multi-animal files: the individual to fit.
+        #[arg(long)]
+        individual: Option<String>,
+        /// XMALab: the camera whose points to fit (numbered from 1).
+        #[arg(long, default_value_t = 1)]
+        camera: usize,
+        /// Flow (or belt) speed past the frame, mm/s, added to the body's own.
+        #[arg(long)]
+        medium_speed_mm_s: Option<f64>,
+        /// Acceptance: the most the path may turn over the fitted cycles (degrees).
+        #[arg(long)]
+        max_turn_deg: Option<f64>,
+        #[arg(long, short)]
+        out: PathBuf,
     },
     /// Preview segmentation and mid-line on a few sampled frames of a run, with the parameters
     /// `process` would use (images and a table), to tune run.toml before a batch.
@@ -322,6 +360,10 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => {
             demo::demo(&out, cli.quiet)
+        }
+        Command::Fit { points, format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg, out } => {
+            let opts = fit_points::PointsOptions { format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg };
+            fit_points::fit_points(&points, &out, &opts, cli.quiet)
         }
         Command::Inspect { run, out, frames, method } => process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked")),
         Command::SampleRuns { out, frames, size } => {

@@ -14,14 +14,26 @@ use sandswim_tracking::midline::distance_to_polyline;
 
 /// Each frame's activity: the 75th percentile over its stations of their distance from the
 /// previous frame's line, per second (the stations in fixed axes). The first frame takes the
-/// second's.
+/// second's. A station lost (NaN) in either frame is left out, and the previous line is not
+/// drawn across its lost stations: a chord across a bent body's missing point lies far off the
+/// body and would read as motion.
 pub fn activity(stations: &[&[[f64; 2]]], t: &[f64]) -> Vec<f64> {
     let n = stations.len();
+    let found = |q: &[f64; 2]| q[0].is_finite() && q[1].is_finite();
     let mut out: Vec<f64> = (1..n)
         .map(|i| {
             let (a, b) = (stations[i - 1], stations[i]);
             let dt = (t[i] - t[i - 1]).abs().max(1e-12);
-            let mut d: Vec<f64> = b.iter().map(|q| distance_to_polyline(*q, a)).collect();
+            // The previous line in pieces of consecutive found stations.
+            // (A lone station is no line: it would count motion along the body.)
+            let pieces: Vec<&[[f64; 2]]> = a.split(|q| !found(q)).filter(|p| p.len() >= 2).collect();
+            let mut d: Vec<f64> = b
+                .iter()
+                .zip(a.iter().chain(std::iter::repeat(&[f64::NAN, f64::NAN])))
+                .filter(|(q, before)| found(q) && (a.len() != b.len() || found(before)))
+                .map(|(q, _)| pieces.iter().map(|p| distance_to_polyline(*q, p)).fold(f64::INFINITY, f64::min))
+                .filter(|d| d.is_finite())
+                .collect();
             d.sort_by(f64::total_cmp);
             d.get((d.len().saturating_sub(1) as f64 * 0.75).round() as usize).copied().unwrap_or(0.0) / dt
         })

@@ -110,7 +110,8 @@ impl MidlineSeries {
         MidlineSeries { k, frame: (0..n).collect(), t_s, usable: vec![true; n], xy_mm: frames.into_iter().flatten().collect() }
     }
 
-    /// Reads `midlines.csv` (columns `frame, t_s, station, …, x_mm, y_mm, quality, flags`).
+    /// Reads `midlines.csv` (columns `frame, t_s, station, …, x_mm, y_mm, quality, flags`):
+    /// sandswim's, or one written from another tracker's body points (`sandswim fit`).
     pub fn read_csv(path: &Path) -> Result<MidlineSeries, String> {
         let err = |line: u64, what: &str| format!("{}: line {line}: {what}", path.display());
         let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
@@ -130,7 +131,8 @@ impl MidlineSeries {
             if stations.len() != s.k {
                 return Err(err(line, &format!("frame {} has {} stations, earlier frames {}", s.frame.last().copied().unwrap_or(0), stations.len(), s.k)));
             }
-            s.usable.push(ok);
+            let found = found_stations(stations).len();
+            s.usable.push(ok && found >= 2 && 2 * found >= s.k);
             s.xy_mm.append(stations);
             Ok(())
         };
@@ -156,7 +158,10 @@ impl MidlineSeries {
             }
             let (x, y) = (cell(c_x), cell(c_y));
             let flags = c_flags.map(|c| Flags::parse(cell(c))).unwrap_or_default();
-            if x.is_empty() || y.is_empty() || !flags.usable() {
+            // A frame is usable when its flags allow it and it holds at least half its
+            // stations; an empty station in a usable frame is a point lost there (another
+            // tracker's), left out of that frame alone.
+            if !flags.usable() {
                 frame_ok = false;
             }
             let num = |v: &str| if v.is_empty() { Ok(f64::NAN) } else { v.parse::<f64>().map_err(|_| err(line, "`x_mm`/`y_mm` is not a number")) };

@@ -269,7 +269,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
     }
     // Bouts: where the body rests between them, only the one with the most motion is fitted.
-    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| found_stations(&f.body).iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
+    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
     let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
     let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
     let frame_dt = median(&mut fdt);
@@ -278,7 +278,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     // little in them).
     let half_beat = {
         let k = framed[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k).map(|s| framed.windows(2).map(|w| w[1].body[s][1] - w[0].body[s][1]).collect::<Vec<f64>>()).filter(|v| v.iter().all(|d| d.is_finite())).collect();
+        let series: Vec<Vec<f64>> = (k / 2..k).filter_map(|s| filled_in_time(framed.iter().map(|f| f.body[s][1]).collect())).map(|y| y.windows(2).map(|w| w[1] - w[0]).collect()).collect();
         let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
         crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12)).map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
     };
@@ -337,7 +337,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         // motion, both ways round, and keep the best.
         let ts: Vec<f64> = in_window.iter().map(|f| f.t).collect();
         let k = in_window[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).map(|s| in_window.iter().map(|f| f.body[s][1]).collect::<Vec<f64>>()).filter(|v| v.iter().all(|y| y.is_finite())).collect();
+        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).filter_map(|s| filled_in_time(in_window.iter().map(|f| f.body[s][1]).collect())).collect();
         let nyquist = 0.5 / dt.max(1e-12);
         if let Some(fd) = crate::periodogram::dominant_frequency(&ts, &series, 1.0 / (ts[ts.len() - 1] - ts[0]).max(dt), 0.95 * nyquist) {
             for sign in [1.0, -1.0] {
@@ -459,6 +459,29 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         c_bends,
         rejected,
     })
+}
+
+/// One station's series over frames with its lost values (NaN) filled in linearly between the
+/// frames either side (held at the ends), for the periodograms, which need every frame; `None`
+/// when it was lost in over half the frames.
+fn filled_in_time(mut v: Vec<f64>) -> Option<Vec<f64>> {
+    let known: Vec<usize> = (0..v.len()).filter(|&i| v[i].is_finite()).collect();
+    if known.len() * 2 < v.len() || known.is_empty() {
+        return None;
+    }
+    for i in 0..v.len() {
+        if v[i].is_finite() {
+            continue;
+        }
+        let after = known.partition_point(|&j| j < i);
+        v[i] = match (after.checked_sub(1).map(|a| known[a]), known.get(after)) {
+            (Some(a), Some(&b)) => v[a] + (v[b] - v[a]) * (i - a) as f64 / (b - a) as f64,
+            (Some(a), None) => v[a],
+            (None, Some(&b)) => v[b],
+            (None, None) => unreachable!("some are known"),
+        };
+    }
+    Some(v)
 }
 
 /// Stations at the tail's tip the joint fit leaves out: the last 5 % of the body (2 of 41). A

@@ -6,6 +6,7 @@
 //! undistorted when the run has a calibration, within the `start_s`/`end_s` window.
 
 pub mod atomic_file;
+pub mod body_points;
 pub mod calibration;
 pub mod error;
 pub mod foxglove;
