@@ -226,7 +226,21 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     }
     // The body's position: the centroid of its median length from the snout (see
     // `anchored_centroid`: the tail tip a tracker finds comes and goes).
-    let cents: Vec<[f64; 2]> = usable.iter().map(|&i| anchored_centroid(&found_stations(series.stations(i)), midline_length)).collect();
+    // A point lost in a frame (another tracker's) is filled in for the centroid alone, between
+    // the frames either side at its station: the centroid must stay a body-fixed point, and a
+    // line drawn across the lost point (or from the next part when the snout is lost) moves it.
+    let filled: Vec<Vec<[f64; 2]>> = {
+        let k = series.k;
+        let column = |s: usize, c: usize| filled_in_time(usable.iter().map(|&i| series.stations(i)[s][c]).collect());
+        let cols: Vec<Option<(Vec<f64>, Vec<f64>)>> = (0..k).map(|s| column(s, 0).zip(column(s, 1))).collect();
+        (0..usable.len())
+            .map(|j| {
+                let st = series.stations(usable[j]);
+                (0..k).map(|s| if st[s][0].is_finite() { st[s] } else { cols[s].as_ref().map_or(st[s], |(x, y)| [x[j], y[j]]) }).collect()
+            })
+            .collect()
+    };
+    let cents: Vec<[f64; 2]> = filled.iter().map(|st| anchored_centroid(&found_stations(st), midline_length)).collect();
     let (first, last) = (cents[0], cents[cents.len() - 1]);
     let d = [last[0] - first[0], last[1] - first[1]];
     let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
@@ -509,7 +523,7 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
     let pts: Vec<FramePoints> = frames
         .iter()
         .zip(start_yaws)
-        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: found_stations(&f.body[..f.body.len() - tail_left_out(f.body.len())]), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
+        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
         .collect();
     // Two starts, the better kept: each frame turned by its own fit's yaw, and by its chord's
     // alone. One frame cannot tell a turned body from a longer wave, so at high A/λ its own

@@ -149,6 +149,7 @@ fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], yaws: &'a [f64], t_mid
             let r = turned(*q, yaw);
             r[1] + f.offset[1] - tm.model(&p, r[0] + f.offset[0])
         })
+        .filter(|r| !r.is_nan())
     })
 }
 
@@ -163,8 +164,14 @@ fn active_params(frames: &[FramePoints], omega: f64) -> usize {
 /// yaw, and the residual (data − model). Turning by −ψ moves a point by ∂x/∂ψ = y′,
 /// ∂y/∂ψ = −x′ (x′, y′ before the offset), so the model minus the data changes by x′ + F′ y′.
 fn for_each_point(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit: impl FnMut(&[f64; P], f64, f64)) {
+    for_each_station(f, p, yaw, t_mid, |_, j, jy, r| visit(j, jy, r));
+}
+
+/// As [`for_each_point`], with each point's station (its index in the frame's `xy`); lost
+/// points (NaN) are skipped.
+fn for_each_station(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit: impl FnMut(usize, &[f64; P], f64, f64)) {
     let tm = Temporal::at(p, f.t_s - t_mid);
-    for q in &f.xy {
+    for (station, q) in f.xy.iter().enumerate().filter(|(_, q)| q[0].is_finite() && q[1].is_finite()) {
         let t = turned(*q, yaw);
         let (x, y) = (t[0] + f.offset[0], t[1] + f.offset[1]);
         let (su, cu) = tm.phase(p, x).sin_cos();
@@ -176,7 +183,7 @@ fn for_each_point(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit
             let (s, c) = (tm.h[2 * m], tm.h[2 * m + 1]);
             j[5 + 4 * m..9 + 4 * m].copy_from_slice(&[g * s, g * c, s, c]);
         }
-        visit(&j, t[0] + p[2] * g * t[1], r);
+        visit(station, &j, t[0] + p[2] * g * t[1], r);
     }
 }
 
@@ -277,7 +284,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         return None;
     }
     let t_mid = frames.iter().map(|f| f.t_s).sum::<f64>() / frames.len() as f64;
-    let n: usize = frames.iter().map(|f| f.xy.len()).sum();
+    let n: usize = frames.iter().map(|f| f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()).count()).sum();
     let unknowns = active_params(frames, omega0) + if fit_yaws { frames.len() } else { 0 };
     if n <= 2 * unknowns {
         return None;
@@ -293,7 +300,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let mut v = nalgebra::Vector3::<f64>::zeros();
         for f in frames {
             let dt = f.t_s - t_mid;
-            for q in &f.xy {
+            for q in f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()) {
                 let t = turned(*q, f.yaw);
                 let (s, c) = (k0 * (t[0] + f.offset[0]) + omega0 * dt).sin_cos();
                 let row = nalgebra::Vector3::new(s, c, 1.0);
@@ -333,14 +340,23 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         }
     }
     let res: Vec<f64> = residuals(frames, &p, &yaws, t_mid).collect();
-    // Residual correlations: along the body within frames, and in time at each station.
+    // Residual correlations: along the body within frames, and in time at each station, from
+    // the residuals on the frames × stations grid (NaN where a point was lost: pairs with a
+    // lost point are left out).
     let k = frames[0].xy.len();
     let same_k = frames.iter().all(|f| f.xy.len() == k);
-    // Each frame's first residual (frames may hold different counts: stations another tracker
-    // lost are left out).
+    let grid: Vec<f64> = {
+        let mut g = Vec::with_capacity(frames.len() * k);
+        let mut next = res.iter();
+        for f in frames {
+            g.extend(f.xy.iter().map(|q| if q[0].is_finite() && q[1].is_finite() { *next.next().expect("a residual per found point") } else { f64::NAN }));
+        }
+        g
+    };
     let starts: Vec<usize> = frames.iter().scan(0, |at, f| { let s = *at; *at += f.xy.len(); Some(s) }).collect();
-    let rho_s = lag_one(frames.iter().zip(&starts).flat_map(|(f, &s0)| (1..f.xy.len()).map(move |i| (s0 + i - 1, s0 + i))).map(|(a, b)| (res[a], res[b])));
-    let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (res[(fi - 1) * k + i], res[fi * k + i]))) } else { 0.0 };
+    let both = |(a, b): (f64, f64)| !a.is_nan() && !b.is_nan();
+    let rho_s = lag_one(frames.iter().zip(&starts).flat_map(|(f, &s0)| (1..f.xy.len()).map(move |i| (s0 + i - 1, s0 + i))).map(|(a, b)| (grid[a], grid[b])).filter(|&p| both(p)));
+    let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (grid[(fi - 1) * k + i], grid[fi * k + i])).filter(|&p| both(p))) } else { 0.0 };
     let rss = normal.rss;
     let sigma2 = rss / (n - active - if fit_yaws { frames.len() } else { 0 }) as f64;
     // The shared parameters' covariance, with the yaws' uncertainty carried and the residuals'
@@ -353,7 +369,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
         normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation)
     };
-    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
+    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()).map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
     let mean = placed.iter().sum::<f64>() / n as f64;
     let tss: f64 = placed.iter().map(|y| (y - mean).powi(2)).sum();
     let amplitude = p[0].hypot(p[1]);
@@ -397,13 +413,14 @@ fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bo
     let mut e = vec![0.0; active * n]; // column-major: e[c * n + i]
     let mut y = vec![0.0; k];
     for (fi, f) in frames.iter().enumerate() {
-        let mut s = 0;
-        for_each_point(f, p, yaws[fi], t_mid, |j, jy, _| {
+        // A lost point's row stays zero: the sandwich then weighs the found points' residual
+        // correlation alone (Σ's block of the found points).
+        y.iter_mut().for_each(|v| *v = 0.0);
+        for_each_station(f, p, yaws[fi], t_mid, |s, j, jy, _| {
             for c in 0..active {
                 e[c * n + fi * k + s] = j[c];
             }
             y[s] = jy;
-            s += 1;
         });
         if fit_yaws {
             // This frame's yaw eliminated: each column less its projection on y_f.
