@@ -1,4 +1,4 @@
-//! `sandswim fit POINTS`: body points tracked by another program (DeepLabCut, XMALab) or a
+//! `sandswim fit POINTS`: body points tracked by another program (DeepLabCut, SLEAP, XMALab) or a
 //! sandswim `midlines.csv`, snout to tail, through the same fitter, acceptance rules and outputs
 //! as `process`: OUT/summary.csv, OUT/<name>/fit.json and, for points, OUT/<name>/midlines.csv
 //! (the parts as stations, empty where a point was lost).
@@ -6,22 +6,22 @@
 use crate::fit::{write_fit_json, Fitted};
 use anyhow::{bail, Context};
 use sandswim_fitting::{fit_run_in_medium, Acceptance, MidlineSeries};
-use sandswim_ingest::body_points::{dlc_csv, xmalab_csv, BodyPoints};
+use sandswim_ingest::body_points::{dlc_csv, sleap_h5, xmalab_csv, BodyPoints};
 use sandswim_reports::{write_row_json, write_summary_csv, RunStatus, SummaryRow};
 use std::collections::BTreeMap;
 use std::path::Path;
 
 /// What `sandswim fit` was told.
 pub struct PointsOptions {
-    /// `dlc`, `xmalab` or `midlines`.
+    /// `dlc`, `sleap`, `xmalab` or `midlines`.
     pub format: String,
     pub fps: Option<f64>,
     pub mm_per_px: Option<f64>,
     /// Parts snout to tail (default: the file's order).
     pub parts: Vec<String>,
-    /// DeepLabCut: points of lower likelihood are lost.
+    /// DeepLabCut, SLEAP: points of lower likelihood (score) are lost.
     pub pcutoff: f64,
-    /// DeepLabCut multi-animal files: the individual to fit.
+    /// DeepLabCut multi-animal files, SLEAP files of several tracks: the one to fit.
     pub individual: Option<String>,
     /// XMALab: the camera (from 1).
     pub camera: usize,
@@ -42,8 +42,9 @@ fn read_series(points: &Path, opts: &PointsOptions) -> anyhow::Result<(MidlineSe
     }
     let raw = match opts.format.as_str() {
         "dlc" => dlc_csv::read(points, opts.pcutoff, opts.individual.as_deref()),
+        "sleap" => sleap_h5::read(points, opts.pcutoff, opts.individual.as_deref()),
         "xmalab" => xmalab_csv::read(points, opts.camera),
-        other => bail!("--format {other}: expected dlc, xmalab or midlines (SLEAP files: export them to DeepLabCut's CSV)"),
+        other => bail!("--format {other}: expected dlc, sleap, xmalab or midlines"),
     }
     .map_err(anyhow::Error::msg)?;
     let raw: BodyPoints = if opts.parts.is_empty() { raw } else { raw.select(&opts.parts).map_err(anyhow::Error::msg)? };

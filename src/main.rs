@@ -113,15 +113,15 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
-    /// Fit body points tracked by another program (DeepLabCut CSV, XMALab 2D points CSV) or a
-    /// sandswim midlines.csv: parts snout to tail through the same fitter, acceptance rules and
+    /// Fit body points tracked by another program (DeepLabCut CSV, SLEAP analysis HDF5, XMALab
+    /// 2D points CSV) or a sandswim midlines.csv: parts snout to tail through the same fitter, acceptance rules and
     /// outputs as `process` (OUT/summary.csv, OUT/<name>/fit.json). Lost points (under the
     /// likelihood cutoff, or untracked) are left out of their frame alone.
     Fit {
         /// The points file.
         points: PathBuf,
-        /// dlc, xmalab or midlines.
-        #[arg(long, value_parser = ["dlc", "xmalab", "midlines"])]
+        /// dlc, sleap, xmalab or midlines.
+        #[arg(long, value_parser = ["dlc", "sleap", "xmalab", "midlines"])]
         format: String,
         /// Frame rate (frames per second): the rows of a points file are frames.
         #[arg(long)]
@@ -132,10 +132,10 @@ enum Command {
         /// Body parts snout to tail, e.g. snout,neck,mid,tail (default: the file's order).
         #[arg(long, value_delimiter = ',')]
         parts: Vec<String>,
-        /// DeepLabCut: points whose likelihood is under this are lost.
+        /// DeepLabCut, SLEAP: points whose likelihood (score) is under this are lost.
         #[arg(long, default_value_t = 0.6)]
         pcutoff: f64,
-        /// DeepLabCut multi-animal files: the individual to fit.
+        /// DeepLabCut multi-animal files: the individual to fit; SLEAP: the track.
         #[arg(long)]
         individual: Option<String>,
         /// XMALab: the camera whose points to fit (numbered from 1).

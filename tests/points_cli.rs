@@ -1,7 +1,8 @@
 //! `sandswim fit POINTS`: body points from other trackers through the fitter. A rendered run is
-//! tracked by `process`; its mid-lines are then written as a DeepLabCut CSV and an XMALab 2D
-//! points CSV (ten parts snout to tail, one point in eleven lost), and fitted from those: A, λ, f and η
-//! agree with the fit from the frames within their standard errors. Bad points files get named
+//! tracked by `process`; its mid-lines are then written as a DeepLabCut CSV, a SLEAP analysis
+//! HDF5 and an XMALab 2D points CSV (ten parts snout to tail, one point in eleven lost), and
+//! fitted from those: A, λ, f and η agree with the fit from the frames within their standard
+//! errors. Bad points files get named
 //! errors and leave nothing that looks complete.
 
 use assert_cmd::Command;
@@ -89,6 +90,28 @@ fn write_xmalab(lines: &[(usize, Vec<[f64; 2]>)], path: &Path) {
     std::fs::write(path, s).unwrap();
 }
 
+/// SLEAP's analysis layout: `tracks` 1 × 2 × nodes × frames (NaN where lost), `point_scores`
+/// 1 × nodes × frames, fixed-length byte-string `node_names`.
+fn write_sleap(lines: &[(usize, Vec<[f64; 2]>)], path: &Path) {
+    use hdf5_metno::types::FixedAscii;
+    let f = hdf5_metno::File::create(path).unwrap();
+    let names: Vec<FixedAscii<16>> = PARTS.iter().map(|p| FixedAscii::from_ascii(p.as_bytes()).unwrap()).collect();
+    f.new_dataset_builder().with_data(&names).create("node_names").unwrap();
+    let (n, frames) = (PARTS.len(), lines.len());
+    let (mut xy, mut score) = (vec![f64::NAN; 2 * n * frames], vec![0.0; n * frames]);
+    for (fi, (frame, st)) in lines.iter().enumerate() {
+        for (j, q) in parts_of(st).enumerate() {
+            if !lost(*frame, j) {
+                xy[j * frames + fi] = q[0];
+                xy[(n + j) * frames + fi] = q[1];
+                score[j * frames + fi] = 0.9;
+            }
+        }
+    }
+    f.new_dataset::<f64>().shape((1, 2, n, frames)).create("tracks").unwrap().write_raw(&xy).unwrap();
+    f.new_dataset::<f64>().shape((1, n, frames)).create("point_scores").unwrap().write_raw(&score).unwrap();
+}
+
 #[test]
 fn points_from_other_trackers_fit_as_the_frames_do() {
     let tmp = tempfile::tempdir().unwrap();
@@ -102,10 +125,11 @@ fn points_from_other_trackers_fit_as_the_frames_do() {
     assert_eq!(frames["status"], "ok", "{frames:?}");
     let lines = midlines_px(&out.join(run).join("midlines.csv"));
     // (XMALab numbers its rows from 1: its times run 1/fps later, which moves no fitted value.)
-    let (dlc, xma) = (tmp.path().join("swim_dlc.csv"), tmp.path().join("swim_xma.csv"));
+    let (dlc, xma, sleap) = (tmp.path().join("swim_dlc.csv"), tmp.path().join("swim_xma.csv"), tmp.path().join("swim_sleap.h5"));
     write_dlc(&lines, &dlc);
     write_xmalab(&lines, &xma);
-    for (file, format) in [(&dlc, "dlc"), (&xma, "xmalab")] {
+    write_sleap(&lines, &sleap);
+    for (file, format) in [(&dlc, "dlc"), (&xma, "xmalab"), (&sleap, "sleap")] {
         let fit_out = tmp.path().join(format!("fit-{format}"));
         sandswim().arg("fit").arg(file).args(["--format", format, "--fps", "250", "--mm-per-px", "0.5", "--out"]).arg(&fit_out).assert().success();
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();

@@ -1,10 +1,12 @@
-//! Body points tracked by another program (DeepLabCut, XMALab): named parts along the body,
+//! Body points tracked by another program (DeepLabCut, SLEAP, XMALab): named parts along the body,
 //! snout to tail, per frame, in pixels. A part lost in a frame (below the tracker's likelihood
 //! cutoff, or not tracked) is NaN there; the fitter leaves it out of that frame alone.
 //!
-//! Readers: [`dlc_csv`] (DeepLabCut's CSV), [`xmalab_csv`] (XMALab's 2D points CSV).
+//! Readers: [`dlc_csv`] (DeepLabCut's CSV), [`sleap_h5`] (SLEAP's analysis HDF5),
+//! [`xmalab_csv`] (XMALab's 2D points CSV).
 
 pub mod dlc_csv;
+pub mod sleap_h5;
 pub mod xmalab_csv;
 
 use std::path::{Path, PathBuf};
