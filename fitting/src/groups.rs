@@ -85,66 +85,16 @@ pub fn welch_t_test(a: &[f64], b: &[f64]) -> Option<(f64, f64, f64)> {
     Some((t, df, student_t_two_sided_p(t, df)))
 }
 
-/// P(|T| > |t|) for Student's t with `df` degrees of freedom: I_{df/(df+t²)}(df/2, 1/2).
+/// P(|T| > |t|) for Student's t with `df` degrees of freedom (statrs).
 pub fn student_t_two_sided_p(t: f64, df: f64) -> f64 {
-    regularized_incomplete_beta(df / (df + t * t), 0.5 * df, 0.5)
-}
-
-/// I_x(a, b) by its continued fraction (modified Lentz; Numerical Recipes §6.4).
-pub fn regularized_incomplete_beta(x: f64, a: f64, b: f64) -> f64 {
-    if x <= 0.0 {
-        return 0.0;
-    }
-    if x >= 1.0 {
+    use statrs::distribution::{ContinuousCDF, StudentsT};
+    if t == 0.0 {
         return 1.0;
     }
-    let ln_front = ln_gamma(a + b) - ln_gamma(a) - ln_gamma(b) + a * x.ln() + b * (1.0 - x).ln();
-    if x > (a + 1.0) / (a + b + 2.0) {
-        return 1.0 - regularized_incomplete_beta(1.0 - x, b, a);
+    match StudentsT::new(0.0, 1.0, df) {
+        Ok(d) => (2.0 * d.sf(t.abs())).clamp(0.0, 1.0),
+        Err(_) => f64::NAN,
     }
-    let tiny = 1e-300;
-    let (mut c, mut d) = (1.0, 1.0 - (a + b) * x / (a + 1.0));
-    if d.abs() < tiny {
-        d = tiny;
-    }
-    d = 1.0 / d;
-    let mut h = d;
-    for m in 1..300 {
-        let m = m as f64;
-        let num = m * (b - m) * x / ((a + 2.0 * m - 1.0) * (a + 2.0 * m));
-        for step in 0..2 {
-            let num = if step == 0 { num } else { -(a + m) * (a + b + m) * x / ((a + 2.0 * m) * (a + 2.0 * m + 1.0)) };
-            d = 1.0 + num * d;
-            if d.abs() < tiny {
-                d = tiny;
-            }
-            c = 1.0 + num / c;
-            if c.abs() < tiny {
-                c = tiny;
-            }
-            d = 1.0 / d;
-            h *= d * c;
-        }
-        if (d * c - 1.0).abs() < 1e-15 {
-            break;
-        }
-    }
-    (ln_front.exp() * h / a).clamp(0.0, 1.0)
-}
-
-/// ln Γ(x), Lanczos approximation (g = 7, n = 9).
-fn ln_gamma(x: f64) -> f64 {
-    const C: [f64; 9] = [0.999_999_999_999_809_9, 676.520_368_121_885_1, -1_259.139_216_722_402_8, 771.323_428_777_653_1, -176.615_029_162_140_6, 12.507_343_278_686_905, -0.138_571_095_265_720_12, 9.984_369_578_019_572e-6, 1.505_632_735_149_311_6e-7];
-    if x < 0.5 {
-        return (std::f64::consts::PI / (std::f64::consts::PI * x).sin()).ln() - ln_gamma(1.0 - x);
-    }
-    let x = x - 1.0;
-    let mut a = C[0];
-    let t = x + 7.5;
-    for (i, c) in C.iter().enumerate().skip(1) {
-        a += c / (x + i as f64);
-    }
-    0.5 * (2.0 * std::f64::consts::PI).ln() + (x + 0.5) * t.ln() - t + a.ln()
 }
 
 #[cfg(test)]
@@ -156,6 +106,9 @@ mod tests {
         // Two-sided p for t = 2.228 with 10 df is 0.05; t = 1.96 with a huge df ≈ 0.05.
         assert!((student_t_two_sided_p(2.228, 10.0) - 0.05).abs() < 2e-4);
         assert!((student_t_two_sided_p(1.96, 1e6) - 0.05).abs() < 2e-4);
+        // Tables to more digits: t = 3.169 with 10 df, p = 0.01; t = 12.706 with 1 df, p = 0.05.
+        assert!((student_t_two_sided_p(3.169, 10.0) - 0.01).abs() < 1e-5);
+        assert!((student_t_two_sided_p(12.706, 1.0) - 0.05).abs() < 1e-5);
         assert!((student_t_two_sided_p(0.0, 5.0) - 1.0).abs() < 1e-12);
         // t = 1 with 1 df (Cauchy): p = 0.5.
         assert!((student_t_two_sided_p(1.0, 1.0) - 0.5).abs() < 1e-9);
