@@ -1,5 +1,6 @@
 //! Reports: the tables sandswim writes (summary rows of every run), written atomically.
 
+pub mod charts;
 pub mod eta_chart;
 pub mod kymograph;
 pub mod parquet_table;
