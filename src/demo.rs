@@ -79,6 +79,7 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
             println!("  {}", m.display());
         }
         println!("demo finished in {:.0} s", started.elapsed().as_secs_f64());
+        println!("report: {}", results.join("report.html").display());
     }
     Ok(code)
 }

@@ -56,3 +56,36 @@ pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> an
     })?;
     Ok((gs, welch))
 }
+
+/// The groups as the report shows them: each accepted run's f and v_x/λ with their SEs, the
+/// group's η ± SE and its groups.csv columns.
+pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> Vec<sandswim_reports::html_report::ReportGroup> {
+    use sandswim_reports::charts::eta_slope::{EtaGroup, EtaPoint};
+    groups
+        .iter()
+        .map(|g| {
+            let label = if keys.is_empty() { "all runs".to_string() } else { keys.iter().zip(&g.key).map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ") };
+            let points: Vec<EtaPoint> = rows
+                .iter()
+                .filter(|r| r.status == RunStatus::Ok && keys.iter().zip(&g.key).all(|(k, v)| r.metadata.get(k).map_or("", String::as_str) == v))
+                .filter_map(|r| {
+                    let k = &r.kinematics;
+                    let (f, v, l) = (k.frequency_hz.value?, k.forward_speed_mm_s.value?, k.wavelength_mm.value?);
+                    k.wave_efficiency.value?;
+                    let rel = |x: &sandswim_reports::Value, m: f64| x.se.map_or(0.0, |s| s / m);
+                    let q = v / l;
+                    Some(EtaPoint { f, f_se: k.frequency_hz.se.unwrap_or(f64::NAN), v_over_lambda: q, v_over_lambda_se: q.abs() * rel(&k.forward_speed_mm_s, v).hypot(rel(&k.wavelength_mm, l)) })
+                })
+                .collect();
+            let s = &g.stats;
+            let pm = |m: f64, sd: f64, d: usize| if m.is_finite() { format!("{m:.d$} ± {sd:.d$}") } else { String::new() };
+            let columns = vec![
+                ("slope R²".to_string(), if s.eta_slope_r2.is_finite() { format!("{:.3}", s.eta_slope_r2) } else { String::new() }),
+                ("A/λ (mean ± SD)".to_string(), pm(s.amplitude_to_wavelength_mean, s.amplitude_to_wavelength_sd, 3)),
+                ("f (Hz, mean ± SD)".to_string(), pm(s.frequency_hz_mean, s.frequency_hz_sd, 2)),
+                ("v_x (body lengths/s, mean ± SD)".to_string(), pm(s.forward_speed_bl_s_mean, s.forward_speed_bl_s_sd, 2)),
+            ];
+            sandswim_reports::html_report::ReportGroup { eta: EtaGroup { label, points, slope: s.eta_slope, slope_se: s.eta_slope_se }, columns }
+        })
+        .collect()
+}

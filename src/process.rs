@@ -71,6 +71,8 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
     sandswim_reports::parquet_table::csv_to_parquet(&summary, &out.join("summary.parquet"))?;
     let groups_path = out.join("groups.csv");
     let (groups, welch) = crate::groups::write_groups_csv(&groups_path, &rows, group_by)?;
+    let title = format!("sandswim: {}", inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
+    let report = sandswim_reports::html_report::write_report(out, &title, &rows, &crate::groups::report_groups(&rows, group_by, &groups)).map_err(anyhow::Error::msg)?;
 
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let reused = results.iter().filter(|(_, reused)| *reused).count();
@@ -97,6 +99,7 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
             println!("  Welch's t-test on η between the two groups: t = {t:.2}, df = {df:.1}, p = {p:.2e}");
         }
         println!("groups: {}", groups_path.display());
+        println!("report: {}", report.display());
     }
     Ok((if failed > 0 { 1 } else { 0 }, rows))
 }

@@ -1,7 +1,9 @@
-//! Reports: the tables sandswim writes (summary rows of every run), written atomically.
+//! Reports: the tables sandswim writes (summary rows of every run), written atomically; the
+//! charts ([`charts`]) and the study's page ([`html_report`]).
 
 pub mod charts;
 pub mod eta_chart;
+pub mod html_report;
 pub mod kymograph;
 pub mod parquet_table;
 pub mod summary;

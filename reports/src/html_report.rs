@@ -1,0 +1,269 @@
+//! `OUT/report.html`: one self-contained page a browser opens offline (no network; styles and
+//! the table-sorting script inline, figures in `OUT/report/`, overlays linked from the runs'
+//! folders). Top: every run with its status, reason and fitted values ± SE (sortable; rejected
+//! and failed runs shown with their reasons), the groups' table and η chart. Then one section per
+//! run: what tracking decided (background, polarity, method, head), the fit's notes, overlay
+//! frames, the kymograph, the wave fitted against the data and the amplitude along the body.
+
+use crate::charts::eta_slope::{eta_slope_svg, EtaGroup};
+use crate::charts::kymograph::kymograph_svg;
+use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
+use crate::summary::{RunStatus, SummaryRow, Value};
+use sandswim_fitting::MidlineSeries;
+use sandswim_ingest::atomic_file::write_bytes_atomic;
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+
+/// One group's line in the report: its label, N, η ± SE and the runs behind its chart.
+pub struct ReportGroup {
+    pub eta: EtaGroup,
+    /// Extra columns (name, value) shown in the groups' table.
+    pub columns: Vec<(String, String)>,
+}
+
+/// Escapes text for HTML.
+pub fn escape(s: &str) -> String {
+    let mut out = String::with_capacity(s.len());
+    for c in s.chars() {
+        match c {
+            '&' => out.push_str("&amp;"),
+            '<' => out.push_str("&lt;"),
+            '>' => out.push_str("&gt;"),
+            '"' => out.push_str("&quot;"),
+            '\'' => out.push_str("&#39;"),
+            c => out.push(c),
+        }
+    }
+    out
+}
+
+/// A file name for a run's figures (its path with separators turned to `__`).
+fn slug(run: &str) -> String {
+    run.chars().map(|c| if c.is_ascii_alphanumeric() || c == '-' || c == '_' || c == '.' { c } else { '_' }).collect()
+}
+
+fn value_cell(v: &Value, digits: usize) -> String {
+    match (v.value, v.se) {
+        (Some(x), Some(se)) if x.is_finite() => format!("<td data-v=\"{x}\">{x:.digits$} <span class=\"se\">± {se:.digits$}</span></td>"),
+        (Some(x), _) if x.is_finite() => format!("<td data-v=\"{x}\">{x:.digits$}</td>"),
+        _ => "<td data-v=\"\"></td>".into(),
+    }
+}
+
+const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:13px}th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee;cursor:pointer;user-select:none}td.l,th.l{text-align:left}.se{color:#777}.ok{color:#070}.rejected{color:#a60}.failed{color:#b00}section{border-top:2px solid #ddd;margin-top:2em}img.fig{max-width:100%;border:1px solid #eee}img.ov{max-width:32%;margin:2px;border:1px solid #eee}dl{display:grid;grid-template-columns:max-content auto;gap:2px 12px;font-size:13px}dt{font-weight:bold}dd{margin:0}";
+
+/// Sorts a table by the clicked header's column (numbers by `data-v`, else by text).
+const SORT: &str = "document.querySelectorAll('table.sortable th').forEach(function(th,i){th.addEventListener('click',function(){var t=th.closest('table'),b=t.tBodies[0],r=Array.prototype.slice.call(b.rows),d=th.dataset.dir==='a'?-1:1;th.dataset.dir=d>0?'a':'d';r.sort(function(x,y){var a=x.cells[i],c=y.cells[i],p=parseFloat(a.dataset.v),q=parseFloat(c.dataset.v);if(!isNaN(p)&&!isNaN(q))return d*(p-q);return d*a.textContent.localeCompare(c.textContent)});r.forEach(function(x){b.appendChild(x)})})});";
+
+/// What one run's section shows, read from its folder.
+struct RunFigures {
+    svgs: Vec<(String, PathBuf)>,
+    overlays: Vec<String>,
+    tracking: Vec<(String, String)>,
+    notes: Vec<String>,
+    problems: Vec<String>,
+}
+
+/// Draws one run's figures into `figures` and gathers its section's facts.
+fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
+    let run_dir = out.join(&row.run);
+    let mut r = RunFigures { svgs: Vec::new(), overlays: Vec::new(), tracking: Vec::new(), notes: Vec::new(), problems: Vec::new() };
+    // Overlay frames (the first three, by name).
+    if let Ok(dir) = std::fs::read_dir(run_dir.join("overlay")) {
+        let mut pngs: Vec<String> = dir.flatten().filter_map(|e| e.file_name().into_string().ok()).filter(|n| n.ends_with(".png")).collect();
+        pngs.sort();
+        r.overlays = pngs.into_iter().take(3).map(|n| format!("{}/overlay/{n}", row.run)).collect();
+    }
+    // What tracking decided.
+    if let Ok(text) = std::fs::read_to_string(run_dir.join("tracking.json")) {
+        if let Ok(t) = serde_json::from_str::<serde_json::Value>(&text) {
+            let s = |v: &serde_json::Value| v.as_str().map(str::to_string).unwrap_or_else(|| v.to_string());
+            for (key, label) in [("method_why", "method"), ("polarity", "polarity"), ("low_threshold", "faint parts' threshold")] {
+                if let Some(v) = t.get(key).filter(|v| !v.is_null()) {
+                    r.tracking.push((label.into(), s(v)));
+                }
+            }
+            if let Some(b) = t.get("background") {
+                r.tracking.push(("background".into(), format!("{}: {}", s(&b["kind"]), s(&b["why"]))));
+            }
+            if let Some(h) = t.get("head").and_then(|h| h.as_array()) {
+                let certain = h.iter().filter(|s| s["certain"].as_bool() == Some(true)).count();
+                let why: Vec<String> = h.iter().take(4).map(|seg| format!("frames from {}: {} ({})", seg["first"], seg["frames"], s(&seg["why"]))).collect();
+                r.tracking.push(("head".into(), format!("{} segment{}, {certain} certain; {}{}", h.len(), if h.len() == 1 { "" } else { "s" }, why.join("; "), if h.len() > 4 { "; …" } else { "" })));
+            }
+            if let Some(f) = t.get("flag_counts") {
+                r.tracking.push(("flags".into(), f.to_string()));
+            }
+        }
+    }
+    // The fit's notes, and the frequency and amplitude the figures draw.
+    let (mut freq, mut amp) = (row.kinematics.frequency_hz.value, row.kinematics.amplitude_mm.value);
+    if let Ok(text) = std::fs::read_to_string(run_dir.join("fit.json")) {
+        if let Ok(f) = serde_json::from_str::<serde_json::Value>(&text) {
+            if let Some(notes) = f["fit"]["notes"].as_array() {
+                r.notes = notes.iter().filter_map(|n| n.as_str().map(str::to_string)).collect();
+            }
+            freq = freq.or(f["fit"]["frequency_hz"]["value"].as_f64());
+            amp = amp.or(f["fit"]["amplitude_mm"]["value"].as_f64());
+        }
+    }
+    let midlines = run_dir.join("midlines.csv");
+    if !midlines.is_file() {
+        return r;
+    }
+    let series = match MidlineSeries::read_csv(&midlines) {
+        Ok(s) => s,
+        Err(e) => {
+            r.problems.push(e);
+            return r;
+        }
+    };
+    let lateral = series.lateral_displacement();
+    let length = row.body_length_mm.filter(|l| l.is_finite() && *l > 0.0).unwrap_or((series.k.max(2) - 1) as f64);
+    let name = slug(&row.run);
+    let mut add = |what: &str, file: String, svg: Result<String, String>| match svg {
+        Ok(svg) => {
+            let path = figures.join(&file);
+            match write_bytes_atomic(&path, svg.as_bytes()) {
+                Ok(()) => r.svgs.push((what.to_string(), path)),
+                Err(e) => r.problems.push(e.to_string()),
+            }
+        }
+        Err(e) => r.problems.push(format!("{what}: {e}")),
+    };
+    add("kymograph", format!("{name}-kymograph.svg"), kymograph_svg("lateral displacement along the body", &lateral, series.k, &series.t_s, length, 240));
+    if let Some(f) = freq.filter(|f| f.is_finite() && *f > 0.0) {
+        let k = series.k;
+        let picked: Vec<(usize, String)> = [0.25, 0.5, 0.75].iter().map(|&u| (((k - 1) as f64 * u).round() as usize, format!("station at {:.0} % of the body", 100.0 * u))).collect();
+        add("wave fit", format!("{name}-wave-fit.svg"), wave_fit_svg(&format!("lateral displacement, and the sinusoid at f = {f:.3} Hz"), &lateral, k, &series.t_s, f, &picked));
+        add("amplitude", format!("{name}-amplitude.svg"), amplitude_envelope_svg("amplitude along the body", &lateral, k, &series.t_s, length, f, amp.unwrap_or(f64::NAN)));
+    }
+    r
+}
+
+/// Writes `OUT/report.html` and its figures in `OUT/report/`; returns the page's path.
+pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[ReportGroup]) -> Result<PathBuf, String> {
+    let figures = out.join("report");
+    std::fs::create_dir_all(&figures).map_err(|e| format!("cannot create {}: {e}", figures.display()))?;
+    let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", escape(title));
+    let _ = writeln!(h, "<h1>{}</h1>\n<p>{} runs: <span class=\"ok\">{} ok</span>, <span class=\"rejected\">{} rejected</span>, <span class=\"failed\">{} failed</span>. Tables: <a href=\"summary.csv\">summary.csv</a>, <a href=\"groups.csv\">groups.csv</a>. Click a column's header to sort by it.</p>", escape(title), rows.len(), count(RunStatus::Ok), count(RunStatus::Rejected), count(RunStatus::Failed));
+    // The study's table.
+    h.push_str("<h2>Runs</h2>\n<table class=\"sortable\" id=\"runs\"><thead><tr><th class=\"l\">run</th><th class=\"l\">status</th><th class=\"l\">reason</th><th>frames tracked</th><th>A (mm)</th><th>λ (mm)</th><th>A/λ</th><th>f (Hz)</th><th>v_x (mm/s)</th><th>η</th><th>R²</th></tr></thead><tbody>\n");
+    for r in rows {
+        let k = &r.kinematics;
+        let tracked = match (r.frames_tracked, r.frames) {
+            (Some(t), Some(f)) => format!("<td data-v=\"{t}\">{t} / {f}</td>"),
+            (Some(t), None) => format!("<td data-v=\"{t}\">{t}</td>"),
+            _ => "<td data-v=\"\"></td>".into(),
+        };
+        let r2 = k.r2.map_or("<td data-v=\"\"></td>".into(), |v| format!("<td data-v=\"{v}\">{v:.3}</td>"));
+        let _ = writeln!(
+            h,
+            "<tr><td class=\"l\"><a href=\"#run-{}\">{}</a></td><td class=\"l {}\">{}</td><td class=\"l\">{}</td>{tracked}{}{}{}{}{}{}{r2}</tr>",
+            slug(&r.run),
+            escape(&r.run),
+            r.status.name(),
+            r.status.name(),
+            escape(&r.reason),
+            value_cell(&k.amplitude_mm, 3),
+            value_cell(&k.wavelength_mm, 2),
+            value_cell(&k.amplitude_to_wavelength, 3),
+            value_cell(&k.frequency_hz, 3),
+            value_cell(&k.forward_speed_mm_s, 2),
+            value_cell(&k.wave_efficiency, 3)
+        );
+    }
+    h.push_str("</tbody></table>\n");
+    // The groups.
+    if !groups.is_empty() {
+        h.push_str("<h2>Groups</h2>\n<table class=\"sortable\" id=\"groups\"><thead><tr><th class=\"l\">group</th><th>N</th><th>η (slope of v_x/λ against f)</th>");
+        let extra: Vec<&String> = groups[0].columns.iter().map(|(n, _)| n).collect();
+        for n in &extra {
+            let _ = write!(h, "<th>{}</th>", escape(n));
+        }
+        h.push_str("</tr></thead><tbody>\n");
+        for g in groups {
+            let _ = write!(h, "<tr><td class=\"l\">{}</td><td data-v=\"{}\">{}</td>{}", escape(&g.eta.label), g.eta.points.len(), g.eta.points.len(), value_cell(&Value::new(g.eta.slope, g.eta.slope_se), 3));
+            for (_, v) in &g.columns {
+                let _ = write!(h, "<td>{}</td>", escape(v));
+            }
+            h.push_str("</tr>\n");
+        }
+        h.push_str("</tbody></table>\n");
+        match eta_slope_svg("v_x/λ against f: η is the slope", &groups.iter().map(|g| g.eta.clone()).collect::<Vec<_>>()) {
+            Ok(svg) => {
+                write_bytes_atomic(&figures.join("eta.svg"), svg.as_bytes()).map_err(|e| e.to_string())?;
+                h.push_str("<p><img class=\"fig\" src=\"report/eta.svg\" alt=\"v_x/λ against f per group, η the slope\"></p>\n");
+            }
+            Err(e) => {
+                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e));
+            }
+        }
+    }
+    // One section per run.
+    for r in rows {
+        let fig = run_figures(out, r, &figures);
+        let _ = writeln!(h, "<section id=\"run-{}\"><h2>{}</h2>\n<p class=\"{}\"><b>{}</b>{}</p>", slug(&r.run), escape(&r.run), r.status.name(), r.status.name(), if r.reason.is_empty() { String::new() } else { format!(": {}", escape(&r.reason)) });
+        if !fig.tracking.is_empty() {
+            h.push_str("<dl>");
+            for (k, v) in &fig.tracking {
+                let _ = write!(h, "<dt>{}</dt><dd>{}</dd>", escape(k), escape(v));
+            }
+            h.push_str("</dl>\n");
+        }
+        if !fig.notes.is_empty() {
+            h.push_str("<p>The fit's notes:</p><ul>");
+            for n in &fig.notes {
+                let _ = write!(h, "<li>{}</li>", escape(n));
+            }
+            h.push_str("</ul>\n");
+        }
+        if !fig.overlays.is_empty() {
+            h.push_str("<p>");
+            for o in &fig.overlays {
+                let _ = write!(h, "<img class=\"ov\" src=\"{}\" alt=\"overlay {}\">", escape(o), escape(o));
+            }
+            h.push_str("</p>\n");
+        }
+        for (what, path) in &fig.svgs {
+            let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
+            let _ = writeln!(h, "<p><img class=\"fig\" src=\"report/{}\" alt=\"{}\"></p>", escape(&name), escape(what));
+        }
+        for p in &fig.problems {
+            let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(p));
+        }
+        h.push_str("</section>\n");
+    }
+    let _ = write!(h, "<script>{SORT}</script>\n</body></html>\n");
+    let page = out.join("report.html");
+    write_bytes_atomic(&page, h.as_bytes()).map_err(|e| e.to_string())?;
+    Ok(page)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn escapes_markup() {
+        assert_eq!(escape("a<b & \"c\" 'd'>"), "a&lt;b &amp; &quot;c&quot; &#39;d&#39;&gt;");
+    }
+
+    /// Every row is in the table, reasons included and escaped; a run folder without files gets
+    /// a section without figures.
+    #[test]
+    fn the_table_holds_every_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut ok = SummaryRow::failed("a/ok", String::new());
+        ok.status = RunStatus::Ok;
+        ok.kinematics.wave_efficiency = Value::new(0.51, 0.01);
+        let bad = SummaryRow::failed("b <broken>", "frames/0003.png: not a PNG".into());
+        let page = write_report(dir.path(), "study", &[ok, bad], &[]).unwrap();
+        let html = std::fs::read_to_string(page).unwrap();
+        assert_eq!(html.matches("<tr><td class=\"l\"><a href=\"#run-").count(), 2);
+        assert!(html.contains("b &lt;broken&gt;") && html.contains("frames/0003.png: not a PNG") && html.contains("0.510 <span class=\"se\">± 0.010</span>"));
+        assert!(html.contains("id=\"run-a_ok\"") && html.contains("id=\"run-b__broken_\""));
+    }
+}
