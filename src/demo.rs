@@ -1,12 +1,14 @@
 //! `sandswim demo --out OUT`: a small study end to end. Renders sandfish runs (kinematic tier,
 //! dorsal x-ray) at three frequencies in two packing groups with different true η, and one
 //! overhead robot run; processes them grouped by packing; draws the η figure (v_x/λ against f
-//! with each group's slope), one run's mid-line overlay and its kymograph.
+//! with each run's SE bars and each group's slope), one run's mid-line overlay and its
+//! kymograph, and the study's report.html.
 
 use crate::progress::Progress;
 use anyhow::Context;
 use rayon::prelude::*;
-use sandswim_reports::eta_chart::{eta_chart, EtaSeries};
+use sandswim_reports::charts::eta_slope::eta_slope_svg;
+use sandswim_reports::charts::kymograph::kymograph_svg;
 use sandswim_sim::Scene;
 use std::path::Path;
 
@@ -50,14 +52,12 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     let group_by = vec!["packing".to_string()];
     let (code, rows) = crate::process::process(&[runs_dir.clone()], &results, true, &opts, &group_by, quiet)?;
 
-    // The η figure: the sandfish groups (the robot has no packing group of its own to compare).
+    // The η figure: the sandfish groups (the robot has no packing group of its own to compare),
+    // each run with its SE bars and each group's slope with its band.
     let groups = crate::groups::groups(&rows, &group_by);
-    let series: Vec<EtaSeries> = groups
-        .iter()
-        .map(|g| EtaSeries { label: format!("packing = {}", g.key.join(",")), points: g.points.iter().map(|p| (p.frequency_hz, p.forward_speed_mm_s / p.wavelength_mm)).collect(), slope: g.stats.eta_slope })
-        .collect();
+    let eta: Vec<_> = crate::groups::report_groups(&rows, &group_by, &groups).into_iter().map(|g| g.eta).collect();
     let eta_svg = figures.join("eta.svg");
-    sandswim_ingest::atomic_file::write_bytes_atomic(&eta_svg, eta_chart("v_x/λ against f: η is the slope", &series).as_bytes())?;
+    sandswim_ingest::atomic_file::write_bytes_atomic(&eta_svg, eta_slope_svg("v_x/λ against f: η is the slope", &eta).map_err(anyhow::Error::msg)?.as_bytes())?;
 
     // One sandfish run's overlay and kymograph.
     let mut made = vec![eta_svg];
@@ -69,8 +69,10 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
             made.push(dest);
         }
         let series = sandswim_fitting::MidlineSeries::read_csv(&run_out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
-        let kymo = figures.join("kymograph.png");
-        sandswim_reports::kymograph::write_kymograph(&kymo, &series.lateral_displacement(), series.k, 6)?;
+        let kymo = figures.join("kymograph.svg");
+        let length = run.body_length_mm.unwrap_or((series.k - 1) as f64);
+        let svg = kymograph_svg(&format!("lateral displacement along the body: {}", run.run), &series.lateral_displacement(), series.k, &series.t_s, length, 240).map_err(anyhow::Error::msg)?;
+        sandswim_ingest::atomic_file::write_bytes_atomic(&kymo, svg.as_bytes())?;
         made.push(kymo);
     }
     if !quiet {

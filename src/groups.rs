@@ -13,7 +13,6 @@ pub struct Group {
     pub key: Vec<String>,
     pub stats: GroupStats,
     pub etas: Vec<f64>,
-    pub points: Vec<RunPoint>,
 }
 
 /// Groups the accepted rows that have f, v_x and λ by the values of `keys`.
@@ -25,7 +24,7 @@ pub fn groups(rows: &[SummaryRow], keys: &[String]) -> Vec<Group> {
         let key = keys.iter().map(|key| r.metadata.get(key).cloned().unwrap_or_default()).collect();
         by.entry(key).or_default().push(RunPoint { frequency_hz: f, forward_speed_mm_s: v, wavelength_mm: l, amplitude_to_wavelength: k.amplitude_to_wavelength.value, body_length_mm: r.body_length_mm, wave_efficiency: eta });
     }
-    by.into_iter().map(|(key, points)| Group { key, stats: group_stats(&points), etas: points.iter().map(|p| p.wave_efficiency).collect(), points }).collect()
+    by.into_iter().map(|(key, points)| Group { key, stats: group_stats(&points), etas: points.iter().map(|p| p.wave_efficiency).collect() }).collect()
 }
 
 fn num(v: f64) -> String {
@@ -78,7 +77,11 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
                 })
                 .collect();
             let s = &g.stats;
-            let pm = |m: f64, sd: f64, d: usize| if m.is_finite() { format!("{m:.d$} ± {sd:.d$}") } else { String::new() };
+            let pm = |m: f64, sd: f64, d: usize| match (m.is_finite(), sd.is_finite()) {
+                (true, true) => format!("{m:.d$} ± {sd:.d$}"),
+                (true, false) => format!("{m:.d$}"),
+                _ => String::new(),
+            };
             let columns = vec![
                 ("slope R²".to_string(), if s.eta_slope_r2.is_finite() { format!("{:.3}", s.eta_slope_r2) } else { String::new() }),
                 ("A/λ (mean ± SD)".to_string(), pm(s.amplitude_to_wavelength_mean, s.amplitude_to_wavelength_sd, 3)),

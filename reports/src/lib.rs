@@ -2,9 +2,7 @@
 //! charts ([`charts`]) and the study's page ([`html_report`]).
 
 pub mod charts;
-pub mod eta_chart;
 pub mod html_report;
-pub mod kymograph;
 pub mod parquet_table;
 pub mod summary;
 pub mod svg_chart;
