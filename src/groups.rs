@@ -64,9 +64,15 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
         .iter()
         .map(|g| {
             let label = if keys.is_empty() { "all runs".to_string() } else { keys.iter().zip(&g.key).map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ") };
-            let points: Vec<EtaPoint> = rows
+            let members: Vec<&SummaryRow> = rows.iter().filter(|r| r.status == RunStatus::Ok && keys.iter().zip(&g.key).all(|(k, v)| r.metadata.get(k).map_or("", String::as_str) == v)).collect();
+            let pair = |v: &sandswim_reports::Value| v.value.map(|x| (x, v.se.unwrap_or(f64::NAN)));
+            let runs = [
+                members.iter().filter_map(|r| pair(&r.kinematics.amplitude_to_wavelength)).collect(),
+                members.iter().filter_map(|r| pair(&r.kinematics.frequency_hz)).collect(),
+                members.iter().filter_map(|r| pair(&r.kinematics.wave_efficiency)).collect(),
+            ];
+            let points: Vec<EtaPoint> = members
                 .iter()
-                .filter(|r| r.status == RunStatus::Ok && keys.iter().zip(&g.key).all(|(k, v)| r.metadata.get(k).map_or("", String::as_str) == v))
                 .filter_map(|r| {
                     let k = &r.kinematics;
                     let (f, v, l) = (k.frequency_hz.value?, k.forward_speed_mm_s.value?, k.wavelength_mm.value?);
@@ -88,7 +94,7 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
                 ("f (Hz, mean ± SD)".to_string(), pm(s.frequency_hz_mean, s.frequency_hz_sd, 2)),
                 ("v_x (body lengths/s, mean ± SD)".to_string(), pm(s.forward_speed_bl_s_mean, s.forward_speed_bl_s_sd, 2)),
             ];
-            sandswim_reports::html_report::ReportGroup { eta: EtaGroup { label, points, slope: s.eta_slope, slope_se: s.eta_slope_se }, columns }
+            sandswim_reports::html_report::ReportGroup { eta: EtaGroup { label, points, slope: s.eta_slope, slope_se: s.eta_slope_se }, runs, columns }
         })
         .collect()
 }

@@ -6,6 +6,8 @@
 //! frames, the kymograph, the wave fitted against the data and the amplitude along the body.
 
 use crate::charts::eta_slope::{eta_slope_svg, EtaGroup};
+use crate::charts::flags::flags_svg;
+use crate::charts::strip::{strip_svg, StripGroup};
 use crate::charts::kymograph::kymograph_svg;
 use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
 use crate::summary::{RunStatus, SummaryRow, Value};
@@ -17,6 +19,8 @@ use std::path::{Path, PathBuf};
 /// One group's line in the report: its label, N, η ± SE and the runs behind its chart.
 pub struct ReportGroup {
     pub eta: EtaGroup,
+    /// Its runs' (value, SE) of A/λ, f and η, for the strip plot.
+    pub runs: [Vec<(f64, f64)>; 3],
     /// Extra columns (name, value) shown in the groups' table.
     pub columns: Vec<(String, String)>,
 }
@@ -118,6 +122,30 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
             return r;
         }
     };
+    // Flags over time: each frame's flags (its first station's row).
+    if let Ok(mut reader) = csv::Reader::from_path(&midlines) {
+        let header = reader.headers().cloned().unwrap_or_default();
+        let col = |n: &str| header.iter().position(|h| h == n);
+        if let (Some(ct), Some(cs), Some(cf)) = (col("t_s"), col("station"), col("flags")) {
+            let frames: Vec<(f64, Vec<String>)> = reader
+                .records()
+                .flatten()
+                .filter(|r| r.get(cs) == Some("0"))
+                .filter_map(|r| Some((r.get(ct)?.parse().ok()?, r.get(cf).unwrap_or("").split(|c| c == ';' || c == '|' || c == ' ').filter(|f| !f.is_empty()).map(str::to_string).collect())))
+                .collect();
+            match flags_svg("flags over time", &frames) {
+                Ok(Some(svg)) => {
+                    let path = figures.join(format!("{}-flags.svg", slug(&row.run)));
+                    match write_bytes_atomic(&path, svg.as_bytes()) {
+                        Ok(()) => r.svgs.push(("flags".into(), path)),
+                        Err(e) => r.problems.push(e.to_string()),
+                    }
+                }
+                Ok(None) => {}
+                Err(e) => r.problems.push(e),
+            }
+        }
+    }
     let lateral = series.lateral_displacement();
     let length = row.body_length_mm.filter(|l| l.is_finite() && *l > 0.0).unwrap_or((series.k.max(2) - 1) as f64);
     let name = slug(&row.run);
@@ -196,6 +224,18 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
             Ok(svg) => {
                 write_bytes_atomic(&figures.join("eta.svg"), svg.as_bytes()).map_err(|e| e.to_string())?;
                 h.push_str("<p><img class=\"fig\" src=\"report/eta.svg\" alt=\"v_x/λ against f per group, η the slope\"></p>\n");
+            }
+            Err(e) => {
+                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e));
+            }
+        }
+        // The strips are labelled by the groups' values alone (`packing = loose` → `loose`).
+        let short = |l: &str| l.split(", ").map(|p| p.rsplit(" = ").next().unwrap_or(p)).collect::<Vec<_>>().join(", ");
+        let strips: Vec<StripGroup> = groups.iter().map(|g| StripGroup { label: short(&g.eta.label), values: g.runs.to_vec() }).collect();
+        match strip_svg("each group's runs (± SE)", &["A/λ", "f (Hz)", "η"], &strips) {
+            Ok(svg) => {
+                write_bytes_atomic(&figures.join("groups-strip.svg"), svg.as_bytes()).map_err(|e| e.to_string())?;
+                h.push_str("<p><img class=\"fig\" src=\"report/groups-strip.svg\" alt=\"A/λ, f and η of each group's runs\"></p>\n");
             }
             Err(e) => {
                 let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e));
