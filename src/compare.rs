@@ -5,7 +5,8 @@
 //! found on both sides gets one line: runs on each side, and for η (the runs' mean and the slope
 //! of v_x/λ against f), A/λ, f and the speed in body lengths per second, the simulated and
 //! measured means and their difference. Groups on one side only are listed as unmatched. The
-//! table is printed and written to `--out` (default SIM_OUT/compare.csv).
+//! table is printed and written to `--out` (default SIM_OUT/compare.csv), with a page beside it
+//! (compare.html: the table, and simulated against measured η, A/λ and f with SEs, compare.svg).
 
 use crate::groups::{groups, Group};
 use sandswim_reports::{read_row_json, SummaryRow};
@@ -43,12 +44,20 @@ fn quantities(g: &Group) -> [(&'static str, f64); 5] {
     [("eta_mean", mean_eta), ("eta_slope", s.eta_slope), ("amplitude_to_wavelength", s.amplitude_to_wavelength_mean), ("frequency_hz", s.frequency_hz_mean), ("forward_speed_bl_s", s.forward_speed_bl_s_mean)]
 }
 
+/// The standard errors of η's slope and of the means of A/λ and f (SD/√N), in the chart's order.
+fn standard_errors(g: &Group) -> [f64; 3] {
+    let s = &g.stats;
+    let n = (s.n.max(1) as f64).sqrt();
+    [s.eta_slope_se, s.amplitude_to_wavelength_sd / n, s.frequency_hz_sd / n]
+}
+
 /// One line of the comparison: the group's key, runs on each side, and per quantity
-/// (simulated, measured).
+/// (simulated, measured); the SEs of η's slope, A/λ and f on each side.
 pub struct Line {
     pub key: Vec<String>,
     pub runs: (usize, usize),
     pub values: Vec<(&'static str, f64, f64)>,
+    pub se: ([f64; 3], [f64; 3]),
 }
 
 /// Lines up the groups of `sim` and `measured` by `keys`; returns the matched lines and the
@@ -59,7 +68,7 @@ pub fn line_up(sim: &[SummaryRow], measured: &[SummaryRow], keys: &[String]) -> 
     let mut unmatched = Vec::new();
     for g in &a {
         match b.iter().find(|h| h.key == g.key) {
-            Some(h) => lines.push(Line { key: g.key.clone(), runs: (g.etas.len(), h.etas.len()), values: quantities(g).iter().zip(quantities(h).iter()).map(|(x, y)| (x.0, x.1, y.1)).collect() }),
+            Some(h) => lines.push(Line { key: g.key.clone(), runs: (g.etas.len(), h.etas.len()), values: quantities(g).iter().zip(quantities(h).iter()).map(|(x, y)| (x.0, x.1, y.1)).collect(), se: (standard_errors(g), standard_errors(h)) }),
             None => unmatched.push(("simulated", g.key.clone())),
         }
     }
@@ -82,6 +91,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         }
     }
     let mut csv = header.join(",") + "\n";
+    let mut table: Vec<Vec<String>> = Vec::new();
     println!("{} simulated and {} measured runs, grouped by {}", sim.len(), measured.len(), keys.join(", "));
     for l in &lines {
         let mut cells: Vec<String> = l.key.clone();
@@ -92,6 +102,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
             text.push_str(&format!(" {name} {} vs {} ({:+.3})", num(*s), num(*m), s - m));
         }
         csv.push_str(&(cells.iter().map(|c| if c.contains(',') { format!("{c:?}") } else { c.clone() }).collect::<Vec<_>>().join(",") + "\n"));
+        table.push(cells);
         println!("  {text}");
     }
     for (side, key) in &unmatched {
@@ -99,6 +110,29 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
     }
     let path = out.map(Path::to_path_buf).unwrap_or_else(|| sim_out.join("compare.csv"));
     sandswim_ingest::atomic_file::write_bytes_atomic(&path, csv.as_bytes())?;
-    println!("compare: {} matched group(s), {} unmatched; table in {}", lines.len(), unmatched.len(), path.display());
+    // The page beside the table: the table, and simulated against measured η (slope), A/λ and
+    // f per group with their SEs.
+    let page = path.with_extension("html");
+    let figure = path.with_extension("svg");
+    let strips: Vec<sandswim_reports::charts::strip::StripGroup> = lines
+        .iter()
+        .flat_map(|l| {
+            let at = |name: &str| l.values.iter().find(|v| v.0 == name).map(|v| (v.1, v.2)).unwrap_or((f64::NAN, f64::NAN));
+            let (eta, al, f) = (at("eta_slope"), at("amplitude_to_wavelength"), at("frequency_hz"));
+            let key = l.key.join(", ");
+            [
+                sandswim_reports::charts::strip::StripGroup { label: format!("{key}: sim"), values: vec![vec![(eta.0, l.se.0[0])], vec![(al.0, l.se.0[1])], vec![(f.0, l.se.0[2])]] },
+                sandswim_reports::charts::strip::StripGroup { label: format!("{key}: measured"), values: vec![vec![(eta.1, l.se.1[0])], vec![(al.1, l.se.1[1])], vec![(f.1, l.se.1[2])]] },
+            ]
+        })
+        .collect();
+    let drew = if strips.is_empty() { false } else {
+        let svg = sandswim_reports::charts::strip::strip_svg("simulated against measured (± SE)", &["η (slope of v_x/λ against f)", "A/λ", "f (Hz)"], &strips).map_err(anyhow::Error::msg)?;
+        sandswim_ingest::atomic_file::write_bytes_atomic(&figure, svg.as_bytes())?;
+        true
+    };
+    let intro = format!("{} simulated runs ({}) and {} measured ({}), grouped by {}; {} matched group(s), {} unmatched.", sim.len(), sim_out.display(), measured.len(), measured_out.display(), keys.join(", "), lines.len(), unmatched.len());
+    sandswim_reports::html_report::write_table_page(&page, "sandswim compare", &intro, &header, &table, drew.then(|| figure.file_name().map(|n| n.to_string_lossy().into_owned())).flatten().as_deref()).map_err(anyhow::Error::msg)?;
+    println!("compare: {} matched group(s), {} unmatched; table in {}, page {}", lines.len(), unmatched.len(), path.display(), page.display());
     Ok(if lines.is_empty() { 1 } else { 0 })
 }

@@ -59,6 +59,11 @@ fn simulated_and_measured_line_up_with_their_differences() {
     assert!((diff - 0.10).abs() < 0.03, "η differs by the rendered 0.10: {diff}");
     let a_diff: f64 = col("amplitude_to_wavelength_diff").parse().unwrap();
     assert!(a_diff.abs() < 0.01, "same A/λ: {a_diff}");
+    // The page beside the table: the row, and the chart of both sides.
+    let page = std::fs::read_to_string(t.join("sim-out/compare.html")).unwrap();
+    assert!(page.contains("<td data-v=\"\">glass-3mm</td><td data-v=\"\">loose</td>") && page.contains("src=\"compare.svg\""), "{page}");
+    let svg = std::fs::read_to_string(t.join("sim-out/compare.svg")).unwrap();
+    assert!(svg.contains("glass-3mm, loose: sim") && svg.contains("glass-3mm, loose: measured") && svg.contains("A/λ"));
     // A folder that is not a process output is refused by name.
     let err = sandswim().arg("compare").arg(t.join("sim")).arg(t.join("lab-out")).assert().failure().get_output().stderr.clone();
     assert!(String::from_utf8_lossy(&err).contains("no processed runs"), "{}", String::from_utf8_lossy(&err));

@@ -282,6 +282,32 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     Ok(page)
 }
 
+/// Writes a comparison page (`compare`): its table (`header`, `rows` of cells) and the figure
+/// `figure` (a file beside the page), at `page`.
+pub fn write_table_page(page: &Path, title: &str, intro: &str, header: &[String], rows: &[Vec<String>], figure: Option<&str>) -> Result<(), String> {
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n", escape(title), escape(title), escape(intro));
+    h.push_str("<table class=\"sortable\" id=\"compare\"><thead><tr>");
+    for c in header {
+        let _ = write!(h, "<th>{}</th>", escape(c));
+    }
+    h.push_str("</tr></thead><tbody>\n");
+    for r in rows {
+        h.push_str("<tr>");
+        for c in r {
+            let v: f64 = c.parse().unwrap_or(f64::NAN);
+            let _ = write!(h, "<td data-v=\"{}\">{}</td>", if v.is_finite() { v.to_string() } else { String::new() }, escape(c));
+        }
+        h.push_str("</tr>\n");
+    }
+    h.push_str("</tbody></table>\n");
+    if let Some(f) = figure {
+        let _ = writeln!(h, "<p><img class=\"fig\" src=\"{}\" alt=\"simulated against measured\"></p>", escape(f));
+    }
+    let _ = write!(h, "<script>{SORT}</script>\n</body></html>\n");
+    write_bytes_atomic(page, h.as_bytes()).map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
