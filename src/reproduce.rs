@@ -202,6 +202,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     if carried > 0 {
         let _ = writeln!(md, "{carried} of the {} runs below are an earlier reproduction's (`--earlier`; marked in the table of every run), the rest this one's.\n", runs.len());
     }
+    let mut drawn: Vec<(String, String)> = Vec::new();
     for (file, title, xl, yl, scene, fx, fy) in figures {
         let scene = format!("{scene}-{tier}");
         let mut by_line: BTreeMap<String, Vec<(f64, f64)>> = BTreeMap::new();
@@ -218,6 +219,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         }).collect();
         let svg = sandswim_reports::svg_chart::lines(&format!("{title}, {tier}"), xl, yl, &series);
         sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("{file}.svg")), svg.as_bytes())?;
+        drawn.push((format!("{title}, {tier}"), format!("{file}.svg")));
         let _ = writeln!(md, "## {title}\n\n![{file}]({file}.svg)\n\n| {xl} | {yl} |\n|---|---|");
         for (_, pts) in &series {
             for p in pts {
@@ -277,6 +279,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
     sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
+    let links = [("the numbers (reproduction.md)".to_string(), "reproduction.md".to_string()), ("every run (reproduction.csv)".to_string(), "reproduction.csv".to_string()), ("the renders, processed (processed/report.html)".to_string(), "processed/report.html".to_string())];
+    sandswim_reports::html_report::write_figure_page(&out.join("report.html"), &format!("Reproduction, {tier} tier"), &format!("{} runs of the thesis' swimming results from the {tier} tier, beside their processed renders.", runs.len()), &links, &drawn).map_err(anyhow::Error::msg)?;
     if !quiet {
         for (name, _, s) in &ran {
             println!("  {name}: {s:.1} s");

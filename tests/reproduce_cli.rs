@@ -50,6 +50,11 @@ fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
     // The earlier points make the amplitude figure (this run has no amplitude sweep).
     let svg = std::fs::read_to_string(out.join("eta-amplitude.svg")).unwrap();
     assert!(svg.contains("<svg"), "{svg}");
+    // Its page: every figure it shows, and the processed renders' own report, exist.
+    let page = std::fs::read_to_string(out.join("report.html")).unwrap();
+    let srcs: Vec<&str> = page.split("src=\"").skip(1).filter_map(|s| s.split('"').next()).collect();
+    assert!(!srcs.is_empty() && srcs.iter().all(|s| out.join(s).is_file()), "{srcs:?}");
+    assert!(page.contains("href=\"processed/report.html\"") && out.join("processed/report.html").is_file());
     // The merged table serves as an earlier one in turn (its added columns read back).
     let again = t.join("again");
     sandswim().arg("--quiet").arg("reproduce").arg("--tier").arg("rft").arg("--scenes").arg(t.join("scenes")).arg("--out").arg(&again).arg("--earlier").arg(out.join("reproduction.csv")).assert().success();

@@ -308,6 +308,22 @@ pub fn write_table_page(page: &Path, title: &str, intro: &str, header: &[String]
     write_bytes_atomic(page, h.as_bytes()).map_err(|e| e.to_string())
 }
 
+/// Writes a page of figures (`reproduce`): a paragraph of links (name, relative path), then
+/// each figure (title, file beside the page).
+pub fn write_figure_page(page: &Path, title: &str, intro: &str, links: &[(String, String)], figures: &[(String, String)]) -> Result<(), String> {
+    let mut h = String::new();
+    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>", escape(title), escape(title), escape(intro));
+    for (i, (name, href)) in links.iter().enumerate() {
+        let _ = write!(h, "{}<a href=\"{}\">{}</a>", if i > 0 { " · " } else { "" }, escape(href), escape(name));
+    }
+    h.push_str("</p>\n");
+    for (t, file) in figures {
+        let _ = writeln!(h, "<h2>{}</h2>\n<p><img class=\"fig\" src=\"{}\" alt=\"{}\"></p>", escape(t), escape(file), escape(t));
+    }
+    h.push_str("</body></html>\n");
+    write_bytes_atomic(page, h.as_bytes()).map_err(|e| e.to_string())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
