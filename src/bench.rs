@@ -203,7 +203,7 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
         sandswim_ingest::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
     }
     if let Some(p) = svg {
-        let chart = sandswim_reports::svg_chart::scatter("Mid-line error against time per frame", "ms per frame (one thread, decode included)", "median RMS to the true centre line (px)", &points);
+        let chart = sandswim_reports::charts::lines::log_scatter_svg("Mid-line error against time per frame", "ms per frame (one thread, decode included)", "median RMS to the true centre line (px)", &points).map_err(anyhow::Error::msg)?;
         sandswim_ingest::atomic_file::write_bytes_atomic(p, chart.as_bytes())?;
     }
     Ok(())

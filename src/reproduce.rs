@@ -217,7 +217,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             v.sort_by(|a, b| a.0.total_cmp(&b.0));
             (k, v)
         }).collect();
-        let svg = sandswim_reports::svg_chart::lines(&format!("{title}, {tier}"), xl, yl, &series);
+        let svg = sandswim_reports::charts::lines::lines_svg(&format!("{title}, {tier}"), xl, yl, &series).map_err(anyhow::Error::msg)?;
         sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("{file}.svg")), svg.as_bytes())?;
         drawn.push((format!("{title}, {tier}"), format!("{file}.svg")));
         let _ = writeln!(md, "## {title}\n\n![{file}]({file}.svg)\n\n| {xl} | {yl} |\n|---|---|");

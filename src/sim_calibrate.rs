@@ -46,7 +46,7 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     write_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes()).map_err(err)?;
     let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect())];
     let title = format!("RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s", 1e3 * s.element[0], 1e3 * s.element[1], 1e3 * s.depth);
-    write_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::svg_chart::lines(&title, "ψ (degrees)", "force per length (N/m)", &series).as_bytes()).map_err(err)?;
+    write_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes()).map_err(err)?;
     for r in &c.rows {
         println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);
     }

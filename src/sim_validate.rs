@@ -100,7 +100,7 @@ fn write_outputs(o: &Outcome, out: &Path) -> anyhow::Result<()> {
     }
     for f in &o.figures {
         let series: Vec<(String, Vec<(f64, f64)>)> = f.series.iter().map(|s| (s.label.clone(), s.points.clone())).collect();
-        let svg = sandswim_reports::svg_chart::lines(&f.title, &f.x_label, &f.y_label, &series);
+        let svg = sandswim_reports::charts::lines::lines_svg(&f.title, &f.x_label, &f.y_label, &series).map_err(anyhow::Error::msg)?;
         sandswim_sim::dem::validation::trial::write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes()).map_err(anyhow::Error::msg)?;
     }
     Ok(())

@@ -5,6 +5,5 @@ pub mod charts;
 pub mod html_report;
 pub mod parquet_table;
 pub mod summary;
-pub mod svg_chart;
 
 pub use summary::{read_row_json, write_row_json, write_summary_csv, Kinematics, RunStatus, SummaryRow, Value};

@@ -2,11 +2,13 @@
 //! numbers, units on every axis): η as the slope of v_x/λ against f ([`eta_slope`]), the
 //! kymograph of lateral displacement ([`kymograph`]), the wave fitted against the data at a few
 //! stations and the amplitude along the body ([`wave_fit`]), each group's runs side by side
-//! ([`strip`]) and a run's flags over time ([`flags`]).
+//! ([`strip`]), a run's flags over time ([`flags`]), and line charts and a log-x scatter
+//! ([`lines`]).
 
 pub mod eta_slope;
 pub mod flags;
 pub mod kymograph;
+pub mod lines;
 pub mod strip;
 pub mod wave_fit;
 
