@@ -1,6 +1,6 @@
 //! `sandswim fit POINTS`: body points from other trackers through the fitter. A rendered run is
 //! tracked by `process`; its mid-lines are then written as a DeepLabCut CSV, a SLEAP analysis
-//! HDF5 and an XMALab 2D points CSV (ten parts snout to tail, one point in eleven lost), and
+//! HDF5 and an XMALab 2D points CSV (nineteen parts snout to tail, one point in eleven lost), and
 //! fitted from those: A, λ, f and η agree with the fit from the frames within their standard
 //! errors. Bad points files get named
 //! errors and leave nothing that looks complete.
@@ -45,12 +45,12 @@ fn lost(frame: usize, part: usize) -> bool {
     (frame * 7919 + part * 104_729) % 11 == 3
 }
 
-/// Ten parts at every fourth station from the snout to nine tenths of the body (the tracked
-/// tail tip, noisy, is what a point tracker would not be trusted with either).
-const PARTS: [&str; 10] = ["snout", "head", "neck", "shoulder", "trunk1", "trunk2", "trunk3", "hip", "tail1", "tail2"];
+/// Nineteen parts at every second station from the snout to nine tenths of the body (the
+/// tracked tail tip, noisy, is what a point tracker would not be trusted with either).
+const PARTS: [&str; 19] = ["snout", "eye", "head", "neck", "shoulder", "chest", "trunk1", "trunk2", "trunk3", "trunk4", "trunk5", "waist", "hip", "pelvis", "tail1", "tail2", "tail3", "tail4", "tail5"];
 
 fn parts_of(stations: &[[f64; 2]]) -> impl Iterator<Item = &[f64; 2]> {
-    stations.iter().step_by(4).take(PARTS.len())
+    stations.iter().step_by(2).take(PARTS.len())
 }
 
 fn write_dlc(lines: &[(usize, Vec<[f64; 2]>)], path: &Path) {
@@ -138,10 +138,9 @@ fn points_from_other_trackers_fit_as_the_frames_do() {
         for key in ["amplitude_mm", "wavelength_mm", "frequency_hz", "wave_efficiency"] {
             let v = |r: &HashMap<String, String>, k: &str| -> f64 { r[k].parse().unwrap() };
             let (a, sa, b, sb) = (v(&frames, key), v(&frames, &format!("{key}_se")), v(&got, key), v(&got, &format!("{key}_se")));
-            // Ten parts against 39 stations: λ comes out 0.16 % long (2.6 combined SEs), as it
-            // does with no point lost — the coarser sampling's; the rest agree within 1.5
-            // (docs/fitting.md).
-            assert!((a - b).abs() <= 3.0 * sa.hypot(sb), "{format} {key}: {b} ± {sb} from points, {a} ± {sa} from the frames");
+            // (With ten parts, every fourth station, λ comes out 0.16 % long: 2.6 combined SEs,
+            // as it does with no point lost — the coarser sampling's; docs/fitting.md.)
+            assert!((a - b).abs() <= 2.0 * sa.hypot(sb), "{format} {key}: {b} ± {sb} from points, {a} ± {sa} from the frames");
         }
         assert!(fit_out.join(&name).join("fit.json").is_file() && fit_out.join(&name).join("midlines.csv").is_file());
     }
