@@ -1,9 +1,9 @@
 # sandswim: `make demo` and `make test` work on a fresh Debian machine with only Rust installed.
 # Both first install the system packages the build needs (OpenCV and clang for its bindings,
-# HDF5 for SLEAP's files, headless Chromium for the report's test).
+# HDF5 for SLEAP's files, headless Chromium for the report's test, a font for the PNG charts).
 
 CARGO ?= cargo
-APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config libhdf5-dev chromium
+APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config libhdf5-dev chromium fonts-dejavu-core
 DEMO_OUT ?= target/demo
 
 .PHONY: demo test deps bench bench-dem

@@ -128,7 +128,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         .collect();
     let drew = if strips.is_empty() { false } else {
         let svg = sandswim_reports::charts::strip::strip_svg("simulated against measured (± SE)", &["η (slope of v_x/λ against f)", "A/λ", "f (Hz)"], &strips).map_err(anyhow::Error::msg)?;
-        sandswim_ingest::atomic_file::write_bytes_atomic(&figure, svg.as_bytes())?;
+        sandswim_reports::charts::png::write_figure(&figure, &svg).map_err(anyhow::Error::msg)?;
         true
     };
     let intro = format!("{} simulated runs ({}) and {} measured ({}), grouped by {}; {} matched group(s), {} unmatched.", sim.len(), sim_out.display(), measured.len(), measured_out.display(), keys.join(", "), lines.len(), unmatched.len());

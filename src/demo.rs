@@ -57,7 +57,7 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     let groups = crate::groups::groups(&rows, &group_by);
     let eta: Vec<_> = crate::groups::report_groups(&rows, &group_by, &groups).into_iter().map(|g| g.eta).collect();
     let eta_svg = figures.join("eta.svg");
-    sandswim_ingest::atomic_file::write_bytes_atomic(&eta_svg, eta_slope_svg("v_x/λ against f: η is the slope", &eta).map_err(anyhow::Error::msg)?.as_bytes())?;
+    sandswim_reports::charts::png::write_figure(&eta_svg, &eta_slope_svg("v_x/λ against f: η is the slope", &eta).map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
 
     // One sandfish run's overlay and kymograph.
     let mut made = vec![eta_svg];
@@ -72,7 +72,7 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
         let kymo = figures.join("kymograph.svg");
         let length = run.body_length_mm.unwrap_or((series.k - 1) as f64);
         let svg = kymograph_svg(&format!("lateral displacement along the body: {}", run.run), &series.lateral_displacement(), series.k, &series.t_s, length, 240).map_err(anyhow::Error::msg)?;
-        sandswim_ingest::atomic_file::write_bytes_atomic(&kymo, svg.as_bytes())?;
+        sandswim_reports::charts::png::write_figure(&kymo, &svg).map_err(anyhow::Error::msg)?;
         made.push(kymo);
     }
     if !quiet {

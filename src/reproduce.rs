@@ -218,7 +218,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             (k, v)
         }).collect();
         let svg = sandswim_reports::charts::lines::lines_svg(&format!("{title}, {tier}"), xl, yl, &series).map_err(anyhow::Error::msg)?;
-        sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("{file}.svg")), svg.as_bytes())?;
+        sandswim_reports::charts::png::write_figure(&out.join(format!("{file}.svg")), &svg).map_err(anyhow::Error::msg)?;
         drawn.push((format!("{title}, {tier}"), format!("{file}.svg")));
         let _ = writeln!(md, "## {title}\n\n![{file}]({file}.svg)\n\n| {xl} | {yl} |\n|---|---|");
         for (_, pts) in &series {

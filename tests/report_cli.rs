@@ -54,6 +54,13 @@ fn the_report_loads_and_shows_every_run() {
         let p = out.join(s.replace("&amp;", "&"));
         assert!(std::fs::metadata(&p).is_ok_and(|m| m.len() > 0), "{s}: missing or empty");
     }
+    // Each figure has its PNG copy beside it (where the system has a font to draw its text).
+    if !html.contains("no PNG copies of the figures") {
+        for s in srcs.iter().filter(|s| s.ends_with(".svg")) {
+            let png = out.join(s).with_extension("png");
+            assert!(std::fs::metadata(&png).is_ok_and(|m| m.len() > 0), "{}: no PNG copy", png.display());
+        }
+    }
     // It loads in a browser with no console errors, and the script builds no error.
     let browser = chromium();
     let run = std::process::Command::new(&browser)

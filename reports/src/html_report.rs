@@ -9,6 +9,7 @@ use crate::charts::eta_slope::{eta_slope_svg, EtaGroup};
 use crate::charts::flags::flags_svg;
 use crate::charts::strip::{strip_svg, StripGroup};
 use crate::charts::kymograph::kymograph_svg;
+use crate::charts::png::{png_missing, write_figure};
 use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
 use crate::summary::{RunStatus, SummaryRow, Value};
 use sandswim_fitting::MidlineSeries;
@@ -136,9 +137,9 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
             match flags_svg("flags over time", &frames) {
                 Ok(Some(svg)) => {
                     let path = figures.join(format!("{}-flags.svg", slug(&row.run)));
-                    match write_bytes_atomic(&path, svg.as_bytes()) {
-                        Ok(()) => r.svgs.push(("flags".into(), path)),
-                        Err(e) => r.problems.push(e.to_string()),
+                    match write_figure(&path, &svg) {
+                        Ok(_) => r.svgs.push(("flags".into(), path)),
+                        Err(e) => r.problems.push(e),
                     }
                 }
                 Ok(None) => {}
@@ -152,9 +153,9 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     let mut add = |what: &str, file: String, svg: Result<String, String>| match svg {
         Ok(svg) => {
             let path = figures.join(&file);
-            match write_bytes_atomic(&path, svg.as_bytes()) {
-                Ok(()) => r.svgs.push((what.to_string(), path)),
-                Err(e) => r.problems.push(e.to_string()),
+            match write_figure(&path, &svg) {
+                Ok(_) => r.svgs.push((what.to_string(), path)),
+                Err(e) => r.problems.push(e),
             }
         }
         Err(e) => r.problems.push(format!("{what}: {e}")),
@@ -176,7 +177,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let mut h = String::new();
     let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", escape(title));
-    let _ = writeln!(h, "<h1>{}</h1>\n<p>{} runs: <span class=\"ok\">{} ok</span>, <span class=\"rejected\">{} rejected</span>, <span class=\"failed\">{} failed</span>. Tables: <a href=\"summary.csv\">summary.csv</a>, <a href=\"groups.csv\">groups.csv</a>. Click a column's header to sort by it.</p>", escape(title), rows.len(), count(RunStatus::Ok), count(RunStatus::Rejected), count(RunStatus::Failed));
+    let _ = writeln!(h, "<h1>{}</h1>\n<p>{} runs: <span class=\"ok\">{} ok</span>, <span class=\"rejected\">{} rejected</span>, <span class=\"failed\">{} failed</span>. Tables: <a href=\"summary.csv\">summary.csv</a>, <a href=\"groups.csv\">groups.csv</a>. Click a column's header to sort by it. {}</p>", escape(title), rows.len(), count(RunStatus::Ok), count(RunStatus::Rejected), count(RunStatus::Failed), escape(png_missing().unwrap_or("Each figure in report/ has a PNG copy beside its SVG.")));
     // The study's table.
     h.push_str("<h2>Runs</h2>\n<table class=\"sortable\" id=\"runs\"><thead><tr><th class=\"l\">run</th><th class=\"l\">status</th><th class=\"l\">reason</th><th>frames tracked</th><th>A (mm)</th><th>λ (mm)</th><th>A/λ</th><th>f (Hz)</th><th>v_x (mm/s)</th><th>η</th><th>R²</th></tr></thead><tbody>\n");
     for r in rows {
@@ -222,7 +223,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
         h.push_str("</tbody></table>\n");
         match eta_slope_svg("v_x/λ against f: η is the slope", &groups.iter().map(|g| g.eta.clone()).collect::<Vec<_>>()) {
             Ok(svg) => {
-                write_bytes_atomic(&figures.join("eta.svg"), svg.as_bytes()).map_err(|e| e.to_string())?;
+                write_figure(&figures.join("eta.svg"), &svg)?;
                 h.push_str("<p><img class=\"fig\" src=\"report/eta.svg\" alt=\"v_x/λ against f per group, η the slope\"></p>\n");
             }
             Err(e) => {
@@ -234,7 +235,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
         let strips: Vec<StripGroup> = groups.iter().map(|g| StripGroup { label: short(&g.eta.label), values: g.runs.to_vec() }).collect();
         match strip_svg("each group's runs (± SE)", &["A/λ", "f (Hz)", "η"], &strips) {
             Ok(svg) => {
-                write_bytes_atomic(&figures.join("groups-strip.svg"), svg.as_bytes()).map_err(|e| e.to_string())?;
+                write_figure(&figures.join("groups-strip.svg"), &svg)?;
                 h.push_str("<p><img class=\"fig\" src=\"report/groups-strip.svg\" alt=\"A/λ, f and η of each group's runs\"></p>\n");
             }
             Err(e) => {

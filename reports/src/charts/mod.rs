@@ -9,6 +9,7 @@ pub mod eta_slope;
 pub mod flags;
 pub mod kymograph;
 pub mod lines;
+pub mod png;
 pub mod strip;
 pub mod wave_fit;
 
