@@ -1,6 +1,7 @@
 //! `OUT/report.html` from `sandswim process`: opened in headless Chromium (Debian's `chromium`,
 //! which `make test` installs), it loads with no console errors, its table holds every run
-//! (failed ones with their reasons), and every figure it references exists and is not empty.
+//! (failed ones with their reasons), and every figure it references exists, is not empty and
+//! has its PNG copy.
 
 use assert_cmd::Command;
 
