@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The DEM benchmark side by side with LIGGGHTS on this machine, in one go (`make bench-dem`):
-# ROUNDS rounds (default 3), each LIGGGHTS on ../shared/bench/liggghts-bed.in, then
+# ROUNDS rounds (default 3), each LIGGGHTS on bench/liggghts-bed.in, then
 # `sandswim sim bench` on one thread and on two, one after the other so the machine's drift
 # touches all three alike, and last two one-thread runs at once: what the machine itself gives
 # two independent jobs on its two cores (their summed rate over one alone), the ceiling a
@@ -11,7 +11,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 rounds=${ROUNDS:-3}
-input=${LIGGGHTS_IN:-../shared/bench/liggghts-bed.in}
+input=${LIGGGHTS_IN:-bench/liggghts-bed.in}
 sandswim=${SANDSWIM:-./target/release/sandswim}
 [ -f "$input" ] || { echo "bench-dem: $input: no such LIGGGHTS input (set LIGGGHTS_IN)" >&2; exit 2; }
 [ -x "$sandswim" ] || { echo "bench-dem: $sandswim: not built (cargo build --release)" >&2; exit 2; }

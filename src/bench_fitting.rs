@@ -9,7 +9,7 @@ use sandswim_reports::{RunStatus, SummaryRow};
 use std::fmt::Write as _;
 use std::path::Path;
 
-/// A scene's free parameters; the rest is the sandfish of DESIGN.md at default noise.
+/// A scene's free parameters; the rest is the default sandfish scene at default noise.
 #[derive(Clone, Copy)]
 struct Params {
     photons: f64,

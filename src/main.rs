@@ -264,7 +264,7 @@ enum SimCommand {
         #[arg(long, default_value = "media/rft-glass-3mm.toml")]
         law: std::path::PathBuf,
     },
-    /// Particle-steps per second on the LIGGGHTS benchmark bed (../shared/bench/liggghts-bed.in):
+    /// Particle-steps per second on the LIGGGHTS benchmark bed (bench/liggghts-bed.in):
     /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
     Bench {
         #[arg(long, default_value_t = 29184)]

@@ -1,4 +1,4 @@
-//! `sandswim sim bench`: the DEM engine on the benchmark bed of `../shared/bench/liggghts-bed.in`
+//! `sandswim sim bench`: the DEM engine on the benchmark bed of `bench/liggghts-bed.in`
 //! (3.0 mm glass spheres on the 3.05 mm simple cubic lattice in a 150×100×80 mm box, filled from
 //! the floor; 29,184 spheres up to z = 60 mm), gravity, dt = 1e-5 s: settles S steps, then times
 //! S steps. The last line is `particle_steps_per_s=<number>`.

@@ -1,5 +1,5 @@
 //! Fitting on rendered runs with known truth: `sandswim process` gives back the simulation's A,
-//! λ, f and η (DESIGN.md targets at default noise from ≥ 1.5 cycles), and rejects a run of
+//! λ, f and η (the targets of docs/fitting.md at default noise from ≥ 1.5 cycles), and rejects a run of
 //! 1.2 cycles by the thesis' rule.
 
 use assert_cmd::Command;

@@ -884,7 +884,7 @@ fn drift_block(xs: &mut [V3], vs: &[V3], built_at: &[V3], held: &[bool], dt: f64
     stale
 }
 
-/// The benchmark bed of `../shared/bench/liggghts-bed.in`: spheres of `diameter` on the simple
+/// The benchmark bed of `bench/liggghts-bed.in`: spheres of `diameter` on the simple
 /// cubic lattice of spacing `spacing` whose points fall inside `[lo, hi]` (m).
 pub fn lattice_bed(lo: [f64; 3], hi: [f64; 3], spacing: f64, diameter: f64, density: f64) -> Particles {
     let mut p = Particles::default();
