@@ -5,6 +5,7 @@
 
 use crate::fit::{write_fit_json, Fitted};
 use anyhow::{bail, Context};
+use sandswim_fitting::midline_series::{holds_enough, is_found};
 use sandswim_fitting::{fit_run_in_medium, Acceptance, MidlineSeries};
 use sandswim_ingest::body_points::{dlc_csv, sleap_h5, xmalab_csv, BodyPoints};
 use sandswim_reports::{write_row_json, write_summary_csv, RunStatus, SummaryRow};
@@ -63,10 +64,10 @@ pub fn points_series(points: &BodyPoints, fps: f64, mm_per_px: f64) -> MidlineSe
     let mut s = MidlineSeries { k, ..Default::default() };
     for (i, &frame) in points.frames.iter().enumerate() {
         let row = points.row(i);
-        let found = row.iter().filter(|p| p[0].is_finite()).count();
+        let found = row.iter().filter(|p| is_found(p)).count();
         s.frame.push(frame);
         s.t_s.push(frame as f64 / fps);
-        s.usable.push(found >= 2 && 2 * found >= k);
+        s.usable.push(holds_enough(found, k));
         s.xy_mm.extend(row.iter().map(|p| [p[0] * mm_per_px, p[1] * mm_per_px]));
     }
     s
@@ -81,7 +82,7 @@ fn write_midlines(path: &Path, s: &MidlineSeries, mm_per_px: f64) -> anyhow::Res
             let mut arc = 0.0;
             let mut last: Option<[f64; 2]> = None;
             for (j, p) in s.stations(i).iter().enumerate() {
-                let cells: [String; 10] = if p[0].is_finite() {
+                let cells: [String; 10] = if is_found(p) {
                     if let Some(q) = last {
                         arc += (p[0] - q[0]).hypot(p[1] - q[1]);
                     }

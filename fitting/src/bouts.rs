@@ -19,7 +19,7 @@ use sandswim_tracking::midline::distance_to_polyline;
 /// body and would read as motion.
 pub fn activity(stations: &[&[[f64; 2]]], t: &[f64]) -> Vec<f64> {
     let n = stations.len();
-    let found = |q: &[f64; 2]| q[0].is_finite() && q[1].is_finite();
+    let found = crate::midline_series::is_found;
     let mut out: Vec<f64> = (1..n)
         .map(|i| {
             let (a, b) = (stations[i - 1], stations[i]);

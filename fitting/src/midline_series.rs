@@ -8,7 +8,18 @@ use std::path::Path;
 /// one frame (below its likelihood cutoff, or not tracked) is NaN there and is left out of that
 /// frame's fits, station by station, while the frame keeps its others.
 pub fn found_stations(p: &[[f64; 2]]) -> Vec<[f64; 2]> {
-    p.iter().copied().filter(|q| q[0].is_finite() && q[1].is_finite()).collect()
+    p.iter().copied().filter(is_found).collect()
+}
+
+/// Whether a station was found (both coordinates finite; a lost one is NaN).
+pub fn is_found(q: &[f64; 2]) -> bool {
+    q[0].is_finite() && q[1].is_finite()
+}
+
+/// Whether a frame of `found` found stations out of `k` may enter fits: at least half of them,
+/// and two.
+pub fn holds_enough(found: usize, k: usize) -> bool {
+    found >= 2 && 2 * found >= k
 }
 
 /// The mean of a frame's stations.
@@ -132,7 +143,7 @@ impl MidlineSeries {
                 return Err(err(line, &format!("frame {} has {} stations, earlier frames {}", s.frame.last().copied().unwrap_or(0), stations.len(), s.k)));
             }
             let found = found_stations(stations).len();
-            s.usable.push(ok && found >= 2 && 2 * found >= s.k);
+            s.usable.push(ok && holds_enough(found, s.k));
             s.xy_mm.append(stations);
             Ok(())
         };

@@ -199,7 +199,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     // at an unknown place: the frame keeps its other stations.)
     let ends_found = |j: usize| {
         let st = series.stations(usable[j]);
-        [st[0], st[st.len() - 1]].iter().all(|q| q[0].is_finite() && q[1].is_finite())
+        [st[0], st[st.len() - 1]].iter().all(crate::midline_series::is_found)
     };
     let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length || !ends_found(j)).collect();
     let mut notes = Vec::new();

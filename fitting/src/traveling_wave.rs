@@ -19,6 +19,7 @@
 //! correlations along the body and in time ([`crate::ar1_sandwich`]); `docs/fitting.md`
 //! measures how often the intervals cover the truth.
 
+use crate::midline_series::is_found;
 use nalgebra::{DMatrix, DVector};
 use std::f64::consts::TAU;
 
@@ -171,7 +172,7 @@ fn for_each_point(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit
 /// points (NaN) are skipped.
 fn for_each_station(f: &FramePoints, p: &[f64; P], yaw: f64, t_mid: f64, mut visit: impl FnMut(usize, &[f64; P], f64, f64)) {
     let tm = Temporal::at(p, f.t_s - t_mid);
-    for (station, q) in f.xy.iter().enumerate().filter(|(_, q)| q[0].is_finite() && q[1].is_finite()) {
+    for (station, q) in f.xy.iter().enumerate().filter(|(_, q)| is_found(q)) {
         let t = turned(*q, yaw);
         let (x, y) = (t[0] + f.offset[0], t[1] + f.offset[1]);
         let (su, cu) = tm.phase(p, x).sin_cos();
@@ -284,7 +285,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         return None;
     }
     let t_mid = frames.iter().map(|f| f.t_s).sum::<f64>() / frames.len() as f64;
-    let n: usize = frames.iter().map(|f| f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()).count()).sum();
+    let n: usize = frames.iter().map(|f| f.xy.iter().filter(|q| is_found(q)).count()).sum();
     let unknowns = active_params(frames, omega0) + if fit_yaws { frames.len() } else { 0 };
     if n <= 2 * unknowns {
         return None;
@@ -300,7 +301,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let mut v = nalgebra::Vector3::<f64>::zeros();
         for f in frames {
             let dt = f.t_s - t_mid;
-            for q in f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()) {
+            for q in f.xy.iter().filter(|q| is_found(q)) {
                 let t = turned(*q, f.yaw);
                 let (s, c) = (k0 * (t[0] + f.offset[0]) + omega0 * dt).sin_cos();
                 let row = nalgebra::Vector3::new(s, c, 1.0);
@@ -349,7 +350,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let mut g = Vec::with_capacity(frames.len() * k);
         let mut next = res.iter();
         for f in frames {
-            g.extend(f.xy.iter().map(|q| if q[0].is_finite() && q[1].is_finite() { *next.next().expect("a residual per found point") } else { f64::NAN }));
+            g.extend(f.xy.iter().map(|q| if is_found(q) { *next.next().expect("a residual per found point") } else { f64::NAN }));
         }
         g
     };
@@ -369,7 +370,7 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
         normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation)
     };
-    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().filter(|q| q[0].is_finite() && q[1].is_finite()).map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
+    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().filter(|q| is_found(q)).map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
     let mean = placed.iter().sum::<f64>() / n as f64;
     let tss: f64 = placed.iter().map(|y| (y - mean).powi(2)).sum();
     let amplitude = p[0].hypot(p[1]);
