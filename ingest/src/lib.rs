@@ -1,7 +1,7 @@
 //! Ingest: run folders, `run.toml`, frame sources and calibration.
 //!
 //! A *run* is a folder holding a `run.toml` and its frames: an image sequence in `frames/`,
-//! one video file, or one MCAP file (see the README's "Run folders"). [`RunFolder::open`] validates the
+//! one video file, or one MCAP file (see docs/usage.md, "Run folders"). [`RunFolder::open`] validates the
 //! metadata and picks the source; [`RunFolder::frames`] streams decoded grayscale frames,
 //! undistorted when the run has a calibration, within the `start_s`/`end_s` window.
 

@@ -1,4 +1,4 @@
-//! `summary.csv`: one row per run, in the README's column order, then the runs' metadata.
+//! `summary.csv`: one row per run, in the column order of docs/usage.md, then the runs' metadata.
 //!
 //! Each run's row is also kept as `OUT/<run>/summary.json`, written last: its presence marks a
 //! run's outputs as complete, and `summary.csv` is assembled from these rows.
@@ -85,7 +85,7 @@ impl Value {
     }
 }
 
-/// The kinematic columns of a run (README, `process` outputs).
+/// The kinematic columns of a run (docs/usage.md, outputs of `process`).
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Kinematics {
     pub cycles: Option<f64>,
@@ -116,7 +116,7 @@ impl Kinematics {
     }
 }
 
-/// The fixed columns, in the README's order (each fitted quantity followed by its `_se`).
+/// The fixed columns, in the order of docs/usage.md (each fitted quantity followed by its `_se`).
 pub fn columns() -> Vec<String> {
     let mut c: Vec<String> = ["run", "status", "reason", "view", "frames", "frames_tracked", "duration_s", "cycles"].iter().map(|s| s.to_string()).collect();
     for (name, _) in Kinematics::default().columns() {

@@ -1,5 +1,5 @@
 //! Scenes to run folders: place the body over time with the scene's tier, render each view,
-//! write frames, `truth.json` and (last) `run.toml` in the run-folder format (README, "Run folders").
+//! write frames, `truth.json` and (last) `run.toml` in the run-folder format (docs/usage.md, "Run folders").
 
 use crate::error::SimError;
 use crate::kinematic::{place, Pose};
