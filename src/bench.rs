@@ -46,7 +46,7 @@ pub fn ingest(frames: usize, size: u32, markdown: Option<&Path>, quiet: bool) ->
         print!("{table}");
     }
     if let Some(path) = markdown {
-        sandswim_ingest::atomic_file::write_bytes_atomic(path, table.as_bytes())?;
+        sandswim_core::atomic_file::write_bytes_atomic(path, table.as_bytes())?;
     }
     Ok(())
 }
@@ -200,11 +200,11 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
     print!("{line}");
     md.push_str(&line);
     if let Some(p) = markdown {
-        sandswim_ingest::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
+        sandswim_core::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
     }
     if let Some(p) = svg {
         let chart = sandswim_reports::charts::lines::log_scatter_svg("Mid-line error against time per frame", "ms per frame (one thread, decode included)", "median RMS to the true centre line (px)", &points).map_err(anyhow::Error::msg)?;
-        sandswim_ingest::atomic_file::write_bytes_atomic(p, chart.as_bytes())?;
+        sandswim_core::atomic_file::write_bytes_atomic(p, chart.as_bytes())?;
     }
     Ok(())
 }

@@ -96,7 +96,7 @@ fn write_per_run(path: &Path, cov: &[Outcome]) -> anyhow::Result<()> {
         }
         out.push('\n');
     }
-    sandswim_ingest::atomic_file::write_bytes_atomic(path, out.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    sandswim_core::atomic_file::write_bytes_atomic(path, out.as_bytes()).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
     Ok(())
 }
 
@@ -193,7 +193,7 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     writeln!(md, "\n{} runs rendered in {render_s:.0} s, tracked and fitted in {:.0} s ({} threads).", scenes.len(), started.elapsed().as_secs_f64() - render_s, rayon::current_num_threads())?;
     print!("{md}");
     if let Some(p) = markdown {
-        sandswim_ingest::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
+        sandswim_core::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
         println!("written: {}", p.display());
     }
     Ok(())

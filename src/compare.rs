@@ -109,7 +109,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         println!("  unmatched ({side} only): {}", key.join(" / "));
     }
     let path = out.map(Path::to_path_buf).unwrap_or_else(|| sim_out.join("compare.csv"));
-    sandswim_ingest::atomic_file::write_bytes_atomic(&path, csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&path, csv.as_bytes())?;
     // The page beside the table: the table, and simulated against measured η (slope), A/λ and
     // f per group with their SEs.
     let page = path.with_extension("html");

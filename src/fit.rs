@@ -107,6 +107,6 @@ pub fn write_fit_json(path: &Path, row: &SummaryRow, fitted: &Fitted) -> anyhow:
         Fitted::Markers(m) => (None, Some(m)),
     };
     let json = serde_json::to_vec_pretty(&FitJson { summary: row, fit, markers })?;
-    sandswim_ingest::atomic_file::write_bytes_atomic(path, &json)?;
+    sandswim_core::atomic_file::write_bytes_atomic(path, &json)?;
     Ok(())
 }

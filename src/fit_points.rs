@@ -75,7 +75,7 @@ pub fn points_series(points: &BodyPoints, fps: f64, mm_per_px: f64) -> MidlineSe
 
 /// Writes the series as `midlines.csv` (stations are the parts; empty where lost).
 fn write_midlines(path: &Path, s: &MidlineSeries, mm_per_px: f64) -> anyhow::Result<()> {
-    sandswim_ingest::atomic_file::write_atomic(path, |w| {
+    sandswim_core::atomic_file::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
         csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"]).map_err(std::io::Error::other)?;
         for i in 0..s.frames() {

@@ -38,7 +38,7 @@ pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> an
     let testable: Vec<usize> = (0..gs.len()).filter(|&i| gs[i].etas.len() >= 2).collect();
     let welch = if testable.len() == 2 { welch_t_test(&gs[testable[0]].etas, &gs[testable[1]].etas) } else { None };
     let label: Vec<String> = if keys.is_empty() { vec!["group".into()] } else { keys.to_vec() };
-    sandswim_ingest::atomic_file::write_atomic(path, |w| {
+    sandswim_core::atomic_file::write_atomic(path, |w| {
         writeln!(w, "{},n,eta_slope,eta_slope_se,eta_slope_r2,amplitude_to_wavelength_mean,amplitude_to_wavelength_sd,frequency_hz_mean,frequency_hz_sd,forward_speed_bl_s_mean,forward_speed_bl_s_sd,eta_welch_t,eta_welch_df,eta_welch_p", label.join(","))?;
         for (i, g) in gs.iter().enumerate() {
             let s = &g.stats;

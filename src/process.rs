@@ -182,7 +182,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         notes,
     };
     let json = serde_json::to_vec_pretty(&record).expect("the ingest record serialises");
-    sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?;
+    sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?;
 
     let skipped = frames.faults.len();
     let (mut status, mut reason) = match frames.verdict() {
@@ -196,7 +196,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         match track_run(folder, calibration.as_ref(), mm_per_px, &samples, run_out, opts, &|| bar.inc(1)) {
             Ok(t) => {
                 let json = serde_json::to_vec_pretty(&t).expect("the tracking summary serialises");
-                sandswim_ingest::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
+                sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
                 frames_tracked = Some(t.frames_tracked);
                 for table in ["midlines", "markers"] {
                     let csv = run_out.join(format!("{table}.csv"));

@@ -185,7 +185,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             opt(t["wave_efficiency_over_run"].as_f64())
         );
     }
-    sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;
@@ -278,7 +278,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
     let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
-    sandswim_ingest::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
     let links = [("the numbers (reproduction.md)".to_string(), "reproduction.md".to_string()), ("every run (reproduction.csv)".to_string(), "reproduction.csv".to_string()), ("the renders, processed (processed/report.html)".to_string(), "processed/report.html".to_string())];
     sandswim_reports::html_report::write_figure_page(&out.join("report.html"), &format!("Reproduction, {tier} tier"), &format!("{} runs of the thesis' swimming results from the {tier} tier, beside their processed renders.", runs.len()), &links, &drawn).map_err(anyhow::Error::msg)?;
     if !quiet {

@@ -137,7 +137,7 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
         csv.push_str(line);
         csv.push('\n');
     }
-    sandswim_ingest::atomic_file::write_bytes_atomic(&target, csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&target, csv.as_bytes())?;
     let mut md = format!("| scene | point | η RFT | η DEM | RFT − DEM | bl/cycle RFT | bl/cycle DEM | RFT agrees (±{:.0} %) | RFT wall (s) | DEM wall (s), grains |\n|---|---|---|---|---|---|---|---|---|---|\n", 100.0 * AGREES_WITHIN);
     for r in &rows {
         let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {:+.0} % | {:.3} | {:.3} | {} | {:.4} | {:.0}, {} |", r.scene, r.label, r.eta_rft, r.eta_dem, 100.0 * r.difference(), r.bl_rft, r.bl_dem, if r.agrees() { "yes" } else { "no" }, r.wall_rft_s, r.wall_dem_s, r.particles_dem);

@@ -10,7 +10,7 @@
 //! dominant period: a body that undulates passes through stiller phases, and duplicated frames
 //! hold still).
 
-use sandswim_tracking::midline::distance_to_polyline;
+use sandswim_core::polyline::distance_to_polyline;
 
 /// Each frame's activity: the 75th percentile over its stations of their distance from the
 /// previous frame's line, per second (the stations in fixed axes). The first frame takes the

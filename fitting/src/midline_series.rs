@@ -1,7 +1,7 @@
 //! A run's mid-lines as the fitter sees them: per frame a time, whether tracking trusted it, and
 //! K stations (mm, snout first) — read from `midlines.csv`.
 
-use sandswim_tracking::Flags;
+use sandswim_core::Flags;
 use std::path::Path;
 
 /// A frame's stations that were found (finite), in order: a body part another tracker lost in

@@ -36,3 +36,10 @@ impl IngestError {
         IngestError::Source { path: path.into(), message: message.into() }
     }
 }
+
+/// A failed atomic write is an I/O error on its file.
+impl From<sandswim_core::FileError> for IngestError {
+    fn from(e: sandswim_core::FileError) -> Self {
+        IngestError::Io { path: e.path, source: e.source }
+    }
+}

@@ -5,7 +5,6 @@
 //! metadata and picks the source; [`RunFolder::frames`] streams decoded grayscale frames,
 //! undistorted when the run has a calibration, within the `start_s`/`end_s` window.
 
-pub mod atomic_file;
 pub mod body_points;
 pub mod calibration;
 pub mod error;

@@ -100,7 +100,7 @@ impl McapWriter {
     pub fn finish(mut self) -> Result<(), IngestError> {
         self.writer.finish().map_err(|e| write_err(&self.path, e))?;
         let tmp = self.writer.into_inner().into_inner().map_err(|e| IngestError::io(&self.path, e.into_error()))?;
-        crate::atomic_file::publish(tmp, &self.path)
+        sandswim_core::atomic_file::publish(tmp, &self.path).map_err(IngestError::from)
     }
 }
 

@@ -140,7 +140,7 @@ impl RunWriter {
                 } else {
                     encode_image(frame, *format).map_err(|m| IngestError::Write { path: path.clone(), message: m })?
                 };
-                crate::atomic_file::write_bytes_atomic(&path, &bytes)?;
+                sandswim_core::atomic_file::write_bytes_atomic(&path, &bytes)?;
             }
             Sink::Video { writer, path, fourcc, fps, size } => {
                 let Pixels::Gray8(p) = &frame.pixels else {
@@ -180,7 +180,7 @@ impl RunWriter {
             }
             Sink::Mcap { writer, .. } => writer.finish()?,
         }
-        crate::atomic_file::write_bytes_atomic(&self.dir.join("run.toml"), self.run_toml.as_bytes())?;
+        sandswim_core::atomic_file::write_bytes_atomic(&self.dir.join("run.toml"), self.run_toml.as_bytes())?;
         Ok(self.dir)
     }
 }

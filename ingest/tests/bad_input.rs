@@ -47,7 +47,7 @@ fn corrupt_frame_is_skipped_and_listed() {
     let dir = write_sample_run(&tmp.path().join("r"), FrameFormat::Png, 6, 16, false, TOML, 100.0).unwrap();
     std::fs::write(dir.join("frames/frame_000003.png"), b"\x89PNG garbage").unwrap();
     let other = sample_frame(0, 0.0, 20, 20, false, 1);
-    sandswim_ingest::atomic_file::write_bytes_atomic(&dir.join("frames/frame_000004.png"), &sandswim_ingest::mcap_writer::encode_png(&other).unwrap()).unwrap();
+    sandswim_core::atomic_file::write_bytes_atomic(&dir.join("frames/frame_000004.png"), &sandswim_ingest::mcap_writer::encode_png(&other).unwrap()).unwrap();
     let run = RunFolder::open(&dir).unwrap();
     let mut it = run.frames(None).unwrap();
     let got: Vec<usize> = it.by_ref().map(|f| f.index).collect();

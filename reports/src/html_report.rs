@@ -13,7 +13,7 @@ use crate::charts::png::{png_missing, write_figure};
 use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
 use crate::summary::{RunStatus, SummaryRow, Value};
 use sandswim_fitting::MidlineSeries;
-use sandswim_ingest::atomic_file::write_bytes_atomic;
+use sandswim_core::atomic_file::write_bytes_atomic;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 

@@ -5,8 +5,8 @@
 //! integers, measured quantities floats, the rest text; an empty cell is null.
 
 use polars::prelude::*;
-use sandswim_ingest::atomic_file::publish;
-use sandswim_ingest::IngestError;
+use sandswim_core::atomic_file::publish;
+use crate::error::ReportError;
 use std::path::Path;
 
 /// Rows per row group: memory stays bounded however long the run.
@@ -39,8 +39,8 @@ impl ColumnKind {
     }
 }
 
-fn parse_err(path: &Path, line: u64, col: &str, cell: &str, what: &str) -> IngestError {
-    IngestError::Source { path: path.to_path_buf(), message: format!("line {line}, column `{col}`: {what}, found `{cell}`") }
+fn parse_err(path: &Path, line: u64, col: &str, cell: &str, what: &str) -> ReportError {
+    ReportError::table(path.to_path_buf(), format!("line {line}, column `{col}`: {what}, found `{cell}`"))
 }
 
 /// One row group's worth of columns being filled.
@@ -80,28 +80,28 @@ impl Buffer {
 }
 
 /// Writes `parquet` from the CSV table at `csv` (header first), streaming in row groups.
-pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), IngestError> {
-    let mut reader = csv::Reader::from_path(csv).map_err(|e| IngestError::Source { path: csv.to_path_buf(), message: format!("a CSV table: {e}") })?;
-    let header: Vec<String> = reader.headers().map_err(|e| IngestError::Source { path: csv.to_path_buf(), message: format!("a CSV header: {e}") })?.iter().map(str::to_string).collect();
+pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
+    let mut reader = csv::Reader::from_path(csv).map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV table: {e}")))?;
+    let header: Vec<String> = reader.headers().map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV header: {e}")))?.iter().map(str::to_string).collect();
     let kinds: Vec<ColumnKind> = header.iter().map(|h| ColumnKind::of(h)).collect();
     let mut buffers: Vec<Buffer> = kinds.iter().map(|k| Buffer::new(*k)).collect();
     let dir = parquet.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-    let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(dir).map_err(|e| IngestError::io(dir, e))?;
-    let polars_err = |e: PolarsError| IngestError::Write { path: parquet.to_path_buf(), message: e.to_string() };
+    let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(dir).map_err(|e| ReportError::io(dir, e))?;
+    let polars_err = |e: PolarsError| ReportError::Write { path: parquet.to_path_buf(), message: e.to_string() };
     let mut writer: Option<polars::io::parquet::write::BatchedWriter<std::fs::File>> = None;
     let mut rows = 0usize;
-    let flush = |buffers: &mut Vec<Buffer>, writer: &mut Option<_>| -> Result<(), IngestError> {
+    let flush = |buffers: &mut Vec<Buffer>, writer: &mut Option<_>| -> Result<(), ReportError> {
         let columns: Vec<Column> = buffers.iter_mut().zip(&header).map(|(b, h)| b.take(h)).collect();
         let df = DataFrame::new_infer_height(columns).map_err(polars_err)?;
         if writer.is_none() {
-            let file = tmp.reopen().map_err(|e| IngestError::io(parquet, e))?;
+            let file = tmp.reopen().map_err(|e| ReportError::io(parquet, e))?;
             *writer = Some(ParquetWriter::new(file).with_compression(ParquetCompression::Snappy).batched(df.schema()).map_err(polars_err)?);
         }
         writer.as_mut().expect("opened above").write_batch(&df).map_err(polars_err)
     };
     let mut record = csv::StringRecord::new();
     loop {
-        let more = reader.read_record(&mut record).map_err(|e| IngestError::Source { path: csv.to_path_buf(), message: format!("CSV rows: {e}") })?;
+        let more = reader.read_record(&mut record).map_err(|e| ReportError::table(csv.to_path_buf(), format!("CSV rows: {e}")))?;
         if !more {
             break;
         }
@@ -118,13 +118,13 @@ pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), IngestError> {
         flush(&mut buffers, &mut writer)?;
     }
     writer.expect("at least one batch written").finish().map_err(polars_err)?;
-    publish(tmp, parquet)
+    Ok(publish(tmp, parquet)?)
 }
 
 /// Reads a Parquet table back (tests and comparisons).
-pub fn read_parquet(path: &Path) -> Result<DataFrame, IngestError> {
-    let file = std::fs::File::open(path).map_err(|e| IngestError::io(path, e))?;
-    ParquetReader::new(file).finish().map_err(|e| IngestError::Source { path: path.to_path_buf(), message: format!("a Parquet table: {e}") })
+pub fn read_parquet(path: &Path) -> Result<DataFrame, ReportError> {
+    let file = std::fs::File::open(path).map_err(|e| ReportError::io(path, e))?;
+    ParquetReader::new(file).finish().map_err(|e| ReportError::table(path.to_path_buf(), format!("a Parquet table: {e}")))
 }
 
 #[cfg(test)]

@@ -3,8 +3,8 @@
 //! Each run's row is also kept as `OUT/<run>/summary.json`, written last: its presence marks a
 //! run's outputs as complete, and `summary.csv` is assembled from these rows.
 
-use sandswim_ingest::atomic_file::{write_atomic, write_bytes_atomic};
-use sandswim_ingest::IngestError;
+use sandswim_core::atomic_file::{write_atomic, write_bytes_atomic};
+use crate::error::ReportError;
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -132,7 +132,7 @@ fn cell<T: ToString>(v: &Option<T>) -> String {
 }
 
 /// Writes `summary.csv` atomically; metadata columns are the union over rows, sorted.
-pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), IngestError> {
+pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), ReportError> {
     let fixed = columns();
     let meta: BTreeSet<&str> = rows.iter().flat_map(|r| r.metadata.keys().map(String::as_str)).filter(|k| !fixed.iter().any(|c| c == k)).collect();
     let num = |v: Option<f64>| v.map(|d| format!("{d:.6}")).unwrap_or_default();
@@ -152,13 +152,14 @@ pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), IngestE
             csv.write_record(&rec)?;
         }
         csv.flush()
-    })
+    })?;
+    Ok(())
 }
 
 /// Writes a run's row as JSON (atomically; it marks the run's outputs complete).
-pub fn write_row_json(path: &Path, row: &SummaryRow) -> Result<(), IngestError> {
+pub fn write_row_json(path: &Path, row: &SummaryRow) -> Result<(), ReportError> {
     let json = serde_json::to_vec_pretty(row).expect("a summary row serialises");
-    write_bytes_atomic(path, &json)
+    Ok(write_bytes_atomic(path, &json)?)
 }
 
 /// Reads a row written by [`write_row_json`]; `None` when absent or unreadable.

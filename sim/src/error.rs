@@ -19,3 +19,9 @@ pub enum SimError {
     #[error("{0}")]
     Model(String),
 }
+
+impl From<sandswim_core::FileError> for SimError {
+    fn from(e: sandswim_core::FileError) -> Self {
+        SimError::Io { path: e.path, source: e.source }
+    }
+}

@@ -10,7 +10,7 @@ use crate::centre_line::CentreLine;
 use crate::render::xray::resample;
 use crate::truth::{wave_geometry, MarkerTracks, MidlineColumns, Truth};
 use rayon::prelude::*;
-use sandswim_ingest::atomic_file::write_bytes_atomic;
+use sandswim_core::atomic_file::write_bytes_atomic;
 use sandswim_ingest::{Frame, RunWriter, View};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

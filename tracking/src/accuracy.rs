@@ -1,17 +1,7 @@
 //! Mid-lines against a rendered run's truth (`truth.json`): the distance from each tracked
 //! station to the true centre line, per frame, and head order.
 
-/// Distance from a point to a polyline.
-pub fn distance_to_polyline(p: (f64, f64), c: &[(f64, f64)]) -> f64 {
-    c.windows(2)
-        .map(|w| {
-            let (a, b) = (w[0], w[1]);
-            let (dx, dy) = (b.0 - a.0, b.1 - a.1);
-            let u = (((p.0 - a.0) * dx + (p.1 - a.1) * dy) / (dx * dx + dy * dy).max(1e-12)).clamp(0.0, 1.0);
-            ((p.0 - a.0 - u * dx).powi(2) + (p.1 - a.1 - u * dy).powi(2)).sqrt()
-        })
-        .fold(f64::MAX, f64::min)
-}
+use sandswim_core::polyline::distance_to_polyline;
 
 /// Per usable frame of `midlines.csv`: RMS distance (px) of its stations to the true centre
 /// line, relative length error, and whether its head was swapped (the reversed line matches
@@ -40,7 +30,7 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
     let mut rows: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
     for rec in rdr.records() {
         let r = rec.map_err(|e| e.to_string())?;
-        let flags = crate::Flags::parse(&r[9]);
+        let flags = sandswim_core::Flags::parse(&r[9]);
         if !flags.usable() {
             continue;
         }
@@ -54,9 +44,10 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
             let t = truth_by_frame.get(f)?;
             let d = |a: &[(f64, f64)]| a.iter().zip(t).map(|(p, q)| (p.0 - q.0).powi(2) + (p.1 - q.1).powi(2)).sum::<f64>();
             let rev: Vec<(f64, f64)> = pts.iter().rev().cloned().collect();
+            let true_line: Vec<[f64; 2]> = t.iter().map(|q| [q.0, q.1]).collect();
             Some(FrameError {
                 frame: *f,
-                rms_px: (pts.iter().map(|p| distance_to_polyline(*p, t).powi(2)).sum::<f64>() / pts.len() as f64).sqrt(),
+                rms_px: (pts.iter().map(|p| distance_to_polyline([p.0, p.1], &true_line).powi(2)).sum::<f64>() / pts.len() as f64).sqrt(),
                 length_error: line(pts) / line(t) - 1.0,
                 swapped: d(&rev) < d(pts),
                 in_view: whole.get(f).copied().unwrap_or(true),

@@ -12,7 +12,6 @@ pub mod background;
 pub mod background_choice;
 pub mod blob_shape;
 pub mod components;
-pub mod flags;
 pub mod gray;
 pub mod head_identity;
 pub mod head_tail;
@@ -26,6 +25,6 @@ pub mod spatial_background;
 pub mod threshold;
 pub mod track;
 
-pub use flags::Flags;
+
 pub use midline::{Method, Midline};
 pub use track::{track_run, TrackOptions, TrackSummary};

@@ -9,7 +9,7 @@ use crate::background_choice::{survey, BackgroundPlan};
 use crate::polarity::PolarityEvidence;
 use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
-use crate::flags::Flags;
+use sandswim_core::Flags;
 use crate::gray::{Gray, Rect};
 use crate::morphology::{close, close_r, dilate, fill_holes};
 use crate::threshold::robust_sigma;

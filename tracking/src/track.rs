@@ -2,14 +2,14 @@
 //! what cannot be trusted, and stream `midlines.csv` (or `markers.csv` for marker-only runs)
 //! — memory bounded by the frames buffered to settle orientation, not by the video's length.
 
-use crate::flags::Flags;
+use sandswim_core::Flags;
 use crate::gray::{Gray, Rect};
 use crate::head_identity::{FrameCue, SegmentVotes};
 use crate::head_tail::{align, taper_score};
 use crate::markers::{associate, find_markers};
 use crate::midline::{Method, Midline, MidlineExtractor};
 use crate::segmentation::{Continuity, Segmenter};
-use sandswim_ingest::atomic_file::write_atomic;
+use sandswim_core::atomic_file::write_atomic;
 use sandswim_ingest::{Calibration, Frame, RunFolder, View};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -172,7 +172,7 @@ impl Sink {
             let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
             let mut buf = opencv::core::Vector::<u8>::new();
             opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-            sandswim_ingest::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
+            sandswim_core::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
             self.written.push(path);
         }
         Ok(())
@@ -346,7 +346,7 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     let tmp = csv.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())?;
     let oriented = orient_rows(tmp.path(), out, &line_segments, &verdicts, &mut summary)?;
     summary.head = verdicts;
-    sandswim_ingest::atomic_file::publish(oriented, &path).map_err(|e| e.to_string())?;
+    sandswim_core::atomic_file::publish(oriented, &path).map_err(|e| e.to_string())?;
     if let Some(mut v) = video {
         use opencv::prelude::*;
         v.release().map_err(|e| e.message)?;
@@ -920,7 +920,7 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
         let drawn = draw_overlay_with_mask(g, &t, Some(&s));
         let mut buf = opencv::core::Vector::<u8>::new();
         opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-        sandswim_ingest::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice()).map_err(|e| e.to_string())?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice()).map_err(|e| e.to_string())?;
         report.push_str(&format!(
             "{:>7} {:>9.4} {:>8} {:>10} {:>9}  {}\n",
             f.index,

@@ -39,11 +39,11 @@ pub fn svg_to_png(svg: &str) -> Result<Option<Vec<u8>>, String> {
 /// Writes `svg` to `path` (an `.svg`) and its PNG beside it (same name, `.png`) where fonts
 /// allow; returns the files written.
 pub fn write_figure(path: &Path, svg: &str) -> Result<Vec<PathBuf>, String> {
-    sandswim_ingest::atomic_file::write_bytes_atomic(path, svg.as_bytes()).map_err(|e| e.to_string())?;
+    sandswim_core::atomic_file::write_bytes_atomic(path, svg.as_bytes()).map_err(|e| e.to_string())?;
     let mut written = vec![path.to_path_buf()];
     if let Some(png) = svg_to_png(svg)? {
         let p = path.with_extension("png");
-        sandswim_ingest::atomic_file::write_bytes_atomic(&p, &png).map_err(|e| e.to_string())?;
+        sandswim_core::atomic_file::write_bytes_atomic(&p, &png).map_err(|e| e.to_string())?;
         written.push(p);
     }
     Ok(written)

@@ -309,7 +309,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
 
 /// Writes a checkpoint atomically (a temporary file in the same folder, then renamed).
 pub fn save(e: &Engine, path: &Path) -> Result<(), String> {
-    sandswim_ingest::atomic_file::write_bytes_atomic(path, &encode(e)).map_err(|err| err.to_string())
+    sandswim_core::atomic_file::write_bytes_atomic(path, &encode(e)).map_err(|err| err.to_string())
 }
 
 pub fn load(path: &Path) -> Result<Engine, String> {

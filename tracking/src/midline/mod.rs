@@ -76,23 +76,7 @@ pub trait MidlineExtractor: Send {
     fn extract(&mut self, seg: &Segmentation, threshold: f32, prev: Option<&Midline>, k: usize) -> Option<Midline>;
 }
 
-/// The distance from `q` to the polyline `line` (its nearest segment).
-pub fn distance_to_polyline(q: [f64; 2], line: &[[f64; 2]]) -> f64 {
-    if line.len() == 1 {
-        return (q[0] - line[0][0]).hypot(q[1] - line[0][1]);
-    }
-    line.windows(2)
-        .map(|w| {
-            let (d, e) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [q[0] - w[0][0], q[1] - w[0][1]]);
-            let u = ((d[0] * e[0] + d[1] * e[1]) / (d[0] * d[0] + d[1] * d[1]).max(1e-18)).clamp(0.0, 1.0);
-            (e[0] - u * d[0]).hypot(e[1] - u * d[1])
-        })
-        .fold(f64::INFINITY, f64::min)
-}
-
-pub fn polyline_length(p: &[[f64; 2]]) -> f64 {
-    p.windows(2).map(|w| ((w[1][0] - w[0][0]).powi(2) + (w[1][1] - w[0][1]).powi(2)).sqrt()).sum()
-}
+pub use sandswim_core::polyline::{distance_to_polyline, polyline_length};
 
 /// Taubin's λ|μ smoothing [Taubin 1995, SIGGRAPH]: a smoothing step and a slightly larger
 /// un-smoothing step, so zigzag noise is damped without the moving average's shrinking of
@@ -525,7 +509,7 @@ pub fn half_width(seg: &Segmentation, length: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::flags::Flags;
+    use sandswim_core::Flags;
     use crate::gray::Rect;
 
     /// A larva's end: a thin trunk along y = 50 from x = 26 to 110, a head 20 px long and 18

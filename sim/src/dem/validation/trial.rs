@@ -150,7 +150,7 @@ struct Partial {
 
 /// Writes a file atomically (ingest's temporary file, then rename), errors as text.
 pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    sandswim_ingest::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
+    sandswim_core::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
 /// Steps between a trial's checkpoints by default.

@@ -1,0 +1,17 @@
+//! The lowest layer of sandswim: what several crates need and none owns.
+//!
+//! - [`atomic_file`]: files that appear only when complete.
+//! - [`flags`]: the per-frame quality flags that tracking sets and fitting reads.
+//! - [`polyline`]: distances to and lengths of mid-lines.
+//! - [`progress`]: how long work says how far it has got.
+//!
+//! It links nothing heavy (no OpenCV, no polars), so the numeric crates above it build fast.
+
+pub mod atomic_file;
+pub mod flags;
+pub mod polyline;
+pub mod progress;
+
+pub use atomic_file::FileError;
+pub use flags::Flags;
+pub use progress::Progress;
