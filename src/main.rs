@@ -227,8 +227,8 @@ enum SimCommand {
         mu_pb: Option<f64>,
         /// The grains' tangential law: `spring` (a spring per contact cut to μF_n, the default)
         /// or `coulomb` (eq. 2's μF_n against the slip, capped at what stops it in a step).
-        #[arg(long, default_value = "spring", value_parser = sandswim_sim::dem::contact::Tangential::parse)]
-        friction: sandswim_sim::dem::contact::Tangential,
+        #[arg(long, default_value = "spring", value_parser = sandswim_dem::contact::Tangential::parse)]
+        friction: sandswim_dem::contact::Tangential,
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -244,7 +244,7 @@ enum SimCommand {
         only: Vec<usize>,
         /// The beds' seed: another seed, another sample of every bed and drag (give each seed
         /// its own --out).
-        #[arg(long, default_value_t = sandswim_sim::dem::validation::SEED)]
+        #[arg(long, default_value_t = sandswim_experiments::validation::SEED)]
         seed: u64,
         #[arg(long)]
         out: std::path::PathBuf,

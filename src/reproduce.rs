@@ -270,7 +270,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     }
     let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
     if !unsound.is_empty() {
-        let _ = writeln!(md, "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, that only surfaces closing on a grain make; their forces, paths and η are not sound):\n", sandswim_sim::dem::crush::crushing_load_in_weights());
+        let _ = writeln!(md, "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, that only surfaces closing on a grain make; their forces, paths and η are not sound):\n", sandswim_sim::dem_tier::crush::crushing_load_in_weights());
         for r in unsound {
             let bend = r.truth["tightest_bend_to_half_width"].as_f64().map(|b| format!("; its tightest bend's radius is {b:.2} of its half-width{}", if b < 1.0 { ": the body folds onto itself" } else { "" })).unwrap_or_default();
             let _ = writeln!(md, "- {} {}: crushed for {:.0} ms{bend}", r.scene, r.label, 1e3 * crushed_s(r).unwrap_or(0.0));

@@ -3,8 +3,8 @@
 //! the floor; 29,184 spheres up to z = 60 mm), gravity, dt = 1e-5 s: settles S steps, then times
 //! S steps. The last line is `particle_steps_per_s=<number>`.
 
-use sandswim_sim::dem::engine::{lattice_bed, Engine};
-use sandswim_sim::dem::media::Medium;
+use sandswim_dem::engine::{lattice_bed, Engine};
+use sandswim_dem::media::Medium;
 
 pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> {
     let medium = Medium::glass_3mm();
@@ -37,7 +37,7 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
     if !quiet {
         let top = engine.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max);
         println!("settled {steps} steps in {settle_s:.2} s; timed {steps} steps in {secs:.2} s; bed top {:.1} mm, kinetic energy {:.3e} J", top * 1e3, engine.kinetic_energy());
-        println!("neighbour lists built {builds} times in the timed steps (skin {} diameters)", sandswim_sim::dem::engine::SKIN);
+        println!("neighbour lists built {builds} times in the timed steps (skin {} diameters)", sandswim_dem::engine::SKIN);
         let (listed, touching) = engine.listed_and_touching_pairs();
         println!("pairs per grain at the end: {:.2} listed, {:.2} touching", listed as f64 / particles as f64, touching as f64 / particles as f64);
         let pct = |t: f64| 100.0 * t / secs;

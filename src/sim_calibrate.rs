@@ -1,12 +1,13 @@
 //! `sandswim sim calibrate-rft --medium M [--quick] [--mu-pp X] [--mu-pb Y] --out DIR`: the RFT
-//! force law of a medium from DEM drags of a body element (`sandswim_sim::rft::calibration`):
+//! force law of a medium from DEM drags of a body element (`sandswim_experiments::rft_calibration`):
 //! `DIR/rft-M.toml` (the law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law
 //! against ψ); with frictions other than the medium's, `rft-M-muppX-mupbY.*`. The bed and each
 //! drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
 
-use sandswim_sim::dem::contact::Tangential;
-use sandswim_sim::dem::validation::{trial::write_atomic, Options};
-use sandswim_sim::rft::calibration::{calibrate, friction_tag, setup};
+use sandswim_dem::contact::Tangential;
+use sandswim_core::atomic_file::write_bytes_atomic;
+use sandswim_experiments::validation::Options;
+use sandswim_experiments::rft_calibration::{calibrate, friction_tag, setup};
 use std::path::Path;
 
 #[allow(clippy::too_many_arguments)]
@@ -27,7 +28,7 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     // Files named after the frictions when they are not the medium's own, as its bed and drags.
     let medium = format!("{medium_name}{}", friction_tag(&s.medium));
     let medium = medium.as_str();
-    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None, seed: sandswim_sim::dem::validation::SEED };
+    let opts = Options { quick, dir: out.to_path_buf(), stop_after: None, seed: sandswim_experiments::validation::SEED };
     let bar = indicatif::ProgressBar::new_spinner();
     if quiet {
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -38,15 +39,15 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let err = |e: String| anyhow::anyhow!(e);
-    write_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes()).map_err(err)?;
+    write_bytes_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes())?;
     let mut csv = String::from("psi_deg,drag_n,side_n,ends_drag_n,perp_n_per_m,par_n_per_m\n");
     for r in &c.rows {
         csv.push_str(&format!("{},{:.5},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4], r[5]));
     }
-    write_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes()).map_err(err)?;
+    write_bytes_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes())?;
     let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect())];
     let title = format!("RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s", 1e3 * s.element[0], 1e3 * s.element[1], 1e3 * s.depth);
-    write_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes()).map_err(err)?;
+    write_bytes_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes())?;
     for r in &c.rows {
         println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);
     }

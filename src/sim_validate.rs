@@ -1,12 +1,12 @@
 //! `sandswim sim validate [--quick] [--only 3,6] --out DIR`: the DEM validation suite (tests 1–6 of the
-//! `sandswim_sim::dem::validation` module), each test's tables as CSV, its figures as SVG, and
+//! `sandswim_experiments::validation` module), each test's tables as CSV, its figures as SVG, and
 //! `validation.md` (criteria, tables, figures, cost) in DIR. Beds and finished trials stay in
 //! DIR (`beds/`, `trials/`, with MCAP records), so a killed or repeated run resumes. Exits 1
 //! when a test fails; the last line is a one-line summary. The beds are made side by side
 //! first, then the tests run side by side, and so do the drags and drops within a test (each
 //! engine's loops on the pool's threads as they come free; the results do not depend on it).
 
-use sandswim_sim::dem::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome, Progress};
+use sandswim_experiments::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome, Progress};
 use rayon::prelude::*;
 use std::fmt::Write as _;
 use std::path::Path;
@@ -96,12 +96,12 @@ fn write_outputs(o: &Outcome, out: &Path) -> anyhow::Result<()> {
             text.push_str(&r.join(","));
             text.push('\n');
         }
-        sandswim_sim::dem::validation::trial::write_atomic(&out.join(format!("{}.csv", t.name)), text.as_bytes()).map_err(anyhow::Error::msg)?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("{}.csv", t.name)), text.as_bytes())?;
     }
     for f in &o.figures {
         let series: Vec<(String, Vec<(f64, f64)>)> = f.series.iter().map(|s| (s.label.clone(), s.points.clone())).collect();
         let svg = sandswim_reports::charts::lines::lines_svg(&f.title, &f.x_label, &f.y_label, &series).map_err(anyhow::Error::msg)?;
-        sandswim_sim::dem::validation::trial::write_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes()).map_err(anyhow::Error::msg)?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("{}.svg", f.name)), svg.as_bytes())?;
     }
     Ok(())
 }
@@ -130,6 +130,6 @@ fn write_report(outcomes: &[(Outcome, f64)], beds_s: f64, quick: bool, out: &Pat
             let _ = writeln!(md, "\n![{}]({}.svg)", f.title, f.name);
         }
     }
-    sandswim_sim::dem::validation::trial::write_atomic(&out.join("validation.md"), md.as_bytes()).map_err(anyhow::Error::msg)?;
+    sandswim_core::atomic_file::write_bytes_atomic(&out.join("validation.md"), md.as_bytes())?;
     Ok(())
 }

@@ -8,7 +8,7 @@
 use crate::error::IngestError;
 use crate::frame::{Frame, Pixels};
 use crate::image_sequence::decode_image_file;
-use crate::run_config::TableKeys;
+use crate::table_keys::TableKeys;
 use opencv::core::{Mat, Point2f, Point3f, Scalar, Size, TermCriteria, TermCriteria_Type, Vector, CV_16SC2, CV_64F, BORDER_CONSTANT};
 use opencv::prelude::*;
 use opencv::{calib3d, imgproc};
@@ -46,7 +46,7 @@ impl CalibrationSpec {
         let undistort = keys.boolean("undistort")?.unwrap_or(true);
         let spec = CalibrationSpec {
             image: keys.path("image")?.ok_or_else(|| req("image"))?,
-            pattern: keys.pattern("pattern")?,
+            pattern: GridPattern::from_key(&keys, "pattern")?,
             columns: keys.count("columns")?.ok_or_else(|| req("columns"))?,
             rows: keys.count("rows")?.ok_or_else(|| req("rows"))?,
             pitch_mm: keys.positive("pitch_mm")?.ok_or_else(|| req("pitch_mm"))?,
@@ -251,4 +251,16 @@ fn mean_neighbour_spacing(points: &[Point2f], spec: &CalibrationSpec) -> f64 {
         }
     }
     sum / n as f64
+}
+
+impl GridPattern {
+    /// The pattern named by `key` (`chessboard` when the key is absent).
+    fn from_key(keys: &TableKeys, key: &str) -> Result<GridPattern, IngestError> {
+        match keys.string(key)?.as_deref() {
+            None | Some("chessboard") => Ok(GridPattern::Chessboard),
+            Some("circles") => Ok(GridPattern::Circles),
+            Some("asymmetric-circles") => Ok(GridPattern::AsymmetricCircles),
+            Some(s) => Err(keys.err(key, &format!("`{s}` is not one of chessboard, circles, asymmetric-circles"))),
+        }
+    }
 }

@@ -19,13 +19,15 @@ pub mod run_discovery;
 pub mod run_folder;
 pub mod run_writer;
 pub mod sample_runs;
+pub mod table_keys;
 pub mod video_file;
 
 pub use calibration::{Calibration, GridPattern};
 pub use error::IngestError;
 pub use frame::{Frame, Pixels};
 pub use frame_source::{FrameFault, FrameSource};
-pub use run_config::{RunConfig, TableKeys, View};
+pub use run_config::{RunConfig, View};
+pub use table_keys::TableKeys;
 pub use run_discovery::discover_runs;
 pub use run_folder::{RunFolder, SourceKind};
 pub use run_writer::{FrameFormat, RunWriter};

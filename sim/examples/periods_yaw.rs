@@ -6,7 +6,7 @@
 //!
 //! `cargo run --release -p sandswim-sim --example periods_yaw [A/λ]` (from the repository's root)
 
-use sandswim_sim::dem::swimmer::predicted_travel_turn;
+use sandswim_sim::dem_tier::swimmer::predicted_travel_turn;
 use sandswim_sim::gait::Gait;
 use sandswim_sim::rft::force_law::ForceLaw;
 use sandswim_sim::rft::swimmer::{instants_per_cycle, swim, RftOptions};

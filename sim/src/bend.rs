@@ -2,7 +2,7 @@
 //! below the body's half-width, the inside of the bend would pass through itself: a real body
 //! cannot bend so (its flesh is in the way), the DEM's rigid segments can, and grains caught in
 //! the fold are crushed between segments closing on them from both sides (loads no force chain
-//! of the bed carries, [`crate::dem::crush`]) — their reaction
+//! of the bed carries, [`crate::dem_tier::crush`]) — their reaction
 //! kicks the body. For the traveling wave of eq. 3 the curvature peaks at A k² = 4π² (A/λ)/λ,
 //! and with ξ = 1 on the 120 mm sandfish (half-width 8 mm) the radius reaches the half-width
 //! near A/λ 0.26 (on the 50-segment chain, radius over half-width 1.45 at A/λ 0.2, 1.06 at

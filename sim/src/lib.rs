@@ -11,14 +11,14 @@
 //! - [`kinematic`]: the `kinematic` tier: forward at a prescribed η f λ, with the yaw and recoil
 //!   of a free body (zero net force and torque about its centre);
 //! - [`render`]: dorsal and sagittal x-ray and overhead visible video, with truth;
-//! - [`rft`] and [`dem`]: the physical tiers (resistive forces; grains), and [`tier_choice`]:
-//!   which of them a scene's `tier = "auto"` runs;
+//! - [`rft`] and [`dem_tier`]: the physical tiers (resistive forces; the body in grains of the
+//!   `sandswim-dem` engine), and [`tier_choice`]: which of them a scene's `tier = "auto"` runs;
 //! - [`scene`] and [`simulate`]: scene files to run folders.
 
 pub mod bend;
 pub mod body;
 pub mod centre_line;
-pub mod dem;
+pub mod dem_tier;
 pub mod error;
 pub mod gait;
 pub mod kinematic;

@@ -35,23 +35,13 @@ use sandswim_ingest::{FrameFormat, IngestError, TableKeys, View};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
-/// Fidelity tiers: model no more than a scene needs.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Tier {
-    /// Prescribed η, no forces.
-    Kinematic,
-    /// Resistive force theory: the body moves so the grains' forces on it balance
-    /// ([`crate::rft`]), with the medium's force law from DEM drags.
-    Rft,
-    /// The body's segments in a DEM bed of the medium ([`crate::dem::swimmer`]).
-    Dem,
-}
+pub use crate::tier_choice::Tier;
 
 /// The DEM tier's options (`[dem]`): clearance to the walls and floor, the travel the bed is
 /// long enough for (a fraction of wave speed × duration), the time step (default: the
 /// medium's), the bed's seed, particle–body friction in place of the medium's, and whether only
 /// the grains near the body are simulated (`window`: those within the margin of a segment by
-/// default, see [`crate::dem::swimmer::SwimWindow`]; the domain moves with the body), and whether the body starts turned
+/// default, see [`crate::dem_tier::swimmer::SwimWindow`]; the domain moves with the body), and whether the body starts turned
 /// so that it travels along the bed (`align`, default true: by the direction the medium's RFT
 /// law predicts, when `media/rft-<medium>.toml` or the medium's `rft_law` is there).
 #[derive(Clone, PartialEq)]
@@ -66,15 +56,15 @@ pub struct DemOptions {
     /// (`bed_mu_pp`): beds of one packing fraction, swum with different frictions.
     pub bed_mu_pp: Option<f64>,
     /// The grains' tangential law (`friction = "spring"` (default) or `"coulomb"`).
-    pub friction: crate::dem::contact::Tangential,
-    pub window: crate::dem::swimmer::SwimWindow,
+    pub friction: sandswim_dem::contact::Tangential,
+    pub window: crate::dem_tier::swimmer::SwimWindow,
     /// Whether the joints that open wide enough to take a grain wear caps (`joint_caps`, default
-    /// true: [`crate::dem::joint_cap`]).
+    /// true: [`crate::dem_tier::joint_cap`]).
     pub joint_caps: bool,
     pub align: bool,
     /// How a tapered body's segments take the taper (`taper = "smooth"`, the default, or
-    /// `"stepped"`: [`crate::dem::swimmer::Taper`]).
-    pub taper: crate::dem::swimmer::Taper,
+    /// `"stepped"`: [`crate::dem_tier::swimmer::Taper`]).
+    pub taper: crate::dem_tier::swimmer::Taper,
 }
 
 /// As derived, but the default springs left out: a run's `scene_digest` hashes this text, and
@@ -86,7 +76,7 @@ impl std::fmt::Debug for DemOptions {
         if self.bed_mu_pp.is_some() {
             d.field("bed_mu_pp", &self.bed_mu_pp);
         }
-        if self.friction != crate::dem::contact::Tangential::Spring {
+        if self.friction != sandswim_dem::contact::Tangential::Spring {
             d.field("friction", &self.friction);
         }
         // The taper is always in: runs before it (stepped) are not the default's.
@@ -307,16 +297,16 @@ impl Scene {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
         let friction = match d.string("friction")? {
-            None => crate::dem::contact::Tangential::default(),
-            Some(name) => crate::dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e))?,
+            None => sandswim_dem::contact::Tangential::default(),
+            Some(name) => sandswim_dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e))?,
         };
         let window = match d.table.get("window") {
-            None => crate::dem::swimmer::SwimWindow::Around,
-            Some(v) => crate::dem::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
+            None => crate::dem_tier::swimmer::SwimWindow::Around,
+            Some(v) => crate::dem_tier::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
         };
         let taper = match d.string("taper")? {
-            None => crate::dem::swimmer::Taper::Smooth,
-            Some(name) => crate::dem::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
+            None => crate::dem_tier::swimmer::Taper::Smooth,
+            Some(name) => crate::dem_tier::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
         };
         let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, bed_mu_pp: d.positive("bed_mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true), taper };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
@@ -339,7 +329,7 @@ impl Scene {
                 Err(_) => {}
             }
         }
-        if tier == Tier::Dem && crate::dem::media::Medium::by_name(&medium.name).is_none() {
+        if tier == Tier::Dem && sandswim_dem::media::Medium::by_name(&medium.name).is_none() {
             return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
         }
         let r = k.sub("rft", "rft.", &empty)?;
@@ -632,10 +622,10 @@ mm_per_px = 0.5
     fn dem_friction_is_springs_unless_asked() {
         let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
         let d = dem("").unwrap();
-        assert_eq!(d.friction, crate::dem::contact::Tangential::Spring);
+        assert_eq!(d.friction, sandswim_dem::contact::Tangential::Spring);
         assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, joint_caps: true, align: true, taper: Smooth }");
         let c = dem("friction = \"coulomb\"\n").unwrap();
-        assert_eq!(c.friction, crate::dem::contact::Tangential::Coulomb);
+        assert_eq!(c.friction, sandswim_dem::contact::Tangential::Coulomb);
         assert!(format!("{c:?}").contains("friction: Coulomb"));
         let e = dem("friction = \"sticky\"\n").unwrap_err().to_string();
         assert!(e.contains("friction") && e.contains("sticky") && e.contains("coulomb"), "{e}");
@@ -690,7 +680,7 @@ mm_per_px = 0.5
     #[test]
     fn dem_window_option() {
         let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
-        use crate::dem::swimmer::SwimWindow;
+        use crate::dem_tier::swimmer::SwimWindow;
         let window = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.window);
         assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.window, SwimWindow::Around);
         assert_eq!(window("window = true").unwrap(), SwimWindow::Around);
@@ -707,7 +697,7 @@ mm_per_px = 0.5
     #[test]
     fn dem_taper_option() {
         let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
-        use crate::dem::swimmer::Taper;
+        use crate::dem_tier::swimmer::Taper;
         let taper = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.taper);
         assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.taper, Taper::Smooth);
         assert_eq!(taper("taper = \"stepped\"").unwrap(), Taper::Stepped);

@@ -51,7 +51,7 @@ pub fn motion(scene: &Scene) -> Result<Motion, SimError> {
 /// [`motion`] for a run under `out`: the DEM tier keeps its beds in `out/beds/` (reused by
 /// later runs) and writes the body's records to `out/SCENE[/LABEL]/trajectory.{mcap,csv}`; its
 /// progress goes to `progress`.
-pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::validation::Progress) -> Result<Motion, SimError> {
+pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core::Progress) -> Result<Motion, SimError> {
     let started = std::time::Instant::now();
     let (amplitude_mm, wavelength_mm) = wave_geometry(&scene.body, &scene.gait);
     let bend = crate::bend::tightest_bend(&scene.body, &scene.gait, 64);
@@ -78,11 +78,11 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::v
             if dem.crushed_s > 0.0 {
                 notes.push(format!(
                     "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, past the {:.0} % that carries {:.0} times the grain's weight: loads a grain caught between closing surfaces takes, not one the bed presses on the body): its forces, path and η are not sound",
-                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap, 100.0 * dem.crushing_overlap, crate::dem::crush::crushing_load_in_weights()
+                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap, 100.0 * dem.crushing_overlap, crate::dem_tier::crush::crushing_load_in_weights()
                 ));
             }
             let whole = dem.centre_per_cycle.len() - 1;
-            let from = crate::dem::swimmer::steady_from_cycle(whole);
+            let from = crate::dem_tier::swimmer::steady_from_cycle(whole);
             let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
             let (particles, active, wall_s) = (dem.particles, dem.mean_active_particles, dem.wall_s);
             let speed = dem.forward_speed_mm_s;
@@ -102,10 +102,10 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut crate::dem::v
 }
 
 /// The DEM tier's swim of a scene.
-pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validation::Progress) -> Result<crate::dem::swimmer::DemSwim, SimError> {
-    use crate::dem::bed::Packing;
+pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut sandswim_core::Progress) -> Result<crate::dem_tier::swimmer::DemSwim, SimError> {
+    use sandswim_dem::bed::Packing;
     let err = |e: String| SimError::Model(format!("{}: {e}", scene.path.display()));
-    let mut medium = crate::dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
+    let mut medium = sandswim_dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
     if let Some(mu) = scene.dem.mu_pb {
         medium.particle_body.mu = mu;
     }
@@ -118,7 +118,7 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validati
         "close" => Packing::Close,
         _ => Packing::Poured,
     };
-    let mut setup = crate::dem::swimmer::Setup::new(medium, packing, 1e-3 * scene.depth_mm, scene.duration_s * scene.gait.frequency_hz());
+    let mut setup = crate::dem_tier::swimmer::Setup::new(medium, packing, 1e-3 * scene.depth_mm, scene.duration_s * scene.gait.frequency_hz());
     if let Some(m) = scene.dem.margin_mm {
         setup.margin = 1e-3 * m;
     }
@@ -131,18 +131,18 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut crate::dem::validati
     setup.taper = scene.dem.taper;
     match (&scene.medium.rft_law, scene.dem.align) {
         (Some(law), true) => {
-            setup.travel_turn = crate::dem::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;
+            setup.travel_turn = crate::dem_tier::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;
             progress(&format!("DEM swim: started turned {:.1}° from its mean axis, so that it travels along the bed (the {} RFT law's heading)", -setup.travel_turn.to_degrees(), scene.medium.name));
         }
         (None, true) => progress(&format!("DEM swim: no RFT law for {} to predict its heading: started along its mean axis", scene.medium.name)),
         _ => {}
     }
-    crate::dem::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
+    crate::dem_tier::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
 }
 
 /// `trajectory.mcap` and `trajectory.csv` beside a DEM scene's view folders: the body's centre
 /// of mass, yaw and the grains' force and torque on it, every record.
-fn write_dem_records(dem: &crate::dem::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
+fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
     use sandswim_ingest::mcap_writer::McapWriter;
     std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
     let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm,peak_overlap_to_radius\n");
@@ -203,7 +203,7 @@ pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<W
 /// [`simulate`], the DEM tier's progress told to `progress`. A DEM run (minutes to an hour)
 /// whose every view folder already holds the truth of this very scene is kept, not run again,
 /// unless `force`: a long sweep stopped part-way goes on where it stopped.
-pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut crate::dem::validation::Progress, force: bool) -> Result<Written, SimError> {
+pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut sandswim_core::Progress, force: bool) -> Result<Written, SimError> {
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     if scene.tier == Tier::Dem && !force {
         if let Some(runs) = kept_runs(scene, &base) {

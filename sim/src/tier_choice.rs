@@ -10,6 +10,18 @@
 
 use std::path::Path;
 
+/// Fidelity tiers: model no more than a scene needs.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Tier {
+    /// Prescribed η, no forces.
+    Kinematic,
+    /// Resistive force theory: the body moves so the grains' forces on it balance
+    /// ([`crate::rft`]), with the medium's force law from DEM drags.
+    Rft,
+    /// The body's segments in a DEM bed of the medium ([`crate::dem_tier::swimmer`]).
+    Dem,
+}
+
 /// The RFT agrees when its η is within this fraction of the DEM's.
 pub const AGREES_WITHIN: f64 = 0.10;
 
@@ -77,8 +89,7 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String>
 }
 
 /// The tier for a body of `segments` segments in a medium, and why.
-pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) -> (crate::scene::Tier, String) {
-    use crate::scene::Tier;
+pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) -> (Tier, String) {
     let mine: Vec<&AgreementRow> = rows.iter().filter(|r| r.body == body && r.segments == segments && r.medium == medium).collect();
     let body = format!("{segments}-segment {body}");
     if mine.is_empty() {
@@ -96,7 +107,6 @@ pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) 
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::scene::Tier;
 
     fn row(body: &str, rft: f64, dem: f64) -> AgreementRow {
         AgreementRow { body: body.into(), segments: 50, medium: "glass-3mm".into(), scene: "s".into(), label: String::new(), eta_rft: rft, eta_dem: dem, bl_rft: 0.3, bl_dem: 0.3, wall_rft_s: 0.001, wall_dem_s: 900.0, particles_dem: 70_000 }

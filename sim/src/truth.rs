@@ -231,7 +231,7 @@ pub struct DemCost {
 
 /// How sound a DEM run's contacts were: the deepest grain–segment overlap (fraction of the
 /// grain's radius), the overlap past which a grain of the run's medium counts as crushed
-/// ([`crate::dem::crush`]) and the simulated time (s) over which grains were crushed; a
+/// ([`crate::dem_tier::crush`]) and the simulated time (s) over which grains were crushed; a
 /// run with crushed grains says so in its log.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
 pub struct DemHealth {

@@ -21,3 +21,27 @@ pub fn par_each<T: Sync, R: Send, E: Send>(
         })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Side by side, the results still come in the items' order, every message reaches the one
+    /// progress, and a failing item fails the whole with its own error.
+    #[test]
+    fn trials_side_by_side_keep_their_order() {
+        let items: Vec<u64> = (0..16).collect();
+        let mut said = Vec::new();
+        let out = par_each(&items, &mut |m: &str| said.push(m.to_string()), |&i, progress| {
+            progress(&format!("item {i}"));
+            // Unequal work, so items finish out of order.
+            let spin = (0..(16 - i) * 20_000).fold(i, |a, k| a.wrapping_mul(31).wrapping_add(k));
+            Ok::<_, String>((i, spin))
+        })
+        .unwrap();
+        assert_eq!(out.iter().map(|o| o.0).collect::<Vec<_>>(), items);
+        assert_eq!(said.len(), 16);
+        let failed = par_each(&items, &mut |_: &str| {}, |&i, _| if i == 11 { Err("item 11 failed".to_string()) } else { Ok(i) });
+        assert_eq!(failed.unwrap_err(), "item 11 failed");
+    }
+}

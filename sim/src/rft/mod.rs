@@ -1,9 +1,8 @@
-//! The resistive-force tier (DESIGN: `rft`): the body's elements feel granular forces that
+//! The resistive-force tier (`tier = "rft"`): the body's elements feel granular forces that
 //! depend on their orientation to their velocity, not on speed ([`force_law`]); the body moves
 //! so that those forces balance at every instant ([`swimmer`]). The force laws come from DEM
 //! drag tests of a short element in a prepared bed.
 
-pub mod calibration;
 pub mod cycle_path;
 pub mod force_law;
 pub mod swimmer;

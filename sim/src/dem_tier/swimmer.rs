@@ -18,20 +18,19 @@
 //! the run with an error that says so. The bed is prepared once along the whole path (and kept),
 //! but only the grains within the margin of the body are simulated: a window moved with the
 //! body at every record, the grains it comes near joining from rest, those it leaves held where
-//! they are ([`super::engine::Window`], [`SwimWindow`]). Joints whose wedge opens wide enough to
+//! they are ([`sandswim_dem::engine::Window`], [`SwimWindow`]). Joints whose wedge opens wide enough to
 //! take a grain wear caps ([`super::joint_cap`]), as the thesis' robot wears a skin.
 
-use super::bed::{BedSpec, Packing};
-use super::checkpoint;
-use super::intruder::{Intruder, Motion};
+use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::checkpoint;
+use sandswim_dem::intruder::{Intruder, Motion};
 use super::joint_cap::{self, JointCap};
-use super::media::Medium;
-use super::solid::Solid;
-use super::validation::{trial, Options};
-use super::cell_list::CellOrder;
-use super::engine::{Engine, Window};
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use sandswim_dem::cell_list::CellOrder;
+use sandswim_dem::engine::{Engine, Window};
 use crate::truth::DemCost;
-use super::vec3;
+use sandswim_dem::vec3;
 use crate::body::Body;
 use crate::gait::Gait;
 use crate::shape::{shape_with, Shape};
@@ -256,7 +255,7 @@ pub fn predicted_travel_turn(body: &Body, gait: &Gait, law: &crate::rft::force_l
 }
 
 /// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
-pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut crate::dem::validation::Progress) -> Result<DemSwim, String> {
+pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut sandswim_core::Progress) -> Result<DemSwim, String> {
     let started = std::time::Instant::now();
     let m = &setup.medium;
     let dt = setup.dt.unwrap_or_else(|| m.step_dividing(setup.record_every_s));
@@ -324,10 +323,9 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     }
     let bed_law = bed_medium.particle_particle;
     let spec = BedSpec::new(bed_medium, floor, bed_depth, setup.packing, dt, setup.seed);
-    let opts = Options { quick: false, dir: cache.to_path_buf(), stop_after: None, seed: setup.seed };
     let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), bed_law.mu, bed_law.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
     let bed_started = std::time::Instant::now();
-    let bed = trial::bed(&opts, &name, &spec, progress)?;
+    let bed = sandswim_dem::bed_store::bed(&cache.join("beds"), &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
     let mut e = checkpoint::load(&bed.checkpoint)?;
     if setup.bed_mu_pp.is_some() {

@@ -12,14 +12,15 @@
 
 use super::Progress;
 use super::packing::glass_bed;
-use super::trial::{self, BedInfo, Trial, Until};
+use super::trial::{self, Trial, Until};
+use sandswim_dem::bed_store::BedInfo;
 use super::{cells, mean, Figure, Options, Outcome, Series, Table};
-use crate::dem::bed::Packing;
-use crate::dem::contact::ContactLaw;
-use crate::dem::intruder::{Intruder, Motion};
-use crate::dem::media::Medium;
-use crate::dem::solid::Solid;
-use crate::dem::vec3;
+use sandswim_dem::bed::Packing;
+use sandswim_dem::contact::ContactLaw;
+use sandswim_dem::intruder::{Intruder, Motion};
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use sandswim_dem::vec3;
 
 /// The rod and its drag, scaled for the suite.
 #[derive(Clone, Copy, Debug)]

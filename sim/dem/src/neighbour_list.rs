@@ -276,7 +276,7 @@ mod tests {
     #[test]
     fn lists_hold_exactly_the_pairs_in_range() {
         let mut pos = Vec::new();
-        let mut next = crate::dem::test_random::uniform(12345);
+        let mut next = crate::test_random::uniform(12345);
         for _ in 0..600 {
             pos.push([0.03 * next(), 0.02 * next(), 0.02 * next()]);
         }

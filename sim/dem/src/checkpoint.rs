@@ -336,9 +336,9 @@ pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut eac
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::engine::lattice_bed;
-    use crate::dem::media::Medium;
-    use crate::dem::vec3;
+    use crate::engine::lattice_bed;
+    use crate::media::Medium;
+    use crate::vec3;
 
     fn engine() -> Engine {
         let m = Medium::glass_3mm();

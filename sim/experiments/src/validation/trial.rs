@@ -1,4 +1,4 @@
-//! The runs the validation tests are made of. A **bed** is prepared once ([`bed`]) and kept as a
+//! The runs the validation tests are made of. A **bed** is prepared once (`sandswim_dem::bed_store`) and kept as a
 //! checkpoint with its measured φ and surface; a **trial** ([`run`]) loads it, carves room for
 //! an intruder, adds the intruder and steps, recording the intruder's state and the grains' mean
 //! force on it every `record_every` steps, with sampled grain snapshots. A trial checkpoints as it
@@ -8,76 +8,15 @@
 
 use super::Progress;
 use super::Options;
-use crate::dem::bed::{self, BedSpec};
-use crate::dem::checkpoint;
-use crate::dem::engine::Engine;
-use crate::dem::intruder::Intruder;
-use crate::dem::vec3::{dot, sub, V3};
+use sandswim_dem::bed_store::BedInfo;
+use sandswim_dem::checkpoint;
+use sandswim_dem::engine::Engine;
+use sandswim_dem::intruder::Intruder;
+use sandswim_dem::vec3::{dot, sub, V3};
 use sandswim_ingest::mcap_writer::McapWriter;
 use serde::{Deserialize, Serialize};
-use std::path::{Path, PathBuf};
-
-/// A prepared bed on disk.
-#[derive(Clone, Debug, Serialize, Deserialize)]
-pub struct BedInfo {
-    pub name: String,
-    /// The preparation's parameters, as text: a bed on disk prepared otherwise is prepared again.
-    pub spec: String,
-    pub particles: usize,
-    /// Box floor (x, y), m.
-    pub floor: [f64; 2],
-    pub phi: f64,
-    pub surface_z: f64,
-    pub steps: usize,
-    pub wall_s: f64,
-    pub checkpoint: PathBuf,
-}
-
-fn describe(spec: &BedSpec) -> String {
-    format!("protocol {} {:?}", bed::PROTOCOL, spec)
-}
-
-/// The bed `name` prepared by `spec`, from `DIR/beds/` when it is there already.
-pub fn bed(opts: &Options, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
-    let dir = opts.dir.join("beds");
-    // A bed that failed in this process fails again the same way (the engine is deterministic):
-    // say so at once instead of preparing it again.
-    static FAILED: std::sync::Mutex<Vec<(PathBuf, String, String)>> = std::sync::Mutex::new(Vec::new());
-    let (at, what) = (dir.join(name), describe(spec));
-    if let Some(f) = FAILED.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|f| f.0 == at && f.1 == what) {
-        return Err(f.2.clone());
-    }
-    let made = prepared(opts, name, spec, progress);
-    if let Err(e) = &made {
-        FAILED.lock().unwrap_or_else(|e| e.into_inner()).push((at, what, e.clone()));
-    }
-    made
-}
-
-fn prepared(opts: &Options, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
-    let dir = opts.dir.join("beds");
-    let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
-    if let Ok(text) = std::fs::read_to_string(&info_path) {
-        if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
-            if info.spec == describe(spec) && ck.exists() {
-                return Ok(info);
-            }
-        }
-    }
-    let started = std::time::Instant::now();
-    let mut last = 0.0;
-    let b = bed::prepare(spec, &mut |t| {
-        if t - last >= 0.05 {
-            last = t;
-            progress(&format!("preparing the {name} bed: {:.2} s simulated", t));
-        }
-    })
-    .map_err(|e| format!("bed {name}: {e}"))?;
-    checkpoint::save(&b.engine, &ck)?;
-    let info = BedInfo { name: name.into(), spec: describe(spec), particles: b.engine.particles.len(), floor: spec.floor, phi: b.phi, surface_z: b.surface_z, steps: b.steps, wall_s: started.elapsed().as_secs_f64(), checkpoint: ck };
-    write_atomic(&info_path, serde_json::to_string_pretty(&info).unwrap().as_bytes())?;
-    Ok(info)
-}
+use sandswim_core::atomic_file::write_bytes_atomic;
+use std::path::Path;
 
 /// The intruder's state at a record: time, pose, velocity, and the grains' force and torque on
 /// it averaged over the steps since the last record.
@@ -146,11 +85,6 @@ struct Partial {
     sum: [f64; 9],
     summed: usize,
     stopped_at: Option<usize>,
-}
-
-/// Writes a file atomically (ingest's temporary file, then rename), errors as text.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> Result<(), String> {
-    sandswim_core::atomic_file::write_bytes_atomic(path, bytes).map_err(|e| e.to_string())
 }
 
 /// Steps between a trial's checkpoints by default.
@@ -244,7 +178,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
         if e.steps % trial.checkpoint_every.max(1) == 0 {
             part.step = e.steps;
             checkpoint::save(&e, &ck)?;
-            write_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes())?;
+            write_bytes_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes()).map_err(|e| e.to_string())?;
         }
         if opts.stop_after.is_some_and(|n| e.steps >= n) {
             return Err(format!("{}: stopped at step {} (as if killed)", trial.name, e.steps));
@@ -258,7 +192,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     out.steps = e.steps;
     out.wall_s += started.elapsed().as_secs_f64();
     write_records(&out, trial, &csv, &mcap)?;
-    write_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes())?;
+    write_bytes_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes()).map_err(|e| e.to_string())?;
     let _ = std::fs::remove_file(&ck);
     let _ = std::fs::remove_file(&partial_path);
     Ok(out)
@@ -267,11 +201,11 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::bed::Packing;
-    use crate::dem::intruder::Motion;
-    use crate::dem::media::Medium;
-    use crate::dem::solid::Solid;
-    use crate::dem::vec3;
+    use sandswim_dem::bed::{BedSpec, Packing};
+    use sandswim_dem::intruder::Motion;
+    use sandswim_dem::media::Medium;
+    use sandswim_dem::solid::Solid;
+    use sandswim_dem::vec3;
 
     /// A trial killed after a checkpoint resumes from it and ends with the records, snapshots
     /// and files of a trial never stopped; a finished trial is read back, not rerun.
@@ -280,8 +214,8 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let m = Medium::plastic_6mm();
         let spec = BedSpec::new(m.clone(), [0.06, 0.05], 0.05, Packing::Poured, m.default_dt(), 3);
-        let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None, seed: crate::dem::validation::SEED };
-        let bed_info = bed(&once, "b", &spec, &mut |_| {}).unwrap();
+        let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None, seed: crate::validation::SEED };
+        let bed_info = sandswim_dem::bed_store::bed(&once.beds(), "b", &spec, &mut |_| {}).unwrap();
         let mut plate = Intruder::new("plate", Solid::cuboid([0.006, 0.02, 0.015]), [0.015, 0.025, bed_info.surface_z - 0.02], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
         plate.vel = [0.05, 0.0, 0.0];
         let trial = Trial { name: "drag".into(), bed: bed_info.clone(), intruder: plate, dt: m.default_dt(), until: Until::Steps(900), record_every: 50, snapshots: 3, checkpoint_every: 300 };
@@ -295,7 +229,7 @@ mod tests {
         std::fs::copy(&bed_info.checkpoint, killed_dir.join("beds/b.ck")).unwrap();
         let bed2 = BedInfo { checkpoint: killed_dir.join("beds/b.ck"), ..bed_info };
         let trial2 = Trial { bed: bed2, ..trial };
-        let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700), seed: crate::dem::validation::SEED };
+        let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700), seed: crate::validation::SEED };
         let err = run(&killed, &trial2, &mut |_| {}).err().unwrap();
         assert!(err.contains("stopped at step 700"), "{err}");
         assert!(killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(), "nothing finished is left looking complete");
@@ -316,7 +250,7 @@ fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Resul
         text.push_str(&v.join(","));
         text.push('\n');
     }
-    write_atomic(csv, text.as_bytes())?;
+    write_bytes_atomic(csv, text.as_bytes()).map_err(|e| e.to_string())?;
     let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
     let mut w = McapWriter::create(mcap).map_err(err)?;
     let body = w.add_json_channel("/dem/intruder", "sandswim.IntruderState", r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"torque_nm":{"type":"array"}}}"#).map_err(err)?;

@@ -15,14 +15,13 @@
 //! By symmetry an element moving along itself feels no force across, and one moving across
 //! itself none along: the table's perp(0°) and par(90°) are set to zero.
 
-use crate::dem::validation::Progress;
-use super::force_law::ForceLaw;
-use crate::dem::bed::{BedSpec, Packing};
-use crate::dem::media::Medium;
-use crate::dem::solid::Solid;
-use crate::dem::validation::rod_drag::{drag, rod_rotation};
-use crate::dem::validation::trial;
-use crate::dem::validation::Options;
+use crate::validation::Progress;
+use sandswim_sim::rft::force_law::ForceLaw;
+use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use crate::validation::rod_drag::{drag, rod_rotation};
+use crate::validation::Options;
 
 /// One medium's calibration set-up (lengths in m).
 #[derive(Clone, Debug)]
@@ -81,13 +80,13 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Pr
     let spec = BedSpec::new(m.clone(), setup.floor, setup.bed_depth, setup.packing, dt, 2009);
     // A bed or drag kept in the same folder under other frictions is not taken for this one's.
     let tag = friction_tag(m);
-    let bed = trial::bed(opts, &format!("rft-{}-{}{tag}", m.name, setup.packing.name()), &spec, progress)?;
+    let bed = sandswim_dem::bed_store::bed(&opts.beds(), &format!("rft-{}-{}{tag}", m.name, setup.packing.name()), &spec, progress)?;
     let [w, h, l] = setup.element;
     let (mut rows, mut perp, mut par) = (Vec::new(), Vec::new(), Vec::new());
     let (mut particles, mut steps, mut wall) = (0, 0, 0.0);
     let mut head_drag = None;
     // The drags side by side, each in its own copy of the bed.
-    let drags = crate::dem::validation::par_trials(&setup.angles_deg, progress, |&psi, progress| {
+    let drags = crate::validation::par_trials(&setup.angles_deg, progress, |&psi, progress| {
         drag(opts, &format!("rft-element-psi{psi}{tag}"), &bed, Solid::cuboid([w, l, h]), rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)
     })?;
     for (&psi, d) in setup.angles_deg.iter().zip(drags) {

@@ -1,4 +1,5 @@
-//! The discrete-element granular medium (thesis ch. III): soft spheres with the thesis' contact
+//! The discrete-element granular medium (thesis ch. III), knowing nothing of swimmers, scenes or
+//! validation: soft spheres with the thesis' contact
 //! law (eq. 2). Built up in pieces: [`contact`] (the law, one small unit with its parameters,
 //! as LIGGGHTS keeps its pair styles), [`media`] (the thesis' tables 1 and 4),
 //! [`binary_collision`] (two spheres meeting head on: the integrator against an independent
@@ -10,23 +11,20 @@
 //! no intruder near).
 
 pub mod bed;
+pub mod bed_store;
 pub mod binary_collision;
 mod block_forces;
 mod cells;
 pub mod checkpoint;
 pub mod cell_list;
 pub mod contact;
-pub mod crush;
 pub mod engine;
 pub mod intruder;
-pub mod joint_cap;
 pub mod media;
 pub mod neighbour_list;
 pub mod solid;
 pub mod spring_history;
-pub mod swimmer;
 mod team;
 #[cfg(test)]
 mod test_random;
-pub mod validation;
 pub mod vec3;

@@ -6,8 +6,8 @@ use super::Progress;
 use super::packing::glass_bed;
 use super::rod_drag::rod_drag;
 use super::{cells, Options, Outcome, Table};
-use crate::dem::bed::Packing;
-use crate::dem::media::Medium;
+use sandswim_dem::bed::Packing;
+use sandswim_dem::media::Medium;
 
 pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 6, name: "time-step convergence".into(), ..Default::default() };

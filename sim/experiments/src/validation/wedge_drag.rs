@@ -14,9 +14,9 @@ use super::Progress;
 use super::packing::plastic_bed;
 use super::rod_drag::drag;
 use super::{cells, Figure, Options, Outcome, Series, Table};
-use crate::dem::media::Medium;
-use crate::dem::solid::Solid;
-use crate::dem::vec3;
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use sandswim_dem::vec3;
 
 pub fn angles(opts: &Options) -> Vec<f64> {
     if opts.quick {

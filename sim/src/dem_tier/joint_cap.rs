@@ -14,8 +14,8 @@
 //! at most (A/λ 0.2), where a 3 mm grain pokes in a quarter of a millimetre and its swims crushed
 //! none.
 
-use super::solid::Solid;
-use super::vec3::{self, M3};
+use sandswim_dem::solid::Solid;
+use sandswim_dem::vec3::{self, M3};
 
 /// A cap at the joint between segments `joint` and `joint + 1`.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,14 +104,14 @@ mod tests {
 
     /// A box swinging ±50° about its joint with a fixed one, in a bed of 3 mm glass: bare, the
     /// wedge that opens at the outer corners takes grains and crushes them as it closes (overlaps
-    /// far past [`crate::dem::crush::crushing_overlap`]); capped, the same swing crushes none.
+    /// far past [`crate::dem_tier::crush::crushing_overlap`]); capped, the same swing crushes none.
     #[test]
     fn a_cap_keeps_grains_out_of_a_closing_joint() {
-        use crate::dem::engine::{lattice_bed, Engine};
-        use crate::dem::intruder::{Intruder, Motion};
-        use crate::dem::media::Medium;
+        use sandswim_dem::engine::{lattice_bed, Engine};
+        use sandswim_dem::intruder::{Intruder, Motion};
+        use sandswim_dem::media::Medium;
         let m = Medium::glass_3mm();
-        let crushing = crate::dem::crush::crushing_overlap(&m);
+        let crushing = crate::dem_tier::crush::crushing_overlap(&m);
         let (length, width, height) = (0.02, 0.01, 0.01);
         let joint = [0.03, 0.02, 0.014];
         let (amp, f) = (50f64.to_radians(), 4.0);

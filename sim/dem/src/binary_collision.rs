@@ -72,7 +72,7 @@ pub fn reference(law: &ContactLaw, m_eff: f64, v0: f64) -> Collision {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::media::Medium;
+    use crate::media::Medium;
 
     /// Over 0.1–2 m/s, for both media, with the time step a fiftieth of the contact time at the
     /// fastest impact, the engine's restitution and contact duration agree with the reference

@@ -23,6 +23,7 @@
 
 use super::cell_list::{CellGrid, CellList, CellOrder};
 use super::block_forces::{block_forces, BlockOut, Grains, Shared};
+pub use super::block_forces::PeakOverlap;
 use super::cells::Cells;
 use super::contact::ContactLaw;
 use super::intruder::Intruder;
@@ -168,15 +169,6 @@ pub struct Engine {
     /// Each block's time in the last force pass (ns), to cut the next pass's segments evenly
     /// (timing only: the bits do not depend on the cut).
     block_cost: Vec<f64>,
-}
-
-/// A grain's deepest overlap with an intruder (fraction of the grain's radius), which intruder,
-/// and where on it (the contact point in the intruder's frame, m).
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PeakOverlap {
-    pub fraction: f64,
-    pub intruder: usize,
-    pub local: V3,
 }
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
@@ -692,12 +684,6 @@ impl Engine {
     }
 }
 
-/// Whether grain `i` is held fixed, from the engine's flags (`frozen`, empty when none is).
-#[inline]
-pub(super) fn held(frozen: &[bool], i: usize) -> bool {
-    !frozen.is_empty() && frozen[i]
-}
-
 /// The held flags of the `n` grains from `lo` (empty when none is held anywhere).
 #[inline]
 fn block_held(frozen: &[bool], lo: usize, n: usize) -> &[bool] {
@@ -903,10 +889,10 @@ pub fn lattice_bed(lo: [f64; 3], hi: [f64; 3], spacing: f64, diameter: f64, dens
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::block_forces::{contact, surface_velocity};
-    use crate::dem::media::Medium;
-    use crate::dem::test_random::jumble;
-    use crate::dem::vec3::scale;
+    use crate::block_forces::{contact, surface_velocity};
+    use crate::media::Medium;
+    use crate::test_random::jumble;
+    use crate::vec3::scale;
 
     #[test]
     fn the_benchmark_bed_has_29184_spheres() {
@@ -928,9 +914,9 @@ mod tests {
     /// A plate pushed through the top layers of the small beds at 0.2 m/s, turning at `spin`
     /// rad/s, and a ball dropped at x = `ball_x` beside it.
     fn plate_and_ball(e: &mut Engine, m: &Medium, spin: f64, ball_x: f64) {
-        use crate::dem::intruder::Motion;
-        use crate::dem::solid::Solid;
-        use crate::dem::vec3;
+        use crate::intruder::Motion;
+        use crate::solid::Solid;
+        use crate::vec3;
         let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
         plate.vel = [0.2, 0.0, 0.0];
         plate.omega = [0.0, 0.0, spin];
@@ -1156,9 +1142,9 @@ mod tests {
     /// that leaves idle gives the same bits as stepping them — on any number of threads.
     #[test]
     fn a_window_around_a_body_follows_it() {
-        use crate::dem::intruder::Motion;
-        use crate::dem::solid::Solid;
-        use crate::dem::vec3;
+        use crate::intruder::Motion;
+        use crate::solid::Solid;
+        use crate::vec3;
         let m = Medium::glass_3mm();
         let around = 0.008;
         let run = |threads: usize, skip: bool| {

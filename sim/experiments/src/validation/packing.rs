@@ -6,10 +6,10 @@
 //! states, and the close bed denser than the loose by at least 0.02.
 
 use super::Progress;
-use super::trial::{self, BedInfo};
+use sandswim_dem::bed_store::BedInfo;
 use super::{Options, Outcome, Table};
-use crate::dem::bed::{BedSpec, Packing};
-use crate::dem::media::Medium;
+use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::media::Medium;
 
 /// The thesis' loose and close packing fractions (§2.1.1): the targets.
 pub const THESIS_LOOSE: f64 = 0.58;
@@ -86,7 +86,7 @@ pub fn beds_of_tests(opts: &Options, tests: &[usize]) -> Vec<NamedBed> {
 
 /// A bed kept in the suite's folder, or prepared now.
 pub fn bed(opts: &Options, (name, spec): &NamedBed, progress: &mut Progress) -> Result<BedInfo, String> {
-    trial::bed(opts, name, spec, progress)
+    sandswim_dem::bed_store::bed(&opts.beds(), name, spec, progress)
 }
 
 pub fn impact_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, String> {

@@ -1,12 +1,12 @@
 //! Test 1: binary collisions. Two equal grains meet head on at 0.1–2 m/s; the engine's scheme
 //! (velocity Verlet, half-step velocity in the damping) against classical Runge–Kutta at 20 000
-//! steps per contact ([`crate::dem::binary_collision`]). Criterion: restitution and contact
+//! steps per contact ([`sandswim_dem::binary_collision`]). Criterion: restitution and contact
 //! duration within 0.5 % at a time step of a fiftieth of the fastest contact; the errors at the
 //! time step the other tests use are reported beside them.
 
 use super::{Figure, Options, Outcome, Series, Table};
-use crate::dem::binary_collision::{integrate, reference};
-use crate::dem::media::Medium;
+use sandswim_dem::binary_collision::{integrate, reference};
+use sandswim_dem::media::Medium;
 
 pub const SPEEDS: [f64; 6] = [0.1, 0.2, 0.5, 1.0, 1.5, 2.0];
 

@@ -37,22 +37,13 @@ pub struct Options {
     pub seed: u64,
 }
 
-/// Where a test says how far it has got: a message at a time, from whichever thread its trials
-/// run on (trials of a test run side by side, see [`par_trials`]).
-pub type Progress<'a> = dyn FnMut(&str) + Send + 'a;
+pub use sandswim_core::progress::{par_each as par_trials, Progress};
 
-/// Runs `run` on each item side by side (each trial's engine on the pool's threads as they come
-/// free), its progress through one lock; the results in the items' order.
-pub fn par_trials<T: Sync, R: Send>(items: &[T], progress: &mut Progress, run: impl Fn(&T, &mut Progress) -> Result<R, String> + Sync) -> Result<Vec<R>, String> {
-    use rayon::prelude::*;
-    let shared = std::sync::Mutex::new(progress);
-    items
-        .par_iter()
-        .map(|item| {
-            let mut say = |m: &str| (shared.lock().unwrap_or_else(|e| e.into_inner()))(m);
-            run(item, &mut say)
-        })
-        .collect()
+impl Options {
+    /// Where the suite keeps its prepared beds.
+    pub fn beds(&self) -> PathBuf {
+        self.dir.join("beds")
+    }
 }
 
 /// The suite's bed seed unless `--seed` says otherwise.
@@ -115,28 +106,4 @@ impl Outcome {
 /// Mean of a slice.
 pub fn mean(v: &[f64]) -> f64 {
     v.iter().sum::<f64>() / v.len().max(1) as f64
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    /// Side by side, the results still come in the items' order, every message reaches the one
-    /// progress, and a failing item fails the whole with its own error.
-    #[test]
-    fn trials_side_by_side_keep_their_order() {
-        let items: Vec<u64> = (0..16).collect();
-        let mut said = Vec::new();
-        let out = par_trials(&items, &mut |m: &str| said.push(m.to_string()), |&i, progress| {
-            progress(&format!("item {i}"));
-            // Unequal work, so items finish out of order.
-            let spin = (0..(16 - i) * 20_000).fold(i, |a, k| a.wrapping_mul(31).wrapping_add(k));
-            Ok((i, spin))
-        })
-        .unwrap();
-        assert_eq!(out.iter().map(|o| o.0).collect::<Vec<_>>(), items);
-        assert_eq!(said.len(), 16);
-        let failed = par_trials(&items, &mut |_: &str| {}, |&i, _| if i == 11 { Err("item 11 failed".to_string()) } else { Ok(i) });
-        assert_eq!(failed.unwrap_err(), "item 11 failed");
-    }
 }

@@ -12,10 +12,10 @@ use super::Progress;
 use super::packing::impact_bed;
 use super::trial::{self, Trial, Until};
 use super::{cells, Figure, Options, Outcome, Series, Table};
-use crate::dem::intruder::{Intruder, Motion};
-use crate::dem::media::Medium;
-use crate::dem::solid::Solid;
-use crate::dem::vec3;
+use sandswim_dem::intruder::{Intruder, Motion};
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use sandswim_dem::vec3;
 
 pub fn speeds(opts: &Options) -> Vec<f64> {
     if opts.quick {

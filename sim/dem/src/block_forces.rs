@@ -10,11 +10,25 @@
 
 use super::cells::Cells;
 use super::contact::{advance_spring, ContactLaw, Tangential, TANGENTIAL_RATIO};
-use super::engine::{held, PeakOverlap};
 use super::intruder::Intruder;
 use super::neighbour_list::{NeighbourList, BLOCK, SAME_BLOCK};
 use super::spring_history::{surface_key, surface_spring, WALLS};
 use super::vec3::{self, cross, dot, scale, sub, V3};
+
+/// A grain's deepest overlap with an intruder (fraction of the grain's radius), which intruder,
+/// and where on it (the contact point in the intruder's frame, m).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PeakOverlap {
+    pub fraction: f64,
+    pub intruder: usize,
+    pub local: V3,
+}
+
+/// Whether grain `i` is held fixed, from the engine's flags (`frozen`, empty when none is).
+#[inline]
+pub(crate) fn held(frozen: &[bool], i: usize) -> bool {
+    !frozen.is_empty() && frozen[i]
+}
 
 /// The grains as a force pass reads them: positions, velocities and spins shared with the
 /// threads that move their own blocks' grains meanwhile ([`Cells`]; a block reads only grains of

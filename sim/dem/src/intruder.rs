@@ -123,7 +123,7 @@ impl Intruder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::dem::media::Medium;
+    use crate::media::Medium;
 
     /// A box's end faces are the ones across its axis (its y), wherever it is turned; a
     /// sphere has none.

@@ -14,7 +14,7 @@
 //! block head presses grains 5–8 % steadily and 10.7 % at most — at most ~1 000 of their weights,
 //! as the sandfish's sound runs in glass press theirs (2 % of a radius: ~1 100 weights).
 
-use super::media::Medium;
+use sandswim_dem::media::Medium;
 
 /// The overlap (fraction of a radius) past which a grain of the thesis' 3 mm glass counts as
 /// crushed.
