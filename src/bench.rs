@@ -36,7 +36,8 @@ pub fn ingest(frames: usize, size: u32, markdown: Option<&Path>, quiet: bool) ->
         let secs = start.elapsed().as_secs_f64();
         anyhow::ensure!(n == frames && it.faults.is_empty(), "{}: read {n} of {frames} frames: {:?}", format.name(), it.faults.first());
         std::hint::black_box(checksum);
-        let line = format!("| {} | {n} | {:.0} | {:.3} | {:.1} |\n", format.name(), n as f64 / secs, 1e3 * secs / n as f64, bytes as f64 / 1e6);
+        let line =
+            format!("| {} | {n} | {:.0} | {:.3} | {:.1} |\n", format.name(), n as f64 / secs, 1e3 * secs / n as f64, bytes as f64 / 1e6);
         if !quiet {
             print!("{line}");
         }
@@ -109,9 +110,15 @@ pub fn render(frames: usize) -> anyhow::Result<()> {
 fn render_bench_run(dir: &Path, view_extra: &str, gait_extra: &str, frames: usize) -> anyhow::Result<std::path::PathBuf> {
     let fps = 120.0;
     let scene = format!(
-        "name = \"bench\"\nbody = \"sandfish\"\nduration_s = {}\nfps = {fps}\nheading_deg = 17\n[gait]\nfrequency_hz = 2.0\nwave_efficiency = 0.54\n{}\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 512\nheight = 512\nmm_per_px = 0.5\nformat = \"tiff\"\n{view_extra}\n",
+        "name = \"bench\"\nbody = \"sandfish\"\nduration_s = {}\nfps = {fps}\nheading_deg = 17\n[gait]\nfrequency_hz = \
+            2.0\nwave_efficiency = 0.54\n{}\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 512\nheight = 512\nmm_per_px = 0.5\nformat = \
+            \"tiff\"\n{view_extra}\n",
         frames as f64 / fps,
-        if gait_extra.contains("amplitude_to_wavelength") { gait_extra.to_string() } else { format!("amplitude_to_wavelength = 0.22\n{gait_extra}") }
+        if gait_extra.contains("amplitude_to_wavelength") {
+            gait_extra.to_string()
+        } else {
+            format!("amplitude_to_wavelength = 0.22\n{gait_extra}")
+        }
     );
     let s = sandswim_sim::Scene::parse(&scene, Path::new("bench.toml"))?.remove(0);
     sandswim_sim::simulate::simulate(&s, dir, &|| {})?;
@@ -124,11 +131,13 @@ fn track_bench_run(run: &Path, out: &Path, method: sandswim_tracking::Method) ->
     let folder = sandswim_ingest::RunFolder::open(run)?;
     let samples = sandswim_tracking::track::background_samples(&folder, None).map_err(anyhow::Error::msg)?;
     let opts = sandswim_tracking::TrackOptions { method, overlay_frames: 0, ..Default::default() };
-    let summary = sandswim_tracking::track_run(&folder, None, folder.config.mm_per_px.unwrap_or(1.0), &samples, out, &opts, &|| {}).map_err(anyhow::Error::msg)?;
+    let summary = sandswim_tracking::track_run(&folder, None, folder.config.mm_per_px.unwrap_or(1.0), &samples, out, &opts, &|| {})
+        .map_err(anyhow::Error::msg)?;
     // Per frame: the streaming pass (decode included); the per-run setup is reported apart.
     let ms = summary.track_s * 1e3 / summary.frames.max(1) as f64;
     SETUP_MS.with(|s| s.borrow_mut().push(summary.setup_s * 1e3));
-    let (rms, tracked, swapped) = sandswim_tracking::accuracy::compare_with_truth(&run.join("truth.json"), &out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
+    let (rms, tracked, swapped) =
+        sandswim_tracking::accuracy::compare_with_truth(&run.join("truth.json"), &out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
     Ok((ms, rms, tracked as f64 / summary.frames.max(1) as f64, swapped))
 }
 
@@ -143,7 +152,10 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
     let tmp = tempfile::tempdir()?;
     let mut md = String::new();
     let threads = rayon::current_num_threads();
-    md.push_str(&format!("Rendered sandfish, 512×512 8-bit dorsal x-ray, {frames} frames per run, {threads} thread{}, decode (TIFF) included.\n\n", if threads == 1 { "" } else { "s" }));
+    md.push_str(&format!(
+        "Rendered sandfish, 512×512 8-bit dorsal x-ray, {frames} frames per run, {threads} thread{}, decode (TIFF) included.\n\n",
+        if threads == 1 { "" } else { "s" }
+    ));
     print!("{md}");
     md.push_str("| method | photons/px | ms/frame | frames/s | median RMS (px) | tracked | head swaps |\n|---|---|---|---|---|---|---|\n");
     let mut points: Vec<(String, f64, f64)> = Vec::new();
@@ -151,26 +163,35 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
         let run = render_bench_run(&tmp.path().join(format!("p{photons}")), &format!("photons_per_px = {photons}"), "", frames)?;
         for method in Method::ALL {
             let (ms, rms, tracked, swaps) = track_bench_run(&run, &tmp.path().join(format!("p{photons}-{}", method.name())), method)?;
-            let line = format!("| {} | {photons} | {ms:.3} | {:.0} | {rms:.3} | {:.1} % | {swaps} |\n", method.name(), 1e3 / ms, 100.0 * tracked);
+            let line =
+                format!("| {} | {photons} | {ms:.3} | {:.0} | {rms:.3} | {:.1} % | {swaps} |\n", method.name(), 1e3 / ms, 100.0 * tracked);
             print!("{line}");
             md.push_str(&line);
             points.push((format!("{} @ {photons}", method.name()), ms, rms));
         }
     }
     // Failure boundaries: one condition at a time, default elsewhere.
-    md.push_str("\nFailure boundary: the first value at which the median error exceeds 1 px or more than 1 % of frames are lost.\n\n| condition | values | skeleton | contour | model |\n|---|---|---|---|---|\n");
+    md.push_str(
+        "\nFailure boundary: the first value at which the median error exceeds 1 px or more than 1 % of frames are lost.\n\n| \
+        condition | values | skeleton | contour | model |\n|---|---|---|---|---|\n",
+    );
     let conditions: [(&str, &[f64], &dyn Fn(f64) -> (String, String)); 5] = [
         ("dose (photons/px)", &[800.0, 200.0, 50.0, 20.0, 8.0], &|v| (format!("photons_per_px = {v}"), String::new())),
         ("intensifier blur σ (px)", &[1.0, 2.0, 3.0, 4.5, 6.0], &|v| (format!("blur_px = {v}"), String::new())),
         ("A/λ", &[0.15, 0.22, 0.3, 0.4, 0.5], &|v| (String::new(), format!("amplitude_to_wavelength = {v}"))),
-        ("body contrast (μ_body, 1/mm; sand 0.029)", &[0.015, 0.02, 0.024, 0.026, 0.028], &|v| (format!("mu_body_per_mm = {v}"), String::new())),
+        ("body contrast (μ_body, 1/mm; sand 0.029)", &[0.015, 0.02, 0.024, 0.026, 0.028], &|v| {
+            (format!("mu_body_per_mm = {v}"), String::new())
+        }),
         ("body-to-edge: field of view (fraction)", &[0.97, 0.9, 0.8, 0.7, 0.6], &|v| (format!("field_of_view = {v}"), String::new())),
     ];
-    let conditions: Vec<(&str, &[f64], &dyn Fn(f64) -> (String, String))> = conditions.into_iter().chain(std::iter::once((
-        "run length (s, body travels 94 mm/s)",
-        &[1.0, 0.75, 0.5, 0.35, 0.25][..],
-        &(|v: f64| (String::new(), format!("# duration {v}"))) as &dyn Fn(f64) -> (String, String),
-    ))).collect();
+    let conditions: Vec<(&str, &[f64], &dyn Fn(f64) -> (String, String))> = conditions
+        .into_iter()
+        .chain(std::iter::once((
+            "run length (s, body travels 94 mm/s)",
+            &[1.0, 0.75, 0.5, 0.35, 0.25][..],
+            &(|v: f64| (String::new(), format!("# duration {v}"))) as &dyn Fn(f64) -> (String, String),
+        )))
+        .collect();
     for (name, values, make) in conditions {
         let mut boundary = [None::<f64>; 3];
         for &v in values {
@@ -183,27 +204,45 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
                 if boundary[m].is_some() {
                     continue;
                 }
-                let (_, rms, tracked, swaps) = track_bench_run(&run, &tmp.path().join(format!("{name}-{v}-{}", method.name()).replace(['/', ' ', '(', ')', ','], "_")), method)?;
+                let (_, rms, tracked, swaps) = track_bench_run(
+                    &run,
+                    &tmp.path().join(format!("{name}-{v}-{}", method.name()).replace(['/', ' ', '(', ')', ','], "_")),
+                    method,
+                )?;
                 if rms > 1.0 || tracked < 0.99 || swaps > 0 {
                     boundary[m] = Some(v);
                 }
             }
         }
         let cell = |b: Option<f64>| b.map(|v| format!("fails at {v}")).unwrap_or_else(|| "holds over the range".into());
-        let line = format!("| {name} | {} | {} | {} | {} |\n", values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "), cell(boundary[0]), cell(boundary[1]), cell(boundary[2]));
+        let line = format!(
+            "| {name} | {} | {} | {} | {} |\n",
+            values.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(", "),
+            cell(boundary[0]),
+            cell(boundary[1]),
+            cell(boundary[2])
+        );
         print!("{line}");
         md.push_str(&line);
     }
     let setup: Vec<f64> = SETUP_MS.with(|s| s.borrow().clone());
     let mean_setup = setup.iter().sum::<f64>() / setup.len().max(1) as f64;
-    let line = format!("\nPer-run setup (background from 31 sampled frames, polarity, threshold): {mean_setup:.0} ms on average, not included above.\n");
+    let line = format!(
+        "\nPer-run setup (background from 31 sampled frames, polarity, threshold): {mean_setup:.0} ms on average, not included above.\n"
+    );
     print!("{line}");
     md.push_str(&line);
     if let Some(p) = markdown {
         sandswim_core::atomic_file::write_bytes_atomic(p, md.as_bytes())?;
     }
     if let Some(p) = svg {
-        let chart = sandswim_reports::charts::lines::log_scatter_svg("Mid-line error against time per frame", "ms per frame (one thread, decode included)", "median RMS to the true centre line (px)", &points).map_err(anyhow::Error::msg)?;
+        let chart = sandswim_reports::charts::lines::log_scatter_svg(
+            "Mid-line error against time per frame",
+            "ms per frame (one thread, decode included)",
+            "median RMS to the true centre line (px)",
+            &points,
+        )
+        .map_err(anyhow::Error::msg)?;
         sandswim_core::atomic_file::write_bytes_atomic(p, chart.as_bytes())?;
     }
     Ok(())

@@ -75,7 +75,11 @@ fn compare(row: &SummaryRow, truth: &serde_json::Value) -> Outcome {
             Some(if relative { ((v - t) / t, se / t.abs()) } else { (v - t, se) })
         })
         .collect();
-    Outcome { ok: row.status == RunStatus::Ok, status: if row.status == RunStatus::Ok { "ok".into() } else { format!("{}: {}", row.status.name(), row.reason) }, errors }
+    Outcome {
+        ok: row.status == RunStatus::Ok,
+        status: if row.status == RunStatus::Ok { "ok".into() } else { format!("{}: {}", row.status.name(), row.reason) },
+        errors,
+    }
 }
 
 /// One row per coverage run: its status, then each quantity's error and SE (relative for the
@@ -129,7 +133,8 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     for xi in [0.5, 0.75, 1.0, 1.5, 2.0] {
         sweeps.push(("ξ (periods on body)", format!("{xi}"), Params { xi, eta: 0.3, ..DEFAULT }));
     }
-    let mut scenes: Vec<(String, String)> = (1..=runs as u64).map(|seed| (format!("cov-{seed}"), scene_text(&format!("cov-{seed}"), seed, DEFAULT))).collect();
+    let mut scenes: Vec<(String, String)> =
+        (1..=runs as u64).map(|seed| (format!("cov-{seed}"), scene_text(&format!("cov-{seed}"), seed, DEFAULT))).collect();
     for (i, (_, _, p)) in sweeps.iter().enumerate() {
         for seed in 0..sweep_seeds {
             let name = format!("sweep{i}-{seed}");
@@ -158,7 +163,11 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     };
 
     let mut md = String::new();
-    writeln!(md, "Rendered sandfish (dorsal x-ray 512×512 8-bit, 0.5 mm/px, free recoil, f = {FREQUENCY_HZ} Hz), tracked with the `model` method and fitted; errors against each run's `truth.json`.\n")?;
+    writeln!(
+        md,
+        "Rendered sandfish (dorsal x-ray 512×512 8-bit, 0.5 mm/px, free recoil, f = {FREQUENCY_HZ} Hz), tracked with the `model` \
+        method and fitted; errors against each run's `truth.json`.\n"
+    )?;
     // Coverage.
     let cov: Vec<Outcome> = (1..=runs).filter_map(|s| outcome(&format!("cov-{s}"))).collect();
     let accepted = cov.iter().filter(|o| o.ok).count();
@@ -166,7 +175,17 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
         write_per_run(path, &cov)?;
     }
     writeln!(md, "### Accuracy and interval coverage at default settings ({} seeded renders, {accepted} accepted)\n", cov.len())?;
-    writeln!(md, "Defaults: {} photons/px, {:.0} frames per cycle, {} cycles, A/λ = {}, ξ = {}, η = {}; the heading varies with the seed (−20° to 20°).\n", DEFAULT.photons, DEFAULT.fps / FREQUENCY_HZ, DEFAULT.cycles, DEFAULT.a_over_l, DEFAULT.xi, DEFAULT.eta)?;
+    writeln!(
+        md,
+        "Defaults: {} photons/px, {:.0} frames per cycle, {} cycles, A/λ = {}, ξ = {}, η = {}; the heading varies with the seed \
+        (−20° to 20°).\n",
+        DEFAULT.photons,
+        DEFAULT.fps / FREQUENCY_HZ,
+        DEFAULT.cycles,
+        DEFAULT.a_over_l,
+        DEFAULT.xi,
+        DEFAULT.eta
+    )?;
     writeln!(md, "| quantity | median error | 95th pct. |error| | median SE | 95 % interval covers truth |\n|---|---|---|---|---|")?;
     for (qi, (key, relative)) in QUANTITIES.iter().enumerate() {
         let e: Vec<(f64, f64)> = cov.iter().filter(|o| o.ok).filter_map(|o| o.errors[qi]).collect();
@@ -176,21 +195,59 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
         let mut se: Vec<f64> = e.iter().map(|x| x.1).collect();
         let fmt = |v: f64| if *relative { format!("{:+.3} %", 100.0 * v) } else { format!("{v:+.4}") };
         let fmt_abs = |v: f64| if *relative { format!("{:.3} %", 100.0 * v) } else { format!("{v:.4}") };
-        writeln!(md, "| {key} | {} | {} | {} | {} of {} ({:.0} %) |", fmt(percentile(&mut err, 0.5)), fmt_abs(percentile(&mut abs, 0.95)), fmt_abs(percentile(&mut se, 0.5)), covered, e.len(), 100.0 * covered as f64 / e.len().max(1) as f64)?;
+        writeln!(
+            md,
+            "| {key} | {} | {} | {} | {} of {} ({:.0} %) |",
+            fmt(percentile(&mut err, 0.5)),
+            fmt_abs(percentile(&mut abs, 0.95)),
+            fmt_abs(percentile(&mut se, 0.5)),
+            covered,
+            e.len(),
+            100.0 * covered as f64 / e.len().max(1) as f64
+        )?;
     }
     // Sweeps.
-    writeln!(md, "\n### Where it breaks\n\nOne condition varied at a time ({sweep_seeds} seeds each); errors are the worst over the seeds. A condition fails where a run is not accepted or an error exceeds 5 % (η: 0.05).\n")?;
+    writeln!(
+        md,
+        "\n### Where it breaks\n\nOne condition varied at a time ({sweep_seeds} seeds each); errors are the worst over the seeds. \
+        A condition fails where a run is not accepted or an error exceeds 5 % (η: 0.05).\n"
+    )?;
     writeln!(md, "| condition | value | accepted | A | λ | f | v_x | η (abs.) | verdict |\n|---|---|---|---|---|---|---|---|---|")?;
     for (i, (axis, label, _)) in sweeps.iter().enumerate() {
         let os: Vec<Outcome> = (0..sweep_seeds).filter_map(|s| outcome(&format!("sweep{i}-{s}"))).collect();
         let ok = os.iter().filter(|o| o.ok).count();
-        let worst = |qi: usize| os.iter().filter(|o| o.ok).filter_map(|o| o.errors[qi].map(|e| e.0)).fold(None, |m: Option<f64>, e| Some(if m.is_none_or(|m| e.abs() > m.abs()) { e } else { m.unwrap() }));
-        let cell = |qi: usize, relative: bool| worst(qi).map(|e| if relative { format!("{:+.2} %", 100.0 * e) } else { format!("{e:+.4}") }).unwrap_or_else(|| "—".into());
-        let breaks = ok < os.len() || [0, 1, 3, 4].iter().any(|&q| worst(q).is_some_and(|e| e.abs() > 0.05)) || worst(5).is_some_and(|e| e.abs() > 0.05);
+        let worst = |qi: usize| {
+            os.iter()
+                .filter(|o| o.ok)
+                .filter_map(|o| o.errors[qi].map(|e| e.0))
+                .fold(None, |m: Option<f64>, e| Some(if m.is_none_or(|m| e.abs() > m.abs()) { e } else { m.unwrap() }))
+        };
+        let cell = |qi: usize, relative: bool| {
+            worst(qi).map(|e| if relative { format!("{:+.2} %", 100.0 * e) } else { format!("{e:+.4}") }).unwrap_or_else(|| "—".into())
+        };
+        let breaks = ok < os.len()
+            || [0, 1, 3, 4].iter().any(|&q| worst(q).is_some_and(|e| e.abs() > 0.05))
+            || worst(5).is_some_and(|e| e.abs() > 0.05);
         let why = os.iter().find(|o| !o.ok).map(|o| format!(" ({})", o.status.chars().take(70).collect::<String>())).unwrap_or_default();
-        writeln!(md, "| {axis} | {label} | {ok}/{} | {} | {} | {} | {} | {} | {}{why} |", os.len(), cell(0, true), cell(1, true), cell(3, true), cell(4, true), cell(5, false), if breaks { "**fails**" } else { "ok" })?;
+        writeln!(
+            md,
+            "| {axis} | {label} | {ok}/{} | {} | {} | {} | {} | {} | {}{why} |",
+            os.len(),
+            cell(0, true),
+            cell(1, true),
+            cell(3, true),
+            cell(4, true),
+            cell(5, false),
+            if breaks { "**fails**" } else { "ok" }
+        )?;
     }
-    writeln!(md, "\n{} runs rendered in {render_s:.0} s, tracked and fitted in {:.0} s ({} threads).", scenes.len(), started.elapsed().as_secs_f64() - render_s, rayon::current_num_threads())?;
+    writeln!(
+        md,
+        "\n{} runs rendered in {render_s:.0} s, tracked and fitted in {:.0} s ({} threads).",
+        scenes.len(),
+        started.elapsed().as_secs_f64() - render_s,
+        rayon::current_num_threads()
+    )?;
     print!("{md}");
     if let Some(p) = markdown {
         sandswim_core::atomic_file::write_bytes_atomic(p, md.as_bytes())?;

@@ -31,9 +31,17 @@ pub fn read_rows(dir: &Path) -> anyhow::Result<Vec<SummaryRow>> {
     found.sort();
     let mut rows: Vec<SummaryRow> = Vec::new();
     for path in found {
-        rows.push(read_row_json(&path).ok_or_else(|| anyhow::anyhow!("{}: not a run summary (expected the JSON `sandswim process` writes)", path.display()))?);
+        rows.push(
+            read_row_json(&path)
+                .ok_or_else(|| anyhow::anyhow!("{}: not a run summary (expected the JSON `sandswim process` writes)", path.display()))?,
+        );
     }
-    anyhow::ensure!(!rows.is_empty(), "{}: no processed runs (expected RUN/summary.json files, as `sandswim process --out {}` writes)", dir.display(), dir.display());
+    anyhow::ensure!(
+        !rows.is_empty(),
+        "{}: no processed runs (expected RUN/summary.json files, as `sandswim process --out {}` writes)",
+        dir.display(),
+        dir.display()
+    );
     Ok(rows)
 }
 
@@ -41,7 +49,13 @@ pub fn read_rows(dir: &Path) -> anyhow::Result<Vec<SummaryRow>> {
 fn quantities(g: &Group) -> [(&'static str, f64); 5] {
     let s = &g.stats;
     let mean_eta = g.etas.iter().sum::<f64>() / g.etas.len().max(1) as f64;
-    [("eta_mean", mean_eta), ("eta_slope", s.eta_slope), ("amplitude_to_wavelength", s.amplitude_to_wavelength_mean), ("frequency_hz", s.frequency_hz_mean), ("forward_speed_bl_s", s.forward_speed_bl_s_mean)]
+    [
+        ("eta_mean", mean_eta),
+        ("eta_slope", s.eta_slope),
+        ("amplitude_to_wavelength", s.amplitude_to_wavelength_mean),
+        ("frequency_hz", s.frequency_hz_mean),
+        ("forward_speed_bl_s", s.forward_speed_bl_s_mean),
+    ]
 }
 
 /// The standard errors of η's slope and of the means of A/λ and f (SD/√N), in the chart's order.
@@ -68,7 +82,12 @@ pub fn line_up(sim: &[SummaryRow], measured: &[SummaryRow], keys: &[String]) -> 
     let mut unmatched = Vec::new();
     for g in &a {
         match b.iter().find(|h| h.key == g.key) {
-            Some(h) => lines.push(Line { key: g.key.clone(), runs: (g.etas.len(), h.etas.len()), values: quantities(g).iter().zip(quantities(h).iter()).map(|(x, y)| (x.0, x.1, y.1)).collect(), se: (standard_errors(g), standard_errors(h)) }),
+            Some(h) => lines.push(Line {
+                key: g.key.clone(),
+                runs: (g.etas.len(), h.etas.len()),
+                values: quantities(g).iter().zip(quantities(h).iter()).map(|(x, y)| (x.0, x.1, y.1)).collect(),
+                se: (standard_errors(g), standard_errors(h)),
+            }),
             None => unmatched.push(("simulated", g.key.clone())),
         }
     }
@@ -101,7 +120,9 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
             cells.extend([num(*s), num(*m), num(s - m)]);
             text.push_str(&format!(" {name} {} vs {} ({:+.3})", num(*s), num(*m), s - m));
         }
-        csv.push_str(&(cells.iter().map(|c| if c.contains(',') { format!("{c:?}") } else { c.clone() }).collect::<Vec<_>>().join(",") + "\n"));
+        csv.push_str(
+            &(cells.iter().map(|c| if c.contains(',') { format!("{c:?}") } else { c.clone() }).collect::<Vec<_>>().join(",") + "\n"),
+        );
         table.push(cells);
         println!("  {text}");
     }
@@ -121,18 +142,54 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
             let (eta, al, f) = (at("eta_slope"), at("amplitude_to_wavelength"), at("frequency_hz"));
             let key = l.key.join(", ");
             [
-                sandswim_reports::charts::strip::StripGroup { label: format!("{key}: sim"), values: vec![vec![(eta.0, l.se.0[0])], vec![(al.0, l.se.0[1])], vec![(f.0, l.se.0[2])]] },
-                sandswim_reports::charts::strip::StripGroup { label: format!("{key}: measured"), values: vec![vec![(eta.1, l.se.1[0])], vec![(al.1, l.se.1[1])], vec![(f.1, l.se.1[2])]] },
+                sandswim_reports::charts::strip::StripGroup {
+                    label: format!("{key}: sim"),
+                    values: vec![vec![(eta.0, l.se.0[0])], vec![(al.0, l.se.0[1])], vec![(f.0, l.se.0[2])]],
+                },
+                sandswim_reports::charts::strip::StripGroup {
+                    label: format!("{key}: measured"),
+                    values: vec![vec![(eta.1, l.se.1[0])], vec![(al.1, l.se.1[1])], vec![(f.1, l.se.1[2])]],
+                },
             ]
         })
         .collect();
-    let drew = if strips.is_empty() { false } else {
-        let svg = sandswim_reports::charts::strip::strip_svg("simulated against measured (± SE)", &["η (slope of v_x/λ against f)", "A/λ", "f (Hz)"], &strips).map_err(anyhow::Error::msg)?;
+    let drew = if strips.is_empty() {
+        false
+    } else {
+        let svg = sandswim_reports::charts::strip::strip_svg(
+            "simulated against measured (± SE)",
+            &["η (slope of v_x/λ against f)", "A/λ", "f (Hz)"],
+            &strips,
+        )
+        .map_err(anyhow::Error::msg)?;
         sandswim_reports::charts::png::write_figure(&figure, &svg).map_err(anyhow::Error::msg)?;
         true
     };
-    let intro = format!("{} simulated runs ({}) and {} measured ({}), grouped by {}; {} matched group(s), {} unmatched.", sim.len(), sim_out.display(), measured.len(), measured_out.display(), keys.join(", "), lines.len(), unmatched.len());
-    sandswim_reports::html_report::write_table_page(&page, "sandswim compare", &intro, &header, &table, drew.then(|| figure.file_name().map(|n| n.to_string_lossy().into_owned())).flatten().as_deref()).map_err(anyhow::Error::msg)?;
-    println!("compare: {} matched group(s), {} unmatched; table in {}, page {}", lines.len(), unmatched.len(), path.display(), page.display());
+    let intro = format!(
+        "{} simulated runs ({}) and {} measured ({}), grouped by {}; {} matched group(s), {} unmatched.",
+        sim.len(),
+        sim_out.display(),
+        measured.len(),
+        measured_out.display(),
+        keys.join(", "),
+        lines.len(),
+        unmatched.len()
+    );
+    sandswim_reports::html_report::write_table_page(
+        &page,
+        "sandswim compare",
+        &intro,
+        &header,
+        &table,
+        drew.then(|| figure.file_name().map(|n| n.to_string_lossy().into_owned())).flatten().as_deref(),
+    )
+    .map_err(anyhow::Error::msg)?;
+    println!(
+        "compare: {} matched group(s), {} unmatched; table in {}, page {}",
+        lines.len(),
+        unmatched.len(),
+        path.display(),
+        page.display()
+    );
     Ok(if lines.is_empty() { 1 } else { 0 })
 }

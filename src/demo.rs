@@ -39,11 +39,17 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
         .map(|e| e.file_name().to_string_lossy().into_owned())
         .filter(|n| !ours.contains(n))
         .collect();
-    anyhow::ensure!(strangers.is_empty(), "{} holds runs that are not the demo's ({}): they would be processed and grouped with it; give an empty --out, or remove them", runs_dir.display(), strangers.join(", "));
+    anyhow::ensure!(
+        strangers.is_empty(),
+        "{} holds runs that are not the demo's ({}): they would be processed and grouped with it; give an empty --out, or remove them",
+        runs_dir.display(),
+        strangers.join(", ")
+    );
     let frames: usize = scenes.iter().map(|s| s.times().len() * s.views.len()).sum();
     let progress = Progress::new(quiet);
     let bar = progress.overall(frames, "frames rendered");
-    let written: Vec<_> = scenes.par_iter().map(|s| sandswim_sim::simulate::simulate(s, &runs_dir, &|| bar.inc(1))).collect::<Result<_, _>>()?;
+    let written: Vec<_> =
+        scenes.par_iter().map(|s| sandswim_sim::simulate::simulate(s, &runs_dir, &|| bar.inc(1))).collect::<Result<_, _>>()?;
     bar.finish_and_clear();
     if !quiet {
         println!("rendered {} runs ({frames} frames) into {}", written.iter().map(|w| w.runs.len()).sum::<usize>(), runs_dir.display());
@@ -57,13 +63,20 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     let groups = crate::groups::groups(&rows, &group_by);
     let eta: Vec<_> = crate::groups::report_groups(&rows, &group_by, &groups).into_iter().map(|g| g.eta).collect();
     let eta_svg = figures.join("eta.svg");
-    sandswim_reports::charts::png::write_figure(&eta_svg, &eta_slope_svg("v_x/λ against f: η is the slope", &eta).map_err(anyhow::Error::msg)?).map_err(anyhow::Error::msg)?;
+    sandswim_reports::charts::png::write_figure(
+        &eta_svg,
+        &eta_slope_svg("v_x/λ against f: η is the slope", &eta).map_err(anyhow::Error::msg)?,
+    )
+    .map_err(anyhow::Error::msg)?;
 
     // One sandfish run's overlay and kymograph.
     let mut made = vec![eta_svg];
     if let Some(run) = rows.iter().find(|r| r.view == "xray-dorsal" && r.status == sandswim_reports::RunStatus::Ok) {
         let run_out = results.join(&run.run);
-        if let Some(first) = std::fs::read_dir(run_out.join("overlay")).ok().and_then(|d| d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "png")).min()) {
+        if let Some(first) = std::fs::read_dir(run_out.join("overlay"))
+            .ok()
+            .and_then(|d| d.flatten().map(|e| e.path()).filter(|p| p.extension().is_some_and(|e| e == "png")).min())
+        {
             let dest = figures.join("overlay.png");
             std::fs::copy(&first, &dest).with_context(|| format!("copying {}", first.display()))?;
             made.push(dest);
@@ -71,7 +84,15 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
         let series = sandswim_fitting::MidlineSeries::read_csv(&run_out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
         let kymo = figures.join("kymograph.svg");
         let length = run.body_length_mm.unwrap_or((series.k - 1) as f64);
-        let svg = kymograph_svg(&format!("lateral displacement along the body: {}", run.run), &series.lateral_displacement(), series.k, &series.t_s, length, 240).map_err(anyhow::Error::msg)?;
+        let svg = kymograph_svg(
+            &format!("lateral displacement along the body: {}", run.run),
+            &series.lateral_displacement(),
+            series.k,
+            &series.t_s,
+            length,
+            240,
+        )
+        .map_err(anyhow::Error::msg)?;
         sandswim_reports::charts::png::write_figure(&kymo, &svg).map_err(anyhow::Error::msg)?;
         made.push(kymo);
     }

@@ -74,7 +74,12 @@ impl Fitted {
 pub fn acceptance(folder: &RunFolder) -> anyhow::Result<Acceptance> {
     let mut rules = Acceptance::default();
     if let Some(v) = folder.config.metadata.get("max_turn_deg") {
-        rules.max_turn_deg = v.parse::<f64>().ok().filter(|d| *d > 0.0).ok_or_else(|| anyhow::anyhow!("{}: key `max_turn_deg`: expected a positive number of degrees, found `{v}`", folder.dir.join("run.toml").display()))?;
+        rules.max_turn_deg = v.parse::<f64>().ok().filter(|d| *d > 0.0).ok_or_else(|| {
+            anyhow::anyhow!(
+                "{}: key `max_turn_deg`: expected a positive number of degrees, found `{v}`",
+                folder.dir.join("run.toml").display()
+            )
+        })?;
     }
     Ok(rules)
 }

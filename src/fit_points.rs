@@ -50,10 +50,21 @@ fn read_series(points: &Path, opts: &PointsOptions) -> anyhow::Result<(MidlineSe
     .map_err(anyhow::Error::msg)?;
     let raw: BodyPoints = if opts.parts.is_empty() { raw } else { raw.select(&opts.parts).map_err(anyhow::Error::msg)? };
     if raw.parts.len() < MIN_PARTS {
-        bail!("{}: {} body parts ({}); a traveling wave needs at least {MIN_PARTS} along the body, snout to tail", points.display(), raw.parts.len(), raw.parts.join(", "));
+        bail!(
+            "{}: {} body parts ({}); a traveling wave needs at least {MIN_PARTS} along the body, snout to tail",
+            points.display(),
+            raw.parts.len(),
+            raw.parts.join(", ")
+        );
     }
-    let fps = opts.fps.filter(|f| *f > 0.0).with_context(|| format!("{}: --fps is needed (a positive frame rate): the file's rows are frames", points.display()))?;
-    let scale = opts.mm_per_px.filter(|s| *s > 0.0).with_context(|| format!("{}: --mm-per-px is needed (a positive scale): the file's points are pixels", points.display()))?;
+    let fps = opts
+        .fps
+        .filter(|f| *f > 0.0)
+        .with_context(|| format!("{}: --fps is needed (a positive frame rate): the file's rows are frames", points.display()))?;
+    let scale = opts
+        .mm_per_px
+        .filter(|s| *s > 0.0)
+        .with_context(|| format!("{}: --mm-per-px is needed (a positive scale): the file's points are pixels", points.display()))?;
     Ok((points_series(&raw, fps, scale), raw.frames.len()))
 }
 
@@ -77,7 +88,8 @@ pub fn points_series(points: &BodyPoints, fps: f64, mm_per_px: f64) -> MidlineSe
 fn write_midlines(path: &Path, s: &MidlineSeries, mm_per_px: f64) -> anyhow::Result<()> {
     sandswim_core::atomic_file::write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
-        csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"]).map_err(std::io::Error::other)?;
+        csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"])
+            .map_err(std::io::Error::other)?;
         for i in 0..s.frames() {
             let mut arc = 0.0;
             let mut last: Option<[f64; 2]> = None;
@@ -87,9 +99,31 @@ fn write_midlines(path: &Path, s: &MidlineSeries, mm_per_px: f64) -> anyhow::Res
                         arc += (p[0] - q[0]).hypot(p[1] - q[1]);
                     }
                     last = Some(*p);
-                    [s.frame[i].to_string(), format!("{:.6}", s.t_s[i]), j.to_string(), format!("{arc:.4}"), format!("{:.4}", p[0] / mm_per_px), format!("{:.4}", p[1] / mm_per_px), format!("{:.5}", p[0]), format!("{:.5}", p[1]), "1".into(), String::new()]
+                    [
+                        s.frame[i].to_string(),
+                        format!("{:.6}", s.t_s[i]),
+                        j.to_string(),
+                        format!("{arc:.4}"),
+                        format!("{:.4}", p[0] / mm_per_px),
+                        format!("{:.4}", p[1] / mm_per_px),
+                        format!("{:.5}", p[0]),
+                        format!("{:.5}", p[1]),
+                        "1".into(),
+                        String::new(),
+                    ]
                 } else {
-                    [s.frame[i].to_string(), format!("{:.6}", s.t_s[i]), j.to_string(), String::new(), String::new(), String::new(), String::new(), String::new(), "0".into(), String::new()]
+                    [
+                        s.frame[i].to_string(),
+                        format!("{:.6}", s.t_s[i]),
+                        j.to_string(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        String::new(),
+                        "0".into(),
+                        String::new(),
+                    ]
                 };
                 csv.write_record(&cells).map_err(std::io::Error::other)?;
             }
@@ -127,7 +161,8 @@ pub fn fit_points(points: &Path, out: &Path, opts: &PointsOptions, quiet: bool) 
         }
         Err(e) => (status, reason) = (RunStatus::Rejected, format!("fitting: {e}")),
     }
-    let metadata: BTreeMap<String, String> = [("points".to_string(), points.display().to_string()), ("points_format".to_string(), opts.format.clone())].into_iter().collect();
+    let metadata: BTreeMap<String, String> =
+        [("points".to_string(), points.display().to_string()), ("points_format".to_string(), opts.format.clone())].into_iter().collect();
     let (t0, t1) = (series.t_s.first().copied(), series.t_s.last().copied());
     let row = SummaryRow {
         run: name.clone(),
@@ -156,8 +191,21 @@ pub fn fit_points(points: &Path, out: &Path, opts: &PointsOptions, quiet: bool) 
             (Some(x), None) => format!("{x:.4}"),
             _ => "—".into(),
         };
-        println!("{name}: {} of {rows} frames usable, {} parts; {}{}", usable.len(), series.k, row.status.name(), if row.reason.is_empty() { String::new() } else { format!(" ({})", row.reason) });
-        println!("  A {} mm, λ {} mm, f {} Hz, v_x {} mm/s, η {}", show(&k.amplitude_mm), show(&k.wavelength_mm), show(&k.frequency_hz), show(&k.forward_speed_mm_s), show(&k.wave_efficiency));
+        println!(
+            "{name}: {} of {rows} frames usable, {} parts; {}{}",
+            usable.len(),
+            series.k,
+            row.status.name(),
+            if row.reason.is_empty() { String::new() } else { format!(" ({})", row.reason) }
+        );
+        println!(
+            "  A {} mm, λ {} mm, f {} Hz, v_x {} mm/s, η {}",
+            show(&k.amplitude_mm),
+            show(&k.wavelength_mm),
+            show(&k.frequency_hz),
+            show(&k.forward_speed_mm_s),
+            show(&k.wave_efficiency)
+        );
         println!("summary: {}", summary.display());
     }
     Ok(0)

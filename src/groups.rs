@@ -20,15 +20,32 @@ pub fn groups(rows: &[SummaryRow], keys: &[String]) -> Vec<Group> {
     let mut by: BTreeMap<Vec<String>, Vec<RunPoint>> = BTreeMap::new();
     for r in rows.iter().filter(|r| r.status == RunStatus::Ok) {
         let k = &r.kinematics;
-        let (Some(f), Some(v), Some(l), Some(eta)) = (k.frequency_hz.value, k.forward_speed_mm_s.value, k.wavelength_mm.value, k.wave_efficiency.value) else { continue };
+        let (Some(f), Some(v), Some(l), Some(eta)) =
+            (k.frequency_hz.value, k.forward_speed_mm_s.value, k.wavelength_mm.value, k.wave_efficiency.value)
+        else {
+            continue;
+        };
         let key = keys.iter().map(|key| r.metadata.get(key).cloned().unwrap_or_default()).collect();
-        by.entry(key).or_default().push(RunPoint { frequency_hz: f, forward_speed_mm_s: v, wavelength_mm: l, amplitude_to_wavelength: k.amplitude_to_wavelength.value, body_length_mm: r.body_length_mm, wave_efficiency: eta });
+        by.entry(key).or_default().push(RunPoint {
+            frequency_hz: f,
+            forward_speed_mm_s: v,
+            wavelength_mm: l,
+            amplitude_to_wavelength: k.amplitude_to_wavelength.value,
+            body_length_mm: r.body_length_mm,
+            wave_efficiency: eta,
+        });
     }
-    by.into_iter().map(|(key, points)| Group { key, stats: group_stats(&points), etas: points.iter().map(|p| p.wave_efficiency).collect() }).collect()
+    by.into_iter()
+        .map(|(key, points)| Group { key, stats: group_stats(&points), etas: points.iter().map(|p| p.wave_efficiency).collect() })
+        .collect()
 }
 
 fn num(v: f64) -> String {
-    if v.is_finite() { format!("{v:.6}") } else { String::new() }
+    if v.is_finite() {
+        format!("{v:.6}")
+    } else {
+        String::new()
+    }
 }
 
 /// Writes `groups.csv` atomically; returns the groups.
@@ -39,15 +56,37 @@ pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> an
     let welch = if testable.len() == 2 { welch_t_test(&gs[testable[0]].etas, &gs[testable[1]].etas) } else { None };
     let label: Vec<String> = if keys.is_empty() { vec!["group".into()] } else { keys.to_vec() };
     sandswim_core::atomic_file::write_atomic(path, |w| {
-        writeln!(w, "{},n,eta_slope,eta_slope_se,eta_slope_r2,amplitude_to_wavelength_mean,amplitude_to_wavelength_sd,frequency_hz_mean,frequency_hz_sd,forward_speed_bl_s_mean,forward_speed_bl_s_sd,eta_welch_t,eta_welch_df,eta_welch_p", label.join(","))?;
+        writeln!(
+            w,
+            "{},n,eta_slope,eta_slope_se,eta_slope_r2,amplitude_to_wavelength_mean,amplitude_to_wavelength_sd,frequency_hz_mean,\
+            frequency_hz_sd,forward_speed_bl_s_mean,forward_speed_bl_s_sd,eta_welch_t,eta_welch_df,eta_welch_p",
+            label.join(",")
+        )?;
         for (i, g) in gs.iter().enumerate() {
             let s = &g.stats;
-            let key = if keys.is_empty() { "all".to_string() } else { g.key.iter().map(|k| if k.contains(',') { format!("\"{k}\"") } else { k.clone() }).collect::<Vec<_>>().join(",") };
+            let key = if keys.is_empty() {
+                "all".to_string()
+            } else {
+                g.key.iter().map(|k| if k.contains(',') { format!("\"{k}\"") } else { k.clone() }).collect::<Vec<_>>().join(",")
+            };
             let (t, df, p) = match (welch, testable.iter().position(|&j| j == i)) {
                 (Some((t, df, p)), Some(side)) => (if side == 0 { t } else { -t }, df, p),
                 _ => (f64::NAN, f64::NAN, f64::NAN),
             };
-            let cells = [s.eta_slope, s.eta_slope_se, s.eta_slope_r2, s.amplitude_to_wavelength_mean, s.amplitude_to_wavelength_sd, s.frequency_hz_mean, s.frequency_hz_sd, s.forward_speed_bl_s_mean, s.forward_speed_bl_s_sd, t, df, p];
+            let cells = [
+                s.eta_slope,
+                s.eta_slope_se,
+                s.eta_slope_r2,
+                s.amplitude_to_wavelength_mean,
+                s.amplitude_to_wavelength_sd,
+                s.frequency_hz_mean,
+                s.frequency_hz_sd,
+                s.forward_speed_bl_s_mean,
+                s.forward_speed_bl_s_sd,
+                t,
+                df,
+                p,
+            ];
             let p_cell = if p.is_finite() { format!("{p:.3e}") } else { String::new() };
             writeln!(w, "{key},{},{},{p_cell}", s.n, cells[..11].iter().map(|v| num(*v)).collect::<Vec<_>>().join(","))?;
         }
@@ -63,8 +102,17 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
     groups
         .iter()
         .map(|g| {
-            let label = if keys.is_empty() { "all runs".to_string() } else { keys.iter().zip(&g.key).map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ") };
-            let members: Vec<&SummaryRow> = rows.iter().filter(|r| r.status == RunStatus::Ok && keys.iter().zip(&g.key).all(|(k, v)| r.metadata.get(k).map_or("", String::as_str) == v)).collect();
+            let label = if keys.is_empty() {
+                "all runs".to_string()
+            } else {
+                keys.iter().zip(&g.key).map(|(k, v)| format!("{k} = {v}")).collect::<Vec<_>>().join(", ")
+            };
+            let members: Vec<&SummaryRow> = rows
+                .iter()
+                .filter(|r| {
+                    r.status == RunStatus::Ok && keys.iter().zip(&g.key).all(|(k, v)| r.metadata.get(k).map_or("", String::as_str) == v)
+                })
+                .collect();
             let pair = |v: &sandswim_reports::Value| v.value.map(|x| (x, v.se.unwrap_or(f64::NAN)));
             let runs = [
                 members.iter().filter_map(|r| pair(&r.kinematics.amplitude_to_wavelength)).collect(),
@@ -79,7 +127,12 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
                     k.wave_efficiency.value?;
                     let rel = |x: &sandswim_reports::Value, m: f64| x.se.map_or(0.0, |s| s / m);
                     let q = v / l;
-                    Some(EtaPoint { f, f_se: k.frequency_hz.se.unwrap_or(f64::NAN), v_over_lambda: q, v_over_lambda_se: q.abs() * rel(&k.forward_speed_mm_s, v).hypot(rel(&k.wavelength_mm, l)) })
+                    Some(EtaPoint {
+                        f,
+                        f_se: k.frequency_hz.se.unwrap_or(f64::NAN),
+                        v_over_lambda: q,
+                        v_over_lambda_se: q.abs() * rel(&k.forward_speed_mm_s, v).hypot(rel(&k.wavelength_mm, l)),
+                    })
                 })
                 .collect();
             let s = &g.stats;
@@ -94,7 +147,11 @@ pub fn report_groups(rows: &[SummaryRow], keys: &[String], groups: &[Group]) -> 
                 ("f (Hz, mean ± SD)".to_string(), pm(s.frequency_hz_mean, s.frequency_hz_sd, 2)),
                 ("v_x (body lengths/s, mean ± SD)".to_string(), pm(s.forward_speed_bl_s_mean, s.forward_speed_bl_s_sd, 2)),
             ];
-            sandswim_reports::html_report::ReportGroup { eta: EtaGroup { label, points, slope: s.eta_slope, slope_se: s.eta_slope_se }, runs, columns }
+            sandswim_reports::html_report::ReportGroup {
+                eta: EtaGroup { label, points, slope: s.eta_slope, slope_se: s.eta_slope_se },
+                runs,
+                columns,
+            }
         })
         .collect()
 }

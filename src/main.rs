@@ -13,8 +13,8 @@ mod progress;
 mod reproduce;
 mod reproduction_csv;
 mod sim_bench;
-mod sim_calibrate;
 mod sim_bench_rft;
+mod sim_calibrate;
 mod sim_validate;
 mod simulate;
 mod tiers;
@@ -352,20 +352,26 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
 fn run_command(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         Command::Process { inputs, out, force, method, overlay_video, overlay_frames, group_by } => {
-            let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::parse(&method).expect("clap checked"), overlay_video, overlay_frames, ..Default::default() };
+            let opts = sandswim_tracking::TrackOptions {
+                method: sandswim_tracking::Method::parse(&method).expect("clap checked"),
+                overlay_video,
+                overlay_frames,
+                ..Default::default()
+            };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
         Command::Reproduce { tier, scenes, out, force, earlier } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force, &earlier),
         Command::Tiers { rft_out, dem_out, out, update } => tiers::tiers(&rft_out, &dem_out, out.as_deref(), update),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
-        Command::Demo { out } => {
-            demo::demo(&out, cli.quiet)
-        }
+        Command::Demo { out } => demo::demo(&out, cli.quiet),
         Command::Fit { points, format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg, out } => {
-            let opts = fit_points::PointsOptions { format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg };
+            let opts =
+                fit_points::PointsOptions { format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg };
             fit_points::fit_points(&points, &out, &opts, cli.quiet)
         }
-        Command::Inspect { run, out, frames, method } => process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked")),
+        Command::Inspect { run, out, frames, method } => {
+            process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked"))
+        }
         Command::SampleRuns { out, frames, size } => {
             anyhow::ensure!(frames >= 3, "--frames must be at least 3");
             let runs = sandswim_ingest::sample_runs::write_mixed_study(&out, frames, size)?;
@@ -391,7 +397,9 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             sim_bench_rft::bench_rft(segments, instants, repeats, &law, cli.quiet)?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::Validate { quick, only, seed, out } } => sim_validate::validate(quick, &only, seed, &out, cli.quiet),
+        Command::Sim { what: SimCommand::Validate { quick, only, seed, out } } => {
+            sim_validate::validate(quick, &only, seed, &out, cli.quiet)
+        }
         Command::Sim { what: SimCommand::Bench { particles, steps } } => {
             sim_bench::bench(particles, steps, cli.quiet)?;
             Ok(0)

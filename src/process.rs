@@ -46,12 +46,26 @@ struct CalibrationRecord {
 
 impl From<&Calibration> for CalibrationRecord {
     fn from(c: &Calibration) -> Self {
-        CalibrationRecord { image: c.spec.image.clone(), mm_per_px: c.mm_per_px, reprojection_rms_px: c.reprojection_rms_px, k1: c.k1, k2: c.k2, undistort: c.spec.undistort }
+        CalibrationRecord {
+            image: c.spec.image.clone(),
+            mm_per_px: c.mm_per_px,
+            reprojection_rms_px: c.reprojection_rms_px,
+            k1: c.k1,
+            k2: c.k2,
+            undistort: c.spec.undistort,
+        }
     }
 }
 
 /// Processes every run; returns the exit code (1 when any run failed) and the rows.
-pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions, group_by: &[String], quiet: bool) -> anyhow::Result<(i32, Vec<SummaryRow>)> {
+pub fn process(
+    inputs: &[PathBuf],
+    out: &Path,
+    force: bool,
+    opts: &TrackOptions,
+    group_by: &[String],
+    quiet: bool,
+) -> anyhow::Result<(i32, Vec<SummaryRow>)> {
     let runs = discover_runs(inputs)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let progress = Progress::new(quiet);
@@ -72,7 +86,8 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
     let groups_path = out.join("groups.csv");
     let (groups, welch) = crate::groups::write_groups_csv(&groups_path, &rows, group_by)?;
     let title = format!("sandswim: {}", inputs.iter().map(|p| p.display().to_string()).collect::<Vec<_>>().join(", "));
-    let report = sandswim_reports::html_report::write_report(out, &title, &rows, &crate::groups::report_groups(&rows, group_by, &groups)).map_err(anyhow::Error::msg)?;
+    let report = sandswim_reports::html_report::write_report(out, &title, &rows, &crate::groups::report_groups(&rows, group_by, &groups))
+        .map_err(anyhow::Error::msg)?;
 
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let reused = results.iter().filter(|(_, reused)| *reused).count();
@@ -91,7 +106,11 @@ pub fn process(inputs: &[PathBuf], out: &Path, force: bool, opts: &TrackOptions,
             summary.display()
         );
         for g in &groups {
-            let name = if g.key.is_empty() { "all runs".to_string() } else { group_by.iter().zip(&g.key).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ") };
+            let name = if g.key.is_empty() {
+                "all runs".to_string()
+            } else {
+                group_by.iter().zip(&g.key).map(|(k, v)| format!("{k}={v}")).collect::<Vec<_>>().join(" ")
+            };
             let se = if g.stats.eta_slope_se.is_finite() { format!(" ± {:.3}", g.stats.eta_slope_se) } else { String::new() };
             println!("  {name}: N = {}, η = {:.3}{se} (slope of v_x/λ against f)", g.stats.n, g.stats.eta_slope);
         }
@@ -159,7 +178,10 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         bar.inc(1);
     }
     if samples.len() > 2 * BACKGROUND_SAMPLES {
-        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES).into_iter().map(|i| samples[i].clone()).collect();
+        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES)
+            .into_iter()
+            .map(|i| samples[i].clone())
+            .collect();
     }
     let mut notes = frames.notes();
     if let (Some(c), Some(_)) = (&calibration, config.mm_per_px) {
@@ -186,7 +208,10 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
 
     let skipped = frames.faults.len();
     let (mut status, mut reason) = match frames.verdict() {
-        Ok(()) if skipped > 0 => (RunStatus::Ok, format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0])),
+        Ok(()) if skipped > 0 => (
+            RunStatus::Ok,
+            format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0]),
+        ),
         Ok(()) => (RunStatus::Ok, String::new()),
         Err(why) => (RunStatus::Failed, why),
     };
@@ -264,7 +289,8 @@ pub fn inspect(run: &Path, out: Option<&Path>, frames: usize, method: sandswim_t
     let calibration = folder.calibrate()?;
     let samples = background_samples(&folder, calibration.as_ref()).map_err(anyhow::Error::msg)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| run.join("inspect"));
-    let report = sandswim_tracking::track::inspect(&folder, calibration.as_ref(), &samples, &out, frames.max(1), method).map_err(anyhow::Error::msg)?;
+    let report = sandswim_tracking::track::inspect(&folder, calibration.as_ref(), &samples, &out, frames.max(1), method)
+        .map_err(anyhow::Error::msg)?;
     print!("{report}");
     println!("images: {}", out.display());
     Ok(0)

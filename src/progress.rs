@@ -19,7 +19,12 @@ impl Progress {
     /// The overall bar over `n` items.
     pub fn overall(&self, n: usize, what: &str) -> ProgressBar {
         let bar = self.multi.add(ProgressBar::new(n as u64));
-        bar.set_style(ProgressStyle::with_template(&format!("{{bar:30.cyan/blue}} {{pos}}/{{len}} {what} [{{elapsed_precise}}, ETA {{eta}}] {{msg}}")).expect("valid template"));
+        bar.set_style(
+            ProgressStyle::with_template(&format!(
+                "{{bar:30.cyan/blue}} {{pos}}/{{len}} {what} [{{elapsed_precise}}, ETA {{eta}}] {{msg}}"
+            ))
+            .expect("valid template"),
+        );
         bar
     }
 

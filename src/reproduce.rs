@@ -1,7 +1,8 @@
 //! `sandswim reproduce --tier rft|dem --out DIR`: the thesis' swimming results from one tier.
 //! Runs the tier's scenes (`scenes/sandfish-T.toml`, `robot-T.toml`, the sweeps
-//! `sweep-{frequency,amplitude,periods,segments,robot-amplitude}-T.toml`, for the DEM `sweep-friction-dem`
-//! and `sandfish-flat-head-dem`, for the RFT `sandfish-flat-head-rft` and `sandfish-limbs-rft`) into `DIR/runs`, processes every run (`DIR/processed`), and
+//! `sweep-{frequency,amplitude,periods,segments,robot-amplitude}-T.toml`, for the DEM
+//! `sweep-friction-dem` and `sandfish-flat-head-dem`, for the RFT `sandfish-flat-head-rft` and
+//! `sandfish-limbs-rft`) into `DIR/runs`, processes every run (`DIR/processed`), and
 //! writes `DIR/reproduction.csv` (each run's simulated numbers, and what `process` measured on
 //! its render), one SVG per thesis figure, and `DIR/reproduction.md`. Scenes missing from the
 //! folder are skipped and said so. `--earlier CSV` brings in an earlier reproduction's runs of the
@@ -43,7 +44,8 @@ fn crushed(r: &Run) -> bool {
 }
 
 /// The truth columns every `reproduction.csv` holds (read back from an earlier one).
-const TRUTH_COLUMNS: [&str; 6] = ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
+const TRUTH_COLUMNS: [&str; 6] =
+    ["amplitude_to_wavelength", "periods_on_body", "frequency_hz", "wave_efficiency", "forward_speed_mm_s", "forward_speed_bl_per_cycle"];
 
 /// The runs of an earlier reproduction (its `reproduction.csv`) of `tier`, to stand beside this
 /// one's where it did not run the same scene and point: a DEM sweep longer than one sitting is
@@ -63,7 +65,10 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
         anyhow::ensure!(row.get("tier") == tier, "{}: a {} run, where this reproduction is of the {tier} tier", at(), row.get("tier"));
         let mut truth = serde_json::Map::new();
         truth.insert("tier".into(), tier.into());
-        for name in TRUTH_COLUMNS.iter().chain(["active_particles", "model_wall_s", "wavelength_mm", "cycles", "tightest_bend_to_half_width", "wave_efficiency_over_run"].iter()) {
+        for name in TRUTH_COLUMNS.iter().chain(
+            ["active_particles", "model_wall_s", "wavelength_mm", "cycles", "tightest_bend_to_half_width", "wave_efficiency_over_run"]
+                .iter(),
+        ) {
             if let Some(v) = number(name)? {
                 truth.insert(name.to_string(), v.into());
             }
@@ -71,7 +76,10 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
         if let Some(v) = number("crushed_s")? {
             truth.insert("model_health".into(), serde_json::json!({ "crushed_s": v }));
         }
-        truth.insert("particles".into(), row.get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null));
+        truth.insert(
+            "particles".into(),
+            row.get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null),
+        );
         runs.push(Run {
             earlier: Some(path.display().to_string()),
             scene: row.get("scene").to_string(),
@@ -90,7 +98,11 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
 
 pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool, earlier: &[PathBuf]) -> anyhow::Result<i32> {
     anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
-    let mut names: Vec<String> = ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"].iter().map(|s| format!("{s}-{tier}")).collect();
+    let mut names: Vec<String> =
+        ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"]
+            .iter()
+            .map(|s| format!("{s}-{tier}"))
+            .collect();
     if tier == "dem" {
         names.extend(["sweep-friction-dem".to_string(), "sandfish-flat-head-dem".to_string()]);
     } else {
@@ -108,7 +120,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             println!("reproduce: {}", path.display());
         }
         let started = std::time::Instant::now();
-        crate::simulate::simulate_logged(&path, &runs_dir, quiet, false, force).with_context(|| format!("simulating {}", path.display()))?;
+        crate::simulate::simulate_logged(&path, &runs_dir, quiet, false, force)
+            .with_context(|| format!("simulating {}", path.display()))?;
         ran.push((name.clone(), path, started.elapsed().as_secs_f64()));
     }
     anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
@@ -124,7 +137,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             let base: PathBuf = if s.label.is_empty() { runs_dir.join(&s.name) } else { runs_dir.join(&s.name).join(&s.label) };
             let view = s.views[0].view.name();
             let dir = base.join(view);
-            let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth.json")).with_context(|| format!("{}", dir.display()))?)?;
+            let truth: serde_json::Value =
+                serde_json::from_slice(&std::fs::read(dir.join("truth.json")).with_context(|| format!("{}", dir.display()))?)?;
             let run_name = dir.strip_prefix(&runs_dir).unwrap_or(&dir).to_string_lossy().into_owned();
             let m = measured.get(&run_name).filter(|r| r.status == sandswim_reports::RunStatus::Ok);
             runs.push(Run {
@@ -152,7 +166,9 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             }
         }
     }
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s,wave_efficiency_over_run\n");
+    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,\
+        forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,\
+        processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s,wave_efficiency_over_run\n");
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
@@ -190,17 +206,79 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;
     let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 7] = [
-        ("speed-frequency", "Forward speed against frequency (Fig. 39)", "f (Hz)", "v_x (mm/s)", "sweep-frequency", |r| num(&r.truth, "frequency_hz"), |r| num(&r.truth, "forward_speed_mm_s")),
-        ("eta-amplitude", "Wave efficiency against A/λ (Fig. 40–42)", "A/λ", "η", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "wave_efficiency")),
-        ("blcycle-amplitude", "Body lengths per cycle against A/λ (Fig. 43)", "A/λ", "bl/cycle", "sweep-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
-        ("blcycle-periods", "Body lengths per cycle against ξ (Fig. 44)", "ξ (periods on the body)", "bl/cycle", "sweep-periods", |r| num(&r.truth, "periods_on_body"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
-        ("eta-segments", "Robot: η against segment number (Fig. 58)", "segments N", "η", "sweep-segments", |r| r.segments as f64, |r| num(&r.truth, "wave_efficiency")),
-        ("robot-blcycle-amplitude", "Robot: body lengths per cycle against A/λ (Fig. 60)", "A/λ", "bl/cycle", "sweep-robot-amplitude", |r| num(&r.truth, "amplitude_to_wavelength"), |r| num(&r.truth, "forward_speed_bl_per_cycle")),
-        ("speed-friction", "Speed against μ_pb, one line per μ_pp (Fig. 45)", "μ_pb", "v_x (mm/s)", "sweep-friction", |r| r.mu.0.unwrap_or(f64::NAN), |r| num(&r.truth, "forward_speed_mm_s")),
+        (
+            "speed-frequency",
+            "Forward speed against frequency (Fig. 39)",
+            "f (Hz)",
+            "v_x (mm/s)",
+            "sweep-frequency",
+            |r| num(&r.truth, "frequency_hz"),
+            |r| num(&r.truth, "forward_speed_mm_s"),
+        ),
+        (
+            "eta-amplitude",
+            "Wave efficiency against A/λ (Fig. 40–42)",
+            "A/λ",
+            "η",
+            "sweep-amplitude",
+            |r| num(&r.truth, "amplitude_to_wavelength"),
+            |r| num(&r.truth, "wave_efficiency"),
+        ),
+        (
+            "blcycle-amplitude",
+            "Body lengths per cycle against A/λ (Fig. 43)",
+            "A/λ",
+            "bl/cycle",
+            "sweep-amplitude",
+            |r| num(&r.truth, "amplitude_to_wavelength"),
+            |r| num(&r.truth, "forward_speed_bl_per_cycle"),
+        ),
+        (
+            "blcycle-periods",
+            "Body lengths per cycle against ξ (Fig. 44)",
+            "ξ (periods on the body)",
+            "bl/cycle",
+            "sweep-periods",
+            |r| num(&r.truth, "periods_on_body"),
+            |r| num(&r.truth, "forward_speed_bl_per_cycle"),
+        ),
+        (
+            "eta-segments",
+            "Robot: η against segment number (Fig. 58)",
+            "segments N",
+            "η",
+            "sweep-segments",
+            |r| r.segments as f64,
+            |r| num(&r.truth, "wave_efficiency"),
+        ),
+        (
+            "robot-blcycle-amplitude",
+            "Robot: body lengths per cycle against A/λ (Fig. 60)",
+            "A/λ",
+            "bl/cycle",
+            "sweep-robot-amplitude",
+            |r| num(&r.truth, "amplitude_to_wavelength"),
+            |r| num(&r.truth, "forward_speed_bl_per_cycle"),
+        ),
+        (
+            "speed-friction",
+            "Speed against μ_pb, one line per μ_pp (Fig. 45)",
+            "μ_pb",
+            "v_x (mm/s)",
+            "sweep-friction",
+            |r| r.mu.0.unwrap_or(f64::NAN),
+            |r| num(&r.truth, "forward_speed_mm_s"),
+        ),
     ];
-    let mut md = format!("# Reproduction, {tier} tier\n\nMade by `sandswim reproduce --tier {tier} --out DIR`: every run's numbers in `reproduction.csv`.\n\n");
+    let mut md = format!(
+        "# Reproduction, {tier} tier\n\nMade by `sandswim reproduce --tier {tier} --out DIR`: every run's numbers in `reproduction.csv`.\n\n"
+    );
     if carried > 0 {
-        let _ = writeln!(md, "{carried} of the {} runs below are an earlier reproduction's (`--earlier`; marked in the table of every run), the rest this one's.\n", runs.len());
+        let _ = writeln!(
+            md,
+            "{carried} of the {} runs below are an earlier reproduction's (`--earlier`; marked in the table of every run), the rest this one's.\n",
+            runs.len()
+        );
     }
     let mut drawn: Vec<(String, String)> = Vec::new();
     for (file, title, xl, yl, scene, fx, fy) in figures {
@@ -213,10 +291,13 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         if by_line.is_empty() {
             continue;
         }
-        let series: Vec<(String, Vec<(f64, f64)>)> = by_line.into_iter().map(|(k, mut v)| {
-            v.sort_by(|a, b| a.0.total_cmp(&b.0));
-            (k, v)
-        }).collect();
+        let series: Vec<(String, Vec<(f64, f64)>)> = by_line
+            .into_iter()
+            .map(|(k, mut v)| {
+                v.sort_by(|a, b| a.0.total_cmp(&b.0));
+                (k, v)
+            })
+            .collect();
         let svg = sandswim_reports::charts::lines::lines_svg(&format!("{title}, {tier}"), xl, yl, &series).map_err(anyhow::Error::msg)?;
         sandswim_reports::charts::png::write_figure(&out.join(format!("{file}.svg")), &svg).map_err(anyhow::Error::msg)?;
         drawn.push((format!("{title}, {tier}"), format!("{file}.svg")));
@@ -231,7 +312,15 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     // η as the slope of v_x/λ against f over the frequency sweep (the thesis' definition).
     let sweep: Vec<&Run> = runs.iter().filter(|r| r.scene == format!("sweep-frequency-{tier}")).collect();
     if sweep.len() >= 2 {
-        let (sxy, sxx): (f64, f64) = sweep.iter().map(|r| (num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"), num(&r.truth, "frequency_hz").powi(2))).fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let (sxy, sxx): (f64, f64) = sweep
+            .iter()
+            .map(|r| {
+                (
+                    num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"),
+                    num(&r.truth, "frequency_hz").powi(2),
+                )
+            })
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
         let _ = writeln!(md, "η from the slope of v_x/λ against f over the frequency sweep: **{:.3}**\n", sxy / sxx);
     }
     // The body's variations (thesis §3.3.1: a flat head η ≈ 0.45 against 0.57 tapered; limbs out
@@ -242,13 +331,22 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         .filter_map(|(what, scene)| runs.iter().find(|r| &r.scene == scene).map(|r| (*what, num(&r.truth, "wave_efficiency"))))
         .collect();
     if let (Some(eta0), false) = (plain, variants.is_empty()) {
-        let _ = writeln!(md, "## The sandfish's head and limbs (§3.3.1)\n\n| body | η | against the tapered body |\n|---|---|---|\n| tapered, limbs along the sides | {eta0:.3} | |");
+        let _ = writeln!(
+            md,
+            "## The sandfish's head and limbs (§3.3.1)\n\n| body | η | against the tapered body |\n|---|---|---|\n| tapered, limbs along \
+                the sides | {eta0:.3} | |"
+        );
         for (what, eta) in variants {
             let _ = writeln!(md, "| {what} | {eta:.3} | {:+.0} % |", 100.0 * (eta / eta0 - 1.0));
         }
         md.push('\n');
     }
-    let _ = writeln!(md, "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per simulated cycle (s) | η from its render (simulated over the whole run, the start included) | A/λ from its render (true) |\n|---|---|---|---|---|---|---|---|---|");
+    let _ = writeln!(
+        md,
+        "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per \
+        simulated cycle (s) | η from its render (simulated over the whole run, the start included) | A/λ from its render (true) \
+        |\n|---|---|---|---|---|---|---|---|---|"
+    );
     let mut worst = (0.0f64, 0.0f64);
     for r in &runs {
         let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
@@ -266,26 +364,78 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             Some(from) => format!("{} (earlier: {from})", r.label),
             None => r.label.clone(),
         };
-        let _ = writeln!(md, "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} ({eta_run:.3}) | {} ({:.3}) |", r.scene, point, eta, num(&r.truth, "forward_speed_bl_per_cycle"), r.truth["particles"], num(&r.truth, "active_particles"), num(&r.truth, "model_wall_s"), per_cycle, opt(r.measured_eta), opt(r.measured_a_l), al);
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} ({eta_run:.3}) | {} ({:.3}) |",
+            r.scene,
+            point,
+            eta,
+            num(&r.truth, "forward_speed_bl_per_cycle"),
+            r.truth["particles"],
+            num(&r.truth, "active_particles"),
+            num(&r.truth, "model_wall_s"),
+            per_cycle,
+            opt(r.measured_eta),
+            opt(r.measured_a_l),
+            al
+        );
     }
     let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
     if !unsound.is_empty() {
-        let _ = writeln!(md, "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, that only surfaces closing on a grain make; their forces, paths and η are not sound):\n", sandswim_sim::dem_tier::crush::crushing_load_in_weights());
+        let _ = writeln!(
+            md,
+            "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, \
+                that only surfaces closing on a grain make; their forces, paths and η are not sound):\n",
+            sandswim_sim::dem_tier::crush::crushing_load_in_weights()
+        );
         for r in unsound {
-            let bend = r.truth["tightest_bend_to_half_width"].as_f64().map(|b| format!("; its tightest bend's radius is {b:.2} of its half-width{}", if b < 1.0 { ": the body folds onto itself" } else { "" })).unwrap_or_default();
+            let bend = r.truth["tightest_bend_to_half_width"]
+                .as_f64()
+                .map(|b| {
+                    format!(
+                        "; its tightest bend's radius is {b:.2} of its half-width{}",
+                        if b < 1.0 { ": the body folds onto itself" } else { "" }
+                    )
+                })
+                .unwrap_or_default();
             let _ = writeln!(md, "- {} {}: crushed for {:.0} ms{bend}", r.scene, r.label, 1e3 * crushed_s(r).unwrap_or(0.0));
         }
     }
     let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
-    let _ = writeln!(md, "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).", worst.0, 100.0 * worst.1, runs.len() - missing, runs.len());
+    let _ = writeln!(
+        md,
+        "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within \
+            {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).",
+        worst.0,
+        100.0 * worst.1,
+        runs.len() - missing,
+        runs.len()
+    );
     sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
-    let links = [("the numbers (reproduction.md)".to_string(), "reproduction.md".to_string()), ("every run (reproduction.csv)".to_string(), "reproduction.csv".to_string()), ("the renders, processed (processed/report.html)".to_string(), "processed/report.html".to_string())];
-    sandswim_reports::html_report::write_figure_page(&out.join("report.html"), &format!("Reproduction, {tier} tier"), &format!("{} runs of the thesis' swimming results from the {tier} tier, beside their processed renders.", runs.len()), &links, &drawn).map_err(anyhow::Error::msg)?;
+    let links = [
+        ("the numbers (reproduction.md)".to_string(), "reproduction.md".to_string()),
+        ("every run (reproduction.csv)".to_string(), "reproduction.csv".to_string()),
+        ("the renders, processed (processed/report.html)".to_string(), "processed/report.html".to_string()),
+    ];
+    sandswim_reports::html_report::write_figure_page(
+        &out.join("report.html"),
+        &format!("Reproduction, {tier} tier"),
+        &format!("{} runs of the thesis' swimming results from the {tier} tier, beside their processed renders.", runs.len()),
+        &links,
+        &drawn,
+    )
+    .map_err(anyhow::Error::msg)?;
     if !quiet {
         for (name, _, s) in &ran {
             println!("  {name}: {s:.1} s");
         }
-        println!("reproduce ({tier}): {} runs; η round trip within {:.4}, A/λ within {:.2} %; {}", runs.len(), worst.0, 100.0 * worst.1, out.join("reproduction.md").display());
+        println!(
+            "reproduce ({tier}): {} runs; η round trip within {:.4}, A/λ within {:.2} %; {}",
+            runs.len(),
+            worst.0,
+            100.0 * worst.1,
+            out.join("reproduction.md").display()
+        );
     }
     Ok(0)
 }

@@ -21,11 +21,16 @@ impl Row {
 /// The rows of the reproduction.csv at `path`, which must hold every column in `need`; a row
 /// with more or fewer fields than the header is an error naming its line.
 pub fn read(path: &Path, need: &[&str]) -> anyhow::Result<Vec<Row>> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("{}: expected the reproduction.csv of `sandswim reproduce`", path.display()))?;
+    let text = std::fs::read_to_string(path)
+        .with_context(|| format!("{}: expected the reproduction.csv of `sandswim reproduce`", path.display()))?;
     let mut lines = text.lines();
     let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
     for column in need {
-        anyhow::ensure!(header.contains(column), "{}: not a reproduction.csv (no column {column}), or one an older `reproduce` wrote (run it again)", path.display());
+        anyhow::ensure!(
+            header.contains(column),
+            "{}: not a reproduction.csv (no column {column}), or one an older `reproduce` wrote (run it again)",
+            path.display()
+        );
     }
     let mut rows = Vec::new();
     for (k, text) in lines.enumerate() {
@@ -33,7 +38,14 @@ pub fn read(path: &Path, need: &[&str]) -> anyhow::Result<Vec<Row>> {
             continue;
         }
         let cells: Vec<&str> = text.split(',').collect();
-        anyhow::ensure!(cells.len() == header.len(), "{} line {}: {} fields where the header has {}", path.display(), k + 2, cells.len(), header.len());
+        anyhow::ensure!(
+            cells.len() == header.len(),
+            "{} line {}: {} fields where the header has {}",
+            path.display(),
+            k + 2,
+            cells.len(),
+            header.len()
+        );
         rows.push(Row { line: k + 2, cells: header.iter().zip(cells).map(|(h, c)| (h.to_string(), c.to_string())).collect() });
     }
     Ok(rows)

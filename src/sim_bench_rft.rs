@@ -14,7 +14,8 @@ pub fn bench_rft(segments: usize, instants: Option<usize>, repeats: usize, law_p
     let scenes_use = instants_per_cycle(segments);
     let instants = instants.unwrap_or(scenes_use);
     anyhow::ensure!(instants >= 8, "--instants must be at least 8");
-    let text = std::fs::read_to_string(law_path).map_err(|e| anyhow::anyhow!("{}: {e} (a force law from `sandswim sim calibrate-rft`)", law_path.display()))?;
+    let text = std::fs::read_to_string(law_path)
+        .map_err(|e| anyhow::anyhow!("{}: {e} (a force law from `sandswim sim calibrate-rft`)", law_path.display()))?;
     let law = ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(anyhow::Error::msg)?;
     let body = sandswim_sim::body::sandfish(segments);
     let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 2.0 };
@@ -28,8 +29,22 @@ pub fn bench_rft(segments: usize, instants: Option<usize>, repeats: usize, law_p
     let ms = 1e3 * started.elapsed().as_secs_f64() / repeats as f64;
     anyhow::ensure!(eta == first.wave_efficiency, "the swim is not repeatable ({eta} then {})", first.wave_efficiency);
     if !quiet {
-        println!("RFT bench: sandfish of {segments} segments, A/λ = 0.2, ξ = 1, f = 2 Hz, law {} ({}), the balance solved at {instants} instants per cycle (scenes: {scenes_use}), {repeats} repeats, 1 thread", law_path.display(), law.medium);
-        println!("η = {:.4}, {:.4} bl/cycle, worst force residual {:.1e} N of {:.2} N, {} instants solved (the rest mirrored), {:.1} balance evaluations per solve", first.wave_efficiency, first.bl_per_cycle, first.worst_residual, first.force_scale, first.solved_instants, first.evaluations as f64 / first.solved_instants as f64);
+        println!(
+            "RFT bench: sandfish of {segments} segments, A/λ = 0.2, ξ = 1, f = 2 Hz, law {} ({}), the balance solved at {instants} \
+            instants per cycle (scenes: {scenes_use}), {repeats} repeats, 1 thread",
+            law_path.display(),
+            law.medium
+        );
+        println!(
+            "η = {:.4}, {:.4} bl/cycle, worst force residual {:.1e} N of {:.2} N, {} instants solved (the rest mirrored), {:.1} \
+            balance evaluations per solve",
+            first.wave_efficiency,
+            first.bl_per_cycle,
+            first.worst_residual,
+            first.force_scale,
+            first.solved_instants,
+            first.evaluations as f64 / first.solved_instants as f64
+        );
     }
     println!("ms_per_cycle={ms:.4}");
     Ok(())

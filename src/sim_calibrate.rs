@@ -4,14 +4,22 @@
 //! against ψ); with frictions other than the medium's, `rft-M-muppX-mupbY.*`. The bed and each
 //! drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
 
-use sandswim_dem::contact::Tangential;
 use sandswim_core::atomic_file::write_bytes_atomic;
-use sandswim_experiments::validation::Options;
+use sandswim_dem::contact::Tangential;
 use sandswim_experiments::rft_calibration::{calibrate, friction_tag, setup};
+use sandswim_experiments::validation::Options;
 use std::path::Path;
 
 #[allow(clippy::too_many_arguments)]
-pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: Option<f64>, friction: Tangential, out: &Path, quiet: bool) -> anyhow::Result<()> {
+pub fn calibrate_rft(
+    medium_name: &str,
+    quick: bool,
+    mu_pp: Option<f64>,
+    mu_pb: Option<f64>,
+    friction: Tangential,
+    out: &Path,
+    quiet: bool,
+) -> anyhow::Result<()> {
     let mut s = setup(medium_name, quick).map_err(anyhow::Error::msg)?;
     for (what, mu) in [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)] {
         if let Some(mu) = mu {
@@ -35,7 +43,11 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let frictions: String = [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)].iter().filter_map(|(w, m)| m.map(|m| format!(" {w} {m}"))).collect();
-    let command = format!("sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{}", if quick { " --quick" } else { "" }, if friction == Tangential::default() { String::new() } else { format!(" --friction {}", friction.name()) });
+    let command = format!(
+        "sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{}",
+        if quick { " --quick" } else { "" },
+        if friction == Tangential::default() { String::new() } else { format!(" --friction {}", friction.name()) }
+    );
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     let err = |e: String| anyhow::anyhow!(e);
@@ -45,12 +57,29 @@ pub fn calibrate_rft(medium_name: &str, quick: bool, mu_pp: Option<f64>, mu_pb: 
         csv.push_str(&format!("{},{:.5},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4], r[5]));
     }
     write_bytes_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes())?;
-    let series = vec![("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()), ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect())];
-    let title = format!("RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s", 1e3 * s.element[0], 1e3 * s.element[1], 1e3 * s.depth);
-    write_bytes_atomic(&out.join(format!("rft-{medium}.svg")), sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes())?;
+    let series = vec![
+        ("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()),
+        ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),
+    ];
+    let title = format!(
+        "RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s",
+        1e3 * s.element[0],
+        1e3 * s.element[1],
+        1e3 * s.depth
+    );
+    write_bytes_atomic(
+        &out.join(format!("rft-{medium}.svg")),
+        sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes(),
+    )?;
     for r in &c.rows {
         println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);
     }
-    println!("calibrated {medium} ({} grains, {} steps, {:.0} s): {}", c.particles, c.steps, c.wall_s, out.join(format!("rft-{medium}.toml")).display());
+    println!(
+        "calibrated {medium} ({} grains, {} steps, {:.0} s): {}",
+        c.particles,
+        c.steps,
+        c.wall_s,
+        out.join(format!("rft-{medium}.toml")).display()
+    );
     Ok(())
 }

@@ -6,8 +6,8 @@
 //! first, then the tests run side by side, and so do the drags and drops within a test (each
 //! engine's loops on the pool's threads as they come free; the results do not depend on it).
 
-use sandswim_experiments::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome, Progress};
 use rayon::prelude::*;
+use sandswim_experiments::validation::{collision, packing, rod_drag, sphere_impact, time_step, wedge_drag, Options, Outcome, Progress};
 use std::fmt::Write as _;
 use std::path::Path;
 
@@ -40,14 +40,25 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
     let prepared: Vec<bool> = beds.par_iter().map(|b| packing::bed(&opts, b, &mut { say }).is_ok()).collect();
     if !beds.is_empty() {
         let secs = t0.elapsed().as_secs_f64();
-        bar.suspend(|| println!("beds: {} of {} ready ({}) ({secs:.0} s)", prepared.iter().filter(|&&ok| ok).count(), beds.len(), beds.iter().map(|b| b.0.as_str()).collect::<Vec<_>>().join(", ")));
+        bar.suspend(|| {
+            println!(
+                "beds: {} of {} ready ({}) ({secs:.0} s)",
+                prepared.iter().filter(|&&ok| ok).count(),
+                beds.len(),
+                beds.iter().map(|b| b.0.as_str()).collect::<Vec<_>>().join(", ")
+            )
+        });
     }
     let beds_s = t0.elapsed().as_secs_f64();
     // Then the tests side by side, each on the pool's threads as they come free; 6 after 3, whose
     // 5 cm/s drag at the default step it reads back (no two tasks make one trial at once: a
     // waiting thread of the pool may take up another test, so a lock could be waited on by its
     // own holder).
-    let chains: Vec<Vec<usize>> = [vec![1], vec![2], vec![3, 6], vec![4], vec![5]].into_iter().map(|c| c.into_iter().filter(|n| chosen.contains(n)).collect::<Vec<_>>()).filter(|c| !c.is_empty()).collect();
+    let chains: Vec<Vec<usize>> = [vec![1], vec![2], vec![3, 6], vec![4], vec![5]]
+        .into_iter()
+        .map(|c| c.into_iter().filter(|n| chosen.contains(n)).collect::<Vec<_>>())
+        .filter(|c| !c.is_empty())
+        .collect();
     let run_test = |number: usize| -> anyhow::Result<(Outcome, f64)> {
         let (_, name, test) = tests[number - 1];
         let t0 = std::time::Instant::now();
@@ -70,7 +81,9 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
         Ok((outcome, secs))
     };
     let mut outcomes = Vec::new();
-    for chain in chains.par_iter().map(|c| c.iter().map(|&n| run_test(n)).collect::<anyhow::Result<Vec<_>>>()).collect::<anyhow::Result<Vec<_>>>()? {
+    for chain in
+        chains.par_iter().map(|c| c.iter().map(|&n| run_test(n)).collect::<anyhow::Result<Vec<_>>>()).collect::<anyhow::Result<Vec<_>>>()?
+    {
         outcomes.extend(chain);
     }
     bar.finish_and_clear();
@@ -81,10 +94,19 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
     let secs = started.elapsed().as_secs_f64();
     let mode = if quick { "quick" } else { "full" };
     if failed.is_empty() {
-        println!("validate ({mode}): {passed} of {} tests passed in {secs:.0} s; report in {}", outcomes.len(), out.join("validation.md").display());
+        println!(
+            "validate ({mode}): {passed} of {} tests passed in {secs:.0} s; report in {}",
+            outcomes.len(),
+            out.join("validation.md").display()
+        );
         Ok(0)
     } else {
-        println!("validate ({mode}): FAILED — {passed} of {} tests passed, failed: {} ({secs:.0} s); report in {}", outcomes.len(), failed.join(", "), out.join("validation.md").display());
+        println!(
+            "validate ({mode}): FAILED — {passed} of {} tests passed, failed: {} ({secs:.0} s); report in {}",
+            outcomes.len(),
+            failed.join(", "),
+            out.join("validation.md").display()
+        );
         Ok(1)
     }
 }
@@ -109,11 +131,28 @@ fn write_outputs(o: &Outcome, out: &Path) -> anyhow::Result<()> {
 fn write_report(outcomes: &[(Outcome, f64)], beds_s: f64, quick: bool, out: &Path) -> anyhow::Result<()> {
     let mut md = String::new();
     let cmd = if quick { "sandswim sim validate --quick --out DIR" } else { "sandswim sim validate --out DIR" };
-    let _ = writeln!(md, "# DEM validation ({})\n\nMade by `{cmd}` on {} thread(s).\n", if quick { "quick" } else { "full" }, rayon::current_num_threads());
-    let _ = writeln!(md, "The beds were made first, side by side ({beds_s:.0} s), then the tests ran side by side, so their wall times overlap (test 2 only measures its beds: their own walls are in its table).\n");
+    let _ = writeln!(
+        md,
+        "# DEM validation ({})\n\nMade by `{cmd}` on {} thread(s).\n",
+        if quick { "quick" } else { "full" },
+        rayon::current_num_threads()
+    );
+    let _ = writeln!(
+        md,
+        "The beds were made first, side by side ({beds_s:.0} s), then the tests ran side by side, so their wall times \
+        overlap (test 2 only measures its beds: their own walls are in its table).\n"
+    );
     let _ = writeln!(md, "| test | result | largest bed (grains) | steps | wall time (s) |\n|---|---|---|---|---|");
     for (o, secs) in outcomes {
-        let _ = writeln!(md, "| {} {} | {} | {} | {} | {secs:.0} |", o.number, o.name, if o.passed() { "passed" } else { "**failed**" }, o.particles, o.steps);
+        let _ = writeln!(
+            md,
+            "| {} {} | {} | {} | {} | {secs:.0} |",
+            o.number,
+            o.name,
+            if o.passed() { "passed" } else { "**failed**" },
+            o.particles,
+            o.steps
+        );
     }
     for (o, _) in outcomes {
         let _ = writeln!(md, "\n## {} {}\n", o.number, o.name);
@@ -121,7 +160,13 @@ fn write_report(outcomes: &[(Outcome, f64)], beds_s: f64, quick: bool, out: &Pat
             let _ = writeln!(md, "- {} {what}", if *ok { "✓" } else { "✗" });
         }
         for t in &o.tables {
-            let _ = writeln!(md, "\n`{}.csv`:\n\n| {} |\n|{}|", t.name, t.columns.join(" | "), t.columns.iter().map(|_| "---").collect::<Vec<_>>().join("|"));
+            let _ = writeln!(
+                md,
+                "\n`{}.csv`:\n\n| {} |\n|{}|",
+                t.name,
+                t.columns.join(" | "),
+                t.columns.iter().map(|_| "---").collect::<Vec<_>>().join("|")
+            );
             for r in &t.rows {
                 let _ = writeln!(md, "| {} |", r.join(" | "));
             }

@@ -61,7 +61,14 @@ pub fn simulate_logged(scene_path: &Path, out: &Path, quiet: bool, list: bool, f
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
                         if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {
                             let kept = if w.kept { " (kept from an earlier run of the same scene; --force runs it again)" } else { "" };
-                            progress.println(&format!("{label}: η = {:.3}, {:.3} bl/cycle, {} grains ({:.0} simulated at a time), {}{kept}", t["wave_efficiency"].as_f64().unwrap_or(f64::NAN), t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN), t["particles"], t["active_particles"].as_f64().unwrap_or(f64::NAN), model_cost_text(&t)));
+                            progress.println(&format!(
+                                "{label}: η = {:.3}, {:.3} bl/cycle, {} grains ({:.0} simulated at a time), {}{kept}",
+                                t["wave_efficiency"].as_f64().unwrap_or(f64::NAN),
+                                t["forward_speed_bl_per_cycle"].as_f64().unwrap_or(f64::NAN),
+                                t["particles"],
+                                t["active_particles"].as_f64().unwrap_or(f64::NAN),
+                                model_cost_text(&t)
+                            ));
                         }
                     }
                 }

@@ -28,7 +28,15 @@ fn rendered_runs_give_back_their_kinematics() {
         std::fs::write(&path, scene(name, cycles)).unwrap();
         Command::cargo_bin("sandswim").unwrap().args(["--quiet", "simulate"]).arg(&path).arg("--out").arg(&sim).assert().success();
     }
-    Command::cargo_bin("sandswim").unwrap().args(["--quiet", "process"]).arg(&sim).arg("--out").arg(&out).args(["--group-by", "packing"]).assert().success();
+    Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["--quiet", "process"])
+        .arg(&sim)
+        .arg("--out")
+        .arg(&out)
+        .args(["--group-by", "packing"])
+        .assert()
+        .success();
     let rows = rows(&out.join("summary.csv"));
     let get = |run: &str, key: &str| -> f64 { rows.iter().find(|r| r["run"] == run).unwrap()[key].parse().unwrap_or(f64::NAN) };
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("long/xray-dorsal/truth.json")).unwrap()).unwrap();

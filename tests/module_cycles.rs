@@ -6,7 +6,8 @@ use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
 /// Each crate's source root.
-const CRATES: [&str; 9] = ["ingest/core/src", "ingest/src", "tracking/src", "fitting/src", "sim/dem/src", "sim/src", "sim/experiments/src", "reports/src", "src"];
+const CRATES: [&str; 9] =
+    ["ingest/core/src", "ingest/src", "tracking/src", "fitting/src", "sim/dem/src", "sim/src", "sim/experiments/src", "reports/src", "src"];
 
 type Module = Vec<String>;
 
@@ -113,7 +114,12 @@ fn cycle(g: &BTreeMap<Module, BTreeSet<Module>>) -> Option<Vec<Module>> {
         Open,
         Done,
     }
-    fn visit(m: &Module, g: &BTreeMap<Module, BTreeSet<Module>>, marks: &mut BTreeMap<Module, Mark>, stack: &mut Vec<Module>) -> Option<Vec<Module>> {
+    fn visit(
+        m: &Module,
+        g: &BTreeMap<Module, BTreeSet<Module>>,
+        marks: &mut BTreeMap<Module, Mark>,
+        stack: &mut Vec<Module>,
+    ) -> Option<Vec<Module>> {
         marks.insert(m.clone(), Mark::Open);
         stack.push(m.clone());
         for n in g.get(m).into_iter().flatten() {

@@ -47,7 +47,10 @@ fn lost(frame: usize, part: usize) -> bool {
 
 /// Nineteen parts at every second station from the snout to nine tenths of the body (the
 /// tracked tail tip, noisy, is what a point tracker would not be trusted with either).
-const PARTS: [&str; 19] = ["snout", "eye", "head", "neck", "shoulder", "chest", "trunk1", "trunk2", "trunk3", "trunk4", "trunk5", "waist", "hip", "pelvis", "tail1", "tail2", "tail3", "tail4", "tail5"];
+const PARTS: [&str; 19] = [
+    "snout", "eye", "head", "neck", "shoulder", "chest", "trunk1", "trunk2", "trunk3", "trunk4", "trunk5", "waist", "hip", "pelvis",
+    "tail1", "tail2", "tail3", "tail4", "tail5",
+];
 
 fn parts_of(stations: &[[f64; 2]]) -> impl Iterator<Item = &[f64; 2]> {
     stations.iter().step_by(2).take(PARTS.len())
@@ -83,7 +86,10 @@ fn write_xmalab(lines: &[(usize, Vec<[f64; 2]>)], path: &Path) {
     let mut s = PARTS.iter().map(|p| format!("{p}_cam1_X,{p}_cam1_Y")).collect::<Vec<_>>().join(",");
     s.push('\n');
     for (frame, st) in lines {
-        let cells: Vec<String> = parts_of(st).enumerate().map(|(j, q)| if lost(*frame, j) { "NaN,NaN".into() } else { format!("{:.4},{:.4}", q[0], q[1]) }).collect();
+        let cells: Vec<String> = parts_of(st)
+            .enumerate()
+            .map(|(j, q)| if lost(*frame, j) { "NaN,NaN".into() } else { format!("{:.4},{:.4}", q[0], q[1]) })
+            .collect();
         s.push_str(&cells.join(","));
         s.push('\n');
     }
@@ -131,7 +137,13 @@ fn points_from_other_trackers_fit_as_the_frames_do() {
     write_sleap(&lines, &sleap);
     for (file, format) in [(&dlc, "dlc"), (&xma, "xmalab"), (&sleap, "sleap")] {
         let fit_out = tmp.path().join(format!("fit-{format}"));
-        sandswim().arg("fit").arg(file).args(["--format", format, "--fps", "250", "--mm-per-px", "0.5", "--out"]).arg(&fit_out).assert().success();
+        sandswim()
+            .arg("fit")
+            .arg(file)
+            .args(["--format", format, "--fps", "250", "--mm-per-px", "0.5", "--out"])
+            .arg(&fit_out)
+            .assert()
+            .success();
         let name = file.file_stem().unwrap().to_string_lossy().into_owned();
         let got = rows(&fit_out.join("summary.csv")).into_iter().find(|r| r["run"] == name).unwrap();
         assert_eq!(got["status"], "ok", "{format}: {got:?}");
@@ -169,14 +181,22 @@ fn bad_points_files_are_named_errors() {
     assert!(!out.join("summary.csv").exists());
     // Six parts, all under the cutoff; then unknown parts; then no frame rate.
     let parts = ["a", "b", "c", "d", "e", "f"];
-    let mut s = format!("scorer{}\nbodyparts{}\ncoords{}\n", ",s".repeat(18), parts.iter().map(|p| format!(",{p},{p},{p}")).collect::<String>(), ",x,y,likelihood".repeat(6));
+    let mut s = format!(
+        "scorer{}\nbodyparts{}\ncoords{}\n",
+        ",s".repeat(18),
+        parts.iter().map(|p| format!(",{p},{p},{p}")).collect::<String>(),
+        ",x,y,likelihood".repeat(6)
+    );
     for i in 0..20 {
         s.push_str(&format!("{i}{}\n", (0..6).map(|j| format!(",{},{},0.1", 10 * j, i)).collect::<String>()));
     }
     std::fs::write(&file, &s).unwrap();
     let err = fit(&["--format", "dlc", "--fps", "100", "--mm-per-px", "1"], &tmp.path().join("o2"));
     assert!(err.contains("every point is lost (120 points under the likelihood cutoff 0.6)"), "{err}");
-    let err = fit(&["--format", "dlc", "--fps", "100", "--mm-per-px", "1", "--pcutoff", "0", "--parts", "a,b,c,d,e,tail"], &tmp.path().join("o3"));
+    let err = fit(
+        &["--format", "dlc", "--fps", "100", "--mm-per-px", "1", "--pcutoff", "0", "--parts", "a,b,c,d,e,tail"],
+        &tmp.path().join("o3"),
+    );
     assert!(err.contains("no body part `tail` (the file has a, b, c, d, e, f)"), "{err}");
     let err = fit(&["--format", "dlc", "--mm-per-px", "1", "--pcutoff", "0"], &tmp.path().join("o4"));
     assert!(err.contains("--fps is needed"), "{err}");

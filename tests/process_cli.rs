@@ -55,7 +55,12 @@ fn mixed_folder_gets_the_right_statuses() {
     for good in ["good/png", "good/tiff16", "good/avi", "good/mcap"] {
         // Ingested and tracked; whether 12 frames of this toy band pass the fit's acceptance
         // rules (cycles, straightness) is not what this test is about (tests/fit_cli.rs is).
-        assert!(row(good)["status"] == "ok" || row(good)["status"] == "rejected", "{good}: {} {}", row(good)["status"], row(good)["reason"]);
+        assert!(
+            row(good)["status"] == "ok" || row(good)["status"] == "rejected",
+            "{good}: {} {}",
+            row(good)["status"],
+            row(good)["reason"]
+        );
         assert_eq!(row(good)["frames"], "12", "{good}");
         assert_eq!(row(good)["view"], "xray-dorsal");
         assert_eq!(row(good)["medium"], "glass-3mm");
@@ -176,11 +181,21 @@ fn footage_without_a_whole_body_gets_a_named_reason() {
         w.finish().unwrap();
     }
     let scene = tmp.path().join("never.toml");
-    std::fs::write(&scene, "name = \"never\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = 12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.3\n[[view]]\nkind = \"visible\"\nwidth = 200\nheight = 200\nmm_per_px = 0.5\noffset_x_mm = -60\n").unwrap();
+    std::fs::write(
+        &scene,
+        "name = \"never\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = \
+        12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.3\n[[view]]\nkind = \"visible\"\nwidth = \
+        200\nheight = 200\nmm_per_px = 0.5\noffset_x_mm = -60\n",
+    )
+    .unwrap();
     sandswim().arg("simulate").arg(&scene).arg("--out").arg(study.join("sim")).assert().success();
     sandswim().arg("process").arg(&study).arg("--out").arg(&out).assert().code(1);
     let rows = summary(&out);
-    let row = |name: &str| rows.iter().find(|r| r["run"] == name).unwrap_or_else(|| panic!("no row {name} in {:?}", rows.iter().map(|r| &r["run"]).collect::<Vec<_>>()));
+    let row = |name: &str| {
+        rows.iter()
+            .find(|r| r["run"] == name)
+            .unwrap_or_else(|| panic!("no row {name} in {:?}", rows.iter().map(|r| &r["run"]).collect::<Vec<_>>()))
+    };
     let black = row("black");
     assert_eq!(black["status"], "failed");
     assert!(black["reason"].contains("black or blank video"), "{}", black["reason"]);
@@ -199,7 +214,13 @@ fn footage_without_a_whole_body_gets_a_named_reason() {
 fn a_station_holder_gets_its_speed_from_the_flow() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("hold.toml");
-    std::fs::write(&scene, "name = \"hold\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = 12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.0\n[[view]]\nkind = \"visible\"\nwidth = 400\nheight = 300\nmm_per_px = 0.5\n").unwrap();
+    std::fs::write(
+        &scene,
+        "name = \"hold\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = \
+        12\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = 0.0\n[[view]]\nkind = \"visible\"\nwidth = \
+        400\nheight = 300\nmm_per_px = 0.5\n",
+    )
+    .unwrap();
     let sim = tmp.path().join("sim");
     sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
     let run = sim.join("hold/visible");

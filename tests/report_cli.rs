@@ -40,17 +40,32 @@ fn the_report_loads_and_shows_every_run() {
     let html = std::fs::read_to_string(&page).unwrap();
     // Every run of summary.csv is a row of the table, the failed one with its reason.
     let mut r = csv::Reader::from_path(out.join("summary.csv")).unwrap();
-    let runs: Vec<(String, String, String)> = r.records().map(|rec| { let rec = rec.unwrap(); (rec[0].to_string(), rec[1].to_string(), rec[2].to_string()) }).collect();
+    let runs: Vec<(String, String, String)> = r
+        .records()
+        .map(|rec| {
+            let rec = rec.unwrap();
+            (rec[0].to_string(), rec[1].to_string(), rec[2].to_string())
+        })
+        .collect();
     assert_eq!(runs.len(), 2, "{runs:?}");
     let esc = |s: &str| s.replace('&', "&amp;").replace('<', "&lt;").replace('>', "&gt;");
     for (run, status, reason) in &runs {
-        assert!(html.contains(&format!(">{}</a></td><td class=\"l {status}\">{status}</td><td class=\"l\">{}</td>", esc(run), esc(reason))), "no row for {run} ({status}: {reason})");
+        assert!(
+            html.contains(&format!(">{}</a></td><td class=\"l {status}\">{status}</td><td class=\"l\">{}</td>", esc(run), esc(reason))),
+            "no row for {run} ({status}: {reason})"
+        );
     }
     assert!(runs.iter().any(|r| r.1 == "failed" && !r.2.is_empty()));
     // Every figure it references exists and is not empty: the η chart, the swimmer's kymograph,
     // wave fit, amplitude and overlays.
     let srcs = sources(&html);
-    assert!(srcs.iter().any(|s| s.ends_with("eta.svg")) && srcs.iter().any(|s| s.ends_with("kymograph.svg")) && srcs.iter().any(|s| s.ends_with("wave-fit.svg")) && srcs.iter().any(|s| s.contains("/overlay/")), "{srcs:?}");
+    assert!(
+        srcs.iter().any(|s| s.ends_with("eta.svg"))
+            && srcs.iter().any(|s| s.ends_with("kymograph.svg"))
+            && srcs.iter().any(|s| s.ends_with("wave-fit.svg"))
+            && srcs.iter().any(|s| s.contains("/overlay/")),
+        "{srcs:?}"
+    );
     for s in &srcs {
         let p = out.join(s.replace("&amp;", "&"));
         assert!(std::fs::metadata(&p).is_ok_and(|m| m.len() > 0), "{s}: missing or empty");
@@ -74,7 +89,14 @@ fn the_report_loads_and_shows_every_run() {
     let log = String::from_utf8_lossy(&run.stderr);
     let console: Vec<&str> = log.lines().filter(|l| l.contains(":CONSOLE")).collect();
     assert!(console.is_empty(), "console messages: {console:#?}");
-    assert!(dom.contains("id=\"runs\"") && dom.matches("<tr><td class=\"l\"><a href=\"#run-").count() == 2, "the loaded page lacks its table");
-    let size: u64 = std::iter::once(page.clone()).chain(srcs.iter().map(|s| out.join(s))).filter_map(|p| std::fs::metadata(p).ok()).map(|m| m.len()).sum();
+    assert!(
+        dom.contains("id=\"runs\"") && dom.matches("<tr><td class=\"l\"><a href=\"#run-").count() == 2,
+        "the loaded page lacks its table"
+    );
+    let size: u64 = std::iter::once(page.clone())
+        .chain(srcs.iter().map(|s| out.join(s)))
+        .filter_map(|p| std::fs::metadata(p).ok())
+        .map(|m| m.len())
+        .sum();
     eprintln!("report.html and its figures: {} kB", size / 1024);
 }

@@ -5,14 +5,26 @@ use assert_cmd::Command;
 
 #[test]
 fn sim_bench_prints_particle_steps_last() {
-    let out = Command::cargo_bin("sandswim").unwrap().args(["--threads", "1", "sim", "bench", "--particles", "600", "--steps", "20"]).assert().success();
+    let out = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["--threads", "1", "sim", "bench", "--particles", "600", "--steps", "20"])
+        .assert()
+        .success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
     let last = text.lines().last().unwrap_or("");
     let rate: f64 = last.strip_prefix("particle_steps_per_s=").unwrap_or_else(|| panic!("last line: {last}")).parse().unwrap();
     assert!(rate > 0.0);
     // The state's digest: the same bits on two threads as on one.
-    let digest = |text: &str| text.lines().find_map(|l| l.strip_prefix("state digest ").map(|d| d.split(' ').next().unwrap().to_string())).unwrap_or_else(|| panic!("no digest in {text}"));
-    let two = Command::cargo_bin("sandswim").unwrap().args(["--threads", "2", "sim", "bench", "--particles", "600", "--steps", "20"]).assert().success();
+    let digest = |text: &str| {
+        text.lines()
+            .find_map(|l| l.strip_prefix("state digest ").map(|d| d.split(' ').next().unwrap().to_string()))
+            .unwrap_or_else(|| panic!("no digest in {text}"))
+    };
+    let two = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["--threads", "2", "sim", "bench", "--particles", "600", "--steps", "20"])
+        .assert()
+        .success();
     assert_eq!(digest(&text), digest(&String::from_utf8_lossy(&two.get_output().stdout)));
     let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "bench", "--particles", "10000000", "--steps", "1"]).assert().failure();
     let msg = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
@@ -29,7 +41,8 @@ fn sim_validate_quick_runs_the_suite_and_resumes() {
     let out = dir.path().join("v");
     let run = || {
         let started = std::time::Instant::now();
-        let o = Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "validate", "--quick", "--out"]).arg(&out).output().unwrap();
+        let o =
+            Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "validate", "--quick", "--out"]).arg(&out).output().unwrap();
         (o, started.elapsed().as_secs_f64())
     };
     let (first, first_s) = run();
@@ -44,15 +57,33 @@ fn sim_validate_quick_runs_the_suite_and_resumes() {
     for n in [1, 3, 4, 5, 6] {
         assert!(text.lines().any(|l| l.starts_with(&format!("test {n} ")) && l.contains(": passed")), "test {n}:\n{text}");
     }
-    for f in ["validation.md", "collision.csv", "packing.csv", "rod-drag-angle.csv", "rod-drag-speed.csv", "wedge-drag.csv", "sphere-impact.csv", "time-step.csv", "rod-drag-angle.svg", "wedge-drag.svg", "sphere-impact.svg"] {
+    for f in [
+        "validation.md",
+        "collision.csv",
+        "packing.csv",
+        "rod-drag-angle.csv",
+        "rod-drag-speed.csv",
+        "wedge-drag.csv",
+        "sphere-impact.csv",
+        "time-step.csv",
+        "rod-drag-angle.svg",
+        "wedge-drag.svg",
+        "sphere-impact.svg",
+    ] {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let mcap = std::fs::read(out.join("trials/rod-psi90-v5-dt1e-5.mcap")).unwrap();
     assert!(mcap.starts_with(b"\x89MCAP0\r\n") && mcap.ends_with(b"\x89MCAP0\r\n"), "a complete MCAP file");
-    let tables: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"].iter().map(|f| std::fs::read_to_string(out.join(f)).unwrap()).collect();
+    let tables: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"]
+        .iter()
+        .map(|f| std::fs::read_to_string(out.join(f)).unwrap())
+        .collect();
     let (second, second_s) = run();
     assert_eq!(second.status.code(), first.status.code());
-    let again: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"].iter().map(|f| std::fs::read_to_string(out.join(f)).unwrap()).collect();
+    let again: Vec<String> = ["rod-drag-angle.csv", "wedge-drag.csv", "sphere-impact.csv", "packing.csv"]
+        .iter()
+        .map(|f| std::fs::read_to_string(out.join(f)).unwrap())
+        .collect();
     assert_eq!(tables, again, "read back, not rerun");
     assert!(second_s < 0.5 * first_s, "the second run reuses the beds and trials ({second_s:.1} s vs {first_s:.1} s)");
 }
@@ -63,16 +94,35 @@ fn sim_validate_quick_runs_the_suite_and_resumes() {
 #[test]
 fn calibrate_rft_quick_writes_a_force_law() {
     let dir = tempfile::tempdir().unwrap();
-    let out = Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--out"]).arg(dir.path()).assert().success();
+    let out = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["--quiet", "sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--out"])
+        .arg(dir.path())
+        .assert()
+        .success();
     let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
     assert!(text.lines().last().unwrap_or("").starts_with("calibrated glass-3mm"), "{text}");
-    let law = sandswim_sim::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(dir.path().join("rft-glass-3mm.toml")).unwrap(), "rft-glass-3mm.toml").unwrap();
+    let law = sandswim_sim::rft::force_law::ForceLaw::from_toml(
+        &std::fs::read_to_string(dir.path().join("rft-glass-3mm.toml")).unwrap(),
+        "rft-glass-3mm.toml",
+    )
+    .unwrap();
     let n = law.psi_deg.len();
     assert!(law.perp_n_per_m[n - 1] > 0.0 && law.par_n_per_m[0] > 0.0, "{law:?}");
     assert!(law.perp_n_per_m[n - 1] > law.par_n_per_m[0], "broadside resists more than end-on: {law:?}");
     assert!(dir.path().join("rft-glass-3mm.svg").is_file() && dir.path().join("rft-glass-3mm.csv").is_file());
-    let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "mud", "--out"]).arg(dir.path()).assert().failure();
+    let err = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["sim", "calibrate-rft", "--medium", "mud", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure();
     assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("unknown medium \"mud\""));
-    let err = Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--mu-pp", "3", "--out"]).arg(dir.path()).assert().failure();
+    let err = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--mu-pp", "3", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure();
     assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("--mu-pp 3: a friction coefficient between 0 and 2 is expected"));
 }

@@ -21,7 +21,8 @@ fn fit_true_midlines(truth: &serde_json::Value) -> sandswim_fitting::RunFit {
     let k = frame.iter().filter(|&&f| f == frame[0]).count();
     let frames: Vec<Vec<[f64; 2]>> = (0..frame.len() / k).map(|i| (0..k).map(|s| [x[i * k + s], y[i * k + s]]).collect()).collect();
     let times = (0..frames.len()).map(|i| t[i * k]).collect();
-    sandswim_fitting::fit_run(&sandswim_fitting::MidlineSeries::from_frames(times, frames), &sandswim_fitting::Acceptance::default()).unwrap()
+    sandswim_fitting::fit_run(&sandswim_fitting::MidlineSeries::from_frames(times, frames), &sandswim_fitting::Acceptance::default())
+        .unwrap()
 }
 
 #[test]
@@ -42,15 +43,23 @@ fn shipped_scenes_simulate_and_process() {
             assert!(truth[key].as_f64().unwrap() > 0.0, "{run}: {key}");
         }
     }
-    let robot: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
+    let robot: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
     // The robot's truth is its chain's fitted sinusoid: what the fitter makes of its true
     // mid-lines, not the extent A/λ of 0.2 that set its β0.
     let fitted = fit_true_midlines(&robot);
-    for (key, value) in [("amplitude_mm", fitted.amplitude_mm.value), ("wavelength_mm", fitted.wavelength_mm.value), ("amplitude_to_wavelength", fitted.amplitude_to_wavelength.value)] {
+    for (key, value) in [
+        ("amplitude_mm", fitted.amplitude_mm.value),
+        ("wavelength_mm", fitted.wavelength_mm.value),
+        ("amplitude_to_wavelength", fitted.amplitude_to_wavelength.value),
+    ] {
         let truth = robot[key].as_f64().unwrap();
         assert!((truth / value - 1.0).abs() < 0.01, "robot {key}: truth {truth}, fit of the true mid-lines {value}");
     }
-    assert!((robot["amplitude_to_wavelength"].as_f64().unwrap() - 0.2).abs() > 0.01, "a 7-link chain is not a sinusoid: its fitted A/λ is not its extent's");
+    assert!(
+        (robot["amplitude_to_wavelength"].as_f64().unwrap() - 0.2).abs() > 0.01,
+        "a 7-link chain is not a sinusoid: its fitted A/λ is not its extent's"
+    );
     assert_eq!(robot["markers"]["name"].as_array().unwrap().len(), 2 * robot["frames"].as_u64().unwrap() as usize);
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
     let summary = std::fs::read_to_string(out.join("summary.csv")).unwrap();
@@ -100,7 +109,12 @@ pincushion_k1 = 0.12
 fn bad_scene_names_file_and_key() {
     let tmp = tempfile::tempdir().unwrap();
     let scene = tmp.path().join("bad.toml");
-    std::fs::write(&scene, "name = \"x\"\nbody = \"sandfish\"\ncycles = 1\nfps = 100\n[gait]\nfrequency_hz = 2\nwave_efficiency = 0.5\n[[view]]\nkind = \"xray-dorsal\"\nmm_per_px = 0.5\n").unwrap();
+    std::fs::write(
+        &scene,
+        "name = \"x\"\nbody = \"sandfish\"\ncycles = 1\nfps = 100\n[gait]\nfrequency_hz = 2\nwave_efficiency = \
+        0.5\n[[view]]\nkind = \"xray-dorsal\"\nmm_per_px = 0.5\n",
+    )
+    .unwrap();
     let out = sandswim().arg("simulate").arg(&scene).arg("--out").arg(tmp.path().join("o")).assert().code(2);
     let err = String::from_utf8_lossy(&out.get_output().stderr).into_owned();
     assert!(err.contains("bad.toml") && err.contains("gait.amplitude_to_wavelength"), "{err}");
@@ -115,13 +129,17 @@ fn a_slow_untapered_swimmer_is_tracked_head_first() {
     let text = std::fs::read_to_string(repo("scenes/robot-kinematic.toml")).unwrap();
     let view = text.find("[[view]]").unwrap();
     let scene = tmp.path().join("robot-xray.toml");
-    std::fs::write(&scene, format!("{}[[view]]\nkind = \"xray-dorsal\"\nwidth = 640\nheight = 480\nmm_per_px = 1.5\n", &text[..view])).unwrap();
+    std::fs::write(&scene, format!("{}[[view]]\nkind = \"xray-dorsal\"\nwidth = 640\nheight = 480\nmm_per_px = 1.5\n", &text[..view]))
+        .unwrap();
     let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
     sandswim().arg("simulate").arg(&scene).arg("--out").arg(&sim).assert().success();
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
     let run = sim.join("robot-kinematic/xray-dorsal");
-    let errors = sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &out.join("robot-kinematic/xray-dorsal/midlines.csv")).unwrap();
-    let frames = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"].as_u64().unwrap() as usize;
+    let errors =
+        sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &out.join("robot-kinematic/xray-dorsal/midlines.csv")).unwrap();
+    let frames = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"]
+        .as_u64()
+        .unwrap() as usize;
     assert!(errors.len() * 100 >= frames * 99, "{} of {frames} frames tracked", errors.len());
     assert_eq!(errors.iter().filter(|e| e.swapped).count(), 0, "head swapped");
 }
@@ -140,7 +158,9 @@ fn process_tracks_rendered_runs_head_first() {
     let header = std::fs::read_to_string(res.join("midlines.csv")).unwrap();
     assert_eq!(header.lines().next().unwrap(), "frame,t_s,station,s_mm,x_px,y_px,x_mm,y_mm,quality,flags");
     let errors = sandswim_tracking::accuracy::frame_errors(&run.join("truth.json"), &res.join("midlines.csv")).unwrap();
-    let frames: usize = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"].as_u64().unwrap() as usize;
+    let frames: usize = serde_json::from_slice::<serde_json::Value>(&std::fs::read(run.join("truth.json")).unwrap()).unwrap()["frames"]
+        .as_u64()
+        .unwrap() as usize;
     assert!(errors.len() * 100 >= frames * 99, "{} of {frames} frames tracked", errors.len());
     assert_eq!(errors.iter().filter(|e| e.swapped).count(), 0, "head swapped");
     let mut rms: Vec<f64> = errors.iter().map(|e| e.rms_px).collect();
@@ -149,7 +169,8 @@ fn process_tracks_rendered_runs_head_first() {
     assert!(std::fs::read_dir(res.join("overlay")).unwrap().count() >= 2);
     // Overhead robot: markers named by motion, the head mast ball in front.
     let markers = std::fs::read_to_string(out.join("robot-kinematic/overhead/markers.csv")).unwrap();
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(sim.join("robot-kinematic/overhead/truth.json")).unwrap()).unwrap();
     let row = markers.lines().nth(1).unwrap().split(',').map(str::to_owned).collect::<Vec<_>>();
     assert_eq!(row[2], "head");
     let (tx, ty) = (truth["markers"]["x_px"][0].as_f64().unwrap(), truth["markers"]["y_px"][0].as_f64().unwrap());
@@ -165,7 +186,10 @@ fn process_tracks_rendered_runs_head_first() {
 fn assert_kinematic_round_trip(a_l: &str, eta: &str) {
     let tmp = tempfile::tempdir().unwrap();
     let text = std::fs::read_to_string(repo("scenes/sandfish-kinematic.toml")).unwrap();
-    let text = text.replace("amplitude_to_wavelength = 0.22", &format!("amplitude_to_wavelength = {a_l}")).replace("wave_efficiency = 0.54", &format!("wave_efficiency = {eta}")).replace("frequency_hz = 3.0", "frequency_hz = 2.0");
+    let text = text
+        .replace("amplitude_to_wavelength = 0.22", &format!("amplitude_to_wavelength = {a_l}"))
+        .replace("wave_efficiency = 0.54", &format!("wave_efficiency = {eta}"))
+        .replace("frequency_hz = 3.0", "frequency_hz = 2.0");
     let view = text.find("[[view]]\nkind = \"xray-sagittal\"").unwrap();
     let scene = tmp.path().join("scene.toml");
     std::fs::write(&scene, text[..view].replace("cycles = 2.5", "cycles = 2")).unwrap();
@@ -182,7 +206,8 @@ fn assert_scene_round_trips(scene: &std::path::Path, dir: &std::path::Path, run:
     let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join(run).join("fit.json")).unwrap()).unwrap();
     let got = |k: &str| fit["fit"][k]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
     let want = |k: &str| truth[k].as_f64().unwrap();
-    let (eta, a_l) = ([got("wave_efficiency"), want("wave_efficiency_over_run")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")]);
+    let (eta, a_l) =
+        ([got("wave_efficiency"), want("wave_efficiency_over_run")], [got("amplitude_to_wavelength"), want("amplitude_to_wavelength")]);
     eprintln!("{run}: η {:.4} (truth {:.4}), A/λ {:.4} (truth {:.4})", eta[0], eta[1], a_l[0], a_l[1]);
     assert!((eta[0] - eta[1]).abs() < 0.02, "η {} vs {}", eta[0], eta[1]);
     assert!((a_l[0] / a_l[1] - 1.0).abs() < 0.02, "A/λ {} vs {} ({:+.1} %)", a_l[0], a_l[1], 100.0 * (a_l[0] / a_l[1] - 1.0));
@@ -242,9 +267,17 @@ fn rft_scene_round_trips_through_process() {
     let psi: Vec<f64> = (0..=6).map(|k| 15.0 * k as f64).collect();
     let perp: Vec<String> = psi.iter().map(|p| format!("{}", 30.0 * p.to_radians().sin())).collect();
     let par: Vec<String> = psi.iter().map(|p| format!("{}", if *p == 90.0 { 0.0 } else { 10.0 * p.to_radians().cos() })).collect();
-    let law = format!("medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test table\"\npsi_deg = [{}]\nperp_n_per_m = [{}]\npar_n_per_m = [{}]\n", psi.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", "), perp.join(", "), par.join(", "));
+    let law = format!(
+        "medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test table\"\npsi_deg = [{}]\nperp_n_per_m = \
+        [{}]\npar_n_per_m = [{}]\n",
+        psi.iter().map(|p| p.to_string()).collect::<Vec<_>>().join(", "),
+        perp.join(", "),
+        par.join(", ")
+    );
     std::fs::write(tmp.path().join("media/rft-glass-3mm.toml"), law).unwrap();
-    let scene = "name = \"sandfish-rft-test\"\nbody = \"sandfish\"\ntier = \"rft\"\ncycles = 2.5\nfps = 200\nseed = 3\nheading_deg = 10\ndepth_mm = 25\n\n[gait]\nkind = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = 2.0\n\n[medium]\nname = \"glass-3mm\"\n\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 512\nheight = 512\nmm_per_px = 0.5\n";
+    let scene = "name = \"sandfish-rft-test\"\nbody = \"sandfish\"\ntier = \"rft\"\ncycles = 2.5\nfps = 200\nseed = 3\nheading_deg = \
+        10\ndepth_mm = 25\n\n[gait]\nkind = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = \
+        2.0\n\n[medium]\nname = \"glass-3mm\"\n\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 512\nheight = 512\nmm_per_px = 0.5\n";
     std::fs::write(scenes.join("rft.toml"), scene).unwrap();
     let (sim, out) = (tmp.path().join("sim"), tmp.path().join("out"));
     sandswim().arg("simulate").arg(scenes.join("rft.toml")).arg("--out").arg(&sim).assert().success();
@@ -257,7 +290,8 @@ fn rft_scene_round_trips_through_process() {
     assert!(std::fs::read_to_string(run.join("run.toml")).unwrap().contains("tier = \"rft\""));
     assert_eq!(truth["frames"], truth["frames_in_view"]);
     sandswim().arg("process").arg(&sim).arg("--out").arg(&out).assert().success();
-    let fit: serde_json::Value = serde_json::from_slice(&std::fs::read(out.join("sandfish-rft-test/xray-dorsal/fit.json")).unwrap()).unwrap();
+    let fit: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(out.join("sandfish-rft-test/xray-dorsal/fit.json")).unwrap()).unwrap();
     let got = fit["fit"]["wave_efficiency"]["value"].as_f64().unwrap_or_else(|| panic!("{fit}"));
     assert!((got - eta).abs() < 0.02, "fitted η {got} vs simulated {eta}");
     let a_l = fit["fit"]["amplitude_to_wavelength"]["value"].as_f64().unwrap();

@@ -87,8 +87,18 @@ mod tests {
     fn a_resting_body_is_still_and_a_wave_is_not() {
         let t: Vec<f64> = (0..20).map(|i| i as f64 * 0.01).collect();
         // Bent, its tail tip coming and going along it (every station shifts along the line).
-        let bent: Vec<Vec<[f64; 2]>> = (0..20).map(|k| (0..30).map(|s| { let x = s as f64 * (1.0 + 0.02 * (k % 3) as f64); [x, 0.01 * x * x] }).collect()).collect();
-        let wave: Vec<Vec<[f64; 2]>> = (0..20).map(|k| (0..30).map(|s| [s as f64, 3.0 * (0.2 * s as f64 - 0.5 * k as f64).sin()]).collect()).collect();
+        let bent: Vec<Vec<[f64; 2]>> = (0..20)
+            .map(|k| {
+                (0..30)
+                    .map(|s| {
+                        let x = s as f64 * (1.0 + 0.02 * (k % 3) as f64);
+                        [x, 0.01 * x * x]
+                    })
+                    .collect()
+            })
+            .collect();
+        let wave: Vec<Vec<[f64; 2]>> =
+            (0..20).map(|k| (0..30).map(|s| [s as f64, 3.0 * (0.2 * s as f64 - 0.5 * k as f64).sin()]).collect()).collect();
         let view = |v: &[Vec<[f64; 2]>]| -> Vec<f64> { activity(&v.iter().map(|f| f.as_slice()).collect::<Vec<_>>(), &t) };
         assert!(view(&bent).iter().all(|&a| a < 0.5), "{:?}", view(&bent));
         assert!(view(&wave).iter().all(|&a| a > 50.0), "{:?}", view(&wave));

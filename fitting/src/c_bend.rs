@@ -92,13 +92,23 @@ mod tests {
             .flat_map(|&waves| {
                 (0..24).map(move |p| {
                     let phase = p as f64 * std::f64::consts::TAU / 24.0;
-                    let line: Vec<[f64; 2]> = (0..41).map(|i| { let x = i as f64 * waves / 40.0; [x, 0.5 * (std::f64::consts::TAU * x + phase).sin()] }).collect();
+                    let line: Vec<[f64; 2]> = (0..41)
+                        .map(|i| {
+                            let x = i as f64 * waves / 40.0;
+                            [x, 0.5 * (std::f64::consts::TAU * x + phase).sin()]
+                        })
+                        .collect();
                     bend_deg(&line).abs()
                 })
             })
             .fold(0.0, f64::max);
         assert!(worst < C_BEND_DEG - 20.0, "a wave turns its line {worst:.0}°");
-        let arc: Vec<[f64; 2]> = (0..41).map(|i| { let a = (260.0f64 * i as f64 / 40.0).to_radians(); [a.sin(), 1.0 - a.cos()] }).collect();
+        let arc: Vec<[f64; 2]> = (0..41)
+            .map(|i| {
+                let a = (260.0f64 * i as f64 / 40.0).to_radians();
+                [a.sin(), 1.0 - a.cos()]
+            })
+            .collect();
         let bend = bend_deg(&arc);
         assert!((bend - 201.5).abs() < 1.0, "{bend}");
         let flipped: Vec<[f64; 2]> = arc.iter().map(|p| [p[0], -p[1]]).collect();

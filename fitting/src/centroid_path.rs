@@ -32,10 +32,18 @@ pub fn regress(design: &[f64], p: usize, y: &[f64]) -> Option<Regression> {
     let rss = res.norm_squared();
     let rho = {
         let num: f64 = (1..n).map(|i| res[i] * res[i - 1]).sum();
-        if rss > 0.0 { (num / rss).clamp(0.0, 0.98) } else { 0.0 }
+        if rss > 0.0 {
+            (num / rss).clamp(0.0, 0.98)
+        } else {
+            0.0
+        }
     };
     let sigma2 = rss / (n - p) as f64 * (1.0 + rho) / (1.0 - rho);
-    Some(Regression { coef: coef.iter().copied().collect(), se: (0..p).map(|i| (inv[(i, i)] * sigma2).max(0.0).sqrt()).collect(), residual_rms: (rss / n as f64).sqrt() })
+    Some(Regression {
+        coef: coef.iter().copied().collect(),
+        se: (0..p).map(|i| (inv[(i, i)] * sigma2).max(0.0).sqrt()).collect(),
+        residual_rms: (rss / n as f64).sqrt(),
+    })
 }
 
 /// Most harmonics of ω in the recoil model.
@@ -113,7 +121,13 @@ mod tests {
         assert!(turn_deg(&t, &straight, w).unwrap() < 0.5);
         // A path on a circle turning 20°/s: the halves' chords, between cycle means at 0.25 s,
         // 1.0 s and 1.745 s, differ by the turn between their midpoints, 0.75 s apart: 15°.
-        let arc: Vec<[f64; 2]> = t.iter().map(|&t| { let a = 20f64.to_radians() * t; [100.0 * a.sin(), 100.0 * (1.0 - a.cos())] }).collect();
+        let arc: Vec<[f64; 2]> = t
+            .iter()
+            .map(|&t| {
+                let a = 20f64.to_radians() * t;
+                [100.0 * a.sin(), 100.0 * (1.0 - a.cos())]
+            })
+            .collect();
         let turn = turn_deg(&t, &arc, w).unwrap();
         assert!((turn - 15.0).abs() < 0.5, "{turn}");
     }

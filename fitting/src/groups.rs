@@ -118,7 +118,14 @@ mod tests {
     fn slope_through_origin_and_welch() {
         let pts: Vec<RunPoint> = [1.0, 2.0, 3.0, 4.0]
             .iter()
-            .map(|&f| RunPoint { frequency_hz: f, forward_speed_mm_s: 0.5 * f * 80.0, wavelength_mm: 80.0, amplitude_to_wavelength: Some(0.2), body_length_mm: Some(120.0), wave_efficiency: 0.5 })
+            .map(|&f| RunPoint {
+                frequency_hz: f,
+                forward_speed_mm_s: 0.5 * f * 80.0,
+                wavelength_mm: 80.0,
+                amplitude_to_wavelength: Some(0.2),
+                body_length_mm: Some(120.0),
+                wave_efficiency: 0.5,
+            })
             .collect();
         let g = group_stats(&pts);
         assert!((g.eta_slope - 0.5).abs() < 1e-12 && g.eta_slope_se < 1e-12 && (g.eta_slope_r2 - 1.0).abs() < 1e-12);

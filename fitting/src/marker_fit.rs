@@ -22,7 +22,12 @@ impl MarkerSeries {
     pub fn read_csv(path: &Path) -> Result<MarkerSeries, String> {
         let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
-        let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim markers.csv)", path.display()));
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim markers.csv)", path.display()))
+        };
         let (cf, ct, cn, cx, cy) = (col("frame")?, col("t_s")?, col("name")?, col("x_mm")?, col("y_mm")?);
         let mut by_frame: BTreeMap<usize, (f64, BTreeMap<String, Option<[f64; 2]>>)> = BTreeMap::new();
         let mut names: Vec<String> = Vec::new();
@@ -36,7 +41,11 @@ impl MarkerSeries {
                 names.push(name.clone());
             }
             let (x, y) = (rec.get(cx).unwrap_or(""), rec.get(cy).unwrap_or(""));
-            let p = if x.is_empty() || y.is_empty() { None } else { Some([x.parse().map_err(|_| bad("`x_mm` is not a number"))?, y.parse().map_err(|_| bad("`y_mm` is not a number"))?]) };
+            let p = if x.is_empty() || y.is_empty() {
+                None
+            } else {
+                Some([x.parse().map_err(|_| bad("`x_mm` is not a number"))?, y.parse().map_err(|_| bad("`y_mm` is not a number"))?])
+            };
             by_frame.entry(frame).or_insert((t, BTreeMap::new())).1.insert(name, p);
         }
         let mut s = MarkerSeries { names: names.clone(), ..Default::default() };
@@ -73,7 +82,13 @@ pub struct MarkerFit {
 fn lateral_rss(t: &[f64], ys: &[Vec<f64>], omega: f64) -> f64 {
     ys.iter()
         .map(|y| {
-            let d: Vec<f64> = t.iter().flat_map(|&ti| { let (s, c) = (omega * ti).sin_cos(); [s, c, 1.0, ti] }).collect();
+            let d: Vec<f64> = t
+                .iter()
+                .flat_map(|&ti| {
+                    let (s, c) = (omega * ti).sin_cos();
+                    [s, c, 1.0, ti]
+                })
+                .collect();
             regress(&d, 4, y).map_or(f64::MAX, |r| r.residual_rms.powi(2) * y.len() as f64)
         })
         .sum()
@@ -86,7 +101,14 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
     }
     let t0 = series.t_s[0];
     let t: Vec<f64> = series.t_s.iter().map(|v| v - t0).collect();
-    let mean: Vec<[f64; 2]> = series.xy_mm.iter().map(|m| { let k = m.len() as f64; [m.iter().map(|p| p[0]).sum::<f64>() / k, m.iter().map(|p| p[1]).sum::<f64>() / k] }).collect();
+    let mean: Vec<[f64; 2]> = series
+        .xy_mm
+        .iter()
+        .map(|m| {
+            let k = m.len() as f64;
+            [m.iter().map(|p| p[0]).sum::<f64>() / k, m.iter().map(|p| p[1]).sum::<f64>() / k]
+        })
+        .collect();
     let d = [mean[n - 1][0] - mean[0][0], mean[n - 1][1] - mean[0][1]];
     let heading = d[1].atan2(d[0]);
     let (sn, cs) = heading.sin_cos();
@@ -125,11 +147,23 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
     let (mut wsum, mut tss, mut rss) = (0.0, 0.0, 0.0);
     let mut amplitudes = Vec::new();
     for (m, y) in ys.iter().enumerate() {
-        let d: Vec<f64> = t.iter().flat_map(|&ti| { let (s, c) = (omega * ti).sin_cos(); [s, c, 1.0, ti] }).collect();
+        let d: Vec<f64> = t
+            .iter()
+            .flat_map(|&ti| {
+                let (s, c) = (omega * ti).sin_cos();
+                [s, c, 1.0, ti]
+            })
+            .collect();
         let r = regress(&d, 4, y).ok_or("lateral fit failed")?;
         let (ca, cb) = (r.coef[0], r.coef[1]);
         amplitudes.push((series.names[m].clone(), ca.hypot(cb)));
-        let d5: Vec<f64> = t.iter().flat_map(|&ti| { let (s, c) = (omega * ti).sin_cos(); [s, c, 1.0, ti, ti * (ca * c - cb * s)] }).collect();
+        let d5: Vec<f64> = t
+            .iter()
+            .flat_map(|&ti| {
+                let (s, c) = (omega * ti).sin_cos();
+                [s, c, 1.0, ti, ti * (ca * c - cb * s)]
+            })
+            .collect();
         if let Some(r5) = regress(&d5, 5, y) {
             if r5.se[4] > 0.0 {
                 wsum += 1.0 / r5.se[4].powi(2);
@@ -190,7 +224,15 @@ mod tests {
     fn masts_give_frequency_speed_and_eta() {
         let (f, v, lambda) = (0.5, 40.0, 400.0);
         let t: Vec<f64> = (0..600).map(|i| i as f64 / 100.0).collect();
-        let xy = t.iter().map(|&t| vec![[v * t + 3.0 * (2.0 * TAU * f * t).sin(), 30.0 * (TAU * f * t).sin()], [v * t - 480.0, 25.0 * (TAU * f * t + 2.5).sin()]]).collect();
+        let xy = t
+            .iter()
+            .map(|&t| {
+                vec![
+                    [v * t + 3.0 * (2.0 * TAU * f * t).sin(), 30.0 * (TAU * f * t).sin()],
+                    [v * t - 480.0, 25.0 * (TAU * f * t + 2.5).sin()],
+                ]
+            })
+            .collect();
         let s = MarkerSeries { names: vec!["head".into(), "tail".into()], t_s: t, xy_mm: xy };
         let fit = fit_markers(&s, Some(lambda), &Acceptance::default()).unwrap();
         assert!((fit.frequency_hz.value - f).abs() < 1e-4, "{fit:?}");

@@ -127,7 +127,12 @@ impl MidlineSeries {
         let err = |line: u64, what: &str| format!("{}: line {line}: {what}", path.display());
         let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
         let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
-        let col = |name: &str| header.iter().position(|h| h == name).ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim midlines.csv)", path.display()));
+        let col = |name: &str| {
+            header
+                .iter()
+                .position(|h| h == name)
+                .ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim midlines.csv)", path.display()))
+        };
         let (c_frame, c_t, c_station, c_x, c_y) = (col("frame")?, col("t_s")?, col("station")?, col("x_mm")?, col("y_mm")?);
         let c_flags = header.iter().position(|h| h == "flags");
         let mut s = MidlineSeries::default();
@@ -140,7 +145,10 @@ impl MidlineSeries {
                 s.k = stations.len();
             }
             if stations.len() != s.k {
-                return Err(err(line, &format!("frame {} has {} stations, earlier frames {}", s.frame.last().copied().unwrap_or(0), stations.len(), s.k)));
+                return Err(err(
+                    line,
+                    &format!("frame {} has {} stations, earlier frames {}", s.frame.last().copied().unwrap_or(0), stations.len(), s.k),
+                ));
             }
             let found = found_stations(stations).len();
             s.usable.push(ok && holds_enough(found, s.k));
@@ -175,7 +183,13 @@ impl MidlineSeries {
             if !flags.usable() {
                 frame_ok = false;
             }
-            let num = |v: &str| if v.is_empty() { Ok(f64::NAN) } else { v.parse::<f64>().map_err(|_| err(line, "`x_mm`/`y_mm` is not a number")) };
+            let num = |v: &str| {
+                if v.is_empty() {
+                    Ok(f64::NAN)
+                } else {
+                    v.parse::<f64>().map_err(|_| err(line, "`x_mm`/`y_mm` is not a number"))
+                }
+            };
             stations.push([num(x)?, num(y)?]);
         }
         if current.is_some() {
@@ -195,7 +209,12 @@ mod tests {
     #[test]
     fn anchored_centroid_ignores_how_much_tail_was_found() {
         // A bent line; the same body with its last 3 mm missing has the same anchored centroid.
-        let line: Vec<[f64; 2]> = (0..=40).map(|i| { let s = i as f64 * 2.0; [s, 5.0 * (s / 13.0).sin()] }).collect();
+        let line: Vec<[f64; 2]> = (0..=40)
+            .map(|i| {
+                let s = i as f64 * 2.0;
+                [s, 5.0 * (s / 13.0).sin()]
+            })
+            .collect();
         let len: f64 = line.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum();
         let cut = &line[..39];
         let a = anchored_centroid(&line, 0.9 * len);
@@ -212,7 +231,8 @@ mod tests {
         let tmp = std::env::temp_dir().join(format!("sandswim-midlines-{}.csv", std::process::id()));
         std::fs::write(
             &tmp,
-            "frame,t_s,station,s_mm,x_px,y_px,x_mm,y_mm,quality,flags\n0,0.0,0,0,1,2,0.1,0.2,1,\n0,0.0,1,1,1,2,0.3,0.4,1,\n1,0.01,0,,,,,,0,no-body\n1,0.01,1,,,,,,0,no-body\n2,0.02,0,0,1,2,0.1,0.2,1,rejoined\n2,0.02,1,0,1,2,0.5,0.6,1,rejoined\n",
+            "frame,t_s,station,s_mm,x_px,y_px,x_mm,y_mm,quality,flags\n0,0.0,0,0,1,2,0.1,0.2,1,\n0,0.0,1,1,1,2,0.3,0.4,1,\n1,0.01,0,,,,,,0,\
+                no-body\n1,0.01,1,,,,,,0,no-body\n2,0.02,0,0,1,2,0.1,0.2,1,rejoined\n2,0.02,1,0,1,2,0.5,0.6,1,rejoined\n",
         )
         .unwrap();
         let s = MidlineSeries::read_csv(&tmp).unwrap();

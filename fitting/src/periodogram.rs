@@ -58,7 +58,9 @@ mod tests {
     #[test]
     fn finds_a_beat_sampled_near_nyquist() {
         let t: Vec<f64> = (0..50).map(|i| i as f64 / 100.0).collect();
-        let series: Vec<Vec<f64>> = (1..6).map(|s| t.iter().map(|&ti| (s * s) as f64 * (std::f64::consts::TAU * 24.6 * ti - 0.5 * s as f64).sin()).collect()).collect();
+        let series: Vec<Vec<f64>> = (1..6)
+            .map(|s| t.iter().map(|&ti| (s * s) as f64 * (std::f64::consts::TAU * 24.6 * ti - 0.5 * s as f64).sin()).collect())
+            .collect();
         let f = dominant_frequency(&t, &series, 2.0, 49.0).unwrap();
         assert!((f - 24.6).abs() < 0.25, "{f}");
     }

@@ -114,9 +114,12 @@ fn median(v: &mut [f64]) -> f64 {
     }
     v.sort_by(f64::total_cmp);
     let n = v.len();
-    if n % 2 == 1 { v[n / 2] } else { 0.5 * (v[n / 2 - 1] + v[n / 2]) }
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    }
 }
-
 
 fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()
@@ -131,7 +134,12 @@ fn rotate(p: [f64; 2], angle: f64) -> [f64; 2] {
 pub fn arc_per_wavelength(a_over_lambda: f64) -> f64 {
     let n = 4096;
     let y = |u: f64| a_over_lambda * (TAU * u).sin();
-    (0..n).map(|i| { let (u0, u1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64); (u1 - u0).hypot(y(u1) - y(u0)) }).sum()
+    (0..n)
+        .map(|i| {
+            let (u0, u1) = (i as f64 / n as f64, (i + 1) as f64 / n as f64);
+            (u1 - u0).hypot(y(u1) - y(u0))
+        })
+        .sum()
 }
 
 /// Unwrapped phases, each step taken to (−π, π].
@@ -204,10 +212,19 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length || !ends_found(j)).collect();
     let mut notes = Vec::new();
     if whole.len() < usable.len() {
-        notes.push(format!("{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)", usable.len() - whole.len(), usable.len(), midline_length));
+        notes.push(format!(
+            "{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)",
+            usable.len() - whole.len(),
+            usable.len(),
+            midline_length
+        ));
     }
     // C-bends (a C-start's curl) are not a steady wave: flagged, and the bouts split at them.
-    let c_bend_frames: Vec<(f64, f64)> = usable.iter().map(|&i| (series.t_s[i], crate::c_bend::bend_deg(&found_stations(series.stations(i))))).filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG).collect();
+    let c_bend_frames: Vec<(f64, f64)> = usable
+        .iter()
+        .map(|&i| (series.t_s[i], crate::c_bend::bend_deg(&found_stations(series.stations(i)))))
+        .filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG)
+        .collect();
     let c_bend_times: Vec<f64> = c_bend_frames.iter().map(|c| c.0).collect();
     let c_bends: Vec<(f64, f64)> = {
         let all_t: Vec<f64> = usable.iter().map(|&i| series.t_s[i]).collect();
@@ -217,7 +234,13 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     if !c_bends.is_empty() {
         let worst = c_bend_frames.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
         let at: Vec<String> = c_bends.iter().map(|(a, b)| format!("{a:.4}–{b:.4} s")).collect();
-        notes.push(format!("C-bend{} at {} (the body curls through up to {worst:.0}°, over the {:.0}° no traveling wave reaches: a C-start, not a steady wave): left out of the bouts", if c_bends.len() == 1 { "" } else { "s" }, at.join(", "), crate::c_bend::C_BEND_DEG));
+        notes.push(format!(
+            "C-bend{} at {} (the body curls through up to {worst:.0}°, over the {:.0}° no traveling wave reaches: a \
+            C-start, not a steady wave): left out of the bouts",
+            if c_bends.len() == 1 { "" } else { "s" },
+            at.join(", "),
+            crate::c_bend::C_BEND_DEG
+        ));
     }
     let usable: Vec<usize> = whole.iter().map(|&j| usable[j]).collect();
     let lengths: Vec<f64> = whole.iter().map(|&j| lengths[j]).collect();
@@ -248,7 +271,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     } else {
         // Barely moving: the tail-to-head direction, averaged over the frames, stands in for
         // the travel axis.
-        notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
+        notes
+            .push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
         let (mut ux, mut uy) = (0.0, 0.0);
         for &i in &usable {
             let s = found_stations(series.stations(i));
@@ -283,7 +307,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
     }
     // Bouts: where the body rests between them, only the one with the most motion is fitted.
-    let placed: Vec<Vec<[f64; 2]>> = framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
+    let placed: Vec<Vec<[f64; 2]>> =
+        framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
     let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
     let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
     let frame_dt = median(&mut fdt);
@@ -292,9 +317,13 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     // little in them).
     let half_beat = {
         let k = framed[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k).filter_map(|s| filled_in_time(framed.iter().map(|f| f.body[s][1]).collect())).map(|y| y.windows(2).map(|w| w[1] - w[0]).collect()).collect();
+        let series: Vec<Vec<f64>> = (k / 2..k)
+            .filter_map(|s| filled_in_time(framed.iter().map(|f| f.body[s][1]).collect()))
+            .map(|y| y.windows(2).map(|w| w[1] - w[0]).collect())
+            .collect();
         let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
-        crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12)).map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
+        crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12))
+            .map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
     };
     let activity = crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &ft);
     let found = crate::bouts::bouts(&activity, half_beat);
@@ -307,7 +336,14 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         // tracking jitter, joined across its stiller frames, is not the swim.
         let motion = |b: &(usize, usize)| activity[b.0..b.1].iter().sum::<f64>();
         let &(a, b) = found.iter().max_by(|x, y| motion(x).total_cmp(&motion(y))).expect("bouts were found");
-        notes.push(format!("{} bout{} of undulation between rests; the one with the most motion, {:.4}–{:.4} s ({} frames), is fitted", found.len(), if found.len() == 1 { "" } else { "s" }, framed[a].t, framed[b - 1].t, b - a));
+        notes.push(format!(
+            "{} bout{} of undulation between rests; the one with the most motion, {:.4}–{:.4} s ({} frames), is fitted",
+            found.len(),
+            if found.len() == 1 { "" } else { "s" },
+            framed[a].t,
+            framed[b - 1].t,
+            b - a
+        ));
         framed.truncate(b);
         framed.drain(..a);
         if framed.len() < 8 {
@@ -315,7 +351,13 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         }
     }
     // Head first means the head leads along the travel axis.
-    let leads = framed.iter().filter(|f| { let b = found_stations(&f.body); b[0][0] > b[b.len() - 1][0] }).count();
+    let leads = framed
+        .iter()
+        .filter(|f| {
+            let b = found_stations(&f.body);
+            b[0][0] > b[b.len() - 1][0]
+        })
+        .count();
     if leads * 2 < framed.len() {
         notes.push("station 0 trails the motion in most frames: the animal backs up, or head and tail are swapped".into());
     }
@@ -351,13 +393,17 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         // motion, both ways round, and keep the best.
         let ts: Vec<f64> = in_window.iter().map(|f| f.t).collect();
         let k = in_window[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k - tail_left_out(k)).filter_map(|s| filled_in_time(in_window.iter().map(|f| f.body[s][1]).collect())).collect();
+        let series: Vec<Vec<f64>> =
+            (k / 2..k - tail_left_out(k)).filter_map(|s| filled_in_time(in_window.iter().map(|f| f.body[s][1]).collect())).collect();
         let nyquist = 0.5 / dt.max(1e-12);
         if let Some(fd) = crate::periodogram::dominant_frequency(&ts, &series, 1.0 / (ts[ts.len() - 1] - ts[0]).max(dt), 0.95 * nyquist) {
             for sign in [1.0, -1.0] {
                 if let Some((fit, yaws)) = fit_window(&in_window, k0, sign * TAU * fd, &start) {
                     if fit.r2 > joint.r2 + 1e-3 {
-                        notes.push(format!("the joint fit started again from the lateral motion's dominant frequency, {fd:.2} Hz (R² {:.3} → {:.3})", joint.r2, fit.r2));
+                        notes.push(format!(
+                            "the joint fit started again from the lateral motion's dominant frequency, {fd:.2} Hz (R² {:.3} → {:.3})",
+                            joint.r2, fit.r2
+                        ));
                         (joint, settled) = (fit, yaws);
                     }
                 }
@@ -370,7 +416,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         yaw_of[i] = yaw;
     }
     let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
-    let wx: Vec<f64> = in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
+    let wx: Vec<f64> =
+        in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
     let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
     // Holding station: little travel, and little against the wave (a slow swimmer at η 0.05
@@ -378,7 +425,11 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let wave_speed = joint.frequency().abs() * joint.wavelength();
     let holds_station = (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length && own_vx.abs() < STATION_HOLDING_ETA * wave_speed;
     let turn = if holds_station {
-        notes.push(format!("the body holds station (it travels {:.2} mm, under a tenth of its length and 3 % of the wave's speed, over the fitted cycles): its path has no direction to turn", (own_vx * (w1 - w0)).abs()));
+        notes.push(format!(
+            "the body holds station (it travels {:.2} mm, under a tenth of its length and 3 % of the wave's speed, over the \
+            fitted cycles): its path has no direction to turn",
+            (own_vx * (w1 - w0)).abs()
+        ));
         f64::NAN
     } else {
         turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN)
@@ -390,7 +441,11 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             own_vx + u
         }
         None if holds_station => {
-            eta_missing = Some("η left empty: the body holds station and run.toml gives no flow_speed_mm_s or belt_speed_mm_s to add to its speed in the frame".to_string());
+            eta_missing = Some(
+                "η left empty: the body holds station and run.toml gives no flow_speed_mm_s or belt_speed_mm_s to add to \
+                its speed in the frame"
+                    .to_string(),
+            );
             f64::NAN
         }
         None => own_vx,
@@ -426,9 +481,17 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
 
     let windows = if span / period > 2.5 { window_fits(&framed, &yaw_of, period, first, heading) } else { Vec::new() };
     let cycles = f * tracked_s;
-    let c_bend_said = if c_bends.is_empty() { String::new() } else { format!("; {} C-bend{} left out", c_bends.len(), if c_bends.len() == 1 { "" } else { "s" }) };
+    let c_bend_said = if c_bends.is_empty() {
+        String::new()
+    } else {
+        format!("; {} C-bend{} left out", c_bends.len(), if c_bends.len() == 1 { "" } else { "s" })
+    };
     let rejected = if cycles < rules.min_cycles && in_bouts {
-        Some(format!("no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts{c_bend_said})", rules.min_cycles, bout_spans.len()))
+        Some(format!(
+            "no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts{c_bend_said})",
+            rules.min_cycles,
+            bout_spans.len()
+        ))
     } else if cycles < rules.min_cycles {
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
@@ -523,7 +586,12 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
     let pts: Vec<FramePoints> = frames
         .iter()
         .zip(start_yaws)
-        .map(|(f, &yaw)| FramePoints { t_s: f.t, xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(), offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))], yaw })
+        .map(|(f, &yaw)| FramePoints {
+            t_s: f.t,
+            xy: f.body[..f.body.len() - tail_left_out(f.body.len())].to_vec(),
+            offset: [f.centroid_travel[0] - (px.0 + px.1 * (f.t - t0)), f.centroid_travel[1] - (py.0 + py.1 * (f.t - t0))],
+            yaw,
+        })
         .collect();
     // Two starts, the better kept: each frame turned by its own fit's yaw, and by its chord's
     // alone. One frame cannot tell a turned body from a longer wave, so at high A/λ its own
@@ -531,7 +599,10 @@ fn fit_window(frames: &[&Framed], k0: f64, omega0: f64, start_yaws: &[f64]) -> O
     // 2 mm at the tail give per-frame fits of λ 62 mm for 52 and tilts to match, from which the
     // joint fit settled on another minimum (R² 0.08); from the chords, A/λ 0.498.
     let chords: Vec<FramePoints> = pts.iter().zip(frames).map(|(p, f)| FramePoints { yaw: f.chord, ..p.clone() }).collect();
-    [fit_traveling_wave(&pts, k0, omega0, true), fit_traveling_wave(&chords, k0, omega0, true)].into_iter().flatten().max_by(|a, b| a.0.r2.total_cmp(&b.0.r2))
+    [fit_traveling_wave(&pts, k0, omega0, true), fit_traveling_wave(&chords, k0, omega0, true)]
+        .into_iter()
+        .flatten()
+        .max_by(|a, b| a.0.r2.total_cmp(&b.0.r2))
 }
 
 fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], heading: f64) -> Vec<WindowFit> {
@@ -539,7 +610,8 @@ fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], h
     let mut out = Vec::new();
     let mut start = t0;
     while start + period <= t1 + 1e-9 {
-        let picked: Vec<usize> = (0..framed.len()).filter(|&i| framed[i].t >= start - 1e-9 && framed[i].t < start + period - 1e-9).collect();
+        let picked: Vec<usize> =
+            (0..framed.len()).filter(|&i| framed[i].t >= start - 1e-9 && framed[i].t < start + period - 1e-9).collect();
         let w: Vec<&Framed> = picked.iter().map(|&i| &framed[i]).collect();
         let start_yaws: Vec<f64> = picked.iter().map(|&i| yaws[i]).collect();
         if w.len() >= 6 {
@@ -547,10 +619,20 @@ fn window_fits(framed: &[Framed], yaws: &[f64], period: f64, origin: [f64; 2], h
             let phases = unwrap(&w.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
             let times: Vec<f64> = w.iter().map(|f| f.t).collect();
             if let Some((fit, _)) = fit_window(&w, k0, slope(&times, &phases), &start_yaws) {
-                let x: Vec<f64> = w.iter().map(|f| (f.centroid[0] - origin[0]) * heading.cos() + (f.centroid[1] - origin[1]) * heading.sin()).collect();
+                let x: Vec<f64> =
+                    w.iter().map(|f| (f.centroid[0] - origin[0]) * heading.cos() + (f.centroid[1] - origin[1]) * heading.sin()).collect();
                 let v = forward_speed(&times, &x, fit.omega.abs()).map_or(f64::NAN, |v| v.0);
                 let (lambda, f) = (fit.wavelength(), fit.frequency().abs());
-                out.push(WindowFit { t_start_s: start, t_end_s: start + period, amplitude_mm: fit.amplitude, wavelength_mm: lambda, frequency_hz: f, forward_speed_mm_s: v, wave_efficiency: v / (f * lambda), r2: fit.r2 });
+                out.push(WindowFit {
+                    t_start_s: start,
+                    t_end_s: start + period,
+                    amplitude_mm: fit.amplitude,
+                    wavelength_mm: lambda,
+                    frequency_hz: f,
+                    forward_speed_mm_s: v,
+                    wave_efficiency: v / (f * lambda),
+                    r2: fit.r2,
+                });
             }
         }
         start += 0.5 * period;
@@ -571,7 +653,16 @@ mod tests {
     /// [`ideal_run`] with its stations spread over the body less `trim` mm at the head and
     /// the tail (what a tracker that finds the tips short gives).
     #[allow(clippy::too_many_arguments)]
-    fn trimmed_ideal_run(a_over_l: f64, xi: f64, f: f64, eta: f64, fps: f64, cycles: f64, heading: f64, trim: [f64; 2]) -> (MidlineSeries, f64, f64) {
+    fn trimmed_ideal_run(
+        a_over_l: f64,
+        xi: f64,
+        f: f64,
+        eta: f64,
+        fps: f64,
+        cycles: f64,
+        heading: f64,
+        trim: [f64; 2],
+    ) -> (MidlineSeries, f64, f64) {
         let length = 120.0;
         let lambda = length / (xi * arc_per_wavelength(a_over_l));
         let (a, k, w) = (a_over_l * lambda, TAU / lambda, TAU * f);
@@ -581,7 +672,12 @@ mod tests {
         for i in 0..n {
             let t = i as f64 / fps;
             // Stations uniform in arc length on y = A sin(kx + ωt), head at +x.
-            let fine: Vec<[f64; 2]> = (0..=4000).map(|j| { let x = 60.0 - 2.0 * 60.0 * j as f64 / 4000.0 * (lambda * xi / 120.0); [x, a * (k * x + w * t).sin()] }).collect();
+            let fine: Vec<[f64; 2]> = (0..=4000)
+                .map(|j| {
+                    let x = 60.0 - 2.0 * 60.0 * j as f64 / 4000.0 * (lambda * xi / 120.0);
+                    [x, a * (k * x + w * t).sin()]
+                })
+                .collect();
             let mut cum = vec![0.0];
             for q in fine.windows(2) {
                 cum.push(cum.last().unwrap() + (q[1][0] - q[0][0]).hypot(q[1][1] - q[0][1]));
@@ -621,7 +717,13 @@ mod tests {
         let (series, a, lambda) = trimmed_ideal_run(0.5, 1.0, 2.0, 0.85, 250.0, 2.2, 0.2, [1.0, 2.0]);
         let fit = fit_run(&series, &Acceptance::default()).unwrap();
         assert!(fit.rejected.is_none() && fit.r2 > 0.99, "{:?}, R² {}", fit.rejected, fit.r2);
-        assert!((fit.amplitude_to_wavelength.value / 0.5 - 1.0).abs() < 0.01, "A/λ {} (A {} for {a}, λ {} for {lambda})", fit.amplitude_to_wavelength.value, fit.amplitude_mm.value, fit.wavelength_mm.value);
+        assert!(
+            (fit.amplitude_to_wavelength.value / 0.5 - 1.0).abs() < 0.01,
+            "A/λ {} (A {} for {a}, λ {} for {lambda})",
+            fit.amplitude_to_wavelength.value,
+            fit.amplitude_mm.value,
+            fit.wavelength_mm.value
+        );
         assert!((fit.wave_efficiency.value - 0.85).abs() < 0.005, "η {}", fit.wave_efficiency.value);
     }
 
@@ -669,8 +771,20 @@ mod tests {
         let (a, b) = (fit_run(&full, &Acceptance::default()).unwrap(), fit_run(&holed, &Acceptance::default()).unwrap());
         assert!(b.rejected.is_none(), "{:?}", b.rejected);
         assert_eq!(b.frames_usable, a.frames_usable);
-        for (name, x, y) in [("A", a.amplitude_mm, b.amplitude_mm), ("λ", a.wavelength_mm, b.wavelength_mm), ("f", a.frequency_hz, b.frequency_hz), ("η", a.wave_efficiency, b.wave_efficiency)] {
-            assert!((x.value - y.value).abs() <= 2.0 * x.se.max(y.se).max(1e-9 * x.value.abs()), "{name}: {} ± {} complete, {} ± {} with points lost", x.value, x.se, y.value, y.se);
+        for (name, x, y) in [
+            ("A", a.amplitude_mm, b.amplitude_mm),
+            ("λ", a.wavelength_mm, b.wavelength_mm),
+            ("f", a.frequency_hz, b.frequency_hz),
+            ("η", a.wave_efficiency, b.wave_efficiency),
+        ] {
+            assert!(
+                (x.value - y.value).abs() <= 2.0 * x.se.max(y.se).max(1e-9 * x.value.abs()),
+                "{name}: {} ± {} complete, {} ± {} with points lost",
+                x.value,
+                x.se,
+                y.value,
+                y.se
+            );
         }
     }
 

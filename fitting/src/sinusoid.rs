@@ -138,7 +138,6 @@ pub fn fit_frame(points: &[[f64; 2]]) -> Option<FrameWave> {
     Some(FrameWave { amplitude: c[0].hypot(c[1]), k, phase: c[1].atan2(c[0]), offset: c[2], yaw: c[3].atan(), r2 })
 }
 
-
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -146,11 +146,12 @@ fn residuals<'a>(frames: &'a [FramePoints], p: &[f64; P], yaws: &'a [f64], t_mid
     let p = *p;
     frames.iter().zip(yaws).flat_map(move |(f, &yaw)| {
         let tm = Temporal::at(&p, f.t_s - t_mid);
-        f.xy.iter().map(move |q| {
-            let r = turned(*q, yaw);
-            r[1] + f.offset[1] - tm.model(&p, r[0] + f.offset[0])
-        })
-        .filter(|r| !r.is_nan())
+        f.xy.iter()
+            .map(move |q| {
+                let r = turned(*q, yaw);
+                r[1] + f.offset[1] - tm.model(&p, r[0] + f.offset[0])
+            })
+            .filter(|r| !r.is_nan())
     })
 }
 
@@ -201,7 +202,14 @@ struct Normal {
 }
 
 fn normal_equations(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64) -> Normal {
-    let mut n = Normal { g: [[0.0; P]; P], r: [0.0; P], c: vec![[0.0; P]; frames.len()], d: vec![1.0; frames.len()], r_yaw: vec![0.0; frames.len()], rss: 0.0 };
+    let mut n = Normal {
+        g: [[0.0; P]; P],
+        r: [0.0; P],
+        c: vec![[0.0; P]; frames.len()],
+        d: vec![1.0; frames.len()],
+        r_yaw: vec![0.0; frames.len()],
+        rss: 0.0,
+    };
     for (i, f) in frames.iter().enumerate() {
         let (mut c, mut d, mut ry) = ([0.0; P], 0.0, 0.0);
         for_each_point(f, p, yaws[i], t_mid, |j, jy, r| {
@@ -257,7 +265,13 @@ impl Normal {
     fn step(&self, damping: f64) -> Option<(DVector<f64>, Vec<f64>)> {
         let (m, v) = self.reduced(damping);
         let dp = m.lu().solve(&v)?;
-        let dyaw = self.c.iter().zip(&self.d).zip(&self.r_yaw).map(|((c, &d), &ry)| (ry - (0..P).map(|a| c[a] * dp[a]).sum::<f64>()) / (d * (1.0 + damping))).collect();
+        let dyaw = self
+            .c
+            .iter()
+            .zip(&self.d)
+            .zip(&self.r_yaw)
+            .map(|((c, &d), &ry)| (ry - (0..P).map(|a| c[a] * dp[a]).sum::<f64>()) / (d * (1.0 + damping)))
+            .collect();
         Some((dp, dyaw))
     }
 }
@@ -354,10 +368,33 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         }
         g
     };
-    let starts: Vec<usize> = frames.iter().scan(0, |at, f| { let s = *at; *at += f.xy.len(); Some(s) }).collect();
+    let starts: Vec<usize> = frames
+        .iter()
+        .scan(0, |at, f| {
+            let s = *at;
+            *at += f.xy.len();
+            Some(s)
+        })
+        .collect();
     let both = |(a, b): (f64, f64)| !a.is_nan() && !b.is_nan();
-    let rho_s = lag_one(frames.iter().zip(&starts).flat_map(|(f, &s0)| (1..f.xy.len()).map(move |i| (s0 + i - 1, s0 + i))).map(|(a, b)| (grid[a], grid[b])).filter(|&p| both(p)));
-    let rho_t = if same_k { lag_one((1..frames.len()).flat_map(|fi| (0..k).map(move |i| (fi, i))).map(|(fi, i)| (grid[(fi - 1) * k + i], grid[fi * k + i])).filter(|&p| both(p))) } else { 0.0 };
+    let rho_s = lag_one(
+        frames
+            .iter()
+            .zip(&starts)
+            .flat_map(|(f, &s0)| (1..f.xy.len()).map(move |i| (s0 + i - 1, s0 + i)))
+            .map(|(a, b)| (grid[a], grid[b]))
+            .filter(|&p| both(p)),
+    );
+    let rho_t = if same_k {
+        lag_one(
+            (1..frames.len())
+                .flat_map(|fi| (0..k).map(move |i| (fi, i)))
+                .map(|(fi, i)| (grid[(fi - 1) * k + i], grid[fi * k + i]))
+                .filter(|&p| both(p)),
+        )
+    } else {
+        0.0
+    };
     let rss = normal.rss;
     let sigma2 = rss / (n - active - if fit_yaws { frames.len() } else { 0 }) as f64;
     // The shared parameters' covariance, with the yaws' uncertainty carried and the residuals'
@@ -370,7 +407,11 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
         let inflation = (1.0 + rho_s) / (1.0 - rho_s) * (1.0 + rho_t) / (1.0 - rho_t);
         normal.reduced(0.0).0.try_inverse()? * (sigma2 * inflation)
     };
-    let placed: Vec<f64> = frames.iter().zip(&yaws).flat_map(|(f, &yaw)| f.xy.iter().filter(|q| is_found(q)).map(move |q| turned(*q, yaw)[1] + f.offset[1])).collect();
+    let placed: Vec<f64> = frames
+        .iter()
+        .zip(&yaws)
+        .flat_map(|(f, &yaw)| f.xy.iter().filter(|q| is_found(q)).map(move |q| turned(*q, yaw)[1] + f.offset[1]))
+        .collect();
     let mean = placed.iter().sum::<f64>() / n as f64;
     let tss: f64 = placed.iter().map(|y| (y - mean).powi(2)).sum();
     let amplitude = p[0].hypot(p[1]);
@@ -407,7 +448,17 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
 /// shared column less its projection on its frame's yaw column. O(n) in the points (R is
 /// applied as two recursions).
 #[allow(clippy::too_many_arguments)]
-fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bool, active: usize, t_mid: f64, rho_s: f64, rho_t: f64, s_inv: &DMatrix<f64>) -> DMatrix<f64> {
+fn sandwich_cov(
+    frames: &[FramePoints],
+    p: &[f64; P],
+    yaws: &[f64],
+    fit_yaws: bool,
+    active: usize,
+    t_mid: f64,
+    rho_s: f64,
+    rho_t: f64,
+    s_inv: &DMatrix<f64>,
+) -> DMatrix<f64> {
     use crate::ar1_sandwich::apply_separable;
     let k = frames[0].xy.len();
     let n = frames.len() * k;
@@ -440,7 +491,8 @@ fn sandwich_cov(frames: &[FramePoints], p: &[f64; P], yaws: &[f64], fit_yaws: bo
     for c in 0..active {
         apply_separable(&mut re[c * n..(c + 1) * n], k, rho_s, rho_t);
     }
-    let middle = DMatrix::from_fn(active, active, |r, c| e[r * n..(r + 1) * n].iter().zip(&re[c * n..(c + 1) * n]).map(|(a, b)| a * b).sum::<f64>());
+    let middle =
+        DMatrix::from_fn(active, active, |r, c| e[r * n..(r + 1) * n].iter().zip(&re[c * n..(c + 1) * n]).map(|(a, b)| a * b).sum::<f64>());
     // S⁻¹'s active block (the inactive parameters are uncoupled: unit rows of their own).
     let s_act = s_inv.view((0, 0), (active, active));
     let block = s_act * middle * s_act;
@@ -460,11 +512,22 @@ mod tests {
         let frames: Vec<FramePoints> = (0..100)
             .map(|i| {
                 let t = i as f64 / 250.0;
-                FramePoints::placed(t, (0..41).map(|s| { let x = -45.0 + 90.0 * s as f64 / 40.0; [x, a * (k * x + w * t + 0.4).sin()] }).collect())
+                FramePoints::placed(
+                    t,
+                    (0..41)
+                        .map(|s| {
+                            let x = -45.0 + 90.0 * s as f64 / 40.0;
+                            [x, a * (k * x + w * t + 0.4).sin()]
+                        })
+                        .collect(),
+                )
             })
             .collect();
         let (fit, _) = fit_traveling_wave(&frames, k * 1.05, w * 0.97, false).unwrap();
-        assert!((fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8, "{fit:?}");
+        assert!(
+            (fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8,
+            "{fit:?}"
+        );
         assert!(fit.r2 > 0.999999);
     }
 
@@ -480,12 +543,21 @@ mod tests {
                 let t = i as f64 / 250.0;
                 let (s, c) = yaw_of(i).sin_cos();
                 // Points in the wave's frame, turned by +yaw (the fit turns them back by −yaw).
-                let xy = (0..41).map(|j| { let x = -50.0 + 100.0 * j as f64 / 40.0; let y = a * (k * x + w * t + 0.4).sin(); [c * x - s * y, s * x + c * y] }).collect();
+                let xy = (0..41)
+                    .map(|j| {
+                        let x = -50.0 + 100.0 * j as f64 / 40.0;
+                        let y = a * (k * x + w * t + 0.4).sin();
+                        [c * x - s * y, s * x + c * y]
+                    })
+                    .collect();
                 FramePoints { t_s: t, xy, offset: [0.0; 2], yaw: 0.0 }
             })
             .collect();
         let (fit, yaws) = fit_traveling_wave(&frames, k * 1.03, w * 0.98, true).unwrap();
-        assert!((fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8, "{fit:?}");
+        assert!(
+            (fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8,
+            "{fit:?}"
+        );
         for (i, y) in yaws.iter().enumerate() {
             assert!((y - yaw_of(i)).abs() < 1e-8, "frame {i}: {y} vs {}", yaw_of(i));
         }

@@ -9,7 +9,7 @@ use crate::error::IngestError;
 use crate::frame::{Frame, Pixels};
 use crate::image_sequence::decode_image_file;
 use crate::table_keys::TableKeys;
-use opencv::core::{Mat, Point2f, Point3f, Scalar, Size, TermCriteria, TermCriteria_Type, Vector, CV_16SC2, CV_64F, BORDER_CONSTANT};
+use opencv::core::{Mat, Point2f, Point3f, Scalar, Size, TermCriteria, TermCriteria_Type, Vector, BORDER_CONSTANT, CV_16SC2, CV_64F};
 use opencv::prelude::*;
 use opencv::{calib3d, imgproc};
 use std::path::{Path, PathBuf};
@@ -112,7 +112,8 @@ impl Calibration {
     pub fn compute(spec: &CalibrationSpec) -> Result<Calibration, IngestError> {
         let path = spec.image.as_path();
         let err = cv_err(path);
-        let (width, height, pixels) = decode_image_file(path).map_err(|m| IngestError::Calibration { path: path.to_owned(), message: m })?;
+        let (width, height, pixels) =
+            decode_image_file(path).map_err(|m| IngestError::Calibration { path: path.to_owned(), message: m })?;
         let img = gray8_mat(width, height, &pixels).map_err(&err)?;
         let pattern_size = Size::new(spec.columns as i32, spec.rows as i32);
         let mut corners = Vector::<Point2f>::new();
@@ -121,27 +122,35 @@ impl Calibration {
                 let flags = calib3d::CALIB_CB_ADAPTIVE_THRESH | calib3d::CALIB_CB_NORMALIZE_IMAGE;
                 let ok = calib3d::find_chessboard_corners(&img, pattern_size, &mut corners, flags).map_err(&err)?;
                 if ok {
-                    let criteria = TermCriteria::new(TermCriteria_Type::COUNT as i32 + TermCriteria_Type::EPS as i32, 50, 1e-3).map_err(&err)?;
+                    let criteria =
+                        TermCriteria::new(TermCriteria_Type::COUNT as i32 + TermCriteria_Type::EPS as i32, 50, 1e-3).map_err(&err)?;
                     imgproc::corner_sub_pix(&img, &mut corners, Size::new(5, 5), Size::new(-1, -1), criteria).map_err(&err)?;
                 }
                 ok
             }
             GridPattern::Circles | GridPattern::AsymmetricCircles => {
-                let flags = if spec.pattern == GridPattern::Circles { calib3d::CALIB_CB_SYMMETRIC_GRID } else { calib3d::CALIB_CB_ASYMMETRIC_GRID };
+                let flags =
+                    if spec.pattern == GridPattern::Circles { calib3d::CALIB_CB_SYMMETRIC_GRID } else { calib3d::CALIB_CB_ASYMMETRIC_GRID };
                 // Dark dots on a light ground, found by OpenCV's default blob detector.
-                let detector = opencv::core::Ptr::<opencv::features2d::Feature2D>::from(opencv::features2d::SimpleBlobDetector::create_def().map_err(&err)?);
+                let detector = opencv::core::Ptr::<opencv::features2d::Feature2D>::from(
+                    opencv::features2d::SimpleBlobDetector::create_def().map_err(&err)?,
+                );
                 calib3d::find_circles_grid(&img, pattern_size, &mut corners, flags, Some(&detector)).map_err(&err)?
             }
         };
         if !found || corners.len() != (spec.columns * spec.rows) as usize {
             return Err(IngestError::Calibration {
                 path: path.to_owned(),
-                message: format!("no {:?} grid of {}x{} points found (check columns, rows and pattern)", spec.pattern, spec.columns, spec.rows),
+                message: format!(
+                    "no {:?} grid of {}x{} points found (check columns, rows and pattern)",
+                    spec.pattern, spec.columns, spec.rows
+                ),
             });
         }
         let object = grid_points(spec);
         let f = width.max(height) as f64;
-        let mut k = Mat::from_slice_2d(&[[f, 0.0, (width as f64 - 1.0) / 2.0], [0.0, f, (height as f64 - 1.0) / 2.0], [0.0, 0.0, 1.0]]).map_err(&err)?;
+        let mut k = Mat::from_slice_2d(&[[f, 0.0, (width as f64 - 1.0) / 2.0], [0.0, f, (height as f64 - 1.0) / 2.0], [0.0, 0.0, 1.0]])
+            .map_err(&err)?;
         let mut dist = Mat::zeros(1, 5, CV_64F).map_err(&err)?.to_mat().map_err(&err)?;
         let (mut rvecs, mut tvecs) = (Vector::<Mat>::new(), Vector::<Mat>::new());
         let flags = calib3d::CALIB_USE_INTRINSIC_GUESS
@@ -155,7 +164,18 @@ impl Calibration {
         objects.push(object);
         let mut images = Vector::<Vector<Point2f>>::new();
         images.push(corners.clone());
-        let rms = calib3d::calibrate_camera(&objects, &images, Size::new(width as i32, height as i32), &mut k, &mut dist, &mut rvecs, &mut tvecs, flags, criteria).map_err(&err)?;
+        let rms = calib3d::calibrate_camera(
+            &objects,
+            &images,
+            Size::new(width as i32, height as i32),
+            &mut k,
+            &mut dist,
+            &mut rvecs,
+            &mut tvecs,
+            flags,
+            criteria,
+        )
+        .map_err(&err)?;
         let d: Vec<f64> = dist.data_typed::<f64>().map_err(&err)?.to_vec();
 
         // Scale: spacing of neighbouring grid points once undistorted, in pixels of the output.
@@ -166,7 +186,17 @@ impl Calibration {
         let mm_per_px = spec.pitch_mm / spacing_px;
 
         let (mut map1, mut map2) = (Mat::default(), Mat::default());
-        calib3d::init_undistort_rectify_map(&k, &dist, &opencv::core::no_array(), &k, Size::new(width as i32, height as i32), CV_16SC2, &mut map1, &mut map2).map_err(&err)?;
+        calib3d::init_undistort_rectify_map(
+            &k,
+            &dist,
+            &opencv::core::no_array(),
+            &k,
+            Size::new(width as i32, height as i32),
+            CV_16SC2,
+            &mut map1,
+            &mut map2,
+        )
+        .map_err(&err)?;
         let corners = corners.iter().map(|p| [p.x, p.y]).collect();
         Ok(Calibration { spec: spec.clone(), mm_per_px, reprojection_rms_px: rms, k1: d[0], k2: d[1], width, height, corners, map1, map2 })
     }
@@ -185,12 +215,14 @@ impl Calibration {
         match &mut frame.pixels {
             Pixels::Gray8(p) => {
                 let src = Mat::new_rows_cols_with_data(h, w, p.as_slice()).map_err(cv)?;
-                imgproc::remap(&src, &mut dst, &self.map1, &self.map2, imgproc::INTER_LINEAR, BORDER_CONSTANT, Scalar::default()).map_err(cv)?;
+                imgproc::remap(&src, &mut dst, &self.map1, &self.map2, imgproc::INTER_LINEAR, BORDER_CONSTANT, Scalar::default())
+                    .map_err(cv)?;
                 p.copy_from_slice(dst.data_typed::<u8>().map_err(cv)?);
             }
             Pixels::Gray16(p) => {
                 let src = Mat::new_rows_cols_with_data(h, w, p.as_slice()).map_err(cv)?;
-                imgproc::remap(&src, &mut dst, &self.map1, &self.map2, imgproc::INTER_LINEAR, BORDER_CONSTANT, Scalar::default()).map_err(cv)?;
+                imgproc::remap(&src, &mut dst, &self.map1, &self.map2, imgproc::INTER_LINEAR, BORDER_CONSTANT, Scalar::default())
+                    .map_err(cv)?;
                 p.copy_from_slice(dst.data_typed::<u16>().map_err(cv)?);
             }
         }

@@ -11,11 +11,7 @@ pub enum IngestError {
         source: std::io::Error,
     },
     #[error("{path}: key `{key}`: {message}")]
-    RunKey {
-        path: PathBuf,
-        key: String,
-        message: String,
-    },
+    RunKey { path: PathBuf, key: String, message: String },
     #[error("{path}: not a valid run.toml: {message}")]
     RunToml { path: PathBuf, message: String },
     #[error("{path}: {message}")]

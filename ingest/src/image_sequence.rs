@@ -9,9 +9,7 @@ use std::path::{Path, PathBuf};
 pub const IMAGE_EXTENSIONS: &[&str] = &["png", "tif", "tiff", "bmp", "jpg", "jpeg"];
 
 pub fn is_image_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| IMAGE_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
 }
 
 /// Image files of `dir` in natural order (`frame_2` before `frame_10`).
@@ -23,7 +21,9 @@ pub fn list_images(dir: &Path) -> Result<Vec<PathBuf>, IngestError> {
             files.push(path);
         }
     }
-    files.sort_by(|a, b| natural_cmp(&a.file_name().unwrap_or_default().to_string_lossy(), &b.file_name().unwrap_or_default().to_string_lossy()));
+    files.sort_by(|a, b| {
+        natural_cmp(&a.file_name().unwrap_or_default().to_string_lossy(), &b.file_name().unwrap_or_default().to_string_lossy())
+    });
     Ok(files)
 }
 
@@ -120,7 +120,8 @@ fn decode_opencv(bytes: &[u8], format: image::ImageFormat) -> Result<(u32, u32, 
     use opencv::prelude::*;
     crate::video_file::quiet_opencv_logging();
     let buf = opencv::core::Vector::<u8>::from_slice(bytes);
-    let mat = opencv::imgcodecs::imdecode(&buf, opencv::imgcodecs::IMREAD_GRAYSCALE).map_err(|e| format!("cannot decode {format:?}: {}", e.message))?;
+    let mat = opencv::imgcodecs::imdecode(&buf, opencv::imgcodecs::IMREAD_GRAYSCALE)
+        .map_err(|e| format!("cannot decode {format:?}: {}", e.message))?;
     if mat.empty() {
         return Err(format!("cannot decode {format:?}: corrupt or truncated"));
     }

@@ -27,7 +27,7 @@ pub use error::IngestError;
 pub use frame::{Frame, Pixels};
 pub use frame_source::{FrameFault, FrameSource};
 pub use run_config::{RunConfig, View};
-pub use table_keys::TableKeys;
 pub use run_discovery::discover_runs;
 pub use run_folder::{RunFolder, SourceKind};
 pub use run_writer::{FrameFormat, RunWriter};
+pub use table_keys::TableKeys;

@@ -60,17 +60,33 @@ impl McapSource {
                 let chosen = match topic {
                     Some(t) => match summary.channels.values().find(|c| c.topic == t) {
                         Some(c) if is_image_schema(c) => c.clone(),
-                        Some(_) => return Err(IngestError::source(path, format!("topic `{t}` is not a foxglove.RawImage or foxglove.CompressedImage channel (image topics: {})", topics()))),
+                        Some(_) => {
+                            return Err(IngestError::source(
+                                path,
+                                format!(
+                                    "topic `{t}` is not a foxglove.RawImage or foxglove.CompressedImage channel (image topics: {})",
+                                    topics()
+                                ),
+                            ))
+                        }
                         None => return Err(IngestError::source(path, format!("no topic `{t}` (image topics: {})", topics()))),
                     },
                     None => match images.as_slice() {
                         [] => return Err(IngestError::source(path, "no foxglove.RawImage or foxglove.CompressedImage channel")),
                         [one] => (*one).clone(),
-                        _ => return Err(IngestError::source(path, format!("several image channels ({}): set `topic` in run.toml", topics()))),
+                        _ => {
+                            return Err(IngestError::source(
+                                path,
+                                format!("several image channels ({}): set `topic` in run.toml", topics()),
+                            ))
+                        }
                     },
                 };
                 if chosen.message_encoding != "json" {
-                    return Err(IngestError::source(path, format!("topic `{}` has message encoding `{}`; expected json", chosen.topic, chosen.message_encoding)));
+                    return Err(IngestError::source(
+                        path,
+                        format!("topic `{}` has message encoding `{}`; expected json", chosen.topic, chosen.message_encoding),
+                    ));
                 }
                 declared = summary.stats.as_ref().and_then(|s| s.channel_message_counts.get(&chosen.id)).map(|&n| n as usize);
                 channel = Some(chosen.id);
@@ -166,7 +182,12 @@ impl FrameSource for McapSource {
                     }
                     let index = self.next_index;
                     self.next_index += 1;
-                    return Some(self.decode(&msg, index).map_err(|message| FrameFault { file: self.path.clone(), index, message, fatal: false }));
+                    return Some(self.decode(&msg, index).map_err(|message| FrameFault {
+                        file: self.path.clone(),
+                        index,
+                        message,
+                        fatal: false,
+                    }));
                 }
                 Some(Err(e)) => {
                     self.done = true;

@@ -83,14 +83,27 @@ impl McapWriter {
                     Pixels::Gray8(p) => ("mono8", frame.width, p.clone()),
                     Pixels::Gray16(p) => ("mono16", frame.width * 2, p.iter().flat_map(|v| v.to_le_bytes()).collect()),
                 };
-                let msg = RawImage { timestamp, frame_id: "camera".into(), width: frame.width, height: frame.height, encoding: encoding.into(), step, data };
+                let msg = RawImage {
+                    timestamp,
+                    frame_id: "camera".into(),
+                    width: frame.width,
+                    height: frame.height,
+                    encoding: encoding.into(),
+                    step,
+                    data,
+                };
                 serde_json::to_vec(&msg)
             }
             Some(ImageEncoding::Png) => {
                 let data = encode_png(frame).map_err(|m| IngestError::Write { path: self.path.clone(), message: m })?;
                 serde_json::to_vec(&CompressedImage { timestamp, frame_id: "camera".into(), data, format: "png".into() })
             }
-            None => return Err(IngestError::Write { path: self.path.clone(), message: "write_frame on a channel that is not an image channel".into() }),
+            None => {
+                return Err(IngestError::Write {
+                    path: self.path.clone(),
+                    message: "write_frame on a channel that is not an image channel".into(),
+                })
+            }
         }
         .map_err(|e| IngestError::Write { path: self.path.clone(), message: e.to_string() })?;
         self.write_json(channel, frame.t_s, &json)
@@ -116,7 +129,11 @@ fn seconds_to_nanos(t_s: f64) -> u64 {
 pub fn encode_png(frame: &Frame) -> Result<Vec<u8>, String> {
     use image::ImageEncoder;
     let mut out = Vec::new();
-    let enc = image::codecs::png::PngEncoder::new_with_quality(&mut out, image::codecs::png::CompressionType::Fast, image::codecs::png::FilterType::Sub);
+    let enc = image::codecs::png::PngEncoder::new_with_quality(
+        &mut out,
+        image::codecs::png::CompressionType::Fast,
+        image::codecs::png::FilterType::Sub,
+    );
     match &frame.pixels {
         Pixels::Gray8(p) => enc.write_image(p, frame.width, frame.height, image::ExtendedColorType::L8),
         Pixels::Gray16(p) => {

@@ -96,28 +96,36 @@ pub struct RunConfig {
 }
 
 const KNOWN_KEYS: &[&str] = &[
-    "fps", "mm_per_px", "calibration", "view", "polarity", "background", "flow_speed_mm_s",
-    "belt_speed_mm_s", "body_length_mm", "wavelength_mm", "start_s", "end_s", "topic", "markers",
+    "fps",
+    "mm_per_px",
+    "calibration",
+    "view",
+    "polarity",
+    "background",
+    "flow_speed_mm_s",
+    "belt_speed_mm_s",
+    "body_length_mm",
+    "wavelength_mm",
+    "start_s",
+    "end_s",
+    "topic",
+    "markers",
 ];
 
 impl RunConfig {
     /// Reads and validates `path` (a `run.toml`).
     pub fn load(path: &Path) -> Result<RunConfig, IngestError> {
         let bytes = std::fs::read(path).map_err(|e| IngestError::io(path, e))?;
-        let text = std::str::from_utf8(&bytes).map_err(|e| IngestError::RunToml {
-            path: path.to_owned(),
-            message: format!("not UTF-8 text ({e})"),
-        })?;
+        let text = std::str::from_utf8(&bytes)
+            .map_err(|e| IngestError::RunToml { path: path.to_owned(), message: format!("not UTF-8 text ({e})") })?;
         RunConfig::parse(text, path)
     }
 
     /// Parses `text`; `path` is only used to name the file in errors and to resolve the
     /// calibration image.
     pub fn parse(text: &str, path: &Path) -> Result<RunConfig, IngestError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| IngestError::RunToml {
-            path: path.to_owned(),
-            message: e.message().to_string(),
-        })?;
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| IngestError::RunToml { path: path.to_owned(), message: e.message().to_string() })?;
         let keys = TableKeys::new(path, &table);
 
         let fps = keys.positive("fps")?.ok_or_else(|| keys.err("fps", "missing (frames per second of the recording, e.g. fps = 250)"))?;
@@ -137,7 +145,8 @@ impl RunConfig {
         };
         let polarity = match keys.string("polarity")? {
             None => Polarity::Auto,
-            Some(s) => Polarity::parse(&s).ok_or_else(|| keys.err("polarity", &format!("`{s}` is not one of auto, light-on-dark, dark-on-light")))?,
+            Some(s) => Polarity::parse(&s)
+                .ok_or_else(|| keys.err("polarity", &format!("`{s}` is not one of auto, light-on-dark, dark-on-light")))?,
         };
         let background = match keys.string("background")?.as_deref() {
             None | Some("auto") => BackgroundChoice::Auto,
@@ -148,7 +157,13 @@ impl RunConfig {
             Some(_) => {
                 let file = keys.path("background")?.expect("the key is present");
                 if !crate::image_sequence::is_image_file(&file) {
-                    return Err(keys.err("background", &format!("`{}` is not one of auto, temporal, spatial, none, nor an image file (png, tif, bmp, jpg) of the empty field", file.display())));
+                    return Err(keys.err(
+                        "background",
+                        &format!(
+                            "`{}` is not one of auto, temporal, spatial, none, nor an image file (png, tif, bmp, jpg) of the empty field",
+                            file.display()
+                        ),
+                    ));
                 }
                 BackgroundChoice::File(file)
             }
@@ -164,11 +179,8 @@ impl RunConfig {
                 return Err(keys.err("end_s", &format!("{b} is not after start_s = {a}")));
             }
         }
-        let metadata = table
-            .iter()
-            .filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str()))
-            .map(|(k, v)| (k.clone(), metadata_text(v)))
-            .collect();
+        let metadata =
+            table.iter().filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), metadata_text(v))).collect();
         Ok(RunConfig {
             fps,
             mm_per_px,
@@ -207,7 +219,6 @@ fn metadata_text(v: &toml::Value) -> String {
         other => other.to_string(),
     }
 }
-
 
 #[cfg(test)]
 mod tests {

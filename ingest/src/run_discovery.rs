@@ -18,12 +18,18 @@ pub fn discover_runs(inputs: &[PathBuf]) -> Result<Vec<FoundRun>, IngestError> {
     for input in inputs {
         let meta = std::fs::metadata(input).map_err(|e| IngestError::io(input, e))?;
         if !meta.is_dir() {
-            return Err(IngestError::NoFrames { path: input.clone(), message: "not a folder: expected a run folder (with run.toml) or a folder of runs".into() });
+            return Err(IngestError::NoFrames {
+                path: input.clone(),
+                message: "not a folder: expected a run folder (with run.toml) or a folder of runs".into(),
+            });
         }
         let mut found = Vec::new();
         walk(input, input, &mut found)?;
         if found.is_empty() {
-            return Err(IngestError::NoFrames { path: input.clone(), message: "no run.toml in this folder or below: a run is a folder with run.toml and its frames".into() });
+            return Err(IngestError::NoFrames {
+                path: input.clone(),
+                message: "no run.toml in this folder or below: a run is a folder with run.toml and its frames".into(),
+            });
         }
         runs.extend(found.into_iter().map(|r| (input.clone(), r)));
     }

@@ -102,12 +102,8 @@ fn locate_source(dir: &Path) -> Result<(SourceKind, PathBuf), IngestError> {
     if frames_dir.is_dir() {
         candidates.push((SourceKind::ImageSequence, frames_dir));
     }
-    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .map_err(|e| IngestError::io(dir, e))?
-        .flatten()
-        .map(|e| e.path())
-        .filter(|p| p.is_file())
-        .collect();
+    let mut files: Vec<PathBuf> =
+        std::fs::read_dir(dir).map_err(|e| IngestError::io(dir, e))?.flatten().map(|e| e.path()).filter(|p| p.is_file()).collect();
     files.sort();
     for f in files {
         if is_video_file(&f) {
@@ -119,7 +115,11 @@ fn locate_source(dir: &Path) -> Result<(SourceKind, PathBuf), IngestError> {
     match candidates.len() {
         1 => Ok(candidates.pop().unwrap()),
         0 => {
-            let stray = std::fs::read_dir(dir).into_iter().flatten().flatten().any(|e| is_image_file(&e.path()) && e.file_name() != "calibration.png");
+            let stray = std::fs::read_dir(dir)
+                .into_iter()
+                .flatten()
+                .flatten()
+                .any(|e| is_image_file(&e.path()) && e.file_name() != "calibration.png");
             let hint = if stray { " (image files must be in a frames/ subfolder)" } else { "" };
             Err(IngestError::NoFrames {
                 path: dir.to_owned(),
@@ -134,7 +134,11 @@ fn locate_source(dir: &Path) -> Result<(SourceKind, PathBuf), IngestError> {
             path: dir.to_owned(),
             message: format!(
                 "several frame sources ({}): a run holds exactly one of frames/, a video or an MCAP",
-                candidates.iter().map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned()).collect::<Vec<_>>().join(", ")
+                candidates
+                    .iter()
+                    .map(|(_, p)| p.file_name().unwrap_or_default().to_string_lossy().into_owned())
+                    .collect::<Vec<_>>()
+                    .join(", ")
             ),
         }),
     }
@@ -174,7 +178,12 @@ impl RunFrames<'_> {
         }
         let fraction = self.read as f64 / (self.read + bad) as f64;
         if fraction < MIN_READABLE_FRACTION {
-            return Err(format!("only {} of {} frames readable (at least {:.0} % needed){first}", self.read, self.read + bad, MIN_READABLE_FRACTION * 100.0));
+            return Err(format!(
+                "only {} of {} frames readable (at least {:.0} % needed){first}",
+                self.read,
+                self.read + bad,
+                MIN_READABLE_FRACTION * 100.0
+            ));
         }
         Ok(())
     }

@@ -67,10 +67,23 @@ impl FrameFormat {
 }
 
 enum Sink {
-    Images { dir: PathBuf, ext: &'static str, format: image::ImageFormat },
+    Images {
+        dir: PathBuf,
+        ext: &'static str,
+        format: image::ImageFormat,
+    },
     /// The OpenCV writer is opened on the first frame, when the size is known.
-    Video { writer: Option<videoio::VideoWriter>, path: PathBuf, fourcc: i32, fps: f64, size: (u32, u32) },
-    Mcap { writer: McapWriter, channel: Channel },
+    Video {
+        writer: Option<videoio::VideoWriter>,
+        path: PathBuf,
+        fourcc: i32,
+        fps: f64,
+        size: (u32, u32),
+    },
+    Mcap {
+        writer: McapWriter,
+        channel: Channel,
+    },
 }
 
 pub struct RunWriter {
@@ -148,17 +161,32 @@ impl RunWriter {
                 };
                 let cv = cv_write(path);
                 if writer.is_none() {
-                    let name = path.to_str().ok_or_else(|| IngestError::Write { path: path.clone(), message: "path is not UTF-8".into() })?;
+                    let name =
+                        path.to_str().ok_or_else(|| IngestError::Write { path: path.clone(), message: "path is not UTF-8".into() })?;
                     crate::video_file::quiet_opencv_logging();
-                    let w = videoio::VideoWriter::new_with_backend(name, videoio::CAP_FFMPEG, *fourcc, *fps, Size::new(frame.width as i32, frame.height as i32), false).map_err(&cv)?;
+                    let w = videoio::VideoWriter::new_with_backend(
+                        name,
+                        videoio::CAP_FFMPEG,
+                        *fourcc,
+                        *fps,
+                        Size::new(frame.width as i32, frame.height as i32),
+                        false,
+                    )
+                    .map_err(&cv)?;
                     if !w.is_opened().map_err(&cv)? {
-                        return Err(IngestError::Write { path: path.clone(), message: "OpenCV cannot open a video writer for this codec".into() });
+                        return Err(IngestError::Write {
+                            path: path.clone(),
+                            message: "OpenCV cannot open a video writer for this codec".into(),
+                        });
                     }
                     *writer = Some(w);
                     *size = (frame.width, frame.height);
                 }
                 if *size != (frame.width, frame.height) {
-                    return Err(IngestError::Write { path: path.clone(), message: format!("frame is {}x{}, video is {}x{}", frame.width, frame.height, size.0, size.1) });
+                    return Err(IngestError::Write {
+                        path: path.clone(),
+                        message: format!("frame is {}x{}, video is {}x{}", frame.width, frame.height, size.0, size.1),
+                    });
                 }
                 let mat = Mat::new_rows_cols_with_data(frame.height as i32, frame.width as i32, p.as_slice()).map_err(&cv)?;
                 writer.as_mut().expect("opened above").write(&mat).map_err(&cv)?;
@@ -189,11 +217,17 @@ impl RunWriter {
 fn encode_image(frame: &Frame, format: image::ImageFormat) -> Result<Vec<u8>, String> {
     let mut out = std::io::Cursor::new(Vec::new());
     let img = match &frame.pixels {
-        Pixels::Gray8(p) => image::DynamicImage::ImageLuma8(image::GrayImage::from_raw(frame.width, frame.height, p.clone()).ok_or("bad frame size")?),
+        Pixels::Gray8(p) => {
+            image::DynamicImage::ImageLuma8(image::GrayImage::from_raw(frame.width, frame.height, p.clone()).ok_or("bad frame size")?)
+        }
         Pixels::Gray16(p) => {
             let img = image::ImageBuffer::<image::Luma<u16>, _>::from_raw(frame.width, frame.height, p.clone()).ok_or("bad frame size")?;
             let img = image::DynamicImage::ImageLuma16(img);
-            if format == image::ImageFormat::Tiff { img } else { image::DynamicImage::ImageLuma8(img.into_luma8()) }
+            if format == image::ImageFormat::Tiff {
+                img
+            } else {
+                image::DynamicImage::ImageLuma8(img.into_luma8())
+            }
         }
     };
     if format == image::ImageFormat::Jpeg {

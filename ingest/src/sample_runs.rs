@@ -48,7 +48,15 @@ pub fn sample_frame(index: usize, t_s: f64, width: u32, height: u32, sixteen_bit
 }
 
 /// Writes one sample run of `frames` frames.
-pub fn write_sample_run(dir: &Path, format: FrameFormat, frames: usize, size: u32, sixteen_bit: bool, run_toml: &str, fps: f64) -> Result<PathBuf, IngestError> {
+pub fn write_sample_run(
+    dir: &Path,
+    format: FrameFormat,
+    frames: usize,
+    size: u32,
+    sixteen_bit: bool,
+    run_toml: &str,
+    fps: f64,
+) -> Result<PathBuf, IngestError> {
     let mut w = RunWriter::create(dir, format, fps, run_toml)?;
     for i in 0..frames {
         w.write(&sample_frame(i, i as f64 / fps, size, size, sixteen_bit, 7))?;
@@ -83,7 +91,8 @@ pub fn write_mixed_study(root: &Path, frames: usize, size: u32) -> Result<Vec<Pa
     out.push(dir);
 
     // Runs that cannot be read at all.
-    let dir = write_sample_run(&root.join("broken/no-fps"), FrameFormat::Png, 3, size, false, "mm_per_px = 0.1\nview = \"xray-dorsal\"\n", fps)?;
+    let dir =
+        write_sample_run(&root.join("broken/no-fps"), FrameFormat::Png, 3, size, false, "mm_per_px = 0.1\nview = \"xray-dorsal\"\n", fps)?;
     out.push(dir);
     let dir = root.join("broken/empty");
     std::fs::create_dir_all(dir.join("frames")).map_err(|e| IngestError::io(&dir, e))?;

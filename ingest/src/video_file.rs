@@ -15,9 +15,7 @@ use std::path::{Path, PathBuf};
 pub const VIDEO_EXTENSIONS: &[&str] = &["avi", "mp4", "mov", "mkv"];
 
 pub fn is_video_file(path: &Path) -> bool {
-    path.extension()
-        .and_then(|e| e.to_str())
-        .is_some_and(|e| VIDEO_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
+    path.extension().and_then(|e| e.to_str()).is_some_and(|e| VIDEO_EXTENSIONS.contains(&e.to_ascii_lowercase().as_str()))
 }
 
 /// OpenCV prints warnings to stderr; sandswim reports problems itself, naming the file.
@@ -61,7 +59,17 @@ impl VideoFile {
         if container_fps > 0.0 && (container_fps - fps).abs() > 1e-3 * fps {
             notes.push(format!("container frame rate {container_fps:.3} fps differs from run.toml fps = {fps}; times use run.toml"));
         }
-        Ok(VideoFile { capture, path: path.to_owned(), fps, declared, next_index: 0, done: false, notes, bgr: Mat::default(), gray: Mat::default() })
+        Ok(VideoFile {
+            capture,
+            path: path.to_owned(),
+            fps,
+            declared,
+            next_index: 0,
+            done: false,
+            notes,
+            bgr: Mat::default(),
+            gray: Mat::default(),
+        })
     }
 
     fn fault(&self, index: usize, message: String, fatal: bool) -> FrameFault {
@@ -114,7 +122,11 @@ impl FrameSource for VideoFile {
             Ok(_) => {
                 self.done = true;
                 match self.declared {
-                    Some(n) if index < n => Some(Err(self.fault(index, format!("video ends after {index} of the {n} frames its header declares (truncated?)"), true))),
+                    Some(n) if index < n => Some(Err(self.fault(
+                        index,
+                        format!("video ends after {index} of the {n} frames its header declares (truncated?)"),
+                        true,
+                    ))),
                     _ => None,
                 }
             }

@@ -15,7 +15,16 @@ fn open_err(dir: &Path) -> String {
 #[test]
 fn missing_or_impossible_metadata() {
     let tmp = tempfile::tempdir().unwrap();
-    let dir = write_sample_run(&tmp.path().join("r"), FrameFormat::Png, 3, 16, false, "fps = 0\nmm_per_px = 0.1\nview = \"xray-dorsal\"\n", 100.0).unwrap();
+    let dir = write_sample_run(
+        &tmp.path().join("r"),
+        FrameFormat::Png,
+        3,
+        16,
+        false,
+        "fps = 0\nmm_per_px = 0.1\nview = \"xray-dorsal\"\n",
+        100.0,
+    )
+    .unwrap();
     let e = open_err(&dir);
     assert!(e.contains("r/run.toml") && e.contains("`fps`") && e.contains("> 0"), "{e}");
     std::fs::write(dir.join("run.toml"), "fps = 100\nmm_per_px = 0.1\nview = \"xray-dorsal\"\nstart_s = -1\n").unwrap();
@@ -47,7 +56,11 @@ fn corrupt_frame_is_skipped_and_listed() {
     let dir = write_sample_run(&tmp.path().join("r"), FrameFormat::Png, 6, 16, false, TOML, 100.0).unwrap();
     std::fs::write(dir.join("frames/frame_000003.png"), b"\x89PNG garbage").unwrap();
     let other = sample_frame(0, 0.0, 20, 20, false, 1);
-    sandswim_core::atomic_file::write_bytes_atomic(&dir.join("frames/frame_000004.png"), &sandswim_ingest::mcap_writer::encode_png(&other).unwrap()).unwrap();
+    sandswim_core::atomic_file::write_bytes_atomic(
+        &dir.join("frames/frame_000004.png"),
+        &sandswim_ingest::mcap_writer::encode_png(&other).unwrap(),
+    )
+    .unwrap();
     let run = RunFolder::open(&dir).unwrap();
     let mut it = run.frames(None).unwrap();
     let got: Vec<usize> = it.by_ref().map(|f| f.index).collect();

@@ -51,7 +51,13 @@ fn recovers_scale_and_pincushion() {
     // k1 and k2 trade off over the board's radius: compare the distortion they model at its edge.
     let r = (5.0f64.powi(2) + 3.5f64.powi(2)).sqrt() * SQUARE_PX * 0.9;
     let truth = 0.15 * (r / W as f64).powi(2);
-    assert!((c.radial_distortion_at(r) / truth - 1.0).abs() < 0.1, "distortion {} vs {truth} (k1 {}, k2 {})", c.radial_distortion_at(r), c.k1, c.k2);
+    assert!(
+        (c.radial_distortion_at(r) / truth - 1.0).abs() < 0.1,
+        "distortion {} vs {truth} (k1 {}, k2 {})",
+        c.radial_distortion_at(r),
+        c.k1,
+        c.k2
+    );
     assert!(c.reprojection_rms_px < 0.3, "rms {}", c.reprojection_rms_px);
 }
 
@@ -109,14 +115,19 @@ fn run_toml_calibration_table() {
     distorted_chessboard(0.0).save(tmp.path().join("calibration.png")).unwrap();
     std::fs::write(
         tmp.path().join("run.toml"),
-        "fps = 100\nview = \"xray-dorsal\"\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = 6\npitch_mm = 5.0\n",
+        "fps = 100\nview = \"xray-dorsal\"\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = \
+            6\npitch_mm = 5.0\n",
     )
     .unwrap();
     std::fs::create_dir(tmp.path().join("frames")).unwrap();
     let run = RunFolder::open(tmp.path()).unwrap();
     let c = run.calibrate().unwrap().unwrap();
     assert!((c.mm_per_px - 0.125).abs() < 0.001, "{}", c.mm_per_px);
-    std::fs::write(tmp.path().join("run.toml"), "fps = 100\nview = \"xray-dorsal\"\n[calibration]\nimage = \"calibration.png\"\ncolumns = 9\nrows = 6\n").unwrap();
+    std::fs::write(
+        tmp.path().join("run.toml"),
+        "fps = 100\nview = \"xray-dorsal\"\n[calibration]\nimage = \"calibration.png\"\ncolumns = 9\nrows = 6\n",
+    )
+    .unwrap();
     let e = RunFolder::open(tmp.path()).unwrap_err().to_string();
     assert!(e.contains("calibration.pitch_mm") && e.contains("missing"), "{e}");
 }
@@ -132,7 +143,9 @@ fn circle_grid_gives_the_scale() {
             for sx in 0..4 {
                 let (x, y) = (u as f64 + (sx as f64 + 0.5) / 4.0 - 0.5, v as f64 + (sy as f64 + 0.5) / 4.0 - 0.5);
                 let (i, j) = (((x - x0) / pitch).round(), ((y - y0) / pitch).round());
-                let inside = (0.0..7.0).contains(&i) && (0.0..5.0).contains(&j) && ((x - x0 - i * pitch).powi(2) + (y - y0 - j * pitch).powi(2)).sqrt() < 8.0;
+                let inside = (0.0..7.0).contains(&i)
+                    && (0.0..5.0).contains(&j)
+                    && ((x - x0 - i * pitch).powi(2) + (y - y0 - j * pitch).powi(2)).sqrt() < 8.0;
                 acc += if inside { 15.0 } else { 235.0 };
             }
         }

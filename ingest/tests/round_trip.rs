@@ -133,7 +133,15 @@ fn video_containers_decode_through_opencv() {
         std::fs::create_dir_all(&dir).unwrap();
         let path = dir.join(name);
         let fourcc = opencv::videoio::VideoWriter::fourcc(code[0], code[1], code[2], code[3]).unwrap();
-        let mut w = opencv::videoio::VideoWriter::new_with_backend(path.to_str().unwrap(), opencv::videoio::CAP_FFMPEG, fourcc, FPS, opencv::core::Size::new(64, 72), false).unwrap();
+        let mut w = opencv::videoio::VideoWriter::new_with_backend(
+            path.to_str().unwrap(),
+            opencv::videoio::CAP_FFMPEG,
+            fourcc,
+            FPS,
+            opencv::core::Size::new(64, 72),
+            false,
+        )
+        .unwrap();
         assert!(w.is_opened().unwrap(), "{name}: no writer");
         for f in &written {
             let Pixels::Gray8(p) = &f.pixels else { panic!() };

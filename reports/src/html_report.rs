@@ -7,13 +7,13 @@
 
 use crate::charts::eta_slope::{eta_slope_svg, EtaGroup};
 use crate::charts::flags::flags_svg;
-use crate::charts::strip::{strip_svg, StripGroup};
 use crate::charts::kymograph::kymograph_svg;
 use crate::charts::png::{png_missing, write_figure};
+use crate::charts::strip::{strip_svg, StripGroup};
 use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
 use crate::summary::{RunStatus, SummaryRow, Value};
-use sandswim_fitting::MidlineSeries;
 use sandswim_core::atomic_file::write_bytes_atomic;
+use sandswim_fitting::MidlineSeries;
 use std::fmt::Write as _;
 use std::path::{Path, PathBuf};
 
@@ -55,10 +55,17 @@ fn value_cell(v: &Value, digits: usize) -> String {
     }
 }
 
-const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}table{border-collapse:collapse;margin:1em 0;font-size:13px}th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee;cursor:pointer;user-select:none}td.l,th.l{text-align:left}.se{color:#777}.ok{color:#070}.rejected{color:#a60}.failed{color:#b00}section{border-top:2px solid #ddd;margin-top:2em}img.fig{max-width:100%;border:1px solid #eee}img.ov{max-width:32%;margin:2px;border:1px solid #eee}dl{display:grid;grid-template-columns:max-content auto;gap:2px 12px;font-size:13px}dt{font-weight:bold}dd{margin:0}";
+const STYLE: &str = "body{font-family:sans-serif;margin:2em;max-width:1200px;color:#222}table{border-collapse:collapse;margin:1em 0;\
+    font-size:13px}th,td{border:1px solid #ccc;padding:3px 6px;text-align:right}th{background:#eee;cursor:pointer;user-select:none}td.l,\
+    th.l{text-align:left}.se{color:#777}.ok{color:#070}.rejected{color:#a60}.failed{color:#b00}section{border-top:2px solid #ddd;\
+    margin-top:2em}img.fig{max-width:100%;border:1px solid #eee}img.ov{max-width:32%;margin:2px;border:1px solid #eee}dl{display:grid;\
+    grid-template-columns:max-content auto;gap:2px 12px;font-size:13px}dt{font-weight:bold}dd{margin:0}";
 
 /// Sorts a table by the clicked header's column (numbers by `data-v`, else by text).
-const SORT: &str = "document.querySelectorAll('table.sortable th').forEach(function(th,i){th.addEventListener('click',function(){var t=th.closest('table'),b=t.tBodies[0],r=Array.prototype.slice.call(b.rows),d=th.dataset.dir==='a'?-1:1;th.dataset.dir=d>0?'a':'d';r.sort(function(x,y){var a=x.cells[i],c=y.cells[i],p=parseFloat(a.dataset.v),q=parseFloat(c.dataset.v);if(!isNaN(p)&&!isNaN(q))return d*(p-q);return d*a.textContent.localeCompare(c.textContent)});r.forEach(function(x){b.appendChild(x)})})});";
+const SORT: &str = "document.querySelectorAll('table.sortable th').forEach(function(th,i){th.addEventListener('click',function(){var \
+    t=th.closest('table'),b=t.tBodies[0],r=Array.prototype.slice.call(b.rows),d=th.dataset.dir==='a'?-1:1;th.dataset.dir=d>0?'a':'d';\
+    r.sort(function(x,y){var a=x.cells[i],c=y.cells[i],p=parseFloat(a.dataset.v),q=parseFloat(c.dataset.v);if(!isNaN(p)&&!isNaN(q))return \
+    d*(p-q);return d*a.textContent.localeCompare(c.textContent)});r.forEach(function(x){b.appendChild(x)})})});";
 
 /// What one run's section shows, read from its folder.
 struct RunFigures {
@@ -75,7 +82,8 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     let mut r = RunFigures { svgs: Vec::new(), overlays: Vec::new(), tracking: Vec::new(), notes: Vec::new(), problems: Vec::new() };
     // Overlay frames (the first three, by name).
     if let Ok(dir) = std::fs::read_dir(run_dir.join("overlay")) {
-        let mut pngs: Vec<String> = dir.flatten().filter_map(|e| e.file_name().into_string().ok()).filter(|n| n.ends_with(".png")).collect();
+        let mut pngs: Vec<String> =
+            dir.flatten().filter_map(|e| e.file_name().into_string().ok()).filter(|n| n.ends_with(".png")).collect();
         pngs.sort();
         r.overlays = pngs.into_iter().take(3).map(|n| format!("{}/overlay/{n}", row.run)).collect();
     }
@@ -93,8 +101,18 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
             }
             if let Some(h) = t.get("head").and_then(|h| h.as_array()) {
                 let certain = h.iter().filter(|s| s["certain"].as_bool() == Some(true)).count();
-                let why: Vec<String> = h.iter().take(4).map(|seg| format!("frames from {}: {} ({})", seg["first"], seg["frames"], s(&seg["why"]))).collect();
-                r.tracking.push(("head".into(), format!("{} segment{}, {certain} certain; {}{}", h.len(), if h.len() == 1 { "" } else { "s" }, why.join("; "), if h.len() > 4 { "; …" } else { "" })));
+                let why: Vec<String> =
+                    h.iter().take(4).map(|seg| format!("frames from {}: {} ({})", seg["first"], seg["frames"], s(&seg["why"]))).collect();
+                r.tracking.push((
+                    "head".into(),
+                    format!(
+                        "{} segment{}, {certain} certain; {}{}",
+                        h.len(),
+                        if h.len() == 1 { "" } else { "s" },
+                        why.join("; "),
+                        if h.len() > 4 { "; …" } else { "" }
+                    ),
+                ));
             }
             if let Some(f) = t.get("flag_counts") {
                 r.tracking.push(("flags".into(), f.to_string()));
@@ -132,7 +150,17 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
                 .records()
                 .flatten()
                 .filter(|r| r.get(cs) == Some("0"))
-                .filter_map(|r| Some((r.get(ct)?.parse().ok()?, r.get(cf).unwrap_or("").split(|c| c == ';' || c == '|' || c == ' ').filter(|f| !f.is_empty()).map(str::to_string).collect())))
+                .filter_map(|r| {
+                    Some((
+                        r.get(ct)?.parse().ok()?,
+                        r.get(cf)
+                            .unwrap_or("")
+                            .split(|c| c == ';' || c == '|' || c == ' ')
+                            .filter(|f| !f.is_empty())
+                            .map(str::to_string)
+                            .collect(),
+                    ))
+                })
                 .collect();
             match flags_svg("flags over time", &frames) {
                 Ok(Some(svg)) => {
@@ -160,12 +188,27 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
         }
         Err(e) => r.problems.push(format!("{what}: {e}")),
     };
-    add("kymograph", format!("{name}-kymograph.svg"), kymograph_svg("lateral displacement along the body", &lateral, series.k, &series.t_s, length, 240));
+    add(
+        "kymograph",
+        format!("{name}-kymograph.svg"),
+        kymograph_svg("lateral displacement along the body", &lateral, series.k, &series.t_s, length, 240),
+    );
     if let Some(f) = freq.filter(|f| f.is_finite() && *f > 0.0) {
         let k = series.k;
-        let picked: Vec<(usize, String)> = [0.25, 0.5, 0.75].iter().map(|&u| (((k - 1) as f64 * u).round() as usize, format!("station at {:.0} % of the body", 100.0 * u))).collect();
-        add("wave fit", format!("{name}-wave-fit.svg"), wave_fit_svg(&format!("lateral displacement, and the sinusoid at f = {f:.3} Hz"), &lateral, k, &series.t_s, f, &picked));
-        add("amplitude", format!("{name}-amplitude.svg"), amplitude_envelope_svg("amplitude along the body", &lateral, k, &series.t_s, length, f, amp.unwrap_or(f64::NAN)));
+        let picked: Vec<(usize, String)> = [0.25, 0.5, 0.75]
+            .iter()
+            .map(|&u| (((k - 1) as f64 * u).round() as usize, format!("station at {:.0} % of the body", 100.0 * u)))
+            .collect();
+        add(
+            "wave fit",
+            format!("{name}-wave-fit.svg"),
+            wave_fit_svg(&format!("lateral displacement, and the sinusoid at f = {f:.3} Hz"), &lateral, k, &series.t_s, f, &picked),
+        );
+        add(
+            "amplitude",
+            format!("{name}-amplitude.svg"),
+            amplitude_envelope_svg("amplitude along the body", &lateral, k, &series.t_s, length, f, amp.unwrap_or(f64::NAN)),
+        );
     }
     r
 }
@@ -176,10 +219,29 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     std::fs::create_dir_all(&figures).map_err(|e| format!("cannot create {}: {e}", figures.display()))?;
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let mut h = String::new();
-    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n", escape(title));
-    let _ = writeln!(h, "<h1>{}</h1>\n<p>{} runs: <span class=\"ok\">{} ok</span>, <span class=\"rejected\">{} rejected</span>, <span class=\"failed\">{} failed</span>. Tables: <a href=\"summary.csv\">summary.csv</a>, <a href=\"groups.csv\">groups.csv</a>. Click a column's header to sort by it. {}</p>", escape(title), rows.len(), count(RunStatus::Ok), count(RunStatus::Rejected), count(RunStatus::Failed), escape(png_missing().unwrap_or("Each figure in report/ has a PNG copy beside its SVG.")));
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n",
+        escape(title)
+    );
+    let _ = writeln!(
+        h,
+        "<h1>{}</h1>\n<p>{} runs: <span class=\"ok\">{} ok</span>, <span class=\"rejected\">{} rejected</span>, <span class=\"failed\">{} \
+            failed</span>. Tables: <a href=\"summary.csv\">summary.csv</a>, <a href=\"groups.csv\">groups.csv</a>. Click a column's header \
+            to sort by it. {}</p>",
+        escape(title),
+        rows.len(),
+        count(RunStatus::Ok),
+        count(RunStatus::Rejected),
+        count(RunStatus::Failed),
+        escape(png_missing().unwrap_or("Each figure in report/ has a PNG copy beside its SVG."))
+    );
     // The study's table.
-    h.push_str("<h2>Runs</h2>\n<table class=\"sortable\" id=\"runs\"><thead><tr><th class=\"l\">run</th><th class=\"l\">status</th><th class=\"l\">reason</th><th>frames tracked</th><th>A (mm)</th><th>λ (mm)</th><th>A/λ</th><th>f (Hz)</th><th>v_x (mm/s)</th><th>η</th><th>R²</th></tr></thead><tbody>\n");
+    h.push_str(
+        "<h2>Runs</h2>\n<table class=\"sortable\" id=\"runs\"><thead><tr><th class=\"l\">run</th><th class=\"l\">status</th><th \
+            class=\"l\">reason</th><th>frames tracked</th><th>A (mm)</th><th>λ (mm)</th><th>A/λ</th><th>f (Hz)</th><th>v_x \
+            (mm/s)</th><th>η</th><th>R²</th></tr></thead><tbody>\n",
+    );
     for r in rows {
         let k = &r.kinematics;
         let tracked = match (r.frames_tracked, r.frames) {
@@ -207,14 +269,24 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     h.push_str("</tbody></table>\n");
     // The groups.
     if !groups.is_empty() {
-        h.push_str("<h2>Groups</h2>\n<table class=\"sortable\" id=\"groups\"><thead><tr><th class=\"l\">group</th><th>N</th><th>η (slope of v_x/λ against f)</th>");
+        h.push_str(
+            "<h2>Groups</h2>\n<table class=\"sortable\" id=\"groups\"><thead><tr><th class=\"l\">group</th><th>N</th><th>η (slope of v_x/λ \
+                against f)</th>",
+        );
         let extra: Vec<&String> = groups[0].columns.iter().map(|(n, _)| n).collect();
         for n in &extra {
             let _ = write!(h, "<th>{}</th>", escape(n));
         }
         h.push_str("</tr></thead><tbody>\n");
         for g in groups {
-            let _ = write!(h, "<tr><td class=\"l\">{}</td><td data-v=\"{}\">{}</td>{}", escape(&g.eta.label), g.eta.points.len(), g.eta.points.len(), value_cell(&Value::new(g.eta.slope, g.eta.slope_se), 3));
+            let _ = write!(
+                h,
+                "<tr><td class=\"l\">{}</td><td data-v=\"{}\">{}</td>{}",
+                escape(&g.eta.label),
+                g.eta.points.len(),
+                g.eta.points.len(),
+                value_cell(&Value::new(g.eta.slope, g.eta.slope_se), 3)
+            );
             for (_, v) in &g.columns {
                 let _ = write!(h, "<td>{}</td>", escape(v));
             }
@@ -246,7 +318,15 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     // One section per run.
     for r in rows {
         let fig = run_figures(out, r, &figures);
-        let _ = writeln!(h, "<section id=\"run-{}\"><h2>{}</h2>\n<p class=\"{}\"><b>{}</b>{}</p>", slug(&r.run), escape(&r.run), r.status.name(), r.status.name(), if r.reason.is_empty() { String::new() } else { format!(": {}", escape(&r.reason)) });
+        let _ = writeln!(
+            h,
+            "<section id=\"run-{}\"><h2>{}</h2>\n<p class=\"{}\"><b>{}</b>{}</p>",
+            slug(&r.run),
+            escape(&r.run),
+            r.status.name(),
+            r.status.name(),
+            if r.reason.is_empty() { String::new() } else { format!(": {}", escape(&r.reason)) }
+        );
         if !fig.tracking.is_empty() {
             h.push_str("<dl>");
             for (k, v) in &fig.tracking {
@@ -285,9 +365,23 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
 
 /// Writes a comparison page (`compare`): its table (`header`, `rows` of cells) and the figure
 /// `figure` (a file beside the page), at `page`.
-pub fn write_table_page(page: &Path, title: &str, intro: &str, header: &[String], rows: &[Vec<String>], figure: Option<&str>) -> Result<(), String> {
+pub fn write_table_page(
+    page: &Path,
+    title: &str,
+    intro: &str,
+    header: &[String],
+    rows: &[Vec<String>],
+    figure: Option<&str>,
+) -> Result<(), String> {
     let mut h = String::new();
-    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n", escape(title), escape(title), escape(intro));
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta \
+            charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n",
+        escape(title),
+        escape(title),
+        escape(intro)
+    );
     h.push_str("<table class=\"sortable\" id=\"compare\"><thead><tr>");
     for c in header {
         let _ = write!(h, "<th>{}</th>", escape(c));
@@ -311,9 +405,22 @@ pub fn write_table_page(page: &Path, title: &str, intro: &str, header: &[String]
 
 /// Writes a page of figures (`reproduce`): a paragraph of links (name, relative path), then
 /// each figure (title, file beside the page).
-pub fn write_figure_page(page: &Path, title: &str, intro: &str, links: &[(String, String)], figures: &[(String, String)]) -> Result<(), String> {
+pub fn write_figure_page(
+    page: &Path,
+    title: &str,
+    intro: &str,
+    links: &[(String, String)],
+    figures: &[(String, String)],
+) -> Result<(), String> {
     let mut h = String::new();
-    let _ = write!(h, "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>", escape(title), escape(title), escape(intro));
+    let _ = write!(
+        h,
+        "<!DOCTYPE html>\n<html lang=\"en\"><head><meta \
+            charset=\"utf-8\"><title>{}</title><style>{STYLE}</style></head><body>\n<h1>{}</h1>\n<p>{}</p>\n<p>",
+        escape(title),
+        escape(title),
+        escape(intro)
+    );
     for (i, (name, href)) in links.iter().enumerate() {
         let _ = write!(h, "{}<a href=\"{}\">{}</a>", if i > 0 { " · " } else { "" }, escape(href), escape(name));
     }
@@ -346,7 +453,11 @@ mod tests {
         let page = write_report(dir.path(), "study", &[ok, bad], &[]).unwrap();
         let html = std::fs::read_to_string(page).unwrap();
         assert_eq!(html.matches("<tr><td class=\"l\"><a href=\"#run-").count(), 2);
-        assert!(html.contains("b &lt;broken&gt;") && html.contains("frames/0003.png: not a PNG") && html.contains("0.510 <span class=\"se\">± 0.010</span>"));
+        assert!(
+            html.contains("b &lt;broken&gt;")
+                && html.contains("frames/0003.png: not a PNG")
+                && html.contains("0.510 <span class=\"se\">± 0.010</span>")
+        );
         assert!(html.contains("id=\"run-a_ok\"") && html.contains("id=\"run-b__broken_\""));
     }
 }

@@ -4,9 +4,9 @@
 //! Each column's type comes from its name (see [`ColumnKind::of`]): counts and indices are
 //! integers, measured quantities floats, the rest text; an empty cell is null.
 
+use crate::error::ReportError;
 use polars::prelude::*;
 use sandswim_core::atomic_file::publish;
-use crate::error::ReportError;
 use std::path::Path;
 
 /// Rows per row group: memory stays bounded however long the run.
@@ -82,7 +82,12 @@ impl Buffer {
 /// Writes `parquet` from the CSV table at `csv` (header first), streaming in row groups.
 pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
     let mut reader = csv::Reader::from_path(csv).map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV table: {e}")))?;
-    let header: Vec<String> = reader.headers().map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV header: {e}")))?.iter().map(str::to_string).collect();
+    let header: Vec<String> = reader
+        .headers()
+        .map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV header: {e}")))?
+        .iter()
+        .map(str::to_string)
+        .collect();
     let kinds: Vec<ColumnKind> = header.iter().map(|h| ColumnKind::of(h)).collect();
     let mut buffers: Vec<Buffer> = kinds.iter().map(|k| Buffer::new(*k)).collect();
     let dir = parquet.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));

@@ -3,8 +3,8 @@
 //! Each run's row is also kept as `OUT/<run>/summary.json`, written last: its presence marks a
 //! run's outputs as complete, and `summary.csv` is assembled from these rows.
 
-use sandswim_core::atomic_file::{write_atomic, write_bytes_atomic};
 use crate::error::ReportError;
+use sandswim_core::atomic_file::{write_atomic, write_bytes_atomic};
 use serde::{Deserialize, Serialize};
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::Path;
@@ -118,7 +118,8 @@ impl Kinematics {
 
 /// The fixed columns, in the order of docs/usage.md (each fitted quantity followed by its `_se`).
 pub fn columns() -> Vec<String> {
-    let mut c: Vec<String> = ["run", "status", "reason", "view", "frames", "frames_tracked", "duration_s", "cycles"].iter().map(|s| s.to_string()).collect();
+    let mut c: Vec<String> =
+        ["run", "status", "reason", "view", "frames", "frames_tracked", "duration_s", "cycles"].iter().map(|s| s.to_string()).collect();
     for (name, _) in Kinematics::default().columns() {
         c.push(name.to_string());
         c.push(format!("{name}_se"));
@@ -134,7 +135,8 @@ fn cell<T: ToString>(v: &Option<T>) -> String {
 /// Writes `summary.csv` atomically; metadata columns are the union over rows, sorted.
 pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), ReportError> {
     let fixed = columns();
-    let meta: BTreeSet<&str> = rows.iter().flat_map(|r| r.metadata.keys().map(String::as_str)).filter(|k| !fixed.iter().any(|c| c == k)).collect();
+    let meta: BTreeSet<&str> =
+        rows.iter().flat_map(|r| r.metadata.keys().map(String::as_str)).filter(|k| !fixed.iter().any(|c| c == k)).collect();
     let num = |v: Option<f64>| v.map(|d| format!("{d:.6}")).unwrap_or_default();
     write_atomic(path, |w| {
         let mut csv = csv::Writer::from_writer(w);
@@ -142,7 +144,16 @@ pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), ReportE
         csv.write_record(&header)?;
         for r in rows {
             let k = &r.kinematics;
-            let mut rec = vec![r.run.clone(), r.status.name().to_string(), r.reason.clone(), r.view.clone(), cell(&r.frames), cell(&r.frames_tracked), num(r.duration_s), num(k.cycles)];
+            let mut rec = vec![
+                r.run.clone(),
+                r.status.name().to_string(),
+                r.reason.clone(),
+                r.view.clone(),
+                cell(&r.frames),
+                cell(&r.frames_tracked),
+                num(r.duration_s),
+                num(k.cycles),
+            ];
             for (_, v) in k.columns() {
                 rec.push(num(v.value));
                 rec.push(num(v.se));
@@ -185,12 +196,17 @@ mod tests {
         let text = std::fs::read_to_string(&path).unwrap();
         let mut lines = text.lines();
         let header = lines.next().unwrap();
-        assert!(header.starts_with("run,status,reason,view,frames,frames_tracked,duration_s,cycles,amplitude_mm,amplitude_mm_se,wavelength_mm,"), "{header}");
+        assert!(
+            header
+                .starts_with("run,status,reason,view,frames,frames_tracked,duration_s,cycles,amplitude_mm,amplitude_mm_se,wavelength_mm,"),
+            "{header}"
+        );
         assert!(header.ends_with(",periods_on_body,periods_on_body_se,r2,body_length_mm,frames_skipped,packing"), "{header}");
         let empty_fit = ",".repeat(19);
         assert_eq!(lines.next().unwrap(), format!("a,ok,,,10,,0.500000,{empty_fit},loose"));
         assert_eq!(lines.next().unwrap(), format!("\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,{empty_fit}"));
-        let leftovers: Vec<_> = std::fs::read_dir(tmp.path()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(".partial")).collect();
+        let leftovers: Vec<_> =
+            std::fs::read_dir(tmp.path()).unwrap().flatten().filter(|e| e.file_name().to_string_lossy().starts_with(".partial")).collect();
         assert!(leftovers.is_empty());
     }
 }

@@ -27,7 +27,14 @@ fn main() -> Result<(), String> {
         let s = swim(&body, &gait, &law, RftOptions::default(), 1, instants_per_cycle(body.segments()))?;
         let turn = predicted_travel_turn(&body, &gait, &law, RftOptions::default())?;
         let (lo, hi) = s.frame_path.iter().fold((f64::MAX, f64::MIN), |(lo, hi), p| (lo.min(p[3]), hi.max(p[3])));
-        println!("| {xi:.1} | {:.3} | {:.3} | {:.1} | {:.1} | {:.3} |", s.wave_efficiency, s.bl_per_cycle, turn.to_degrees(), 0.5 * (hi - lo).to_degrees(), s.bl_per_cycle * turn.cos());
+        println!(
+            "| {xi:.1} | {:.3} | {:.3} | {:.1} | {:.1} | {:.3} |",
+            s.wave_efficiency,
+            s.bl_per_cycle,
+            turn.to_degrees(),
+            0.5 * (hi - lo).to_degrees(),
+            s.bl_per_cycle * turn.cos()
+        );
     }
     Ok(())
 }

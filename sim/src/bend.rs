@@ -39,8 +39,13 @@ impl Bend {
     /// What a run's log says when the bend folds.
     pub fn warning(&self) -> String {
         format!(
-            "the body bends tighter than its width allows: a {:.1} mm radius of curvature {:.0} mm from the snout against its {:.1} mm half-width (ratio {:.2}), so the inside of the bend folds onto itself; the DEM's rigid segments crush the grains caught there and their reaction kicks the body (see the run's peak overlap)",
-            self.radius_mm, self.s_mm, self.half_width_mm, self.ratio()
+            "the body bends tighter than its width allows: a {:.1} mm radius of curvature {:.0} mm from the snout against its {:.1} mm \
+                half-width (ratio {:.2}), so the inside of the bend folds onto itself; the DEM's rigid segments crush the grains caught \
+                there and their reaction kicks the body (see the run's peak overlap)",
+            self.radius_mm,
+            self.s_mm,
+            self.half_width_mm,
+            self.ratio()
         )
     }
 }
@@ -95,7 +100,11 @@ mod tests {
             let k = std::f64::consts::TAU / lambda;
             let expected = 1.0 / (amplitude * k * k);
             let bend = tightest_bend(&body, &gait, 64);
-            assert!((bend.radius_mm / expected - 1.0).abs() < 0.05, "A/λ {a_over_l}: radius {} mm against 1/(A k²) = {expected} mm", bend.radius_mm);
+            assert!(
+                (bend.radius_mm / expected - 1.0).abs() < 0.05,
+                "A/λ {a_over_l}: radius {} mm against 1/(A k²) = {expected} mm",
+                bend.radius_mm
+            );
             assert_eq!(bend.half_width_mm, 0.5 * body.max_width_mm, "the tightest bend is where the body is full width");
         }
     }

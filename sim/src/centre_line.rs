@@ -80,6 +80,8 @@ fn dist(a: [f64; 2], b: [f64; 2]) -> f64 {
 /// Uniform Catmull–Rom between p1 (u = 0) and p2 (u = 1).
 fn catmull_rom(p0: [f64; 2], p1: [f64; 2], p2: [f64; 2], p3: [f64; 2], u: f64) -> [f64; 2] {
     let (u2, u3) = (u * u, u * u * u);
-    let c = |a: f64, b: f64, c: f64, d: f64| 0.5 * (2.0 * b + (-a + c) * u + (2.0 * a - 5.0 * b + 4.0 * c - d) * u2 + (-a + 3.0 * b - 3.0 * c + d) * u3);
+    let c = |a: f64, b: f64, c: f64, d: f64| {
+        0.5 * (2.0 * b + (-a + c) * u + (2.0 * a - 5.0 * b + 4.0 * c - d) * u2 + (-a + 3.0 * b - 3.0 * c + d) * u3)
+    };
     [c(p0[0], p1[0], p2[0], p3[0]), c(p0[1], p1[1], p2[1], p3[1])]
 }

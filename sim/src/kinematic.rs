@@ -135,7 +135,13 @@ pub fn place(body: &Body, gait: &Gait, recoil: Recoil, speed_mm_s: f64, heading_
                 let q = rotate([p[0] - c[0], p[1] - c[1]], yaw);
                 [centre[0] + q[0], centre[1] + q[1]]
             });
-            Pose { t_s: t, joints: joints.collect(), theta: s.theta.iter().map(|th| th + yaw).collect(), centre_of_mass: centre, yaw: yaw - heading_rad }
+            Pose {
+                t_s: t,
+                joints: joints.collect(),
+                theta: s.theta.iter().map(|th| th + yaw).collect(),
+                centre_of_mass: centre,
+                yaw: yaw - heading_rad,
+            }
         })
         .collect()
 }
@@ -145,7 +151,9 @@ pub fn place(body: &Body, gait: &Gait, recoil: Recoil, speed_mm_s: f64, heading_
 fn place_rigid(body: &Body, gait: &Gait, speed_mm_s: f64, heading_rad: f64, start: [f64; 2], times: &[f64]) -> Vec<Pose> {
     let period = 1.0 / gait.frequency_hz();
     let samples = 64;
-    let mean = (0..samples).map(|q| com(body, &shape_at(body, gait, period * q as f64 / samples as f64))).fold([0.0, 0.0], |a, c| [a[0] + c[0] / samples as f64, a[1] + c[1] / samples as f64]);
+    let mean = (0..samples)
+        .map(|q| com(body, &shape_at(body, gait, period * q as f64 / samples as f64)))
+        .fold([0.0, 0.0], |a, c| [a[0] + c[0] / samples as f64, a[1] + c[1] / samples as f64]);
     let dir = [heading_rad.cos(), heading_rad.sin()];
     times
         .iter()
@@ -157,7 +165,13 @@ fn place_rigid(body: &Body, gait: &Gait, speed_mm_s: f64, heading_rad: f64, star
                 [origin[0] + q[0], origin[1] + q[1]]
             };
             let c = com(body, &s);
-            Pose { t_s: t, joints: s.joints.iter().map(|&p| to_world(p)).collect(), theta: s.theta.iter().map(|th| th + heading_rad).collect(), centre_of_mass: to_world(c), yaw: 0.0 }
+            Pose {
+                t_s: t,
+                joints: s.joints.iter().map(|&p| to_world(p)).collect(),
+                theta: s.theta.iter().map(|th| th + heading_rad).collect(),
+                centre_of_mass: to_world(c),
+                yaw: 0.0,
+            }
         })
         .collect()
 }
@@ -171,7 +185,10 @@ pub fn angular_momentum(body: &Body, before: &Pose, now: &Pose, after: &Pose) ->
     for (i, &m) in body.segment_mass_g.iter().enumerate() {
         let (a, c, b) = (centre(before, i), centre(now, i), centre(after, i));
         let r = [c[0] - now.centre_of_mass[0], c[1] - now.centre_of_mass[1]];
-        let v = [(b[0] - after.centre_of_mass[0] - (a[0] - before.centre_of_mass[0])) / dt, (b[1] - after.centre_of_mass[1] - (a[1] - before.centre_of_mass[1])) / dt];
+        let v = [
+            (b[0] - after.centre_of_mass[0] - (a[0] - before.centre_of_mass[0])) / dt,
+            (b[1] - after.centre_of_mass[1] - (a[1] - before.centre_of_mass[1])) / dt,
+        ];
         let omega = (after.theta[i] - before.theta[i]) / dt;
         l += m * (r[0] * v[1] - r[1] * v[0]) + m * body.segment_length_mm[i].powi(2) / 12.0 * omega;
     }

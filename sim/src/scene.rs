@@ -72,7 +72,12 @@ pub struct DemOptions {
 impl std::fmt::Debug for DemOptions {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let mut d = f.debug_struct("DemOptions");
-        d.field("margin_mm", &self.margin_mm).field("travel_allowance", &self.travel_allowance).field("dt_s", &self.dt_s).field("seed", &self.seed).field("mu_pb", &self.mu_pb).field("mu_pp", &self.mu_pp);
+        d.field("margin_mm", &self.margin_mm)
+            .field("travel_allowance", &self.travel_allowance)
+            .field("dt_s", &self.dt_s)
+            .field("seed", &self.seed)
+            .field("mu_pb", &self.mu_pb)
+            .field("mu_pp", &self.mu_pp);
         if self.bed_mu_pp.is_some() {
             d.field("bed_mu_pp", &self.bed_mu_pp);
         }
@@ -80,7 +85,11 @@ impl std::fmt::Debug for DemOptions {
             d.field("friction", &self.friction);
         }
         // The taper is always in: runs before it (stepped) are not the default's.
-        d.field("window", &self.window).field("joint_caps", &self.joint_caps).field("align", &self.align).field("taper", &self.taper).finish()
+        d.field("window", &self.window)
+            .field("joint_caps", &self.joint_caps)
+            .field("align", &self.align)
+            .field("taper", &self.taper)
+            .finish()
     }
 }
 
@@ -154,8 +163,28 @@ pub struct Scene {
 }
 
 const TOP_KEYS: &[&str] = &[
-    "name", "body", "segments", "tier", "cycles", "duration_s", "fps", "seed", "heading_deg", "depth_mm", "entry_angle_deg", "stations", "gait", "medium", "view", "sweep",
-    "limbs", "markers", "metadata", "recoil", "dem", "rft",
+    "name",
+    "body",
+    "segments",
+    "tier",
+    "cycles",
+    "duration_s",
+    "fps",
+    "seed",
+    "heading_deg",
+    "depth_mm",
+    "entry_angle_deg",
+    "stations",
+    "gait",
+    "medium",
+    "view",
+    "sweep",
+    "limbs",
+    "markers",
+    "metadata",
+    "recoil",
+    "dem",
+    "rft",
 ];
 
 impl Scene {
@@ -166,7 +195,8 @@ impl Scene {
     }
 
     pub fn parse(text: &str, path: &Path) -> Result<Vec<Scene>, SimError> {
-        let table: toml::Table = text.parse().map_err(|e: toml::de::Error| SimError::Scene { path: path.to_owned(), message: e.message().to_string() })?;
+        let table: toml::Table =
+            text.parse().map_err(|e: toml::de::Error| SimError::Scene { path: path.to_owned(), message: e.message().to_string() })?;
         let keys = TableKeys::new(path, &table);
         keys.only(TOP_KEYS)?;
         let combos = sweep_combinations(&keys)?;
@@ -191,7 +221,9 @@ impl Scene {
     fn from_table(t: &toml::Table, path: &Path) -> Result<Scene, SimError> {
         let k = TableKeys::new(path, t);
         let empty = toml::Table::new();
-        let name = k.string("name")?.unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
+        let name = k
+            .string("name")?
+            .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
         let kinds: Vec<&str> = BodyKind::ALL.iter().map(|b| b.name()).collect();
         let body_kind = match k.string("body")? {
             None => return Err(k.err("body", &format!("missing: one of {}", kinds.join(", "))).into()),
@@ -209,14 +241,21 @@ impl Scene {
         body.limbs = limbs(&k, &body)?;
         body.markers.extend(beads(&k, &body)?);
         let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
-        let medium_name = k.sub("medium", "medium.", &empty)?.string("name")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "plastic-6mm".into() } else { "glass-3mm".into() });
+        let medium_name = k.sub("medium", "medium.", &empty)?.string("name")?.unwrap_or_else(|| {
+            if body_kind == BodyKind::Robot {
+                "plastic-6mm".into()
+            } else {
+                "glass-3mm".into()
+            }
+        });
         let (tier, tier_reason) = match k.string("tier")?.as_deref() {
             None | Some("kinematic") => (Tier::Kinematic, None),
             Some("rft") => (Tier::Rft, None),
             Some("dem") => (Tier::Dem, None),
             Some("auto") => {
                 let table = dir.join("..").join("media").join("tier-agreement.csv");
-                let rows = crate::tier_choice::read_table(&table).map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
+                let rows = crate::tier_choice::read_table(&table)
+                    .map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
                 let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), segments, &medium_name);
                 (tier, Some(why))
             }
@@ -233,7 +272,8 @@ impl Scene {
             return Err(g.err("amplitude_to_wavelength", "must be at most 1").into());
         }
         let beta0 = g.number("beta0_deg")?.map(f64::to_radians);
-        let kind = g.string("kind")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "serpenoid".into() } else { "traveling-wave".into() });
+        let kind =
+            g.string("kind")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "serpenoid".into() } else { "traveling-wave".into() });
         let gait = match kind.as_str() {
             "traveling-wave" => Gait::TravelingWave {
                 amplitude_to_wavelength: a_l.ok_or_else(|| g.err("amplitude_to_wavelength", "missing (eq. 3 needs A/λ)"))?,
@@ -258,7 +298,9 @@ impl Scene {
             (Tier::Kinematic, None) => return Err(g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η").into()),
             (Tier::Kinematic, Some(eta)) => eta,
             (Tier::Rft | Tier::Dem, None) => f64::NAN,
-            (Tier::Rft | Tier::Dem, Some(_)) => return Err(g.err("wave_efficiency", "the rft and dem tiers work η out; give it only for the kinematic tier").into()),
+            (Tier::Rft | Tier::Dem, Some(_)) => {
+                return Err(g.err("wave_efficiency", "the rft and dem tiers work η out; give it only for the kinematic tier").into())
+            }
         };
         if tier == Tier::Kinematic && !(0.0..=1.0).contains(&wave_efficiency) {
             return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
@@ -292,7 +334,20 @@ impl Scene {
         }
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "bed_mu_pp", "friction", "window", "joint_caps", "align", "taper"])?;
+        d.only(&[
+            "margin_mm",
+            "travel_allowance",
+            "dt_s",
+            "seed",
+            "mu_pb",
+            "mu_pp",
+            "bed_mu_pp",
+            "friction",
+            "window",
+            "joint_caps",
+            "align",
+            "taper",
+        ])?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
@@ -308,7 +363,20 @@ impl Scene {
             None => crate::dem_tier::swimmer::Taper::Smooth,
             Some(name) => crate::dem_tier::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
         };
-        let dem = DemOptions { margin_mm: d.positive("margin_mm")?, travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75), dt_s: d.positive("dt_s")?, seed: d.count("seed")?.map(u64::from).unwrap_or(2010), mu_pb: d.number("mu_pb")?, mu_pp: d.number("mu_pp")?, bed_mu_pp: d.positive("bed_mu_pp")?, friction, window, joint_caps: d.boolean("joint_caps")?.unwrap_or(true), align: d.boolean("align")?.unwrap_or(true), taper };
+        let dem = DemOptions {
+            margin_mm: d.positive("margin_mm")?,
+            travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75),
+            dt_s: d.positive("dt_s")?,
+            seed: d.count("seed")?.map(u64::from).unwrap_or(2010),
+            mu_pb: d.number("mu_pb")?,
+            mu_pp: d.number("mu_pp")?,
+            bed_mu_pp: d.positive("bed_mu_pp")?,
+            friction,
+            window,
+            joint_caps: d.boolean("joint_caps")?.unwrap_or(true),
+            align: d.boolean("align")?.unwrap_or(true),
+            taper,
+        };
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -323,8 +391,25 @@ impl Scene {
                 None => (dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)), false),
             };
             match std::fs::read_to_string(&law_path) {
-                Ok(text) => medium.rft_law = Some(crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string()).map_err(|e| m.err("rft_law", &e))?),
-                Err(e) if required => return Err(m.err("rft_law", &format!("the rft tier needs the medium's force law: {}: {e} (make it with `sandswim sim calibrate-rft --medium {} --out DIR`)", law_path.display(), medium.name)).into()),
+                Ok(text) => {
+                    medium.rft_law = Some(
+                        crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string())
+                            .map_err(|e| m.err("rft_law", &e))?,
+                    )
+                }
+                Err(e) if required => {
+                    return Err(m
+                        .err(
+                            "rft_law",
+                            &format!(
+                                "the rft tier needs the medium's force law: {}: {e} (make it \
+                    with `sandswim sim calibrate-rft --medium {} --out DIR`)",
+                                law_path.display(),
+                                medium.name
+                            ),
+                        )
+                        .into())
+                }
                 Err(e) if given => return Err(m.err("rft_law", &format!("{}: {e}", law_path.display())).into()),
                 Err(_) => {}
             }
@@ -353,10 +438,13 @@ impl Scene {
         let mut metadata = BTreeMap::new();
         if let Some(toml::Value::Table(meta)) = t.get("metadata") {
             for (key, v) in meta {
-                metadata.insert(key.clone(), match v {
-                    toml::Value::String(s) => s.clone(),
-                    other => other.to_string(),
-                });
+                metadata.insert(
+                    key.clone(),
+                    match v {
+                        toml::Value::String(s) => s.clone(),
+                        other => other.to_string(),
+                    },
+                );
             }
         }
         Ok(Scene {
@@ -429,7 +517,12 @@ fn beads(k: &TableKeys, body: &Body) -> Result<Vec<Marker>, IngestError> {
         .map(|m| {
             m.only(&["name", "s_mm", "radius_mm"])?;
             let s_mm = position_on_body(m, body)?;
-            Ok(Marker { name: m.string("name")?.unwrap_or_else(|| format!("bead@{s_mm}")), s_mm, radius_mm: m.positive("radius_mm")?.unwrap_or(1.0), height_mm: 0.0 })
+            Ok(Marker {
+                name: m.string("name")?.unwrap_or_else(|| format!("bead@{s_mm}")),
+                s_mm,
+                radius_mm: m.positive("radius_mm")?.unwrap_or(1.0),
+                height_mm: 0.0,
+            })
         })
         .collect()
 }
@@ -442,12 +535,40 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
     let mut out = Vec::new();
     for v in &tables {
         v.only(&[
-            "kind", "width", "height", "mm_per_px", "format", "bit_depth", "photons_per_px", "background_grey", "blur_px", "vignetting", "field_of_view", "pincushion_k1", "path_mm",
-            "grain_texture", "surface_row", "light_azimuth_deg", "light_elevation_deg", "relief", "mu_body_per_mm", "mu_grain_per_mm", "offset_x_mm", "offset_y_mm",
-            "field_grey", "body_grey", "shading", "speckle", "speckle_px", "noise_grey", "debris", "dark_corner",
+            "kind",
+            "width",
+            "height",
+            "mm_per_px",
+            "format",
+            "bit_depth",
+            "photons_per_px",
+            "background_grey",
+            "blur_px",
+            "vignetting",
+            "field_of_view",
+            "pincushion_k1",
+            "path_mm",
+            "grain_texture",
+            "surface_row",
+            "light_azimuth_deg",
+            "light_elevation_deg",
+            "relief",
+            "mu_body_per_mm",
+            "mu_grain_per_mm",
+            "offset_x_mm",
+            "offset_y_mm",
+            "field_grey",
+            "body_grey",
+            "shading",
+            "speckle",
+            "speckle_px",
+            "noise_grey",
+            "debris",
+            "dark_corner",
         ])?;
         let view = match v.string("kind")?.as_deref() {
-            Some(s) => View::parse(s).ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead, visible")))?,
+            Some(s) => View::parse(s)
+                .ok_or_else(|| v.err("kind", &format!("`{s}` is not one of xray-dorsal, xray-sagittal, overhead, visible")))?,
             None => return Err(v.err("kind", "missing")),
         };
         if view == View::Overhead && body != BodyKind::Robot {
@@ -509,7 +630,8 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
         }
         let format = match v.string("format")?.as_deref() {
             None => FrameFormat::Png,
-            Some(s) => FrameFormat::parse(s).ok_or_else(|| v.err("format", &format!("`{s}` is not one of {}", FrameFormat::ALL.map(|f| f.name()).join(", "))))?,
+            Some(s) => FrameFormat::parse(s)
+                .ok_or_else(|| v.err("format", &format!("`{s}` is not one of {}", FrameFormat::ALL.map(|f| f.name()).join(", "))))?,
         };
         out.push(ViewSpec {
             view,
@@ -532,7 +654,10 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
     let t = v.as_table().ok_or_else(|| k.err("sweep", "expected a table of arrays"))?;
     let mut combos: Vec<(String, Vec<(String, toml::Value)>)> = vec![(String::new(), Vec::new())];
     for (key, values) in t {
-        let arr = values.as_array().filter(|a| !a.is_empty()).ok_or_else(|| k.err(&format!("sweep.{key}"), "expected a non-empty array of values"))?;
+        let arr = values
+            .as_array()
+            .filter(|a| !a.is_empty())
+            .ok_or_else(|| k.err(&format!("sweep.{key}"), "expected a non-empty array of values"))?;
         let short = key.rsplit('.').next().unwrap_or(key);
         let short = match short {
             "frequency_hz" => "f",
@@ -569,7 +694,8 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
 /// Whether a swept string reads as a file's name (`law.toml`): a stem and an alphabetic extension.
 fn names_a_file(s: &str) -> bool {
     let p = std::path::Path::new(s);
-    p.file_stem().is_some_and(|x| !x.is_empty()) && p.extension().is_some_and(|e| !e.is_empty() && e.to_string_lossy().chars().all(|c| c.is_ascii_alphabetic()))
+    p.file_stem().is_some_and(|x| !x.is_empty())
+        && p.extension().is_some_and(|e| !e.is_empty() && e.to_string_lossy().chars().all(|c| c.is_ascii_alphabetic()))
 }
 
 fn set_dotted(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), String> {
@@ -577,7 +703,11 @@ fn set_dotted(t: &mut toml::Table, key: &str, value: toml::Value) -> Result<(), 
     let last = parts.pop().ok_or("empty key")?;
     let mut cur = t;
     for p in parts {
-        cur = cur.entry(p.to_string()).or_insert_with(|| toml::Value::Table(toml::Table::new())).as_table_mut().ok_or_else(|| format!("`{p}` is not a table"))?;
+        cur = cur
+            .entry(p.to_string())
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or_else(|| format!("`{p}` is not a table"))?;
     }
     cur.insert(last.to_string(), value);
     Ok(())
@@ -609,7 +739,8 @@ mm_per_px = 0.5
         assert_eq!(s.body.segments(), 50);
         assert_eq!(s.times().len(), 100);
         assert_eq!(s.views[0].width, 512);
-        let swept = Scene::parse(&format!("{SCENE}[sweep]\n\"gait.frequency_hz\" = [1.0, 2.0]\nseed = [1, 2, 3]\n"), Path::new("s.toml")).unwrap();
+        let swept =
+            Scene::parse(&format!("{SCENE}[sweep]\n\"gait.frequency_hz\" = [1.0, 2.0]\nseed = [1, 2, 3]\n"), Path::new("s.toml")).unwrap();
         assert_eq!(swept.len(), 6);
         assert_eq!(swept[5].label, "f2.0-seed3");
         assert_eq!(swept[5].gait.frequency_hz(), 2.0);
@@ -620,10 +751,20 @@ mm_per_px = 0.5
     /// digest) as before the key existed — Coulomb's law when asked, anything else refused.
     #[test]
     fn dem_friction_is_springs_unless_asked() {
-        let dem = |extra: &str| Scene::parse(&format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")), Path::new("s.toml")).map(|s| s[0].dem.clone());
+        let dem = |extra: &str| {
+            Scene::parse(
+                &format!("tier = \"dem\"\n{}[medium]\nname = \"glass-3mm\"\n[dem]\n{extra}", SCENE.replace("wave_efficiency = 0.5\n", "")),
+                Path::new("s.toml"),
+            )
+            .map(|s| s[0].dem.clone())
+        };
         let d = dem("").unwrap();
         assert_eq!(d.friction, sandswim_dem::contact::Tangential::Spring);
-        assert_eq!(format!("{d:?}"), "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: None, window: Around, joint_caps: true, align: true, taper: Smooth }");
+        assert_eq!(
+            format!("{d:?}"),
+            "DemOptions { margin_mm: None, travel_allowance: 0.75, dt_s: None, seed: 2010, mu_pb: None, mu_pp: \
+            None, window: Around, joint_caps: true, align: true, taper: Smooth }"
+        );
         let c = dem("friction = \"coulomb\"\n").unwrap();
         assert_eq!(c.friction, sandswim_dem::contact::Tangential::Coulomb);
         assert!(format!("{c:?}").contains("friction: Coulomb"));
@@ -638,7 +779,13 @@ mm_per_px = 0.5
 
     #[test]
     fn swept_paths_label_runs_by_their_file() {
-        let sweep = |paths: &str| Scene::parse(&format!("{SCENE}[sweep]\n\"medium.rft_law\" = [{paths}]\n"), Path::new("s.toml")).unwrap().iter().map(|s| s.label.clone()).collect::<Vec<_>>();
+        let sweep = |paths: &str| {
+            Scene::parse(&format!("{SCENE}[sweep]\n\"medium.rft_law\" = [{paths}]\n"), Path::new("s.toml"))
+                .unwrap()
+                .iter()
+                .map(|s| s.label.clone())
+                .collect::<Vec<_>>()
+        };
         assert_eq!(sweep("\"laws/a.toml\", \"/x/b.toml\""), ["rft_lawa", "rft_lawb"]);
         // Two files of one name in different folders: the whole path, no separator left.
         assert_eq!(sweep("\"p/law.toml\", \"/q/law.toml\""), ["rft_lawp_law.toml", "rft_lawq_law.toml"]);
@@ -660,9 +807,19 @@ mm_per_px = 0.5
         let e = Scene::parse(&SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\""), Path::new("s.toml")).unwrap_err().to_string();
         assert!(e.contains("`gait.wave_efficiency`") && e.contains("work η out"), "a dem scene gives no η: {e}");
         let dir = tempfile::tempdir().unwrap();
-        let law = crate::rft::force_law::ForceLaw { medium: "m".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: vec![0.0, 90.0], perp_n_per_m: vec![0.0, 30.0], par_n_per_m: vec![10.0, 0.0], head_drag_n: None };
+        let law = crate::rft::force_law::ForceLaw {
+            medium: "m".into(),
+            width_mm: 10.0,
+            depth_mm: 20.0,
+            source: "test".into(),
+            psi_deg: vec![0.0, 90.0],
+            perp_n_per_m: vec![0.0, 30.0],
+            par_n_per_m: vec![10.0, 0.0],
+            head_drag_n: None,
+        };
         std::fs::write(dir.path().join("law.toml"), toml::to_string(&law).unwrap()).unwrap();
-        let rft = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"rft\"").replace("wave_efficiency = 0.5\n", "") + &format!("[medium]\nname = \"m\"\nrft_law = {:?}\n", dir.path().join("law.toml").display().to_string());
+        let rft = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"rft\"").replace("wave_efficiency = 0.5\n", "")
+            + &format!("[medium]\nname = \"m\"\nrft_law = {:?}\n", dir.path().join("law.toml").display().to_string());
         let ok = &Scene::parse(&format!("{rft}\n[rft]\nhead = \"flat\"\n"), Path::new("s.toml")).unwrap()[0];
         assert!(ok.rft.flat_head && !ok.rft.limbs);
         let e = Scene::parse(&format!("{rft}\n[rft]\nhead = \"round\"\n"), Path::new("s.toml")).unwrap_err().to_string();
@@ -679,7 +836,8 @@ mm_per_px = 0.5
     /// whole bed; another value is refused by name.
     #[test]
     fn dem_window_option() {
-        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "")
+            + "[medium]\nname = \"glass-3mm\"\n";
         use crate::dem_tier::swimmer::SwimWindow;
         let window = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.window);
         assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.window, SwimWindow::Around);
@@ -696,7 +854,8 @@ mm_per_px = 0.5
     /// refused by name.
     #[test]
     fn dem_taper_option() {
-        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "")
+            + "[medium]\nname = \"glass-3mm\"\n";
         use crate::dem_tier::swimmer::Taper;
         let taper = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.taper);
         assert_eq!(Scene::parse(&dem, Path::new("s.toml")).unwrap()[0].dem.taper, Taper::Smooth);
@@ -710,7 +869,8 @@ mm_per_px = 0.5
     /// named law that is missing is an error naming it.
     #[test]
     fn dem_align_option() {
-        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "") + "[medium]\nname = \"glass-3mm\"\n";
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "")
+            + "[medium]\nname = \"glass-3mm\"\n";
         let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scenes/s.toml");
         let s = &Scene::parse(&dem, &shipped).unwrap()[0];
         assert!(s.dem.align && s.medium.rft_law.is_some());

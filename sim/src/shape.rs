@@ -75,7 +75,9 @@ pub fn moving_shape(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f
     let around: Vec<Shape> = [-2.0, -1.0, 1.0, 2.0].iter().map(|k| shape_with(body, gait, geometry, t + k * h)).collect();
     let joint_velocity = (0..=body.segments())
         .map(|j| {
-            let d = |c: usize| (around[0].joints[j][c] - 8.0 * around[1].joints[j][c] + 8.0 * around[2].joints[j][c] - around[3].joints[j][c]) / (12.0 * h);
+            let d = |c: usize| {
+                (around[0].joints[j][c] - 8.0 * around[1].joints[j][c] + 8.0 * around[2].joints[j][c] - around[3].joints[j][c]) / (12.0 * h)
+            };
             [d(0), d(1)]
         })
         .collect();
@@ -176,7 +178,10 @@ mod tests {
     /// and for a prescribed-angle gait.
     #[test]
     fn joint_velocities_are_the_shape_s_rate() {
-        let gaits = [(sandfish(50), Gait::TravelingWave { amplitude_to_wavelength: 0.22, periods_on_body: 1.0, frequency_hz: 3.0 }), (robot(7), Gait::Serpenoid { beta0_rad: 0.6, periods_on_body: 1.0, frequency_hz: 0.5 })];
+        let gaits = [
+            (sandfish(50), Gait::TravelingWave { amplitude_to_wavelength: 0.22, periods_on_body: 1.0, frequency_hz: 3.0 }),
+            (robot(7), Gait::Serpenoid { beta0_rad: 0.6, periods_on_body: 1.0, frequency_hz: 0.5 }),
+        ];
         for (body, gait) in gaits {
             let geometry = gait.traveling_wave_geometry(body.length_mm);
             let h = 1e-5 / gait.frequency_hz();
@@ -210,7 +215,8 @@ mod tests {
             let beta = s.joint_angles();
             let centre_x = |i: usize| s.segment_centre(i)[0];
             for (j, b) in beta.iter().enumerate() {
-                let eq3 = traveling_wave_tangent(amp, lambda, 3.0, centre_x(j + 1), t) - traveling_wave_tangent(amp, lambda, 3.0, centre_x(j), t);
+                let eq3 =
+                    traveling_wave_tangent(amp, lambda, 3.0, centre_x(j + 1), t) - traveling_wave_tangent(amp, lambda, 3.0, centre_x(j), t);
                 assert!((b - eq3).abs() < 1e-12, "joint {j}: {b} vs {eq3}");
             }
             // The joints lie on the sinusoid.
@@ -231,7 +237,10 @@ mod tests {
         let body = robot(7);
         let (b0, xi, f) = (0.6, 1.0, 0.5);
         for (gait, eq) in [
-            (Gait::Serpenoid { beta0_rad: b0, periods_on_body: xi, frequency_hz: f }, serpenoid_angle as fn(f64, f64, f64, f64, f64, f64) -> f64),
+            (
+                Gait::Serpenoid { beta0_rad: b0, periods_on_body: xi, frequency_hz: f },
+                serpenoid_angle as fn(f64, f64, f64, f64, f64, f64) -> f64,
+            ),
             (Gait::StandingWave { beta0_rad: b0, periods_on_body: xi, frequency_hz: f }, standing_wave_angle),
         ] {
             for t in [0.0, 0.3, 1.1] {

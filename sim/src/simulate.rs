@@ -1,13 +1,13 @@
 //! Scenes to run folders: place the body over time with the scene's tier, render each view,
 //! write frames, `truth.json` and (last) `run.toml` in the run-folder format (docs/usage.md, "Run folders").
 
+use crate::centre_line::CentreLine;
 use crate::error::SimError;
 use crate::kinematic::{place, Pose};
+use crate::render::xray::resample;
 use crate::render::xray::{distort_point, MediumLook};
 use crate::render::{Camera, Overhead, Visible, XrayDorsal, XraySagittal};
 use crate::scene::{Scene, Tier, ViewSpec};
-use crate::centre_line::CentreLine;
-use crate::render::xray::resample;
 use crate::truth::{wave_geometry, MarkerTracks, MidlineColumns, Truth};
 use rayon::prelude::*;
 use sandswim_core::atomic_file::write_bytes_atomic;
@@ -64,11 +64,14 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
         }
         Tier::Rft => {
             let law = scene.medium.rft_law.as_ref().expect("an rft scene carries its force law");
-            let (poses, swim) = crate::rft::swimmer::place(&scene.body, &scene.gait, law, scene.rft, heading_rad, [0.0, 0.0], &scene.times()).map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
+            let (poses, swim) =
+                crate::rft::swimmer::place(&scene.body, &scene.gait, law, scene.rft, heading_rad, [0.0, 0.0], &scene.times())
+                    .map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
             (poses, swim.forward_speed_mm_s)
         }
         Tier::Dem => {
-            let out = out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
+            let out =
+                out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
             let mut notes = Vec::new();
             if bend.folds() {
                 progress(&format!("warning: {}", bend.warning()));
@@ -77,13 +80,30 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
             let dem = dem_swim(scene, out, progress)?;
             if dem.crushed_s > 0.0 {
                 notes.push(format!(
-                    "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, past the {:.0} % that carries {:.0} times the grain's weight: loads a grain caught between closing surfaces takes, not one the bed presses on the body): its forces, path and η are not sound",
-                    scene.name, scene.label, 1e3 * dem.crushed_s, 1e3 * scene.duration_s, 100.0 * dem.peak_overlap, 100.0 * dem.crushing_overlap, crate::dem_tier::crush::crushing_load_in_weights()
+                    "{} {}: grains were crushed against the body for {:.0} ms of its {:.0} ms (overlaps up to {:.0} % of a grain's radius, \
+                        past the {:.0} % that carries {:.0} times the grain's weight: loads a grain caught between closing surfaces takes, \
+                        not one the bed presses on the body): its forces, path and η are not sound",
+                    scene.name,
+                    scene.label,
+                    1e3 * dem.crushed_s,
+                    1e3 * scene.duration_s,
+                    100.0 * dem.peak_overlap,
+                    100.0 * dem.crushing_overlap,
+                    crate::dem_tier::crush::crushing_load_in_weights()
                 ));
             }
             let whole = dem.centre_per_cycle.len() - 1;
             let from = crate::dem_tier::swimmer::steady_from_cycle(whole);
-            let poses = crate::rft::swimmer::poses_on_path(&scene.body, &scene.gait, &dem.frame_path, dem.centre_per_cycle[from], dem.centre_per_cycle[whole], heading_rad, [0.0, 0.0], &scene.times());
+            let poses = crate::rft::swimmer::poses_on_path(
+                &scene.body,
+                &scene.gait,
+                &dem.frame_path,
+                dem.centre_per_cycle[from],
+                dem.centre_per_cycle[whole],
+                heading_rad,
+                [0.0, 0.0],
+                &scene.times(),
+            );
             let (particles, active, wall_s) = (dem.particles, dem.mean_active_particles, dem.wall_s);
             let speed = dem.forward_speed_mm_s;
             write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
@@ -93,7 +113,11 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
             m.active_particles = active;
             m.wall_s = wall_s;
             m.cost = Some(dem.cost);
-            m.health = Some(crate::truth::DemHealth { peak_overlap_to_radius: dem.peak_overlap, crushing_overlap_to_radius: dem.crushing_overlap, crushed_s: dem.crushed_s });
+            m.health = Some(crate::truth::DemHealth {
+                peak_overlap_to_radius: dem.peak_overlap,
+                crushing_overlap_to_radius: dem.crushing_overlap,
+                crushed_s: dem.crushed_s,
+            });
             m.notes = notes;
             return Ok(m);
         }
@@ -102,10 +126,15 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
 }
 
 /// The DEM tier's swim of a scene.
-pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut sandswim_core::Progress) -> Result<crate::dem_tier::swimmer::DemSwim, SimError> {
+pub fn dem_swim(
+    scene: &Scene,
+    cache: &Path,
+    progress: &mut sandswim_core::Progress,
+) -> Result<crate::dem_tier::swimmer::DemSwim, SimError> {
     use sandswim_dem::bed::Packing;
     let err = |e: String| SimError::Model(format!("{}: {e}", scene.path.display()));
-    let mut medium = sandswim_dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
+    let mut medium =
+        sandswim_dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
     if let Some(mu) = scene.dem.mu_pb {
         medium.particle_body.mu = mu;
     }
@@ -118,7 +147,8 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut sandswim_core::Progr
         "close" => Packing::Close,
         _ => Packing::Poured,
     };
-    let mut setup = crate::dem_tier::swimmer::Setup::new(medium, packing, 1e-3 * scene.depth_mm, scene.duration_s * scene.gait.frequency_hz());
+    let mut setup =
+        crate::dem_tier::swimmer::Setup::new(medium, packing, 1e-3 * scene.depth_mm, scene.duration_s * scene.gait.frequency_hz());
     if let Some(m) = scene.dem.margin_mm {
         setup.margin = 1e-3 * m;
     }
@@ -132,9 +162,15 @@ pub fn dem_swim(scene: &Scene, cache: &Path, progress: &mut sandswim_core::Progr
     match (&scene.medium.rft_law, scene.dem.align) {
         (Some(law), true) => {
             setup.travel_turn = crate::dem_tier::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;
-            progress(&format!("DEM swim: started turned {:.1}° from its mean axis, so that it travels along the bed (the {} RFT law's heading)", -setup.travel_turn.to_degrees(), scene.medium.name));
+            progress(&format!(
+                "DEM swim: started turned {:.1}° from its mean axis, so that it travels along the bed (the {} RFT law's heading)",
+                -setup.travel_turn.to_degrees(),
+                scene.medium.name
+            ));
         }
-        (None, true) => progress(&format!("DEM swim: no RFT law for {} to predict its heading: started along its mean axis", scene.medium.name)),
+        (None, true) => {
+            progress(&format!("DEM swim: no RFT law for {} to predict its heading: started along its mean axis", scene.medium.name))
+        }
         _ => {}
     }
     crate::dem_tier::swimmer::swim(&scene.body, &scene.gait, &setup, cache, progress).map_err(err)
@@ -147,12 +183,23 @@ fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Res
     std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
     let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm,peak_overlap_to_radius\n");
     for r in &dem.records {
-        csv.push_str(&format!("{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.4e}\n", r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z, r.peak_overlap));
+        csv.push_str(&format!(
+            "{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.4e}\n",
+            r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z, r.peak_overlap
+        ));
     }
     write_bytes_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
     let path = dir.join("trajectory.mcap");
     let mut w = McapWriter::create(&path)?;
-    let ch = w.add_json_channel("/dem/swimmer", "sandswim.SwimmerState", r#"{"type":"object","properties":{"t":{"type":"number"},"com":{"type":"array"},"yaw":{"type":"number"},"force":{"type":"array"},"torque_z":{"type":"number"},"peak_overlap":{"type":"number"}}}"#)?;
+    let ch = w.add_json_channel(
+        "/dem/swimmer",
+        "sandswim.SwimmerState",
+        concat!(
+            r#"{"type":"object","properties":{"t":{"type":"number"},"com":{"type":"array"},"#,
+            r#""yaw":{"type":"number"},"force":{"type":"array"},"torque_z":{"type":"number"},"#,
+            r#""peak_overlap":{"type":"number"}}}"#
+        ),
+    )?;
     for r in &dem.records {
         w.write_json(ch, r.t, serde_json::to_string(r).expect("a record serialises").as_bytes())?;
     }
@@ -161,7 +208,17 @@ fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Res
 }
 
 #[allow(clippy::too_many_arguments)]
-fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, amplitude_mm: f64, wavelength_mm: f64, heading_rad: f64, dir: [f64; 2], bend: crate::bend::Bend, started: std::time::Instant) -> Result<Motion, SimError> {
+fn finish(
+    scene: &Scene,
+    poses: Vec<crate::kinematic::Pose>,
+    speed_mm_s: f64,
+    amplitude_mm: f64,
+    wavelength_mm: f64,
+    heading_rad: f64,
+    dir: [f64; 2],
+    bend: crate::bend::Bend,
+    started: std::time::Instant,
+) -> Result<Motion, SimError> {
     let half = speed_mm_s * scene.duration_s / 2.0;
     let centre_mm = [half * dir[0], half * dir[1]];
     // The path dives at the entry angle from where the head starts, down to the swimming depth.
@@ -177,7 +234,23 @@ fn finish(scene: &Scene, poses: Vec<crate::kinematic::Pose>, speed_mm_s: f64, am
         }
     };
     let depth_mm = poses.iter().map(|p| p.joints.iter().map(depth_at).collect()).collect();
-    Ok(Motion { poses, depth_mm, amplitude_mm, wavelength_mm, speed_mm_s, speed_over_run_mm_s: speed_mm_s, heading_rad, centre_mm, particles: 0, active_particles: 0.0, wall_s: started.elapsed().as_secs_f64(), cost: None, health: None, bend, notes: Vec::new() })
+    Ok(Motion {
+        poses,
+        depth_mm,
+        amplitude_mm,
+        wavelength_mm,
+        speed_mm_s,
+        speed_over_run_mm_s: speed_mm_s,
+        heading_rad,
+        centre_mm,
+        particles: 0,
+        active_particles: 0.0,
+        wall_s: started.elapsed().as_secs_f64(),
+        cost: None,
+        health: None,
+        bend,
+        notes: Vec::new(),
+    })
 }
 
 /// What `simulate` wrote.
@@ -203,7 +276,13 @@ pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<W
 /// [`simulate`], the DEM tier's progress told to `progress`. A DEM run (minutes to an hour)
 /// whose every view folder already holds the truth of this very scene is kept, not run again,
 /// unless `force`: a long sweep stopped part-way goes on where it stopped.
-pub fn simulate_with(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync), progress: &mut sandswim_core::Progress, force: bool) -> Result<Written, SimError> {
+pub fn simulate_with(
+    scene: &Scene,
+    out: &Path,
+    tick: &(dyn Fn() + Sync),
+    progress: &mut sandswim_core::Progress,
+    force: bool,
+) -> Result<Written, SimError> {
     let base = if scene.label.is_empty() { out.join(&scene.name) } else { out.join(&scene.name).join(&scene.label) };
     if scene.tier == Tier::Dem && !force {
         if let Some(runs) = kept_runs(scene, &base) {
@@ -253,7 +332,12 @@ pub(crate) fn kept_runs(scene: &Scene, base: &Path) -> Option<Vec<PathBuf>> {
 }
 
 fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Option<String>, SimError> {
-    let camera = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: [m.centre_mm[0] + spec.offset_mm[0], m.centre_mm[1] + spec.offset_mm[1]] };
+    let camera = Camera {
+        width: spec.width,
+        height: spec.height,
+        mm_per_px: spec.mm_per_px,
+        centre_mm: [m.centre_mm[0] + spec.offset_mm[0], m.centre_mm[1] + spec.offset_mm[1]],
+    };
     let look = MediumLook { grain_mm: scene.medium.grain_mm, packing_fraction: scene.medium.packing_fraction };
     let renderer = match spec.view {
         View::XrayDorsal => Renderer::Dorsal(XrayDorsal::new(camera, spec.xray.clone(), look, scene.seed)),
@@ -272,7 +356,9 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         let png = sandswim_ingest::mcap_writer::encode_png(&img).map_err(SimError::Model)?;
         write_bytes_atomic(&dir.join("calibration.png"), &png)?;
         run_toml = run_toml.replace(&format!("mm_per_px = {}\n", spec.mm_per_px), "");
-        run_toml.push_str(&format!("\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = 6\npitch_mm = {pitch_mm}\n"));
+        run_toml.push_str(&format!(
+            "\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = 6\npitch_mm = {pitch_mm}\n"
+        ));
     }
     let mut writer = RunWriter::create(dir, spec.format, scene.fps, &run_toml)?;
     let mut mid = MidlineColumns::default();
@@ -293,7 +379,8 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         let margin = camera.len_px(body.max_width_mm) / 2.0 + 1.0;
         let visible = px.iter().all(|p| {
             let inside = p[0] >= margin && p[1] >= margin && p[0] <= w - 1.0 - margin && p[1] <= h - 1.0 - margin;
-            let view_px = if spec.xray.pincushion_k1 != 0.0 { distort_point(*p, w as usize, h as usize, spec.xray.pincushion_k1) } else { *p };
+            let view_px =
+                if spec.xray.pincushion_k1 != 0.0 { distort_point(*p, w as usize, h as usize, spec.xray.pincushion_k1) } else { *p };
             let r = ((view_px[0] - (w - 1.0) / 2.0).powi(2) + (view_px[1] - (h - 1.0) / 2.0).powi(2)).sqrt();
             inside && (matches!(spec.view, View::Overhead | View::Visible) || spec.xray.field_of_view == 0.0 || r <= fov - margin)
         });
@@ -369,7 +456,9 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         depth_mm: scene.depth_mm,
         gait: scene.gait.name().to_string(),
         beta0_deg: match scene.gait {
-            crate::gait::Gait::Serpenoid { beta0_rad, .. } | crate::gait::Gait::StandingWave { beta0_rad, .. } => Some(beta0_rad.to_degrees()),
+            crate::gait::Gait::Serpenoid { beta0_rad, .. } | crate::gait::Gait::StandingWave { beta0_rad, .. } => {
+                Some(beta0_rad.to_degrees())
+            }
             _ => None,
         },
         coordinates: "undistorted image pixels (origin top-left, x right, y down)",
@@ -386,7 +475,13 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
 fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
     let mut t = String::new();
     t.push_str(&format!("# Written by `sandswim simulate {}`: a synthetic run with known truth (truth.json).\n", scene.path.display()));
-    t.push_str(&format!("fps = {}\nmm_per_px = {}\nview = \"{}\"\nbody_length_mm = {}\n", scene.fps, spec.mm_per_px, spec.view.name(), scene.body.length_mm));
+    t.push_str(&format!(
+        "fps = {}\nmm_per_px = {}\nview = \"{}\"\nbody_length_mm = {}\n",
+        scene.fps,
+        spec.mm_per_px,
+        spec.view.name(),
+        scene.body.length_mm
+    ));
     if spec.view == View::Overhead {
         // λ is not visible overhead: the experimenters supply it, as from the robot's calibration.
         t.push_str(&format!("wavelength_mm = {:.3}\nmarkers = [\"head\", \"tail\"]\n", m.wavelength_mm));
@@ -425,7 +520,10 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
 mod tests {
     use super::*;
 
-    const DEM: &str = "name = \"k\"\nbody = \"sandfish\"\ntier = \"dem\"\ncycles = 2\nfps = 50\n[gait]\nkind = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = 2.0\n[medium]\nname = \"glass-3mm\"\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n[[view]]\nkind = \"xray-sagittal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n";
+    const DEM: &str = "name = \"k\"\nbody = \"sandfish\"\ntier = \"dem\"\ncycles = 2\nfps = 50\n[gait]\nkind \
+        = \"traveling-wave\"\namplitude_to_wavelength = 0.2\nperiods_on_body = 1.0\nfrequency_hz = 2.0\n[medium]\nname \
+        = \"glass-3mm\"\n[[view]]\nkind = \"xray-dorsal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n[[view]]\nkind \
+        = \"xray-sagittal\"\nwidth = 64\nheight = 64\nmm_per_px = 4\n";
 
     /// A finished DEM run is known by its views' truth.json of the same scene digest; another
     /// scene, a missing view or a run without a digest is not kept.

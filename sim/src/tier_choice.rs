@@ -43,7 +43,8 @@ pub struct AgreementRow {
 }
 
 impl AgreementRow {
-    pub const HEADER: &'static str = "body,segments,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
+    pub const HEADER: &'static str = "body,segments,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,\
+        bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
 
     /// The RFT's η relative to the DEM's, minus 1.
     pub fn difference(&self) -> f64 {
@@ -55,13 +56,30 @@ impl AgreementRow {
     }
 
     pub fn csv(&self) -> String {
-        format!("{},{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}", self.body, self.segments, self.medium, self.scene, self.label, self.eta_rft, self.eta_dem, self.difference(), self.agrees(), self.bl_rft, self.bl_dem, self.wall_rft_s, self.wall_dem_s, self.particles_dem)
+        format!(
+            "{},{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}",
+            self.body,
+            self.segments,
+            self.medium,
+            self.scene,
+            self.label,
+            self.eta_rft,
+            self.eta_dem,
+            self.difference(),
+            self.agrees(),
+            self.bl_rft,
+            self.bl_dem,
+            self.wall_rft_s,
+            self.wall_dem_s,
+            self.particles_dem
+        )
     }
 }
 
 /// Reads a tier-agreement table.
 pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, String> {
-    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)", path.display()))?;
+    let text =
+        std::fs::read_to_string(path).map_err(|e| format!("{}: {e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)", path.display()))?;
     parse_table(&text, path)
 }
 
@@ -78,12 +96,32 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String>
         .filter(|(_, l)| !l.trim().is_empty())
         .map(|(i, l)| {
             let f: Vec<&str> = l.split(',').collect();
-            let bad = || format!("{}: line {}: expected {} fields of numbers where the header has them", path.display(), i + 2, AgreementRow::HEADER.split(',').count());
+            let bad = || {
+                format!(
+                    "{}: line {}: expected {} fields of numbers where the header has them",
+                    path.display(),
+                    i + 2,
+                    AgreementRow::HEADER.split(',').count()
+                )
+            };
             if f.len() != 14 {
                 return Err(bad());
             }
             let n = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
-            Ok(AgreementRow { body: f[0].into(), segments: f[1].parse().map_err(|_| bad())?, medium: f[2].into(), scene: f[3].into(), label: f[4].into(), eta_rft: n(5)?, eta_dem: n(6)?, bl_rft: n(9)?, bl_dem: n(10)?, wall_rft_s: n(11)?, wall_dem_s: n(12)?, particles_dem: f[13].parse().map_err(|_| bad())? })
+            Ok(AgreementRow {
+                body: f[0].into(),
+                segments: f[1].parse().map_err(|_| bad())?,
+                medium: f[2].into(),
+                scene: f[3].into(),
+                label: f[4].into(),
+                eta_rft: n(5)?,
+                eta_dem: n(6)?,
+                bl_rft: n(9)?,
+                bl_dem: n(10)?,
+                wall_rft_s: n(11)?,
+                wall_dem_s: n(12)?,
+                particles_dem: f[13].parse().map_err(|_| bad())?,
+            })
         })
         .collect()
 }
@@ -98,9 +136,23 @@ pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) 
     let worst = mine.iter().map(|r| r.difference()).fold(0.0f64, |a, d| if d.abs() > a.abs() { d } else { a });
     if mine.iter().all(|r| r.agrees()) {
         let scenes = if mine.len() == 1 { "the one scene".to_string() } else { format!("all {} scenes", mine.len()) };
-        (Tier::Rft, format!("the RFT's η is within {:.0} % of the DEM's on {scenes} of the {body} in {medium} run in both (worst {:+.1} %): the RFT", 100.0 * AGREES_WITHIN, 100.0 * worst))
+        (
+            Tier::Rft,
+            format!(
+                "the RFT's η is within {:.0} % of the DEM's on {scenes} of the {body} in {medium} run in both (worst {:+.1} %): the RFT",
+                100.0 * AGREES_WITHIN,
+                100.0 * worst
+            ),
+        )
     } else {
-        (Tier::Dem, format!("the RFT's η differs from the DEM's by up to {:+.0} % for the {body} in {medium} (more than {:.0} %): the DEM", 100.0 * worst, 100.0 * AGREES_WITHIN))
+        (
+            Tier::Dem,
+            format!(
+                "the RFT's η differs from the DEM's by up to {:+.0} % for the {body} in {medium} (more than {:.0} %): the DEM",
+                100.0 * worst,
+                100.0 * AGREES_WITHIN
+            ),
+        )
     }
 }
 
@@ -109,7 +161,20 @@ mod tests {
     use super::*;
 
     fn row(body: &str, rft: f64, dem: f64) -> AgreementRow {
-        AgreementRow { body: body.into(), segments: 50, medium: "glass-3mm".into(), scene: "s".into(), label: String::new(), eta_rft: rft, eta_dem: dem, bl_rft: 0.3, bl_dem: 0.3, wall_rft_s: 0.001, wall_dem_s: 900.0, particles_dem: 70_000 }
+        AgreementRow {
+            body: body.into(),
+            segments: 50,
+            medium: "glass-3mm".into(),
+            scene: "s".into(),
+            label: String::new(),
+            eta_rft: rft,
+            eta_dem: dem,
+            bl_rft: 0.3,
+            bl_dem: 0.3,
+            wall_rft_s: 0.001,
+            wall_dem_s: 900.0,
+            particles_dem: 70_000,
+        }
     }
 
     #[test]

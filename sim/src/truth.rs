@@ -163,7 +163,11 @@ pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Re
     };
     let (mut lo, mut hi) = (1e-4, 1.5);
     if ratio(hi) < target {
-        return Err(format!("A/λ = {target} is beyond what {} segments reach with a serpenoid gait (max {:.3})", body.segments(), ratio(hi)));
+        return Err(format!(
+            "A/λ = {target} is beyond what {} segments reach with a serpenoid gait (max {:.3})",
+            body.segments(),
+            ratio(hi)
+        ));
     }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);

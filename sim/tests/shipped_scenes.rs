@@ -28,7 +28,13 @@ fn every_shipped_scene_loads() {
         };
         assert!(!scenes.is_empty());
         for s in &scenes {
-            let tier = if name.ends_with("-rft") { Tier::Rft } else if name.ends_with("-dem") { Tier::Dem } else { Tier::Kinematic };
+            let tier = if name.ends_with("-rft") {
+                Tier::Rft
+            } else if name.ends_with("-dem") {
+                Tier::Dem
+            } else {
+                Tier::Kinematic
+            };
             assert_eq!(s.tier, tier, "{name}");
             if tier == Tier::Rft {
                 let law = s.medium.rft_law.as_ref().unwrap();
@@ -66,5 +72,14 @@ fn only_the_upper_amplitude_and_periods_sweeps_fold_the_body() {
         }
     }
     folded.sort();
-    assert_eq!(folded, ["sweep-amplitude-dem al0.3", "sweep-amplitude-dem al0.35", "sweep-amplitude-dem al0.4", "sweep-amplitude-dem al0.5", "sweep-periods-dem xi1.6"]);
+    assert_eq!(
+        folded,
+        [
+            "sweep-amplitude-dem al0.3",
+            "sweep-amplitude-dem al0.35",
+            "sweep-amplitude-dem al0.4",
+            "sweep-amplitude-dem al0.5",
+            "sweep-periods-dem xi1.6"
+        ]
+    );
 }

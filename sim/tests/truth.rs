@@ -2,9 +2,9 @@
 //! rendered body, measured from the rendered image alone; the body keeps its length; the same
 //! seed gives the same files.
 
+use sandswim_sim::centre_line::CentreLine;
 use sandswim_sim::render::xray::{body_coverage, MediumLook};
 use sandswim_sim::render::{Camera, XrayDorsal, XraySettings};
-use sandswim_sim::centre_line::CentreLine;
 use sandswim_sim::simulate::{motion, simulate};
 use sandswim_sim::Scene;
 use std::path::Path;
@@ -35,7 +35,11 @@ fn scene(text: &str) -> Scene {
 fn curvature_radius(a: [f64; 2], b: [f64; 2], c: [f64; 2]) -> f64 {
     let d = |p: [f64; 2], q: [f64; 2]| ((p[0] - q[0]).powi(2) + (p[1] - q[1]).powi(2)).sqrt();
     let cross = ((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])).abs();
-    if cross < 1e-12 { f64::INFINITY } else { d(a, b) * d(b, c) * d(c, a) / (2.0 * cross) }
+    if cross < 1e-12 {
+        f64::INFINITY
+    } else {
+        d(a, b) * d(b, c) * d(c, a) / (2.0 * cross)
+    }
 }
 
 /// Offset (px) along the normal of the centroid of the image's profile across the body at
@@ -75,7 +79,11 @@ fn centre_offsets(img: &dyn Fn(usize, usize) -> f64, st: &[[f64; 2]], half_width
                 }
             }
             if std::env::var("TRUTH_DEBUG").is_ok() && (m1 / m0).abs() > 0.045 {
-                eprintln!("station {i}: offset {:.3}, curvature radius {:.1} px (half-width {half_width_px:.1})", m1 / m0, curvature_radius(st[i - 2], st[i], st[i + 2]));
+                eprintln!(
+                    "station {i}: offset {:.3}, curvature radius {:.1} px (half-width {half_width_px:.1})",
+                    m1 / m0,
+                    curvature_radius(st[i - 2], st[i], st[i + 2])
+                );
             }
             m1 / m0
         })
@@ -100,7 +108,14 @@ fn check_centre_line(text: &str, range: std::ops::Range<usize>) {
     let m = motion(&s).unwrap();
     let spec = &s.views[0];
     let cam = Camera { width: spec.width, height: spec.height, mm_per_px: spec.mm_per_px, centre_mm: m.centre_mm };
-    let quiet = XraySettings { photons_per_px: 0.0, grain_texture: 0.0, blur_px: 0.0, vignetting: 0.0, field_of_view: 0.0, ..XraySettings::default() };
+    let quiet = XraySettings {
+        photons_per_px: 0.0,
+        grain_texture: 0.0,
+        blur_px: 0.0,
+        vignetting: 0.0,
+        field_of_view: 0.0,
+        ..XraySettings::default()
+    };
     let renderer = XrayDorsal::new(cam, quiet, MediumLook { grain_mm: 3.0, packing_fraction: 0.6 }, 1);
     let mut worst_cov: f64 = 0.0;
     let mut worst_img: f64 = 0.0;
@@ -134,7 +149,13 @@ fn check_centre_line(text: &str, range: std::ops::Range<usize>) {
 
 #[test]
 fn body_length_is_constant() {
-    for text in [SCENE.to_string(), SCENE.replace("body = \"sandfish\"", "body = \"robot\"").replace("amplitude_to_wavelength = 0.25", "amplitude_to_wavelength = 0.2\nkind = \"serpenoid\"").replace("mm_per_px = 0.5", "mm_per_px = 1.5")] {
+    for text in [
+        SCENE.to_string(),
+        SCENE
+            .replace("body = \"sandfish\"", "body = \"robot\"")
+            .replace("amplitude_to_wavelength = 0.25", "amplitude_to_wavelength = 0.2\nkind = \"serpenoid\"")
+            .replace("mm_per_px = 0.5", "mm_per_px = 1.5"),
+    ] {
         let s = scene(&text);
         let m = motion(&s).unwrap();
         let mut chords = Vec::new();
@@ -159,12 +180,17 @@ fn body_length_is_constant() {
 #[test]
 fn same_seed_same_files_other_seed_other_noise() {
     let tmp = tempfile::tempdir().unwrap();
-    let small = SCENE.replace("width = 400", "width = 160").replace("height = 400", "height = 160").replace("mm_per_px = 0.5", "mm_per_px = 1.2").replace("cycles = 1.0", "cycles = 0.2");
+    let small = SCENE
+        .replace("width = 400", "width = 160")
+        .replace("height = 400", "height = 160")
+        .replace("mm_per_px = 0.5", "mm_per_px = 1.2")
+        .replace("cycles = 1.0", "cycles = 0.2");
     let read = |dir: &Path| -> Vec<Vec<u8>> {
         let mut files: Vec<_> = std::fs::read_dir(dir.join("truth-test/xray-dorsal/frames")).unwrap().flatten().map(|e| e.path()).collect();
         files.sort();
         // truth.json but for the model's wall time, which is the one thing a rerun may change.
-        let mut truth: serde_json::Value = serde_json::from_slice(&std::fs::read(dir.join("truth-test/xray-dorsal/truth.json")).unwrap()).unwrap();
+        let mut truth: serde_json::Value =
+            serde_json::from_slice(&std::fs::read(dir.join("truth-test/xray-dorsal/truth.json")).unwrap()).unwrap();
         assert!(truth["model_wall_s"].as_f64().unwrap() >= 0.0);
         truth.as_object_mut().unwrap().remove("model_wall_s");
         files.iter().map(|f| std::fs::read(f).unwrap()).chain([serde_json::to_vec(&truth).unwrap()]).collect()
@@ -182,11 +208,13 @@ fn same_seed_same_files_other_seed_other_noise() {
 fn best_sinusoid_finds_a_turned_sampled_sine() {
     let (amp, lambda, turn) = (11.0, 83.0, 0.4f64);
     let (s, c) = turn.sin_cos();
-    let points: Vec<[f64; 2]> = (0..41).map(|i| {
-        let x = 1.1 * lambda * i as f64 / 40.0 - 30.0;
-        let y = amp * (std::f64::consts::TAU * x / lambda + 0.7).sin() + 5.0;
-        [c * x - s * y + 12.0, s * x + c * y - 3.0]
-    }).collect();
+    let points: Vec<[f64; 2]> = (0..41)
+        .map(|i| {
+            let x = 1.1 * lambda * i as f64 / 40.0 - 30.0;
+            let y = amp * (std::f64::consts::TAU * x / lambda + 0.7).sin() + 5.0;
+            [c * x - s * y + 12.0, s * x + c * y - 3.0]
+        })
+        .collect();
     let (a, l) = sandswim_sim::truth::best_sinusoid(&points, 1.1);
     assert!((a / amp - 1.0).abs() < 1e-6 && (l / lambda - 1.0).abs() < 1e-6, "A {a}, λ {l}");
 }
@@ -203,11 +231,14 @@ fn serpenoid_calibrated_to_the_asked_amplitude() {
 
 #[test]
 fn sagittal_view_shows_depth_and_entry() {
-    let text = SCENE.replace("kind = \"xray-dorsal\"", "kind = \"xray-sagittal\"").replace("heading_deg = 23", "heading_deg = 0\nentry_angle_deg = 20\ndepth_mm = 30");
+    let text = SCENE
+        .replace("kind = \"xray-dorsal\"", "kind = \"xray-sagittal\"")
+        .replace("heading_deg = 23", "heading_deg = 0\nentry_angle_deg = 20\ndepth_mm = 30");
     let tmp = tempfile::tempdir().unwrap();
     let s = scene(&text);
     simulate(&s, tmp.path(), &|| {}).unwrap();
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(tmp.path().join("truth-test/xray-sagittal/truth.json")).unwrap()).unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(tmp.path().join("truth-test/xray-sagittal/truth.json")).unwrap()).unwrap();
     let y = truth["midlines"]["y_px"].as_array().unwrap();
     let x = truth["midlines"]["x_px"].as_array().unwrap();
     // At the start the head is at the surface and the body lies on it; by the last frame the

@@ -16,9 +16,12 @@ pub struct FrameError {
 }
 
 pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<Vec<FrameError>, String> {
-    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(truth_json).map_err(|e| format!("{}: {e}", truth_json.display()))?).map_err(|e| format!("{}: {e}", truth_json.display()))?;
+    let truth: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(truth_json).map_err(|e| format!("{}: {e}", truth_json.display()))?)
+            .map_err(|e| format!("{}: {e}", truth_json.display()))?;
     let m = &truth["midlines"];
-    let col = |k: &str| -> Vec<f64> { m[k].as_array().map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()).unwrap_or_default() };
+    let col =
+        |k: &str| -> Vec<f64> { m[k].as_array().map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()).unwrap_or_default() };
     let (tf, tx, ty, tq) = (col("frame"), col("x_px"), col("y_px"), col("quality"));
     let mut truth_by_frame: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
     let mut whole: std::collections::BTreeMap<usize, bool> = Default::default();
@@ -34,7 +37,8 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
         if !flags.usable() {
             continue;
         }
-        let (f, x, y) = (r[0].parse::<usize>().unwrap_or(0), r[4].parse::<f64>().unwrap_or(f64::NAN), r[5].parse::<f64>().unwrap_or(f64::NAN));
+        let (f, x, y) =
+            (r[0].parse::<usize>().unwrap_or(0), r[4].parse::<f64>().unwrap_or(f64::NAN), r[5].parse::<f64>().unwrap_or(f64::NAN));
         rows.entry(f).or_default().push((x, y));
     }
     let line = |p: &[(f64, f64)]| p.windows(2).map(|w| ((w[1].0 - w[0].0).powi(2) + (w[1].1 - w[0].1).powi(2)).sqrt()).sum::<f64>();

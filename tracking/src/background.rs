@@ -65,7 +65,8 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
     let mut grid = block_medians(bg, fov, b, |_| true);
     let mut smooth = interpolate(&grid, gw, gh, b, w, h);
     let sigma = {
-        let mut resid: Vec<f32> = bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
+        let mut resid: Vec<f32> =
+            bg.data.iter().zip(&smooth).zip(fov).filter(|((_, s), f)| **f == 1 && s.is_finite()).map(|((a, s), _)| a - s).collect();
         crate::threshold::robust_sigma(&mut resid).max(1e-3)
     };
     let mut ghosted = vec![false; gw * gh];
@@ -82,8 +83,10 @@ pub fn deghost(bg: &Gray, sign: f32, fov: &[u8], suspect: Option<&[u8]>) -> (Gra
         smooth = interpolate(&grid, gw, gh, b, w, h);
     }
     // Blocks mostly outside the field of view (NaN) are left alone.
-    let limit = |i: usize| if ghosted[(i / w / b) * gw + (i % w) / b] && suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
-    let mut ghost: Vec<u8> = (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
+    let limit =
+        |i: usize| if ghosted[(i / w / b) * gw + (i % w) / b] && suspect.is_some_and(|s| s[i] >= 2) { 2.0 * sigma } else { 4.0 * sigma };
+    let mut ghost: Vec<u8> =
+        (0..w * h).map(|i| (fov[i] == 1 && smooth[i].is_finite() && sign * (bg.data[i] - smooth[i]) > limit(i)) as u8).collect();
     ghost = crate::morphology::dilate_r(&ghost, w, h, 2);
     let mut out = bg.clone();
     let mut n = 0;

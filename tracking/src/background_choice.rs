@@ -136,18 +136,43 @@ impl Survey {
     pub fn body_masks(&self, samples: &[Gray], fov: &[u8]) -> Vec<Vec<u8>> {
         let (w, h) = (self.level.w, self.level.h);
         use rayon::prelude::*;
-        bodies(samples, &self.level, fov, self.polarity.sign).into_par_iter().map(|(_, m)| m.map_or_else(|| vec![0u8; w * h], |m| crate::morphology::dilate_r(&m, w, h, 3))).collect()
+        bodies(samples, &self.level, fov, self.polarity.sign)
+            .into_par_iter()
+            .map(|(_, m)| m.map_or_else(|| vec![0u8; w * h], |m| crate::morphology::dilate_r(&m, w, h, 3)))
+            .collect()
     }
 
     /// `auto`'s choice: `temporal`, `spatial` or `none`, with the reason.
     pub fn choose(&self) -> (&'static str, String) {
         let held = self.held_fraction;
         if held <= HELD {
-            ("temporal", format!("the body moves: {:.0} % of its pixels are covered in over half the samples (a temporal median holds it from {:.0} %)", 100.0 * held, 100.0 * HELD))
+            (
+                "temporal",
+                format!(
+                    "the body moves: {:.0} % of its pixels are covered in over half the samples (a temporal median holds it from {:.0} %)",
+                    100.0 * held,
+                    100.0 * HELD
+                ),
+            )
         } else if self.field_spread_sigma < 2.0 {
-            ("none", format!("the body holds station ({:.0} % of its pixels covered in over half the samples) on a flat field (its large-scale level varies by {:.1} noise σ)", 100.0 * held, self.field_spread_sigma))
+            (
+                "none",
+                format!(
+                    "the body holds station ({:.0} % of its pixels covered in over half the samples) on a flat field (its \
+                large-scale level varies by {:.1} noise σ)",
+                    100.0 * held,
+                    self.field_spread_sigma
+                ),
+            )
         } else {
-            ("spatial", format!("the body holds station: {:.0} % of its pixels are covered in over half the samples, so a temporal median would hold the body itself", 100.0 * held))
+            (
+                "spatial",
+                format!(
+                    "the body holds station: {:.0} % of its pixels are covered in over half the samples, so a temporal median \
+                would hold the body itself",
+                    100.0 * held
+                ),
+            )
         }
     }
 }
@@ -158,7 +183,10 @@ fn body_mask(d: &[f32], fov: &[u8], w: usize, h: usize, bar: f32) -> Option<Vec<
     let mask: Vec<u8> = d.iter().zip(fov).map(|(v, &f)| (f == 1 && *v > bar) as u8).collect();
     let mask = crate::morphology::close(&mask, w, h);
     let (labels, comps) = label(&mask, w, h);
-    let best = crate::blob_shape::blob_shapes(&labels, w, &comps, d).into_iter().filter(|c| c.area >= 12 && c.area * 4 <= w * h).max_by(|a, b| a.score().total_cmp(&b.score()))?;
+    let best = crate::blob_shape::blob_shapes(&labels, w, &comps, d)
+        .into_iter()
+        .filter(|c| c.area >= 12 && c.area * 4 <= w * h)
+        .max_by(|a, b| a.score().total_cmp(&b.score()))?;
     let m: Vec<u8> = labels.iter().map(|&l| (l == best.label) as u8).collect();
     Some(crate::morphology::dilate(&m, w, h))
 }

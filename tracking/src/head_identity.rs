@@ -112,7 +112,11 @@ pub fn decide(cues: &[FrameCue], links: &[i8], segments: usize) -> Vec<SegmentVo
             if decided[i] || out[i].certain {
                 continue;
             }
-            let neighbour = if pass == 0 { i.checked_sub(1).filter(|&j| links.get(j) == Some(&1)) } else { Some(i + 1).filter(|&j| j < out.len() && links.get(i) == Some(&1)) };
+            let neighbour = if pass == 0 {
+                i.checked_sub(1).filter(|&j| links.get(j) == Some(&1))
+            } else {
+                Some(i + 1).filter(|&j| j < out.len() && links.get(i) == Some(&1))
+            };
             if let Some(j) = neighbour.filter(|&j| decided[j] || out[j].certain) {
                 out[i].flip = out[j].flip;
                 out[i].certain = out[j].certain;
@@ -128,12 +132,15 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
     let tapers: Vec<f64> = cues.iter().filter_map(|c| c.taper).collect();
     let taper = if tapers.is_empty() { 0.0 } else { tapers.iter().sum::<f64>() / tapers.len() as f64 };
     // Head-first travel: each step of the centroid along the direction station 0 lies in.
-    let motion_bl: f64 = cues.windows(2).map(|w| {
-        let d = [w[1].centroid[0] - w[0].centroid[0], w[1].centroid[1] - w[0].centroid[1]];
-        let u = w[0].toward_first;
-        let ul = u[0].hypot(u[1]).max(1e-9);
-        (d[0] * u[0] + d[1] * u[1]) / ul / w[0].length
-    }).sum();
+    let motion_bl: f64 = cues
+        .windows(2)
+        .map(|w| {
+            let d = [w[1].centroid[0] - w[0].centroid[0], w[1].centroid[1] - w[0].centroid[1]];
+            let u = w[0].toward_first;
+            let ul = u[0].hypot(u[1]).max(1e-9);
+            (d[0] * u[0] + d[1] * u[1]) / ul / w[0].length
+        })
+        .sum();
     // The wave: for each pair a = y(s), b = y(s + a tenth), b lagging a by φ,
     // Σ (a_t b_{t+1} − b_t a_{t+1}) ∝ sin φ > 0. Its coherence: the sum over the sum of the
     // terms' magnitudes.
@@ -148,7 +155,15 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
     }
     let wave = if mag > 0.0 { sum / mag } else { 0.0 };
     let pairs = cues.len().saturating_sub(1);
-    let vote = |v: f64, bar: f64| if v > bar { 1i8 } else if v < -bar { -1 } else { 0 };
+    let vote = |v: f64, bar: f64| {
+        if v > bar {
+            1i8
+        } else if v < -bar {
+            -1
+        } else {
+            0
+        }
+    };
     let taper_vote = vote(taper, TAPER_VOTE);
     let motion_vote = vote(motion_bl, MOTION_VOTE);
     let wave_vote = if pairs >= 8 { vote(wave, WAVE_VOTE) } else { 0 };
@@ -158,11 +173,23 @@ fn votes(cues: &[FrameCue], offset: usize) -> SegmentVotes {
     let cast: Vec<i8> = [taper_vote, motion_vote, wave_vote].into_iter().filter(|&v| v != 0).collect();
     let agree = cast.windows(2).all(|w| w[0] == w[1]);
     let (flip, certain, why) = if cast.is_empty() {
-        (false, false, if cues.is_empty() { "no usable line".to_string() } else { "no cue: the body neither moved, tapered nor undulated clearly".to_string() })
+        (
+            false,
+            false,
+            if cues.is_empty() {
+                "no usable line".to_string()
+            } else {
+                "no cue: the body neither moved, tapered nor undulated clearly".to_string()
+            },
+        )
     } else if score == 0 {
         (false, false, "the cues cancel".to_string())
     } else if agree {
-        (score < 0, true, format!("{} cue{} agree{}", cast.len(), if cast.len() == 1 { "" } else { "s" }, if cast.len() == 1 { "s" } else { "" }))
+        (
+            score < 0,
+            true,
+            format!("{} cue{} agree{}", cast.len(), if cast.len() == 1 { "" } else { "s" }, if cast.len() == 1 { "s" } else { "" }),
+        )
     } else {
         (score < 0, false, "the cues disagree: the wave (weight 3), motion (2) and taper (1) decide by weight".to_string())
     };

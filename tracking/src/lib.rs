@@ -25,6 +25,5 @@ pub mod spatial_background;
 pub mod threshold;
 pub mod track;
 
-
 pub use midline::{Method, Midline};
 pub use track::{track_run, TrackOptions, TrackSummary};

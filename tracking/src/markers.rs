@@ -54,7 +54,16 @@ pub fn find_markers(seg: &Segmenter, frame: &Gray, max: usize) -> Vec<MarkerHit>
 pub fn associate(prev: &[Option<[f64; 2]>], hits: &[MarkerHit]) -> Vec<Option<[f64; 2]>> {
     let n = prev.len();
     let mut best: (f64, Vec<Option<usize>>) = (f64::MAX, vec![None; n]);
-    fn rec(i: usize, n: usize, used: &mut Vec<bool>, cur: &mut Vec<Option<usize>>, prev: &[Option<[f64; 2]>], hits: &[MarkerHit], cost: f64, best: &mut (f64, Vec<Option<usize>>)) {
+    fn rec(
+        i: usize,
+        n: usize,
+        used: &mut Vec<bool>,
+        cur: &mut Vec<Option<usize>>,
+        prev: &[Option<[f64; 2]>],
+        hits: &[MarkerHit],
+        cost: f64,
+        best: &mut (f64, Vec<Option<usize>>),
+    ) {
         if i == n {
             // Prefer assigning more markers: a missing one costs as much as a large jump.
             if cost < best.0 {

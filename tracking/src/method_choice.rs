@@ -30,14 +30,21 @@ pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Meth
             Some((a.length(), b.length(), d / hw))
         })
         .collect();
-    let (lm, ls, mut apart): (Vec<f64>, Vec<f64>, Vec<f64>) = (found.iter().map(|f| f.0).collect(), found.iter().map(|f| f.1).collect(), found.iter().map(|f| f.2).collect());
+    let (lm, ls, mut apart): (Vec<f64>, Vec<f64>, Vec<f64>) =
+        (found.iter().map(|f| f.0).collect(), found.iter().map(|f| f.1).collect(), found.iter().map(|f| f.2).collect());
     if lm.len() < 3 {
         return (Method::Model, format!("auto: the model (only {} sampled frames with a body to compare the methods on)", lm.len()));
     }
     let (cm, cs) = (cv(&lm), cv(&ls));
     apart.sort_by(|a, b| a.total_cmp(b));
     let strays = apart[apart.len() / 2];
-    let numbers = format!("the model's stations lie {strays:.2} half-widths from the skeleton's line (median over {} sampled frames), its length varies by {:.1} %, the skeleton's by {:.1} %", apart.len(), 100.0 * cm, 100.0 * cs);
+    let numbers = format!(
+        "the model's stations lie {strays:.2} half-widths from the skeleton's line (median over {} sampled frames), its \
+        length varies by {:.1} %, the skeleton's by {:.1} %",
+        apart.len(),
+        100.0 * cm,
+        100.0 * cs
+    );
     // Straying alone is not enough: in noise the skeleton's own line wanders (the model, fitted
     // to the whole cross-section, is the steadier one there).
     if (strays > 0.25 && cm > cs) || (cm > 0.03 && cm > 2.0 * cs) {

@@ -185,7 +185,11 @@ mod tests {
                     for dy in -(r as isize)..=r as isize {
                         for dx in -(r as isize)..=r as isize {
                             let (xx, yy) = (x as isize + dx, y as isize + dy);
-                            let v = if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize { None } else { Some(m[yy as usize * w + xx as usize] == 1) };
+                            let v = if xx < 0 || yy < 0 || xx >= w as isize || yy >= h as isize {
+                                None
+                            } else {
+                                Some(m[yy as usize * w + xx as usize] == 1)
+                            };
                             any |= v == Some(true);
                             all &= v.unwrap_or(true);
                         }

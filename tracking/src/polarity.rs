@@ -35,9 +35,21 @@ impl PolarityEvidence {
 
     pub fn note(&self) -> String {
         if self.detected {
-            format!("{} (detected: strongest {} blob {:.0}, {} blob {:.0} grey levels × px)", self.name(), if self.sign > 0.0 { "light" } else { "dark" }, self.score(self.sign), if self.sign > 0.0 { "dark" } else { "light" }, self.score(-self.sign))
+            format!(
+                "{} (detected: strongest {} blob {:.0}, {} blob {:.0} grey levels × px)",
+                self.name(),
+                if self.sign > 0.0 { "light" } else { "dark" },
+                self.score(self.sign),
+                if self.sign > 0.0 { "dark" } else { "light" },
+                self.score(-self.sign)
+            )
         } else {
-            format!("{} (the view's default: light blobs {:.0} and dark blobs {:.0} too even to tell)", self.name(), self.light_score, self.dark_score)
+            format!(
+                "{} (the view's default: light blobs {:.0} and dark blobs {:.0} too even to tell)",
+                self.name(),
+                self.light_score,
+                self.dark_score
+            )
         }
     }
 

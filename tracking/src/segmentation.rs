@@ -6,13 +6,13 @@
 
 use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal_quantile};
 use crate::background_choice::{survey, BackgroundPlan};
-use crate::polarity::PolarityEvidence;
 use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
-use sandswim_core::Flags;
 use crate::gray::{Gray, Rect};
 use crate::morphology::{close, close_r, dilate, fill_holes};
+use crate::polarity::PolarityEvidence;
 use crate::threshold::robust_sigma;
+use sandswim_core::Flags;
 use sandswim_ingest::run_config::{BackgroundChoice, Polarity};
 use sandswim_ingest::View;
 
@@ -103,7 +103,11 @@ impl Segmentation {
     /// Whether the image point (rounded to its pixel) lies in the body's mask.
     pub fn in_mask(&self, x: f64, y: f64) -> bool {
         let (lx, ly) = ((x - self.roi.x0 as f64).round(), (y - self.roi.y0 as f64).round());
-        lx >= 0.0 && ly >= 0.0 && (lx as usize) < self.w() && (ly as usize) < self.h() && self.mask[ly as usize * self.w() + lx as usize] == 1
+        lx >= 0.0
+            && ly >= 0.0
+            && (lx as usize) < self.w()
+            && (ly as usize) < self.h()
+            && self.mask[ly as usize * self.w() + lx as usize] == 1
     }
     pub fn h(&self) -> usize {
         self.roi.height()
@@ -202,8 +206,14 @@ fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
 fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     let (w, rw, rh) = (img.w, r.width(), r.height());
     let at = |x: usize, y: usize| sign * (img.data[(r.y0 + y) * w + r.x0 + x] - bg.data[(r.y0 + y) * w + r.x0 + x]);
-    let t: Vec<f32> = (0..rh).flat_map(|y| (0..rw).map(move |x| (y, x))).map(|(y, x)| 0.25 * (at(x.saturating_sub(1), y) + 2.0 * at(x, y) + at((x + 1).min(rw - 1), y))).collect();
-    (0..rh).flat_map(|y| (0..rw).map(move |x| (y, x))).map(|(y, x)| 0.25 * (t[y.saturating_sub(1) * rw + x] + 2.0 * t[y * rw + x] + t[(y + 1).min(rh - 1) * rw + x])).collect()
+    let t: Vec<f32> = (0..rh)
+        .flat_map(|y| (0..rw).map(move |x| (y, x)))
+        .map(|(y, x)| 0.25 * (at(x.saturating_sub(1), y) + 2.0 * at(x, y) + at((x + 1).min(rw - 1), y)))
+        .collect();
+    (0..rh)
+        .flat_map(|y| (0..rw).map(move |x| (y, x)))
+        .map(|(y, x)| 0.25 * (t[y.saturating_sub(1) * rw + x] + 2.0 * t[y * rw + x] + t[(y + 1).min(rh - 1) * rw + x]))
+        .collect()
 }
 
 fn percentile(values: &mut [f32], q: f64) -> f32 {
@@ -219,7 +229,13 @@ impl Segmenter {
     /// Builds the run's model from frames sampled across it: polarity and the background as
     /// `choice` says (`auto`: chosen by [`crate::background_choice`]); `empty_field` is the
     /// frame of the empty field where `choice` names one.
-    pub fn from_samples(samples: &[Gray], polarity: Polarity, view: View, choice: &BackgroundChoice, empty_field: Option<&Gray>) -> Result<Segmenter, String> {
+    pub fn from_samples(
+        samples: &[Gray],
+        polarity: Polarity,
+        view: View,
+        choice: &BackgroundChoice,
+        empty_field: Option<&Gray>,
+    ) -> Result<Segmenter, String> {
         if samples.is_empty() {
             return Err("no frames to build a background from".into());
         }
@@ -303,7 +319,8 @@ impl Segmenter {
         // masks found against it miss it; each sample's body found against the field's
         // large-scale level (the survey's) is masked out as well, every round, and the pixels it
         // never uncovers are filled from around them.
-        let still: Option<Vec<(Rect, Vec<u8>)>> = (kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
+        let still: Option<Vec<(Rect, Vec<u8>)>> =
+            (kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
         for round in 0..4 {
             // How many samples' bodies (grown) cover each pixel.
             let mut covered = vec![0u16; w * h];
@@ -315,7 +332,11 @@ impl Segmenter {
                     let s = seg.segment(f, *roi, &Continuity::default());
                     let this = *roi;
                     *roi = match &s.body {
-                        Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16, w, h),
+                        Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(
+                            ((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16,
+                            w,
+                            h,
+                        ),
                         None => Rect::full(w, h),
                     };
                     (this, grown_body(&s))
@@ -327,7 +348,9 @@ impl Segmenter {
             if let Some(extra) = &still {
                 masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
             }
-            let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1;
+            let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| {
+                x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1
+            };
             for m in &masks {
                 for y in m.0.y0..m.0.y1 {
                     for x in m.0.x0..m.0.x1 {
@@ -366,7 +389,13 @@ impl Segmenter {
             let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
             if round == 0 && suspect.iter().any(|&v| v > 0) {
                 let plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), sign, &polarity_note, view);
-                beside_ghost = Some(samples.par_iter().zip(&rois).map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default())))).collect());
+                beside_ghost = Some(
+                    samples
+                        .par_iter()
+                        .zip(&rois)
+                        .map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default()))))
+                        .collect(),
+                );
             }
             let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
             seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
@@ -395,7 +424,8 @@ impl Segmenter {
         let mut tail = Vec::new();
         let mut sig = Vec::new();
         for s in samples.iter().step_by((samples.len() / 8).max(1)) {
-            let mut d: Vec<f32> = signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
+            let mut d: Vec<f32> =
+                signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
             let mut copy = d.clone();
             sig.push(robust_sigma(&mut copy));
             tail.push(percentile(&mut d, 0.998));
@@ -403,7 +433,22 @@ impl Segmenter {
         let median = |v: &mut Vec<f32>| percentile(v, 0.5);
         let (peak, noise_sigma) = (median(&mut tail).max(0.0), median(&mut sig).max(1e-3));
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
-        Segmenter { w, h, background, gain, sign, fov, fov_edge, noise_sigma, peak, threshold, low_threshold: threshold, polarity_note: polarity_note.to_string(), plan: BackgroundPlan::default(), polarity: None }
+        Segmenter {
+            w,
+            h,
+            background,
+            gain,
+            sign,
+            fov,
+            fov_edge,
+            noise_sigma,
+            peak,
+            threshold,
+            low_threshold: threshold,
+            polarity_note: polarity_note.to_string(),
+            plan: BackgroundPlan::default(),
+            polarity: None,
+        }
     }
 
     /// Lowers the mask's level (to a fifth of the body's contrast, at least 4 noise σ) where the
@@ -415,7 +460,9 @@ impl Segmenter {
         if low >= self.threshold {
             return self;
         }
-        let extent = |seg: &Segmenter, g: &Gray| seg.segment(g, Rect::full(seg.w, seg.h), &Continuity::default()).body.map(|b| ((b.x1 - b.x0).max(b.y1 - b.y0) + 1) as f64);
+        let extent = |seg: &Segmenter, g: &Gray| {
+            seg.segment(g, Rect::full(seg.w, seg.h), &Continuity::default()).body.map(|b| ((b.x1 - b.x0).max(b.y1 - b.y0) + 1) as f64)
+        };
         let mut lowered = self.clone();
         lowered.low_threshold = low;
         let picked: Vec<&Gray> = samples.iter().step_by((samples.len() / 9).max(1)).collect();
@@ -462,13 +509,15 @@ impl Segmenter {
         }
         // Shapes, where there is a choice: the body is the strong elongated blob, not the
         // largest (a dark corner, the tank's edge, debris).
-        let shapes = if comps.len() > 1 {
-            blob_shapes(&labels, rw, &comps, &diff)
-        } else {
-            Vec::new()
-        };
+        let shapes = if comps.len() > 1 { blob_shapes(&labels, rw, &comps, &diff) } else { Vec::new() };
         let shape_of = |c: &Component| shapes.iter().find(|s| s.label == c.label).copied();
-        let most_body_like = || comps.iter().max_by(|a, b| shape_of(a).map_or(0.0, |s| s.score()).total_cmp(&shape_of(b).map_or(0.0, |s| s.score()))).unwrap_or(&comps[0]).clone();
+        let most_body_like = || {
+            comps
+                .iter()
+                .max_by(|a, b| shape_of(a).map_or(0.0, |s| s.score()).total_cmp(&shape_of(b).map_or(0.0, |s| s.score())))
+                .unwrap_or(&comps[0])
+                .clone()
+        };
         // Continuity: the blob nearest the last centroid among those of plausible size.
         let chosen = match (prev.centroid, prev.area) {
             (Some((px, py)), Some(a)) => comps
@@ -538,7 +587,8 @@ impl Segmenter {
                 }
             }
             if row_n > 0 {
-                let (first, last) = (mrow.iter().position(|&m| m == 1).unwrap_or(0), rw - 1 - mrow.iter().rev().position(|&m| m == 1).unwrap_or(0));
+                let (first, last) =
+                    (mrow.iter().position(|&m| m == 1).unwrap_or(0), rw - 1 - mrow.iter().rev().position(|&m| m == 1).unwrap_or(0));
                 let sides = (roi.x0 + first == 0) as usize + (roi.x0 + last + 1 == self.w) as usize;
                 // The field's edge band is a few pixels deep: a crossing body lights about a
                 // third of its pixels per row crossed.
@@ -596,7 +646,9 @@ fn union(a: &(Rect, Vec<u8>), b: &(Rect, Vec<u8>)) -> (Rect, Vec<u8>) {
 
 /// The closest pixels of two labelled components (brute force over their boundary samples).
 fn nearest_pair(labels: &[u32], w: usize, h: usize, a: u32, b: u32) -> Option<((usize, usize), (usize, usize))> {
-    let pts = |l: u32| -> Vec<(usize, usize)> { (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| labels[y * w + x] == l).step_by(1).collect() };
+    let pts = |l: u32| -> Vec<(usize, usize)> {
+        (0..h).flat_map(|y| (0..w).map(move |x| (x, y))).filter(|&(x, y)| labels[y * w + x] == l).step_by(1).collect()
+    };
     let (pa, pb) = (pts(a), pts(b));
     let step_a = (pa.len() / 400).max(1);
     let step_b = (pb.len() / 400).max(1);

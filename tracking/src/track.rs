@@ -2,7 +2,6 @@
 //! what cannot be trusted, and stream `midlines.csv` (or `markers.csv` for marker-only runs)
 //! — memory bounded by the frames buffered to settle orientation, not by the video's length.
 
-use sandswim_core::Flags;
 use crate::gray::{Gray, Rect};
 use crate::head_identity::{FrameCue, SegmentVotes};
 use crate::head_tail::{align, taper_score};
@@ -10,6 +9,7 @@ use crate::markers::{associate, find_markers};
 use crate::midline::{Method, Midline, MidlineExtractor};
 use crate::segmentation::{Continuity, Segmenter};
 use sandswim_core::atomic_file::write_atomic;
+use sandswim_core::Flags;
 use sandswim_ingest::{Calibration, Frame, RunFolder, View};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -92,7 +92,16 @@ pub struct Tracked {
 impl Tracked {
     /// A copy without the frame's image (the image is not copied).
     fn without_image(&self) -> Tracked {
-        Tracked { index: self.index, t_s: self.t_s, line: self.line.clone(), flags: self.flags, centroid: self.centroid, taper: self.taper, station_quality: self.station_quality.clone(), image: None }
+        Tracked {
+            index: self.index,
+            t_s: self.t_s,
+            line: self.line.clone(),
+            flags: self.flags,
+            centroid: self.centroid,
+            taper: self.taper,
+            station_quality: self.station_quality.clone(),
+            image: None,
+        }
     }
 }
 
@@ -138,7 +147,20 @@ impl Sink {
             }
             None => {
                 for i in 0..k {
-                    self.csv.write_record(&[t.index.to_string(), format!("{:.6}", t.t_s), i.to_string(), String::new(), String::new(), String::new(), String::new(), String::new(), "0".into(), flags.clone()]).map_err(err)?;
+                    self.csv
+                        .write_record(&[
+                            t.index.to_string(),
+                            format!("{:.6}", t.t_s),
+                            i.to_string(),
+                            String::new(),
+                            String::new(),
+                            String::new(),
+                            String::new(),
+                            String::new(),
+                            "0".into(),
+                            flags.clone(),
+                        ])
+                        .map_err(err)?;
                 }
             }
         }
@@ -183,7 +205,8 @@ impl Sink {
 pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>) -> Result<Vec<Frame>, String> {
     let n = folder.open_source().map_err(|e| e.to_string())?.len_hint().unwrap_or(0);
     let stride = (n / BACKGROUND_SAMPLES).max(1);
-    let mut out: Vec<Frame> = folder.frames(calibration).map_err(|e| e.to_string())?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
+    let mut out: Vec<Frame> =
+        folder.frames(calibration).map_err(|e| e.to_string())?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
     // Unknown length: thin to the wanted count.
     if out.len() > 2 * BACKGROUND_SAMPLES {
         let keep = crate::background::sample_indices(out.len(), BACKGROUND_SAMPLES);
@@ -197,7 +220,8 @@ pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>)
 pub fn segmenter_for(folder: &RunFolder, calibration: Option<&Calibration>, grays: &[Gray]) -> Result<Segmenter, String> {
     let empty = match &folder.config.background {
         sandswim_ingest::run_config::BackgroundChoice::File(path) => {
-            let (w, h, pixels) = sandswim_ingest::image_sequence::decode_image_file(path).map_err(|e| format!("background = \"{}\": {e} (expected an image of the empty field)", path.display()))?;
+            let (w, h, pixels) = sandswim_ingest::image_sequence::decode_image_file(path)
+                .map_err(|e| format!("background = \"{}\": {e} (expected an image of the empty field)", path.display()))?;
             let mut frame = Frame { index: 0, t_s: 0.0, width: w, height: h, pixels };
             if let Some(c) = calibration {
                 c.undistort(&mut frame).map_err(|e| format!("background = \"{}\": {e}", path.display()))?;
@@ -206,16 +230,25 @@ pub fn segmenter_for(folder: &RunFolder, calibration: Option<&Calibration>, gray
         }
         _ => None,
     };
-    Segmenter::from_samples(grays, folder.config.polarity, folder.config.view, &folder.config.background, empty.as_ref())
-        .map_err(|e| match &folder.config.background {
+    Segmenter::from_samples(grays, folder.config.polarity, folder.config.view, &folder.config.background, empty.as_ref()).map_err(|e| {
+        match &folder.config.background {
             sandswim_ingest::run_config::BackgroundChoice::File(p) => format!("{e} ({})", p.display()),
             _ => e,
-        })
+        }
+    })
 }
 
 /// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
 /// them while it checks the run's frames), `out` the run's output folder.
-pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, samples: &[Frame], out: &Path, opts: &TrackOptions, tick: &(dyn Fn() + Sync)) -> Result<TrackSummary, String> {
+pub fn track_run(
+    folder: &RunFolder,
+    calibration: Option<&Calibration>,
+    mm_per_px: f64,
+    samples: &[Frame],
+    out: &Path,
+    opts: &TrackOptions,
+    tick: &(dyn Fn() + Sync),
+) -> Result<TrackSummary, String> {
     let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let segmenter = segmenter_for(folder, calibration, &grays)?;
@@ -247,7 +280,9 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     summary.mode = "midline".into();
     let n_hint = folder.open_source().ok().and_then(|s| s.len_hint());
     let overlay_at: Vec<usize> = match n_hint {
-        Some(n) if opts.overlay_frames > 0 => (0..opts.overlay_frames).map(|i| (i * n.saturating_sub(1)) / (opts.overlay_frames - 1).max(1)).collect(),
+        Some(n) if opts.overlay_frames > 0 => {
+            (0..opts.overlay_frames).map(|i| (i * n.saturating_sub(1)) / (opts.overlay_frames - 1).max(1)).collect()
+        }
         _ => (0..opts.overlay_frames).map(|i| i * 50).collect(),
     };
     let overlay_dir = out.join("overlay");
@@ -262,11 +297,31 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
         let p = out.join("overlay.avi");
         let fourcc = opencv::videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').map_err(|e| e.message)?;
         let size = opencv::core::Size::new(segmenter.w as i32, segmenter.h as i32);
-        Some(opencv::videoio::VideoWriter::new_with_backend(p.to_str().unwrap_or("overlay.avi"), opencv::videoio::CAP_FFMPEG, fourcc, folder.config.fps.min(60.0), size, true).map_err(|e| e.message)?)
+        Some(
+            opencv::videoio::VideoWriter::new_with_backend(
+                p.to_str().unwrap_or("overlay.avi"),
+                opencv::videoio::CAP_FFMPEG,
+                fourcc,
+                folder.config.fps.min(60.0),
+                size,
+                true,
+            )
+            .map_err(|e| e.message)?,
+        )
     } else {
         None
     };
-    let mut sink = Sink { csv, path: csv_path.clone(), video, overlay_dir, overlay_at: overlay_at.clone(), overlays: Vec::new(), mm_per_px, stations: opts.stations, written: Vec::new() };
+    let mut sink = Sink {
+        csv,
+        path: csv_path.clone(),
+        video,
+        overlay_dir,
+        overlay_at: overlay_at.clone(),
+        overlays: Vec::new(),
+        mm_per_px,
+        stations: opts.stations,
+        written: Vec::new(),
+    };
 
     let (w, h) = (segmenter.w, segmenter.h);
     let sagittal = folder.config.view == View::XraySagittal;
@@ -296,7 +351,16 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
         }
         batch
     };
-    let mut emitter = Emitter { last_line: None, gap: 0, all_lengths: Vec::new(), cues: Vec::new(), line_segments: Vec::new(), links: Vec::new(), segment: 0, sink: &mut sink };
+    let mut emitter = Emitter {
+        last_line: None,
+        gap: 0,
+        all_lengths: Vec::new(),
+        cues: Vec::new(),
+        line_segments: Vec::new(),
+        links: Vec::new(),
+        segment: 0,
+        sink: &mut sink,
+    };
     let mut read = 0usize;
     let mut batch = read_batch(&mut frames, &mut read);
     let mut done: Option<Vec<Vec<Tracked>>> = None;
@@ -320,7 +384,8 @@ pub fn track_run(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
                 },
             )
         } else {
-            let tracked: Vec<Vec<Tracked>> = vec![batch.iter().enumerate().map(|(i, fr)| single.step(fr, i.checked_sub(1).map(|j| &batch[j]))).collect()];
+            let tracked: Vec<Vec<Tracked>> =
+                vec![batch.iter().enumerate().map(|(i, fr)| single.step(fr, i.checked_sub(1).map(|j| &batch[j]))).collect()];
             emitter.take(tracked)?;
             (Vec::new(), (read_batch(&mut frames, &mut read), Ok(())))
         };
@@ -486,7 +551,13 @@ fn centre(p: &[[f64; 2]]) -> [f64; 2] {
 /// Rewrites the as-tracked rows at `tmp` head first: the frames of a segment whose verdict
 /// flips have their stations' coordinates reversed, those of an uncertain one the
 /// `head-uncertain` flag; counts the frames into `summary`. Returns the new file (in `out`).
-fn orient_rows(tmp: &Path, out: &Path, line_segments: &[u32], verdicts: &[SegmentVotes], summary: &mut TrackSummary) -> Result<tempfile::NamedTempFile, String> {
+fn orient_rows(
+    tmp: &Path,
+    out: &Path,
+    line_segments: &[u32],
+    verdicts: &[SegmentVotes],
+    summary: &mut TrackSummary,
+) -> Result<tempfile::NamedTempFile, String> {
     let err = |e: csv::Error| format!("{}: {e}", tmp.display());
     let mut reader = csv::Reader::from_path(tmp).map_err(err)?;
     let header = reader.headers().map_err(err)?.clone();
@@ -514,7 +585,9 @@ fn orient_rows(tmp: &Path, out: &Path, line_segments: &[u32], verdicts: &[Segmen
         let k = frame.len();
         for i in 0..k {
             let (own, src) = (&frame[i], &frame[if flip { k - 1 - i } else { i }]);
-            writer.write_record([&own[0], &own[1], &own[2], &own[3], &src[4], &src[5], &src[6], &src[7], &src[8], names.as_str()]).map_err(|e| e.to_string())?;
+            writer
+                .write_record([&own[0], &own[1], &own[2], &own[3], &src[4], &src[5], &src[6], &src[7], &src[8], names.as_str()])
+                .map_err(|e| e.to_string())?;
         }
         // A repeated frame counts as tracked where the frame it repeats was (it is left out of
         // fits: it holds no new capture).
@@ -657,7 +730,16 @@ impl<'a> Follower<'a> {
             None
         };
         let station_quality = line.as_ref().map(|l| station_quality(&seg, l, self.segmenter.low_threshold)).unwrap_or_default();
-        let t = Tracked { index: frame.index, t_s: frame.t_s, line, flags, centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)), taper, station_quality, image };
+        let t = Tracked {
+            index: frame.index,
+            t_s: frame.t_s,
+            line,
+            flags,
+            centroid: seg.body.as_ref().map(|b| (b.cx, b.cy)),
+            taper,
+            station_quality,
+            image,
+        };
         self.last = Some(t.without_image());
         t
     }
@@ -680,7 +762,11 @@ fn diagnose(s: &mut TrackSummary, seg: &Segmenter) -> Option<String> {
     if s.frames_tracked > 0 && s.frames_cut == s.frames_tracked {
         // Every tracked line runs out of the frame: lengths, λ and ξ would all come out short.
         s.unusable = true;
-        return Some(format!("the animal never fully appears: its body runs out of the frame's border or the field's edge in every one of the {} frames tracked; use a recording where it is whole in view for part of the run", s.frames_tracked));
+        return Some(format!(
+            "the animal never fully appears: its body runs out of the frame's border or the field's edge in every one of \
+            the {} frames tracked; use a recording where it is whole in view for part of the run",
+            s.frames_tracked
+        ));
     }
     if s.frames_tracked * 2 >= s.frames {
         return None;
@@ -688,10 +774,15 @@ fn diagnose(s: &mut TrackSummary, seg: &Segmenter) -> Option<String> {
     let c = |k: &str| s.flag_counts.get(k).copied().unwrap_or(0);
     let n = s.frames;
     let hint = if c("no-body") * 2 > n && seg.peak <= 1e-3 && seg.noise_sigma <= 1e-3 {
-        format!("segmentation: the frames hold no image — every sampled pixel is the same grey level ({:.0}): a black or blank video, or the camera's cap on", seg.background.data.first().copied().unwrap_or(0.0))
+        format!(
+            "segmentation: the frames hold no image — every sampled pixel is the same grey level ({:.0}): a black or blank video, or \
+            the camera's cap on",
+            seg.background.data.first().copied().unwrap_or(0.0)
+        )
     } else if c("no-body") * 2 > n {
         format!(
-            "segmentation: no body above the threshold {:.1} (noise σ {:.1}, contrast {:.1} grey levels) in {} of {n} frames; polarity {}. Try polarity = \"{}\" in run.toml, or check the animal is in view",
+            "segmentation: no body above the threshold {:.1} (noise σ {:.1}, contrast {:.1} grey levels) in {} of {n} frames; polarity {}. \
+                Try polarity = \"{}\" in run.toml, or check the animal is in view",
             seg.threshold,
             seg.noise_sigma,
             seg.peak,
@@ -704,9 +795,22 @@ fn diagnose(s: &mut TrackSummary, seg: &Segmenter) -> Option<String> {
     } else if c("midline-failed") * 2 > n {
         format!("mid-line: the {} method failed on {} of {n} frames; try another method (--method)", s.method, c("midline-failed"))
     } else if c("length-jump") * 2 > n && c("at-edge") * 2 > n {
-        format!("segmentation: the body touches the frame's border or the field of view's edge in {} of {n} frames and its mid-line is cut short or broken (over 15 % off its usual length) in {}; use start_s/end_s to keep the window where it is in view", c("at-edge"), c("length-jump"))
+        format!(
+            "segmentation: the body touches the frame's border or the field of view's edge in {} of {n} frames and its mid-line is cut \
+            short or broken (over 15 % off its usual length) in {}; use start_s/end_s to keep the window where it is in view",
+            c("at-edge"),
+            c("length-jump")
+        )
     } else if c("length-jump") * 2 > n {
-        format!("mid-line: its length jumps by over 15 % in {} of {n} frames (a broken or merged mask{}); try another method or threshold", c("length-jump"), if c("low-contrast") * 2 > n { format!(", at a contrast of {:.1} grey levels, under 6 noise σ ({:.1})", seg.peak, seg.noise_sigma) } else { String::new() })
+        format!(
+            "mid-line: its length jumps by over 15 % in {} of {n} frames (a broken or merged mask{}); try another method or threshold",
+            c("length-jump"),
+            if c("low-contrast") * 2 > n {
+                format!(", at a contrast of {:.1} grey levels, under 6 noise σ ({:.1})", seg.peak, seg.noise_sigma)
+            } else {
+                String::new()
+            }
+        )
     } else if c("head-uncertain") * 2 > n {
         "head and tail: the cues (wave, motion, taper) disagree or are missing in most frames (see `head` in tracking.json)".to_string()
     } else {
@@ -724,7 +828,16 @@ fn marker_names(folder: &RunFolder) -> Vec<String> {
 }
 
 #[allow(clippy::too_many_arguments)]
-fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_px: f64, seg: &Segmenter, names: &[String], out: &Path, mut summary: TrackSummary, tick: &(dyn Fn() + Sync)) -> Result<TrackSummary, String> {
+fn track_markers(
+    folder: &RunFolder,
+    calibration: Option<&Calibration>,
+    mm_per_px: f64,
+    seg: &Segmenter,
+    names: &[String],
+    out: &Path,
+    mut summary: TrackSummary,
+    tick: &(dyn Fn() + Sync),
+) -> Result<TrackSummary, String> {
     summary.mode = "markers".into();
     summary.method = "markers".into();
     let names: Vec<String> = if names.is_empty() { vec!["head".into(), "tail".into()] } else { names.to_vec() };
@@ -769,7 +882,15 @@ fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
             let mut all = true;
             for (slot, &i) in order.iter().enumerate() {
                 match got[i] {
-                    Some(p) => writeln!(w, "{index},{t:.6},{},{:.4},{:.4},{:.5},{:.5},", names[slot], p[0], p[1], p[0] * mm_per_px, p[1] * mm_per_px)?,
+                    Some(p) => writeln!(
+                        w,
+                        "{index},{t:.6},{},{:.4},{:.4},{:.5},{:.5},",
+                        names[slot],
+                        p[0],
+                        p[1],
+                        p[0] * mm_per_px,
+                        p[1] * mm_per_px
+                    )?,
                     None => {
                         all = false;
                         gaps += 1;
@@ -789,14 +910,16 @@ fn track_markers(folder: &RunFolder, calibration: Option<&Calibration>, mm_per_p
     summary.outputs.push(path);
     if tracked * 2 < summary.frames {
         summary.problem = Some(format!(
-            "markers: all {n} markers found in only {tracked} of {} frames (threshold {:.1}, contrast {:.1}); check the markers are in view and brighter than the surface",
+            "markers: all {n} markers found in only {tracked} of {} frames (threshold {:.1}, contrast {:.1}); check the markers are in \
+                view and brighter than the surface",
             summary.frames, seg.threshold, seg.peak
         ));
     } else if let Some((i, still, moving)) = still_marker(&rows) {
         summary.unusable = true;
         let name = &names[order.iter().position(|&o| o == i).unwrap_or(0)];
         summary.problem = Some(format!(
-            "markers: `{name}` stood still in {still} of the {moving} frames in which another marker moved: markers on one body travel together, so it is not one of them (a still blob taken for a marker that left the view?); check the body stays in view"
+            "markers: `{name}` stood still in {still} of the {moving} frames in which another marker moved: markers on one body travel \
+                together, so it is not one of them (a still blob taken for a marker that left the view?); check the body stays in view"
         ));
     }
     Ok(summary)
@@ -810,10 +933,12 @@ fn still_marker(rows: &[(usize, f64, Vec<Option<[f64; 2]>>)]) -> Option<(usize, 
     let n = rows.first()?.2.len();
     let (mut still, mut moving) = (vec![0usize; n], 0usize);
     for w in rows.windows(2) {
-        let step: Vec<Option<f64>> = (0..n).map(|i| match (w[0].2[i], w[1].2[i]) {
-            (Some(a), Some(b)) => Some((b[0] - a[0]).hypot(b[1] - a[1])),
-            _ => None,
-        }).collect();
+        let step: Vec<Option<f64>> = (0..n)
+            .map(|i| match (w[0].2[i], w[1].2[i]) {
+                (Some(a), Some(b)) => Some((b[0] - a[0]).hypot(b[1] - a[1])),
+                _ => None,
+            })
+            .collect();
         let fastest = step.iter().flatten().cloned().fold(0.0, f64::max);
         if fastest <= 1.0 {
             continue;
@@ -844,10 +969,14 @@ fn draw_overlay_marked(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation
     use opencv::core::{Mat, Point, Scalar, Vec3b, Vector};
     use opencv::imgproc;
     use opencv::prelude::*;
-    let mut px: Vec<Vec3b> = img.data.iter().map(|v| {
-        let g = v.round().clamp(0.0, 255.0) as u8;
-        Vec3b::from([g, g, g])
-    }).collect();
+    let mut px: Vec<Vec3b> = img
+        .data
+        .iter()
+        .map(|v| {
+            let g = v.round().clamp(0.0, 255.0) as u8;
+            Vec3b::from([g, g, g])
+        })
+        .collect();
     if let Some(seg) = seg {
         let outline = Segmenter::outline(seg);
         for y in 0..seg.h() {
@@ -878,14 +1007,31 @@ fn draw_overlay_marked(img: &Gray, t: &Tracked, seg: Option<&crate::segmentation
         }
     }
     let text = format!("frame {}  {}", t.index, if t.flags.is_empty() { "ok".to_string() } else { t.flags.names() });
-    let _ = imgproc::put_text(&mut bgr, &text, Point::new(8, 20), imgproc::FONT_HERSHEY_SIMPLEX, 0.5, Scalar::new(0.0, 255.0, 255.0, 0.0), 1, imgproc::LINE_AA, false);
+    let _ = imgproc::put_text(
+        &mut bgr,
+        &text,
+        Point::new(8, 20),
+        imgproc::FONT_HERSHEY_SIMPLEX,
+        0.5,
+        Scalar::new(0.0, 255.0, 255.0, 0.0),
+        1,
+        imgproc::LINE_AA,
+        false,
+    );
     bgr
 }
 
 /// `sandswim inspect`: segmentation and mid-line on `n` frames spread over the run, written as
 /// images to `out`; returns a short report (the parameters `process` would use, and a row per
 /// frame).
-pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &[Frame], out: &Path, n: usize, method: Method) -> Result<String, String> {
+pub fn inspect(
+    folder: &RunFolder,
+    calibration: Option<&Calibration>,
+    samples: &[Frame],
+    out: &Path,
+    n: usize,
+    method: Method,
+) -> Result<String, String> {
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let seg = segmenter_for(folder, calibration, &grays)?;
     let (method, method_why) = match method {
@@ -916,11 +1062,21 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
         if s.body.is_some() && line.is_none() {
             flags.insert(Flags::MIDLINE_FAILED);
         }
-        let t = Tracked { index: f.index, t_s: f.t_s, line: line.clone(), flags, centroid: None, taper: None, station_quality: Vec::new(), image: None };
+        let t = Tracked {
+            index: f.index,
+            t_s: f.t_s,
+            line: line.clone(),
+            flags,
+            centroid: None,
+            taper: None,
+            station_quality: Vec::new(),
+            image: None,
+        };
         let drawn = draw_overlay_with_mask(g, &t, Some(&s));
         let mut buf = opencv::core::Vector::<u8>::new();
         opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice()).map_err(|e| e.to_string())?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice())
+            .map_err(|e| e.to_string())?;
         report.push_str(&format!(
             "{:>7} {:>9.4} {:>8} {:>10} {:>9}  {}\n",
             f.index,
@@ -936,7 +1092,10 @@ pub fn inspect(folder: &RunFolder, calibration: Option<&Calibration>, samples: &
 
 /// Whether a body found in `roi` touches one of its sides that is not the frame's own border.
 fn cut_by(body: &crate::components::Component, roi: Rect, w: usize, h: usize) -> bool {
-    (body.x0 == roi.x0 && roi.x0 > 0) || (body.y0 == roi.y0 && roi.y0 > 0) || (body.x1 + 1 == roi.x1 && roi.x1 < w) || (body.y1 + 1 == roi.y1 && roi.y1 < h)
+    (body.x0 == roi.x0 && roi.x0 > 0)
+        || (body.y0 == roi.y0 && roi.y0 > 0)
+        || (body.x1 + 1 == roi.x1 && roi.x1 < w)
+        || (body.y1 + 1 == roi.y1 && roi.y1 < h)
 }
 
 #[cfg(test)]

@@ -74,7 +74,14 @@ fn check_methods(scene_text: &str, sub: &str, methods: &[(Method, f64)]) {
         }
         let med = median(&mut rms);
         eprintln!("threshold {} noise {} contrast {} polarity {}", s.threshold, s.noise_sigma, s.contrast, s.polarity);
-        eprintln!("{}: median RMS to the true centre line {med:.3} px, worst {:.3}, length off by {:.2} %, {n}/{frames} frames tracked, {swapped} swapped, flags {:?}", method.name(), rms.last().unwrap(), 100.0 * len_err, s.flag_counts);
+        eprintln!(
+            "{}: median RMS to the true centre line {med:.3} px, worst {:.3}, length off by {:.2} %, {n}/{frames} frames tracked, \
+            {swapped} swapped, flags {:?}",
+            method.name(),
+            rms.last().unwrap(),
+            100.0 * len_err,
+            s.flag_counts
+        );
         if len_err > 0.03 {
             failures.push(format!("{}: length off by {:.1} %", method.name(), 100.0 * len_err));
         }
@@ -137,6 +144,8 @@ fn visible_light_runs_track_dark_on_light() {
 /// bounds are looser than a moving body's.
 #[test]
 fn a_body_that_barely_moves_leaves_no_ghost() {
-    let slow = SCENE.replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05").replace("wave_efficiency = 0.54", "wave_efficiency = 0.05");
+    let slow = SCENE
+        .replace("amplitude_to_wavelength = 0.22", "amplitude_to_wavelength = 0.05")
+        .replace("wave_efficiency = 0.54", "wave_efficiency = 0.05");
     check_methods(&slow, "acc-slow", &[(Method::Model, 0.6), (Method::Contour, 1.0)]);
 }

@@ -14,7 +14,8 @@ use std::path::{Path, PathBuf};
 /// `[[view]]` table's keys); `extra` goes at the top level (limbs).
 fn scene(name: &str, eta: f64, view: &str, extra: &str) -> String {
     format!(
-        "name = \"{name}\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = 12\n{extra}\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = {eta}\n[[view]]\n{view}\n"
+        "name = \"{name}\"\nbody = \"sandfish\"\ncycles = 2.5\nfps = 100\nseed = 3\nheading_deg = \
+            12\n{extra}\n[gait]\namplitude_to_wavelength = 0.2\nfrequency_hz = 2.0\nwave_efficiency = {eta}\n[[view]]\n{view}\n"
     )
 }
 
@@ -31,7 +32,12 @@ fn track(text: &str) -> Tracked {
     let tmp = tempfile::tempdir().unwrap();
     let scene = sandswim_sim::Scene::parse(text, Path::new("fixture.toml")).unwrap().remove(0);
     sandswim_sim::simulate::simulate(&scene, tmp.path(), &|| {}).unwrap();
-    let run = std::fs::read_dir(tmp.path().join(&scene.name)).unwrap().flatten().map(|e| e.path()).find(|p| p.join("run.toml").is_file()).unwrap();
+    let run = std::fs::read_dir(tmp.path().join(&scene.name))
+        .unwrap()
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| p.join("run.toml").is_file())
+        .unwrap();
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("truth.json")).unwrap()).unwrap();
     let folder = RunFolder::open(&run).unwrap();
     let samples = background_samples(&folder, None).unwrap();
@@ -50,7 +56,14 @@ fn track(text: &str) -> Tracked {
         summary.frames,
         summary.head.iter().map(|h| (h.frames, h.flip, h.certain)).collect::<Vec<_>>()
     );
-    Tracked { frames: truth["frames"].as_u64().unwrap() as usize, in_view: truth["frames_in_view"].as_u64().unwrap() as usize, summary, run, out, _tmp: tmp }
+    Tracked {
+        frames: truth["frames"].as_u64().unwrap() as usize,
+        in_view: truth["frames_in_view"].as_u64().unwrap() as usize,
+        summary,
+        run,
+        out,
+        _tmp: tmp,
+    }
 }
 
 /// Checks that at least 95 % of the frames with the whole body in view are tracked, that no
@@ -93,7 +106,12 @@ fn a_body_filling_the_frame_touches_its_border() {
 /// body: the body is the elongated blob, not the largest.
 #[test]
 fn debris_and_a_dark_corner_are_not_the_body() {
-    let t = track(&scene("clutter", 0.5, "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5\ndebris = 8\ndark_corner = 0.2\noffset_y_mm = -20", ""));
+    let t = track(&scene(
+        "clutter",
+        0.5,
+        "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5\ndebris = 8\ndark_corner = 0.2\noffset_y_mm = -20",
+        "",
+    ));
     assert!(t.summary.flag_counts.get("several-bodies").copied().unwrap_or(0) * 20 < t.frames, "{:?}", t.summary.flag_counts);
     holds(&t, 1.0);
 }
@@ -103,7 +121,8 @@ fn debris_and_a_dark_corner_are_not_the_body() {
 /// limbs); a line run out along a limb would be 10 px or more off.
 #[test]
 fn limbs_stay_off_the_mid_line() {
-    let limbs = "[[limbs]]\ns_mm = 26\nlength_mm = 14\nwidth_mm = 3\nangle_deg = 60\n[[limbs]]\ns_mm = 60\nlength_mm = 18\nwidth_mm = 3\nangle_deg = 60";
+    let limbs = "[[limbs]]\ns_mm = 26\nlength_mm = 14\nwidth_mm = 3\nangle_deg = 60\n[[limbs]]\ns_mm = 60\nlength_mm = 18\nwidth_mm = \
+        3\nangle_deg = 60";
     let t = track(&scene("limbs", 0.5, "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5", limbs));
     holds(&t, 1.5);
 }
@@ -112,7 +131,12 @@ fn limbs_stay_off_the_mid_line() {
 /// are as sure as its line along the trunk and less so at the tapered tail's tip.
 #[test]
 fn a_light_body_on_black() {
-    let t = track(&scene("light", 0.5, "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5\nfield_grey = 25\nbody_grey = 190\nshading = 0.3", ""));
+    let t = track(&scene(
+        "light",
+        0.5,
+        "kind = \"visible\"\nwidth = 480\nheight = 360\nmm_per_px = 0.5\nfield_grey = 25\nbody_grey = 190\nshading = 0.3",
+        "",
+    ));
     assert!(t.summary.polarity.starts_with("light-on-dark (detected"), "{}", t.summary.polarity);
     holds(&t, 1.0);
     let mut rdr = csv::Reader::from_path(t.out.join("midlines.csv")).unwrap();
@@ -135,9 +159,15 @@ fn a_light_body_on_black() {
 /// head found the same end in every frame it is whole in view.
 #[test]
 fn a_low_contrast_blurred_body_entering_the_field() {
-    let view = "kind = \"xray-dorsal\"\nwidth = 400\nheight = 400\nmm_per_px = 0.5\nblur_px = 2.0\nphotons_per_px = 400\nmu_body_per_mm = 0.024\noffset_x_mm = 40";
+    let view = "kind = \"xray-dorsal\"\nwidth = 400\nheight = 400\nmm_per_px = 0.5\nblur_px = 2.0\nphotons_per_px = 400\nmu_body_per_mm = \
+        0.024\noffset_x_mm = 40";
     let t = track(&scene("entering", 0.6, view, "").replace("cycles = 2.5", "cycles = 3"));
-    assert!(t.summary.contrast < 8.0 * t.summary.noise_sigma, "contrast {} against σ {}: not the low-contrast case", t.summary.contrast, t.summary.noise_sigma);
+    assert!(
+        t.summary.contrast < 8.0 * t.summary.noise_sigma,
+        "contrast {} against σ {}: not the low-contrast case",
+        t.summary.contrast,
+        t.summary.noise_sigma
+    );
     assert!(t.summary.problem.is_none(), "{:?}", t.summary.problem);
     holds(&t, 1.5);
 }
@@ -148,7 +178,9 @@ fn a_low_contrast_blurred_body_entering_the_field() {
 #[test]
 fn repeated_frames_are_flagged_and_keep_their_line() {
     use sandswim_ingest::{FrameFormat, RunWriter};
-    let t = track(&scene("twice", 0.5, "kind = \"visible\"\nwidth = 320\nheight = 240\nmm_per_px = 0.6", "").replace("cycles = 2.5", "cycles = 1.5"));
+    let t = track(
+        &scene("twice", 0.5, "kind = \"visible\"\nwidth = 320\nheight = 240\nmm_per_px = 0.6", "").replace("cycles = 2.5", "cycles = 1.5"),
+    );
     let folder = RunFolder::open(&t.run).unwrap();
     let doubled = t.out.parent().unwrap().join("doubled");
     let mut w = RunWriter::create(&doubled, FrameFormat::Png, 200.0, "fps = 200\nmm_per_px = 0.6\nview = \"visible\"\n").unwrap();

@@ -9,12 +9,16 @@ use std::path::Path;
 /// Reads a DeepLabCut CSV. Points whose likelihood is under `pcutoff` are lost. Where the file
 /// holds several individuals, `individual` names the one to read (required then).
 pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyPoints, String> {
-    let mut reader = csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let mut reader =
+        csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut rows = reader.records();
     let mut header: Vec<Vec<String>> = Vec::new();
     let expected = "a DeepLabCut CSV: header rows `scorer`, [`individuals`,] `bodyparts`, `coords`";
     while header.last().is_none_or(|r| r.first().map(String::as_str) != Some("coords")) {
-        let rec = rows.next().ok_or_else(|| format!("{}: ended inside the header (expected {expected})", path.display()))?.map_err(|e| format!("{}: {e}", path.display()))?;
+        let rec = rows
+            .next()
+            .ok_or_else(|| format!("{}: ended inside the header (expected {expected})", path.display()))?
+            .map_err(|e| format!("{}: {e}", path.display()))?;
         let row: Vec<String> = rec.iter().map(|c| c.trim().to_string()).collect();
         let name = row.first().cloned().unwrap_or_default();
         let want: &[&str] = match header.len() {
@@ -24,7 +28,12 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
             _ => &["coords"],
         };
         if !want.contains(&name.as_str()) {
-            return Err(format!("{}: line {}: `{name}` where {} was expected (expected {expected})", path.display(), header.len() + 1, want.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(" or ")));
+            return Err(format!(
+                "{}: line {}: `{name}` where {} was expected (expected {expected})",
+                path.display(),
+                header.len() + 1,
+                want.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(" or ")
+            ));
         }
         header.push(row);
     }
@@ -33,7 +42,12 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
     let individuals = row_of("individuals");
     let width = coords.len();
     if parts_row.len() != width || individuals.is_some_and(|r| r.len() != width) {
-        return Err(format!("{}: header rows of unequal length ({} body-part cells, {} coordinate cells)", path.display(), parts_row.len(), width));
+        return Err(format!(
+            "{}: header rows of unequal length ({} body-part cells, {} coordinate cells)",
+            path.display(),
+            parts_row.len(),
+            width
+        ));
     }
     // Which individual's columns.
     let mut names: Vec<String> = Vec::new();
@@ -45,9 +59,17 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
         }
     }
     let chosen: Option<String> = match (individual, names.len()) {
-        (Some(want), _) if !names.iter().any(|n| n == want) => return Err(format!("{}: no individual `{want}` (the file has {})", path.display(), if names.is_empty() { "none: it is a single-animal file".to_string() } else { names.join(", ") })),
+        (Some(want), _) if !names.iter().any(|n| n == want) => {
+            return Err(format!(
+                "{}: no individual `{want}` (the file has {})",
+                path.display(),
+                if names.is_empty() { "none: it is a single-animal file".to_string() } else { names.join(", ") }
+            ))
+        }
         (Some(want), _) => Some(want.to_string()),
-        (None, n) if n > 1 => return Err(format!("{}: holds {n} individuals ({}); name the one to fit with --individual", path.display(), names.join(", "))),
+        (None, n) if n > 1 => {
+            return Err(format!("{}: holds {n} individuals ({}); name the one to fit with --individual", path.display(), names.join(", ")))
+        }
         (None, _) => names.first().cloned(),
     };
     // Per part: its x, y and (optional) likelihood columns.
@@ -120,11 +142,10 @@ mod tests {
     #[test]
     fn reads_a_single_animal_file_with_its_cutoff() {
         let (_d, p) = write(
-            "scorer,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000\n\
-             bodyparts,snout,snout,snout,tail,tail,tail\n\
-             coords,x,y,likelihood,x,y,likelihood\n\
-             0,10.5,20.0,0.99,30.0,21.0,0.95\n\
-             1,11.0,20.5,0.30,31.0,22.0,0.97\n",
+            "scorer,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,\
+                DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000,DLC_resnet50_fishJan1shuffle1_100000\nbodyparts,\
+                snout,snout,snout,tail,tail,tail\ncoords,x,y,likelihood,x,y,likelihood\n0,10.5,20.0,0.99,30.0,21.0,0.95\n1,11.0,20.5,0.30,\
+                31.0,22.0,0.97\n",
         );
         let b = read(&p, 0.6, None).unwrap();
         assert_eq!(b.parts, ["snout", "tail"]);
@@ -137,11 +158,8 @@ mod tests {
     #[test]
     fn reads_one_individual_of_several() {
         let (_d, p) = write(
-            "scorer,s,s,s,s,s,s\n\
-             individuals,a,a,a,b,b,b\n\
-             bodyparts,snout,snout,snout,snout,snout,snout\n\
-             coords,x,y,likelihood,x,y,likelihood\n\
-             0,1,2,0.9,5,6,0.9\n",
+            "scorer,s,s,s,s,s,s\nindividuals,a,a,a,b,b,b\nbodyparts,snout,snout,snout,snout,snout,snout\ncoords,x,y,likelihood,x,y,\
+                likelihood\n0,1,2,0.9,5,6,0.9\n",
         );
         let err = read(&p, 0.6, None).unwrap_err();
         assert!(err.contains("2 individuals (a, b)") && err.contains("--individual"), "{err}");

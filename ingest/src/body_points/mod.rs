@@ -44,7 +44,12 @@ impl BodyPoints {
     pub fn select(&self, parts: &[String]) -> Result<BodyPoints, String> {
         let idx: Vec<usize> = parts
             .iter()
-            .map(|p| self.parts.iter().position(|q| q == p).ok_or_else(|| format!("{}: no body part `{p}` (the file has {})", self.source.display(), self.parts.join(", "))))
+            .map(|p| {
+                self.parts
+                    .iter()
+                    .position(|q| q == p)
+                    .ok_or_else(|| format!("{}: no body part `{p}` (the file has {})", self.source.display(), self.parts.join(", ")))
+            })
             .collect::<Result<_, _>>()?;
         let mut xy = Vec::with_capacity(self.frames.len() * idx.len());
         for i in 0..self.frames.len() {

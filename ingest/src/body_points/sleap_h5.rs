@@ -4,20 +4,24 @@
 //! system's HDF5 library.
 
 use super::{BodyPoints, LOST};
-use hdf5_metno as hdf5;
 use hdf5::types::{FixedAscii, VarLenAscii, VarLenUnicode};
+use hdf5_metno as hdf5;
 use std::path::Path;
 
 /// A dataset of names: fixed-length byte strings (what SLEAP writes) or variable-length ones.
 fn names(file: &hdf5::File, path: &Path, name: &str) -> Result<Vec<String>, String> {
-    let ds = file.dataset(name).map_err(|_| format!("{}: no `{name}` dataset (expected a SLEAP analysis HDF5: tracks, point_scores, node_names)", path.display()))?;
+    let ds = file.dataset(name).map_err(|_| {
+        format!("{}: no `{name}` dataset (expected a SLEAP analysis HDF5: tracks, point_scores, node_names)", path.display())
+    })?;
     if let Ok(v) = ds.read_raw::<FixedAscii<256>>() {
         return Ok(v.iter().map(|s| s.as_str().to_string()).collect());
     }
     if let Ok(v) = ds.read_raw::<VarLenUnicode>() {
         return Ok(v.iter().map(|s| s.as_str().to_string()).collect());
     }
-    ds.read_raw::<VarLenAscii>().map(|v| v.iter().map(|s| s.as_str().to_string()).collect()).map_err(|e| format!("{}: `{name}` is not a list of names: {e}", path.display()))
+    ds.read_raw::<VarLenAscii>()
+        .map(|v| v.iter().map(|s| s.as_str().to_string()).collect())
+        .map_err(|e| format!("{}: `{name}` is not a list of names: {e}", path.display()))
 }
 
 /// Reads one track's nodes. Points scored under `min_score` are lost. Where the file holds
@@ -25,27 +29,47 @@ fn names(file: &hdf5::File, path: &Path, name: &str) -> Result<Vec<String>, Stri
 pub fn read(path: &Path, min_score: f64, track: Option<&str>) -> Result<BodyPoints, String> {
     let file = hdf5::File::open(path).map_err(|e| format!("{}: not an HDF5 file SLEAP wrote ({e})", path.display()))?;
     let nodes = names(&file, path, "node_names")?;
-    let tracks_ds = file.dataset("tracks").map_err(|_| format!("{}: no `tracks` dataset (expected a SLEAP analysis HDF5)", path.display()))?;
+    let tracks_ds =
+        file.dataset("tracks").map_err(|_| format!("{}: no `tracks` dataset (expected a SLEAP analysis HDF5)", path.display()))?;
     let shape = tracks_ds.shape();
     if shape.len() != 4 || shape[1] != 2 || shape[2] != nodes.len() {
-        return Err(format!("{}: `tracks` has shape {shape:?}; a SLEAP analysis file's is tracks × 2 × nodes ({}) × frames", path.display(), nodes.len()));
+        return Err(format!(
+            "{}: `tracks` has shape {shape:?}; a SLEAP analysis file's is tracks × 2 × nodes ({}) × frames",
+            path.display(),
+            nodes.len()
+        ));
     }
     let (n_tracks, n_nodes, n_frames) = (shape[0], shape[2], shape[3]);
     let xy: Vec<f64> = tracks_ds.read_raw::<f64>().map_err(|e| format!("{}: `tracks`: {e}", path.display()))?;
     let scores: Option<Vec<f64>> = match file.dataset("point_scores") {
-        Ok(ds) if ds.shape() == vec![n_tracks, n_nodes, n_frames] => Some(ds.read_raw::<f64>().map_err(|e| format!("{}: `point_scores`: {e}", path.display()))?),
+        Ok(ds) if ds.shape() == vec![n_tracks, n_nodes, n_frames] => {
+            Some(ds.read_raw::<f64>().map_err(|e| format!("{}: `point_scores`: {e}", path.display()))?)
+        }
         Ok(ds) => return Err(format!("{}: `point_scores` has shape {:?}, `tracks` {shape:?}", path.display(), ds.shape())),
         Err(_) => None,
     };
     let track_names = if file.dataset("track_names").is_ok() { names(&file, path, "track_names")? } else { Vec::new() };
     let t = match (track, n_tracks) {
-        (Some(want), _) => track_names.iter().position(|n| n == want).ok_or_else(|| format!("{}: no track `{want}` (the file has {})", path.display(), if track_names.is_empty() { "unnamed tracks".to_string() } else { track_names.join(", ") }))?,
+        (Some(want), _) => track_names.iter().position(|n| n == want).ok_or_else(|| {
+            format!(
+                "{}: no track `{want}` (the file has {})",
+                path.display(),
+                if track_names.is_empty() { "unnamed tracks".to_string() } else { track_names.join(", ") }
+            )
+        })?,
         (None, 0) => return Err(format!("{}: no tracks", path.display())),
         (None, 1) => 0,
-        (None, n) => return Err(format!("{}: holds {n} tracks ({}); name the one to fit with --individual", path.display(), track_names.join(", "))),
+        (None, n) => {
+            return Err(format!("{}: holds {n} tracks ({}); name the one to fit with --individual", path.display(), track_names.join(", ")))
+        }
     };
     let at = |c: usize, node: usize, frame: usize| xy[((t * 2 + c) * n_nodes + node) * n_frames + frame];
-    let mut out = BodyPoints { source: path.to_path_buf(), parts: nodes, frames: (0..n_frames).collect(), xy_px: Vec::with_capacity(n_frames * n_nodes) };
+    let mut out = BodyPoints {
+        source: path.to_path_buf(),
+        parts: nodes,
+        frames: (0..n_frames).collect(),
+        xy_px: Vec::with_capacity(n_frames * n_nodes),
+    };
     let mut below = 0usize;
     for frame in 0..n_frames {
         for node in 0..n_nodes {
@@ -66,7 +90,14 @@ mod tests {
 
     /// Writes a file in SLEAP's analysis layout: `tracks` t × 2 × n × f, `point_scores` t × n × f,
     /// fixed-length byte-string names.
-    pub fn write_sleap(path: &Path, nodes: &[&str], tracks: &[&str], xy: &dyn Fn(usize, usize, usize) -> [f64; 2], score: &dyn Fn(usize, usize, usize) -> f64, frames: usize) {
+    pub fn write_sleap(
+        path: &Path,
+        nodes: &[&str],
+        tracks: &[&str],
+        xy: &dyn Fn(usize, usize, usize) -> [f64; 2],
+        score: &dyn Fn(usize, usize, usize) -> f64,
+        frames: usize,
+    ) {
         let f = hdf5::File::create(path).unwrap();
         let fixed = |v: &[&str]| v.iter().map(|s| FixedAscii::<16>::from_ascii(s.as_bytes()).unwrap()).collect::<Vec<_>>();
         f.new_dataset_builder().with_data(&fixed(nodes)).create("node_names").unwrap();
@@ -92,7 +123,13 @@ mod tests {
     fn reads_one_track_with_its_scores() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("fish.analysis.h5");
-        let xy = |t: usize, n: usize, f: usize| if (n, f) == (1, 2) { [f64::NAN, f64::NAN] } else { [100.0 * t as f64 + 10.0 * n as f64 + f as f64, 5.0 * n as f64] };
+        let xy = |t: usize, n: usize, f: usize| {
+            if (n, f) == (1, 2) {
+                [f64::NAN, f64::NAN]
+            } else {
+                [100.0 * t as f64 + 10.0 * n as f64 + f as f64, 5.0 * n as f64]
+            }
+        };
         let score = |_: usize, n: usize, f: usize| if (n, f) == (0, 1) { 0.1 } else { 0.9 };
         write_sleap(&p, &["snout", "mid", "tail"], &["track_0", "track_1"], &xy, &score, 4);
         let err = read(&p, 0.5, None).unwrap_err();

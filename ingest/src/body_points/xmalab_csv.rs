@@ -24,7 +24,13 @@ pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
         });
         match parsed {
             Some(p) => columns.push(p),
-            None => return Err(format!("{}: column {} is `{h}` (expected an XMALab 2D points CSV: `<marker>_cam<N>_X` and `_Y` columns)", path.display(), c + 1)),
+            None => {
+                return Err(format!(
+                    "{}: column {} is `{h}` (expected an XMALab 2D points CSV: `<marker>_cam<N>_X` and `_Y` columns)",
+                    path.display(),
+                    c + 1
+                ))
+            }
         }
     }
     let cameras: Vec<usize> = {
@@ -34,7 +40,12 @@ pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
         v
     };
     if !cameras.contains(&camera) {
-        return Err(format!("{}: no camera {camera} (the file has camera{} {})", path.display(), if cameras.len() == 1 { "" } else { "s" }, cameras.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")));
+        return Err(format!(
+            "{}: no camera {camera} (the file has camera{} {})",
+            path.display(),
+            if cameras.len() == 1 { "" } else { "s" },
+            cameras.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+        ));
     }
     let mut parts: Vec<(String, [Option<usize>; 2])> = Vec::new();
     for (c, (marker, cam, axis)) in columns.iter().enumerate() {
@@ -75,7 +86,12 @@ mod tests {
     fn reads_one_camera_with_untracked_markers() {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("points2d.csv");
-        std::fs::write(&p, "snout_cam1_X,snout_cam1_Y,snout_cam2_X,snout_cam2_Y,tail_cam1_X,tail_cam1_Y,tail_cam2_X,tail_cam2_Y\n1,2,100,200,5,6,500,600\nNaN,NaN,101,201,5.5,6.5,501,601\n").unwrap();
+        std::fs::write(
+            &p,
+            "snout_cam1_X,snout_cam1_Y,snout_cam2_X,snout_cam2_Y,tail_cam1_X,tail_cam1_Y,tail_cam2_X,tail_cam2_Y\n1,2,100,\
+            200,5,6,500,600\nNaN,NaN,101,201,5.5,6.5,501,601\n",
+        )
+        .unwrap();
         let b = read(&p, 1).unwrap();
         assert_eq!(b.parts, ["snout", "tail"]);
         assert_eq!(b.frames, [1, 2]);

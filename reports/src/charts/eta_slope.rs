@@ -33,7 +33,15 @@ pub fn eta_slope_svg(title: &str, groups: &[EtaGroup]) -> Result<String, String>
     {
         let root = SVGBackend::with_string(&mut svg, (760, 500)).into_drawing_area();
         drawn("η", root.fill(&WHITE))?;
-        let mut chart = drawn("η", ChartBuilder::on(&root).caption(title, ("sans-serif", 18)).margin(12).x_label_area_size(44).y_label_area_size(62).build_cartesian_2d(0.0..fmax, ylo..yhi))?;
+        let mut chart = drawn(
+            "η",
+            ChartBuilder::on(&root)
+                .caption(title, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(62)
+                .build_cartesian_2d(0.0..fmax, ylo..yhi),
+        )?;
         drawn("η", chart.configure_mesh().x_desc("frequency f (Hz)").y_desc("v_x / λ (1/s)").light_line_style(WHITE.mix(0.0)).draw())?;
         for (i, g) in groups.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
@@ -41,7 +49,13 @@ pub fn eta_slope_svg(title: &str, groups: &[EtaGroup]) -> Result<String, String>
                 // The 95 % band of the slope through the origin, then the line.
                 let band = 1.96 * g.slope_se.max(0.0);
                 if band.is_finite() && band > 0.0 {
-                    drawn("η", chart.draw_series(std::iter::once(Polygon::new(vec![(0.0, 0.0), (fmax, (g.slope + band) * fmax), (fmax, (g.slope - band) * fmax)], c.mix(0.15).filled()))))?;
+                    drawn(
+                        "η",
+                        chart.draw_series(std::iter::once(Polygon::new(
+                            vec![(0.0, 0.0), (fmax, (g.slope + band) * fmax), (fmax, (g.slope - band) * fmax)],
+                            c.mix(0.15).filled(),
+                        ))),
+                    )?;
                 }
                 let se = if g.slope_se.is_finite() { format!(" ± {:.3}", g.slope_se) } else { String::new() };
                 drawn("η", chart.draw_series(LineSeries::new(vec![(0.0, 0.0), (fmax, g.slope * fmax)], c.stroke_width(2))))?
@@ -49,11 +63,38 @@ pub fn eta_slope_svg(title: &str, groups: &[EtaGroup]) -> Result<String, String>
                     .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             }
             let ok: Vec<&EtaPoint> = g.points.iter().filter(|p| p.f.is_finite() && p.v_over_lambda.is_finite()).collect();
-            drawn("η", chart.draw_series(ok.iter().filter(|p| p.v_over_lambda_se.is_finite()).map(|p| ErrorBar::new_vertical(p.f, p.v_over_lambda - p.v_over_lambda_se, p.v_over_lambda, p.v_over_lambda + p.v_over_lambda_se, c.stroke_width(1), 6))))?;
-            drawn("η", chart.draw_series(ok.iter().filter(|p| p.f_se.is_finite()).map(|p| ErrorBar::new_horizontal(p.v_over_lambda, p.f - p.f_se, p.f, p.f + p.f_se, c.stroke_width(1), 6))))?;
+            drawn(
+                "η",
+                chart.draw_series(ok.iter().filter(|p| p.v_over_lambda_se.is_finite()).map(|p| {
+                    ErrorBar::new_vertical(
+                        p.f,
+                        p.v_over_lambda - p.v_over_lambda_se,
+                        p.v_over_lambda,
+                        p.v_over_lambda + p.v_over_lambda_se,
+                        c.stroke_width(1),
+                        6,
+                    )
+                })),
+            )?;
+            drawn(
+                "η",
+                chart.draw_series(
+                    ok.iter()
+                        .filter(|p| p.f_se.is_finite())
+                        .map(|p| ErrorBar::new_horizontal(p.v_over_lambda, p.f - p.f_se, p.f, p.f + p.f_se, c.stroke_width(1), 6)),
+                ),
+            )?;
             drawn("η", chart.draw_series(ok.iter().map(|p| Circle::new((p.f, p.v_over_lambda), 4, c.filled()))))?;
         }
-        drawn("η", chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK.mix(0.3)).position(SeriesLabelPosition::UpperLeft).draw())?;
+        drawn(
+            "η",
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.85))
+                .border_style(BLACK.mix(0.3))
+                .position(SeriesLabelPosition::UpperLeft)
+                .draw(),
+        )?;
         drawn("η", root.present())?;
     }
     Ok(svg)
@@ -65,7 +106,12 @@ mod tests {
 
     #[test]
     fn draws_each_group_with_its_bars_and_an_escaped_legend() {
-        let g = |label: &str, slope: f64| EtaGroup { label: label.into(), points: (1..4).map(|f| EtaPoint { f: f as f64, f_se: 0.01, v_over_lambda: slope * f as f64, v_over_lambda_se: 0.02 }).collect(), slope, slope_se: 0.01 };
+        let g = |label: &str, slope: f64| EtaGroup {
+            label: label.into(),
+            points: (1..4).map(|f| EtaPoint { f: f as f64, f_se: 0.01, v_over_lambda: slope * f as f64, v_over_lambda_se: 0.02 }).collect(),
+            slope,
+            slope_se: 0.01,
+        };
         let svg = eta_slope_svg("v_x/λ against f", &[g("packing <loose>", 0.5), g("close & wet", 0.4)]).unwrap();
         assert!(svg.starts_with("<svg"), "{}", &svg[..100]);
         assert!(svg.contains("packing &lt;loose&gt;") && svg.contains("close &amp; wet"), "labels escaped");

@@ -19,12 +19,37 @@ pub fn flags_svg(title: &str, frames: &[(f64, Vec<String>)]) -> Result<Option<St
     {
         let root = SVGBackend::with_string(&mut svg, (760, 90 + 28 * names.len() as u32)).into_drawing_area();
         drawn("flags", root.fill(&WHITE))?;
-        let mut chart = drawn("flags", ChartBuilder::on(&root).caption(title, ("sans-serif", 16)).margin(10).x_label_area_size(36).y_label_area_size(120).build_cartesian_2d(t0..t1 + dt, -0.5..rows - 0.5))?;
-        drawn("flags", chart.configure_mesh().disable_y_mesh().y_labels(names.len()).y_label_formatter(&|y| names.get(y.round() as usize).filter(|_| (y - y.round()).abs() < 1e-6).cloned().unwrap_or_default()).x_desc("time (s)").draw())?;
+        let mut chart = drawn(
+            "flags",
+            ChartBuilder::on(&root)
+                .caption(title, ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(120)
+                .build_cartesian_2d(t0..t1 + dt, -0.5..rows - 0.5),
+        )?;
+        drawn(
+            "flags",
+            chart
+                .configure_mesh()
+                .disable_y_mesh()
+                .y_labels(names.len())
+                .y_label_formatter(&|y| names.get(y.round() as usize).filter(|_| (y - y.round()).abs() < 1e-6).cloned().unwrap_or_default())
+                .x_desc("time (s)")
+                .draw(),
+        )?;
         for (i, name) in names.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
             let y = i as f64;
-            drawn("flags", chart.draw_series(frames.iter().filter(|f| f.1.contains(name)).map(|f| Rectangle::new([(f.0, y - 0.35), (f.0 + dt, y + 0.35)], c.filled()))))?;
+            drawn(
+                "flags",
+                chart.draw_series(
+                    frames
+                        .iter()
+                        .filter(|f| f.1.contains(name))
+                        .map(|f| Rectangle::new([(f.0, y - 0.35), (f.0 + dt, y + 0.35)], c.filled())),
+                ),
+            )?;
         }
         drawn("flags", root.present())?;
     }
@@ -37,7 +62,20 @@ mod tests {
 
     #[test]
     fn a_row_per_flag_and_a_mark_per_flagged_frame() {
-        let frames: Vec<(f64, Vec<String>)> = (0..10).map(|i| (i as f64 * 0.01, if i % 3 == 0 { vec!["at-edge".into()] } else if i == 5 { vec!["length-jump".into(), "at-edge".into()] } else { vec![] })).collect();
+        let frames: Vec<(f64, Vec<String>)> = (0..10)
+            .map(|i| {
+                (
+                    i as f64 * 0.01,
+                    if i % 3 == 0 {
+                        vec!["at-edge".into()]
+                    } else if i == 5 {
+                        vec!["length-jump".into(), "at-edge".into()]
+                    } else {
+                        vec![]
+                    },
+                )
+            })
+            .collect();
         let svg = flags_svg("flags", &frames).unwrap().unwrap();
         assert!(svg.contains("at-edge") && svg.contains("length-jump") && svg.contains("time (s)"));
         // 5 at-edge frames, 1 length-jump: marks, plus the background.

@@ -20,7 +20,14 @@ pub fn diverging(v: f64) -> RGBColor {
 /// The SVG of `lateral` (frames × stations, row-major, mm; NaN where untracked, drawn grey) at
 /// times `t_s`, the stations spread over `length_mm`. At most `max_rows` rows are drawn (every
 /// n-th frame).
-pub fn kymograph_svg(title: &str, lateral: &[f64], stations: usize, t_s: &[f64], length_mm: f64, max_rows: usize) -> Result<String, String> {
+pub fn kymograph_svg(
+    title: &str,
+    lateral: &[f64],
+    stations: usize,
+    t_s: &[f64],
+    length_mm: f64,
+    max_rows: usize,
+) -> Result<String, String> {
     let frames = lateral.len() / stations.max(1);
     if frames < 2 || stations < 2 || t_s.len() != frames {
         return Err(format!("a kymograph needs two frames and two stations or more (got {frames} × {stations})"));
@@ -35,7 +42,15 @@ pub fn kymograph_svg(title: &str, lateral: &[f64], stations: usize, t_s: &[f64],
         let root = SVGBackend::with_string(&mut svg, (760, 520)).into_drawing_area();
         drawn("kymograph", root.fill(&WHITE))?;
         let (main, bar) = root.split_horizontally(660);
-        let mut chart = drawn("kymograph", ChartBuilder::on(&main).caption(title, ("sans-serif", 18)).margin(12).x_label_area_size(44).y_label_area_size(62).build_cartesian_2d(-0.5 * ds..length_mm + 0.5 * ds, t1 + 0.5 * dt..t0 - 0.5 * dt))?;
+        let mut chart = drawn(
+            "kymograph",
+            ChartBuilder::on(&main)
+                .caption(title, ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(62)
+                .build_cartesian_2d(-0.5 * ds..length_mm + 0.5 * ds, t1 + 0.5 * dt..t0 - 0.5 * dt),
+        )?;
         drawn("kymograph", chart.configure_mesh().disable_mesh().x_desc("arc position from the snout (mm)").y_desc("time (s)").draw())?;
         let cells = (0..frames).step_by(step).flat_map(|f| (0..stations).map(move |s| (f, s))).map(|(f, s)| {
             let v = lateral[f * stations + s];
@@ -45,13 +60,24 @@ pub fn kymograph_svg(title: &str, lateral: &[f64], stations: usize, t_s: &[f64],
         });
         drawn("kymograph", chart.draw_series(cells))?;
         // The colour bar.
-        let mut scale = drawn("kymograph", ChartBuilder::on(&bar).margin_top(50).margin_bottom(56).margin_right(8).y_label_area_size(40).build_cartesian_2d(0.0..1.0, -max..max))?;
+        let mut scale = drawn(
+            "kymograph",
+            ChartBuilder::on(&bar)
+                .margin_top(50)
+                .margin_bottom(56)
+                .margin_right(8)
+                .y_label_area_size(40)
+                .build_cartesian_2d(0.0..1.0, -max..max),
+        )?;
         drawn("kymograph", scale.configure_mesh().disable_mesh().disable_x_axis().y_desc("lateral (mm)").draw())?;
         let n = 64;
-        drawn("kymograph", scale.draw_series((0..n).map(|i| {
-            let (a, b) = (-max + 2.0 * max * i as f64 / n as f64, -max + 2.0 * max * (i + 1) as f64 / n as f64);
-            Rectangle::new([(0.0, a), (1.0, b)], diverging((a + b) / (2.0 * max)).filled())
-        })))?;
+        drawn(
+            "kymograph",
+            scale.draw_series((0..n).map(|i| {
+                let (a, b) = (-max + 2.0 * max * i as f64 / n as f64, -max + 2.0 * max * (i + 1) as f64 / n as f64);
+                Rectangle::new([(0.0, a), (1.0, b)], diverging((a + b) / (2.0 * max)).filled())
+            })),
+        )?;
         drawn("kymograph", root.present())?;
     }
     Ok(svg)

@@ -13,7 +13,15 @@ pub fn lines_svg(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec
     {
         let root = SVGBackend::with_string(&mut svg, (760, 460)).into_drawing_area();
         drawn("line", root.fill(&WHITE))?;
-        let mut chart = drawn("line", ChartBuilder::on(&root).caption(title, ("sans-serif", 16)).margin(12).x_label_area_size(44).y_label_area_size(62).build_cartesian_2d(x0..x1, y0..y1))?;
+        let mut chart = drawn(
+            "line",
+            ChartBuilder::on(&root)
+                .caption(title, ("sans-serif", 16))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(62)
+                .build_cartesian_2d(x0..x1, y0..y1),
+        )?;
         drawn("line", chart.configure_mesh().light_line_style(WHITE.mix(0.0)).x_desc(xlabel).y_desc(ylabel).draw())?;
         if y0 < 0.0 && y1 > 0.0 {
             drawn("line", chart.draw_series(std::iter::once(PathElement::new(vec![(x0, 0.0), (x1, 0.0)], BLACK.mix(0.4)))))?;
@@ -21,13 +29,23 @@ pub fn lines_svg(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec
         for (k, (label, points)) in series.iter().enumerate() {
             let c = PALETTE[k % PALETTE.len()];
             let ok: Vec<(f64, f64)> = points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
-            drawn("line", chart.draw_series(LineSeries::new(ok.clone(), c.stroke_width(2))))?.label(label.as_str()).legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
+            drawn("line", chart.draw_series(LineSeries::new(ok.clone(), c.stroke_width(2))))?
+                .label(label.as_str())
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], c.stroke_width(2)));
             if ok.len() <= 40 {
                 drawn("line", chart.draw_series(ok.iter().map(|&p| Circle::new(p, 3, c.filled()))))?;
             }
         }
         if !series.is_empty() {
-            drawn("line", chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK.mix(0.3)).position(SeriesLabelPosition::UpperRight).draw())?;
+            drawn(
+                "line",
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK.mix(0.3))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw(),
+            )?;
         }
         drawn("line", root.present())?;
     }
@@ -52,16 +70,43 @@ pub fn log_scatter_svg(title: &str, xlabel: &str, ylabel: &str, points: &[(Strin
     {
         let root = SVGBackend::with_string(&mut svg, (760, 460)).into_drawing_area();
         drawn("scatter", root.fill(&WHITE))?;
-        let mut chart = drawn("scatter", ChartBuilder::on(&root).caption(title, ("sans-serif", 16)).margin(12).x_label_area_size(44).y_label_area_size(62).build_cartesian_2d((10f64.powf(lx0)..10f64.powf(lx1)).log_scale(), 0.0..ymax))?;
+        let mut chart = drawn(
+            "scatter",
+            ChartBuilder::on(&root)
+                .caption(title, ("sans-serif", 16))
+                .margin(12)
+                .x_label_area_size(44)
+                .y_label_area_size(62)
+                .build_cartesian_2d((10f64.powf(lx0)..10f64.powf(lx1)).log_scale(), 0.0..ymax),
+        )?;
         drawn("scatter", chart.configure_mesh().light_line_style(WHITE.mix(0.0)).x_desc(xlabel).y_desc(ylabel).draw())?;
         for (i, g) in groups.iter().enumerate() {
             let c = PALETTE[i % PALETTE.len()];
             let mine: Vec<&&(String, f64, f64)> = ok.iter().filter(|p| p.0.split(" @ ").next() == Some(g.as_str())).collect();
-            drawn("scatter", chart.draw_series(mine.iter().map(|p| Circle::new((p.1, p.2), 5, c.filled()))))?.label(g.as_str()).legend(move |(x, y)| Circle::new((x + 8, y), 5, c.filled()));
-            drawn("scatter", chart.draw_series(mine.iter().map(|p| Text::new(p.0.split(" @ ").nth(1).unwrap_or("").to_string(), (p.1 * 1.06, p.2), ("sans-serif", 11).into_font().color(&c)))))?;
+            drawn("scatter", chart.draw_series(mine.iter().map(|p| Circle::new((p.1, p.2), 5, c.filled()))))?
+                .label(g.as_str())
+                .legend(move |(x, y)| Circle::new((x + 8, y), 5, c.filled()));
+            drawn(
+                "scatter",
+                chart.draw_series(mine.iter().map(|p| {
+                    Text::new(
+                        p.0.split(" @ ").nth(1).unwrap_or("").to_string(),
+                        (p.1 * 1.06, p.2),
+                        ("sans-serif", 11).into_font().color(&c),
+                    )
+                })),
+            )?;
         }
         if !groups.is_empty() {
-            drawn("scatter", chart.configure_series_labels().background_style(WHITE.mix(0.85)).border_style(BLACK.mix(0.3)).position(SeriesLabelPosition::UpperRight).draw())?;
+            drawn(
+                "scatter",
+                chart
+                    .configure_series_labels()
+                    .background_style(WHITE.mix(0.85))
+                    .border_style(BLACK.mix(0.3))
+                    .position(SeriesLabelPosition::UpperRight)
+                    .draw(),
+            )?;
         }
         drawn("scatter", root.present())?;
     }
@@ -74,7 +119,10 @@ mod tests {
 
     #[test]
     fn lines_draw_each_series_with_zero_when_spanned() {
-        let s = vec![("drag <N>".to_string(), vec![(0.0, 1.0), (45.0, 2.0), (90.0, 3.0)]), ("lift".to_string(), vec![(0.0, 0.5), (90.0, -0.4)])];
+        let s = vec![
+            ("drag <N>".to_string(), vec![(0.0, 1.0), (45.0, 2.0), (90.0, 3.0)]),
+            ("lift".to_string(), vec![(0.0, 0.5), (90.0, -0.4)]),
+        ];
         let svg = lines_svg("t", "ψ (degrees)", "force (N/m)", &s).unwrap();
         assert_eq!(svg.matches("<circle").count(), 5);
         assert!(svg.contains("drag &lt;N&gt;") && svg.contains("ψ (degrees)"));

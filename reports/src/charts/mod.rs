@@ -16,7 +16,15 @@ pub mod wave_fit;
 use plotters::style::RGBColor;
 
 /// Colour-blind-safe qualitative palette (Okabe–Ito).
-pub const PALETTE: [RGBColor; 7] = [RGBColor(0, 114, 178), RGBColor(213, 94, 0), RGBColor(0, 158, 115), RGBColor(204, 121, 167), RGBColor(230, 159, 0), RGBColor(86, 180, 233), RGBColor(0, 0, 0)];
+pub const PALETTE: [RGBColor; 7] = [
+    RGBColor(0, 114, 178),
+    RGBColor(213, 94, 0),
+    RGBColor(0, 158, 115),
+    RGBColor(204, 121, 167),
+    RGBColor(230, 159, 0),
+    RGBColor(86, 180, 233),
+    RGBColor(0, 0, 0),
+];
 
 /// A plotters error as a string naming the chart.
 pub(crate) fn drawn<T, E: std::fmt::Debug>(chart: &str, r: Result<T, E>) -> Result<T, String> {

@@ -14,7 +14,10 @@ fn fonts() -> &'static (Arc<fontdb::Database>, Option<String>) {
         let mut db = fontdb::Database::new();
         db.load_system_fonts();
         let families: Vec<String> = db.faces().flat_map(|f| f.families.iter().map(|(n, _)| n.clone())).collect();
-        let sans = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "FreeSans", "Arial", "Helvetica"].iter().find(|f| families.iter().any(|g| g == *f)).map(|f| f.to_string());
+        let sans = ["DejaVu Sans", "Liberation Sans", "Noto Sans", "FreeSans", "Arial", "Helvetica"]
+            .iter()
+            .find(|f| families.iter().any(|g| g == *f))
+            .map(|f| f.to_string());
         if let Some(f) = &sans {
             db.set_sans_serif_family(f.clone());
         }
@@ -51,7 +54,10 @@ pub fn write_figure(path: &Path, svg: &str) -> Result<Vec<PathBuf>, String> {
 
 /// Why a chart has no PNG, when it has none (for the report to say).
 pub fn png_missing() -> Option<&'static str> {
-    fonts().1.is_none().then_some("no PNG copies of the figures: no sans-serif font found (DejaVu Sans, Liberation Sans, Noto Sans, FreeSans; Debian: fonts-dejavu-core)")
+    fonts().1.is_none().then_some(
+        "no PNG copies of the figures: no sans-serif font found (DejaVu Sans, Liberation Sans, Noto Sans, \
+        FreeSans; Debian: fonts-dejavu-core)",
+    )
 }
 
 #[cfg(test)]
@@ -62,7 +68,8 @@ mod tests {
     /// image holds dark pixels where the title is).
     #[test]
     fn a_chart_becomes_a_png_of_its_size() {
-        let svg = crate::charts::lines::lines_svg("a title", "x (mm)", "y (s)", &[("a".to_string(), vec![(0.0, 1.0), (1.0, 2.0)])]).unwrap();
+        let svg =
+            crate::charts::lines::lines_svg("a title", "x (mm)", "y (s)", &[("a".to_string(), vec![(0.0, 1.0), (1.0, 2.0)])]).unwrap();
         match svg_to_png(&svg).unwrap() {
             Some(png) => {
                 let img = image::load_from_memory(&png).unwrap().to_rgb8();

@@ -99,7 +99,13 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
     let m = &spec.medium;
     let d = m.diameter_m;
     if spec.floor[0] < 8.0 * d || spec.floor[1] < 8.0 * d || spec.depth < 8.0 * d {
-        return Err(format!("a bed of {:.0}×{:.0} mm, {:.0} mm deep is too small for {} grains (at least 8 diameters each way)", 1e3 * spec.floor[0], 1e3 * spec.floor[1], 1e3 * spec.depth, m.name));
+        return Err(format!(
+            "a bed of {:.0}×{:.0} mm, {:.0} mm deep is too small for {} grains (at least 8 diameters each way)",
+            1e3 * spec.floor[0],
+            1e3 * spec.floor[1],
+            1e3 * spec.depth,
+            m.name
+        ));
     }
     if let Some(w) = m.dt_warning(spec.dt) {
         eprintln!("{w}");
@@ -145,7 +151,11 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
     e.air_drag = 0.0;
     settle(&mut e, progress)?;
     let surface_z = surface(&e.particles, spec.floor, d);
-    let phi = packing_fraction(&e.particles, [3.0 * d, 3.0 * d, 3.0 * d], [spec.floor[0] - 3.0 * d, spec.floor[1] - 3.0 * d, surface_z - 3.0 * d]);
+    let phi = packing_fraction(
+        &e.particles,
+        [3.0 * d, 3.0 * d, 3.0 * d],
+        [spec.floor[0] - 3.0 * d, spec.floor[1] - 3.0 * d, surface_z - 3.0 * d],
+    );
     let steps = e.steps;
     Ok(Bed { engine: e, surface_z, phi, steps })
 }
@@ -176,7 +186,8 @@ pub fn surface(p: &Particles, floor: [f64; 2], d: f64) -> f64 {
         let (i, j) = (((x[0] / c) as usize).min(nx - 1), ((x[1] / c) as usize).min(ny - 1));
         top[j * nx + i] = top[j * nx + i].max(x[2] + r);
     }
-    let mut inner: Vec<f64> = (1..ny.saturating_sub(1)).flat_map(|j| (1..nx.saturating_sub(1)).map(move |i| (i, j))).map(|(i, j)| top[j * nx + i]).collect();
+    let mut inner: Vec<f64> =
+        (1..ny.saturating_sub(1)).flat_map(|j| (1..nx.saturating_sub(1)).map(move |i| (i, j))).map(|(i, j)| top[j * nx + i]).collect();
     if inner.is_empty() {
         inner = top;
     }
@@ -190,7 +201,13 @@ pub fn packing_fraction(p: &Particles, lo: [f64; 3], hi: [f64; 3]) -> f64 {
     if vol <= 0.0 {
         return f64::NAN;
     }
-    let inside: f64 = p.pos.iter().zip(&p.radius).filter(|(x, _)| (0..3).all(|k| x[k] >= lo[k] && x[k] < hi[k])).map(|(_, r)| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)).sum();
+    let inside: f64 = p
+        .pos
+        .iter()
+        .zip(&p.radius)
+        .filter(|(x, _)| (0..3).all(|k| x[k] >= lo[k] && x[k] < hi[k]))
+        .map(|(_, r)| 4.0 / 3.0 * std::f64::consts::PI * r.powi(3))
+        .sum();
     inside / vol
 }
 

@@ -64,8 +64,17 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
     })
     .map_err(|e| format!("bed {name}: {e}"))?;
     checkpoint::save(&b.engine, &ck)?;
-    let info = BedInfo { name: name.into(), spec: describe(spec), particles: b.engine.particles.len(), floor: spec.floor, phi: b.phi, surface_z: b.surface_z, steps: b.steps, wall_s: started.elapsed().as_secs_f64(), checkpoint: ck };
+    let info = BedInfo {
+        name: name.into(),
+        spec: describe(spec),
+        particles: b.engine.particles.len(),
+        floor: spec.floor,
+        phi: b.phi,
+        surface_z: b.surface_z,
+        steps: b.steps,
+        wall_s: started.elapsed().as_secs_f64(),
+        checkpoint: ck,
+    };
     write_bytes_atomic(&info_path, serde_json::to_string_pretty(&info).unwrap().as_bytes()).map_err(|e| e.to_string())?;
     Ok(info)
 }
-

@@ -87,8 +87,25 @@ mod tests {
                 let (got, want) = (integrate(&law, m_eff, v0, dt), reference(&law, m_eff, v0));
                 let e_err = (got.restitution / want.restitution - 1.0).abs();
                 let t_err = (got.duration_s / want.duration_s - 1.0).abs();
-                println!("{} v0 {v0} m/s: e {:.5} (reference {:.5}, {:+.3} %), contact {:.3} µs ({:.3}, {:+.3} %)", medium.name, got.restitution, want.restitution, 100.0 * (got.restitution / want.restitution - 1.0), got.duration_s * 1e6, want.duration_s * 1e6, 100.0 * (got.duration_s / want.duration_s - 1.0));
-                assert!(e_err < 5e-3 && t_err < 5e-3, "{} at {v0} m/s: e {} vs {}, t {} vs {}", medium.name, got.restitution, want.restitution, got.duration_s, want.duration_s);
+                println!(
+                    "{} v0 {v0} m/s: e {:.5} (reference {:.5}, {:+.3} %), contact {:.3} µs ({:.3}, {:+.3} %)",
+                    medium.name,
+                    got.restitution,
+                    want.restitution,
+                    100.0 * (got.restitution / want.restitution - 1.0),
+                    got.duration_s * 1e6,
+                    want.duration_s * 1e6,
+                    100.0 * (got.duration_s / want.duration_s - 1.0)
+                );
+                assert!(
+                    e_err < 5e-3 && t_err < 5e-3,
+                    "{} at {v0} m/s: e {} vs {}, t {} vs {}",
+                    medium.name,
+                    got.restitution,
+                    want.restitution,
+                    got.duration_s,
+                    want.duration_s
+                );
                 assert!(want.restitution > 0.0 && want.restitution < 1.0, "dissipative: e = {}", want.restitution);
             }
         }

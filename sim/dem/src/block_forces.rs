@@ -129,7 +129,8 @@ struct Block<'b> {
 #[inline(always)]
 fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> BlockOut {
     let Block { lo, fs, ts, out, springs, nearby, reach } = block;
-    let (p, neighbours, law, wall, size, g, air, h, step_dt) = (s.p, s.neighbours, s.law, s.wall, s.size, s.gravity, s.air, s.advance, s.step_dt);
+    let (p, neighbours, law, wall, size, g, air, h, step_dt) =
+        (s.p, s.neighbours, s.law, s.wall, s.size, s.gravity, s.air, s.advance, s.step_dt);
     let first_slot = neighbours.slot_start[lo / BLOCK] as usize;
     let first_pair = neighbours.start[lo] as usize;
     let mut share = vec![([0.0; 3], [0.0; 3], [0.0; 3]); s.intruders.len()];
@@ -159,27 +160,62 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
             // (`|`, not `||`: five compares and one branch, not five branches)
             let by_wall = (xi[2] < ri) | (xi[0] < ri) | (size[0] - xi[0] < ri) | (xi[1] < ri) | (size[1] - xi[1] < ri);
             if by_wall {
-                let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], size[1] - xi[1])];
+                let walls = [
+                    ([0.0, 0.0, -1.0], xi[2]),
+                    ([-1.0, 0.0, 0.0], xi[0]),
+                    ([1.0, 0.0, 0.0], size[0] - xi[0]),
+                    ([0.0, -1.0, 0.0], xi[1]),
+                    ([0.0, 1.0, 0.0], size[1] - xi[1]),
+                ];
                 for (w, (n, gap)) in walls.into_iter().enumerate() {
                     if gap < ri {
                         let key = surface_key(p.id[i], w as u64);
-                        let (df, dt, spring) = contact(wall, n, ri - gap, ri, vi, wi, [0.0; 3], surface_spring(s.old_surface, key), h, stop_of(wall, || mi, step_dt));
+                        let (df, dt, spring) = contact(
+                            wall,
+                            n,
+                            ri - gap,
+                            ri,
+                            vi,
+                            wi,
+                            [0.0; 3],
+                            surface_spring(s.old_surface, key),
+                            h,
+                            stop_of(wall, || mi, step_dt),
+                        );
                         add(df, dt);
                         touching.push((key, spring));
                     }
                 }
             }
             // The nearby intruders' common bounding box first: most grains are far from all.
-            let near = NEAR && xi[0] + ri > reach.0[0] && xi[0] - ri < reach.1[0] && xi[1] + ri > reach.0[1] && xi[1] - ri < reach.1[1] && xi[2] + ri > reach.0[2] && xi[2] - ri < reach.1[2];
+            let near = NEAR
+                && xi[0] + ri > reach.0[0]
+                && xi[0] - ri < reach.1[0]
+                && xi[1] + ri > reach.0[1]
+                && xi[1] - ri < reach.1[1]
+                && xi[2] + ri > reach.0[2]
+                && xi[2] - ri < reach.1[2];
             if near {
                 for &b in nearby {
                     let (body, acc) = (&s.intruders[b], &mut share[b]);
                     if let Some((delta, n, point)) = body.touch_within(xi, ri, s.bounds[b]) {
                         if delta / ri > peak_overlap.fraction {
-                            peak_overlap = PeakOverlap { fraction: delta / ri, intruder: b, local: vec3::apply_t(&body.rot, sub(point, body.pos)) };
+                            peak_overlap =
+                                PeakOverlap { fraction: delta / ri, intruder: b, local: vec3::apply_t(&body.rot, sub(point, body.pos)) };
                         }
                         let key = surface_key(p.id[i], WALLS + b as u64);
-                        let (df, dt, spring) = contact(&body.law, n, delta, ri, vi, wi, body.velocity_at(point), surface_spring(s.old_surface, key), h, stop_of(&body.law, || mi, step_dt));
+                        let (df, dt, spring) = contact(
+                            &body.law,
+                            n,
+                            delta,
+                            ri,
+                            vi,
+                            wi,
+                            body.velocity_at(point),
+                            surface_spring(s.old_surface, key),
+                            h,
+                            stop_of(&body.law, || mi, step_dt),
+                        );
                         add(df, dt);
                         touching.push((key, spring));
                         // The reaction on the body, at the contact point.
@@ -201,7 +237,8 @@ fn grains<const HELD: bool, const NEAR: bool>(s: &Shared, block: Block) -> Block
         };
         let (from, to) = (neighbours.start[i] as usize, neighbours.start[i + 1] as usize);
         let pairs = to - from;
-        let (list, slots, spring_of) = (&neighbours.index[from..to], &neighbours.slot[from..to], &mut springs[from - first_pair..][..pairs]);
+        let (list, slots, spring_of) =
+            (&neighbours.index[from..to], &neighbours.slot[from..to], &mut springs[from - first_pair..][..pairs]);
         for q in 0..pairs {
             let (j, slot, spring) = (list[q] as usize, slots[q], &mut spring_of[q]);
             // Two held grains: their contact is held as it is.
@@ -271,7 +308,18 @@ pub(super) fn surface_velocity(v: [f64; 3], w: [f64; 3], arm: [f64; 3]) -> [f64;
 /// per unit slip ([`stop_of`]). Returns force, torque and the spring to keep.
 #[inline]
 #[allow(clippy::too_many_arguments)]
-pub(super) fn contact(law: &ContactLaw, n: V3, delta: f64, r: f64, v: V3, w: V3, v_other: V3, spring: V3, dt: f64, stop: f64) -> (V3, V3, V3) {
+pub(super) fn contact(
+    law: &ContactLaw,
+    n: V3,
+    delta: f64,
+    r: f64,
+    v: V3,
+    w: V3,
+    v_other: V3,
+    spring: V3,
+    dt: f64,
+    stop: f64,
+) -> (V3, V3, V3) {
     // Velocity of the other surface relative to this sphere's contact point.
     contact_at(law, n, delta, r, sub(v_other, surface_velocity(v, w, scale(n, r))), spring, dt, stop)
 }

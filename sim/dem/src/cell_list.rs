@@ -172,7 +172,8 @@ mod tests {
             let n = 50 + trial * 37;
             let range = 0.003 + 0.001 * (trial % 3) as f64;
             let (lo, hi) = ([0.0, 0.0, 0.0], [0.03, 0.02, 0.025]);
-            let pts: Vec<[f64; 3]> = (0..n).map(|_| [rng.random_range(-0.001..0.031), rng.random_range(0.0..0.02), rng.random_range(0.0..0.026)]).collect();
+            let pts: Vec<[f64; 3]> =
+                (0..n).map(|_| [rng.random_range(-0.001..0.031), rng.random_range(0.0..0.02), rng.random_range(0.0..0.026)]).collect();
             let mut grid = CellGrid::new(lo, hi, range);
             if trial % 2 == 1 {
                 grid.order = CellOrder::Slabs;

@@ -4,12 +4,13 @@
 //! The file holds every particle array (in the engine's current order), the forces of the last
 //! evaluation (velocity Verlet's next half kick needs them), the positions the neighbour lists
 //! were built at (so resuming rebuilds the same lists and sums each particle's contacts in the
-//! same order), the contacts' tangential springs, the laws, the box, the intruders, the simulated window and the cell order. All numbers are stored as their IEEE bits,
+//! same order), the contacts' tangential springs, the laws, the box, the intruders, the
+//! simulated window and the cell order. All numbers are stored as their IEEE bits,
 //! little-endian. It is written to a temporary name and renamed, so a kill mid-write leaves the
 //! previous checkpoint in place, never half of one.
 
-use super::contact::{ContactLaw, Tangential};
 use super::cell_list::CellOrder;
+use super::contact::{ContactLaw, Tangential};
 use super::engine::{Engine, Particles, Window};
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
@@ -99,7 +100,8 @@ impl<'a> In<'a> {
     }
     fn s(&mut self) -> Result<String, String> {
         let n = self.len()?;
-        String::from_utf8(self.take(n)?.to_vec()).map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
+        String::from_utf8(self.take(n)?.to_vec())
+            .map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
     }
     /// A law; `chosen` when the checkpoint records the tangential law (springs before).
     fn law(&mut self, chosen: bool) -> Result<ContactLaw, String> {
@@ -235,7 +237,11 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     let v4 = data.len() >= 8 && &data[..8] == MAGIC_4;
     let v5 = data.len() >= 8 && &data[..8] == MAGIC_5;
     if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3 && !v4 && !v5) {
-        return Err(format!("{}: not a sandswim DEM checkpoint (expected it to start with {:?})", path.display(), std::str::from_utf8(MAGIC).unwrap()));
+        return Err(format!(
+            "{}: not a sandswim DEM checkpoint (expected it to start with {:?})",
+            path.display(),
+            std::str::from_utf8(MAGIC).unwrap()
+        ));
     }
     let mut i = In { data, at: 8, path };
     let (pos, vel, omega, radius, mass) = (i.v3s()?, i.v3s()?, i.v3s()?, i.fs()?, i.fs()?);
@@ -299,7 +305,12 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     e.set_cell_order_unlisted(order);
     e.rebuild_lists_at(&built_at);
     if pair_springs.len() != e.pair_springs.len() {
-        return Err(format!("{}: corrupt checkpoint ({} contact springs for {} listed pairs)", path.display(), pair_springs.len(), e.pair_springs.len()));
+        return Err(format!(
+            "{}: corrupt checkpoint ({} contact springs for {} listed pairs)",
+            path.display(),
+            pair_springs.len(),
+            e.pair_springs.len()
+        ));
     }
     e.pair_springs = pair_springs;
     e.surface_springs = surface_springs;
@@ -344,7 +355,14 @@ mod tests {
         let m = Medium::glass_3mm();
         let p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0184, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
         let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.02, 0.02, 0.03], 1e-5);
-        let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.004 }, [0.01, 0.01, 0.026], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 0.002, inertia: [1e-8; 3], rotate: true });
+        let mut ball = Intruder::new(
+            "ball",
+            Solid::Sphere { radius: 0.004 },
+            [0.01, 0.01, 0.026],
+            vec3::IDENTITY,
+            m.particle_body,
+            Motion::Free { mass: 0.002, inertia: [1e-8; 3], rotate: true },
+        );
         ball.vel = [0.0, 0.0, -0.5];
         e.add_intruder(ball);
         // Only the grains at x < 15 mm simulated, the arrays in slabs across x: the window and

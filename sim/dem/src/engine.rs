@@ -21,17 +21,17 @@
 //! when it can ([`NeighbourList::plan_part`]) — with the same bits as stepping it. Cells in
 //! slabs across x ([`CellOrder::Slabs`]) make a window moving along x leave whole blocks idle.
 
-use super::cell_list::{CellGrid, CellList, CellOrder};
-use super::block_forces::{block_forces, BlockOut, Grains, Shared};
 pub use super::block_forces::PeakOverlap;
+use super::block_forces::{block_forces, BlockOut, Grains, Shared};
+use super::cell_list::{CellGrid, CellList, CellOrder};
 use super::cells::Cells;
 use super::contact::ContactLaw;
 use super::intruder::Intruder;
 use super::neighbour_list::{moved_past, NeighbourList, BLOCK};
 use super::spring_history;
+use super::team::Team;
 use super::vec3::{dot, sub, V3};
 use rayon::prelude::*;
-use super::team::Team;
 use std::sync::atomic::{AtomicBool, AtomicU64, AtomicUsize, Ordering::Relaxed, Ordering::SeqCst};
 use std::sync::Mutex;
 
@@ -226,7 +226,36 @@ impl Engine {
         let skin = SKIN * 2.0 * r_max;
         let grid = CellGrid::new([0.0; 3], [size[0], size[1], 2.0 * size[2]], 2.0 * r_max + skin);
         let n = particles.len();
-        Engine { particles, law, wall_law, size, gravity: 9.81, dt, steps: 0, intruders: Vec::new(), air_drag: 0.0, grid, neighbours: NeighbourList::new(skin), force: vec![[0.0; 3]; n], torque: vec![[0.0; 3]; n], slots: Vec::new(), pair_springs: Vec::new(), surface_springs: Vec::new(), time_neighbours_s: 0.0, time_forces_s: 0.0, time_integrate_s: 0.0, window: None, frozen: Vec::new(), busy: Vec::new(), skip_idle: true, kicks: Vec::new(), kicks_for: (0, usize::MAX, 0), reorders: 0, peak_intruder_overlap: PeakOverlap::default(), block_cost: Vec::new() }
+        Engine {
+            particles,
+            law,
+            wall_law,
+            size,
+            gravity: 9.81,
+            dt,
+            steps: 0,
+            intruders: Vec::new(),
+            air_drag: 0.0,
+            grid,
+            neighbours: NeighbourList::new(skin),
+            force: vec![[0.0; 3]; n],
+            torque: vec![[0.0; 3]; n],
+            slots: Vec::new(),
+            pair_springs: Vec::new(),
+            surface_springs: Vec::new(),
+            time_neighbours_s: 0.0,
+            time_forces_s: 0.0,
+            time_integrate_s: 0.0,
+            window: None,
+            frozen: Vec::new(),
+            busy: Vec::new(),
+            skip_idle: true,
+            kicks: Vec::new(),
+            kicks_for: (0, usize::MAX, 0),
+            reorders: 0,
+            peak_intruder_overlap: PeakOverlap::default(),
+            block_cost: Vec::new(),
+        }
     }
 
     /// Simulated time (s).
@@ -244,8 +273,10 @@ impl Engine {
             if let Some((from, moved, to)) = self.part_to_rebuild(&list) {
                 // Outside `moved..to` the order is the identity (the plan checked it).
                 self.particles.permute_span(&list.order, moved, to);
-                let (old_start, old_index) = self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
-                let carried = spring_history::carry_pairs_of(&old_start, &old_index, &self.pair_springs, &list.order, &self.neighbours, from..to);
+                let (old_start, old_index) =
+                    self.neighbours.build_part(&self.grid, &list.start, &self.particles.pos, &self.particles.radius, from, to);
+                let carried =
+                    spring_history::carry_pairs_of(&old_start, &old_index, &self.pair_springs, &list.order, &self.neighbours, from..to);
                 let (head, tail) = (old_start[from] as usize, old_start[to] as usize);
                 self.pair_springs.splice(head..tail, carried);
                 self.refreeze();
@@ -338,16 +369,25 @@ impl Engine {
         // grain within a cell and a skin of the window pairs only held grains with held grains
         // (within that of a simulated grain is within the window grown by it).
         let m = self.grid.cell + self.neighbours.skin;
-        self.busy = if self.skip_idle { p.pos.par_chunks(BLOCK).map(|block| block.iter().any(|&x| w.simulates(x, bodies, m))).collect() } else { Vec::new() };
+        self.busy = if self.skip_idle {
+            p.pos.par_chunks(BLOCK).map(|block| block.iter().any(|&x| w.simulates(x, bodies, m))).collect()
+        } else {
+            Vec::new()
+        };
         let frozen = &self.frozen;
-        p.vel.par_iter_mut().zip(p.omega.par_iter_mut()).zip(self.force.par_iter_mut().zip(self.torque.par_iter_mut())).enumerate().for_each(|(i, ((v, w), (f, t)))| {
-            if frozen[i] {
-                *v = [0.0; 3];
-                *w = [0.0; 3];
-                *f = [0.0; 3];
-                *t = [0.0; 3];
-            }
-        });
+        p.vel
+            .par_iter_mut()
+            .zip(p.omega.par_iter_mut())
+            .zip(self.force.par_iter_mut().zip(self.torque.par_iter_mut()))
+            .enumerate()
+            .for_each(|(i, ((v, w), (f, t)))| {
+                if frozen[i] {
+                    *v = [0.0; 3];
+                    *w = [0.0; 3];
+                    *f = [0.0; 3];
+                    *t = [0.0; 3];
+                }
+            });
     }
 
     /// Rebuilds the neighbour lists from the positions they were last built at (a checkpoint's
@@ -399,11 +439,15 @@ impl Engine {
         let touching = (0..p.len())
             .into_par_iter()
             .map(|i| {
-                self.neighbours.of(i).iter().filter(|&&j| {
-                    let d = sub(p.pos[j as usize], p.pos[i]);
-                    let reach = p.radius[i] + p.radius[j as usize];
-                    dot(d, d) < reach * reach
-                }).count()
+                self.neighbours
+                    .of(i)
+                    .iter()
+                    .filter(|&&j| {
+                        let d = sub(p.pos[j as usize], p.pos[i]);
+                        let reach = p.radius[i] + p.radius[j as usize];
+                        dot(d, d) < reach * reach
+                    })
+                    .count()
             })
             .sum();
         (self.neighbours.index.len(), touching)
@@ -442,7 +486,14 @@ impl Engine {
     /// over the arrays. With `open_next`, each block then opens the next step as well (its half
     /// kick and drift, [`Engine::run`]); returns whether a grain has then moved half the skin
     /// since the lists were built (false when the next step is not opened).
-    fn compute_forces_knowing(&mut self, advance: bool, stale: Option<bool>, kick_dt: Option<f64>, open_next: bool, team: Option<&Team>) -> bool {
+    fn compute_forces_knowing(
+        &mut self,
+        advance: bool,
+        stale: Option<bool>,
+        kick_dt: Option<f64>,
+        open_next: bool,
+        team: Option<&Team>,
+    ) -> bool {
         let started = std::time::Instant::now();
         if stale.unwrap_or_else(|| self.neighbours.stale(&self.particles.pos)) {
             self.reorder(None);
@@ -478,12 +529,32 @@ impl Engine {
         // each block's grains stay in the cache of the core that moves them.
         let threads = team.map_or_else(rayon::current_num_threads, |t| t.threads());
         let segments = segments(&self.block_cost, neighbours, busy, n_blocks, threads);
-        let deferred: Vec<bool> = segments.iter().flat_map(|r| r.clone().map(|c| busy_block(busy, c) && first_source(neighbours, c) < r.start)).collect();
+        let deferred: Vec<bool> =
+            segments.iter().flat_map(|r| r.clone().map(|c| busy_block(busy, c) && first_source(neighbours, c) < r.start)).collect();
         let p = &mut self.particles;
-        let grains = Grains { pos: Cells::new(&mut p.pos), vel: Cells::new(&mut p.vel), omega: Cells::new(&mut p.omega), radius: &p.radius, mass: &p.mass, id: &p.id };
-        let (force, torque, slots, springs) = (Cells::new(&mut self.force), Cells::new(&mut self.torque), Cells::new(&mut self.slots), Cells::new(&mut self.pair_springs));
-        let finish = Finish { neighbours, frozen, kicks: &self.kicks, slots, kick: kick_dt.is_some(), open_next, limit: neighbours.staleness_limit(n_particles), built_at: neighbours.built_at(), dt: self.dt };
-        let shared = Shared { p: grains, neighbours, law, wall, size, gravity: g, air, intruders, bounds, frozen, old_surface, advance: h, step_dt };
+        let grains = Grains {
+            pos: Cells::new(&mut p.pos),
+            vel: Cells::new(&mut p.vel),
+            omega: Cells::new(&mut p.omega),
+            radius: &p.radius,
+            mass: &p.mass,
+            id: &p.id,
+        };
+        let (force, torque, slots, springs) =
+            (Cells::new(&mut self.force), Cells::new(&mut self.torque), Cells::new(&mut self.slots), Cells::new(&mut self.pair_springs));
+        let finish = Finish {
+            neighbours,
+            frozen,
+            kicks: &self.kicks,
+            slots,
+            kick: kick_dt.is_some(),
+            open_next,
+            limit: neighbours.staleness_limit(n_particles),
+            built_at: neighbours.built_at(),
+            dt: self.dt,
+        };
+        let shared =
+            Shared { p: grains, neighbours, law, wall, size, gravity: g, air, intruders, bounds, frozen, old_surface, advance: h, step_dt };
         let range = |b: usize| (b * BLOCK, ((b + 1) * BLOCK).min(n_particles));
         let next_stale = AtomicBool::new(false);
         // SAFETY (the parts below): a segment is run by one thread, which alone touches its
@@ -550,7 +621,8 @@ impl Engine {
             }
         }
         self.block_cost = costs.into_iter().map(|c| c.into_inner() as f64).collect();
-        let per_block: Vec<BlockOut> = outs.into_iter().map(|o| o.into_inner().unwrap().unwrap_or_else(|| (Vec::new(), Vec::new(), PeakOverlap::default()))).collect();
+        let per_block: Vec<BlockOut> =
+            outs.into_iter().map(|o| o.into_inner().unwrap().unwrap_or_else(|| (Vec::new(), Vec::new(), PeakOverlap::default()))).collect();
         let next_stale = next_stale.into_inner() || (open_next && finish.limit.is_none());
         let mut surface: Vec<(u64, V3)> = Vec::with_capacity(old_surface.len() + 16);
         let mut shares = Vec::with_capacity(per_block.len());
@@ -656,7 +728,12 @@ impl Engine {
         let limit = self.neighbours.staleness_limit(p.len());
         let built_at = self.neighbours.built_at();
         let (force, torque) = (&self.force, &self.torque);
-        let grains = p.pos.par_chunks_mut(BLOCK).zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK))).zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK))).zip(self.kicks.par_chunks(BLOCK));
+        let grains = p
+            .pos
+            .par_chunks_mut(BLOCK)
+            .zip(p.vel.par_chunks_mut(BLOCK).zip(p.omega.par_chunks_mut(BLOCK)))
+            .zip(force.par_chunks(BLOCK).zip(torque.par_chunks(BLOCK)))
+            .zip(self.kicks.par_chunks(BLOCK));
         grains
             .enumerate()
             .map(|(b, (((xs, (vs, ws)), (fs, ts)), ks))| {
@@ -675,7 +752,9 @@ impl Engine {
     /// Kinetic energy (translation and rotation), J.
     pub fn kinetic_energy(&self) -> f64 {
         let p = &self.particles;
-        (0..p.len()).map(|i| 0.5 * p.mass[i] * dot(p.vel[i], p.vel[i]) + 0.5 * 0.4 * p.mass[i] * p.radius[i].powi(2) * dot(p.omega[i], p.omega[i])).sum()
+        (0..p.len())
+            .map(|i| 0.5 * p.mass[i] * dot(p.vel[i], p.vel[i]) + 0.5 * 0.4 * p.mass[i] * p.radius[i].powi(2) * dot(p.omega[i], p.omega[i]))
+            .sum()
     }
 
     /// Largest particle speed (m/s).
@@ -752,7 +831,18 @@ fn finish_block(f: &Finish, b: usize, fs: &mut [V3], ts: &mut [V3], xs: &mut [V3
 /// [`kick_block`] twice, then [`drift_block`], in one loop.
 #[allow(clippy::too_many_arguments)]
 #[inline(always)]
-fn kick_kick_drift_block(xs: &mut [V3], vs: &mut [V3], ws: &mut [V3], fs: &[V3], ts: &[V3], ks: &[[f64; 2]], held: &[bool], built_at: &[V3], dt: f64, limit: Option<f64>) -> bool {
+fn kick_kick_drift_block(
+    xs: &mut [V3],
+    vs: &mut [V3],
+    ws: &mut [V3],
+    fs: &[V3],
+    ts: &[V3],
+    ks: &[[f64; 2]],
+    held: &[bool],
+    built_at: &[V3],
+    dt: f64,
+    limit: Option<f64>,
+) -> bool {
     let n = vs.len();
     let (xs, ws, fs, ts, ks, built_at) = (&mut xs[..n], &mut ws[..n], &fs[..n], &ts[..n], &ks[..n], &built_at[..n]);
     let some_held = held.iter().any(|&h| h);
@@ -798,7 +888,11 @@ fn segments(cost: &[f64], nl: &NeighbourList, busy: &[bool], n_blocks: usize, th
         (0..n_blocks)
             .map(|b| {
                 let (lo, hi) = (b * BLOCK, ((b + 1) * BLOCK).min(nl.start.len() - 1));
-                if busy_block(busy, b) { (hi - lo) as f64 + (nl.start[hi] - nl.start[lo]) as f64 } else { 0.0 }
+                if busy_block(busy, b) {
+                    (hi - lo) as f64 + (nl.start[hi] - nl.start[lo]) as f64
+                } else {
+                    0.0
+                }
             })
             .collect()
     };
@@ -917,10 +1011,24 @@ mod tests {
         use crate::intruder::Motion;
         use crate::solid::Solid;
         use crate::vec3;
-        let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.012, 0.01]), [0.006, 0.01, 0.026], vec3::about_z(0.3), m.particle_body, Motion::Prescribed);
+        let mut plate = Intruder::new(
+            "plate",
+            Solid::cuboid([0.004, 0.012, 0.01]),
+            [0.006, 0.01, 0.026],
+            vec3::about_z(0.3),
+            m.particle_body,
+            Motion::Prescribed,
+        );
         plate.vel = [0.2, 0.0, 0.0];
         plate.omega = [0.0, 0.0, spin];
-        let mut ball = Intruder::new("ball", Solid::Sphere { radius: 0.003 }, [ball_x, 0.01, 0.036], vec3::IDENTITY, m.particle_body, Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true });
+        let mut ball = Intruder::new(
+            "ball",
+            Solid::Sphere { radius: 0.003 },
+            [ball_x, 0.01, 0.036],
+            vec3::IDENTITY,
+            m.particle_body,
+            Motion::Free { mass: 5e-4, inertia: [2e-9; 3], rotate: true },
+        );
         ball.vel = [0.0, 0.0, -0.3];
         e.remove_particles(|x, r| plate.holds(x, r));
         e.add_intruder(plate);
@@ -1006,7 +1114,13 @@ mod tests {
         assert_eq!(stepped.0, 1200);
         assert_eq!(go(1, &[1200]), stepped);
         assert_eq!(go(3, &[0, 1, 517, 0, 682]), stepped);
-        let mut e = Engine::new(lattice_bed([0.0016; 3], [0.0184; 3], 0.00305, 0.003, 2470.0), m.particle_particle, m.particle_particle, [0.02; 3], 1e-5);
+        let mut e = Engine::new(
+            lattice_bed([0.0016; 3], [0.0184; 3], 0.00305, 0.003, 2470.0),
+            m.particle_particle,
+            m.particle_particle,
+            [0.02; 3],
+            1e-5,
+        );
         let before = e.particles.clone();
         e.run(0);
         assert_eq!((e.steps, &e.particles), (0, &before));
@@ -1130,7 +1244,13 @@ mod tests {
         let (_, three, _, _, _) = run(3, true);
         assert_eq!(skipped, three, "the same on 3 threads");
         let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
-        let far = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.05).map(|(k, &id)| (k, at(&skipped, id))).collect::<Vec<_>>();
+        let far = before
+            .id
+            .iter()
+            .enumerate()
+            .filter(|&(k, _)| before.pos[k][0] > 0.05)
+            .map(|(k, &id)| (k, at(&skipped, id)))
+            .collect::<Vec<_>>();
         assert!(far.len() > 300);
         for (k, j) in far {
             assert_eq!(skipped.pos[j], before.pos[k]);
@@ -1155,7 +1275,14 @@ mod tests {
                 let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.15, 0.02, 0.03], 1e-5);
                 e.skip_idle = skip;
                 e.set_cell_order(CellOrder::Slabs);
-                let mut plate = Intruder::new("plate", Solid::cuboid([0.004, 0.008, 0.008]), [0.03, 0.01, 0.012], vec3::about_z(0.4), m.particle_body, Motion::Prescribed);
+                let mut plate = Intruder::new(
+                    "plate",
+                    Solid::cuboid([0.004, 0.008, 0.008]),
+                    [0.03, 0.01, 0.012],
+                    vec3::about_z(0.4),
+                    m.particle_body,
+                    Motion::Prescribed,
+                );
                 plate.vel = [0.5, 0.0, 0.0];
                 e.remove_particles(|x, r| plate.holds(x, r));
                 e.add_intruder(plate);
@@ -1187,7 +1314,8 @@ mod tests {
         assert_eq!((&skipped, force), (&three, three_force), "the same on 3 threads");
         // Grains that never came within reach of the plate's path (6 mm along x) stayed put.
         let at = |p: &Particles, id: u32| p.id.iter().position(|&k| k == id).unwrap();
-        let far: Vec<(usize, usize)> = before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.07).map(|(k, &id)| (k, at(&skipped, id))).collect();
+        let far: Vec<(usize, usize)> =
+            before.id.iter().enumerate().filter(|&(k, _)| before.pos[k][0] > 0.07).map(|(k, &id)| (k, at(&skipped, id))).collect();
         assert!(far.len() > 300);
         for (k, j) in far {
             assert_eq!(skipped.pos[j], before.pos[k]);
@@ -1234,10 +1362,17 @@ mod tests {
             let mut f = [0.0, 0.0, -p.mass[i] * e.gravity];
             let mut t = [0.0; 3];
             let xi = p.pos[i];
-            let walls = [([0.0, 0.0, -1.0], xi[2]), ([-1.0, 0.0, 0.0], xi[0]), ([1.0, 0.0, 0.0], e.size[0] - xi[0]), ([0.0, -1.0, 0.0], xi[1]), ([0.0, 1.0, 0.0], e.size[1] - xi[1])];
+            let walls = [
+                ([0.0, 0.0, -1.0], xi[2]),
+                ([-1.0, 0.0, 0.0], xi[0]),
+                ([1.0, 0.0, 0.0], e.size[0] - xi[0]),
+                ([0.0, -1.0, 0.0], xi[1]),
+                ([0.0, 1.0, 0.0], e.size[1] - xi[1]),
+            ];
             for (n, gap) in walls {
                 if gap < p.radius[i] {
-                    let (df, dt, _) = contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0, 0.0);
+                    let (df, dt, _) =
+                        contact(&e.wall_law, n, p.radius[i] - gap, p.radius[i], p.vel[i], p.omega[i], [0.0; 3], [0.0; 3], 0.0, 0.0);
                     (0..3).for_each(|c| (f[c] += df[c], t[c] += dt[c]).1);
                 }
             }

@@ -41,7 +41,19 @@ pub struct Intruder {
 
 impl Intruder {
     pub fn new(name: &str, solid: Solid, pos: V3, rot: M3, law: ContactLaw, motion: Motion) -> Intruder {
-        Intruder { name: name.into(), solid, pos, rot, vel: [0.0; 3], omega: [0.0; 3], motion, law, force: [0.0; 3], torque: [0.0; 3], force_ends: [0.0; 3] }
+        Intruder {
+            name: name.into(),
+            solid,
+            pos,
+            rot,
+            vel: [0.0; 3],
+            omega: [0.0; 3],
+            motion,
+            law,
+            force: [0.0; 3],
+            torque: [0.0; 3],
+            force_ends: [0.0; 3],
+        }
     }
 
     /// Contact with a grain at `c` of radius `r`: the overlap, the unit normal from the grain
@@ -131,7 +143,14 @@ mod tests {
     fn end_faces_are_across_the_axis() {
         let law = Medium::glass_3mm().particle_body;
         // 4 × 20 × 6 mm, its axis turned from y onto x.
-        let b = Intruder::new("box", Solid::cuboid([0.004, 0.02, 0.006]), [0.1, 0.1, 0.05], vec3::about_z(-std::f64::consts::FRAC_PI_2), law, Motion::Prescribed);
+        let b = Intruder::new(
+            "box",
+            Solid::cuboid([0.004, 0.02, 0.006]),
+            [0.1, 0.1, 0.05],
+            vec3::about_z(-std::f64::consts::FRAC_PI_2),
+            law,
+            Motion::Prescribed,
+        );
         assert!(b.on_end([0.11, 0.1, 0.05]), "the face 10 mm along the axis");
         assert!(b.on_end([0.09, 0.1005, 0.051]));
         assert!(!b.on_end([0.105, 0.102, 0.05]), "a side face");

@@ -84,7 +84,9 @@ impl Medium {
                 Some(Medium::by_name(b).ok_or_else(|| format!("{source}: key `base`: `{b}` is not a preset (glass-3mm, plastic-6mm)"))?)
             }
         };
-        let need = |key: &str, from_base: Option<f64>| -> Result<f64, String> { number(key)?.or(from_base).ok_or_else(|| format!("{source}: key `{key}`: missing (and no `base` to take it from)")) };
+        let need = |key: &str, from_base: Option<f64>| -> Result<f64, String> {
+            number(key)?.or(from_base).ok_or_else(|| format!("{source}: key `{key}`: missing (and no `base` to take it from)"))
+        };
         let b = base.as_ref();
         // In the order of the module's example, so the first key missing is the one named.
         let diameter_m = need("diameter_mm", b.map(|m| m.diameter_m * 1e3))? * 1e-3;
@@ -93,7 +95,9 @@ impl Medium {
         let (mu_pp, mu_pb) = (need("mu_pp", b.map(|m| m.particle_particle.mu))?, need("mu_pb", b.map(|m| m.particle_body.mu))?);
         let tangential = match table.get("friction") {
             None => b.map(|m| m.particle_particle.tangential).unwrap_or_default(),
-            Some(v) => Tangential::parse(v.as_str().unwrap_or_default()).map_err(|e| format!("{source}: key `friction`: found `{v}`: {e}"))?,
+            Some(v) => {
+                Tangential::parse(v.as_str().unwrap_or_default()).map_err(|e| format!("{source}: key `friction`: found `{v}`: {e}"))?
+            }
         };
         Ok(Medium {
             name,
@@ -124,7 +128,8 @@ impl Medium {
     /// A warning when `dt` exceeds a tenth of the contact time at 1 m/s.
     pub fn dt_warning(&self, dt: f64) -> Option<String> {
         let t_c = self.contact_time(1.0);
-        (dt > 0.1 * t_c).then(|| format!("warning: dt = {dt:e} s is more than a tenth of {}'s contact time at 1 m/s ({t_c:.2e} s)", self.name))
+        (dt > 0.1 * t_c)
+            .then(|| format!("warning: dt = {dt:e} s is more than a tenth of {}'s contact time at 1 m/s ({t_c:.2e} s)", self.name))
     }
 
     /// The time step the engine uses by default: a tenth of the contact time at 1 m/s (faster
@@ -184,7 +189,10 @@ mod tests {
         let rough = Medium::from_toml("name = \"glass-rough\"\nbase = \"glass-3mm\"\nmu_pb = 0.4\n", "rough.toml").unwrap();
         let glass = Medium::glass_3mm();
         assert_eq!(rough.particle_body.mu, 0.4);
-        assert_eq!((rough.diameter_m, rough.density_kg_m3, rough.particle_particle), (glass.diameter_m, glass.density_kg_m3, glass.particle_particle));
+        assert_eq!(
+            (rough.diameter_m, rough.density_kg_m3, rough.particle_particle),
+            (glass.diameter_m, glass.density_kg_m3, glass.particle_particle)
+        );
         // From scratch, the table 4 values give the preset back.
         let text = "name = \"p\"\ndiameter_mm = 6\ndensity_g_cm3 = 1.03\nk = 2e5\ng_n = 5\nmu_pp = 0.08\nmu_pb = 0.27\n";
         let p = Medium::from_toml(text, "p.toml").unwrap();

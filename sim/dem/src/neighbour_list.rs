@@ -89,7 +89,15 @@ impl NeighbourList {
     /// keep their indices, and their lists name none of the particles in `from..to` that could
     /// have changed — as [`NeighbourList::plan_part`] checks. Returns the lists it replaced
     /// (starts, candidates), for the springs to be carried from.
-    pub fn build_part(&mut self, grid: &CellGrid, cell_start: &[u32], pos: &[[f64; 3]], radius: &[f64], from: usize, to: usize) -> (Vec<u32>, Vec<u32>) {
+    pub fn build_part(
+        &mut self,
+        grid: &CellGrid,
+        cell_start: &[u32],
+        pos: &[[f64; 3]],
+        radius: &[f64],
+        from: usize,
+        to: usize,
+    ) -> (Vec<u32>, Vec<u32>) {
         let chunks = scan(grid, cell_start, None, pos, radius, self.skin, from..to);
         let (old_start, old_index) = (std::mem::take(&mut self.start), std::mem::take(&mut self.index));
         let (lo, hi) = (old_start[from] as usize, old_start[to] as usize);
@@ -209,7 +217,15 @@ pub fn moved_past(x: [f64; 3], q: [f64; 3], limit: f64) -> bool {
 /// around each particle scanned z, y, x, each cell's particles in array order (`order`, or the
 /// arrays themselves when None — already in cell order, when a cell numbered before a
 /// particle's own holds only particles before it and is passed over whole).
-fn scan(grid: &CellGrid, cell_start: &[u32], order: Option<&[u32]>, pos: &[[f64; 3]], radius: &[f64], skin: f64, range: std::ops::Range<usize>) -> Vec<(Vec<u32>, Vec<u32>)> {
+fn scan(
+    grid: &CellGrid,
+    cell_start: &[u32],
+    order: Option<&[u32]>,
+    pos: &[[f64; 3]],
+    radius: &[f64],
+    skin: f64,
+    range: std::ops::Range<usize>,
+) -> Vec<(Vec<u32>, Vec<u32>)> {
     const CHUNK: usize = 2048;
     let [nx, ny, nz] = grid.dims;
     let first = range.start;
@@ -300,7 +316,10 @@ mod tests {
         for b in 0..pos.len().div_ceil(BLOCK) {
             for &(slot, j) in &nl.incoming[nl.in_start[b] as usize..nl.in_start[b + 1] as usize] {
                 assert_eq!(j as usize / BLOCK, b);
-                let (i, k) = (0..pos.len()).flat_map(|i| (0..nl.of(i).len()).map(move |k| (i, k))).find(|&(i, k)| nl.slots_of(i)[k] == slot).unwrap();
+                let (i, k) = (0..pos.len())
+                    .flat_map(|i| (0..nl.of(i).len()).map(move |k| (i, k)))
+                    .find(|&(i, k)| nl.slots_of(i)[k] == slot)
+                    .unwrap();
                 assert_eq!(nl.of(i)[k], j);
                 assert!(i / BLOCK < b);
                 read += 1;
@@ -355,7 +374,11 @@ mod tests {
             whole.build(&grid, &moved, &radius);
             assert!(from < a, "trial {trial}: rebuilt from {from}, span from {a}");
             assert_eq!((&kept.start, &kept.index, &kept.slot), (&whole.start, &whole.index, &whole.slot), "trial {trial}");
-            assert_eq!((&kept.slot_start, &kept.in_start, &kept.incoming), (&whole.slot_start, &whole.in_start, &whole.incoming), "trial {trial}");
+            assert_eq!(
+                (&kept.slot_start, &kept.in_start, &kept.incoming),
+                (&whole.slot_start, &whole.in_start, &whole.incoming),
+                "trial {trial}"
+            );
             assert_eq!(kept.built_at(), whole.built_at());
         }
         assert!(planned >= 6, "{planned} of 12 trials could rebuild in part");

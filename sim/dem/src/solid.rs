@@ -17,17 +17,28 @@ pub const LYING_FLAT: M3 = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
 #[derive(Clone, Debug, PartialEq)]
 pub enum Section {
     /// |x| ≤ half[0], |z| ≤ half[1].
-    Rect { half: [f64; 2] },
-    Circle { radius: f64 },
+    Rect {
+        half: [f64; 2],
+    },
+    Circle {
+        radius: f64,
+    },
     /// Convex polygon, vertices counter-clockwise in (x, z).
-    Polygon { vertices: Vec<[f64; 2]> },
+    Polygon {
+        vertices: Vec<[f64; 2]>,
+    },
 }
 
 #[derive(Clone, Debug, PartialEq)]
 pub enum Solid {
-    Sphere { radius: f64 },
+    Sphere {
+        radius: f64,
+    },
     /// `section` extruded over |y| ≤ `half_length`.
-    Prism { section: Section, half_length: f64 },
+    Prism {
+        section: Section,
+        half_length: f64,
+    },
 }
 
 /// Signed distance from a point to a shape (negative inside) and the outward unit normal at its
@@ -179,7 +190,12 @@ impl Solid {
         let shift = height / (2.0 * alpha.tan());
         let (base, top) = (mean_length + shift, mean_length - shift);
         if !(alpha > 0.0 && alpha < std::f64::consts::PI) || base <= 0.0 || top <= 0.0 {
-            return Err(format!("a wedge of angle {:.0}° needs a mean length above {:.1} mm (got {:.1} mm)", alpha.to_degrees(), 1e3 * shift.abs(), 1e3 * mean_length));
+            return Err(format!(
+                "a wedge of angle {:.0}° needs a mean length above {:.1} mm (got {:.1} mm)",
+                alpha.to_degrees(),
+                1e3 * shift.abs(),
+                1e3 * mean_length
+            ));
         }
         // Trailing face at x = 0; the leading corners at x = base (bottom) and x = top (top).
         let pts = [[0.0, 0.0], [base, 0.0], [top, height], [0.0, height]];
@@ -334,7 +350,16 @@ mod tests {
             let Solid::Prism { section: Section::Polygon { vertices }, .. } = &w else { panic!() };
             let (a, b) = (vertices[1], vertices[2]);
             let up = -(b[0] - a[0]);
-            assert!(if alpha < 89.0 { up > 0.0 } else if alpha > 91.0 { up < 0.0 } else { up.abs() < 1e-12 }, "{alpha}: {up}");
+            assert!(
+                if alpha < 89.0 {
+                    up > 0.0
+                } else if alpha > 91.0 {
+                    up < 0.0
+                } else {
+                    up.abs() < 1e-12
+                },
+                "{alpha}: {up}"
+            );
         }
         assert!(Solid::wedge(10f64.to_radians(), 0.05, 0.055, 0.06).is_err());
     }

@@ -37,7 +37,14 @@ pub fn carry_pairs(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old
 }
 
 /// [`carry_pairs`] for the lists of new particles `range` only (their entries, in order).
-pub fn carry_pairs_of(old_start: &[u32], old_index: &[u32], old_springs: &[V3], old_of_new: &[u32], new: &NeighbourList, range: std::ops::Range<usize>) -> Vec<V3> {
+pub fn carry_pairs_of(
+    old_start: &[u32],
+    old_index: &[u32],
+    old_springs: &[V3],
+    old_of_new: &[u32],
+    new: &NeighbourList,
+    range: std::ops::Range<usize>,
+) -> Vec<V3> {
     let old_n = old_start.len().saturating_sub(1);
     let fits = old_springs.len() == old_index.len() && old_of_new.par_iter().all(|&o| (o as usize) < old_n);
     let first = new.start[range.start] as usize;

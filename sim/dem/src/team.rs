@@ -35,7 +35,14 @@ impl Team {
     /// A team of `helpers` and the thread that runs the steps and posts the passes, which
     /// [`Team::lead`] names.
     pub fn new(helpers: usize) -> Team {
-        Team { threads: helpers + 1, owner: AtomicUsize::new(usize::MAX), posted: AtomicUsize::new(0), job: Mutex::new(None), active: AtomicUsize::new(0), stop: AtomicBool::new(false) }
+        Team {
+            threads: helpers + 1,
+            owner: AtomicUsize::new(usize::MAX),
+            posted: AtomicUsize::new(0),
+            job: Mutex::new(None),
+            active: AtomicUsize::new(0),
+            stop: AtomicBool::new(false),
+        }
     }
 
     pub fn threads(&self) -> usize {

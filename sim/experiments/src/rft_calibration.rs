@@ -15,13 +15,13 @@
 //! By symmetry an element moving along itself feels no force across, and one moving across
 //! itself none along: the table's perp(0°) and par(90°) are set to zero.
 
+use crate::validation::rod_drag::{drag, rod_rotation};
+use crate::validation::Options;
 use crate::validation::Progress;
-use sandswim_sim::rft::force_law::ForceLaw;
 use sandswim_dem::bed::{BedSpec, Packing};
 use sandswim_dem::media::Medium;
 use sandswim_dem::solid::Solid;
-use crate::validation::rod_drag::{drag, rod_rotation};
-use crate::validation::Options;
+use sandswim_sim::rft::force_law::ForceLaw;
 
 /// One medium's calibration set-up (lengths in m).
 #[derive(Clone, Debug)]
@@ -41,13 +41,62 @@ pub struct Setup {
 }
 
 pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, String> {
-    let medium = Medium::by_name(medium_name).ok_or_else(|| format!("unknown medium {medium_name:?} (calibrate-rft knows glass-3mm and plastic-6mm)"))?;
+    let medium = Medium::by_name(medium_name)
+        .ok_or_else(|| format!("unknown medium {medium_name:?} (calibrate-rft knows glass-3mm and plastic-6mm)"))?;
     let angles_deg = if quick { vec![0.0, 45.0, 90.0] } else { vec![0.0, 22.5, 45.0, 67.5, 90.0] };
     let s = match (medium_name, quick) {
-        ("glass-3mm", false) => Setup { medium, packing: Packing::Loose, element: [0.016, 0.016, 0.032], depth: 0.029, floor: [0.14, 0.10], bed_depth: 0.07, start_x: 0.035, travel: 0.032, steady_from: 0.016, angles_deg, speed: 0.05 },
-        ("glass-3mm", true) => Setup { medium, packing: Packing::Loose, element: [0.008, 0.008, 0.016], depth: 0.015, floor: [0.05, 0.04], bed_depth: 0.03, start_x: 0.014, travel: 0.008, steady_from: 0.003, angles_deg, speed: 0.05 },
-        ("plastic-6mm", false) => Setup { medium, packing: Packing::Poured, element: [0.028, 0.054, 0.069], depth: 0.067, floor: [0.30, 0.22], bed_depth: 0.13, start_x: 0.07, travel: 0.05, steady_from: 0.025, angles_deg, speed: 0.05 },
-        ("plastic-6mm", true) => Setup { medium, packing: Packing::Poured, element: [0.014, 0.027, 0.035], depth: 0.034, floor: [0.10, 0.08], bed_depth: 0.065, start_x: 0.03, travel: 0.02, steady_from: 0.008, angles_deg, speed: 0.05 },
+        ("glass-3mm", false) => Setup {
+            medium,
+            packing: Packing::Loose,
+            element: [0.016, 0.016, 0.032],
+            depth: 0.029,
+            floor: [0.14, 0.10],
+            bed_depth: 0.07,
+            start_x: 0.035,
+            travel: 0.032,
+            steady_from: 0.016,
+            angles_deg,
+            speed: 0.05,
+        },
+        ("glass-3mm", true) => Setup {
+            medium,
+            packing: Packing::Loose,
+            element: [0.008, 0.008, 0.016],
+            depth: 0.015,
+            floor: [0.05, 0.04],
+            bed_depth: 0.03,
+            start_x: 0.014,
+            travel: 0.008,
+            steady_from: 0.003,
+            angles_deg,
+            speed: 0.05,
+        },
+        ("plastic-6mm", false) => Setup {
+            medium,
+            packing: Packing::Poured,
+            element: [0.028, 0.054, 0.069],
+            depth: 0.067,
+            floor: [0.30, 0.22],
+            bed_depth: 0.13,
+            start_x: 0.07,
+            travel: 0.05,
+            steady_from: 0.025,
+            angles_deg,
+            speed: 0.05,
+        },
+        ("plastic-6mm", true) => Setup {
+            medium,
+            packing: Packing::Poured,
+            element: [0.014, 0.027, 0.035],
+            depth: 0.034,
+            floor: [0.10, 0.08],
+            bed_depth: 0.065,
+            start_x: 0.03,
+            travel: 0.02,
+            steady_from: 0.008,
+            angles_deg,
+            speed: 0.05,
+        },
         _ => unreachable!(),
     };
     Ok(s)
@@ -87,7 +136,21 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Pr
     let mut head_drag = None;
     // The drags side by side, each in its own copy of the bed.
     let drags = crate::validation::par_trials(&setup.angles_deg, progress, |&psi, progress| {
-        drag(opts, &format!("rft-element-psi{psi}{tag}"), &bed, Solid::cuboid([w, l, h]), rod_rotation(psi), setup.depth, setup.speed, setup.start_x, setup.travel, setup.steady_from, m.particle_body, dt, progress)
+        drag(
+            opts,
+            &format!("rft-element-psi{psi}{tag}"),
+            &bed,
+            Solid::cuboid([w, l, h]),
+            rod_rotation(psi),
+            setup.depth,
+            setup.speed,
+            setup.start_x,
+            setup.travel,
+            setup.steady_from,
+            m.particle_body,
+            dt,
+            progress,
+        )
     })?;
     for (&psi, d) in setup.angles_deg.iter().zip(drags) {
         let (s, c) = psi.to_radians().sin_cos();
@@ -108,7 +171,16 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Pr
         steps += d.steps;
         wall += d.wall_s;
     }
-    let law = ForceLaw { medium: m.name.clone(), width_mm: 1e3 * w, depth_mm: 1e3 * setup.depth, source: command.into(), psi_deg: setup.angles_deg.clone(), perp_n_per_m: perp, par_n_per_m: par, head_drag_n: head_drag };
+    let law = ForceLaw {
+        medium: m.name.clone(),
+        width_mm: 1e3 * w,
+        depth_mm: 1e3 * setup.depth,
+        source: command.into(),
+        psi_deg: setup.angles_deg.clone(),
+        perp_n_per_m: perp,
+        par_n_per_m: par,
+        head_drag_n: head_drag,
+    };
     law.validate("calibration")?;
     Ok(Calibration { law, rows, particles, steps, wall_s: wall })
 }

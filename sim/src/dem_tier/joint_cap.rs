@@ -115,14 +115,34 @@ mod tests {
         let (length, width, height) = (0.02, 0.01, 0.01);
         let joint = [0.03, 0.02, 0.014];
         let (amp, f) = (50f64.to_radians(), 4.0);
-        let mut settled = Engine::new(lattice_bed([0.0016; 3], [0.0584, 0.0384, 0.03], 0.00305, 0.003, 2470.0), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
+        let mut settled = Engine::new(
+            lattice_bed([0.0016; 3], [0.0584, 0.0384, 0.03], 0.00305, 0.003, 2470.0),
+            m.particle_particle,
+            m.particle_particle,
+            [0.06, 0.04, 0.05],
+            1.2e-5,
+        );
         for _ in 0..3000 {
             settled.step();
         }
         let crushed = |capped: bool| {
             let mut e = Engine::new(settled.particles.clone(), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
-            let fixed = Intruder::new("fixed", Solid::cuboid([length, width, height]), [joint[0] - length / 2.0, joint[1], joint[2]], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
-            let swing = Intruder::new("swing", Solid::cuboid([length, width, height]), [joint[0] + length / 2.0, joint[1], joint[2]], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
+            let fixed = Intruder::new(
+                "fixed",
+                Solid::cuboid([length, width, height]),
+                [joint[0] - length / 2.0, joint[1], joint[2]],
+                vec3::IDENTITY,
+                m.particle_body,
+                Motion::Prescribed,
+            );
+            let swing = Intruder::new(
+                "swing",
+                Solid::cuboid([length, width, height]),
+                [joint[0] + length / 2.0, joint[1], joint[2]],
+                vec3::IDENTITY,
+                m.particle_body,
+                Motion::Prescribed,
+            );
             let mut bodies = vec![fixed, swing];
             if capped {
                 let (solid, rot) = cap_solid(&JointCap { joint: 0, diameter: width }, height);
@@ -136,7 +156,8 @@ mod tests {
             let steps = (1.0 / f / e.dt).round() as usize;
             for k in 0..steps {
                 let t = k as f64 * e.dt;
-                let (beta, rate) = (amp * (std::f64::consts::TAU * f * t).sin(), amp * std::f64::consts::TAU * f * (std::f64::consts::TAU * f * t).cos());
+                let (beta, rate) =
+                    (amp * (std::f64::consts::TAU * f * t).sin(), amp * std::f64::consts::TAU * f * (std::f64::consts::TAU * f * t).cos());
                 let arm = [0.5 * length * beta.cos(), 0.5 * length * beta.sin(), 0.0];
                 let s = &mut e.intruders[1];
                 s.pos = [joint[0] + arm[0], joint[1] + arm[1], joint[2]];

@@ -21,19 +21,19 @@
 //! they are ([`sandswim_dem::engine::Window`], [`SwimWindow`]). Joints whose wedge opens wide enough to
 //! take a grain wear caps ([`super::joint_cap`]), as the thesis' robot wears a skin.
 
-use sandswim_dem::bed::{BedSpec, Packing};
-use sandswim_dem::checkpoint;
-use sandswim_dem::intruder::{Intruder, Motion};
 use super::joint_cap::{self, JointCap};
-use sandswim_dem::media::Medium;
-use sandswim_dem::solid::Solid;
-use sandswim_dem::cell_list::CellOrder;
-use sandswim_dem::engine::{Engine, Window};
-use crate::truth::DemCost;
-use sandswim_dem::vec3;
 use crate::body::Body;
 use crate::gait::Gait;
 use crate::shape::{shape_with, Shape};
+use crate::truth::DemCost;
+use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::cell_list::CellOrder;
+use sandswim_dem::checkpoint;
+use sandswim_dem::engine::{Engine, Window};
+use sandswim_dem::intruder::{Intruder, Motion};
+use sandswim_dem::media::Medium;
+use sandswim_dem::solid::Solid;
+use sandswim_dem::vec3;
 use std::path::Path;
 
 /// How the body is placed in the bed and for how long it swims (lengths in m).
@@ -120,7 +120,22 @@ impl SwimWindow {
 impl Setup {
     pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
         let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup { medium, packing, depth, margin, travel_allowance: 0.75, cycles, dt: None, seed: 2010, record_every_s: 1e-3, window: SwimWindow::Around, joint_caps: true, travel_turn: 0.0, taper: Taper::Smooth, bed_mu_pp: None }
+        Setup {
+            medium,
+            packing,
+            depth,
+            margin,
+            travel_allowance: 0.75,
+            cycles,
+            dt: None,
+            seed: 2010,
+            record_every_s: 1e-3,
+            window: SwimWindow::Around,
+            joint_caps: true,
+            travel_turn: 0.0,
+            taper: Taper::Smooth,
+            bed_mu_pp: None,
+        }
     }
 }
 
@@ -220,7 +235,15 @@ fn segment_reach(length: f64, width: f64) -> f64 {
 /// direction — the head frame swings with the head, a free body's mean axis keeps its direction
 /// (the robot's bed is then a third as wide as the head frame's sweep would make it); both
 /// turned by `turn_by` (the start's turn back from its travel, [`Setup::travel_turn`]).
-fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], lengths: &[f64], widths: &[f64], turn_by: f64) -> ([f64; 2], [f64; 2]) {
+fn sweep(
+    body: &Body,
+    gait: &Gait,
+    geometry: Option<(f64, f64)>,
+    mass: &[f64],
+    lengths: &[f64],
+    widths: &[f64],
+    turn_by: f64,
+) -> ([f64; 2], [f64; 2]) {
     let period = 1.0 / gait.frequency_hz();
     let head_frame = geometry.is_none();
     let mut lo = [f64::MAX; 2];
@@ -244,7 +267,12 @@ fn sweep(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, mass: &[f64], l
 /// cycle, as the RFT tier predicts it with `law` (< 1 ms): the serpenoid robot's head frame
 /// travels 10° off its mean axis, the sandfish's wave axis −5.6°. The DEM swims then drift
 /// 12° and −11° off the bed's axis when started along it (docs/reproduction.md).
-pub fn predicted_travel_turn(body: &Body, gait: &Gait, law: &crate::rft::force_law::ForceLaw, options: crate::rft::swimmer::RftOptions) -> Result<f64, String> {
+pub fn predicted_travel_turn(
+    body: &Body,
+    gait: &Gait,
+    law: &crate::rft::force_law::ForceLaw,
+    options: crate::rft::swimmer::RftOptions,
+) -> Result<f64, String> {
     let rft = crate::rft::swimmer::swim(body, gait, law, options, 1, body.segments() + 40)?;
     let (a, b) = (rft.centre_per_cycle[0], rft.centre_per_cycle[1]);
     let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
@@ -271,27 +299,34 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     let (height, lengths) = (1e-3 * body.height_mm, body.segment_length_mm.iter().map(|l| 1e-3 * l).collect::<Vec<f64>>());
     let widths: Vec<f64> = {
         let mut s0 = 0.0;
-        body.segment_length_mm.iter().map(|l| {
-            let w = body.width_at(s0 + l / 2.0);
-            s0 += l;
-            1e-3 * w
-        }).collect()
+        body.segment_length_mm
+            .iter()
+            .map(|l| {
+                let w = body.width_at(s0 + l / 2.0);
+                s0 += l;
+                1e-3 * w
+            })
+            .collect()
     };
     // Each segment's solid and the turn that lays it in the segment's frame: a box where the
     // body's width does not change along it (or with `Taper::Stepped`), a tapered block where
     // it does. Segment i runs forward from its back joint to its front one (snout side).
     let solids: Vec<(Solid, Option<vec3::M3>)> = {
         let mut s0 = 0.0;
-        body.segment_length_mm.iter().zip(&widths).map(|(l, &w)| {
-            let (front, back) = (1e-3 * body.width_at(s0), 1e-3 * body.width_at(s0 + l));
-            s0 += l;
-            if setup.taper == Taper::Stepped || (front - back).abs() < 1e-9 {
-                (Solid::cuboid([1e-3 * l, w, height]), None)
-            } else {
-                let (solid, lay) = Solid::tapered_block(1e-3 * l, back, front, height);
-                (solid, Some(lay))
-            }
-        }).collect()
+        body.segment_length_mm
+            .iter()
+            .zip(&widths)
+            .map(|(l, &w)| {
+                let (front, back) = (1e-3 * body.width_at(s0), 1e-3 * body.width_at(s0 + l));
+                s0 += l;
+                if setup.taper == Taper::Stepped || (front - back).abs() < 1e-9 {
+                    (Solid::cuboid([1e-3 * l, w, height]), None)
+                } else {
+                    let (solid, lay) = Solid::tapered_block(1e-3 * l, back, front, height);
+                    (solid, Some(lay))
+                }
+            })
+            .collect()
     };
     let segment_rot = |i: usize, yaw: f64| match &solids[i].1 {
         Some(lay) => vec3::matmul(&vec3::about_z(yaw), lay),
@@ -323,7 +358,17 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     }
     let bed_law = bed_medium.particle_particle;
     let spec = BedSpec::new(bed_medium, floor, bed_depth, setup.packing, dt, setup.seed);
-    let name = format!("swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm", m.name, setup.packing.name(), bed_law.mu, bed_law.tangential.tag(), setup.seed, 1e3 * floor[0], 1e3 * floor[1], 1e3 * bed_depth);
+    let name = format!(
+        "swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm",
+        m.name,
+        setup.packing.name(),
+        bed_law.mu,
+        bed_law.tangential.tag(),
+        setup.seed,
+        1e3 * floor[0],
+        1e3 * floor[1],
+        1e3 * bed_depth
+    );
     let bed_started = std::time::Instant::now();
     let bed = sandswim_dem::bed_store::bed(&cache.join("beds"), &name, &spec, progress)?;
     let bed_wall_s = if bed_started.elapsed().as_secs_f64() > 1.0 { bed.wall_s } else { 0.0 };
@@ -369,7 +414,16 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         [com_w[0] + arm[0], com_w[1] + arm[1], z]
     };
     let segments: Vec<Intruder> = (0..n)
-        .map(|i| Intruder::new(&format!("segment{i}"), solids[i].0.clone(), pose(&now, com_w, phi, i), segment_rot(i, now.theta[i] + phi), m.particle_body, Motion::Prescribed))
+        .map(|i| {
+            Intruder::new(
+                &format!("segment{i}"),
+                solids[i].0.clone(),
+                pose(&now, com_w, phi, i),
+                segment_rot(i, now.theta[i] + phi),
+                m.particle_body,
+                Motion::Prescribed,
+            )
+        })
         .collect();
     let joint_at = |fr: &Frame, c: &JointCap| joint_cap::joint_point(&fr.centre, &fr.theta, &lengths, c.joint);
     // A joint's arm from the centre of mass in the world, the frame turned by φ.
@@ -382,7 +436,14 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         .map(|c| {
             let (solid, rot) = joint_cap::cap_solid(c, height);
             let arm = joint_arm(&now, c, phi);
-            Intruder::new(&format!("joint{}", c.joint), solid, [com_w[0] + arm[0], com_w[1] + arm[1], z], rot, m.particle_body, Motion::Prescribed)
+            Intruder::new(
+                &format!("joint{}", c.joint),
+                solid,
+                [com_w[0] + arm[0], com_w[1] + arm[1], z],
+                rot,
+                m.particle_body,
+                Motion::Prescribed,
+            )
         })
         .collect();
     let carved = e.remove_particles(|x, r| segments.iter().chain(&cap_bodies).any(|s| s.holds(x, r)));
@@ -391,11 +452,16 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         e.add_intruder(s);
     }
     let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
-    progress(&format!("DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{capped}{}", e.particles.len(), carved, match setup.window {
-        SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
-        SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
-        SwimWindow::Whole => String::new(),
-    }));
+    progress(&format!(
+        "DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{capped}{}",
+        e.particles.len(),
+        carved,
+        match setup.window {
+            SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
+            SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
+            SwimWindow::Whole => String::new(),
+        }
+    ));
 
     let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
     let mut records = Vec::new();
@@ -416,12 +482,22 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
             lo = lo.min(s.pos[0] - r);
             hi = hi.max(s.pos[0] + r);
         }
-        Window { lo: [lo - setup.margin, f64::MIN, f64::MIN], hi: [hi + setup.margin, f64::MAX, f64::MAX], around: (setup.window == SwimWindow::Around).then_some(setup.margin) }
+        Window {
+            lo: [lo - setup.margin, f64::MIN, f64::MIN],
+            hi: [hi + setup.margin, f64::MAX, f64::MAX],
+            around: (setup.window == SwimWindow::Around).then_some(setup.margin),
+        }
     };
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
     let split0 = [e.time_neighbours_s, e.time_forces_s, e.time_integrate_s];
     let builds0 = e.neighbour_builds();
-    let cost_so_far = |e: &Engine| DemCost { bed_s: bed_wall_s, neighbours_s: e.time_neighbours_s - split0[0], forces_s: e.time_forces_s - split0[1], integration_s: e.time_integrate_s - split0[2], neighbour_builds: e.neighbour_builds() - builds0 };
+    let cost_so_far = |e: &Engine| DemCost {
+        bed_s: bed_wall_s,
+        neighbours_s: e.time_neighbours_s - split0[0],
+        forces_s: e.time_forces_s - split0[1],
+        integration_s: e.time_integrate_s - split0[2],
+        neighbour_builds: e.neighbour_builds() - builds0,
+    };
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
     // Records whose deepest overlap (a crushed grain) was on each intruder.
@@ -438,7 +514,13 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         let arms: Vec<([f64; 2], [f64; 2], f64)> = (0..n)
             .map(|i| {
                 let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
-                let v = turn(phi, [(next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0], (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1]]);
+                let v = turn(
+                    phi,
+                    [
+                        (next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0],
+                        (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1],
+                    ],
+                );
                 (rho, v, (next.theta[i] - prev.theta[i]) / (2.0 * h))
             })
             .collect();
@@ -499,7 +581,17 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
                 crushed_on[at.intruder] += 1;
                 if crushed_on.iter().sum::<usize>() <= 3 {
                     let (b, l) = (&e.intruders[at.intruder], at.local);
-                    progress(&format!("DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm in the {} frame", b.name, t + dt, 100.0 * at.fraction, 1e3 * l[0], 1e3 * l[1], 1e3 * l[2], b.name));
+                    progress(&format!(
+                        "DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm \
+                        in the {} frame",
+                        b.name,
+                        t + dt,
+                        100.0 * at.fraction,
+                        1e3 * l[0],
+                        1e3 * l[1],
+                        1e3 * l[2],
+                        b.name
+                    ));
                 }
             }
             records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: at.fraction });
@@ -510,13 +602,29 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         }
         if (step + 1) % (50 * record_every) == 0 || step + 1 == steps {
             let c = cost_so_far(&e);
-            progress(&format!("DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration {:.0} s; lists built {} times)", t + dt, cycle, started.elapsed().as_secs_f64(), c.neighbours_s, c.forces_s, c.integration_s, c.neighbour_builds));
+            progress(&format!(
+                "DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration \
+                {:.0} s; lists built {} times)",
+                t + dt,
+                cycle,
+                started.elapsed().as_secs_f64(),
+                c.neighbours_s,
+                c.forces_s,
+                c.integration_s,
+                c.neighbour_builds
+            ));
         }
         // The far wall: the body's front within the margin of it.
         if step % 1000 == 0 {
             let front = e.intruders.iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
             if front > floor[0] - 0.5 * setup.margin {
-                return Err(format!("the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave speed the bed allowed for; raise travel_allowance)", 1e3 * floor[0], t, setup.travel_allowance));
+                return Err(format!(
+                    "the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave \
+                    speed the bed allowed for; raise travel_allowance)",
+                    1e3 * floor[0],
+                    t,
+                    setup.travel_allowance
+                ));
             }
         }
         if !com_w[0].is_finite() || !phi.is_finite() {
@@ -586,7 +694,11 @@ mod tests {
     #[test]
     fn the_robot_sweeps_its_wave_not_its_head_s_swing() {
         let body = crate::body::robot(7);
-        let gait = Gait::Serpenoid { beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(), periods_on_body: 1.0, frequency_hz: 0.5 };
+        let gait = Gait::Serpenoid {
+            beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(),
+            periods_on_body: 1.0,
+            frequency_hz: 0.5,
+        };
         let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
         let lengths: Vec<f64> = body.segment_length_mm.iter().map(|l| 1e-3 * l).collect();
         let widths = vec![1e-3 * body.max_width_mm; body.segments()];
@@ -597,7 +709,10 @@ mod tests {
         assert!(lateral < 2.0 * amplitude + 2.0 * reach + 0.02, "lateral sweep {lateral} m against 2A = {}", 2.0 * amplitude);
         assert!(hi[0] - lo[0] < 1e-3 * body.length_mm + 2.0 * reach, "{lo:?} {hi:?}");
         // The head frame's own sweep would be far wider.
-        let head_frame_lateral = (0..32).map(|k| frame_at(&body, &gait, None, k as f64 / 16.0, &mass)).flat_map(|fr| fr.centre.into_iter().map(|c| c[1])).fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
+        let head_frame_lateral = (0..32)
+            .map(|k| frame_at(&body, &gait, None, k as f64 / 16.0, &mass))
+            .flat_map(|fr| fr.centre.into_iter().map(|c| c[1]))
+            .fold((f64::MAX, f64::MIN), |(a, b), y| (a.min(y), b.max(y)));
         assert!(head_frame_lateral.1 - head_frame_lateral.0 > 1.5 * lateral, "{head_frame_lateral:?} vs {lateral}");
     }
 
@@ -622,8 +737,14 @@ mod tests {
         let (p0, p1) = (a.frame_path[0], a.frame_path[1]);
         let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
         let axis = mean_axis(&frame_at(&body, &gait, None, 0.0, &mass), &mass, true);
-        assert!(axis.abs() > 0.1 && (p0[3] + axis + 0.2).abs() < 1e-12, "the head frame starts turned by its mean axis and the travel turn: {p0:?}, axis {axis}");
-        assert!((p1[3] - p0[3]).abs() < 0.05 && (p1[1] - p0[1]).hypot(p1[2] - p0[2]) < 0.5, "first pose {p0:?}, a millisecond later {p1:?}");
+        assert!(
+            axis.abs() > 0.1 && (p0[3] + axis + 0.2).abs() < 1e-12,
+            "the head frame starts turned by its mean axis and the travel turn: {p0:?}, axis {axis}"
+        );
+        assert!(
+            (p1[3] - p0[3]).abs() < 0.05 && (p1[1] - p0[1]).hypot(p1[2] - p0[2]) < 0.5,
+            "first pose {p0:?}, a millisecond later {p1:?}"
+        );
         // The first centre in the later ones' coordinates: a cycle's travel from it is short.
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
         assert!((c1[0] - c0[0]).hypot(c1[1] - c0[1]) < 0.5 * body.length_mm, "{c0:?} → {c1:?}");
@@ -634,7 +755,11 @@ mod tests {
     #[test]
     fn the_robot_s_predicted_travel_is_off_its_mean_axis() {
         let body = crate::body::robot(7);
-        let gait = Gait::Serpenoid { beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(), periods_on_body: 1.0, frequency_hz: 0.5 };
+        let gait = Gait::Serpenoid {
+            beta0_rad: crate::truth::serpenoid_beta0_for(&body, 0.2, 1.0).unwrap(),
+            periods_on_body: 1.0,
+            frequency_hz: 0.5,
+        };
         let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("../media/rft-plastic-6mm.toml");
         let law = crate::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(&path).unwrap(), "plastic").unwrap();
         let turn = predicted_travel_turn(&body, &gait, &law, Default::default()).unwrap().to_degrees();
@@ -660,7 +785,13 @@ mod tests {
         // closes on grains; the log says on which part of the body.
         assert!(said.iter().any(|m| m.contains("joints capped")), "{said:?}");
         assert!(said.iter().any(|m| m.contains("records with a crushed grain, by where: segment")), "{said:?}");
-        assert!(a.crushed_s > 0.0 && a.peak_overlap > a.crushing_overlap, "peak overlap {} of a radius (crushed past {}), crushed for {} s", a.peak_overlap, a.crushing_overlap, a.crushed_s);
+        assert!(
+            a.crushed_s > 0.0 && a.peak_overlap > a.crushing_overlap,
+            "peak overlap {} of a radius (crushed past {}), crushed for {} s",
+            a.peak_overlap,
+            a.crushing_overlap,
+            a.crushed_s
+        );
         let records = a.records.iter().filter(|r| r.peak_overlap > a.crushing_overlap).count() as f64;
         assert!((a.crushed_s - records * 1e-3).abs() < 1e-12, "{} s against {records} records", a.crushed_s);
     }
@@ -702,7 +833,12 @@ mod tests {
         let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         // Unfolded, the body's deepest overlap with a grain stays in the contact law's range.
         let bend = crate::bend::tightest_bend(&body, &gait, 64);
-        assert!(!bend.folds() && a.crushed_s == 0.0 && a.peak_overlap < a.crushing_overlap, "{bend:?}: peak overlap {} of a radius (crushed past {})", a.peak_overlap, a.crushing_overlap);
+        assert!(
+            !bend.folds() && a.crushed_s == 0.0 && a.peak_overlap < a.crushing_overlap,
+            "{bend:?}: peak overlap {} of a radius (crushed past {})",
+            a.peak_overlap,
+            a.crushing_overlap
+        );
         assert!(a.bed_particles > 500 && a.particles < a.bed_particles, "{} of {}", a.particles, a.bed_particles);
         assert!(a.wave_efficiency > 0.05 && a.wave_efficiency < 1.0, "η = {}", a.wave_efficiency);
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);

@@ -27,13 +27,17 @@ pub enum Gait {
 impl Gait {
     pub fn frequency_hz(&self) -> f64 {
         match *self {
-            Gait::TravelingWave { frequency_hz, .. } | Gait::Serpenoid { frequency_hz, .. } | Gait::StandingWave { frequency_hz, .. } => frequency_hz,
+            Gait::TravelingWave { frequency_hz, .. } | Gait::Serpenoid { frequency_hz, .. } | Gait::StandingWave { frequency_hz, .. } => {
+                frequency_hz
+            }
         }
     }
 
     pub fn periods_on_body(&self) -> f64 {
         match *self {
-            Gait::TravelingWave { periods_on_body, .. } | Gait::Serpenoid { periods_on_body, .. } | Gait::StandingWave { periods_on_body, .. } => periods_on_body,
+            Gait::TravelingWave { periods_on_body, .. }
+            | Gait::Serpenoid { periods_on_body, .. }
+            | Gait::StandingWave { periods_on_body, .. } => periods_on_body,
         }
     }
 
@@ -62,8 +66,12 @@ impl Gait {
         let i = (j + 1) as f64;
         let n = joints as f64;
         match *self {
-            Gait::Serpenoid { beta0_rad, periods_on_body, frequency_hz } => Some(serpenoid_angle(beta0_rad, periods_on_body, frequency_hz, i, n, t)),
-            Gait::StandingWave { beta0_rad, periods_on_body, frequency_hz } => Some(standing_wave_angle(beta0_rad, periods_on_body, frequency_hz, i, n, t)),
+            Gait::Serpenoid { beta0_rad, periods_on_body, frequency_hz } => {
+                Some(serpenoid_angle(beta0_rad, periods_on_body, frequency_hz, i, n, t))
+            }
+            Gait::StandingWave { beta0_rad, periods_on_body, frequency_hz } => {
+                Some(standing_wave_angle(beta0_rad, periods_on_body, frequency_hz, i, n, t))
+            }
             Gait::TravelingWave { .. } => None,
         }
     }

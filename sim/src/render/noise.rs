@@ -16,7 +16,14 @@ pub fn frame_rng(seed: u64, index: usize, stream: u64) -> Xoshiro256PlusPlus {
 /// what the renderers use per frame: photon counts with mean `photons · I` per pixel (exact
 /// Poisson below 30 counts, its normal approximation above), read out as `gain · counts /
 /// photons` grey levels, rounded and clamped to `max`; `photons = 0` means noiseless.
-pub fn expose_to_pixels<R: Rng, T: Copy + Default>(intensity: &[f32], photons: f64, gain: f64, max: f64, rng: &mut R, cast: impl Fn(f32) -> T) -> Vec<T> {
+pub fn expose_to_pixels<R: Rng, T: Copy + Default>(
+    intensity: &[f32],
+    photons: f64,
+    gain: f64,
+    max: f64,
+    rng: &mut R,
+    cast: impl Fn(f32) -> T,
+) -> Vec<T> {
     let mut out = vec![T::default(); intensity.len()];
     let scale = (gain / photons.max(1e-300)) as f32;
     let (photons32, max32) = (photons as f32, max as f32);
@@ -26,7 +33,11 @@ pub fn expose_to_pixels<R: Rng, T: Copy + Default>(intensity: &[f32], photons: f
         } else {
             let mean = photons32 * i.max(0.0);
             let counts = if mean < 30.0 {
-                if mean <= 0.0 { 0.0 } else { Poisson::new(mean as f64).map(|p| p.sample(rng) as f32).unwrap_or(mean) }
+                if mean <= 0.0 {
+                    0.0
+                } else {
+                    Poisson::new(mean as f64).map(|p| p.sample(rng) as f32).unwrap_or(mean)
+                }
             } else {
                 let z: f32 = StandardNormal.sample(rng);
                 mean + mean.sqrt() * z

@@ -28,7 +28,16 @@ pub struct OverheadSettings {
 
 impl Default for OverheadSettings {
     fn default() -> Self {
-        OverheadSettings { light_azimuth_deg: 225.0, light_elevation_deg: 50.0, sand_albedo: 0.55, ball_albedo: 0.95, ambient: 0.12, relief: 0.15, blur_px: 0.6, photons_per_px: 2000.0 }
+        OverheadSettings {
+            light_azimuth_deg: 225.0,
+            light_elevation_deg: 50.0,
+            sand_albedo: 0.55,
+            ball_albedo: 0.95,
+            ambient: 0.12,
+            relief: 0.15,
+            blur_px: 0.6,
+            photons_per_px: 2000.0,
+        }
     }
 }
 

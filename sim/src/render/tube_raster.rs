@@ -108,20 +108,35 @@ impl Raster {
         // and the bulge where the radius grows along the body.
         let slope = |j: usize| {
             let l = ((points[j + 1][0] - points[j][0]).powi(2) + (points[j + 1][1] - points[j][1]).powi(2)).sqrt();
-            if l > 0.0 { (radius[j + 1] - radius[j]).abs() / l } else { 1.0 }
+            if l > 0.0 {
+                (radius[j + 1] - radius[j]).abs() / l
+            } else {
+                1.0
+            }
         };
         let reach = |j: usize| {
             let big = radius[j] + 1.0;
             if j == 0 || j + 1 >= n {
                 return big;
             }
-            let (u, v) = ([points[j][0] - points[j - 1][0], points[j][1] - points[j - 1][1]], [points[j + 1][0] - points[j][0], points[j + 1][1] - points[j][1]]);
+            let (u, v) = (
+                [points[j][0] - points[j - 1][0], points[j][1] - points[j - 1][1]],
+                [points[j + 1][0] - points[j][0], points[j + 1][1] - points[j][1]],
+            );
             let bend = (u[0] * v[1] - u[1] * v[0]).atan2(u[0] * v[0] + u[1] * v[1]).abs();
             (1.5 + big * (bend + slope(j - 1).max(slope(j)))).min(big)
         };
         for j in 0..n.saturating_sub(1) {
             let flat = [flat_ends && j == 0, flat_ends && j + 2 == n];
-            self.draw_segment(points[j], points[j + 1], [radius[j], radius[j + 1]], [peak[j], peak[j + 1]], profile, [reach(j), reach(j + 1)], flat);
+            self.draw_segment(
+                points[j],
+                points[j + 1],
+                [radius[j], radius[j + 1]],
+                [peak[j], peak[j + 1]],
+                profile,
+                [reach(j), reach(j + 1)],
+                flat,
+            );
         }
     }
 
@@ -292,10 +307,12 @@ mod oriented_tests {
     /// The oriented scan gives the same raster as visiting every pixel of the image.
     #[test]
     fn oriented_scan_matches_full_scan() {
-        let pts: Vec<[f64; 2]> = (0..60).map(|i| {
-            let s = i as f64 * 1.3;
-            [20.0 + s * 0.8, 40.0 + 12.0 * (s / 9.0).sin() + s * 0.4]
-        }).collect();
+        let pts: Vec<[f64; 2]> = (0..60)
+            .map(|i| {
+                let s = i as f64 * 1.3;
+                [20.0 + s * 0.8, 40.0 + 12.0 * (s / 9.0).sin() + s * 0.4]
+            })
+            .collect();
         let radius: Vec<f64> = (0..60).map(|i| 1.0 + 6.0 * (i as f64 / 59.0 * 3.1).sin().abs()).collect();
         let peak = vec![1.0; 60];
         let mut fast = Raster::new(Roi::full(110, 100));

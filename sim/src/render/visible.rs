@@ -39,7 +39,17 @@ pub struct VisibleSettings {
 
 impl Default for VisibleSettings {
     fn default() -> Self {
-        VisibleSettings { field_grey: 200.0, body_grey: 70.0, shading: 0.15, speckle: 5.0, speckle_px: 3.0, blur_px: 1.0, noise_grey: 3.0, debris: 0, dark_corner: 0.0 }
+        VisibleSettings {
+            field_grey: 200.0,
+            body_grey: 70.0,
+            shading: 0.15,
+            speckle: 5.0,
+            speckle_px: 3.0,
+            blur_px: 1.0,
+            noise_grey: 3.0,
+            debris: 0,
+            dark_corner: 0.0,
+        }
     }
 }
 

@@ -269,7 +269,12 @@ impl XrayDorsal {
         for m in body.markers.iter().filter(|m| m.height_mm <= body.height_mm) {
             let c = cam.to_px(point_at_arc(body, pose, m.s_mm));
             let r = cam.len_px(m.radius_mm);
-            raster.add_disc(c, r, (self.settings.mu_marker_per_mm - self.medium.packing_fraction * self.settings.mu_grain_per_mm) * 2.0 * m.radius_mm, Profile::Ellipse);
+            raster.add_disc(
+                c,
+                r,
+                (self.settings.mu_marker_per_mm - self.medium.packing_fraction * self.settings.mu_grain_per_mm) * 2.0 * m.radius_mm,
+                Profile::Ellipse,
+            );
         }
         raster
     }
@@ -355,7 +360,8 @@ impl XraySagittal {
         let depth = resample(depth_mm, line.points.len());
         let pts: Vec<[f64; 2]> = line.points.iter().zip(&depth).map(|(&p, &z)| self.to_px(p, z)).collect();
         let radius = vec![cam.len_px(body.height_mm) / 2.0; pts.len()];
-        let peak: Vec<f64> = line.s_mm.iter().zip(&depth).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
+        let peak: Vec<f64> =
+            line.s_mm.iter().zip(&depth).map(|(&s, &z)| delta_mu(&self.settings, &self.medium, z) * body.width_at(s)).collect();
         let pad = cam.len_px(body.height_mm) + self.intensifier.kernel.len() as f64 + 4.0;
         let mut raster = Raster::new(Roi::around(&pts, pad, cam.width as usize, cam.height as usize));
         raster.draw_tube_ends(&pts, &radius, &peak, Profile::Ellipse, true);
@@ -429,7 +435,8 @@ mod tests {
         let gait = Gait::TravelingWave { amplitude_to_wavelength: 0.2, periods_on_body: 1.0, frequency_hz: 2.0 };
         let pose = place(&body, &gait, Recoil::None, 0.0, 0.0, [0.0, 0.0], &[0.0]).remove(0);
         let cam = Camera { width: 300, height: 200, mm_per_px: 0.5, centre_mm: [0.0, 0.0] };
-        let quiet = XraySettings { photons_per_px: 0.0, field_of_view: 0.0, vignetting: 0.0, grain_texture: 0.0, ..XraySettings::default() };
+        let quiet =
+            XraySettings { photons_per_px: 0.0, field_of_view: 0.0, vignetting: 0.0, grain_texture: 0.0, ..XraySettings::default() };
         let r = XrayDorsal::new(cam, quiet, MediumLook { grain_mm: 3.0, packing_fraction: 0.6 }, 1);
         let f = r.render(0, &body, &pose, &vec![depth; 51]);
         let Pixels::Gray8(px) = f.pixels else { panic!() };

@@ -82,7 +82,15 @@ impl ForceLaw {
         let cells = 256;
         let per_cell = cells as f64 / std::f64::consts::FRAC_PI_2;
         let cell_segment = (0..=cells).map(|c| (psi.partition_point(|&p| p <= c as f64 / per_cell).clamp(1, n - 1) - 1) as u16).collect();
-        Lookup { perp_slope: slope(&self.perp_n_per_m), par_slope: slope(&self.par_n_per_m), psi, perp: self.perp_n_per_m.clone(), par: self.par_n_per_m.clone(), per_cell, cell_segment }
+        Lookup {
+            perp_slope: slope(&self.perp_n_per_m),
+            par_slope: slope(&self.par_n_per_m),
+            psi,
+            perp: self.perp_n_per_m.clone(),
+            par: self.par_n_per_m.clone(),
+            per_cell,
+            cell_segment,
+        }
     }
 
     /// Force per unit length (N/m) on an element with unit tangent `t` moving at `v` (any unit:
@@ -198,7 +206,16 @@ impl Lookup {
 /// whose solves call it for every element several times per instant.
 #[inline]
 fn angle_of(y: f64, x: f64) -> f64 {
-    const A: [f64; 8] = [0.999_999_332_9, -0.333_298_560_5, 0.199_465_359_9, -0.139_085_335_1, 0.096_420_044_1, -0.055_909_886_1, 0.021_861_228_8, -0.004_054_058_0];
+    const A: [f64; 8] = [
+        0.999_999_332_9,
+        -0.333_298_560_5,
+        0.199_465_359_9,
+        -0.139_085_335_1,
+        0.096_420_044_1,
+        -0.055_909_886_1,
+        0.021_861_228_8,
+        -0.004_054_058_0,
+    ];
     let (small, big) = if y <= x { (y, x) } else { (x, y) };
     if big == 0.0 {
         return 0.0;
@@ -222,7 +239,16 @@ mod tests {
     use super::*;
 
     fn law() -> ForceLaw {
-        ForceLaw { medium: "m".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: vec![0.0, 45.0, 90.0], perp_n_per_m: vec![0.0, 40.0, 60.0], par_n_per_m: vec![20.0, 15.0, 0.0], head_drag_n: None }
+        ForceLaw {
+            medium: "m".into(),
+            width_mm: 10.0,
+            depth_mm: 20.0,
+            source: "test".into(),
+            psi_deg: vec![0.0, 45.0, 90.0],
+            perp_n_per_m: vec![0.0, 40.0, 60.0],
+            par_n_per_m: vec![20.0, 15.0, 0.0],
+            head_drag_n: None,
+        }
     }
 
     #[test]

@@ -88,7 +88,15 @@ struct Instant {
 
 /// The body at each of the first `count` of `n` instants evenly over a cycle, its elements'
 /// velocities in the shape frame from the shape's own rate ([`moving_shape`]).
-fn elements_over_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, n: usize, count: usize, options: RftOptions, law_width_mm: f64) -> Vec<Instant> {
+fn elements_over_cycle(
+    body: &Body,
+    gait: &Gait,
+    geometry: Option<(f64, f64)>,
+    n: usize,
+    count: usize,
+    options: RftOptions,
+    law_width_mm: f64,
+) -> Vec<Instant> {
     let dt = 1.0 / (gait.frequency_hz() * n as f64);
     (0..count)
         .map(|k| {
@@ -145,7 +153,8 @@ fn mirrors_over_half_a_cycle(body: &Body, gait: &Gait, geometry: Option<(f64, f6
         let (a, b) = (moving_shape(body, gait, geometry, u * period), moving_shape(body, gait, geometry, (u + 0.5) * period));
         let mirrored = |p: &[f64; 2], q: &[f64; 2], scale: f64| (p[0] - q[0]).abs() <= scale && (p[1] + q[1]).abs() <= scale;
         let speed_tol = tol * gait.frequency_hz() * std::f64::consts::TAU;
-        a.shape.joints.iter().zip(&b.shape.joints).all(|(p, q)| mirrored(p, q, tol)) && a.joint_velocity.iter().zip(&b.joint_velocity).all(|(p, q)| mirrored(p, q, speed_tol))
+        a.shape.joints.iter().zip(&b.shape.joints).all(|(p, q)| mirrored(p, q, tol))
+            && a.joint_velocity.iter().zip(&b.joint_velocity).all(|(p, q)| mirrored(p, q, speed_tol))
     })
 }
 
@@ -167,9 +176,9 @@ fn head_force_and_jacobian(h: f64, t: [f64; 2], v: [f64; 2], v_soft: f64) -> ([f
 }
 
 /// Net force (N) and torque about the frame's origin (N·m) at frame velocity q = (U_x, U_y, Ω)
-/// (a flat head's drag `head_drag_n` included when the body has a snout face), and their Jacobian with respect to q from each element's force derivative: the
-/// element moves at v = (U_x − Ω r_y, U_y + Ω r_x) + its own velocity, so ∂v/∂q = [[1, 0, −r_y],
-/// [0, 1, r_x]].
+/// (a flat head's drag `head_drag_n` included when the body has a snout face), and their
+/// Jacobian with respect to q from each element's force derivative: the element moves at
+/// v = (U_x − Ω r_y, U_y + Ω r_x) + its own velocity, so ∂v/∂q = [[1, 0, −r_y], [0, 1, r_x]].
 fn balance_and_jacobian(law: &Lookup, body: &Instant, head_drag_n: f64, q: [f64; 3], v_soft: f64) -> ([f64; 3], [[f64; 3]; 3]) {
     let mut out = [0.0; 3];
     let mut jac = [[0.0; 3]; 3];
@@ -181,7 +190,11 @@ fn balance_and_jacobian(law: &Lookup, body: &Instant, head_drag_n: f64, q: [f64;
         out[1] += f[1] * l;
         out[2] += (e.r[0] * f[1] - e.r[1] * f[0]) * arm;
         // ∂(f_x, f_y, τ)/∂v, then by ∂v/∂q.
-        let rows = [[dfdv[0][0] * l, dfdv[0][1] * l], [dfdv[1][0] * l, dfdv[1][1] * l], [(e.r[0] * dfdv[1][0] - e.r[1] * dfdv[0][0]) * arm, (e.r[0] * dfdv[1][1] - e.r[1] * dfdv[0][1]) * arm]];
+        let rows = [
+            [dfdv[0][0] * l, dfdv[0][1] * l],
+            [dfdv[1][0] * l, dfdv[1][1] * l],
+            [(e.r[0] * dfdv[1][0] - e.r[1] * dfdv[0][0]) * arm, (e.r[0] * dfdv[1][1] - e.r[1] * dfdv[0][1]) * arm],
+        ];
         for (m, row) in rows.iter().enumerate() {
             jac[m][0] += row[0];
             jac[m][1] += row[1];
@@ -247,7 +260,10 @@ fn solve(law: &Lookup, body: &Instant, head_drag_n: f64, mut q: [f64; 3], speed:
 }
 
 pub(crate) fn solve3(a: [[f64; 3]; 3], b: [f64; 3]) -> Option<[f64; 3]> {
-    let det = |m: [[f64; 3]; 3]| m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0]) + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0]);
+    let det = |m: [[f64; 3]; 3]| {
+        m[0][0] * (m[1][1] * m[2][2] - m[1][2] * m[2][1]) - m[0][1] * (m[1][0] * m[2][2] - m[1][2] * m[2][0])
+            + m[0][2] * (m[1][0] * m[2][1] - m[1][1] * m[2][0])
+    };
     let d = det(a);
     if d.abs() < 1e-300 || !d.is_finite() {
         return None;
@@ -278,7 +294,12 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycle
     let head_drag_n = match (options.flat_head, law.head_drag_n) {
         (false, _) => 0.0,
         (true, Some(h)) => h,
-        (true, None) => return Err(format!("a flat head needs the law's head_drag_n (the end face's drag), which the {} law ({}) has not: recalibrate it", law.medium, law.source)),
+        (true, None) => {
+            return Err(format!(
+                "a flat head needs the law's head_drag_n (the end face's drag), which the {} law ({}) has not: recalibrate it",
+                law.medium, law.source
+            ))
+        }
     };
     let f = gait.frequency_hz();
     let period = 1.0 / f;
@@ -295,7 +316,8 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycle
     let (mut times, mut vel): (Vec<f64>, Vec<[f64; 3]>) = (Vec::with_capacity(n), Vec::with_capacity(n));
     let mut q = [0.0; 3];
     let mut worst: f64 = 0.0;
-    let force_scale: f64 = (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
+    let force_scale: f64 =
+        (0..body.segments()).map(|i| body.segment_length_mm[i] * 1e-3).sum::<f64>() * law.at(std::f64::consts::FRAC_PI_2).0;
     // One pass over the cycle, each instant's solve started from the one before.
     // Solved to 1e-9 of the body's force (the swim is refused above 1e-6); each instant
     // started from the line through the two before.
@@ -369,17 +391,40 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycle
     let (a, b) = (centres[0], centres[centres.len() - 1]);
     let dist = ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt();
     let v = dist / (cycles as f64 * period);
-    Ok(RftSwim { solve_times: times, frame_velocity: vel, frame_path: path, centre_per_cycle: centres, heading_per_cycle: headings, forward_speed_mm_s: v, wave_efficiency: v / speed, bl_per_cycle: v / (f * body.length_mm), wavelength_mm: lambda, worst_residual: worst, force_scale, solved_instants: solved, evaluations })
+    Ok(RftSwim {
+        solve_times: times,
+        frame_velocity: vel,
+        frame_path: path,
+        centre_per_cycle: centres,
+        heading_per_cycle: headings,
+        forward_speed_mm_s: v,
+        wave_efficiency: v / speed,
+        bl_per_cycle: v / (f * body.length_mm),
+        wavelength_mm: lambda,
+        worst_residual: worst,
+        force_scale,
+        solved_instants: solved,
+        evaluations,
+    })
 }
 
 /// The body placed at each of `times` (s) by an RFT swim: its net path turned to `heading_rad`
 /// and started with its centre of mass at `start` (mm). Returns the poses and the swim.
-pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, heading_rad: f64, start: [f64; 2], times: &[f64]) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
+pub fn place(
+    body: &Body,
+    gait: &Gait,
+    law: &ForceLaw,
+    options: RftOptions,
+    heading_rad: f64,
+    start: [f64; 2],
+    times: &[f64],
+) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
     let period = 1.0 / gait.frequency_hz();
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
     let swim = swim(body, gait, law, options, cycles, instants_per_cycle(body.segments()))?;
-    let poses = poses_on_path(body, gait, &swim.frame_path, swim.centre_per_cycle[0], swim.centre_per_cycle[cycles], heading_rad, start, times);
+    let poses =
+        poses_on_path(body, gait, &swim.frame_path, swim.centre_per_cycle[0], swim.centre_per_cycle[cycles], heading_rad, start, times);
     Ok((poses, swim))
 }
 
@@ -388,7 +433,16 @@ pub fn place(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, head
 /// `from` to `to` (mm, the path's coordinates) points along `heading_rad`, and moved so the path
 /// starts with the centre of mass at `start` (mm).
 #[allow(clippy::too_many_arguments)]
-pub fn poses_on_path(body: &Body, gait: &Gait, path: &[[f64; 4]], from: [f64; 2], to: [f64; 2], heading_rad: f64, start: [f64; 2], times: &[f64]) -> Vec<crate::kinematic::Pose> {
+pub fn poses_on_path(
+    body: &Body,
+    gait: &Gait,
+    path: &[[f64; 4]],
+    from: [f64; 2],
+    to: [f64; 2],
+    heading_rad: f64,
+    start: [f64; 2],
+    times: &[f64],
+) -> Vec<crate::kinematic::Pose> {
     let turn = heading_rad - (to[1] - from[1]).atan2(to[0] - from[0]);
     let (ts, tc) = turn.sin_cos();
     let rot = |p: [f64; 2]| [tc * p[0] - ts * p[1], ts * p[0] + tc * p[1]];
@@ -427,7 +481,13 @@ pub fn poses_on_path(body: &Body, gait: &Gait, path: &[[f64; 4]], from: [f64; 2]
                 com[0] += m * r[0] / m_total;
                 com[1] += m * r[1] / m_total;
             }
-            crate::kinematic::Pose { t_s: t, joints, theta: shape.theta.iter().map(|th| th + f[2] + turn).collect(), centre_of_mass: to_world(com), yaw: f[2] + turn - heading_rad }
+            crate::kinematic::Pose {
+                t_s: t,
+                joints,
+                theta: shape.theta.iter().map(|th| th + f[2] + turn).collect(),
+                centre_of_mass: to_world(com),
+                yaw: f[2] + turn - heading_rad,
+            }
         })
         .collect()
 }
@@ -443,7 +503,16 @@ mod tests {
         // the same every way).
         let perp = psi.iter().map(|p: &f64| 10.0 * perp_over_par * p.to_radians().sin()).collect();
         let par = psi.iter().map(|p: &f64| if *p == 90.0 { 0.0 } else { 10.0 * p.to_radians().cos() }).collect();
-        ForceLaw { medium: "test".into(), width_mm: 10.0, depth_mm: 20.0, source: "test".into(), psi_deg: psi, perp_n_per_m: perp, par_n_per_m: par, head_drag_n: None }
+        ForceLaw {
+            medium: "test".into(),
+            width_mm: 10.0,
+            depth_mm: 20.0,
+            source: "test".into(),
+            psi_deg: psi,
+            perp_n_per_m: perp,
+            par_n_per_m: par,
+            head_drag_n: None,
+        }
     }
 
     fn gait(a_over_lambda: f64) -> Gait {
@@ -459,7 +528,12 @@ mod tests {
         let weak = swim(&body, &gait(0.2), &law(1.5), RftOptions::default(), 2, 64).unwrap();
         let strong = swim(&body, &gait(0.2), &law(3.0), RftOptions::default(), 2, 64).unwrap();
         assert!(weak.worst_residual < 1e-6 * weak.force_scale);
-        assert!(strong.wave_efficiency > weak.wave_efficiency && weak.wave_efficiency > 0.05, "{} {}", weak.wave_efficiency, strong.wave_efficiency);
+        assert!(
+            strong.wave_efficiency > weak.wave_efficiency && weak.wave_efficiency > 0.05,
+            "{} {}",
+            weak.wave_efficiency,
+            strong.wave_efficiency
+        );
         assert!(strong.wave_efficiency < 1.0);
         let none = swim(&body, &gait(0.2), &law(1.0), RftOptions::default(), 2, 64).unwrap();
         assert!(none.wave_efficiency < 0.02, "isotropic drag: η = {}", none.wave_efficiency);
@@ -501,7 +575,10 @@ mod tests {
     #[test]
     fn a_flat_head_and_limbs_out_slow_the_body() {
         let mut body = sandfish(30);
-        body.limbs = vec![crate::body::Limb { s_mm: 25.0, length_mm: 12.0, width_mm: 3.0, angle_deg: 90.0 }, crate::body::Limb { s_mm: 60.0, length_mm: 14.0, width_mm: 3.0, angle_deg: 90.0 }];
+        body.limbs = vec![
+            crate::body::Limb { s_mm: 25.0, length_mm: 12.0, width_mm: 3.0, angle_deg: 90.0 },
+            crate::body::Limb { s_mm: 60.0, length_mm: 14.0, width_mm: 3.0, angle_deg: 90.0 },
+        ];
         let mut l = law(3.0);
         let g = gait(0.2);
         let plain = swim(&body, &g, &l, RftOptions::default(), 1, 70).unwrap().wave_efficiency;

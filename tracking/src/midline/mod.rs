@@ -209,7 +209,9 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
         .filter(|a| a[0] * out_dir[0] + a[1] * out_dir[1] > 40f64.to_radians().cos())
         .unwrap_or(out_dir);
     // No tip found: leave the path's end as it was.
-    let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else { return vec![original_end] };
+    let Some((s_tip, ridge)) = tip_along(seg, &inside_samples, &inside_mass, end, dir, reach, inside_peak) else {
+        return vec![original_end];
+    };
     if s_tip < 0.0 {
         // The tip lies inside the path's end: cut the path back to it — unless by more than two
         // half-widths while the path's end is still on the segmented body: there the body's
@@ -250,7 +252,15 @@ pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -
 /// of `inside` samples followed by samples straight out along `dir`.
 /// `inside_mass` holds the inside samples' cross masses (computed once by the caller).
 #[allow(clippy::too_many_arguments)]
-fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f64; 2], dir: [f64; 2], reach: f64, inside_peak: f64) -> Option<(f64, Vec<Sample>)> {
+fn tip_along(
+    seg: &Segmentation,
+    inside: &[Sample],
+    inside_mass: &[f64],
+    end: [f64; 2],
+    dir: [f64; 2],
+    reach: f64,
+    inside_peak: f64,
+) -> Option<(f64, Vec<Sample>)> {
     let mut samples = inside.to_vec();
     let mut masses = inside_mass.to_vec();
     const STEP: f64 = 1.0;
@@ -396,7 +406,9 @@ fn tip_along(seg: &Segmentation, inside: &[Sample], inside_mass: &[f64], end: [f
 fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f64> {
     let (&(s_last, p_last, n_last), _) = samples.split_last()?;
     let along = [n_last[1], -n_last[0]];
-    let centre = |p: [f64; 2], n: [f64; 2]| (-2..=2).map(|j| seg.diff_at(p[0] + 0.75 * j as f64 * n[0], p[1] + 0.75 * j as f64 * n[1])).sum::<f64>() / 5.0;
+    let centre = |p: [f64; 2], n: [f64; 2]| {
+        (-2..=2).map(|j| seg.diff_at(p[0] + 0.75 * j as f64 * n[0], p[1] + 0.75 * j as f64 * n[1])).sum::<f64>() / 5.0
+    };
     let mut prof: Vec<(f64, f64)> = samples.iter().map(|(s, p, n)| (*s, centre(*p, *n))).collect();
     for d in 1..=12 {
         let d = d as f64;
@@ -509,8 +521,8 @@ pub fn half_width(seg: &Segmentation, length: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use sandswim_core::Flags;
     use crate::gray::Rect;
+    use sandswim_core::Flags;
 
     /// A larva's end: a thin trunk along y = 50 from x = 26 to 110, a head 20 px long and 18
     /// wide, and two dark eyes either side of its axis at x = 24. The path runs in from its end
@@ -539,7 +551,11 @@ mod tests {
     /// the head and 7-8 px back along the body).
     #[test]
     fn a_tip_ridge_does_not_run_back_along_the_body() {
-        for hook in [&[[33.0, 57.0], [28.0, 58.0], [24.0, 56.0], [26.0, 52.0]][..], &[[31.0, 44.0], [27.0, 42.0], [23.0, 44.0], [25.0, 48.0]], &[[24.0, 56.0]]] {
+        for hook in [
+            &[[33.0, 57.0], [28.0, 58.0], [24.0, 56.0], [26.0, 52.0]][..],
+            &[[31.0, 44.0], [27.0, 42.0], [23.0, 44.0], [25.0, 48.0]],
+            &[[24.0, 56.0]],
+        ] {
             let (seg, path) = larva(hook);
             let ridge = find_tip_path(&seg, &path, 3.0);
             let tip = *ridge.last().unwrap();
@@ -559,7 +575,16 @@ mod tests {
             let mut state = seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1;
             let mut noise = || {
                 // Sum of four uniforms: near-normal, σ 2.
-                (0..4).map(|_| { state ^= state << 13; state ^= state >> 7; state ^= state << 17; (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5 }).sum::<f64>() * 2.0 * 3f64.sqrt()
+                (0..4)
+                    .map(|_| {
+                        state ^= state << 13;
+                        state ^= state >> 7;
+                        state ^= state << 17;
+                        (state >> 11) as f64 / (1u64 << 53) as f64 - 0.5
+                    })
+                    .sum::<f64>()
+                    * 2.0
+                    * 3f64.sqrt()
             };
             let mut diff = vec![0f32; w * h];
             for y in 0..h {
@@ -570,7 +595,13 @@ mod tests {
                     diff[y * w + x] = (trunk.max(tail) + noise()) as f32;
                 }
             }
-            let mask = (0..w * h).map(|i| { let (x, y) = ((i % w) as f64, (i / w) as f64); (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= 3.0) || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0)) as u8 }).collect();
+            let mask = (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f64, (i / w) as f64);
+                    (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= 3.0) || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0))
+                        as u8
+                })
+                .collect();
             let seg = Segmentation { roi: Rect::full(w, h), diff, mask, body: None, flags: Flags::default(), noise_sigma: 2.0 };
             let inward: Vec<[f64; 2]> = (0..=45).map(|i| [110.0 - 2.0 * i as f64, 50.0]).collect();
             let ridge = find_tip_path(&seg, &inward, 3.0);

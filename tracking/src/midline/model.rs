@@ -230,13 +230,16 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
         let ((a1, b1), (a0, b0)) = (local(b), local(a));
         let det = a1 * a0 * (a0 - a1);
         let (c1, c2) = if det.abs() > 1e-9 { ((b1 * a0 * a0 - b0 * a1 * a1) / det, (b0 * a1 - b1 * a0) / det) } else { (0.0, 0.0) };
-        let profiles: Vec<([f64; 2], [f64; 2])> = along_offsets.iter().map(|&along| {
-            let off = c1 * along + c2 * along * along;
-            let base = [pts[i][0] + along * t[0] + off * n[0], pts[i][1] + along * t[1] + off * n[1]];
-            let slope = c1 + 2.0 * c2 * along;
-            let norm = (1.0 + slope * slope).sqrt();
-            (base, [(n[0] - slope * t[0]) / norm, (n[1] - slope * t[1]) / norm])
-        }).collect();
+        let profiles: Vec<([f64; 2], [f64; 2])> = along_offsets
+            .iter()
+            .map(|&along| {
+                let off = c1 * along + c2 * along * along;
+                let base = [pts[i][0] + along * t[0] + off * n[0], pts[i][1] + along * t[1] + off * n[1]];
+                let slope = c1 + 2.0 * c2 * along;
+                let norm = (1.0 + slope * slope).sqrt();
+                (base, [(n[0] - slope * t[0]) / norm, (n[1] - slope * t[1]) / norm])
+            })
+            .collect();
         // The brightness across the body, summed over the profiles, sampled once.
         let span = 2.0 * reach;
         let n_s = (2.0 * span / step).round() as usize + 1;

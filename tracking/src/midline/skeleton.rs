@@ -30,7 +30,11 @@ pub fn thin(m: &mut [u8], w: usize, h: usize) {
                     if a != 1 {
                         continue;
                     }
-                    let ok = if pass == 0 { n[0] * n[2] * n[4] == 0 && n[2] * n[4] * n[6] == 0 } else { n[0] * n[2] * n[6] == 0 && n[0] * n[4] * n[6] == 0 };
+                    let ok = if pass == 0 {
+                        n[0] * n[2] * n[4] == 0 && n[2] * n[4] * n[6] == 0
+                    } else {
+                        n[0] * n[2] * n[6] == 0 && n[0] * n[4] * n[6] == 0
+                    };
                     if ok {
                         kill.push(y * w + x);
                     }

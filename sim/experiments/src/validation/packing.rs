@@ -6,9 +6,9 @@
 //! states, and the close bed denser than the loose by at least 0.02.
 
 use super::Progress;
-use sandswim_dem::bed_store::BedInfo;
 use super::{Options, Outcome, Table};
 use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::bed_store::BedInfo;
 use sandswim_dem::media::Medium;
 
 /// The thesis' loose and close packing fractions (§2.1.1): the targets.
@@ -106,9 +106,20 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let loose = glass_bed(opts, Packing::Loose, progress)?;
     let close = glass_bed(opts, Packing::Close, progress)?;
     let plastic = plastic_bed(opts, progress)?;
-    let mut table = Table { name: "packing".into(), columns: ["bed", "grains", "phi_bulk", "surface_mm", "preparation_steps", "preparation_wall_s"].map(String::from).to_vec(), rows: Vec::new() };
+    let mut table = Table {
+        name: "packing".into(),
+        columns: ["bed", "grains", "phi_bulk", "surface_mm", "preparation_steps", "preparation_wall_s"].map(String::from).to_vec(),
+        rows: Vec::new(),
+    };
     for b in [&loose, &close, &plastic] {
-        table.rows.push(vec![b.name.clone(), b.particles.to_string(), format!("{:.4}", b.phi), format!("{:.2}", 1e3 * b.surface_z), b.steps.to_string(), format!("{:.1}", b.wall_s)]);
+        table.rows.push(vec![
+            b.name.clone(),
+            b.particles.to_string(),
+            format!("{:.4}", b.phi),
+            format!("{:.2}", 1e3 * b.surface_z),
+            b.steps.to_string(),
+            format!("{:.1}", b.wall_s),
+        ]);
         out.particles = out.particles.max(b.particles);
         out.steps += b.steps;
         out.wall_s += b.wall_s;
@@ -116,7 +127,10 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     out.check((loose.phi - THESIS_LOOSE).abs() <= 0.015, format!("loose glass bed φ = {:.3} within 0.015 of {THESIS_LOOSE}", loose.phi));
     out.check((close.phi - THESIS_CLOSE).abs() <= 0.015, format!("close glass bed φ = {:.3} within 0.015 of {THESIS_CLOSE}", close.phi));
     out.check(close.phi - loose.phi >= 0.02, format!("close denser than loose by ≥ 0.02 (by {:.3})", close.phi - loose.phi));
-    out.check((plastic.phi - THESIS_CLOSE).abs() <= 0.015, format!("6 mm plastic bed φ = {:.3} within 0.015 of the robot bed's {THESIS_CLOSE}", plastic.phi));
+    out.check(
+        (plastic.phi - THESIS_CLOSE).abs() <= 0.015,
+        format!("6 mm plastic bed φ = {:.3} within 0.015 of the robot bed's {THESIS_CLOSE}", plastic.phi),
+    );
     out.tables.push(table);
     Ok(out)
 }

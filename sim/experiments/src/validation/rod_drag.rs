@@ -10,12 +10,12 @@
 //! shear the full-size rod's inertial numbers ([`quick_speed`]), and allows two standard errors
 //! of its noise on top of the 10 %.
 
-use super::Progress;
 use super::packing::glass_bed;
 use super::trial::{self, Trial, Until};
-use sandswim_dem::bed_store::BedInfo;
+use super::Progress;
 use super::{cells, mean, Figure, Options, Outcome, Series, Table};
 use sandswim_dem::bed::Packing;
+use sandswim_dem::bed_store::BedInfo;
 use sandswim_dem::contact::ContactLaw;
 use sandswim_dem::intruder::{Intruder, Motion};
 use sandswim_dem::media::Medium;
@@ -123,12 +123,35 @@ pub struct Drag {
 /// Drags `solid` at `rot` from (start_x, mid y, surface − depth) along +x at `speed` over
 /// `travel`, averaging from `steady_from`.
 #[allow(clippy::too_many_arguments)]
-pub fn drag(opts: &Options, name: &str, bed: &BedInfo, solid: Solid, rot: vec3::M3, depth: f64, speed: f64, start_x: f64, travel: f64, steady_from: f64, law: ContactLaw, dt: f64, progress: &mut Progress) -> Result<Drag, String> {
+pub fn drag(
+    opts: &Options,
+    name: &str,
+    bed: &BedInfo,
+    solid: Solid,
+    rot: vec3::M3,
+    depth: f64,
+    speed: f64,
+    start_x: f64,
+    travel: f64,
+    steady_from: f64,
+    law: ContactLaw,
+    dt: f64,
+    progress: &mut Progress,
+) -> Result<Drag, String> {
     let mut body = Intruder::new(name, solid, [start_x, bed.floor[1] / 2.0, bed.surface_z - depth], rot, law, Motion::Prescribed);
     body.vel = [speed, 0.0, 0.0];
     let steps = (travel / speed / dt).round() as usize;
     let record_every = ((0.0005 / speed / dt).round() as usize).max(1); // every 0.5 mm
-    let t = Trial { name: name.into(), bed: bed.clone(), intruder: body, dt, until: Until::Steps(steps), record_every, snapshots: 8, checkpoint_every: trial::CHECKPOINT_EVERY };
+    let t = Trial {
+        name: name.into(),
+        bed: bed.clone(),
+        intruder: body,
+        dt,
+        until: Until::Steps(steps),
+        record_every,
+        snapshots: 8,
+        checkpoint_every: trial::CHECKPOINT_EVERY,
+    };
     let out = trial::run(opts, &t, progress)?;
     let steady: Vec<&trial::Record> = out.records.iter().filter(|r| r.pos[0] - start_x >= steady_from).collect();
     if steady.len() < 4 {
@@ -183,7 +206,21 @@ pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, pr
     let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
     let mut law = Medium::glass_3mm().particle_body;
     law.mu = r.mu;
-    drag(opts, &name, bed, Solid::cylinder(r.diameter, r.length), rod_rotation(psi), r.depth, speed, r.start_x, travel, steady, law, dt, progress)
+    drag(
+        opts,
+        &name,
+        bed,
+        Solid::cylinder(r.diameter, r.length),
+        rod_rotation(psi),
+        r.depth,
+        speed,
+        r.start_x,
+        travel,
+        steady,
+        law,
+        dt,
+        progress,
+    )
 }
 
 /// Spearman's rank correlation (no ties expected).
@@ -207,18 +244,47 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 3, name: "rod drag".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();
-    let mut by_angle = Table { name: "rod-drag-angle".into(), columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
-    let mut fig = Figure { name: "rod-drag-angle".into(), title: format!("Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)", 1e3 * rod(opts).diameter, 1e3 * rod(opts).length, 1e3 * rod(opts).depth), x_label: "ψ (degrees)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }] };
-    let mut trace = Figure { name: "rod-drag-trace".into(), title: "Rod drag against distance dragged".into(), x_label: "distance (mm)".into(), y_label: "drag (N)".into(), series: Vec::new() };
+    let mut by_angle = Table {
+        name: "rod-drag-angle".into(),
+        columns: ["psi_deg", "speed_m_s", "drag_n", "drag_se_n", "lift_n", "side_n", "grains", "steps", "wall_s"]
+            .map(String::from)
+            .to_vec(),
+        rows: Vec::new(),
+    };
+    let mut fig = Figure {
+        name: "rod-drag-angle".into(),
+        title: format!(
+            "Rod drag against orientation ψ ({:.1} mm × {:.0} mm, {:.1} mm deep, 5 cm/s, loose 3 mm glass)",
+            1e3 * rod(opts).diameter,
+            1e3 * rod(opts).length,
+            1e3 * rod(opts).depth
+        ),
+        x_label: "ψ (degrees)".into(),
+        y_label: "drag (N)".into(),
+        series: vec![Series { label: "drag".into(), ..Default::default() }, Series { label: "lift".into(), ..Default::default() }],
+    };
+    let mut trace = Figure {
+        name: "rod-drag-trace".into(),
+        title: "Rod drag against distance dragged".into(),
+        x_label: "distance (mm)".into(),
+        y_label: "drag (N)".into(),
+        series: Vec::new(),
+    };
     // Every drag of the test side by side first, each once; the tables below take them from here.
     let mut wanted: Vec<(f64, f64)> = vec![(90.0, 0.05)];
-    for w in angles(opts).into_iter().map(|psi| (psi, 0.05)).chain(std::iter::once((90.0, reference_speed(opts)))).chain(speeds(opts).into_iter().map(|v| (90.0, v))) {
+    for w in angles(opts)
+        .into_iter()
+        .map(|psi| (psi, 0.05))
+        .chain(std::iter::once((90.0, reference_speed(opts))))
+        .chain(speeds(opts).into_iter().map(|v| (90.0, v)))
+    {
         if !wanted.contains(&w) {
             wanted.push(w);
         }
     }
     let drags = super::par_trials(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
-    let drag_at = |psi: f64, v: f64| drags[wanted.iter().position(|&w| w == (psi, v)).expect("every drag asked for is in `wanted`")].clone();
+    let drag_at =
+        |psi: f64, v: f64| drags[wanted.iter().position(|&w| w == (psi, v)).expect("every drag asked for is in `wanted`")].clone();
     let (mut psis, mut forces) = (Vec::new(), Vec::new());
     for psi in angles(opts) {
         let d = drag_at(psi, 0.05);
@@ -246,7 +312,13 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut columns = by_angle.columns.clone();
     columns.push("inertial_number".into());
     let mut by_speed = Table { name: "rod-drag-speed".into(), columns, rows: Vec::new() };
-    let mut fig_v = Figure { name: "rod-drag-speed".into(), title: "Rod drag against speed (ψ = 90°)".into(), x_label: "speed (cm/s)".into(), y_label: "drag (N)".into(), series: vec![Series { label: "drag".into(), ..Default::default() }] };
+    let mut fig_v = Figure {
+        name: "rod-drag-speed".into(),
+        title: "Rod drag against speed (ψ = 90°)".into(),
+        x_label: "speed (cm/s)".into(),
+        y_label: "drag (N)".into(),
+        series: vec![Series { label: "drag".into(), ..Default::default() }],
+    };
     let (mut all_within, mut worst, mut worst_allow) = (true, 0.0f64, 0.0f64);
     let v_ref = reference_speed(opts);
     let reference = drag_at(90.0, v_ref);
@@ -254,7 +326,12 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
         let d = drag_at(90.0, v);
         progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
         let mut row = cells(&[90.0, v, d.drag, d.drag_se, d.lift, d.side]);
-        row.extend([d.particles.to_string(), d.steps.to_string(), format!("{:.1}", d.wall_s), format!("{:.4}", inertial_number(rod(opts), v, bed.phi, Medium::glass_3mm().diameter_m))]);
+        row.extend([
+            d.particles.to_string(),
+            d.steps.to_string(),
+            format!("{:.1}", d.wall_s),
+            format!("{:.4}", inertial_number(rod(opts), v, bed.phi, Medium::glass_3mm().diameter_m)),
+        ]);
         by_speed.rows.push(row);
         fig_v.series[0].points.push((100.0 * v, d.drag));
         let (ok, diff, allow) = within(opts, d.drag, d.drag_se, reference.drag, reference.drag_se, 0.10);
@@ -267,8 +344,15 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
             out.wall_s += d.wall_s;
         }
     }
-    let quick_note = if opts.quick { format!(", allowing the quick bed's noise: {:.1} %; speeds at the full rod's inertial numbers", 100.0 * worst_allow) } else { String::new() };
-    out.check(all_within, format!("drag at every speed within 10 % of the drag at {:.1} cm/s (worst {:.1} %{quick_note})", 100.0 * v_ref, 100.0 * worst));
+    let quick_note = if opts.quick {
+        format!(", allowing the quick bed's noise: {:.1} %; speeds at the full rod's inertial numbers", 100.0 * worst_allow)
+    } else {
+        String::new()
+    };
+    out.check(
+        all_within,
+        format!("drag at every speed within 10 % of the drag at {:.1} cm/s (worst {:.1} %{quick_note})", 100.0 * v_ref, 100.0 * worst),
+    );
     out.tables.extend([by_angle, by_speed]);
     out.figures.extend([fig, fig_v, trace]);
     Ok(out)

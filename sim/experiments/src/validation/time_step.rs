@@ -2,9 +2,9 @@
 //! time step and at half of it; criterion: the drag changes by under 2 % (the quick suite
 //! allows two standard errors of its small bed's noise more).
 
-use super::Progress;
 use super::packing::glass_bed;
 use super::rod_drag::rod_drag;
+use super::Progress;
 use super::{cells, Options, Outcome, Table};
 use sandswim_dem::bed::Packing;
 use sandswim_dem::media::Medium;
@@ -13,7 +13,11 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
     let mut out = Outcome { number: 6, name: "time-step convergence".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();
-    let mut table = Table { name: "time-step".into(), columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(), rows: Vec::new() };
+    let mut table = Table {
+        name: "time-step".into(),
+        columns: ["dt_s", "drag_n", "drag_se_n", "lift_n", "steps", "wall_s"].map(String::from).to_vec(),
+        rows: Vec::new(),
+    };
     let mut drags: Vec<(f64, f64)> = Vec::new();
     // The drag at dt is test 3's (kept when that test has run: the suite runs 6 after 3).
     let steps = [dt, dt / 2.0];

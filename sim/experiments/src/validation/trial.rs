@@ -6,8 +6,9 @@
 //! a finished trial leaves `trials/NAME.csv` (its records) and `trials/NAME.mcap` (the intruder's
 //! state and forces, and grain snapshots, for Foxglove), and is read back instead of rerun.
 
-use super::Progress;
 use super::Options;
+use super::Progress;
+use sandswim_core::atomic_file::write_bytes_atomic;
 use sandswim_dem::bed_store::BedInfo;
 use sandswim_dem::checkpoint;
 use sandswim_dem::engine::Engine;
@@ -15,7 +16,6 @@ use sandswim_dem::intruder::Intruder;
 use sandswim_dem::vec3::{dot, sub, V3};
 use sandswim_ingest::mcap_writer::McapWriter;
 use serde::{Deserialize, Serialize};
-use sandswim_core::atomic_file::write_bytes_atomic;
 use std::path::Path;
 
 /// The intruder's state at a record: time, pose, velocity, and the grains' force and torque on
@@ -49,7 +49,11 @@ pub enum Until {
     Steps(usize),
     /// The intruder has stopped moving down (vertical velocity above −`slow` m/s) and `settle`
     /// steps more have passed, or `max` steps.
-    Stopped { slow: f64, settle: usize, max: usize },
+    Stopped {
+        slow: f64,
+        settle: usize,
+        max: usize,
+    },
 }
 
 pub struct Trial {
@@ -109,7 +113,12 @@ fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
 /// Runs (or resumes, or reads back) a trial.
 pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
     let dir = opts.dir.join("trials");
-    let (csv, mcap, ck, partial_path) = (dir.join(format!("{}.csv", trial.name)), dir.join(format!("{}.mcap", trial.name)), dir.join(format!("{}.ck", trial.name)), dir.join(format!("{}.records.json", trial.name)));
+    let (csv, mcap, ck, partial_path) = (
+        dir.join(format!("{}.csv", trial.name)),
+        dir.join(format!("{}.mcap", trial.name)),
+        dir.join(format!("{}.ck", trial.name)),
+        dir.join(format!("{}.records.json", trial.name)),
+    );
     let done = dir.join(format!("{}.json", trial.name));
     let key = format!("{} | {:?} | dt {:e} | {:?} | every {}", trial.bed.spec, trial.intruder, trial.dt, trial.until, trial.record_every);
     if let (Ok(text), true) = (std::fs::read_to_string(&done), csv.exists()) {
@@ -121,7 +130,9 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     }
     let started = std::time::Instant::now();
     let resumed = match (checkpoint::load(&ck), std::fs::read_to_string(&partial_path)) {
-        (Ok(e), Ok(text)) => serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps && p.outcome.key == key).map(|p| (e, p)),
+        (Ok(e), Ok(text)) => {
+            serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps && p.outcome.key == key).map(|p| (e, p))
+        }
         _ => None,
     };
     let (mut e, mut part) = match resumed {
@@ -159,7 +170,14 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
         part.summed += 1;
         if e.steps % trial.record_every == 0 {
             let n = part.summed as f64;
-            part.outcome.records.push(Record { t: e.time(), pos: b.pos, vel: b.vel, force: [part.sum[0] / n, part.sum[1] / n, part.sum[2] / n], torque: [part.sum[3] / n, part.sum[4] / n, part.sum[5] / n], force_ends: [part.sum[6] / n, part.sum[7] / n, part.sum[8] / n] });
+            part.outcome.records.push(Record {
+                t: e.time(),
+                pos: b.pos,
+                vel: b.vel,
+                force: [part.sum[0] / n, part.sum[1] / n, part.sum[2] / n],
+                torque: [part.sum[3] / n, part.sum[4] / n, part.sum[5] / n],
+                force_ends: [part.sum[6] / n, part.sum[7] / n, part.sum[8] / n],
+            });
             part.sum = [0.0; 9];
             part.summed = 0;
         }
@@ -216,9 +234,25 @@ mod tests {
         let spec = BedSpec::new(m.clone(), [0.06, 0.05], 0.05, Packing::Poured, m.default_dt(), 3);
         let once = Options { quick: true, dir: dir.path().join("once"), stop_after: None, seed: crate::validation::SEED };
         let bed_info = sandswim_dem::bed_store::bed(&once.beds(), "b", &spec, &mut |_| {}).unwrap();
-        let mut plate = Intruder::new("plate", Solid::cuboid([0.006, 0.02, 0.015]), [0.015, 0.025, bed_info.surface_z - 0.02], vec3::IDENTITY, m.particle_body, Motion::Prescribed);
+        let mut plate = Intruder::new(
+            "plate",
+            Solid::cuboid([0.006, 0.02, 0.015]),
+            [0.015, 0.025, bed_info.surface_z - 0.02],
+            vec3::IDENTITY,
+            m.particle_body,
+            Motion::Prescribed,
+        );
         plate.vel = [0.05, 0.0, 0.0];
-        let trial = Trial { name: "drag".into(), bed: bed_info.clone(), intruder: plate, dt: m.default_dt(), until: Until::Steps(900), record_every: 50, snapshots: 3, checkpoint_every: 300 };
+        let trial = Trial {
+            name: "drag".into(),
+            bed: bed_info.clone(),
+            intruder: plate,
+            dt: m.default_dt(),
+            until: Until::Steps(900),
+            record_every: 50,
+            snapshots: 3,
+            checkpoint_every: 300,
+        };
         let whole = run(&once, &trial, &mut |_| {}).unwrap();
         assert_eq!(whole.records.len(), 18);
         assert!(whole.records.iter().any(|r| r.force[0] < 0.0), "the plate meets the grains");
@@ -232,13 +266,19 @@ mod tests {
         let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700), seed: crate::validation::SEED };
         let err = run(&killed, &trial2, &mut |_| {}).err().unwrap();
         assert!(err.contains("stopped at step 700"), "{err}");
-        assert!(killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(), "nothing finished is left looking complete");
+        assert!(
+            killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(),
+            "nothing finished is left looking complete"
+        );
         let mut said = Vec::new();
         let resumed = run(&Options { stop_after: None, ..killed }, &trial2, &mut |m| said.push(m.to_owned())).unwrap();
         assert!(said.iter().any(|m| m.contains("resuming from its checkpoint at step 600")), "{said:?}");
         assert_eq!(resumed.records, whole.records);
         assert_eq!(resumed.snapshots, whole.snapshots);
-        assert_eq!(std::fs::read(killed_dir.join("trials/drag.csv")).unwrap(), std::fs::read(dir.path().join("once/trials/drag.csv")).unwrap());
+        assert_eq!(
+            std::fs::read(killed_dir.join("trials/drag.csv")).unwrap(),
+            std::fs::read(dir.path().join("once/trials/drag.csv")).unwrap()
+        );
         assert!(!killed_dir.join("trials/drag.ck").exists(), "the checkpoint goes once the trial is done");
     }
 }
@@ -246,17 +286,48 @@ mod tests {
 fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
     let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
     for r in &out.records {
-        let v: Vec<String> = [r.t].iter().chain(&r.pos).chain(&r.vel).chain(&r.force).chain(&r.torque).chain(&r.force_ends).map(|x| format!("{x:.9e}")).collect();
+        let v: Vec<String> = [r.t]
+            .iter()
+            .chain(&r.pos)
+            .chain(&r.vel)
+            .chain(&r.force)
+            .chain(&r.torque)
+            .chain(&r.force_ends)
+            .map(|x| format!("{x:.9e}"))
+            .collect();
         text.push_str(&v.join(","));
         text.push('\n');
     }
     write_bytes_atomic(csv, text.as_bytes()).map_err(|e| e.to_string())?;
     let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
     let mut w = McapWriter::create(mcap).map_err(err)?;
-    let body = w.add_json_channel("/dem/intruder", "sandswim.IntruderState", r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"torque_nm":{"type":"array"}}}"#).map_err(err)?;
-    let grains = w.add_json_channel("/dem/particles", "sandswim.ParticleSnapshot", r#"{"type":"object","properties":{"t_s":{"type":"number"},"id":{"type":"array"},"x_m":{"type":"array"},"y_m":{"type":"array"},"z_m":{"type":"array"},"radius_m":{"type":"array"}}}"#).map_err(err)?;
+    let body = w
+        .add_json_channel(
+            "/dem/intruder",
+            "sandswim.IntruderState",
+            concat!(
+                r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"#,
+                r#""position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"#,
+                r#""torque_nm":{"type":"array"}}}"#
+            ),
+        )
+        .map_err(err)?;
+    let grains = w
+        .add_json_channel(
+            "/dem/particles",
+            "sandswim.ParticleSnapshot",
+            concat!(
+                r#"{"type":"object","properties":{"t_s":{"type":"number"},"id":{"type":"array"},"#,
+                r#""x_m":{"type":"array"},"y_m":{"type":"array"},"z_m":{"type":"array"},"#,
+                r#""radius_m":{"type":"array"}}}"#
+            ),
+        )
+        .map_err(err)?;
     for r in &out.records {
-        let j = serde_json::json!({"name": trial.intruder.name, "t_s": r.t, "position_m": r.pos, "velocity_m_s": r.vel, "force_n": r.force, "torque_nm": r.torque});
+        let j = serde_json::json!({
+            "name": trial.intruder.name, "t_s": r.t, "position_m": r.pos,
+            "velocity_m_s": r.vel, "force_n": r.force, "torque_nm": r.torque
+        });
         w.write_json(body, r.t, j.to_string().as_bytes()).map_err(err)?;
     }
     for s in &out.snapshots {
