@@ -6,7 +6,7 @@ CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config libhdf5-dev chromium fonts-dejavu-core
 DEMO_OUT ?= target/demo
 
-.PHONY: demo test deps bench bench-dem
+.PHONY: demo test lint deps bench bench-dem
 
 deps:
 	@missing=""; \
@@ -21,6 +21,14 @@ deps:
 # The whole test suite (unit, property, integration tests on written and rendered runs).
 test: deps
 	$(CARGO) test --workspace --locked
+
+# House style, as CI checks it after the tests: rustfmt (rustfmt.toml), clippy with warnings as
+# errors, and the API docs without warnings (installs the rustup components when missing).
+lint: deps
+	@for c in rustfmt clippy; do rustup component list --installed 2>/dev/null | grep -q "^$$c" || rustup component add $$c; done
+	$(CARGO) fmt --all --check
+	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
+	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --locked
 
 # The built-in demo: `sandswim demo` renders a small study (sandfish at three frequencies in two
 # packings with different true η, one overhead robot run), processes it grouped by packing, and

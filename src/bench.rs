@@ -7,6 +7,10 @@ use sandswim_ingest::{FrameFormat, RunFolder};
 use std::path::Path;
 use std::time::Instant;
 
+/// A tracking benchmark's condition: its name, the values swept, and each value's scene keys
+/// (render, and tracking when it has any).
+type Condition<'a> = (&'a str, &'a [f64], &'a dyn Fn(f64) -> (String, String));
+
 pub fn ingest(frames: usize, size: u32, markdown: Option<&Path>, quiet: bool) -> anyhow::Result<()> {
     anyhow::ensure!(frames >= 10, "--frames must be at least 10");
     let tmp = tempfile::tempdir().context("cannot create a temporary folder")?;
@@ -175,7 +179,7 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
         "\nFailure boundary: the first value at which the median error exceeds 1 px or more than 1 % of frames are lost.\n\n| \
         condition | values | skeleton | contour | model |\n|---|---|---|---|---|\n",
     );
-    let conditions: [(&str, &[f64], &dyn Fn(f64) -> (String, String)); 5] = [
+    let conditions: [Condition; 5] = [
         ("dose (photons/px)", &[800.0, 200.0, 50.0, 20.0, 8.0], &|v| (format!("photons_per_px = {v}"), String::new())),
         ("intensifier blur σ (px)", &[1.0, 2.0, 3.0, 4.5, 6.0], &|v| (format!("blur_px = {v}"), String::new())),
         ("A/λ", &[0.15, 0.22, 0.3, 0.4, 0.5], &|v| (String::new(), format!("amplitude_to_wavelength = {v}"))),
@@ -184,7 +188,7 @@ pub fn tracking(frames: usize, markdown: Option<&Path>, svg: Option<&Path>) -> a
         }),
         ("body-to-edge: field of view (fraction)", &[0.97, 0.9, 0.8, 0.7, 0.6], &|v| (format!("field_of_view = {v}"), String::new())),
     ];
-    let conditions: Vec<(&str, &[f64], &dyn Fn(f64) -> (String, String))> = conditions
+    let conditions: Vec<Condition> = conditions
         .into_iter()
         .chain(std::iter::once((
             "run length (s, body travels 94 mm/s)",

@@ -154,7 +154,7 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     // The model method named, not `auto`: the fitter's figures stay comparable from run to run
     // whichever method auto would pick at each dose.
     let opts = sandswim_tracking::TrackOptions { method: sandswim_tracking::Method::Model, overlay_frames: 0, ..Default::default() };
-    let (_, rows) = crate::process::process(&[sim.clone()], &tmp.path().join("out"), true, &opts, &[], true)?;
+    let (_, rows) = crate::process::process(std::slice::from_ref(&sim), &tmp.path().join("out"), true, &opts, &[], true)?;
     let outcome = |name: &str| -> Option<Outcome> {
         let run = format!("{name}/xray-dorsal");
         let row = rows.iter().find(|r| r.run == run)?;

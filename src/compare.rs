@@ -109,7 +109,8 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
             header.extend([format!("{name}_sim"), format!("{name}_measured"), format!("{name}_diff")]);
         }
     }
-    let mut csv = header.join(",") + "\n";
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(&header)?;
     let mut table: Vec<Vec<String>> = Vec::new();
     println!("{} simulated and {} measured runs, grouped by {}", sim.len(), measured.len(), keys.join(", "));
     for l in &lines {
@@ -120,9 +121,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
             cells.extend([num(*s), num(*m), num(s - m)]);
             text.push_str(&format!(" {name} {} vs {} ({:+.3})", num(*s), num(*m), s - m));
         }
-        csv.push_str(
-            &(cells.iter().map(|c| if c.contains(',') { format!("{c:?}") } else { c.clone() }).collect::<Vec<_>>().join(",") + "\n"),
-        );
+        csv.write_record(&cells)?;
         table.push(cells);
         println!("  {text}");
     }
@@ -130,7 +129,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         println!("  unmatched ({side} only): {}", key.join(" / "));
     }
     let path = out.map(Path::to_path_buf).unwrap_or_else(|| sim_out.join("compare.csv"));
-    sandswim_core::atomic_file::write_bytes_atomic(&path, csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&path, &csv.into_inner()?)?;
     // The page beside the table: the table, and simulated against measured η (slope), A/λ and
     // f per group with their SEs.
     let page = path.with_extension("html");

@@ -56,7 +56,7 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     }
     let opts = sandswim_tracking::TrackOptions { overlay_frames: 3, ..Default::default() };
     let group_by = vec!["packing".to_string()];
-    let (code, rows) = crate::process::process(&[runs_dir.clone()], &results, true, &opts, &group_by, quiet)?;
+    let (code, rows) = crate::process::process(std::slice::from_ref(&runs_dir), &results, true, &opts, &group_by, quiet)?;
 
     // The η figure: the sandfish groups (the robot has no packing group of its own to compare),
     // each run with its SE bars and each group's slope with its band.

@@ -1,6 +1,6 @@
 //! `sandswim fit POINTS`: body points tracked by another program (DeepLabCut, SLEAP, XMALab) or a
 //! sandswim `midlines.csv`, snout to tail, through the same fitter, acceptance rules and outputs
-//! as `process`: OUT/summary.csv, OUT/<name>/fit.json and, for points, OUT/<name>/midlines.csv
+//! as `process`: `OUT/summary.csv`, `OUT/<name>/fit.json` and, for points, `OUT/<name>/midlines.csv`
 //! (the parts as stations, empty where a point was lost).
 
 use crate::fit::{write_fit_json, Fitted};

@@ -5,7 +5,6 @@
 use sandswim_fitting::groups::{group_stats, welch_t_test, GroupStats, RunPoint};
 use sandswim_reports::{RunStatus, SummaryRow};
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::Path;
 
 /// One group: its key values, its statistics and its runs' η.
@@ -48,27 +47,37 @@ fn num(v: f64) -> String {
     }
 }
 
+/// Welch's test of two groups' η: t, degrees of freedom and the two-sided p.
+type Welch = (f64, f64, f64);
+
 /// Writes `groups.csv` atomically; returns the groups.
-pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> anyhow::Result<(Vec<Group>, Option<(f64, f64, f64)>)> {
+pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> anyhow::Result<(Vec<Group>, Option<Welch>)> {
     let gs = groups(rows, keys);
     // Welch's test when exactly two groups have two runs or more (a lone run has no variance).
     let testable: Vec<usize> = (0..gs.len()).filter(|&i| gs[i].etas.len() >= 2).collect();
     let welch = if testable.len() == 2 { welch_t_test(&gs[testable[0]].etas, &gs[testable[1]].etas) } else { None };
     let label: Vec<String> = if keys.is_empty() { vec!["group".into()] } else { keys.to_vec() };
+    const COLUMNS: [&str; 13] = [
+        "n",
+        "eta_slope",
+        "eta_slope_se",
+        "eta_slope_r2",
+        "amplitude_to_wavelength_mean",
+        "amplitude_to_wavelength_sd",
+        "frequency_hz_mean",
+        "frequency_hz_sd",
+        "forward_speed_bl_s_mean",
+        "forward_speed_bl_s_sd",
+        "eta_welch_t",
+        "eta_welch_df",
+        "eta_welch_p",
+    ];
     sandswim_core::atomic_file::write_atomic(path, |w| {
-        writeln!(
-            w,
-            "{},n,eta_slope,eta_slope_se,eta_slope_r2,amplitude_to_wavelength_mean,amplitude_to_wavelength_sd,frequency_hz_mean,\
-            frequency_hz_sd,forward_speed_bl_s_mean,forward_speed_bl_s_sd,eta_welch_t,eta_welch_df,eta_welch_p",
-            label.join(",")
-        )?;
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record(label.iter().map(String::as_str).chain(COLUMNS))?;
         for (i, g) in gs.iter().enumerate() {
             let s = &g.stats;
-            let key = if keys.is_empty() {
-                "all".to_string()
-            } else {
-                g.key.iter().map(|k| if k.contains(',') { format!("\"{k}\"") } else { k.clone() }).collect::<Vec<_>>().join(",")
-            };
+            let key: Vec<String> = if keys.is_empty() { vec!["all".to_string()] } else { g.key.clone() };
             let (t, df, p) = match (welch, testable.iter().position(|&j| j == i)) {
                 (Some((t, df, p)), Some(side)) => (if side == 0 { t } else { -t }, df, p),
                 _ => (f64::NAN, f64::NAN, f64::NAN),
@@ -88,9 +97,10 @@ pub fn write_groups_csv(path: &Path, rows: &[SummaryRow], keys: &[String]) -> an
                 p,
             ];
             let p_cell = if p.is_finite() { format!("{p:.3e}") } else { String::new() };
-            writeln!(w, "{key},{},{},{p_cell}", s.n, cells[..11].iter().map(|v| num(*v)).collect::<Vec<_>>().join(","))?;
+            let record = key.into_iter().chain([s.n.to_string()]).chain(cells[..11].iter().map(|v| num(*v))).chain([p_cell]);
+            w.write_record(record)?;
         }
-        Ok(())
+        w.flush()
     })?;
     Ok((gs, welch))
 }

@@ -1,6 +1,10 @@
 //! sandswim: measure and simulate undulatory swimming in sand. The binary is the CLI only:
 //! argument parsing, progress bars and the wiring between the library crates.
 
+// The arguments' doc comments are their `--help` text, read in a terminal: `OUT/<run>` there
+// is a path pattern, not an HTML tag.
+#![allow(rustdoc::invalid_html_tags)]
+
 mod bench;
 mod bench_fitting;
 mod compare;

@@ -126,7 +126,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     }
     anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
     let opts = sandswim_tracking::TrackOptions::default();
-    let (_, rows) = crate::process::process(&[runs_dir.clone()], &out.join("processed"), false, &opts, &[], true)?;
+    let (_, rows) = crate::process::process(std::slice::from_ref(&runs_dir), &out.join("processed"), false, &opts, &[], true)?;
     let measured: BTreeMap<String, &sandswim_reports::SummaryRow> = rows.iter().map(|r| (r.run.clone(), r)).collect();
 
     // One run per scene × sweep point: its first view's truth.
@@ -166,42 +166,66 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             }
         }
     }
-    let mut csv = String::from("scene,label,tier,segments,amplitude_to_wavelength,periods_on_body,frequency_hz,mu_pb,mu_pp,wave_efficiency,\
-        forward_speed_mm_s,forward_speed_bl_per_cycle,particles,active_particles,model_wall_s,processed_wave_efficiency,\
-        processed_amplitude_to_wavelength,body,medium,wavelength_mm,cycles,tightest_bend_to_half_width,crushed_s,wave_efficiency_over_run\n");
+    const COLUMNS: [&str; 24] = [
+        "scene",
+        "label",
+        "tier",
+        "segments",
+        "amplitude_to_wavelength",
+        "periods_on_body",
+        "frequency_hz",
+        "mu_pb",
+        "mu_pp",
+        "wave_efficiency",
+        "forward_speed_mm_s",
+        "forward_speed_bl_per_cycle",
+        "particles",
+        "active_particles",
+        "model_wall_s",
+        "processed_wave_efficiency",
+        "processed_amplitude_to_wavelength",
+        "body",
+        "medium",
+        "wavelength_mm",
+        "cycles",
+        "tightest_bend_to_half_width",
+        "crushed_s",
+        "wave_efficiency_over_run",
+    ];
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(COLUMNS)?;
     let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
     for r in &runs {
         let t = &r.truth;
-        let _ = writeln!(
-            csv,
-            "{},{},{},{},{:.4},{:.4},{:.4},{},{},{:.5},{:.3},{:.5},{},{:.0},{:.5},{},{},{},{},{:.3},{},{},{},{}",
-            r.scene,
-            r.label,
-            t["tier"].as_str().unwrap_or(""),
-            r.segments,
-            num(t, "amplitude_to_wavelength"),
-            num(t, "periods_on_body"),
-            num(t, "frequency_hz"),
-            opt(r.mu.0),
-            opt(r.mu.1),
-            num(t, "wave_efficiency"),
-            num(t, "forward_speed_mm_s"),
-            num(t, "forward_speed_bl_per_cycle"),
-            t["particles"],
-            num(t, "active_particles"),
-            num(t, "model_wall_s"),
-            opt(r.measured_eta),
-            opt(r.measured_a_l),
-            r.body,
-            r.medium,
-            num(t, "wavelength_mm"),
-            opt(t["cycles"].as_f64()),
-            opt(t["tightest_bend_to_half_width"].as_f64()),
-            opt(crushed_s(r)),
-            opt(t["wave_efficiency_over_run"].as_f64())
-        );
+        let cells: [String; 24] = [
+            r.scene.to_string(),
+            r.label.to_string(),
+            t["tier"].as_str().unwrap_or("").to_string(),
+            r.segments.to_string(),
+            format!("{:.4}", num(t, "amplitude_to_wavelength")),
+            format!("{:.4}", num(t, "periods_on_body")),
+            format!("{:.4}", num(t, "frequency_hz")),
+            opt(r.mu.0).to_string(),
+            opt(r.mu.1).to_string(),
+            format!("{:.5}", num(t, "wave_efficiency")),
+            format!("{:.3}", num(t, "forward_speed_mm_s")),
+            format!("{:.5}", num(t, "forward_speed_bl_per_cycle")),
+            t["particles"].to_string(),
+            format!("{:.0}", num(t, "active_particles")),
+            format!("{:.5}", num(t, "model_wall_s")),
+            opt(r.measured_eta).to_string(),
+            opt(r.measured_a_l).to_string(),
+            r.body.to_string(),
+            r.medium.to_string(),
+            format!("{:.3}", num(t, "wavelength_mm")),
+            opt(t["cycles"].as_f64()).to_string(),
+            opt(t["tightest_bend_to_half_width"].as_f64()).to_string(),
+            opt(crushed_s(r)).to_string(),
+            opt(t["wave_efficiency_over_run"].as_f64()).to_string(),
+        ];
+        csv.write_record(&cells)?;
     }
-    sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), &csv.into_inner()?)?;
 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;

@@ -23,30 +23,28 @@ impl Row {
 pub fn read(path: &Path, need: &[&str]) -> anyhow::Result<Vec<Row>> {
     let text = std::fs::read_to_string(path)
         .with_context(|| format!("{}: expected the reproduction.csv of `sandswim reproduce`", path.display()))?;
-    let mut lines = text.lines();
-    let header: Vec<&str> = lines.next().unwrap_or("").split(',').collect();
+    let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
+    let header: Vec<String> =
+        reader.headers().with_context(|| format!("{}: a CSV header", path.display()))?.iter().map(String::from).collect();
     for column in need {
         anyhow::ensure!(
-            header.contains(column),
+            header.iter().any(|h| h == column),
             "{}: not a reproduction.csv (no column {column}), or one an older `reproduce` wrote (run it again)",
             path.display()
         );
     }
     let mut rows = Vec::new();
-    for (k, text) in lines.enumerate() {
-        if text.trim().is_empty() {
-            continue;
-        }
-        let cells: Vec<&str> = text.split(',').collect();
+    for record in reader.records() {
+        let record = record.with_context(|| format!("{}: CSV rows", path.display()))?;
+        let line = record.position().map_or(0, |p| p.line() as usize);
         anyhow::ensure!(
-            cells.len() == header.len(),
-            "{} line {}: {} fields where the header has {}",
+            record.len() == header.len(),
+            "{} line {line}: {} fields where the header has {}",
             path.display(),
-            k + 2,
-            cells.len(),
+            record.len(),
             header.len()
         );
-        rows.push(Row { line: k + 2, cells: header.iter().zip(cells).map(|(h, c)| (h.to_string(), c.to_string())).collect() });
+        rows.push(Row { line, cells: header.iter().zip(&record).map(|(h, c)| (h.clone(), c.to_string())).collect() });
     }
     Ok(rows)
 }

@@ -99,14 +99,14 @@ fn stem(scene: &str) -> &str {
 /// `fresh` over the rows of `kept` (each with its line as written): a fresh pair takes the place
 /// of the kept row of the same body, medium, scene and point; the rest of both are kept in order
 /// (kept rows first, their lines as they were).
-fn merged(kept: Vec<(AgreementRow, String)>, fresh: Vec<AgreementRow>) -> Vec<(AgreementRow, String)> {
+fn merged(kept: Vec<(AgreementRow, Vec<String>)>, fresh: Vec<AgreementRow>) -> Vec<(AgreementRow, Vec<String>)> {
     let same = |a: &AgreementRow, b: &AgreementRow| (&a.body, &a.medium, &a.scene, &a.label) == (&b.body, &b.medium, &b.scene, &b.label);
-    let mut rows: Vec<(AgreementRow, String)> =
-        kept.into_iter().map(|k| fresh.iter().find(|f| same(f, &k.0)).map(|f| (f.clone(), f.csv())).unwrap_or(k)).collect();
+    let mut rows: Vec<(AgreementRow, Vec<String>)> =
+        kept.into_iter().map(|k| fresh.iter().find(|f| same(f, &k.0)).map(|f| (f.clone(), f.cells())).unwrap_or(k)).collect();
     for f in fresh {
         if !rows.iter().any(|r| same(&r.0, &f)) {
-            let line = f.csv();
-            rows.push((f, line));
+            let cells = f.cells();
+            rows.push((f, cells));
         }
     }
     rows
@@ -158,28 +158,20 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
     );
     let target = out.map(Path::to_path_buf).unwrap_or_else(|| rft.join("tier-agreement.csv"));
     let fresh = rows.len();
-    let lines: Vec<(AgreementRow, String)> = if update {
+    let lines: Vec<(AgreementRow, Vec<String>)> = if update {
         let keeps = |e: String| anyhow::anyhow!("--update keeps the rows of the table there: {e}");
         let text = std::fs::read_to_string(&target).map_err(|e| keeps(format!("{}: {e}", target.display())))?;
-        let kept = sandswim_sim::tier_choice::parse_table(&text, &target).map_err(keeps)?;
-        let written = text.lines().skip(1).filter(|l| !l.trim().is_empty()).map(str::to_string);
-        merged(kept.into_iter().zip(written).collect(), rows)
+        merged(sandswim_sim::tier_choice::parse_table_cells(&text, &target).map_err(keeps)?, rows)
     } else {
-        rows.into_iter()
-            .map(|r| {
-                let line = r.csv();
-                (r, line)
-            })
-            .collect()
+        rows.into_iter().map(|r| (r.clone(), r.cells())).collect()
     };
     let rows: Vec<AgreementRow> = lines.iter().map(|(r, _)| r.clone()).collect();
-    let mut csv = String::from(AgreementRow::HEADER);
-    csv.push('\n');
-    for (_, line) in &lines {
-        csv.push_str(line);
-        csv.push('\n');
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(AgreementRow::COLUMNS)?;
+    for (_, cells) in &lines {
+        csv.write_record(cells)?;
     }
-    sandswim_core::atomic_file::write_bytes_atomic(&target, csv.as_bytes())?;
+    sandswim_core::atomic_file::write_bytes_atomic(&target, &csv.into_inner()?)?;
     let mut md = format!(
         "| scene | point | η RFT | η DEM | RFT − DEM | bl/cycle RFT | bl/cycle DEM | RFT agrees (±{:.0} %) | RFT wall (s) | DEM wall (s), \
             grains |\n|---|---|---|---|---|---|---|---|---|---|\n",

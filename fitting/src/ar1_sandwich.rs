@@ -50,7 +50,7 @@ mod tests {
     fn correlation_matches_the_dense_matrix() {
         let v: Vec<f64> = (0..9).map(|i| (i as f64 * 0.7).sin() + 0.3).collect();
         let rho: f64 = 0.62;
-        let dense: Vec<f64> = (0..9).map(|i| (0..9).map(|j| rho.powi((i as i32 - j as i32).abs()) * v[j]).sum()).collect();
+        let dense: Vec<f64> = (0..9).map(|i| (0..9).map(|j| rho.powi((i - j as i32).abs()) * v[j]).sum()).collect();
         let mut fast = v.clone();
         apply_correlation(&mut fast, rho);
         for (a, b) in fast.iter().zip(&dense) {

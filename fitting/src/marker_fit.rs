@@ -9,6 +9,9 @@ use std::collections::BTreeMap;
 use std::f64::consts::TAU;
 use std::path::Path;
 
+/// Each named marker's position in one frame, where found.
+type MarkersAt = BTreeMap<String, Option<[f64; 2]>>;
+
 /// Frames in which every marker was found: time and positions (mm), markers in a fixed order.
 #[derive(Clone, Debug, Default)]
 pub struct MarkerSeries {
@@ -29,7 +32,7 @@ impl MarkerSeries {
                 .ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim markers.csv)", path.display()))
         };
         let (cf, ct, cn, cx, cy) = (col("frame")?, col("t_s")?, col("name")?, col("x_mm")?, col("y_mm")?);
-        let mut by_frame: BTreeMap<usize, (f64, BTreeMap<String, Option<[f64; 2]>>)> = BTreeMap::new();
+        let mut by_frame: BTreeMap<usize, (f64, MarkersAt)> = BTreeMap::new();
         let mut names: Vec<String> = Vec::new();
         for (i, rec) in reader.records().enumerate() {
             let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;

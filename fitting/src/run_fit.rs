@@ -762,7 +762,7 @@ mod tests {
             state ^= state << 13;
             state ^= state >> 7;
             state ^= state << 17;
-            if state % 8 == 0 {
+            if state.is_multiple_of(8) {
                 *p = [f64::NAN, f64::NAN];
                 lost += 1;
             }

@@ -81,7 +81,7 @@ enum Sink {
         size: (u32, u32),
     },
     Mcap {
-        writer: McapWriter,
+        writer: Box<McapWriter>,
         channel: Channel,
     },
 }
@@ -137,7 +137,7 @@ impl RunWriter {
                 let mut writer = McapWriter::create(&dir.join("frames.mcap"))?;
                 let enc = if format == FrameFormat::McapRaw { ImageEncoding::Raw } else { ImageEncoding::Png };
                 let channel = writer.add_image_channel("/camera/image", enc)?;
-                Sink::Mcap { writer, channel }
+                Sink::Mcap { writer: Box::new(writer), channel }
             }
         };
         Ok(RunWriter { dir: dir.to_owned(), run_toml: run_toml.to_owned(), sink, written: 0 })
@@ -206,7 +206,7 @@ impl RunWriter {
                     w.release().map_err(cv_write(&path))?;
                 }
             }
-            Sink::Mcap { writer, .. } => writer.finish()?,
+            Sink::Mcap { writer, .. } => (*writer).finish()?,
         }
         sandswim_core::atomic_file::write_bytes_atomic(&self.dir.join("run.toml"), self.run_toml.as_bytes())?;
         Ok(self.dir)

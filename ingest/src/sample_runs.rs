@@ -70,11 +70,12 @@ pub fn write_sample_run(
 pub fn write_mixed_study(root: &Path, frames: usize, size: u32) -> Result<Vec<PathBuf>, IngestError> {
     let fps = 250.0;
     let toml = |extra: &str| format!("fps = {fps}\nmm_per_px = 0.1\nview = \"xray-dorsal\"\nmedium = \"glass-3mm\"\n{extra}");
-    let mut out = Vec::new();
-    out.push(write_sample_run(&root.join("good/png"), FrameFormat::Png, frames, size, false, &toml("packing = \"loose\"\n"), fps)?);
-    out.push(write_sample_run(&root.join("good/tiff16"), FrameFormat::Tiff, frames, size, true, &toml("packing = \"close\"\n"), fps)?);
-    out.push(write_sample_run(&root.join("good/avi"), FrameFormat::AviRaw, frames, size, false, &toml("packing = \"loose\"\n"), fps)?);
-    out.push(write_sample_run(&root.join("good/mcap"), FrameFormat::McapRaw, frames, size, false, &toml("packing = \"close\"\n"), fps)?);
+    let mut out = vec![
+        write_sample_run(&root.join("good/png"), FrameFormat::Png, frames, size, false, &toml("packing = \"loose\"\n"), fps)?,
+        write_sample_run(&root.join("good/tiff16"), FrameFormat::Tiff, frames, size, true, &toml("packing = \"close\"\n"), fps)?,
+        write_sample_run(&root.join("good/avi"), FrameFormat::AviRaw, frames, size, false, &toml("packing = \"loose\"\n"), fps)?,
+        write_sample_run(&root.join("good/mcap"), FrameFormat::McapRaw, frames, size, false, &toml("packing = \"close\"\n"), fps)?,
+    ];
 
     // A frame corrupted among good ones: skipped and listed, the run goes on.
     let dir = write_sample_run(&root.join("damaged/one-bad-frame"), FrameFormat::Png, frames, size, false, &toml(""), fps)?;

@@ -76,7 +76,7 @@ impl VideoFile {
         FrameFault { file: self.path.clone(), index, message, fatal }
     }
 
-    fn to_frame(&mut self, index: usize) -> Result<Frame, String> {
+    fn decode_frame(&mut self, index: usize) -> Result<Frame, String> {
         let cv = |e: opencv::Error| e.message;
         let src = &self.bgr;
         let gray = match src.channels() {
@@ -118,7 +118,7 @@ impl FrameSource for VideoFile {
         let index = self.next_index;
         self.next_index += 1;
         match self.capture.read(&mut self.bgr) {
-            Ok(true) if !self.bgr.empty() => Some(self.to_frame(index).map_err(|m| self.fault(index, m, false))),
+            Ok(true) if !self.bgr.empty() => Some(self.decode_frame(index).map_err(|m| self.fault(index, m, false))),
             Ok(_) => {
                 self.done = true;
                 match self.declared {

@@ -104,7 +104,7 @@ fn rgb_images_are_converted_to_gray() {
     assert_eq!(back.len(), 2);
     let Pixels::Gray8(p) = &back[0].pixels else { panic!() };
     let expect = |x: u32, y: u32| (0.299 * (x * 30) as f64 + 0.587 * (y * 60) as f64 + 0.114 * 100.0).round();
-    assert!((p[4 * 1 + 8 * 2] as f64 - expect(4 + 0, 2)).abs() <= 1.0);
+    assert!((p[4 + 8 * 2] as f64 - expect(4, 2)).abs() <= 1.0);
     assert_eq!(back[0].pixels, back[1].pixels);
 }
 

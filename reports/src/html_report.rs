@@ -153,12 +153,7 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
                 .filter_map(|r| {
                     Some((
                         r.get(ct)?.parse().ok()?,
-                        r.get(cf)
-                            .unwrap_or("")
-                            .split(|c| c == ';' || c == '|' || c == ' ')
-                            .filter(|f| !f.is_empty())
-                            .map(str::to_string)
-                            .collect(),
+                        r.get(cf).unwrap_or("").split([';', '|', ' ']).filter(|f| !f.is_empty()).map(str::to_string).collect(),
                     ))
                 })
                 .collect();

@@ -2,7 +2,9 @@
 //! polars from the CSV sandswim already wrote, in row groups of bounded size, atomically.
 //!
 //! Each column's type comes from its name (see [`ColumnKind::of`]): counts and indices are
-//! integers, measured quantities floats, the rest text; an empty cell is null.
+//! integers, measured quantities floats, the rest text; an empty cell is null. A metadata column
+//! (a `run.toml` key, not one of sandswim's own columns) named like a quantity (`grain_mm`) is a
+//! float only when every cell is a number: `grain_mm = "0.25-0.3"` makes it a text column.
 
 use crate::error::ReportError;
 use polars::prelude::*;
@@ -37,6 +39,36 @@ impl ColumnKind {
             ColumnKind::Text
         }
     }
+}
+
+/// The columns sandswim writes itself, whose type is fixed by name: a cell of another type there
+/// is an error. Every other column is a run's metadata.
+fn is_own_column(name: &str) -> bool {
+    const PER_FRAME: &[&str] = &["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags", "name"];
+    PER_FRAME.contains(&name) || crate::summary::columns().iter().any(|c| c == name)
+}
+
+/// The metadata columns of `csv` named like numbers (by [`ColumnKind::of`]) that hold a cell that
+/// is not one: they are written as text.
+fn text_metadata(csv: &Path, header: &[String], kinds: &[ColumnKind]) -> Result<Vec<bool>, ReportError> {
+    let mut text = vec![false; header.len()];
+    let check: Vec<usize> = (0..header.len()).filter(|&i| kinds[i] != ColumnKind::Text && !is_own_column(&header[i])).collect();
+    if check.is_empty() {
+        return Ok(text);
+    }
+    let mut reader = csv::Reader::from_path(csv).map_err(|e| ReportError::table(csv.to_path_buf(), format!("a CSV table: {e}")))?;
+    for record in reader.records() {
+        let record = record.map_err(|e| ReportError::table(csv.to_path_buf(), format!("CSV rows: {e}")))?;
+        for &i in &check {
+            let cell = record.get(i).unwrap_or("");
+            let number = match kinds[i] {
+                ColumnKind::Int => cell.parse::<i64>().is_ok(),
+                _ => cell.parse::<f64>().is_ok(),
+            };
+            text[i] |= !cell.is_empty() && !number;
+        }
+    }
+    Ok(text)
 }
 
 fn parse_err(path: &Path, line: u64, col: &str, cell: &str, what: &str) -> ReportError {
@@ -88,7 +120,13 @@ pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
         .iter()
         .map(str::to_string)
         .collect();
-    let kinds: Vec<ColumnKind> = header.iter().map(|h| ColumnKind::of(h)).collect();
+    let mut kinds: Vec<ColumnKind> = header.iter().map(|h| ColumnKind::of(h)).collect();
+    let text = text_metadata(csv, &header, &kinds)?;
+    for (kind, text) in kinds.iter_mut().zip(text) {
+        if text {
+            *kind = ColumnKind::Text;
+        }
+    }
     let mut buffers: Vec<Buffer> = kinds.iter().map(|k| Buffer::new(*k)).collect();
     let dir = parquet.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(dir).map_err(|e| ReportError::io(dir, e))?;
@@ -115,11 +153,11 @@ pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
             b.push(cell).map_err(|what| parse_err(csv, line, name, cell, what))?;
         }
         rows += 1;
-        if rows % ROWS_PER_GROUP == 0 {
+        if rows.is_multiple_of(ROWS_PER_GROUP) {
             flush(&mut buffers, &mut writer)?;
         }
     }
-    if rows % ROWS_PER_GROUP != 0 || writer.is_none() {
+    if !rows.is_multiple_of(ROWS_PER_GROUP) || writer.is_none() {
         flush(&mut buffers, &mut writer)?;
     }
     writer.expect("at least one batch written").finish().map_err(polars_err)?;
@@ -169,5 +207,21 @@ mod tests {
         let err = csv_to_parquet(&csv, &tmp.path().join("m.parquet")).unwrap_err().to_string();
         assert!(err.contains("midlines.csv") && err.contains("line 3") && err.contains("x_px"), "{err}");
         assert!(!tmp.path().join("m.parquet").exists());
+    }
+
+    /// A metadata value that is not a number makes its column text, however it is named; a
+    /// metadata column of numbers named like a quantity stays a float.
+    #[test]
+    fn metadata_that_is_not_a_number_is_text() {
+        let tmp = tempfile::tempdir().unwrap();
+        let csv = tmp.path().join("summary.csv");
+        std::fs::write(&csv, "run,frames,grain_mm,depth_mm,medium\na,10,0.25-0.3,5,glass\nb,12,0.3,6.5,glass\n").unwrap();
+        let pq = tmp.path().join("summary.parquet");
+        csv_to_parquet(&csv, &pq).unwrap();
+        let df = read_parquet(&pq).unwrap();
+        assert_eq!(df.column("grain_mm").unwrap().dtype(), &DataType::String);
+        assert_eq!(df.column("grain_mm").unwrap().str().unwrap().get(0), Some("0.25-0.3"));
+        assert_eq!(df.column("depth_mm").unwrap().dtype(), &DataType::Float64);
+        assert_eq!(df.column("frames").unwrap().dtype(), &DataType::Int64);
     }
 }

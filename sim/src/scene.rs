@@ -649,7 +649,10 @@ fn views(k: &TableKeys, body: BodyKind) -> Result<Vec<ViewSpec>, IngestError> {
 }
 
 /// Every combination of the `[sweep]` table's arrays, with a label like `f3-seed2`.
-fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::Value)>)>, IngestError> {
+/// One point of a sweep: its label and the keys it sets.
+type SweepPoint = (String, Vec<(String, toml::Value)>);
+
+fn sweep_combinations(k: &TableKeys) -> Result<Vec<SweepPoint>, IngestError> {
     let Some(v) = k.table.get("sweep") else { return Ok(vec![(String::new(), Vec::new())]) };
     let t = v.as_table().ok_or_else(|| k.err("sweep", "expected a table of arrays"))?;
     let mut combos: Vec<(String, Vec<(String, toml::Value)>)> = vec![(String::new(), Vec::new())];
@@ -675,7 +678,7 @@ fn sweep_combinations(k: &TableKeys) -> Result<Vec<(String, Vec<(String, toml::V
         for (label, set) in &combos {
             for value in arr {
                 let text = match value {
-                    toml::Value::String(s) if !s.contains(['/', '\\']) && !(distinct && names_a_file(s)) => s.clone(),
+                    toml::Value::String(s) if !s.contains(['/', '\\']) && (!distinct || !names_a_file(s)) => s.clone(),
                     toml::Value::String(s) if distinct => stem(s),
                     toml::Value::String(s) => s.trim_start_matches(['/', '\\']).replace(['/', '\\'], "_"),
                     other => other.to_string(),

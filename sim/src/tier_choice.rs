@@ -43,8 +43,22 @@ pub struct AgreementRow {
 }
 
 impl AgreementRow {
-    pub const HEADER: &'static str = "body,segments,medium,scene,label,eta_rft,eta_dem,eta_difference,rft_agrees,bl_per_cycle_rft,\
-        bl_per_cycle_dem,wall_rft_s,wall_dem_s,particles_dem";
+    pub const COLUMNS: [&'static str; 14] = [
+        "body",
+        "segments",
+        "medium",
+        "scene",
+        "label",
+        "eta_rft",
+        "eta_dem",
+        "eta_difference",
+        "rft_agrees",
+        "bl_per_cycle_rft",
+        "bl_per_cycle_dem",
+        "wall_rft_s",
+        "wall_dem_s",
+        "particles_dem",
+    ];
 
     /// The RFT's η relative to the DEM's, minus 1.
     pub fn difference(&self) -> f64 {
@@ -55,24 +69,24 @@ impl AgreementRow {
         self.difference().abs() <= AGREES_WITHIN
     }
 
-    pub fn csv(&self) -> String {
-        format!(
-            "{},{},{},{},{},{:.5},{:.5},{:.4},{},{:.5},{:.5},{:.4},{:.1},{}",
-            self.body,
-            self.segments,
-            self.medium,
-            self.scene,
-            self.label,
-            self.eta_rft,
-            self.eta_dem,
-            self.difference(),
-            self.agrees(),
-            self.bl_rft,
-            self.bl_dem,
-            self.wall_rft_s,
-            self.wall_dem_s,
-            self.particles_dem
-        )
+    /// The row's cells, in the order of [`AgreementRow::COLUMNS`].
+    pub fn cells(&self) -> Vec<String> {
+        vec![
+            self.body.clone(),
+            self.segments.to_string(),
+            self.medium.clone(),
+            self.scene.clone(),
+            self.label.clone(),
+            format!("{:.5}", self.eta_rft),
+            format!("{:.5}", self.eta_dem),
+            format!("{:.4}", self.difference()),
+            self.agrees().to_string(),
+            format!("{:.5}", self.bl_rft),
+            format!("{:.5}", self.bl_dem),
+            format!("{:.4}", self.wall_rft_s),
+            format!("{:.1}", self.wall_dem_s),
+            self.particles_dem.to_string(),
+        ]
     }
 }
 
@@ -83,32 +97,32 @@ pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, String> {
     parse_table(&text, path)
 }
 
-/// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order:
-/// one per non-empty line after the header.
-pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String> {
-    let mut lines = text.lines();
-    let header = lines.next().unwrap_or("");
-    if header.trim() != AgreementRow::HEADER {
-        return Err(format!("{}: expected the header `{}`", path.display(), AgreementRow::HEADER));
+/// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order,
+/// each with its cells as written.
+pub fn parse_table_cells(text: &str, path: &Path) -> Result<Vec<(AgreementRow, Vec<String>)>, String> {
+    let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
+    let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?;
+    if header.iter().ne(AgreementRow::COLUMNS) {
+        return Err(format!("{}: expected the header `{}`", path.display(), AgreementRow::COLUMNS.join(",")));
     }
-    lines
-        .enumerate()
-        .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| {
-            let f: Vec<&str> = l.split(',').collect();
+    reader
+        .records()
+        .map(|record| {
+            let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
+            let line = record.position().map_or(0, |p| p.line());
             let bad = || {
                 format!(
-                    "{}: line {}: expected {} fields of numbers where the header has them",
+                    "{}: line {line}: expected {} fields of numbers where the header has them",
                     path.display(),
-                    i + 2,
-                    AgreementRow::HEADER.split(',').count()
+                    AgreementRow::COLUMNS.len()
                 )
             };
-            if f.len() != 14 {
+            let f: Vec<&str> = record.iter().collect();
+            if f.len() != AgreementRow::COLUMNS.len() {
                 return Err(bad());
             }
             let n = |k: usize| f[k].parse::<f64>().map_err(|_| bad());
-            Ok(AgreementRow {
+            let row = AgreementRow {
                 body: f[0].into(),
                 segments: f[1].parse().map_err(|_| bad())?,
                 medium: f[2].into(),
@@ -121,9 +135,15 @@ pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String>
                 wall_rft_s: n(11)?,
                 wall_dem_s: n(12)?,
                 particles_dem: f[13].parse().map_err(|_| bad())?,
-            })
+            };
+            Ok((row, f.iter().map(|c| c.to_string()).collect()))
         })
         .collect()
+}
+
+/// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order.
+pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String> {
+    Ok(parse_table_cells(text, path)?.into_iter().map(|(row, _)| row).collect())
 }
 
 /// The tier for a body of `segments` segments in a medium, and why.
@@ -197,8 +217,8 @@ mod tests {
     fn tables_round_trip_and_bad_ones_name_the_line() {
         let dir = tempfile::tempdir().unwrap();
         let path = dir.path().join("t.csv");
-        let rows = vec![row("sandfish", 0.5, 0.48), row("robot", 0.6, 0.36)];
-        let text = format!("{}\n{}\n{}\n", AgreementRow::HEADER, rows[0].csv(), rows[1].csv());
+        let rows = [row("sandfish", 0.5, 0.48), row("robot", 0.6, 0.36)];
+        let text = format!("{}\n{}\n{}\n", AgreementRow::COLUMNS.join(","), rows[0].cells().join(","), rows[1].cells().join(","));
         std::fs::write(&path, &text).unwrap();
         let back = read_table(&path).unwrap();
         assert_eq!(back.len(), 2);

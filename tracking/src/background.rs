@@ -213,7 +213,7 @@ fn fill_inward(values: &mut [f32], unknown: &[bool], w: usize, h: usize, r: usiz
 /// Fills the pixels of `bg` flagged in `unknown` (a body covered them in nearly every sample:
 /// the samples hold no view of the bed there) from the known pixels around them, from the edge
 /// of each unknown region inward, each from the mean of the known pixels in its 5×5 window
-/// ([`fill_inward`]). The bed behind a body is smooth apart from its grain texture, which the
+/// (`fill_inward`). The bed behind a body is smooth apart from its grain texture, which the
 /// fill leaves out. Returns how many pixels were filled.
 pub fn inpaint(bg: &mut Gray, unknown: &[u8]) -> usize {
     let unknown: Vec<bool> = unknown.iter().map(|&u| u == 1).collect();

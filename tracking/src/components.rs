@@ -99,7 +99,7 @@ pub fn label(mask: &[u8], w: usize, h: usize) -> (Vec<u32>, Vec<Component>) {
         c.cx /= c.area as f64;
         c.cy /= c.area as f64;
     }
-    comps.sort_by(|a, b| b.area.cmp(&a.area));
+    comps.sort_by_key(|c| std::cmp::Reverse(c.area));
     (labels, comps)
 }
 
@@ -121,7 +121,7 @@ mod tests {
     #[test]
     fn labels_match_a_flood_fill_on_noise() {
         let (w, h) = (37, 23);
-        let mask: Vec<u8> = (0..w * h).map(|i| ((i * 2654435761usize >> 7) % 5 < 2) as u8).collect();
+        let mask: Vec<u8> = (0..w * h).map(|i| (((i * 2654435761usize) >> 7) % 5 < 2) as u8).collect();
         let (labels, comps) = label(&mask, w, h);
         // Flood fill (8-connected) from every set pixel: same partition, same areas and boxes.
         let mut seen = vec![false; w * h];

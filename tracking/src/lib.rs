@@ -4,7 +4,7 @@
 //! Stages, each a module: [`background`] (temporal median), [`segmentation`] (polarity,
 //! field-of-view mask, threshold, morphology, body blob chosen with temporal continuity),
 //! [`midline`] (three extractors behind one trait: skeleton, contour, model), [`head_tail`]
-//! (orientation kept over the run), [`markers`] (bright or opaque beads), [`flags`], and
+//! (orientation kept over the run), [`markers`] (bright or opaque beads), the frames' flags (`sandswim_core::Flags`), and
 //! [`track`], the run-level driver that streams frames and writes `midlines.csv`.
 
 pub mod accuracy;

@@ -45,7 +45,7 @@ pub fn find_markers(seg: &Segmenter, frame: &Gray, max: usize) -> Vec<MarkerHit>
             MarkerHit { x: mx / m0, y: my / m0, area: c.area }
         })
         .collect();
-    hits.sort_by(|a, b| b.area.cmp(&a.area));
+    hits.sort_by_key(|h| std::cmp::Reverse(h.area));
     hits
 }
 
@@ -54,6 +54,8 @@ pub fn find_markers(seg: &Segmenter, frame: &Gray, max: usize) -> Vec<MarkerHit>
 pub fn associate(prev: &[Option<[f64; 2]>], hits: &[MarkerHit]) -> Vec<Option<[f64; 2]>> {
     let n = prev.len();
     let mut best: (f64, Vec<Option<usize>>) = (f64::MAX, vec![None; n]);
+    // The search state travels as arguments: a recursive helper, not an API.
+    #[allow(clippy::too_many_arguments)]
     fn rec(
         i: usize,
         n: usize,

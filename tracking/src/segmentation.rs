@@ -40,7 +40,7 @@ pub struct Segmenter {
     /// The mask's lower level: pixels above it belong to a blob that has pixels above
     /// `threshold` (hysteresis), so a faint part of the body (a larva's thin tail behind its
     /// dark eyes) stays joined to the strong part that found it. `threshold` itself unless the
-    /// run's bodies have faint parts ([`Segmenter::with_faint_parts`]).
+    /// run's bodies have faint parts (`Segmenter::with_faint_parts`).
     pub low_threshold: f32,
     pub polarity_note: String,
     /// The background used and why.

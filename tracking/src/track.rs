@@ -13,7 +13,6 @@ use sandswim_core::Flags;
 use sandswim_ingest::{Calibration, Frame, RunFolder, View};
 use serde::Serialize;
 use std::collections::BTreeMap;
-use std::io::Write;
 use std::path::{Path, PathBuf};
 
 #[derive(Clone, Debug)]
@@ -686,9 +685,9 @@ impl<'a> Follower<'a> {
                     // end caught on a feature (a larva's eye) from frame to frame: over 5 % off
                     // the recent lengths, start afresh (the method's own seed) and keep the line
                     // nearer the usual length, before calling it a jump.
-                    if med > 0.0 && (len / med - 1.0).abs() > 0.05 && self.prev.is_some() {
+                    if let Some(prev) = self.prev.as_ref().filter(|_| med > 0.0 && (len / med - 1.0).abs() > 0.05) {
                         if let Some(fresh) = self.extractor.extract(&seg, self.segmenter.threshold, None, self.stations) {
-                            let fresh = align(fresh, self.prev.as_ref().unwrap());
+                            let fresh = align(fresh, prev);
                             if (fresh.length() / med - 1.0).abs() < (len / med - 1.0).abs() {
                                 *l = fresh;
                                 len = l.length();
@@ -842,7 +841,7 @@ fn track_markers(
     summary.method = "markers".into();
     let names: Vec<String> = if names.is_empty() { vec!["head".into(), "tail".into()] } else { names.to_vec() };
     let n = names.len();
-    let mut rows: Vec<(usize, f64, Vec<Option<[f64; 2]>>)> = Vec::new();
+    let mut rows: Vec<MarkerRow> = Vec::new();
     let mut prev: Vec<Option<[f64; 2]>> = vec![None; n];
     let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
     for frame in frames.by_ref() {
@@ -877,30 +876,28 @@ fn track_markers(
     let mut tracked = 0;
     let mut gaps = 0;
     write_atomic(&path, |w| {
-        writeln!(w, "frame,t_s,name,x_px,y_px,x_mm,y_mm,flags")?;
+        let mut w = csv::Writer::from_writer(w);
+        w.write_record(["frame", "t_s", "name", "x_px", "y_px", "x_mm", "y_mm", "flags"])?;
         for (index, t, got) in &rows {
             let mut all = true;
             for (slot, &i) in order.iter().enumerate() {
+                let (index, t, name) = (index.to_string(), format!("{t:.6}"), names[slot].as_str());
                 match got[i] {
-                    Some(p) => writeln!(
-                        w,
-                        "{index},{t:.6},{},{:.4},{:.4},{:.5},{:.5},",
-                        names[slot],
-                        p[0],
-                        p[1],
-                        p[0] * mm_per_px,
-                        p[1] * mm_per_px
-                    )?,
+                    Some(p) => {
+                        let (x, y) = (format!("{:.4}", p[0]), format!("{:.4}", p[1]));
+                        let (x_mm, y_mm) = (format!("{:.5}", p[0] * mm_per_px), format!("{:.5}", p[1] * mm_per_px));
+                        w.write_record([index.as_str(), &t, name, &x, &y, &x_mm, &y_mm, ""])?
+                    }
                     None => {
                         all = false;
                         gaps += 1;
-                        writeln!(w, "{index},{t:.6},{},,,,,missing", names[slot])?
+                        w.write_record([index.as_str(), &t, name, "", "", "", "", "missing"])?
                     }
                 }
             }
             tracked += all as usize;
         }
-        Ok(())
+        w.flush()
     })
     .map_err(|e| e.to_string())?;
     summary.frames_tracked = tracked;
@@ -925,11 +922,14 @@ fn track_markers(
     Ok(summary)
 }
 
+/// One frame of marker positions: frame index, time (s), each marker where found.
+type MarkerRow = (usize, f64, Vec<Option<[f64; 2]>>);
+
 /// A marker that stands still while another moves, in over half the frames where one moves
 /// (over a pixel since the frame before, the still one under a fifth of that): markers on one
 /// body travel together, so such a track is something else — a still blob taken for a marker
 /// that left the view. Its index, the frames it stood still and those where one moved.
-fn still_marker(rows: &[(usize, f64, Vec<Option<[f64; 2]>>)]) -> Option<(usize, usize, usize)> {
+fn still_marker(rows: &[MarkerRow]) -> Option<(usize, usize, usize)> {
     let n = rows.first()?.2.len();
     let (mut still, mut moving) = (vec![0usize; n], 0usize);
     for w in rows.windows(2) {
@@ -1106,7 +1106,7 @@ mod tests {
     /// so is the marker it stood in for, whichever slot it has.
     #[test]
     fn a_still_blob_is_not_a_marker() {
-        let rows = |still_tail: bool| -> Vec<(usize, f64, Vec<Option<[f64; 2]>>)> {
+        let rows = |still_tail: bool| -> Vec<super::MarkerRow> {
             (0..40)
                 .map(|k| {
                     let x = 100.0 + 2.0 * k as f64;

@@ -1,4 +1,4 @@
-//! Prepared beds kept on disk: a bed is prepared once ([`bed`]) and kept as a checkpoint with
+//! Prepared beds kept on disk: a bed is prepared once ([`bed()`]) and kept as a checkpoint with
 //! its measured φ and surface, and loaded instead of prepared again when its spec is the same.
 
 use crate::bed::{self, BedSpec};

@@ -4,7 +4,7 @@
 //!
 //! [`integrate`] steps that ODE with the engine's scheme — velocity Verlet, the viscous term
 //! evaluated with the half-step velocity (as LIGGGHTS does) — at a given time step;
-//! [`reference`] is an independent solution: classical Runge–Kutta with 20 000 steps per
+//! [`reference()`] is an independent solution: classical Runge–Kutta with 20 000 steps per
 //! contact. Both locate the end of contact by interpolating within the step where δ turns
 //! negative.
 

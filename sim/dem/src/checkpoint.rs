@@ -337,7 +337,7 @@ pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut eac
         if !each(engine) {
             return Ok(false);
         }
-        if engine.steps % every.max(1) == 0 || engine.steps == steps {
+        if engine.steps.is_multiple_of(every.max(1)) || engine.steps == steps {
             save(engine, path)?;
         }
     }

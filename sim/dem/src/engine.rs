@@ -13,7 +13,7 @@
 //! opening half kick and drift are one pass over the blocks: a block is finished as soon as
 //! every block whose pairs reach it has its forces (a half list reaches only later grains). The
 //! blocks are cut into a segment per thread; during a run the pool's other threads wait for
-//! each pass spinning ([`super::team`]) and keep their segments, so the grains stay in the cache
+//! each pass spinning (`team`) and keep their segments, so the grains stay in the cache
 //! of the core that moves them.
 //!
 //! A [`Window`] holds the grains outside it fixed. A block none of whose grains is within reach

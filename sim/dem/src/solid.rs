@@ -16,7 +16,7 @@ pub const LYING_FLAT: M3 = [[1.0, 0.0, 0.0], [0.0, 0.0, -1.0], [0.0, 1.0, 0.0]];
 /// A convex cross-section in the body's (x, z) plane.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Section {
-    /// |x| ≤ half[0], |z| ≤ half[1].
+    /// |x| ≤ `half[0]`, |z| ≤ `half[1]`.
     Rect {
         half: [f64; 2],
     },

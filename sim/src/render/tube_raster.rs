@@ -143,6 +143,8 @@ impl Raster {
     /// One segment of a tube. Only pixels of the segment's oriented rectangle are visited: its
     /// length plus `reach` past each end. Scanning the axis-aligned box instead visits ~10×
     /// more pixels on a finely divided, diagonal body.
+    // A segment is its two ends with their radii, peaks and end shapes: seven plain values.
+    #[allow(clippy::too_many_arguments)]
     fn draw_segment(&mut self, a: [f64; 2], b: [f64; 2], r: [f64; 2], peak: [f64; 2], profile: Profile, reach: [f64; 2], flat: [bool; 2]) {
         let roi = self.roi;
         let rmax = r[0].max(r[1]) + 1.0;

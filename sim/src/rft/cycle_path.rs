@@ -34,7 +34,7 @@ fn harmonics(n: usize) -> Vec<(i64, f64)> {
     let half = (n / 2) as i64;
     let mut out = vec![(0, 1.0)];
     for h in 1..=half {
-        let w = if n % 2 == 0 && h == half { 0.5 } else { 1.0 };
+        let w = if n.is_multiple_of(2) && h == half { 0.5 } else { 1.0 };
         out.push((h, w));
         out.push((-h, w));
     }

@@ -310,7 +310,7 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycle
     let n = per_cycle.max(8);
     let dt = period / n as f64;
     // Half a cycle solved and the other half mirrored when the gait allows it.
-    let mirror = n % 2 == 0 && mirrors_over_half_a_cycle(body, gait, geometry);
+    let mirror = n.is_multiple_of(2) && mirrors_over_half_a_cycle(body, gait, geometry);
     let solved = if mirror { n / 2 } else { n };
     let instants = elements_over_cycle(body, gait, geometry, n, solved, options, law.width_mm);
     let (mut times, mut vel): (Vec<f64>, Vec<[f64; 3]>) = (Vec::with_capacity(n), Vec::with_capacity(n));

@@ -345,7 +345,7 @@ fn tip_along(
     }
     inside_m.sort_by(|a, b| a.total_cmp(b));
     let peak = inside_m[(inside_m.len() as f64 * 0.9) as usize];
-    let Some(peak_idx) = (0..m.len()).filter(|&i| m[i].0 < 0.0 && m[i].1 >= peak).next_back() else { return None };
+    let peak_idx = (0..m.len()).rfind(|&i| m[i].0 < 0.0 && m[i].1 >= peak)?;
     if peak <= 0.0 {
         return None;
     }

@@ -99,7 +99,7 @@ fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
     let mut s = Snapshot { t: e.time(), id: vec![], x: vec![], y: vec![], z: vec![], radius: vec![] };
     for i in 0..p.len() {
         let d = sub(p.pos[i], centre);
-        if p.id[i] % stride == 0 && dot(d, d) < reach * reach {
+        if p.id[i].is_multiple_of(stride) && dot(d, d) < reach * reach {
             s.id.push(p.id[i]);
             s.x.push(p.pos[i][0] as f32);
             s.y.push(p.pos[i][1] as f32);
@@ -216,6 +216,60 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     Ok(out)
 }
 
+fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
+    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
+    for r in &out.records {
+        let v: Vec<String> = [r.t]
+            .iter()
+            .chain(&r.pos)
+            .chain(&r.vel)
+            .chain(&r.force)
+            .chain(&r.torque)
+            .chain(&r.force_ends)
+            .map(|x| format!("{x:.9e}"))
+            .collect();
+        text.push_str(&v.join(","));
+        text.push('\n');
+    }
+    write_bytes_atomic(csv, text.as_bytes()).map_err(|e| e.to_string())?;
+    let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
+    let mut w = McapWriter::create(mcap).map_err(err)?;
+    let body = w
+        .add_json_channel(
+            "/dem/intruder",
+            "sandswim.IntruderState",
+            concat!(
+                r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"#,
+                r#""position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"#,
+                r#""torque_nm":{"type":"array"}}}"#
+            ),
+        )
+        .map_err(err)?;
+    let grains = w
+        .add_json_channel(
+            "/dem/particles",
+            "sandswim.ParticleSnapshot",
+            concat!(
+                r#"{"type":"object","properties":{"t_s":{"type":"number"},"id":{"type":"array"},"#,
+                r#""x_m":{"type":"array"},"y_m":{"type":"array"},"z_m":{"type":"array"},"#,
+                r#""radius_m":{"type":"array"}}}"#
+            ),
+        )
+        .map_err(err)?;
+    for r in &out.records {
+        let j = serde_json::json!({
+            "name": trial.intruder.name, "t_s": r.t, "position_m": r.pos,
+            "velocity_m_s": r.vel, "force_n": r.force, "torque_nm": r.torque
+        });
+        w.write_json(body, r.t, j.to_string().as_bytes()).map_err(err)?;
+    }
+    for s in &out.snapshots {
+        let j = serde_json::json!({"t_s": s.t, "id": s.id, "x_m": s.x, "y_m": s.y, "z_m": s.z, "radius_m": s.radius});
+        w.write_json(grains, s.t, j.to_string().as_bytes()).map_err(err)?;
+    }
+    w.finish().map_err(err)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -281,58 +335,4 @@ mod tests {
         );
         assert!(!killed_dir.join("trials/drag.ck").exists(), "the checkpoint goes once the trial is done");
     }
-}
-
-fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
-    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
-    for r in &out.records {
-        let v: Vec<String> = [r.t]
-            .iter()
-            .chain(&r.pos)
-            .chain(&r.vel)
-            .chain(&r.force)
-            .chain(&r.torque)
-            .chain(&r.force_ends)
-            .map(|x| format!("{x:.9e}"))
-            .collect();
-        text.push_str(&v.join(","));
-        text.push('\n');
-    }
-    write_bytes_atomic(csv, text.as_bytes()).map_err(|e| e.to_string())?;
-    let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
-    let mut w = McapWriter::create(mcap).map_err(err)?;
-    let body = w
-        .add_json_channel(
-            "/dem/intruder",
-            "sandswim.IntruderState",
-            concat!(
-                r#"{"type":"object","properties":{"name":{"type":"string"},"t_s":{"type":"number"},"#,
-                r#""position_m":{"type":"array"},"velocity_m_s":{"type":"array"},"force_n":{"type":"array"},"#,
-                r#""torque_nm":{"type":"array"}}}"#
-            ),
-        )
-        .map_err(err)?;
-    let grains = w
-        .add_json_channel(
-            "/dem/particles",
-            "sandswim.ParticleSnapshot",
-            concat!(
-                r#"{"type":"object","properties":{"t_s":{"type":"number"},"id":{"type":"array"},"#,
-                r#""x_m":{"type":"array"},"y_m":{"type":"array"},"z_m":{"type":"array"},"#,
-                r#""radius_m":{"type":"array"}}}"#
-            ),
-        )
-        .map_err(err)?;
-    for r in &out.records {
-        let j = serde_json::json!({
-            "name": trial.intruder.name, "t_s": r.t, "position_m": r.pos,
-            "velocity_m_s": r.vel, "force_n": r.force, "torque_nm": r.torque
-        });
-        w.write_json(body, r.t, j.to_string().as_bytes()).map_err(err)?;
-    }
-    for s in &out.snapshots {
-        let j = serde_json::json!({"t_s": s.t, "id": s.id, "x_m": s.x, "y_m": s.y, "z_m": s.z, "radius_m": s.radius});
-        w.write_json(grains, s.t, j.to_string().as_bytes()).map_err(err)?;
-    }
-    w.finish().map_err(err)
 }
