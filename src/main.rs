@@ -12,6 +12,7 @@ mod demo;
 mod fit;
 mod fit_points;
 mod groups;
+mod logging;
 mod process;
 mod progress;
 mod reproduce;
@@ -36,6 +37,10 @@ struct Cli {
     /// No progress bars; only errors and the final summary.
     #[arg(long, short, global = true)]
     quiet: bool,
+    /// Say more: -v what each stage decided, -vv details, -vvv everything (default: warnings;
+    /// RUST_LOG sets the filter when -v is not given).
+    #[arg(long, short = 'v', global = true, action = clap::ArgAction::Count)]
+    verbose: u8,
     #[command(subcommand)]
     command: Command,
 }
@@ -332,6 +337,7 @@ enum BenchCommand {
 
 fn main() {
     let cli = Cli::parse();
+    logging::init(cli.verbose, cli.quiet);
     match run(cli) {
         Ok(code) => std::process::exit(code),
         Err(e) => {

@@ -131,6 +131,7 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, opts: &TrackOptions, pro
     if let (false, Ok(folder)) = (force, &folder) {
         if let Some(row) = read_row_json(&marker) {
             if row.status != RunStatus::Failed && row.input_fingerprint == fingerprint(folder, opts) {
+                tracing::debug!(run = %run.name, "up to date: {} read back", marker.display());
                 return (row, true);
             }
         }
@@ -146,6 +147,7 @@ fn process_run(run: &FoundRun, out: &Path, force: bool, opts: &TrackOptions, pro
             row
         }),
     };
+    tracing::info!(run = %run.name, status = row.status.name(), reason = %row.reason, "run processed");
     if let Err(e) = write_row_json(&marker, &row) {
         progress.warn(&e.to_string());
     }

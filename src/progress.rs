@@ -7,9 +7,16 @@ pub struct Progress {
     quiet: bool,
 }
 
+/// The one set of bars of the process: every [`Progress`] draws into it, and log lines
+/// ([`crate::logging`]) print above it.
+pub fn bars() -> &'static MultiProgress {
+    static BARS: std::sync::OnceLock<MultiProgress> = std::sync::OnceLock::new();
+    BARS.get_or_init(MultiProgress::new)
+}
+
 impl Progress {
     pub fn new(quiet: bool) -> Progress {
-        let multi = MultiProgress::new();
+        let multi = bars().clone();
         if quiet {
             multi.set_draw_target(ProgressDrawTarget::hidden());
         }

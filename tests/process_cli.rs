@@ -14,32 +14,13 @@ fn summary(out: &Path) -> Vec<csv_row::Row> {
     csv_row::read(&out.join("summary.csv"))
 }
 
-/// A tiny CSV reader for the test (quoted cells with commas).
+/// Rows of a CSV table by column name.
 mod csv_row {
     use std::collections::HashMap;
     pub type Row = HashMap<String, String>;
     pub fn read(path: &std::path::Path) -> Vec<Row> {
-        let text = std::fs::read_to_string(path).unwrap();
-        let mut lines = text.lines().map(split);
-        let header = lines.next().unwrap();
-        lines.map(|cells| header.iter().cloned().zip(cells).collect()).collect()
-    }
-    fn split(line: &str) -> Vec<String> {
-        let (mut cells, mut cur, mut quoted) = (Vec::new(), String::new(), false);
-        let mut chars = line.chars().peekable();
-        while let Some(c) = chars.next() {
-            match c {
-                '"' if quoted && chars.peek() == Some(&'"') => {
-                    cur.push('"');
-                    chars.next();
-                }
-                '"' => quoted = !quoted,
-                ',' if !quoted => cells.push(std::mem::take(&mut cur)),
-                c => cur.push(c),
-            }
-        }
-        cells.push(cur);
-        cells
+        let mut reader = csv::Reader::from_path(path).unwrap();
+        reader.deserialize().map(|r| r.unwrap()).collect()
     }
 }
 
@@ -121,6 +102,26 @@ fn rerun_skips_complete_runs_unless_changed_or_forced() {
     assert_eq!(summary(&out).iter().find(|r| r["run"] == "png").unwrap()["packing"], "close");
     let forced = Command::cargo_bin("sandswim").unwrap().arg("process").arg(&good).arg("--out").arg(&out).arg("--force").assert().success();
     assert!(!String::from_utf8_lossy(&forced.get_output().stdout).contains("up to date"));
+}
+
+/// `-v` prints what tracking decided and each run's outcome on stderr; `--quiet` silences them;
+/// a metadata value that is not a number (`grain_mm = "0.25-0.3"`) is carried as text.
+#[test]
+fn verbose_logs_decisions_and_text_metadata_is_kept() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (study, out) = (tmp.path().join("study"), tmp.path().join("out"));
+    sandswim().args(["sample-runs", "--frames", "12", "--size", "96", "--out"]).arg(&study).assert().success();
+    let run = study.join("good/png");
+    let toml = run.join("run.toml");
+    std::fs::write(&toml, std::fs::read_to_string(&toml).unwrap() + "grain_mm = \"0.25-0.3\"\n").unwrap();
+    let loud = Command::cargo_bin("sandswim").unwrap().arg("process").arg(&run).arg("--out").arg(&out).arg("-v").assert().success();
+    let err = String::from_utf8_lossy(&loud.get_output().stderr).into_owned();
+    assert!(err.contains("INFO") && err.contains("tracking set up") && err.contains("run processed"), "{err}");
+    assert_eq!(summary(&out)[0]["grain_mm"], "0.25-0.3");
+    assert!(out.join("summary.parquet").is_file() && out.join("groups.csv").is_file());
+    let quiet = sandswim().arg("process").arg(&run).arg("--out").arg(&out).arg("--force").arg("-v").assert().success();
+    let err = String::from_utf8_lossy(&quiet.get_output().stderr).into_owned();
+    assert!(!err.contains("INFO"), "--quiet shows errors only: {err}");
 }
 
 #[test]

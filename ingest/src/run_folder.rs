@@ -48,6 +48,7 @@ impl RunFolder {
     pub fn open(dir: &Path) -> Result<RunFolder, IngestError> {
         let config = RunConfig::load(&dir.join("run.toml"))?;
         let (kind, source_path) = locate_source(dir)?;
+        tracing::debug!(run = %dir.display(), source = %source_path.display(), fps = config.fps, "run opened");
         Ok(RunFolder { dir: dir.to_owned(), config, kind, source_path })
     }
 

@@ -257,6 +257,14 @@ pub fn track_run(
     };
     let opts = &TrackOptions { method, ..opts.clone() };
     let setup_s = setup.elapsed().as_secs_f64();
+    tracing::info!(
+        run = %folder.dir.display(),
+        method = method.name(),
+        why = %method_why,
+        polarity = %segmenter.polarity_note,
+        threshold = segmenter.threshold,
+        "tracking set up in {setup_s:.2} s"
+    );
     let streaming = std::time::Instant::now();
     let mut summary = TrackSummary {
         setup_s,

@@ -108,7 +108,7 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
         ));
     }
     if let Some(w) = m.dt_warning(spec.dt) {
-        eprintln!("{w}");
+        tracing::warn!("{w}");
     }
     let mut rng = Xoshiro256PlusPlus::seed_from_u64(spec.seed);
     let d_max = d * (1.0 + spec.spread);

@@ -50,10 +50,12 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
     if let Ok(text) = std::fs::read_to_string(&info_path) {
         if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
             if info.spec == describe(spec) && ck.exists() {
+                tracing::debug!(bed = name, particles = info.particles, "prepared bed read from {}", ck.display());
                 return Ok(info);
             }
         }
     }
+    tracing::info!(bed = name, "preparing the bed: {}", describe(spec));
     let started = std::time::Instant::now();
     let mut last = 0.0;
     let b = bed::prepare(spec, &mut |t| {

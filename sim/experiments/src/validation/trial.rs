@@ -138,6 +138,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     let (mut e, mut part) = match resumed {
         Some((e, p)) => {
             progress(&format!("{}: resuming from its checkpoint at step {}", trial.name, p.step));
+            tracing::info!(trial = %trial.name, step = p.step, "resumed from {}", ck.display());
             (e, p)
         }
         None => {
