@@ -7,6 +7,7 @@
 
 mod bench;
 mod bench_fitting;
+mod cli_values;
 mod compare;
 mod demo;
 mod fit;
@@ -26,10 +27,23 @@ mod tiers;
 
 use anyhow::Context;
 use clap::{Parser, Subcommand};
+use cli_values::{CalibratedMedium, FrictionArg, MethodArg, PointsFormat, TierArg};
 use std::path::PathBuf;
 
+/// What the exit status says, for scripts: a run that failed (1) is told apart from a command
+/// that could not start (2).
+const EXIT_STATUS: &str = "Exit status: 0 when every run was processed (accepted or rejected) or the command succeeded; \
+1 when some run failed or a validation test did not pass; 2 on a usage error (clap's) or a setup error \
+(a missing input, an unreadable scene, no runs found).";
+
 #[derive(Parser)]
-#[command(name = "sandswim", version, about = "Measure and simulate undulatory swimming in sand", long_about = None)]
+#[command(
+    name = "sandswim",
+    version,
+    about = "Measure and simulate undulatory swimming in sand",
+    long_about = None,
+    after_help = EXIT_STATUS
+)]
 struct Cli {
     /// Worker threads (default: all cores).
     #[arg(long, global = true)]
@@ -58,11 +72,9 @@ enum Command {
         /// Re-process runs whose outputs are complete and current.
         #[arg(long)]
         force: bool,
-        /// Mid-line method: auto (the model unless its length is far less steady than the
-        /// skeleton's on the run's sampled frames), model (accurate in noise), contour, skeleton
-        /// (fastest).
-        #[arg(long, default_value = "auto", value_parser = ["auto", "model", "contour", "skeleton"])]
-        method: String,
+        /// Mid-line method.
+        #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+        method: MethodArg,
         /// Also write OUT/<run>/overlay.avi with the mid-line drawn on every frame.
         #[arg(long)]
         overlay_video: bool,
@@ -76,12 +88,13 @@ enum Command {
     /// The thesis' swimming results from one tier: run its scenes and sweeps, process the renders,
     /// and write reproduction.md, reproduction.csv and one figure per thesis figure in OUT.
     Reproduce {
-        /// rft or dem.
-        #[arg(long)]
-        tier: String,
+        /// The tier whose scenes (`*-rft.toml` or `*-dem.toml`) are run.
+        #[arg(long, value_enum)]
+        tier: TierArg,
         /// Folder of the scene files.
         #[arg(long, default_value = "scenes")]
         scenes: PathBuf,
+        /// Output folder: runs/, processed/, reproduction.csv, reproduction.md, figures.
         #[arg(long, short)]
         out: PathBuf,
         /// Run DEM runs again even where OUT holds them finished for the same scene.
@@ -129,9 +142,9 @@ enum Command {
     Fit {
         /// The points file.
         points: PathBuf,
-        /// dlc, sleap, xmalab or midlines.
-        #[arg(long, value_parser = ["dlc", "sleap", "xmalab", "midlines"])]
-        format: String,
+        /// The points file's format.
+        #[arg(long, value_enum)]
+        format: PointsFormat,
         /// Frame rate (frames per second): the rows of a points file are frames.
         #[arg(long)]
         fps: Option<f64>,
@@ -156,6 +169,7 @@ enum Command {
         /// Acceptance: the most the path may turn over the fitted cycles (degrees).
         #[arg(long)]
         max_turn_deg: Option<f64>,
+        /// Output folder (summary.csv, one folder per points file).
         #[arg(long, short)]
         out: PathBuf,
     },
@@ -170,8 +184,9 @@ enum Command {
         /// Frames to sample.
         #[arg(long, default_value_t = 4)]
         frames: usize,
-        #[arg(long, default_value = "auto", value_parser = ["auto", "model", "contour", "skeleton"])]
-        method: String,
+        /// Mid-line method.
+        #[arg(long, value_enum, default_value_t = MethodArg::Auto)]
+        method: MethodArg,
     },
     /// Render a small study (sandfish at three frequencies in two packings, one robot), process
     /// it and draw its figures: the whole pipeline on built-in data.
@@ -221,9 +236,9 @@ enum SimCommand {
     /// The RFT force law of a medium from DEM drags of a body element at ψ = 0–90°:
     /// rft-MEDIUM.toml (+ .csv, .svg) in DIR.
     CalibrateRft {
-        /// glass-3mm (the sandfish's element) or plastic-6mm (the robot's).
-        #[arg(long)]
-        medium: String,
+        /// The medium.
+        #[arg(long, value_enum)]
+        medium: CalibratedMedium,
         /// A small element in a small bed, three angles (a minute or so).
         #[arg(long)]
         quick: bool,
@@ -234,10 +249,10 @@ enum SimCommand {
         /// Particle–body friction instead of the medium's.
         #[arg(long)]
         mu_pb: Option<f64>,
-        /// The grains' tangential law: `spring` (a spring per contact cut to μF_n, the default)
-        /// or `coulomb` (eq. 2's μF_n against the slip, capped at what stops it in a step).
-        #[arg(long, default_value = "spring", value_parser = sandswim_dem::contact::Tangential::parse)]
-        friction: sandswim_dem::contact::Tangential,
+        /// The grains' tangential law.
+        #[arg(long, value_enum, default_value_t = FrictionArg::Spring)]
+        friction: FrictionArg,
+        /// Output folder (rft-MEDIUM.toml, .csv, .svg; beds/ kept for reruns).
         #[arg(long)]
         out: std::path::PathBuf,
     },
@@ -255,18 +270,21 @@ enum SimCommand {
         /// its own --out).
         #[arg(long, default_value_t = sandswim_experiments::validation::SEED)]
         seed: u64,
+        /// Output folder (validation.md, tables, figures; beds/ and trials/ kept for reruns).
         #[arg(long)]
         out: std::path::PathBuf,
     },
     /// Milliseconds per simulated cycle of the RFT tier (the sandfish, one thread); the last line
     /// is `ms_per_cycle=<number>`.
     BenchRft {
+        /// Segments of the sandfish.
         #[arg(long, default_value_t = 50)]
         segments: usize,
         /// Instants per cycle at which the balance is solved (default: as scenes do, 1.6 N + 40
         /// for N segments).
         #[arg(long)]
         instants: Option<usize>,
+        /// Cycles simulated (the figure is their mean).
         #[arg(long, default_value_t = 200)]
         repeats: usize,
         /// The force law (TOML, from `sandswim sim calibrate-rft`).
@@ -276,8 +294,10 @@ enum SimCommand {
     /// Particle-steps per second on the LIGGGHTS benchmark bed (bench/liggghts-bed.in):
     /// settles S steps, then times S; the last line is `particle_steps_per_s=<number>`.
     Bench {
+        /// Grains in the bed (29 184 is LIGGGHTS' benchmark bed).
         #[arg(long, default_value_t = 29184)]
         particles: usize,
+        /// Steps to settle, then the same number timed.
         #[arg(long, default_value_t = 4000)]
         steps: usize,
     },
@@ -297,8 +317,6 @@ enum BenchCommand {
         #[arg(long)]
         markdown: Option<PathBuf>,
     },
-    /// Each mid-line method's time per frame and error on rendered runs at several doses, and
-    /// where each breaks (on --threads threads, decode included).
     /// The fitter on rendered runs: accuracy and 95 % interval coverage over seeded renders at
     /// default settings, and the failure boundary against noise, frames per cycle, cycles
     /// observed, A/λ and ξ.
@@ -316,6 +334,8 @@ enum BenchCommand {
         #[arg(long)]
         per_run: Option<PathBuf>,
     },
+    /// Each mid-line method's time per frame and error on rendered runs at several doses, and
+    /// where each breaks (on --threads threads, decode included).
     Tracking {
         /// Frames per run.
         #[arg(long, default_value_t = 120)]
@@ -362,26 +382,30 @@ fn run(cli: Cli) -> anyhow::Result<i32> {
 fn run_command(cli: Cli) -> anyhow::Result<i32> {
     match cli.command {
         Command::Process { inputs, out, force, method, overlay_video, overlay_frames, group_by } => {
-            let opts = sandswim_tracking::TrackOptions {
-                method: sandswim_tracking::Method::parse(&method).expect("clap checked"),
-                overlay_video,
-                overlay_frames,
-                ..Default::default()
-            };
+            let opts = sandswim_tracking::TrackOptions { method: method.method(), overlay_video, overlay_frames, ..Default::default() };
             process::process(&inputs, &out, force, &opts, &group_by, cli.quiet).map(|(code, _)| code)
         }
-        Command::Reproduce { tier, scenes, out, force, earlier } => reproduce::reproduce(&tier, &scenes, &out, cli.quiet, force, &earlier),
+        Command::Reproduce { tier, scenes, out, force, earlier } => {
+            reproduce::reproduce(tier.name(), &scenes, &out, cli.quiet, force, &earlier)
+        }
         Command::Tiers { rft_out, dem_out, out, update } => tiers::tiers(&rft_out, &dem_out, out.as_deref(), update),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => demo::demo(&out, cli.quiet),
         Command::Fit { points, format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg, out } => {
-            let opts =
-                fit_points::PointsOptions { format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg };
+            let opts = fit_points::PointsOptions {
+                format: format.name().to_string(),
+                fps,
+                mm_per_px,
+                parts,
+                pcutoff,
+                individual,
+                camera,
+                medium_speed_mm_s,
+                max_turn_deg,
+            };
             fit_points::fit_points(&points, &out, &opts, cli.quiet)
         }
-        Command::Inspect { run, out, frames, method } => {
-            process::inspect(&run, out.as_deref(), frames, sandswim_tracking::Method::parse(&method).expect("clap checked"))
-        }
+        Command::Inspect { run, out, frames, method } => process::inspect(&run, out.as_deref(), frames, method.method()),
         Command::SampleRuns { out, frames, size } => {
             anyhow::ensure!(frames >= 3, "--frames must be at least 3");
             let runs = sandswim_ingest::sample_runs::write_mixed_study(&out, frames, size)?;
@@ -400,7 +424,7 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             Ok(0)
         }
         Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, friction, out } } => {
-            sim_calibrate::calibrate_rft(&medium, quick, mu_pp, mu_pb, friction, &out, cli.quiet)?;
+            sim_calibrate::calibrate_rft(medium.name(), quick, mu_pp, mu_pb, friction.law(), &out, cli.quiet)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {
@@ -424,5 +448,34 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             Ok(0)
         }
         Command::Simulate { scene, out, force } => simulate::simulate(&scene, &out, cli.quiet, force),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Cli;
+    use clap::CommandFactory;
+
+    /// Every argument of every command says what it is (`--help` shows it).
+    #[test]
+    fn every_argument_has_help_text() {
+        fn walk(cmd: &clap::Command, path: &str, missing: &mut Vec<String>) {
+            for arg in cmd.get_arguments() {
+                let id = arg.get_id().as_str();
+                if id != "help" && id != "version" && arg.get_help().is_none() {
+                    missing.push(format!("{path} {id}"));
+                }
+            }
+            for sub in cmd.get_subcommands() {
+                if sub.get_about().is_none() {
+                    missing.push(format!("{path} {} (the command)", sub.get_name()));
+                }
+                walk(sub, &format!("{path} {}", sub.get_name()), missing);
+            }
+        }
+        let mut missing = Vec::new();
+        walk(&Cli::command(), "sandswim", &mut missing);
+        assert!(missing.is_empty(), "without help text: {missing:?}");
+        Cli::command().debug_assert();
     }
 }

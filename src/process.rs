@@ -161,6 +161,9 @@ fn fingerprint(folder: &RunFolder, opts: &TrackOptions) -> String {
 
 fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOptions, progress: &Progress) -> anyhow::Result<SummaryRow> {
     let config = &folder.config;
+    for w in &config.warnings {
+        progress.warn(w);
+    }
     let calibration = folder.calibrate()?;
     let mm_per_px = config.mm_per_px.or(calibration.as_ref().map(|c| c.mm_per_px)).expect("run.toml validation requires a scale");
     let mut frames = folder.frames(calibration.as_ref())?;

@@ -111,13 +111,10 @@ fn calibrate_rft_quick_writes_a_force_law() {
     assert!(law.perp_n_per_m[n - 1] > 0.0 && law.par_n_per_m[0] > 0.0, "{law:?}");
     assert!(law.perp_n_per_m[n - 1] > law.par_n_per_m[0], "broadside resists more than end-on: {law:?}");
     assert!(dir.path().join("rft-glass-3mm.svg").is_file() && dir.path().join("rft-glass-3mm.csv").is_file());
-    let err = Command::cargo_bin("sandswim")
-        .unwrap()
-        .args(["sim", "calibrate-rft", "--medium", "mud", "--out"])
-        .arg(dir.path())
-        .assert()
-        .failure();
-    assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("unknown medium \"mud\""));
+    let err =
+        Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "mud", "--out"]).arg(dir.path()).assert().code(2);
+    let text = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
+    assert!(text.contains("'mud'") && text.contains("glass-3mm, plastic-6mm"), "a usage error listing the media: {text}");
     let err = Command::cargo_bin("sandswim")
         .unwrap()
         .args(["sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--mu-pp", "3", "--out"])

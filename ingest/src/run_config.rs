@@ -91,8 +91,12 @@ pub struct RunConfig {
     pub topic: Option<String>,
     /// Marker description, interpreted by tracking.
     pub markers: Option<toml::Value>,
-    /// Every key not listed above, carried into every output row.
+    /// Every key not listed above, and every key of a `[metadata]` table, carried into every
+    /// output row.
     pub metadata: BTreeMap<String, String>,
+    /// What the file holds that looks like a mistake but does not stop the run: a key that is
+    /// not known and is one or two letters from a known one (`polarty`), kept as metadata.
+    pub warnings: Vec<String>,
 }
 
 const KNOWN_KEYS: &[&str] = &[
@@ -110,7 +114,37 @@ const KNOWN_KEYS: &[&str] = &[
     "end_s",
     "topic",
     "markers",
+    "metadata",
 ];
+
+/// The edit distance between `a` and `b` (insertions, deletions, substitutions and swaps of
+/// neighbouring letters, one each).
+fn edit_distance(a: &str, b: &str) -> usize {
+    let (a, b): (Vec<char>, Vec<char>) = (a.chars().collect(), b.chars().collect());
+    let mut d = vec![vec![0usize; b.len() + 1]; a.len() + 1];
+    for (i, row) in d.iter_mut().enumerate() {
+        row[0] = i;
+    }
+    for j in 0..=b.len() {
+        d[0][j] = j;
+    }
+    for i in 1..=a.len() {
+        for j in 1..=b.len() {
+            let cost = usize::from(a[i - 1] != b[j - 1]);
+            d[i][j] = (d[i - 1][j] + 1).min(d[i][j - 1] + 1).min(d[i - 1][j - 1] + cost);
+            if i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1] {
+                d[i][j] = d[i][j].min(d[i - 2][j - 2] + 1);
+            }
+        }
+    }
+    d[a.len()][b.len()]
+}
+
+/// The known key `key` is likely a typo of, if any: within two edits (one for short keys).
+fn nearest_known_key(key: &str) -> Option<&'static str> {
+    let most = if key.chars().count() <= 4 { 1 } else { 2 };
+    KNOWN_KEYS.iter().map(|k| (edit_distance(key, k), *k)).filter(|(d, _)| *d > 0 && *d <= most).min().map(|(_, k)| k)
+}
 
 impl RunConfig {
     /// Reads and validates `path` (a `run.toml`).
@@ -179,8 +213,26 @@ impl RunConfig {
                 return Err(keys.err("end_s", &format!("{b} is not after start_s = {a}")));
             }
         }
-        let metadata =
+        let mut metadata: BTreeMap<String, String> =
             table.iter().filter(|(k, _)| !KNOWN_KEYS.contains(&k.as_str())).map(|(k, v)| (k.clone(), metadata_text(v))).collect();
+        let warnings: Vec<String> = metadata
+            .keys()
+            .filter_map(|k| {
+                nearest_known_key(k)
+                    .map(|near| format!("{}: key `{k}` is not known; did you mean `{near}`? It is kept as metadata", path.display()))
+            })
+            .collect();
+        match table.get("metadata") {
+            None => {}
+            Some(toml::Value::Table(t)) => {
+                for (k, v) in t {
+                    if metadata.insert(k.clone(), metadata_text(v)).is_some() {
+                        return Err(keys.err(&format!("metadata.{k}"), "given both at the top level and in [metadata]"));
+                    }
+                }
+            }
+            Some(_) => return Err(keys.err("metadata", "must be a table ([metadata] with key = value lines)")),
+        }
         Ok(RunConfig {
             fps,
             mm_per_px,
@@ -197,6 +249,7 @@ impl RunConfig {
             topic: keys.string("topic")?,
             markers: table.get("markers").cloned(),
             metadata,
+            warnings,
         })
     }
 
@@ -282,5 +335,28 @@ mod tests {
             let text = format!("fps = {fps}\nmm_per_px = {mm}\nview = \"{view}\"\n");
             let _ = parse(&text);
         }
+    }
+
+    #[test]
+    fn a_key_like_a_known_one_is_a_warning_and_metadata_may_be_a_table() {
+        let c = parse(
+            "fps = 250\nmm_per_px = 0.1\nview = \"overhead\"\npolarty = \"dark-on-light\"\nmedium = \"glass\"\n\
+                       [metadata]\nsubject = \"S3\"\ntrial = 2\n",
+        )
+        .unwrap();
+        assert_eq!(c.warnings.len(), 1, "{:?}", c.warnings);
+        assert!(c.warnings[0].contains("`polarty`") && c.warnings[0].contains("`polarity`"), "{}", c.warnings[0]);
+        assert_eq!(c.polarity, Polarity::Auto, "a typo is not read as the key");
+        for (k, v) in [("polarty", "dark-on-light"), ("medium", "glass"), ("subject", "S3"), ("trial", "2")] {
+            assert_eq!(c.metadata.get(k).map(String::as_str), Some(v), "{k}");
+        }
+        assert!(!c.metadata.contains_key("metadata"));
+        let twice = parse("fps = 250\nmm_per_px = 0.1\nview = \"overhead\"\nmedium = \"a\"\n[metadata]\nmedium = \"b\"\n").unwrap_err();
+        assert!(twice.to_string().contains("metadata.medium"), "{twice}");
+        assert_eq!(nearest_known_key("packing"), None);
+        assert_eq!(nearest_known_key("fish"), None, "short keys: one edit at most");
+        assert_eq!(nearest_known_key("fsp"), Some("fps"), "a swap is one edit");
+        assert_eq!(nearest_known_key("fp"), Some("fps"));
+        assert_eq!(edit_distance("polarity", "polariyt"), 1);
     }
 }

@@ -33,7 +33,7 @@ impl Midline {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
 pub enum Method {
-    /// Thinning, longest path, tips extended along the axis: fastest.
+    /// Thinning, longest path, tips extended along the axis (the contour is faster: docs/tracking.md).
     Skeleton,
     /// The sub-pixel outline split at the tips, the two sides paired and averaged.
     Contour,
