@@ -50,7 +50,6 @@ pub fn calibrate_rft(
     );
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
-    let err = |e: String| anyhow::anyhow!(e);
     write_bytes_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes())?;
     let mut csv = String::from("psi_deg,drag_n,side_n,ends_drag_n,perp_n_per_m,par_n_per_m\n");
     for r in &c.rows {
@@ -69,7 +68,7 @@ pub fn calibrate_rft(
     );
     write_bytes_atomic(
         &out.join(format!("rft-{medium}.svg")),
-        sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series).map_err(err)?.as_bytes(),
+        sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series)?.as_bytes(),
     )?;
     for r in &c.rows {
         println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);

@@ -11,6 +11,7 @@ pub mod ar1_sandwich;
 pub mod bouts;
 pub mod c_bend;
 pub mod centroid_path;
+pub mod error;
 pub mod groups;
 pub mod harmonics;
 pub mod marker_fit;
@@ -20,6 +21,7 @@ pub mod run_fit;
 pub mod sinusoid;
 pub mod traveling_wave;
 
+pub use error::FitError;
 pub use marker_fit::{fit_markers, MarkerFit, MarkerSeries};
 pub use midline_series::MidlineSeries;
 pub use run_fit::{fit_run, fit_run_in_medium, Acceptance, Estimate, RunFit, WindowFit};

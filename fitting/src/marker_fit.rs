@@ -3,6 +3,7 @@
 //! motion, and η with the λ the run declares (`wavelength_mm`; the wave is not visible).
 
 use crate::centroid_path::{forward_speed, regress, turn_deg};
+use crate::error::FitError;
 use crate::run_fit::{Acceptance, Estimate};
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -22,21 +23,21 @@ pub struct MarkerSeries {
 
 impl MarkerSeries {
     /// Reads `markers.csv` (`frame, t_s, name, x_px, y_px, x_mm, y_mm, flags`).
-    pub fn read_csv(path: &Path) -> Result<MarkerSeries, String> {
-        let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
+    pub fn read_csv(path: &Path) -> Result<MarkerSeries, FitError> {
+        let mut reader = csv::Reader::from_path(path).map_err(|e| FitError::table(path, None, e.to_string()))?;
+        let header = reader.headers().map_err(|e| FitError::table(path, None, e.to_string()))?.clone();
         let col = |name: &str| {
             header
                 .iter()
                 .position(|h| h == name)
-                .ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim markers.csv)", path.display()))
+                .ok_or_else(|| FitError::table(path, None, format!("no `{name}` column (expected a sandswim markers.csv)")))
         };
         let (cf, ct, cn, cx, cy) = (col("frame")?, col("t_s")?, col("name")?, col("x_mm")?, col("y_mm")?);
         let mut by_frame: BTreeMap<usize, (f64, MarkersAt)> = BTreeMap::new();
         let mut names: Vec<String> = Vec::new();
         for (i, rec) in reader.records().enumerate() {
-            let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
-            let bad = |what: &str| format!("{}: line {}: {what}", path.display(), i + 2);
+            let rec = rec.map_err(|e| FitError::table(path, None, e.to_string()))?;
+            let bad = |what: &str| FitError::table(path, Some(i as u64 + 2), what);
             let frame: usize = rec.get(cf).unwrap_or("").parse().map_err(|_| bad("`frame` is not a whole number"))?;
             let t: f64 = rec.get(ct).unwrap_or("").parse().map_err(|_| bad("`t_s` is not a number"))?;
             let name = rec.get(cn).unwrap_or("").to_string();
@@ -97,10 +98,10 @@ fn lateral_rss(t: &[f64], ys: &[Vec<f64>], omega: f64) -> f64 {
         .sum()
 }
 
-pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Acceptance) -> Result<MarkerFit, String> {
+pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Acceptance) -> Result<MarkerFit, FitError> {
     let n = series.t_s.len();
     if n < 8 {
-        return Err(format!("every marker found in only {n} frames (at least 8 needed to fit)"));
+        return Err(FitError::too_few(n, format!("every marker found in only {n} frames (at least 8 needed to fit)")));
     }
     let t0 = series.t_s[0];
     let t: Vec<f64> = series.t_s.iter().map(|v| v - t0).collect();
@@ -157,7 +158,7 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
                 [s, c, 1.0, ti]
             })
             .collect();
-        let r = regress(&d, 4, y).ok_or("lateral fit failed")?;
+        let r = regress(&d, 4, y).ok_or(FitError::LateralFit)?;
         let (ca, cb) = (r.coef[0], r.coef[1]);
         amplitudes.push((series.names[m].clone(), ca.hypot(cb)));
         let d5: Vec<f64> = t
@@ -179,7 +180,7 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
     let omega_se = if wsum > 0.0 { wsum.powf(-0.5) } else { f64::NAN };
     let f = omega / TAU;
     let x: Vec<f64> = mean.iter().map(|p| along(*p)).collect();
-    let (vx, vx_se) = forward_speed(&t, &x, omega).ok_or("too few frames for the forward speed")?;
+    let (vx, vx_se) = forward_speed(&t, &x, omega).ok_or(FitError::NoForwardSpeed)?;
     let turn = turn_deg(&t, &mean, omega).unwrap_or(f64::NAN);
     let cycles = f * n as f64 * dt;
     let r2 = if tss > 0.0 { 1.0 - rss / tss } else { 0.0 };

@@ -1,6 +1,7 @@
 //! A run's mid-lines as the fitter sees them: per frame a time, whether tracking trusted it, and
 //! K stations (mm, snout first) — read from `midlines.csv`.
 
+use crate::error::FitError;
 use sandswim_core::Flags;
 use std::path::Path;
 
@@ -123,15 +124,15 @@ impl MidlineSeries {
 
     /// Reads `midlines.csv` (columns `frame, t_s, station, …, x_mm, y_mm, quality, flags`):
     /// sandswim's, or one written from another tracker's body points (`sandswim fit`).
-    pub fn read_csv(path: &Path) -> Result<MidlineSeries, String> {
-        let err = |line: u64, what: &str| format!("{}: line {line}: {what}", path.display());
-        let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-        let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
+    pub fn read_csv(path: &Path) -> Result<MidlineSeries, FitError> {
+        let err = |line: u64, what: &str| FitError::table(path, Some(line), what);
+        let mut reader = csv::Reader::from_path(path).map_err(|e| FitError::table(path, None, e.to_string()))?;
+        let header = reader.headers().map_err(|e| FitError::table(path, None, e.to_string()))?.clone();
         let col = |name: &str| {
             header
                 .iter()
                 .position(|h| h == name)
-                .ok_or_else(|| format!("{}: no `{name}` column (expected a sandswim midlines.csv)", path.display()))
+                .ok_or_else(|| FitError::table(path, None, format!("no `{name}` column (expected a sandswim midlines.csv)")))
         };
         let (c_frame, c_t, c_station, c_x, c_y) = (col("frame")?, col("t_s")?, col("station")?, col("x_mm")?, col("y_mm")?);
         let c_flags = header.iter().position(|h| h == "flags");
@@ -140,7 +141,7 @@ impl MidlineSeries {
         let mut stations: Vec<[f64; 2]> = Vec::new();
         let mut frame_ok = true;
         let mut record = csv::StringRecord::new();
-        let finish = |s: &mut MidlineSeries, stations: &mut Vec<[f64; 2]>, ok: bool, line: u64| -> Result<(), String> {
+        let finish = |s: &mut MidlineSeries, stations: &mut Vec<[f64; 2]>, ok: bool, line: u64| -> Result<(), FitError> {
             if s.k == 0 {
                 s.k = stations.len();
             }
@@ -156,7 +157,7 @@ impl MidlineSeries {
             Ok(())
         };
         let mut last_line = 0;
-        while reader.read_record(&mut record).map_err(|e| format!("{}: {e}", path.display()))? {
+        while reader.read_record(&mut record).map_err(|e| FitError::table(path, None, e.to_string()))? {
             let line = record.position().map_or(0, |p| p.line());
             last_line = line;
             let cell = |c: usize| record.get(c).unwrap_or("");
@@ -196,7 +197,7 @@ impl MidlineSeries {
             finish(&mut s, &mut stations, frame_ok, last_line)?;
         }
         if s.frames() == 0 {
-            return Err(format!("{}: no mid-lines (the file has no rows)", path.display()));
+            return Err(FitError::table(path, None, "no mid-lines (the file has no rows)"));
         }
         Ok(s)
     }
@@ -240,7 +241,7 @@ mod tests {
         assert_eq!(s.usable, vec![true, false, true]);
         assert_eq!(s.stations(2)[1], [0.5, 0.6]);
         std::fs::write(&tmp, "frame,t_s,station,x_mm,y_mm\n0,0,0,1,1\n0,0,2,1,1\n").unwrap();
-        let e = MidlineSeries::read_csv(&tmp).unwrap_err();
+        let e = MidlineSeries::read_csv(&tmp).unwrap_err().to_string();
         assert!(e.contains("line 3") && e.contains("out of order"), "{e}");
         std::fs::remove_file(&tmp).ok();
     }

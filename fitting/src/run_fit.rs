@@ -3,6 +3,7 @@
 //! for long runs, and the thesis' acceptance rules.
 
 use crate::centroid_path::{forward_speed, mean_path, turn_deg};
+use crate::error::FitError;
 use crate::midline_series::{anchored_centroid, found_stations, MidlineSeries};
 use crate::sinusoid::{fit_frame, FrameWave};
 use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
@@ -187,17 +188,20 @@ struct Framed {
 
 /// Fits a run. Errors are runs that cannot be fitted at all (too few frames); runs that can
 /// but fail a rule come back with `rejected` set.
-pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, String> {
+pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, FitError> {
     fit_run_in_medium(series, rules, None)
 }
 
 /// As [`fit_run`], in a medium moving past the frame at `medium_speed_mm_s` (a flow tank's
 /// water, a treadmill's belt): the body's speed through the medium is its speed in the frame
 /// plus the medium's, so v_x and η mean what they mean for a free swimmer.
-pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_speed_mm_s: Option<f64>) -> Result<RunFit, String> {
+pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_speed_mm_s: Option<f64>) -> Result<RunFit, FitError> {
     let usable = series.usable_frames();
     if usable.len() < 8 {
-        return Err(format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()));
+        return Err(FitError::too_few(
+            usable.len(),
+            format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()),
+        ));
     }
     let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(&found_stations(series.stations(i)))).collect();
     let midline_length = median(&mut lengths.clone());
@@ -245,7 +249,10 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let usable: Vec<usize> = whole.iter().map(|&j| usable[j]).collect();
     let lengths: Vec<f64> = whole.iter().map(|&j| lengths[j]).collect();
     if usable.len() < 8 {
-        return Err(format!("only {} frames with a whole mid-line (at least 8 needed to fit)", usable.len()));
+        return Err(FitError::too_few(
+            usable.len(),
+            format!("only {} frames with a whole mid-line (at least 8 needed to fit)", usable.len()),
+        ));
     }
     // The body's position: the centroid of its median length from the snout (see
     // `anchored_centroid`: the tail tip a tracker finds comes and goes).
@@ -304,7 +311,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         })
         .collect();
     if framed.len() < 8 {
-        return Err(format!("only {} frames could be fitted with a sinusoid", framed.len()));
+        return Err(FitError::too_few(framed.len(), format!("only {} frames could be fitted with a sinusoid", framed.len())));
     }
     // Bouts: where the body rests between them, only the one with the most motion is fitted.
     let placed: Vec<Vec<[f64; 2]>> =
@@ -347,7 +354,10 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         framed.truncate(b);
         framed.drain(..a);
         if framed.len() < 8 {
-            return Err(format!("the bout of undulation with the most motion holds {} frames (at least 8 needed to fit)", framed.len()));
+            return Err(FitError::too_few(
+                framed.len(),
+                format!("the bout of undulation with the most motion holds {} frames (at least 8 needed to fit)", framed.len()),
+            ));
         }
     }
     // Head first means the head leads along the travel axis.
@@ -386,7 +396,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let in_window: Vec<&Framed> = window_idx.iter().map(|&i| &framed[i]).collect();
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
     let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
-    let (mut joint, mut settled) = fit_window(&in_window, k0, omega0, &start).ok_or("the joint traveling-wave fit did not converge")?;
+    let (mut joint, mut settled) = fit_window(&in_window, k0, omega0, &start).ok_or(FitError::JointFitDiverged)?;
     if joint.r2 <= rules.min_r2 {
         // A poor fit may have started from a misleading frequency (per-frame phases at a few
         // frames a cycle): start again from the periodogram's peak of the rear half's lateral
@@ -419,7 +429,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let wx: Vec<f64> =
         in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
     let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
-    let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or("too few frames for the forward speed")?;
+    let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or(FitError::NoForwardSpeed)?;
     // Holding station: little travel, and little against the wave (a slow swimmer at η 0.05
     // travels 0.1 of its length in two cycles, and swims).
     let wave_speed = joint.frequency().abs() * joint.wavelength();

@@ -137,7 +137,7 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     let series = match MidlineSeries::read_csv(&midlines) {
         Ok(s) => s,
         Err(e) => {
-            r.problems.push(e);
+            r.problems.push(e.to_string());
             return r;
         }
     };
@@ -162,23 +162,23 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
                     let path = figures.join(format!("{}-flags.svg", slug(&row.run)));
                     match write_figure(&path, &svg) {
                         Ok(_) => r.svgs.push(("flags".into(), path)),
-                        Err(e) => r.problems.push(e),
+                        Err(e) => r.problems.push(e.to_string()),
                     }
                 }
                 Ok(None) => {}
-                Err(e) => r.problems.push(e),
+                Err(e) => r.problems.push(e.to_string()),
             }
         }
     }
     let lateral = series.lateral_displacement();
     let length = row.body_length_mm.filter(|l| l.is_finite() && *l > 0.0).unwrap_or((series.k.max(2) - 1) as f64);
     let name = slug(&row.run);
-    let mut add = |what: &str, file: String, svg: Result<String, String>| match svg {
+    let mut add = |what: &str, file: String, svg: Result<String, crate::ReportError>| match svg {
         Ok(svg) => {
             let path = figures.join(&file);
             match write_figure(&path, &svg) {
                 Ok(_) => r.svgs.push((what.to_string(), path)),
-                Err(e) => r.problems.push(e),
+                Err(e) => r.problems.push(e.to_string()),
             }
         }
         Err(e) => r.problems.push(format!("{what}: {e}")),
@@ -209,9 +209,9 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
 }
 
 /// Writes `OUT/report.html` and its figures in `OUT/report/`; returns the page's path.
-pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[ReportGroup]) -> Result<PathBuf, String> {
+pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[ReportGroup]) -> Result<PathBuf, crate::ReportError> {
     let figures = out.join("report");
-    std::fs::create_dir_all(&figures).map_err(|e| format!("cannot create {}: {e}", figures.display()))?;
+    std::fs::create_dir_all(&figures).map_err(|e| crate::ReportError::io(&figures, e))?;
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let mut h = String::new();
     let _ = write!(
@@ -294,7 +294,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
                 h.push_str("<p><img class=\"fig\" src=\"report/eta.svg\" alt=\"v_x/λ against f per group, η the slope\"></p>\n");
             }
             Err(e) => {
-                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e));
+                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e.to_string()));
             }
         }
         // The strips are labelled by the groups' values alone (`packing = loose` → `loose`).
@@ -306,7 +306,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
                 h.push_str("<p><img class=\"fig\" src=\"report/groups-strip.svg\" alt=\"A/λ, f and η of each group's runs\"></p>\n");
             }
             Err(e) => {
-                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e));
+                let _ = writeln!(h, "<p class=\"failed\">{}</p>", escape(&e.to_string()));
             }
         }
     }
@@ -354,7 +354,7 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
     }
     let _ = write!(h, "<script>{SORT}</script>\n</body></html>\n");
     let page = out.join("report.html");
-    write_bytes_atomic(&page, h.as_bytes()).map_err(|e| e.to_string())?;
+    write_bytes_atomic(&page, h.as_bytes()).map_err(crate::ReportError::from)?;
     Ok(page)
 }
 
@@ -367,7 +367,7 @@ pub fn write_table_page(
     header: &[String],
     rows: &[Vec<String>],
     figure: Option<&str>,
-) -> Result<(), String> {
+) -> Result<(), crate::ReportError> {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -395,7 +395,7 @@ pub fn write_table_page(
         let _ = writeln!(h, "<p><img class=\"fig\" src=\"{}\" alt=\"simulated against measured\"></p>", escape(f));
     }
     let _ = write!(h, "<script>{SORT}</script>\n</body></html>\n");
-    write_bytes_atomic(page, h.as_bytes()).map_err(|e| e.to_string())
+    write_bytes_atomic(page, h.as_bytes()).map_err(crate::ReportError::from)
 }
 
 /// Writes a page of figures (`reproduce`): a paragraph of links (name, relative path), then
@@ -406,7 +406,7 @@ pub fn write_figure_page(
     intro: &str,
     links: &[(String, String)],
     figures: &[(String, String)],
-) -> Result<(), String> {
+) -> Result<(), crate::ReportError> {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -424,7 +424,7 @@ pub fn write_figure_page(
         let _ = writeln!(h, "<h2>{}</h2>\n<p><img class=\"fig\" src=\"{}\" alt=\"{}\"></p>", escape(t), escape(file), escape(t));
     }
     h.push_str("</body></html>\n");
-    write_bytes_atomic(page, h.as_bytes()).map_err(|e| e.to_string())
+    write_bytes_atomic(page, h.as_bytes()).map_err(crate::ReportError::from)
 }
 
 #[cfg(test)]

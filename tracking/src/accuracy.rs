@@ -15,10 +15,9 @@ pub struct FrameError {
     pub in_view: bool,
 }
 
-pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<Vec<FrameError>, String> {
-    let truth: serde_json::Value =
-        serde_json::from_slice(&std::fs::read(truth_json).map_err(|e| format!("{}: {e}", truth_json.display()))?)
-            .map_err(|e| format!("{}: {e}", truth_json.display()))?;
+pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<Vec<FrameError>, crate::TrackError> {
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(truth_json).map_err(|e| crate::TrackError::io(truth_json, e))?)
+        .map_err(|e| crate::TrackError::table(truth_json, e))?;
     let m = &truth["midlines"];
     let col =
         |k: &str| -> Vec<f64> { m[k].as_array().map(|a| a.iter().map(|x| x.as_f64().unwrap_or(f64::NAN)).collect()).unwrap_or_default() };
@@ -29,10 +28,10 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
         truth_by_frame.entry(tf[i] as usize).or_default().push((tx[i], ty[i]));
         *whole.entry(tf[i] as usize).or_insert(true) &= tq.get(i).is_none_or(|&q| q >= 1.0);
     }
-    let mut rdr = csv::Reader::from_path(midlines_csv).map_err(|e| format!("{}: {e}", midlines_csv.display()))?;
+    let mut rdr = csv::Reader::from_path(midlines_csv).map_err(|e| crate::TrackError::table(midlines_csv, e))?;
     let mut rows: std::collections::BTreeMap<usize, Vec<(f64, f64)>> = Default::default();
     for rec in rdr.records() {
-        let r = rec.map_err(|e| e.to_string())?;
+        let r = rec.map_err(|e| crate::TrackError::table(midlines_csv, e))?;
         let flags = sandswim_core::Flags::parse(&r[9]);
         if !flags.usable() {
             continue;
@@ -61,7 +60,7 @@ pub fn frame_errors(truth_json: &std::path::Path, midlines_csv: &std::path::Path
 }
 
 /// Median RMS (px), frames usable, frames swapped.
-pub fn compare_with_truth(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<(f64, usize, usize), String> {
+pub fn compare_with_truth(truth_json: &std::path::Path, midlines_csv: &std::path::Path) -> Result<(f64, usize, usize), crate::TrackError> {
     let e = frame_errors(truth_json, midlines_csv)?;
     let mut rms: Vec<f64> = e.iter().map(|f| f.rms_px).collect();
     rms.sort_by(|a, b| a.total_cmp(b));

@@ -12,6 +12,7 @@ pub mod background;
 pub mod background_choice;
 pub mod blob_shape;
 pub mod components;
+pub mod error;
 pub mod gray;
 pub mod head_identity;
 pub mod head_tail;
@@ -25,5 +26,6 @@ pub mod spatial_background;
 pub mod threshold;
 pub mod track;
 
+pub use error::TrackError;
 pub use midline::{Method, Midline};
 pub use track::{track_run, TrackOptions, TrackSummary};

@@ -235,9 +235,9 @@ impl Segmenter {
         view: View,
         choice: &BackgroundChoice,
         empty_field: Option<&Gray>,
-    ) -> Result<Segmenter, String> {
+    ) -> Result<Segmenter, crate::TrackError> {
         if samples.is_empty() {
-            return Err("no frames to build a background from".into());
+            return Err(crate::TrackError::Segmentation("no frames to build a background from".into()));
         }
         let (w, h) = (samples[0].w, samples[0].h);
         let median = temporal_median(samples);
@@ -285,9 +285,13 @@ impl Segmenter {
                 return built(Gray { w, h, data: vec![level; w * h] }, plan);
             }
             "file" => {
-                let bg = empty_field.ok_or("background: the empty field's image was not loaded")?;
+                let bg = empty_field
+                    .ok_or_else(|| crate::TrackError::Segmentation("background: the empty field's image was not loaded".into()))?;
                 if (bg.w, bg.h) != (w, h) {
-                    return Err(format!("background: the empty field's image is {}×{} px, the frames {w}×{h}", bg.w, bg.h));
+                    return Err(crate::TrackError::Segmentation(format!(
+                        "background: the empty field's image is {}×{} px, the frames {w}×{h}",
+                        bg.w, bg.h
+                    )));
                 }
                 return built(bg.clone(), plan);
             }

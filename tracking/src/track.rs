@@ -2,6 +2,7 @@
 //! what cannot be trusted, and stream `midlines.csv` (or `markers.csv` for marker-only runs)
 //! — memory bounded by the frames buffered to settle orientation, not by the video's length.
 
+use crate::error::TrackError;
 use crate::gray::{Gray, Rect};
 use crate::head_identity::{FrameCue, SegmentVotes};
 use crate::head_tail::{align, taper_score};
@@ -120,10 +121,10 @@ struct Sink {
 }
 
 impl Sink {
-    fn row(&mut self, t: Tracked, segment: Option<u32>) -> Result<(), String> {
+    fn row(&mut self, t: Tracked, segment: Option<u32>) -> Result<(), TrackError> {
         let k = self.stations;
         let flags = t.flags.names();
-        let err = |e: csv::Error| e.to_string();
+        let err = |e: csv::Error| TrackError::table(&self.path, e);
         match &t.line {
             Some(l) => {
                 let len_mm = l.length() * self.mm_per_px;
@@ -168,7 +169,7 @@ impl Sink {
                 // Drawn as the frame streams by, before head and tail are decided: both tips
                 // alike.
                 use opencv::prelude::*;
-                v.write(&draw_overlay_marked(img, &t, None, false)).map_err(|e| e.message)?;
+                v.write(&draw_overlay_marked(img, &t, None, false)).map_err(TrackError::opencv("writing the overlay video"))?;
             }
             if self.overlay_at.contains(&t.index) {
                 self.overlays.push((t, segment));
@@ -178,7 +179,7 @@ impl Sink {
     }
 
     /// Draws the held overlay frames, each line turned as its segment's verdict says.
-    fn draw_overlays(&mut self, verdicts: &[SegmentVotes]) -> Result<(), String> {
+    fn draw_overlays(&mut self, verdicts: &[SegmentVotes]) -> Result<(), TrackError> {
         for (mut t, segment) in std::mem::take(&mut self.overlays) {
             if let Some(v) = segment.and_then(|s| verdicts.get(s as usize)) {
                 if v.flip {
@@ -192,8 +193,9 @@ impl Sink {
             let drawn = draw_overlay(img, &t);
             let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
             let mut buf = opencv::core::Vector::<u8>::new();
-            opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-            sandswim_core::atomic_file::write_bytes_atomic(&path, buf.as_slice()).map_err(|e| e.to_string())?;
+            opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new())
+                .map_err(TrackError::opencv("encoding an overlay frame"))?;
+            sandswim_core::atomic_file::write_bytes_atomic(&path, buf.as_slice())?;
             self.written.push(path);
         }
         Ok(())
@@ -201,11 +203,10 @@ impl Sink {
 }
 
 /// Frames spread evenly over a run for its background (one pass over the run).
-pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>) -> Result<Vec<Frame>, String> {
-    let n = folder.open_source().map_err(|e| e.to_string())?.len_hint().unwrap_or(0);
+pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>) -> Result<Vec<Frame>, TrackError> {
+    let n = folder.open_source()?.len_hint().unwrap_or(0);
     let stride = (n / BACKGROUND_SAMPLES).max(1);
-    let mut out: Vec<Frame> =
-        folder.frames(calibration).map_err(|e| e.to_string())?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
+    let mut out: Vec<Frame> = folder.frames(calibration)?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
     // Unknown length: thin to the wanted count.
     if out.len() > 2 * BACKGROUND_SAMPLES {
         let keep = crate::background::sample_indices(out.len(), BACKGROUND_SAMPLES);
@@ -216,25 +217,27 @@ pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>)
 
 /// The run's segmenter from its sampled frames, with the background `run.toml` asks for (the
 /// empty field's image read, and undistorted as the frames are, where it names one).
-pub fn segmenter_for(folder: &RunFolder, calibration: Option<&Calibration>, grays: &[Gray]) -> Result<Segmenter, String> {
+pub fn segmenter_for(folder: &RunFolder, calibration: Option<&Calibration>, grays: &[Gray]) -> Result<Segmenter, TrackError> {
     let empty = match &folder.config.background {
         sandswim_ingest::run_config::BackgroundChoice::File(path) => {
             let (w, h, pixels) = sandswim_ingest::image_sequence::decode_image_file(path)
-                .map_err(|e| format!("background = \"{}\": {e} (expected an image of the empty field)", path.display()))?;
+                .map_err(|e| TrackError::table(path, format!("background: {e} (expected an image of the empty field)")))?;
             let mut frame = Frame { index: 0, t_s: 0.0, width: w, height: h, pixels };
             if let Some(c) = calibration {
-                c.undistort(&mut frame).map_err(|e| format!("background = \"{}\": {e}", path.display()))?;
+                c.undistort(&mut frame).map_err(|e| TrackError::table(path, format!("background: {e}")))?;
             }
             Some(Gray::from_frame(&frame))
         }
         _ => None,
     };
-    Segmenter::from_samples(grays, folder.config.polarity, folder.config.view, &folder.config.background, empty.as_ref()).map_err(|e| {
-        match &folder.config.background {
-            sandswim_ingest::run_config::BackgroundChoice::File(p) => format!("{e} ({})", p.display()),
-            _ => e,
-        }
-    })
+    Segmenter::from_samples(grays, folder.config.polarity, folder.config.view, &folder.config.background, empty.as_ref()).map_err(
+        |e| match (&folder.config.background, e) {
+            (sandswim_ingest::run_config::BackgroundChoice::File(p), TrackError::Segmentation(e)) => {
+                TrackError::Segmentation(format!("{e} ({})", p.display()))
+            }
+            (_, e) => e,
+        },
+    )
 }
 
 /// Tracks one run: `samples` are frames spread over it (for the background; `process` gathers
@@ -247,7 +250,7 @@ pub fn track_run(
     out: &Path,
     opts: &TrackOptions,
     tick: &(dyn Fn() + Sync),
-) -> Result<TrackSummary, String> {
+) -> Result<TrackSummary, TrackError> {
     let setup = std::time::Instant::now();
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let segmenter = segmenter_for(folder, calibration, &grays)?;
@@ -279,7 +282,7 @@ pub fn track_run(
         contrast: segmenter.peak,
         ..Default::default()
     };
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| TrackError::io(out, e))?;
     let marker_names = marker_names(folder);
     if folder.config.view == View::Overhead || !marker_names.is_empty() && folder.config.view != View::XrayDorsal {
         return track_markers(folder, calibration, mm_per_px, &segmenter, &marker_names, out, summary, tick);
@@ -294,15 +297,16 @@ pub fn track_run(
     };
     let overlay_dir = out.join("overlay");
     if opts.overlay_frames > 0 {
-        std::fs::create_dir_all(&overlay_dir).map_err(|e| format!("{}: {e}", overlay_dir.display()))?;
+        std::fs::create_dir_all(&overlay_dir).map_err(|e| TrackError::io(&overlay_dir, e))?;
     }
     let csv_path = out.join("midlines.csv");
-    let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| TrackError::io(out, e))?;
     let mut csv = csv::Writer::from_writer(std::io::BufWriter::new(tmp));
-    csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"]).map_err(|e| e.to_string())?;
+    csv.write_record(["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags"])
+        .map_err(|e| TrackError::table(&csv_path, e))?;
     let video = if opts.overlay_video {
         let p = out.join("overlay.avi");
-        let fourcc = opencv::videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').map_err(|e| e.message)?;
+        let fourcc = opencv::videoio::VideoWriter::fourcc('M', 'J', 'P', 'G').map_err(TrackError::opencv("opening the overlay video"))?;
         let size = opencv::core::Size::new(segmenter.w as i32, segmenter.h as i32);
         Some(
             opencv::videoio::VideoWriter::new_with_backend(
@@ -313,7 +317,7 @@ pub fn track_run(
                 size,
                 true,
             )
-            .map_err(|e| e.message)?,
+            .map_err(TrackError::opencv("opening the overlay video"))?,
         )
     } else {
         None
@@ -332,7 +336,7 @@ pub fn track_run(
 
     let (w, h) = (segmenter.w, segmenter.h);
     let sagittal = folder.config.view == View::XraySagittal;
-    let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
+    let mut frames = folder.frames(calibration)?;
     // Frames are tracked in batches: with several threads, each chunk of a batch by its own
     // follower (continuity within the chunk, stitched to the last chunk's orientation after);
     // with one, a single follower keeps continuity throughout. Memory: two batches of frames.
@@ -415,13 +419,14 @@ pub fn track_run(
     sink.draw_overlays(&verdicts)?;
     // Close the outputs: the CSV, turned head first, appears under its name only now.
     let Sink { csv, path, video, written, .. } = sink;
-    let tmp = csv.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())?;
+    let tmp =
+        csv.into_inner().map_err(|e| TrackError::table(&csv_path, e))?.into_inner().map_err(|e| TrackError::table(&csv_path, e.error()))?;
     let oriented = orient_rows(tmp.path(), out, &line_segments, &verdicts, &mut summary)?;
     summary.head = verdicts;
-    sandswim_core::atomic_file::publish(oriented, &path).map_err(|e| e.to_string())?;
+    sandswim_core::atomic_file::publish(oriented, &path)?;
     if let Some(mut v) = video {
         use opencv::prelude::*;
-        v.release().map_err(|e| e.message)?;
+        v.release().map_err(TrackError::opencv("closing the overlay video"))?;
         summary.outputs.push(out.join("overlay.avi"));
     }
     summary.outputs.push(path);
@@ -450,7 +455,7 @@ struct Emitter<'s> {
 
 impl Emitter<'_> {
     /// Emits a batch's chunks.
-    fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<(), String> {
+    fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<(), TrackError> {
         for chunk in chunks {
             for mut t in chunk {
                 let mut segment = None;
@@ -564,16 +569,16 @@ fn orient_rows(
     line_segments: &[u32],
     verdicts: &[SegmentVotes],
     summary: &mut TrackSummary,
-) -> Result<tempfile::NamedTempFile, String> {
-    let err = |e: csv::Error| format!("{}: {e}", tmp.display());
+) -> Result<tempfile::NamedTempFile, TrackError> {
+    let err = |e: csv::Error| TrackError::table(tmp, e);
     let mut reader = csv::Reader::from_path(tmp).map_err(err)?;
     let header = reader.headers().map_err(err)?.clone();
-    let dest = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let dest = tempfile::Builder::new().prefix(".partial-").tempfile_in(out).map_err(|e| TrackError::io(out, e))?;
     let mut writer = csv::Writer::from_writer(std::io::BufWriter::new(dest));
-    writer.write_record(&header).map_err(|e| e.to_string())?;
+    writer.write_record(&header).map_err(err)?;
     let mut frame: Vec<csv::StringRecord> = Vec::new();
     let mut next_line = 0usize;
-    let mut flush = |frame: &mut Vec<csv::StringRecord>, next_line: &mut usize, summary: &mut TrackSummary| -> Result<(), String> {
+    let mut flush = |frame: &mut Vec<csv::StringRecord>, next_line: &mut usize, summary: &mut TrackSummary| -> Result<(), TrackError> {
         if frame.is_empty() {
             return Ok(());
         }
@@ -594,7 +599,7 @@ fn orient_rows(
             let (own, src) = (&frame[i], &frame[if flip { k - 1 - i } else { i }]);
             writer
                 .write_record([&own[0], &own[1], &own[2], &own[3], &src[4], &src[5], &src[6], &src[7], &src[8], names.as_str()])
-                .map_err(|e| e.to_string())?;
+                .map_err(err)?;
         }
         // A repeated frame counts as tracked where the frame it repeats was (it is left out of
         // fits: it holds no new capture).
@@ -616,7 +621,7 @@ fn orient_rows(
         frame.push(rec);
     }
     flush(&mut frame, &mut next_line, summary)?;
-    writer.into_inner().map_err(|e| e.to_string())?.into_inner().map_err(|e| e.to_string())
+    writer.into_inner().map_err(|e| TrackError::table(tmp, e))?.into_inner().map_err(|e| TrackError::table(tmp, e.error()))
 }
 
 struct Follower<'a> {
@@ -844,14 +849,14 @@ fn track_markers(
     out: &Path,
     mut summary: TrackSummary,
     tick: &(dyn Fn() + Sync),
-) -> Result<TrackSummary, String> {
+) -> Result<TrackSummary, TrackError> {
     summary.mode = "markers".into();
     summary.method = "markers".into();
     let names: Vec<String> = if names.is_empty() { vec!["head".into(), "tail".into()] } else { names.to_vec() };
     let n = names.len();
     let mut rows: Vec<MarkerRow> = Vec::new();
     let mut prev: Vec<Option<[f64; 2]>> = vec![None; n];
-    let mut frames = folder.frames(calibration).map_err(|e| e.to_string())?;
+    let mut frames = folder.frames(calibration)?;
     for frame in frames.by_ref() {
         tick();
         summary.frames += 1;
@@ -906,8 +911,7 @@ fn track_markers(
             tracked += all as usize;
         }
         w.flush()
-    })
-    .map_err(|e| e.to_string())?;
+    })?;
     summary.frames_tracked = tracked;
     if gaps > 0 {
         summary.flag_counts.insert("missing-marker".into(), gaps);
@@ -1039,14 +1043,14 @@ pub fn inspect(
     out: &Path,
     n: usize,
     method: Method,
-) -> Result<String, String> {
+) -> Result<String, TrackError> {
     let grays: Vec<Gray> = samples.iter().map(Gray::from_frame).collect();
     let seg = segmenter_for(folder, calibration, &grays)?;
     let (method, method_why) = match method {
         Method::Auto => crate::method_choice::choose(&seg, &grays, 41),
         m => (m, "--method".to_string()),
     };
-    std::fs::create_dir_all(out).map_err(|e| format!("{}: {e}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| TrackError::io(out, e))?;
     let _ = calibration;
     let mut report = format!(
         "{}: background {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {} ({})\n",
@@ -1082,9 +1086,9 @@ pub fn inspect(
         };
         let drawn = draw_overlay_with_mask(g, &t, Some(&s));
         let mut buf = opencv::core::Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new()).map_err(|e| e.message)?;
-        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice())
-            .map_err(|e| e.to_string())?;
+        opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new())
+            .map_err(TrackError::opencv("encoding an overlay frame"))?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice())?;
         report.push_str(&format!(
             "{:>7} {:>9.4} {:>8} {:>10} {:>9}  {}\n",
             f.index,

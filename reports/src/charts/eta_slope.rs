@@ -23,7 +23,7 @@ pub struct EtaGroup {
 }
 
 /// The SVG.
-pub fn eta_slope_svg(title: &str, groups: &[EtaGroup]) -> Result<String, String> {
+pub fn eta_slope_svg(title: &str, groups: &[EtaGroup]) -> Result<String, crate::ReportError> {
     let pts = || groups.iter().flat_map(|g| g.points.iter()).filter(|p| p.f.is_finite() && p.v_over_lambda.is_finite());
     let fmax = pts().map(|p| p.f + p.f_se.max(0.0)).fold(0.0, f64::max).max(1e-9) * 1.1;
     let ymax = pts().map(|p| p.v_over_lambda + p.v_over_lambda_se.max(0.0)).fold(0.0, f64::max).max(1e-9) * 1.1;

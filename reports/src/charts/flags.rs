@@ -5,7 +5,7 @@ use super::{drawn, PALETTE};
 use plotters::prelude::*;
 
 /// The SVG of `frames`: (time s, flags) per frame; `None` when no frame holds a flag.
-pub fn flags_svg(title: &str, frames: &[(f64, Vec<String>)]) -> Result<Option<String>, String> {
+pub fn flags_svg(title: &str, frames: &[(f64, Vec<String>)]) -> Result<Option<String>, crate::ReportError> {
     let mut names: Vec<String> = frames.iter().flat_map(|f| f.1.iter().cloned()).collect();
     names.sort();
     names.dedup();

@@ -27,10 +27,13 @@ pub fn kymograph_svg(
     t_s: &[f64],
     length_mm: f64,
     max_rows: usize,
-) -> Result<String, String> {
+) -> Result<String, crate::ReportError> {
     let frames = lateral.len() / stations.max(1);
     if frames < 2 || stations < 2 || t_s.len() != frames {
-        return Err(format!("a kymograph needs two frames and two stations or more (got {frames} × {stations})"));
+        return Err(crate::ReportError::Chart {
+            chart: "kymograph".into(),
+            message: format!("needs two frames and two stations or more (got {frames} × {stations})"),
+        });
     }
     let max = lateral.iter().filter(|v| v.is_finite()).fold(0.0f64, |a, v| a.max(v.abs())).max(1e-9);
     let step = frames.div_ceil(max_rows.max(1));

@@ -5,7 +5,7 @@ use super::{drawn, padded, PALETTE};
 use plotters::prelude::*;
 
 /// Each series a line, its points marked when there are 40 or fewer.
-pub fn lines_svg(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<String, String> {
+pub fn lines_svg(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec<(f64, f64)>)]) -> Result<String, crate::ReportError> {
     let pts = || series.iter().flat_map(|s| s.1.iter()).filter(|p| p.0.is_finite() && p.1.is_finite());
     let (x0, x1) = padded(pts().map(|p| p.0).fold(f64::MAX, f64::min), pts().map(|p| p.0).fold(f64::MIN, f64::max));
     let (y0, y1) = padded(pts().map(|p| p.1).fold(0.0, f64::min), pts().map(|p| p.1).fold(f64::MIN, f64::max));
@@ -54,7 +54,7 @@ pub fn lines_svg(title: &str, xlabel: &str, ylabel: &str, series: &[(String, Vec
 
 /// Points labelled `label` at (x, y), x on a log scale. The label's part before " @ " picks the
 /// colour (a method's points share one), the part after is written beside the point.
-pub fn log_scatter_svg(title: &str, xlabel: &str, ylabel: &str, points: &[(String, f64, f64)]) -> Result<String, String> {
+pub fn log_scatter_svg(title: &str, xlabel: &str, ylabel: &str, points: &[(String, f64, f64)]) -> Result<String, crate::ReportError> {
     let ok: Vec<&(String, f64, f64)> = points.iter().filter(|p| p.1 > 0.0 && p.1.is_finite() && p.2.is_finite()).collect();
     let (lx0, lx1) = (ok.iter().map(|p| p.1.log10()).fold(f64::MAX, f64::min), ok.iter().map(|p| p.1.log10()).fold(f64::MIN, f64::max));
     let (lx0, lx1) = if lx0 <= lx1 { (lx0.floor(), lx1.ceil().max(lx0.floor() + 1.0)) } else { (-1.0, 1.0) };

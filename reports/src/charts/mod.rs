@@ -26,9 +26,9 @@ pub const PALETTE: [RGBColor; 7] = [
     RGBColor(0, 0, 0),
 ];
 
-/// A plotters error as a string naming the chart.
-pub(crate) fn drawn<T, E: std::fmt::Debug>(chart: &str, r: Result<T, E>) -> Result<T, String> {
-    r.map_err(|e| format!("drawing the {chart} chart: {e:?}"))
+/// A plotters error as a chart error naming the chart.
+pub(crate) fn drawn<T, E: std::fmt::Debug>(chart: &str, r: Result<T, E>) -> Result<T, crate::ReportError> {
+    r.map_err(|e| crate::ReportError::Chart { chart: chart.to_string(), message: format!("drawing it: {e:?}") })
 }
 
 /// [lo, hi] padded by a twentieth of its span (a flat range by ±1 or ±a tenth of its value).

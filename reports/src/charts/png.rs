@@ -26,27 +26,27 @@ fn fonts() -> &'static (Arc<fontdb::Database>, Option<String>) {
 }
 
 /// The PNG of `svg`, or `None` where the system has no sans-serif font to draw its text in.
-pub fn svg_to_png(svg: &str) -> Result<Option<Vec<u8>>, String> {
+pub fn svg_to_png(svg: &str) -> Result<Option<Vec<u8>>, crate::ReportError> {
     let (db, sans) = fonts();
     if sans.is_none() {
         return Ok(None);
     }
     let opt = Options { fontdb: db.clone(), ..Options::default() };
-    let tree = Tree::from_str(svg, &opt).map_err(|e| format!("rendering a chart to PNG: {e}"))?;
+    let tree = Tree::from_str(svg, &opt).map_err(|e| png_error(format!("rendering it: {e}")))?;
     let size = tree.size().to_int_size();
-    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or("rendering a chart to PNG: an empty chart")?;
+    let mut pixmap = resvg::tiny_skia::Pixmap::new(size.width(), size.height()).ok_or_else(|| png_error("an empty chart".into()))?;
     resvg::render(&tree, resvg::tiny_skia::Transform::default(), &mut pixmap.as_mut());
-    pixmap.encode_png().map(Some).map_err(|e| format!("encoding a chart's PNG: {e}"))
+    pixmap.encode_png().map(Some).map_err(|e| png_error(format!("encoding it: {e}")))
 }
 
 /// Writes `svg` to `path` (an `.svg`) and its PNG beside it (same name, `.png`) where fonts
 /// allow; returns the files written.
-pub fn write_figure(path: &Path, svg: &str) -> Result<Vec<PathBuf>, String> {
-    sandswim_core::atomic_file::write_bytes_atomic(path, svg.as_bytes()).map_err(|e| e.to_string())?;
+pub fn write_figure(path: &Path, svg: &str) -> Result<Vec<PathBuf>, crate::ReportError> {
+    sandswim_core::atomic_file::write_bytes_atomic(path, svg.as_bytes()).map_err(crate::ReportError::from)?;
     let mut written = vec![path.to_path_buf()];
     if let Some(png) = svg_to_png(svg)? {
         let p = path.with_extension("png");
-        sandswim_core::atomic_file::write_bytes_atomic(&p, &png).map_err(|e| e.to_string())?;
+        sandswim_core::atomic_file::write_bytes_atomic(&p, &png).map_err(crate::ReportError::from)?;
         written.push(p);
     }
     Ok(written)
@@ -58,6 +58,10 @@ pub fn png_missing() -> Option<&'static str> {
         "no PNG copies of the figures: no sans-serif font found (DejaVu Sans, Liberation Sans, Noto Sans, \
         FreeSans; Debian: fonts-dejavu-core)",
     )
+}
+
+fn png_error(message: String) -> crate::ReportError {
+    crate::ReportError::Chart { chart: "PNG copy".into(), message }
 }
 
 #[cfg(test)]

@@ -11,7 +11,7 @@ pub struct StripGroup {
 }
 
 /// The SVG: one panel per quantity (`quantities`: axis labels), the groups along x.
-pub fn strip_svg(title: &str, quantities: &[&str], groups: &[StripGroup]) -> Result<String, String> {
+pub fn strip_svg(title: &str, quantities: &[&str], groups: &[StripGroup]) -> Result<String, crate::ReportError> {
     let mut svg = String::new();
     {
         let root = SVGBackend::with_string(&mut svg, (300 * quantities.len().max(1) as u32, 420)).into_drawing_area();

@@ -59,7 +59,7 @@ pub fn wave_fit_svg(
     t_s: &[f64],
     frequency_hz: f64,
     picked: &[(usize, String)],
-) -> Result<String, String> {
+) -> Result<String, crate::ReportError> {
     let omega = TAU * frequency_hz;
     let column = |s: usize| -> Vec<f64> { (0..t_s.len()).map(|f| lateral[f * stations + s]).collect() };
     let fits: Vec<Option<[f64; 3]>> = picked.iter().map(|(s, _)| station_sinusoid(t_s, &column(*s), omega)).collect();
@@ -144,7 +144,7 @@ pub fn amplitude_envelope_svg(
     length_mm: f64,
     frequency_hz: f64,
     fitted_amplitude_mm: f64,
-) -> Result<String, String> {
+) -> Result<String, crate::ReportError> {
     let omega = TAU * frequency_hz;
     let ds = length_mm / (stations.max(2) - 1) as f64;
     let amp: Vec<(f64, f64)> = (0..stations)
