@@ -24,7 +24,7 @@ pub fn validate(quick: bool, only: &[usize], seed: u64, out: &Path, quiet: bool)
     }
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let say = |m: &str| bar.set_message(m.to_owned());
-    type Test = fn(&Options, &mut Progress) -> Result<Outcome, String>;
+    type Test = fn(&Options, &mut Progress) -> Result<Outcome, sandswim_experiments::ExperimentError>;
     let tests: [(usize, &str, Test); 6] = [
         (1, "binary collision", |o, _| Ok(collision::run(o))),
         (2, "packing fractions", packing::run),

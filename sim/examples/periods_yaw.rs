@@ -11,7 +11,7 @@ use sandswim_sim::gait::Gait;
 use sandswim_sim::rft::force_law::ForceLaw;
 use sandswim_sim::rft::swimmer::{instants_per_cycle, swim, RftOptions};
 
-fn main() -> Result<(), String> {
+fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = "media/rft-glass-3mm.toml";
     let text = std::fs::read_to_string(path).map_err(|e| format!("{path}: {e} (run from the repository's root)"))?;
     let law = ForceLaw::from_toml(&text, path)?;

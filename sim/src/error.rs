@@ -16,8 +16,43 @@ pub enum SimError {
     },
     #[error(transparent)]
     Ingest(#[from] sandswim_ingest::IngestError),
+    /// The DEM engine's own errors (its checkpoints, media and beds name themselves).
+    #[error(transparent)]
+    Dem(#[from] sandswim_dem::DemError),
+    /// A physical tier's run that failed (the RFT's balance did not converge, the DEM body's
+    /// motion diverged or would touch the bed's floor): the scene when known, and what happened.
+    #[error("{}", in_scene(scene.as_deref(), message))]
+    Tier { scene: Option<PathBuf>, message: String },
+    /// An RFT force law that is not one: its file (or source) and what is wrong.
+    #[error("{file}: {message}")]
+    ForceLaw { file: String, message: String },
+    /// A gait the body cannot take (an A/λ beyond what a serpenoid chain reaches).
     #[error("{0}")]
-    Model(String),
+    Gait(String),
+    /// A frame or image that could not be encoded.
+    #[error("encoding {what}: {message}")]
+    Encode { what: &'static str, message: String },
+}
+
+fn in_scene(scene: Option<&std::path::Path>, message: &str) -> String {
+    match scene {
+        Some(p) => format!("{}: {message}", p.display()),
+        None => message.to_string(),
+    }
+}
+
+impl SimError {
+    /// A tier's failure, its scene not yet known.
+    pub fn tier(message: impl Into<String>) -> Self {
+        SimError::Tier { scene: None, message: message.into() }
+    }
+    /// The error, naming `scene` when it is a tier's failure that names none yet.
+    pub fn in_scene(self, scene: &std::path::Path) -> Self {
+        match self {
+            SimError::Tier { scene: None, message } => SimError::Tier { scene: Some(scene.to_path_buf()), message },
+            other => other,
+        }
+    }
 }
 
 impl From<sandswim_core::FileError> for SimError {

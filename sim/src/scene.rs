@@ -283,7 +283,7 @@ impl Scene {
             "serpenoid" | "standing-wave" => {
                 let beta0_rad = match (beta0, a_l) {
                     (Some(b), _) => b,
-                    (None, Some(a)) => crate::truth::serpenoid_beta0_for(&body, a, periods_on_body).map_err(SimError::Model)?,
+                    (None, Some(a)) => crate::truth::serpenoid_beta0_for(&body, a, periods_on_body)?,
                     (None, None) => return Err(g.err("beta0_deg", "missing: give beta0_deg or amplitude_to_wavelength").into()),
                 };
                 if kind == "serpenoid" {
@@ -353,15 +353,17 @@ impl Scene {
         }
         let friction = match d.string("friction")? {
             None => sandswim_dem::contact::Tangential::default(),
-            Some(name) => sandswim_dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e))?,
+            Some(name) => sandswim_dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e.to_string()))?,
         };
         let window = match d.table.get("window") {
             None => crate::dem_tier::swimmer::SwimWindow::Around,
-            Some(v) => crate::dem_tier::swimmer::SwimWindow::parse(v).map_err(|e| d.err("window", &e))?,
+            Some(v) => crate::dem_tier::swimmer::SwimWindow::parse(v)
+                .ok_or_else(|| d.err("window", &format!("expected \"around\", \"along\", true or false, found {v}")))?,
         };
         let taper = match d.string("taper")? {
             None => crate::dem_tier::swimmer::Taper::Smooth,
-            Some(name) => crate::dem_tier::swimmer::Taper::parse(&name).map_err(|e| d.err("taper", &e))?,
+            Some(name) => crate::dem_tier::swimmer::Taper::parse(&name)
+                .ok_or_else(|| d.err("taper", &format!("expected \"smooth\" or \"stepped\", found \"{name}\"")))?,
         };
         let dem = DemOptions {
             margin_mm: d.positive("margin_mm")?,
@@ -394,7 +396,7 @@ impl Scene {
                 Ok(text) => {
                     medium.rft_law = Some(
                         crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string())
-                            .map_err(|e| m.err("rft_law", &e))?,
+                            .map_err(|e| m.err("rft_law", &e.to_string()))?,
                     )
                 }
                 Err(e) if required => {

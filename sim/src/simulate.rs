@@ -66,12 +66,14 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
             let law = scene.medium.rft_law.as_ref().expect("an rft scene carries its force law");
             let (poses, swim) =
                 crate::rft::swimmer::place(&scene.body, &scene.gait, law, scene.rft, heading_rad, [0.0, 0.0], &scene.times())
-                    .map_err(|e| SimError::Model(format!("{}: {e}", scene.path.display())))?;
+                    .map_err(|e| e.in_scene(&scene.path))?;
             (poses, swim.forward_speed_mm_s)
         }
         Tier::Dem => {
-            let out =
-                out.ok_or_else(|| SimError::Model(format!("{}: the dem tier needs an output folder for its beds", scene.path.display())))?;
+            let out = out.ok_or_else(|| SimError::Tier {
+                scene: Some(scene.path.clone()),
+                message: "the dem tier needs an output folder for its beds".into(),
+            })?;
             let mut notes = Vec::new();
             if bend.folds() {
                 progress(&format!("warning: {}", bend.warning()));
@@ -132,9 +134,9 @@ pub fn dem_swim(
     progress: &mut sandswim_core::Progress,
 ) -> Result<crate::dem_tier::swimmer::DemSwim, SimError> {
     use sandswim_dem::bed::Packing;
-    let err = |e: String| SimError::Model(format!("{}: {e}", scene.path.display()));
-    let mut medium =
-        sandswim_dem::media::Medium::by_name(&scene.medium.name).ok_or_else(|| err(format!("no DEM medium `{}`", scene.medium.name)))?;
+    let err = |e: SimError| e.in_scene(&scene.path);
+    let mut medium = sandswim_dem::media::Medium::by_name(&scene.medium.name)
+        .ok_or_else(|| err(SimError::tier(format!("no DEM medium `{}`", scene.medium.name))))?;
     if let Some(mu) = scene.dem.mu_pb {
         medium.particle_body.mu = mu;
     }
@@ -353,7 +355,8 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         let pitch_mm = ((spec.width.min(spec.height) as f64 * 0.07 * spec.mm_per_px) * 10.0).round() / 10.0;
         let img = r.calibration_image(9, 6, pitch_mm);
         std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
-        let png = sandswim_ingest::mcap_writer::encode_png(&img).map_err(SimError::Model)?;
+        let png = sandswim_ingest::mcap_writer::encode_png(&img)
+            .map_err(|message| SimError::Encode { what: "the calibration image", message })?;
         write_bytes_atomic(&dir.join("calibration.png"), &png)?;
         run_toml = run_toml.replace(&format!("mm_per_px = {}\n", spec.mm_per_px), "");
         run_toml.push_str(&format!(

@@ -155,7 +155,7 @@ pub fn wave_geometry(body: &Body, gait: &Gait) -> (f64, f64) {
 
 /// The serpenoid amplitude β0 that gives the chain an extent A/λ ([`extent_wave`]) of
 /// `target`.
-pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Result<f64, String> {
+pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Result<f64, crate::SimError> {
     let ratio = |b: f64| {
         let g = Gait::Serpenoid { beta0_rad: b, periods_on_body, frequency_hz: 1.0 };
         let (a, l) = extent_wave(body, &g);
@@ -163,11 +163,11 @@ pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Re
     };
     let (mut lo, mut hi) = (1e-4, 1.5);
     if ratio(hi) < target {
-        return Err(format!(
+        return Err(crate::SimError::Gait(format!(
             "A/λ = {target} is beyond what {} segments reach with a serpenoid gait (max {:.3})",
             body.segments(),
             ratio(hi)
-        ));
+        )));
     }
     for _ in 0..60 {
         let mid = 0.5 * (lo + hi);

@@ -95,17 +95,19 @@ pub struct Bed {
 }
 
 /// Prepares a bed; `progress` is told the simulated time as it goes.
-pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, String> {
+pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, crate::DemError> {
     let m = &spec.medium;
     let d = m.diameter_m;
     if spec.floor[0] < 8.0 * d || spec.floor[1] < 8.0 * d || spec.depth < 8.0 * d {
-        return Err(format!(
-            "a bed of {:.0}×{:.0} mm, {:.0} mm deep is too small for {} grains (at least 8 diameters each way)",
-            1e3 * spec.floor[0],
-            1e3 * spec.floor[1],
-            1e3 * spec.depth,
-            m.name
-        ));
+        return Err(crate::DemError::Bed {
+            message: format!(
+                "a bed of {:.0}×{:.0} mm, {:.0} mm deep is too small for {} grains (at least 8 diameters each way)",
+                1e3 * spec.floor[0],
+                1e3 * spec.floor[1],
+                1e3 * spec.depth,
+                m.name
+            ),
+        });
     }
     if let Some(w) = m.dt_warning(spec.dt) {
         tracing::warn!("{w}");
@@ -162,7 +164,7 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, Str
 
 /// Steps until the grains' mean speed is below [`REST_SPEED`] (checked every 100 steps after at
 /// least 0.02 s), or fails after 3 s of simulated time.
-pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), String> {
+pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), crate::DemError> {
     let start = e.time();
     loop {
         e.run(100);
@@ -171,7 +173,9 @@ pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), Strin
             return Ok(());
         }
         if e.time() - start > 3.0 {
-            return Err(format!("the bed did not settle in 3 s of simulated time (mean grain speed {:.4} m/s)", mean_speed(&e.particles)));
+            return Err(crate::DemError::Bed {
+                message: format!("the bed did not settle in 3 s of simulated time (mean grain speed {:.4} m/s)", mean_speed(&e.particles)),
+            });
         }
     }
 }
@@ -239,7 +243,7 @@ mod tests {
         assert!(mean_speed(&bed.engine.particles) < REST_SPEED);
         let again = prepare(&spec, &mut |_| {}).unwrap();
         assert_eq!(again.engine.particles, bed.engine.particles);
-        let err = prepare(&BedSpec { floor: [0.02, 0.05], ..spec }, &mut |_| {}).err().unwrap();
+        let err = prepare(&BedSpec { floor: [0.02, 0.05], ..spec }, &mut |_| {}).err().unwrap().to_string();
         assert!(err.contains("too small"), "{err}");
     }
 

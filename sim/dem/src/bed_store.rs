@@ -3,6 +3,7 @@
 
 use crate::bed::{self, BedSpec};
 use crate::checkpoint;
+use crate::DemError;
 use sandswim_core::atomic_file::write_bytes_atomic;
 use sandswim_core::Progress;
 use serde::{Deserialize, Serialize};
@@ -29,23 +30,23 @@ fn describe(spec: &BedSpec) -> String {
 }
 
 /// The bed `name` prepared by `spec`, from the folder `beds` when it is there already.
-pub fn bed(beds: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
+pub fn bed(beds: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, DemError> {
     let dir = beds;
     // A bed that failed in this process fails again the same way (the engine is deterministic):
     // say so at once instead of preparing it again.
     static FAILED: std::sync::Mutex<Vec<(PathBuf, String, String)>> = std::sync::Mutex::new(Vec::new());
     let (at, what) = (dir.join(name), describe(spec));
     if let Some(f) = FAILED.lock().unwrap_or_else(|e| e.into_inner()).iter().find(|f| f.0 == at && f.1 == what) {
-        return Err(f.2.clone());
+        return Err(DemError::StoredBed { name: name.to_string(), message: f.2.clone() });
     }
     let made = prepared(dir, name, spec, progress);
     if let Err(e) = &made {
-        FAILED.lock().unwrap_or_else(|e| e.into_inner()).push((at, what, e.clone()));
+        FAILED.lock().unwrap_or_else(|e| e.into_inner()).push((at, what, e.to_string()));
     }
     made
 }
 
-fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, String> {
+fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, DemError> {
     let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
     if let Ok(text) = std::fs::read_to_string(&info_path) {
         if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
@@ -64,7 +65,7 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
             progress(&format!("preparing the {name} bed: {:.2} s simulated", t));
         }
     })
-    .map_err(|e| format!("bed {name}: {e}"))?;
+    .map_err(|e| DemError::StoredBed { name: name.to_string(), message: e.to_string() })?;
     checkpoint::save(&b.engine, &ck)?;
     let info = BedInfo {
         name: name.into(),
@@ -77,6 +78,6 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
         wall_s: started.elapsed().as_secs_f64(),
         checkpoint: ck,
     };
-    write_bytes_atomic(&info_path, serde_json::to_string_pretty(&info).unwrap().as_bytes()).map_err(|e| e.to_string())?;
+    write_bytes_atomic(&info_path, serde_json::to_string_pretty(&info).unwrap().as_bytes())?;
     Ok(info)
 }

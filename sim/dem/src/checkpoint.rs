@@ -14,6 +14,7 @@ use super::contact::{ContactLaw, Tangential};
 use super::engine::{Engine, Particles, Window};
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
+use crate::error::DemError;
 use std::path::Path;
 
 const MAGIC: &[u8; 8] = b"SSDEMCK6";
@@ -66,50 +67,50 @@ struct In<'a> {
 }
 
 impl<'a> In<'a> {
-    fn take(&mut self, n: usize) -> Result<&'a [u8], String> {
+    fn take(&mut self, n: usize) -> Result<&'a [u8], DemError> {
         if self.at + n > self.data.len() {
-            return Err(format!("{}: checkpoint truncated at byte {} (expected {} more bytes)", self.path.display(), self.at, n));
+            return Err(DemError::checkpoint(self.path, format!("checkpoint truncated at byte {} (expected {} more bytes)", self.at, n)));
         }
         let s = &self.data[self.at..self.at + n];
         self.at += n;
         Ok(s)
     }
-    fn f(&mut self) -> Result<f64, String> {
+    fn f(&mut self) -> Result<f64, DemError> {
         Ok(f64::from_le_bytes(self.take(8)?.try_into().unwrap()))
     }
-    fn u(&mut self) -> Result<u64, String> {
+    fn u(&mut self) -> Result<u64, DemError> {
         Ok(u64::from_le_bytes(self.take(8)?.try_into().unwrap()))
     }
-    fn len(&mut self) -> Result<usize, String> {
+    fn len(&mut self) -> Result<usize, DemError> {
         let n = self.u()? as usize;
         if n > self.data.len() {
-            return Err(format!("{}: corrupt checkpoint (a count of {n} at byte {})", self.path.display(), self.at - 8));
+            return Err(DemError::checkpoint(self.path, format!("corrupt checkpoint (a count of {n} at byte {})", self.at - 8)));
         }
         Ok(n)
     }
-    fn v3s(&mut self) -> Result<Vec<[f64; 3]>, String> {
+    fn v3s(&mut self) -> Result<Vec<[f64; 3]>, DemError> {
         let n = self.len()?;
         (0..n).map(|_| Ok([self.f()?, self.f()?, self.f()?])).collect()
     }
-    fn v3(&mut self) -> Result<[f64; 3], String> {
+    fn v3(&mut self) -> Result<[f64; 3], DemError> {
         Ok([self.f()?, self.f()?, self.f()?])
     }
-    fn fs(&mut self) -> Result<Vec<f64>, String> {
+    fn fs(&mut self) -> Result<Vec<f64>, DemError> {
         let n = self.len()?;
         (0..n).map(|_| self.f()).collect()
     }
-    fn s(&mut self) -> Result<String, String> {
+    fn s(&mut self) -> Result<String, DemError> {
         let n = self.len()?;
         String::from_utf8(self.take(n)?.to_vec())
-            .map_err(|_| format!("{}: corrupt checkpoint (a name that is not UTF-8)", self.path.display()))
+            .map_err(|_| DemError::checkpoint(self.path, "corrupt checkpoint (a name that is not UTF-8)"))
     }
     /// A law; `chosen` when the checkpoint records the tangential law (springs before).
-    fn law(&mut self, chosen: bool) -> Result<ContactLaw, String> {
+    fn law(&mut self, chosen: bool) -> Result<ContactLaw, DemError> {
         let (k, g_n, mu) = (self.f()?, self.f()?, self.f()?);
         let tangential = match if chosen { self.u()? } else { 0 } {
             0 => Tangential::Spring,
             1 => Tangential::Coulomb,
-            t => return Err(format!("{}: corrupt checkpoint (tangential law {t}, expected 0 or 1)", self.path.display())),
+            t => return Err(DemError::checkpoint(self.path, format!("corrupt checkpoint (tangential law {t}, expected 0 or 1)"))),
         };
         Ok(ContactLaw { k, g_n, mu, tangential })
     }
@@ -147,8 +148,8 @@ fn put_solid(o: &mut Out, s: &Solid) {
     }
 }
 
-fn get_solid(i: &mut In) -> Result<Solid, String> {
-    let bad = |what: &str, path: &Path| format!("{}: corrupt checkpoint (unknown {what} kind)", path.display());
+fn get_solid(i: &mut In) -> Result<Solid, DemError> {
+    let bad = |what: &str, path: &Path| DemError::checkpoint(path, format!("corrupt checkpoint (unknown {what} kind)"));
     Ok(match i.u()? {
         0 => Solid::Sphere { radius: i.f()? },
         1 => {
@@ -158,7 +159,7 @@ fn get_solid(i: &mut In) -> Result<Solid, String> {
                 1 => Section::Circle { radius: i.f()? },
                 2 => {
                     let n = i.len()?;
-                    Section::Polygon { vertices: (0..n).map(|_| Ok([i.f()?, i.f()?])).collect::<Result<_, String>>()? }
+                    Section::Polygon { vertices: (0..n).map(|_| Ok([i.f()?, i.f()?])).collect::<Result<_, DemError>>()? }
                 }
                 _ => return Err(bad("section", i.path)),
             };
@@ -231,28 +232,27 @@ pub fn encode(e: &Engine) -> Vec<u8> {
 }
 
 /// An engine from checkpoint bytes (`path` names the file in errors).
-pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
+pub fn decode(data: &[u8], path: &Path) -> Result<Engine, DemError> {
     let v2 = data.len() >= 8 && &data[..8] == MAGIC_2;
     let v3 = data.len() >= 8 && &data[..8] == MAGIC_3;
     let v4 = data.len() >= 8 && &data[..8] == MAGIC_4;
     let v5 = data.len() >= 8 && &data[..8] == MAGIC_5;
     if data.len() < 8 || (&data[..8] != MAGIC && !v2 && !v3 && !v4 && !v5) {
-        return Err(format!(
-            "{}: not a sandswim DEM checkpoint (expected it to start with {:?})",
-            path.display(),
-            std::str::from_utf8(MAGIC).unwrap()
+        return Err(DemError::checkpoint(
+            path,
+            format!("not a sandswim DEM checkpoint (expected it to start with {:?})", std::str::from_utf8(MAGIC).unwrap()),
         ));
     }
     let mut i = In { data, at: 8, path };
     let (pos, vel, omega, radius, mass) = (i.v3s()?, i.v3s()?, i.v3s()?, i.fs()?, i.fs()?);
     let n = i.len()?;
-    let id = (0..n).map(|_| Ok(i.u()? as u32)).collect::<Result<Vec<_>, String>>()?;
+    let id = (0..n).map(|_| Ok(i.u()? as u32)).collect::<Result<Vec<_>, DemError>>()?;
     let (force, torque, built_at, pair_springs) = (i.v3s()?, i.v3s()?, i.v3s()?, i.v3s()?);
     let n_surface = i.len()?;
-    let surface_springs = (0..n_surface).map(|_| Ok((i.u()?, i.v3()?))).collect::<Result<Vec<_>, String>>()?;
+    let surface_springs = (0..n_surface).map(|_| Ok((i.u()?, i.v3()?))).collect::<Result<Vec<_>, DemError>>()?;
     let count = pos.len();
     if [vel.len(), omega.len(), radius.len(), mass.len(), id.len(), force.len(), torque.len(), built_at.len()].iter().any(|&l| l != count) {
-        return Err(format!("{}: corrupt checkpoint (particle arrays of different lengths)", path.display()));
+        return Err(DemError::checkpoint(path, "corrupt checkpoint (particle arrays of different lengths)"));
     }
     let chosen = !(v2 || v3 || v4 || v5);
     let (law, wall_law) = (i.law(chosen)?, i.law(chosen)?);
@@ -269,7 +269,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
         let motion = match i.u()? {
             0 => Motion::Prescribed,
             1 => Motion::Free { mass: i.f()?, inertia: i.v3()?, rotate: i.u()? != 0 },
-            _ => return Err(format!("{}: corrupt checkpoint (unknown motion kind)", path.display())),
+            _ => return Err(DemError::checkpoint(path, "corrupt checkpoint (unknown motion kind)")),
         };
         intruders.push(Intruder { name, solid, pos, rot: [r0, r1, r2], vel, omega, motion, law, force, torque, force_ends });
     }
@@ -280,7 +280,7 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
             0 => None,
             1 => Some(Window::boxed(i.v3()?, i.v3()?)),
             2 => Some(Window { lo: i.v3()?, hi: i.v3()?, around: Some(i.f()?) }),
-            _ => return Err(format!("{}: corrupt checkpoint (unknown window flag)", path.display())),
+            _ => return Err(DemError::checkpoint(path, "corrupt checkpoint (unknown window flag)")),
         }
     };
     let order = if v2 || v3 || v4 {
@@ -289,11 +289,11 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
         match i.u()? {
             0 => CellOrder::Layers,
             1 => CellOrder::Slabs,
-            _ => return Err(format!("{}: corrupt checkpoint (unknown cell order)", path.display())),
+            _ => return Err(DemError::checkpoint(path, "corrupt checkpoint (unknown cell order)")),
         }
     };
     if i.at != data.len() {
-        return Err(format!("{}: corrupt checkpoint ({} bytes after the end)", path.display(), data.len() - i.at));
+        return Err(DemError::checkpoint(path, format!("corrupt checkpoint ({} bytes after the end)", data.len() - i.at)));
     }
     let particles = Particles { pos, vel, omega, radius, mass, id };
     let mut e = Engine::unforced(particles, law, wall_law, size, dt);
@@ -305,11 +305,9 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
     e.set_cell_order_unlisted(order);
     e.rebuild_lists_at(&built_at);
     if pair_springs.len() != e.pair_springs.len() {
-        return Err(format!(
-            "{}: corrupt checkpoint ({} contact springs for {} listed pairs)",
-            path.display(),
-            pair_springs.len(),
-            e.pair_springs.len()
+        return Err(DemError::checkpoint(
+            path,
+            format!("corrupt checkpoint ({} contact springs for {} listed pairs)", pair_springs.len(), e.pair_springs.len()),
         ));
     }
     e.pair_springs = pair_springs;
@@ -319,19 +317,19 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, String> {
 }
 
 /// Writes a checkpoint atomically (a temporary file in the same folder, then renamed).
-pub fn save(e: &Engine, path: &Path) -> Result<(), String> {
-    sandswim_core::atomic_file::write_bytes_atomic(path, &encode(e)).map_err(|err| err.to_string())
+pub fn save(e: &Engine, path: &Path) -> Result<(), DemError> {
+    Ok(sandswim_core::atomic_file::write_bytes_atomic(path, &encode(e))?)
 }
 
-pub fn load(path: &Path) -> Result<Engine, String> {
-    let data = std::fs::read(path).map_err(|err| format!("{}: {err}", path.display()))?;
+pub fn load(path: &Path) -> Result<Engine, DemError> {
+    let data = std::fs::read(path).map_err(|err| DemError::io(path, err))?;
     decode(&data, path)
 }
 
 /// Runs `engine` until `steps` steps in all, checkpointing to `path` every `every` steps (and at
 /// the end); `each` sees the engine after every step (records, progress) and may stop the run by
 /// returning false — as a kill would, after the last checkpoint.
-pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut each: impl FnMut(&Engine) -> bool) -> Result<bool, String> {
+pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut each: impl FnMut(&Engine) -> bool) -> Result<bool, DemError> {
     while engine.steps < steps {
         engine.step();
         if !each(engine) {
@@ -435,9 +433,9 @@ mod tests {
     fn damaged_files_are_refused_with_their_name() {
         let bytes = encode(&engine());
         let p = Path::new("run/bed.ck");
-        let err = decode(&bytes[..bytes.len() / 2], p).err().unwrap();
+        let err = decode(&bytes[..bytes.len() / 2], p).err().unwrap().to_string();
         assert!(err.contains("run/bed.ck") && err.contains("truncated"), "{err}");
-        let err = decode(b"not a checkpoint", p).err().unwrap();
+        let err = decode(b"not a checkpoint", p).err().unwrap().to_string();
         assert!(err.contains("not a sandswim DEM checkpoint"), "{err}");
     }
 }

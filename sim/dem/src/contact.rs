@@ -50,8 +50,8 @@ impl Tangential {
     }
 
     /// The law of a name, or an error listing the names.
-    pub fn parse(name: &str) -> Result<Tangential, String> {
-        Tangential::ALL.into_iter().find(|t| t.name() == name).ok_or_else(|| format!("`{name}`: expected \"spring\" or \"coulomb\""))
+    pub fn parse(name: &str) -> Result<Tangential, crate::DemError> {
+        Tangential::ALL.into_iter().find(|t| t.name() == name).ok_or_else(|| crate::DemError::UnknownFriction(name.to_string()))
     }
 
     /// What beds, drags and files made with this law add to their names: nothing for the

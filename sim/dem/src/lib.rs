@@ -19,6 +19,7 @@ mod cells;
 pub mod checkpoint;
 pub mod contact;
 pub mod engine;
+pub mod error;
 pub mod intruder;
 pub mod media;
 pub mod neighbour_list;
@@ -28,3 +29,5 @@ mod team;
 #[cfg(test)]
 mod test_random;
 pub mod vec3;
+
+pub use error::DemError;

@@ -58,34 +58,38 @@ impl Medium {
 
     /// A medium from TOML text (keys as in the module's example; `source` names the file in
     /// errors). Without `base`, every key is required.
-    pub fn from_toml(text: &str, source: &str) -> Result<Medium, String> {
-        let table: toml::Table = text.parse().map_err(|e| format!("{source}: not valid TOML: {e}"))?;
+    pub fn from_toml(text: &str, source: &str) -> Result<Medium, crate::DemError> {
+        let table: toml::Table = text.parse().map_err(|e| crate::DemError::medium(source, format!("not valid TOML: {e}")))?;
         const KEYS: [&str; 9] = ["name", "base", "diameter_mm", "density_g_cm3", "k", "g_n", "mu_pp", "mu_pb", "friction"];
         if let Some(k) = table.keys().find(|k| !KEYS.contains(&k.as_str())) {
-            return Err(format!("{source}: unknown key `{k}` (expected one of {})", KEYS.join(", ")));
+            return Err(crate::DemError::medium(source, format!("unknown key `{k}` (expected one of {})", KEYS.join(", "))));
         }
-        let number = |key: &str| -> Result<Option<f64>, String> {
+        let number = |key: &str| -> Result<Option<f64>, crate::DemError> {
             match table.get(key) {
                 None => Ok(None),
                 Some(v) => match v.as_float().or_else(|| v.as_integer().map(|i| i as f64)) {
                     Some(x) if x.is_finite() && x > 0.0 => Ok(Some(x)),
-                    _ => Err(format!("{source}: key `{key}`: expected a positive number, found `{v}`")),
+                    _ => Err(crate::DemError::medium(source, format!("key `{key}`: expected a positive number, found `{v}`"))),
                 },
             }
         };
         let name = match table.get("name") {
-            Some(v) => v.as_str().ok_or_else(|| format!("{source}: key `name`: expected a string"))?.to_string(),
-            None => return Err(format!("{source}: key `name`: missing")),
+            Some(v) => v.as_str().ok_or_else(|| crate::DemError::medium(source, "key `name`: expected a string"))?.to_string(),
+            None => return Err(crate::DemError::medium(source, "key `name`: missing")),
         };
         let base = match table.get("base") {
             None => None,
             Some(v) => {
-                let b = v.as_str().ok_or_else(|| format!("{source}: key `base`: expected a string"))?;
-                Some(Medium::by_name(b).ok_or_else(|| format!("{source}: key `base`: `{b}` is not a preset (glass-3mm, plastic-6mm)"))?)
+                let b = v.as_str().ok_or_else(|| crate::DemError::medium(source, "key `base`: expected a string"))?;
+                Some(Medium::by_name(b).ok_or_else(|| {
+                    crate::DemError::medium(source, format!("key `base`: `{b}` is not a preset (glass-3mm, plastic-6mm)"))
+                })?)
             }
         };
-        let need = |key: &str, from_base: Option<f64>| -> Result<f64, String> {
-            number(key)?.or(from_base).ok_or_else(|| format!("{source}: key `{key}`: missing (and no `base` to take it from)"))
+        let need = |key: &str, from_base: Option<f64>| -> Result<f64, crate::DemError> {
+            number(key)?
+                .or(from_base)
+                .ok_or_else(|| crate::DemError::medium(source, format!("key `{key}`: missing (and no `base` to take it from)")))
         };
         let b = base.as_ref();
         // In the order of the module's example, so the first key missing is the one named.
@@ -95,9 +99,8 @@ impl Medium {
         let (mu_pp, mu_pb) = (need("mu_pp", b.map(|m| m.particle_particle.mu))?, need("mu_pb", b.map(|m| m.particle_body.mu))?);
         let tangential = match table.get("friction") {
             None => b.map(|m| m.particle_particle.tangential).unwrap_or_default(),
-            Some(v) => {
-                Tangential::parse(v.as_str().unwrap_or_default()).map_err(|e| format!("{source}: key `friction`: found `{v}`: {e}"))?
-            }
+            Some(v) => Tangential::parse(v.as_str().unwrap_or_default())
+                .map_err(|e| crate::DemError::medium(source, format!("key `friction`: found `{v}`: {e}")))?,
         };
         Ok(Medium {
             name,
@@ -109,8 +112,8 @@ impl Medium {
     }
 
     /// A medium from a TOML file (see [`Medium::from_toml`]).
-    pub fn load(path: &std::path::Path) -> Result<Medium, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<Medium, crate::DemError> {
+        let text = std::fs::read_to_string(path).map_err(|e| crate::DemError::io(path, e))?;
         Medium::from_toml(&text, &path.display().to_string())
     }
 
@@ -200,20 +203,20 @@ mod tests {
         assert!((p.diameter_m - plastic.diameter_m).abs() < 1e-15 && (p.density_kg_m3 - plastic.density_kg_m3).abs() < 1e-9);
         assert_eq!((p.particle_particle, p.particle_body), (plastic.particle_particle, plastic.particle_body));
         // Errors name the file and the key.
-        let e = Medium::from_toml("name = \"x\"\ndiameter_mm = 3\n", "x.toml").unwrap_err();
+        let e = Medium::from_toml("name = \"x\"\ndiameter_mm = 3\n", "x.toml").unwrap_err().to_string();
         assert!(e.contains("x.toml") && e.contains("density_g_cm3") && e.contains("missing"), "{e}");
-        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nmu_pp = -1\n", "x.toml").unwrap_err();
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nmu_pp = -1\n", "x.toml").unwrap_err().to_string();
         assert!(e.contains("mu_pp") && e.contains("positive"), "{e}");
-        let e = Medium::from_toml("name = \"x\"\nbase = \"sand\"\n", "x.toml").unwrap_err();
+        let e = Medium::from_toml("name = \"x\"\nbase = \"sand\"\n", "x.toml").unwrap_err().to_string();
         assert!(e.contains("`sand` is not a preset"), "{e}");
-        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfrictions = 1\n", "x.toml").unwrap_err();
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfrictions = 1\n", "x.toml").unwrap_err().to_string();
         assert!(e.contains("unknown key `frictions`"), "{e}");
         // The tangential law: springs by default, Coulomb's on both laws when asked, else refused.
         assert_eq!(rough.particle_particle.tangential, Tangential::Spring);
         let c = Medium::from_toml("name = \"c\"\nbase = \"glass-3mm\"\nfriction = \"coulomb\"\n", "c.toml").unwrap();
         assert_eq!((c.particle_particle.tangential, c.particle_body.tangential), (Tangential::Coulomb, Tangential::Coulomb));
         assert_eq!(ContactLaw { tangential: Tangential::Spring, ..c.particle_particle }, glass.particle_particle);
-        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfriction = \"sticky\"\n", "x.toml").unwrap_err();
+        let e = Medium::from_toml("name = \"x\"\nbase = \"glass-3mm\"\nfriction = \"sticky\"\n", "x.toml").unwrap_err().to_string();
         assert!(e.contains("x.toml") && e.contains("`friction`") && e.contains("coulomb"), "{e}");
     }
 }

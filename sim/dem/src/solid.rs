@@ -186,16 +186,16 @@ impl Solid {
     /// the base is `mean_length + height / (2 tan α)` long, the top `mean_length − height / (2 tan α)`.
     /// α < 90° leans the leading face back over the base (a ramp); α > 90° overhangs it.
     /// The section is centred on its bounding box.
-    pub fn wedge(alpha: f64, height: f64, width: f64, mean_length: f64) -> Result<Solid, String> {
+    pub fn wedge(alpha: f64, height: f64, width: f64, mean_length: f64) -> Result<Solid, crate::DemError> {
         let shift = height / (2.0 * alpha.tan());
         let (base, top) = (mean_length + shift, mean_length - shift);
         if !(alpha > 0.0 && alpha < std::f64::consts::PI) || base <= 0.0 || top <= 0.0 {
-            return Err(format!(
+            return Err(crate::DemError::Shape(format!(
                 "a wedge of angle {:.0}° needs a mean length above {:.1} mm (got {:.1} mm)",
                 alpha.to_degrees(),
                 1e3 * shift.abs(),
                 1e3 * mean_length
-            ));
+            )));
         }
         // Trailing face at x = 0; the leading corners at x = base (bottom) and x = top (top).
         let pts = [[0.0, 0.0], [base, 0.0], [top, height], [0.0, height]];

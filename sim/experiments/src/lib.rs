@@ -3,5 +3,8 @@
 //! RFT force laws ([`rft_calibration`], `sandswim sim calibrate-rft`). They sit above
 //! `sandswim-dem` and `sandswim-sim`; nothing below them knows of them.
 
+pub mod error;
 pub mod rft_calibration;
 pub mod validation;
+
+pub use error::ExperimentError;

@@ -40,9 +40,8 @@ pub struct Setup {
     pub speed: f64,
 }
 
-pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, String> {
-    let medium = Medium::by_name(medium_name)
-        .ok_or_else(|| format!("unknown medium {medium_name:?} (calibrate-rft knows glass-3mm and plastic-6mm)"))?;
+pub fn setup(medium_name: &str, quick: bool) -> Result<Setup, crate::ExperimentError> {
+    let medium = Medium::by_name(medium_name).ok_or_else(|| crate::ExperimentError::UnknownMedium(medium_name.to_string()))?;
     let angles_deg = if quick { vec![0.0, 45.0, 90.0] } else { vec![0.0, 22.5, 45.0, 67.5, 90.0] };
     let s = match (medium_name, quick) {
         ("glass-3mm", false) => Setup {
@@ -123,7 +122,7 @@ pub struct Calibration {
     pub wall_s: f64,
 }
 
-pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Progress) -> Result<Calibration, String> {
+pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Progress) -> Result<Calibration, crate::ExperimentError> {
     let m = &setup.medium;
     let dt = m.default_dt();
     let spec = BedSpec::new(m.clone(), setup.floor, setup.bed_depth, setup.packing, dt, 2009);

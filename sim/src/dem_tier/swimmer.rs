@@ -81,11 +81,12 @@ pub enum Taper {
 }
 
 impl Taper {
-    pub fn parse(name: &str) -> Result<Taper, String> {
+    /// The taper named `name` (`smooth` or `stepped`).
+    pub fn parse(name: &str) -> Option<Taper> {
         match name {
-            "smooth" => Ok(Taper::Smooth),
-            "stepped" => Ok(Taper::Stepped),
-            other => Err(format!("expected \"smooth\" or \"stepped\", found \"{other}\"")),
+            "smooth" => Some(Taper::Smooth),
+            "stepped" => Some(Taper::Stepped),
+            _ => None,
         }
     }
 }
@@ -106,13 +107,13 @@ pub enum SwimWindow {
 
 impl SwimWindow {
     /// The window of a scene's `[dem] window` value.
-    pub fn parse(value: &toml::Value) -> Result<SwimWindow, String> {
+    pub fn parse(value: &toml::Value) -> Option<SwimWindow> {
         match value {
-            toml::Value::Boolean(false) => Ok(SwimWindow::Whole),
-            toml::Value::Boolean(true) => Ok(SwimWindow::Around),
-            toml::Value::String(s) if s == "around" => Ok(SwimWindow::Around),
-            toml::Value::String(s) if s == "along" => Ok(SwimWindow::Along),
-            other => Err(format!("expected \"around\", \"along\", true or false, found {other}")),
+            toml::Value::Boolean(false) => Some(SwimWindow::Whole),
+            toml::Value::Boolean(true) => Some(SwimWindow::Around),
+            toml::Value::String(s) if s == "around" => Some(SwimWindow::Around),
+            toml::Value::String(s) if s == "along" => Some(SwimWindow::Along),
+            _ => None,
         }
     }
 }
@@ -272,7 +273,7 @@ pub fn predicted_travel_turn(
     gait: &Gait,
     law: &crate::rft::force_law::ForceLaw,
     options: crate::rft::swimmer::RftOptions,
-) -> Result<f64, String> {
+) -> Result<f64, crate::SimError> {
     let rft = crate::rft::swimmer::swim(body, gait, law, options, 1, body.segments() + 40)?;
     let (a, b) = (rft.centre_per_cycle[0], rft.centre_per_cycle[1]);
     let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
@@ -283,7 +284,13 @@ pub fn predicted_travel_turn(
 }
 
 /// Swims the body in a bed of `setup`'s medium; beds are kept (and reused) under `cache`.
-pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mut sandswim_core::Progress) -> Result<DemSwim, String> {
+pub fn swim(
+    body: &Body,
+    gait: &Gait,
+    setup: &Setup,
+    cache: &Path,
+    progress: &mut sandswim_core::Progress,
+) -> Result<DemSwim, crate::SimError> {
     let started = std::time::Instant::now();
     let m = &setup.medium;
     let dt = setup.dt.unwrap_or_else(|| m.step_dividing(setup.record_every_s));
@@ -386,7 +393,11 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     e.dt = dt;
     let z = bed.surface_z - setup.depth;
     if z - height / 2.0 < 3.0 * m.diameter_m {
-        return Err(format!("the body at {:.0} mm deep would touch the floor of the {:.0} mm bed", 1e3 * setup.depth, 1e3 * bed.surface_z));
+        return Err(crate::SimError::tier(format!(
+            "the body at {:.0} mm deep would touch the floor of the {:.0} mm bed",
+            1e3 * setup.depth,
+            1e3 * bed.surface_z
+        )));
     }
 
     // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
@@ -618,17 +629,17 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
         if step % 1000 == 0 {
             let front = e.intruders.iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
             if front > floor[0] - 0.5 * setup.margin {
-                return Err(format!(
+                return Err(crate::SimError::tier(format!(
                     "the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave \
                     speed the bed allowed for; raise travel_allowance)",
                     1e3 * floor[0],
                     t,
                     setup.travel_allowance
-                ));
+                )));
             }
         }
         if !com_w[0].is_finite() || !phi.is_finite() {
-            return Err(format!("the body's motion diverged at t = {t:.4} s"));
+            return Err(crate::SimError::tier(format!("the body's motion diverged at t = {t:.4} s")));
         }
     }
     if crushed_on.iter().any(|&c| c > 0) {
@@ -638,7 +649,7 @@ pub fn swim(body: &Body, gait: &Gait, setup: &Setup, cache: &Path, progress: &mu
     frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
     let whole = centre_per_cycle.len() - 1;
     if whole == 0 {
-        return Err(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles));
+        return Err(crate::SimError::tier(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles)));
     }
     let (v, v_run) = cycle_speeds(&centre_per_cycle, period);
     let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);

@@ -40,25 +40,25 @@ impl ForceLaw {
     /// by symmetry no force across an element moving along itself (perp(0°) = 0) nor along one
     /// moving across itself (par(90°) = 0) — which also keeps the force continuous in the
     /// velocity's direction.
-    pub fn validate(&self, source: &str) -> Result<(), String> {
+    pub fn validate(&self, source: &str) -> Result<(), crate::SimError> {
         let n = self.psi_deg.len();
         if n < 2 || self.perp_n_per_m.len() != n || self.par_n_per_m.len() != n {
-            return Err(format!("{source}: psi_deg, perp_n_per_m and par_n_per_m need the same length (at least 2)"));
+            return Err(law_error(source, "psi_deg, perp_n_per_m and par_n_per_m need the same length (at least 2)"));
         }
         if self.psi_deg[0] != 0.0 || self.psi_deg[n - 1] != 90.0 || self.psi_deg.windows(2).any(|w| w[1] <= w[0]) {
-            return Err(format!("{source}: psi_deg must rise from 0 to 90"));
+            return Err(law_error(source, "psi_deg must rise from 0 to 90"));
         }
         if self.perp_n_per_m.iter().chain(&self.par_n_per_m).any(|f| !f.is_finite() || *f < 0.0) {
-            return Err(format!("{source}: forces must be finite and not negative"));
+            return Err(law_error(source, "forces must be finite and not negative"));
         }
         if self.perp_n_per_m[0] != 0.0 || self.par_n_per_m[n - 1] != 0.0 {
-            return Err(format!("{source}: perp_n_per_m must start at 0 (ψ = 0°) and par_n_per_m end at 0 (ψ = 90°)"));
+            return Err(law_error(source, "perp_n_per_m must start at 0 (ψ = 0°) and par_n_per_m end at 0 (ψ = 90°)"));
         }
         Ok(())
     }
 
-    pub fn from_toml(text: &str, source: &str) -> Result<ForceLaw, String> {
-        let law: ForceLaw = toml::from_str(text).map_err(|e| format!("{source}: {e}"))?;
+    pub fn from_toml(text: &str, source: &str) -> Result<ForceLaw, crate::SimError> {
+        let law: ForceLaw = toml::from_str(text).map_err(|e| law_error(source, &e.to_string()))?;
         law.validate(source)?;
         Ok(law)
     }
@@ -234,6 +234,10 @@ fn angle_of(y: f64, x: f64) -> f64 {
     }
 }
 
+fn law_error(source: &str, message: &str) -> crate::SimError {
+    crate::SimError::ForceLaw { file: source.to_string(), message: message.to_string() }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -332,9 +336,9 @@ mod tests {
         let text = toml::to_string(&l).unwrap();
         assert_eq!(ForceLaw::from_toml(&text, "x.toml").unwrap(), l);
         let bad = text.replace("psi_deg = [0.0, 45.0, 90.0]", "psi_deg = [0.0, 45.0, 80.0]");
-        let err = ForceLaw::from_toml(&bad, "x.toml").err().unwrap();
+        let err = ForceLaw::from_toml(&bad, "x.toml").err().unwrap().to_string();
         assert!(err.contains("x.toml") && err.contains("0 to 90"), "{err}");
         let asymmetric = ForceLaw { perp_n_per_m: vec![1.0, 40.0, 60.0], ..l };
-        assert!(asymmetric.validate("y").err().unwrap().contains("perp_n_per_m must start at 0"));
+        assert!(asymmetric.validate("y").err().unwrap().to_string().contains("perp_n_per_m must start at 0"));
     }
 }

@@ -290,15 +290,22 @@ fn wavelength_with(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>) -> f6
 }
 
 /// Swims `cycles` whole cycles with the balance solved at `per_cycle` instants per cycle.
-pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycles: usize, per_cycle: usize) -> Result<RftSwim, String> {
+pub fn swim(
+    body: &Body,
+    gait: &Gait,
+    law: &ForceLaw,
+    options: RftOptions,
+    cycles: usize,
+    per_cycle: usize,
+) -> Result<RftSwim, crate::SimError> {
     let head_drag_n = match (options.flat_head, law.head_drag_n) {
         (false, _) => 0.0,
         (true, Some(h)) => h,
         (true, None) => {
-            return Err(format!(
+            return Err(crate::SimError::tier(format!(
                 "a flat head needs the law's head_drag_n (the end face's drag), which the {} law ({}) has not: recalibrate it",
                 law.medium, law.source
-            ))
+            )))
         }
     };
     let f = gait.frequency_hz();
@@ -351,7 +358,9 @@ pub fn swim(body: &Body, gait: &Gait, law: &ForceLaw, options: RftOptions, cycle
     }
     times.extend((0..n).map(|k| k as f64 * dt));
     if worst > 1e-6 * force_scale.max(1e-12) {
-        return Err(format!("RFT: the force balance did not converge (residual {worst:.3e} N against the body's {force_scale:.3e} N)"));
+        return Err(crate::SimError::tier(format!(
+            "RFT: the force balance did not converge (residual {worst:.3e} N against the body's {force_scale:.3e} N)"
+        )));
     }
     // The centre of mass in the shape frame over the cycle.
     let m_total: f64 = body.segment_mass_g.iter().sum();
@@ -418,7 +427,7 @@ pub fn place(
     heading_rad: f64,
     start: [f64; 2],
     times: &[f64],
-) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), String> {
+) -> Result<(Vec<crate::kinematic::Pose>, RftSwim), crate::SimError> {
     let period = 1.0 / gait.frequency_hz();
     let end = times.iter().cloned().fold(0.0, f64::max);
     let cycles = ((end / period).ceil() as usize).max(1);
@@ -582,7 +591,7 @@ mod tests {
         let mut l = law(3.0);
         let g = gait(0.2);
         let plain = swim(&body, &g, &l, RftOptions::default(), 1, 70).unwrap().wave_efficiency;
-        let err = swim(&body, &g, &l, RftOptions { flat_head: true, limbs: false }, 1, 70).unwrap_err();
+        let err = swim(&body, &g, &l, RftOptions { flat_head: true, limbs: false }, 1, 70).unwrap_err().to_string();
         assert!(err.contains("head_drag_n"), "{err}");
         l.head_drag_n = Some(0.2);
         let flat = swim(&body, &g, &l, RftOptions { flat_head: true, limbs: false }, 1, 70).unwrap();

@@ -85,23 +85,23 @@ pub fn beds_of_tests(opts: &Options, tests: &[usize]) -> Vec<NamedBed> {
 }
 
 /// A bed kept in the suite's folder, or prepared now.
-pub fn bed(opts: &Options, (name, spec): &NamedBed, progress: &mut Progress) -> Result<BedInfo, String> {
-    sandswim_dem::bed_store::bed(&opts.beds(), name, spec, progress)
+pub fn bed(opts: &Options, (name, spec): &NamedBed, progress: &mut Progress) -> Result<BedInfo, crate::ExperimentError> {
+    Ok(sandswim_dem::bed_store::bed(&opts.beds(), name, spec, progress)?)
 }
 
-pub fn impact_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, String> {
+pub fn impact_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, crate::ExperimentError> {
     bed(opts, &impact(opts), progress)
 }
 
-pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut Progress) -> Result<BedInfo, String> {
+pub fn glass_bed(opts: &Options, packing: Packing, progress: &mut Progress) -> Result<BedInfo, crate::ExperimentError> {
     bed(opts, &glass(opts, packing), progress)
 }
 
-pub fn plastic_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, String> {
+pub fn plastic_bed(opts: &Options, progress: &mut Progress) -> Result<BedInfo, crate::ExperimentError> {
     bed(opts, &plastic(opts), progress)
 }
 
-pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let mut out = Outcome { number: 2, name: "packing fractions".into(), ..Default::default() };
     let loose = glass_bed(opts, Packing::Loose, progress)?;
     let close = glass_bed(opts, Packing::Close, progress)?;

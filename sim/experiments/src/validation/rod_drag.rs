@@ -137,7 +137,7 @@ pub fn drag(
     law: ContactLaw,
     dt: f64,
     progress: &mut Progress,
-) -> Result<Drag, String> {
+) -> Result<Drag, crate::ExperimentError> {
     let mut body = Intruder::new(name, solid, [start_x, bed.floor[1] / 2.0, bed.surface_z - depth], rot, law, Motion::Prescribed);
     body.vel = [speed, 0.0, 0.0];
     let steps = (travel / speed / dt).round() as usize;
@@ -155,7 +155,10 @@ pub fn drag(
     let out = trial::run(opts, &t, progress)?;
     let steady: Vec<&trial::Record> = out.records.iter().filter(|r| r.pos[0] - start_x >= steady_from).collect();
     if steady.len() < 4 {
-        return Err(format!("{name}: only {} records in the steady part of the drag", steady.len()));
+        return Err(crate::ExperimentError::Trial {
+            trial: name.to_string(),
+            message: format!("only {} records in the steady part of the drag", steady.len()),
+        });
     }
     let drag: Vec<f64> = steady.iter().map(|r| -r.force[0]).collect();
     let lift: Vec<f64> = steady.iter().map(|r| r.force[2]).collect();
@@ -197,7 +200,14 @@ pub fn rod_rotation(psi_deg: f64) -> vec3::M3 {
 }
 
 /// One rod drag at angle ψ and speed (m/s), at time step `dt`.
-pub fn rod_drag(opts: &Options, bed: &BedInfo, psi: f64, speed: f64, dt: f64, progress: &mut Progress) -> Result<Drag, String> {
+pub fn rod_drag(
+    opts: &Options,
+    bed: &BedInfo,
+    psi: f64,
+    speed: f64,
+    dt: f64,
+    progress: &mut Progress,
+) -> Result<Drag, crate::ExperimentError> {
     let r = rod(opts);
     // Slow drags are shorter (the same steady start, a shorter average after it).
     let slow = if opts.quick { quick_speed(0.03) } else { 0.03 };
@@ -240,7 +250,7 @@ pub fn spearman(x: &[f64], y: &[f64]) -> f64 {
     1.0 - 6.0 * d2 / (n * (n * n - 1.0))
 }
 
-pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let mut out = Outcome { number: 3, name: "rod drag".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();

@@ -25,7 +25,7 @@ pub fn speeds(opts: &Options) -> Vec<f64> {
     }
 }
 
-pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let mut out = Outcome { number: 5, name: "sphere impact".into(), ..Default::default() };
     let bed = impact_bed(opts, progress)?;
     let medium = Medium::plastic_6mm();

@@ -9,7 +9,7 @@ use super::{cells, Options, Outcome, Table};
 use sandswim_dem::bed::Packing;
 use sandswim_dem::media::Medium;
 
-pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let mut out = Outcome { number: 6, name: "time-step convergence".into(), ..Default::default() };
     let bed = glass_bed(opts, Packing::Loose, progress)?;
     let dt = Medium::glass_3mm().default_dt();

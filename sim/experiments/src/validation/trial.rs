@@ -111,7 +111,7 @@ fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
 }
 
 /// Runs (or resumes, or reads back) a trial.
-pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let dir = opts.dir.join("trials");
     let (csv, mcap, ck, partial_path) = (
         dir.join(format!("{}.csv", trial.name)),
@@ -197,10 +197,13 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
         if e.steps % trial.checkpoint_every.max(1) == 0 {
             part.step = e.steps;
             checkpoint::save(&e, &ck)?;
-            write_bytes_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes()).map_err(|e| e.to_string())?;
+            write_bytes_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes())?;
         }
         if opts.stop_after.is_some_and(|n| e.steps >= n) {
-            return Err(format!("{}: stopped at step {} (as if killed)", trial.name, e.steps));
+            return Err(crate::ExperimentError::Trial {
+                trial: trial.name.clone(),
+                message: format!("stopped at step {} (as if killed)", e.steps),
+            });
         }
         if last_report.elapsed().as_secs_f64() > 2.0 {
             last_report = std::time::Instant::now();
@@ -211,13 +214,13 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     out.steps = e.steps;
     out.wall_s += started.elapsed().as_secs_f64();
     write_records(&out, trial, &csv, &mcap)?;
-    write_bytes_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes()).map_err(|e| e.to_string())?;
+    write_bytes_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes())?;
     let _ = std::fs::remove_file(&ck);
     let _ = std::fs::remove_file(&partial_path);
     Ok(out)
 }
 
-fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), String> {
+fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), crate::ExperimentError> {
     let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
     for r in &out.records {
         let v: Vec<String> = [r.t]
@@ -232,8 +235,8 @@ fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Resul
         text.push_str(&v.join(","));
         text.push('\n');
     }
-    write_bytes_atomic(csv, text.as_bytes()).map_err(|e| e.to_string())?;
-    let err = |e: sandswim_ingest::IngestError| format!("{}: {e}", mcap.display());
+    write_bytes_atomic(csv, text.as_bytes())?;
+    let err = crate::ExperimentError::Record;
     let mut w = McapWriter::create(mcap).map_err(err)?;
     let body = w
         .add_json_channel(
@@ -268,7 +271,7 @@ fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Resul
         let j = serde_json::json!({"t_s": s.t, "id": s.id, "x_m": s.x, "y_m": s.y, "z_m": s.z, "radius_m": s.radius});
         w.write_json(grains, s.t, j.to_string().as_bytes()).map_err(err)?;
     }
-    w.finish().map_err(err)
+    Ok(w.finish()?)
 }
 
 #[cfg(test)]
@@ -319,7 +322,7 @@ mod tests {
         let bed2 = BedInfo { checkpoint: killed_dir.join("beds/b.ck"), ..bed_info };
         let trial2 = Trial { bed: bed2, ..trial };
         let killed = Options { quick: true, dir: killed_dir.clone(), stop_after: Some(700), seed: crate::validation::SEED };
-        let err = run(&killed, &trial2, &mut |_| {}).err().unwrap();
+        let err = run(&killed, &trial2, &mut |_| {}).err().unwrap().to_string();
         assert!(err.contains("stopped at step 700"), "{err}");
         assert!(
             killed_dir.join("trials/drag.ck").exists() && !killed_dir.join("trials/drag.csv").exists(),

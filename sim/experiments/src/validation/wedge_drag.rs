@@ -26,7 +26,7 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     }
 }
 
-pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, String> {
+pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::ExperimentError> {
     let mut out = Outcome { number: 4, name: "wedge drag".into(), ..Default::default() };
     let bed = plastic_bed(opts, progress)?;
     let medium = Medium::plastic_6mm();
