@@ -218,7 +218,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
             format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0]),
         ),
         Ok(()) => (RunStatus::Ok, String::new()),
-        Err(why) => (RunStatus::Failed, why),
+        Err(why) => (RunStatus::Failed, why.to_string()),
     };
     let mut frames_tracked = None;
     let mut fitted = None;

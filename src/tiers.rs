@@ -161,7 +161,7 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
     let lines: Vec<(AgreementRow, Vec<String>)> = if update {
         let keeps = |e: String| anyhow::anyhow!("--update keeps the rows of the table there: {e}");
         let text = std::fs::read_to_string(&target).map_err(|e| keeps(format!("{}: {e}", target.display())))?;
-        merged(sandswim_sim::tier_choice::parse_table_cells(&text, &target).map_err(keeps)?, rows)
+        merged(sandswim_sim::tier_choice::parse_table_cells(&text, &target).map_err(|e| keeps(e.to_string()))?, rows)
     } else {
         rows.into_iter().map(|r| (r.clone(), r.cells())).collect()
     };

@@ -113,7 +113,7 @@ impl Calibration {
         let path = spec.image.as_path();
         let err = cv_err(path);
         let (width, height, pixels) =
-            decode_image_file(path).map_err(|m| IngestError::Calibration { path: path.to_owned(), message: m })?;
+            decode_image_file(path).map_err(|m| IngestError::Calibration { path: path.to_owned(), message: m.to_string() })?;
         let img = gray8_mat(width, height, &pixels).map_err(&err)?;
         let pattern_size = Size::new(spec.columns as i32, spec.rows as i32);
         let mut corners = Vector::<Point2f>::new();
@@ -202,12 +202,14 @@ impl Calibration {
     }
 
     /// Undistorts a frame in place (bilinear); a no-op when `undistort = false`.
-    pub fn undistort(&self, frame: &mut Frame) -> Result<(), String> {
+    pub fn undistort(&self, frame: &mut Frame) -> Result<(), crate::FrameError> {
         if !self.spec.undistort {
             return Ok(());
         }
         if (frame.width, frame.height) != (self.width, self.height) {
-            return Err(format!("frame is {}x{} but the calibration image is {}x{}", frame.width, frame.height, self.width, self.height));
+            return Err(
+                format!("frame is {}x{} but the calibration image is {}x{}", frame.width, frame.height, self.width, self.height).into()
+            );
         }
         let (h, w) = (frame.height as i32, frame.width as i32);
         let cv = |e: opencv::Error| e.message;

@@ -72,7 +72,7 @@ pub struct RawImageRef<'a> {
 
 impl RawImageRef<'_> {
     /// Decodes the base64 data (one pass, no intermediate copy of the message).
-    pub fn into_raw(self) -> Result<RawImage, String> {
+    pub fn into_raw(self) -> Result<RawImage, crate::FrameError> {
         let data =
             base64::engine::general_purpose::STANDARD.decode(self.data.as_bytes()).map_err(|e| format!("bad base64 image data: {e}"))?;
         Ok(RawImage {
@@ -118,7 +118,7 @@ pub fn compressed_image_schema() -> &'static str {
 }
 
 /// Grayscale pixels of a raw image; colour encodings are converted with the Rec. 601 weights.
-pub fn raw_to_gray(img: &RawImage) -> Result<crate::frame::Pixels, String> {
+pub fn raw_to_gray(img: &RawImage) -> Result<crate::frame::Pixels, crate::FrameError> {
     use crate::frame::Pixels;
     let (w, h, step) = (img.width as usize, img.height as usize, img.step as usize);
     let bpp = match img.encoding.as_str() {
@@ -126,10 +126,10 @@ pub fn raw_to_gray(img: &RawImage) -> Result<crate::frame::Pixels, String> {
         "mono16" | "16UC1" => 2,
         "rgb8" | "bgr8" => 3,
         "rgba8" | "bgra8" => 4,
-        e => return Err(format!("unsupported RawImage encoding `{e}` (expected mono8, mono16, rgb8, bgr8, rgba8 or bgra8)")),
+        e => return Err(format!("unsupported RawImage encoding `{e}` (expected mono8, mono16, rgb8, bgr8, rgba8 or bgra8)").into()),
     };
     if step < w * bpp || img.data.len() < step * h.saturating_sub(1) + w * bpp {
-        return Err(format!("RawImage data holds {} bytes, too few for {w}x{h} {} with step {step}", img.data.len(), img.encoding));
+        return Err(format!("RawImage data holds {} bytes, too few for {w}x{h} {} with step {step}", img.data.len(), img.encoding).into());
     }
     let rows = (0..h).map(|r| &img.data[r * step..r * step + w * bpp]);
     Ok(match bpp {

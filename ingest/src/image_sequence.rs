@@ -63,13 +63,13 @@ fn trim_zeros(d: &[u8]) -> &[u8] {
 }
 
 /// Decodes one image file to grayscale (RGB converted; 8 and 16 bit kept).
-pub fn decode_image_file(path: &Path) -> Result<(u32, u32, Pixels), String> {
+pub fn decode_image_file(path: &Path) -> Result<(u32, u32, Pixels), crate::FrameError> {
     let bytes = std::fs::read(path).map_err(|e| e.to_string())?;
     decode_image_bytes(&bytes)
 }
 
 /// Decodes PNG/TIFF/BMP/JPEG bytes to grayscale.
-pub fn decode_image_bytes(bytes: &[u8]) -> Result<(u32, u32, Pixels), String> {
+pub fn decode_image_bytes(bytes: &[u8]) -> Result<(u32, u32, Pixels), crate::FrameError> {
     let format = image::guess_format(bytes).map_err(|e| format!("not a readable image: {e}"))?;
     if matches!(format, image::ImageFormat::Bmp | image::ImageFormat::Jpeg) {
         // OpenCV reads gray-palette BMPs straight to gray, ~6x faster than the image crate's
@@ -79,7 +79,7 @@ pub fn decode_image_bytes(bytes: &[u8]) -> Result<(u32, u32, Pixels), String> {
             // The header's file size tells a cut-off BMP (OpenCV would print to stderr instead).
             let declared = bytes.get(2..6).map(|b| u32::from_le_bytes([b[0], b[1], b[2], b[3]]) as usize).unwrap_or(usize::MAX);
             if declared > bytes.len() {
-                return Err(format!("truncated BMP ({} of the {declared} bytes its header declares)", bytes.len()));
+                return Err(format!("truncated BMP ({} of the {declared} bytes its header declares)", bytes.len()).into());
             }
         }
         if format == image::ImageFormat::Jpeg && !ends_with_jpeg_eoi(bytes) {
@@ -116,14 +116,14 @@ fn ends_with_jpeg_eoi(bytes: &[u8]) -> bool {
     end >= 2 && bytes[end - 2..end] == [0xFF, 0xD9]
 }
 
-fn decode_opencv(bytes: &[u8], format: image::ImageFormat) -> Result<(u32, u32, Pixels), String> {
+fn decode_opencv(bytes: &[u8], format: image::ImageFormat) -> Result<(u32, u32, Pixels), crate::FrameError> {
     use opencv::prelude::*;
     crate::video_file::quiet_opencv_logging();
     let buf = opencv::core::Vector::<u8>::from_slice(bytes);
     let mat = opencv::imgcodecs::imdecode(&buf, opencv::imgcodecs::IMREAD_GRAYSCALE)
         .map_err(|e| format!("cannot decode {format:?}: {}", e.message))?;
     if mat.empty() {
-        return Err(format!("cannot decode {format:?}: corrupt or truncated"));
+        return Err(format!("cannot decode {format:?}: corrupt or truncated").into());
     }
     let data = mat.data_bytes().map_err(|e| e.message)?.to_vec();
     Ok((mat.cols() as u32, mat.rows() as u32, Pixels::Gray8(data)))
@@ -162,7 +162,7 @@ impl FrameSource for ImageSequence {
         let fault = |message: String| FrameFault { file: file.clone(), index, message, fatal: false };
         let (width, height, pixels) = match decode_image_file(file) {
             Ok(d) => d,
-            Err(m) => return Some(Err(fault(m))),
+            Err(m) => return Some(Err(fault(m.to_string()))),
         };
         match self.size {
             None => self.size = Some((width, height)),

@@ -23,7 +23,7 @@ pub mod table_keys;
 pub mod video_file;
 
 pub use calibration::{Calibration, GridPattern};
-pub use error::IngestError;
+pub use error::{FrameError, IngestError};
 pub use frame::{Frame, Pixels};
 pub use frame_source::{FrameFault, FrameSource};
 pub use run_config::{RunConfig, View};

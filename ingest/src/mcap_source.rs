@@ -129,7 +129,7 @@ impl McapSource {
         }
     }
 
-    fn decode(&mut self, msg: &mcap::Message, index: usize) -> Result<Frame, String> {
+    fn decode(&mut self, msg: &mcap::Message, index: usize) -> Result<Frame, crate::FrameError> {
         let schema = msg.channel.schema.as_ref().map(|s| s.name.as_str()).unwrap_or("");
         let (stamp, width, height, pixels) = if schema == foxglove::RAW_IMAGE {
             let img: foxglove::RawImageRef = serde_json::from_slice(&msg.data).map_err(|e| format!("bad foxglove.RawImage JSON: {e}"))?;
@@ -185,7 +185,7 @@ impl FrameSource for McapSource {
                     return Some(self.decode(&msg, index).map_err(|message| FrameFault {
                         file: self.path.clone(),
                         index,
-                        message,
+                        message: message.to_string(),
                         fatal: false,
                     }));
                 }

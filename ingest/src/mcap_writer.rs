@@ -95,7 +95,7 @@ impl McapWriter {
                 serde_json::to_vec(&msg)
             }
             Some(ImageEncoding::Png) => {
-                let data = encode_png(frame).map_err(|m| IngestError::Write { path: self.path.clone(), message: m })?;
+                let data = encode_png(frame).map_err(|m| IngestError::Write { path: self.path.clone(), message: m.to_string() })?;
                 serde_json::to_vec(&CompressedImage { timestamp, frame_id: "camera".into(), data, format: "png".into() })
             }
             None => {
@@ -126,7 +126,7 @@ fn seconds_to_nanos(t_s: f64) -> u64 {
 }
 
 /// Lossless PNG bytes of a frame (8 or 16 bit grayscale).
-pub fn encode_png(frame: &Frame) -> Result<Vec<u8>, String> {
+pub fn encode_png(frame: &Frame) -> Result<Vec<u8>, crate::FrameError> {
     use image::ImageEncoder;
     let mut out = Vec::new();
     let enc = image::codecs::png::PngEncoder::new_with_quality(

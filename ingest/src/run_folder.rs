@@ -171,20 +171,21 @@ impl RunFrames<'_> {
     }
 
     /// Whether enough frames were readable for the run to go on; else the reason it fails.
-    pub fn verdict(&self) -> Result<(), String> {
+    pub fn verdict(&self) -> Result<(), IngestError> {
         let bad = self.faults.len();
         let first = self.faults.first().map(|f| format!("; first: {f}")).unwrap_or_default();
+        let refuse = |message: String| IngestError::TooFewReadable { readable: self.read, unreadable: bad, message };
         if self.read < MIN_FRAMES {
-            return Err(format!("{} readable frames (at least {MIN_FRAMES} needed), {bad} unreadable{first}", self.read));
+            return Err(refuse(format!("{} readable frames (at least {MIN_FRAMES} needed), {bad} unreadable{first}", self.read)));
         }
         let fraction = self.read as f64 / (self.read + bad) as f64;
         if fraction < MIN_READABLE_FRACTION {
-            return Err(format!(
+            return Err(refuse(format!(
                 "only {} of {} frames readable (at least {:.0} % needed){first}",
                 self.read,
                 self.read + bad,
                 MIN_READABLE_FRACTION * 100.0
-            ));
+            )));
         }
         Ok(())
     }
@@ -207,7 +208,12 @@ impl Iterator for RunFrames<'_> {
                     }
                     if let Some(c) = self.calibration {
                         if let Err(message) = c.undistort(&mut frame) {
-                            self.faults.push(FrameFault { file: self.config_file(), index: frame.index, message, fatal: false });
+                            self.faults.push(FrameFault {
+                                file: self.config_file(),
+                                index: frame.index,
+                                message: message.to_string(),
+                                fatal: false,
+                            });
                             continue;
                         }
                     }

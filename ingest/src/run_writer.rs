@@ -149,7 +149,7 @@ impl RunWriter {
             Sink::Images { dir, ext, format } => {
                 let path = dir.join(format!("frame_{:06}.{ext}", self.written));
                 let bytes = if *format == image::ImageFormat::Png {
-                    encode_png(frame).map_err(|m| IngestError::Write { path: path.clone(), message: m })?
+                    encode_png(frame).map_err(|m| IngestError::Write { path: path.clone(), message: m.to_string() })?
                 } else {
                     encode_image(frame, *format).map_err(|m| IngestError::Write { path: path.clone(), message: m })?
                 };

@@ -76,7 +76,7 @@ impl VideoFile {
         FrameFault { file: self.path.clone(), index, message, fatal }
     }
 
-    fn decode_frame(&mut self, index: usize) -> Result<Frame, String> {
+    fn decode_frame(&mut self, index: usize) -> Result<Frame, crate::FrameError> {
         let cv = |e: opencv::Error| e.message;
         let src = &self.bgr;
         let gray = match src.channels() {
@@ -89,14 +89,14 @@ impl VideoFile {
                 imgproc::cvt_color_def(src, &mut self.gray, imgproc::COLOR_BGRA2GRAY).map_err(cv)?;
                 &self.gray
             }
-            n => return Err(format!("{n}-channel video frames are not supported")),
+            n => return Err(format!("{n}-channel video frames are not supported").into()),
         };
         let (w, h) = (gray.cols() as u32, gray.rows() as u32);
         let gray = if gray.is_continuous() { gray.clone() } else { gray.try_clone().map_err(cv)? };
         let pixels = match gray.depth() {
             CV_8U => Pixels::Gray8(gray.data_typed::<u8>().map_err(cv)?.to_vec()),
             CV_16U => Pixels::Gray16(gray.data_typed::<u16>().map_err(cv)?.to_vec()),
-            d => return Err(format!("video frames of OpenCV depth {d} are not supported (8 or 16 bit expected)")),
+            d => return Err(format!("video frames of OpenCV depth {d} are not supported (8 or 16 bit expected)").into()),
         };
         Ok(Frame { index, t_s: index as f64 / self.fps, width: w, height: h, pixels })
     }
@@ -118,7 +118,7 @@ impl FrameSource for VideoFile {
         let index = self.next_index;
         self.next_index += 1;
         match self.capture.read(&mut self.bgr) {
-            Ok(true) if !self.bgr.empty() => Some(self.decode_frame(index).map_err(|m| self.fault(index, m, false))),
+            Ok(true) if !self.bgr.empty() => Some(self.decode_frame(index).map_err(|m| self.fault(index, m.to_string(), false))),
             Ok(_) => {
                 self.done = true;
                 match self.declared {

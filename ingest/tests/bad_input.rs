@@ -82,7 +82,7 @@ fn mostly_broken_run_fails_verdict() {
     let run = RunFolder::open(&dir).unwrap();
     let mut it = run.frames(None).unwrap();
     assert_eq!(it.by_ref().count(), 1);
-    let why = it.verdict().unwrap_err();
+    let why = it.verdict().unwrap_err().to_string();
     assert!(why.contains("frame_000000.png"), "{why}");
 }
 

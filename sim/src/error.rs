@@ -26,6 +26,9 @@ pub enum SimError {
     /// An RFT force law that is not one: its file (or source) and what is wrong.
     #[error("{file}: {message}")]
     ForceLaw { file: String, message: String },
+    /// A table the simulation reads (the tier-agreement table) that is not one.
+    #[error("{path}: {message}")]
+    Table { path: PathBuf, message: String },
     /// A gait the body cannot take (an A/λ beyond what a serpenoid chain reaches).
     #[error("{0}")]
     Gait(String),

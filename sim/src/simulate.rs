@@ -356,7 +356,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         let img = r.calibration_image(9, 6, pitch_mm);
         std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
         let png = sandswim_ingest::mcap_writer::encode_png(&img)
-            .map_err(|message| SimError::Encode { what: "the calibration image", message })?;
+            .map_err(|message| SimError::Encode { what: "the calibration image", message: message.to_string() })?;
         write_bytes_atomic(&dir.join("calibration.png"), &png)?;
         run_toml = run_toml.replace(&format!("mm_per_px = {}\n", spec.mm_per_px), "");
         run_toml.push_str(&format!(

@@ -91,30 +91,29 @@ impl AgreementRow {
 }
 
 /// Reads a tier-agreement table.
-pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, String> {
+pub fn read_table(path: &Path) -> Result<Vec<AgreementRow>, crate::SimError> {
     let text =
-        std::fs::read_to_string(path).map_err(|e| format!("{}: {e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)", path.display()))?;
+        std::fs::read_to_string(path).map_err(|e| table_error(path, format!("{e} (a table from `sandswim tiers RFT_OUT DEM_OUT`)")))?;
     parse_table(&text, path)
 }
 
 /// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order,
 /// each with its cells as written.
-pub fn parse_table_cells(text: &str, path: &Path) -> Result<Vec<(AgreementRow, Vec<String>)>, String> {
+pub fn parse_table_cells(text: &str, path: &Path) -> Result<Vec<(AgreementRow, Vec<String>)>, crate::SimError> {
     let mut reader = csv::ReaderBuilder::new().flexible(true).from_reader(text.as_bytes());
-    let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?;
+    let header = reader.headers().map_err(|e| table_error(path, format!("{e}")))?;
     if header.iter().ne(AgreementRow::COLUMNS) {
-        return Err(format!("{}: expected the header `{}`", path.display(), AgreementRow::COLUMNS.join(",")));
+        return Err(table_error(path, format!("expected the header `{}`", AgreementRow::COLUMNS.join(","))));
     }
     reader
         .records()
         .map(|record| {
-            let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
+            let record = record.map_err(|e| table_error(path, format!("{e}")))?;
             let line = record.position().map_or(0, |p| p.line());
             let bad = || {
-                format!(
-                    "{}: line {line}: expected {} fields of numbers where the header has them",
-                    path.display(),
-                    AgreementRow::COLUMNS.len()
+                table_error(
+                    path,
+                    format!("line {line}: expected {} fields of numbers where the header has them", AgreementRow::COLUMNS.len()),
                 )
             };
             let f: Vec<&str> = record.iter().collect();
@@ -142,7 +141,7 @@ pub fn parse_table_cells(text: &str, path: &Path) -> Result<Vec<(AgreementRow, V
 }
 
 /// The rows of a tier-agreement table's `text` (read from `path`, named in errors), in order.
-pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, String> {
+pub fn parse_table(text: &str, path: &Path) -> Result<Vec<AgreementRow>, crate::SimError> {
     Ok(parse_table_cells(text, path)?.into_iter().map(|(row, _)| row).collect())
 }
 
@@ -174,6 +173,10 @@ pub fn choose(rows: &[AgreementRow], body: &str, segments: usize, medium: &str) 
             ),
         )
     }
+}
+
+fn table_error(path: &Path, message: String) -> crate::SimError {
+    crate::SimError::Table { path: path.to_path_buf(), message }
 }
 
 #[cfg(test)]
@@ -224,8 +227,8 @@ mod tests {
         assert_eq!(back.len(), 2);
         assert!((back[1].eta_dem - 0.36).abs() < 1e-9 && back[1].body == "robot");
         std::fs::write(&path, text.replace("0.36000", "zero")).unwrap();
-        let err = read_table(&path).unwrap_err();
+        let err = read_table(&path).unwrap_err().to_string();
         assert!(err.contains("line 3"), "{err}");
-        assert!(read_table(&dir.path().join("none.csv")).unwrap_err().contains("sandswim tiers"));
+        assert!(read_table(&dir.path().join("none.csv")).unwrap_err().to_string().contains("sandswim tiers"));
     }
 }

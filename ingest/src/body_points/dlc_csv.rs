@@ -4,21 +4,25 @@
 //! body part (`x, y` alone in labelled data).
 
 use super::{coordinate, BodyPoints, LOST};
+use crate::IngestError;
 use std::path::Path;
 
 /// Reads a DeepLabCut CSV. Points whose likelihood is under `pcutoff` are lost. Where the file
 /// holds several individuals, `individual` names the one to read (required then).
-pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyPoints, String> {
-    let mut reader =
-        csv::ReaderBuilder::new().has_headers(false).flexible(true).from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyPoints, IngestError> {
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(false)
+        .flexible(true)
+        .from_path(path)
+        .map_err(|e| IngestError::source(path, format!("{e}")))?;
     let mut rows = reader.records();
     let mut header: Vec<Vec<String>> = Vec::new();
     let expected = "a DeepLabCut CSV: header rows `scorer`, [`individuals`,] `bodyparts`, `coords`";
     while header.last().is_none_or(|r| r.first().map(String::as_str) != Some("coords")) {
         let rec = rows
             .next()
-            .ok_or_else(|| format!("{}: ended inside the header (expected {expected})", path.display()))?
-            .map_err(|e| format!("{}: {e}", path.display()))?;
+            .ok_or_else(|| IngestError::source(path, format!("ended inside the header (expected {expected})")))?
+            .map_err(|e| IngestError::source(path, format!("{e}")))?;
         let row: Vec<String> = rec.iter().map(|c| c.trim().to_string()).collect();
         let name = row.first().cloned().unwrap_or_default();
         let want: &[&str] = match header.len() {
@@ -28,11 +32,13 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
             _ => &["coords"],
         };
         if !want.contains(&name.as_str()) {
-            return Err(format!(
-                "{}: line {}: `{name}` where {} was expected (expected {expected})",
-                path.display(),
-                header.len() + 1,
-                want.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(" or ")
+            return Err(IngestError::source(
+                path,
+                format!(
+                    "line {}: `{name}` where {} was expected (expected {expected})",
+                    header.len() + 1,
+                    want.iter().map(|w| format!("`{w}`")).collect::<Vec<_>>().join(" or ")
+                ),
             ));
         }
         header.push(row);
@@ -42,11 +48,9 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
     let individuals = row_of("individuals");
     let width = coords.len();
     if parts_row.len() != width || individuals.is_some_and(|r| r.len() != width) {
-        return Err(format!(
-            "{}: header rows of unequal length ({} body-part cells, {} coordinate cells)",
-            path.display(),
-            parts_row.len(),
-            width
+        return Err(IngestError::source(
+            path,
+            format!("header rows of unequal length ({} body-part cells, {} coordinate cells)", parts_row.len(), width),
         ));
     }
     // Which individual's columns.
@@ -60,15 +64,20 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
     }
     let chosen: Option<String> = match (individual, names.len()) {
         (Some(want), _) if !names.iter().any(|n| n == want) => {
-            return Err(format!(
-                "{}: no individual `{want}` (the file has {})",
-                path.display(),
-                if names.is_empty() { "none: it is a single-animal file".to_string() } else { names.join(", ") }
+            return Err(IngestError::source(
+                path,
+                format!(
+                    "no individual `{want}` (the file has {})",
+                    if names.is_empty() { "none: it is a single-animal file".to_string() } else { names.join(", ") }
+                ),
             ))
         }
         (Some(want), _) => Some(want.to_string()),
         (None, n) if n > 1 => {
-            return Err(format!("{}: holds {n} individuals ({}); name the one to fit with --individual", path.display(), names.join(", ")))
+            return Err(IngestError::source(
+                path,
+                format!("holds {n} individuals ({}); name the one to fit with --individual", names.join(", ")),
+            ))
         }
         (None, _) => names.first().cloned(),
     };
@@ -85,7 +94,9 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
             "x" => 0,
             "y" => 1,
             "likelihood" => 2,
-            other => return Err(format!("{}: column {}: coordinate `{other}` (expected x, y or likelihood)", path.display(), c + 1)),
+            other => {
+                return Err(IngestError::source(path, format!("column {}: coordinate `{other}` (expected x, y or likelihood)", c + 1)))
+            }
         };
         match parts.iter_mut().find(|(p, _)| p == part) {
             Some((_, cols)) => cols[slot] = Some(c),
@@ -97,18 +108,18 @@ pub fn read(path: &Path, pcutoff: f64, individual: Option<&str>) -> Result<BodyP
         }
     }
     if let Some((p, _)) = parts.iter().find(|(_, c)| c[0].is_none() || c[1].is_none()) {
-        return Err(format!("{}: body part `{p}` lacks an x or a y column", path.display()));
+        return Err(IngestError::source(path, format!("body part `{p}` lacks an x or a y column")));
     }
     if parts.is_empty() {
-        return Err(format!("{}: no body parts in the header", path.display()));
+        return Err(IngestError::source(path, "no body parts in the header"));
     }
     let mut out = BodyPoints { source: path.to_path_buf(), parts: parts.iter().map(|(p, _)| p.clone()).collect(), ..Default::default() };
     let mut below = 0usize;
     for (i, rec) in rows.enumerate() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let rec = rec.map_err(|e| IngestError::source(path, format!("{e}")))?;
         let line = header.len() + i + 1;
         if rec.len() != width {
-            return Err(format!("{}: line {line}: {} cells, the header has {width}", path.display(), rec.len()));
+            return Err(IngestError::source(path, format!("line {line}: {} cells, the header has {width}", rec.len())));
         }
         out.frames.push(rec[0].trim().parse::<usize>().unwrap_or(i));
         for (name, cols) in &parts {
@@ -161,23 +172,23 @@ mod tests {
             "scorer,s,s,s,s,s,s\nindividuals,a,a,a,b,b,b\nbodyparts,snout,snout,snout,snout,snout,snout\ncoords,x,y,likelihood,x,y,\
                 likelihood\n0,1,2,0.9,5,6,0.9\n",
         );
-        let err = read(&p, 0.6, None).unwrap_err();
+        let err = read(&p, 0.6, None).unwrap_err().to_string();
         assert!(err.contains("2 individuals (a, b)") && err.contains("--individual"), "{err}");
         let b = read(&p, 0.6, Some("b")).unwrap();
         assert_eq!(b.row(0), [[5.0, 6.0]]);
-        assert!(read(&p, 0.6, Some("c")).unwrap_err().contains("no individual `c`"));
+        assert!(read(&p, 0.6, Some("c")).unwrap_err().to_string().contains("no individual `c`"));
     }
 
     /// Bad input: a wrong header, a short row, everything under the cutoff.
     #[test]
     fn bad_files_are_named_errors() {
         let (_d, p) = write("frame,snout_x,snout_y\n0,1,2\n");
-        let err = read(&p, 0.6, None).unwrap_err();
+        let err = read(&p, 0.6, None).unwrap_err().to_string();
         assert!(err.contains("points.csv") && err.contains("`frame` where `scorer` was expected"), "{err}");
         let (_d, p) = write("scorer,s,s,s\nbodyparts,a,a,a\ncoords,x,y,likelihood\n0,1,2\n");
-        assert!(read(&p, 0.6, None).unwrap_err().contains("line 4: 3 cells, the header has 4"));
+        assert!(read(&p, 0.6, None).unwrap_err().to_string().contains("line 4: 3 cells, the header has 4"));
         let (_d, p) = write("scorer,s,s,s\nbodyparts,a,a,a\ncoords,x,y,likelihood\n0,1,2,0.1\n1,1,2,0.2\n");
-        let err = read(&p, 0.6, None).unwrap_err();
+        let err = read(&p, 0.6, None).unwrap_err().to_string();
         assert!(err.contains("every point is lost (2 points under the likelihood cutoff 0.6)"), "{err}");
     }
 }

@@ -9,6 +9,7 @@ pub mod dlc_csv;
 pub mod sleap_h5;
 pub mod xmalab_csv;
 
+use crate::IngestError;
 use std::path::{Path, PathBuf};
 
 /// Frames × parts of positions in pixels (image axes: x right, y down), NaN where lost.
@@ -41,14 +42,13 @@ impl BodyPoints {
 
     /// The points of `parts`, in that order (snout to tail). Unknown names are an error naming
     /// the file's parts.
-    pub fn select(&self, parts: &[String]) -> Result<BodyPoints, String> {
+    pub fn select(&self, parts: &[String]) -> Result<BodyPoints, IngestError> {
         let idx: Vec<usize> = parts
             .iter()
             .map(|p| {
-                self.parts
-                    .iter()
-                    .position(|q| q == p)
-                    .ok_or_else(|| format!("{}: no body part `{p}` (the file has {})", self.source.display(), self.parts.join(", ")))
+                self.parts.iter().position(|q| q == p).ok_or_else(|| {
+                    IngestError::source(&self.source, format!("no body part `{p}` (the file has {})", self.parts.join(", ")))
+                })
             })
             .collect::<Result<_, _>>()?;
         let mut xy = Vec::with_capacity(self.frames.len() * idx.len());
@@ -60,22 +60,22 @@ impl BodyPoints {
     }
 
     /// An error when nothing usable was read: no rows, or every point lost.
-    pub fn check_found(self, why_lost: &str) -> Result<BodyPoints, String> {
+    pub fn check_found(self, why_lost: &str) -> Result<BodyPoints, IngestError> {
         if self.frames.is_empty() {
-            return Err(format!("{}: no rows of points", self.source.display()));
+            return Err(IngestError::source(&self.source, "no rows of points"));
         }
         if self.found() == 0 {
-            return Err(format!("{}: every point is lost ({why_lost})", self.source.display()));
+            return Err(IngestError::source(&self.source, format!("every point is lost ({why_lost})")));
         }
         Ok(self)
     }
 }
 
 /// `x` parsed as a coordinate: empty or `NaN` is lost.
-fn coordinate(path: &Path, line: usize, column: &str, x: &str) -> Result<f64, String> {
+fn coordinate(path: &Path, line: usize, column: &str, x: &str) -> Result<f64, IngestError> {
     let x = x.trim();
     if x.is_empty() || x.eq_ignore_ascii_case("nan") {
         return Ok(f64::NAN);
     }
-    x.parse::<f64>().map_err(|_| format!("{}: line {line}: `{column}` is `{x}`, not a number", path.display()))
+    x.parse::<f64>().map_err(|_| IngestError::source(path, format!("line {line}: `{column}` is `{x}`, not a number")))
 }

@@ -4,14 +4,15 @@
 //! system's HDF5 library.
 
 use super::{BodyPoints, LOST};
+use crate::IngestError;
 use hdf5::types::{FixedAscii, VarLenAscii, VarLenUnicode};
 use hdf5_metno as hdf5;
 use std::path::Path;
 
 /// A dataset of names: fixed-length byte strings (what SLEAP writes) or variable-length ones.
-fn names(file: &hdf5::File, path: &Path, name: &str) -> Result<Vec<String>, String> {
+fn names(file: &hdf5::File, path: &Path, name: &str) -> Result<Vec<String>, IngestError> {
     let ds = file.dataset(name).map_err(|_| {
-        format!("{}: no `{name}` dataset (expected a SLEAP analysis HDF5: tracks, point_scores, node_names)", path.display())
+        IngestError::source(path, format!("no `{name}` dataset (expected a SLEAP analysis HDF5: tracks, point_scores, node_names)"))
     })?;
     if let Ok(v) = ds.read_raw::<FixedAscii<256>>() {
         return Ok(v.iter().map(|s| s.as_str().to_string()).collect());
@@ -21,46 +22,50 @@ fn names(file: &hdf5::File, path: &Path, name: &str) -> Result<Vec<String>, Stri
     }
     ds.read_raw::<VarLenAscii>()
         .map(|v| v.iter().map(|s| s.as_str().to_string()).collect())
-        .map_err(|e| format!("{}: `{name}` is not a list of names: {e}", path.display()))
+        .map_err(|e| IngestError::source(path, format!("`{name}` is not a list of names: {e}")))
 }
 
 /// Reads one track's nodes. Points scored under `min_score` are lost. Where the file holds
 /// several tracks, `track` names the one to read (required then).
-pub fn read(path: &Path, min_score: f64, track: Option<&str>) -> Result<BodyPoints, String> {
-    let file = hdf5::File::open(path).map_err(|e| format!("{}: not an HDF5 file SLEAP wrote ({e})", path.display()))?;
+pub fn read(path: &Path, min_score: f64, track: Option<&str>) -> Result<BodyPoints, IngestError> {
+    let file = hdf5::File::open(path).map_err(|e| IngestError::source(path, format!("not an HDF5 file SLEAP wrote ({e})")))?;
     let nodes = names(&file, path, "node_names")?;
     let tracks_ds =
-        file.dataset("tracks").map_err(|_| format!("{}: no `tracks` dataset (expected a SLEAP analysis HDF5)", path.display()))?;
+        file.dataset("tracks").map_err(|_| IngestError::source(path, "no `tracks` dataset (expected a SLEAP analysis HDF5)"))?;
     let shape = tracks_ds.shape();
     if shape.len() != 4 || shape[1] != 2 || shape[2] != nodes.len() {
-        return Err(format!(
-            "{}: `tracks` has shape {shape:?}; a SLEAP analysis file's is tracks × 2 × nodes ({}) × frames",
-            path.display(),
-            nodes.len()
+        return Err(IngestError::source(
+            path,
+            format!("`tracks` has shape {shape:?}; a SLEAP analysis file's is tracks × 2 × nodes ({}) × frames", nodes.len()),
         ));
     }
     let (n_tracks, n_nodes, n_frames) = (shape[0], shape[2], shape[3]);
-    let xy: Vec<f64> = tracks_ds.read_raw::<f64>().map_err(|e| format!("{}: `tracks`: {e}", path.display()))?;
+    let xy: Vec<f64> = tracks_ds.read_raw::<f64>().map_err(|e| IngestError::source(path, format!("`tracks`: {e}")))?;
     let scores: Option<Vec<f64>> = match file.dataset("point_scores") {
         Ok(ds) if ds.shape() == vec![n_tracks, n_nodes, n_frames] => {
-            Some(ds.read_raw::<f64>().map_err(|e| format!("{}: `point_scores`: {e}", path.display()))?)
+            Some(ds.read_raw::<f64>().map_err(|e| IngestError::source(path, format!("`point_scores`: {e}")))?)
         }
-        Ok(ds) => return Err(format!("{}: `point_scores` has shape {:?}, `tracks` {shape:?}", path.display(), ds.shape())),
+        Ok(ds) => return Err(IngestError::source(path, format!("`point_scores` has shape {:?}, `tracks` {shape:?}", ds.shape()))),
         Err(_) => None,
     };
     let track_names = if file.dataset("track_names").is_ok() { names(&file, path, "track_names")? } else { Vec::new() };
     let t = match (track, n_tracks) {
         (Some(want), _) => track_names.iter().position(|n| n == want).ok_or_else(|| {
-            format!(
-                "{}: no track `{want}` (the file has {})",
-                path.display(),
-                if track_names.is_empty() { "unnamed tracks".to_string() } else { track_names.join(", ") }
+            IngestError::source(
+                path,
+                format!(
+                    "no track `{want}` (the file has {})",
+                    if track_names.is_empty() { "unnamed tracks".to_string() } else { track_names.join(", ") }
+                ),
             )
         })?,
-        (None, 0) => return Err(format!("{}: no tracks", path.display())),
+        (None, 0) => return Err(IngestError::source(path, "no tracks")),
         (None, 1) => 0,
         (None, n) => {
-            return Err(format!("{}: holds {n} tracks ({}); name the one to fit with --individual", path.display(), track_names.join(", ")))
+            return Err(IngestError::source(
+                path,
+                format!("holds {n} tracks ({}); name the one to fit with --individual", track_names.join(", ")),
+            ))
         }
     };
     let at = |c: usize, node: usize, frame: usize| xy[((t * 2 + c) * n_nodes + node) * n_frames + frame];
@@ -132,7 +137,7 @@ mod tests {
         };
         let score = |_: usize, n: usize, f: usize| if (n, f) == (0, 1) { 0.1 } else { 0.9 };
         write_sleap(&p, &["snout", "mid", "tail"], &["track_0", "track_1"], &xy, &score, 4);
-        let err = read(&p, 0.5, None).unwrap_err();
+        let err = read(&p, 0.5, None).unwrap_err().to_string();
         assert!(err.contains("2 tracks (track_0, track_1)") && err.contains("--individual"), "{err}");
         let b = read(&p, 0.5, Some("track_1")).unwrap();
         assert_eq!(b.parts, ["snout", "mid", "tail"]);
@@ -140,7 +145,7 @@ mod tests {
         assert_eq!(b.row(0), [[100.0, 0.0], [110.0, 5.0], [120.0, 10.0]]);
         assert!(b.row(1)[0][0].is_nan(), "under the score: lost");
         assert!(b.row(2)[1][0].is_nan(), "not found: lost");
-        assert!(read(&p, 0.5, Some("track_9")).unwrap_err().contains("no track `track_9` (the file has track_0, track_1)"));
+        assert!(read(&p, 0.5, Some("track_9")).unwrap_err().to_string().contains("no track `track_9` (the file has track_0, track_1)"));
     }
 
     #[test]
@@ -148,10 +153,10 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("other.h5");
         hdf5::File::create(&p).unwrap().new_dataset::<f64>().shape(3).create("x").unwrap();
-        let err = read(&p, 0.5, None).unwrap_err();
+        let err = read(&p, 0.5, None).unwrap_err().to_string();
         assert!(err.contains("other.h5: no `node_names` dataset"), "{err}");
         let text = dir.path().join("text.h5");
         std::fs::write(&text, "not hdf5").unwrap();
-        assert!(read(&text, 0.5, None).unwrap_err().contains("text.h5: not an HDF5 file SLEAP wrote"));
+        assert!(read(&text, 0.5, None).unwrap_err().to_string().contains("text.h5: not an HDF5 file SLEAP wrote"));
     }
 }

@@ -3,12 +3,13 @@
 //! tracked.
 
 use super::{coordinate, BodyPoints, LOST};
+use crate::IngestError;
 use std::path::Path;
 
 /// Reads camera `camera`'s points (cameras are numbered from 1, as XMALab numbers them).
-pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
-    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let header = reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.clone();
+pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, IngestError> {
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_path(path).map_err(|e| IngestError::source(path, format!("{e}")))?;
+    let header = reader.headers().map_err(|e| IngestError::source(path, format!("{e}")))?.clone();
     // (marker, camera, axis) of each column.
     let mut columns: Vec<(String, usize, usize)> = Vec::new();
     for (c, h) in header.iter().enumerate() {
@@ -25,10 +26,9 @@ pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
         match parsed {
             Some(p) => columns.push(p),
             None => {
-                return Err(format!(
-                    "{}: column {} is `{h}` (expected an XMALab 2D points CSV: `<marker>_cam<N>_X` and `_Y` columns)",
-                    path.display(),
-                    c + 1
+                return Err(IngestError::source(
+                    path,
+                    format!("column {} is `{h}` (expected an XMALab 2D points CSV: `<marker>_cam<N>_X` and `_Y` columns)", c + 1),
                 ))
             }
         }
@@ -40,11 +40,13 @@ pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
         v
     };
     if !cameras.contains(&camera) {
-        return Err(format!(
-            "{}: no camera {camera} (the file has camera{} {})",
-            path.display(),
-            if cameras.len() == 1 { "" } else { "s" },
-            cameras.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+        return Err(IngestError::source(
+            path,
+            format!(
+                "no camera {camera} (the file has camera{} {})",
+                if cameras.len() == 1 { "" } else { "s" },
+                cameras.iter().map(|c| c.to_string()).collect::<Vec<_>>().join(", ")
+            ),
         ));
     }
     let mut parts: Vec<(String, [Option<usize>; 2])> = Vec::new();
@@ -62,11 +64,11 @@ pub fn read(path: &Path, camera: usize) -> Result<BodyPoints, String> {
         }
     }
     if let Some((m, _)) = parts.iter().find(|(_, c)| c[0].is_none() || c[1].is_none()) {
-        return Err(format!("{}: marker `{m}` lacks an X or a Y column for camera {camera}", path.display()));
+        return Err(IngestError::source(path, format!("marker `{m}` lacks an X or a Y column for camera {camera}")));
     }
     let mut out = BodyPoints { source: path.to_path_buf(), parts: parts.iter().map(|(m, _)| m.clone()).collect(), ..Default::default() };
     for (i, rec) in reader.records().enumerate() {
-        let rec = rec.map_err(|e| format!("{}: {e}", path.display()))?;
+        let rec = rec.map_err(|e| IngestError::source(path, format!("{e}")))?;
         let line = i + 2;
         out.frames.push(i + 1);
         for (name, cols) in &parts {
@@ -98,7 +100,7 @@ mod tests {
         assert_eq!(b.row(0), [[1.0, 2.0], [5.0, 6.0]]);
         assert!(b.row(1)[0][0].is_nan() && b.row(1)[1] == [5.5, 6.5]);
         assert_eq!(read(&p, 2).unwrap().row(1), [[101.0, 201.0], [501.0, 601.0]]);
-        assert!(read(&p, 3).unwrap_err().contains("no camera 3 (the file has cameras 1, 2)"));
+        assert!(read(&p, 3).unwrap_err().to_string().contains("no camera 3 (the file has cameras 1, 2)"));
     }
 
     #[test]
@@ -106,9 +108,9 @@ mod tests {
         let dir = tempfile::tempdir().unwrap();
         let p = dir.path().join("points2d.csv");
         std::fs::write(&p, "scorer,s,s\n").unwrap();
-        let err = read(&p, 1).unwrap_err();
+        let err = read(&p, 1).unwrap_err().to_string();
         assert!(err.contains("points2d.csv") && err.contains("column 1 is `scorer`"), "{err}");
         std::fs::write(&p, "a_cam1_X,a_cam1_Y\nNaN,NaN\n").unwrap();
-        assert!(read(&p, 1).unwrap_err().contains("every point is lost (no marker tracked by camera 1)"));
+        assert!(read(&p, 1).unwrap_err().to_string().contains("every point is lost (no marker tracked by camera 1)"));
     }
 }
