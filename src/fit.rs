@@ -8,7 +8,7 @@ use serde::Serialize;
 use std::path::Path;
 
 /// Bumped when fitting changes what it reports, so `process` refits older outputs.
-pub const FIT_VERSION: u32 = 2;
+pub const FIT_VERSION: u32 = 3;
 
 pub enum Fitted {
     Midline(Box<RunFit>),

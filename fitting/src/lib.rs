@@ -17,6 +17,7 @@ pub mod harmonics;
 pub mod marker_fit;
 pub mod midline_series;
 pub mod periodogram;
+pub mod refine;
 pub mod run_fit;
 pub mod sinusoid;
 pub mod traveling_wave;

@@ -119,7 +119,7 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
     let along = |p: [f64; 2]| (p[0] - mean[0][0]) * cs + (p[1] - mean[0][1]) * sn;
     let across = |p: [f64; 2]| -(p[0] - mean[0][0]) * sn + (p[1] - mean[0][1]) * cs;
     let ys: Vec<Vec<f64>> = (0..series.names.len()).map(|m| series.xy_mm.iter().map(|f| across(f[m])).collect()).collect();
-    // Periodogram over 0.3 cycles per run up to the Nyquist rate, then golden refinement.
+    // Periodogram over 0.3 cycles per run up to the Nyquist rate, then Brent's refinement.
     let span = t[n - 1].max(1e-9);
     let mut dts: Vec<f64> = t.windows(2).map(|w| w[1] - w[0]).collect();
     dts.sort_by(f64::total_cmp);
@@ -135,17 +135,7 @@ pub fn fit_markers(series: &MarkerSeries, wavelength_mm: Option<f64>, rules: &Ac
         }
     }
     let ratio = (f_hi / f_lo).powf(1.0 / steps as f64);
-    let (mut a, mut b) = (TAU * best.1 / ratio, TAU * best.1 * ratio);
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    for _ in 0..50 {
-        let (c, dd) = (b - g * (b - a), a + g * (b - a));
-        if lateral_rss(&t, &ys, c) < lateral_rss(&t, &ys, dd) {
-            b = dd;
-        } else {
-            a = c;
-        }
-    }
-    let omega = 0.5 * (a + b);
+    let omega = crate::refine::minimum_in(|w| lateral_rss(&t, &ys, w), TAU * best.1 / ratio, TAU * best.1 * ratio).x;
     // SE of ω: Gauss–Newton at the optimum, the derivative column t (a cos ωt − b sin ωt) added
     // to each marker's design; the markers' estimates combined by inverse variance.
     let (mut wsum, mut tss, mut rss) = (0.0, 0.0, 0.0);

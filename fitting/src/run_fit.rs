@@ -80,6 +80,10 @@ pub struct RunFit {
     pub residual_rho_s: f64,
     pub residual_rho_t: f64,
     pub residual_rms_mm: f64,
+    /// How the joint fit's iteration ended (`converged`, `no-descent`, `singular` or
+    /// `iteration-cap`) and its steps; a fit stopped by the cap is noted.
+    pub joint_fit_stop: crate::traveling_wave::LmStop,
+    pub joint_fit_iterations: usize,
     pub windows: Vec<WindowFit>,
     pub notes: Vec<String>,
     /// The body moved under a tenth of its length over the fitted cycles, at under 3 % of the
@@ -420,6 +424,13 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             }
         }
     }
+    if joint.stop == crate::traveling_wave::LmStop::IterationCap {
+        notes.push(format!(
+            "the joint traveling-wave fit stopped on its cap of {} iterations before converging: its numbers may not be at the \
+             residuals' minimum",
+            crate::traveling_wave::LM_MAX_ITERATIONS
+        ));
+    }
     // The settled yaws start the per-window fits; frames outside the window keep their own.
     let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
     for (&i, &yaw) in window_idx.iter().zip(&settled) {
@@ -537,6 +548,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         residual_rho_s: joint.rho_s,
         residual_rho_t: joint.rho_t,
         residual_rms_mm: joint.rms,
+        joint_fit_stop: joint.stop,
+        joint_fit_iterations: joint.iterations,
         windows,
         notes,
         holds_station,

@@ -3,7 +3,7 @@
 //! The fit is separable (variable projection): for a given wavenumber k the model
 //! a sin kx + b cos kx + c + m x is linear, so only k is searched — on a grid of 0.4–4 periods
 //! across the body's extent, a tenth of a period apart (robust: no starting guess needed, the
-//! global optimum is kept), then refined by golden section. The tilt m x absorbs a small yaw of
+//! global optimum is kept), then refined by Brent's method. The tilt m x absorbs a small yaw of
 //! the body. One frame alone cannot tell a turned body from a different wave (at phases near 0
 //! and π a rotated sinusoid of longer wavelength fits almost as well), so these fits only start
 //! the joint fit
@@ -83,7 +83,7 @@ fn solve4(mut a: [[f64; 4]; 4], mut b: [f64; 4]) -> Option<[f64; 4]> {
 }
 
 /// The best wavenumber for points `x, y`: grid over 0.4–4 periods across the extent, then
-/// golden-section refinement around the best grid point.
+/// Brent's refinement ([`crate::refine`]) around the best grid point.
 pub fn best_k(x: &[f64], y: &[f64]) -> f64 {
     let (lo, hi) = x.iter().fold((f64::MAX, f64::MIN), |(a, b), &v| (a.min(v), b.max(v)));
     let extent = (hi - lo).max(1e-9);
@@ -98,28 +98,7 @@ pub fn best_k(x: &[f64], y: &[f64]) -> f64 {
         }
         p += step;
     }
-    let (mut a, mut b) = (k_of(best.1 - step), k_of(best.1 + step));
-    let g = 0.5 * (5f64.sqrt() - 1.0);
-    let f = |k: f64| linear_fit(x, y, k).1;
-    let (mut c, mut d) = (b - g * (b - a), a + g * (b - a));
-    let (mut fc, mut fd) = (f(c), f(d));
-    // 30 golden steps shrink the bracket 10⁶-fold: k to ~10⁻⁷ of a period.
-    for _ in 0..30 {
-        if fc < fd {
-            b = d;
-            d = c;
-            fd = fc;
-            c = b - g * (b - a);
-            fc = f(c);
-        } else {
-            a = c;
-            c = d;
-            fc = fd;
-            d = a + g * (b - a);
-            fd = f(d);
-        }
-    }
-    0.5 * (a + b)
+    crate::refine::minimum_in(|k| linear_fit(x, y, k).1, k_of(best.1 - step), k_of(best.1 + step)).x
 }
 
 /// Fits one frame. `points` are in a frame whose x axis is the travel direction, origin at the

@@ -49,6 +49,9 @@ fn turned(p: [f64; 2], yaw: f64) -> [f64; 2] {
 
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct WaveFit {
+    /// How the Levenberg–Marquardt iteration ended, and after how many steps.
+    pub stop: LmStop,
+    pub iterations: usize,
     pub amplitude: f64,
     pub amplitude_se: f64,
     /// SE of A/λ (from A's and k's joint covariance).
@@ -71,6 +74,24 @@ pub struct WaveFit {
     pub rho_t: f64,
     pub points: usize,
 }
+
+/// How the joint fit's Levenberg–Marquardt iteration ended.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum LmStop {
+    /// An accepted step lowered the residual sum by under 10⁻¹⁰ of itself.
+    Converged,
+    /// The damping grew past 10⁹ without a step that lowered the residuals: a minimum to the
+    /// precision the residuals carry.
+    NoDescent,
+    /// The normal equations were singular.
+    Singular,
+    /// [`LM_MAX_ITERATIONS`] steps without converging: the fit may not be at its minimum.
+    IterationCap,
+}
+
+/// The most Levenberg–Marquardt steps a joint fit takes.
+pub const LM_MAX_ITERATIONS: usize = 100;
 
 impl WaveFit {
     pub fn wavelength(&self) -> f64 {
@@ -330,8 +351,13 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     }
     let mut lambda = 1e-3;
     let mut normal = normal_equations(frames, &p, &yaws, fit_yaws, active, t_mid);
-    for _ in 0..100 {
-        let Some((dp, dyaw)) = normal.step(lambda) else { break };
+    let (mut stop, mut iterations) = (LmStop::IterationCap, 0);
+    for _ in 0..LM_MAX_ITERATIONS {
+        iterations += 1;
+        let Some((dp, dyaw)) = normal.step(lambda) else {
+            stop = LmStop::Singular;
+            break;
+        };
         let mut trial = p;
         for i in 0..P {
             trial[i] += dp[i];
@@ -345,11 +371,13 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
             normal = normal_equations(frames, &p, &yaws, fit_yaws, active, t_mid);
             lambda = (lambda * 0.3).max(1e-9);
             if converged {
+                stop = LmStop::Converged;
                 break;
             }
         } else {
             lambda *= 10.0;
             if lambda > 1e9 {
+                stop = LmStop::NoDescent;
                 break;
             }
         }
@@ -422,6 +450,8 @@ pub fn fit_traveling_wave(frames: &[FramePoints], k0: f64, omega0: f64, fit_yaws
     let grad = [p[2] * g[0] / TAU, p[2] * g[1] / TAU, amplitude / TAU];
     let var_aol: f64 = (0..3).flat_map(|r| (0..3).map(move |c| (r, c))).map(|(r, c)| grad[r] * grad[c] * cov[(r, c)]).sum();
     let fit = WaveFit {
+        stop,
+        iterations,
         params: p,
         amplitude,
         amplitude_se: var_a.max(0.0).sqrt(),
@@ -527,6 +557,14 @@ mod tests {
         assert!(
             (fit.amplitude - a).abs() < 1e-6 && (fit.wavelength() - lambda).abs() < 1e-6 && (fit.frequency() - f).abs() < 1e-8,
             "{fit:?}"
+        );
+        // Its end is reported: at the minimum (noise-free residuals fall until no step lowers
+        // them), well within the cap.
+        assert!(
+            matches!(fit.stop, LmStop::Converged | LmStop::NoDescent) && fit.iterations < LM_MAX_ITERATIONS / 2,
+            "{:?} after {}",
+            fit.stop,
+            fit.iterations
         );
         assert!(fit.r2 > 0.999999);
     }

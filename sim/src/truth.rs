@@ -107,41 +107,32 @@ pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
     (coef[0].hypot(coef[1]), std::f64::consts::TAU / best[1])
 }
 
-/// Nelder–Mead in two dimensions from `start` with initial steps `step`, for `iterations`.
-fn nelder_mead(f: impl Fn([f64; 2]) -> f64, start: [f64; 2], step: [f64; 2], iterations: usize) -> [f64; 2] {
-    let mut simplex = [start, [start[0] + step[0], start[1]], [start[0], start[1] + step[1]]].map(|p| (p, f(p)));
-    let lerp = |a: [f64; 2], b: [f64; 2], t: f64| [a[0] + t * (b[0] - a[0]), a[1] + t * (b[1] - a[1])];
-    for _ in 0..iterations {
-        simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-        if (simplex[2].1 - simplex[0].1).abs() <= 1e-14 * simplex[0].1.abs().max(1e-300) {
-            break;
-        }
-        let centroid = lerp(simplex[0].0, simplex[1].0, 0.5);
-        let worst = simplex[2];
-        let reflected = lerp(centroid, worst.0, -1.0);
-        let fr = f(reflected);
-        if fr < simplex[0].1 {
-            let expanded = lerp(centroid, worst.0, -2.0);
-            let fe = f(expanded);
-            simplex[2] = if fe < fr { (expanded, fe) } else { (reflected, fr) };
-        } else if fr < simplex[1].1 {
-            simplex[2] = (reflected, fr);
-        } else {
-            let contracted = lerp(centroid, worst.0, 0.5);
-            let fc = f(contracted);
-            if fc < worst.1 {
-                simplex[2] = (contracted, fc);
-            } else {
-                let best = simplex[0].0;
-                for v in simplex.iter_mut().skip(1) {
-                    let p = lerp(best, v.0, 0.5);
-                    *v = (p, f(p));
-                }
-            }
-        }
+/// A closure as argmin's cost function.
+struct Cost<F>(F);
+
+impl<F: Fn(nalgebra::Vector2<f64>) -> f64> argmin::core::CostFunction for Cost<F> {
+    type Param = nalgebra::Vector2<f64>;
+    type Output = f64;
+    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
+        Ok((self.0)(*p))
     }
-    simplex.sort_by(|a, b| a.1.total_cmp(&b.1));
-    simplex[0].0
+}
+
+/// Nelder–Mead (argmin's, on nalgebra vectors) in two dimensions from `start` with initial steps
+/// `step`, for at most `iterations`, until the simplex's costs spread by 10⁻¹⁴ of the start's.
+fn nelder_mead(f: impl Fn([f64; 2]) -> f64, start: [f64; 2], step: [f64; 2], iterations: u64) -> [f64; 2] {
+    use argmin::core::{Executor, State};
+    use nalgebra::Vector2;
+    let simplex =
+        vec![Vector2::new(start[0], start[1]), Vector2::new(start[0] + step[0], start[1]), Vector2::new(start[0], start[1] + step[1])];
+    let scale = f(start).abs().max(1e-300);
+    let solver = argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-14 * scale).expect("a positive tolerance");
+    let result = Executor::new(Cost(|v: Vector2<f64>| f([v[0], v[1]])), solver)
+        .configure(|state| state.max_iters(iterations))
+        .run()
+        .expect("a cost that cannot fail gives a run that cannot fail");
+    let best = result.state().get_best_param().copied().unwrap_or(Vector2::new(start[0], start[1]));
+    [best[0], best[1]]
 }
 
 /// Amplitude and wavelength of a run: prescribed for eq. 3, the chain's fitted sinusoid for
@@ -161,7 +152,7 @@ pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Re
         let (a, l) = extent_wave(body, &g);
         a / l
     };
-    let (mut lo, mut hi) = (1e-4, 1.5);
+    let (lo, hi) = (1e-4, 1.5);
     if ratio(hi) < target {
         return Err(crate::SimError::Gait(format!(
             "A/λ = {target} is beyond what {} segments reach with a serpenoid gait (max {:.3})",
@@ -169,15 +160,23 @@ pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Re
             ratio(hi)
         )));
     }
-    for _ in 0..60 {
-        let mid = 0.5 * (lo + hi);
-        if ratio(mid) < target {
-            lo = mid;
-        } else {
-            hi = mid;
+    // The extent's A/λ grows with β0 (see above): one root in the bracket, found by Brent's
+    // method (argmin's `BrentRoot`) to 10⁻¹⁴ relative.
+    struct Miss<F>(F);
+    impl<F: Fn(f64) -> f64> argmin::core::CostFunction for Miss<F> {
+        type Param = f64;
+        type Output = f64;
+        fn cost(&self, b: &f64) -> Result<f64, argmin::core::Error> {
+            Ok((self.0)(*b))
         }
     }
-    Ok(0.5 * (lo + hi))
+    use argmin::core::State;
+    let solver = argmin::solver::brent::BrentRoot::new(lo, hi, 1e-14);
+    let result = argmin::core::Executor::new(Miss(|b: f64| ratio(b) - target), solver)
+        .configure(|state| state.max_iters(200))
+        .run()
+        .map_err(|e| crate::SimError::Gait(format!("A/λ = {target}: no serpenoid amplitude found ({e})")))?;
+    result.state().get_best_param().copied().ok_or_else(|| crate::SimError::Gait(format!("A/λ = {target}: no serpenoid amplitude found")))
 }
 
 /// True mid-lines in the `midlines.csv` columns, as arrays.
