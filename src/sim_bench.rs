@@ -39,16 +39,15 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
     engine.run(steps);
     let settle_s = settle.elapsed().as_secs_f64();
     let builds_before = engine.neighbour_builds();
-    let split_before = (engine.time_neighbours_s, engine.time_forces_s, engine.time_integrate_s);
+    let split_before = engine.times();
     let timed = std::time::Instant::now();
     engine.run(steps);
     let secs = timed.elapsed().as_secs_f64();
     let builds = engine.neighbour_builds() - builds_before;
-    let split =
-        (engine.time_neighbours_s - split_before.0, engine.time_forces_s - split_before.1, engine.time_integrate_s - split_before.2);
+    let split = engine.times() - split_before;
     let rate = particles as f64 * steps as f64 / secs;
     if !quiet {
-        let top = engine.particles.pos.iter().map(|p| p[2]).fold(0.0, f64::max);
+        let top = engine.particles().pos.iter().map(|p| p[2]).fold(0.0, f64::max);
         println!(
             "settled {steps} steps in {settle_s:.2} s; timed {steps} steps in {secs:.2} s; bed top {:.1} mm, kinetic energy {:.3e} J",
             top * 1e3,
@@ -66,13 +65,13 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
         // the bodies' motion and the first step's opening are timed as integration.
         println!(
             "time split: neighbour search {:.1} %, contact forces with the grains' kicks and drift {:.1} %, other integration {:.1} %",
-            pct(split.0),
-            pct(split.1),
-            pct(split.2)
+            pct(split.neighbours_s),
+            pct(split.forces_s),
+            pct(split.integrate_s)
         );
         println!(
             "state digest {:016x} (the same bits on any thread count; any change of the arithmetic changes it)",
-            engine.particles.digest()
+            engine.particles().digest()
         );
         println!(
             "memory: {:.0} bytes per particle (position, velocity, spin, radius, mass, force, torque, kick factors, and the neighbour \

@@ -122,17 +122,19 @@ impl Particles {
 
 /// A box [0, size] open at the top, with its particles, intruders, laws, gravity and time step.
 pub struct Engine {
-    pub particles: Particles,
-    pub law: ContactLaw,
-    pub wall_law: ContactLaw,
-    pub size: [f64; 3],
-    pub gravity: f64,
-    pub dt: f64,
-    pub steps: usize,
-    pub intruders: Vec<Intruder>,
+    // The parameters and the state: read through the accessors below; the grains' arrays and the
+    // caches built on their order (lists, springs, kick factors) change only through the engine.
+    pub(crate) particles: Particles,
+    pub(crate) law: ContactLaw,
+    pub(crate) wall_law: ContactLaw,
+    pub(crate) size: [f64; 3],
+    pub(crate) gravity: f64,
+    pub(crate) dt: f64,
+    pub(crate) steps: usize,
+    pub(crate) intruders: Vec<Intruder>,
     /// Drag on every grain, −m·air_drag·v (1/s): the air of a fluidised bed while it is prepared
     /// (0 otherwise).
-    pub air_drag: f64,
+    pub(crate) air_drag: f64,
     grid: CellGrid,
     pub(crate) neighbours: NeighbourList,
     pub(crate) force: Vec<[f64; 3]>,
@@ -143,11 +145,8 @@ pub struct Engine {
     /// touching a wall or intruder, sorted by [`surface_key`].
     pub(crate) pair_springs: Vec<V3>,
     pub(crate) surface_springs: Vec<(u64, V3)>,
-    /// Wall time (s) spent in neighbour search (staleness checks, reordering, list builds), in
-    /// forces and in the integration's kicks and drift.
-    pub time_neighbours_s: f64,
-    pub time_forces_s: f64,
-    pub time_integrate_s: f64,
+    /// Wall time spent in each stage so far (counters, not state).
+    times: StepTimes,
     /// The region simulated, when not the whole box ([`Engine::set_window`]), and which grains
     /// lie outside it (held fixed), in the arrays' current order (empty when there is none).
     window: Option<Window>,
@@ -169,6 +168,26 @@ pub struct Engine {
     /// Each block's time in the last force pass (ns), to cut the next pass's segments evenly
     /// (timing only: the bits do not depend on the cut).
     block_cost: Vec<f64>,
+}
+
+/// Wall time (s) an engine has spent in each stage of its steps: neighbour search (staleness
+/// checks, reordering, list builds), forces, and the integration's kicks and drift.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct StepTimes {
+    pub neighbours_s: f64,
+    pub forces_s: f64,
+    pub integrate_s: f64,
+}
+
+impl std::ops::Sub for StepTimes {
+    type Output = StepTimes;
+    fn sub(self, before: StepTimes) -> StepTimes {
+        StepTimes {
+            neighbours_s: self.neighbours_s - before.neighbours_s,
+            forces_s: self.forces_s - before.forces_s,
+            integrate_s: self.integrate_s - before.integrate_s,
+        }
+    }
 }
 
 /// An axis-aligned region of the box (m): grains whose centres lie outside it are held fixed —
@@ -243,9 +262,7 @@ impl Engine {
             slots: Vec::new(),
             pair_springs: Vec::new(),
             surface_springs: Vec::new(),
-            time_neighbours_s: 0.0,
-            time_forces_s: 0.0,
-            time_integrate_s: 0.0,
+            times: StepTimes::default(),
             window: None,
             frozen: Vec::new(),
             busy: Vec::new(),
@@ -256,6 +273,56 @@ impl Engine {
             peak_intruder_overlap: PeakOverlap::default(),
             block_cost: Vec::new(),
         }
+    }
+
+    /// The grains.
+    pub fn particles(&self) -> &Particles {
+        &self.particles
+    }
+    /// The grain–grain contact law.
+    pub fn law(&self) -> &ContactLaw {
+        &self.law
+    }
+    /// Replaces the grain–grain law (a bed prepared with one friction, swum with another).
+    pub fn set_law(&mut self, law: ContactLaw) {
+        self.law = law;
+    }
+    /// The grain–wall contact law.
+    pub fn wall_law(&self) -> &ContactLaw {
+        &self.wall_law
+    }
+    /// The box (m).
+    pub fn size(&self) -> [f64; 3] {
+        self.size
+    }
+    /// Gravity (m/s², downwards).
+    pub fn gravity(&self) -> f64 {
+        self.gravity
+    }
+    /// The time step (s).
+    pub fn dt(&self) -> f64 {
+        self.dt
+    }
+    /// Steps taken since the clock was last started.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+    /// Starts the clock again at step 0 with the step `dt` (a trial or swim in a prepared bed).
+    pub fn restart_clock(&mut self, dt: f64) {
+        self.steps = 0;
+        self.dt = dt;
+    }
+    /// The intruders (walls of bodies moving through the grains).
+    pub fn intruders(&self) -> &[Intruder] {
+        &self.intruders
+    }
+    /// The intruders, to set their poses and velocities (prescribed motion) or read their forces.
+    pub fn intruders_mut(&mut self) -> &mut [Intruder] {
+        &mut self.intruders
+    }
+    /// Wall time spent in each stage so far.
+    pub fn times(&self) -> StepTimes {
+        self.times
     }
 
     /// Simulated time (s).
@@ -502,7 +569,7 @@ impl Engine {
         self.refresh_kicks();
         debug_assert_eq!(self.kicks.len(), self.particles.len());
         let (h, step_dt) = (if advance { self.dt } else { 0.0 }, self.dt);
-        self.time_neighbours_s += started.elapsed().as_secs_f64();
+        self.times.neighbours_s += started.elapsed().as_secs_f64();
         let started = std::time::Instant::now();
         let n_particles = self.particles.len();
         let n_blocks = n_particles.div_ceil(BLOCK);
@@ -648,7 +715,7 @@ impl Engine {
             body.torque = t;
             body.force_ends = ends;
         }
-        self.time_forces_s += started.elapsed().as_secs_f64();
+        self.times.forces_s += started.elapsed().as_secs_f64();
         next_stale
     }
 
@@ -702,7 +769,7 @@ impl Engine {
                 None => self.open_step(),
             };
             self.steps += 1;
-            self.time_integrate_s += started.elapsed().as_secs_f64();
+            self.times.integrate_s += started.elapsed().as_secs_f64();
             // New lists when a particle has moved half the skin (the arrays reordered by cell
             // first; the force arrays are recomputed next); each block's second half kick
             // follows its forces (counted in their time), and before the last step the next

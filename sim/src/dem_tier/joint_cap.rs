@@ -126,7 +126,7 @@ mod tests {
             settled.step();
         }
         let crushed = |capped: bool| {
-            let mut e = Engine::new(settled.particles.clone(), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
+            let mut e = Engine::new(settled.particles().clone(), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
             let fixed = Intruder::new(
                 "fixed",
                 Solid::cuboid([length, width, height]),
@@ -153,19 +153,19 @@ mod tests {
                 e.add_intruder(b);
             }
             let (mut records, mut peak) = (0, 0.0f64);
-            let steps = (1.0 / f / e.dt).round() as usize;
+            let steps = (1.0 / f / e.dt()).round() as usize;
             for k in 0..steps {
-                let t = k as f64 * e.dt;
+                let t = k as f64 * e.dt();
                 let (beta, rate) =
                     (amp * (std::f64::consts::TAU * f * t).sin(), amp * std::f64::consts::TAU * f * (std::f64::consts::TAU * f * t).cos());
                 let arm = [0.5 * length * beta.cos(), 0.5 * length * beta.sin(), 0.0];
-                let s = &mut e.intruders[1];
+                let s = &mut e.intruders_mut()[1];
                 s.pos = [joint[0] + arm[0], joint[1] + arm[1], joint[2]];
                 s.rot = vec3::about_z(beta);
                 s.vel = [-rate * arm[1], rate * arm[0], 0.0];
                 s.omega = [0.0, 0.0, rate];
                 if capped {
-                    e.intruders[2].omega = [0.0, 0.0, 0.5 * rate];
+                    e.intruders_mut()[2].omega = [0.0, 0.0, 0.5 * rate];
                 }
                 e.step();
                 if (k + 1) % 83 == 0 {

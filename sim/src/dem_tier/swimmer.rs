@@ -382,15 +382,14 @@ pub fn swim(
     let mut e = checkpoint::load(&bed.checkpoint)?;
     if setup.bed_mu_pp.is_some() {
         // A bed prepared with another friction swims with the medium's.
-        e.law = m.particle_particle;
+        e.set_law(m.particle_particle);
     }
     if setup.window != SwimWindow::Whole {
         // The window moves along x: cells in slabs across x put the grains it holds in whole
         // blocks, skipped outright.
         e.set_cell_order(CellOrder::Slabs);
     }
-    e.steps = 0;
-    e.dt = dt;
+    e.restart_clock(dt);
     let z = bed.surface_z - setup.depth;
     if z - height / 2.0 < 3.0 * m.diameter_m {
         return Err(crate::SimError::tier(format!(
@@ -465,7 +464,7 @@ pub fn swim(
     let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
     progress(&format!(
         "DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{capped}{}",
-        e.particles.len(),
+        e.particles().len(),
         carved,
         match setup.window {
             SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
@@ -500,19 +499,19 @@ pub fn swim(
         }
     };
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
-    let split0 = [e.time_neighbours_s, e.time_forces_s, e.time_integrate_s];
+    let split0 = e.times();
     let builds0 = e.neighbour_builds();
     let cost_so_far = |e: &Engine| DemCost {
         bed_s: bed_wall_s,
-        neighbours_s: e.time_neighbours_s - split0[0],
-        forces_s: e.time_forces_s - split0[1],
-        integration_s: e.time_integrate_s - split0[2],
+        neighbours_s: (e.times() - split0).neighbours_s,
+        forces_s: (e.times() - split0).forces_s,
+        integration_s: (e.times() - split0).integrate_s,
         neighbour_builds: e.neighbour_builds() - builds0,
     };
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;
     // Records whose deepest overlap (a crushed grain) was on each intruder.
-    let mut crushed_on = vec![0usize; e.intruders.len()];
+    let mut crushed_on = vec![0usize; e.intruders().len()];
     let crushing = super::crush::crushing_overlap(m);
     for step in 0..steps {
         let t = step as f64 * dt;
@@ -541,14 +540,14 @@ pub fn swim(
         }
         let omega = (ang_momentum - l_shape) / j;
         let vel = [momentum[0] / total_mass, momentum[1] / total_mass];
-        for (i, (s, (rho, v, spin))) in e.intruders.iter_mut().zip(&arms).enumerate() {
+        for (i, (s, (rho, v, spin))) in e.intruders_mut().iter_mut().zip(&arms).enumerate() {
             s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
             s.rot = segment_rot(i, now.theta[i] + phi);
             s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
             s.omega = [0.0, 0.0, omega + spin];
         }
         // The caps move with their joints, turning at the mean of their two segments' rates.
-        for (c, s) in caps.iter().zip(e.intruders[n..].iter_mut()) {
+        for (c, s) in caps.iter().zip(e.intruders_mut()[n..].iter_mut()) {
             let (rho, before, after) = (joint_arm(&now, c, phi), joint_at(&prev, c), joint_at(&next, c));
             let v = turn(phi, [(after[0] - before[0]) / (2.0 * h) - cdot[0], (after[1] - before[1]) / (2.0 * h) - cdot[1]]);
             let spin = 0.5 * (arms[c.joint].2 + arms[c.joint + 1].2);
@@ -558,9 +557,9 @@ pub fn swim(
         }
         if step % record_every == 0 {
             if setup.window != SwimWindow::Whole {
-                e.set_window(Some(window_of(&e.intruders)));
+                e.set_window(Some(window_of(e.intruders())));
             }
-            active_sum += (e.particles.len() - e.frozen_count()) as f64;
+            active_sum += (e.particles().len() - e.frozen_count()) as f64;
             active_samples += 1;
         }
         e.step();
@@ -568,7 +567,7 @@ pub fn swim(
         // their velocities over the step; their arms are taken there).
         let (mut force, mut torque) = ([0.0; 3], 0.0);
         let com_next = [com_w[0] + vel[0] * dt, com_w[1] + vel[1] * dt];
-        for s in &e.intruders {
+        for s in e.intruders() {
             for k in 0..3 {
                 force[k] += s.force[k];
             }
@@ -591,7 +590,7 @@ pub fn swim(
             if at.fraction > crushing {
                 crushed_on[at.intruder] += 1;
                 if crushed_on.iter().sum::<usize>() <= 3 {
-                    let (b, l) = (&e.intruders[at.intruder], at.local);
+                    let (b, l) = (&e.intruders()[at.intruder], at.local);
                     progress(&format!(
                         "DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm \
                         in the {} frame",
@@ -627,7 +626,7 @@ pub fn swim(
         }
         // The far wall: the body's front within the margin of it.
         if step % 1000 == 0 {
-            let front = e.intruders.iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
+            let front = e.intruders().iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
             if front > floor[0] - 0.5 * setup.margin {
                 return Err(crate::SimError::tier(format!(
                     "the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave \
@@ -643,7 +642,8 @@ pub fn swim(
         }
     }
     if crushed_on.iter().any(|&c| c > 0) {
-        let on: Vec<String> = e.intruders.iter().zip(&crushed_on).filter(|(_, &c)| c > 0).map(|(b, c)| format!("{} {c}", b.name)).collect();
+        let on: Vec<String> =
+            e.intruders().iter().zip(&crushed_on).filter(|(_, &c)| c > 0).map(|(b, c)| format!("{} {c}", b.name)).collect();
         progress(&format!("DEM swim: records with a crushed grain, by where: {}", on.join(", ")));
     }
     frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
@@ -663,7 +663,7 @@ pub fn swim(
         bl_per_cycle: v / (f * body.length_mm),
         forward_speed_over_run_mm_s: v_run,
         wavelength_mm: lambda_mm,
-        particles: e.particles.len(),
+        particles: e.particles().len(),
         bed_particles: bed.particles,
         bed_phi: bed.phi,
         steps,

@@ -95,7 +95,7 @@ struct Partial {
 pub const CHECKPOINT_EVERY: usize = 20_000;
 
 fn snapshot(e: &Engine, centre: V3, reach: f64, stride: u32) -> Snapshot {
-    let p = &e.particles;
+    let p = &e.particles();
     let mut s = Snapshot { t: e.time(), id: vec![], x: vec![], y: vec![], z: vec![], radius: vec![] };
     for i in 0..p.len() {
         let d = sub(p.pos[i], centre);
@@ -131,7 +131,7 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     let started = std::time::Instant::now();
     let resumed = match (checkpoint::load(&ck), std::fs::read_to_string(&partial_path)) {
         (Ok(e), Ok(text)) => {
-            serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps && p.outcome.key == key).map(|p| (e, p))
+            serde_json::from_str::<Partial>(&text).ok().filter(|p| p.step == e.steps() && p.outcome.key == key).map(|p| (e, p))
         }
         _ => None,
     };
@@ -143,12 +143,11 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
         }
         None => {
             let mut e = checkpoint::load(&trial.bed.checkpoint)?;
-            e.steps = 0;
-            e.dt = trial.dt;
+            e.restart_clock(trial.dt);
             let body = trial.intruder.clone();
             let carved = e.remove_particles(|x, r| body.holds(x, r));
             e.add_intruder(body);
-            let outcome = Outcome { key: key.clone(), particles: e.particles.len(), carved, ..Default::default() };
+            let outcome = Outcome { key: key.clone(), particles: e.particles().len(), carved, ..Default::default() };
             (e, Partial { step: 0, outcome, sum: [0.0; 9], summed: 0, stopped_at: None })
         }
     };
@@ -158,18 +157,18 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
     };
     let snap_every = (total / trial.snapshots.max(1)).max(1);
     let reach = 3.0 * trial.intruder.solid.bound();
-    let stride = ((e.particles.len() / 2000).max(1)) as u32;
+    let stride = ((e.particles().len() / 2000).max(1)) as u32;
     let mut last_report = std::time::Instant::now();
-    while e.steps < total {
+    while e.steps() < total {
         e.step();
-        let b = &e.intruders[0];
+        let b = &e.intruders()[0];
         for k in 0..3 {
             part.sum[k] += b.force[k];
             part.sum[3 + k] += b.torque[k];
             part.sum[6 + k] += b.force_ends[k];
         }
         part.summed += 1;
-        if e.steps % trial.record_every == 0 {
+        if e.steps() % trial.record_every == 0 {
             let n = part.summed as f64;
             part.outcome.records.push(Record {
                 t: e.time(),
@@ -182,36 +181,36 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
             part.sum = [0.0; 9];
             part.summed = 0;
         }
-        if e.steps % snap_every == 0 {
-            let s = snapshot(&e, e.intruders[0].pos, reach, stride);
+        if e.steps() % snap_every == 0 {
+            let s = snapshot(&e, e.intruders()[0].pos, reach, stride);
             part.outcome.snapshots.push(s);
         }
         if let Until::Stopped { slow, settle, .. } = trial.until {
-            if part.stopped_at.is_none() && e.steps > 10 && e.intruders[0].vel[2] >= -slow {
-                part.stopped_at = Some(e.steps);
+            if part.stopped_at.is_none() && e.steps() > 10 && e.intruders()[0].vel[2] >= -slow {
+                part.stopped_at = Some(e.steps());
             }
-            if part.stopped_at.is_some_and(|s| e.steps >= s + settle) {
+            if part.stopped_at.is_some_and(|s| e.steps() >= s + settle) {
                 break;
             }
         }
-        if e.steps % trial.checkpoint_every.max(1) == 0 {
-            part.step = e.steps;
+        if e.steps() % trial.checkpoint_every.max(1) == 0 {
+            part.step = e.steps();
             checkpoint::save(&e, &ck)?;
             write_bytes_atomic(&partial_path, serde_json::to_string(&part).unwrap().as_bytes())?;
         }
-        if opts.stop_after.is_some_and(|n| e.steps >= n) {
+        if opts.stop_after.is_some_and(|n| e.steps() >= n) {
             return Err(crate::ExperimentError::Trial {
                 trial: trial.name.clone(),
-                message: format!("stopped at step {} (as if killed)", e.steps),
+                message: format!("stopped at step {} (as if killed)", e.steps()),
             });
         }
         if last_report.elapsed().as_secs_f64() > 2.0 {
             last_report = std::time::Instant::now();
-            progress(&format!("{}: step {} of {} ({} grains)", trial.name, e.steps, total, e.particles.len()));
+            progress(&format!("{}: step {} of {} ({} grains)", trial.name, e.steps(), total, e.particles().len()));
         }
     }
     let mut out = part.outcome;
-    out.steps = e.steps;
+    out.steps = e.steps();
     out.wall_s += started.elapsed().as_secs_f64();
     write_records(&out, trial, &csv, &mcap)?;
     write_bytes_atomic(&done, serde_json::to_string(&out).unwrap().as_bytes())?;
