@@ -96,8 +96,8 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
     Ok(runs)
 }
 
-pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool, earlier: &[PathBuf]) -> anyhow::Result<i32> {
-    anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
+/// The tier's scene names: the thesis' scenes and sweeps, and the tier's own variants.
+fn scene_names(tier: &str) -> Vec<String> {
     let mut names: Vec<String> =
         ["sandfish", "robot", "sweep-frequency", "sweep-amplitude", "sweep-periods", "sweep-segments", "sweep-robot-amplitude"]
             .iter()
@@ -108,9 +108,19 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     } else {
         names.extend(["sandfish-flat-head-rft".to_string(), "sandfish-limbs-rft".to_string()]);
     }
-    let runs_dir = out.join("runs");
+    names
+}
+
+/// Simulates each scene of `names` found in `scenes_dir` into `runs_dir`: (name, file, wall s).
+fn simulate_scenes(
+    names: &[String],
+    scenes_dir: &Path,
+    runs_dir: &Path,
+    quiet: bool,
+    force: bool,
+) -> anyhow::Result<Vec<(String, PathBuf, f64)>> {
     let mut ran = Vec::new();
-    for name in &names {
+    for name in names {
         let path = scenes_dir.join(format!("{name}.toml"));
         if !path.is_file() {
             eprintln!("reproduce: {} is missing; skipped", path.display());
@@ -120,18 +130,21 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             println!("reproduce: {}", path.display());
         }
         let started = std::time::Instant::now();
-        crate::simulate::simulate_logged(&path, &runs_dir, quiet, false, force)
-            .with_context(|| format!("simulating {}", path.display()))?;
+        crate::simulate::simulate_logged(&path, runs_dir, quiet, false, force).with_context(|| format!("simulating {}", path.display()))?;
         ran.push((name.clone(), path, started.elapsed().as_secs_f64()));
     }
-    anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
-    let opts = sandswim_tracking::TrackOptions::default();
-    let (_, rows) = crate::process::process(std::slice::from_ref(&runs_dir), &out.join("processed"), false, &opts, &[], true)?;
-    let measured: BTreeMap<String, &sandswim_reports::SummaryRow> = rows.iter().map(|r| (r.run.clone(), r)).collect();
+    Ok(ran)
+}
 
-    // One run per scene × sweep point: its first view's truth.
+/// One run per scene × sweep point: its first view's truth, and what `process` measured on its
+/// render (`measured`, by run name).
+fn runs_of(
+    ran: &[(String, PathBuf, f64)],
+    runs_dir: &Path,
+    measured: &BTreeMap<String, &sandswim_reports::SummaryRow>,
+) -> anyhow::Result<Vec<Run>> {
     let mut runs = Vec::new();
-    for (name, path, _) in &ran {
+    for (name, path, _) in ran {
         let scenes = sandswim_sim::Scene::load(path)?;
         for s in scenes {
             let base: PathBuf = if s.label.is_empty() { runs_dir.join(&s.name) } else { runs_dir.join(&s.name).join(&s.label) };
@@ -139,7 +152,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             let dir = base.join(view);
             let truth: serde_json::Value =
                 serde_json::from_slice(&std::fs::read(dir.join("truth.json")).with_context(|| format!("{}", dir.display()))?)?;
-            let run_name = dir.strip_prefix(&runs_dir).unwrap_or(&dir).to_string_lossy().into_owned();
+            let run_name = dir.strip_prefix(runs_dir).unwrap_or(&dir).to_string_lossy().into_owned();
             let m = measured.get(&run_name).filter(|r| r.status == sandswim_reports::RunStatus::Ok);
             runs.push(Run {
                 earlier: None,
@@ -155,8 +168,12 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             });
         }
     }
+    Ok(runs)
+}
 
-    // An earlier reproduction's runs of the scenes and points this one did not run.
+/// Adds an earlier reproduction's runs of the scenes and points this one did not run; returns
+/// how many.
+fn carry_earlier(runs: &mut Vec<Run>, earlier: &[PathBuf], tier: &str) -> anyhow::Result<usize> {
     let mut carried = 0;
     for path in earlier {
         for r in earlier_runs(path, tier)? {
@@ -166,6 +183,16 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             }
         }
     }
+    Ok(carried)
+}
+
+/// A number to 5 decimals, or empty.
+fn opt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x:.5}")).unwrap_or_default()
+}
+
+/// `reproduction.csv`: each run's simulated numbers and what `process` measured on its render.
+fn write_reproduction_csv(path: &Path, runs: &[Run]) -> anyhow::Result<()> {
     const COLUMNS: [&str; 24] = [
         "scene",
         "label",
@@ -194,8 +221,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
     ];
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record(COLUMNS)?;
-    let opt = |v: Option<f64>| v.map(|x| format!("{x:.5}")).unwrap_or_default();
-    for r in &runs {
+    for r in runs {
         let t = &r.truth;
         let cells: [String; 24] = [
             r.scene.to_string(),
@@ -225,7 +251,133 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         ];
         csv.write_record(&cells)?;
     }
-    sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.csv"), &csv.into_inner()?)?;
+    sandswim_core::atomic_file::write_bytes_atomic(path, &csv.into_inner()?)?;
+    Ok(())
+}
+
+/// The sections on η from the frequency sweep's slope and on the sandfish's head and limbs.
+fn write_body_sections(md: &mut String, runs: &[Run], tier: &str) {
+    // η as the slope of v_x/λ against f over the frequency sweep (the thesis' definition).
+    let sweep: Vec<&Run> = runs.iter().filter(|r| r.scene == format!("sweep-frequency-{tier}")).collect();
+    if sweep.len() >= 2 {
+        let (sxy, sxx): (f64, f64) = sweep
+            .iter()
+            .map(|r| {
+                (
+                    num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"),
+                    num(&r.truth, "frequency_hz").powi(2),
+                )
+            })
+            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
+        let _ = writeln!(md, "η from the slope of v_x/λ against f over the frequency sweep: **{:.3}**\n", sxy / sxx);
+    }
+    // The body's variations (thesis §3.3.1: a flat head η ≈ 0.45 against 0.57 tapered; limbs out
+    // ≈ 15 % lower).
+    let plain = runs.iter().find(|r| r.scene == format!("sandfish-{tier}")).map(|r| num(&r.truth, "wave_efficiency"));
+    let variants: Vec<(&str, f64)> = [("flat head", format!("sandfish-flat-head-{tier}")), ("limbs out", format!("sandfish-limbs-{tier}"))]
+        .iter()
+        .filter_map(|(what, scene)| runs.iter().find(|r| &r.scene == scene).map(|r| (*what, num(&r.truth, "wave_efficiency"))))
+        .collect();
+    if let (Some(eta0), false) = (plain, variants.is_empty()) {
+        let _ = writeln!(
+            md,
+            "## The sandfish's head and limbs (§3.3.1)\n\n| body | η | against the tapered body |\n|---|---|---|\n| tapered, limbs along \
+                the sides | {eta0:.3} | |"
+        );
+        for (what, eta) in variants {
+            let _ = writeln!(md, "| {what} | {eta:.3} | {:+.0} % |", 100.0 * (eta / eta0 - 1.0));
+        }
+        md.push('\n');
+    }
+}
+
+/// The table of every run, the runs left out as crushed, and the round trip's sentence; returns
+/// the worst round trip (η, A/λ relative).
+fn write_every_run(md: &mut String, runs: &[Run]) -> (f64, f64) {
+    let _ = writeln!(
+        md,
+        "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per \
+        simulated cycle (s) | η from its render (simulated over the whole run, the start included) | A/λ from its render (true) \
+        |\n|---|---|---|---|---|---|---|---|---|"
+    );
+    let mut worst = (0.0f64, 0.0f64);
+    for r in runs {
+        let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
+        // The render shows the whole run, a DEM run's start from rest with it: its η is what
+        // processing it should give back (older truths without it: the steady η).
+        let eta_run = r.truth["wave_efficiency_over_run"].as_f64().unwrap_or(eta);
+        if let Some(m) = r.measured_eta {
+            worst.0 = worst.0.max((m - eta_run).abs());
+        }
+        if let Some(m) = r.measured_a_l {
+            worst.1 = worst.1.max((m / al - 1.0).abs());
+        }
+        let per_cycle = num(&r.truth, "model_wall_s") / num(&r.truth, "cycles");
+        let point = match &r.earlier {
+            Some(from) => format!("{} (earlier: {from})", r.label),
+            None => r.label.clone(),
+        };
+        let _ = writeln!(
+            md,
+            "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} ({eta_run:.3}) | {} ({:.3}) |",
+            r.scene,
+            point,
+            eta,
+            num(&r.truth, "forward_speed_bl_per_cycle"),
+            r.truth["particles"],
+            num(&r.truth, "active_particles"),
+            num(&r.truth, "model_wall_s"),
+            per_cycle,
+            opt(r.measured_eta),
+            opt(r.measured_a_l),
+            al
+        );
+    }
+    let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
+    if !unsound.is_empty() {
+        let _ = writeln!(
+            md,
+            "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, \
+                that only surfaces closing on a grain make; their forces, paths and η are not sound):\n",
+            sandswim_sim::dem_tier::crush::crushing_load_in_weights()
+        );
+        for r in unsound {
+            let bend = r.truth["tightest_bend_to_half_width"]
+                .as_f64()
+                .map(|b| {
+                    format!(
+                        "; its tightest bend's radius is {b:.2} of its half-width{}",
+                        if b < 1.0 { ": the body folds onto itself" } else { "" }
+                    )
+                })
+                .unwrap_or_default();
+            let _ = writeln!(md, "- {} {}: crushed for {:.0} ms{bend}", r.scene, r.label, 1e3 * crushed_s(r).unwrap_or(0.0));
+        }
+    }
+    let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
+    let _ = writeln!(
+        md,
+        "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within \
+            {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).",
+        worst.0,
+        100.0 * worst.1,
+        runs.len() - missing,
+        runs.len()
+    );
+    worst
+}
+
+pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: bool, earlier: &[PathBuf]) -> anyhow::Result<i32> {
+    anyhow::ensure!(tier == "rft" || tier == "dem", "--tier must be rft or dem");
+    let runs_dir = out.join("runs");
+    let ran = simulate_scenes(&scene_names(tier), scenes_dir, &runs_dir, quiet, force)?;
+    anyhow::ensure!(!ran.is_empty(), "no {tier} scenes found in {}", scenes_dir.display());
+    let opts = sandswim_tracking::TrackOptions::default();
+    let (_, rows) = crate::process::process(std::slice::from_ref(&runs_dir), &out.join("processed"), false, &opts, &[], true)?;
+    let measured: BTreeMap<String, &sandswim_reports::SummaryRow> = rows.iter().map(|r| (r.run.clone(), r)).collect();
+    let mut runs = runs_of(&ran, &runs_dir, &measured)?;
+    let carried = carry_earlier(&mut runs, earlier, tier)?;
+    write_reproduction_csv(&out.join("reproduction.csv"), &runs)?;
 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;
@@ -333,108 +485,8 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         }
         md.push('\n');
     }
-    // η as the slope of v_x/λ against f over the frequency sweep (the thesis' definition).
-    let sweep: Vec<&Run> = runs.iter().filter(|r| r.scene == format!("sweep-frequency-{tier}")).collect();
-    if sweep.len() >= 2 {
-        let (sxy, sxx): (f64, f64) = sweep
-            .iter()
-            .map(|r| {
-                (
-                    num(&r.truth, "frequency_hz") * num(&r.truth, "forward_speed_mm_s") / num(&r.truth, "wavelength_mm"),
-                    num(&r.truth, "frequency_hz").powi(2),
-                )
-            })
-            .fold((0.0, 0.0), |a, b| (a.0 + b.0, a.1 + b.1));
-        let _ = writeln!(md, "η from the slope of v_x/λ against f over the frequency sweep: **{:.3}**\n", sxy / sxx);
-    }
-    // The body's variations (thesis §3.3.1: a flat head η ≈ 0.45 against 0.57 tapered; limbs out
-    // ≈ 15 % lower).
-    let plain = runs.iter().find(|r| r.scene == format!("sandfish-{tier}")).map(|r| num(&r.truth, "wave_efficiency"));
-    let variants: Vec<(&str, f64)> = [("flat head", format!("sandfish-flat-head-{tier}")), ("limbs out", format!("sandfish-limbs-{tier}"))]
-        .iter()
-        .filter_map(|(what, scene)| runs.iter().find(|r| &r.scene == scene).map(|r| (*what, num(&r.truth, "wave_efficiency"))))
-        .collect();
-    if let (Some(eta0), false) = (plain, variants.is_empty()) {
-        let _ = writeln!(
-            md,
-            "## The sandfish's head and limbs (§3.3.1)\n\n| body | η | against the tapered body |\n|---|---|---|\n| tapered, limbs along \
-                the sides | {eta0:.3} | |"
-        );
-        for (what, eta) in variants {
-            let _ = writeln!(md, "| {what} | {eta:.3} | {:+.0} % |", 100.0 * (eta / eta0 - 1.0));
-        }
-        md.push('\n');
-    }
-    let _ = writeln!(
-        md,
-        "## Every run\n\n| scene | point | η | bl/cycle | grains (simulated at a time) | model wall (s) | wall per \
-        simulated cycle (s) | η from its render (simulated over the whole run, the start included) | A/λ from its render (true) \
-        |\n|---|---|---|---|---|---|---|---|---|"
-    );
-    let mut worst = (0.0f64, 0.0f64);
-    for r in &runs {
-        let (eta, al) = (num(&r.truth, "wave_efficiency"), num(&r.truth, "amplitude_to_wavelength"));
-        // The render shows the whole run, a DEM run's start from rest with it: its η is what
-        // processing it should give back (older truths without it: the steady η).
-        let eta_run = r.truth["wave_efficiency_over_run"].as_f64().unwrap_or(eta);
-        if let Some(m) = r.measured_eta {
-            worst.0 = worst.0.max((m - eta_run).abs());
-        }
-        if let Some(m) = r.measured_a_l {
-            worst.1 = worst.1.max((m / al - 1.0).abs());
-        }
-        let per_cycle = num(&r.truth, "model_wall_s") / num(&r.truth, "cycles");
-        let point = match &r.earlier {
-            Some(from) => format!("{} (earlier: {from})", r.label),
-            None => r.label.clone(),
-        };
-        let _ = writeln!(
-            md,
-            "| {} | {} | {:.3} | {:.3} | {} ({:.0}) | {:.2} | {:.4} | {} ({eta_run:.3}) | {} ({:.3}) |",
-            r.scene,
-            point,
-            eta,
-            num(&r.truth, "forward_speed_bl_per_cycle"),
-            r.truth["particles"],
-            num(&r.truth, "active_particles"),
-            num(&r.truth, "model_wall_s"),
-            per_cycle,
-            opt(r.measured_eta),
-            opt(r.measured_a_l),
-            al
-        );
-    }
-    let unsound: Vec<&Run> = runs.iter().filter(|r| crushed(r)).collect();
-    if !unsound.is_empty() {
-        let _ = writeln!(
-            md,
-            "\nLeft out of the figures, their grains crushed against the body (loads past the crush mark, {:.0} times a grain's weight, \
-                that only surfaces closing on a grain make; their forces, paths and η are not sound):\n",
-            sandswim_sim::dem_tier::crush::crushing_load_in_weights()
-        );
-        for r in unsound {
-            let bend = r.truth["tightest_bend_to_half_width"]
-                .as_f64()
-                .map(|b| {
-                    format!(
-                        "; its tightest bend's radius is {b:.2} of its half-width{}",
-                        if b < 1.0 { ": the body folds onto itself" } else { "" }
-                    )
-                })
-                .unwrap_or_default();
-            let _ = writeln!(md, "- {} {}: crushed for {:.0} ms{bend}", r.scene, r.label, 1e3 * crushed_s(r).unwrap_or(0.0));
-        }
-    }
-    let missing = runs.iter().filter(|r| r.measured_eta.is_none()).count();
-    let _ = writeln!(
-        md,
-        "\nRound trip: `process` on the renders gives η within {:.4} of the simulated (over the whole run the render shows) and A/λ within \
-            {:.2} % ({} of {} runs measured; the rest rejected by the fitter's acceptance rules).",
-        worst.0,
-        100.0 * worst.1,
-        runs.len() - missing,
-        runs.len()
-    );
+    write_body_sections(&mut md, &runs, tier);
+    let worst = write_every_run(&mut md, &runs);
     sandswim_core::atomic_file::write_bytes_atomic(&out.join("reproduction.md"), md.as_bytes())?;
     let links = [
         ("the numbers (reproduction.md)".to_string(), "reproduction.md".to_string()),
