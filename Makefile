@@ -5,6 +5,8 @@
 CARGO ?= cargo
 APT_PACKAGES := libopencv-dev clang libclang-dev pkg-config libhdf5-dev chromium fonts-dejavu-core
 DEMO_OUT ?= target/demo
+# Commit subjects are held to 72 characters from this commit on (two earlier ones were longer).
+SUBJECTS_SINCE := b261811
 
 .PHONY: demo test lint deps bench bench-dem
 
@@ -23,12 +25,16 @@ test: deps
 	$(CARGO) test --workspace --locked
 
 # House style, as CI checks it after the tests: rustfmt (rustfmt.toml), clippy with warnings as
-# errors, and the API docs without warnings (installs the rustup components when missing).
+# errors, the API docs without warnings (installs the rustup components when missing), and
+# commit subjects of 72 characters or fewer.
 lint: deps
 	@for c in rustfmt clippy; do rustup component list --installed 2>/dev/null | grep -q "^$$c" || rustup component add $$c; done
 	$(CARGO) fmt --all --check
 	$(CARGO) clippy --workspace --all-targets --locked -- -D warnings
 	RUSTDOCFLAGS="-D warnings" $(CARGO) doc --workspace --no-deps --locked
+	@if git cat-file -e $(SUBJECTS_SINCE) 2>/dev/null; then \
+		git log --format=%s $(SUBJECTS_SINCE)..HEAD | awk 'length > 72 { print "commit subject over 72 characters: " $$0; bad = 1 } END { exit bad }'; \
+	else echo "make lint: $(SUBJECTS_SINCE) not in this clone's history; commit subjects not checked"; fi
 
 # The built-in demo: `sandswim demo` renders a small study (sandfish at three frequencies in two
 # packings with different true η, one overhead robot run), processes it grouped by packing, and
