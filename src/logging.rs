@@ -1,11 +1,14 @@
 //! The libraries' log events (`tracing`), printed above the progress bars on stderr.
 //!
 //! Warnings show by default; `-v` adds what each stage decided (info), `-vv` the details
-//! (debug), `-vvv` everything (trace). Without `-v`, `RUST_LOG` sets the filter (e.g.
-//! `RUST_LOG=sandswim_tracking=debug`); `--quiet` shows errors only.
+//! (debug), `-vvv` everything (trace). Without `-v`, `RUST_LOG` sets the filter as a list of
+//! `target=level` and a bare default level (e.g. `RUST_LOG=warn,sandswim_tracking=debug`);
+//! `--quiet` shows errors only.
 
 use std::io::Write;
-use tracing_subscriber::EnvFilter;
+use tracing_subscriber::filter::Targets;
+use tracing_subscriber::layer::SubscriberExt;
+use tracing_subscriber::util::SubscriberInitExt;
 
 /// The filter for `-v` counted `verbose` times, `RUST_LOG` (`rust_log`) and `--quiet`.
 pub fn filter(verbose: u8, quiet: bool, rust_log: Option<&str>) -> String {
@@ -22,17 +25,16 @@ pub fn filter(verbose: u8, quiet: bool, rust_log: Option<&str>) -> String {
 /// Installs the subscriber for the whole process.
 pub fn init(verbose: u8, quiet: bool) {
     let spec = filter(verbose, quiet, std::env::var("RUST_LOG").ok().as_deref());
-    let filter = EnvFilter::try_new(&spec).unwrap_or_else(|e| {
+    let filter: Targets = spec.parse().unwrap_or_else(|e| {
         eprintln!("sandswim: warning: RUST_LOG={spec:?} is not a filter ({e}); showing warnings");
-        EnvFilter::new("warn")
+        Targets::new().with_default(tracing::Level::WARN)
     });
-    let _ = tracing_subscriber::fmt()
-        .with_env_filter(filter)
+    let lines = tracing_subscriber::fmt::layer()
         .with_target(verbose >= 2)
         .without_time()
         .with_ansi(std::io::IsTerminal::is_terminal(&std::io::stderr()))
-        .with_writer(LogLine::default)
-        .try_init();
+        .with_writer(LogLine::default);
+    let _ = tracing_subscriber::registry().with(lines).with(filter).try_init();
 }
 
 /// One event's text, printed when the formatter is done with it: above the bars while they
