@@ -51,11 +51,21 @@ pub fn calibrate_rft(
     let c = calibrate(&opts, &s, &command, &mut |m| bar.set_message(m.to_owned())).map_err(anyhow::Error::msg)?;
     bar.finish_and_clear();
     write_bytes_atomic(&out.join(format!("rft-{medium}.toml")), toml::to_string(&c.law)?.as_bytes())?;
-    let mut csv = String::from("psi_deg,drag_n,side_n,ends_drag_n,perp_n_per_m,par_n_per_m\n");
+    let mut table = csv::Writer::from_writer(Vec::new());
+    table.write_record(["psi_deg", "drag_n", "side_n", "ends_drag_n", "perp_n_per_m", "par_n_per_m"])?;
     for r in &c.rows {
-        csv.push_str(&format!("{},{:.5},{:.5},{:.5},{:.4},{:.4}\n", r[0], r[1], r[2], r[3], r[4], r[5]));
+        let cells = [
+            r[0].to_string(),
+            format!("{:.5}", r[1]),
+            format!("{:.5}", r[2]),
+            format!("{:.5}", r[3]),
+            format!("{:.4}", r[4]),
+            format!("{:.4}", r[5]),
+        ];
+        table.write_record(&cells)?;
     }
-    write_bytes_atomic(&out.join(format!("rft-{medium}.csv")), csv.as_bytes())?;
+    let csv = table.into_inner()?;
+    write_bytes_atomic(&out.join(format!("rft-{medium}.csv")), &csv)?;
     let series = vec![
         ("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()),
         ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),

@@ -183,14 +183,27 @@ pub fn dem_swim(
 fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
     use sandswim_ingest::mcap_writer::McapWriter;
     std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
-    let mut csv = String::from("t_s,com_x_m,com_y_m,yaw_rad,fx_n,fy_n,fz_n,torque_z_nm,peak_overlap_to_radius\n");
+    let table = dir.join("trajectory.csv");
+    let csv_err = |e: csv::Error| SimError::Table { path: table.clone(), message: e.to_string() };
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(["t_s", "com_x_m", "com_y_m", "yaw_rad", "fx_n", "fy_n", "fz_n", "torque_z_nm", "peak_overlap_to_radius"])
+        .map_err(csv_err)?;
     for r in &dem.records {
-        csv.push_str(&format!(
-            "{:.6},{:.9e},{:.9e},{:.9e},{:.6e},{:.6e},{:.6e},{:.6e},{:.4e}\n",
-            r.t, r.com[0], r.com[1], r.yaw, r.force[0], r.force[1], r.force[2], r.torque_z, r.peak_overlap
-        ));
+        csv.write_record([
+            format!("{:.6}", r.t),
+            format!("{:.9e}", r.com[0]),
+            format!("{:.9e}", r.com[1]),
+            format!("{:.9e}", r.yaw),
+            format!("{:.6e}", r.force[0]),
+            format!("{:.6e}", r.force[1]),
+            format!("{:.6e}", r.force[2]),
+            format!("{:.6e}", r.torque_z),
+            format!("{:.4e}", r.peak_overlap),
+        ])
+        .map_err(csv_err)?;
     }
-    write_bytes_atomic(&dir.join("trajectory.csv"), csv.as_bytes())?;
+    let bytes = csv.into_inner().map_err(|e| SimError::Table { path: table.clone(), message: e.to_string() })?;
+    write_bytes_atomic(&table, &bytes)?;
     let path = dir.join("trajectory.mcap");
     let mut w = McapWriter::create(&path)?;
     let ch = w.add_json_channel(

@@ -220,7 +220,28 @@ pub fn run(opts: &Options, trial: &Trial, progress: &mut Progress) -> Result<Out
 }
 
 fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Result<(), crate::ExperimentError> {
-    let mut text = String::from("t_s,x_m,y_m,z_m,vx_m_s,vy_m_s,vz_m_s,fx_n,fy_n,fz_n,tx_nm,ty_nm,tz_nm,fx_ends_n,fy_ends_n,fz_ends_n\n");
+    let table_err = |e: String| crate::ExperimentError::Trial { trial: trial.name.clone(), message: format!("{}: {e}", csv.display()) };
+    let mut table = csv::Writer::from_writer(Vec::new());
+    table
+        .write_record([
+            "t_s",
+            "x_m",
+            "y_m",
+            "z_m",
+            "vx_m_s",
+            "vy_m_s",
+            "vz_m_s",
+            "fx_n",
+            "fy_n",
+            "fz_n",
+            "tx_nm",
+            "ty_nm",
+            "tz_nm",
+            "fx_ends_n",
+            "fy_ends_n",
+            "fz_ends_n",
+        ])
+        .map_err(|e| table_err(e.to_string()))?;
     for r in &out.records {
         let v: Vec<String> = [r.t]
             .iter()
@@ -231,10 +252,9 @@ fn write_records(out: &Outcome, trial: &Trial, csv: &Path, mcap: &Path) -> Resul
             .chain(&r.force_ends)
             .map(|x| format!("{x:.9e}"))
             .collect();
-        text.push_str(&v.join(","));
-        text.push('\n');
+        table.write_record(&v).map_err(|e| table_err(e.to_string()))?;
     }
-    write_bytes_atomic(csv, text.as_bytes())?;
+    write_bytes_atomic(csv, &table.into_inner().map_err(|e| table_err(e.to_string()))?)?;
     let err = crate::ExperimentError::Record;
     let mut w = McapWriter::create(mcap).map_err(err)?;
     let body = w
