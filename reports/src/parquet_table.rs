@@ -43,16 +43,17 @@ impl ColumnKind {
 
 /// The columns sandswim writes itself, whose type is fixed by name: a cell of another type there
 /// is an error. Every other column is a run's metadata.
-fn is_own_column(name: &str) -> bool {
+fn is_own_column(name: &str, summary_columns: &[String]) -> bool {
     const PER_FRAME: &[&str] = &["frame", "t_s", "station", "s_mm", "x_px", "y_px", "x_mm", "y_mm", "quality", "flags", "name"];
-    PER_FRAME.contains(&name) || crate::summary::columns().iter().any(|c| c == name)
+    PER_FRAME.contains(&name) || summary_columns.iter().any(|c| c == name)
 }
 
 /// The metadata columns of `csv` named like numbers (by [`ColumnKind::of`]) that hold a cell that
 /// is not one: they are written as text.
 fn text_metadata(csv: &Path, header: &[String], kinds: &[ColumnKind]) -> Result<Vec<bool>, ReportError> {
     let mut text = vec![false; header.len()];
-    let check: Vec<usize> = (0..header.len()).filter(|&i| kinds[i] != ColumnKind::Text && !is_own_column(&header[i])).collect();
+    let own = crate::summary::columns();
+    let check: Vec<usize> = (0..header.len()).filter(|&i| kinds[i] != ColumnKind::Text && !is_own_column(&header[i], &own)).collect();
     if check.is_empty() {
         return Ok(text);
     }

@@ -107,13 +107,19 @@ pub fn best_sinusoid(points: &[[f64; 2]], periods: f64) -> (f64, f64) {
     (coef[0].hypot(coef[1]), std::f64::consts::TAU / best[1])
 }
 
-/// A closure as argmin's cost function.
-struct Cost<F>(F);
+/// A closure of a parameter `P` as argmin's cost function.
+struct Cost<P, F>(F, std::marker::PhantomData<P>);
 
-impl<F: Fn(nalgebra::Vector2<f64>) -> f64> argmin::core::CostFunction for Cost<F> {
-    type Param = nalgebra::Vector2<f64>;
+impl<P: Copy, F: Fn(P) -> f64> Cost<P, F> {
+    fn new(f: F) -> Self {
+        Cost(f, std::marker::PhantomData)
+    }
+}
+
+impl<P: Copy, F: Fn(P) -> f64> argmin::core::CostFunction for Cost<P, F> {
+    type Param = P;
     type Output = f64;
-    fn cost(&self, p: &Self::Param) -> Result<f64, argmin::core::Error> {
+    fn cost(&self, p: &P) -> Result<f64, argmin::core::Error> {
         Ok((self.0)(*p))
     }
 }
@@ -127,7 +133,7 @@ fn nelder_mead(f: impl Fn([f64; 2]) -> f64, start: [f64; 2], step: [f64; 2], ite
         vec![Vector2::new(start[0], start[1]), Vector2::new(start[0] + step[0], start[1]), Vector2::new(start[0], start[1] + step[1])];
     let scale = f(start).abs().max(1e-300);
     let solver = argmin::solver::neldermead::NelderMead::new(simplex).with_sd_tolerance(1e-14 * scale).expect("a positive tolerance");
-    let result = Executor::new(Cost(|v: Vector2<f64>| f([v[0], v[1]])), solver)
+    let result = Executor::new(Cost::new(|v: Vector2<f64>| f([v[0], v[1]])), solver)
         .configure(|state| state.max_iters(iterations))
         .run()
         .expect("a cost that cannot fail gives a run that cannot fail");
@@ -162,17 +168,9 @@ pub fn serpenoid_beta0_for(body: &Body, target: f64, periods_on_body: f64) -> Re
     }
     // The extent's A/λ grows with β0 (see above): one root in the bracket, found by Brent's
     // method (argmin's `BrentRoot`) to 10⁻¹⁴ relative.
-    struct Miss<F>(F);
-    impl<F: Fn(f64) -> f64> argmin::core::CostFunction for Miss<F> {
-        type Param = f64;
-        type Output = f64;
-        fn cost(&self, b: &f64) -> Result<f64, argmin::core::Error> {
-            Ok((self.0)(*b))
-        }
-    }
     use argmin::core::State;
     let solver = argmin::solver::brent::BrentRoot::new(lo, hi, 1e-14);
-    let result = argmin::core::Executor::new(Miss(|b: f64| ratio(b) - target), solver)
+    let result = argmin::core::Executor::new(Cost::new(|b: f64| ratio(b) - target), solver)
         .configure(|state| state.max_iters(200))
         .run()
         .map_err(|e| crate::SimError::Gait(format!("A/λ = {target}: no serpenoid amplitude found ({e})")))?;

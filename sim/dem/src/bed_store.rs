@@ -29,9 +29,8 @@ fn describe(spec: &BedSpec) -> String {
     format!("protocol {} {:?}", bed::PROTOCOL, spec)
 }
 
-/// The bed `name` prepared by `spec`, from the folder `beds` when it is there already.
-pub fn bed(beds: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, DemError> {
-    let dir = beds;
+/// The bed `name` prepared by `spec`, from the folder `dir` when it is there already.
+pub fn bed(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> Result<BedInfo, DemError> {
     // A bed that failed in this process fails again the same way (the engine is deterministic):
     // say so at once instead of preparing it again.
     static FAILED: std::sync::Mutex<Vec<(PathBuf, String, String)>> = std::sync::Mutex::new(Vec::new());

@@ -134,7 +134,7 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Pr
     let (mut particles, mut steps, mut wall) = (0, 0, 0.0);
     let mut head_drag = None;
     // The drags side by side, each in its own copy of the bed.
-    let drags = crate::validation::par_trials(&setup.angles_deg, progress, |&psi, progress| {
+    let drags = crate::validation::par_each(&setup.angles_deg, progress, |&psi, progress| {
         drag(
             opts,
             &format!("rft-element-psi{psi}{tag}"),

@@ -501,12 +501,15 @@ pub fn swim(
     let (mut active_sum, mut active_samples) = (0.0, 0usize);
     let split0 = e.times();
     let builds0 = e.neighbour_builds();
-    let cost_so_far = |e: &Engine| DemCost {
-        bed_s: bed_wall_s,
-        neighbours_s: (e.times() - split0).neighbours_s,
-        forces_s: (e.times() - split0).forces_s,
-        integration_s: (e.times() - split0).integrate_s,
-        neighbour_builds: e.neighbour_builds() - builds0,
+    let cost_so_far = |e: &Engine| {
+        let spent = e.times() - split0;
+        DemCost {
+            bed_s: bed_wall_s,
+            neighbours_s: spent.neighbours_s,
+            forces_s: spent.forces_s,
+            integration_s: spent.integrate_s,
+            neighbour_builds: e.neighbour_builds() - builds0,
+        }
     };
     let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
     let mut cycle = 1;

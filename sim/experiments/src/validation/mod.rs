@@ -37,7 +37,7 @@ pub struct Options {
     pub seed: u64,
 }
 
-pub use sandswim_core::progress::{par_each as par_trials, Progress};
+pub use sandswim_core::progress::{par_each, Progress};
 
 impl Options {
     /// Where the suite keeps its prepared beds.

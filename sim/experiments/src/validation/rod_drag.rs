@@ -292,7 +292,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
             wanted.push(w);
         }
     }
-    let drags = super::par_trials(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
+    let drags = super::par_each(&wanted, progress, |&(psi, v), progress| rod_drag(opts, &bed, psi, v, dt, progress))?;
     let drag_at =
         |psi: f64, v: f64| drags[wanted.iter().position(|&w| w == (psi, v)).expect("every drag asked for is in `wanted`")].clone();
     let (mut psis, mut forces) = (Vec::new(), Vec::new());

@@ -82,7 +82,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
         }
     };
     let impacts = speeds(opts);
-    let trials = super::par_trials(&impacts, progress, |&v0, progress| trial::run(opts, &trial_at(v0), progress))?;
+    let trials = super::par_each(&impacts, progress, |&v0, progress| trial::run(opts, &trial_at(v0), progress))?;
     for (v0, o) in impacts.into_iter().zip(trials) {
         let start_z = bed.surface_z + diameter / 2.0;
         let accel: Vec<(f64, f64)> = o.records.iter().map(|r| (1e3 * r.t, r.force[2] / (mass * g) - 1.0)).collect();

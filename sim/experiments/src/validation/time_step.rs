@@ -21,7 +21,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
     let mut drags: Vec<(f64, f64)> = Vec::new();
     // The drag at dt is test 3's (kept when that test has run: the suite runs 6 after 3).
     let steps = [dt, dt / 2.0];
-    let drags_at = super::par_trials(&steps, progress, |&step, progress| rod_drag(opts, &bed, 90.0, 0.05, step, progress))?;
+    let drags_at = super::par_each(&steps, progress, |&step, progress| rod_drag(opts, &bed, 90.0, 0.05, step, progress))?;
     for (step, d) in steps.into_iter().zip(drags_at) {
         progress(&format!("rod at dt = {step:.1e} s: drag {:.4} N", d.drag));
         let mut row = vec![format!("{step:.2e}")];

@@ -53,7 +53,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
     };
     let mut results = Vec::new();
     let alphas = angles(opts);
-    let drags = super::par_trials(&alphas, progress, |&alpha, progress| {
+    let drags = super::par_each(&alphas, progress, |&alpha, progress| {
         // [`Solid::wedge`] takes the angle inside the solid at the base's leading corner.
         let solid = Solid::wedge(std::f64::consts::PI - alpha.to_radians(), height, width, mean_length)?;
         drag(
