@@ -3,7 +3,7 @@
 //! the floor; 29,184 spheres up to z = 60 mm), gravity, dt = 1e-5 s: settles S steps, then times
 //! S steps. The last line is `particle_steps_per_s=<number>`.
 
-use sandswim_dem::engine::{lattice_bed, Engine};
+use sandswim_dem::engine::{lattice_bed, Engine, EngineSetup};
 use sandswim_dem::media::Medium;
 
 pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> {
@@ -23,7 +23,7 @@ pub fn bench(particles: usize, steps: usize, quiet: bool) -> anyhow::Result<()> 
     if let Some(w) = medium.dt_warning(dt) {
         eprintln!("{w}");
     }
-    let mut engine = Engine::new(bed, law, law, size, dt);
+    let mut engine = Engine::new(bed, EngineSetup::one_law(law, size, dt));
     let threads = rayon::current_num_threads();
     if !quiet {
         println!(

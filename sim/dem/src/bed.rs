@@ -20,7 +20,7 @@
 //! φ is the volume of the grains whose centres lie in a bulk region — three diameters from the
 //! walls, the floor and the surface — divided by the region's volume.
 
-use super::engine::{Engine, Particles};
+use super::engine::{Engine, EngineSetup, Particles, STANDARD_GRAVITY};
 use super::media::Medium;
 use super::vec3::dot;
 use rand::{Rng, SeedableRng};
@@ -139,26 +139,25 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, cra
     let height = s * (layers as f64 + 1.0);
     let mut law = m.particle_particle;
     law.mu = spec.settle_mu;
-    let mut e = Engine::new(p, law, m.particle_body, [spec.floor[0], spec.floor[1], height.max(2.0 * spec.depth)], spec.dt);
-    e.air_drag = e.gravity / spec.air_speed;
+    let size = [spec.floor[0], spec.floor[1], height.max(2.0 * spec.depth)];
+    let mut e = Engine::new(p, EngineSetup { law, wall_law: m.particle_body, size, gravity: STANDARD_GRAVITY, dt: spec.dt });
+    e.set_air_drag(e.gravity() / spec.air_speed);
     settle(&mut e, progress)?;
-    let tap_speed = (2.0 * e.gravity * 0.5 * d).sqrt();
+    let tap_speed = (2.0 * e.gravity() * 0.5 * d).sqrt();
     for _ in 0..spec.taps {
-        for v in &mut e.particles.vel {
-            v[2] += tap_speed;
-        }
+        e.kick_all_grains([0.0, 0.0, tap_speed]);
         settle(&mut e, progress)?;
     }
     e.set_friction(m.particle_particle.mu);
-    e.air_drag = 0.0;
+    e.set_air_drag(0.0);
     settle(&mut e, progress)?;
-    let surface_z = surface(&e.particles, spec.floor, d);
+    let surface_z = surface(e.particles(), spec.floor, d);
     let phi = packing_fraction(
-        &e.particles,
+        e.particles(),
         [3.0 * d, 3.0 * d, 3.0 * d],
         [spec.floor[0] - 3.0 * d, spec.floor[1] - 3.0 * d, surface_z - 3.0 * d],
     );
-    let steps = e.steps;
+    let steps = e.steps();
     Ok(Bed { engine: e, surface_z, phi, steps })
 }
 
@@ -169,12 +168,12 @@ pub fn settle(e: &mut Engine, progress: &mut dyn FnMut(f64)) -> Result<(), crate
     loop {
         e.run(100);
         progress(e.time());
-        if e.time() - start > 0.02 && mean_speed(&e.particles) < REST_SPEED {
+        if e.time() - start > 0.02 && mean_speed(e.particles()) < REST_SPEED {
             return Ok(());
         }
         if e.time() - start > 3.0 {
             return Err(crate::DemError::Bed {
-                message: format!("the bed did not settle in 3 s of simulated time (mean grain speed {:.4} m/s)", mean_speed(&e.particles)),
+                message: format!("the bed did not settle in 3 s of simulated time (mean grain speed {:.4} m/s)", mean_speed(e.particles())),
             });
         }
     }
@@ -231,18 +230,18 @@ mod tests {
     fn a_small_bed_settles_into_a_random_packing() {
         let spec = BedSpec::new(Medium::plastic_6mm(), [0.06, 0.05], 0.05, Packing::Poured, Medium::plastic_6mm().default_dt(), 7);
         let bed = prepare(&spec, &mut |_| {}).unwrap();
-        for x in &bed.engine.particles.pos {
+        for x in &bed.engine.particles().pos {
             assert!(x[0] > 0.0 && x[0] < 0.06 && x[1] > 0.0 && x[1] < 0.05 && x[2] > 0.0, "{x:?}");
         }
         assert!((bed.surface_z / 0.05 - 1.0).abs() < 0.2, "surface {}", bed.surface_z);
         // This bed is too small for the three-diameter bulk region to hold many grains: φ over
         // a region 1.5 diameters in from the walls.
         let d = 0.009;
-        let phi = packing_fraction(&bed.engine.particles, [d, d, d], [0.06 - d, 0.05 - d, bed.surface_z - d]);
+        let phi = packing_fraction(bed.engine.particles(), [d, d, d], [0.06 - d, 0.05 - d, bed.surface_z - d]);
         assert!(phi > 0.55 && phi < 0.67, "phi {phi}");
-        assert!(mean_speed(&bed.engine.particles) < REST_SPEED);
+        assert!(mean_speed(bed.engine.particles()) < REST_SPEED);
         let again = prepare(&spec, &mut |_| {}).unwrap();
-        assert_eq!(again.engine.particles, bed.engine.particles);
+        assert_eq!(again.engine.particles(), bed.engine.particles());
         let err = prepare(&BedSpec { floor: [0.02, 0.05], ..spec }, &mut |_| {}).err().unwrap().to_string();
         assert!(err.contains("too small"), "{err}");
     }

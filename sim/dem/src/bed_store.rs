@@ -69,7 +69,7 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
     let info = BedInfo {
         name: name.into(),
         spec: describe(spec),
-        particles: b.engine.particles.len(),
+        particles: b.engine.particles().len(),
         floor: spec.floor,
         phi: b.phi,
         surface_z: b.surface_z,

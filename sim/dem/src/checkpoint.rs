@@ -11,7 +11,8 @@
 
 use super::cell_list::CellOrder;
 use super::contact::{ContactLaw, Tangential};
-use super::engine::{Engine, Particles, Window};
+use super::engine::{Engine, EngineSetup, Particles, Window};
+use super::engine_parts::State;
 use super::intruder::{Intruder, Motion};
 use super::solid::{Section, Solid};
 use crate::error::DemError;
@@ -173,7 +174,8 @@ fn get_solid(i: &mut In) -> Result<Solid, DemError> {
 pub fn encode(e: &Engine) -> Vec<u8> {
     let mut o = Out::default();
     o.0.extend_from_slice(MAGIC);
-    let p = &e.particles;
+    let (params, state, built_at) = e.saved();
+    let p = &state.particles;
     o.v3s(&p.pos);
     o.v3s(&p.vel);
     o.v3s(&p.omega);
@@ -181,23 +183,23 @@ pub fn encode(e: &Engine) -> Vec<u8> {
     o.fs(&p.mass);
     o.u(p.id.len() as u64);
     p.id.iter().for_each(|&i| o.u(i as u64));
-    o.v3s(&e.force);
-    o.v3s(&e.torque);
-    o.v3s(e.lists_built_at());
-    o.v3s(&e.pair_springs);
-    o.u(e.surface_springs.len() as u64);
-    for (key, s) in &e.surface_springs {
+    o.v3s(&state.force);
+    o.v3s(&state.torque);
+    o.v3s(built_at);
+    o.v3s(&state.pair_springs);
+    o.u(state.surface_springs.len() as u64);
+    for (key, s) in &state.surface_springs {
         o.u(*key);
         s.iter().for_each(|&x| o.f(x));
     }
-    o.law(&e.law);
-    o.law(&e.wall_law);
-    e.size.iter().for_each(|&x| o.f(x));
-    o.f(e.gravity);
-    o.f(e.dt);
-    o.u(e.steps as u64);
-    o.u(e.intruders.len() as u64);
-    for b in &e.intruders {
+    o.law(&params.law);
+    o.law(&params.wall_law);
+    params.size.iter().for_each(|&x| o.f(x));
+    o.f(params.gravity);
+    o.f(params.dt);
+    o.u(state.steps as u64);
+    o.u(state.intruders.len() as u64);
+    for b in &state.intruders {
         o.s(&b.name);
         put_solid(&mut o, &b.solid);
         for v in [b.pos, b.rot[0], b.rot[1], b.rot[2], b.vel, b.omega, b.force, b.torque, b.force_ends] {
@@ -296,22 +298,10 @@ pub fn decode(data: &[u8], path: &Path) -> Result<Engine, DemError> {
         return Err(DemError::checkpoint(path, format!("corrupt checkpoint ({} bytes after the end)", data.len() - i.at)));
     }
     let particles = Particles { pos, vel, omega, radius, mass, id };
-    let mut e = Engine::unforced(particles, law, wall_law, size, dt);
-    e.gravity = gravity;
-    e.steps = steps;
-    e.intruders = intruders;
-    e.force = force;
-    e.torque = torque;
-    e.set_cell_order_unlisted(order);
-    e.rebuild_lists_at(&built_at);
-    if pair_springs.len() != e.pair_springs.len() {
-        return Err(DemError::checkpoint(
-            path,
-            format!("corrupt checkpoint ({} contact springs for {} listed pairs)", pair_springs.len(), e.pair_springs.len()),
-        ));
-    }
-    e.pair_springs = pair_springs;
-    e.surface_springs = surface_springs;
+    let state = State { particles, intruders, steps, force, torque, pair_springs, surface_springs };
+    let setup = EngineSetup { law, wall_law, size, gravity, dt };
+    let mut e = Engine::resumed(setup, order, state, &built_at)
+        .map_err(|what| DemError::checkpoint(path, format!("corrupt checkpoint ({what})")))?;
     e.set_window(window);
     Ok(e)
 }
@@ -330,12 +320,12 @@ pub fn load(path: &Path) -> Result<Engine, DemError> {
 /// the end); `each` sees the engine after every step (records, progress) and may stop the run by
 /// returning false — as a kill would, after the last checkpoint.
 pub fn run(engine: &mut Engine, steps: usize, every: usize, path: &Path, mut each: impl FnMut(&Engine) -> bool) -> Result<bool, DemError> {
-    while engine.steps < steps {
+    while engine.steps() < steps {
         engine.step();
         if !each(engine) {
             return Ok(false);
         }
-        if engine.steps.is_multiple_of(every.max(1)) || engine.steps == steps {
+        if engine.steps().is_multiple_of(every.max(1)) || engine.steps() == steps {
             save(engine, path)?;
         }
     }
@@ -352,7 +342,7 @@ mod tests {
     fn engine() -> Engine {
         let m = Medium::glass_3mm();
         let p = lattice_bed([0.0016, 0.0016, 0.0016], [0.0184, 0.0184, 0.02], 0.00305, 0.003, 2470.0);
-        let mut e = Engine::new(p, m.particle_particle, m.particle_particle, [0.02, 0.02, 0.03], 1e-5);
+        let mut e = Engine::new(p, EngineSetup::one_law(m.particle_particle, [0.02, 0.02, 0.03], 1e-5));
         let mut ball = Intruder::new(
             "ball",
             Solid::Sphere { radius: 0.004 },
@@ -382,16 +372,16 @@ mod tests {
         }
         let mut killed = engine();
         // Checkpoints every 400 steps; "killed" at step 1000, so the file holds step 800.
-        let finished = run(&mut killed, 1500, 400, &path, |e| e.steps < 1000).unwrap();
+        let finished = run(&mut killed, 1500, 400, &path, |e| e.steps() < 1000).unwrap();
         assert!(!finished);
         let mut resumed = load(&path).unwrap();
-        assert_eq!(resumed.steps, 800);
+        assert_eq!(resumed.steps(), 800);
         assert!(run(&mut resumed, 1500, 400, &path, |_| true).unwrap());
-        assert_eq!(resumed.particles, whole.particles);
-        assert_eq!(resumed.intruders, whole.intruders);
+        assert_eq!(resumed.particles(), whole.particles());
+        assert_eq!(resumed.intruders(), whole.intruders());
         // The ball has met the grains: it is no longer in free fall.
         let free_fall = -0.5 - 9.81 * whole.time();
-        assert!((resumed.intruders[0].vel[2] - free_fall).abs() > 0.05, "{:?}", resumed.intruders[0].vel);
+        assert!((resumed.intruders()[0].vel[2] - free_fall).abs() > 0.05, "{:?}", resumed.intruders()[0].vel);
     }
 
     /// The tangential law is part of the state: Coulomb's comes back as Coulomb's, and a run
@@ -400,15 +390,17 @@ mod tests {
     fn the_tangential_law_is_kept_and_used() {
         let coulomb = |l: ContactLaw| ContactLaw { tangential: Tangential::Coulomb, ..l };
         let mut e = engine();
-        (e.law, e.wall_law, e.intruders[0].law) = (coulomb(e.law), coulomb(e.wall_law), coulomb(e.intruders[0].law));
+        e.set_law(coulomb(*e.law()));
+        e.set_wall_law(coulomb(*e.wall_law()));
+        e.intruders_mut()[0].law = coulomb(e.intruders()[0].law);
         let back = decode(&encode(&e), Path::new("c.ck")).unwrap();
-        assert_eq!((back.law, back.wall_law, back.intruders[0].law), (e.law, e.wall_law, e.intruders[0].law));
+        assert_eq!((back.law(), back.wall_law(), back.intruders()[0].law), (e.law(), e.wall_law(), e.intruders()[0].law));
         let mut springs = engine();
         for _ in 0..1500 {
             e.step();
             springs.step();
         }
-        assert_ne!(e.particles.vel, springs.particles.vel);
+        assert_ne!(e.particles().vel, springs.particles().vel);
     }
 
     /// A window around the bodies comes back as it was, holds the same grains, and the run
@@ -419,14 +411,14 @@ mod tests {
         e.set_window(Some(Window { lo: [-1.0; 3], hi: [1.0; 3], around: Some(0.01) }));
         let back = decode(&encode(&e), Path::new("c.ck")).unwrap();
         assert_eq!(back.window(), e.window());
-        assert!(e.frozen_count() > 10 && e.frozen_count() < e.particles.len() - 10, "{} held", e.frozen_count());
+        assert!(e.frozen_count() > 10 && e.frozen_count() < e.particles().len() - 10, "{} held", e.frozen_count());
         assert_eq!(back.frozen_count(), e.frozen_count());
         let (mut a, mut b) = (e, back);
         for _ in 0..300 {
             a.step();
             b.step();
         }
-        assert_eq!(a.particles, b.particles);
+        assert_eq!(a.particles(), b.particles());
     }
 
     #[test]

@@ -19,15 +19,20 @@ mod cells;
 pub mod checkpoint;
 pub mod contact;
 pub mod engine;
+pub mod engine_parts;
 pub mod error;
+pub mod force_pass;
+pub mod integrate;
 pub mod intruder;
 pub mod media;
 pub mod neighbour_list;
+pub mod particles;
 pub mod solid;
 pub mod spring_history;
 mod team;
 #[cfg(test)]
 mod test_random;
 pub mod vec3;
+pub mod window;
 
 pub use error::DemError;

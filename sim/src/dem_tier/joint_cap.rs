@@ -73,6 +73,7 @@ fn wrap(a: f64) -> f64 {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sandswim_dem::engine::EngineSetup;
 
     /// Two segments end to end along x meet at the origin whichever way each points; bent, they
     /// still meet at their shared end.
@@ -117,16 +118,13 @@ mod tests {
         let (amp, f) = (50f64.to_radians(), 4.0);
         let mut settled = Engine::new(
             lattice_bed([0.0016; 3], [0.0584, 0.0384, 0.03], 0.00305, 0.003, 2470.0),
-            m.particle_particle,
-            m.particle_particle,
-            [0.06, 0.04, 0.05],
-            1.2e-5,
+            EngineSetup::one_law(m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5),
         );
         for _ in 0..3000 {
             settled.step();
         }
         let crushed = |capped: bool| {
-            let mut e = Engine::new(settled.particles().clone(), m.particle_particle, m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5);
+            let mut e = Engine::new(settled.particles().clone(), EngineSetup::one_law(m.particle_particle, [0.06, 0.04, 0.05], 1.2e-5));
             let fixed = Intruder::new(
                 "fixed",
                 Solid::cuboid([length, width, height]),
