@@ -1,7 +1,13 @@
 //! The DEM tier: a multi-segment body swimming in a prepared bed of the `sandswim-dem` engine's
-//! grains ([`swimmer`]), the caps its wide-open joints wear ([`joint_cap`]) and the overlap at
+//! grains ([`swimmer`], set up by [`swim_setup`]): its segments as rigid solids ([`segments`]),
+//! its shape in its own frame ([`body_frame`]), its rigid motion from the grains' forces
+//! ([`body_motion`]), the caps its wide-open joints wear ([`joint_cap`]) and the overlap at
 //! which a closing joint would crush a grain ([`crush`]).
 
+pub mod body_frame;
+pub mod body_motion;
 pub mod crush;
 pub mod joint_cap;
+pub mod segments;
+pub mod swim_setup;
 pub mod swimmer;

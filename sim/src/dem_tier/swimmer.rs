@@ -5,13 +5,8 @@
 //! grains' forces on all segments, its depth, roll and pitch held fixed (thesis §3.2: the model
 //! was kept from rolling out of its plane of motion).
 //!
-//! The rigid motion is carried as the centre of mass C with the momentum P, and the yaw φ of the
-//! shape frame with the angular momentum L about C: with the shape (segment centres r_i and
-//! angles θ_i in the frame, their rates from the gait) given at every instant,
-//! Ċ = P / M, Ω = (L − L_shape) / J, where J = Σ m_i |ρ_i|² + I_i and L_shape =
-//! Σ m_i ρ_i × R(ṙ_i − ċ) + I_i θ̇_i (ρ_i the segment's arm from C), and Ṗ = F, L̇ = τ from the
-//! grains (symplectic Euler at the DEM's step). Each step the segments are placed at their poses
-//! with their velocities, the grains stepped, and the forces read back.
+//! The rigid motion is in [`super::body_motion`], the segments' solids in [`super::segments`], the
+//! shape in its frame in [`super::body_frame`].
 //!
 //! The bed spans what the body sweeps plus a margin — its length, a travel allowance ahead, its
 //! lateral reach — not a lab container; a body that comes within the margin of an end wall stops
@@ -21,124 +16,21 @@
 //! they are ([`sandswim_dem::engine::Window`], [`SwimWindow`]). Joints whose wedge opens wide enough to
 //! take a grain wear caps ([`super::joint_cap`]), as the thesis' robot wears a skin.
 
+use super::body_frame::{frame_at, mean_axis, sweep, turn, Frame};
+use super::body_motion::BodyMotion;
 use super::joint_cap::{self, JointCap};
+use super::segments::Segments;
+pub use super::swim_setup::{Setup, SwimWindow, Taper};
 use crate::body::Body;
 use crate::gait::Gait;
-use crate::shape::{shape_with, Shape};
 use crate::truth::DemCost;
-use sandswim_dem::bed::{BedSpec, Packing};
+use sandswim_dem::bed::BedSpec;
+use sandswim_dem::bed_store::BedInfo;
 use sandswim_dem::cell_list::CellOrder;
 use sandswim_dem::checkpoint;
 use sandswim_dem::engine::{Engine, Window};
 use sandswim_dem::intruder::{Intruder, Motion};
-use sandswim_dem::media::Medium;
-use sandswim_dem::solid::Solid;
-use sandswim_dem::vec3;
 use std::path::Path;
-
-/// How the body is placed in the bed and for how long it swims (lengths in m).
-#[derive(Clone, Debug)]
-pub struct Setup {
-    pub medium: Medium,
-    pub packing: Packing,
-    /// Depth of the body's mid-plane below the surface.
-    pub depth: f64,
-    /// Clearance between the body's reach and the walls, and below it to the floor.
-    pub margin: f64,
-    /// Travel allowed for, as a fraction of the wave speed × the duration (η ≤ this).
-    pub travel_allowance: f64,
-    pub cycles: f64,
-    /// Time step (s); when None the longest within a tenth of the medium's contact time that
-    /// divides the record interval ([`Medium::step_dividing`]).
-    pub dt: Option<f64>,
-    pub seed: u64,
-    /// Records of the body every this many seconds (and the window moved with it as often).
-    pub record_every_s: f64,
-    /// Which grains are simulated (the rest held fixed): the domain moves with the body.
-    pub window: SwimWindow,
-    /// Whether the joints that open wide enough to take a grain wear a cap ([`super::joint_cap`]).
-    pub joint_caps: bool,
-    /// The angle (rad) from the body's mean axis at t = 0 to the direction it will travel
-    /// ([`predicted_travel_turn`]): the body starts turned back by it, so that it travels along
-    /// the bed rather than drifting towards a side wall.
-    pub travel_turn: f64,
-    pub taper: Taper,
-    /// The particle–particle friction the bed is prepared with, when not the medium's: the
-    /// bed's packing is then that friction's, and the swim runs with the medium's.
-    pub bed_mu_pp: Option<f64>,
-}
-
-/// How a tapered body's segments take its taper (`[dem] taper` of a scene).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Taper {
-    /// Each segment a block whose width runs from the body's width at its back joint to that at
-    /// its front one ([`Solid::tapered_block`]): the sides run on from segment to segment, as
-    /// the thesis' model tapers "uniformly" (the default).
-    Smooth,
-    /// Each segment a box of the body's width at its centre: the width steps at every joint,
-    /// each step a ledge facing forward along the snout's taper (what the tier did before).
-    Stepped,
-}
-
-impl Taper {
-    /// The taper named `name` (`smooth` or `stepped`).
-    pub fn parse(name: &str) -> Option<Taper> {
-        match name {
-            "smooth" => Some(Taper::Smooth),
-            "stepped" => Some(Taper::Stepped),
-            _ => None,
-        }
-    }
-}
-
-/// Which of a swim's grains are simulated, the others held fixed where they are (`[dem] window`
-/// of a scene: `"around"`, the default, or `true`; `"along"`; `false`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum SwimWindow {
-    /// Every grain of the bed.
-    Whole,
-    /// The grains within the margin of the body's reach along the bed (x), across the bed's
-    /// whole width and depth.
-    Along,
-    /// The grains within the margin of a segment's surface: the swath the body can disturb now
-    /// (a travelling wave fills a fraction of its bounding box).
-    Around,
-}
-
-impl SwimWindow {
-    /// The window of a scene's `[dem] window` value.
-    pub fn parse(value: &toml::Value) -> Option<SwimWindow> {
-        match value {
-            toml::Value::Boolean(false) => Some(SwimWindow::Whole),
-            toml::Value::Boolean(true) => Some(SwimWindow::Around),
-            toml::Value::String(s) if s == "around" => Some(SwimWindow::Around),
-            toml::Value::String(s) if s == "along" => Some(SwimWindow::Along),
-            _ => None,
-        }
-    }
-}
-
-impl Setup {
-    pub fn new(medium: Medium, packing: Packing, depth: f64, cycles: f64) -> Setup {
-        let margin = (8.0 * medium.diameter_m).max(0.02);
-        Setup {
-            medium,
-            packing,
-            depth,
-            margin,
-            travel_allowance: 0.75,
-            cycles,
-            dt: None,
-            seed: 2010,
-            record_every_s: 1e-3,
-            window: SwimWindow::Around,
-            joint_caps: true,
-            travel_turn: 0.0,
-            taper: Taper::Smooth,
-            bed_mu_pp: None,
-        }
-    }
-}
 
 /// One record of the body: time (s), centre of mass (m, world), frame yaw (rad), the grains'
 /// total force (N, x y z) and torque about the centre of mass (N m, z), and the deepest overlap
@@ -190,80 +82,6 @@ pub struct DemSwim {
     pub cost: DemCost,
 }
 
-/// The shape at t in metres: segment centres, angles, centre of mass and the yaw inertia terms.
-struct Frame {
-    centre: Vec<[f64; 2]>,
-    theta: Vec<f64>,
-    com: [f64; 2],
-}
-
-fn frame_at(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, t: f64, mass: &[f64]) -> Frame {
-    let s: Shape = shape_with(body, gait, geometry, t);
-    let centre: Vec<[f64; 2]> = (0..body.segments()).map(|i| s.segment_centre(i)).map(|c| [1e-3 * c[0], 1e-3 * c[1]]).collect();
-    let m: f64 = mass.iter().sum();
-    let mut com = [0.0; 2];
-    for (c, mi) in centre.iter().zip(mass) {
-        com[0] += mi * c[0] / m;
-        com[1] += mi * c[1] / m;
-    }
-    Frame { centre, theta: s.theta, com }
-}
-
-#[inline]
-fn turn(phi: f64, v: [f64; 2]) -> [f64; 2] {
-    let (s, c) = phi.sin_cos();
-    [c * v[0] - s * v[1], s * v[0] + c * v[1]]
-}
-
-/// The mean direction of the body in its shape frame: 0 for eq. 3 (whose frame lies along the
-/// wave's axis), the mass-weighted mean segment angle for the joint-angle gaits (eqs. 5–6, whose
-/// frame is the head's).
-fn mean_axis(fr: &Frame, mass: &[f64], head_frame: bool) -> f64 {
-    if !head_frame {
-        return 0.0;
-    }
-    fr.theta.iter().zip(mass).map(|(th, mi)| th * mi).sum::<f64>() / mass.iter().sum::<f64>()
-}
-
-/// How far a segment of `length` by `width` reaches from its centre in the plane: half its
-/// diagonal.
-fn segment_reach(length: f64, width: f64) -> f64 {
-    0.5 * (length * length + width * width).sqrt()
-}
-
-/// The region the body sweeps over a cycle (m): its segments' reach, for eq. 3 in the shape
-/// frame's own coordinates, for eqs. 5–6 about the centre of mass in axes along the body's mean
-/// direction — the head frame swings with the head, a free body's mean axis keeps its direction
-/// (the robot's bed is then a third as wide as the head frame's sweep would make it); both
-/// turned by `turn_by` (the start's turn back from its travel, [`Setup::travel_turn`]).
-fn sweep(
-    body: &Body,
-    gait: &Gait,
-    geometry: Option<(f64, f64)>,
-    mass: &[f64],
-    lengths: &[f64],
-    widths: &[f64],
-    turn_by: f64,
-) -> ([f64; 2], [f64; 2]) {
-    let period = 1.0 / gait.frequency_hz();
-    let head_frame = geometry.is_none();
-    let mut lo = [f64::MAX; 2];
-    let mut hi = [f64::MIN; 2];
-    for k in 0..32 {
-        let fr = frame_at(body, gait, geometry, k as f64 * period / 32.0, mass);
-        let (alpha, about) = if head_frame { (mean_axis(&fr, mass, true), fr.com) } else { (0.0, [0.0, 0.0]) };
-        for (i, c) in fr.centre.iter().enumerate() {
-            let c = turn(turn_by, turn(-alpha, [c[0] - about[0], c[1] - about[1]]));
-            let reach = segment_reach(lengths[i], widths[i]);
-            for d in 0..2 {
-                lo[d] = lo[d].min(c[d] - reach);
-                hi[d] = hi[d].max(c[d] + reach);
-            }
-        }
-    }
-    (lo, hi)
-}
-
 /// The angle from the body's mean axis at t = 0 to the direction it travels over its first
 /// cycle, as the RFT tier predicts it with `law` (< 1 ms): the serpenoid robot's head frame
 /// travels 10° off its mean axis, the sandfish's wave axis −5.6°. The DEM swims then drift
@@ -293,77 +111,202 @@ pub fn swim(
 ) -> Result<DemSwim, crate::SimError> {
     let started = std::time::Instant::now();
     let m = &setup.medium;
-    let dt = setup.dt.unwrap_or_else(|| m.step_dividing(setup.record_every_s));
-    let f = gait.frequency_hz();
-    let period = 1.0 / f;
-    let duration = setup.cycles * period;
-    let steps = (duration / dt).round() as usize;
+    let clock = SwimClock::new(gait, setup);
+    let (dt, period) = (clock.dt, clock.period);
     let geometry = gait.traveling_wave_geometry(body.length_mm);
     let lambda_mm = crate::rft::swimmer::wavelength_mm(body, gait);
-    let n = body.segments();
-    let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
-    let total_mass: f64 = mass.iter().sum();
-    let (height, lengths) = (1e-3 * body.height_mm, body.segment_length_mm.iter().map(|l| 1e-3 * l).collect::<Vec<f64>>());
-    let widths: Vec<f64> = {
-        let mut s0 = 0.0;
-        body.segment_length_mm
-            .iter()
-            .map(|l| {
-                let w = body.width_at(s0 + l / 2.0);
-                s0 += l;
-                1e-3 * w
-            })
-            .collect()
-    };
-    // Each segment's solid and the turn that lays it in the segment's frame: a box where the
-    // body's width does not change along it (or with `Taper::Stepped`), a tapered block where
-    // it does. Segment i runs forward from its back joint to its front one (snout side).
-    let solids: Vec<(Solid, Option<vec3::M3>)> = {
-        let mut s0 = 0.0;
-        body.segment_length_mm
-            .iter()
-            .zip(&widths)
-            .map(|(l, &w)| {
-                let (front, back) = (1e-3 * body.width_at(s0), 1e-3 * body.width_at(s0 + l));
-                s0 += l;
-                if setup.taper == Taper::Stepped || (front - back).abs() < 1e-9 {
-                    (Solid::cuboid([1e-3 * l, w, height]), None)
-                } else {
-                    let (solid, lay) = Solid::tapered_block(1e-3 * l, back, front, height);
-                    (solid, Some(lay))
-                }
-            })
-            .collect()
-    };
-    let segment_rot = |i: usize, yaw: f64| match &solids[i].1 {
-        Some(lay) => vec3::matmul(&vec3::about_z(yaw), lay),
-        None => vec3::about_z(yaw),
-    };
-    let inertia: Vec<f64> = (0..n).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
-
-    // Caps over the joints that open wide enough over a cycle to take a grain.
-    let caps: Vec<JointCap> = if setup.joint_caps {
-        let angles: Vec<Vec<f64>> = (0..32).map(|k| frame_at(body, gait, geometry, k as f64 * period / 32.0, &mass).theta).collect();
-        joint_cap::caps_needed(&angles, &widths, m.diameter_m)
-    } else {
-        Vec::new()
-    };
-
+    let segs = Segments::of(body, setup.taper);
+    let caps = caps_needed(body, gait, geometry, &segs, setup);
     let head_frame = geometry.is_none();
-    let mean_axis = |fr: &Frame| mean_axis(fr, &mass, head_frame);
-    let (lo, hi) = sweep(body, gait, geometry, &mass, &lengths, &widths, -setup.travel_turn);
-    let travel = setup.travel_allowance * f * lambda_mm * 1e-3 * duration;
-    // The body's yaw swings its reach sideways as it goes: half a body width more each side.
-    let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
-    // Rounded up to a tenth of a millimetre, so runs whose reach differs only by rounding (the
-    // points of a frequency sweep) find the same bed.
-    let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side].map(|x| (x * 1e4).ceil() / 1e4);
-    let bed_depth = setup.depth + height / 2.0 + setup.margin;
+    let (lo, hi) = sweep(body, gait, geometry, &segs.mass, &segs.lengths, &segs.widths, -setup.travel_turn);
+    let room = BedRoom::new(body, &segs, setup, lo, hi, setup.travel_allowance * clock.f * lambda_mm * 1e-3 * clock.duration);
+    let (mut e, bed, bed_wall_s) = load_bed(&room, setup, dt, cache, progress)?;
+    let z = bed.surface_z - setup.depth;
+    if z - segs.height / 2.0 < 3.0 * m.diameter_m {
+        return Err(crate::SimError::tier(format!(
+            "the body at {:.0} mm deep would touch the floor of the {:.0} mm bed",
+            1e3 * setup.depth,
+            1e3 * bed.surface_z
+        )));
+    }
+
+    // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
+    // its mean axis along the bed turned back by the travel turn; `origin` is where the shape
+    // frame's origin starts.
+    let frame = |t: f64| frame_at(body, gait, geometry, t, &segs.mass);
+    let now = frame(0.0);
+    let phi0 = -mean_axis(&now, &segs.mass, head_frame) - setup.travel_turn;
+    let start = [setup.margin - lo[0], room.floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
+    // Eq. 3's reach is in frame coordinates (start is the frame's origin), the others' about the
+    // centre of mass (start is the centre of mass).
+    let (origin, com_w) = if head_frame {
+        let c = turn(phi0, now.com);
+        ([start[0] - c[0], start[1] - c[1]], start)
+    } else {
+        (start, [start[0] + now.com[0], start[1] + now.com[1]])
+    };
+    let mut motion = BodyMotion::at_rest([frame(-dt), now, frame(dt)], com_w, phi0, dt, z);
+    let carved = place_body(&mut e, &motion, &segs, &caps, m);
+    let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
+    progress(&format!(
+        "DEM swim: {} grains ({} carved), {} steps of {dt:e} s{capped}{}",
+        e.particles().len(),
+        carved,
+        clock.steps,
+        match setup.window {
+            SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
+            SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
+            SwimWindow::Whole => String::new(),
+        }
+    ));
+
+    let mut log = SwimLog::new(&e, origin, com_w, super::crush::crushing_overlap(m));
+    let reach = segs.reaches();
+    let meter = CostMeter { bed_s: bed_wall_s, split0: e.times(), builds0: e.neighbour_builds() };
+    for step in 0..clock.steps {
+        let t = step as f64 * dt;
+        let drive = motion.drive(&segs, &caps, e.intruders_mut());
+        if step % clock.record_every == 0 {
+            if setup.window != SwimWindow::Whole {
+                e.set_window(Some(window_around(e.intruders(), &reach, setup)));
+            }
+            log.count_active(&e);
+        }
+        e.step();
+        let (force, torque) = motion.advance(&drive, e.intruders(), segs.total_mass, frame(t + 2.0 * dt));
+        if (step + 1) % clock.record_every == 0 {
+            log.record(&mut e, &motion, t + dt, force, torque, progress);
+        }
+        if step + 1 == clock.next_cycle_step(log.cycle) {
+            log.end_cycle(&motion);
+        }
+        if (step + 1) % (50 * clock.record_every) == 0 || step + 1 == clock.steps {
+            let c = meter.so_far(&e);
+            progress(&format!(
+                "DEM swim: t = {:.2} of {:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration \
+                {:.0} s; lists built {} times)",
+                t + dt,
+                clock.duration,
+                log.cycle,
+                started.elapsed().as_secs_f64(),
+                c.neighbours_s,
+                c.forces_s,
+                c.integration_s,
+                c.neighbour_builds
+            ));
+        }
+        check_under_way(&e, &motion, &segs, &room, setup, step, t)?;
+    }
+    log.report_crushed(&e, progress);
+    let whole = log.centre_per_cycle.len() - 1;
+    if whole == 0 {
+        return Err(crate::SimError::tier(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles)));
+    }
+    let mut frame_path = log.frame_path;
+    frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
+    let (v, v_run) = cycle_speeds(&log.centre_per_cycle, period);
+    let records = log.records;
+    let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
+    let crushed_s = records.iter().filter(|r| r.peak_overlap > log.crushing).count() as f64 * clock.record_every as f64 * dt;
+    Ok(DemSwim {
+        frame_path,
+        centre_per_cycle: log.centre_per_cycle,
+        records,
+        forward_speed_mm_s: v,
+        wave_efficiency: v / (clock.f * lambda_mm),
+        bl_per_cycle: v / (clock.f * body.length_mm),
+        forward_speed_over_run_mm_s: v_run,
+        wavelength_mm: lambda_mm,
+        particles: e.particles().len(),
+        bed_particles: bed.particles,
+        bed_phi: bed.phi,
+        steps: clock.steps,
+        dt,
+        mean_active_particles: log.active_sum / log.active_samples.max(1) as f64,
+        wall_s: started.elapsed().as_secs_f64(),
+        peak_overlap,
+        crushing_overlap: log.crushing,
+        crushed_s,
+        cost: meter.so_far(&e),
+    })
+}
+
+/// A swim's clock: the step, the gait's frequency and period, how long it swims and in how
+/// many steps, and how many steps apart the body is recorded.
+struct SwimClock {
+    dt: f64,
+    f: f64,
+    period: f64,
+    duration: f64,
+    steps: usize,
+    record_every: usize,
+}
+
+impl SwimClock {
+    fn new(gait: &Gait, setup: &Setup) -> SwimClock {
+        let dt = setup.dt.unwrap_or_else(|| setup.medium.step_dividing(setup.record_every_s));
+        let f = gait.frequency_hz();
+        let period = 1.0 / f;
+        let duration = setup.cycles * period;
+        let steps = (duration / dt).round() as usize;
+        let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
+        SwimClock { dt, f, period, duration, steps, record_every }
+    }
+
+    /// The step that ends cycle `c`.
+    fn next_cycle_step(&self, c: usize) -> usize {
+        ((c as f64 * self.period) / self.dt).round() as usize
+    }
+}
+
+/// Caps over the joints that open wide enough over a cycle to take a grain (none when the
+/// setup wears none).
+fn caps_needed(body: &Body, gait: &Gait, geometry: Option<(f64, f64)>, segs: &Segments, setup: &Setup) -> Vec<JointCap> {
+    if !setup.joint_caps {
+        return Vec::new();
+    }
+    let period = 1.0 / gait.frequency_hz();
+    let angles: Vec<Vec<f64>> = (0..32).map(|k| frame_at(body, gait, geometry, k as f64 * period / 32.0, &segs.mass).theta).collect();
+    joint_cap::caps_needed(&angles, &segs.widths, setup.medium.diameter_m)
+}
+
+/// The bed a swim needs: its floor (m, along and across) and depth.
+struct BedRoom {
+    floor: [f64; 2],
+    depth: f64,
+}
+
+impl BedRoom {
+    /// The room for a body sweeping `lo..hi` (m) that travels up to `travel` (m): the sweep plus
+    /// the travel along the bed, the margin round it, and below the body to the floor.
+    fn new(body: &Body, segs: &Segments, setup: &Setup, lo: [f64; 2], hi: [f64; 2], travel: f64) -> BedRoom {
+        // The body's yaw swings its reach sideways as it goes: half a body width more each side.
+        let side = (hi[1] - lo[1]) / 2.0 + 0.5 * 1e-3 * body.max_width_mm + setup.margin;
+        // Rounded up to a tenth of a millimetre, so runs whose reach differs only by rounding (the
+        // points of a frequency sweep) find the same bed.
+        let floor = [(hi[0] - lo[0]) + travel + 2.0 * setup.margin, 2.0 * side].map(|x| (x * 1e4).ceil() / 1e4);
+        BedRoom { floor, depth: setup.depth + segs.height / 2.0 + setup.margin }
+    }
+}
+
+/// The prepared bed for `room` (made once, then kept under `cache`), loaded and set to swim:
+/// the medium's friction (a bed prepared with another), the cells in slabs across x when a
+/// window moves along it, the clock started at the swim's step. Also returns the wall time
+/// spent preparing the bed (0 when it was kept from before).
+fn load_bed(
+    room: &BedRoom,
+    setup: &Setup,
+    dt: f64,
+    cache: &Path,
+    progress: &mut sandswim_core::Progress,
+) -> Result<(Engine, BedInfo, f64), crate::SimError> {
+    let m = &setup.medium;
     let mut bed_medium = m.clone();
     if let Some(mu) = setup.bed_mu_pp {
         bed_medium.particle_particle.mu = mu;
     }
     let bed_law = bed_medium.particle_particle;
+    let (floor, bed_depth) = (room.floor, room.depth);
     let spec = BedSpec::new(bed_medium, floor, bed_depth, setup.packing, dt, setup.seed);
     let name = format!(
         "swim-{}-{}-mupp{}{}-seed{}-{:.0}x{:.0}x{:.0}mm",
@@ -390,294 +333,200 @@ pub fn swim(
         e.set_cell_order(CellOrder::Slabs);
     }
     e.restart_clock(dt);
-    let z = bed.surface_z - setup.depth;
-    if z - height / 2.0 < 3.0 * m.diameter_m {
-        return Err(crate::SimError::tier(format!(
-            "the body at {:.0} mm deep would touch the floor of the {:.0} mm bed",
-            1e3 * setup.depth,
-            1e3 * bed.surface_z
-        )));
-    }
+    Ok((e, bed, bed_wall_s))
+}
 
-    // Start: the centre of mass placed so the body's reach starts a margin from the back wall,
-    // its mean axis along the bed turned back by the travel turn; `origin` is where the shape
-    // frame's origin starts.
-    let h = dt;
-    let mut prev = frame_at(body, gait, geometry, -h, &mass);
-    let mut now = frame_at(body, gait, geometry, 0.0, &mass);
-    let mut next = frame_at(body, gait, geometry, h, &mass);
-    let mut phi = -mean_axis(&now) - setup.travel_turn;
-    let phi0 = phi;
-    let start = [setup.margin - lo[0], floor[1] / 2.0 - (hi[1] + lo[1]) / 2.0];
-    // Eq. 3's reach is in frame coordinates (start is the frame's origin), the others' about the
-    // centre of mass (start is the centre of mass).
-    let (origin, mut com_w) = if head_frame {
-        let c = turn(phi, now.com);
-        ([start[0] - c[0], start[1] - c[1]], start)
-    } else {
-        (start, [start[0] + now.com[0], start[1] + now.com[1]])
-    };
-    let mut momentum = [0.0f64; 2];
-    let mut ang_momentum = 0.0f64;
-    let pose = |fr: &Frame, com_w: [f64; 2], phi: f64, i: usize| -> [f64; 3] {
-        let arm = turn(phi, [fr.centre[i][0] - fr.com[0], fr.centre[i][1] - fr.com[1]]);
-        [com_w[0] + arm[0], com_w[1] + arm[1], z]
-    };
-    let segments: Vec<Intruder> = (0..n)
+/// Puts the body's segments (intruders 0..n) and then its caps in the bed where `motion` has
+/// them, carving out the grains they would hold. Returns how many grains were carved.
+fn place_body(e: &mut Engine, motion: &BodyMotion, segs: &Segments, caps: &[JointCap], m: &sandswim_dem::media::Medium) -> usize {
+    let now = &motion.now;
+    let segments: Vec<Intruder> = (0..segs.count())
         .map(|i| {
             Intruder::new(
                 &format!("segment{i}"),
-                solids[i].0.clone(),
-                pose(&now, com_w, phi, i),
-                segment_rot(i, now.theta[i] + phi),
+                segs.solid(i).clone(),
+                motion.segment_pose(i),
+                segs.rot(i, now.theta[i] + motion.phi),
                 m.particle_body,
                 Motion::Prescribed,
             )
         })
         .collect();
-    let joint_at = |fr: &Frame, c: &JointCap| joint_cap::joint_point(&fr.centre, &fr.theta, &lengths, c.joint);
-    // A joint's arm from the centre of mass in the world, the frame turned by φ.
-    let joint_arm = |fr: &Frame, c: &JointCap, phi: f64| {
-        let p = joint_at(fr, c);
-        turn(phi, [p[0] - fr.com[0], p[1] - fr.com[1]])
-    };
     let cap_bodies: Vec<Intruder> = caps
         .iter()
         .map(|c| {
-            let (solid, rot) = joint_cap::cap_solid(c, height);
-            let arm = joint_arm(&now, c, phi);
-            Intruder::new(
-                &format!("joint{}", c.joint),
-                solid,
-                [com_w[0] + arm[0], com_w[1] + arm[1], z],
-                rot,
-                m.particle_body,
-                Motion::Prescribed,
-            )
+            let (solid, rot) = joint_cap::cap_solid(c, segs.height);
+            Intruder::new(&format!("joint{}", c.joint), solid, motion.joint_pose(c, segs), rot, m.particle_body, Motion::Prescribed)
         })
         .collect();
     let carved = e.remove_particles(|x, r| segments.iter().chain(&cap_bodies).any(|s| s.holds(x, r)));
-    // The segments first (intruders 0..n), then the caps.
     for s in segments.into_iter().chain(cap_bodies) {
         e.add_intruder(s);
     }
-    let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
-    progress(&format!(
-        "DEM swim: {} grains ({} carved), {steps} steps of {dt:e} s{capped}{}",
-        e.particles().len(),
-        carved,
-        match setup.window {
-            SwimWindow::Around => format!(", those within {:.0} mm of the body simulated", 1e3 * setup.margin),
-            SwimWindow::Along => format!(", those within {:.0} mm of the body's reach along the bed simulated", 1e3 * setup.margin),
-            SwimWindow::Whole => String::new(),
-        }
-    ));
+    carved
+}
 
-    let record_every = ((setup.record_every_s / dt).round() as usize).max(1);
-    let mut records = Vec::new();
-    let mut frame_path = Vec::new();
-    let frame_origin = |com_w: [f64; 2], fr: &Frame, phi: f64| {
-        let c = turn(phi, fr.com);
-        [1e3 * (com_w[0] - c[0] - origin[0]), 1e3 * (com_w[1] - c[1] - origin[1])]
-    };
-    // Both in the coordinates of the later records: from `origin`, the frame turned by φ.
-    let mut centre_per_cycle = vec![[1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]];
-    // The simulated window: the bed's whole width and depth, along it the body's reach plus the
-    // margin each way — and within that, with `Around`, only the grains within the margin of a
-    // segment — moved with the body at every record.
-    let reach: Vec<f64> = (0..n).map(|i| segment_reach(lengths[i], widths[i])).collect();
-    let window_of = |segments: &[Intruder]| {
-        let (mut lo, mut hi) = (f64::MAX, f64::MIN);
-        for (s, r) in segments.iter().zip(&reach) {
-            lo = lo.min(s.pos[0] - r);
-            hi = hi.max(s.pos[0] + r);
+/// The simulated window: the bed's whole width and depth, along it the body's reach (`reach`,
+/// each segment's from its centre) plus the margin each way — and within that, with `Around`,
+/// only the grains within the margin of a segment.
+fn window_around(segments: &[Intruder], reach: &[f64], setup: &Setup) -> Window {
+    let (mut lo, mut hi) = (f64::MAX, f64::MIN);
+    for (s, r) in segments.iter().zip(reach) {
+        lo = lo.min(s.pos[0] - r);
+        hi = hi.max(s.pos[0] + r);
+    }
+    Window {
+        lo: [lo - setup.margin, f64::MIN, f64::MIN],
+        hi: [hi + setup.margin, f64::MAX, f64::MAX],
+        around: (setup.window == SwimWindow::Around).then_some(setup.margin),
+    }
+}
+
+/// Stops a swim that has gone wrong: the body's front within the margin of the far wall
+/// (checked every 1000 steps), or its motion no longer finite.
+fn check_under_way(
+    e: &Engine,
+    motion: &BodyMotion,
+    segs: &Segments,
+    room: &BedRoom,
+    setup: &Setup,
+    step: usize,
+    t: f64,
+) -> Result<(), crate::SimError> {
+    if step.is_multiple_of(1000) {
+        let front = e.intruders().iter().zip(&segs.lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
+        if front > room.floor[0] - 0.5 * setup.margin {
+            return Err(crate::SimError::tier(format!(
+                "the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave \
+                speed the bed allowed for; raise travel_allowance)",
+                1e3 * room.floor[0],
+                t,
+                setup.travel_allowance
+            )));
         }
-        Window {
-            lo: [lo - setup.margin, f64::MIN, f64::MIN],
-            hi: [hi + setup.margin, f64::MAX, f64::MAX],
-            around: (setup.window == SwimWindow::Around).then_some(setup.margin),
-        }
-    };
-    let (mut active_sum, mut active_samples) = (0.0, 0usize);
-    let split0 = e.times();
-    let builds0 = e.neighbour_builds();
-    let cost_so_far = |e: &Engine| {
-        let spent = e.times() - split0;
+    }
+    if !motion.com_w[0].is_finite() || !motion.phi.is_finite() {
+        return Err(crate::SimError::tier(format!("the body's motion diverged at t = {t:.4} s")));
+    }
+    Ok(())
+}
+
+/// The engine's time by part since the swim started, with the bed's.
+struct CostMeter {
+    bed_s: f64,
+    split0: sandswim_dem::engine::StepTimes,
+    builds0: usize,
+}
+
+impl CostMeter {
+    fn so_far(&self, e: &Engine) -> DemCost {
+        let spent = e.times() - self.split0;
         DemCost {
-            bed_s: bed_wall_s,
+            bed_s: self.bed_s,
             neighbours_s: spent.neighbours_s,
             forces_s: spent.forces_s,
             integration_s: spent.integrate_s,
-            neighbour_builds: e.neighbour_builds() - builds0,
+            neighbour_builds: e.neighbour_builds() - self.builds0,
         }
-    };
-    let next_cycle_step = |c: usize| ((c as f64 * period) / dt).round() as usize;
-    let mut cycle = 1;
-    // Records whose deepest overlap (a crushed grain) was on each intruder.
-    let mut crushed_on = vec![0usize; e.intruders().len()];
-    let crushing = super::crush::crushing_overlap(m);
-    for step in 0..steps {
-        let t = step as f64 * dt;
-        // The shape's rates (central differences over ±dt), the frame's from the momenta.
-        let mut l_shape = 0.0;
-        let mut j = 0.0;
-        let cdot = [(next.com[0] - prev.com[0]) / (2.0 * h), (next.com[1] - prev.com[1]) / (2.0 * h)];
-        // Per segment, in the world: its arm from the centre of mass, its velocity in the shape
-        // frame relative to the centre of mass, and its turning rate.
-        let arms: Vec<([f64; 2], [f64; 2], f64)> = (0..n)
-            .map(|i| {
-                let rho = turn(phi, [now.centre[i][0] - now.com[0], now.centre[i][1] - now.com[1]]);
-                let v = turn(
-                    phi,
-                    [
-                        (next.centre[i][0] - prev.centre[i][0]) / (2.0 * h) - cdot[0],
-                        (next.centre[i][1] - prev.centre[i][1]) / (2.0 * h) - cdot[1],
-                    ],
-                );
-                (rho, v, (next.theta[i] - prev.theta[i]) / (2.0 * h))
-            })
-            .collect();
-        for (i, (rho, v, spin)) in arms.iter().enumerate() {
-            l_shape += mass[i] * (rho[0] * v[1] - rho[1] * v[0]) + inertia[i] * spin;
-            j += mass[i] * (rho[0] * rho[0] + rho[1] * rho[1]) + inertia[i];
+    }
+}
+
+/// What a swim writes down as it goes: the records, the frame's path, the centre after each
+/// cycle, how many grains were simulated, and where grains were crushed.
+struct SwimLog {
+    records: Vec<Record>,
+    frame_path: Vec<[f64; 4]>,
+    /// Both in the coordinates of the later records: from `origin`, the frame turned by φ.
+    centre_per_cycle: Vec<[f64; 2]>,
+    origin: [f64; 2],
+    /// The cycle under way (from 1).
+    cycle: usize,
+    active_sum: f64,
+    active_samples: usize,
+    /// Records whose deepest overlap (a crushed grain) was on each intruder, and the overlap
+    /// that means a crushed grain.
+    crushed_on: Vec<usize>,
+    crushing: f64,
+}
+
+impl SwimLog {
+    fn new(e: &Engine, origin: [f64; 2], com_w: [f64; 2], crushing: f64) -> SwimLog {
+        SwimLog {
+            records: Vec::new(),
+            frame_path: Vec::new(),
+            centre_per_cycle: vec![[1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]],
+            origin,
+            cycle: 1,
+            active_sum: 0.0,
+            active_samples: 0,
+            crushed_on: vec![0usize; e.intruders().len()],
+            crushing,
         }
-        let omega = (ang_momentum - l_shape) / j;
-        let vel = [momentum[0] / total_mass, momentum[1] / total_mass];
-        for (i, (s, (rho, v, spin))) in e.intruders_mut().iter_mut().zip(&arms).enumerate() {
-            s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
-            s.rot = segment_rot(i, now.theta[i] + phi);
-            s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
-            s.omega = [0.0, 0.0, omega + spin];
-        }
-        // The caps move with their joints, turning at the mean of their two segments' rates.
-        for (c, s) in caps.iter().zip(e.intruders_mut()[n..].iter_mut()) {
-            let (rho, before, after) = (joint_arm(&now, c, phi), joint_at(&prev, c), joint_at(&next, c));
-            let v = turn(phi, [(after[0] - before[0]) / (2.0 * h) - cdot[0], (after[1] - before[1]) / (2.0 * h) - cdot[1]]);
-            let spin = 0.5 * (arms[c.joint].2 + arms[c.joint + 1].2);
-            s.pos = [com_w[0] + rho[0], com_w[1] + rho[1], z];
-            s.vel = [vel[0] - omega * rho[1] + v[0], vel[1] + omega * rho[0] + v[1], 0.0];
-            s.omega = [0.0, 0.0, omega + spin];
-        }
-        if step % record_every == 0 {
-            if setup.window != SwimWindow::Whole {
-                e.set_window(Some(window_of(e.intruders())));
-            }
-            active_sum += (e.particles().len() - e.frozen_count()) as f64;
-            active_samples += 1;
-        }
-        e.step();
-        // The grains' force and torque about the centre of mass (the segments were moved by
-        // their velocities over the step; their arms are taken there).
-        let (mut force, mut torque) = ([0.0; 3], 0.0);
-        let com_next = [com_w[0] + vel[0] * dt, com_w[1] + vel[1] * dt];
-        for s in e.intruders() {
-            for k in 0..3 {
-                force[k] += s.force[k];
-            }
-            let arm = [s.pos[0] - com_next[0], s.pos[1] - com_next[1]];
-            torque += arm[0] * s.force[1] - arm[1] * s.force[0] + s.torque[2];
-        }
-        momentum[0] += force[0] * dt;
-        momentum[1] += force[1] * dt;
-        ang_momentum += torque * dt;
-        com_w = [com_w[0] + momentum[0] / total_mass * dt, com_w[1] + momentum[1] / total_mass * dt];
-        // Ω over the step from the updated momentum, with the shape terms of this instant.
-        phi += (ang_momentum - l_shape) / j * dt;
-        prev = now;
-        now = next;
-        next = frame_at(body, gait, geometry, t + 2.0 * h, &mass);
-        if (step + 1) % record_every == 0 {
-            let o = frame_origin(com_w, &now, phi);
-            frame_path.push([t + dt, o[0], o[1], phi]);
-            let at = e.take_peak_intruder_overlap();
-            if at.fraction > crushing {
-                crushed_on[at.intruder] += 1;
-                if crushed_on.iter().sum::<usize>() <= 3 {
-                    let (b, l) = (&e.intruders()[at.intruder], at.local);
-                    progress(&format!(
-                        "DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm \
-                        in the {} frame",
-                        b.name,
-                        t + dt,
-                        100.0 * at.fraction,
-                        1e3 * l[0],
-                        1e3 * l[1],
-                        1e3 * l[2],
-                        b.name
-                    ));
-                }
-            }
-            records.push(Record { t: t + dt, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: at.fraction });
-        }
-        if step + 1 == next_cycle_step(cycle) {
-            centre_per_cycle.push([1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]);
-            cycle += 1;
-        }
-        if (step + 1) % (50 * record_every) == 0 || step + 1 == steps {
-            let c = cost_so_far(&e);
-            progress(&format!(
-                "DEM swim: t = {:.2} of {duration:.2} s, cycle {} ({:.0} s: neighbours {:.0} s, forces {:.0} s, integration \
-                {:.0} s; lists built {} times)",
-                t + dt,
-                cycle,
-                started.elapsed().as_secs_f64(),
-                c.neighbours_s,
-                c.forces_s,
-                c.integration_s,
-                c.neighbour_builds
-            ));
-        }
-        // The far wall: the body's front within the margin of it.
-        if step % 1000 == 0 {
-            let front = e.intruders().iter().zip(&lengths).map(|(s, l)| s.pos[0] + l).fold(f64::MIN, f64::max);
-            if front > floor[0] - 0.5 * setup.margin {
-                return Err(crate::SimError::tier(format!(
-                    "the body reached the end of its {:.0} mm bed at t = {:.3} s (it swims faster than {:.2} of the wave \
-                    speed the bed allowed for; raise travel_allowance)",
-                    1e3 * floor[0],
+    }
+
+    /// Counts the grains simulated now.
+    fn count_active(&mut self, e: &Engine) {
+        self.active_sum += (e.particles().len() - e.frozen_count()) as f64;
+        self.active_samples += 1;
+    }
+
+    /// A record at time `t`: the frame's origin and yaw, the body's centre, the grains' force
+    /// and torque, and the deepest grain overlap since the last one (the first three crushed
+    /// grains told as they happen).
+    fn record(
+        &mut self,
+        e: &mut Engine,
+        motion: &BodyMotion,
+        t: f64,
+        force: [f64; 3],
+        torque: f64,
+        progress: &mut sandswim_core::Progress,
+    ) {
+        let (com_w, phi) = (motion.com_w, motion.phi);
+        let o = self.frame_origin(com_w, &motion.now, phi);
+        self.frame_path.push([t, o[0], o[1], phi]);
+        let at = e.take_peak_intruder_overlap();
+        if at.fraction > self.crushing {
+            self.crushed_on[at.intruder] += 1;
+            if self.crushed_on.iter().sum::<usize>() <= 3 {
+                let (b, l) = (&e.intruders()[at.intruder], at.local);
+                progress(&format!(
+                    "DEM swim: a grain crushed on {} at t = {:.3} s ({:.0} % of its radius), at ({:.1}, {:.1}, {:.1}) mm \
+                    in the {} frame",
+                    b.name,
                     t,
-                    setup.travel_allowance
-                )));
+                    100.0 * at.fraction,
+                    1e3 * l[0],
+                    1e3 * l[1],
+                    1e3 * l[2],
+                    b.name
+                ));
             }
         }
-        if !com_w[0].is_finite() || !phi.is_finite() {
-            return Err(crate::SimError::tier(format!("the body's motion diverged at t = {t:.4} s")));
+        self.records.push(Record { t, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: at.fraction });
+    }
+
+    /// The shape frame's origin (mm, from `origin`) when the centre of mass is at `com_w`.
+    fn frame_origin(&self, com_w: [f64; 2], fr: &Frame, phi: f64) -> [f64; 2] {
+        let c = turn(phi, fr.com);
+        [1e3 * (com_w[0] - c[0] - self.origin[0]), 1e3 * (com_w[1] - c[1] - self.origin[1])]
+    }
+
+    /// A cycle ended: the centre of mass now.
+    fn end_cycle(&mut self, motion: &BodyMotion) {
+        let com_w = motion.com_w;
+        self.centre_per_cycle.push([1e3 * (com_w[0] - self.origin[0]), 1e3 * (com_w[1] - self.origin[1])]);
+        self.cycle += 1;
+    }
+
+    /// Where the records with a crushed grain had it, when any had.
+    fn report_crushed(&self, e: &Engine, progress: &mut sandswim_core::Progress) {
+        if self.crushed_on.iter().any(|&c| c > 0) {
+            let on: Vec<String> =
+                e.intruders().iter().zip(&self.crushed_on).filter(|(_, &c)| c > 0).map(|(b, c)| format!("{} {c}", b.name)).collect();
+            progress(&format!("DEM swim: records with a crushed grain, by where: {}", on.join(", ")));
         }
     }
-    if crushed_on.iter().any(|&c| c > 0) {
-        let on: Vec<String> =
-            e.intruders().iter().zip(&crushed_on).filter(|(_, &c)| c > 0).map(|(b, c)| format!("{} {c}", b.name)).collect();
-        progress(&format!("DEM swim: records with a crushed grain, by where: {}", on.join(", ")));
-    }
-    frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
-    let whole = centre_per_cycle.len() - 1;
-    if whole == 0 {
-        return Err(crate::SimError::tier(format!("a DEM swim needs at least one whole cycle (got {} cycles)", setup.cycles)));
-    }
-    let (v, v_run) = cycle_speeds(&centre_per_cycle, period);
-    let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
-    let crushed_s = records.iter().filter(|r| r.peak_overlap > crushing).count() as f64 * record_every as f64 * dt;
-    Ok(DemSwim {
-        frame_path,
-        centre_per_cycle,
-        records,
-        forward_speed_mm_s: v,
-        wave_efficiency: v / (f * lambda_mm),
-        bl_per_cycle: v / (f * body.length_mm),
-        forward_speed_over_run_mm_s: v_run,
-        wavelength_mm: lambda_mm,
-        particles: e.particles().len(),
-        bed_particles: bed.particles,
-        bed_phi: bed.phi,
-        steps,
-        dt,
-        mean_active_particles: active_sum / active_samples.max(1) as f64,
-        wall_s: started.elapsed().as_secs_f64(),
-        peak_overlap,
-        crushing_overlap: crushing,
-        crushed_s,
-        cost: cost_so_far(&e),
-    })
 }
 
 /// The first whole cycle a swim's speed is taken from: the second when there are two or more
@@ -701,6 +550,8 @@ pub fn cycle_speeds(centres: &[[f64; 2]], period: f64) -> (f64, f64) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use sandswim_dem::bed::Packing;
+    use sandswim_dem::media::Medium;
 
     /// The robot's serpenoid frame is its head's: its sweep, taken along the body's mean axis,
     /// spans about the wave's lateral excursion (2A plus a segment's reach), not the head
