@@ -199,26 +199,107 @@ pub fn fit_run(series: &MidlineSeries, rules: &Acceptance) -> Result<RunFit, Fit
 /// As [`fit_run`], in a medium moving past the frame at `medium_speed_mm_s` (a flow tank's
 /// water, a treadmill's belt): the body's speed through the medium is its speed in the frame
 /// plus the medium's, so v_x and η mean what they mean for a free swimmer.
+///
+/// The steps: the frames whose mid-line is whole, the C-bends, each frame's centroid and the
+/// travel axis, each frame's own fit in its body frame, the bout of undulation to fit, the whole
+/// cycles to fit over, the joint traveling-wave fit, the body's speed through the medium, and
+/// the estimates with their standard errors; then the acceptance rules.
 pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_speed_mm_s: Option<f64>) -> Result<RunFit, FitError> {
-    let usable = series.usable_frames();
-    if usable.len() < 8 {
-        return Err(FitError::too_few(
-            usable.len(),
-            format!("only {} frames with a usable mid-line (at least 8 needed to fit)", usable.len()),
-        ));
+    let mut notes = Vec::new();
+    let all_usable = series.usable_frames();
+    at_least_8(all_usable.len(), "frames with a usable mid-line")?;
+    let Whole { usable, lengths, midline_length } = whole_lines(series, &all_usable, &mut notes);
+    let bends = CBends::find(series, &all_usable, &mut notes);
+    at_least_8(usable.len(), "frames with a whole mid-line")?;
+    let cents = centroids(series, &usable, midline_length);
+    let first = cents[0];
+    let heading = travel_axis(series, &usable, &cents, midline_length, &mut notes);
+    let framed = frames_in_body_frame(series, &usable, &cents, &lengths, heading);
+    if framed.len() < 8 {
+        return Err(FitError::too_few(framed.len(), format!("only {} frames could be fitted with a sinusoid", framed.len())));
     }
+    let (framed, bouts) = fitted_bout(framed, &bends.times, &mut notes)?;
+    note_if_tail_leads(&framed, &mut notes);
+    let cw = CycleWindow::of(&framed, &mut notes);
+    let in_window: Vec<&Framed> = cw.frames.iter().map(|&i| &framed[i]).collect();
+    let (joint, settled) = joint_fit(&in_window, cw.omega0, cw.dt, rules, &mut notes)?;
+    // The settled yaws start the per-window fits; frames outside the window keep their own.
+    let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
+    for (&i, &yaw) in cw.frames.iter().zip(&settled) {
+        yaw_of[i] = yaw;
+    }
+    let travel = Travel::of(&in_window, first, heading, &joint, &cw, midline_length, medium_speed_mm_s, &mut notes)?;
+    let est = Estimates::of(&joint, &travel, &in_window);
+    let windows = if cw.span / cw.period > 2.5 { window_fits(&framed, &yaw_of, cw.period, first, heading) } else { Vec::new() };
+    let cycles = est.frequency_hz.value * cw.tracked_s;
+    let rejected = rejection(rules, cycles, &bouts, bends.spans.len(), travel.turn, joint.r2);
+    let mut pa: Vec<f64> = framed.iter().map(|f| f.wave.amplitude).collect();
+    let mut pl: Vec<f64> = framed.iter().map(|f| f.wave.wavelength()).collect();
+    let mut pr: Vec<f64> = framed.iter().map(|f| f.wave.r2).collect();
+    Ok(RunFit {
+        cycles,
+        amplitude_mm: est.amplitude_mm,
+        wavelength_mm: est.wavelength_mm,
+        amplitude_to_wavelength: est.amplitude_to_wavelength,
+        frequency_hz: est.frequency_hz,
+        wave_speed_mm_s: est.wave_speed_mm_s,
+        forward_speed_mm_s: Estimate::new(travel.vx, travel.vx_se),
+        wave_efficiency: est.wave_efficiency,
+        periods_on_body: est.periods_on_body,
+        r2: joint.r2,
+        midline_length_mm: midline_length,
+        heading_deg: heading.to_degrees(),
+        turn_deg: travel.turn,
+        window_s: (cw.w0, cw.w1),
+        frames_used: in_window.len(),
+        frames_usable: usable.len(),
+        per_frame_median_amplitude_mm: median(&mut pa),
+        per_frame_median_wavelength_mm: median(&mut pl),
+        per_frame_median_r2: median(&mut pr),
+        residual_rho_s: joint.rho_s,
+        residual_rho_t: joint.rho_t,
+        residual_rms_mm: joint.rms,
+        joint_fit_stop: joint.stop,
+        joint_fit_iterations: joint.iterations,
+        windows,
+        notes,
+        holds_station: travel.holds_station,
+        medium_speed_mm_s,
+        eta_missing: travel.eta_missing,
+        bouts: bouts.spans,
+        c_bends: bends.spans,
+        rejected,
+    })
+}
+
+/// An error unless there are 8 `what` (the fewest a run is fitted from).
+fn at_least_8(n: usize, what: &str) -> Result<(), FitError> {
+    if n < 8 {
+        return Err(FitError::too_few(n, format!("only {n} {what} (at least 8 needed to fit)")));
+    }
+    Ok(())
+}
+
+/// The frames whose mid-line is whole, with their lengths, and the median length of all usable
+/// frames' lines (mm).
+struct Whole {
+    usable: Vec<usize>,
+    lengths: Vec<f64>,
+    midline_length: f64,
+}
+
+/// Frames whose line is over 15 % short of the run's median are cut (by the frame's border, the
+/// field's edge, a faint part lost): the fit uses the whole ones. (Where an end station is
+/// missing — a body part another tracker lost — the line is short by a known part, not cut at
+/// an unknown place: the frame keeps its other stations.)
+fn whole_lines(series: &MidlineSeries, usable: &[usize], notes: &mut Vec<String>) -> Whole {
     let lengths: Vec<f64> = usable.iter().map(|&i| polyline_length(&found_stations(series.stations(i)))).collect();
     let midline_length = median(&mut lengths.clone());
-    // Frames whose line is over 15 % short of the run's median are cut (by the frame's border,
-    // the field's edge, a faint part lost): the fit uses the whole ones. (Where an end station is
-    // missing — a body part another tracker lost — the line is short by a known part, not cut
-    // at an unknown place: the frame keeps its other stations.)
     let ends_found = |j: usize| {
         let st = series.stations(usable[j]);
         [st[0], st[st.len() - 1]].iter().all(crate::midline_series::is_found)
     };
     let whole: Vec<usize> = (0..usable.len()).filter(|&j| lengths[j] >= 0.85 * midline_length || !ends_found(j)).collect();
-    let mut notes = Vec::new();
     if whole.len() < usable.len() {
         notes.push(format!(
             "{} of {} usable frames left out: their mid-line is over 15 % short of the median {:.2} mm (cut by the frame or faint)",
@@ -227,82 +308,95 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             midline_length
         ));
     }
-    // C-bends (a C-start's curl) are not a steady wave: flagged, and the bouts split at them.
-    let c_bend_frames: Vec<(f64, f64)> = usable
-        .iter()
-        .map(|&i| (series.t_s[i], crate::c_bend::bend_deg(&found_stations(series.stations(i)))))
-        .filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG)
-        .collect();
-    let c_bend_times: Vec<f64> = c_bend_frames.iter().map(|c| c.0).collect();
-    let c_bends: Vec<(f64, f64)> = {
-        let all_t: Vec<f64> = usable.iter().map(|&i| series.t_s[i]).collect();
-        let bent: Vec<bool> = all_t.iter().map(|t| c_bend_times.contains(t)).collect();
-        crate::c_bend::spans(&bent).into_iter().map(|(a, b)| (all_t[a], all_t[b])).collect()
-    };
-    if !c_bends.is_empty() {
-        let worst = c_bend_frames.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
-        let at: Vec<String> = c_bends.iter().map(|(a, b)| format!("{a:.4}–{b:.4} s")).collect();
-        notes.push(format!(
-            "C-bend{} at {} (the body curls through up to {worst:.0}°, over the {:.0}° no traveling wave reaches: a \
-            C-start, not a steady wave): left out of the bouts",
-            if c_bends.len() == 1 { "" } else { "s" },
-            at.join(", "),
-            crate::c_bend::C_BEND_DEG
-        ));
+    Whole { usable: whole.iter().map(|&j| usable[j]).collect(), lengths: whole.iter().map(|&j| lengths[j]).collect(), midline_length }
+}
+
+/// C-bends (a C-start's curl) are not a steady wave: the frames bent past
+/// [`crate::c_bend::C_BEND_DEG`] (their times) and the spans they form, noted; the bouts are
+/// split at them.
+struct CBends {
+    times: Vec<f64>,
+    spans: Vec<(f64, f64)>,
+}
+
+impl CBends {
+    fn find(series: &MidlineSeries, usable: &[usize], notes: &mut Vec<String>) -> CBends {
+        let c_bend_frames: Vec<(f64, f64)> = usable
+            .iter()
+            .map(|&i| (series.t_s[i], crate::c_bend::bend_deg(&found_stations(series.stations(i)))))
+            .filter(|(_, b)| b.abs() > crate::c_bend::C_BEND_DEG)
+            .collect();
+        let times: Vec<f64> = c_bend_frames.iter().map(|c| c.0).collect();
+        let spans: Vec<(f64, f64)> = {
+            let all_t: Vec<f64> = usable.iter().map(|&i| series.t_s[i]).collect();
+            let bent: Vec<bool> = all_t.iter().map(|t| times.contains(t)).collect();
+            crate::c_bend::spans(&bent).into_iter().map(|(a, b)| (all_t[a], all_t[b])).collect()
+        };
+        if !spans.is_empty() {
+            let worst = c_bend_frames.iter().map(|c| c.1.abs()).fold(0.0, f64::max);
+            let at: Vec<String> = spans.iter().map(|(a, b)| format!("{a:.4}–{b:.4} s")).collect();
+            notes.push(format!(
+                "C-bend{} at {} (the body curls through up to {worst:.0}°, over the {:.0}° no traveling wave reaches: a \
+                C-start, not a steady wave): left out of the bouts",
+                if spans.len() == 1 { "" } else { "s" },
+                at.join(", "),
+                crate::c_bend::C_BEND_DEG
+            ));
+        }
+        CBends { times, spans }
     }
-    let usable: Vec<usize> = whole.iter().map(|&j| usable[j]).collect();
-    let lengths: Vec<f64> = whole.iter().map(|&j| lengths[j]).collect();
-    if usable.len() < 8 {
-        return Err(FitError::too_few(
-            usable.len(),
-            format!("only {} frames with a whole mid-line (at least 8 needed to fit)", usable.len()),
-        ));
-    }
-    // The body's position: the centroid of its median length from the snout (see
-    // `anchored_centroid`: the tail tip a tracker finds comes and goes).
-    // A point lost in a frame (another tracker's) is filled in for the centroid alone, between
-    // the frames either side at its station: the centroid must stay a body-fixed point, and a
-    // line drawn across the lost point (or from the next part when the snout is lost) moves it.
-    let filled: Vec<Vec<[f64; 2]>> = {
-        let k = series.k;
-        let column = |s: usize, c: usize| filled_in_time(usable.iter().map(|&i| series.stations(i)[s][c]).collect());
-        let cols: Vec<Option<(Vec<f64>, Vec<f64>)>> = (0..k).map(|s| column(s, 0).zip(column(s, 1))).collect();
-        (0..usable.len())
-            .map(|j| {
-                let st = series.stations(usable[j]);
-                (0..k).map(|s| if st[s][0].is_finite() { st[s] } else { cols[s].as_ref().map_or(st[s], |(x, y)| [x[j], y[j]]) }).collect()
-            })
-            .collect()
-    };
-    let cents: Vec<[f64; 2]> = filled.iter().map(|st| anchored_centroid(&found_stations(st), midline_length)).collect();
+}
+
+/// The body's position in each frame: the centroid of its median length from the snout (see
+/// `anchored_centroid`: the tail tip a tracker finds comes and goes). A point lost in a frame
+/// (another tracker's) is filled in for the centroid alone, between the frames either side at
+/// its station: the centroid must stay a body-fixed point, and a line drawn across the lost
+/// point (or from the next part when the snout is lost) moves it.
+fn centroids(series: &MidlineSeries, usable: &[usize], midline_length: f64) -> Vec<[f64; 2]> {
+    let k = series.k;
+    let column = |s: usize, c: usize| filled_in_time(usable.iter().map(|&i| series.stations(i)[s][c]).collect());
+    let cols: Vec<Option<(Vec<f64>, Vec<f64>)>> = (0..k).map(|s| column(s, 0).zip(column(s, 1))).collect();
+    (0..usable.len())
+        .map(|j| {
+            let st = series.stations(usable[j]);
+            let filled: Vec<[f64; 2]> =
+                (0..k).map(|s| if st[s][0].is_finite() { st[s] } else { cols[s].as_ref().map_or(st[s], |(x, y)| [x[j], y[j]]) }).collect();
+            anchored_centroid(&found_stations(&filled), midline_length)
+        })
+        .collect()
+}
+
+/// The travel axis (rad, image axes): from the first centroid to the last, or, where the body
+/// barely moves, its mean tail-to-head direction over the frames (noted).
+fn travel_axis(series: &MidlineSeries, usable: &[usize], cents: &[[f64; 2]], midline_length: f64, notes: &mut Vec<String>) -> f64 {
     let (first, last) = (cents[0], cents[cents.len() - 1]);
     let d = [last[0] - first[0], last[1] - first[1]];
-    let heading = if d[0].hypot(d[1]) > 0.05 * midline_length {
-        d[1].atan2(d[0])
-    } else {
-        // Barely moving: the tail-to-head direction, averaged over the frames, stands in for
-        // the travel axis.
-        notes
-            .push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
-        let (mut ux, mut uy) = (0.0, 0.0);
-        for &i in &usable {
-            let s = found_stations(series.stations(i));
-            let (dx, dy) = (s[0][0] - s[s.len() - 1][0], s[0][1] - s[s.len() - 1][1]);
-            let l = dx.hypot(dy).max(1e-12);
-            (ux, uy) = (ux + dx / l, uy + dy / l);
-        }
-        uy.atan2(ux)
-    };
+    if d[0].hypot(d[1]) > 0.05 * midline_length {
+        return d[1].atan2(d[0]);
+    }
+    notes.push(format!("the centroid moved only {:.2} mm; the travel axis is the body's mean tail-to-head direction", d[0].hypot(d[1])));
+    let (mut ux, mut uy) = (0.0, 0.0);
+    for &i in usable {
+        let s = found_stations(series.stations(i));
+        let (dx, dy) = (s[0][0] - s[s.len() - 1][0], s[0][1] - s[s.len() - 1][1]);
+        let l = dx.hypot(dy).max(1e-12);
+        (ux, uy) = (ux + dx / l, uy + dy / l);
+    }
+    uy.atan2(ux)
+}
+
+/// Each frame's stations in its body frame (travel axis, centroid origin) with its own fit:
+/// fitted in the frame of the tail-to-head chord (parallel to the wave's axis for a whole number
+/// of periods, whatever the body's yaw); the yaw is the chord's angle plus the fit's residual
+/// tilt. Frames no sinusoid fits are left out.
+fn frames_in_body_frame(series: &MidlineSeries, usable: &[usize], cents: &[[f64; 2]], lengths: &[f64], heading: f64) -> Vec<Framed> {
     use rayon::prelude::*;
-    let framed: Vec<Framed> = usable
+    usable
         .par_iter()
         .zip(cents.par_iter())
         .zip(lengths.par_iter())
         .filter_map(|((&i, &c), &length)| {
             let body: Vec<[f64; 2]> = series.stations(i).iter().map(|p| rotate([p[0] - c[0], p[1] - c[1]], -heading)).collect();
-            // Fitted in the frame of the tail-to-head chord (parallel to the wave's axis for a
-            // whole number of periods, whatever the body's yaw); the yaw is the chord's angle
-            // plus the fit's residual tilt.
             let shown = found_stations(&body);
             let (&head, &tail) = (shown.first()?, shown.last()?);
             let chord = (head[1] - tail[1]).atan2(head[0] - tail[0]);
@@ -313,35 +407,28 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
                 Framed { t: series.t_s[i], centroid: c, centroid_travel: rotate(c, -heading), body, wave, chord, length }
             })
         })
-        .collect();
-    if framed.len() < 8 {
-        return Err(FitError::too_few(framed.len(), format!("only {} frames could be fitted with a sinusoid", framed.len())));
-    }
-    // Bouts: where the body rests between them, only the one with the most motion is fitted.
+        .collect()
+}
+
+/// The bouts of undulation found, and whether the run is in bouts (more than one, or one that
+/// leaves out over a tenth of the frames).
+struct Bouts {
+    spans: Vec<(f64, f64)>,
+    in_bouts: bool,
+}
+
+/// Bouts: where the body rests between them, only the one with the most motion is fitted (the
+/// frames cut to it, noted).
+fn fitted_bout(mut framed: Vec<Framed>, c_bend_times: &[f64], notes: &mut Vec<String>) -> Result<(Vec<Framed>, Bouts), FitError> {
     let placed: Vec<Vec<[f64; 2]>> =
         framed.iter().map(|f| f.body.iter().map(|p| [p[0] + f.centroid_travel[0], p[1] + f.centroid_travel[1]]).collect()).collect();
     let ft: Vec<f64> = framed.iter().map(|f| f.t).collect();
-    let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
-    let frame_dt = median(&mut fdt);
-    // Half a beat, in frames, from the dominant frequency of the rear half's lateral velocity
-    // (its frame-to-frame steps: a swimmer's slow turns, which dominate its positions, weigh
-    // little in them).
-    let half_beat = {
-        let k = framed[0].body.len();
-        let series: Vec<Vec<f64>> = (k / 2..k)
-            .filter_map(|s| filled_in_time(framed.iter().map(|f| f.body[s][1]).collect()))
-            .map(|y| y.windows(2).map(|w| w[1] - w[0]).collect())
-            .collect();
-        let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
-        crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12))
-            .map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
-    };
+    let half_beat = half_beat_frames(&framed, &ft);
     let activity = crate::bouts::activity(&placed.iter().map(|b| b.as_slice()).collect::<Vec<_>>(), &ft);
     let found = crate::bouts::bouts(&activity, half_beat);
-    let found = crate::c_bend::split_bouts(&found, &ft, &c_bend_times);
-    let bout_spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
+    let found = crate::c_bend::split_bouts(&found, &ft, c_bend_times);
+    let spans: Vec<(f64, f64)> = found.iter().map(|b| (framed[b.0].t, framed[b.1 - 1].t)).collect();
     let in_bouts = found.len() > 1 || found.first().is_some_and(|b| (b.1 - b.0) * 10 < framed.len() * 9);
-    let mut framed = framed;
     if in_bouts {
         // The bout with the most motion (its summed activity): a long stretch of a still body's
         // tracking jitter, joined across its stiller frames, is not the swim.
@@ -364,7 +451,28 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             ));
         }
     }
-    // Head first means the head leads along the travel axis.
+    Ok((framed, Bouts { spans, in_bouts }))
+}
+
+/// Half a beat, in frames, from the dominant frequency of the rear half's lateral velocity (its
+/// frame-to-frame steps: a swimmer's slow turns, which dominate its positions, weigh little in
+/// them); 2 when there is none.
+fn half_beat_frames(framed: &[Framed], ft: &[f64]) -> usize {
+    let mut fdt: Vec<f64> = ft.windows(2).map(|w| w[1] - w[0]).collect();
+    let frame_dt = median(&mut fdt);
+    let k = framed[0].body.len();
+    let series: Vec<Vec<f64>> = (k / 2..k)
+        .filter_map(|s| filled_in_time(framed.iter().map(|f| f.body[s][1]).collect()))
+        .map(|y| y.windows(2).map(|w| w[1] - w[0]).collect())
+        .collect();
+    let span = (ft[ft.len() - 1] - ft[0]).max(frame_dt);
+    crate::periodogram::dominant_frequency(&ft[1..], &series, 2.0 / span, 0.95 * 0.5 / frame_dt.max(1e-12))
+        .map_or(2, |f| (0.5 / (f * frame_dt)).ceil() as usize)
+}
+
+/// Head first means the head leads along the travel axis: noted when station 0 trails in most
+/// frames.
+fn note_if_tail_leads(framed: &[Framed], notes: &mut Vec<String>) {
     let leads = framed
         .iter()
         .filter(|f| {
@@ -375,36 +483,66 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     if leads * 2 < framed.len() {
         notes.push("station 0 trails the motion in most frames: the animal backs up, or head and tail are swapped".into());
     }
-    let times: Vec<f64> = framed.iter().map(|f| f.t).collect();
-    let phases = unwrap(&framed.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
-    let omega0 = slope(&times, &phases);
-    if omega0 < 0.0 {
-        notes.push("the wave travels towards the head (ω < 0)".into());
+}
+
+/// The whole cycles a run is fitted over, centred in the tracked span, from the per-frame
+/// phases' rate.
+struct CycleWindow {
+    /// The phases' rate (rad/s, negative: the wave travels towards the head), the frame
+    /// interval (s), the time tracked and the span of the frames (s), the period (s).
+    omega0: f64,
+    dt: f64,
+    tracked_s: f64,
+    span: f64,
+    period: f64,
+    /// The window (s) and the frames in it (indices into the frames).
+    w0: f64,
+    w1: f64,
+    frames: Vec<usize>,
+}
+
+impl CycleWindow {
+    fn of(framed: &[Framed], notes: &mut Vec<String>) -> CycleWindow {
+        let times: Vec<f64> = framed.iter().map(|f| f.t).collect();
+        let phases = unwrap(&framed.iter().map(|f| f.wave.phase).collect::<Vec<_>>());
+        let omega0 = slope(&times, &phases);
+        if omega0 < 0.0 {
+            notes.push("the wave travels towards the head (ω < 0)".into());
+        }
+        let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+        let dt = median(&mut dts);
+        let f0 = omega0.abs() / TAU;
+        let tracked_s = framed.len() as f64 * dt;
+        let span = times[times.len() - 1] - times[0] + dt;
+        let period = if f0 > 0.0 { 1.0 / f0 } else { span };
+        // Whole cycles (a span a few per cent short of n cycles, from rounding to frames, counts as n).
+        let whole = (span / period + 0.03).floor().max(1.0);
+        let (w0, w1) = if span >= period {
+            let mid = 0.5 * (times[0] + times[times.len() - 1]);
+            (mid - 0.5 * whole * period, mid + 0.5 * whole * period)
+        } else {
+            (times[0], times[times.len() - 1] + dt)
+        };
+        let frames: Vec<usize> = (0..framed.len()).filter(|&i| framed[i].t >= w0 - 1e-9 && framed[i].t < w1 - 1e-9).collect();
+        CycleWindow { omega0, dt, tracked_s, span, period, w0, w1, frames }
     }
-    let mut dts: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    let dt = median(&mut dts);
-    let f0 = omega0.abs() / TAU;
-    let tracked_s = framed.len() as f64 * dt;
-    // Whole cycles, centred in the tracked span.
-    let span = times[times.len() - 1] - times[0] + dt;
-    let period = if f0 > 0.0 { 1.0 / f0 } else { span };
-    // Whole cycles (a span a few per cent short of n cycles, from rounding to frames, counts as n).
-    let whole = (span / period + 0.03).floor().max(1.0);
-    let (w0, w1) = if span >= period {
-        let mid = 0.5 * (times[0] + times[times.len() - 1]);
-        (mid - 0.5 * whole * period, mid + 0.5 * whole * period)
-    } else {
-        (times[0], times[times.len() - 1] + dt)
-    };
-    let window_idx: Vec<usize> = (0..framed.len()).filter(|&i| framed[i].t >= w0 - 1e-9 && framed[i].t < w1 - 1e-9).collect();
-    let in_window: Vec<&Framed> = window_idx.iter().map(|&i| &framed[i]).collect();
+}
+
+/// The joint traveling-wave fit over the window's frames, and the yaws it settled on. A poor
+/// fit may have started from a misleading frequency (per-frame phases at a few frames a cycle):
+/// it starts again from the periodogram's peak of the rear half's lateral motion, both ways
+/// round, and keeps the best (noted). A fit stopped by its iteration cap is noted.
+fn joint_fit(
+    in_window: &[&Framed],
+    omega0: f64,
+    dt: f64,
+    rules: &Acceptance,
+    notes: &mut Vec<String>,
+) -> Result<(WaveFit, Vec<f64>), FitError> {
     let k0 = median(&mut in_window.iter().map(|f| f.wave.k).collect::<Vec<_>>());
     let start: Vec<f64> = in_window.iter().map(|f| f.wave.yaw).collect();
-    let (mut joint, mut settled) = fit_window(&in_window, k0, omega0, &start).ok_or(FitError::JointFitDiverged)?;
+    let (mut joint, mut settled) = fit_window(in_window, k0, omega0, &start).ok_or(FitError::JointFitDiverged)?;
     if joint.r2 <= rules.min_r2 {
-        // A poor fit may have started from a misleading frequency (per-frame phases at a few
-        // frames a cycle): start again from the periodogram's peak of the rear half's lateral
-        // motion, both ways round, and keep the best.
         let ts: Vec<f64> = in_window.iter().map(|f| f.t).collect();
         let k = in_window[0].body.len();
         let series: Vec<Vec<f64>> =
@@ -412,7 +550,7 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
         let nyquist = 0.5 / dt.max(1e-12);
         if let Some(fd) = crate::periodogram::dominant_frequency(&ts, &series, 1.0 / (ts[ts.len() - 1] - ts[0]).max(dt), 0.95 * nyquist) {
             for sign in [1.0, -1.0] {
-                if let Some((fit, yaws)) = fit_window(&in_window, k0, sign * TAU * fd, &start) {
+                if let Some((fit, yaws)) = fit_window(in_window, k0, sign * TAU * fd, &start) {
                     if fit.r2 > joint.r2 + 1e-3 {
                         notes.push(format!(
                             "the joint fit started again from the lateral motion's dominant frequency, {fd:.2} Hz (R² {:.3} → {:.3})",
@@ -431,134 +569,147 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
             crate::traveling_wave::LM_MAX_ITERATIONS
         ));
     }
-    // The settled yaws start the per-window fits; frames outside the window keep their own.
-    let mut yaw_of: Vec<f64> = framed.iter().map(|f| f.wave.yaw).collect();
-    for (&i, &yaw) in window_idx.iter().zip(&settled) {
-        yaw_of[i] = yaw;
-    }
-    let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
-    let wx: Vec<f64> =
-        in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
-    let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
-    let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or(FitError::NoForwardSpeed)?;
-    // Holding station: little travel, and little against the wave (a slow swimmer at η 0.05
-    // travels 0.1 of its length in two cycles, and swims).
-    let wave_speed = joint.frequency().abs() * joint.wavelength();
-    let holds_station = (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length && own_vx.abs() < STATION_HOLDING_ETA * wave_speed;
-    let turn = if holds_station {
-        notes.push(format!(
-            "the body holds station (it travels {:.2} mm, under a tenth of its length and 3 % of the wave's speed, over the \
-            fitted cycles): its path has no direction to turn",
-            (own_vx * (w1 - w0)).abs()
-        ));
-        f64::NAN
-    } else {
-        turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN)
-    };
-    let mut eta_missing = None;
-    let vx = match medium_speed_mm_s {
-        Some(u) => {
-            notes.push(format!("forward speed {own_vx:.2} mm/s in the frame plus the medium's {u:.2} mm/s"));
-            own_vx + u
-        }
-        None if holds_station => {
-            eta_missing = Some(
-                "η left empty: the body holds station and run.toml gives no flow_speed_mm_s or belt_speed_mm_s to add to \
-                its speed in the frame"
-                    .to_string(),
-            );
+    Ok((joint, settled))
+}
+
+/// How the body travels over the window: its speed through the medium (its own in the frame
+/// plus the medium's) with its SE, whether it holds station, how far its path turns (NaN when
+/// it holds station), and why η is left empty where it is.
+struct Travel {
+    vx: f64,
+    vx_se: f64,
+    holds_station: bool,
+    turn: f64,
+    eta_missing: Option<String>,
+}
+
+impl Travel {
+    #[allow(clippy::too_many_arguments)]
+    fn of(
+        in_window: &[&Framed],
+        first: [f64; 2],
+        heading: f64,
+        joint: &WaveFit,
+        cw: &CycleWindow,
+        midline_length: f64,
+        medium_speed_mm_s: Option<f64>,
+        notes: &mut Vec<String>,
+    ) -> Result<Travel, FitError> {
+        let wt: Vec<f64> = in_window.iter().map(|f| f.t).collect();
+        let wx: Vec<f64> =
+            in_window.iter().map(|f| (f.centroid[0] - first[0]) * heading.cos() + (f.centroid[1] - first[1]) * heading.sin()).collect();
+        let wxy: Vec<[f64; 2]> = in_window.iter().map(|f| f.centroid).collect();
+        let (own_vx, vx_se) = forward_speed(&wt, &wx, joint.omega.abs()).ok_or(FitError::NoForwardSpeed)?;
+        // Holding station: little travel, and little against the wave (a slow swimmer at η 0.05
+        // travels 0.1 of its length in two cycles, and swims).
+        let (w0, w1) = (cw.w0, cw.w1);
+        let wave_speed = joint.frequency().abs() * joint.wavelength();
+        let holds_station =
+            (own_vx * (w1 - w0)).abs() < STATION_HOLDING * midline_length && own_vx.abs() < STATION_HOLDING_ETA * wave_speed;
+        let turn = if holds_station {
+            notes.push(format!(
+                "the body holds station (it travels {:.2} mm, under a tenth of its length and 3 % of the wave's speed, over the \
+                fitted cycles): its path has no direction to turn",
+                (own_vx * (w1 - w0)).abs()
+            ));
             f64::NAN
+        } else {
+            turn_deg(&wt, &wxy, joint.omega.abs()).unwrap_or(f64::NAN)
+        };
+        let mut eta_missing = None;
+        let vx = match medium_speed_mm_s {
+            Some(u) => {
+                notes.push(format!("forward speed {own_vx:.2} mm/s in the frame plus the medium's {u:.2} mm/s"));
+                own_vx + u
+            }
+            None if holds_station => {
+                eta_missing = Some(
+                    "η left empty: the body holds station and run.toml gives no flow_speed_mm_s or belt_speed_mm_s to add to \
+                    its speed in the frame"
+                        .to_string(),
+                );
+                f64::NAN
+            }
+            None => own_vx,
+        };
+        Ok(Travel { vx, vx_se, holds_station, turn, eta_missing })
+    }
+}
+
+/// The run's wave and its efficiency with their standard errors.
+struct Estimates {
+    amplitude_mm: Estimate,
+    wavelength_mm: Estimate,
+    amplitude_to_wavelength: Estimate,
+    frequency_hz: Estimate,
+    wave_speed_mm_s: Estimate,
+    wave_efficiency: Estimate,
+    periods_on_body: Estimate,
+}
+
+impl Estimates {
+    fn of(joint: &WaveFit, travel: &Travel, in_window: &[&Framed]) -> Estimates {
+        let (vx, vx_se) = (travel.vx, travel.vx_se);
+        let (a, a_se) = (joint.amplitude, joint.amplitude_se);
+        let (lambda, lambda_se) = (joint.wavelength(), joint.wavelength_se());
+        // The wave's phase is read in a frame moving at the body's mean speed, itself estimated:
+        // an error u in that speed turns the phase by k·u per second, so ω carries k·SE(v_x) on
+        // top of its own fit's SE — and the same u is v_x's error, which η = v_x / (f λ) partly
+        // cancels.
+        let f_fit_se = joint.frequency_se();
+        let f_frame_se = joint.k * vx_se / TAU;
+        let (f, f_se) = (joint.frequency().abs(), f_fit_se.hypot(f_frame_se));
+        let vw = f * lambda;
+        let vw_se = vw * ((f_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
+        let eta = vx / vw;
+        // ∂η/∂u = η/v_x − (η/f)(k/2π) = (η/v_x)(1 − η).
+        let eta_se = eta.abs() * (((1.0 - eta) * vx_se / vx).powi(2) + (f_fit_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
+        let aol = a / lambda;
+        let aol_se = joint.amplitude_to_wavelength_se;
+        let lengths_in: Vec<f64> = in_window.iter().map(|f| f.length).collect();
+        let length_in = median(&mut lengths_in.clone());
+        let length_se = {
+            let m = lengths_in.iter().sum::<f64>() / lengths_in.len() as f64;
+            let sd = (lengths_in.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (lengths_in.len() - 1).max(1) as f64).sqrt();
+            sd / (lengths_in.len() as f64).sqrt()
+        };
+        let xi = length_in / (lambda * arc_per_wavelength(aol));
+        // ξ's SE from λ and A/λ by the delta method (numerical derivative of the arc factor).
+        let h = 1e-4;
+        let darc = (arc_per_wavelength(aol + h) - arc_per_wavelength(aol - h)) / (2.0 * h) / arc_per_wavelength(aol);
+        let xi_se = xi * ((lambda_se / lambda).powi(2) + (darc * aol_se).powi(2) + (length_se / length_in).powi(2)).sqrt();
+        Estimates {
+            amplitude_mm: Estimate::new(a, a_se),
+            wavelength_mm: Estimate::new(lambda, lambda_se),
+            amplitude_to_wavelength: Estimate::new(aol, aol_se),
+            frequency_hz: Estimate::new(f, f_se),
+            wave_speed_mm_s: Estimate::new(vw, vw_se),
+            wave_efficiency: Estimate::new(eta, eta_se),
+            periods_on_body: Estimate::new(xi, xi_se),
         }
-        None => own_vx,
-    };
+    }
+}
 
-    let (a, a_se) = (joint.amplitude, joint.amplitude_se);
-    let (lambda, lambda_se) = (joint.wavelength(), joint.wavelength_se());
-    // The wave's phase is read in a frame moving at the body's mean speed, itself estimated:
-    // an error u in that speed turns the phase by k·u per second, so ω carries k·SE(v_x) on top
-    // of its own fit's SE — and the same u is v_x's error, which η = v_x / (f λ) partly cancels.
-    let f_fit_se = joint.frequency_se();
-    let f_frame_se = joint.k * vx_se / TAU;
-    let (f, f_se) = (joint.frequency().abs(), f_fit_se.hypot(f_frame_se));
-    let vw = f * lambda;
-    let vw_se = vw * ((f_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
-    let eta = vx / vw;
-    // ∂η/∂u = η/v_x − (η/f)(k/2π) = (η/v_x)(1 − η).
-    let eta_se = eta.abs() * (((1.0 - eta) * vx_se / vx).powi(2) + (f_fit_se / f).powi(2) + (lambda_se / lambda).powi(2)).sqrt();
-    let aol = a / lambda;
-    let aol_se = joint.amplitude_to_wavelength_se;
-    let lengths_in: Vec<f64> = in_window.iter().map(|f| f.length).collect();
-    let length_in = median(&mut lengths_in.clone());
-    let length_se = {
-        let m = lengths_in.iter().sum::<f64>() / lengths_in.len() as f64;
-        let sd = (lengths_in.iter().map(|l| (l - m).powi(2)).sum::<f64>() / (lengths_in.len() - 1).max(1) as f64).sqrt();
-        sd / (lengths_in.len() as f64).sqrt()
-    };
-    let xi = length_in / (lambda * arc_per_wavelength(aol));
-    // ξ's SE from λ and A/λ by the delta method (numerical derivative of the arc factor).
-    let h = 1e-4;
-    let darc = (arc_per_wavelength(aol + h) - arc_per_wavelength(aol - h)) / (2.0 * h) / arc_per_wavelength(aol);
-    let xi_se = xi * ((lambda_se / lambda).powi(2) + (darc * aol_se).powi(2) + (length_se / length_in).powi(2)).sqrt();
-
-    let windows = if span / period > 2.5 { window_fits(&framed, &yaw_of, period, first, heading) } else { Vec::new() };
-    let cycles = f * tracked_s;
-    let c_bend_said = if c_bends.is_empty() {
-        String::new()
-    } else {
-        format!("; {} C-bend{} left out", c_bends.len(), if c_bends.len() == 1 { "" } else { "s" })
-    };
-    let rejected = if cycles < rules.min_cycles && in_bouts {
+/// The first acceptance rule the run fails (thesis ch. II), if any: too few steady cycles (in
+/// bouts or not), a path that turns too far, a joint fit's R² too low.
+fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, turn: f64, r2: f64) -> Option<String> {
+    let c_bend_said =
+        if c_bends == 0 { String::new() } else { format!("; {c_bends} C-bend{} left out", if c_bends == 1 { "" } else { "s" }) };
+    if cycles < rules.min_cycles && bouts.in_bouts {
         Some(format!(
             "no window of {} steady cycles: bouts of {cycles:.2} cycles at most ({} bouts{c_bend_said})",
             rules.min_cycles,
-            bout_spans.len()
+            bouts.spans.len()
         ))
     } else if cycles < rules.min_cycles {
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
         Some(format!("path not straight: it turns {turn:.0}° over the fitted cycles (max_turn_deg = {})", rules.max_turn_deg))
-    } else if joint.r2 <= rules.min_r2 {
-        Some(format!("traveling-wave fit R² = {:.3}, not above {}", joint.r2, rules.min_r2))
+    } else if r2 <= rules.min_r2 {
+        Some(format!("traveling-wave fit R² = {r2:.3}, not above {}", rules.min_r2))
     } else {
         None
-    };
-    let mut pa: Vec<f64> = framed.iter().map(|f| f.wave.amplitude).collect();
-    let mut pl: Vec<f64> = framed.iter().map(|f| f.wave.wavelength()).collect();
-    let mut pr: Vec<f64> = framed.iter().map(|f| f.wave.r2).collect();
-    Ok(RunFit {
-        cycles,
-        amplitude_mm: Estimate::new(a, a_se),
-        wavelength_mm: Estimate::new(lambda, lambda_se),
-        amplitude_to_wavelength: Estimate::new(aol, aol_se),
-        frequency_hz: Estimate::new(f, f_se),
-        wave_speed_mm_s: Estimate::new(vw, vw_se),
-        forward_speed_mm_s: Estimate::new(vx, vx_se),
-        wave_efficiency: Estimate::new(eta, eta_se),
-        periods_on_body: Estimate::new(xi, xi_se),
-        r2: joint.r2,
-        midline_length_mm: midline_length,
-        heading_deg: heading.to_degrees(),
-        turn_deg: turn,
-        window_s: (w0, w1),
-        frames_used: in_window.len(),
-        frames_usable: usable.len(),
-        per_frame_median_amplitude_mm: median(&mut pa),
-        per_frame_median_wavelength_mm: median(&mut pl),
-        per_frame_median_r2: median(&mut pr),
-        residual_rho_s: joint.rho_s,
-        residual_rho_t: joint.rho_t,
-        residual_rms_mm: joint.rms,
-        joint_fit_stop: joint.stop,
-        joint_fit_iterations: joint.iterations,
-        windows,
-        notes,
-        holds_station,
-        medium_speed_mm_s,
-        eta_missing,
-        bouts: bout_spans,
-        c_bends,
-        rejected,
-    })
+    }
 }
 
 /// One station's series over frames with its lost values (NaN) filled in linearly between the
