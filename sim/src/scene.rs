@@ -218,28 +218,16 @@ impl Scene {
             .collect()
     }
 
+    /// One scene from its table (a sweep's point already set in it), read in the order its
+    /// parts depend on each other: the body, the tier, the gait, the medium, the clock and the
+    /// views, the DEM options, the medium's RFT law, the RFT options and the metadata.
     fn from_table(t: &toml::Table, path: &Path) -> Result<Scene, SimError> {
         let k = TableKeys::new(path, t);
         let empty = toml::Table::new();
         let name = k
             .string("name")?
             .unwrap_or_else(|| path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "scene".into()));
-        let kinds: Vec<&str> = BodyKind::ALL.iter().map(|b| b.name()).collect();
-        let body_kind = match k.string("body")? {
-            None => return Err(k.err("body", &format!("missing: one of {}", kinds.join(", "))).into()),
-            Some(s) => BodyKind::parse(&s).ok_or_else(|| k.err("body", &format!("`{s}` is not one of {}", kinds.join(", "))))?,
-        };
-        let segments = k.count("segments")?.map_or(body_kind.default_segments(), |n| n as usize);
-        if segments < 2 {
-            return Err(k.err("segments", "a body needs at least 2 segments").into());
-        }
-        let mut body = match body_kind {
-            BodyKind::Sandfish => sandfish(segments),
-            BodyKind::SandfishFlatHead => sandfish_flat_head(segments),
-            BodyKind::Robot => robot(segments),
-        };
-        body.limbs = limbs(&k, &body)?;
-        body.markers.extend(beads(&k, &body)?);
+        let (body_kind, segments, body) = body_of(&k)?;
         let dir = path.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
         let medium_name = k.sub("medium", "medium.", &empty)?.string("name")?.unwrap_or_else(|| {
             if body_kind == BodyKind::Robot {
@@ -248,137 +236,20 @@ impl Scene {
                 "glass-3mm".into()
             }
         });
-        let (tier, tier_reason) = match k.string("tier")?.as_deref() {
-            None | Some("kinematic") => (Tier::Kinematic, None),
-            Some("rft") => (Tier::Rft, None),
-            Some("dem") => (Tier::Dem, None),
-            Some("auto") => {
-                let table = dir.join("..").join("media").join("tier-agreement.csv");
-                let rows = crate::tier_choice::read_table(&table)
-                    .map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
-                let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), segments, &medium_name);
-                (tier, Some(why))
-            }
-            Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem, auto)")).into()),
-        };
+        let (tier, tier_reason) = tier_of(&k, dir, body_kind, segments, &medium_name)?;
         let auto = tier_reason.is_some();
-
         let g = k.sub("gait", "gait.", &empty)?;
-        g.only(&["kind", "amplitude_to_wavelength", "periods_on_body", "frequency_hz", "beta0_deg", "wave_efficiency"])?;
-        let frequency_hz = g.positive("frequency_hz")?.ok_or_else(|| g.err("frequency_hz", "missing"))?;
-        let periods_on_body = g.positive("periods_on_body")?.unwrap_or(1.0);
-        let a_l = g.positive("amplitude_to_wavelength")?;
-        if a_l.is_some_and(|a| a > 1.0) {
-            return Err(g.err("amplitude_to_wavelength", "must be at most 1").into());
-        }
-        let beta0 = g.number("beta0_deg")?.map(f64::to_radians);
-        let kind =
-            g.string("kind")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "serpenoid".into() } else { "traveling-wave".into() });
-        let gait = match kind.as_str() {
-            "traveling-wave" => Gait::TravelingWave {
-                amplitude_to_wavelength: a_l.ok_or_else(|| g.err("amplitude_to_wavelength", "missing (eq. 3 needs A/λ)"))?,
-                periods_on_body,
-                frequency_hz,
-            },
-            "serpenoid" | "standing-wave" => {
-                let beta0_rad = match (beta0, a_l) {
-                    (Some(b), _) => b,
-                    (None, Some(a)) => crate::truth::serpenoid_beta0_for(&body, a, periods_on_body)?,
-                    (None, None) => return Err(g.err("beta0_deg", "missing: give beta0_deg or amplitude_to_wavelength").into()),
-                };
-                if kind == "serpenoid" {
-                    Gait::Serpenoid { beta0_rad, periods_on_body, frequency_hz }
-                } else {
-                    Gait::StandingWave { beta0_rad, periods_on_body, frequency_hz }
-                }
-            }
-            other => return Err(g.err("kind", &format!("`{other}` is not one of traveling-wave, serpenoid, standing-wave")).into()),
-        };
-        let wave_efficiency = match (tier, g.number("wave_efficiency")?) {
-            (Tier::Kinematic, None) => return Err(g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η").into()),
-            (Tier::Kinematic, Some(eta)) => eta,
-            (Tier::Rft | Tier::Dem, None) => f64::NAN,
-            (Tier::Rft | Tier::Dem, Some(_)) => {
-                return Err(g.err("wave_efficiency", "the rft and dem tiers work η out; give it only for the kinematic tier").into())
-            }
-        };
-        if tier == Tier::Kinematic && !(0.0..=1.0).contains(&wave_efficiency) {
-            return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
-        }
-
+        let (gait, wave_efficiency) = gait_of(&g, body_kind, &body, tier)?;
         let m = k.sub("medium", "medium.", &empty)?;
-        m.only(&["name", "grain_mm", "packing_fraction", "packing", "rft_law"])?;
-        let default_grain = if body_kind == BodyKind::Robot { 6.0 } else { 3.0 };
-        let medium = Medium {
-            name: medium_name,
-            grain_mm: m.positive("grain_mm")?.unwrap_or(default_grain),
-            packing_fraction: m.positive("packing_fraction")?.unwrap_or(0.6),
-            packing: m.string("packing")?.unwrap_or_else(|| "loose".into()),
-            rft_law: None,
-        };
-        let mut medium = medium;
-        if medium.packing_fraction >= 0.75 {
-            return Err(m.err("packing_fraction", "must be below 0.75 (random close packing of spheres is 0.64)").into());
-        }
-
-        let fps = k.positive("fps")?.ok_or_else(|| k.err("fps", "missing"))?;
-        let duration_s = match (k.positive("cycles")?, k.positive("duration_s")?) {
-            (Some(c), None) => c / frequency_hz,
-            (None, Some(d)) => d,
-            (None, None) => return Err(k.err("cycles", "missing: give cycles or duration_s").into()),
-            (Some(_), Some(_)) => return Err(k.err("duration_s", "give cycles or duration_s, not both").into()),
-        };
-        let frames = (duration_s * fps).round();
-        if !(2.0..=1e6).contains(&frames) {
-            return Err(k.err("fps", &format!("{frames} frames: between 2 and a million expected")).into());
-        }
+        let mut medium = medium_of(&m, body_kind, medium_name)?;
+        let (fps, duration_s) = clock_of(&k, gait.frequency_hz())?;
         let views = views(&k, body_kind)?;
         let d = k.sub("dem", "dem.", &empty)?;
-        d.only(&[
-            "margin_mm",
-            "travel_allowance",
-            "dt_s",
-            "seed",
-            "mu_pb",
-            "mu_pp",
-            "bed_mu_pp",
-            "friction",
-            "window",
-            "joint_caps",
-            "align",
-            "taper",
-        ])?;
+        d.only(DEM_KEYS)?;
         if tier != Tier::Dem && !auto && t.contains_key("dem") {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
-        let friction = match d.string("friction")? {
-            None => sandswim_dem::contact::Tangential::default(),
-            Some(name) => sandswim_dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e.to_string()))?,
-        };
-        let window = match d.table.get("window") {
-            None => crate::dem_tier::swimmer::SwimWindow::Around,
-            Some(v) => crate::dem_tier::swimmer::SwimWindow::parse(v)
-                .ok_or_else(|| d.err("window", &format!("expected \"around\", \"along\", true or false, found {v}")))?,
-        };
-        let taper = match d.string("taper")? {
-            None => crate::dem_tier::swimmer::Taper::Smooth,
-            Some(name) => crate::dem_tier::swimmer::Taper::parse(&name)
-                .ok_or_else(|| d.err("taper", &format!("expected \"smooth\" or \"stepped\", found \"{name}\"")))?,
-        };
-        let dem = DemOptions {
-            margin_mm: d.positive("margin_mm")?,
-            travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75),
-            dt_s: d.positive("dt_s")?,
-            seed: d.count("seed")?.map(u64::from).unwrap_or(2010),
-            mu_pb: d.number("mu_pb")?,
-            mu_pp: d.number("mu_pp")?,
-            bed_mu_pp: d.positive("bed_mu_pp")?,
-            friction,
-            window,
-            joint_caps: d.boolean("joint_caps")?.unwrap_or(true),
-            align: d.boolean("align")?.unwrap_or(true),
-            taper,
-        };
+        let dem = dem_options_of(&d)?;
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -388,33 +259,7 @@ impl Scene {
             _ => None,
         };
         if let Some(required) = law_use {
-            let (law_path, given) = match m.string("rft_law")? {
-                Some(p) => (dir.join(p), true),
-                None => (dir.join("..").join("media").join(format!("rft-{}.toml", medium.name)), false),
-            };
-            match std::fs::read_to_string(&law_path) {
-                Ok(text) => {
-                    medium.rft_law = Some(
-                        crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string())
-                            .map_err(|e| m.err("rft_law", &e.to_string()))?,
-                    )
-                }
-                Err(e) if required => {
-                    return Err(m
-                        .err(
-                            "rft_law",
-                            &format!(
-                                "the rft tier needs the medium's force law: {}: {e} (make it \
-                    with `sandswim sim calibrate-rft --medium {} --out DIR`)",
-                                law_path.display(),
-                                medium.name
-                            ),
-                        )
-                        .into())
-                }
-                Err(e) if given => return Err(m.err("rft_law", &format!("{}: {e}", law_path.display())).into()),
-                Err(_) => {}
-            }
+            medium.rft_law = rft_law_of(&m, dir, &medium.name, required)?;
         }
         if tier == Tier::Dem && sandswim_dem::media::Medium::by_name(&medium.name).is_none() {
             return Err(m.err("name", &format!("the dem tier knows the media glass-3mm and plastic-6mm, not `{}`", medium.name)).into());
@@ -424,31 +269,7 @@ impl Scene {
         if tier != Tier::Rft && !auto && t.contains_key("rft") {
             return Err(k.err("rft", "options for the rft tier in a scene of another tier").into());
         }
-        let rft = crate::rft::swimmer::RftOptions {
-            flat_head: match r.string("head")?.as_deref() {
-                None | Some("tapered") => false,
-                Some("flat") => true,
-                Some(s) => return Err(r.err("head", &format!("`{s}` is not one of tapered, flat")).into()),
-            },
-            limbs: match r.string("limbs")?.as_deref() {
-                None | Some("along") => false,
-                Some("out") if body.limbs.is_empty() => return Err(r.err("limbs", "`out`, but the body has no [[limbs]]").into()),
-                Some("out") => true,
-                Some(s) => return Err(r.err("limbs", &format!("`{s}` is not one of along (laid along the sides), out")).into()),
-            },
-        };
-        let mut metadata = BTreeMap::new();
-        if let Some(toml::Value::Table(meta)) = t.get("metadata") {
-            for (key, v) in meta {
-                metadata.insert(
-                    key.clone(),
-                    match v {
-                        toml::Value::String(s) => s.clone(),
-                        other => other.to_string(),
-                    },
-                );
-            }
-        }
+        let rft = rft_options_of(&r, &body)?;
         Ok(Scene {
             path: path.to_owned(),
             name,
@@ -475,13 +296,235 @@ impl Scene {
                 Some(v) => return Err(k.err("seed", &format!("expected a whole number ≥ 0, found {v}")).into()),
             },
             views,
-            metadata,
+            metadata: metadata_of(t),
             dem,
             rft,
             tier_reason,
         })
     }
+}
 
+/// The body (`body`, `segments`, `[[limbs]]`, `[[markers]]`): its kind, its number of segments
+/// and the body with its limbs and beads.
+fn body_of(k: &TableKeys) -> Result<(BodyKind, usize, Body), SimError> {
+    let kinds: Vec<&str> = BodyKind::ALL.iter().map(|b| b.name()).collect();
+    let body_kind = match k.string("body")? {
+        None => return Err(k.err("body", &format!("missing: one of {}", kinds.join(", "))).into()),
+        Some(s) => BodyKind::parse(&s).ok_or_else(|| k.err("body", &format!("`{s}` is not one of {}", kinds.join(", "))))?,
+    };
+    let segments = k.count("segments")?.map_or(body_kind.default_segments(), |n| n as usize);
+    if segments < 2 {
+        return Err(k.err("segments", "a body needs at least 2 segments").into());
+    }
+    let mut body = match body_kind {
+        BodyKind::Sandfish => sandfish(segments),
+        BodyKind::SandfishFlatHead => sandfish_flat_head(segments),
+        BodyKind::Robot => robot(segments),
+    };
+    body.limbs = limbs(k, &body)?;
+    body.markers.extend(beads(k, &body)?);
+    Ok((body_kind, segments, body))
+}
+
+/// The tier (`tier`: kinematic by default), and with `auto` why the tier-agreement table next
+/// to the scenes' folder (`../media/tier-agreement.csv`) chose it.
+fn tier_of(k: &TableKeys, dir: &Path, body_kind: BodyKind, segments: usize, medium: &str) -> Result<(Tier, Option<String>), SimError> {
+    Ok(match k.string("tier")?.as_deref() {
+        None | Some("kinematic") => (Tier::Kinematic, None),
+        Some("rft") => (Tier::Rft, None),
+        Some("dem") => (Tier::Dem, None),
+        Some("auto") => {
+            let table = dir.join("..").join("media").join("tier-agreement.csv");
+            let rows = crate::tier_choice::read_table(&table)
+                .map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
+            let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), segments, medium);
+            (tier, Some(why))
+        }
+        Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem, auto)")).into()),
+    })
+}
+
+/// The gait (`[gait]`: eq. 3's traveling wave, or the serpenoid and standing waves of eqs. 5–6,
+/// from β₀ or from A/λ) and, for the kinematic tier, the prescribed η (NaN for the others,
+/// which work it out).
+fn gait_of(g: &TableKeys, body_kind: BodyKind, body: &Body, tier: Tier) -> Result<(Gait, f64), SimError> {
+    g.only(&["kind", "amplitude_to_wavelength", "periods_on_body", "frequency_hz", "beta0_deg", "wave_efficiency"])?;
+    let frequency_hz = g.positive("frequency_hz")?.ok_or_else(|| g.err("frequency_hz", "missing"))?;
+    let periods_on_body = g.positive("periods_on_body")?.unwrap_or(1.0);
+    let a_l = g.positive("amplitude_to_wavelength")?;
+    if a_l.is_some_and(|a| a > 1.0) {
+        return Err(g.err("amplitude_to_wavelength", "must be at most 1").into());
+    }
+    let beta0 = g.number("beta0_deg")?.map(f64::to_radians);
+    let kind = g.string("kind")?.unwrap_or_else(|| if body_kind == BodyKind::Robot { "serpenoid".into() } else { "traveling-wave".into() });
+    let gait = match kind.as_str() {
+        "traveling-wave" => Gait::TravelingWave {
+            amplitude_to_wavelength: a_l.ok_or_else(|| g.err("amplitude_to_wavelength", "missing (eq. 3 needs A/λ)"))?,
+            periods_on_body,
+            frequency_hz,
+        },
+        "serpenoid" | "standing-wave" => {
+            let beta0_rad = match (beta0, a_l) {
+                (Some(b), _) => b,
+                (None, Some(a)) => crate::truth::serpenoid_beta0_for(body, a, periods_on_body)?,
+                (None, None) => return Err(g.err("beta0_deg", "missing: give beta0_deg or amplitude_to_wavelength").into()),
+            };
+            if kind == "serpenoid" {
+                Gait::Serpenoid { beta0_rad, periods_on_body, frequency_hz }
+            } else {
+                Gait::StandingWave { beta0_rad, periods_on_body, frequency_hz }
+            }
+        }
+        other => return Err(g.err("kind", &format!("`{other}` is not one of traveling-wave, serpenoid, standing-wave")).into()),
+    };
+    let wave_efficiency = match (tier, g.number("wave_efficiency")?) {
+        (Tier::Kinematic, None) => return Err(g.err("wave_efficiency", "missing: the kinematic tier needs the prescribed η").into()),
+        (Tier::Kinematic, Some(eta)) => eta,
+        (Tier::Rft | Tier::Dem, None) => f64::NAN,
+        (Tier::Rft | Tier::Dem, Some(_)) => {
+            return Err(g.err("wave_efficiency", "the rft and dem tiers work η out; give it only for the kinematic tier").into())
+        }
+    };
+    if tier == Tier::Kinematic && !(0.0..=1.0).contains(&wave_efficiency) {
+        return Err(g.err("wave_efficiency", "must be between 0 and 1").into());
+    }
+    Ok((gait, wave_efficiency))
+}
+
+/// The medium (`[medium]`), its RFT law not yet read ([`rft_law_of`]).
+fn medium_of(m: &TableKeys, body_kind: BodyKind, name: String) -> Result<Medium, SimError> {
+    m.only(&["name", "grain_mm", "packing_fraction", "packing", "rft_law"])?;
+    let default_grain = if body_kind == BodyKind::Robot { 6.0 } else { 3.0 };
+    let medium = Medium {
+        name,
+        grain_mm: m.positive("grain_mm")?.unwrap_or(default_grain),
+        packing_fraction: m.positive("packing_fraction")?.unwrap_or(0.6),
+        packing: m.string("packing")?.unwrap_or_else(|| "loose".into()),
+        rft_law: None,
+    };
+    if medium.packing_fraction >= 0.75 {
+        return Err(m.err("packing_fraction", "must be below 0.75 (random close packing of spheres is 0.64)").into());
+    }
+    Ok(medium)
+}
+
+/// The frame rate and the duration (`cycles` of the gait at `frequency_hz`, or `duration_s`):
+/// between 2 frames and a million.
+fn clock_of(k: &TableKeys, frequency_hz: f64) -> Result<(f64, f64), SimError> {
+    let fps = k.positive("fps")?.ok_or_else(|| k.err("fps", "missing"))?;
+    let duration_s = match (k.positive("cycles")?, k.positive("duration_s")?) {
+        (Some(c), None) => c / frequency_hz,
+        (None, Some(d)) => d,
+        (None, None) => return Err(k.err("cycles", "missing: give cycles or duration_s").into()),
+        (Some(_), Some(_)) => return Err(k.err("duration_s", "give cycles or duration_s, not both").into()),
+    };
+    let frames = (duration_s * fps).round();
+    if !(2.0..=1e6).contains(&frames) {
+        return Err(k.err("fps", &format!("{frames} frames: between 2 and a million expected")).into());
+    }
+    Ok((fps, duration_s))
+}
+
+/// The keys of `[dem]`.
+const DEM_KEYS: &[&str] =
+    &["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "bed_mu_pp", "friction", "window", "joint_caps", "align", "taper"];
+
+/// The DEM tier's options (`[dem]`, its keys already checked against [`DEM_KEYS`]).
+fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
+    let friction = match d.string("friction")? {
+        None => sandswim_dem::contact::Tangential::default(),
+        Some(name) => sandswim_dem::contact::Tangential::parse(&name).map_err(|e| d.err("friction", &e.to_string()))?,
+    };
+    let window = match d.table.get("window") {
+        None => crate::dem_tier::swimmer::SwimWindow::Around,
+        Some(v) => crate::dem_tier::swimmer::SwimWindow::parse(v)
+            .ok_or_else(|| d.err("window", &format!("expected \"around\", \"along\", true or false, found {v}")))?,
+    };
+    let taper = match d.string("taper")? {
+        None => crate::dem_tier::swimmer::Taper::Smooth,
+        Some(name) => crate::dem_tier::swimmer::Taper::parse(&name)
+            .ok_or_else(|| d.err("taper", &format!("expected \"smooth\" or \"stepped\", found \"{name}\"")))?,
+    };
+    Ok(DemOptions {
+        margin_mm: d.positive("margin_mm")?,
+        travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75),
+        dt_s: d.positive("dt_s")?,
+        seed: d.count("seed")?.map(u64::from).unwrap_or(2010),
+        mu_pb: d.number("mu_pb")?,
+        mu_pp: d.number("mu_pp")?,
+        bed_mu_pp: d.positive("bed_mu_pp")?,
+        friction,
+        window,
+        joint_caps: d.boolean("joint_caps")?.unwrap_or(true),
+        align: d.boolean("align")?.unwrap_or(true),
+        taper,
+    })
+}
+
+/// The medium's RFT force law: `rft_law` (a path from the scene's folder `dir`), else the
+/// shipped `../media/rft-NAME.toml`. A missing law is an error when `required` (the RFT tier)
+/// or when named, and otherwise None.
+fn rft_law_of(m: &TableKeys, dir: &Path, medium: &str, required: bool) -> Result<Option<crate::rft::force_law::ForceLaw>, SimError> {
+    let (law_path, given) = match m.string("rft_law")? {
+        Some(p) => (dir.join(p), true),
+        None => (dir.join("..").join("media").join(format!("rft-{medium}.toml")), false),
+    };
+    match std::fs::read_to_string(&law_path) {
+        Ok(text) => Ok(Some(
+            crate::rft::force_law::ForceLaw::from_toml(&text, &law_path.display().to_string())
+                .map_err(|e| m.err("rft_law", &e.to_string()))?,
+        )),
+        Err(e) if required => Err(m
+            .err(
+                "rft_law",
+                &format!(
+                    "the rft tier needs the medium's force law: {}: {e} (make it \
+                    with `sandswim sim calibrate-rft --medium {medium} --out DIR`)",
+                    law_path.display(),
+                ),
+            )
+            .into()),
+        Err(e) if given => Err(m.err("rft_law", &format!("{}: {e}", law_path.display())).into()),
+        Err(_) => Ok(None),
+    }
+}
+
+/// The RFT tier's options (`[rft]`: `head = "tapered" | "flat"`, `limbs = "along" | "out"`, the
+/// latter only for a body with limbs).
+fn rft_options_of(r: &TableKeys, body: &Body) -> Result<crate::rft::swimmer::RftOptions, SimError> {
+    Ok(crate::rft::swimmer::RftOptions {
+        flat_head: match r.string("head")?.as_deref() {
+            None | Some("tapered") => false,
+            Some("flat") => true,
+            Some(s) => return Err(r.err("head", &format!("`{s}` is not one of tapered, flat")).into()),
+        },
+        limbs: match r.string("limbs")?.as_deref() {
+            None | Some("along") => false,
+            Some("out") if body.limbs.is_empty() => return Err(r.err("limbs", "`out`, but the body has no [[limbs]]").into()),
+            Some("out") => true,
+            Some(s) => return Err(r.err("limbs", &format!("`{s}` is not one of along (laid along the sides), out")).into()),
+        },
+    })
+}
+
+/// The scene's `[metadata]`, each value as text.
+fn metadata_of(t: &toml::Table) -> BTreeMap<String, String> {
+    let mut metadata = BTreeMap::new();
+    if let Some(toml::Value::Table(meta)) = t.get("metadata") {
+        for (key, v) in meta {
+            metadata.insert(
+                key.clone(),
+                match v {
+                    toml::Value::String(s) => s.clone(),
+                    other => other.to_string(),
+                },
+            );
+        }
+    }
+    metadata
+}
+
+impl Scene {
     /// Frame times of the run.
     pub fn times(&self) -> Vec<f64> {
         let n = (self.duration_s * self.fps).round() as usize;
