@@ -294,7 +294,7 @@ pub fn inspect(run: &Path, out: Option<&Path>, frames: usize, method: sandswim_t
     let calibration = folder.calibrate()?;
     let samples = background_samples(&folder, calibration.as_ref()).map_err(anyhow::Error::msg)?;
     let out = out.map(Path::to_path_buf).unwrap_or_else(|| run.join("inspect"));
-    let report = sandswim_tracking::track::inspect(&folder, calibration.as_ref(), &samples, &out, frames.max(1), method)
+    let report = sandswim_tracking::inspect::inspect(&folder, calibration.as_ref(), &samples, &out, frames.max(1), method)
         .map_err(anyhow::Error::msg)?;
     print!("{report}");
     println!("images: {}", out.display());
