@@ -254,31 +254,14 @@ impl Segmenter {
             Polarity::Auto => survey.polarity.note(),
             _ => format!("{} (run.toml)", survey.polarity.name()),
         };
-        let (kind, why) = match choice {
-            BackgroundChoice::Auto => {
-                let (k, why) = survey.choose();
-                (k, format!("auto: {why}"))
-            }
-            BackgroundChoice::Temporal => ("temporal", "run.toml".to_string()),
-            BackgroundChoice::Spatial => ("spatial", "run.toml".to_string()),
-            BackgroundChoice::None => ("none", "run.toml".to_string()),
-            BackgroundChoice::File(p) => ("file", format!("run.toml: {}", p.display())),
-        };
-        let plan = BackgroundPlan {
-            kind: kind.to_string(),
-            why,
-            held_fraction: Some(survey.held_fraction),
-            body_width_px: Some(survey.body_width_px),
-            scale_px: Some(survey.scale_px),
-            field_spread_sigma: Some(survey.field_spread_sigma),
-        };
+        let plan = background_plan(choice, &survey);
         let built = |bg: Gray, plan: BackgroundPlan| {
             let mut seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
             seg.plan = plan;
             seg.polarity = Some(survey.polarity.clone());
             Ok(seg.with_faint_parts(samples))
         };
-        match kind {
+        match plan.kind.as_str() {
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
                 let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
@@ -297,116 +280,14 @@ impl Segmenter {
             }
             _ => {}
         }
-        // Temporal. A body that moves less than its length over the run covers some pixels in
-        // most samples and leaves a ghost in the median. So: start from the quantile on the
-        // background's side of the body's contrast (the 20th percentile for a light body), find
-        // the body in each sample against it (its mask sealed and filled), take each pixel's
-        // median over the samples where it is not body, fill from around the pixels it hid in
-        // all but two samples, and de-ghost where bodies lay much of the run; four times (a
-        // body that advances less than its width needs the fourth).
-        let q = if sign > 0.0 { 0.2 } else { 0.8 };
-        let (start, _) = deghost(&temporal_quantile(samples, q), sign, &fov, None);
-        let mut seg = Segmenter::estimate(samples, start, sign, &polarity_note, view);
-        seg.plan = plan.clone();
-        seg.polarity = Some(survey.polarity.clone());
-        // Each sample is segmented in full once; later rounds look only around where its body
-        // was (the region grown by a margin well beyond the mask's dilation).
-        let mut rois = vec![Rect::full(w, h); samples.len()];
-        // A body that never uncovers the core of its path leaves there a ghost bright enough
-        // that each sample's mask, against it, misses the body's core — and the pixels so
-        // "seen" keep the ghost in the median, round after round. So after the first round,
-        // where bodies lay in half the samples or more, each sample is also segmented against
-        // the bed without them (the block medians of the pixels bodies seldom covered): that
-        // mask is blind to the ghost, and a pixel counts as body where either mask has it.
-        let mut beside_ghost: Option<Vec<(Rect, Vec<u8>)>> = None;
         // Spatial (a body holding station): a still body is in the temporal quantile too, so the
         // masks found against it miss it; each sample's body found against the field's
         // large-scale level (the survey's) is masked out as well, every round, and the pixels it
         // never uncovers are filled from around them.
         let still: Option<Vec<(Rect, Vec<u8>)>> =
-            (kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
-        for round in 0..4 {
-            // How many samples' bodies (grown) cover each pixel.
-            let mut covered = vec![0u16; w * h];
-            use rayon::prelude::*;
-            let mut masks: Vec<(Rect, Vec<u8>)> = samples
-                .par_iter()
-                .zip(rois.par_iter_mut())
-                .map(|(f, roi)| {
-                    let s = seg.segment(f, *roi, &Continuity::default());
-                    let this = *roi;
-                    *roi = match &s.body {
-                        Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(
-                            ((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16,
-                            w,
-                            h,
-                        ),
-                        None => Rect::full(w, h),
-                    };
-                    (this, grown_body(&s))
-                })
-                .collect();
-            if let Some(extra) = &beside_ghost {
-                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
-            }
-            if let Some(extra) = &still {
-                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
-            }
-            let masked = |m: &(Rect, Vec<u8>), x: usize, y: usize| {
-                x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1
-            };
-            for m in &masks {
-                for y in m.0.y0..m.0.y1 {
-                    for x in m.0.x0..m.0.x1 {
-                        covered[y * w + x] += m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] as u16;
-                    }
-                }
-            }
-            // Where no sample's body lies the masked median is the plain median. A pixel is
-            // seen in the samples whose grown body misses it, n − covered of them; one seen in
-            // fewer than three (the few left are too easily spoilt by a mask that missed part
-            // of the body) is filled from the bed around it.
-            let n = samples.len();
-            let unseen: Vec<u8> = covered.iter().map(|&c| (n - (c as usize) < 3) as u8).collect();
-            let mut bg = seg.background.clone();
-            bg.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
-                let mut col = Vec::with_capacity(n);
-                for (x, out) in row.iter_mut().enumerate() {
-                    let i = y * w + x;
-                    if covered[i] == 0 {
-                        *out = median.data[i];
-                        continue;
-                    }
-                    if unseen[i] == 1 {
-                        continue;
-                    }
-                    col.clear();
-                    col.extend(samples.iter().zip(&masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
-                    let mid = col.len() / 2;
-                    col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-                    *out = col[mid];
-                }
-            });
-            inpaint(&mut bg, &unseen);
-            // A body in half the samples or more may have left its ghost there (1), in three
-            // quarters or more a faint one is likely (2).
-            let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
-            if round == 0 && suspect.iter().any(|&v| v > 0) {
-                let plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), sign, &polarity_note, view);
-                beside_ghost = Some(
-                    samples
-                        .par_iter()
-                        .zip(&rois)
-                        .map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default()))))
-                        .collect(),
-                );
-            }
-            let (bg, _) = deghost(&bg, sign, &seg.fov, Some(&suspect));
-            seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
-            seg.plan = plan.clone();
-            seg.polarity = Some(survey.polarity.clone());
-        }
-        Ok(seg.with_faint_parts(samples))
+            (plan.kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
+        let setting = Setting { samples, sign, polarity_note: &polarity_note, view, plan: &plan, polarity: &survey.polarity };
+        Ok(setting.temporal(&median, &fov, still.as_deref()).with_faint_parts(samples))
     }
 
     /// Field of view, noise and threshold against a given background, for a body of `sign`.
@@ -687,6 +568,179 @@ fn bridge(mask: &mut [u8], w: usize, a: (usize, usize), b: (usize, usize), r: f6
             }
         }
     }
+}
+
+/// The background `run.toml` asks for (`auto`: the survey's choice, with its reasons), with the
+/// survey's figures.
+fn background_plan(choice: &BackgroundChoice, survey: &crate::background_choice::Survey) -> BackgroundPlan {
+    let (kind, why) = match choice {
+        BackgroundChoice::Auto => {
+            let (k, why) = survey.choose();
+            (k, format!("auto: {why}"))
+        }
+        BackgroundChoice::Temporal => ("temporal", "run.toml".to_string()),
+        BackgroundChoice::Spatial => ("spatial", "run.toml".to_string()),
+        BackgroundChoice::None => ("none", "run.toml".to_string()),
+        BackgroundChoice::File(p) => ("file", format!("run.toml: {}", p.display())),
+    };
+    BackgroundPlan {
+        kind: kind.to_string(),
+        why,
+        held_fraction: Some(survey.held_fraction),
+        body_width_px: Some(survey.body_width_px),
+        scale_px: Some(survey.scale_px),
+        field_spread_sigma: Some(survey.field_spread_sigma),
+    }
+}
+
+/// What a segmenter is estimated from besides its background: the samples, the body's
+/// contrast sign, the polarity found and its note, the view and the background's plan.
+struct Setting<'a> {
+    samples: &'a [Gray],
+    sign: f32,
+    polarity_note: &'a str,
+    view: View,
+    plan: &'a BackgroundPlan,
+    polarity: &'a PolarityEvidence,
+}
+
+impl Setting<'_> {
+    /// The segmenter against `bg`.
+    fn against(&self, bg: Gray) -> Segmenter {
+        let mut seg = Segmenter::estimate(self.samples, bg, self.sign, self.polarity_note, self.view);
+        seg.plan = self.plan.clone();
+        seg.polarity = Some(self.polarity.clone());
+        seg
+    }
+
+    /// The temporal background (and the segmenter against it). A body that moves less than its
+    /// length over the run covers some pixels in most samples and leaves a ghost in the median.
+    /// So: start from the quantile on the background's side of the body's contrast (the 20th
+    /// percentile for a light body), find the body in each sample against it (its mask sealed
+    /// and filled), take each pixel's median over the samples where it is not body, fill from
+    /// around the pixels it hid in all but two samples, and de-ghost where bodies lay much of
+    /// the run; four times (a body that advances less than its width needs the fourth). `still`:
+    /// each sample's still body, masked out as well every round (the spatial background).
+    fn temporal(&self, median: &Gray, fov: &[u8], still: Option<&[(Rect, Vec<u8>)]>) -> Segmenter {
+        let samples = self.samples;
+        let (w, h) = (samples[0].w, samples[0].h);
+        let q = if self.sign > 0.0 { 0.2 } else { 0.8 };
+        let (start, _) = deghost(&temporal_quantile(samples, q), self.sign, fov, None);
+        let mut seg = self.against(start);
+        // Each sample is segmented in full once; later rounds look only around where its body
+        // was (the region grown by a margin well beyond the mask's dilation).
+        let mut rois = vec![Rect::full(w, h); samples.len()];
+        // A body that never uncovers the core of its path leaves there a ghost bright enough
+        // that each sample's mask, against it, misses the body's core — and the pixels so
+        // "seen" keep the ghost in the median, round after round. So after the first round,
+        // where bodies lay in half the samples or more, each sample is also segmented against
+        // the bed without them (the block medians of the pixels bodies seldom covered): that
+        // mask is blind to the ghost, and a pixel counts as body where either mask has it.
+        let mut beside_ghost: Option<Vec<(Rect, Vec<u8>)>> = None;
+        for round in 0..4 {
+            let mut masks = sample_masks(&seg, samples, &mut rois);
+            if let Some(extra) = &beside_ghost {
+                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
+            }
+            if let Some(extra) = still {
+                masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
+            }
+            // How many samples' bodies (grown) cover each pixel.
+            let covered = coverage(&masks, w, h);
+            // A pixel seen in fewer than three samples (the few left are too easily spoilt by a
+            // mask that missed part of the body) is filled from the bed around it.
+            let n = samples.len();
+            let unseen: Vec<u8> = covered.iter().map(|&c| (n - (c as usize) < 3) as u8).collect();
+            let mut bg = masked_median(samples, &masks, median, &covered, &unseen, &seg.background);
+            inpaint(&mut bg, &unseen);
+            // A body in half the samples or more may have left its ghost there (1), in three
+            // quarters or more a faint one is likely (2).
+            let suspect: Vec<u8> = covered.iter().map(|&c| (2 * c as usize >= n) as u8 + (4 * c as usize >= 3 * n) as u8).collect();
+            if round == 0 && suspect.iter().any(|&v| v > 0) {
+                use rayon::prelude::*;
+                let plain = Segmenter::estimate(samples, bed_without(&bg, &seg.fov, &suspect), self.sign, self.polarity_note, self.view);
+                beside_ghost = Some(
+                    samples
+                        .par_iter()
+                        .zip(&rois)
+                        .map(|(f, roi)| (*roi, grown_body(&plain.segment(f, *roi, &Continuity::default()))))
+                        .collect(),
+                );
+            }
+            let (bg, _) = deghost(&bg, self.sign, &seg.fov, Some(&suspect));
+            seg = self.against(bg);
+        }
+        seg
+    }
+}
+
+/// Each sample's body (grown) against `seg`, found in its region `rois` (then moved to around
+/// where the body was, for the next round), with the region it was looked for in.
+fn sample_masks(seg: &Segmenter, samples: &[Gray], rois: &mut [Rect]) -> Vec<(Rect, Vec<u8>)> {
+    use rayon::prelude::*;
+    let (w, h) = (seg.w, seg.h);
+    samples
+        .par_iter()
+        .zip(rois.par_iter_mut())
+        .map(|(f, roi)| {
+            let s = seg.segment(f, *roi, &Continuity::default());
+            let this = *roi;
+            *roi = match &s.body {
+                Some(b) => Rect { x0: b.x0, y0: b.y0, x1: b.x1 + 1, y1: b.y1 + 1 }.grow(
+                    ((b.x1 - b.x0).max(b.y1 - b.y0) as f64 * 0.1) as usize + 16,
+                    w,
+                    h,
+                ),
+                None => Rect::full(w, h),
+            };
+            (this, grown_body(&s))
+        })
+        .collect()
+}
+
+/// Whether pixel (x, y) is body in mask `m` (its region and the mask within it).
+fn masked(m: &(Rect, Vec<u8>), x: usize, y: usize) -> bool {
+    x >= m.0.x0 && x < m.0.x1 && y >= m.0.y0 && y < m.0.y1 && m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] == 1
+}
+
+/// How many of `masks` cover each pixel of a w×h frame.
+fn coverage(masks: &[(Rect, Vec<u8>)], w: usize, h: usize) -> Vec<u16> {
+    let mut covered = vec![0u16; w * h];
+    for m in masks {
+        for y in m.0.y0..m.0.y1 {
+            for x in m.0.x0..m.0.x1 {
+                covered[y * w + x] += m.1[(y - m.0.y0) * m.0.width() + x - m.0.x0] as u16;
+            }
+        }
+    }
+    covered
+}
+
+/// Each pixel's median over the samples whose body misses it: the plain `median` where no
+/// sample's body lies, `previous`'s value where it is `unseen` (filled afterwards).
+fn masked_median(samples: &[Gray], masks: &[(Rect, Vec<u8>)], median: &Gray, covered: &[u16], unseen: &[u8], previous: &Gray) -> Gray {
+    use rayon::prelude::*;
+    let (w, n) = (median.w, samples.len());
+    let mut bg = previous.clone();
+    bg.data.par_chunks_mut(w).enumerate().for_each(|(y, row)| {
+        let mut col = Vec::with_capacity(n);
+        for (x, out) in row.iter_mut().enumerate() {
+            let i = y * w + x;
+            if covered[i] == 0 {
+                *out = median.data[i];
+                continue;
+            }
+            if unseen[i] == 1 {
+                continue;
+            }
+            col.clear();
+            col.extend(samples.iter().zip(masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
+            let mid = col.len() / 2;
+            col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+            *out = col[mid];
+        }
+    });
+    bg
 }
 
 #[cfg(test)]
