@@ -125,7 +125,7 @@ fn render_bench_run(dir: &Path, view_extra: &str, gait_extra: &str, frames: usiz
         }
     );
     let s = sandswim_sim::Scene::parse(&scene, Path::new("bench.toml"))?.remove(0);
-    sandswim_sim::simulate::simulate(&s, dir, &|| {})?;
+    sandswim_sim::simulate::simulate(&s, dir, Some(&sandswim_ingest::OpenCvVideo), &|| {})?;
     Ok(dir.join("bench/xray-dorsal"))
 }
 

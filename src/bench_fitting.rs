@@ -145,7 +145,7 @@ pub fn fitting(runs: usize, sweep_seeds: u64, markdown: Option<&Path>, per_run: 
     let bar = progress.overall(scenes.len(), "runs rendered");
     scenes.par_iter().try_for_each(|(_, text)| -> anyhow::Result<()> {
         let s = sandswim_sim::Scene::parse(text, Path::new("bench-fitting.toml"))?.remove(0);
-        sandswim_sim::simulate::simulate(&s, &sim, &|| {})?;
+        sandswim_sim::simulate::simulate(&s, &sim, Some(&sandswim_ingest::OpenCvVideo), &|| {})?;
         bar.inc(1);
         Ok(())
     })?;

@@ -48,8 +48,10 @@ pub fn demo(out: &Path, quiet: bool) -> anyhow::Result<i32> {
     let frames: usize = scenes.iter().map(|s| s.times().len() * s.views.len()).sum();
     let progress = Progress::new(quiet);
     let bar = progress.overall(frames, "frames rendered");
-    let written: Vec<_> =
-        scenes.par_iter().map(|s| sandswim_sim::simulate::simulate(s, &runs_dir, &|| bar.inc(1))).collect::<Result<_, _>>()?;
+    let written: Vec<_> = scenes
+        .par_iter()
+        .map(|s| sandswim_sim::simulate::simulate(s, &runs_dir, Some(&sandswim_ingest::OpenCvVideo), &|| bar.inc(1)))
+        .collect::<Result<_, _>>()?;
     bar.finish_and_clear();
     if !quiet {
         println!("rendered {} runs ({frames} frames) into {}", written.iter().map(|w| w.runs.len()).sum::<usize>(), runs_dir.display());

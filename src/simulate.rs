@@ -56,7 +56,7 @@ pub fn simulate_logged(scene_path: &Path, out: &Path, quiet: bool, list: bool, f
                         bar.set_message(line);
                     }
                 };
-                let r = simulate_with(s, out, &|| bar.inc(1), &mut tell, force);
+                let r = simulate_with(s, out, Some(&sandswim_ingest::OpenCvVideo), &|| bar.inc(1), &mut tell, force);
                 if let Ok(w) = &r {
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
                         if let Ok(t) = serde_json::from_slice::<serde_json::Value>(&p) {
@@ -76,7 +76,7 @@ pub fn simulate_logged(scene_path: &Path, out: &Path, quiet: bool, list: bool, f
             })
             .collect()
     } else {
-        scenes.par_iter().map(|s| simulate_scene(s, out, &|| bar.inc(1))).collect()
+        scenes.par_iter().map(|s| simulate_scene(s, out, Some(&sandswim_ingest::OpenCvVideo), &|| bar.inc(1))).collect()
     };
     bar.finish_and_clear();
     let mut runs = Vec::new();

@@ -5,9 +5,17 @@
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
 
-/// Each crate's source root.
-const CRATES: [&str; 9] =
-    ["ingest/core/src", "ingest/src", "tracking/src", "fitting/src", "sim/dem/src", "sim/src", "sim/experiments/src", "reports/src", "src"];
+/// Each crate's source root: the workspace's members' `src` folders (read from `Cargo.toml`, so a
+/// new crate is checked too) and the binary's.
+fn crate_roots() -> Vec<String> {
+    let manifest = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("Cargo.toml")).expect("Cargo.toml");
+    let line = manifest.lines().find(|l| l.trim_start().starts_with("members")).expect("the workspace's members");
+    let list = &line[line.find('[').expect("a list") + 1..line.rfind(']').expect("a list")];
+    let mut roots: Vec<String> =
+        list.split(',').map(|m| m.trim().trim_matches('"')).filter(|m| !m.is_empty()).map(|m| format!("{m}/src")).collect();
+    roots.push("src".into());
+    roots
+}
 
 type Module = Vec<String>;
 
@@ -151,7 +159,9 @@ fn cycle(g: &BTreeMap<Module, BTreeSet<Module>>) -> Option<Vec<Module>> {
 #[test]
 fn no_crate_has_an_import_cycle_between_its_files() {
     let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
-    for root in CRATES {
+    let roots = crate_roots();
+    assert!(roots.len() >= 10, "the workspace has {} crates: {roots:?}", roots.len());
+    for root in &roots {
         let g = graph(&repo.join(root));
         assert!(g.len() > 1, "{root}: no modules found");
         if let Some(c) = cycle(&g) {

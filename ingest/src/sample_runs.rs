@@ -57,7 +57,7 @@ pub fn write_sample_run(
     run_toml: &str,
     fps: f64,
 ) -> Result<PathBuf, IngestError> {
-    let mut w = RunWriter::create(dir, format, fps, run_toml)?;
+    let mut w = RunWriter::create(dir, format, fps, run_toml)?.with_video(Some(&crate::OpenCvVideo));
     for i in 0..frames {
         w.write(&sample_frame(i, i as f64 / fps, size, size, sixteen_bit, 7))?;
     }

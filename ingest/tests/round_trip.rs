@@ -15,7 +15,7 @@ fn frames(n: usize, size: u32, sixteen: bool) -> Vec<Frame> {
 }
 
 fn write(dir: &Path, format: FrameFormat, frames: &[Frame]) {
-    let mut w = RunWriter::create(dir, format, FPS, &toml()).unwrap();
+    let mut w = RunWriter::create(dir, format, FPS, &toml()).unwrap().with_video(Some(&sandswim_ingest::OpenCvVideo));
     for f in frames {
         w.write(f).unwrap();
     }

@@ -15,7 +15,7 @@ pub enum SimError {
         source: std::io::Error,
     },
     #[error(transparent)]
-    Ingest(#[from] sandswim_ingest::IngestError),
+    Ingest(#[from] sandswim_frames::IngestError),
     /// The DEM engine's own errors (its checkpoints, media and beds name themselves).
     #[error(transparent)]
     Dem(#[from] sandswim_dem::DemError),

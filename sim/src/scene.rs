@@ -31,7 +31,7 @@ use crate::body::{robot, sandfish, sandfish_flat_head, Body, BodyKind, Limb, Mar
 use crate::error::SimError;
 use crate::gait::Gait;
 use crate::render::{OverheadSettings, VisibleSettings, XraySettings};
-use sandswim_ingest::{FrameFormat, IngestError, TableKeys, View};
+use sandswim_frames::{FrameFormat, IngestError, TableKeys, View};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

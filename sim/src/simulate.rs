@@ -11,7 +11,7 @@ use crate::scene::{Scene, Tier, ViewSpec};
 use crate::truth::{wave_geometry, MarkerTracks, MidlineColumns, Truth};
 use rayon::prelude::*;
 use sandswim_core::atomic_file::write_bytes_atomic;
-use sandswim_ingest::{Frame, RunWriter, View};
+use sandswim_frames::{Frame, RunWriter, VideoEncoder, View};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 
@@ -181,7 +181,7 @@ pub fn dem_swim(
 /// `trajectory.mcap` and `trajectory.csv` beside a DEM scene's view folders: the body's centre
 /// of mass, yaw and the grains' force and torque on it, every record.
 fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
-    use sandswim_ingest::mcap_writer::McapWriter;
+    use sandswim_frames::mcap_writer::McapWriter;
     std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
     let table = dir.join("trajectory.csv");
     let csv_err = |e: csv::Error| SimError::Table { path: table.clone(), message: e.to_string() };
@@ -284,8 +284,15 @@ enum Renderer {
 }
 
 /// Writes one run folder per view of `scene` under `out`; `tick` is called per frame written.
-pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<Written, SimError> {
-    simulate_with(scene, out, tick, &mut |_| {}, false)
+/// A view in a video format is encoded by `video` (the binary passes OpenCV's; None: such a
+/// view is an error).
+pub fn simulate(
+    scene: &Scene,
+    out: &Path,
+    video: Option<&'static dyn VideoEncoder>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Written, SimError> {
+    simulate_with(scene, out, video, tick, &mut |_| {}, false)
 }
 
 /// [`simulate`], the DEM tier's progress told to `progress`. A DEM run (minutes to an hour)
@@ -294,6 +301,7 @@ pub fn simulate(scene: &Scene, out: &Path, tick: &(dyn Fn() + Sync)) -> Result<W
 pub fn simulate_with(
     scene: &Scene,
     out: &Path,
+    video: Option<&'static dyn VideoEncoder>,
     tick: &(dyn Fn() + Sync),
     progress: &mut sandswim_core::Progress,
     force: bool,
@@ -309,7 +317,7 @@ pub fn simulate_with(
     let mut written = Written { runs: Vec::new(), notes: m.notes.clone(), kept: false };
     for spec in &scene.views {
         let dir = base.join(spec.view.name());
-        let note = write_view(scene, &m, spec, &dir, tick)?;
+        let note = write_view(scene, &m, spec, &dir, video, tick)?;
         written.notes.extend(note);
         written.runs.push(dir);
     }
@@ -346,7 +354,14 @@ pub(crate) fn kept_runs(scene: &Scene, base: &Path) -> Option<Vec<PathBuf>> {
         .collect()
 }
 
-fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dyn Fn() + Sync)) -> Result<Option<String>, SimError> {
+fn write_view(
+    scene: &Scene,
+    m: &Motion,
+    spec: &ViewSpec,
+    dir: &Path,
+    video: Option<&'static dyn VideoEncoder>,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Option<String>, SimError> {
     let camera = Camera {
         width: spec.width,
         height: spec.height,
@@ -368,7 +383,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
         let pitch_mm = ((spec.width.min(spec.height) as f64 * 0.07 * spec.mm_per_px) * 10.0).round() / 10.0;
         let img = r.calibration_image(9, 6, pitch_mm);
         std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
-        let png = sandswim_ingest::mcap_writer::encode_png(&img)
+        let png = sandswim_frames::mcap_writer::encode_png(&img)
             .map_err(|message| SimError::Encode { what: "the calibration image", message: message.to_string() })?;
         write_bytes_atomic(&dir.join("calibration.png"), &png)?;
         run_toml = run_toml.replace(&format!("mm_per_px = {}\n", spec.mm_per_px), "");
@@ -376,7 +391,7 @@ fn write_view(scene: &Scene, m: &Motion, spec: &ViewSpec, dir: &Path, tick: &(dy
             "\n[calibration]\nimage = \"calibration.png\"\npattern = \"chessboard\"\ncolumns = 9\nrows = 6\npitch_mm = {pitch_mm}\n"
         ));
     }
-    let mut writer = RunWriter::create(dir, spec.format, scene.fps, &run_toml)?;
+    let mut writer = RunWriter::create(dir, spec.format, scene.fps, &run_toml)?.with_video(video);
     let mut mid = MidlineColumns::default();
     let mut markers = MarkerTracks::default();
     let mut in_view = 0;
@@ -565,7 +580,7 @@ mod tests {
         assert_eq!(kept_runs(scene, &base).unwrap(), vec![base.join("xray-dorsal"), base.join("xray-sagittal")]);
         assert!(kept_runs(other, &base).is_none());
         // simulate keeps them without running anything (a run would take minutes and a bed).
-        let w = simulate_with(scene, tmp.path(), &|| {}, &mut |_| {}, false).unwrap();
+        let w = simulate_with(scene, tmp.path(), None, &|| {}, &mut |_| {}, false).unwrap();
         assert_eq!(w.runs.len(), 2);
         assert!(w.kept && w.notes.is_empty(), "{:?}", w.notes);
     }

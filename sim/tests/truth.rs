@@ -133,7 +133,7 @@ fn check_centre_line(text: &str, range: std::ops::Range<usize>) {
         }
         // 2. The rendered (noiseless) frame itself: brightness above the empty bed.
         let f = renderer.render(i, &s.body, pose, &m.depth_mm[i]);
-        let sandswim_ingest::Pixels::Gray8(px) = &f.pixels else { panic!() };
+        let sandswim_frames::Pixels::Gray8(px) = &f.pixels else { panic!() };
         let w = f.width as usize;
         let bg = renderer.settings.background_grey;
         let img = |x: usize, y: usize| px[y * w + x] as f64 - bg;
@@ -197,7 +197,7 @@ fn same_seed_same_files_other_seed_other_noise() {
     };
     for (i, seed) in [1, 1, 2].iter().enumerate() {
         let s = scene(&format!("seed = {seed}\n{small}"));
-        simulate(&s, &tmp.path().join(i.to_string()), &|| {}).unwrap();
+        simulate(&s, &tmp.path().join(i.to_string()), None, &|| {}).unwrap();
     }
     let (a, b, c) = (read(&tmp.path().join("0")), read(&tmp.path().join("1")), read(&tmp.path().join("2")));
     assert_eq!(a, b, "same seed, different files");
@@ -236,7 +236,7 @@ fn sagittal_view_shows_depth_and_entry() {
         .replace("heading_deg = 23", "heading_deg = 0\nentry_angle_deg = 20\ndepth_mm = 30");
     let tmp = tempfile::tempdir().unwrap();
     let s = scene(&text);
-    simulate(&s, tmp.path(), &|| {}).unwrap();
+    simulate(&s, tmp.path(), None, &|| {}).unwrap();
     let truth: serde_json::Value =
         serde_json::from_slice(&std::fs::read(tmp.path().join("truth-test/xray-sagittal/truth.json")).unwrap()).unwrap();
     let y = truth["midlines"]["y_px"].as_array().unwrap();

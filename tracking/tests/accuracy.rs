@@ -56,7 +56,7 @@ fn check_methods(scene_text: &str, sub: &str, methods: &[(Method, f64)]) {
     let base: std::path::PathBuf = std::env::var("TRACK_DEBUG_DIR").map(Into::into).unwrap_or_else(|_| tmp.path().to_path_buf());
     let base = base.join(sub);
     let scene = sandswim_sim::Scene::parse(scene_text, Path::new("acc.toml")).unwrap().remove(0);
-    sandswim_sim::simulate::simulate(&scene, &base, &|| {}).unwrap();
+    sandswim_sim::simulate::simulate(&scene, &base, Some(&sandswim_ingest::OpenCvVideo), &|| {}).unwrap();
     let run = base.join("acc/xray-dorsal");
     let folder = RunFolder::open(&run).unwrap();
     let samples = background_samples(&folder, None).unwrap();
@@ -110,7 +110,7 @@ fn visible_light_runs_track_dark_on_light() {
     let tmp = tempfile::tempdir().unwrap();
     let scene_text = SCENE.replace("mm_per_px = 0.5", "mm_per_px = 0.5\nfield_of_view = 0\nvignetting = 0");
     let scene = sandswim_sim::Scene::parse(&scene_text, Path::new("vis.toml")).unwrap().remove(0);
-    sandswim_sim::simulate::simulate(&scene, tmp.path(), &|| {}).unwrap();
+    sandswim_sim::simulate::simulate(&scene, tmp.path(), Some(&sandswim_ingest::OpenCvVideo), &|| {}).unwrap();
     let xray = tmp.path().join("acc/xray-dorsal");
     let visible = tmp.path().join("visible");
     let toml = std::fs::read_to_string(xray.join("run.toml")).unwrap().replace("view = \"xray-dorsal\"", "view = \"visible\"");

@@ -31,7 +31,7 @@ struct Tracked {
 fn track(text: &str) -> Tracked {
     let tmp = tempfile::tempdir().unwrap();
     let scene = sandswim_sim::Scene::parse(text, Path::new("fixture.toml")).unwrap().remove(0);
-    sandswim_sim::simulate::simulate(&scene, tmp.path(), &|| {}).unwrap();
+    sandswim_sim::simulate::simulate(&scene, tmp.path(), Some(&sandswim_ingest::OpenCvVideo), &|| {}).unwrap();
     let run = std::fs::read_dir(tmp.path().join(&scene.name))
         .unwrap()
         .flatten()

@@ -11,7 +11,7 @@ pub enum ExperimentError {
     Sim(#[from] sandswim_sim::SimError),
     /// A trial's record (CSV or MCAP) that could not be written.
     #[error(transparent)]
-    Record(#[from] sandswim_ingest::IngestError),
+    Record(#[from] sandswim_frames::IngestError),
     /// A file that could not be written.
     #[error("{path}: {source}")]
     Io {

@@ -9,7 +9,7 @@ use super::tube_raster::{pixel_average, Profile};
 use crate::body::Body;
 use crate::kinematic::Pose;
 use crate::render::xray::point_at_arc;
-use sandswim_ingest::{Frame, Pixels};
+use sandswim_frames::{Frame, Pixels};
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct OverheadSettings {

@@ -14,7 +14,7 @@ use crate::kinematic::Pose;
 use crate::render::xray::{body_outline_px, limb_tubes};
 use rand::Rng;
 use rand_distr::{Distribution, StandardNormal};
-use sandswim_ingest::{Frame, Pixels};
+use sandswim_frames::{Frame, Pixels};
 
 #[derive(Clone, Debug, PartialEq, serde::Serialize)]
 pub struct VisibleSettings {

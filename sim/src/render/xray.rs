@@ -14,7 +14,7 @@ use super::tube_raster::{Profile, Raster, Roi};
 use crate::body::{Body, CrossSection};
 use crate::centre_line::CentreLine;
 use crate::kinematic::Pose;
-use sandswim_ingest::{Frame, Pixels};
+use sandswim_frames::{Frame, Pixels};
 
 /// Settings shared by both x-ray views (defaults: a 90 kV c-arm through a 10 cm bed of glass;
 /// μ of solid glass ≈ 0.2 cm²/g × 2.5 g/cm³, of the body ≈ 0.15 cm²/g × 1 g/cm³).

@@ -14,7 +14,7 @@ use sandswim_dem::checkpoint;
 use sandswim_dem::engine::Engine;
 use sandswim_dem::intruder::Intruder;
 use sandswim_dem::vec3::{dot, sub, V3};
-use sandswim_ingest::mcap_writer::McapWriter;
+use sandswim_frames::mcap_writer::McapWriter;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 

@@ -4,9 +4,6 @@
 use crate::error::IngestError;
 use crate::frame::{Frame, Pixels};
 use crate::mcap_writer::{encode_png, Channel, ImageEncoding, McapWriter};
-use opencv::core::{Mat, Size};
-use opencv::prelude::*;
-use opencv::videoio;
 use std::path::{Path, PathBuf};
 
 /// How a written run stores its frames.
@@ -66,17 +63,34 @@ impl FrameFormat {
     }
 }
 
+/// Encodes frames as video, for the formats that store a run's frames in one video file (the
+/// AVI formats). `sandswim-ingest` has one (`OpenCvVideo`, through OpenCV); this crate has none,
+/// so that what only writes images and MCAP does not link a video library.
+pub trait VideoEncoder: Sync {
+    /// Opens `path` for frames of `width`×`height` px at `fps` in `format`.
+    fn open(&self, path: &Path, format: FrameFormat, fps: f64, width: u32, height: u32) -> Result<Box<dyn VideoTrack>, IngestError>;
+}
+
+/// One video being written.
+pub trait VideoTrack {
+    /// Appends a frame (of the size the video was opened for).
+    fn write(&mut self, frame: &Frame) -> Result<(), IngestError>;
+    /// Closes the video.
+    fn finish(self: Box<Self>) -> Result<(), IngestError>;
+}
+
 enum Sink {
     Images {
         dir: PathBuf,
         ext: &'static str,
         format: image::ImageFormat,
     },
-    /// The OpenCV writer is opened on the first frame, when the size is known.
+    /// The video is opened on the first frame, when the size is known.
     Video {
-        writer: Option<videoio::VideoWriter>,
+        track: Option<Box<dyn VideoTrack>>,
+        encoder: Option<&'static dyn VideoEncoder>,
         path: PathBuf,
-        fourcc: i32,
+        format: FrameFormat,
         fps: f64,
         size: (u32, u32),
     },
@@ -93,12 +107,9 @@ pub struct RunWriter {
     written: usize,
 }
 
-fn cv_write(path: &Path) -> impl Fn(opencv::Error) -> IngestError + '_ {
-    move |e| IngestError::Write { path: path.to_owned(), message: format!("OpenCV: {}", e.message) }
-}
-
 impl RunWriter {
-    /// Starts a run in `dir` (created); `run_toml` is written by [`RunWriter::finish`].
+    /// Starts a run in `dir` (created); `run_toml` is written by [`RunWriter::finish`]. A video
+    /// format needs its encoder too ([`RunWriter::with_video`]).
     pub fn create(dir: &Path, format: FrameFormat, fps: f64, run_toml: &str) -> Result<RunWriter, IngestError> {
         std::fs::create_dir_all(dir).map_err(|e| IngestError::io(dir, e))?;
         // A run written again replaces the old one whole: run.toml first (so the folder stops
@@ -124,14 +135,7 @@ impl RunWriter {
             FrameFormat::Bmp => images("bmp", image::ImageFormat::Bmp)?,
             FrameFormat::Jpeg => images("jpg", image::ImageFormat::Jpeg)?,
             FrameFormat::AviRaw | FrameFormat::AviFfv1 | FrameFormat::AviMjpg => {
-                let path = dir.join("video.avi");
-                let c = match format {
-                    FrameFormat::AviRaw => ['Y', '8', '0', '0'],
-                    FrameFormat::AviFfv1 => ['F', 'F', 'V', '1'],
-                    _ => ['M', 'J', 'P', 'G'],
-                };
-                let fourcc = videoio::VideoWriter::fourcc(c[0], c[1], c[2], c[3]).map_err(cv_write(&path))?;
-                Sink::Video { writer: None, path, fourcc, fps, size: (0, 0) }
+                Sink::Video { track: None, encoder: None, path: dir.join("video.avi"), format, fps, size: (0, 0) }
             }
             FrameFormat::McapRaw | FrameFormat::McapPng => {
                 let mut writer = McapWriter::create(&dir.join("frames.mcap"))?;
@@ -141,6 +145,14 @@ impl RunWriter {
             }
         };
         Ok(RunWriter { dir: dir.to_owned(), run_toml: run_toml.to_owned(), sink, written: 0 })
+    }
+
+    /// The encoder a video format's frames go through (ignored by the other formats).
+    pub fn with_video(mut self, video: Option<&'static dyn VideoEncoder>) -> RunWriter {
+        if let Sink::Video { encoder, .. } = &mut self.sink {
+            *encoder = video;
+        }
+        self
     }
 
     /// Appends one frame.
@@ -155,31 +167,16 @@ impl RunWriter {
                 };
                 sandswim_core::atomic_file::write_bytes_atomic(&path, &bytes)?;
             }
-            Sink::Video { writer, path, fourcc, fps, size } => {
-                let Pixels::Gray8(p) = &frame.pixels else {
+            Sink::Video { track, encoder, path, format, fps, size } => {
+                if !matches!(frame.pixels, Pixels::Gray8(_)) {
                     return Err(IngestError::Write { path: path.clone(), message: "AVI runs hold 8-bit frames only".into() });
-                };
-                let cv = cv_write(path);
-                if writer.is_none() {
-                    let name =
-                        path.to_str().ok_or_else(|| IngestError::Write { path: path.clone(), message: "path is not UTF-8".into() })?;
-                    crate::video_file::quiet_opencv_logging();
-                    let w = videoio::VideoWriter::new_with_backend(
-                        name,
-                        videoio::CAP_FFMPEG,
-                        *fourcc,
-                        *fps,
-                        Size::new(frame.width as i32, frame.height as i32),
-                        false,
-                    )
-                    .map_err(&cv)?;
-                    if !w.is_opened().map_err(&cv)? {
-                        return Err(IngestError::Write {
-                            path: path.clone(),
-                            message: "OpenCV cannot open a video writer for this codec".into(),
-                        });
-                    }
-                    *writer = Some(w);
+                }
+                if track.is_none() {
+                    let encoder = encoder.ok_or_else(|| IngestError::Write {
+                        path: path.clone(),
+                        message: format!("{} needs a video encoder, and none was given to the run writer", format.name()),
+                    })?;
+                    *track = Some(encoder.open(path, *format, *fps, frame.width, frame.height)?);
                     *size = (frame.width, frame.height);
                 }
                 if *size != (frame.width, frame.height) {
@@ -188,8 +185,7 @@ impl RunWriter {
                         message: format!("frame is {}x{}, video is {}x{}", frame.width, frame.height, size.0, size.1),
                     });
                 }
-                let mat = Mat::new_rows_cols_with_data(frame.height as i32, frame.width as i32, p.as_slice()).map_err(&cv)?;
-                writer.as_mut().expect("opened above").write(&mat).map_err(&cv)?;
+                track.as_mut().expect("opened above").write(frame)?;
             }
             Sink::Mcap { writer, channel } => writer.write_frame(*channel, frame)?,
         }
@@ -201,9 +197,9 @@ impl RunWriter {
     pub fn finish(self) -> Result<PathBuf, IngestError> {
         match self.sink {
             Sink::Images { .. } => {}
-            Sink::Video { writer, path, .. } => {
-                if let Some(mut w) = writer {
-                    w.release().map_err(cv_write(&path))?;
+            Sink::Video { track, .. } => {
+                if let Some(t) = track {
+                    t.finish()?;
                 }
             }
             Sink::Mcap { writer, .. } => (*writer).finish()?,
