@@ -5,12 +5,8 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum ReportError {
     /// A file that could not be opened, written or renamed into place.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     /// A table that could not be read: which file and what was wrong (line and column when known).
     #[error("{path}: {message}")]
     Table { path: PathBuf, message: String },
@@ -24,15 +20,9 @@ pub enum ReportError {
 
 impl ReportError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        ReportError::Io { path: path.into(), source }
+        ReportError::Io(sandswim_core::FileError::new(path.into(), source))
     }
     pub fn table(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         ReportError::Table { path: path.into(), message: message.into() }
-    }
-}
-
-impl From<sandswim_core::FileError> for ReportError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        ReportError::Io { path: e.path, source: e.source }
     }
 }

@@ -8,12 +8,8 @@ pub enum SimError {
     SceneKey { path: PathBuf, key: String, message: String },
     #[error("{path}: not a valid scene: {message}")]
     Scene { path: PathBuf, message: String },
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     #[error(transparent)]
     Ingest(#[from] sandswim_frames::IngestError),
     /// The DEM engine's own errors (its checkpoints, media and beds name themselves).
@@ -55,11 +51,5 @@ impl SimError {
             SimError::Tier { scene: None, message } => SimError::Tier { scene: Some(scene.to_path_buf()), message },
             other => other,
         }
-    }
-}
-
-impl From<sandswim_core::FileError> for SimError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        SimError::Io { path: e.path, source: e.source }
     }
 }

@@ -190,7 +190,7 @@ const TOP_KEYS: &[&str] = &[
 impl Scene {
     /// Reads a scene file and expands its sweep into one scene per combination.
     pub fn load(path: &Path) -> Result<Vec<Scene>, SimError> {
-        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io { path: path.to_owned(), source: e })?;
+        let text = std::fs::read_to_string(path).map_err(|e| SimError::Io(sandswim_core::FileError::new(path.to_owned(), e)))?;
         Scene::parse(&text, path)
     }
 

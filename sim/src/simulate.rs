@@ -182,7 +182,7 @@ pub fn dem_swim(
 /// of mass, yaw and the grains' force and torque on it, every record.
 fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Result<(), SimError> {
     use sandswim_frames::mcap_writer::McapWriter;
-    std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
+    std::fs::create_dir_all(dir).map_err(|e| SimError::Io(sandswim_core::FileError::new(dir.to_owned(), e)))?;
     let table = dir.join("trajectory.csv");
     let csv_err = |e: csv::Error| SimError::Table { path: table.clone(), message: e.to_string() };
     let mut csv = csv::Writer::from_writer(Vec::new());
@@ -382,7 +382,7 @@ fn write_view(
         // Distorted frames come with the grid image that lets ingest undo the distortion.
         let pitch_mm = ((spec.width.min(spec.height) as f64 * 0.07 * spec.mm_per_px) * 10.0).round() / 10.0;
         let img = r.calibration_image(9, 6, pitch_mm);
-        std::fs::create_dir_all(dir).map_err(|e| SimError::Io { path: dir.to_owned(), source: e })?;
+        std::fs::create_dir_all(dir).map_err(|e| SimError::Io(sandswim_core::FileError::new(dir.to_owned(), e)))?;
         let png = sandswim_frames::mcap_writer::encode_png(&img)
             .map_err(|message| SimError::Encode { what: "the calibration image", message: message.to_string() })?;
         write_bytes_atomic(&dir.join("calibration.png"), &png)?;

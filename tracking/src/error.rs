@@ -8,12 +8,8 @@ pub enum TrackError {
     #[error(transparent)]
     Ingest(#[from] sandswim_ingest::IngestError),
     /// A file or folder that could not be created, read or written.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     /// A table tracking writes or reads (`midlines.csv`, `markers.csv`, a truth file).
     #[error("{path}: {message}")]
     Table { path: PathBuf, message: String },
@@ -28,18 +24,12 @@ pub enum TrackError {
 
 impl TrackError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        TrackError::Io { path: path.to_path_buf(), source }
+        TrackError::Io(sandswim_core::FileError::new(path.to_path_buf(), source))
     }
     pub fn table(path: &Path, message: impl std::fmt::Display) -> Self {
         TrackError::Table { path: path.to_path_buf(), message: message.to_string() }
     }
     pub fn opencv(stage: &'static str) -> impl Fn(opencv::Error) -> TrackError {
         move |e| TrackError::OpenCv { stage, message: e.message }
-    }
-}
-
-impl From<sandswim_core::FileError> for TrackError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        TrackError::Io { path: e.path, source: e.source }
     }
 }

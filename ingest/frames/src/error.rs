@@ -22,12 +22,8 @@ impl From<&str> for FrameError {
 
 #[derive(Debug, thiserror::Error)]
 pub enum IngestError {
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     #[error("{path}: key `{key}`: {message}")]
     RunKey { path: PathBuf, key: String, message: String },
     #[error("{path}: not a valid run.toml: {message}")]
@@ -48,16 +44,9 @@ pub enum IngestError {
 
 impl IngestError {
     pub fn io(path: impl Into<PathBuf>, source: std::io::Error) -> Self {
-        IngestError::Io { path: path.into(), source }
+        IngestError::Io(sandswim_core::FileError::new(path.into(), source))
     }
     pub fn source(path: impl Into<PathBuf>, message: impl Into<String>) -> Self {
         IngestError::Source { path: path.into(), message: message.into() }
-    }
-}
-
-/// A failed atomic write is an I/O error on its file.
-impl From<sandswim_core::FileError> for IngestError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        IngestError::Io { path: e.path, source: e.source }
     }
 }

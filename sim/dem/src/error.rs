@@ -5,12 +5,8 @@ use std::path::{Path, PathBuf};
 #[derive(Debug, thiserror::Error)]
 pub enum DemError {
     /// A file that could not be read or written.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     /// A checkpoint that is not one, or is truncated or corrupt: where, and what was found.
     #[error("{path}: {message}")]
     Checkpoint { path: PathBuf, message: String },
@@ -33,18 +29,12 @@ pub enum DemError {
 
 impl DemError {
     pub fn io(path: &Path, source: std::io::Error) -> Self {
-        DemError::Io { path: path.to_path_buf(), source }
+        DemError::Io(sandswim_core::FileError::new(path.to_path_buf(), source))
     }
     pub fn checkpoint(path: &Path, message: impl Into<String>) -> Self {
         DemError::Checkpoint { path: path.to_path_buf(), message: message.into() }
     }
     pub fn medium(file: &str, message: impl Into<String>) -> Self {
         DemError::Medium { file: file.to_string(), message: message.into() }
-    }
-}
-
-impl From<sandswim_core::FileError> for DemError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        DemError::Io { path: e.path, source: e.source }
     }
 }

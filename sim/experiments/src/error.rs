@@ -1,8 +1,6 @@
 //! Errors of the experiments: the engine's and the tiers' own, and what a trial or the
 //! calibration found wrong, naming the trial or file.
 
-use std::path::PathBuf;
-
 #[derive(Debug, thiserror::Error)]
 pub enum ExperimentError {
     #[error(transparent)]
@@ -13,22 +11,12 @@ pub enum ExperimentError {
     #[error(transparent)]
     Record(#[from] sandswim_frames::IngestError),
     /// A file that could not be written.
-    #[error("{path}: {source}")]
-    Io {
-        path: PathBuf,
-        #[source]
-        source: std::io::Error,
-    },
+    #[error(transparent)]
+    Io(#[from] sandswim_core::FileError),
     /// A trial that gave too little to measure, or was stopped: its name and what happened.
     #[error("{trial}: {message}")]
     Trial { trial: String, message: String },
     /// A medium the RFT calibration has no element and bed for.
     #[error("unknown medium {0:?} (calibrate-rft knows glass-3mm and plastic-6mm)")]
     UnknownMedium(String),
-}
-
-impl From<sandswim_core::FileError> for ExperimentError {
-    fn from(e: sandswim_core::FileError) -> Self {
-        ExperimentError::Io { path: e.path, source: e.source }
-    }
 }
