@@ -7,6 +7,7 @@
 
 mod bench;
 mod bench_fitting;
+mod bench_process;
 mod cli_values;
 mod compare;
 mod demo;
@@ -317,6 +318,23 @@ enum BenchCommand {
         #[arg(long)]
         markdown: Option<PathBuf>,
     },
+    /// The whole `sandswim process` timed as a user times it (a child process, start to exit) on
+    /// one rendered run and on a batch, with where the time went; prints frames_per_s= last.
+    Process {
+        /// Runs in the batch (rendered once, kept in the system's temporary folder).
+        #[arg(long, default_value_t = 50)]
+        runs: usize,
+        /// Frames per run.
+        #[arg(long, default_value_t = 300)]
+        frames: usize,
+        /// Frame width and height (px).
+        #[arg(long, default_value_t = 512)]
+        size: u32,
+        /// Frame format: png, tiff, avi (uncompressed) or mcap (PNG payloads), or any format
+        /// `simulate` writes.
+        #[arg(long, default_value = "png")]
+        format: String,
+    },
     /// The fitter on rendered runs: accuracy and 95 % interval coverage over seeded renders at
     /// default settings, and the failure boundary against noise, frames per cycle, cycles
     /// observed, A/λ and ξ.
@@ -416,6 +434,12 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
         }
         Command::Bench { what: BenchCommand::Ingest { frames, size, markdown } } => {
             bench::ingest(frames, size, markdown.as_deref(), cli.quiet)?;
+            Ok(0)
+        }
+        Command::Bench { what: BenchCommand::Process { runs, frames, size, format } } => {
+            let format = bench_process::bench_format(&format)
+                .with_context(|| format!("--format: `{format}` is not one of png, tiff, avi, mcap (or another run format)"))?;
+            bench_process::process(runs, frames, size, format, cli.quiet)?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Tracking { frames, markdown, svg } } => {

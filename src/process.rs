@@ -34,6 +34,22 @@ struct IngestRecord {
     notes: Vec<String>,
 }
 
+/// Where one run's wall time went (`OUT/<run>/timing.json`, read by `sandswim bench process`):
+/// the first pass over the frames (decode, checks, background samples), tracking's setup
+/// (background, polarity, threshold) and its streaming pass (of which decoding and closing the
+/// outputs), the Parquet copies, the fit, and the whole run.
+#[derive(Serialize, Default)]
+pub struct RunTimes {
+    pub check_s: f64,
+    pub setup_s: f64,
+    pub track_s: f64,
+    pub decode_s: f64,
+    pub close_s: f64,
+    pub parquet_s: f64,
+    pub fit_s: f64,
+    pub total_s: f64,
+}
+
 #[derive(Serialize)]
 struct CalibrationRecord {
     image: PathBuf,
@@ -160,6 +176,8 @@ fn fingerprint(folder: &RunFolder, opts: &TrackOptions) -> String {
 }
 
 fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOptions, progress: &Progress) -> anyhow::Result<SummaryRow> {
+    let started = std::time::Instant::now();
+    let mut times = RunTimes::default();
     let config = &folder.config;
     for w in &config.warnings {
         progress.warn(w);
@@ -188,6 +206,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
             .map(|i| samples[i].clone())
             .collect();
     }
+    times.check_s = started.elapsed().as_secs_f64();
     let mut notes = frames.notes();
     if let (Some(c), Some(_)) = (&calibration, config.mm_per_px) {
         notes.push(format!("mm_per_px from run.toml overrides the grid's {:.5} mm/px", c.mm_per_px));
@@ -228,12 +247,15 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                 let json = serde_json::to_vec_pretty(&t).expect("the tracking summary serialises");
                 sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
                 frames_tracked = Some(t.frames_tracked);
+                (times.setup_s, times.track_s, times.decode_s, times.close_s) = (t.setup_s, t.track_s, t.decode_s, t.close_s);
+                let parquet = std::time::Instant::now();
                 for table in ["midlines", "markers"] {
                     let csv = run_out.join(format!("{table}.csv"));
                     if t.outputs.contains(&csv) {
                         sandswim_reports::parquet_table::csv_to_parquet(&csv, &run_out.join(format!("{table}.parquet")))?;
                     }
                 }
+                times.parquet_s = parquet.elapsed().as_secs_f64();
                 if let Some(problem) = t.problem.clone() {
                     if t.frames_tracked == 0 {
                         status = RunStatus::Failed;
@@ -244,7 +266,10 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                 }
                 // A side view shows depth and entry angle, not the lateral wave: mid-lines only.
                 if status == RunStatus::Ok && config.view != sandswim_ingest::View::XraySagittal {
-                    match crate::fit::fit_tracked(folder, run_out, &t.mode) {
+                    let fitting = std::time::Instant::now();
+                    let fit = crate::fit::fit_tracked(folder, run_out, &t.mode);
+                    times.fit_s = fitting.elapsed().as_secs_f64();
+                    match fit {
                         Ok(f) => {
                             if let Some(rule) = f.rejected() {
                                 status = RunStatus::Rejected;
@@ -285,6 +310,9 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
     if let Some(f) = &fitted {
         crate::fit::write_fit_json(&run_out.join("fit.json"), &row, f)?;
     }
+    times.total_s = started.elapsed().as_secs_f64();
+    let json = serde_json::to_vec_pretty(&times).expect("the run's times serialise");
+    sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("timing.json"), &json)?;
     Ok(row)
 }
 

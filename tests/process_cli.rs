@@ -242,3 +242,27 @@ fn a_station_holder_gets_its_speed_from_the_flow() {
     let (eta, vw): (f64, f64) = (flow["wave_efficiency"].parse().unwrap(), flow["wave_speed_mm_s"].parse().unwrap());
     assert!((eta - 60.0 / vw).abs() < 0.02, "η {eta} against {}", 60.0 / vw);
 }
+
+/// `bench process` renders its runs, times `process` on one and on the batch as child processes,
+/// splits the time by stage from every run's timing.json, and prints frames_per_s= last.
+#[test]
+fn bench_process_times_the_whole_command() {
+    let tmp = tempfile::tempdir().unwrap();
+    let out = Command::cargo_bin("sandswim")
+        .unwrap()
+        .env("TMPDIR", tmp.path())
+        .args(["bench", "process", "--runs", "2", "--frames", "40", "--size", "128"])
+        .assert()
+        .success();
+    let text = String::from_utf8_lossy(&out.get_output().stdout).into_owned();
+    let last = text.lines().last().unwrap_or("");
+    let rate: f64 = last.strip_prefix("frames_per_s=").unwrap_or_else(|| panic!("last line: {last}")).parse().unwrap();
+    assert!(rate > 0.0, "{text}");
+    for stage in ["first pass", "tracking setup", "segmentation and mid-lines", "Parquet copies", "fit (fit.json)"] {
+        assert!(text.contains(stage), "{stage} missing:\n{text}");
+    }
+    // The runs were rendered under the temporary folder given, and are kept for the next call.
+    let kept = walk(tmp.path()).into_iter().filter(|p| p.ends_with("run.toml")).count();
+    assert_eq!(kept, 2, "{text}");
+    Command::cargo_bin("sandswim").unwrap().args(["bench", "process", "--format", "gif"]).assert().failure();
+}

@@ -83,8 +83,11 @@ pub fn track_run(
     let mut sink = open_sink(folder, &segmenter, &opts, &overlay_at, mm_per_px, out)?;
     let streamed = stream(folder, calibration, &segmenter, &opts, &overlay_at, &mut sink, tick)?;
     summary.frames = streamed.read;
+    summary.decode_s = streamed.decode_s;
     summary.median_length_px = median(&streamed.all_lengths);
+    let closing = std::time::Instant::now();
     close(sink, &streamed, out, &mut summary)?;
+    summary.close_s = closing.elapsed().as_secs_f64();
     summary.problem = diagnose(&mut summary, &segmenter);
     summary.track_s = streaming.elapsed().as_secs_f64();
     Ok(summary)
@@ -194,6 +197,8 @@ fn open_sink(
 /// and tail (each usable line's cues, the segment of every line, the links between segments).
 struct Streamed {
     read: usize,
+    /// Seconds spent decoding frames.
+    decode_s: f64,
     all_lengths: Vec<f64>,
     cues: Vec<FrameCue>,
     line_segments: Vec<u32>,
@@ -225,7 +230,8 @@ fn stream(
     let batch_len = if threads > 1 { (threads + 1) * CHUNK } else { CHUNK };
     let mut single = Follower::new(segmenter, opts, sagittal, overlay_at);
     // Reads the next batch of frames (the frames of the right size), counting them.
-    let read_batch = |frames: &mut sandswim_ingest::run_folder::RunFrames, count: &mut usize| -> Vec<Frame> {
+    let read_batch = |frames: &mut sandswim_ingest::run_folder::RunFrames, count: &mut usize, decode_s: &mut f64| -> Vec<Frame> {
+        let started = std::time::Instant::now();
         let mut batch = Vec::with_capacity(batch_len);
         for frame in frames.by_ref() {
             tick();
@@ -237,6 +243,7 @@ fn stream(
                 break;
             }
         }
+        *decode_s += started.elapsed().as_secs_f64();
         batch
     };
     let mut emitter = Emitter {
@@ -249,8 +256,8 @@ fn stream(
         segment: 0,
         sink,
     };
-    let mut read = 0usize;
-    let mut batch = read_batch(&mut frames, &mut read);
+    let (mut read, mut decode_s) = (0usize, 0.0);
+    let mut batch = read_batch(&mut frames, &mut read, &mut decode_s);
     let mut done: Option<Vec<Vec<Tracked>>> = None;
     while !batch.is_empty() {
         let (chunks, (next, emitted)) = if threads > 1 {
@@ -268,14 +275,14 @@ fn stream(
                 },
                 || {
                     let emitted = done.take().map_or(Ok(()), |d| emitter.take(d));
-                    (read_batch(&mut frames, &mut read), emitted)
+                    (read_batch(&mut frames, &mut read, &mut decode_s), emitted)
                 },
             )
         } else {
             let tracked: Vec<Vec<Tracked>> =
                 vec![batch.iter().enumerate().map(|(i, fr)| single.step(fr, i.checked_sub(1).map(|j| &batch[j]))).collect()];
             emitter.take(tracked)?;
-            (Vec::new(), (read_batch(&mut frames, &mut read), Ok(())))
+            (Vec::new(), (read_batch(&mut frames, &mut read, &mut decode_s), Ok(())))
         };
         emitted?;
         if !chunks.is_empty() {
@@ -288,7 +295,7 @@ fn stream(
     }
     let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
     let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
-    Ok(Streamed { read, all_lengths, cues, line_segments, links, segments })
+    Ok(Streamed { read, decode_s, all_lengths, cues, line_segments, links, segments })
 }
 
 /// Head and tail, once for the run (each segment's verdict from all its frames); then the

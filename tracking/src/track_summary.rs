@@ -43,4 +43,10 @@ pub struct TrackSummary {
     pub setup_s: f64,
     /// Seconds streaming the frames (decode, segmentation, mid-lines, outputs).
     pub track_s: f64,
+    /// Of those, seconds spent decoding the frames (on the thread that reads them; with
+    /// several threads it overlaps the tracking of the batch before).
+    pub decode_s: f64,
+    /// Of those, seconds closing the outputs: head and tail decided, overlay frames drawn and
+    /// encoded, the CSV rewritten head first.
+    pub close_s: f64,
 }
