@@ -1,8 +1,9 @@
 //! `sandswim bench process`: the whole `process` command timed as a user times it. Renders N
 //! runs once (kept between calls under the system's temporary folder), then runs `sandswim
 //! process` as a child process — start to exit — on one run and on the batch of N, with the
-//! default method and outputs, and splits the time by stage from each run's `timing.json`. The
-//! last line is `frames_per_s=<the batch's frames over its wall time>`.
+//! default method and outputs, and splits the lone run's time by stage from its `timing.json`
+//! (every run of the batch must have one too). The last line is `frames_per_s=<the batch's
+//! frames over its wall time>`.
 
 use anyhow::Context;
 use sandswim_ingest::FrameFormat;
@@ -40,12 +41,15 @@ pub fn process(runs: usize, frames: usize, size: u32, format: FrameFormat, quiet
     let one = timed_process(&[dirs[0].clone()], &out.path().join("one"))?;
     let all = timed_process(std::slice::from_ref(&batch), &out.path().join("batch"))?;
     let total_frames = (runs * frames) as f64;
-    let times = stage_times(&out.path().join("batch"), &dirs)?;
+    // The split is the lone run's: in a batch each run's stage timers also count the other runs'
+    // work their threads take on while they wait (rayon's work stealing), so they do not add up.
+    let times = stage_times(&out.path().join("one"), &dirs[..1])?;
+    stage_times(&out.path().join("batch"), &dirs)?;
     let threads = rayon::current_num_threads();
     println!("sandswim process, default method and outputs, {threads} thread{}:", if threads == 1 { "" } else { "s" });
     println!("  one run:  {:.2} s wall = {:.0} frames/s", one, frames as f64 / one);
     println!("  {runs} runs: {:.2} s wall = {:.0} frames/s", all, total_frames / all);
-    println!("  where the batch's run time went (summed over its runs, s; runs overlap on the threads):");
+    println!("  where the lone run's time went (s; the command's start, summary and report are the rest of its wall time):");
     let sum: f64 = times.iter().map(|t| t.1).sum();
     for (stage, s) in &times {
         println!("    {stage:<48} {s:8.2}  {:5.1} %", 100.0 * s / sum.max(1e-12));
@@ -101,8 +105,7 @@ fn timed_process(inputs: &[PathBuf], out: &Path) -> anyhow::Result<f64> {
     Ok(wall)
 }
 
-/// The stages' times summed over the runs' `timing.json` (under `out`, named as `process` names
-/// the runs: `<scene>/<view>` → `<scene>-<view>` or the view's folder name).
+/// The stages' times summed over the runs' `timing.json` files under `out` (one per run).
 fn stage_times(out: &Path, runs: &[PathBuf]) -> anyhow::Result<Vec<(&'static str, f64)>> {
     let mut sums = [0.0f64; 8];
     let mut found = 0;
