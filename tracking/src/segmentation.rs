@@ -255,17 +255,12 @@ impl Segmenter {
             _ => format!("{} (run.toml)", survey.polarity.name()),
         };
         let plan = background_plan(choice, &survey);
-        let built = |bg: Gray, plan: BackgroundPlan| {
-            let mut seg = Segmenter::estimate(samples, bg, sign, &polarity_note, view);
-            seg.plan = plan;
-            seg.polarity = Some(survey.polarity.clone());
-            Ok(seg.with_faint_parts(samples))
-        };
+        let setting = Setting { samples, sign, polarity_note: &polarity_note, view, plan: &plan, polarity: &survey.polarity };
         match plan.kind.as_str() {
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
                 let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
-                return built(Gray { w, h, data: vec![level; w * h] }, plan);
+                return Ok(setting.against(Gray { w, h, data: vec![level; w * h] }).with_faint_parts(samples));
             }
             "file" => {
                 let bg = empty_field
@@ -276,7 +271,7 @@ impl Segmenter {
                         bg.w, bg.h
                     )));
                 }
-                return built(bg.clone(), plan);
+                return Ok(setting.against(bg.clone()).with_faint_parts(samples));
             }
             _ => {}
         }
@@ -286,7 +281,6 @@ impl Segmenter {
         // never uncovers are filled from around them.
         let still: Option<Vec<(Rect, Vec<u8>)>> =
             (plan.kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
-        let setting = Setting { samples, sign, polarity_note: &polarity_note, view, plan: &plan, polarity: &survey.polarity };
         Ok(setting.temporal(&median, &fov, still.as_deref()).with_faint_parts(samples))
     }
 

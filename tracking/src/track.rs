@@ -301,8 +301,7 @@ fn stream(
 /// Head and tail, once for the run (each segment's verdict from all its frames); then the
 /// outputs closed: the overlay frames drawn, the CSV turned head first and published under its
 /// name only now, the video finished. Fills in the summary's head, counts and outputs.
-fn close(sink: Sink, streamed: &Streamed, out: &Path, summary: &mut TrackSummary) -> Result<(), TrackError> {
-    let mut sink = sink;
+fn close(mut sink: Sink, streamed: &Streamed, out: &Path, summary: &mut TrackSummary) -> Result<(), TrackError> {
     let verdicts = crate::head_identity::decide(&streamed.cues, &streamed.links, streamed.segments);
     summary.head_certain = !verdicts.is_empty() && verdicts.iter().all(|v| v.certain);
     sink.draw_overlays(&verdicts)?;

@@ -277,11 +277,10 @@ impl Engine {
     /// No forces are evaluated (the state has them).
     pub(crate) fn resumed(setup: EngineSetup, order: CellOrder, state: State, built_at: &[V3]) -> Result<Engine, String> {
         let pair_springs = state.pair_springs.len();
-        let mut e = Engine::unforced(Particles::default(), setup);
         let r_max = state.particles.radius.iter().cloned().fold(0.0, f64::max);
-        e.work = Workspace::new(setup.size, r_max, SKIN);
+        let mut e =
+            Engine { params: Params::new(setup), work: Workspace::new(setup.size, r_max, SKIN), state, counters: Counters::default() };
         e.work.grid.order = order;
-        e.state = state;
         e.counters.reorders += 1;
         e.work.neighbours.build(&e.work.grid, built_at, &e.state.particles.radius);
         if pair_springs != e.work.neighbours.index.len() {
@@ -443,11 +442,9 @@ impl Engine {
     /// The reference [`Engine::run`]'s fused passes are checked against, bit for bit; slower, as
     /// it walks the arrays three times more a step.
     pub fn step_reference(&mut self) {
-        let (dt, g) = (self.params.dt, self.params.gravity);
+        let dt = self.params.dt;
         let started = std::time::Instant::now();
-        for body in &mut self.state.intruders {
-            body.kick_and_drift(dt, g);
-        }
+        self.open_bodies();
         self.refresh_kicks();
         self.half_kick_grains();
         for i in 0..self.state.particles.len() {
@@ -493,10 +490,7 @@ impl Engine {
     /// stale). Returns whether a grain has moved half the skin since the lists were built.
     fn open_step(&mut self, opened: Option<bool>) -> bool {
         let started = std::time::Instant::now();
-        let (dt, g) = (self.params.dt, self.params.gravity);
-        for body in &mut self.state.intruders {
-            body.kick_and_drift(dt, g);
-        }
+        self.open_bodies();
         let stale = match opened {
             Some(stale) => stale,
             None => self.kick_and_drift_grains(),
@@ -521,6 +515,14 @@ impl Engine {
     /// Stage 3, forces ([`force_pass`]), with what `finishing` fuses into the pass.
     fn forces(&mut self, advance: bool, finishing: Finishing, team: Option<&Team>) -> bool {
         force_pass(&self.params, &mut self.state, &mut self.work, &mut self.counters, advance, finishing, team)
+    }
+
+    /// The bodies' opening half kick and drift.
+    fn open_bodies(&mut self) {
+        let (dt, g) = (self.params.dt, self.params.gravity);
+        for body in &mut self.state.intruders {
+            body.kick_and_drift(dt, g);
+        }
     }
 
     /// Stage 4, integrate: the bodies' closing half kick (the grains' is in the force pass).
