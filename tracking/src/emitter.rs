@@ -36,7 +36,9 @@ impl Emitter<'_> {
                         Some(last) => {
                             let (line, link, reversed) = continue_line(line, last, self.gap);
                             if reversed {
+                                // The taper was scored on the line as the follower turned it.
                                 t.station_quality.reverse();
+                                t.taper = t.taper.map(|v| -v);
                             }
                             if link != Link::Sure {
                                 self.segment += 1;

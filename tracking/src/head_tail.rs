@@ -1,5 +1,6 @@
 //! Head and tail, frame by frame: the taper cue (the sandfish's snout tapers over 1/6 of its
-//! length, its tail over 2/5, so near the head end the body is fuller) and continuity (each line
+//! length, its tail over 2/5, so near the head end the body is fuller; a larva's eyes and swim
+//! bladder are its fullest part) and continuity (each line
 //! turned to match the last). The run's verdict from these and its other cues is
 //! [`crate::head_identity`]'s.
 
@@ -26,8 +27,12 @@ fn cross_mass(seg: &Segmentation, line: &Midline, i: usize, reach: f64) -> f64 {
 pub fn taper_score(seg: &Segmentation, line: &Midline) -> f64 {
     let k = line.points.len();
     let reach = 1.6 * crate::midline::half_width(seg, line.length()) + 1.5;
-    let (i0, i1) = ((k as f64 * 0.12).round() as usize, (k as f64 * 0.88).round() as usize);
-    let (a, b) = (cross_mass(seg, line, i0, reach), cross_mass(seg, line, i1, reach));
+    // Over the fifth of the body that starts a twentieth in from each end: one station would
+    // land on a larva's light neck between its eyes and its swim bladder in some frames and on
+    // the bladder in others.
+    let (i0, i1) = ((k as f64 * 0.05).round() as usize, (k as f64 * 0.25).round() as usize);
+    let a: f64 = (i0..=i1).map(|i| cross_mass(seg, line, i, reach)).sum();
+    let b: f64 = (i0..=i1).map(|i| cross_mass(seg, line, k - 1 - i, reach)).sum();
     if a + b <= 0.0 {
         0.0
     } else {

@@ -202,6 +202,18 @@ fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     out
 }
 
+/// The field's level in a frame's difference from the background: the median of the pixels
+/// under the low threshold (the field, and the body's blurred rim), sampled every third pixel.
+/// Zero where under 64 such pixels are sampled (a body filling its region).
+fn field_level(diff: &[f32], low_threshold: f32) -> f32 {
+    let mut field: Vec<f32> = diff.iter().step_by(3).copied().filter(|d| *d < low_threshold).collect();
+    if field.len() < 64 {
+        return 0.0;
+    }
+    let mid = field.len() / 2;
+    *field.select_nth_unstable_by(mid, f32::total_cmp).1
+}
+
 /// The same for a region under two pixels wide or high.
 fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     let (w, rw, rh) = (img.w, r.width(), r.height());
@@ -357,6 +369,13 @@ impl Segmenter {
     pub fn segment(&self, frame: &Gray, roi: Rect, prev: &Continuity) -> Segmentation {
         let (rw, rh) = (roi.width(), roi.height());
         let mut diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
+        // The lamp's flicker (mains light at 100 or 120 Hz, seen by a high-speed camera) moves
+        // the whole field against the background from frame to frame; the field's own level in
+        // this frame is taken out, or a faint tail grows and shrinks with it.
+        let offset = field_level(&diff, self.low_threshold);
+        if offset != 0.0 {
+            diff.iter_mut().for_each(|d| *d -= offset);
+        }
         let mut raw = Vec::with_capacity(rw * rh);
         let mut strong = Vec::with_capacity(rw * rh);
         for (y, drow) in diff.chunks_exact_mut(rw).enumerate() {

@@ -5,6 +5,7 @@
 mod contour;
 mod model;
 mod skeleton;
+mod wide_end;
 
 pub use contour::Contour;
 pub use model::Model;
@@ -167,6 +168,9 @@ pub fn cross_mass(seg: &Segmentation, p: [f64; 2], n: [f64; 2], reach: f64) -> f
 /// Returns the followed ridge from the path's trimmed end to the tip (a single point when the
 /// tip lies inside the path).
 pub fn find_tip_path(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) -> Vec<[f64; 2]> {
+    if let Some(path) = wide_end::wide_end_tip(seg, inward, half_width) {
+        return path;
+    }
     // The last half-width of a path is where thinning and pairing bend it: start inside that,
     // and aim along the path's direction over the next two half-widths.
     let original_end = inward[0];
@@ -492,7 +496,6 @@ pub fn refine_tips(seg: &Segmentation, path: &[[f64; 2]], half_width: f64) -> Ve
     let tail = find_tip_path(seg, &rev, half_width);
     let dense = resample(path, (total.ceil() as usize).max(4));
     let n = dense.len();
-    let trim = (half_width.min(0.1 * total)).round() as usize;
     let nearest = |tip: [f64; 2]| -> usize {
         (0..n)
             .min_by(|&i, &j| {
@@ -501,9 +504,10 @@ pub fn refine_tips(seg: &Segmentation, path: &[[f64; 2]], half_width: f64) -> Ve
             })
             .unwrap_or(0)
     };
-    // A ridge continues the path from its trimmed end; a single point is a tip inside it.
-    let a = if head.len() > 1 { trim } else { nearest(head[0]).max(1) };
-    let b = if tail.len() > 1 { n - 1 - trim.min(n - 1) } else { nearest(tail[0]).min(n - 2) };
+    // A ridge continues the path from where it starts (the trimmed end, or further in for a
+    // wide end); a single point is a tip inside the path.
+    let a = if head.len() > 1 { nearest(head[0]) } else { nearest(head[0]).max(1) };
+    let b = if tail.len() > 1 { nearest(tail[0]) } else { nearest(tail[0]).min(n - 2) };
     let mut out: Vec<[f64; 2]> = head.iter().rev().cloned().collect();
     if a < b {
         out.extend_from_slice(&dense[a + 1..b]);
@@ -560,6 +564,22 @@ mod tests {
             let ridge = find_tip_path(&seg, &path, 3.0);
             let tip = *ridge.last().unwrap();
             assert!(tip[0] <= hook[0][0] + 1.0, "from {:?}: tip {tip:?}, ridge {ridge:?}", hook[0]);
+        }
+    }
+
+    /// The same head, wider than its trunk, is read as one part: from a path that hooks into
+    /// either eye, or stops in one, the tip is the head's front on its axis (x = 20, y = 50),
+    /// where a ridge followed into the eye put it 6 px off the axis.
+    #[test]
+    fn a_wide_head_ends_at_its_front_on_its_axis() {
+        for hook in [
+            &[[33.0, 57.0], [28.0, 58.0], [24.0, 56.0], [26.0, 52.0]][..],
+            &[[31.0, 44.0], [27.0, 42.0], [23.0, 44.0], [25.0, 48.0]],
+            &[[24.0, 56.0]],
+        ] {
+            let (seg, path) = larva(hook);
+            let tip = *find_tip_path(&seg, &path, 3.0).last().unwrap();
+            assert!((tip[0] - 20.0).abs() < 1.5 && (tip[1] - 50.0).abs() < 1.0, "from {:?}: tip {tip:?}", hook[0]);
         }
     }
 
