@@ -31,10 +31,12 @@ pub fn inspect(
     std::fs::create_dir_all(out).map_err(|e| TrackError::io(out, e))?;
     let _ = calibration;
     let mut report = format!(
-        "{}: background {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {} ({})\n",
+        "{}: background {} ({}); lamp {} ({}); polarity {}; threshold {:.1} grey levels (noise σ {:.2}, body contrast {:.1}); method {} ({})\n",
         folder.dir.display(),
         seg.plan.kind,
         seg.plan.why,
+        if seg.flicker.corrected { "flickers" } else { "steady" },
+        seg.flicker.why,
         seg.polarity_note,
         seg.threshold,
         seg.noise_sigma,

@@ -14,6 +14,7 @@ pub mod blob_shape;
 pub mod components;
 pub mod emitter;
 pub mod error;
+pub mod flicker;
 pub mod follower;
 pub mod gray;
 pub mod head_identity;

@@ -8,6 +8,7 @@ use crate::background::{bed_without, deghost, inpaint, temporal_median, temporal
 use crate::background_choice::{survey, BackgroundPlan};
 use crate::blob_shape::blob_shapes;
 use crate::components::{label, Component};
+use crate::flicker::FlickerCheck;
 use crate::gray::{Gray, Rect};
 use crate::morphology::{close, close_r, dilate, fill_holes};
 use crate::polarity::PolarityEvidence;
@@ -47,6 +48,8 @@ pub struct Segmenter {
     pub plan: BackgroundPlan,
     /// The polarity survey's evidence.
     pub polarity: Option<PolarityEvidence>,
+    /// Whether the lamp flickers (each frame's field level then taken out), and why.
+    pub flicker: FlickerCheck,
 }
 
 fn is_xray(view: View) -> bool {
@@ -202,18 +205,6 @@ fn signed_smoothed_diff(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     out
 }
 
-/// The field's level in a frame's difference from the background: the median of the pixels
-/// under the low threshold (the field, and the body's blurred rim), sampled every third pixel.
-/// Zero where under 64 such pixels are sampled (a body filling its region).
-fn field_level(diff: &[f32], low_threshold: f32) -> f32 {
-    let mut field: Vec<f32> = diff.iter().step_by(3).copied().filter(|d| *d < low_threshold).collect();
-    if field.len() < 64 {
-        return 0.0;
-    }
-    let mid = field.len() / 2;
-    *field.select_nth_unstable_by(mid, f32::total_cmp).1
-}
-
 /// The same for a region under two pixels wide or high.
 fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<f32> {
     let (w, rw, rh) = (img.w, r.width(), r.height());
@@ -272,7 +263,7 @@ impl Segmenter {
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
                 let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
-                return Ok(setting.against(Gray { w, h, data: vec![level; w * h] }).with_faint_parts(samples));
+                return Ok(setting.against(Gray { w, h, data: vec![level; w * h] }).with_faint_parts(samples).with_flicker_checked(samples));
             }
             "file" => {
                 let bg = empty_field
@@ -283,7 +274,7 @@ impl Segmenter {
                         bg.w, bg.h
                     )));
                 }
-                return Ok(setting.against(bg.clone()).with_faint_parts(samples));
+                return Ok(setting.against(bg.clone()).with_faint_parts(samples).with_flicker_checked(samples));
             }
             _ => {}
         }
@@ -293,7 +284,7 @@ impl Segmenter {
         // never uncovers are filled from around them.
         let still: Option<Vec<(Rect, Vec<u8>)>> =
             (plan.kind == "spatial").then(|| survey.body_masks(samples, &fov).into_iter().map(|m| (Rect::full(w, h), m)).collect());
-        Ok(setting.temporal(&median, &fov, still.as_deref()).with_faint_parts(samples))
+        Ok(setting.temporal(&median, &fov, still.as_deref()).with_faint_parts(samples).with_flicker_checked(samples))
     }
 
     /// Field of view, noise and threshold against a given background, for a body of `sign`.
@@ -339,7 +330,14 @@ impl Segmenter {
             polarity_note: polarity_note.to_string(),
             plan: BackgroundPlan::default(),
             polarity: None,
+            flicker: FlickerCheck::default(),
         }
+    }
+
+    /// Measures whether the lamp flickers over the sampled frames (see `crate::flicker`).
+    fn with_flicker_checked(mut self, samples: &[Gray]) -> Segmenter {
+        self.flicker = crate::flicker::survey(samples, &self.background, self.sign, &self.fov, self.low_threshold, self.noise_sigma);
+        self
     }
 
     /// Lowers the mask's level (to a fifth of the body's contrast, at least 4 noise σ) where the
@@ -369,12 +367,10 @@ impl Segmenter {
     pub fn segment(&self, frame: &Gray, roi: Rect, prev: &Continuity) -> Segmentation {
         let (rw, rh) = (roi.width(), roi.height());
         let mut diff = signed_smoothed_diff(frame, &self.background, self.sign, roi);
-        // The lamp's flicker (mains light at 100 or 120 Hz, seen by a high-speed camera) moves
-        // the whole field against the background from frame to frame; the field's own level in
-        // this frame is taken out, or a faint tail grows and shrinks with it.
-        let offset = field_level(&diff, self.low_threshold);
-        if offset != 0.0 {
-            diff.iter_mut().for_each(|d| *d -= offset);
+        // A flickering lamp (see `crate::flicker`): this frame's field level is taken out.
+        if self.flicker.corrected {
+            let level = crate::flicker::field_level(&diff, roi, &self.fov, self.w, self.low_threshold);
+            diff.iter_mut().for_each(|d| *d -= level);
         }
         let mut raw = Vec::with_capacity(rw * rh);
         let mut strong = Vec::with_capacity(rw * rh);

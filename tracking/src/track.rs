@@ -125,6 +125,7 @@ fn set_up(
         polarity: segmenter.polarity_note.clone(),
         polarity_evidence: segmenter.polarity.clone(),
         background: segmenter.plan.clone(),
+        flicker: segmenter.flicker.clone(),
         threshold: segmenter.threshold,
         low_threshold: segmenter.low_threshold,
         noise_sigma: segmenter.noise_sigma,

@@ -23,6 +23,8 @@ pub struct TrackSummary {
     pub polarity_evidence: Option<crate::polarity::PolarityEvidence>,
     /// The background used, and why.
     pub background: crate::background_choice::BackgroundPlan,
+    /// Whether the lamp flickers (each frame's field level then taken out), and why.
+    pub flicker: crate::flicker::FlickerCheck,
     pub threshold: f32,
     /// The mask's lower level (hysteresis), where the bodies have faint parts; else the threshold.
     pub low_threshold: f32,
