@@ -232,7 +232,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let est = Estimates::of(&joint, &travel, &in_window);
     let windows = if cw.span / cw.period > 2.5 { window_fits(&framed, &yaw_of, cw.period, first, heading) } else { Vec::new() };
     let cycles = est.frequency_hz.value * cw.tracked_s;
-    let rejected = rejection(rules, cycles, &bouts, bends.spans.len(), travel.turn, joint.r2);
+    let converged = joint.stop != crate::traveling_wave::LmStop::IterationCap;
+    let rejected = rejection(rules, cycles, &bouts, bends.spans.len(), travel.turn, converged, joint.r2);
     let mut pa: Vec<f64> = framed.iter().map(|f| f.wave.amplitude).collect();
     let mut pl: Vec<f64> = framed.iter().map(|f| f.wave.wavelength()).collect();
     let mut pr: Vec<f64> = framed.iter().map(|f| f.wave.r2).collect();
@@ -691,8 +692,9 @@ impl Estimates {
 }
 
 /// The first acceptance rule the run fails (thesis ch. II), if any: too few steady cycles (in
-/// bouts or not), a path that turns too far, a joint fit's R² too low.
-fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, turn: f64, r2: f64) -> Option<String> {
+/// bouts or not), a path that turns too far, a joint fit that did not converge (an unsteady
+/// beat: the larval escape's burst, half-beats of 7 to 22 ms), a joint fit's R² too low.
+fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, turn: f64, converged: bool, r2: f64) -> Option<String> {
     let c_bend_said =
         if c_bends == 0 { String::new() } else { format!("; {c_bends} C-bend{} left out", if c_bends == 1 { "" } else { "s" }) };
     if cycles < rules.min_cycles && bouts.in_bouts {
@@ -705,6 +707,12 @@ fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, tur
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
         Some(format!("path not straight: it turns {turn:.0}° over the fitted cycles (max_turn_deg = {})", rules.max_turn_deg))
+    } else if !converged {
+        Some(format!(
+            "the joint traveling-wave fit did not converge (it stopped on its cap of {} iterations): no steady wave fits the \
+             fitted cycles",
+            crate::traveling_wave::LM_MAX_ITERATIONS
+        ))
     } else if r2 <= rules.min_r2 {
         Some(format!("traveling-wave fit R² = {r2:.3}, not above {}", rules.min_r2))
     } else {
