@@ -263,7 +263,10 @@ impl Segmenter {
             "none" => {
                 let mut inside: Vec<f32> = median.data.iter().zip(&fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
                 let level = if inside.is_empty() { 0.0 } else { percentile(&mut inside, 0.5) };
-                return Ok(setting.against(Gray { w, h, data: vec![level; w * h] }).with_faint_parts(samples).with_flicker_checked(samples));
+                return Ok(setting
+                    .against(Gray { w, h, data: vec![level; w * h] })
+                    .with_faint_parts(samples)
+                    .with_flicker_checked(samples));
             }
             "file" => {
                 let bg = empty_field

@@ -179,7 +179,14 @@ impl EndPart {
     /// The part of the mask beyond `inner_along` from `trunk` along `axis` and within
     /// `lateral_reach` of it that is joined (4-connected, within that region) to the pixel
     /// nearest `seed`: another part of a bent body that comes near is not the end.
-    fn gather(seg: &Segmentation, trunk: [f64; 2], axis: [f64; 2], inner_along: f64, lateral_reach: f64, seed: [f64; 2]) -> Option<EndPart> {
+    fn gather(
+        seg: &Segmentation,
+        trunk: [f64; 2],
+        axis: [f64; 2],
+        inner_along: f64,
+        lateral_reach: f64,
+        seed: [f64; 2],
+    ) -> Option<EndPart> {
         let normal = [-axis[1], axis[0]];
         let (x0, y0) = (seg.roi.x0 as f64, seg.roi.y0 as f64);
         // The end reaches from `inner_along` out to the tip: its own length again at most.
@@ -189,7 +196,8 @@ impl EndPart {
         let mid = 0.5 * (inner_along + far);
         let (cx, cy) = (trunk[0] + mid * axis[0], trunk[1] + mid * axis[1]);
         let radius = (0.5 * (far - inner_along)).hypot(lateral_reach) + 1.0;
-        let span = |c: f64, o: f64, n: usize| ((c - o - radius).floor().max(0.0) as usize, ((c - o + radius).ceil().max(0.0) as usize + 1).min(n));
+        let span =
+            |c: f64, o: f64, n: usize| ((c - o - radius).floor().max(0.0) as usize, ((c - o + radius).ceil().max(0.0) as usize + 1).min(n));
         let ((xa, xb), (ya, yb)) = (span(cx, x0, seg.w()), span(cy, y0, seg.h()));
         let (bw, bh) = (xb.saturating_sub(xa), yb.saturating_sub(ya));
         let place = |x: usize, y: usize| {
