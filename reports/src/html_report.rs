@@ -99,6 +99,9 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
             if let Some(b) = t.get("background") {
                 r.tracking.push(("background".into(), format!("{}: {}", s(&b["kind"]), s(&b["why"]))));
             }
+            if let Some(f) = t.get("flicker").filter(|f| !f.is_null()) {
+                r.tracking.push(("lamp".into(), s(&f["why"])));
+            }
             if let Some(h) = t.get("head").and_then(|h| h.as_array()) {
                 let certain = h.iter().filter(|s| s["certain"].as_bool() == Some(true)).count();
                 let why: Vec<String> =
@@ -310,9 +313,12 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
             }
         }
     }
-    // One section per run.
-    for r in rows {
-        let fig = run_figures(out, r, &figures);
+    // One section per run; their figures drawn in parallel (a PNG copy takes 20–90 ms).
+    let all_figures: Vec<RunFigures> = {
+        use rayon::prelude::*;
+        rows.par_iter().map(|r| run_figures(out, r, &figures)).collect()
+    };
+    for (r, fig) in rows.iter().zip(all_figures) {
         let _ = writeln!(
             h,
             "<section id=\"run-{}\"><h2>{}</h2>\n<p class=\"{}\"><b>{}</b>{}</p>",
