@@ -15,6 +15,7 @@ pub mod calibration;
 pub use sandswim_frames::error;
 pub use sandswim_frames::foxglove;
 pub use sandswim_frames::frame;
+pub mod frame_files;
 pub mod frame_source;
 pub mod image_sequence;
 pub mod mcap_source;

@@ -14,6 +14,7 @@ use crate::segmentation::Segmenter;
 pub use crate::track_options::TrackOptions;
 pub use crate::track_summary::TrackSummary;
 use crate::tracked::Tracked;
+use sandswim_ingest::frame_files::FrameFiles;
 use sandswim_ingest::{Calibration, Frame, RunFolder, View};
 use std::path::Path;
 
@@ -225,8 +226,13 @@ fn stream(
 ) -> Result<Streamed, TrackError> {
     let (w, h) = (segmenter.w, segmenter.h);
     let sagittal = folder.config.view == View::XraySagittal;
-    let mut frames = folder.frames(calibration)?;
     let threads = rayon::current_num_threads();
+    if threads > 1 {
+        if let Some(files) = FrameFiles::of(folder, calibration)? {
+            return stream_files(&files, segmenter, opts, overlay_at, sagittal, sink, tick);
+        }
+    }
+    let mut frames = folder.frames(calibration)?;
     const CHUNK: usize = 64;
     let batch_len = if threads > 1 { (threads + 1) * CHUNK } else { CHUNK };
     let mut single = Follower::new(segmenter, opts, sagittal, overlay_at);
@@ -297,6 +303,77 @@ fn stream(
     let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
     let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
     Ok(Streamed { read, decode_s, all_lengths, cues, line_segments, links, segments })
+}
+
+/// Streams an image sequence's frames with several threads: each chunk of 64 frames is decoded
+/// and tracked by the thread that takes it (its follower continuing from the frame before it, as in
+/// [`stream`]), a batch of four chunks a thread at a time, emitted in order. (A video or an MCAP
+/// decodes in order only: [`stream`] reads it on one thread while the others track.) Unreadable
+/// frames are skipped as the first pass over the run listed them.
+fn stream_files(
+    files: &FrameFiles,
+    segmenter: &Segmenter,
+    opts: &TrackOptions,
+    overlay_at: &[usize],
+    sagittal: bool,
+    sink: &mut Sink,
+    tick: &(dyn Fn() + Sync),
+) -> Result<Streamed, TrackError> {
+    use rayon::prelude::*;
+    use std::sync::atomic::{AtomicU64, AtomicUsize, Ordering::Relaxed};
+    let size = (segmenter.w, segmenter.h);
+    let indices = files.in_window();
+    // Chunks of 64 frames, as in `stream` (shorter ones balance the threads better in a short
+    // run, but each chunk's follower starts afresh: 120-frame renders in chunks of 16 tracked
+    // 0.135 and 0.185 px against 0.134 and 0.183).
+    let threads = rayon::current_num_threads();
+    let chunk_len = 64;
+    let (read, decode_ns) = (AtomicUsize::new(0), AtomicU64::new(0));
+    // A frame of the run's size, timed and counted (every decoded frame counts as read).
+    let decode = |i: usize| -> Option<Frame> {
+        let started = std::time::Instant::now();
+        let frame = files.read(i).ok();
+        decode_ns.fetch_add(started.elapsed().as_nanos() as u64, Relaxed);
+        read.fetch_add(frame.is_some() as usize, Relaxed);
+        frame.filter(|f| (f.width as usize, f.height as usize) == size)
+    };
+    let mut emitter = Emitter {
+        last_line: None,
+        gap: 0,
+        all_lengths: Vec::new(),
+        cues: Vec::new(),
+        line_segments: Vec::new(),
+        links: Vec::new(),
+        segment: 0,
+        sink,
+    };
+    let batch = chunk_len * 4 * threads;
+    for (b, positions) in (0..indices.len()).collect::<Vec<_>>().chunks(batch).enumerate() {
+        let chunks: Vec<Vec<Tracked>> = positions
+            .par_chunks(chunk_len)
+            .map(|chunk| {
+                let mut follower = Follower::new(segmenter, opts, sagittal, overlay_at);
+                // The frame before the chunk, for a repeated frame to be told (not counted).
+                let mut before = chunk[0].checked_sub(1).filter(|_| b > 0 || chunk[0] > 0).and_then(|p| {
+                    files.read(indices[p]).ok().filter(|f| (f.width as usize, f.height as usize) == size)
+                });
+                let mut out = Vec::with_capacity(chunk.len());
+                for &p in chunk {
+                    tick();
+                    if let Some(frame) = decode(indices[p]) {
+                        out.push(follower.step(&frame, before.as_ref()));
+                        before = Some(frame);
+                    }
+                }
+                out
+            })
+            .collect();
+        emitter.take(chunks)?;
+    }
+    let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
+    let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
+    let decode_s = decode_ns.load(Relaxed) as f64 * 1e-9;
+    Ok(Streamed { read: read.load(Relaxed), decode_s, all_lengths, cues, line_segments, links, segments })
 }
 
 /// Head and tail, once for the run (each segment's verdict from all its frames); then the

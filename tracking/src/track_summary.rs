@@ -45,8 +45,9 @@ pub struct TrackSummary {
     pub setup_s: f64,
     /// Seconds streaming the frames (decode, segmentation, mid-lines, outputs).
     pub track_s: f64,
-    /// Of those, seconds spent decoding the frames (on the thread that reads them; with
-    /// several threads it overlaps the tracking of the batch before).
+    /// Seconds spent decoding the frames: on the thread that reads a video or an MCAP (with
+    /// several threads, while the others track the batch before); an image sequence's summed
+    /// over the threads, each decoding the frames it tracks.
     pub decode_s: f64,
     /// Of those, seconds closing the outputs: head and tail decided, overlay frames drawn and
     /// encoded, the CSV rewritten head first.
