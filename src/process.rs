@@ -7,8 +7,10 @@
 use crate::progress::Progress;
 use anyhow::Context;
 use rayon::prelude::*;
+use sandswim_ingest::frame_files::FrameFiles;
 use sandswim_ingest::run_discovery::FoundRun;
-use sandswim_ingest::{discover_runs, Calibration, FrameFault, RunFolder};
+use sandswim_ingest::run_folder::{readable_verdict, RunFrames};
+use sandswim_ingest::{discover_runs, Calibration, Frame, FrameFault, RunFolder};
 use sandswim_reports::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};
 use sandswim_tracking::track::{background_samples, BACKGROUND_SAMPLES};
 use sandswim_tracking::{track_run, TrackOptions};
@@ -35,7 +37,8 @@ struct IngestRecord {
 }
 
 /// Where one run's wall time went (`OUT/<run>/timing.json`, read by `sandswim bench process`):
-/// the first pass over the frames (decode, checks, background samples), tracking's setup
+/// the first pass over the frames (an image sequence's background samples decoded; a video's or
+/// an MCAP's every frame read and checked, a few kept), tracking's setup
 /// (background, polarity, threshold) and its streaming pass (of which decoding and closing the
 /// outputs), the Parquet copies, the fit, and the whole run.
 #[derive(Serialize, Default)]
@@ -185,64 +188,85 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
     let calibration = folder.calibrate()?;
     let mm_per_px = config.mm_per_px.or(calibration.as_ref().map(|c| c.mm_per_px)).expect("run.toml validation requires a scale");
     let mut frames = folder.frames(calibration.as_ref())?;
-    // Two passes: this one checks every frame and keeps a few for the background; tracking
-    // then streams the run again.
-    let bar = progress.task(&run.name, frames.len_hint().map(|n| 2 * n));
-    let stride = (frames.len_hint().unwrap_or(0) / BACKGROUND_SAMPLES).max(1);
-    let (mut first, mut last, mut shape) = (None, None, None);
-    let mut samples = Vec::new();
-    for (i, frame) in frames.by_ref().enumerate() {
-        first.get_or_insert(frame.t_s);
-        last = Some(frame.t_s);
-        shape.get_or_insert((frame.width, frame.height, frame.pixels.bit_depth()));
-        if i % stride == 0 {
-            samples.push(frame);
-        }
-        bar.inc(1);
-    }
-    if samples.len() > 2 * BACKGROUND_SAMPLES {
-        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES)
-            .into_iter()
-            .map(|i| samples[i].clone())
-            .collect();
-    }
+    let files = FrameFiles::of(folder, calibration.as_ref())?;
+    // The first pass: an image sequence's frames can be read in any order, so only the
+    // background's samples are decoded now, the rest once, by tracking (which lists the
+    // unreadable ones); a video's or an MCAP's are read in order, every frame checked and a few
+    // kept, and tracking reads them again.
+    let sampled = files.as_ref().and_then(sampled_pass);
+    let bar = progress.task(&run.name, frames.len_hint().map(|n| if sampled.is_some() { n } else { 2 * n }));
+    let pass = match sampled {
+        Some(pass) => pass,
+        None => in_order_pass(&mut frames, &|| bar.inc(1)),
+    };
     times.check_s = started.elapsed().as_secs_f64();
     let mut notes = frames.notes();
     if let (Some(c), Some(_)) = (&calibration, config.mm_per_px) {
         notes.push(format!("mm_per_px from run.toml overrides the grid's {:.5} mm/px", c.mm_per_px));
     }
-    let record = IngestRecord {
+    let record = |read: usize, skipped: &[FrameFault]| IngestRecord {
         run_dir: folder.dir.clone(),
         source: folder.kind.name().to_string(),
         source_path: folder.source_path.clone(),
         frames_declared: frames.len_hint(),
-        frames_read: frames.read(),
-        first_t_s: first,
-        last_t_s: last,
-        width: shape.map(|s| s.0),
-        height: shape.map(|s| s.1),
-        bit_depth: shape.map(|s| s.2),
+        frames_read: read,
+        first_t_s: pass.first,
+        last_t_s: pass.last,
+        width: pass.shape.map(|s| s.0),
+        height: pass.shape.map(|s| s.1),
+        bit_depth: pass.shape.map(|s| s.2),
         mm_per_px,
         calibration: calibration.as_ref().map(CalibrationRecord::from),
-        skipped: frames.faults.clone(),
-        notes,
+        skipped: skipped.to_vec(),
+        notes: notes.clone(),
     };
-    let json = serde_json::to_vec_pretty(&record).expect("the ingest record serialises");
-    sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?;
-
-    let skipped = frames.faults.len();
-    let (mut status, mut reason) = match frames.verdict() {
-        Ok(()) if skipped > 0 => (
+    let write_record = |r: &IngestRecord| -> anyhow::Result<()> {
+        let json = serde_json::to_vec_pretty(r).expect("the ingest record serialises");
+        Ok(sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("ingest.json"), &json)?)
+    };
+    let verdict = |read: usize, skipped: &[FrameFault]| match readable_verdict(read, skipped) {
+        Ok(()) if !skipped.is_empty() => (
             RunStatus::Ok,
-            format!("{skipped} frame{} skipped (listed in ingest.json); first: {}", if skipped == 1 { "" } else { "s" }, frames.faults[0]),
+            format!(
+                "{} frame{} skipped (listed in ingest.json); first: {}",
+                skipped.len(),
+                if skipped.len() == 1 { "" } else { "s" },
+                skipped[0]
+            ),
         ),
         Ok(()) => (RunStatus::Ok, String::new()),
         Err(why) => (RunStatus::Failed, why.to_string()),
     };
+    let (mut status, mut reason) = if pass.sampled {
+        (RunStatus::Ok, String::new())
+    } else {
+        write_record(&record(frames.read(), &frames.faults))?;
+        verdict(frames.read(), &frames.faults)
+    };
+    let samples = &pass.samples;
+    let (mut frames_read, mut frames_skipped) = (frames.read(), frames.faults.len());
     let mut frames_tracked = None;
     let mut fitted = None;
     if status == RunStatus::Ok {
-        match track_run(folder, calibration.as_ref(), mm_per_px, &samples, run_out, opts, &|| bar.inc(1)) {
+        let tracked = track_run(folder, calibration.as_ref(), mm_per_px, samples, run_out, opts, &|| bar.inc(1));
+        if pass.sampled {
+            // Only now is it known how many frames could be read.
+            let (read, faults) = tracked.as_ref().map(|t| (t.frames, t.faults.clone())).unwrap_or((0, Vec::new()));
+            write_record(&record(read, &faults))?;
+            (frames_read, frames_skipped) = (read, faults.len());
+            if let Ok(t) = &tracked {
+                (status, reason) = verdict(read, &faults);
+                if status == RunStatus::Failed {
+                    // Too few readable frames: the tracks are not the run's.
+                    for f in &t.outputs {
+                        let _ = std::fs::remove_file(f);
+                    }
+                    let _ = std::fs::remove_dir(run_out.join("overlay"));
+                }
+            }
+        }
+        match tracked {
+            Ok(t) if status == RunStatus::Failed => frames_tracked = Some(t.frames_tracked),
             Ok(t) => {
                 let json = serde_json::to_vec_pretty(&t).expect("the tracking summary serialises");
                 sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("tracking.json"), &json)?;
@@ -298,10 +322,10 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         status,
         reason,
         view: config.view.name().to_string(),
-        frames: Some(frames.read()),
-        frames_skipped: Some(skipped),
+        frames: Some(frames_read),
+        frames_skipped: Some(frames_skipped),
         frames_tracked,
-        duration_s: first.zip(last).map(|(a, b)| b - a),
+        duration_s: pass.first.zip(pass.last).map(|(a, b)| b - a),
         body_length_mm: config.body_length_mm.or(fitted.as_ref().and_then(|f| f.midline_length_mm())),
         kinematics: fitted.as_ref().map(|f| f.kinematics()).unwrap_or_default(),
         input_fingerprint: fingerprint(folder, opts),
@@ -314,6 +338,63 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
     let json = serde_json::to_vec_pretty(&times).expect("the run's times serialise");
     sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("timing.json"), &json)?;
     Ok(row)
+}
+
+/// The first pass over a run's frames: the first and last frame's times, the frames' shape
+/// (width, height, bit depth), the frames sampled for the background, and whether only those
+/// were read.
+struct FirstPass {
+    first: Option<f64>,
+    last: Option<f64>,
+    shape: Option<(u32, u32, u8)>,
+    samples: Vec<Frame>,
+    sampled: bool,
+}
+
+/// Every frame read in order (each checked; `frames` keeps the count and the faults), every
+/// `len / BACKGROUND_SAMPLES`-th kept for the background.
+fn in_order_pass(frames: &mut RunFrames, tick: &dyn Fn()) -> FirstPass {
+    let stride = (frames.len_hint().unwrap_or(0) / BACKGROUND_SAMPLES).max(1);
+    let (mut first, mut last, mut shape) = (None, None, None);
+    let mut samples = Vec::new();
+    for (i, frame) in frames.by_ref().enumerate() {
+        first.get_or_insert(frame.t_s);
+        last = Some(frame.t_s);
+        shape.get_or_insert((frame.width, frame.height, frame.pixels.bit_depth()));
+        if i % stride == 0 {
+            samples.push(frame);
+        }
+        tick();
+    }
+    if samples.len() > 2 * BACKGROUND_SAMPLES {
+        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES)
+            .into_iter()
+            .map(|i| samples[i].clone())
+            .collect();
+    }
+    FirstPass { first, last, shape, samples, sampled: false }
+}
+
+/// Only the background's samples of an image sequence (the same frames `in_order_pass` keeps
+/// where every frame reads), decoded in parallel; those of another size than the first left
+/// out. `None` where the window holds under two frames or no sample reads: the in-order pass
+/// then says what is wrong, frame by frame.
+fn sampled_pass(files: &FrameFiles) -> Option<FirstPass> {
+    let window = files.in_window();
+    if window.len() < sandswim_ingest::run_folder::MIN_FRAMES {
+        return None;
+    }
+    let stride = (files.len() / BACKGROUND_SAMPLES).max(1);
+    let mut picked: Vec<usize> = window.iter().step_by(stride).copied().collect();
+    if picked.len() > 2 * BACKGROUND_SAMPLES {
+        picked = sandswim_tracking::background::sample_indices(picked.len(), BACKGROUND_SAMPLES).into_iter().map(|i| picked[i]).collect();
+    }
+    let decoded: Vec<Frame> = picked.par_iter().filter_map(|&i| files.read(i).ok()).collect();
+    let size = decoded.first().map(|f| (f.width, f.height))?;
+    let samples: Vec<Frame> = decoded.into_iter().filter(|f| (f.width, f.height) == size).collect();
+    let shape = Some((size.0, size.1, samples[0].pixels.bit_depth()));
+    let (first, last) = (window.first().map(|&i| files.time_of(i)), window.last().map(|&i| files.time_of(i)));
+    Some(FirstPass { first, last, shape, samples, sampled: true })
 }
 
 /// `sandswim inspect RUN`: segmentation and mid-line on a few sampled frames.

@@ -266,3 +266,30 @@ fn bench_process_times_the_whole_command() {
     assert_eq!(kept, 2, "{text}");
     Command::cargo_bin("sandswim").unwrap().args(["bench", "process", "--format", "gif"]).assert().failure();
 }
+
+/// An image sequence is checked as tracking reads it (its first pass decodes only the
+/// background's samples): with most of its frames unreadable, the run still fails, naming a
+/// file, and leaves no tracks behind; with one unreadable frame between two samples, that frame
+/// is listed in `ingest.json`.
+#[test]
+fn an_image_sequence_mostly_unreadable_fails_without_tracks() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (study, out) = (tmp.path().join("study"), tmp.path().join("out"));
+    sandswim().args(["sample-runs", "--frames", "40", "--size", "64", "--out"]).arg(&study).assert().success();
+    let frames = study.join("good/png/frames");
+    let mut files: Vec<_> = std::fs::read_dir(&frames).unwrap().flatten().map(|e| e.path()).collect();
+    files.sort();
+    // Samples are every frame here (40 frames, 31 wanted): spoil all but the first 12 of them.
+    for f in &files[12..] {
+        std::fs::write(f, b"not a PNG").unwrap();
+    }
+    sandswim().arg("process").arg(study.join("good/png")).arg("--out").arg(&out).assert().code(1);
+    let rows = summary(&out);
+    assert_eq!(rows[0]["status"], "failed", "{}", rows[0]["reason"]);
+    assert!(rows[0]["reason"].contains("readable") && rows[0]["reason"].contains(".png"), "{}", rows[0]["reason"]);
+    let run = out.join("png");
+    assert!(!run.join("midlines.csv").exists() && !run.join("overlay").exists(), "tracks left behind");
+    let ingest: serde_json::Value = serde_json::from_slice(&std::fs::read(run.join("ingest.json")).unwrap()).unwrap();
+    assert_eq!(ingest["frames_read"], 12);
+    assert_eq!(ingest["skipped"].as_array().unwrap().len(), 28);
+}

@@ -27,10 +27,28 @@ impl<'a> FrameFiles<'a> {
         Ok(Some(FrameFiles { files: list_images(&folder.source_path)?, folder, calibration }))
     }
 
+    /// The frames' files (all of them, in or out of the run's time window).
+    pub fn len(&self) -> usize {
+        self.files.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.files.is_empty()
+    }
+
+    /// Frame `index`'s file.
+    pub fn file(&self, index: usize) -> &std::path::Path {
+        &self.files[index]
+    }
+
+    /// Frame `index`'s time (s).
+    pub fn time_of(&self, index: usize) -> f64 {
+        index as f64 / self.folder.config.fps
+    }
+
     /// The indices of the frames within the run's time window, in order.
     pub fn in_window(&self) -> Vec<usize> {
-        let fps = self.folder.config.fps;
-        (0..self.files.len()).filter(|&i| self.folder.config.in_window(i as f64 / fps)).collect()
+        (0..self.files.len()).filter(|&i| self.folder.config.in_window(self.time_of(i))).collect()
     }
 
     /// Frame `index`, decoded (and undistorted where the run is calibrated); a fault naming the
@@ -39,7 +57,7 @@ impl<'a> FrameFiles<'a> {
         let file = &self.files[index];
         let fault = |message: String| FrameFault { file: file.clone(), index, message, fatal: false };
         let (width, height, pixels) = decode_image_file(file).map_err(|m| fault(m.to_string()))?;
-        let mut frame = Frame { index, t_s: index as f64 / self.folder.config.fps, width, height, pixels };
+        let mut frame = Frame { index, t_s: self.time_of(index), width, height, pixels };
         if let Some(c) = self.calibration {
             c.undistort(&mut frame).map_err(|m| fault(m.to_string()))?;
         }

@@ -145,6 +145,26 @@ fn locate_source(dir: &Path) -> Result<(SourceKind, PathBuf), IngestError> {
     }
 }
 
+/// Whether `read` frames, with `faults` unreadable, are enough for a run to go on; else the
+/// reason it fails.
+pub fn readable_verdict(read: usize, faults: &[FrameFault]) -> Result<(), IngestError> {
+    let bad = faults.len();
+    let first = faults.first().map(|f| format!("; first: {f}")).unwrap_or_default();
+    let refuse = |message: String| IngestError::TooFewReadable { readable: read, unreadable: bad, message };
+    if read < MIN_FRAMES {
+        return Err(refuse(format!("{read} readable frames (at least {MIN_FRAMES} needed), {bad} unreadable{first}")));
+    }
+    let fraction = read as f64 / (read + bad) as f64;
+    if fraction < MIN_READABLE_FRACTION {
+        return Err(refuse(format!(
+            "only {read} of {} frames readable (at least {:.0} % needed){first}",
+            read + bad,
+            MIN_READABLE_FRACTION * 100.0
+        )));
+    }
+    Ok(())
+}
+
 /// The frames of a run in order; unreadable frames are skipped and listed in `faults`.
 pub struct RunFrames<'a> {
     source: Box<dyn FrameSource>,
@@ -172,22 +192,7 @@ impl RunFrames<'_> {
 
     /// Whether enough frames were readable for the run to go on; else the reason it fails.
     pub fn verdict(&self) -> Result<(), IngestError> {
-        let bad = self.faults.len();
-        let first = self.faults.first().map(|f| format!("; first: {f}")).unwrap_or_default();
-        let refuse = |message: String| IngestError::TooFewReadable { readable: self.read, unreadable: bad, message };
-        if self.read < MIN_FRAMES {
-            return Err(refuse(format!("{} readable frames (at least {MIN_FRAMES} needed), {bad} unreadable{first}", self.read)));
-        }
-        let fraction = self.read as f64 / (self.read + bad) as f64;
-        if fraction < MIN_READABLE_FRACTION {
-            return Err(refuse(format!(
-                "only {} of {} frames readable (at least {:.0} % needed){first}",
-                self.read,
-                self.read + bad,
-                MIN_READABLE_FRACTION * 100.0
-            )));
-        }
-        Ok(())
+        readable_verdict(self.read, &self.faults)
     }
 }
 

@@ -15,7 +15,7 @@ pub use crate::track_options::TrackOptions;
 pub use crate::track_summary::TrackSummary;
 use crate::tracked::Tracked;
 use sandswim_ingest::frame_files::FrameFiles;
-use sandswim_ingest::{Calibration, Frame, RunFolder, View};
+use sandswim_ingest::{Calibration, Frame, FrameFault, RunFolder, View};
 use std::path::Path;
 
 /// How many frames to sample for the background.
@@ -84,6 +84,7 @@ pub fn track_run(
     let mut sink = open_sink(folder, &segmenter, &opts, &overlay_at, mm_per_px, out)?;
     let streamed = stream(folder, calibration, &segmenter, &opts, &overlay_at, &mut sink, tick)?;
     summary.frames = streamed.read;
+    summary.faults = streamed.faults.clone();
     summary.decode_s = streamed.decode_s;
     summary.median_length_px = median(&streamed.all_lengths);
     let closing = std::time::Instant::now();
@@ -206,6 +207,8 @@ struct Streamed {
     line_segments: Vec<u32>,
     links: Vec<i8>,
     segments: usize,
+    /// The frames found unreadable on the way.
+    faults: Vec<FrameFault>,
 }
 
 /// Streams every frame of the run (those of the segmenter's size) through the followers into
@@ -302,7 +305,7 @@ fn stream(
     }
     let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
     let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
-    Ok(Streamed { read, decode_s, all_lengths, cues, line_segments, links, segments })
+    Ok(Streamed { read, decode_s, all_lengths, cues, line_segments, links, segments, faults: frames.faults.clone() })
 }
 
 /// Streams an image sequence's frames with several threads: each chunk of 64 frames is decoded
@@ -329,13 +332,34 @@ fn stream_files(
     let threads = rayon::current_num_threads();
     let chunk_len = 64;
     let (read, decode_ns) = (AtomicUsize::new(0), AtomicU64::new(0));
-    // A frame of the run's size, timed and counted (every decoded frame counts as read).
+    let faults = std::sync::Mutex::new(Vec::new());
+    // A frame of the run's size, timed and counted; an unreadable one, or one of another size,
+    // is a fault (skipped, as the in-order stream skips it).
     let decode = |i: usize| -> Option<Frame> {
         let started = std::time::Instant::now();
-        let frame = files.read(i).ok();
+        let frame = files.read(i).and_then(|f| {
+            if (f.width as usize, f.height as usize) == size {
+                Ok(f)
+            } else {
+                Err(FrameFault {
+                    file: files.file(i).to_path_buf(),
+                    index: i,
+                    message: format!("size {}x{} differs from the run's {}x{}", f.width, f.height, size.0, size.1),
+                    fatal: false,
+                })
+            }
+        });
         decode_ns.fetch_add(started.elapsed().as_nanos() as u64, Relaxed);
-        read.fetch_add(frame.is_some() as usize, Relaxed);
-        frame.filter(|f| (f.width as usize, f.height as usize) == size)
+        match frame {
+            Ok(f) => {
+                read.fetch_add(1, Relaxed);
+                Some(f)
+            }
+            Err(fault) => {
+                faults.lock().expect("no thread panicked holding the faults").push(fault);
+                None
+            }
+        }
     };
     let mut emitter = Emitter {
         last_line: None,
@@ -354,9 +378,10 @@ fn stream_files(
             .map(|chunk| {
                 let mut follower = Follower::new(segmenter, opts, sagittal, overlay_at);
                 // The frame before the chunk, for a repeated frame to be told (not counted).
-                let mut before = chunk[0].checked_sub(1).filter(|_| b > 0 || chunk[0] > 0).and_then(|p| {
-                    files.read(indices[p]).ok().filter(|f| (f.width as usize, f.height as usize) == size)
-                });
+                let mut before = chunk[0]
+                    .checked_sub(1)
+                    .filter(|_| b > 0 || chunk[0] > 0)
+                    .and_then(|p| files.read(indices[p]).ok().filter(|f| (f.width as usize, f.height as usize) == size));
                 let mut out = Vec::with_capacity(chunk.len());
                 for &p in chunk {
                     tick();
@@ -373,7 +398,9 @@ fn stream_files(
     let segments = if emitter.line_segments.is_empty() { 0 } else { emitter.segment + 1 };
     let Emitter { all_lengths, cues, line_segments, links, .. } = emitter;
     let decode_s = decode_ns.load(Relaxed) as f64 * 1e-9;
-    Ok(Streamed { read: read.load(Relaxed), decode_s, all_lengths, cues, line_segments, links, segments })
+    let mut faults = faults.into_inner().expect("no thread panicked holding the faults");
+    faults.sort_by_key(|f| f.index);
+    Ok(Streamed { read: read.load(Relaxed), decode_s, all_lengths, cues, line_segments, links, segments, faults })
 }
 
 /// Head and tail, once for the run (each segment's verdict from all its frames); then the

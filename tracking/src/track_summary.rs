@@ -13,6 +13,10 @@ pub struct TrackSummary {
     pub method_why: String,
     pub mode: String,
     pub frames: usize,
+    /// Frames found unreadable while tracking read them (an image sequence, whose first pass
+    /// reads only the background's samples); `ingest.json` lists them.
+    #[serde(skip)]
+    pub faults: Vec<sandswim_ingest::FrameFault>,
     /// Frames whose mid-line (or every marker) is usable for fits.
     pub frames_tracked: usize,
     /// Of those, the frames whose body runs out of view (`cut`).
