@@ -23,8 +23,10 @@ pub fn choose(segmenter: &Segmenter, samples: &[Gray], stations: usize) -> (Meth
         .filter_map(|g| {
             let seg = segmenter.segment(g, Rect::full(segmenter.w, segmenter.h), &Continuity::default());
             seg.body.as_ref()?;
-            let a = Method::Model.extractor().extract(&seg, segmenter.threshold, None, stations)?;
             let b = Method::Skeleton.extractor().extract(&seg, segmenter.threshold, None, stations)?;
+            // The model seeds itself with the skeleton's line where it has no line before: the
+            // same line, given.
+            let a = Method::Model.extractor().extract(&seg, segmenter.threshold, Some(&b), stations)?;
             let hw = crate::midline::half_width(&seg, b.length());
             let d: f64 = a.points.iter().map(|&q| distance_to_polyline(q, &b.points)).sum::<f64>() / a.points.len() as f64;
             Some((a.length(), b.length(), d / hw))
