@@ -25,7 +25,21 @@ pub(crate) struct Emitter<'s> {
     pub(crate) sink: &'s mut Sink,
 }
 
-impl Emitter<'_> {
+impl<'s> Emitter<'s> {
+    /// An emitter writing into `sink`, nothing emitted yet.
+    pub(crate) fn new(sink: &'s mut Sink) -> Emitter<'s> {
+        Emitter {
+            last_line: None,
+            gap: 0,
+            all_lengths: Vec::new(),
+            cues: Vec::new(),
+            line_segments: Vec::new(),
+            links: Vec::new(),
+            segment: 0,
+            sink,
+        }
+    }
+
     /// Emits a batch's chunks.
     pub(crate) fn take(&mut self, chunks: Vec<Vec<Tracked>>) -> Result<(), TrackError> {
         for chunk in chunks {

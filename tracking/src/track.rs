@@ -256,16 +256,7 @@ fn stream(
         *decode_s += started.elapsed().as_secs_f64();
         batch
     };
-    let mut emitter = Emitter {
-        last_line: None,
-        gap: 0,
-        all_lengths: Vec::new(),
-        cues: Vec::new(),
-        line_segments: Vec::new(),
-        links: Vec::new(),
-        segment: 0,
-        sink,
-    };
+    let mut emitter = Emitter::new(sink);
     let (mut read, mut decode_s) = (0usize, 0.0);
     let mut batch = read_batch(&mut frames, &mut read, &mut decode_s);
     let mut done: Option<Vec<Vec<Tracked>>> = None;
@@ -361,16 +352,7 @@ fn stream_files(
             }
         }
     };
-    let mut emitter = Emitter {
-        last_line: None,
-        gap: 0,
-        all_lengths: Vec::new(),
-        cues: Vec::new(),
-        line_segments: Vec::new(),
-        links: Vec::new(),
-        segment: 0,
-        sink,
-    };
+    let mut emitter = Emitter::new(sink);
     let batch = chunk_len * 4 * threads;
     for (b, positions) in (0..indices.len()).collect::<Vec<_>>().chunks(batch).enumerate() {
         let chunks: Vec<Vec<Tracked>> = positions
