@@ -649,6 +649,9 @@ impl Setting<'_> {
         // the bed without them (the block medians of the pixels bodies seldom covered): that
         // mask is blind to the ghost, and a pixel counts as body where either mask has it.
         let mut beside_ghost: Option<Vec<(Rect, Vec<u8>)>> = None;
+        // The rounds stop early where the masks come back as they were (each sample's pixels,
+        // wherever its region lies): the background would come out the same again.
+        let mut last_masks: Option<Vec<Vec<usize>>> = None;
         for round in 0..4 {
             let mut masks = sample_masks(&seg, samples, &mut rois);
             if let Some(extra) = &beside_ghost {
@@ -657,6 +660,11 @@ impl Setting<'_> {
             if let Some(extra) = still {
                 masks = masks.iter().zip(extra).map(|(a, b)| union(a, b)).collect();
             }
+            let pixels: Vec<Vec<usize>> = masks.iter().map(|m| mask_pixels(m, w)).collect();
+            if last_masks.as_ref() == Some(&pixels) {
+                break;
+            }
+            last_masks = Some(pixels);
             // How many samples' bodies (grown) cover each pixel.
             let covered = coverage(&masks, w, h);
             // A pixel seen in fewer than three samples (the few left are too easily spoilt by a
@@ -708,6 +716,12 @@ fn sample_masks(seg: &Segmenter, samples: &[Gray], rois: &mut [Rect]) -> Vec<(Re
             (this, grown_body(&s))
         })
         .collect()
+}
+
+/// The frame indices (row width `w`) of mask `m`'s pixels, in order.
+fn mask_pixels(m: &(Rect, Vec<u8>), w: usize) -> Vec<usize> {
+    let rw = m.0.width();
+    m.1.iter().enumerate().filter(|(_, &v)| v == 1).map(|(i, _)| (m.0.y0 + i / rw) * w + m.0.x0 + i % rw).collect()
 }
 
 /// Whether pixel (x, y) is body in mask `m` (its region and the mask within it).
