@@ -6,6 +6,7 @@
 //! field's level is zero, and an estimate of it is only noise).
 
 use crate::gray::{Gray, Rect};
+use crate::segmentation::percentile;
 use serde::Serialize;
 
 /// How far the sampled frames' field levels may spread (robust σ) before the run counts as
@@ -38,14 +39,15 @@ pub fn survey(samples: &[Gray], background: &Gray, sign: f32, fov: &[u8], low_th
                 .map(|i| sign * (s.data[i] - background.data[i]))
                 .filter(|d| *d < low_threshold)
                 .collect();
-            median(&mut field)
+            (!field.is_empty()).then(|| percentile(&mut field, 0.5))
         })
         .collect();
-    let Some(mid) = median(&mut levels.clone()) else {
+    if levels.is_empty() {
         return FlickerCheck { why: "no sampled frame to measure the field's level in".into(), ..Default::default() };
-    };
+    }
+    let mid = percentile(&mut levels.clone(), 0.5);
     let mut dev: Vec<f32> = levels.iter().map(|l| (l - mid).abs()).collect();
-    let spread = 1.4826 * median(&mut dev).unwrap_or(0.0);
+    let spread = 1.4826 * percentile(&mut dev, 0.5);
     levels.sort_by(f32::total_cmp);
     let range = [levels[0], levels[levels.len() - 1]];
     let corrected = spread > FLICKER_SPREAD_SIGMA * noise_sigma;
@@ -77,15 +79,7 @@ pub fn field_level(diff: &[f32], roi: Rect, fov: &[u8], frame_w: usize, low_thre
     if field.len() < 64 {
         return 0.0;
     }
-    median(&mut field).unwrap_or(0.0)
-}
-
-fn median(v: &mut [f32]) -> Option<f32> {
-    if v.is_empty() {
-        return None;
-    }
-    let mid = v.len() / 2;
-    Some(*v.select_nth_unstable_by(mid, f32::total_cmp).1)
+    percentile(&mut field, 0.5)
 }
 
 #[cfg(test)]

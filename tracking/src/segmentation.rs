@@ -219,7 +219,8 @@ fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<
         .collect()
 }
 
-fn percentile(values: &mut [f32], q: f64) -> f32 {
+/// The `q` quantile of `values` (the nearest rank; reorders them); 0 for none.
+pub(crate) fn percentile(values: &mut [f32], q: f64) -> f32 {
     if values.is_empty() {
         return 0.0;
     }

@@ -354,7 +354,7 @@ fn stream_files(
     };
     let mut emitter = Emitter::new(sink);
     let batch = chunk_len * 4 * threads;
-    for (b, positions) in (0..indices.len()).collect::<Vec<_>>().chunks(batch).enumerate() {
+    for positions in (0..indices.len()).collect::<Vec<_>>().chunks(batch) {
         let chunks: Vec<Vec<Tracked>> = positions
             .par_chunks(chunk_len)
             .map(|chunk| {
@@ -362,7 +362,6 @@ fn stream_files(
                 // The frame before the chunk, for a repeated frame to be told (not counted).
                 let mut before = chunk[0]
                     .checked_sub(1)
-                    .filter(|_| b > 0 || chunk[0] > 0)
                     .and_then(|p| files.read(indices[p]).ok().filter(|f| (f.width as usize, f.height as usize) == size));
                 let mut out = Vec::with_capacity(chunk.len());
                 for &p in chunk {

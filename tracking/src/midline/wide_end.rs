@@ -8,6 +8,7 @@
 //! about which it is most nearly mirror symmetric, and the tip is its front on that axis.
 
 use super::{point_at, polyline_length};
+use crate::follower::median;
 use crate::segmentation::Segmentation;
 
 /// How much wider than the body's mean width an end must be to be read as one wide part.
@@ -48,7 +49,7 @@ pub fn wide_end_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) ->
             Some(run_across(seg, point_at(inward, s), [-t[1], t[0]], lateral_reach))
         })
         .collect();
-    if median(quick)? <= WIDER_THAN_BODY * 2.0 * half_width {
+    if median(&quick) <= WIDER_THAN_BODY * 2.0 * half_width {
         return None;
     }
     // Twice: the axis through the end's centroid moves the centroid a little.
@@ -59,7 +60,7 @@ pub fn wide_end_tip(seg: &Segmentation, inward: &[[f64; 2]], half_width: f64) ->
     }
     // Against the body's mean width (its area over its length): a larva's trunk narrows just
     // behind its eyes, a sandfish's snout tapers, a robot is as wide throughout.
-    let wide = part.median_width_beyond(part.inner_along)? > WIDER_THAN_BODY * 2.0 * half_width;
+    let wide = part.median_width_beyond(part.inner_along) > WIDER_THAN_BODY * 2.0 * half_width;
     if !wide {
         return None;
     }
@@ -138,14 +139,6 @@ fn run_across(seg: &Segmentation, q: [f64; 2], normal: [f64; 2], reach: f64) -> 
         u
     };
     reach_side(1.0) - reach_side(-1.0) + 1.0
-}
-
-fn median(mut v: Vec<f64>) -> Option<f64> {
-    if v.is_empty() {
-        return None;
-    }
-    v.sort_by(f64::total_cmp);
-    Some(v[v.len() / 2])
 }
 
 fn unit(from: [f64; 2], to: [f64; 2]) -> Option<[f64; 2]> {
@@ -253,8 +246,8 @@ impl EndPart {
 
     /// The median width of the slices at or beyond `along`: a head is wide over its length,
     /// a limb held out from the side (the sandfish's) over a few slices.
-    fn median_width_beyond(&self, along: f64) -> Option<f64> {
-        median(self.slices.iter().filter(|s| s.along >= along).map(|s| s.width).collect())
+    fn median_width_beyond(&self, along: f64) -> f64 {
+        median(&self.slices.iter().filter(|s| s.along >= along).map(|s| s.width).collect::<Vec<_>>())
     }
 }
 
