@@ -6,7 +6,7 @@
 //! field's level is zero, and an estimate of it is only noise).
 
 use crate::gray::{Gray, Rect};
-use crate::segmentation::percentile;
+use crate::threshold::percentile;
 use serde::Serialize;
 
 /// How far the sampled frames' field levels may spread (robust σ) before the run counts as

@@ -12,7 +12,7 @@ use crate::flicker::FlickerCheck;
 use crate::gray::{Gray, Rect};
 use crate::morphology::{close, close_r, dilate, fill_holes};
 use crate::polarity::PolarityEvidence;
-use crate::threshold::robust_sigma;
+use crate::threshold::{percentile, robust_sigma};
 use sandswim_core::Flags;
 use sandswim_ingest::run_config::{BackgroundChoice, Polarity};
 use sandswim_ingest::View;
@@ -217,16 +217,6 @@ fn signed_smoothed_diff_small(img: &Gray, bg: &Gray, sign: f32, r: Rect) -> Vec<
         .flat_map(|y| (0..rw).map(move |x| (y, x)))
         .map(|(y, x)| 0.25 * (t[y.saturating_sub(1) * rw + x] + 2.0 * t[y * rw + x] + t[(y + 1).min(rh - 1) * rw + x]))
         .collect()
-}
-
-/// The `q` quantile of `values` (the nearest rank; reorders them); 0 for none.
-pub(crate) fn percentile(values: &mut [f32], q: f64) -> f32 {
-    if values.is_empty() {
-        return 0.0;
-    }
-    let k = ((values.len() - 1) as f64 * q).round() as usize;
-    values.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-    values[k]
 }
 
 impl Segmenter {

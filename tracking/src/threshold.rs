@@ -49,6 +49,16 @@ pub fn otsu(values: &[f32]) -> f32 {
     lo + (best_t as f32 + 0.5) / scale
 }
 
+/// The `q` quantile of `values` (the nearest rank; reorders them); 0 for none.
+pub(crate) fn percentile(values: &mut [f32], q: f64) -> f32 {
+    if values.is_empty() {
+        return 0.0;
+    }
+    let k = ((values.len() - 1) as f64 * q).round() as usize;
+    values.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
+    values[k]
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
