@@ -22,14 +22,17 @@ pub fn dominant_frequency(t: &[f64], series: &[Vec<f64>], f_min: f64, f_max: f64
             y.iter().map(|v| v - m).collect()
         })
         .collect();
-    let power = |f: f64| -> f64 {
+    // The sines and cosines at each frequency are the same for every station: taken once.
+    let mut wave: Vec<(f64, f64)> = Vec::with_capacity(n);
+    let mut power = |f: f64| -> f64 {
         let w = std::f64::consts::TAU * f;
+        wave.clear();
+        wave.extend(t.iter().map(|ti| (w * ti).sin_cos()));
         centred
             .iter()
             .map(|y| {
                 let (mut re, mut im) = (0.0, 0.0);
-                for (ti, yi) in t.iter().zip(y) {
-                    let (s, c) = (w * ti).sin_cos();
+                for ((s, c), yi) in wave.iter().zip(y) {
                     re += yi * c;
                     im += yi * s;
                 }

@@ -2,18 +2,19 @@
 //! moving body leaves no ghost (it covers any pixel in fewer than half the samples).
 
 use crate::gray::Gray;
+use crate::threshold::select_nth;
 
 /// Median of each pixel over `frames` (all the same size), by selection.
 pub fn temporal_median(frames: &[Gray]) -> Gray {
     let n = frames.len();
     per_pixel(frames, |col| {
         let mid = n / 2;
-        col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
+        let at_mid = select_nth(col, mid);
         if n % 2 == 1 {
-            col[mid]
+            at_mid
         } else {
             let lo = col[..mid].iter().cloned().fold(f32::MIN, f32::max);
-            0.5 * (lo + col[mid])
+            0.5 * (lo + at_mid)
         }
     })
 }
@@ -41,8 +42,7 @@ fn per_pixel(frames: &[Gray], reduce: impl Fn(&mut [f32]) -> f32 + Sync) -> Gray
 pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
     let k = ((frames.len() - 1) as f64 * q).round() as usize;
     per_pixel(frames, |col| {
-        col.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-        col[k]
+        select_nth(col, k)
     })
 }
 
@@ -146,8 +146,7 @@ fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool) 
                 f32::NAN
             } else {
                 let mid = cell.len() / 2;
-                cell.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-                cell[mid]
+                select_nth(&mut cell, mid)
             };
         }
     }

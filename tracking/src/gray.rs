@@ -49,7 +49,8 @@ impl Gray {
         if !(x >= 0.0 && y >= 0.0 && x <= (self.w - 1) as f64 && y <= (self.h - 1) as f64) {
             return 0.0;
         }
-        let (x0, y0) = (x.floor() as usize, y.floor() as usize);
+        // Truncation is the floor here: both are ≥ 0.
+        let (x0, y0) = (x as usize, y as usize);
         let (x1, y1) = ((x0 + 1).min(self.w - 1), (y0 + 1).min(self.h - 1));
         let (fx, fy) = ((x - x0 as f64) as f32, (y - y0 as f64) as f32);
         let top = self.at(x0, y0) * (1.0 - fx) + self.at(x1, y0) * fx;

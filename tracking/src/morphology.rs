@@ -83,6 +83,21 @@ fn vertical_pass(m: &[u8], w: usize, h: usize, r: usize, outside: u8, dilate: bo
     out
 }
 
+/// The smallest rectangle holding every set pixel of `m` (`w` wide), or `None` for an empty mask.
+pub fn bounding_box(m: &[u8], w: usize, h: usize) -> Option<crate::gray::Rect> {
+    let rows = |y: &usize| m[y * w..(y + 1) * w].contains(&1);
+    let y0 = (0..h).find(rows)?;
+    let y1 = (0..h).rev().find(rows)? + 1;
+    let (mut x0, mut x1) = (w, 0);
+    for row in m[y0 * w..y1 * w].chunks_exact(w) {
+        if let Some(a) = row.iter().position(|&v| v == 1) {
+            x0 = x0.min(a);
+            x1 = x1.max(row.iter().rposition(|&v| v == 1).unwrap_or(a) + 1);
+        }
+    }
+    Some(crate::gray::Rect { x0, y0, x1, y1 })
+}
+
 /// Dilation by a (2r+1)² square.
 pub fn dilate_r(m: &[u8], w: usize, h: usize, r: usize) -> Vec<u8> {
     pass(&pass(m, w, h, r, true, 0, true), w, h, r, false, 0, true)

@@ -122,7 +122,10 @@ impl Segmentation {
         if !(lx >= 0.0 && ly >= 0.0 && lx <= (w - 1) as f64 && ly <= (h - 1) as f64) {
             return 0.0;
         }
-        let (x0, y0) = (lx.floor() as usize, ly.floor() as usize);
+        // Truncation is the floor here (both are ≥ 0), without a call to `floor` (no SSE4.1
+        // in the baseline target): the model's cross-sections sample here tens of thousands of
+        // times a frame.
+        let (x0, y0) = (lx as usize, ly as usize);
         let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
         let (fx, fy) = ((lx - x0 as f64) as f32, (ly - y0 as f64) as f32);
         let d = &self.diff;
@@ -297,15 +300,21 @@ impl Segmenter {
             vec![0u8; w * h]
         };
         let full = Rect::full(w, h);
-        let mut tail = Vec::new();
-        let mut sig = Vec::new();
-        for s in samples.iter().step_by((samples.len() / 8).max(1)) {
-            let mut d: Vec<f32> =
-                signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
-            let mut copy = d.clone();
-            sig.push(robust_sigma(&mut copy));
-            tail.push(percentile(&mut d, 0.998));
-        }
+        // Each sample's noise σ and contrast tail, on the pool (a full-frame difference and three
+        // selections over its pixels each: most of a round of the background's setup).
+        let picked: Vec<&Gray> = samples.iter().step_by((samples.len() / 8).max(1)).collect();
+        let (mut sig, mut tail): (Vec<f32>, Vec<f32>) = {
+            use rayon::prelude::*;
+            picked
+                .par_iter()
+                .map(|s| {
+                    let mut d: Vec<f32> =
+                        signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
+                    let mut copy = d.clone();
+                    (robust_sigma(&mut copy), percentile(&mut d, 0.998))
+                })
+                .unzip()
+        };
         let median = |v: &mut Vec<f32>| percentile(v, 0.5);
         let (peak, noise_sigma) = (median(&mut tail).max(0.0), median(&mut sig).max(1e-3));
         let threshold = (0.5 * peak).max(4.0 * noise_sigma);
@@ -513,9 +522,25 @@ impl Segmenter {
 /// A sample's body mask for the background: against a background that still holds a ghost the
 /// mask loses its core, so it is sealed (closing, 3 px) and its holes filled, then grown by 4 px
 /// (the blur at its edge).
+///
+/// Done on the mask's bounding box with a margin of 10 px (the closing reaches 3 px out, the
+/// growing 4 more), so a sample segmented over the whole frame costs its body's box, not the
+/// frame: the same pixels as over the whole region.
 fn grown_body(s: &Segmentation) -> Vec<u8> {
-    let whole = fill_holes(&close_r(&s.mask, s.w(), s.h(), 3), s.w(), s.h());
-    crate::morphology::dilate_r(&whole, s.w(), s.h(), 4)
+    let (w, h) = (s.w(), s.h());
+    let Some(b) = crate::morphology::bounding_box(&s.mask, w, h) else {
+        return vec![0u8; w * h];
+    };
+    let r = b.grow(10, w, h);
+    let (cw, ch) = (r.width(), r.height());
+    let crop: Vec<u8> = (r.y0..r.y1).flat_map(|y| s.mask[y * w + r.x0..y * w + r.x1].iter().copied()).collect();
+    let whole = fill_holes(&close_r(&crop, cw, ch, 3), cw, ch);
+    let grown = crate::morphology::dilate_r(&whole, cw, ch, 4);
+    let mut out = vec![0u8; w * h];
+    for (y, row) in grown.chunks_exact(cw).enumerate() {
+        out[(r.y0 + y) * w + r.x0..(r.y0 + y) * w + r.x1].copy_from_slice(row);
+    }
+    out
 }
 
 /// Two masks (each on its own rectangle) as one on the rectangle holding both.
@@ -753,8 +778,7 @@ fn masked_median(samples: &[Gray], masks: &[(Rect, Vec<u8>)], median: &Gray, cov
             col.clear();
             col.extend(samples.iter().zip(masks).filter(|(_, m)| !masked(m, x, y)).map(|(f, _)| f.data[i]));
             let mid = col.len() / 2;
-            col.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-            *out = col[mid];
+            *out = crate::threshold::select_nth(&mut col, mid);
         }
     });
     bg
@@ -763,6 +787,31 @@ fn masked_median(samples: &[Gray], masks: &[(Rect, Vec<u8>)], median: &Gray, cov
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn grown_body_on_the_box_matches_the_whole_region() {
+        let (w, h) = (90, 70);
+        let whole = |m: &[u8]| crate::morphology::dilate_r(&fill_holes(&close_r(m, w, h, 3), w, h), w, h, 4);
+        // A ring with a hole and a notch, in the middle and against two borders.
+        for (cx, cy) in [(45.0, 35.0), (4.0, 30.0), (80.0, 66.0)] {
+            let mask: Vec<u8> = (0..w * h)
+                .map(|i| {
+                    let (x, y) = ((i % w) as f64 - cx, (i / w) as f64 - cy);
+                    let r = (x * x + y * y).sqrt();
+                    (r > 4.0 && r < 11.0 && !(x > 0.0 && y.abs() < 1.5)) as u8
+                })
+                .collect();
+            let s = Segmentation {
+                roi: Rect::full(w, h),
+                diff: vec![0.0; w * h],
+                mask: mask.clone(),
+                body: None,
+                flags: Flags::default(),
+                noise_sigma: 1.0,
+            };
+            assert_eq!(grown_body(&s), whole(&mask), "ring at ({cx}, {cy})");
+        }
+    }
 
     #[test]
     fn smoothed_difference_fast_path_matches_the_plain_one() {

@@ -74,9 +74,7 @@ pub fn clipped_median(v: &mut Vec<f32>) -> f32 {
 }
 
 fn median(v: &mut [f32]) -> f32 {
-    let mid = v.len() / 2;
-    v.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    v[mid]
+    crate::threshold::select_nth(v, v.len() / 2)
 }
 
 /// Grid nodes with no value take the mean of their known neighbours, layer by layer; a grid

@@ -8,13 +8,25 @@ pub fn robust_sigma(values: &mut [f32]) -> f32 {
         return 0.0;
     }
     let mid = values.len() / 2;
-    values.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    let med = values[mid];
+    let med = select_nth(values, mid);
     for v in values.iter_mut() {
         *v = (*v - med).abs();
     }
-    values.select_nth_unstable_by(mid, |a, b| a.total_cmp(b));
-    1.4826 * values[mid]
+    1.4826 * select_nth(values, mid)
+}
+
+/// The `k`-th smallest of `values` in `f32::total_cmp`'s order, the slice left partitioned about
+/// it (as `select_nth_unstable_by(k, total_cmp)`). It selects on the integer keys that order is
+/// defined by (the bits, the negatives' lower 31 flipped), turned back after: integer comparisons
+/// instead of a closure's, about twice as fast over the background's per-pixel medians and the
+/// noise levels of whole frames.
+pub fn select_nth(values: &mut [f32], k: usize) -> f32 {
+    let keys: &mut [i32] = bytemuck::cast_slice_mut(values);
+    let flip = |b: &mut i32| *b ^= (((*b >> 31) as u32) >> 1) as i32;
+    keys.iter_mut().for_each(flip);
+    keys.select_nth_unstable(k);
+    keys.iter_mut().for_each(flip);
+    values[k]
 }
 
 /// Otsu's threshold of `values` over 256 bins between their min and max.
@@ -55,13 +67,30 @@ pub(crate) fn percentile(values: &mut [f32], q: f64) -> f32 {
         return 0.0;
     }
     let k = ((values.len() - 1) as f64 * q).round() as usize;
-    values.select_nth_unstable_by(k, |a, b| a.total_cmp(b));
-    values[k]
+    select_nth(values, k)
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn select_nth_is_total_cmp_s_order_statistic() {
+        let values: Vec<f32> = (0..301).map(|i| ((i * 7919 % 613) as f32 - 300.0) * 0.37).chain([-0.0, 0.0, f32::INFINITY, -1e-30]).collect();
+        let mut sorted = values.clone();
+        sorted.sort_by(|a, b| a.total_cmp(b));
+        for k in [0, 1, 150, 152, 303, values.len() - 1] {
+            let mut v = values.clone();
+            let x = select_nth(&mut v, k);
+            assert_eq!(x.to_bits(), sorted[k].to_bits(), "k = {k}");
+            assert!(v[..k].iter().all(|a| a.total_cmp(&x).is_le()) && v[k + 1..].iter().all(|a| a.total_cmp(&x).is_ge()));
+            let mut back: Vec<u32> = v.iter().map(|a| a.to_bits()).collect();
+            let mut orig: Vec<u32> = values.iter().map(|a| a.to_bits()).collect();
+            back.sort_unstable();
+            orig.sort_unstable();
+            assert_eq!(back, orig, "the values themselves are kept");
+        }
+    }
 
     #[test]
     fn otsu_splits_two_modes_and_mad_ignores_outliers() {
