@@ -77,16 +77,20 @@ fn bfs(m: &[u8], w: usize, h: usize, start: usize) -> (usize, Vec<usize>) {
 
 impl MidlineExtractor for Skeleton {
     fn extract(&mut self, seg: &Segmentation, threshold: f32, _prev: Option<&Midline>, k: usize) -> Option<Midline> {
-        let (w, h) = (seg.w(), seg.h());
-        let mut m = seg.mask.clone();
+        // Thinned on the mask's box and a pixel round it (the same skeleton as over the whole
+        // region, whose other pixels are unset: a sampled frame is segmented over all of it).
+        let crop = crate::morphology::bounding_box(&seg.mask, seg.w(), seg.h())?.grow(1, seg.w(), seg.h());
+        let (w, h) = (crop.width(), crop.height());
+        let mut m: Vec<u8> = (crop.y0..crop.y1).flat_map(|y| seg.mask[y * seg.w() + crop.x0..y * seg.w() + crop.x1].iter().copied()).collect();
         thin(&mut m, w, h);
         let start = m.iter().position(|&v| v == 1)?;
         let (a, _) = bfs(&m, w, h, start);
         let (b, parent) = bfs(&m, w, h, a);
         let mut path = Vec::new();
         let mut i = b;
+        let (x0, y0) = (seg.roi.x0 + crop.x0, seg.roi.y0 + crop.y0);
         loop {
-            path.push([(i % w + seg.roi.x0) as f64, (i / w + seg.roi.y0) as f64]);
+            path.push([(i % w + x0) as f64, (i / w + y0) as f64]);
             if i == a {
                 break;
             }
