@@ -116,18 +116,21 @@ impl Segmentation {
         self.roi.height()
     }
     /// The smoothed, flat-fielded difference at a sub-pixel image point.
+    ///
+    /// The model's cross-sections sample here tens of thousands of times a frame, so the
+    /// conversions go through `i32` (one instruction each way on x86-64; `usize`'s take
+    /// several) and the floor is a truncation (no call to `floor`: no SSE4.1 in the baseline
+    /// target). A region is far under 2³¹ px, and both coordinates are ≥ 0 where it matters.
     pub fn diff_at(&self, x: f64, y: f64) -> f64 {
-        let (lx, ly) = (x - self.roi.x0 as f64, y - self.roi.y0 as f64);
         let (w, h) = (self.w(), self.h());
-        if !(lx >= 0.0 && ly >= 0.0 && lx <= (w - 1) as f64 && ly <= (h - 1) as f64) {
+        let (lx, ly) = (x - self.roi.x0 as i32 as f64, y - self.roi.y0 as i32 as f64);
+        if !(lx >= 0.0 && ly >= 0.0 && lx <= (w - 1) as i32 as f64 && ly <= (h - 1) as i32 as f64) {
             return 0.0;
         }
-        // Truncation is the floor here (both are ≥ 0), without a call to `floor` (no SSE4.1
-        // in the baseline target): the model's cross-sections sample here tens of thousands of
-        // times a frame.
-        let (x0, y0) = (lx as usize, ly as usize);
+        let (xi, yi) = (lx as i32, ly as i32);
+        let (fx, fy) = ((lx - xi as f64) as f32, (ly - yi as f64) as f32);
+        let (x0, y0) = (xi as usize, yi as usize);
         let (x1, y1) = ((x0 + 1).min(w - 1), (y0 + 1).min(h - 1));
-        let (fx, fy) = ((lx - x0 as f64) as f32, (ly - y0 as f64) as f32);
         let d = &self.diff;
         let top = d[y0 * w + x0] * (1.0 - fx) + d[y0 * w + x1] * fx;
         let bottom = d[y1 * w + x0] * (1.0 - fx) + d[y1 * w + x1] * fx;

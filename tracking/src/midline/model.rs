@@ -60,11 +60,21 @@ struct Across {
 
 impl Across {
     fn at(&self, k: usize) -> f64 {
-        -self.span + k as f64 * self.step
+        // Through u32: one instruction (a usize takes several), exact for any profile's length.
+        -self.span + k as u32 as f64 * self.step
     }
 
     fn index(&self, s: f64) -> usize {
-        (((s + self.span) / self.step).round().max(0.0) as usize).min(self.values.len() - 1)
+        // The nearest sample, rounding halves up: `round()` (a call to libm without SSE4.1)
+        // done as a truncation and a step up from a half, exact for x ≥ 0.
+        let x = (s + self.span) / self.step;
+        let k = if x > 0.0 {
+            let t = x as i64;
+            t.saturating_add((x - t as f64 >= 0.5) as i64)
+        } else {
+            0
+        };
+        (k as usize).min(self.values.len() - 1)
     }
 
     /// Going `dir` (±1) from `c`: the distance from `c` to the bottom of a dip below half the
@@ -292,6 +302,19 @@ fn centre_pass(seg: &Segmentation, pts: &[[f64; 2]], reach: f64, along_offsets: 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn index_is_the_rounded_sample() {
+        let a = Across { values: vec![0.0; 41], span: 10.0, step: 0.5 };
+        let plain = |s: f64| ((((s + a.span) / a.step).round().max(0.0)) as usize).min(a.values.len() - 1);
+        for i in -500..=500 {
+            let s = i as f64 * 0.0625 + 1e-9 * (i % 3) as f64;
+            assert_eq!(a.index(s), plain(s), "at {s}");
+        }
+        for s in [f64::NAN, f64::INFINITY, f64::NEG_INFINITY, -10.25, -9.75, 9.75, 0.25 - 1e-17] {
+            assert_eq!(a.index(s), plain(s), "at {s}");
+        }
+    }
 
     /// An ellipse profile (a round body's chord) of half-width `r` centred at `c0`, plus `fill`
     /// from `c0` outwards on the positive side to `fill_to` (a fold or a touching limb).
