@@ -157,15 +157,20 @@ fn block_medians(bg: &Gray, fov: &[u8], b: usize, keep: impl Fn(usize) -> bool) 
 /// A `gw`×`gh` grid of `b`-pixel block values interpolated bilinearly between block centres
 /// over a `w`×`h` image.
 fn interpolate(grid: &[f32], gw: usize, gh: usize, b: usize, w: usize, h: usize) -> Vec<f32> {
+    use rayon::prelude::*;
     let coarse = |x: usize, y: usize| -> f32 {
         let (fx, fy) = ((x as f32 + 0.5) / b as f32 - 0.5, (y as f32 + 0.5) / b as f32 - 0.5);
-        let (x0, y0) = (fx.floor().max(0.0) as usize, fy.floor().max(0.0) as usize);
+        // Both > −1: the cast's truncation (to 0 below 0) is `floor().max(0.0)`, without
+        // libm's floorf per pixel.
+        let (x0, y0) = (fx as usize, fy as usize);
         let (x1, y1) = ((x0 + 1).min(gw - 1), (y0 + 1).min(gh - 1));
         let (tx, ty) = ((fx - x0 as f32).clamp(0.0, 1.0), (fy - y0 as f32).clamp(0.0, 1.0));
         let g = |a: usize, c: usize| grid[c * gw + a];
         (g(x0, y0) * (1.0 - tx) + g(x1, y0) * tx) * (1.0 - ty) + (g(x0, y1) * (1.0 - tx) + g(x1, y1) * tx) * ty
     };
-    (0..w * h).map(|i| coarse(i % w, i / w)).collect()
+    let mut out = vec![0f32; w * h];
+    out.par_chunks_mut(w).enumerate().for_each(|(y, row)| row.iter_mut().enumerate().for_each(|(x, o)| *o = coarse(x, y)));
+    out
 }
 
 /// Fills the unknown values of a `w`×`h` grid from the known ones around them, from the edge of

@@ -17,7 +17,7 @@ use crate::components::label;
 use crate::gray::Gray;
 use crate::polarity::{detect, PolarityEvidence};
 use crate::spatial_background::spatial_background;
-use crate::threshold::robust_sigma;
+use crate::threshold::{robust_sigma, select_nth};
 use serde::Serialize;
 
 /// What the survey measured and what was chosen, for `tracking.json` and `inspect`.
@@ -101,8 +101,12 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
         med(&mut v) as f32
     };
     let mut inside: Vec<f32> = level.data.iter().zip(fov).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
-    inside.sort_by(|a, b| a.total_cmp(b));
-    let spread = if inside.is_empty() { 0.0 } else { inside[(inside.len() - 1) * 98 / 100] - inside[(inside.len() - 1) * 2 / 100] };
+    let spread = if inside.is_empty() {
+        0.0
+    } else {
+        let n = inside.len() - 1;
+        select_nth(&mut inside, n * 98 / 100) - select_nth(&mut inside, n * 2 / 100)
+    };
     Survey {
         level,
         scale_px: first_scale,
@@ -118,9 +122,10 @@ pub fn survey(samples: &[Gray], median: &Gray, fov: &[u8], forced: Option<f32>, 
 /// field: as sure, and a third of the selection) and its strongest body-like blob above 4 σ,
 /// grown by a pixel.
 fn bodies(samples: &[Gray], level: &Gray, fov: &[u8], sign: f32) -> Vec<(f32, Option<Vec<u8>>)> {
+    use rayon::prelude::*;
     let (w, h) = (level.w, level.h);
     samples
-        .iter()
+        .par_iter()
         .map(|s| {
             let d: Vec<f32> = s.data.iter().zip(&level.data).map(|(a, b)| sign * (a - b)).collect();
             let mut inside: Vec<f32> = d.iter().zip(fov).step_by(3).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();

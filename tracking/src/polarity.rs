@@ -70,8 +70,7 @@ const DECISIVE: f64 = 1.5;
 /// field's large-scale `level` (which holds no body, moving or still) — inside `fov`; the one
 /// whose sides differ the more decides. The view's `default_sign` where both are too even.
 pub fn detect(samples: &[Gray], median: &Gray, level: &Gray, fov: &[u8], default_sign: f32) -> PolarityEvidence {
-    let a = scores(samples, median, fov);
-    let b = scores(samples, level, fov);
+    let (a, b) = rayon::join(|| scores(samples, median, fov), || scores(samples, level, fov));
     let contrast = |(l, d): (f64, f64)| (l - d).abs() / (l + d).max(1e-9);
     let (light_score, dark_score) = if contrast(a) >= contrast(b) { a } else { b };
     let (sign, detected) = if light_score > DECISIVE * dark_score {
@@ -88,8 +87,9 @@ pub fn detect(samples: &[Gray], median: &Gray, level: &Gray, fov: &[u8], default
 /// against `background`.
 fn scores(samples: &[Gray], background: &Gray, fov: &[u8]) -> (f64, f64) {
     let picked: Vec<&Gray> = samples.iter().step_by(samples.len().div_ceil(6).max(1)).collect();
+    use rayon::prelude::*;
     let (mut light, mut dark): (Vec<f64>, Vec<f64>) = picked
-        .iter()
+        .par_iter()
         .map(|s| {
             let d: Vec<f32> = box3(s, background);
             let mut inside: Vec<f32> = d.iter().zip(fov).step_by(3).filter(|(_, &f)| f == 1).map(|(v, _)| *v).collect();
