@@ -85,6 +85,8 @@ pub fn process(
     group_by: &[String],
     quiet: bool,
 ) -> anyhow::Result<(i32, Vec<SummaryRow>)> {
+    // The report's fonts load on the pool while the runs are tracked.
+    rayon::spawn(sandswim_reports::charts::png::load_fonts);
     let runs = discover_runs(inputs)?;
     std::fs::create_dir_all(out).with_context(|| format!("cannot create the output folder {}", out.display()))?;
     let progress = Progress::new(quiet);

@@ -80,6 +80,8 @@ struct RunFigures {
 fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     let run_dir = out.join(&row.run);
     let mut r = RunFigures { svgs: Vec::new(), overlays: Vec::new(), tracking: Vec::new(), notes: Vec::new(), problems: Vec::new() };
+    // The figures to draw: what each shows, its file, and its SVG (or the problem making it).
+    let mut pending: Vec<(&'static str, String, Result<String, String>)> = Vec::new();
     // Overlay frames (the first three, by name).
     if let Ok(dir) = std::fs::read_dir(run_dir.join("overlay")) {
         let mut pngs: Vec<String> =
@@ -161,30 +163,17 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
                 })
                 .collect();
             match flags_svg("flags over time", &frames) {
-                Ok(Some(svg)) => {
-                    let path = figures.join(format!("{}-flags.svg", slug(&row.run)));
-                    match write_figure(&path, &svg) {
-                        Ok(_) => r.svgs.push(("flags".into(), path)),
-                        Err(e) => r.problems.push(e.to_string()),
-                    }
-                }
+                Ok(Some(svg)) => pending.push(("flags", format!("{}-flags.svg", slug(&row.run)), Ok(svg))),
                 Ok(None) => {}
-                Err(e) => r.problems.push(e.to_string()),
+                Err(e) => pending.push(("flags", String::new(), Err(e.to_string()))),
             }
         }
     }
     let lateral = series.lateral_displacement();
     let length = row.body_length_mm.filter(|l| l.is_finite() && *l > 0.0).unwrap_or((series.k.max(2) - 1) as f64);
     let name = slug(&row.run);
-    let mut add = |what: &str, file: String, svg: Result<String, crate::ReportError>| match svg {
-        Ok(svg) => {
-            let path = figures.join(&file);
-            match write_figure(&path, &svg) {
-                Ok(_) => r.svgs.push((what.to_string(), path)),
-                Err(e) => r.problems.push(e.to_string()),
-            }
-        }
-        Err(e) => r.problems.push(format!("{what}: {e}")),
+    let mut add = |what: &'static str, file: String, svg: Result<String, crate::ReportError>| {
+        pending.push((what, file, svg.map_err(|e| format!("{what}: {e}"))))
     };
     add(
         "kymograph",
@@ -207,6 +196,23 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
             format!("{name}-amplitude.svg"),
             amplitude_envelope_svg("amplitude along the body", &lateral, k, &series.t_s, length, f, amp.unwrap_or(f64::NAN)),
         );
+    }
+    // The figures' files (each an SVG and its PNG, 20-90 ms to draw) written at once, then
+    // listed in order.
+    use rayon::prelude::*;
+    let whats: Vec<&str> = pending.iter().map(|p| p.0).collect();
+    let written: Vec<Result<PathBuf, String>> = pending
+        .into_par_iter()
+        .map(|(_, file, svg)| {
+            let path = figures.join(file);
+            write_figure(&path, &svg?).map(|_| path).map_err(|e| e.to_string())
+        })
+        .collect();
+    for (what, result) in whats.into_iter().zip(written) {
+        match result {
+            Ok(path) => r.svgs.push((what.to_string(), path)),
+            Err(e) => r.problems.push(e),
+        }
     }
     r
 }

@@ -25,6 +25,12 @@ fn fonts() -> &'static (Arc<fontdb::Database>, Option<String>) {
     })
 }
 
+/// Loads the system's fonts for the PNG copies now (tens of milliseconds, once a process), so
+/// a caller can do it on a spare thread while other work runs, not when the first figure waits.
+pub fn load_fonts() {
+    fonts();
+}
+
 /// The PNG of `svg`, or `None` where the system has no sans-serif font to draw its text in.
 pub fn svg_to_png(svg: &str) -> Result<Option<Vec<u8>>, crate::ReportError> {
     let (db, sans) = fonts();
