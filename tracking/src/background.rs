@@ -41,9 +41,7 @@ fn per_pixel(frames: &[Gray], reduce: impl Fn(&mut [f32]) -> f32 + Sync) -> Gray
 /// body must cover in 80 % of the frames to ghost, a high one the same for a dark body.
 pub fn temporal_quantile(frames: &[Gray], q: f64) -> Gray {
     let k = ((frames.len() - 1) as f64 * q).round() as usize;
-    per_pixel(frames, |col| {
-        select_nth(col, k)
-    })
+    per_pixel(frames, |col| select_nth(col, k))
 }
 
 /// Removes ghosts from a background: where a body covered a pixel in nearly every sample, the

@@ -311,8 +311,12 @@ impl Segmenter {
             picked
                 .par_iter()
                 .map(|s| {
-                    let mut d: Vec<f32> =
-                        signed_smoothed_diff(s, &background, sign, full).into_iter().zip(&fov).filter(|(_, f)| **f == 1).map(|(v, _)| v).collect();
+                    let mut d: Vec<f32> = signed_smoothed_diff(s, &background, sign, full)
+                        .into_iter()
+                        .zip(&fov)
+                        .filter(|(_, f)| **f == 1)
+                        .map(|(v, _)| v)
+                        .collect();
                     let mut copy = d.clone();
                     (robust_sigma(&mut copy), percentile(&mut d, 0.998))
                 })

@@ -76,7 +76,8 @@ mod tests {
 
     #[test]
     fn select_nth_is_total_cmp_s_order_statistic() {
-        let values: Vec<f32> = (0..301).map(|i| ((i * 7919 % 613) as f32 - 300.0) * 0.37).chain([-0.0, 0.0, f32::INFINITY, -1e-30]).collect();
+        let values: Vec<f32> =
+            (0..301).map(|i| ((i * 7919 % 613) as f32 - 300.0) * 0.37).chain([-0.0, 0.0, f32::INFINITY, -1e-30]).collect();
         let mut sorted = values.clone();
         sorted.sort_by(|a, b| a.total_cmp(b));
         for k in [0, 1, 150, 152, 303, values.len() - 1] {
