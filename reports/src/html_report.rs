@@ -217,10 +217,8 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     r
 }
 
-/// Writes `OUT/report.html` and its figures in `OUT/report/`; returns the page's path.
-pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[ReportGroup]) -> Result<PathBuf, crate::ReportError> {
-    let figures = out.join("report");
-    std::fs::create_dir_all(&figures).map_err(|e| crate::ReportError::io(&figures, e))?;
+/// The page's head, the study's table of runs, and the groups' table and figures.
+fn study_section(title: &str, rows: &[SummaryRow], groups: &[ReportGroup], figures: &Path) -> Result<String, crate::ReportError> {
     let count = |s: RunStatus| rows.iter().filter(|r| r.status == s).count();
     let mut h = String::new();
     let _ = write!(
@@ -319,11 +317,23 @@ pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[Repo
             }
         }
     }
-    // One section per run; their figures drawn in parallel (a PNG copy takes 20–90 ms).
-    let all_figures: Vec<RunFigures> = {
-        use rayon::prelude::*;
-        rows.par_iter().map(|r| run_figures(out, r, &figures)).collect()
-    };
+    Ok(h)
+}
+
+/// Writes `OUT/report.html` and its figures in `OUT/report/`; returns the page's path.
+pub fn write_report(out: &Path, title: &str, rows: &[SummaryRow], groups: &[ReportGroup]) -> Result<PathBuf, crate::ReportError> {
+    let figures = out.join("report");
+    std::fs::create_dir_all(&figures).map_err(|e| crate::ReportError::io(&figures, e))?;
+    // The study's tables and figures, and one section per run, drawn at once (a PNG copy
+    // takes 20–90 ms; the runs' figures in parallel too).
+    let (head, all_figures) = rayon::join(
+        || study_section(title, rows, groups, &figures),
+        || {
+            use rayon::prelude::*;
+            rows.par_iter().map(|r| run_figures(out, r, &figures)).collect::<Vec<RunFigures>>()
+        },
+    );
+    let mut h = head?;
     for (r, fig) in rows.iter().zip(all_figures) {
         let _ = writeln!(
             h,
