@@ -1,6 +1,7 @@
 //! `sandswim bench process`: the whole `process` command timed as a user times it. Renders N
 //! runs once (kept between calls under the system's temporary folder), then runs `sandswim
-//! process` as a child process — start to exit — on one run and on the batch of N, with the
+//! process` as a child process — start to exit — on one run (five times: the fastest and the
+//! median) and on the batch of N, with the
 //! default method and outputs, and splits the lone run's time by stage from its `timing.json`
 //! (every run of the batch must have one too). The last line is `frames_per_s=<the batch's
 //! frames over its wall time>`.
@@ -38,16 +39,32 @@ pub fn process(runs: usize, frames: usize, size: u32, format: FrameFormat, quiet
         );
     }
     let out = tempfile::tempdir().context("cannot make a temporary output folder")?;
-    let one = timed_process(&[dirs[0].clone()], &out.path().join("one"))?;
+    // The lone run five times (a shared machine's speed wanders): the fastest, and the median.
+    let mut ones: Vec<(f64, PathBuf)> = (0..LONE_RUNS)
+        .map(|i| {
+            let dir = out.path().join(format!("one-{i}"));
+            timed_process(&[dirs[0].clone()], &dir).map(|s| (s, dir))
+        })
+        .collect::<anyhow::Result<_>>()?;
+    ones.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (one, one_dir) = ones[0].clone();
+    let one_median = ones[LONE_RUNS / 2].0;
     let all = timed_process(std::slice::from_ref(&batch), &out.path().join("batch"))?;
     let total_frames = (runs * frames) as f64;
-    // The split is the lone run's: in a batch each run's stage timers also count the other runs'
-    // work their threads take on while they wait (rayon's work stealing), so they do not add up.
-    let times = stage_times(&out.path().join("one"), &dirs[..1])?;
+    // The split is the fastest lone run's: in a batch each run's stage timers also count the
+    // other runs' work their threads take on while they wait (rayon's work stealing), so they
+    // do not add up.
+    let times = stage_times(&one_dir, &dirs[..1])?;
     stage_times(&out.path().join("batch"), &dirs)?;
     let threads = rayon::current_num_threads();
     println!("sandswim process, default method and outputs, {threads} thread{}:", if threads == 1 { "" } else { "s" });
-    println!("  one run:  {:.2} s wall = {:.0} frames/s", one, frames as f64 / one);
+    println!(
+        "  one run:  {:.2} s wall = {:.0} frames/s (fastest of {LONE_RUNS}; median {:.2} s = {:.0} frames/s)",
+        one,
+        frames as f64 / one,
+        one_median,
+        frames as f64 / one_median
+    );
     println!("  {runs} runs: {:.2} s wall = {:.0} frames/s", all, total_frames / all);
     println!("  where the lone run's time went (s; the command's start, summary and report are the rest of its wall time):");
     let sum: f64 = times.iter().map(|t| t.1).sum();
@@ -57,6 +74,9 @@ pub fn process(runs: usize, frames: usize, size: u32, format: FrameFormat, quiet
     println!("frames_per_s={:.0}", total_frames / all);
     Ok(())
 }
+
+/// How many times the lone run is timed.
+const LONE_RUNS: usize = 5;
 
 /// The scene of run `k`: the kinematic sandfish for one second (two cycles at 2 Hz, `frames`
 /// frames), a `size`-px dorsal x-ray field 256 mm wide, its own seed.

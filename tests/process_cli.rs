@@ -243,7 +243,7 @@ fn a_station_holder_gets_its_speed_from_the_flow() {
     assert!((eta - 60.0 / vw).abs() < 0.02, "η {eta} against {}", 60.0 / vw);
 }
 
-/// `bench process` renders its runs, times `process` on one and on the batch as child processes,
+/// `bench process` renders its runs, times `process` on one (five times) and on the batch as child processes,
 /// splits the time by stage from every run's timing.json, and prints frames_per_s= last.
 #[test]
 fn bench_process_times_the_whole_command() {
@@ -258,6 +258,7 @@ fn bench_process_times_the_whole_command() {
     let last = text.lines().last().unwrap_or("");
     let rate: f64 = last.strip_prefix("frames_per_s=").unwrap_or_else(|| panic!("last line: {last}")).parse().unwrap();
     assert!(rate > 0.0, "{text}");
+    assert!(text.contains("(fastest of 5; median "), "the lone run is timed five times:\n{text}");
     for stage in ["first pass", "tracking setup", "segmentation and mid-lines", "Parquet copies", "fit (fit.json)"] {
         assert!(text.contains(stage), "{stage} missing:\n{text}");
     }
