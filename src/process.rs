@@ -12,6 +12,7 @@ use sandswim_ingest::run_discovery::FoundRun;
 use sandswim_ingest::run_folder::{readable_verdict, RunFrames};
 use sandswim_ingest::{discover_runs, Calibration, Frame, FrameFault, RunFolder};
 use sandswim_reports::{read_row_json, write_row_json, write_summary_csv, RunStatus, SummaryRow};
+use sandswim_tracking::background::thin_samples;
 use sandswim_tracking::track::{background_samples, BACKGROUND_SAMPLES};
 use sandswim_tracking::{track_run, TrackOptions};
 use serde::Serialize;
@@ -368,12 +369,7 @@ fn in_order_pass(frames: &mut RunFrames, tick: &dyn Fn()) -> FirstPass {
         }
         tick();
     }
-    if samples.len() > 2 * BACKGROUND_SAMPLES {
-        samples = sandswim_tracking::background::sample_indices(samples.len(), BACKGROUND_SAMPLES)
-            .into_iter()
-            .map(|i| samples[i].clone())
-            .collect();
-    }
+    let samples = thin_samples(samples, BACKGROUND_SAMPLES);
     FirstPass { first, last, shape, samples, sampled: false }
 }
 
@@ -387,10 +383,7 @@ fn sampled_pass(files: &FrameFiles) -> Option<FirstPass> {
         return None;
     }
     let stride = (files.len() / BACKGROUND_SAMPLES).max(1);
-    let mut picked: Vec<usize> = window.iter().step_by(stride).copied().collect();
-    if picked.len() > 2 * BACKGROUND_SAMPLES {
-        picked = sandswim_tracking::background::sample_indices(picked.len(), BACKGROUND_SAMPLES).into_iter().map(|i| picked[i]).collect();
-    }
+    let picked = thin_samples(window.iter().step_by(stride).copied().collect(), BACKGROUND_SAMPLES);
     let decoded: Vec<Frame> = picked.par_iter().filter_map(|&i| files.read(i).ok()).collect();
     let size = decoded.first().map(|f| (f.width, f.height))?;
     let samples: Vec<Frame> = decoded.into_iter().filter(|f| (f.width, f.height) == size).collect();

@@ -200,15 +200,14 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     // The figures' files (each an SVG and its PNG, 20-90 ms to draw) written at once, then
     // listed in order.
     use rayon::prelude::*;
-    let whats: Vec<&str> = pending.iter().map(|p| p.0).collect();
-    let written: Vec<Result<PathBuf, String>> = pending
+    let written: Vec<(&str, Result<PathBuf, String>)> = pending
         .into_par_iter()
-        .map(|(_, file, svg)| {
+        .map(|(what, file, svg)| {
             let path = figures.join(file);
-            write_figure(&path, &svg?).map(|_| path).map_err(|e| e.to_string())
+            (what, svg.and_then(|svg| write_figure(&path, &svg).map(|_| path).map_err(|e| e.to_string())))
         })
         .collect();
-    for (what, result) in whats.into_iter().zip(written) {
+    for (what, result) in written {
         match result {
             Ok(path) => r.svgs.push((what.to_string(), path)),
             Err(e) => r.problems.push(e),

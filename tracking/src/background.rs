@@ -230,6 +230,15 @@ pub fn sample_indices(n: usize, k: usize) -> Vec<usize> {
     (0..k).map(|i| (i * (n - 1)) / (k - 1)).collect()
 }
 
+/// Frames taken every (length hint / `k`)-th, thinned to `k` spread evenly where over twice as
+/// many came (a run whose length was not known ahead).
+pub fn thin_samples<T: Clone>(taken: Vec<T>, k: usize) -> Vec<T> {
+    if taken.len() <= 2 * k {
+        return taken;
+    }
+    sample_indices(taken.len(), k).into_iter().map(|i| taken[i].clone()).collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -83,6 +83,11 @@ fn vertical_pass(m: &[u8], w: usize, h: usize, r: usize, outside: u8, dilate: bo
     out
 }
 
+/// The part of mask `m` (`w` wide) inside `r`, row by row.
+pub fn crop(m: &[u8], w: usize, r: crate::gray::Rect) -> Vec<u8> {
+    (r.y0..r.y1).flat_map(|y| m[y * w + r.x0..y * w + r.x1].iter().copied()).collect()
+}
+
 /// The smallest rectangle holding every set pixel of `m` (`w` wide), or `None` for an empty mask.
 pub fn bounding_box(m: &[u8], w: usize, h: usize) -> Option<crate::gray::Rect> {
     let rows = |y: &usize| m[y * w..(y + 1) * w].contains(&1);

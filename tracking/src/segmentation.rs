@@ -540,8 +540,7 @@ fn grown_body(s: &Segmentation) -> Vec<u8> {
     };
     let r = b.grow(10, w, h);
     let (cw, ch) = (r.width(), r.height());
-    let crop: Vec<u8> = (r.y0..r.y1).flat_map(|y| s.mask[y * w + r.x0..y * w + r.x1].iter().copied()).collect();
-    let whole = fill_holes(&close_r(&crop, cw, ch, 3), cw, ch);
+    let whole = fill_holes(&close_r(&crate::morphology::crop(&s.mask, w, r), cw, ch, 3), cw, ch);
     let grown = crate::morphology::dilate_r(&whole, cw, ch, 4);
     let mut out = vec![0u8; w * h];
     for (y, row) in grown.chunks_exact(cw).enumerate() {

@@ -25,13 +25,8 @@ pub const BACKGROUND_SAMPLES: usize = 31;
 pub fn background_samples(folder: &RunFolder, calibration: Option<&Calibration>) -> Result<Vec<Frame>, TrackError> {
     let n = folder.open_source()?.len_hint().unwrap_or(0);
     let stride = (n / BACKGROUND_SAMPLES).max(1);
-    let mut out: Vec<Frame> = folder.frames(calibration)?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
-    // Unknown length: thin to the wanted count.
-    if out.len() > 2 * BACKGROUND_SAMPLES {
-        let keep = crate::background::sample_indices(out.len(), BACKGROUND_SAMPLES);
-        out = keep.into_iter().map(|i| out[i].clone()).collect();
-    }
-    Ok(out)
+    let taken: Vec<Frame> = folder.frames(calibration)?.enumerate().filter(|(i, _)| i % stride == 0).map(|(_, f)| f).collect();
+    Ok(crate::background::thin_samples(taken, BACKGROUND_SAMPLES))
 }
 
 /// The run's segmenter from its sampled frames, with the background `run.toml` asks for (the

@@ -81,8 +81,7 @@ impl MidlineExtractor for Skeleton {
         // region, whose other pixels are unset: a sampled frame is segmented over all of it).
         let crop = crate::morphology::bounding_box(&seg.mask, seg.w(), seg.h())?.grow(1, seg.w(), seg.h());
         let (w, h) = (crop.width(), crop.height());
-        let mut m: Vec<u8> =
-            (crop.y0..crop.y1).flat_map(|y| seg.mask[y * seg.w() + crop.x0..y * seg.w() + crop.x1].iter().copied()).collect();
+        let mut m = crate::morphology::crop(&seg.mask, seg.w(), crop);
         thin(&mut m, w, h);
         let start = m.iter().position(|&v| v == 1)?;
         let (a, _) = bfs(&m, w, h, start);
