@@ -280,7 +280,13 @@ fn tip_along(
     // The body has ended where its cross mass falls to 3 % of the peak inside, or into the
     // noise: twice the σ of a sum of 2·reach + 1 samples (a faint tail's own mass is small, and
     // on a noisy field 3 % of it is well inside the noise; the ridge would wander on through it).
-    let floor = (0.03 * inside_peak).max(2.0 * seg.noise_sigma as f64 * (2.0 * reach + 1.0).sqrt());
+    let noise_floor = 2.0 * seg.noise_sigma as f64 * (2.0 * reach + 1.0).sqrt();
+    let floor = (0.03 * inside_peak).max(noise_floor);
+    // Where that noise sets the floor, a thin part can carry less mass than the full-width
+    // sum's noise while it stands clear of the noise across its own width (a larva's faint tail
+    // in a burst, blurred by its own speed: the line stopped a third of the way along it). There
+    // the ridge goes on while the ±2 px sum at its centre is over 3 σ of a 5-sample sum.
+    let thin_floor = (noise_floor > 0.03 * inside_peak).then(|| 3.0 * seg.noise_sigma as f64 * 5f64.sqrt());
     // Nor does it run on far past its segmented mask: two half-widths and the blur's 2 px at
     // most (a tapered tip lies a little beyond the mask's edge; a ridge followed further is the
     // field's texture).
@@ -312,7 +318,8 @@ fn tip_along(
         if m < 0.3 * inside_peak {
             low = low.min(m);
         }
-        if m < floor {
+        let thin_part = thin_floor.is_some_and(|f| cross_mass(seg, pos, nrm, 2.0) > f);
+        if m < floor && !thin_part {
             below += STEP;
             if below >= 2.0 {
                 break;
@@ -583,12 +590,11 @@ mod tests {
         }
     }
 
-    /// A trunk with a faint thin tail behind it (a larva's): 40 px of tail at a fifth of the
-    /// trunk's contrast, ±1.5 px wide, ending at x = 120, on noise of σ 2 per pixel. From a
-    /// path that stops 10 px short of it, the tip is found within 3 px of the tail's end over
-    /// eight seeds of the noise (read off the fall of the mass instead, up to 36 px off).
-    #[test]
-    fn a_faint_tail_ends_where_its_plateau_steps_down() {
+    /// The worst error of the tip found at the end of a faint thin tail (a larva's) over eight
+    /// seeds of noise of σ 2 per pixel: a trunk ±`trunk_half` px wide from x = 20 to 80, then
+    /// 40 px of tail at `tail_level`, ±1.5 px wide, ending at x = 120; the path stops 10 px
+    /// short of the tail's end.
+    fn faint_tail_tip_error(tail_level: f64, trunk_half: f64, half_width: f64) -> f64 {
         let (w, h) = (160usize, 100usize);
         let mut worst: f64 = 0.0;
         for seed in 0..8u64 {
@@ -610,24 +616,44 @@ mod tests {
             for y in 0..h {
                 for x in 0..w {
                     let (fx, fy) = (x as f64, y as f64);
-                    let trunk = if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / 4.0).powi(2)).max(0.0) * 50.0 } else { 0.0 };
-                    let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { 10.0 } else { 0.0 };
+                    let trunk =
+                        if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / (trunk_half + 1.0)).powi(2)).max(0.0) * 50.0 } else { 0.0 };
+                    let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { tail_level } else { 0.0 };
                     diff[y * w + x] = (trunk.max(tail) + noise()) as f32;
                 }
             }
             let mask = (0..w * h)
                 .map(|i| {
                     let (x, y) = ((i % w) as f64, (i / w) as f64);
-                    (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= 3.0) || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0))
-                        as u8
+                    (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= trunk_half)
+                        || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0)) as u8
                 })
                 .collect();
             let seg = Segmentation { roi: Rect::full(w, h), diff, mask, body: None, flags: Flags::default(), noise_sigma: 2.0 };
             let inward: Vec<[f64; 2]> = (0..=45).map(|i| [110.0 - 2.0 * i as f64, 50.0]).collect();
-            let ridge = find_tip_path(&seg, &inward, 3.0);
+            let ridge = find_tip_path(&seg, &inward, half_width);
             let tip = *ridge.last().unwrap();
             worst = worst.max((tip[0] - 120.0).abs());
         }
+        worst
+    }
+
+    /// A tail at a fifth of the trunk's contrast: the tip is found within 3 px of the tail's
+    /// end (read off the fall of the mass instead, up to 36 px off).
+    #[test]
+    fn a_faint_tail_ends_where_its_plateau_steps_down() {
+        let worst = faint_tail_tip_error(10.0, 3.0, 3.0);
+        assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
+    }
+
+    /// A fainter tail (a larva's in a burst, blurred by its own speed), at 2.75 noise σ: its
+    /// mass across the search's ±6 px is close to twice that sum's noise σ, so a search on that
+    /// sum alone met two samples under it in a row within a few px and cut the tail off at the
+    /// trunk (40 px off); the ±2 px sum at its centre stands clear of its own noise, and the tip
+    /// is found within 3 px of the end.
+    #[test]
+    fn a_tail_under_the_wide_sums_noise_is_followed_by_its_centre() {
+        let worst = faint_tail_tip_error(5.5, 3.0, 3.0);
         assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 }
