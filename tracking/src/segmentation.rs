@@ -87,6 +87,10 @@ pub struct Segmentation {
     /// The noise σ of `diff` (grey levels; the run's): where a sum across the body stops
     /// standing out of it.
     pub noise_sigma: f32,
+    /// The run's body has faint parts (a larva's tail: the mask's level was lowered for them,
+    /// `Segmenter::low_threshold`): a tip search follows a thin part past where the mass across
+    /// the body's width has fallen into its noise.
+    pub faint_parts: bool,
 }
 
 impl Segmentation {
@@ -409,7 +413,15 @@ impl Segmenter {
         let comps: Vec<Component> = comps.into_iter().filter(|c| c.area as f64 >= min_area).collect();
         if comps.is_empty() {
             flags.insert(Flags::NO_BODY);
-            return Segmentation { roi, diff, mask: vec![0; rw * rh], body: None, flags, noise_sigma: self.noise_sigma };
+            return Segmentation {
+                roi,
+                diff,
+                mask: vec![0; rw * rh],
+                body: None,
+                flags,
+                noise_sigma: self.noise_sigma,
+                faint_parts: self.has_faint_parts(),
+            };
         }
         // Shapes, where there is a choice: the body is the strong elongated blob, not the
         // largest (a dark corner, the tank's edge, debris).
@@ -516,7 +528,12 @@ impl Segmenter {
         body.x1 += roi.x0;
         body.y0 += roi.y0;
         body.y1 += roi.y0;
-        Segmentation { roi, diff, mask, body: Some(body), flags, noise_sigma: self.noise_sigma }
+        Segmentation { roi, diff, mask, body: Some(body), flags, noise_sigma: self.noise_sigma, faint_parts: self.has_faint_parts() }
+    }
+
+    /// Whether the mask's level was lowered for faint parts of the body ([`Self::with_faint_parts`]).
+    pub fn has_faint_parts(&self) -> bool {
+        self.low_threshold < self.threshold
     }
 
     /// The mask grown by one pixel (for drawing).
@@ -814,6 +831,7 @@ mod tests {
                 body: None,
                 flags: Flags::default(),
                 noise_sigma: 1.0,
+                faint_parts: false,
             };
             assert_eq!(grown_body(&s), whole(&mask), "ring at ({cx}, {cy})");
         }
