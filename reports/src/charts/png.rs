@@ -20,9 +20,34 @@ fn fonts() -> &'static (Arc<fontdb::Database>, Option<String>) {
             .map(|f| f.to_string());
         if let Some(f) = &sans {
             db.set_sans_serif_family(f.clone());
+            hold_in_memory(&mut db, f);
         }
         (Arc::new(db), sans)
     })
+}
+
+/// Reads the files of `family`'s faces into memory, once. fontdb (built without memory maps)
+/// otherwise reads a face's whole file at every use, and text layout uses it per span and per
+/// glyph: a run's report read DejaVu Sans (0.7 MB) 4644 times, half a second of system time.
+/// The other families stay on disk, for the rare glyph the chosen one lacks.
+fn hold_in_memory(db: &mut fontdb::Database, family: &str) {
+    let files: Vec<PathBuf> = db
+        .faces()
+        .filter(|f| f.families.iter().any(|(n, _)| n == family))
+        .filter_map(|f| match &f.source {
+            fontdb::Source::File(path) => Some(path.clone()),
+            _ => None,
+        })
+        .collect::<std::collections::BTreeSet<_>>()
+        .into_iter()
+        .collect();
+    for path in files {
+        let Ok(data) = std::fs::read(&path) else { continue };
+        let on_disk: Vec<fontdb::ID> =
+            db.faces().filter(|f| matches!(&f.source, fontdb::Source::File(p) if *p == path)).map(|f| f.id).collect();
+        on_disk.into_iter().for_each(|id| db.remove_face(id));
+        db.load_font_data(data);
+    }
 }
 
 /// Loads the system's fonts for the PNG copies now (tens of milliseconds, once a process), so
@@ -89,5 +114,16 @@ mod tests {
             }
             None => assert!(png_missing().is_some()),
         }
+    }
+
+    /// The family charts are drawn in is held in memory (read once): a face left on disk is
+    /// read whole at every use.
+    #[test]
+    fn the_chart_family_is_held_in_memory() {
+        let (db, sans) = fonts();
+        let Some(sans) = sans else { return assert!(png_missing().is_some()) };
+        let in_memory = |f: &fontdb::FaceInfo| matches!(f.source, fontdb::Source::Binary(_));
+        let ours: Vec<&fontdb::FaceInfo> = db.faces().filter(|f| f.families.iter().any(|(n, _)| n == sans)).collect();
+        assert!(!ours.is_empty() && ours.iter().all(|f| in_memory(f)), "{sans}'s faces are all in memory");
     }
 }
