@@ -132,13 +132,16 @@ pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
     let dir = parquet.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
     let tmp = tempfile::Builder::new().prefix(".partial-").tempfile_in(dir).map_err(|e| ReportError::io(dir, e))?;
     let polars_err = |e: PolarsError| ReportError::Write { path: parquet.to_path_buf(), message: e.to_string() };
-    let mut writer: Option<polars::io::parquet::write::BatchedWriter<std::fs::File>> = None;
+    // Buffered: the Parquet writer writes its page headers and footer a few bytes at a time (a
+    // run's mid-lines took 7000 write calls unbuffered).
+    let mut writer: Option<polars::io::parquet::write::BatchedWriter<std::io::BufWriter<std::fs::File>>> = None;
     let mut rows = 0usize;
     let flush = |buffers: &mut Vec<Buffer>, writer: &mut Option<_>| -> Result<(), ReportError> {
         let columns: Vec<Column> = buffers.iter_mut().zip(&header).map(|(b, h)| b.take(h)).collect();
         let df = DataFrame::new_infer_height(columns).map_err(polars_err)?;
         if writer.is_none() {
             let file = tmp.reopen().map_err(|e| ReportError::io(parquet, e))?;
+            let file = std::io::BufWriter::with_capacity(1 << 16, file);
             *writer = Some(ParquetWriter::new(file).with_compression(ParquetCompression::Snappy).batched(df.schema()).map_err(polars_err)?);
         }
         writer.as_mut().expect("opened above").write_batch(&df).map_err(polars_err)
@@ -161,7 +164,15 @@ pub fn csv_to_parquet(csv: &Path, parquet: &Path) -> Result<(), ReportError> {
     if !rows.is_multiple_of(ROWS_PER_GROUP) || writer.is_none() {
         flush(&mut buffers, &mut writer)?;
     }
-    writer.expect("at least one batch written").finish().map_err(polars_err)?;
+    let writer = writer.expect("at least one batch written");
+    let size = writer.finish().map_err(polars_err)?;
+    // Dropping the writer flushes its buffer, without a word where that fails: the file's
+    // length says whether it all got there.
+    drop(writer);
+    let written = tmp.as_file().metadata().map_err(|e| ReportError::io(parquet, e))?.len();
+    if written != size {
+        return Err(ReportError::Write { path: parquet.to_path_buf(), message: format!("{written} of its {size} bytes written") });
+    }
     Ok(publish(tmp, parquet)?)
 }
 
