@@ -531,7 +531,7 @@ impl Segmenter {
         Segmentation { roi, diff, mask, body: Some(body), flags, noise_sigma: self.noise_sigma, faint_parts: self.has_faint_parts() }
     }
 
-    /// Whether the mask's level was lowered for faint parts of the body ([`Self::with_faint_parts`]).
+    /// Whether the setup lowered the mask's level for faint parts of the body (`low_threshold`).
     pub fn has_faint_parts(&self) -> bool {
         self.low_threshold < self.threshold
     }
