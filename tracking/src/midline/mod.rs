@@ -596,10 +596,10 @@ mod tests {
     }
 
     /// The worst error of the tip found at the end of a faint thin tail (a larva's) over eight
-    /// seeds of noise of σ 2 per pixel: a trunk ±`trunk_half` px wide from x = 20 to 80, then
-    /// 40 px of tail at `tail_level`, ±1.5 px wide, ending at x = 120; the path stops 10 px
-    /// short of the tail's end.
-    fn faint_tail_tip_error(tail_level: f64, trunk_half: f64, half_width: f64) -> f64 {
+    /// seeds of noise of σ 2 per pixel: a trunk ±3 px wide from x = 20 to 80, then 40 px of
+    /// tail at `tail_level`, ±1.5 px wide, ending at x = 120; the path stops 10 px short of the
+    /// tail's end.
+    fn faint_tail_tip_error(tail_level: f64) -> f64 {
         let (w, h) = (160usize, 100usize);
         let mut worst: f64 = 0.0;
         for seed in 0..8u64 {
@@ -621,8 +621,7 @@ mod tests {
             for y in 0..h {
                 for x in 0..w {
                     let (fx, fy) = (x as f64, y as f64);
-                    let trunk =
-                        if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / (trunk_half + 1.0)).powi(2)).max(0.0) * 50.0 } else { 0.0 };
+                    let trunk = if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / 4.0).powi(2)).max(0.0) * 50.0 } else { 0.0 };
                     let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { tail_level } else { 0.0 };
                     diff[y * w + x] = (trunk.max(tail) + noise()) as f32;
                 }
@@ -630,8 +629,8 @@ mod tests {
             let mask = (0..w * h)
                 .map(|i| {
                     let (x, y) = ((i % w) as f64, (i / w) as f64);
-                    (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= trunk_half)
-                        || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0)) as u8
+                    (((20.0..80.0).contains(&x) && (y - 50.0).abs() <= 3.0) || ((80.0..110.0).contains(&x) && (y - 50.0).abs() <= 1.0))
+                        as u8
                 })
                 .collect();
             let seg = Segmentation {
@@ -644,7 +643,7 @@ mod tests {
                 faint_parts: true,
             };
             let inward: Vec<[f64; 2]> = (0..=45).map(|i| [110.0 - 2.0 * i as f64, 50.0]).collect();
-            let ridge = find_tip_path(&seg, &inward, half_width);
+            let ridge = find_tip_path(&seg, &inward, 3.0);
             let tip = *ridge.last().unwrap();
             worst = worst.max((tip[0] - 120.0).abs());
         }
@@ -655,7 +654,7 @@ mod tests {
     /// end (read off the fall of the mass instead, up to 36 px off).
     #[test]
     fn a_faint_tail_ends_where_its_plateau_steps_down() {
-        let worst = faint_tail_tip_error(10.0, 3.0, 3.0);
+        let worst = faint_tail_tip_error(10.0);
         assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 
@@ -666,7 +665,7 @@ mod tests {
     /// is found within 3 px of the end.
     #[test]
     fn a_tail_under_the_wide_sums_noise_is_followed_by_its_centre() {
-        let worst = faint_tail_tip_error(6.0, 3.0, 3.0);
+        let worst = faint_tail_tip_error(6.0);
         assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 }
