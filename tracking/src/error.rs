@@ -16,6 +16,9 @@ pub enum TrackError {
     /// OpenCV failed at a stage (encoding an overlay, writing the overlay video).
     #[error("OpenCV, {stage}: {message}")]
     OpenCv { stage: &'static str, message: String },
+    /// An overlay frame could not be encoded as PNG.
+    #[error("encoding an overlay frame as PNG: {0}")]
+    Png(String),
     /// No segmentation could be set up from the run's sampled frames (no frames, no body that
     /// stands out, a background image of the wrong size): what was found.
     #[error("{0}")]

@@ -65,10 +65,8 @@ pub fn inspect(
             image: None,
         };
         let drawn = draw_overlay_with_mask(g, &t, Some(&s));
-        let mut buf = opencv::core::Vector::<u8>::new();
-        opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new())
-            .map_err(TrackError::opencv("encoding an overlay frame"))?;
-        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), buf.as_slice())?;
+        let buf = crate::overlay::encode_png(&drawn)?;
+        sandswim_core::atomic_file::write_bytes_atomic(&out.join(format!("frame_{:06}.png", f.index)), &buf)?;
         report.push_str(&format!(
             "{:>7} {:>9.4} {:>8} {:>10} {:>9}  {}\n",
             f.index,

@@ -96,10 +96,8 @@ impl Sink {
             let img = t.image.as_ref().expect("an overlay frame keeps its image");
             let drawn = draw_overlay(img, &t);
             let path = self.overlay_dir.join(format!("frame_{:06}.png", t.index));
-            let mut buf = opencv::core::Vector::<u8>::new();
-            opencv::imgcodecs::imencode(".png", &drawn, &mut buf, &opencv::core::Vector::new())
-                .map_err(TrackError::opencv("encoding an overlay frame"))?;
-            sandswim_core::atomic_file::write_bytes_atomic(&path, buf.as_slice())?;
+            let buf = crate::overlay::encode_png(&drawn)?;
+            sandswim_core::atomic_file::write_bytes_atomic(&path, &buf)?;
             self.written.push(path);
         }
         Ok(())

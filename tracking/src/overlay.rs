@@ -1,9 +1,30 @@
 //! The overlay images: a frame in colour with its mid-line, stations, head and flags drawn,
 //! and where asked the segmentation's outline.
 
+use crate::error::TrackError;
 use crate::gray::Gray;
 use crate::segmentation::Segmenter;
 use crate::tracked::Tracked;
+
+/// An overlay (8-bit BGR, as drawn) as PNG bytes, compressed by `png`'s fast mode (fdeflate):
+/// OpenCV's encoder, at its fastest zlib level, took 70 M instructions a 512² frame — several
+/// times what tracking the frame takes — for files 9 % smaller.
+pub fn encode_png(drawn: &opencv::core::Mat) -> Result<Vec<u8>, TrackError> {
+    use opencv::prelude::*;
+    let (w, h) = (drawn.cols() as u32, drawn.rows() as u32);
+    let bgr = drawn.data_bytes().map_err(TrackError::opencv("reading an overlay frame"))?;
+    let rgb: Vec<u8> = bgr.chunks_exact(3).flat_map(|p| [p[2], p[1], p[0]]).collect();
+    let png_err = |e: png::EncodingError| TrackError::Png(e.to_string());
+    let mut out = Vec::with_capacity(rgb.len() / 2);
+    let mut encoder = png::Encoder::new(&mut out, w, h);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fast);
+    let mut writer = encoder.write_header().map_err(png_err)?;
+    writer.write_image_data(&rgb).map_err(png_err)?;
+    writer.finish().map_err(png_err)?;
+    Ok(out)
+}
 
 /// The frame in colour with the mid-line (green), every 5th station, the head (red) and flags.
 pub fn draw_overlay(img: &Gray, t: &Tracked) -> opencv::core::Mat {
@@ -75,4 +96,27 @@ pub(crate) fn draw_overlay_marked(
         false,
     );
     bgr
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An overlay's PNG decodes to the drawn pixels, its blue, green and red where they were.
+    #[test]
+    fn an_overlay_png_holds_the_drawn_pixels() {
+        use opencv::core::{Mat, Vec3b};
+        use opencv::prelude::*;
+        let (w, h) = (7usize, 5usize);
+        let px: Vec<Vec3b> = (0..w * h).map(|i| Vec3b::from([i as u8, (3 * i) as u8, 255 - i as u8])).collect();
+        let mat = Mat::new_rows_cols_with_data(h as i32, w as i32, &px).unwrap().try_clone().unwrap();
+        let png = encode_png(&mat).unwrap();
+        let mut reader = png::Decoder::new(std::io::Cursor::new(png)).read_info().unwrap();
+        let mut rgb = vec![0u8; reader.output_buffer_size().unwrap()];
+        let info = reader.next_frame(&mut rgb).unwrap();
+        assert_eq!((info.width as usize, info.height as usize, info.color_type), (w, h, png::ColorType::Rgb));
+        for (i, p) in px.iter().enumerate() {
+            assert_eq!(&rgb[3 * i..3 * i + 3], &[p[2], p[1], p[0]], "pixel {i}");
+        }
+    }
 }
