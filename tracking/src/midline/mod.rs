@@ -322,8 +322,8 @@ fn tip_along(
         if m < 0.3 * inside_peak {
             low = low.min(m);
         }
-        let thin_part = thin_floor.is_some_and(|f| cross_mass(seg, pos, nrm, 2.0) > f);
-        if m < floor && !thin_part {
+        // The centre's sum only where the body-wide one has fallen under its floor.
+        if m < floor && !thin_floor.is_some_and(|f| cross_mass(seg, pos, nrm, 2.0) > f) {
             below += STEP;
             if below >= 2.0 {
                 break;
