@@ -449,6 +449,11 @@ fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f
     let sxx: f64 = prof[..j].iter().map(|p| (p.0 - ms).powi(2)).sum();
     let fall = -(sxy / sxx.max(1e-9)) * length;
     let faint = length >= 4.0 * half && fall < 0.5 * level && level - field > 3.0 * sigma;
+    // A faint tail crossing the field's texture fades and comes back (a larva's, blurred in a
+    // burst: 43 → 7 → 23 → 0 over 8 px): the step fitted to the whole profile takes the fade.
+    // The part goes on to the last run of three samples 4 σ above the field beyond them.
+    let beyond = |k: usize| (c1[n] - c1[k + 1]) / (n - k - 1) as f64;
+    let j = (j + 2..n - 5).rev().find(|&k| prof[k - 2..=k].iter().all(|p| p.1 > beyond(k).max(field) + 4.0 * sigma)).map_or(j, |k| k + 1);
     faint.then(|| 0.5 * (prof[j - 1].0 + prof[j].0))
 }
 
@@ -598,8 +603,9 @@ mod tests {
     /// The worst error of the tip found at the end of a faint thin tail (a larva's) over eight
     /// seeds of noise of σ 2 per pixel: a trunk ±3 px wide from x = 20 to 80, then 40 px of
     /// tail at `tail_level`, ±1.5 px wide, ending at x = 120; the path stops 10 px short of the
-    /// tail's end.
-    fn faint_tail_tip_error(tail_level: f64) -> f64 {
+    /// tail's end. With `dip`, the tail fades to a fifth of its level over x = 110–113 and goes
+    /// on at 0.7 of it (a blurred tail crossing the field's texture).
+    fn faint_tail_tip_error(tail_level: f64, dip: bool) -> f64 {
         let (w, h) = (160usize, 100usize);
         let mut worst: f64 = 0.0;
         for seed in 0..8u64 {
@@ -622,7 +628,12 @@ mod tests {
                 for x in 0..w {
                     let (fx, fy) = (x as f64, y as f64);
                     let trunk = if (20.0..80.0).contains(&fx) { (1.0 - ((fy - 50.0) / 4.0).powi(2)).max(0.0) * 50.0 } else { 0.0 };
-                    let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { tail_level } else { 0.0 };
+                    let fade = match fx {
+                        _ if !dip || fx < 110.0 => 1.0,
+                        _ if fx < 113.0 => 0.2,
+                        _ => 0.7,
+                    };
+                    let tail = if (80.0..120.0).contains(&fx) && (fy - 50.0).abs() <= 1.5 { tail_level * fade } else { 0.0 };
                     diff[y * w + x] = (trunk.max(tail) + noise()) as f32;
                 }
             }
@@ -654,7 +665,7 @@ mod tests {
     /// end (read off the fall of the mass instead, up to 36 px off).
     #[test]
     fn a_faint_tail_ends_where_its_plateau_steps_down() {
-        let worst = faint_tail_tip_error(10.0);
+        let worst = faint_tail_tip_error(10.0, false);
         assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 
@@ -665,7 +676,16 @@ mod tests {
     /// is found within 3 px of the end.
     #[test]
     fn a_tail_under_the_wide_sums_noise_is_followed_by_its_centre() {
-        let worst = faint_tail_tip_error(6.0);
+        let worst = faint_tail_tip_error(6.0, false);
+        assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
+    }
+
+    /// A faint tail that fades and comes back before its end: a step fitted to the whole
+    /// profile ends it at the fade (10 px short); it ends at the last run of samples standing
+    /// clear of the field.
+    #[test]
+    fn a_faint_tail_goes_on_past_a_fade() {
+        let worst = faint_tail_tip_error(14.0, true);
         assert!(worst < 3.0, "the tail's end is off by up to {worst:.1} px");
     }
 }
