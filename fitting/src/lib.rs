@@ -3,11 +3,12 @@
 //!
 //! Modules: [`midline_series`] (a run's mid-lines as read from `midlines.csv`), [`sinusoid`]
 //! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
-//! (forward speed and straightness), [`bouts`] (stretches of undulation between rests), [`c_bend`] (C-starts, flagged and left out),
+//! (forward speed and straightness), [`bouts`] (stretches of undulation between rests), [`beat`] (whether the beat is steady), [`c_bend`] (C-starts, flagged and left out),
 //! [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
 //! [`marker_fit`] (marker-only runs).
 
 pub mod ar1_sandwich;
+pub mod beat;
 pub mod bouts;
 pub mod c_bend;
 pub mod centroid_path;

@@ -233,7 +233,8 @@ pub fn fit_run_in_medium(series: &MidlineSeries, rules: &Acceptance, medium_spee
     let windows = if cw.span / cw.period > 2.5 { window_fits(&framed, &yaw_of, cw.period, first, heading) } else { Vec::new() };
     let cycles = est.frequency_hz.value * cw.tracked_s;
     let converged = joint.stop != crate::traveling_wave::LmStop::IterationCap;
-    let rejected = rejection(rules, cycles, &bouts, bends.spans.len(), travel.turn, converged, joint.r2);
+    let beat = beat_in_bout(&framed, est.frequency_hz.value, &mut notes);
+    let rejected = rejection(rules, cycles, &bouts, bends.spans.len(), travel.turn, beat, converged, joint.r2);
     let mut pa: Vec<f64> = framed.iter().map(|f| f.wave.amplitude).collect();
     let mut pl: Vec<f64> = framed.iter().map(|f| f.wave.wavelength()).collect();
     let mut pr: Vec<f64> = framed.iter().map(|f| f.wave.r2).collect();
@@ -691,10 +692,38 @@ impl Estimates {
     }
 }
 
+/// The crossings over the fitted bout at [`crate::beat::STATION`] of the body (its lateral
+/// offset in the travel axes), noted as half-beats; why the beat is not steady at the fit's
+/// `f_hz`, when it is not.
+fn beat_in_bout(framed: &[Framed], f_hz: f64, notes: &mut Vec<String>) -> Option<String> {
+    let t: Vec<f64> = framed.iter().map(|f| f.t).collect();
+    let y: Vec<f64> = framed
+        .iter()
+        .map(|f| f.body.get(((f.body.len().saturating_sub(1)) as f64 * crate::beat::STATION).round() as usize).map_or(f64::NAN, |p| p[1]))
+        .collect();
+    let crossings = crate::beat::crossings(&t, &y);
+    if crossings.len() >= 2 {
+        let ms: Vec<String> = crossings.windows(2).map(|w| format!("{:.1}", (w[1] - w[0]) * 1e3)).collect();
+        notes.push(format!("half-beats at {:.0} % of the body: {} ms", crate::beat::STATION * 100.0, ms.join(", ")));
+    }
+    crate::beat::unsteady(&crossings, f_hz)
+}
+
 /// The first acceptance rule the run fails (thesis ch. II), if any: too few steady cycles (in
-/// bouts or not), a path that turns too far, a joint fit that did not converge (an unsteady
-/// beat: the larval escape's burst, half-beats of 7 to 22 ms), a joint fit's R² too low.
-fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, turn: f64, converged: bool, r2: f64) -> Option<String> {
+/// bouts or not), a path that turns too far, a joint fit that did not converge, a joint fit's
+/// R² too low, a beat that is not steady (the larval escape's burst: one beat of 11 and 11 ms
+/// fitted at 34 Hz).
+#[allow(clippy::too_many_arguments)]
+fn rejection(
+    rules: &Acceptance,
+    cycles: f64,
+    bouts: &Bouts,
+    c_bends: usize,
+    turn: f64,
+    unsteady: Option<String>,
+    converged: bool,
+    r2: f64,
+) -> Option<String> {
     let c_bend_said =
         if c_bends == 0 { String::new() } else { format!("; {c_bends} C-bend{} left out", if c_bends == 1 { "" } else { "s" }) };
     if cycles < rules.min_cycles && bouts.in_bouts {
@@ -716,7 +745,7 @@ fn rejection(rules: &Acceptance, cycles: f64, bouts: &Bouts, c_bends: usize, tur
     } else if r2 <= rules.min_r2 {
         Some(format!("traveling-wave fit R² = {r2:.3}, not above {}", rules.min_r2))
     } else {
-        None
+        unsteady
     }
 }
 
