@@ -710,9 +710,9 @@ fn beat_in_bout(framed: &[Framed], f_hz: f64, notes: &mut Vec<String>) -> Option
 }
 
 /// The first acceptance rule the run fails (thesis ch. II), if any: too few steady cycles (in
-/// bouts or not), a path that turns too far, a joint fit that did not converge, a joint fit's
-/// R² too low, a beat that is not steady (the larval escape's burst: one beat of 11 and 11 ms
-/// fitted at 34 Hz).
+/// bouts or not), a path that turns too far, a joint fit's R² too low, a beat that is not
+/// steady (the larval escape's burst: one beat of 11 and 12 ms fitted at 33 Hz), a joint fit
+/// that did not converge.
 #[allow(clippy::too_many_arguments)]
 fn rejection(
     rules: &Acceptance,
@@ -736,16 +736,18 @@ fn rejection(
         Some(format!("{cycles:.2} tracked cycles, fewer than the {} required", rules.min_cycles))
     } else if turn > rules.max_turn_deg {
         Some(format!("path not straight: it turns {turn:.0}° over the fitted cycles (max_turn_deg = {})", rules.max_turn_deg))
+    } else if r2 <= rules.min_r2 {
+        Some(format!("traveling-wave fit R² = {r2:.3}, not above {}", rules.min_r2))
+    } else if unsteady.is_some() {
+        unsteady
     } else if !converged {
         Some(format!(
             "the joint traveling-wave fit did not converge (it stopped on its cap of {} iterations): no steady wave fits the \
              fitted cycles",
             crate::traveling_wave::LM_MAX_ITERATIONS
         ))
-    } else if r2 <= rules.min_r2 {
-        Some(format!("traveling-wave fit R² = {r2:.3}, not above {}", rules.min_r2))
     } else {
-        unsteady
+        None
     }
 }
 

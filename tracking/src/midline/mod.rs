@@ -453,7 +453,10 @@ fn faint_part_end(seg: &Segmentation, samples: &[Sample], half: f64) -> Option<f
     // burst: 43 → 7 → 23 → 0 over 8 px): the step fitted to the whole profile takes the fade.
     // The part goes on to the last run of three samples 4 σ above the field beyond them.
     let beyond = |k: usize| (c1[n] - c1[k + 1]) / (n - k - 1) as f64;
-    let j = (j + 2..n - 5).rev().find(|&k| prof[k - 2..=k].iter().all(|p| p.1 > beyond(k).max(field) + 4.0 * sigma)).map_or(j, |k| k + 1);
+    let j = (j + 2..n - 5)
+        .rev()
+        .find(|&k| prof[k - 2..=k].iter().all(|p| p.1 > (beyond(k) + 4.0 * sigma).max(0.3 * level)))
+        .map_or(j, |k| k + 1);
     faint.then(|| 0.5 * (prof[j - 1].0 + prof[j].0))
 }
 
