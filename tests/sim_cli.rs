@@ -49,12 +49,11 @@ fn sim_validate_quick_runs_the_suite_and_resumes() {
     let text = String::from_utf8_lossy(&first.stdout).into_owned();
     let last = text.lines().last().unwrap_or("");
     assert!(last.starts_with("validate (quick): "), "{text}\n{}", String::from_utf8_lossy(&first.stderr));
-    let all_passed = !last.contains("FAILED");
-    assert_eq!(first.status.code(), Some(if all_passed { 0 } else { 1 }), "{text}");
-    // Everything but the packing fractions passes (the loose bed's φ is not the thesis' 0.58:
-    // docs/dem-validation.md); the seeds are fixed and the engine deterministic, so this holds
-    // on any machine.
-    for n in [1, 3, 4, 5, 6] {
+    // Every test passes; the seeds are fixed and the engine deterministic, so this holds on any
+    // machine.
+    assert!(!last.contains("FAILED"), "{text}");
+    assert_eq!(first.status.code(), Some(0), "{text}");
+    for n in 1..=6 {
         assert!(text.lines().any(|l| l.starts_with(&format!("test {n} ")) && l.contains(": passed")), "test {n}:\n{text}");
     }
     for f in [

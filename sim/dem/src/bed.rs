@@ -90,6 +90,8 @@ pub struct Bed {
     pub engine: Engine,
     pub surface_z: f64,
     pub phi: f64,
+    /// The standard error of `phi` ([`packing_fraction_se`]).
+    pub phi_se: f64,
     /// Steps the preparation took.
     pub steps: usize,
 }
@@ -152,13 +154,10 @@ pub fn prepare(spec: &BedSpec, progress: &mut dyn FnMut(f64)) -> Result<Bed, cra
     e.set_air_drag(0.0);
     settle(&mut e, progress)?;
     let surface_z = surface(e.particles(), spec.floor, d);
-    let phi = packing_fraction(
-        e.particles(),
-        [3.0 * d, 3.0 * d, 3.0 * d],
-        [spec.floor[0] - 3.0 * d, spec.floor[1] - 3.0 * d, surface_z - 3.0 * d],
-    );
+    let (lo, hi) = ([3.0 * d, 3.0 * d, 3.0 * d], [spec.floor[0] - 3.0 * d, spec.floor[1] - 3.0 * d, surface_z - 3.0 * d]);
+    let (phi, phi_se) = (packing_fraction(e.particles(), lo, hi), packing_fraction_se(e.particles(), lo, hi));
     let steps = e.steps();
-    Ok(Bed { engine: e, surface_z, phi, steps })
+    Ok(Bed { engine: e, surface_z, phi, phi_se, steps })
 }
 
 /// Steps until the grains' mean speed is below [`REST_SPEED`] (checked every 100 steps after at
@@ -214,6 +213,24 @@ pub fn packing_fraction(p: &Particles, lo: [f64; 3], hi: [f64; 3]) -> f64 {
     inside / vol
 }
 
+/// The standard error of [`packing_fraction`] over the box `[lo, hi]`, from the box itself: the
+/// spread of φ over eight columns of it (4 × 2 across the floor, each the box's full height: a
+/// bed is denser at depth, and a split by height would count that as noise), over √8. A bed of
+/// a few thousand grains holds a few hundred in the box.
+pub fn packing_fraction_se(p: &Particles, lo: [f64; 3], hi: [f64; 3]) -> f64 {
+    let (nx, ny) = if hi[0] - lo[0] >= hi[1] - lo[1] { (4, 2) } else { (2, 4) };
+    let at = |k: usize, i: usize, n: usize| lo[k] + (hi[k] - lo[k]) * i as f64 / n as f64;
+    let columns: Vec<f64> = (0..nx * ny)
+        .map(|c| {
+            let (i, j) = (c % nx, c / nx);
+            packing_fraction(p, [at(0, i, nx), at(1, j, ny), lo[2]], [at(0, i + 1, nx), at(1, j + 1, ny), hi[2]])
+        })
+        .collect();
+    let n = columns.len() as f64;
+    let mean = columns.iter().sum::<f64>() / n;
+    (columns.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0) / n).sqrt()
+}
+
 /// Mean speed of the grains (m/s), for reports.
 pub fn mean_speed(p: &Particles) -> f64 {
     p.vel.iter().map(|v| dot(*v, *v).sqrt()).sum::<f64>() / p.len().max(1) as f64
@@ -253,5 +270,26 @@ mod tests {
         p.push([1.5, 0.5, 0.5], 0.1, 1.0);
         let phi = packing_fraction(&p, [0.0; 3], [1.0, 1.0, 1.0]);
         assert!((phi - 4.0 / 3.0 * std::f64::consts::PI * 1e-3).abs() < 1e-12);
+    }
+
+    /// A regular lattice fills every column alike (no error); grains all in one column give the
+    /// spread of one full column among seven empty ones.
+    #[test]
+    fn the_packing_fraction_s_error_is_its_columns_spread() {
+        let mut lattice = Particles::default();
+        for i in 0..64 {
+            lattice.push([(i % 8) as f64 + 0.5, (i / 8 % 4) as f64 + 0.5, (i / 32) as f64 + 0.5], 0.4, 1.0);
+        }
+        assert!(packing_fraction_se(&lattice, [0.0; 3], [8.0, 4.0, 2.0]) < 1e-12);
+        let mut corner = Particles::default();
+        for i in 0..8 {
+            corner.push([(i % 2) as f64 + 0.5, (i / 2 % 2) as f64 + 0.5, (i / 4) as f64 + 0.5], 0.4, 1.0);
+        }
+        // φ = v in the full column (8 grains of volume v in its 8 units), 0 in the others: the
+        // columns' sample variance is v²/8, and the error of their mean v/8.
+        let v = 4.0 / 3.0 * std::f64::consts::PI * 0.4f64.powi(3);
+        let expected = v / 8.0;
+        let se = packing_fraction_se(&corner, [0.0; 3], [8.0, 4.0, 2.0]);
+        assert!((se - expected).abs() < 1e-12, "{se} against {expected}");
     }
 }

@@ -19,6 +19,10 @@ pub struct BedInfo {
     /// Box floor (x, y), m.
     pub floor: [f64; 2],
     pub phi: f64,
+    /// The standard error of `phi` (from eight columns of its box; `None` in a bed kept before it was
+    /// measured, which is prepared again).
+    #[serde(default)]
+    pub phi_se: Option<f64>,
     pub surface_z: f64,
     pub steps: usize,
     pub wall_s: f64,
@@ -49,7 +53,7 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
     let (ck, info_path) = (dir.join(format!("{name}.ck")), dir.join(format!("{name}.json")));
     if let Ok(text) = std::fs::read_to_string(&info_path) {
         if let Ok(info) = serde_json::from_str::<BedInfo>(&text) {
-            if info.spec == describe(spec) && ck.exists() {
+            if info.spec == describe(spec) && ck.exists() && info.phi_se.is_some() {
                 tracing::debug!(bed = name, particles = info.particles, "prepared bed read from {}", ck.display());
                 return Ok(info);
             }
@@ -72,6 +76,7 @@ fn prepared(dir: &Path, name: &str, spec: &BedSpec, progress: &mut Progress) -> 
         particles: b.engine.particles().len(),
         floor: spec.floor,
         phi: b.phi,
+        phi_se: Some(b.phi_se),
         surface_z: b.surface_z,
         steps: b.steps,
         wall_s: started.elapsed().as_secs_f64(),
