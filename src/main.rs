@@ -253,9 +253,22 @@ enum SimCommand {
         /// The grains' tangential law.
         #[arg(long, value_enum, default_value_t = FrictionArg::Spring)]
         friction: FrictionArg,
+        /// The angles ψ (degrees, rising from 0 to 90) at which the element is dragged
+        /// (default 0, 22.5, 45, 67.5, 90; quick 0, 45, 90).
+        #[arg(long, value_delimiter = ',')]
+        angles: Option<Vec<f64>>,
         /// Output folder (rft-MEDIUM.toml, .csv, .svg; beds/ kept for reruns).
         #[arg(long)]
         out: std::path::PathBuf,
+    },
+    /// Fits the smooth force law to a law's DEM table (what `calibrate-rft` does after its
+    /// drags) and writes the law with its `[fit]`: parameters and residuals.
+    FitRft {
+        /// The law (TOML, from `sandswim sim calibrate-rft`).
+        law: std::path::PathBuf,
+        /// Where to write the fitted law (default: over LAW).
+        #[arg(long)]
+        out: Option<std::path::PathBuf>,
     },
     /// The DEM validation suite (binary collision, packing, rod drag, wedge drag, sphere impact,
     /// time-step convergence): tables, figures and validation.md in DIR; exits 1 on a failure.
@@ -447,8 +460,12 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             bench::tracking(frames, markdown.as_deref(), svg.as_deref())?;
             Ok(0)
         }
-        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, friction, out } } => {
-            sim_calibrate::calibrate_rft(medium.name(), quick, mu_pp, mu_pb, friction.law(), &out, cli.quiet)?;
+        Command::Sim { what: SimCommand::CalibrateRft { medium, quick, mu_pp, mu_pb, friction, angles, out } } => {
+            sim_calibrate::calibrate_rft(medium.name(), quick, mu_pp, mu_pb, friction.law(), angles, &out, cli.quiet)?;
+            Ok(0)
+        }
+        Command::Sim { what: SimCommand::FitRft { law, out } } => {
+            sim_calibrate::fit_rft(&law, out.as_deref().unwrap_or(&law))?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {

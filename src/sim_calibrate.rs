@@ -1,6 +1,7 @@
 //! `sandswim sim calibrate-rft --medium M [--quick] [--mu-pp X] [--mu-pb Y] --out DIR`: the RFT
 //! force law of a medium from DEM drags of a body element (`sandswim_experiments::rft_calibration`):
-//! `DIR/rft-M.toml` (the law, for scenes), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law
+//! `DIR/rft-M.toml` (the law, for scenes: its table and the smooth law fitted to it, with the
+//! fit's parameters and residuals), `DIR/rft-M.csv` (the drags), `DIR/rft-M.svg` (the law
 //! against ψ); with frictions other than the medium's, `rft-M-muppX-mupbY.*`. The bed and each
 //! drag are kept in DIR (`beds/`, `trials/`), so a killed run resumes.
 
@@ -8,6 +9,7 @@ use sandswim_core::atomic_file::write_bytes_atomic;
 use sandswim_dem::contact::Tangential;
 use sandswim_experiments::rft_calibration::{calibrate, friction_tag, setup};
 use sandswim_experiments::validation::Options;
+use sandswim_sim::rft::force_law::{ForceLaw, LawFit};
 use std::path::Path;
 
 #[allow(clippy::too_many_arguments)]
@@ -17,10 +19,20 @@ pub fn calibrate_rft(
     mu_pp: Option<f64>,
     mu_pb: Option<f64>,
     friction: Tangential,
+    angles: Option<Vec<f64>>,
     out: &Path,
     quiet: bool,
 ) -> anyhow::Result<()> {
     let mut s = setup(medium_name, quick).map_err(anyhow::Error::msg)?;
+    let angles_arg =
+        angles.as_ref().map(|a| format!(" --angles {}", a.iter().map(|v| v.to_string()).collect::<Vec<_>>().join(","))).unwrap_or_default();
+    if let Some(a) = angles {
+        anyhow::ensure!(
+            a.len() >= 2 && a[0] == 0.0 && a[a.len() - 1] == 90.0 && a.windows(2).all(|w| w[1] > w[0]),
+            "--angles {a:?}: angles rising from 0 to 90 (degrees) are expected"
+        );
+        s.angles_deg = a;
+    }
     for (what, mu) in [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)] {
         if let Some(mu) = mu {
             anyhow::ensure!(mu.is_finite() && (0.0..=2.0).contains(&mu), "{what} {mu}: a friction coefficient between 0 and 2 is expected");
@@ -44,7 +56,7 @@ pub fn calibrate_rft(
     bar.enable_steady_tick(std::time::Duration::from_millis(200));
     let frictions: String = [("--mu-pp", mu_pp), ("--mu-pb", mu_pb)].iter().filter_map(|(w, m)| m.map(|m| format!(" {w} {m}"))).collect();
     let command = format!(
-        "sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{}",
+        "sandswim sim calibrate-rft --medium {medium_name}{}{frictions}{angles_arg}{}",
         if quick { " --quick" } else { "" },
         if friction == Tangential::default() { String::new() } else { format!(" --friction {}", friction.name()) }
     );
@@ -66,10 +78,16 @@ pub fn calibrate_rft(
     }
     let csv = table.into_inner()?;
     write_bytes_atomic(&out.join(format!("rft-{medium}.csv")), &csv)?;
-    let series = vec![
-        ("across (perp)".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()),
-        ("along (par)".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),
+    let mut series = vec![
+        ("across (perp), DEM".to_string(), c.rows.iter().map(|r| (r[0], r[4])).collect()),
+        ("along (par), DEM".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),
     ];
+    if c.law.fit.is_some() {
+        let curve =
+            |k: usize| (0..=45).map(|i| 2.0 * i as f64).map(|d| (d, [c.law.at(d.to_radians()).0, c.law.at(d.to_radians()).1][k])).collect();
+        series.push(("across, fitted".to_string(), curve(0)));
+        series.push(("along, fitted".to_string(), curve(1)));
+    }
     let title = format!(
         "RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s",
         1e3 * s.element[0],
@@ -83,6 +101,9 @@ pub fn calibrate_rft(
     for r in &c.rows {
         println!("ψ = {:>5.1}°: perp {:>8.2} N/m, par {:>8.2} N/m (sides; the end faces {:.3} N)", r[0], r[4], r[5], r[3]);
     }
+    if let Some(f) = &c.law.fit {
+        println!("{}", describe_fit(f));
+    }
     println!(
         "calibrated {medium} ({} grains, {} steps, {:.0} s): {}",
         c.particles,
@@ -90,5 +111,32 @@ pub fn calibrate_rft(
         c.wall_s,
         out.join(format!("rft-{medium}.toml")).display()
     );
+    Ok(())
+}
+
+/// The fit's parameters and residuals in a line.
+fn describe_fit(f: &LawFit) -> String {
+    format!(
+        "fitted: perp = {:.3} sin β₀ with tan β₀ = {:.3} sin ψ (rms {:.3} N/m); par = {:.3} cos ψ + {:.3} (1 − sin ψ) (rms {:.3} N/m); worst point {:.1} % of the largest force",
+        f.c_s_n_per_m,
+        f.gamma,
+        f.perp_rms_n_per_m,
+        f.c_f_n_per_m,
+        f.c_l_n_per_m,
+        f.par_rms_n_per_m,
+        100.0 * f.worst_relative
+    )
+}
+
+/// `sandswim sim fit-rft LAW [--out FILE]`: the smooth law fitted to LAW's table, written with
+/// the law (atomically) to `out`.
+pub fn fit_rft(law: &Path, out: &Path) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(law).map_err(|e| anyhow::anyhow!("{}: cannot read the force law: {e}", law.display()))?;
+    let fitted = ForceLaw::from_toml(&text, &law.display().to_string())?.fitted()?;
+    write_bytes_atomic(out, toml::to_string(&fitted)?.as_bytes())?;
+    if let Some(f) = &fitted.fit {
+        println!("{}", describe_fit(f));
+    }
+    println!("wrote {}", out.display());
     Ok(())
 }

@@ -110,6 +110,25 @@ fn calibrate_rft_quick_writes_a_force_law() {
     assert!(law.perp_n_per_m[n - 1] > 0.0 && law.par_n_per_m[0] > 0.0, "{law:?}");
     assert!(law.perp_n_per_m[n - 1] > law.par_n_per_m[0], "broadside resists more than end-on: {law:?}");
     assert!(dir.path().join("rft-glass-3mm.svg").is_file() && dir.path().join("rft-glass-3mm.csv").is_file());
+    // The smooth law is fitted to the drags and written with its residuals, which the line
+    // before the last reports.
+    let fit = law.fit.expect("calibrate-rft fits the law");
+    assert!(fit.c_s_n_per_m > 0.0 && fit.gamma > 0.0 && fit.worst_relative.is_finite(), "{fit:?}");
+    assert!(text.lines().any(|l| l.starts_with("fitted: perp = ")), "{text}");
+    // `sim fit-rft` fits a law without one: the same fit from the same table.
+    let bare = sandswim_sim::rft::force_law::ForceLaw { fit: None, ..law.clone() };
+    let bare_path = dir.path().join("bare.toml");
+    std::fs::write(&bare_path, toml::to_string(&bare).unwrap()).unwrap();
+    Command::cargo_bin("sandswim").unwrap().args(["--quiet", "sim", "fit-rft"]).arg(&bare_path).assert().success();
+    let refitted = sandswim_sim::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(&bare_path).unwrap(), "bare.toml").unwrap();
+    assert_eq!(refitted.fit, Some(fit));
+    let err = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["sim", "calibrate-rft", "--medium", "glass-3mm", "--quick", "--angles", "0,45,80", "--out"])
+        .arg(dir.path())
+        .assert()
+        .failure();
+    assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("--angles [0.0, 45.0, 80.0]: angles rising from 0 to 90"));
     let err =
         Command::cargo_bin("sandswim").unwrap().args(["sim", "calibrate-rft", "--medium", "mud", "--out"]).arg(dir.path()).assert().code(2);
     let text = String::from_utf8_lossy(&err.get_output().stderr).into_owned();

@@ -864,6 +864,7 @@ mm_per_px = 0.5
             perp_n_per_m: vec![0.0, 30.0],
             par_n_per_m: vec![10.0, 0.0],
             head_drag_n: None,
+            fit: None,
         };
         std::fs::write(dir.path().join("law.toml"), toml::to_string(&law).unwrap()).unwrap();
         let rft = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"rft\"").replace("wave_efficiency = 0.5\n", "")

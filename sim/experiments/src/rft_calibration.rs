@@ -13,7 +13,8 @@
 //!   poured bed.
 //!
 //! By symmetry an element moving along itself feels no force across, and one moving across
-//! itself none along: the table's perp(0°) and par(90°) are set to zero.
+//! itself none along: the table's perp(0°) and par(90°) are set to zero. The law's smooth form
+//! is then fitted to the table (`sandswim_sim::rft::law_fit`), and the swimmer reads the fit.
 
 use crate::validation::rod_drag::{drag, rod_rotation};
 use crate::validation::Options;
@@ -179,7 +180,9 @@ pub fn calibrate(opts: &Options, setup: &Setup, command: &str, progress: &mut Pr
         perp_n_per_m: perp,
         par_n_per_m: par,
         head_drag_n: head_drag,
+        fit: None,
     };
     law.validate("calibration")?;
+    let law = law.fitted()?;
     Ok(Calibration { law, rows, particles, steps, wall_s: wall })
 }

@@ -3,8 +3,10 @@
 //! and its velocity but not on its speed (granular drag is rate independent over 1–30 cm/s, test
 //! 3 of the DEM validation) — a component against the velocity's part across the element,
 //! `perp(ψ)`, and one against its part along it, `par(ψ)`. The two are tables over ψ ∈ [0°, 90°],
-//! read with linear interpolation; they come from drag tests in the DEM (`calibrate-rft`) for a
-//! medium, an element's width and a depth, and are stored as TOML:
+//! the DEM's drags (`calibrate-rft`) for a medium, an element's width and a depth. A law with a
+//! `[fit]` (written by `calibrate-rft`) is read from its smooth fitted form ([`LawFit`]), whose
+//! parameters and residuals it carries; one without it, from its table by linear interpolation.
+//! Stored as TOML:
 //!
 //! ```toml
 //! medium = "glass-3mm"
@@ -14,8 +16,14 @@
 //! psi_deg = [0, 15, 30, 45, 60, 75, 90]
 //! perp_n_per_m = [...]
 //! par_n_per_m = [...]
+//!
+//! [fit]
+//! c_s_n_per_m = 24.9
+//! gamma = 3.1
+//! ...
 //! ```
 
+pub use super::law_fit::LawFit;
 use serde::{Deserialize, Serialize};
 
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -33,6 +41,9 @@ pub struct ForceLaw {
     /// option adds it at the snout).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub head_drag_n: Option<f64>,
+    /// The smooth law fitted to the table: when present, what the law gives.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fit: Option<LawFit>,
 }
 
 impl ForceLaw {
@@ -54,6 +65,15 @@ impl ForceLaw {
         if self.perp_n_per_m[0] != 0.0 || self.par_n_per_m[n - 1] != 0.0 {
             return Err(law_error(source, "perp_n_per_m must start at 0 (ψ = 0°) and par_n_per_m end at 0 (ψ = 90°)"));
         }
+        if let Some(f) = &self.fit {
+            let p = [f.c_s_n_per_m, f.gamma, f.c_f_n_per_m, f.c_l_n_per_m];
+            if p.iter().any(|v| !v.is_finite() || *v < 0.0) || f.gamma == 0.0 {
+                return Err(law_error(
+                    source,
+                    "[fit]: c_s_n_per_m, c_f_n_per_m and c_l_n_per_m must be finite and not negative, gamma positive",
+                ));
+            }
+        }
         Ok(())
     }
 
@@ -63,8 +83,23 @@ impl ForceLaw {
         Ok(law)
     }
 
+    /// The law with its smooth form fitted to its table ([`LawFit::fit`]).
+    pub fn fitted(mut self) -> Result<ForceLaw, crate::SimError> {
+        let fit = LawFit::fit(&self.psi_deg, &self.perp_n_per_m, &self.par_n_per_m).map_err(|e| law_error(&self.source, &e))?;
+        self.fit = Some(fit);
+        Ok(self)
+    }
+
     /// (perp, par) per unit length (N/m) at ψ (radians, folded into [0, π/2]).
     pub fn at(&self, psi: f64) -> (f64, f64) {
+        if let Some(f) = &self.fit {
+            return f.at(psi.abs().min(std::f64::consts::FRAC_PI_2));
+        }
+        self.table_at(psi)
+    }
+
+    /// (perp, par) from the table alone, by linear interpolation, as [`ForceLaw::at`] without a fit.
+    pub fn table_at(&self, psi: f64) -> (f64, f64) {
         let deg = psi.abs().to_degrees().min(90.0);
         let k = self.psi_deg.partition_point(|&p| p <= deg).clamp(1, self.psi_deg.len() - 1);
         let (a, b) = (self.psi_deg[k - 1], self.psi_deg[k]);
@@ -90,6 +125,7 @@ impl ForceLaw {
             par: self.par_n_per_m.clone(),
             per_cell,
             cell_segment,
+            fit: self.fit,
         }
     }
 
@@ -97,22 +133,34 @@ impl ForceLaw {
     /// only its direction matters), softened below the speed `v_soft` (same unit) so a body's
     /// force balance is smooth enough to solve: the force scales by |v| / (|v| + v_soft).
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
-        element_force(|psi| self.at(psi), t, v, v_soft)
+        element_force(
+            |across, along, speed| match &self.fit {
+                Some(f) => {
+                    let [perp, par, ..] = f.at_sin_cos(across / speed, along / speed);
+                    (perp, par)
+                }
+                None => self.table_at(angle_of(across, along)),
+            },
+            t,
+            v,
+            v_soft,
+        )
     }
 }
 
 /// The force per unit length on an element of unit tangent `t` moving at `v`, softened below
-/// `v_soft`, with the table read by `at(ψ)`: `par` against the motion along the element, `perp`
-/// against the motion across it (towards its normal n = (−t_y, t_x)).
+/// `v_soft`, with the law read by `at(|across|, |along|, speed)` (the velocity's components,
+/// whose angle is ψ): `par` against the motion along the element, `perp` against the motion
+/// across it (towards its normal n = (−t_y, t_x)).
 #[inline]
-fn element_force(at: impl Fn(f64) -> (f64, f64), t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
+fn element_force(at: impl Fn(f64, f64, f64) -> (f64, f64), t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
     let speed = (v[0] * v[0] + v[1] * v[1]).sqrt();
     if speed == 0.0 {
         return [0.0, 0.0];
     }
     let along = v[0] * t[0] + v[1] * t[1];
     let across = v[1] * t[0] - v[0] * t[1];
-    let (perp, par) = at(angle_of(across.abs(), along.abs()));
+    let (perp, par) = at(across.abs(), along.abs(), speed);
     let soft = speed / (speed + v_soft);
     let (fa, fc) = (-par * along.signum() * soft, if across == 0.0 { 0.0 } else { -perp * across.signum() * soft });
     [fa * t[0] - fc * t[1], fa * t[1] + fc * t[0]]
@@ -129,6 +177,8 @@ pub struct Lookup {
     par_slope: Vec<f64>,
     per_cell: f64,
     cell_segment: Vec<u16>,
+    /// The law's smooth form, read instead of the table when present.
+    fit: Option<LawFit>,
 }
 
 impl Lookup {
@@ -136,6 +186,9 @@ impl Lookup {
     #[inline]
     pub fn at(&self, psi: f64) -> (f64, f64) {
         let psi = psi.clamp(0.0, std::f64::consts::FRAC_PI_2);
+        if let Some(f) = &self.fit {
+            return f.at(psi);
+        }
         let mut k = self.cell_segment[((psi * self.per_cell) as usize).min(self.cell_segment.len() - 1)] as usize;
         // A breakpoint inside the cell: the next segment.
         if k + 2 < self.psi.len() && psi > self.psi[k + 1] {
@@ -148,7 +201,26 @@ impl Lookup {
     /// As [`ForceLaw::force`].
     #[inline]
     pub fn force(&self, t: [f64; 2], v: [f64; 2], v_soft: f64) -> [f64; 2] {
-        element_force(|psi| self.at(psi), t, v, v_soft)
+        element_force(
+            |across, along, speed| {
+                let [perp, par, ..] = self.with_slope(across, along, speed);
+                (perp, par)
+            },
+            t,
+            v,
+            v_soft,
+        )
+    }
+
+    /// (perp, par, dperp/dψ, dpar/dψ) at the angle of a velocity with components `across`,
+    /// `along` (both ≥ 0) and magnitude `speed`: the fit's, from ψ's sine and cosine, or the
+    /// table's.
+    #[inline]
+    fn with_slope(&self, across: f64, along: f64, speed: f64) -> [f64; 4] {
+        match &self.fit {
+            Some(f) => f.at_sin_cos(across / speed, along / speed),
+            None => self.at_with_slope(angle_of(across, along)),
+        }
     }
 
     /// (perp, par, dperp/dψ, dpar/dψ) at ψ ∈ [0, π/2]: the table's value and its segment's slope.
@@ -179,7 +251,7 @@ impl Lookup {
         let n = [-t[1], t[0]];
         let (a, c) = (v[0] * t[0] + v[1] * t[1], v[0] * n[0] + v[1] * n[1]);
         let (aa, ca) = (a.abs(), c.abs());
-        let [perp, par, dperp, dpar] = self.at_with_slope(angle_of(ca, aa));
+        let [perp, par, dperp, dpar] = self.with_slope(ca, aa, s);
         let inv = 1.0 / (s + v_soft);
         let soft = s * inv;
         let dsoft = v_soft * inv * inv / s;
@@ -252,6 +324,7 @@ mod tests {
             perp_n_per_m: vec![0.0, 40.0, 60.0],
             par_n_per_m: vec![20.0, 15.0, 0.0],
             head_drag_n: None,
+            fit: None,
         }
     }
 
@@ -328,6 +401,45 @@ mod tests {
                 }
             }
         }
+    }
+
+    /// A law with its fit is read from the fit — by [`ForceLaw::at`], the lookup and the force
+    /// balance's derivative alike — and keeps it through TOML.
+    #[test]
+    fn a_fitted_law_is_read_from_its_smooth_form() {
+        let l = law().fitted().unwrap();
+        let f = l.fit.unwrap();
+        let fast = l.lookup();
+        for k in 0..=90 {
+            let psi = (k as f64).to_radians();
+            let (a, b, c) = (l.at(psi), fast.at(psi), f.at(psi));
+            assert!((a.0 - c.0).abs() < 1e-12 && (a.1 - c.1).abs() < 1e-12 && (b.0 - c.0).abs() < 1e-12 && (b.1 - c.1).abs() < 1e-12);
+        }
+        // Off the nodes it is the fit, not the table's straight line.
+        let (fit_22, table_22) = (l.at(22.5f64.to_radians()), l.table_at(22.5f64.to_radians()));
+        assert!((fit_22.0 - table_22.0).abs() > 1.0, "{fit_22:?} {table_22:?}");
+        let t = [0.6, 0.8];
+        for v in [[0.3, -0.1], [-2.0, 0.7], [0.05, 0.9], [1.0, -1.3]] {
+            let (force, j) = fast.force_and_jacobian(t, v, 0.01);
+            let plain = l.force(t, v, 0.01);
+            assert!((force[0] - plain[0]).abs() < 1e-9 && (force[1] - plain[1]).abs() < 1e-9, "{force:?} {plain:?}");
+            for k in 0..2 {
+                let h = 1e-6;
+                let (mut up, mut down) = (v, v);
+                up[k] += h;
+                down[k] -= h;
+                let (fu, fd) = (fast.force(t, up, 0.01), fast.force(t, down, 0.01));
+                for m in 0..2 {
+                    let slope = (fu[m] - fd[m]) / (2.0 * h);
+                    assert!((j[m][k] - slope).abs() < 1e-4 * (1.0 + slope.abs()), "v {v:?}: ∂f{m}/∂v{k} {} vs {slope}", j[m][k]);
+                }
+            }
+        }
+        let text = toml::to_string(&l).unwrap();
+        assert!(text.contains("[fit]"), "{text}");
+        assert_eq!(ForceLaw::from_toml(&text, "x.toml").unwrap(), l);
+        let bad = text.replace(&format!("gamma = {}", f.gamma), "gamma = -1.0");
+        assert!(ForceLaw::from_toml(&bad, "x.toml").err().unwrap().to_string().contains("[fit]"));
     }
 
     #[test]

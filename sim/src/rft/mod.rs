@@ -5,4 +5,5 @@
 
 pub mod cycle_path;
 pub mod force_law;
+pub mod law_fit;
 pub mod swimmer;

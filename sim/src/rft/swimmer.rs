@@ -521,6 +521,7 @@ mod tests {
             perp_n_per_m: perp,
             par_n_per_m: par,
             head_drag_n: None,
+            fit: None,
         }
     }
 
