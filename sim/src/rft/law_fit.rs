@@ -8,10 +8,9 @@
 //! - along it: par(ψ) = C_F cos ψ + C_L (1 − sin ψ) — zero moving across itself.
 //!
 //! `par` is linear in (C_F, C_L): least squares, each kept ≥ 0. `perp` is linear in C_S for a
-//! given γ: the best C_S in closed form, γ by Brent's method (argmin's `BrentOpt`) over ln γ.
+//! given γ: the best C_S in closed form, γ by Brent's method (argmin's `BrentOpt`, through the fitter's `refine`) over ln γ.
 
-use argmin::core::{CostFunction, Error, Executor, State};
-use argmin::solver::brent::BrentOpt;
+use sandswim_fitting::refine;
 use serde::{Deserialize, Serialize};
 
 /// The fitted law's parameters and how far the table's points lie from it.
@@ -80,12 +79,7 @@ impl LawFit {
         let at = |k: usize| lo + (hi - lo) * k as f64 / steps as f64;
         let best_k = (0..=steps).min_by(|&a, &b| perp_for(at(a).exp()).1.total_cmp(&perp_for(at(b).exp()).1)).unwrap_or(0);
         let (a, b) = (at(best_k.saturating_sub(1)), at((best_k + 1).min(steps)));
-        let solver = BrentOpt::new(a, b).set_tolerance(f64::EPSILON.sqrt(), 1e-12);
-        let result = Executor::new(Cost(|ln_gamma: f64| perp_for(ln_gamma.exp()).1), solver)
-            .configure(|state| state.max_iters(200))
-            .run()
-            .map_err(|e| format!("fitting the law across the element: {e}"))?;
-        let gamma = result.state().get_best_param().copied().unwrap_or(at(best_k)).exp();
+        let gamma = refine::minimum_in(|ln_gamma| perp_for(ln_gamma.exp()).1, a, b).x.exp();
         let (c_s, perp_sse) = perp_for(gamma);
         let (c_f, c_l) = nonnegative_least_squares_2(&along.iter().map(|&(s, c, y)| ([c, 1.0 - s], y)).collect::<Vec<_>>());
         let par_sse = along.iter().map(|&(s, c, y)| (y - c_f * c - c_l * (1.0 - s)).powi(2)).sum::<f64>();
@@ -132,17 +126,6 @@ fn nonnegative_least_squares_2(rows: &[([f64; 2], f64)]) -> (f64, f64) {
         (only_a, 0.0)
     } else {
         (0.0, only_b)
-    }
-}
-
-/// A closure as argmin's cost function.
-struct Cost<F>(F);
-
-impl<F: Fn(f64) -> f64> CostFunction for Cost<F> {
-    type Param = f64;
-    type Output = f64;
-    fn cost(&self, x: &f64) -> Result<f64, Error> {
-        Ok((self.0)(*x))
     }
 }
 
