@@ -83,10 +83,9 @@ pub fn calibrate_rft(
         ("along (par), DEM".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),
     ];
     if c.law.fit.is_some() {
-        let curve =
-            |k: usize| (0..=45).map(|i| 2.0 * i as f64).map(|d| (d, [c.law.at(d.to_radians()).0, c.law.at(d.to_radians()).1][k])).collect();
-        series.push(("across, fitted".to_string(), curve(0)));
-        series.push(("along, fitted".to_string(), curve(1)));
+        let fitted: Vec<(f64, (f64, f64))> = (0..=45).map(|i| 2.0 * i as f64).map(|d| (d, c.law.at(d.to_radians()))).collect();
+        series.push(("across, fitted".to_string(), fitted.iter().map(|&(d, (perp, _))| (d, perp)).collect()));
+        series.push(("along, fitted".to_string(), fitted.iter().map(|&(d, (_, par))| (d, par)).collect()));
     }
     let title = format!(
         "RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s",

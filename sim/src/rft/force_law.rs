@@ -384,17 +384,17 @@ mod tests {
     #[test]
     fn the_force_derivative_is_the_force_s_slope() {
         let fast = law().lookup();
-        the_jacobian_is_the_slope_of(&fast, |t, v| fast.force(t, v, 0.01));
+        the_jacobian_is_the_slope_of(&fast, |t, v| fast.force(t, v, 0.01), 1e-12);
     }
 
     /// At a few velocities of an element along (0.6, 0.8): `fast`'s force with its Jacobian is
-    /// `force`, and the Jacobian is the central difference of `fast`'s force.
-    fn the_jacobian_is_the_slope_of(fast: &Lookup, force: impl Fn([f64; 2], [f64; 2]) -> [f64; 2]) {
+    /// `force` (to `tol`), and the Jacobian is the central difference of `fast`'s force.
+    fn the_jacobian_is_the_slope_of(fast: &Lookup, force: impl Fn([f64; 2], [f64; 2]) -> [f64; 2], tol: f64) {
         let t = [0.6, 0.8];
         for v in [[0.3, -0.1], [-2.0, 0.7], [0.05, 0.9], [1.0, -1.3]] {
             let (f, j) = fast.force_and_jacobian(t, v, 0.01);
             let plain = force(t, v);
-            assert!((f[0] - plain[0]).abs() < 1e-9 && (f[1] - plain[1]).abs() < 1e-9, "{f:?} {plain:?}");
+            assert!((f[0] - plain[0]).abs() < tol && (f[1] - plain[1]).abs() < tol, "{f:?} {plain:?}");
             for k in 0..2 {
                 let h = 1e-6;
                 let (mut up, mut down) = (v, v);
@@ -424,7 +424,7 @@ mod tests {
         // Off the nodes it is the fit, not the table's straight line.
         let (fit_22, table_22) = (l.at(22.5f64.to_radians()), l.table_at(22.5f64.to_radians()));
         assert!((fit_22.0 - table_22.0).abs() > 1.0, "{fit_22:?} {table_22:?}");
-        the_jacobian_is_the_slope_of(&fast, |t, v| l.force(t, v, 0.01));
+        the_jacobian_is_the_slope_of(&fast, |t, v| l.force(t, v, 0.01), 1e-9);
         let text = toml::to_string(&l).unwrap();
         assert!(text.contains("[fit]"), "{text}");
         assert_eq!(ForceLaw::from_toml(&text, "x.toml").unwrap(), l);
