@@ -270,6 +270,24 @@ enum SimCommand {
         #[arg(long)]
         out: Option<std::path::PathBuf>,
     },
+    /// The drags a DEM swim's segments felt (each run's segments.csv) binned by ψ, the smooth
+    /// law fitted to them, and the law written beside the lone element's it is compared with.
+    SwimLaw {
+        /// DEM run folders (`simulate` of a DEM scene: the folders holding segments.csv, or
+        /// any folder above them).
+        #[arg(required = true)]
+        runs: Vec<std::path::PathBuf>,
+        /// The lone element's law (`calibrate-rft`'s) for the same medium: its element, depth
+        /// and head drag are kept, and its drags printed beside the swim's.
+        #[arg(long)]
+        law: std::path::PathBuf,
+        /// Bins of ψ over 0–90°.
+        #[arg(long, default_value_t = 10)]
+        bins: usize,
+        /// Where the law goes (TOML); its bins go beside it (.csv) with a figure (.svg).
+        #[arg(long)]
+        out: std::path::PathBuf,
+    },
     /// The DEM validation suite (binary collision, packing, rod drag, wedge drag, sphere impact,
     /// time-step convergence): tables, figures and validation.md in DIR; exits 1 on a failure.
     Validate {
@@ -466,6 +484,10 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
         }
         Command::Sim { what: SimCommand::FitRft { law, out } } => {
             sim_calibrate::fit_rft(&law, out.as_deref().unwrap_or(&law))?;
+            Ok(0)
+        }
+        Command::Sim { what: SimCommand::SwimLaw { runs, law, bins, out } } => {
+            sim_calibrate::swim_law(&runs, &law, bins, &out)?;
             Ok(0)
         }
         Command::Sim { what: SimCommand::BenchRft { segments, instants, repeats, law } } => {

@@ -139,3 +139,118 @@ pub fn fit_rft(law: &Path, out: &Path) -> anyhow::Result<()> {
     println!("wrote {}", out.display());
     Ok(())
 }
+
+/// `sandswim sim swim-law RUN… --law LONE [--bins N] --out FILE`: the drags the segments of DEM
+/// swims felt ([`sandswim_sim::rft::swim_drags`]), binned by ψ, the smooth law fitted to them
+/// written to FILE with its bins (FILE.csv) and a figure against the lone element's (FILE.svg).
+pub fn swim_law(runs: &[std::path::PathBuf], lone_path: &Path, bins: usize, out: &Path) -> anyhow::Result<()> {
+    use sandswim_sim::dem_tier::segment_drag::from_csv;
+    use sandswim_sim::rft::swim_drags;
+    anyhow::ensure!((3..=90).contains(&bins), "--bins {bins}: between 3 and 90 bins of ψ are expected");
+    let text =
+        std::fs::read_to_string(lone_path).map_err(|e| anyhow::anyhow!("{}: cannot read the force law: {e}", lone_path.display()))?;
+    let lone = ForceLaw::from_toml(&text, &lone_path.display().to_string())?;
+    let mut files = Vec::new();
+    for run in runs {
+        anyhow::ensure!(run.is_dir(), "{}: not a folder (a DEM run of `sandswim simulate` expected)", run.display());
+        find_named(run, "segments.csv", &mut files)?;
+    }
+    files.sort();
+    files.dedup();
+    anyhow::ensure!(
+        !files.is_empty(),
+        "no segments.csv under {} (DEM runs record their segments' drags there; runs made before this version do not)",
+        runs.iter().map(|r| r.display().to_string()).collect::<Vec<_>>().join(", ")
+    );
+    let mut samples = Vec::new();
+    for f in &files {
+        let text = std::fs::read_to_string(f).map_err(|e| anyhow::anyhow!("{}: {e}", f.display()))?;
+        let records = from_csv(&text, &f.display().to_string()).map_err(anyhow::Error::msg)?;
+        let s = swim_drags::samples(&records);
+        anyhow::ensure!(!s.is_empty(), "{}: no segment moving in its steady cycles", f.display());
+        samples.extend(s);
+    }
+    let binned = swim_drags::bins(&samples, bins, 20);
+    let command = format!(
+        "sandswim sim swim-law {} --law {} --bins {bins}",
+        runs.iter().map(|r| r.display().to_string()).collect::<Vec<_>>().join(" "),
+        lone_path.display()
+    );
+    let law = swim_drags::law_from_bins(&lone, &binned, &command)?;
+    write_bytes_atomic(out, toml::to_string(&law)?.as_bytes())?;
+    let mut table = csv::Writer::from_writer(Vec::new());
+    table.write_record([
+        "psi_deg",
+        "count",
+        "perp_n_per_m",
+        "perp_se",
+        "par_n_per_m",
+        "par_se",
+        "lone_perp_n_per_m",
+        "lone_par_n_per_m",
+    ])?;
+    println!(
+        "{} samples from {} run(s); the swim's drags against the lone element's ({}):",
+        samples.len(),
+        files.len(),
+        lone_path.display()
+    );
+    for b in &binned {
+        let (lp, lq) = lone.at(b.psi_deg.to_radians());
+        table.write_record([
+            format!("{:.2}", b.psi_deg),
+            b.count.to_string(),
+            format!("{:.4}", b.perp),
+            format!("{:.4}", b.perp_se),
+            format!("{:.4}", b.par),
+            format!("{:.4}", b.par_se),
+            format!("{lp:.4}"),
+            format!("{lq:.4}"),
+        ])?;
+        println!(
+            "ψ = {:>5.1}° ({:>5} samples): perp {:>6.2} ± {:.2} N/m (lone {:>6.2}), par {:>5.2} ± {:.2} N/m (lone {:>5.2})",
+            b.psi_deg, b.count, b.perp, b.perp_se, lp, b.par, b.par_se, lq
+        );
+    }
+    write_bytes_atomic(&out.with_extension("csv"), &table.into_inner()?)?;
+    let curve = |l: &ForceLaw, across: bool| -> Vec<(f64, f64)> {
+        (0..=45)
+            .map(|i| 2.0 * i as f64)
+            .map(|d| {
+                let (p, q) = l.at(d.to_radians());
+                (d, if across { p } else { q })
+            })
+            .collect()
+    };
+    let series = vec![
+        ("across, the swim's bins".to_string(), binned.iter().map(|b| (b.psi_deg, b.perp)).collect()),
+        ("along, the swim's bins".to_string(), binned.iter().map(|b| (b.psi_deg, b.par)).collect()),
+        ("across, fitted to the swim".to_string(), curve(&law, true)),
+        ("along, fitted to the swim".to_string(), curve(&law, false)),
+        ("across, the lone element".to_string(), curve(&lone, true)),
+        ("along, the lone element".to_string(), curve(&lone, false)),
+    ];
+    let title = format!("RFT force law in a swimming body, {}: {} samples", law.medium, samples.len());
+    write_bytes_atomic(
+        &out.with_extension("svg"),
+        sandswim_reports::charts::lines::lines_svg(&title, "ψ (degrees)", "force per length (N/m)", &series)?.as_bytes(),
+    )?;
+    if let Some(f) = &law.fit {
+        println!("{}", describe_fit(f));
+    }
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// Every file called `name` under `dir`.
+fn find_named(dir: &Path, name: &str, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<()> {
+    for entry in std::fs::read_dir(dir).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", dir.display()))? {
+        let path = entry?.path();
+        if path.is_dir() {
+            find_named(&path, name, out)?;
+        } else if path.file_name().is_some_and(|f| f == name) {
+            out.push(path);
+        }
+    }
+    Ok(())
+}

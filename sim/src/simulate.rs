@@ -204,6 +204,8 @@ fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Res
     }
     let bytes = csv.into_inner().map_err(|e| SimError::Table { path: table.clone(), message: e.to_string() })?;
     write_bytes_atomic(&table, &bytes)?;
+    let segments = dir.join("segments.csv");
+    write_bytes_atomic(&segments, crate::dem_tier::segment_drag::to_csv(&dem.segment_drags).as_bytes())?;
     let path = dir.join("trajectory.mcap");
     let mut w = McapWriter::create(&path)?;
     let ch = w.add_json_channel(

@@ -53,6 +53,8 @@ pub struct DemSwim {
     /// Centre of mass (mm, same origin) after each whole cycle, from t = 0.
     pub centre_per_cycle: Vec<[f64; 2]>,
     pub records: Vec<Record>,
+    /// Each segment's velocity, axis and the grains' force on its sides between records.
+    pub segment_drags: Vec<super::segment_drag::SegmentDrag>,
     /// Speed over the cycles after the first (the start from rest is a transient), or over the
     /// first when there is only one.
     pub forward_speed_mm_s: f64,
@@ -161,6 +163,7 @@ pub fn swim(
     ));
 
     let mut log = SwimLog::new(&e, origin, com_w, super::crush::crushing_overlap(m));
+    let mut drags = super::segment_drag::SegmentDragLog::new(&segs.lengths);
     let reach = segs.reaches();
     let meter = CostMeter { bed_s: bed_wall_s, split0: e.times(), builds0: e.neighbour_builds() };
     for step in 0..clock.steps {
@@ -174,7 +177,9 @@ pub fn swim(
         }
         e.step();
         let (force, torque) = motion.advance(&drive, e.intruders(), segs.total_mass, frame(t + 2.0 * dt));
+        drags.add_step(e.intruders());
         if (step + 1) % clock.record_every == 0 {
+            drags.record(t + dt, log.cycle);
             log.record(&mut e, &motion, t + dt, force, torque, progress);
         }
         if step + 1 == clock.next_cycle_step(log.cycle) {
@@ -212,6 +217,7 @@ pub fn swim(
         frame_path,
         centre_per_cycle: log.centre_per_cycle,
         records,
+        segment_drags: drags.records,
         forward_speed_mm_s: v,
         wave_efficiency: v / (clock.f * lambda_mm),
         bl_per_cycle: v / (clock.f * body.length_mm),
@@ -712,6 +718,13 @@ mod tests {
         let per_record = (setup.record_every_s / a.dt).round() as usize;
         assert!((per_record as f64 * a.dt - setup.record_every_s).abs() < 1e-15 && a.dt > Medium::glass_3mm().default_dt(), "dt {}", a.dt);
         assert_eq!(a.records.len(), a.steps / per_record);
+        // Each segment's drag at every record: the grains take work from the body, and a
+        // segment moving across itself is pushed back.
+        assert_eq!(a.segment_drags.len(), a.records.len() * body.segments());
+        let power: f64 = a.segment_drags.iter().map(|d| d.force[0] * d.velocity[0] + d.force[1] * d.velocity[1]).sum();
+        assert!(power < 0.0, "the grains' power on the segments {power} W");
+        let across: Vec<f64> = crate::rft::swim_drags::samples(&a.segment_drags).iter().filter(|x| x.psi > 1.0).map(|x| x.perp).collect();
+        assert!(across.len() > 10 && across.iter().sum::<f64>() > 0.0, "{across:?}");
         let b = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
         assert_eq!(b.cost.bed_s, 0.0, "the bed was kept");
         assert_eq!(a.centre_per_cycle, b.centre_per_cycle);
