@@ -170,13 +170,13 @@ pub fn swim_law(runs: &[std::path::PathBuf], lone_path: &Path, bins: usize, out:
         anyhow::ensure!(!s.is_empty(), "{}: no segment moving in its steady cycles", f.display());
         samples.extend(s);
     }
-    let binned = swim_drags::bins(&samples, bins, 20);
+    let binned = swim_drags::bins(&samples, bins);
     let command = format!(
         "sandswim sim swim-law {} --law {} --bins {bins}",
         runs.iter().map(|r| r.display().to_string()).collect::<Vec<_>>().join(" "),
         lone_path.display()
     );
-    let law = swim_drags::law_from_bins(&lone, &binned, &command)?;
+    let law = swim_drags::law_from_bins(&lone, &binned, 90.0 / bins as f64, &command)?;
     write_bytes_atomic(out, toml::to_string(&law)?.as_bytes())?;
     let mut table = csv::Writer::from_writer(Vec::new());
     table.write_record([

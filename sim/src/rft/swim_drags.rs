@@ -7,8 +7,9 @@
 //! `segments.csv`). Here each such record becomes a sample of the law: ψ, the angle between the
 //! axis and the velocity, and the force per unit length against the velocity's parts across and
 //! along the axis. The samples of the steady cycles (after the first, when there are two or
-//! more) are binned in ψ, and the granular RFT's smooth form ([`LawFit`]) is fitted to the bins'
-//! means: a law with the same reading as the lone element's, from the swim itself.
+//! more) are binned in ψ; the bins' means, with the lone element's drags at the angles the swim
+//! does not reach, make the law's table, and the granular RFT's smooth form ([`LawFit`]) is
+//! fitted to it ([`law_from_bins`]): a law read as the lone element's is, from the swim itself.
 
 use super::force_law::{ForceLaw, LawFit};
 use crate::dem_tier::segment_drag::SegmentDrag;
@@ -61,9 +62,10 @@ pub fn samples(records: &[SegmentDrag]) -> Vec<DragSample> {
         .collect()
 }
 
-/// The samples in `count` equal bins of ψ over [0°, 90°]; bins with fewer than `min_count`
-/// samples are left out.
-pub fn bins(samples: &[DragSample], count: usize, min_count: usize) -> Vec<DragBin> {
+/// The samples in `count` equal bins of ψ over [0°, 90°]; bins with fewer than
+/// [`MIN_BIN_SHARE`] of the samples (or [`MIN_BIN_SAMPLES`]) are left out.
+pub fn bins(samples: &[DragSample], count: usize) -> Vec<DragBin> {
+    let min_count = ((MIN_BIN_SHARE * samples.len() as f64).ceil() as usize).max(MIN_BIN_SAMPLES);
     let width = std::f64::consts::FRAC_PI_2 / count as f64;
     let mut groups: Vec<Vec<&DragSample>> = vec![Vec::new(); count];
     for s in samples {
@@ -77,7 +79,7 @@ pub fn bins(samples: &[DragSample], count: usize, min_count: usize) -> Vec<DragB
     };
     groups
         .iter()
-        .filter(|g| g.len() >= min_count.max(1))
+        .filter(|g| g.len() >= min_count)
         .map(|g| {
             let psi: Vec<f64> = g.iter().map(|s| s.psi.to_degrees()).collect();
             let (perp, perp_se) = mean_se(&g.iter().map(|s| s.perp).collect::<Vec<_>>());
@@ -87,30 +89,49 @@ pub fn bins(samples: &[DragSample], count: usize, min_count: usize) -> Vec<DragB
         .collect()
 }
 
-/// The law the swim's bins give: the smooth form fitted to them, written as `[fit]`, and a table
-/// of the bins' means (each held ≥ 0) with the symmetry's zeros at 0° and 90° and the fit's
-/// values at the ends the bins do not reach. The medium, element, depth and head drag are
-/// `like`'s, the law of the lone element the swim is compared with.
-pub fn law_from_bins(like: &ForceLaw, bins: &[DragBin], source: &str) -> Result<ForceLaw, crate::SimError> {
+/// The share of all samples a bin needs to count (and at least [`MIN_BIN_SAMPLES`]): a bin at
+/// the edge of the angles a swim reaches holds a few records of its tightest moments, too few
+/// to stand for the law there.
+pub const MIN_BIN_SHARE: f64 = 0.01;
+pub const MIN_BIN_SAMPLES: usize = 20;
+
+/// The law the swim gives, over the angles it reaches, and the lone element's beyond them: the
+/// table of the swim's bins (of `bin_width_deg`) and of `lone`'s points above the last bin's
+/// upper edge, with the symmetry's zeros at 0° and 90°; the smooth form fitted to it, written as
+/// `[fit]`. A body swimming near its wave's speed moves its elements within a few tens of
+/// degrees of their axes, so the swim says nothing of broadside drag: there the law is the lone
+/// element's. The medium, element, depth and head drag are `lone`'s.
+pub fn law_from_bins(lone: &ForceLaw, bins: &[DragBin], bin_width_deg: f64, source: &str) -> Result<ForceLaw, crate::SimError> {
     let err = |m: String| crate::SimError::ForceLaw { file: source.to_string(), message: m };
-    if bins.len() < 3 {
-        return Err(err(format!("{} bins of ψ with enough samples; the fit needs at least 3", bins.len())));
+    if bins.len() < 2 {
+        return Err(err(format!("{} bins of ψ with enough samples; the law needs at least 2", bins.len())));
     }
-    let psi: Vec<f64> = bins.iter().map(|b| b.psi_deg).collect();
-    let perp: Vec<f64> = bins.iter().map(|b| b.perp.max(0.0)).collect();
-    let par: Vec<f64> = bins.iter().map(|b| b.par.max(0.0)).collect();
+    let reach = ((bins[bins.len() - 1].psi_deg / bin_width_deg).floor() + 1.0) * bin_width_deg;
+    let mut psi: Vec<f64> = bins.iter().map(|b| b.psi_deg).collect();
+    let mut perp: Vec<f64> = bins.iter().map(|b| b.perp.max(0.0)).collect();
+    let mut par: Vec<f64> = bins.iter().map(|b| b.par.max(0.0)).collect();
+    for (k, &d) in lone.psi_deg.iter().enumerate() {
+        if d > reach {
+            psi.push(d);
+            perp.push(lone.perp_n_per_m[k]);
+            par.push(lone.par_n_per_m[k]);
+        }
+    }
     let fit = LawFit::fit(&psi, &perp, &par).map_err(err)?;
-    let (perp_90, _) = fit.at(std::f64::consts::FRAC_PI_2);
-    let (_, par_0) = fit.at(0.0);
+    if psi[psi.len() - 1] < 90.0 {
+        psi.push(90.0);
+        perp.push(fit.at(std::f64::consts::FRAC_PI_2).0);
+        par.push(0.0);
+    }
     let law = ForceLaw {
-        medium: like.medium.clone(),
-        width_mm: like.width_mm,
-        depth_mm: like.depth_mm,
+        medium: lone.medium.clone(),
+        width_mm: lone.width_mm,
+        depth_mm: lone.depth_mm,
         source: source.to_string(),
-        psi_deg: [0.0].into_iter().chain(psi).chain([90.0]).collect(),
-        perp_n_per_m: [0.0].into_iter().chain(perp).chain([perp_90]).collect(),
-        par_n_per_m: [par_0].into_iter().chain(par).chain([0.0]).collect(),
-        head_drag_n: like.head_drag_n,
+        psi_deg: [0.0].into_iter().chain(psi).collect(),
+        perp_n_per_m: [0.0].into_iter().chain(perp).collect(),
+        par_n_per_m: [fit.at(0.0).1].into_iter().chain(par).collect(),
+        head_drag_n: lone.head_drag_n,
         fit: Some(fit),
     };
     law.validate(source)?;
@@ -174,15 +195,27 @@ mod tests {
         records.extend(std::iter::repeat_n(start, 500));
         let s = samples(&records);
         assert_eq!(s.len(), 4000);
-        let b = bins(&s, 10, 20);
+        let b = bins(&s, 10);
         assert_eq!(b.len(), 10);
-        let law = law_from_bins(&lone(), &b, "swim").unwrap();
+        let law = law_from_bins(&lone(), &b, 9.0, "swim").unwrap();
         let fit = law.fit.unwrap();
         assert!((fit.gamma / truth.gamma - 1.0).abs() < 0.05, "{fit:?}");
         assert!((fit.c_s_n_per_m / truth.c_s_n_per_m - 1.0).abs() < 0.02, "{fit:?}");
         assert!((fit.c_f_n_per_m - 3.0).abs() < 0.1, "{fit:?}");
         assert_eq!((law.medium.as_str(), law.head_drag_n), ("glass-3mm", Some(0.2)));
+        // A swim that reaches 27°: the lone element's points beyond, none of its own below.
+        let mut wide = lone();
+        wide.psi_deg = vec![0.0, 10.0, 45.0, 90.0];
+        wide.perp_n_per_m = vec![0.0, 99.0, 18.0, 21.0];
+        wide.par_n_per_m = vec![9.0, 9.0, 1.5, 0.0];
+        let narrow: Vec<DragSample> = s.iter().copied().filter(|x| x.psi < 27f64.to_radians()).collect();
+        let b = bins(&narrow, 10);
+        assert_eq!(b.len(), 3);
+        let law = law_from_bins(&wide, &b, 9.0, "swim").unwrap();
+        assert_eq!(&law.psi_deg[4..], &[45.0, 90.0]);
+        assert_eq!((&law.perp_n_per_m[4..], &law.par_n_per_m[4..]), (&[18.0, 21.0][..], &[1.5, 0.0][..]));
+        assert!((law.perp_n_per_m[2] - truth.at(law.psi_deg[2].to_radians()).0).abs() < 0.3, "{law:?}");
         // Too few bins: refused, naming the source.
-        assert!(law_from_bins(&lone(), &b[..2], "swim.toml").unwrap_err().to_string().contains("swim.toml"));
+        assert!(law_from_bins(&lone(), &b[..1], 9.0, "swim.toml").unwrap_err().to_string().contains("swim.toml"));
     }
 }
