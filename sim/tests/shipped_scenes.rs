@@ -39,7 +39,12 @@ fn every_shipped_scene_loads() {
             if tier == Tier::Rft {
                 let law = s.medium.rft_law.as_ref().unwrap();
                 assert_eq!(law.medium, s.medium.name, "{name}: the law is for another medium");
-                assert!(law.source.contains("calibrate-rft"), "{name}: the law's source is {:?}", law.source);
+                // A lone element's drags (`calibrate-rft`) or a DEM swim's own (`swim-law`).
+                assert!(
+                    law.source.contains("calibrate-rft") || law.source.contains("swim-law"),
+                    "{name}: the law's source is {:?}",
+                    law.source
+                );
             }
         }
         if name.starts_with("sweep-") {
