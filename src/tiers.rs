@@ -53,7 +53,9 @@ fn read_runs(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
         let body_default =
             || sandswim_sim::body::BodyKind::parse(&row["body"]).map(|b| b.default_segments().to_string()).unwrap_or_default();
         row.insert("segments".into(), segments.unwrap_or_else(body_default));
-        for k in ["wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles"] {
+        for k in
+            ["amplitude_to_wavelength", "periods_on_body", "wave_efficiency", "forward_speed_bl_per_cycle", "model_wall_s", "particles"]
+        {
             row.insert(k.into(), n(k));
         }
         if !rows.iter().any(|r| r["scene"] == row["scene"] && r["label"] == row["label"]) {
@@ -82,6 +84,8 @@ fn read_reproduction(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>
         "label",
         "tier",
         "segments",
+        "amplitude_to_wavelength",
+        "periods_on_body",
         "wave_efficiency",
         "forward_speed_bl_per_cycle",
         "model_wall_s",
@@ -141,6 +145,8 @@ pub fn tiers(rft: &Path, dem: &Path, out: Option<&Path>, update: bool) -> anyhow
             medium: r["medium"].clone(),
             scene: stem(&r["scene"]).to_string(),
             label: r["label"].clone(),
+            amplitude_to_wavelength: num(r, "amplitude_to_wavelength"),
+            periods_on_body: num(r, "periods_on_body"),
             eta_rft: num(r, "wave_efficiency"),
             eta_dem: num(d, "wave_efficiency"),
             bl_rft: num(r, "forward_speed_bl_per_cycle"),

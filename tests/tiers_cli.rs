@@ -1,5 +1,6 @@
 //! `sandswim tiers` pairs a `reproduce` of each tier into the tier-agreement table, and a scene's
-//! `tier = "auto"` runs the tier that table picks for its body (of its number of segments) and medium.
+//! `tier = "auto"` runs the tier that table picks for its body (of its number of segments), medium
+//! and kinematics.
 
 use assert_cmd::Command;
 
@@ -95,8 +96,8 @@ fn the_table_pairs_the_tiers_and_auto_follows_it() {
     assert!(text.contains("2 pairs (1 paired here, the rest kept), 1 where"), "{text}");
     let rows = std::fs::read_to_string(&table).unwrap();
     assert!(
-        rows.lines().nth(1).unwrap().starts_with("sandfish,20,glass-3mm,sandfish,,0.47000,0.50000,")
-            && rows.lines().nth(2).unwrap().starts_with("robot,7,plastic-6mm,robot,,0.61000,0.36000,")
+        rows.lines().nth(1).unwrap().starts_with("sandfish,20,glass-3mm,sandfish,,0.2000,1.0000,0.47000,0.50000,")
+            && rows.lines().nth(2).unwrap().starts_with("robot,7,plastic-6mm,robot,,0.2000,1.0000,0.61000,0.36000,")
             && rows.lines().count() == 3,
         "{rows}"
     );

@@ -236,10 +236,9 @@ impl Scene {
                 "glass-3mm".into()
             }
         });
-        let (tier, tier_reason) = tier_of(&k, dir, body_kind, segments, &medium_name)?;
-        let auto = tier_reason.is_some();
         let g = k.sub("gait", "gait.", &empty)?;
-        let (gait, wave_efficiency) = gait_of(&g, body_kind, &body, tier)?;
+        let (tier, tier_reason, gait, wave_efficiency) = tier_and_gait(&k, &g, dir, body_kind, segments, &body, &medium_name)?;
+        let auto = tier_reason.is_some();
         let m = k.sub("medium", "medium.", &empty)?;
         let mut medium = medium_of(&m, body_kind, medium_name)?;
         let (fps, duration_s) = clock_of(&k, gait.frequency_hz())?;
@@ -326,22 +325,38 @@ fn body_of(k: &TableKeys) -> Result<(BodyKind, usize, Body), SimError> {
     Ok((body_kind, segments, body))
 }
 
-/// The tier (`tier`: kinematic by default), and with `auto` why the tier-agreement table next
-/// to the scenes' folder (`../media/tier-agreement.csv`) chose it.
-fn tier_of(k: &TableKeys, dir: &Path, body_kind: BodyKind, segments: usize, medium: &str) -> Result<(Tier, Option<String>), SimError> {
-    Ok(match k.string("tier")?.as_deref() {
-        None | Some("kinematic") => (Tier::Kinematic, None),
-        Some("rft") => (Tier::Rft, None),
-        Some("dem") => (Tier::Dem, None),
-        Some("auto") => {
-            let table = dir.join("..").join("media").join("tier-agreement.csv");
-            let rows = crate::tier_choice::read_table(&table)
-                .map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
-            let (tier, why) = crate::tier_choice::choose(&rows, body_kind.name(), segments, medium);
-            (tier, Some(why))
-        }
+/// The tier (`tier`: kinematic by default) and the gait; with `auto`, why the tier-agreement
+/// table next to the scenes' folder (`../media/tier-agreement.csv`) chose the tier for this
+/// body, medium and the gait's A/λ (its truth's) and ξ.
+fn tier_and_gait(
+    k: &TableKeys,
+    g: &TableKeys,
+    dir: &Path,
+    body_kind: BodyKind,
+    segments: usize,
+    body: &Body,
+    medium: &str,
+) -> Result<(Tier, Option<String>, Gait, f64), SimError> {
+    let fixed = match k.string("tier")?.as_deref() {
+        None | Some("kinematic") => Some(Tier::Kinematic),
+        Some("rft") => Some(Tier::Rft),
+        Some("dem") => Some(Tier::Dem),
+        Some("auto") => None,
         Some(s) => return Err(k.err("tier", &format!("`{s}` is not a tier (kinematic, rft, dem, auto)")).into()),
-    })
+    };
+    if let Some(tier) = fixed {
+        let (gait, eta) = gait_of(g, body_kind, body, tier)?;
+        return Ok((tier, None, gait, eta));
+    }
+    // `auto` runs a tier that works η out, as the RFT does.
+    let (gait, eta) = gait_of(g, body_kind, body, Tier::Rft)?;
+    let table = dir.join("..").join("media").join("tier-agreement.csv");
+    let rows =
+        crate::tier_choice::read_table(&table).map_err(|e| k.err("tier", &format!("`auto` chooses from the tier-agreement table: {e}")))?;
+    let (amplitude_mm, wavelength_mm) = crate::truth::wave_geometry(body, &gait);
+    let (tier, why) =
+        crate::tier_choice::choose(&rows, body_kind.name(), segments, medium, amplitude_mm / wavelength_mm, gait.periods_on_body());
+    Ok((tier, Some(why), gait, eta))
 }
 
 /// The gait (`[gait]`: eq. 3's traveling wave, or the serpenoid and standing waves of eqs. 5–6,
@@ -778,6 +793,53 @@ wave_efficiency = 0.5
 kind = "xray-dorsal"
 mm_per_px = 0.5
 "#;
+
+    /// `auto` weighs the table's rows near the scene's kinematics: the sandfish at A/λ 0.2 where
+    /// the RFT agrees, at 0.3 where it does not.
+    #[test]
+    fn auto_chooses_by_the_scene_s_kinematics() {
+        let dir = tempfile::tempdir().unwrap();
+        std::fs::create_dir_all(dir.path().join("media")).unwrap();
+        std::fs::create_dir_all(dir.path().join("scenes")).unwrap();
+        let row = |a: f64, rft: f64, dem: f64| crate::tier_choice::AgreementRow {
+            body: "sandfish".into(),
+            segments: 50,
+            medium: "glass-3mm".into(),
+            scene: "s".into(),
+            label: String::new(),
+            amplitude_to_wavelength: a,
+            periods_on_body: 1.0,
+            eta_rft: rft,
+            eta_dem: dem,
+            bl_rft: 0.4,
+            bl_dem: 0.4,
+            wall_rft_s: 0.004,
+            wall_dem_s: 800.0,
+            particles_dem: 78_000,
+        };
+        let table = [row(0.2, 0.57, 0.59), row(0.3, 0.67, 0.58)].iter().map(|r| r.cells().join(",")).collect::<Vec<_>>().join("\n");
+        std::fs::write(
+            dir.path().join("media/tier-agreement.csv"),
+            format!("{}\n{table}\n", crate::tier_choice::AgreementRow::COLUMNS.join(",")),
+        )
+        .unwrap();
+        std::fs::write(
+            dir.path().join("media/rft-glass-3mm.toml"),
+            "medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"t\"\npsi_deg = [0.0, 90.0]\nperp_n_per_m = [0.0, 20.0]\npar_n_per_m = [3.0, 0.0]\n",
+        )
+        .unwrap();
+        let path = dir.path().join("scenes/a.toml");
+        let at = |a: &str| {
+            let text = SCENE
+                .replace("wave_efficiency = 0.5\n", "")
+                .replace("amplitude_to_wavelength = 0.2", &format!("amplitude_to_wavelength = {a}"));
+            Scene::parse(&format!("tier = \"auto\"\n{text}"), &path).unwrap().remove(0)
+        };
+        let (near, folded) = (at("0.2"), at("0.3"));
+        assert_eq!(near.tier, Tier::Rft, "{:?}", near.tier_reason);
+        assert_eq!(folded.tier, Tier::Dem, "{:?}", folded.tier_reason);
+        assert!(folded.tier_reason.unwrap().contains("A/λ 0.300"));
+    }
 
     #[test]
     fn parses_defaults_and_sweeps() {
