@@ -4,11 +4,12 @@
 //! The evidence is the tier-agreement table (`media/tier-agreement.csv`, written by
 //! `sandswim tiers RFT_OUT DEM_OUT` from a `reproduce` of each tier): one row per scene run in
 //! both, with both η and the scene's A/λ and ξ. For a scene the rows that count are those of its
-//! body (of its number of segments) in its medium whose kinematics are near its own (A/λ within
-//! [`NEAR_AMPLITUDE_TO_WAVELENGTH`], ξ within [`NEAR_PERIODS`]: a sweep's step); the RFT is
-//! chosen when there are some and every one agrees within [`AGREES_WITHIN`] on η; with none, or
-//! any disagreeing, the DEM. The sandfish's RFT agrees within 10 % at A/λ 0.1–0.25 and ξ 0.8–1.2
-//! but not where the body folds (A/λ 0.3) or yaws (ξ 0.6): a scene there runs the DEM. A robot of
+//! body (of its number of segments) in its medium whose kinematics are nearest its own, within
+//! a sweep's step (A/λ within [`NEAR_AMPLITUDE_TO_WAVELENGTH`], ξ within [`NEAR_PERIODS`]): its
+//! own kinematics where they were run in both tiers. The RFT is chosen when there are some and
+//! every one agrees within [`AGREES_WITHIN`] on η; with none, or any disagreeing, the DEM. The
+//! sandfish's RFT agrees within 10 % at A/λ 0.1–0.25 and ξ 0.8–1.2 but not where the body folds
+//! (A/λ 0.3) or yaws (ξ 0.6, 1.4): a scene there runs the DEM. A robot of
 //! 4 segments is not the robot of 7: the RFT misses its η by 13 % where it holds to 5 % on the
 //! 7-segment robot's scenes.
 
@@ -84,12 +85,16 @@ impl AgreementRow {
         self.difference().abs() <= AGREES_WITHIN
     }
 
-    /// Whether the row's scene is near kinematics (A/λ, ξ): within [`NEAR_AMPLITUDE_TO_WAVELENGTH`]
-    /// and [`NEAR_PERIODS`], or of unknown kinematics.
-    pub fn near(&self, amplitude_to_wavelength: f64, periods_on_body: f64) -> bool {
-        let close = |row: f64, scene: f64, within: f64| row.is_nan() || (row - scene).abs() <= within + 1e-9;
-        close(self.amplitude_to_wavelength, amplitude_to_wavelength, NEAR_AMPLITUDE_TO_WAVELENGTH)
-            && close(self.periods_on_body, periods_on_body, NEAR_PERIODS)
+    /// How far the row's scene is from kinematics (A/λ, ξ), in steps of
+    /// [`NEAR_AMPLITUDE_TO_WAVELENGTH`] and [`NEAR_PERIODS`] (the larger of the two; 1 is a
+    /// sweep's step): 0 for a row of unknown kinematics.
+    pub fn distance(&self, amplitude_to_wavelength: f64, periods_on_body: f64) -> f64 {
+        let steps = |row: f64, scene: f64, step: f64| if row.is_nan() { 0.0 } else { (row - scene).abs() / step };
+        steps(self.amplitude_to_wavelength, amplitude_to_wavelength, NEAR_AMPLITUDE_TO_WAVELENGTH).max(steps(
+            self.periods_on_body,
+            periods_on_body,
+            NEAR_PERIODS,
+        ))
     }
 
     /// The row's cells, in the order of [`AgreementRow::COLUMNS`].
@@ -194,7 +199,10 @@ pub fn choose(
         return (Tier::Dem, format!("no scene of the {body} in {medium} has been run in both tiers: the DEM"));
     }
     let at = format!("A/λ {amplitude_to_wavelength:.3}, ξ {periods_on_body:.2}");
-    let mine: Vec<&AgreementRow> = same.into_iter().filter(|r| r.near(amplitude_to_wavelength, periods_on_body)).collect();
+    // The nearest rows within a step: the scene's own kinematics where they were run.
+    let d = |r: &AgreementRow| r.distance(amplitude_to_wavelength, periods_on_body);
+    let nearest = same.iter().map(|r| d(r)).fold(f64::INFINITY, f64::min);
+    let mine: Vec<&AgreementRow> = same.into_iter().filter(|r| nearest <= 1.0 + 1e-9 && d(r) <= nearest + 1e-9).collect();
     if mine.is_empty() {
         return (
             Tier::Dem,
@@ -270,8 +278,8 @@ mod tests {
         assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm", 0.2, 1.0).0, Tier::Dem, "one disagreeing scene is enough");
     }
 
-    /// Only the rows near a scene's kinematics count: agreement at A/λ 0.2 says nothing of a
-    /// folded body at 0.35, and a disagreement there nothing of 0.2.
+    /// Only the rows nearest a scene's kinematics count: agreement at A/λ 0.2 says nothing of a
+    /// folded body at 0.3, and a disagreement there nothing of 0.2 or 0.25.
     #[test]
     fn auto_weighs_the_rows_near_the_scene_s_kinematics() {
         let at = |a: f64, xi: f64, rft: f64, dem: f64| AgreementRow {
@@ -281,7 +289,9 @@ mod tests {
         };
         let rows = vec![at(0.2, 1.0, 0.57, 0.59), at(0.25, 1.0, 0.63, 0.61), at(0.3, 1.0, 0.67, 0.58), at(0.2, 0.6, 0.33, 0.39)];
         let (tier, why) = choose(&rows, "sandfish", 50, "glass-3mm", 0.2, 1.0);
-        assert!(tier == Tier::Rft && why.contains("all 2 scenes") && why.contains("A/λ 0.200"), "{why}");
+        assert!(tier == Tier::Rft && why.contains("the one scene") && why.contains("A/λ 0.200"), "{why}");
+        assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm", 0.25, 1.0).0, Tier::Rft, "its own row, not 0.3's");
+        assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm", 0.27, 1.0).0, Tier::Rft, "0.25 is nearer than 0.3");
         let (tier, why) = choose(&rows, "sandfish", 50, "glass-3mm", 0.3, 1.0);
         assert!(tier == Tier::Dem && why.contains("+16 %"), "{why}");
         assert_eq!(choose(&rows, "sandfish", 50, "glass-3mm", 0.2, 0.7).0, Tier::Dem, "ξ 0.6 within 0.2 of 0.7");
@@ -289,7 +299,7 @@ mod tests {
         assert!(tier == Tier::Dem && why.contains("no scene") && why.contains("near A/λ 0.450"), "{why}");
         // A row of unknown kinematics (an older table) is near every scene.
         let old = AgreementRow { amplitude_to_wavelength: f64::NAN, periods_on_body: f64::NAN, ..row("sandfish", 0.3, 0.44) };
-        assert!(old.near(0.45, 2.0));
+        assert_eq!(old.distance(0.45, 2.0), 0.0);
     }
 
     #[test]
