@@ -141,3 +141,63 @@ fn calibrate_rft_quick_writes_a_force_law() {
         .failure();
     assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("--mu-pp 3: a friction coefficient between 0 and 2 is expected"));
 }
+
+/// `sim swim-law` reads the segments.csv under the folders it is given and writes the law, its
+/// bins and its figure; a folder without one is named.
+#[test]
+fn swim_law_writes_the_swim_s_law_and_names_a_run_without_drags() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("dem/sandfish-dem");
+    std::fs::create_dir_all(&run).unwrap();
+    // Segments moving at ψ 2–28°, each feeling 20 sin ψ N/m across and 6 N/m along, against
+    // its motion, over two cycles (the first left out).
+    let mut text = String::from("t_s,cycle,segment,vx_m_s,vy_m_s,axis_x,axis_y,fx_n,fy_n,length_m\n");
+    for k in 0..3000 {
+        let psi = (2.0 + 26.0 * (k % 100) as f64 / 100.0f64).to_radians();
+        let (v, l) = ([0.05 * psi.cos(), 0.05 * psi.sin()], 0.002);
+        let (perp, par) = (20.0 * psi.sin(), 6.0);
+        text += &format!("{},{},{},{},{},1,0,{},{},{l}\n", k as f64 * 1e-3, 1 + k / 1500, k % 50, v[0], v[1], -par * l, -perp * l);
+    }
+    std::fs::write(run.join("segments.csv"), text).unwrap();
+    let lone = dir.path().join("lone.toml");
+    std::fs::write(
+        &lone,
+        "medium = \"glass-3mm\"\nwidth_mm = 16.0\ndepth_mm = 29.0\nsource = \"test\"\npsi_deg = [0.0, 45.0, 90.0]\n\
+         perp_n_per_m = [0.0, 21.0, 24.0]\npar_n_per_m = [3.0, 2.0, 0.0]\nhead_drag_n = 0.2\n",
+    )
+    .unwrap();
+    let out = dir.path().join("law.toml");
+    let ok = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["sim", "swim-law"])
+        .arg(dir.path().join("dem"))
+        .arg("--law")
+        .arg(&lone)
+        .arg("--out")
+        .arg(&out)
+        .assert()
+        .success();
+    let said = String::from_utf8_lossy(&ok.get_output().stdout).into_owned();
+    assert!(said.contains("1500 samples from 1 run(s)"), "{said}");
+    let law = sandswim_sim::rft::force_law::ForceLaw::from_toml(&std::fs::read_to_string(&out).unwrap(), "law.toml").unwrap();
+    // The swim's bins below 36°, the lone element's 45° and 90° beyond them.
+    assert_eq!(&law.psi_deg[law.psi_deg.len() - 2..], &[45.0, 90.0]);
+    let (_, par) = law.table_at(13f64.to_radians());
+    assert!((par - 6.0).abs() < 1e-6 && law.fit.is_some() && law.head_drag_n == Some(0.2), "{law:?}");
+    assert!(out.with_extension("csv").is_file() && out.with_extension("svg").is_file());
+    let empty = dir.path().join("empty");
+    std::fs::create_dir_all(&empty).unwrap();
+    let err = Command::cargo_bin("sandswim")
+        .unwrap()
+        .args(["sim", "swim-law"])
+        .arg(&empty)
+        .arg("--law")
+        .arg(&lone)
+        .arg("--out")
+        .arg(dir.path().join("x.toml"))
+        .assert()
+        .failure();
+    let msg = String::from_utf8_lossy(&err.get_output().stderr).into_owned();
+    assert!(msg.contains("no segments.csv") && msg.contains("empty"), "{msg}");
+    assert!(!dir.path().join("x.toml").exists());
+}
