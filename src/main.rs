@@ -11,6 +11,7 @@ mod bench_process;
 mod cli_values;
 mod compare;
 mod demo;
+mod file_search;
 mod fit;
 mod fit_points;
 mod groups;

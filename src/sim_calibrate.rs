@@ -83,9 +83,7 @@ pub fn calibrate_rft(
         ("along (par), DEM".to_string(), c.rows.iter().map(|r| (r[0], r[5])).collect()),
     ];
     if c.law.fit.is_some() {
-        let fitted: Vec<(f64, (f64, f64))> = (0..=45).map(|i| 2.0 * i as f64).map(|d| (d, c.law.at(d.to_radians()))).collect();
-        series.push(("across, fitted".to_string(), fitted.iter().map(|&(d, (perp, _))| (d, perp)).collect()));
-        series.push(("along, fitted".to_string(), fitted.iter().map(|&(d, (_, par))| (d, par)).collect()));
+        series.extend(law_curves(&c.law, "across, fitted", "along, fitted"));
     }
     let title = format!(
         "RFT force law, {medium}: {:.0} × {:.0} mm element, {:.0} mm deep, 5 cm/s",
@@ -153,7 +151,7 @@ pub fn swim_law(runs: &[std::path::PathBuf], lone_path: &Path, bins: usize, out:
     let mut files = Vec::new();
     for run in runs {
         anyhow::ensure!(run.is_dir(), "{}: not a folder (a DEM run of `sandswim simulate` expected)", run.display());
-        find_named(run, "segments.csv", &mut files)?;
+        files.extend(crate::file_search::files_named(run, "segments.csv")?);
     }
     files.sort();
     files.dedup();
@@ -213,23 +211,12 @@ pub fn swim_law(runs: &[std::path::PathBuf], lone_path: &Path, bins: usize, out:
         );
     }
     write_bytes_atomic(&out.with_extension("csv"), &table.into_inner()?)?;
-    let curve = |l: &ForceLaw, across: bool| -> Vec<(f64, f64)> {
-        (0..=45)
-            .map(|i| 2.0 * i as f64)
-            .map(|d| {
-                let (p, q) = l.at(d.to_radians());
-                (d, if across { p } else { q })
-            })
-            .collect()
-    };
-    let series = vec![
+    let mut series = vec![
         ("across, the swim's bins".to_string(), binned.iter().map(|b| (b.psi_deg, b.perp)).collect()),
         ("along, the swim's bins".to_string(), binned.iter().map(|b| (b.psi_deg, b.par)).collect()),
-        ("across, fitted to the swim".to_string(), curve(&law, true)),
-        ("along, fitted to the swim".to_string(), curve(&law, false)),
-        ("across, the lone element".to_string(), curve(&lone, true)),
-        ("along, the lone element".to_string(), curve(&lone, false)),
     ];
+    series.extend(law_curves(&law, "across, fitted to the swim", "along, fitted to the swim"));
+    series.extend(law_curves(&lone, "across, the lone element", "along, the lone element"));
     let title = format!("RFT force law in a swimming body, {}: {} samples", law.medium, samples.len());
     write_bytes_atomic(
         &out.with_extension("svg"),
@@ -242,15 +229,11 @@ pub fn swim_law(runs: &[std::path::PathBuf], lone_path: &Path, bins: usize, out:
     Ok(())
 }
 
-/// Every file called `name` under `dir`.
-fn find_named(dir: &Path, name: &str, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<()> {
-    for entry in std::fs::read_dir(dir).map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", dir.display()))? {
-        let path = entry?.path();
-        if path.is_dir() {
-            find_named(&path, name, out)?;
-        } else if path.file_name().is_some_and(|f| f == name) {
-            out.push(path);
-        }
-    }
-    Ok(())
+/// A law's two curves against ψ (0–90° every 2°), across and along, named for a figure.
+fn law_curves(law: &ForceLaw, across: &str, along: &str) -> [(String, Vec<(f64, f64)>); 2] {
+    let at: Vec<(f64, (f64, f64))> = (0..=45).map(|i| 2.0 * i as f64).map(|d| (d, law.at(d.to_radians()))).collect();
+    [
+        (across.to_string(), at.iter().map(|&(d, (perp, _))| (d, perp)).collect()),
+        (along.to_string(), at.iter().map(|&(d, (_, par))| (d, par)).collect()),
+    ]
 }

@@ -19,9 +19,7 @@ fn read_runs(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
     if dir.join("reproduction.csv").is_file() {
         return read_reproduction(dir);
     }
-    let mut truths = Vec::new();
-    find_truths(dir, &mut truths)?;
-    truths.sort();
+    let truths = crate::file_search::files_named(dir, "truth.json")?;
     anyhow::ensure!(
         !truths.is_empty(),
         "{}: neither a reproduction.csv nor run folders with truth.json (a `sandswim reproduce` or `sandswim simulate` output expected)",
@@ -63,18 +61,6 @@ fn read_runs(dir: &Path) -> anyhow::Result<Vec<BTreeMap<String, String>>> {
         }
     }
     Ok(rows)
-}
-
-fn find_truths(dir: &Path, out: &mut Vec<std::path::PathBuf>) -> anyhow::Result<()> {
-    for entry in std::fs::read_dir(dir).with_context(|| format!("cannot read {}", dir.display()))? {
-        let path = entry?.path();
-        if path.is_dir() {
-            find_truths(&path, out)?;
-        } else if path.file_name().is_some_and(|f| f == "truth.json") {
-            out.push(path);
-        }
-    }
-    Ok(())
 }
 
 /// The rows of a reproduction.csv by column name.

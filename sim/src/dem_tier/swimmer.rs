@@ -53,7 +53,7 @@ pub struct DemSwim {
     /// Centre of mass (mm, same origin) after each whole cycle, from t = 0.
     pub centre_per_cycle: Vec<[f64; 2]>,
     pub records: Vec<Record>,
-    /// Each segment's velocity, axis and the grains' force on its sides between records.
+    /// Each segment's velocity, axis and the grains' in-plane force on it between records.
     pub segment_drags: Vec<super::segment_drag::SegmentDrag>,
     /// Speed over the cycles after the first (the start from rest is a transient), or over the
     /// first when there is only one.
