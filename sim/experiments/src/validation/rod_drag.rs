@@ -1,14 +1,20 @@
 //! Test 3: the thesis' drag rod (Fig. 35–36, §3.1). A stainless steel cylinder, 15.8 mm across
 //! and 40 mm long, rod–grain friction 0.15, its centre 76.2 mm below the surface of the loose
 //! 3 mm glass bed, dragged horizontally at 5 cm/s with its axis at ψ to the motion (0° along it,
-//! 90° across); and across the motion at 1–30 cm/s. The drag is the grains' force against the
-//! motion averaged once the rod has moved its steady-state distance.
+//! 90° across); and across the motion at the speeds of the thesis' Fig. 35. The drag is the
+//! grains' force against the motion averaged once the rod has moved its steady-state distance.
 //!
 //! Criteria: drag rises with ψ (broadside at least 1.2× end-on, and increasing with ψ in rank
-//! order, ρ ≥ 0.8, in the full suite), and at every speed within 10 % of the drag at 5 cm/s.
+//! order, ρ ≥ 0.8, in the full suite), and across the speeds within 10 % of the drag at the
+//! reference, allowing two standard errors of the estimates' noise.
+//!
+//! Fig. 35's "force only changed by 10 %" over 1–30 cm/s was measured in 0.3 mm glass; the
+//! thesis' 3 mm medium was checked at 5 cm/s only (Fig. 36). Granular drag depends on speed
+//! through the inertial number of the shear ([`inertial_number`]), which is ten times larger in
+//! 3 mm grains at one speed. So the speed sweep drags the rod at the speeds that give the 0.3 mm
+//! experiment's inertial numbers ([`at_experiments_inertial_number`]): 1–30 cm/s become 0.1–3 cm/s.
 //! The quick suite drags a half-size rod 18 mm deep in a small bed, at the speeds that give its
-//! shear the full-size rod's inertial numbers ([`quick_speed`]), and allows two standard errors
-//! of its noise on top of the 10 %.
+//! shear the full-size rod's inertial numbers ([`quick_speed`]).
 
 use super::packing::glass_bed;
 use super::trial::{self, Trial, Until};
@@ -57,19 +63,36 @@ pub fn angles(opts: &Options) -> Vec<f64> {
     }
 }
 
-/// Speeds (m/s) of the drags across the motion (ψ = 90°).
+/// The speeds of the thesis' Fig. 35 (m/s), in 0.3 mm glass, and its reference (the speed of
+/// every other drag test).
+pub const EXPERIMENT_SPEEDS: [f64; 5] = [0.01, 0.05, 0.10, 0.20, 0.30];
+pub const EXPERIMENT_REFERENCE: f64 = 0.05;
+/// The grain size of Fig. 35's experiment (m).
+pub const EXPERIMENT_GRAIN: f64 = 0.0003;
+
+/// Speeds (m/s) of the drags across the motion (ψ = 90°): Fig. 35's, at the 0.3 mm experiment's
+/// inertial numbers (0.1, 0.5, 1, 2 and 3 cm/s for 1–30 cm/s).
 ///
 /// The quick suite's rod is half the size and a quarter as deep, so at one speed it shears the
 /// grains faster under less pressure: more inertial. Its speeds are the full suite's at the same
-/// inertial number ([`quick_speed`]): 10 and 30 cm/s become 2.4 and 7.3 cm/s, and its 5 cm/s
-/// drag (of the orientation sweep, read back) matches 21 cm/s. The 5 cm/s match, 1.2 cm/s, would
-/// take 66 000 steps, more than the rest of the test, so the quick reference is the 10 cm/s match.
+/// inertial number ([`quick_speed`]); it drags at the matches of the experiment's 10 and 30 cm/s
+/// (0.24 and 0.73 cm/s), the reference the first: the slower ones would take 0.35–1.7 million
+/// steps, many times the rest of the suite.
 pub fn speeds(opts: &Options) -> Vec<f64> {
     if opts.quick {
-        vec![quick_speed(0.1), 0.05, quick_speed(0.3)]
+        [0.10, 0.30].map(|v| quick_speed(at_experiments_inertial_number(v))).to_vec()
     } else {
-        vec![0.01, 0.05, 0.1, 0.3]
+        EXPERIMENT_SPEEDS.map(at_experiments_inertial_number).to_vec()
     }
+}
+
+/// The speed (m/s) at which the full-size rod in the 3 mm glass shears its bed at the inertial
+/// number Fig. 35's rod reached at `experiment_speed` in 0.3 mm glass: the grain size enters I
+/// linearly, the rod, its depth and the packing are the same.
+pub fn at_experiments_inertial_number(experiment_speed: f64) -> f64 {
+    let rod = rod_of(false);
+    let grain = Medium::glass_3mm().diameter_m;
+    experiment_speed * inertial_number(rod, 1.0, 1.0, EXPERIMENT_GRAIN) / inertial_number(rod, 1.0, 1.0, grain)
 }
 
 /// The speed at which the quick suite's rod shears its bed at the inertial number the full-size
@@ -90,14 +113,20 @@ pub fn inertial_number(rod: Rod, speed: f64, phi: f64, grain: f64) -> f64 {
     (speed / rod.diameter) * grain / (phi * 9.81 * rod.depth).sqrt()
 }
 
-/// The drags against speed are compared with the drag at this one (5 cm/s; quick: the match of
-/// 10 cm/s, see [`speeds`]).
+/// The drags against speed are compared with the drag at this one: the match of Fig. 35's
+/// 5 cm/s (quick: of its 10 cm/s, see [`speeds`]).
 pub fn reference_speed(opts: &Options) -> f64 {
     if opts.quick {
-        quick_speed(0.1)
+        speeds(opts)[0]
     } else {
-        0.05
+        at_experiments_inertial_number(EXPERIMENT_REFERENCE)
     }
+}
+
+/// A speed (m/s) in a trial's name, in cm/s: "5", "0.5", "0.24".
+pub fn speed_tag(speed: f64) -> String {
+    let t = format!("{:.2}", 100.0 * speed);
+    t.trim_end_matches('0').trim_end_matches('.').to_string()
 }
 
 /// What one drag gives.
@@ -141,7 +170,9 @@ pub fn drag(
     let mut body = Intruder::new(name, solid, [start_x, bed.floor[1] / 2.0, bed.surface_z - depth], rot, law, Motion::Prescribed);
     body.vel = [speed, 0.0, 0.0];
     let steps = (travel / speed / dt).round() as usize;
-    let record_every = ((0.0005 / speed / dt).round() as usize).max(1); // every 0.5 mm
+    // Every 0.5 mm, or often enough for eight records in a short steady part.
+    let spacing = 0.0005f64.min((travel - steady_from) / 8.0);
+    let record_every = ((spacing / speed / dt).round() as usize).max(1);
     let t = Trial {
         name: name.into(),
         bed: bed.clone(),
@@ -184,13 +215,13 @@ pub fn block_se(v: &[f64]) -> f64 {
     (blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>() / (k * (k - 1.0).max(1.0))).sqrt()
 }
 
-/// Whether `a` is within `tol` (relative) of `b`: the full suite asks it of the estimates; the
-/// quick suite, whose small beds are noisy, allows two standard errors of the ratio more.
-/// Returns (holds, |a/b − 1|, allowance).
-pub fn within(opts: &Options, a: f64, a_se: f64, b: f64, b_se: f64, tol: f64) -> (bool, f64, f64) {
+/// Whether `a` is within `tol` (relative) of `b`, allowing two standard errors of the ratio's
+/// noise: a drag in one bed carries its grains' noise, which a criterion on the estimates alone
+/// would read as an effect. Returns (holds, |a/b − 1|, allowance).
+pub fn within(a: f64, a_se: f64, b: f64, b_se: f64, tol: f64) -> (bool, f64, f64) {
     let diff = (a / b - 1.0).abs();
     let noise = (a / b) * ((a_se / a).powi(2) + (b_se / b).powi(2)).sqrt();
-    let allow = if opts.quick { tol + 2.0 * noise } else { tol };
+    let allow = tol + 2.0 * noise;
     (diff <= allow, diff, allow)
 }
 
@@ -211,9 +242,9 @@ pub fn rod_drag(
     let r = rod(opts);
     // Slow drags are shorter (the same steady start, a shorter average after it).
     let slow = if opts.quick { quick_speed(0.03) } else { 0.03 };
-    let travel = if speed < slow { r.steady_from + (r.travel - r.steady_from) * 0.25 } else { r.travel };
+    let travel = if speed < 0.99 * slow { r.steady_from + (r.travel - r.steady_from) * 0.25 } else { r.travel };
     let steady = r.steady_from;
-    let name = format!("rod-psi{psi:.0}-v{:.0}-dt{:.0e}", speed * 100.0, dt);
+    let name = format!("rod-psi{psi:.0}-v{}-dt{dt:.0e}", speed_tag(speed));
     let mut law = Medium::glass_3mm().particle_body;
     law.mu = r.mu;
     drag(
@@ -334,7 +365,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
     let reference = drag_at(90.0, v_ref);
     for v in speeds(opts) {
         let d = drag_at(90.0, v);
-        progress(&format!("rod at {:.0} cm/s: drag {:.3} ± {:.3} N", 100.0 * v, d.drag, d.drag_se));
+        progress(&format!("rod at {} cm/s: drag {:.3} ± {:.3} N", speed_tag(v), d.drag, d.drag_se));
         let mut row = cells(&[90.0, v, d.drag, d.drag_se, d.lift, d.side]);
         row.extend([
             d.particles.to_string(),
@@ -344,7 +375,7 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
         ]);
         by_speed.rows.push(row);
         fig_v.series[0].points.push((100.0 * v, d.drag));
-        let (ok, diff, allow) = within(opts, d.drag, d.drag_se, reference.drag, reference.drag_se, 0.10);
+        let (ok, diff, allow) = within(d.drag, d.drag_se, reference.drag, reference.drag_se, 0.10);
         all_within &= ok;
         if diff > worst {
             (worst, worst_allow) = (diff, allow);
@@ -354,14 +385,15 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
             out.wall_s += d.wall_s;
         }
     }
-    let quick_note = if opts.quick {
-        format!(", allowing the quick bed's noise: {:.1} %; speeds at the full rod's inertial numbers", 100.0 * worst_allow)
-    } else {
-        String::new()
-    };
+    let matched = if opts.quick { "the full rod's at the 0.3 mm experiment's" } else { "the 0.3 mm experiment's" };
     out.check(
         all_within,
-        format!("drag at every speed within 10 % of the drag at {:.1} cm/s (worst {:.1} %{quick_note})", 100.0 * v_ref, 100.0 * worst),
+        format!(
+            "drag at every speed within 10 % of the drag at {} cm/s (worst {:.1} %, noise allowing {:.1} %; speeds at {matched} inertial numbers)",
+            speed_tag(v_ref),
+            100.0 * worst,
+            100.0 * worst_allow
+        ),
     );
     out.tables.extend([by_angle, by_speed]);
     out.figures.extend([fig, fig_v, trace]);
@@ -389,5 +421,34 @@ mod tests {
         let i = inertial_number(rod_of(false), 0.3, 0.61, 0.003);
         assert!((i - 0.0844).abs() < 5e-4, "I = {i}");
         assert!((inertial_number(rod_of(true), quick_speed(0.3), 0.61, 0.003) / i - 1.0).abs() < 1e-12);
+    }
+
+    /// Fig. 35's speeds in 0.3 mm glass are a tenth as fast in 3 mm glass at the same inertial
+    /// number; the full sweep holds its reference, and the trials' names tell them apart.
+    #[test]
+    fn full_speeds_match_the_experiments_inertial_numbers() {
+        let full = Options { quick: false, dir: std::path::PathBuf::new(), stop_after: None, seed: super::super::SEED };
+        let v = speeds(&full);
+        for (v3, v03) in v.iter().zip(EXPERIMENT_SPEEDS) {
+            assert!((v3 / v03 - 0.1).abs() < 1e-12, "{v3} m/s for {v03} m/s");
+            let (i3, i03) = (inertial_number(rod_of(false), *v3, 0.6, 0.003), inertial_number(rod_of(false), v03, 0.6, EXPERIMENT_GRAIN));
+            assert!((i3 / i03 - 1.0).abs() < 1e-12);
+        }
+        assert!(v.contains(&reference_speed(&full)), "{v:?}");
+        let tags: Vec<String> = v.iter().map(|&s| speed_tag(s)).collect();
+        assert_eq!(tags, ["0.1", "0.5", "1", "2", "3"]);
+        assert_eq!(speed_tag(0.05), "5");
+    }
+
+    /// The allowance is the tolerance plus two standard errors of the ratio: a difference past
+    /// it fails however noisy.
+    #[test]
+    fn within_allows_two_standard_errors() {
+        let (ok, diff, allow) = within(1.09, 0.0, 1.0, 0.0, 0.10);
+        assert!(ok && (diff - 0.09).abs() < 1e-12 && (allow - 0.1).abs() < 1e-12);
+        assert!(!within(1.11, 0.0, 1.0, 0.0, 0.10).0);
+        let (ok, _, allow) = within(1.165, 0.029, 1.0, 0.0, 0.10);
+        assert!(!ok && (allow - (0.1 + 2.0 * 0.029)).abs() < 1e-9, "{allow}");
+        assert!(within(0.96, 0.01, 1.0, 0.01, 0.02).0 && !within(0.9, 0.01, 1.0, 0.01, 0.02).0);
     }
 }

@@ -1,6 +1,6 @@
 //! Test 6: time-step convergence. The rod of test 3 (ψ = 90°, 5 cm/s) dragged at the default
-//! time step and at half of it; criterion: the drag changes by under 2 % (the quick suite
-//! allows two standard errors of its small bed's noise more).
+//! time step and at half of it; criterion: the drag changes by under 2 %, allowing two standard
+//! errors of the pair's noise (the thesis gives no step criterion; the 2 % is ours).
 
 use super::packing::glass_bed;
 use super::rod_drag::rod_drag;
@@ -35,9 +35,16 @@ pub fn run(opts: &Options, progress: &mut Progress) -> Result<Outcome, crate::Ex
         }
         drags.push((d.drag, d.drag_se));
     }
-    let (ok, change, allow) = super::rod_drag::within(opts, drags[1].0, drags[1].1, drags[0].0, drags[0].1, 0.02);
-    let quick_note = if opts.quick { format!("; the quick bed's noise allows {:.1} %", 100.0 * allow) } else { String::new() };
-    out.check(ok, format!("halving dt ({dt:.0e} → {:.0e} s) changes the drag by {:.2} % (< 2 %{quick_note})", dt / 2.0, 100.0 * change));
+    let (ok, change, allow) = super::rod_drag::within(drags[1].0, drags[1].1, drags[0].0, drags[0].1, 0.02);
+    out.check(
+        ok,
+        format!(
+            "halving dt ({dt:.0e} → {:.0e} s) changes the drag by {:.2} % (< 2 %; the noise allows {:.1} %)",
+            dt / 2.0,
+            100.0 * change,
+            100.0 * allow
+        ),
+    );
     out.tables.push(table);
     Ok(out)
 }
