@@ -30,6 +30,17 @@ impl MethodArg {
     }
 }
 
+/// `predict --tier`: the tier-agreement table's choice per run, or one tier for all.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PredictTierArg {
+    /// The tier `tier = "auto"` would choose for each run's body, medium and kinematics.
+    Auto,
+    /// Resistive force theory: milliseconds a run.
+    Rft,
+    /// The body in a DEM bed: about an hour a run.
+    Dem,
+}
+
 /// `reproduce --tier`: the physical tier whose scenes are run.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum TierArg {

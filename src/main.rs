@@ -16,6 +16,7 @@ mod fit;
 mod fit_points;
 mod groups;
 mod logging;
+mod predict;
 mod process;
 mod progress;
 mod reproduce;
@@ -136,6 +137,39 @@ enum Command {
         /// Where the table goes (default SIM_OUT/compare.csv).
         #[arg(long)]
         out: Option<PathBuf>,
+    },
+    /// Simulate what was measured: each accepted run of a `process` output simulated at its own
+    /// A/λ, ξ, f and body length, η predicted beside η measured (OUT/predict.csv, report.html).
+    Predict {
+        /// `sandswim process` output of measured runs.
+        measured_out: PathBuf,
+        /// Output folder: predict.csv, the scenes made (scenes/), figures, report.html.
+        #[arg(long, short)]
+        out: PathBuf,
+        /// The tier: the tier table's choice per run (auto), or one for all.
+        #[arg(long, value_enum, default_value_t = cli_values::PredictTierArg::Auto)]
+        tier: cli_values::PredictTierArg,
+        /// The body simulated (default: each run's run.toml `body` or `subject`).
+        #[arg(long)]
+        body: Option<String>,
+        /// The medium (default: each run's run.toml `medium`).
+        #[arg(long)]
+        medium: Option<String>,
+        /// Folder of the media's force laws and the tier-agreement table.
+        #[arg(long, default_value = "media")]
+        media: PathBuf,
+        /// Metadata keys (run.toml) whose values group the runs in predict-groups.csv.
+        #[arg(long, value_delimiter = ',')]
+        group_by: Vec<String>,
+        /// Cycles simulated per run.
+        #[arg(long, default_value_t = 3.0)]
+        cycles: f64,
+        /// Run DEM runs again even where OUT holds their beds.
+        #[arg(long)]
+        force: bool,
+        /// Go ahead with more than an hour of estimated DEM work.
+        #[arg(long)]
+        yes: bool,
     },
     /// Fit body points tracked by another program (DeepLabCut CSV, SLEAP analysis HDF5, XMALab
     /// 2D points CSV) or a sandswim midlines.csv: parts snout to tail through the same fitter, acceptance rules and
@@ -441,6 +475,17 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
         Command::Tiers { rft_out, dem_out, out, update } => tiers::tiers(&rft_out, &dem_out, out.as_deref(), update),
         Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
         Command::Demo { out } => demo::demo(&out, cli.quiet),
+        Command::Predict { measured_out, out, tier, body, medium, media, group_by, cycles, force, yes } => {
+            let body = match body.as_deref() {
+                None => None,
+                Some(b) => Some(sandswim_sim::BodyKind::parse(b).ok_or_else(|| {
+                    anyhow::anyhow!("--body {b}: not one of {}", sandswim_sim::BodyKind::ALL.map(|k| k.name()).join(", "))
+                })?),
+            };
+            anyhow::ensure!(cycles >= 1.0, "--cycles {cycles}: at least one whole cycle is needed for a speed");
+            let opts = predict::PredictOptions { tier, body, medium, media, group_by, cycles, force, yes, quiet: cli.quiet };
+            predict::predict(&measured_out, &out, &opts)
+        }
         Command::Fit { points, format, fps, mm_per_px, parts, pcutoff, individual, camera, medium_speed_mm_s, max_turn_deg, out } => {
             let opts = fit_points::PointsOptions {
                 format: format.name().to_string(),

@@ -389,6 +389,20 @@ pub fn write_table_page(
     rows: &[Vec<String>],
     figure: Option<&str>,
 ) -> Result<(), crate::ReportError> {
+    let figures: Vec<(String, String)> = figure.map(|f| ("simulated against measured".to_string(), f.to_string())).into_iter().collect();
+    write_table_figures_page(page, title, intro, header, rows, &figures)
+}
+
+/// [`write_table_page`] with any number of figures (alt text, file beside the page) under the
+/// table (`predict`).
+pub fn write_table_figures_page(
+    page: &Path,
+    title: &str,
+    intro: &str,
+    header: &[String],
+    rows: &[Vec<String>],
+    figures: &[(String, String)],
+) -> Result<(), crate::ReportError> {
     let mut h = String::new();
     let _ = write!(
         h,
@@ -412,8 +426,8 @@ pub fn write_table_page(
         h.push_str("</tr>\n");
     }
     h.push_str("</tbody></table>\n");
-    if let Some(f) = figure {
-        let _ = writeln!(h, "<p><img class=\"fig\" src=\"{}\" alt=\"simulated against measured\"></p>", escape(f));
+    for (alt, f) in figures {
+        let _ = writeln!(h, "<p><img class=\"fig\" src=\"{}\" alt=\"{}\"></p>", escape(f), escape(alt));
     }
     let _ = write!(h, "<script>{SORT}</script>\n</body></html>\n");
     write_bytes_atomic(page, h.as_bytes()).map_err(crate::ReportError::from)

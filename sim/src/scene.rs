@@ -166,6 +166,7 @@ const TOP_KEYS: &[&str] = &[
     "name",
     "body",
     "segments",
+    "length_mm",
     "tier",
     "cycles",
     "duration_s",
@@ -320,6 +321,9 @@ fn body_of(k: &TableKeys) -> Result<(BodyKind, usize, Body), SimError> {
         BodyKind::SandfishFlatHead => sandfish_flat_head(segments),
         BodyKind::Robot => robot(segments),
     };
+    if let Some(length_mm) = k.positive("length_mm")? {
+        body = body.scaled_to(length_mm);
+    }
     body.limbs = limbs(k, &body)?;
     body.markers.extend(beads(k, &body)?);
     Ok((body_kind, segments, body))

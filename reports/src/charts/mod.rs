@@ -2,8 +2,8 @@
 //! numbers, units on every axis): η as the slope of v_x/λ against f ([`eta_slope`]), the
 //! kymograph of lateral displacement ([`kymograph`]), the wave fitted against the data at a few
 //! stations and the amplitude along the body ([`wave_fit`]), each group's runs side by side
-//! ([`strip`]), a run's flags over time ([`flags`]), and line charts and a log-x scatter
-//! ([`lines`]).
+//! ([`strip`]), a run's flags over time ([`flags`]), line charts and a log-x scatter
+//! ([`lines`]), and points with error bars in x and y against a reference line ([`xy_errors`]).
 
 pub mod eta_slope;
 pub mod flags;
@@ -12,6 +12,7 @@ pub mod lines;
 pub mod png;
 pub mod strip;
 pub mod wave_fit;
+pub mod xy_errors;
 
 use plotters::style::RGBColor;
 

@@ -114,6 +114,27 @@ impl Body {
         k[k.len() - 1].1
     }
 
+    /// The same body made `length_mm` long: every length, width and height scaled alike, the
+    /// mass with the volume (geometric similarity).
+    pub fn scaled_to(&self, length_mm: f64) -> Body {
+        let k = length_mm / self.length_mm;
+        let mut b = self.clone();
+        b.length_mm = length_mm;
+        b.mass_g *= k.powi(3);
+        b.height_mm *= k;
+        b.max_width_mm *= k;
+        b.segment_length_mm.iter_mut().for_each(|l| *l *= k);
+        b.segment_mass_g.iter_mut().for_each(|m| *m *= k.powi(3));
+        b.width_knots.iter_mut().for_each(|(s, w)| (*s, *w) = (*s * k, *w * k));
+        for m in &mut b.markers {
+            (m.s_mm, m.radius_mm, m.height_mm) = (m.s_mm * k, m.radius_mm * k, m.height_mm * k);
+        }
+        for l in &mut b.limbs {
+            (l.s_mm, l.length_mm, l.width_mm) = (l.s_mm * k, l.length_mm * k, l.width_mm * k);
+        }
+        b
+    }
+
     /// Masses of segments proportional to their volume (width × height × length), summing to
     /// the body's mass.
     pub(crate) fn masses_by_volume(&self) -> Vec<f64> {
@@ -151,6 +172,19 @@ mod tests {
         let flat = sandfish_flat_head(50);
         assert_eq!(flat.width_at(0.0), flat.max_width_mm);
         assert_eq!(flat.cross_section, CrossSection::Box);
+    }
+
+    #[test]
+    fn scaled_body_keeps_its_shape() {
+        let b = sandfish(50);
+        let big = b.scaled_to(2.0 * b.length_mm);
+        assert!((big.segment_length_mm.iter().sum::<f64>() - 240.0).abs() < 1e-9);
+        assert!((big.segment_mass_g.iter().sum::<f64>() - 8.0 * 16.0).abs() < 1e-9);
+        assert!((big.width_at(0.5 * big.length_mm) - 2.0 * b.width_at(0.5 * b.length_mm)).abs() < 1e-9);
+        assert!((big.height_mm - 2.0 * b.height_mm).abs() < 1e-12);
+        let r = robot(7);
+        let small = r.scaled_to(240.0);
+        assert!(small.markers.iter().zip(&r.markers).all(|(a, m)| (a.s_mm - m.s_mm / 2.0).abs() < 1e-12));
     }
 
     #[test]
