@@ -182,6 +182,15 @@ pub fn scene_text(
         t.push_str(&format!("packing = \"{p}\"\n"));
     }
     t.push_str(&format!("rft_law = {}\n\n", toml_string(&law.display().to_string())));
+    if tier == Tier::Rft {
+        // The RFT's head: the run's own (a render's `head`), else the robot's block head.
+        let head = match m.metadata.get("head").map(String::as_str) {
+            Some(h @ ("flat" | "tapered")) => h,
+            _ if m.body == BodyKind::Robot => "flat",
+            _ => "tapered",
+        };
+        t.push_str(&format!("[rft]\nhead = \"{head}\"\n\n"));
+    }
     // A view, so `simulate` of the scene renders what the run would look like: the body and
     // its path (a body length or two) across the frame.
     let length = m.length_mm.unwrap_or(if m.body == BodyKind::Robot { 480.0 } else { 120.0 });
@@ -197,7 +206,7 @@ fn toml_string(s: &str) -> String {
 /// sinusoid has the measured A/λ and ξ as `process` measures them (ξ: the body's arc over the
 /// fitted sinusoid's arc per period). A 7-segment chain's fitted λ is not its joints' period, so
 /// both are solved: β0 by bisection for the A/λ (it grows with β0 over the gaits a robot swims
-/// with) inside a fixed-point iteration on the joints' periods for ξ.
+/// with, found by regula falsi) inside a fixed-point iteration on the joints' periods for ξ.
 fn serpenoid_for_fitted(m: &MeasuredRun, target_al: f64, target_xi: f64) -> anyhow::Result<(f64, f64)> {
     let body = sandswim_sim::body::robot(7);
     let wave = |b: f64, xi: f64| {
@@ -212,12 +221,27 @@ fn serpenoid_for_fitted(m: &MeasuredRun, target_al: f64, target_xi: f64) -> anyh
             "{}: A/λ {target_al:.3} is outside what the 7-segment robot's serpenoid gait reaches at ξ {xi:.2} ({r_lo:.3}–{r_hi:.3})",
             m.run
         );
-        for _ in 0..40 {
-            let mid = 0.5 * (lo + hi);
-            if wave(mid, xi).0 < target_al {
-                lo = mid;
+        // Regula falsi with the Illinois step: a handful of chain fits, not forty.
+        let (mut f_lo, mut f_hi) = (r_lo - target_al, r_hi - target_al);
+        let mut side = 0;
+        for _ in 0..60 {
+            let mid = (lo * f_hi - hi * f_lo) / (f_hi - f_lo);
+            let f_mid = wave(mid, xi).0 - target_al;
+            if f_mid.abs() < 1e-9 * target_al || hi - lo < 1e-12 {
+                return Ok(mid);
+            }
+            if (f_mid < 0.0) == (f_lo < 0.0) {
+                (lo, f_lo) = (mid, f_mid);
+                if side == -1 {
+                    f_hi *= 0.5;
+                }
+                side = -1;
             } else {
-                hi = mid;
+                (hi, f_hi) = (mid, f_mid);
+                if side == 1 {
+                    f_lo *= 0.5;
+                }
+                side = 1;
             }
         }
         Ok(0.5 * (lo + hi))

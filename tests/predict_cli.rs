@@ -132,3 +132,59 @@ fn round_trip_gives_back_each_scenes_eta_and_amplitude() {
     assert!(msg.contains("no accepted run"), "{msg}");
     assert!(!t.join("none/predict.csv").exists());
 }
+
+/// The robot: `predict` solves the serpenoid's β0 and joint periods from the measured A/λ and ξ
+/// of the chain's fitted sinusoid, and runs the RFT with the robot's block head.
+#[test]
+fn robot_round_trip_through_its_fitted_sinusoid() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let scene = format!(
+        r#"
+name = "robot"
+body = "robot"
+tier = "rft"
+cycles = 2
+fps = 50
+[gait]
+kind = "serpenoid"
+amplitude_to_wavelength = 0.2
+periods_on_body = 1.0
+frequency_hz = 0.5
+[medium]
+name = "plastic-6mm"
+packing = "as-poured"
+rft_law = "{}"
+[rft]
+head = "flat"
+[[view]]
+kind = "xray-dorsal"
+width = 640
+height = 480
+mm_per_px = 1.5
+photons_per_px = 800
+"#,
+        media().join("rft-plastic-6mm.toml").display()
+    );
+    std::fs::write(t.join("robot.toml"), scene).unwrap();
+    sandswim().arg("simulate").arg(t.join("robot.toml")).arg("--out").arg(t.join("runs")).assert().success();
+    sandswim().arg("process").arg(t.join("runs")).arg("--out").arg(t.join("measured")).assert().success();
+    sandswim()
+        .arg("predict")
+        .arg(t.join("measured"))
+        .arg("--out")
+        .arg(t.join("pred"))
+        .args(["--tier", "rft", "--media"])
+        .arg(media())
+        .assert()
+        .success();
+    let rows = csv_rows(&t.join("pred/predict.csv"));
+    let num = |c: &str| rows[0][c].parse::<f64>().unwrap();
+    let truth: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(t.join("runs/robot/xray-dorsal/truth.json")).unwrap()).unwrap();
+    let (eta, al) = (truth["wave_efficiency"].as_f64().unwrap(), truth["amplitude_to_wavelength"].as_f64().unwrap());
+    assert!((num("sim_wave_efficiency") - eta).abs() < 0.02, "η {} against the scene's {eta}", num("sim_wave_efficiency"));
+    assert!((num("sim_amplitude_to_wavelength") / al - 1.0).abs() < 0.02, "A/λ {} against {al}", num("sim_amplitude_to_wavelength"));
+    let made = std::fs::read_to_string(t.join("pred").join(&rows[0]["scene"])).unwrap();
+    assert!(made.contains("kind = \"serpenoid\"") && made.contains("beta0_deg") && made.contains("head = \"flat\""), "{made}");
+}
