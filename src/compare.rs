@@ -7,6 +7,10 @@
 //! measured means and their difference. Groups on one side only are listed as unmatched. The
 //! table is printed and written to `--out` (default SIM_OUT/compare.csv), with a page beside it
 //! (compare.html: the table, and simulated against measured η, A/λ and f with SEs, compare.svg).
+//!
+//! `--match amplitude_to_wavelength=0.02,frequency_hz=0.5` also holds runs to kinematics: a run
+//! takes part only when the other side has a run of the same group within every tolerance (a
+//! fitted quantity of `summary.csv`, or a numeric metadata key); the runs left out are listed.
 
 use crate::groups::{groups, Group};
 use sandswim_reports::{read_row_json, SummaryRow};
@@ -43,6 +47,69 @@ pub fn read_rows(dir: &Path) -> anyhow::Result<Vec<SummaryRow>> {
         dir.display()
     );
     Ok(rows)
+}
+
+/// A run's value of `key`: a fitted quantity of its kinematics, else a numeric metadata value.
+pub fn quantity(r: &SummaryRow, key: &str) -> Option<f64> {
+    let k = &r.kinematics;
+    let v = match key {
+        "amplitude_mm" => k.amplitude_mm.value,
+        "wavelength_mm" => k.wavelength_mm.value,
+        "amplitude_to_wavelength" => k.amplitude_to_wavelength.value,
+        "frequency_hz" => k.frequency_hz.value,
+        "wave_speed_mm_s" => k.wave_speed_mm_s.value,
+        "forward_speed_mm_s" => k.forward_speed_mm_s.value,
+        "wave_efficiency" => k.wave_efficiency.value,
+        "periods_on_body" => k.periods_on_body.value,
+        "body_length_mm" => r.body_length_mm,
+        _ => r.metadata.get(key).and_then(|v| v.trim().parse().ok()),
+    };
+    v.filter(|x: &f64| x.is_finite())
+}
+
+/// Parses `--match`: `key=tolerance` pairs.
+pub fn parse_match(pairs: &[String]) -> anyhow::Result<Vec<(String, f64)>> {
+    pairs
+        .iter()
+        .map(|p| {
+            let (k, t) = p.split_once('=').ok_or_else(|| anyhow::anyhow!("--match {p}: expected KEY=TOLERANCE, e.g. frequency_hz=0.5"))?;
+            let tol: f64 = t.trim().parse().map_err(|_| anyhow::anyhow!("--match {p}: `{t}` is not a number"))?;
+            anyhow::ensure!(tol >= 0.0 && tol.is_finite(), "--match {p}: the tolerance must be a number ≥ 0");
+            Ok((k.trim().to_string(), tol))
+        })
+        .collect()
+}
+
+/// The rows of each side that have a partner on the other — same values of `keys`, and within
+/// every tolerance of `tolerances` — and the names of those that have none (side, run, why).
+pub fn matched_rows(
+    sim: &[SummaryRow],
+    measured: &[SummaryRow],
+    keys: &[String],
+    tolerances: &[(String, f64)],
+) -> (Vec<SummaryRow>, Vec<SummaryRow>, Vec<(&'static str, String)>) {
+    let group = |r: &SummaryRow| keys.iter().map(|k| r.metadata.get(k).cloned().unwrap_or_default()).collect::<Vec<_>>();
+    let near = |a: &SummaryRow, b: &SummaryRow| {
+        group(a) == group(b)
+            && tolerances.iter().all(|(k, tol)| matches!((quantity(a, k), quantity(b, k)), (Some(x), Some(y)) if (x - y).abs() <= *tol))
+    };
+    let ok = |r: &&SummaryRow| r.status == sandswim_reports::RunStatus::Ok;
+    let mut unmatched = Vec::new();
+    let mut keep = |side: &'static str, mine: &[SummaryRow], theirs: &[SummaryRow]| -> Vec<SummaryRow> {
+        let mut kept = Vec::new();
+        for r in mine.iter().filter(ok) {
+            if theirs.iter().filter(ok).any(|o| near(r, o)) {
+                kept.push(r.clone());
+            } else {
+                let at: Vec<String> =
+                    tolerances.iter().map(|(k, _)| format!("{k} {}", quantity(r, k).map_or("—".into(), |v| format!("{v:.4}")))).collect();
+                unmatched.push((side, format!("{} ({})", r.run, at.join(", "))));
+            }
+        }
+        kept
+    };
+    let (s, m) = (keep("simulated", sim, measured), keep("measured", measured, sim));
+    (s, m, unmatched)
 }
 
 /// The compared quantities of a group: (column name, value).
@@ -97,9 +164,20 @@ pub fn line_up(sim: &[SummaryRow], measured: &[SummaryRow], keys: &[String]) -> 
     (lines, unmatched)
 }
 
-pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option<&Path>) -> anyhow::Result<i32> {
+pub fn compare(
+    sim_out: &Path,
+    measured_out: &Path,
+    keys: &[String],
+    tolerances: &[(String, f64)],
+    out: Option<&Path>,
+) -> anyhow::Result<i32> {
     anyhow::ensure!(!keys.is_empty(), "--by needs at least one metadata key");
-    let (sim, measured) = (read_rows(sim_out)?, read_rows(measured_out)?);
+    let (mut sim, mut measured) = (read_rows(sim_out)?, read_rows(measured_out)?);
+    let mut unmatched_runs = Vec::new();
+    if !tolerances.is_empty() {
+        let (s, m, u) = matched_rows(&sim, &measured, keys, tolerances);
+        (sim, measured, unmatched_runs) = (s, m, u);
+    }
     let (lines, unmatched) = line_up(&sim, &measured, keys);
     let num = |v: f64| if v.is_finite() { format!("{v:.4}") } else { String::new() };
     let mut header: Vec<String> = keys.to_vec();
@@ -127,6 +205,9 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
     }
     for (side, key) in &unmatched {
         println!("  unmatched ({side} only): {}", key.join(" / "));
+    }
+    for (side, run) in &unmatched_runs {
+        println!("  unmatched {side} run, no partner within --match: {run}");
     }
     let path = out.map(Path::to_path_buf).unwrap_or_else(|| sim_out.join("compare.csv"));
     sandswim_core::atomic_file::write_bytes_atomic(&path, &csv.into_inner()?)?;
@@ -164,7 +245,7 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         sandswim_reports::charts::png::write_figure(&figure, &svg).map_err(anyhow::Error::msg)?;
         true
     };
-    let intro = format!(
+    let mut intro = format!(
         "{} simulated runs ({}) and {} measured ({}), grouped by {}; {} matched group(s), {} unmatched.",
         sim.len(),
         sim_out.display(),
@@ -174,6 +255,16 @@ pub fn compare(sim_out: &Path, measured_out: &Path, keys: &[String], out: Option
         lines.len(),
         unmatched.len()
     );
+    if !tolerances.is_empty() {
+        let tol: Vec<String> = tolerances.iter().map(|(k, t)| format!("{k} within {t}")).collect();
+        intro.push_str(&format!(" Runs matched by kinematics too ({}); without a partner:", tol.join(", ")));
+        for (side, run) in &unmatched_runs {
+            intro.push_str(&format!(" {side} {run};"));
+        }
+        if unmatched_runs.is_empty() {
+            intro.push_str(" none.");
+        }
+    }
     sandswim_reports::html_report::write_table_page(
         &page,
         "sandswim compare",

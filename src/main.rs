@@ -134,6 +134,11 @@ enum Command {
         /// Metadata keys (run.toml) that line runs up.
         #[arg(long, value_delimiter = ',', default_value = "medium,packing")]
         by: Vec<String>,
+        /// Also match runs by kinematics: KEY=TOLERANCE pairs (a fitted quantity such as
+        /// amplitude_to_wavelength or frequency_hz, or a numeric metadata key); a run without a
+        /// partner that close on the other side is left out and listed.
+        #[arg(long = "match", value_delimiter = ',')]
+        match_within: Vec<String>,
         /// Where the table goes (default SIM_OUT/compare.csv).
         #[arg(long)]
         out: Option<PathBuf>,
@@ -473,7 +478,9 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
             reproduce::reproduce(tier.name(), &scenes, &out, cli.quiet, force, &earlier)
         }
         Command::Tiers { rft_out, dem_out, out, update } => tiers::tiers(&rft_out, &dem_out, out.as_deref(), update),
-        Command::Compare { sim_out, measured_out, by, out } => compare::compare(&sim_out, &measured_out, &by, out.as_deref()),
+        Command::Compare { sim_out, measured_out, by, match_within, out } => {
+            compare::compare(&sim_out, &measured_out, &by, &compare::parse_match(&match_within)?, out.as_deref())
+        }
         Command::Demo { out } => demo::demo(&out, cli.quiet),
         Command::Predict { measured_out, out, tier, body, medium, media, group_by, cycles, force, yes } => {
             let body = match body.as_deref() {

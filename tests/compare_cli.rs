@@ -68,3 +68,42 @@ fn simulated_and_measured_line_up_with_their_differences() {
     let err = sandswim().arg("compare").arg(t.join("sim")).arg(t.join("lab-out")).assert().failure().get_output().stderr.clone();
     assert!(String::from_utf8_lossy(&err).contains("no processed runs"), "{}", String::from_utf8_lossy(&err));
 }
+
+/// `--match frequency_hz=0.5`: a measured run at another frequency has no simulated partner; it
+/// is left out of its group and listed, and a bad tolerance is refused.
+#[test]
+fn match_holds_runs_to_their_kinematics() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    std::fs::write(t.join("sim.toml"), scene("sim-loose", 0.55, "loose")).unwrap();
+    std::fs::write(t.join("lab.toml"), scene("lab-slow", 0.45, "loose")).unwrap();
+    std::fs::write(t.join("lab-fast.toml"), scene("lab-fast", 0.35, "loose").replace("frequency_hz = 2.0", "frequency_hz = 4.0")).unwrap();
+    sandswim().arg("simulate").arg(t.join("sim.toml")).arg("--out").arg(t.join("sim")).assert().success();
+    for s in ["lab.toml", "lab-fast.toml"] {
+        sandswim().arg("simulate").arg(t.join(s)).arg("--out").arg(t.join("lab")).assert().success();
+    }
+    sandswim().arg("process").arg(t.join("sim")).arg("--out").arg(t.join("sim-out")).assert().success();
+    sandswim().arg("process").arg(t.join("lab")).arg("--out").arg(t.join("lab-out")).assert().success();
+    let out = sandswim()
+        .arg("compare")
+        .arg(t.join("sim-out"))
+        .arg(t.join("lab-out"))
+        .args(["--match", "frequency_hz=0.5,amplitude_to_wavelength=0.02"])
+        .assert()
+        .success()
+        .get_output()
+        .stdout
+        .clone();
+    let text = String::from_utf8_lossy(&out);
+    assert!(text.contains("unmatched measured run, no partner within --match: lab-fast"), "{text}");
+    let csv = std::fs::read_to_string(t.join("sim-out/compare.csv")).unwrap();
+    let header: Vec<&str> = csv.lines().next().unwrap().split(',').collect();
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let col = |name: &str| row[header.iter().position(|h| *h == name).unwrap()];
+    assert_eq!(col("measured_runs"), "1", "{csv}");
+    let diff: f64 = col("eta_mean_diff").parse().unwrap();
+    assert!((diff - 0.10).abs() < 0.03, "only the matched run's η: {diff}");
+    assert!(std::fs::read_to_string(t.join("sim-out/compare.html")).unwrap().contains("lab-fast"));
+    let err = sandswim().arg("compare").arg(t.join("sim-out")).arg(t.join("lab-out")).args(["--match", "frequency_hz"]).assert().failure();
+    assert!(String::from_utf8_lossy(&err.get_output().stderr).contains("expected KEY=TOLERANCE"));
+}
