@@ -169,7 +169,7 @@ enum Command {
         /// Cycles simulated per run.
         #[arg(long, default_value_t = 3.0)]
         cycles: f64,
-        /// Run DEM runs again even where OUT holds their beds.
+        /// Run DEM runs again even where OUT holds their results for the same scene.
         #[arg(long)]
         force: bool,
         /// Go ahead with more than an hour of estimated DEM work.

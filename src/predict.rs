@@ -260,7 +260,7 @@ fn serpenoid_for_fitted(m: &MeasuredRun, target_al: f64, target_xi: f64) -> anyh
 }
 
 /// A simulated run: η, v_x, bl/cycle, the scene's own A/λ (its truth's) and the wall time.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, serde::Serialize, serde::Deserialize)]
 pub struct Simulated {
     pub wave_efficiency: f64,
     pub forward_speed_mm_s: f64,
@@ -269,20 +269,35 @@ pub struct Simulated {
     pub wall_s: f64,
 }
 
-/// Runs the scene `text` (as if at `path`), the DEM's beds and records under `runs`.
-pub fn run_scene(text: &str, path: &Path, runs: &Path, progress: &mut sandswim_core::Progress) -> anyhow::Result<Simulated> {
+/// Runs the scene `text` (as if at `path`), the DEM's beds and records under `runs`. A DEM
+/// run's result is kept beside its records (`runs/SCENE/predicted.json`, with the scene's
+/// digest) and read back for the same scene unless `force`: a study stopped part-way goes on.
+pub fn run_scene(text: &str, path: &Path, runs: &Path, force: bool, progress: &mut sandswim_core::Progress) -> anyhow::Result<Simulated> {
     let started = std::time::Instant::now();
     let scenes = Scene::parse(text, path)?;
     let scene = scenes.first().ok_or_else(|| anyhow::anyhow!("{}: the scene made no run", path.display()))?;
+    let kept = (scene.tier == Tier::Dem).then(|| runs.join(&scene.name).join("predicted.json"));
+    let digest = sandswim_sim::simulate::scene_digest(scene);
+    if let (Some(file), false) = (&kept, force) {
+        let earlier = std::fs::read_to_string(file).ok().and_then(|t| serde_json::from_str::<(String, Simulated)>(&t).ok());
+        if let Some((_, sim)) = earlier.filter(|(d, _)| *d == digest) {
+            progress(&format!("kept from an earlier run of the same scene ({}; --force runs it again)", file.display()));
+            return Ok(sim);
+        }
+    }
     let m = sandswim_sim::simulate::motion_in(scene, Some(runs), progress)?;
     let f = scene.gait.frequency_hz();
-    Ok(Simulated {
+    let sim = Simulated {
         wave_efficiency: m.speed_mm_s / (f * m.wavelength_mm),
         forward_speed_mm_s: m.speed_mm_s,
         bl_per_cycle: m.speed_mm_s / (f * scene.body.length_mm),
         amplitude_to_wavelength: m.amplitude_mm / m.wavelength_mm,
         wall_s: started.elapsed().as_secs_f64(),
-    })
+    };
+    if let Some(file) = kept {
+        sandswim_core::atomic_file::write_bytes_atomic(&file, serde_json::to_string(&(digest, sim))?.as_bytes())?;
+    }
+    Ok(sim)
 }
 
 /// The prediction's band from the runs at A/λ ± SE and ξ ± SE: the half-differences of η in
@@ -465,11 +480,16 @@ pub fn predict(measured: &Path, out: &Path, opts: &PredictOptions) -> anyhow::Re
         let file = scenes_dir.join(format!("{}.toml", m.run.replace('/', "_")));
         let text = scene_text(&m, tier, &reason, &law, m.amplitude_to_wavelength.value, m.periods_on_body.value, opts.cycles)?;
         sandswim_core::atomic_file::write_bytes_atomic(&file, text.as_bytes())?;
-        let mut tell = |s: &str| bar.set_message(s.to_string());
-        if !opts.force && tier == Tier::Dem {
-            tell(&format!("{}: DEM (beds kept in {})", m.run, runs_dir.display()));
+        let mut tell = progress.teller(&bar, format!("{} ({})", m.run, tier.name()));
+        if tier == Tier::Dem {
+            let each = dem_estimate_s(&m, table.as_deref().unwrap_or(&[]), opts.cycles);
+            tell(&format!(
+                "DEM, estimated {}; beds kept in {}",
+                each.map_or("an unknown time".into(), |s| format!("{:.0} min", s / 60.0)),
+                runs_dir.display()
+            ));
         }
-        let result = run_scene(&text, &file, &runs_dir, &mut tell).and_then(|sim| {
+        let result = run_scene(&text, &file, &runs_dir, opts.force, &mut tell).and_then(|sim| {
             // The band, where a run costs milliseconds.
             let (band_se, band_note) = if tier == Tier::Dem {
                 (
@@ -484,7 +504,8 @@ pub fn predict(measured: &Path, out: &Path, opts: &PredictOptions) -> anyhow::Re
                 let (al, xi) = (m.amplitude_to_wavelength, m.periods_on_body);
                 if al.se.is_finite() && xi.se.is_finite() {
                     let eta = |a: f64, x: f64| -> anyhow::Result<f64> {
-                        Ok(run_scene(&scene_text(&m, tier, "", &law, a, x, opts.cycles)?, &file, &runs_dir, &mut |_| {})?.wave_efficiency)
+                        Ok(run_scene(&scene_text(&m, tier, "", &law, a, x, opts.cycles)?, &file, &runs_dir, opts.force, &mut |_| {})?
+                            .wave_efficiency)
                     };
                     let at = [
                         (eta(al.value - al.se, xi.value)?, eta(al.value + al.se, xi.value)?),

@@ -76,4 +76,29 @@ impl Progress {
     pub fn is_hidden(&self) -> bool {
         self.multi.is_hidden()
     }
+
+    /// Where a long run's messages go (a DEM swim's clock, its bed's progress), each prefixed
+    /// with `label`: the bar's message, a new kind of message also printed above it. Without a
+    /// terminal the bar is not drawn and they go to the log instead — a repeat of the last kind
+    /// (its text up to the first digit) at most every half minute, any other at once.
+    pub fn teller<'a>(&'a self, bar: &'a ProgressBar, label: String) -> impl FnMut(&str) + Send + 'a {
+        let mut logged: Option<(std::time::Instant, String)> = None;
+        move |m: &str| {
+            let line = format!("{label}: {m}");
+            let kind: String = m.chars().take_while(|c| !c.is_ascii_digit()).collect();
+            let repeat = logged.as_ref().is_some_and(|(at, last)| *last == kind && at.elapsed().as_secs() < 30);
+            if self.is_hidden() && !self.quiet {
+                if !repeat {
+                    eprintln!("{line}");
+                    logged = Some((std::time::Instant::now(), kind));
+                }
+            } else {
+                if logged.as_ref().is_some_and(|(_, last)| *last != kind) && !self.quiet {
+                    bar.println(&line);
+                }
+                logged = Some((std::time::Instant::now(), kind));
+                bar.set_message(line);
+            }
+        }
+    }
 }

@@ -34,28 +34,7 @@ pub fn simulate_logged(scene_path: &Path, out: &Path, quiet: bool, list: bool, f
             .enumerate()
             .map(|(k, s)| {
                 let label = if s.label.is_empty() { s.name.clone() } else { format!("{} {}", s.name, s.label) };
-                // Without a terminal the bar is not drawn: its message goes to the log instead —
-                // a repeat of the last kind of message (its text up to the first digit: the
-                // swim's clock, the bed's progress) at most every half minute (a DEM run takes
-                // minutes to an hour), any other at once.
-                let mut logged: Option<(std::time::Instant, String)> = None;
-                let mut tell = |m: &str| {
-                    let line = format!("run {} of {} ({label}): {m}", k + 1, scenes.len());
-                    let kind: String = m.chars().take_while(|c| !c.is_ascii_digit()).collect();
-                    let repeat = logged.as_ref().is_some_and(|(at, last)| *last == kind && at.elapsed().as_secs() < 30);
-                    if progress.is_hidden() && !quiet {
-                        if !repeat {
-                            eprintln!("{line}");
-                            logged = Some((std::time::Instant::now(), kind));
-                        }
-                    } else {
-                        if logged.as_ref().is_some_and(|(_, last)| *last != kind) && !quiet {
-                            bar.println(&line);
-                        }
-                        logged = Some((std::time::Instant::now(), kind));
-                        bar.set_message(line);
-                    }
-                };
+                let mut tell = progress.teller(&bar, format!("run {} of {} ({label})", k + 1, scenes.len()));
                 let r = simulate_with(s, out, Some(&sandswim_ingest::OpenCvVideo), &|| bar.inc(1), &mut tell, force);
                 if let Ok(w) = &r {
                     if let Some(p) = w.runs.first().and_then(|d| std::fs::read(d.join("truth.json")).ok()) {
