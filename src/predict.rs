@@ -85,6 +85,9 @@ pub fn body_of_metadata(meta: &std::collections::BTreeMap<String, String>) -> Op
     .map(|(_, b)| b)
 }
 
+/// Runs left out, each with why: (run, reason).
+pub type Skipped = Vec<(String, String)>;
+
 /// Splits a `process` output's rows into the runs to predict and those skipped (run, why); a
 /// run with no body or medium is an error naming it, as is a study with no accepted run.
 pub fn measured_runs(
@@ -92,7 +95,7 @@ pub fn measured_runs(
     body: Option<BodyKind>,
     medium: Option<&str>,
     dir: &Path,
-) -> anyhow::Result<(Vec<MeasuredRun>, Vec<(String, String)>)> {
+) -> anyhow::Result<(Vec<MeasuredRun>, Skipped)> {
     let (mut runs, mut skipped, mut missing) = (Vec::new(), Vec::new(), Vec::new());
     for r in rows {
         let name = r.run.clone();
