@@ -5,7 +5,7 @@
 //! (one frame's fit), [`traveling_wave`] (the joint spatiotemporal fit), [`centroid_path`]
 //! (forward speed and straightness), [`bouts`] (stretches of undulation between rests), [`beat`] (whether the beat is steady), [`c_bend`] (C-starts, flagged and left out),
 //! [`groups`] (cross-run statistics), [`run_fit`] (a run's whole fit and acceptance),
-//! [`marker_fit`] (marker-only runs).
+//! [`marker_fit`] (marker-only runs), [`side_view`] (depth, pitch and entry from a side view).
 
 pub mod ar1_sandwich;
 pub mod beat;
@@ -20,6 +20,7 @@ pub mod midline_series;
 pub mod periodogram;
 pub mod refine;
 pub mod run_fit;
+pub mod side_view;
 pub mod sinusoid;
 pub mod traveling_wave;
 

@@ -30,6 +30,7 @@ pub mod overlay;
 pub mod polarity;
 pub mod segmentation;
 pub mod spatial_background;
+pub mod surface_line;
 pub mod threshold;
 pub mod track;
 pub mod track_options;
