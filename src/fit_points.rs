@@ -175,6 +175,7 @@ pub fn fit_points(points: &Path, out: &Path, opts: &PointsOptions, quiet: bool) 
         duration_s: t0.zip(t1).map(|(a, b)| b - a),
         body_length_mm: fitted.as_ref().and_then(|f| f.midline_length_mm()),
         kinematics: fitted.as_ref().map(|f| f.kinematics()).unwrap_or_default(),
+        side_view: Default::default(),
         input_fingerprint: String::new(),
         metadata,
     };

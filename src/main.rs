@@ -21,6 +21,7 @@ mod process;
 mod progress;
 mod reproduce;
 mod reproduction_csv;
+mod side_view;
 mod sim_bench;
 mod sim_bench_rft;
 mod sim_calibrate;

@@ -250,6 +250,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
     let (mut frames_read, mut frames_skipped) = (frames.read(), frames.faults.len());
     let mut frames_tracked = None;
     let mut fitted = None;
+    let mut side_view = sandswim_reports::SideView::default();
     if status == RunStatus::Ok {
         let tracked = track_run(folder, calibration.as_ref(), mm_per_px, samples, run_out, opts, &|| bar.inc(1));
         if pass.sampled {
@@ -291,7 +292,16 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
                     }
                     reason = if reason.is_empty() { problem } else { format!("{problem}; {reason}") };
                 }
-                // A side view shows depth and entry angle, not the lateral wave: mid-lines only.
+                // A side view shows depth, pitch and entry, not the lateral wave.
+                if status == RunStatus::Ok && config.view == sandswim_ingest::View::XraySagittal {
+                    match crate::side_view::measure_run(folder, calibration.as_ref(), run_out, mm_per_px) {
+                        Ok(v) => side_view = v,
+                        Err(e) => {
+                            status = RunStatus::Rejected;
+                            reason = if reason.is_empty() { format!("side view: {e:#}") } else { format!("side view: {e:#}; {reason}") };
+                        }
+                    }
+                }
                 if status == RunStatus::Ok && config.view != sandswim_ingest::View::XraySagittal {
                     let fitting = std::time::Instant::now();
                     let fit = crate::fit::fit_tracked(folder, run_out, &t.mode);
@@ -331,6 +341,7 @@ fn ingest_run(run: &FoundRun, folder: &RunFolder, run_out: &Path, opts: &TrackOp
         duration_s: pass.first.zip(pass.last).map(|(a, b)| b - a),
         body_length_mm: config.body_length_mm.or(fitted.as_ref().and_then(|f| f.midline_length_mm())),
         kinematics: fitted.as_ref().map(|f| f.kinematics()).unwrap_or_default(),
+        side_view,
         input_fingerprint: fingerprint(folder, opts),
         metadata: config.metadata.clone(),
     };

@@ -294,3 +294,48 @@ fn an_image_sequence_mostly_unreadable_fails_without_tracks() {
     assert_eq!(ingest["frames_read"], 12);
     assert_eq!(ingest["skipped"].as_array().unwrap().len(), 28);
 }
+
+/// A side view: the bed's surface found in the frames and the body's depth, pitch and vertical
+/// speed measured against the render's truth (the same definitions, `fitting::side_view`).
+#[test]
+fn side_view_measures_depth_against_the_truth() {
+    let tmp = tempfile::tempdir().unwrap();
+    let t = tmp.path();
+    let scene = r#"
+name = "dive"
+body = "sandfish"
+tier = "kinematic"
+cycles = 5
+fps = 100
+depth_mm = 25
+entry_angle_deg = 20
+[gait]
+amplitude_to_wavelength = 0.2
+frequency_hz = 2.0
+wave_efficiency = 0.5
+[medium]
+name = "glass-3mm"
+[[view]]
+kind = "xray-sagittal"
+width = 640
+height = 320
+mm_per_px = 0.6
+photons_per_px = 800
+"#;
+    std::fs::write(t.join("dive.toml"), scene).unwrap();
+    sandswim().arg("simulate").arg(t.join("dive.toml")).arg("--out").arg(t.join("runs")).assert().success();
+    sandswim().arg("process").arg(t.join("runs")).arg("--out").arg(t.join("out")).assert().success();
+    let rows = summary(&t.join("out"));
+    let num = |c: &str| rows[0][c].parse::<f64>().unwrap_or_else(|_| panic!("{c}: {:?}", rows[0][c]));
+    let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(t.join("runs/dive/xray-sagittal/truth.json")).unwrap()).unwrap();
+    let side = &truth["side_view"];
+    assert!((side["entry_angle_deg"].as_f64().unwrap() - 20.0).abs() < 1e-6, "the truth's entry: {side}");
+    assert_eq!(rows[0]["status"], "ok", "{:?}", rows[0]);
+    assert!(num("surface_tilt_deg").abs() < 0.5, "a level bed: {}", num("surface_tilt_deg"));
+    let depth = side["depth_mm"]["value"].as_f64().unwrap();
+    assert!((num("depth_mm") - depth).abs() < 2.0, "depth {} against {depth}", num("depth_mm"));
+    assert!((num("pitch_deg") - side["pitch_deg"].as_f64().unwrap()).abs() < 3.0, "pitch {}", num("pitch_deg"));
+    assert!(num("vertical_speed_mm_s").abs() < 2.0, "the body swims level: {}", num("vertical_speed_mm_s"));
+    let side_csv = std::fs::read_to_string(t.join("out/dive/xray-sagittal/side.csv")).unwrap();
+    assert!(side_csv.starts_with("frame,t_s,head_depth_mm,tail_depth_mm,mean_depth_mm,pitch_deg,entering,buried"));
+}

@@ -10,7 +10,8 @@
 //!   position along the axis, positive when the head is deeper than the tail (nose down);
 //! - **entry angle**: the angle of the head's path into the bed over the entering frames, while
 //!   the head is within the top 80 % of the depth it reaches in them (where the path levels off
-//!   it no longer dives): the least-squares slope of its depth against its position along the axis;
+//!   it no longer dives): the least-squares slope of its depth against its position along the axis
+//!   (at least [`MIN_ENTRY_FRAMES`] frames);
 //! - **time to bury**: from the first frame with the head below (after one with it above) to the
 //!   first buried frame;
 //! - **steady** frames: buried frames within [`LEVEL_DEG`] of level; the **swimming depth** is their
@@ -18,6 +19,9 @@
 //!   **vertical speed** the slope of that depth against time (positive: sinking).
 
 use crate::run_fit::Estimate;
+
+/// Frames of the head's dive an entry angle needs.
+pub const MIN_ENTRY_FRAMES: usize = 5;
 
 /// A steady frame's pitch is within this of level (degrees).
 pub const LEVEL_DEG: f64 = 2.0;
@@ -103,7 +107,7 @@ fn block_se(v: &[f64]) -> f64 {
 /// The angle (degrees, positive: into the bed) of a path of (position along the axis, depth)
 /// points by least squares, whichever way along the axis it runs.
 fn path_angle_deg(path: &[(f64, f64)]) -> f64 {
-    if path.len() < 2 {
+    if path.len() < MIN_ENTRY_FRAMES {
         return f64::NAN;
     }
     let n = path.len() as f64;

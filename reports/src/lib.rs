@@ -8,4 +8,4 @@ pub mod parquet_table;
 pub mod summary;
 
 pub use error::ReportError;
-pub use summary::{read_row_json, write_row_json, write_summary_csv, Kinematics, RunStatus, SummaryRow, Value};
+pub use summary::{read_row_json, write_row_json, write_summary_csv, Kinematics, RunStatus, SideView, SummaryRow, Value};

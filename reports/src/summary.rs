@@ -46,6 +46,9 @@ pub struct SummaryRow {
     /// The fitted kinematics (empty until fitted).
     #[serde(default)]
     pub kinematics: Kinematics,
+    /// A side view's vertical plane (empty for other views).
+    #[serde(default)]
+    pub side_view: SideView,
     /// Fingerprint of the inputs the row was computed from.
     #[serde(default)]
     pub input_fingerprint: String,
@@ -65,6 +68,7 @@ impl SummaryRow {
             duration_s: None,
             body_length_mm: None,
             kinematics: Kinematics::default(),
+            side_view: SideView::default(),
             input_fingerprint: String::new(),
             metadata: BTreeMap::new(),
         }
@@ -116,6 +120,35 @@ impl Kinematics {
     }
 }
 
+/// What a side view shows of the vertical plane (`sandswim_fitting::side_view` defines each).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize, Deserialize)]
+pub struct SideView {
+    /// The mid-line's swimming depth below the surface over the level buried frames (mm).
+    pub depth_mm: Value,
+    pub pitch_deg: Option<f64>,
+    pub entry_angle_deg: Option<f64>,
+    pub time_to_bury_s: Option<f64>,
+    /// Positive: sinking.
+    pub vertical_speed_mm_s: Option<f64>,
+    /// The surface's tilt in the image (degrees, positive: falling to the right).
+    pub surface_tilt_deg: Option<f64>,
+}
+
+impl SideView {
+    /// (column, value) after the kinematic columns.
+    fn cells(&self) -> [(&'static str, Option<f64>); 7] {
+        [
+            ("depth_mm", self.depth_mm.value),
+            ("depth_mm_se", self.depth_mm.se),
+            ("pitch_deg", self.pitch_deg),
+            ("entry_angle_deg", self.entry_angle_deg),
+            ("time_to_bury_s", self.time_to_bury_s),
+            ("vertical_speed_mm_s", self.vertical_speed_mm_s),
+            ("surface_tilt_deg", self.surface_tilt_deg),
+        ]
+    }
+}
+
 /// The fixed columns, in the order of docs/usage.md (each fitted quantity followed by its `_se`).
 pub fn columns() -> Vec<String> {
     let mut c: Vec<String> =
@@ -125,6 +158,7 @@ pub fn columns() -> Vec<String> {
         c.push(format!("{name}_se"));
     }
     c.extend(["r2", "body_length_mm", "frames_skipped"].iter().map(|s| s.to_string()));
+    c.extend(SideView::default().cells().iter().map(|(n, _)| n.to_string()));
     c
 }
 
@@ -159,6 +193,7 @@ pub fn write_summary_csv(path: &Path, rows: &[SummaryRow]) -> Result<(), ReportE
                 rec.push(num(v.se));
             }
             rec.extend([num(k.r2), num(r.body_length_mm), cell(&r.frames_skipped)]);
+            rec.extend(r.side_view.cells().iter().map(|(_, v)| num(*v)));
             rec.extend(meta.iter().map(|k| r.metadata.get(*k).cloned().unwrap_or_default()));
             csv.write_record(&rec)?;
         }
@@ -201,8 +236,14 @@ mod tests {
                 .starts_with("run,status,reason,view,frames,frames_tracked,duration_s,cycles,amplitude_mm,amplitude_mm_se,wavelength_mm,"),
             "{header}"
         );
-        assert!(header.ends_with(",periods_on_body,periods_on_body_se,r2,body_length_mm,frames_skipped,packing"), "{header}");
-        let empty_fit = ",".repeat(19);
+        assert!(
+            header.ends_with(
+                ",periods_on_body,periods_on_body_se,r2,body_length_mm,frames_skipped,depth_mm,depth_mm_se,pitch_deg,\
+                entry_angle_deg,time_to_bury_s,vertical_speed_mm_s,surface_tilt_deg,packing"
+            ),
+            "{header}"
+        );
+        let empty_fit = ",".repeat(26);
         assert_eq!(lines.next().unwrap(), format!("a,ok,,,10,,0.500000,{empty_fit},loose"));
         assert_eq!(lines.next().unwrap(), format!("\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,{empty_fit}"));
         let leftovers: Vec<_> =

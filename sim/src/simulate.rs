@@ -326,6 +326,29 @@ pub fn simulate_with(
     Ok(written)
 }
 
+/// The side view's measures from the body's true stations at every frame: position along the
+/// heading and depth below the surface.
+fn side_view_truth(scene: &Scene, m: &Motion) -> sandswim_fitting::side_view::SideMeasures {
+    let dir = [m.heading_rad.cos(), m.heading_rad.sin()];
+    let times = scene.times();
+    let frames: Vec<sandswim_fitting::side_view::SideFrame> = m
+        .poses
+        .iter()
+        .zip(&m.depth_mm)
+        .zip(&times)
+        .map(|((pose, depth), &t_s)| {
+            let line = CentreLine::of(&scene.body, &pose.joints).stations(scene.stations);
+            let z = resample(depth, line.len());
+            sandswim_fitting::side_view::SideFrame {
+                t_s,
+                along_mm: line.iter().map(|p| p[0] * dir[0] + p[1] * dir[1]).collect(),
+                depth_mm: z,
+            }
+        })
+        .collect();
+    sandswim_fitting::side_view::measure(&frames)
+}
+
 /// A digest of everything a scene sets (not where its file lies): a run's `truth.json` keeps
 /// it, so a later `simulate` knows the run as this scene's (FNV-1a over the parsed scene).
 pub fn scene_digest(scene: &Scene) -> String {
@@ -487,6 +510,7 @@ fn write_view(
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,
         depth_mm: scene.depth_mm,
+        side_view: side_view_truth(scene, m),
         gait: scene.gait.name().to_string(),
         beta0_deg: match scene.gait {
             crate::gait::Gait::Serpenoid { beta0_rad, .. } | crate::gait::Gait::StandingWave { beta0_rad, .. } => {

@@ -289,6 +289,10 @@ pub struct Truth {
     pub mm_per_px: f64,
     pub heading_deg: f64,
     pub depth_mm: f64,
+    /// The vertical plane as a side view shows it (`sandswim_fitting::side_view`: swimming
+    /// depth, pitch, entry angle, time to bury, vertical speed), from the body's true stations;
+    /// `process` of a sagittal view measures the same.
+    pub side_view: sandswim_fitting::side_view::SideMeasures,
     pub gait: String,
     pub beta0_deg: Option<f64>,
     /// Pixel coordinates are those of the undistorted image (what ingest gives after its

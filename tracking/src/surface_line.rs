@@ -3,10 +3,12 @@
 //! step is the image's one long horizontal edge).
 //!
 //! Per sampled frame and per column, the row of the largest step between the mean of the `d`
-//! rows above and the `d` rows below, in the sign the frame's column-mean profile steps in; per
-//! column the median row over the frames (the body moves, the surface does not); then a line
-//! through the columns by least squares, refitted without the columns more than three median
-//! absolute deviations (and a pixel) from it.
+//! rows above and the `d` rows below, in the sign the frame's column-mean profile steps in; a
+//! column counts where its step is at least a quarter of the frame's strongest (columns outside
+//! an image intensifier's circle, black throughout, do not); per column the median row over the
+//! frames where it counts (the body moves, the surface does not); then a line through the
+//! columns by least squares, refitted without the columns more than three median absolute
+//! deviations (and a pixel) from it.
 
 use sandswim_ingest::{Frame, Pixels};
 
@@ -15,7 +17,7 @@ use sandswim_ingest::{Frame, Pixels};
 pub struct SurfaceLine {
     pub row_at_0: f64,
     pub slope: f64,
-    /// Columns that agree with the line within three pixels, over all columns.
+    /// Columns that agree with the line within three pixels, over the columns with an edge.
     pub support: f64,
 }
 
@@ -40,8 +42,9 @@ fn grey(frame: &Frame, i: usize) -> f64 {
     }
 }
 
-/// Each column's step row in one frame (None where the frame is too small).
-fn column_steps(frame: &Frame) -> Option<Vec<f64>> {
+/// Each column's step row in one frame (None for a column whose step is weak; None for all
+/// where the frame is too small).
+fn column_steps(frame: &Frame) -> Option<Vec<Option<f64>>> {
     let (w, h) = (frame.width as usize, frame.height as usize);
     if h < 2 * HALF + 2 || w == 0 {
         return None;
@@ -66,8 +69,10 @@ fn column_steps(frame: &Frame) -> Option<Vec<f64>> {
     let (_, falls) = best_step(&|y| row_mean[y]);
     let (_, rises) = best_step(&|y| -row_mean[y]);
     let sign = if falls >= rises { 1.0 } else { -1.0 };
+    let steps: Vec<(usize, f64)> = (0..w).map(|x| best_step(&|y| sign * grey(frame, y * w + x))).collect();
+    let strongest = steps.iter().map(|s| s.1).fold(0.0, f64::max);
     // The step lies between rows y − 1 and y: its line is at y − 0.5 in pixel centres.
-    Some((0..w).map(|x| best_step(&|y| sign * grey(frame, y * w + x)).0 as f64 - 0.5).collect())
+    Some(steps.iter().map(|&(y, step)| (strongest > 0.0 && step >= 0.25 * strongest).then_some(y as f64 - 0.5)).collect())
 }
 
 fn median(v: &mut [f64]) -> f64 {
@@ -95,17 +100,20 @@ fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
 
 /// The surface line of a run from some of its frames, or why none was found.
 pub fn surface_line(frames: &[Frame]) -> Result<SurfaceLine, String> {
-    let per_frame: Vec<Vec<f64>> = frames.iter().filter_map(column_steps).collect();
+    let per_frame: Vec<Vec<Option<f64>>> = frames.iter().filter_map(column_steps).collect();
     let w = per_frame.iter().map(Vec::len).min().unwrap_or(0);
     if per_frame.is_empty() || w < 2 {
         return Err("no frame to find the sand's surface in".into());
     }
     let rows: Vec<(f64, f64)> = (0..w)
-        .map(|x| {
-            let mut at: Vec<f64> = per_frame.iter().map(|f| f[x]).collect();
-            (x as f64, median(&mut at))
+        .filter_map(|x| {
+            let mut at: Vec<f64> = per_frame.iter().filter_map(|f| f[x]).collect();
+            (2 * at.len() >= per_frame.len() && !at.is_empty()).then(|| (x as f64, median(&mut at)))
         })
         .collect();
+    if rows.len() * 5 < w {
+        return Err(format!("no sand surface: only {} of {w} columns show a strong horizontal edge", rows.len()));
+    }
     let (a, b) = line_fit(&rows).ok_or("the surface's columns do not fit a line")?;
     let mut residual: Vec<f64> = rows.iter().map(|&(x, y)| (y - (a + b * x)).abs()).collect();
     let cut = 3.0 * median(&mut residual) + 1.0;

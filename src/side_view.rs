@@ -1,0 +1,89 @@
+//! A side view's vertical plane in `process`: the bed's surface found in the frames
+//! (`sandswim_tracking::surface_line`), each tracked mid-line turned into depth below it against
+//! the position along it, and the run's depth, pitch, entry angle, time to bury and vertical
+//! speed (`sandswim_fitting::side_view`). Writes `OUT/<run>/side.csv`, one row a frame.
+//!
+//! Only frames whose tracked mid-line is nearly the whole body count — 90 % of the run's
+//! 90th-percentile mid-line length (a side view sees the undulating body's extent along the
+//! travel axis, not its length): where the tracker follows only the part of the body in the
+//! sand, a frame would pass for buried when its tail is still in the air.
+
+use sandswim_fitting::side_view::{measure, SideFrame};
+use sandswim_fitting::MidlineSeries;
+use sandswim_ingest::RunFolder;
+use sandswim_reports::{SideView, Value};
+use std::path::Path;
+
+/// Frames sampled for the surface.
+const SURFACE_FRAMES: usize = 15;
+
+/// The run's side view, from its frames and the `midlines.csv` tracking wrote in `run_out`.
+pub fn measure_run(
+    folder: &RunFolder,
+    calibration: Option<&sandswim_ingest::Calibration>,
+    run_out: &Path,
+    mm_per_px: f64,
+) -> anyhow::Result<SideView> {
+    /// A frame counts when its mid-line is at least this part of the body.
+    const WHOLE: f64 = 0.9;
+    let frames = folder.frames(calibration)?;
+    let step = frames.len_hint().map_or(1, |n| (n / SURFACE_FRAMES).max(1));
+    let sample: Vec<_> = frames.step_by(step).take(SURFACE_FRAMES).collect();
+    let surface = sandswim_tracking::surface_line::surface_line(&sample).map_err(|e| anyhow::anyhow!("{}: {e}", folder.dir.display()))?;
+    let series = MidlineSeries::read_csv(&run_out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
+    // The surface in mm, and the axes along it and down from it.
+    let norm = (1.0 + surface.slope * surface.slope).sqrt();
+    let row0 = surface.row_at_0 * mm_per_px;
+    let found_at =
+        |i: usize| -> Vec<[f64; 2]> { series.stations(i).iter().copied().filter(|p| p[0].is_finite() && p[1].is_finite()).collect() };
+    let length = |p: &[[f64; 2]]| p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum::<f64>();
+    let usable = series.usable_frames();
+    let body = {
+        let mut l: Vec<f64> = usable.iter().map(|&i| length(&found_at(i))).collect();
+        l.sort_by(f64::total_cmp);
+        l.get(l.len() * 9 / 10).copied().unwrap_or(0.0)
+    };
+    let side_frames: Vec<SideFrame> = usable
+        .into_iter()
+        .filter_map(|i| {
+            let found = found_at(i);
+            (found.len() >= 2 && length(&found) >= WHOLE * body).then(|| SideFrame {
+                t_s: series.t_s[i],
+                along_mm: found.iter().map(|p| (p[0] + surface.slope * p[1]) / norm).collect(),
+                depth_mm: found.iter().map(|p| (p[1] - (row0 + surface.slope * p[0])) / norm).collect(),
+            })
+        })
+        .collect();
+    anyhow::ensure!(
+        !side_frames.is_empty(),
+        "{}: no frame with the whole body tracked ({:.0} % of {body:.1} mm) to measure depth on",
+        run_out.display(),
+        100.0 * WHOLE
+    );
+    let mut csv = csv::Writer::from_writer(Vec::new());
+    csv.write_record(["frame", "t_s", "head_depth_mm", "tail_depth_mm", "mean_depth_mm", "pitch_deg", "entering", "buried"])?;
+    for f in &side_frames {
+        let n = |v: f64| format!("{v:.4}");
+        csv.write_record([
+            series.frame[series.t_s.iter().position(|&t| t == f.t_s).unwrap_or(0)].to_string(),
+            format!("{:.6}", f.t_s),
+            n(f.head_depth()),
+            n(f.tail_depth()),
+            n(f.mean_depth()),
+            n(f.pitch_deg()),
+            f.entering().to_string(),
+            f.buried().to_string(),
+        ])?;
+    }
+    sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("side.csv"), &csv.into_inner()?)?;
+    let m = measure(&side_frames);
+    let some = |v: f64| v.is_finite().then_some(v);
+    Ok(SideView {
+        depth_mm: Value::new(m.depth_mm.value, m.depth_mm.se),
+        pitch_deg: some(m.pitch_deg),
+        entry_angle_deg: some(m.entry_angle_deg),
+        time_to_bury_s: some(m.time_to_bury_s),
+        vertical_speed_mm_s: some(m.vertical_speed_mm_s),
+        surface_tilt_deg: some(surface.slope.atan().to_degrees()),
+    })
+}
