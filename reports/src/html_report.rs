@@ -8,6 +8,7 @@
 use crate::charts::eta_slope::{eta_slope_svg, EtaGroup};
 use crate::charts::flags::flags_svg;
 use crate::charts::kymograph::kymograph_svg;
+use crate::charts::lines::lines_svg;
 use crate::charts::png::{png_missing, write_figure};
 use crate::charts::strip::{strip_svg, StripGroup};
 use crate::charts::wave_fit::{amplitude_envelope_svg, wave_fit_svg};
@@ -77,6 +78,20 @@ struct RunFigures {
 }
 
 /// Draws one run's figures into `figures` and gathers its section's facts.
+/// The depth-against-time figure of a side view's `side.csv` (None without the file).
+fn depth_figure(side_csv: &Path) -> Option<Result<String, crate::ReportError>> {
+    let mut reader = csv::Reader::from_path(side_csv).ok()?;
+    let header = reader.headers().ok()?.clone();
+    let col = |n: &str| header.iter().position(|h| h == n);
+    let (t, cols) =
+        (col("t_s")?, [("head", col("head_depth_mm")?), ("tail", col("tail_depth_mm")?), ("mid-line mean", col("mean_depth_mm")?)]);
+    let records: Vec<csv::StringRecord> = reader.records().flatten().collect();
+    let value = |r: &csv::StringRecord, c: usize| r.get(c).and_then(|v| v.parse::<f64>().ok()).unwrap_or(f64::NAN);
+    let series: Vec<(String, Vec<(f64, f64)>)> =
+        cols.iter().map(|(name, c)| (name.to_string(), records.iter().map(|r| (value(r, t), value(r, *c))).collect())).collect();
+    Some(lines_svg("depth below the sand's surface (the frames with the whole body tracked)", "time (s)", "depth (mm)", &series))
+}
+
 fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
     let run_dir = out.join(&row.run);
     let mut r = RunFigures { svgs: Vec::new(), overlays: Vec::new(), tracking: Vec::new(), notes: Vec::new(), problems: Vec::new() };
@@ -168,6 +183,10 @@ fn run_figures(out: &Path, row: &SummaryRow, figures: &Path) -> RunFigures {
                 Err(e) => pending.push(("flags", String::new(), Err(e.to_string()))),
             }
         }
+    }
+    // A side view's depth against time (side.csv: head, tail and mean depth of the mid-line).
+    if let Some(svg) = depth_figure(&run_dir.join("side.csv")) {
+        pending.push(("depth", format!("{}-depth.svg", slug(&row.run)), svg.map_err(|e| format!("depth: {e}"))));
     }
     let lateral = series.lateral_displacement();
     let length = row.body_length_mm.filter(|l| l.is_finite() && *l > 0.0).unwrap_or((series.k.max(2) - 1) as f64);
