@@ -3,9 +3,10 @@
 //! the entry angle and the time to bury, the steady swimming depth and how fast it changes.
 //!
 //! Definitions (the same for a render's truth and for a measured run):
-//! - a station is **below** the surface when its depth is > 0 (the body's mid-plane, not its back);
-//! - a frame is **entering** when the head is below and the tail is not, **buried** when every
-//!   station is below;
+//! - the **head's** and the **tail's** depth are the medians of the first and the last tenth of
+//!   the stations (a skeleton's end hooks by a few pixels);
+//! - a frame is **entering** when the head is below the surface (depth > 0: the body's mid-plane,
+//!   not its back) and the tail is not, **buried** when both are below;
 //! - **pitch**: the angle of the least-squares line through the stations, depth against the
 //!   position along the axis, positive when the head is deeper than the tail (nose down);
 //! - **entry angle**: the angle of the head's path into the bed over the entering frames, while
@@ -36,17 +37,21 @@ pub struct SideFrame {
 }
 
 impl SideFrame {
+    /// Stations in the tenth at each end.
+    fn end(&self) -> usize {
+        (self.depth_mm.len() / 10).max(1)
+    }
     pub fn head_depth(&self) -> f64 {
-        self.depth_mm.first().copied().unwrap_or(f64::NAN)
+        median(&self.depth_mm[..self.end().min(self.depth_mm.len())])
     }
     pub fn tail_depth(&self) -> f64 {
-        self.depth_mm.last().copied().unwrap_or(f64::NAN)
+        median(&self.depth_mm[self.depth_mm.len().saturating_sub(self.end())..])
     }
     pub fn mean_depth(&self) -> f64 {
         self.depth_mm.iter().sum::<f64>() / self.depth_mm.len().max(1) as f64
     }
     pub fn buried(&self) -> bool {
-        !self.depth_mm.is_empty() && self.depth_mm.iter().all(|&d| d > 0.0)
+        self.head_depth() > 0.0 && self.tail_depth() > 0.0
     }
     pub fn entering(&self) -> bool {
         self.head_depth() > 0.0 && self.tail_depth() <= 0.0
@@ -84,6 +89,16 @@ pub struct SideMeasures {
     pub vertical_speed_mm_s: f64,
     pub frames_buried: usize,
     pub frames_steady: usize,
+}
+
+fn median(v: &[f64]) -> f64 {
+    let mut s = v.to_vec();
+    s.sort_by(f64::total_cmp);
+    match s.len() {
+        0 => f64::NAN,
+        n if n % 2 == 1 => s[n / 2],
+        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
+    }
 }
 
 fn mean(v: &[f64]) -> f64 {
