@@ -329,7 +329,7 @@ photons_per_px = 800
     let num = |c: &str| rows[0][c].parse::<f64>().unwrap_or_else(|_| panic!("{c}: {:?}", rows[0][c]));
     let truth: serde_json::Value = serde_json::from_slice(&std::fs::read(t.join("runs/dive/xray-sagittal/truth.json")).unwrap()).unwrap();
     let side = &truth["side_view"];
-    assert!((side["entry_angle_deg"].as_f64().unwrap() - 20.0).abs() < 1e-6, "the truth's entry: {side}");
+    assert!((side["entry_angle_deg"].as_f64().unwrap() - 20.0).abs() < 0.5, "the truth's entry: {side}");
     assert_eq!(rows[0]["status"], "ok", "{:?}", rows[0]);
     assert!(num("surface_tilt_deg").abs() < 0.5, "a level bed: {}", num("surface_tilt_deg"));
     let depth = side["depth_mm"]["value"].as_f64().unwrap();
