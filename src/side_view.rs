@@ -78,12 +78,14 @@ pub fn measure_run(
     sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("side.csv"), &csv.into_inner()?)?;
     let m = measure(&side_frames);
     let some = |v: f64| v.is_finite().then_some(v);
+    let frequency = folder.config.metadata.get("frequency_hz").and_then(|f| f.trim().parse::<f64>().ok()).filter(|f| *f > 0.0);
     Ok(SideView {
         depth_mm: Value::new(m.depth_mm.value, m.depth_mm.se),
         pitch_deg: some(m.pitch_deg),
         entry_angle_deg: some(m.entry_angle_deg),
         time_to_bury_s: some(m.time_to_bury_s),
         vertical_speed_mm_s: some(m.vertical_speed_mm_s),
+        vertical_displacement_per_cycle_mm: frequency.and_then(|f| some(m.vertical_speed_mm_s / f)),
         surface_tilt_deg: some(surface.slope.atan().to_degrees()),
     })
 }

@@ -336,6 +336,8 @@ photons_per_px = 800
     assert!((num("depth_mm") - depth).abs() < 2.0, "depth {} against {depth}", num("depth_mm"));
     assert!((num("pitch_deg") - side["pitch_deg"].as_f64().unwrap()).abs() < 3.0, "pitch {}", num("pitch_deg"));
     assert!(num("vertical_speed_mm_s").abs() < 2.0, "the body swims level: {}", num("vertical_speed_mm_s"));
+    // Per cycle with the frequency the render's run.toml gives (2 Hz).
+    assert!((num("vertical_displacement_per_cycle_mm") - num("vertical_speed_mm_s") / 2.0).abs() < 1e-5);
     let side_csv = std::fs::read_to_string(t.join("out/dive/xray-sagittal/side.csv")).unwrap();
     assert!(side_csv.starts_with("frame,t_s,head_depth_mm,tail_depth_mm,mean_depth_mm,pitch_deg,entering,buried"));
 }

@@ -130,13 +130,17 @@ pub struct SideView {
     pub time_to_bury_s: Option<f64>,
     /// Positive: sinking.
     pub vertical_speed_mm_s: Option<f64>,
+    /// The vertical speed over the run's frequency (run.toml's `frequency_hz`, which a side view
+    /// cannot show): depth gained per cycle (mm).
+    #[serde(default)]
+    pub vertical_displacement_per_cycle_mm: Option<f64>,
     /// The surface's tilt in the image (degrees, positive: falling to the right).
     pub surface_tilt_deg: Option<f64>,
 }
 
 impl SideView {
     /// (column, value) after the kinematic columns.
-    fn cells(&self) -> [(&'static str, Option<f64>); 7] {
+    fn cells(&self) -> [(&'static str, Option<f64>); 8] {
         [
             ("depth_mm", self.depth_mm.value),
             ("depth_mm_se", self.depth_mm.se),
@@ -144,6 +148,7 @@ impl SideView {
             ("entry_angle_deg", self.entry_angle_deg),
             ("time_to_bury_s", self.time_to_bury_s),
             ("vertical_speed_mm_s", self.vertical_speed_mm_s),
+            ("vertical_displacement_per_cycle_mm", self.vertical_displacement_per_cycle_mm),
             ("surface_tilt_deg", self.surface_tilt_deg),
         ]
     }
@@ -239,11 +244,11 @@ mod tests {
         assert!(
             header.ends_with(
                 ",periods_on_body,periods_on_body_se,r2,body_length_mm,frames_skipped,depth_mm,depth_mm_se,pitch_deg,\
-                entry_angle_deg,time_to_bury_s,vertical_speed_mm_s,surface_tilt_deg,packing"
+                entry_angle_deg,time_to_bury_s,vertical_speed_mm_s,vertical_displacement_per_cycle_mm,surface_tilt_deg,packing"
             ),
             "{header}"
         );
-        let empty_fit = ",".repeat(26);
+        let empty_fit = ",".repeat(27);
         assert_eq!(lines.next().unwrap(), format!("a,ok,,,10,,0.500000,{empty_fit},loose"));
         assert_eq!(lines.next().unwrap(), format!("\"b, with comma\",failed,b/run.toml: key `fps`: missing,,,,,,{empty_fit}"));
         let leftovers: Vec<_> =

@@ -563,6 +563,11 @@ fn run_toml(scene: &Scene, m: &Motion, spec: &ViewSpec) -> String {
     if !scene.label.is_empty() {
         meta.insert("trial".into(), scene.label.clone());
     }
+    if spec.view == View::XraySagittal {
+        // A side view does not show the lateral wave: its frequency comes with it, as an
+        // experimenter takes it from the dorsal view, for the vertical displacement per cycle.
+        meta.insert("frequency_hz".into(), scene.gait.frequency_hz().to_string());
+    }
     for (k, v) in &scene.metadata {
         meta.insert(k.clone(), v.clone());
     }
