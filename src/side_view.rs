@@ -3,16 +3,21 @@
 //! the position along it, and the run's depth, pitch, entry angle, time to bury and vertical
 //! speed (`sandswim_fitting::side_view`). Writes `OUT/<run>/side.csv`, one row a frame.
 //!
-//! Only frames whose tracked mid-line is nearly the whole body count — 90 % of the run's
-//! 90th-percentile mid-line length (a side view sees the undulating body's extent along the
-//! travel axis, not its length): where the tracker follows only the part of the body in the
-//! sand, a frame would pass for buried when its tail is still in the air.
+//! A frame whose tracked mid-line is nearly the whole body — 90 % of the run's 90th-percentile
+//! mid-line length (a side view sees the undulating body's extent along the travel axis, not
+//! its length) — counts as seen whole. A shorter one counts when one end lies at the surface
+//! (within [`AT_SURFACE_MM`] or three pixels): the body entering, its part in the air unseen (an
+//! x-ray saturates there), its deep end the head. Other short ones are left out: a frame would
+//! otherwise pass for buried with its tail still in the air.
 
 use sandswim_fitting::side_view::{measure, SideFrame};
 use sandswim_fitting::MidlineSeries;
 use sandswim_ingest::RunFolder;
 use sandswim_reports::{SideView, Value};
 use std::path::Path;
+
+/// An end of a short mid-line this close to the surface (mm) is where the body leaves the sand.
+pub const AT_SURFACE_MM: f64 = 4.0;
 
 /// Frames sampled for the surface.
 const SURFACE_FRAMES: usize = 15;
@@ -43,15 +48,33 @@ pub fn measure_run(
         l.sort_by(f64::total_cmp);
         l.get(l.len() * 9 / 10).copied().unwrap_or(0.0)
     };
+    let contact = AT_SURFACE_MM.max(3.0 * mm_per_px);
     let side_frames: Vec<SideFrame> = usable
         .into_iter()
         .filter_map(|i| {
             let found = found_at(i);
-            (found.len() >= 2 && length(&found) >= WHOLE * body).then(|| SideFrame {
+            if found.len() < 2 {
+                return None;
+            }
+            let mut f = SideFrame {
                 t_s: series.t_s[i],
                 along_mm: found.iter().map(|p| (p[0] + surface.slope * p[1]) / norm).collect(),
                 depth_mm: found.iter().map(|p| (p[1] - (row0 + surface.slope * p[0])) / norm).collect(),
-            })
+                ends_at_surface: false,
+            };
+            if length(&found) >= WHOLE * body {
+                return Some(f);
+            }
+            // Entering: the shallow end at the surface, the deep end first.
+            if f.head_depth().min(f.tail_depth()) > contact {
+                return None;
+            }
+            if f.head_depth() < f.tail_depth() {
+                f.along_mm.reverse();
+                f.depth_mm.reverse();
+            }
+            f.ends_at_surface = true;
+            Some(f)
         })
         .collect();
     anyhow::ensure!(
@@ -61,7 +84,17 @@ pub fn measure_run(
         100.0 * WHOLE
     );
     let mut csv = csv::Writer::from_writer(Vec::new());
-    csv.write_record(["frame", "t_s", "head_depth_mm", "tail_depth_mm", "mean_depth_mm", "pitch_deg", "entering", "buried"])?;
+    csv.write_record([
+        "frame",
+        "t_s",
+        "head_depth_mm",
+        "tail_depth_mm",
+        "mean_depth_mm",
+        "pitch_deg",
+        "seen_length_mm",
+        "entering",
+        "buried",
+    ])?;
     for f in &side_frames {
         let n = |v: f64| format!("{v:.4}");
         csv.write_record([
@@ -71,6 +104,7 @@ pub fn measure_run(
             n(f.tail_depth()),
             n(f.mean_depth()),
             n(f.pitch_deg()),
+            n(f.length_mm()),
             f.entering().to_string(),
             f.buried().to_string(),
         ])?;

@@ -336,8 +336,14 @@ photons_per_px = 800
     assert!((num("depth_mm") - depth).abs() < 2.0, "depth {} against {depth}", num("depth_mm"));
     assert!((num("pitch_deg") - side["pitch_deg"].as_f64().unwrap()).abs() < 3.0, "pitch {}", num("pitch_deg"));
     assert!(num("vertical_speed_mm_s").abs() < 2.0, "the body swims level: {}", num("vertical_speed_mm_s"));
+    // The entry, seen only below the surface (the x-ray saturates in the air): the time to
+    // bury from the seen length's growth, the head's path for the angle.
+    let bury = side["time_to_bury_s"].as_f64().unwrap();
+    assert!((num("time_to_bury_s") - bury).abs() < 0.05, "time to bury {} against {bury}", num("time_to_bury_s"));
+    let entry = side["entry_angle_deg"].as_f64().unwrap();
+    assert!((num("entry_angle_deg") - entry).abs() < 7.0, "entry {} against {entry}", num("entry_angle_deg"));
     // Per cycle with the frequency the render's run.toml gives (2 Hz).
     assert!((num("vertical_displacement_per_cycle_mm") - num("vertical_speed_mm_s") / 2.0).abs() < 1e-5);
     let side_csv = std::fs::read_to_string(t.join("out/dive/xray-sagittal/side.csv")).unwrap();
-    assert!(side_csv.starts_with("frame,t_s,head_depth_mm,tail_depth_mm,mean_depth_mm,pitch_deg,entering,buried"));
+    assert!(side_csv.starts_with("frame,t_s,head_depth_mm,tail_depth_mm,mean_depth_mm,pitch_deg,seen_length_mm,entering,buried"));
 }

@@ -6,15 +6,19 @@
 //! - the **head's** and the **tail's** depth are the medians of the first and the last tenth of
 //!   the stations (a skeleton's end hooks by a few pixels);
 //! - a frame is **entering** when the head is below the surface (depth > 0: the body's mid-plane,
-//!   not its back) and the tail is not, **buried** when both are below;
+//!   not its back) and the tail is not — or the frame's mid-line ends at the surface, the rest of
+//!   the body above it unseen (an x-ray saturates in the air) — and **buried** when both are below
+//!   and the whole body is seen;
 //! - **pitch**: the angle of the least-squares line through the stations, depth against the
 //!   position along the axis, positive when the head is deeper than the tail (nose down);
 //! - **entry angle**: the angle of the head's path into the bed over the entering frames, while
 //!   the head is within the top 80 % of the depth it reaches in them (where the path levels off
 //!   it no longer dives): the least-squares slope of its depth against its position along the axis
 //!   (at least [`MIN_ENTRY_FRAMES`] frames);
-//! - **time to bury**: from the first frame with the head below (after one with it above) to the
-//!   first buried frame;
+//! - **time to bury**: from the head's arrival at the surface — the first frame with the head
+//!   below after one with it above, or, where the part in the air is unseen, when the seen
+//!   length of the entering frames, extrapolated linearly in time, is zero — to the first buried
+//!   frame;
 //! - **steady** frames: buried frames within [`LEVEL_DEG`] of level; the **swimming depth** is their
 //!   mean depth (mean over the stations), its SE from four consecutive blocks, and the
 //!   **vertical speed** the slope of that depth against time (positive: sinking).
@@ -34,6 +38,8 @@ pub struct SideFrame {
     pub t_s: f64,
     pub along_mm: Vec<f64>,
     pub depth_mm: Vec<f64>,
+    /// The mid-line stops at the surface: the rest of the body is above it and not seen.
+    pub ends_at_surface: bool,
 }
 
 impl SideFrame {
@@ -51,10 +57,14 @@ impl SideFrame {
         self.depth_mm.iter().sum::<f64>() / self.depth_mm.len().max(1) as f64
     }
     pub fn buried(&self) -> bool {
-        self.head_depth() > 0.0 && self.tail_depth() > 0.0
+        !self.ends_at_surface && self.head_depth() > 0.0 && self.tail_depth() > 0.0
     }
     pub fn entering(&self) -> bool {
-        self.head_depth() > 0.0 && self.tail_depth() <= 0.0
+        self.head_depth() > 0.0 && (self.ends_at_surface || self.tail_depth() <= 0.0)
+    }
+    /// The mid-line's length as seen (mm).
+    pub fn length_mm(&self) -> f64 {
+        self.along_mm.windows(2).zip(self.depth_mm.windows(2)).map(|(a, z)| (a[1] - a[0]).hypot(z[1] - z[0])).sum()
     }
 
     /// The pitch (degrees; positive: head deeper, nose down).
@@ -119,6 +129,18 @@ fn block_se(v: &[f64]) -> f64 {
     (blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>() / (k * (k - 1.0))).sqrt()
 }
 
+/// The least-squares line y = a + b x through `points`: (a, b).
+fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
+    let n = points.len() as f64;
+    if points.len() < 2 {
+        return None;
+    }
+    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
+    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
+    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
+    (sxx > 0.0).then(|| (my - sxy / sxx * mx, sxy / sxx))
+}
+
 /// The angle (degrees, positive: into the bed) of a path of (position along the axis, depth)
 /// points by least squares, whichever way along the axis it runs.
 fn path_angle_deg(path: &[(f64, f64)]) -> f64 {
@@ -146,7 +168,12 @@ pub fn measure(frames: &[SideFrame]) -> SideMeasures {
     let deepest = entering.iter().map(|p| p.1).fold(0.0, f64::max);
     let diving: Vec<(f64, f64)> = entering.into_iter().filter(|p| p.1 <= 0.8 * deepest).collect();
     // The head reaching the surface is seen only after a frame with it above.
-    let head_in = frames.windows(2).find(|w| w[0].head_depth() <= 0.0 && w[1].head_depth() > 0.0).map(|w| w[1].t_s);
+    let sliding_in: Vec<(f64, f64)> = frames.iter().filter(|f| f.ends_at_surface && f.entering()).map(|f| (f.t_s, f.length_mm())).collect();
+    let head_in = frames.windows(2).find(|w| w[0].head_depth() <= 0.0 && w[1].head_depth() > 0.0).map(|w| w[1].t_s).or_else(|| {
+        // The seen length grows as the body slides in: where its line meets zero.
+        let (a, b) = line_fit(&sliding_in)?;
+        (sliding_in.len() >= MIN_ENTRY_FRAMES && b > 0.0).then(|| -a / b)
+    });
     let first_buried = frames.iter().find(|f| f.buried()).map(|f| f.t_s);
     let time_to_bury_s = match (head_in, first_buried) {
         (Some(a), Some(b)) if b >= a => b - a,
@@ -189,7 +216,7 @@ mod tests {
                 let head = -20.0 + 100.0 * t;
                 let along: Vec<f64> = (0..11).map(|k| head - 10.0 * k as f64).collect();
                 let depth = along.iter().map(|&x| (x * tan).clamp(-8.0, 25.0)).collect();
-                SideFrame { t_s: t, along_mm: along, depth_mm: depth }
+                SideFrame { t_s: t, along_mm: along, depth_mm: depth, ends_at_surface: false }
             })
             .collect()
     }
@@ -206,9 +233,33 @@ mod tests {
         assert!(m.frames_steady > 0 && m.frames_buried >= m.frames_steady);
     }
 
+    /// The same dive as an x-ray that saturates in the air sees it: only the part in the sand,
+    /// the mid-line ending at the surface while the body enters.
+    #[test]
+    fn a_dive_seen_only_below_the_surface() {
+        let seen: Vec<SideFrame> = diving(300)
+            .into_iter()
+            .filter_map(|f| {
+                let below: Vec<usize> = (0..f.depth_mm.len()).filter(|&k| f.depth_mm[k] > 0.0).collect();
+                (below.len() >= 2).then(|| SideFrame {
+                    t_s: f.t_s,
+                    along_mm: below.iter().map(|&k| f.along_mm[k]).collect(),
+                    depth_mm: below.iter().map(|&k| f.depth_mm[k]).collect(),
+                    ends_at_surface: below.len() < f.depth_mm.len(),
+                })
+            })
+            .collect();
+        let m = measure(&seen);
+        assert!((m.entry_angle_deg - 20.0).abs() < 0.5, "entry {}", m.entry_angle_deg);
+        // The seen length's line meets zero when the head reaches the surface (to within the
+        // stations' 10 mm, 0.1 s of travel, that quantise the seen length).
+        assert!((m.time_to_bury_s - 1.0).abs() <= 0.05, "{}", m.time_to_bury_s);
+        assert!((m.depth_mm.value - 25.0).abs() < 0.3);
+    }
+
     #[test]
     fn pitch_sign_follows_the_head_whichever_way_it_faces() {
-        let f = |along: Vec<f64>, depth: Vec<f64>| SideFrame { t_s: 0.0, along_mm: along, depth_mm: depth };
+        let f = |along: Vec<f64>, depth: Vec<f64>| SideFrame { t_s: 0.0, along_mm: along, depth_mm: depth, ends_at_surface: false };
         assert!((f(vec![10.0, 0.0], vec![10.0, 0.0]).pitch_deg() - 45.0).abs() < 1e-9);
         assert!((f(vec![0.0, 10.0], vec![10.0, 0.0]).pitch_deg() - 45.0).abs() < 1e-9);
         assert!((f(vec![0.0, 10.0], vec![0.0, 10.0]).pitch_deg() + 45.0).abs() < 1e-9);
@@ -217,7 +268,12 @@ mod tests {
     #[test]
     fn a_run_already_buried_has_no_entry_and_a_sinking_one_its_speed() {
         let frames: Vec<SideFrame> = (0..50)
-            .map(|i| SideFrame { t_s: i as f64 * 0.1, along_mm: vec![10.0, 0.0], depth_mm: vec![20.0 + 0.2 * i as f64; 2] })
+            .map(|i| SideFrame {
+                t_s: i as f64 * 0.1,
+                along_mm: vec![10.0, 0.0],
+                depth_mm: vec![20.0 + 0.2 * i as f64; 2],
+                ends_at_surface: false,
+            })
             .collect();
         let m = measure(&frames);
         assert!(m.entry_angle_deg.is_nan() && m.time_to_bury_s.is_nan());

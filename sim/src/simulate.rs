@@ -343,6 +343,7 @@ fn side_view_truth(scene: &Scene, m: &Motion) -> sandswim_fitting::side_view::Si
                 t_s,
                 along_mm: line.iter().map(|p| p[0] * dir[0] + p[1] * dir[1]).collect(),
                 depth_mm: z,
+                ends_at_surface: false,
             }
         })
         .collect();
