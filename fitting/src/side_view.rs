@@ -24,6 +24,7 @@
 //!   **vertical speed** the slope of that depth against time (positive: sinking).
 
 use crate::run_fit::Estimate;
+use sandswim_core::line_fit::line_fit;
 
 /// Frames of the head's dive an entry angle needs.
 pub const MIN_ENTRY_FRAMES: usize = 5;
@@ -73,16 +74,10 @@ impl SideFrame {
         if n < 2 {
             return f64::NAN;
         }
-        let (x, z) = (&self.along_mm[..n], &self.depth_mm[..n]);
-        let (mx, mz) = (x.iter().sum::<f64>() / n as f64, z.iter().sum::<f64>() / n as f64);
-        let sxx: f64 = x.iter().map(|a| (a - mx).powi(2)).sum();
-        let sxz: f64 = x.iter().zip(z).map(|(a, b)| (a - mx) * (b - mz)).sum();
-        if sxx <= 0.0 {
-            return f64::NAN;
-        }
+        let points: Vec<(f64, f64)> = self.along_mm[..n].iter().copied().zip(self.depth_mm[..n].iter().copied()).collect();
         // Depth rises towards the head when the slope's sign agrees with the head's side.
-        let head_side = (x[0] - x[n - 1]).signum();
-        (sxz / sxx * head_side).atan().to_degrees()
+        let head_side = (self.along_mm[0] - self.along_mm[n - 1]).signum();
+        line_fit(&points).map_or(f64::NAN, |(_, b)| (b * head_side).atan().to_degrees())
     }
 }
 
@@ -129,33 +124,14 @@ fn block_se(v: &[f64]) -> f64 {
     (blocks.iter().map(|b| (b - m).powi(2)).sum::<f64>() / (k * (k - 1.0))).sqrt()
 }
 
-/// The least-squares line y = a + b x through `points`: (a, b).
-fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let n = points.len() as f64;
-    if points.len() < 2 {
-        return None;
-    }
-    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| (my - sxy / sxx * mx, sxy / sxx))
-}
-
 /// The angle (degrees, positive: into the bed) of a path of (position along the axis, depth)
 /// points by least squares, whichever way along the axis it runs.
 fn path_angle_deg(path: &[(f64, f64)]) -> f64 {
     if path.len() < MIN_ENTRY_FRAMES {
         return f64::NAN;
     }
-    let n = path.len() as f64;
-    let (mx, mz) = (path.iter().map(|p| p.0).sum::<f64>() / n, path.iter().map(|p| p.1).sum::<f64>() / n);
-    let sxx: f64 = path.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxz: f64 = path.iter().map(|p| (p.0 - mx) * (p.1 - mz)).sum();
-    if sxx <= 0.0 {
-        return f64::NAN;
-    }
     let forward = (path[path.len() - 1].0 - path[0].0).signum();
-    (sxz / sxx * forward).atan().to_degrees()
+    line_fit(path).map_or(f64::NAN, |(_, b)| (b * forward).atan().to_degrees())
 }
 
 /// The run's measures from its frames in time order (NaN where the run does not show it).
@@ -180,15 +156,8 @@ pub fn measure(frames: &[SideFrame]) -> SideMeasures {
         _ => f64::NAN,
     };
     let vertical_speed_mm_s = if steady.len() >= 3 {
-        let t: Vec<f64> = steady.iter().map(|f| f.t_s).collect();
-        let (mt, md) = (mean(&t), mean(&depths));
-        let stt: f64 = t.iter().map(|a| (a - mt).powi(2)).sum();
-        let std: f64 = t.iter().zip(&depths).map(|(a, b)| (a - mt) * (b - md)).sum();
-        if stt > 0.0 {
-            std / stt
-        } else {
-            f64::NAN
-        }
+        let t_depth: Vec<(f64, f64)> = steady.iter().map(|f| f.t_s).zip(depths.iter().copied()).collect();
+        line_fit(&t_depth).map_or(f64::NAN, |(_, b)| b)
     } else {
         f64::NAN
     };

@@ -10,6 +10,7 @@
 //! columns by least squares, refitted without the columns more than three median absolute
 //! deviations (and a pixel) from it.
 
+use sandswim_core::line_fit::line_fit;
 use sandswim_ingest::{Frame, Pixels};
 
 /// The surface: its row at column 0 and its slope (rows per column), in image pixels.
@@ -85,17 +86,6 @@ fn median(v: &mut [f64]) -> f64 {
     } else {
         0.5 * (v[n / 2 - 1] + v[n / 2])
     }
-}
-
-fn line_fit(points: &[(f64, f64)]) -> Option<(f64, f64)> {
-    let n = points.len() as f64;
-    if points.len() < 2 {
-        return None;
-    }
-    let (mx, my) = (points.iter().map(|p| p.0).sum::<f64>() / n, points.iter().map(|p| p.1).sum::<f64>() / n);
-    let sxx: f64 = points.iter().map(|p| (p.0 - mx).powi(2)).sum();
-    let sxy: f64 = points.iter().map(|p| (p.0 - mx) * (p.1 - my)).sum();
-    (sxx > 0.0).then(|| (my - sxy / sxx * mx, sxy / sxx))
 }
 
 /// The surface line of a run from some of its frames, or why none was found.

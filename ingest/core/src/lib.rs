@@ -2,6 +2,7 @@
 //!
 //! - [`atomic_file`]: files that appear only when complete.
 //! - [`flags`]: the per-frame quality flags that tracking sets and fitting reads.
+//! - [`line_fit`]: the least-squares straight line through points.
 //! - [`polyline`]: distances to and lengths of mid-lines.
 //! - [`progress`]: how long work says how far it has got.
 //!
@@ -9,6 +10,7 @@
 
 pub mod atomic_file;
 pub mod flags;
+pub mod line_fit;
 pub mod polyline;
 pub mod progress;
 
