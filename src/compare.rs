@@ -51,17 +51,10 @@ pub fn read_rows(dir: &Path) -> anyhow::Result<Vec<SummaryRow>> {
 
 /// A run's value of `key`: a fitted quantity of its kinematics, else a numeric metadata value.
 pub fn quantity(r: &SummaryRow, key: &str) -> Option<f64> {
-    let k = &r.kinematics;
-    let v = match key {
-        "amplitude_mm" => k.amplitude_mm.value,
-        "wavelength_mm" => k.wavelength_mm.value,
-        "amplitude_to_wavelength" => k.amplitude_to_wavelength.value,
-        "frequency_hz" => k.frequency_hz.value,
-        "wave_speed_mm_s" => k.wave_speed_mm_s.value,
-        "forward_speed_mm_s" => k.forward_speed_mm_s.value,
-        "wave_efficiency" => k.wave_efficiency.value,
-        "periods_on_body" => k.periods_on_body.value,
-        "body_length_mm" => r.body_length_mm,
+    let fitted = r.kinematics.columns().into_iter().find(|(name, _)| *name == key).map(|(_, v)| v.value);
+    let v = match (key, fitted) {
+        (_, Some(v)) => v,
+        ("body_length_mm", None) => r.body_length_mm,
         _ => r.metadata.get(key).and_then(|v| v.trim().parse().ok()),
     };
     v.filter(|x: &f64| x.is_finite())

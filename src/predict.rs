@@ -484,8 +484,8 @@ pub fn predict(measured: &Path, out: &Path, opts: &PredictOptions) -> anyhow::Re
         let text = scene_text(&m, tier, &reason, &law, m.amplitude_to_wavelength.value, m.periods_on_body.value, opts.cycles)?;
         sandswim_core::atomic_file::write_bytes_atomic(&file, text.as_bytes())?;
         let mut tell = progress.teller(&bar, format!("{} ({})", m.run, tier.name()));
+        let each = (tier == Tier::Dem).then(|| dem_estimate_s(&m, table.as_deref().unwrap_or(&[]), opts.cycles)).flatten();
         if tier == Tier::Dem {
-            let each = dem_estimate_s(&m, table.as_deref().unwrap_or(&[]), opts.cycles);
             tell(&format!(
                 "DEM, estimated {}; beds kept in {}",
                 each.map_or("an unknown time".into(), |s| format!("{:.0} min", s / 60.0)),
@@ -499,8 +499,7 @@ pub fn predict(measured: &Path, out: &Path, opts: &PredictOptions) -> anyhow::Re
                     None,
                     format!(
                         "not computed: 4 more DEM runs, about {}",
-                        dem_estimate_s(&m, table.as_deref().unwrap_or(&[]), opts.cycles)
-                            .map_or("an unknown time".into(), |s| format!("{:.0} min", 4.0 * s / 60.0))
+                        each.map_or("an unknown time".into(), |s| format!("{:.0} min", 4.0 * s / 60.0))
                     ),
                 )
             } else {
@@ -591,14 +590,20 @@ fn known_media(media: &Path) -> Vec<String> {
     v
 }
 
-/// The groups' table: per group the runs, the mean measured and simulated η, the mean
-/// difference and the root mean square of the differences in SE units.
-fn group_rows(lines: &[Line], keys: &[String]) -> Vec<Vec<String>> {
+/// The lines by their group's key (the values of `keys`), in key order.
+fn by_group<'a>(lines: &'a [Line], keys: &[String]) -> std::collections::BTreeMap<String, Vec<&'a Line>> {
     let mut by: std::collections::BTreeMap<String, Vec<&Line>> = std::collections::BTreeMap::new();
     for l in lines {
         by.entry(group_key(&l.m, keys)).or_default().push(l);
     }
-    by.into_iter()
+    by
+}
+
+/// The groups' table: per group the runs, the mean measured and simulated η, the mean
+/// difference and the root mean square of the differences in SE units.
+fn group_rows(lines: &[Line], keys: &[String]) -> Vec<Vec<String>> {
+    by_group(lines, keys)
+        .into_iter()
         .map(|(k, ls)| {
             let mean = |f: &dyn Fn(&Line) -> f64| {
                 let v: Vec<f64> = ls.iter().map(|l| f(l)).filter(|v| v.is_finite()).collect();
@@ -649,10 +654,7 @@ fn write_outputs(
     }
     // The figures: predicted against measured η, and the residual against A/λ and f, a series
     // per group.
-    let mut by: std::collections::BTreeMap<String, Vec<&Line>> = std::collections::BTreeMap::new();
-    for l in lines {
-        by.entry(group_key(&l.m, keys)).or_default().push(l);
-    }
+    let by = by_group(lines, keys);
     let label = |k: &str| if k.is_empty() { "runs".to_string() } else { k.to_string() };
     let eta_se = |l: &Line| l.m.wave_efficiency.map_or(f64::NAN, |e| e.se);
     let eta_v = |l: &Line| l.m.wave_efficiency.map_or(f64::NAN, |e| e.value);

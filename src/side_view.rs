@@ -10,6 +10,8 @@
 //! x-ray saturates there), its deep end the head. Other short ones are left out: a frame would
 //! otherwise pass for buried with its tail still in the air.
 
+use sandswim_core::polyline::polyline_length;
+use sandswim_fitting::midline_series::found_stations;
 use sandswim_fitting::side_view::{measure, SideFrame};
 use sandswim_fitting::MidlineSeries;
 use sandswim_ingest::RunFolder;
@@ -39,31 +41,29 @@ pub fn measure_run(
     // The surface in mm, and the axes along it and down from it.
     let norm = (1.0 + surface.slope * surface.slope).sqrt();
     let row0 = surface.row_at_0 * mm_per_px;
-    let found_at =
-        |i: usize| -> Vec<[f64; 2]> { series.stations(i).iter().copied().filter(|p| p[0].is_finite() && p[1].is_finite()).collect() };
-    let length = |p: &[[f64; 2]]| p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum::<f64>();
-    let usable = series.usable_frames();
+    // Each usable frame's found stations, once.
+    let found: Vec<(usize, Vec<[f64; 2]>)> = series.usable_frames().into_iter().map(|i| (i, found_stations(series.stations(i)))).collect();
     let body = {
-        let mut l: Vec<f64> = usable.iter().map(|&i| length(&found_at(i))).collect();
+        let mut l: Vec<f64> = found.iter().map(|(_, p)| polyline_length(p)).collect();
         l.sort_by(f64::total_cmp);
         l.get(l.len() * 9 / 10).copied().unwrap_or(0.0)
     };
     let contact = AT_SURFACE_MM.max(3.0 * mm_per_px);
-    let side_frames: Vec<SideFrame> = usable
-        .into_iter()
-        .filter_map(|i| {
-            let found = found_at(i);
+    // (frame number, its side view) for the frames that count.
+    let side_frames: Vec<(usize, SideFrame)> = found
+        .iter()
+        .filter_map(|(i, found)| {
             if found.len() < 2 {
                 return None;
             }
             let mut f = SideFrame {
-                t_s: series.t_s[i],
+                t_s: series.t_s[*i],
                 along_mm: found.iter().map(|p| (p[0] + surface.slope * p[1]) / norm).collect(),
                 depth_mm: found.iter().map(|p| (p[1] - (row0 + surface.slope * p[0])) / norm).collect(),
                 ends_at_surface: false,
             };
-            if length(&found) >= WHOLE * body {
-                return Some(f);
+            if polyline_length(found) >= WHOLE * body {
+                return Some((series.frame[*i], f));
             }
             // Entering: the shallow end at the surface, the deep end first.
             if f.head_depth().min(f.tail_depth()) > contact {
@@ -74,7 +74,7 @@ pub fn measure_run(
                 f.depth_mm.reverse();
             }
             f.ends_at_surface = true;
-            Some(f)
+            Some((series.frame[*i], f))
         })
         .collect();
     anyhow::ensure!(
@@ -95,10 +95,10 @@ pub fn measure_run(
         "entering",
         "buried",
     ])?;
-    for f in &side_frames {
+    for (frame, f) in &side_frames {
         let n = |v: f64| format!("{v:.4}");
         csv.write_record([
-            series.frame[series.t_s.iter().position(|&t| t == f.t_s).unwrap_or(0)].to_string(),
+            frame.to_string(),
             format!("{:.6}", f.t_s),
             n(f.head_depth()),
             n(f.tail_depth()),
@@ -110,7 +110,7 @@ pub fn measure_run(
         ])?;
     }
     sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("side.csv"), &csv.into_inner()?)?;
-    let m = measure(&side_frames);
+    let m = measure(&side_frames.into_iter().map(|(_, f)| f).collect::<Vec<_>>());
     let some = |v: f64| v.is_finite().then_some(v);
     let frequency = folder.config.metadata.get("frequency_hz").and_then(|f| f.trim().parse::<f64>().ok()).filter(|f| *f > 0.0);
     Ok(SideView {

@@ -7,6 +7,7 @@ use crate::error::FitError;
 use crate::midline_series::{anchored_centroid, found_stations, MidlineSeries};
 use crate::sinusoid::{fit_frame, FrameWave};
 use crate::traveling_wave::{fit_traveling_wave, FramePoints, WaveFit};
+use sandswim_core::median::median;
 use serde::Serialize;
 use std::f64::consts::{PI, TAU};
 
@@ -112,19 +113,6 @@ pub struct RunFit {
 const STATION_HOLDING: f64 = 0.1;
 /// ... and its speed in the frame under this fraction of the wave speed.
 const STATION_HOLDING_ETA: f64 = 0.03;
-
-fn median(v: &mut [f64]) -> f64 {
-    if v.is_empty() {
-        return f64::NAN;
-    }
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
-}
 
 fn polyline_length(p: &[[f64; 2]]) -> f64 {
     p.windows(2).map(|w| (w[1][0] - w[0][0]).hypot(w[1][1] - w[0][1])).sum()

@@ -25,6 +25,7 @@
 
 use crate::run_fit::Estimate;
 use sandswim_core::line_fit::line_fit;
+use sandswim_core::median::median;
 
 /// Frames of the head's dive an entry angle needs.
 pub const MIN_ENTRY_FRAMES: usize = 5;
@@ -49,10 +50,10 @@ impl SideFrame {
         (self.depth_mm.len() / 10).max(1)
     }
     pub fn head_depth(&self) -> f64 {
-        median(&self.depth_mm[..self.end().min(self.depth_mm.len())])
+        median(&mut self.depth_mm[..self.end().min(self.depth_mm.len())].to_vec())
     }
     pub fn tail_depth(&self) -> f64 {
-        median(&self.depth_mm[self.depth_mm.len().saturating_sub(self.end())..])
+        median(&mut self.depth_mm[self.depth_mm.len().saturating_sub(self.end())..].to_vec())
     }
     pub fn mean_depth(&self) -> f64 {
         self.depth_mm.iter().sum::<f64>() / self.depth_mm.len().max(1) as f64
@@ -94,16 +95,6 @@ pub struct SideMeasures {
     pub vertical_speed_mm_s: f64,
     pub frames_buried: usize,
     pub frames_steady: usize,
-}
-
-fn median(v: &[f64]) -> f64 {
-    let mut s = v.to_vec();
-    s.sort_by(f64::total_cmp);
-    match s.len() {
-        0 => f64::NAN,
-        n if n % 2 == 1 => s[n / 2],
-        n => 0.5 * (s[n / 2 - 1] + s[n / 2]),
-    }
 }
 
 fn mean(v: &[f64]) -> f64 {

@@ -106,7 +106,7 @@ pub struct Kinematics {
 
 impl Kinematics {
     /// (column, value, SE) in column order.
-    fn columns(&self) -> [(&'static str, &Value); 8] {
+    pub fn columns(&self) -> [(&'static str, &Value); 8] {
         [
             ("amplitude_mm", &self.amplitude_mm),
             ("wavelength_mm", &self.wavelength_mm),

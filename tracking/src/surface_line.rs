@@ -11,6 +11,7 @@
 //! deviations (and a pixel) from it.
 
 use sandswim_core::line_fit::line_fit;
+use sandswim_core::median::median;
 use sandswim_ingest::{Frame, Pixels};
 
 /// The surface: its row at column 0 and its slope (rows per column), in image pixels.
@@ -74,18 +75,6 @@ fn column_steps(frame: &Frame) -> Option<Vec<Option<f64>>> {
     let strongest = steps.iter().map(|s| s.1).fold(0.0, f64::max);
     // The step lies between rows y − 1 and y: its line is at y − 0.5 in pixel centres.
     Some(steps.iter().map(|&(y, step)| (strongest > 0.0 && step >= 0.25 * strongest).then_some(y as f64 - 0.5)).collect())
-}
-
-fn median(v: &mut [f64]) -> f64 {
-    v.sort_by(f64::total_cmp);
-    let n = v.len();
-    if n == 0 {
-        f64::NAN
-    } else if n % 2 == 1 {
-        v[n / 2]
-    } else {
-        0.5 * (v[n / 2 - 1] + v[n / 2])
-    }
 }
 
 /// The surface line of a run from some of its frames, or why none was found.
