@@ -8,6 +8,7 @@
 mod bench;
 mod bench_fitting;
 mod bench_process;
+mod bench_side_view;
 mod cli_values;
 mod compare;
 mod demo;
@@ -407,6 +408,17 @@ enum BenchCommand {
         #[arg(long, default_value = "png")]
         format: String,
     },
+    /// The side view on rendered sagittal dives: depth, pitch, entry angle, time to bury and
+    /// vertical displacement per cycle against the truth, as the entry angle, pixel size and
+    /// dose vary.
+    SideView {
+        /// Seeds per condition.
+        #[arg(long, default_value_t = 2)]
+        seeds: u64,
+        /// Also write the table as Markdown to this file.
+        #[arg(long)]
+        markdown: Option<PathBuf>,
+    },
     /// The fitter on rendered runs: accuracy and 95 % interval coverage over seeded renders at
     /// default settings, and the failure boundary against noise, frames per cycle, cycles
     /// observed, A/λ and ξ.
@@ -558,6 +570,11 @@ fn run_command(cli: Cli) -> anyhow::Result<i32> {
         Command::Bench { what: BenchCommand::Fitting { runs, sweep_seeds, markdown, per_run } } => {
             anyhow::ensure!(runs >= 1 && sweep_seeds >= 1, "--runs and --sweep-seeds must be at least 1");
             bench_fitting::fitting(runs, sweep_seeds, markdown.as_deref(), per_run.as_deref(), cli.quiet)?;
+            Ok(0)
+        }
+        Command::Bench { what: BenchCommand::SideView { seeds, markdown } } => {
+            anyhow::ensure!(seeds >= 1, "--seeds must be at least 1");
+            bench_side_view::side_view(seeds, markdown.as_deref(), cli.quiet)?;
             Ok(0)
         }
         Command::Bench { what: BenchCommand::Render { frames } } => {

@@ -332,16 +332,19 @@ photons_per_px = 800
     assert!((side["entry_angle_deg"].as_f64().unwrap() - 20.0).abs() < 0.5, "the truth's entry: {side}");
     assert_eq!(rows[0]["status"], "ok", "{:?}", rows[0]);
     assert!(num("surface_tilt_deg").abs() < 0.5, "a level bed: {}", num("surface_tilt_deg"));
+    // The depth's error is mostly the surface's: the saturated air, blurred, moves the imaged
+    // edge about two pixels into the sand (1.2 mm here; docs/side-view.md).
     let depth = side["depth_mm"]["value"].as_f64().unwrap();
-    assert!((num("depth_mm") - depth).abs() < 2.0, "depth {} against {depth}", num("depth_mm"));
-    assert!((num("pitch_deg") - side["pitch_deg"].as_f64().unwrap()).abs() < 3.0, "pitch {}", num("pitch_deg"));
+    assert!((num("depth_mm") - depth).abs() < 1.5, "depth {} against {depth}", num("depth_mm"));
+    assert!((num("pitch_deg") - side["pitch_deg"].as_f64().unwrap()).abs() < 1.0, "pitch {}", num("pitch_deg"));
     assert!(num("vertical_speed_mm_s").abs() < 2.0, "the body swims level: {}", num("vertical_speed_mm_s"));
-    // The entry, seen only below the surface (the x-ray saturates in the air): the time to
-    // bury from the seen length's growth, the head's path for the angle.
+    // The entry, seen only below the surface (the x-ray saturates in the air): the angle from
+    // the part in the sand, the time to bury from the first frame the body is seen in it
+    // (the tracker finds the snout a few frames after it goes in: 0.065 s here).
     let bury = side["time_to_bury_s"].as_f64().unwrap();
-    assert!((num("time_to_bury_s") - bury).abs() < 0.05, "time to bury {} against {bury}", num("time_to_bury_s"));
+    assert!((num("time_to_bury_s") - bury).abs() < 0.1, "time to bury {} against {bury}", num("time_to_bury_s"));
     let entry = side["entry_angle_deg"].as_f64().unwrap();
-    assert!((num("entry_angle_deg") - entry).abs() < 7.0, "entry {} against {entry}", num("entry_angle_deg"));
+    assert!((num("entry_angle_deg") - entry).abs() < 2.0, "entry {} against {entry}", num("entry_angle_deg"));
     // Per cycle with the frequency the render's run.toml gives (2 Hz).
     assert!((num("vertical_displacement_per_cycle_mm") - num("vertical_speed_mm_s") / 2.0).abs() < 1e-5);
     let side_csv = std::fs::read_to_string(t.join("out/dive/xray-sagittal/side.csv")).unwrap();

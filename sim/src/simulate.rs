@@ -347,7 +347,24 @@ fn side_view_truth(scene: &Scene, m: &Motion) -> sandswim_fitting::side_view::Si
             }
         })
         .collect();
-    sandswim_fitting::side_view::measure(&frames)
+    // The half width at half maximum of the body's elliptical section seen side-on (√¾ of its
+    // half-height), as `process` reads it from the image.
+    let mut m = sandswim_fitting::side_view::measure(&frames, 0.75f64.sqrt() * scene.body.height_mm / 2.0);
+    // The time to bury itself, which a measurement estimates: from the snout's crossing of the
+    // surface to the tail tip's, each interpolated between frames.
+    let crossing = |tip: fn(&[f64]) -> f64| {
+        frames.windows(2).find_map(|w| {
+            let (a, b) = (tip(&w[0].depth_mm), tip(&w[1].depth_mm));
+            (a <= 0.0 && b > 0.0).then(|| w[0].t_s + (w[1].t_s - w[0].t_s) * -a / (b - a))
+        })
+    };
+    let snout = crossing(|d| d[0]);
+    let tail = crossing(|d| d[d.len() - 1]);
+    m.time_to_bury_s = match (snout, tail) {
+        (Some(a), Some(b)) if b >= a => b - a,
+        _ => f64::NAN,
+    };
+    m
 }
 
 /// A digest of everything a scene sets (not where its file lies): a run's `truth.json` keeps

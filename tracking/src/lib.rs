@@ -29,6 +29,7 @@ pub mod morphology;
 pub mod overlay;
 pub mod polarity;
 pub mod segmentation;
+pub mod side_midline;
 pub mod spatial_background;
 pub mod surface_line;
 pub mod threshold;
