@@ -65,6 +65,9 @@ pub struct DemOptions {
     /// How a tapered body's segments take the taper (`taper = "smooth"`, the default, or
     /// `"stepped"`: [`crate::dem_tier::swimmer::Taper`]).
     pub taper: crate::dem_tier::swimmer::Taper,
+    /// What moves beyond the plane (`free = ["x", "y", "yaw", "z", "pitch"]`; the default holds
+    /// depth and pitch: [`crate::dem_tier::swim_setup::Freedom`]).
+    pub free: crate::dem_tier::swim_setup::Freedom,
 }
 
 /// As derived, but the default springs left out: a run's `scene_digest` hashes this text, and
@@ -85,11 +88,12 @@ impl std::fmt::Debug for DemOptions {
             d.field("friction", &self.friction);
         }
         // The taper is always in: runs before it (stepped) are not the default's.
-        d.field("window", &self.window)
-            .field("joint_caps", &self.joint_caps)
-            .field("align", &self.align)
-            .field("taper", &self.taper)
-            .finish()
+        d.field("window", &self.window).field("joint_caps", &self.joint_caps).field("align", &self.align).field("taper", &self.taper);
+        // Held in depth and level, the default, leaves the digest of the runs before it.
+        if self.free.any() {
+            d.field("free", &self.free);
+        }
+        d.finish()
     }
 }
 
@@ -445,8 +449,21 @@ fn clock_of(k: &TableKeys, frequency_hz: f64) -> Result<(f64, f64), SimError> {
 }
 
 /// The keys of `[dem]`.
-const DEM_KEYS: &[&str] =
-    &["margin_mm", "travel_allowance", "dt_s", "seed", "mu_pb", "mu_pp", "bed_mu_pp", "friction", "window", "joint_caps", "align", "taper"];
+const DEM_KEYS: &[&str] = &[
+    "margin_mm",
+    "travel_allowance",
+    "dt_s",
+    "seed",
+    "mu_pb",
+    "mu_pp",
+    "bed_mu_pp",
+    "friction",
+    "window",
+    "joint_caps",
+    "align",
+    "taper",
+    "free",
+];
 
 /// The DEM tier's options (`[dem]`, its keys already checked against [`DEM_KEYS`]).
 fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
@@ -464,6 +481,19 @@ fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
         Some(name) => crate::dem_tier::swimmer::Taper::parse(&name)
             .ok_or_else(|| d.err("taper", &format!("expected \"smooth\" or \"stepped\", found \"{name}\"")))?,
     };
+    let free = match d.table.get("free") {
+        None => crate::dem_tier::swim_setup::Freedom::default(),
+        Some(toml::Value::Array(items)) => {
+            let names: Vec<String> = items
+                .iter()
+                .map(|v| v.as_str().map(str::to_string).ok_or_else(|| d.err("free", &format!("expected names of motions, found {v}"))))
+                .collect::<Result<_, _>>()?;
+            crate::dem_tier::swim_setup::Freedom::parse(&names).map_err(|e| d.err("free", &e))?
+        }
+        Some(v) => {
+            return Err(d.err("free", &format!("expected a list such as [\"x\", \"y\", \"yaw\", \"z\", \"pitch\"], found {v}")).into())
+        }
+    };
     Ok(DemOptions {
         margin_mm: d.positive("margin_mm")?,
         travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75),
@@ -477,6 +507,7 @@ fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
         joint_caps: d.boolean("joint_caps")?.unwrap_or(true),
         align: d.boolean("align")?.unwrap_or(true),
         taper,
+        free,
     })
 }
 
@@ -977,6 +1008,27 @@ mm_per_px = 0.5
         assert_eq!(taper("taper = \"stepped\"").unwrap(), Taper::Stepped);
         let e = taper("taper = \"round\"").unwrap_err().to_string();
         assert!(e.contains("dem.taper") && e.contains("\"stepped\""), "{e}");
+    }
+
+    /// `[dem] free`: held in depth and level by default; `z` and `pitch` free them; roll and
+    /// unknown names are refused by name; the default leaves the scene's digest as it was.
+    #[test]
+    fn dem_free_option() {
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "")
+            + "[medium]\nname = \"glass-3mm\"\n";
+        use crate::dem_tier::swim_setup::Freedom;
+        let free = |line: &str| Scene::parse(&format!("{dem}\n[dem]\n{line}\n"), Path::new("s.toml")).map(|s| s[0].dem.free);
+        let held = &Scene::parse(&dem, Path::new("s.toml")).unwrap()[0];
+        assert_eq!(held.dem.free, Freedom::default());
+        assert_eq!(free("free = [\"x\", \"y\", \"yaw\", \"z\", \"pitch\"]").unwrap(), Freedom { heave: true, pitch: true });
+        assert_eq!(free("free = [\"x\", \"y\", \"yaw\", \"z\"]").unwrap(), Freedom { heave: true, pitch: false });
+        assert!(!format!("{:?}", held.dem).contains("free"));
+        assert!(format!("{:?}", Scene::parse(&format!("{dem}\n[dem]\nfree = [\"pitch\"]\n"), Path::new("s.toml")).unwrap()[0].dem)
+            .contains("free"));
+        for (line, says) in [("free = [\"roll\"]", "roll"), ("free = [\"spin\"]", "`spin`"), ("free = \"z\"", "a list")] {
+            let e = free(line).unwrap_err().to_string();
+            assert!(e.contains("dem.free") && e.contains(says), "{line}: {e}");
+        }
     }
 
     /// `[dem] align`: a DEM scene beside the shipped media carries the medium's RFT law (for

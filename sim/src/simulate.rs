@@ -110,6 +110,9 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
             let speed = dem.forward_speed_mm_s;
             write_dem_records(&dem, &out.join(&scene.name).join(&scene.label))?;
             let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)?;
+            if scene.dem.free.any() {
+                m.depth_mm = free_depths(&scene.body, &m.poses, &dem.records, dir, &scene.times());
+            }
             m.speed_over_run_mm_s = dem.forward_speed_over_run_mm_s;
             m.particles = particles;
             m.active_particles = active;
@@ -125,6 +128,42 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
         }
     };
     finish(scene, poses, speed_mm_s, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)
+}
+
+/// Each pose's joints' depths (mm) for a body free in the vertical plane: the centre of mass's
+/// depth and the pitch the swim recorded (linear between records), each joint lower by its
+/// distance ahead of the centre of mass along the travel direction `dir` times the sine of the
+/// pitch (nose down positive).
+fn free_depths(
+    body: &crate::body::Body,
+    poses: &[crate::kinematic::Pose],
+    records: &[crate::dem_tier::swimmer::Record],
+    dir: [f64; 2],
+    times: &[f64],
+) -> Vec<Vec<f64>> {
+    let at = |t: f64| {
+        let k = records.partition_point(|r| r.t <= t).clamp(1, records.len().max(2) - 1);
+        let (p, q) = (&records[k - 1], &records[k.min(records.len() - 1)]);
+        let u = if q.t > p.t { ((t - p.t) / (q.t - p.t)).clamp(0.0, 1.0) } else { 0.0 };
+        (1e3 * (p.depth + u * (q.depth - p.depth)), p.pitch_deg + u * (q.pitch_deg - p.pitch_deg))
+    };
+    let total: f64 = body.segment_mass_g.iter().sum();
+    poses
+        .iter()
+        .zip(times)
+        .map(|(pose, &t)| {
+            let (depth, pitch) = if records.is_empty() { (f64::NAN, 0.0) } else { at(t) };
+            // The centre of mass: each segment's mass at its middle.
+            let mut com = [0.0; 2];
+            for (i, m) in body.segment_mass_g.iter().enumerate() {
+                let (a, b) = (pose.joints[i], pose.joints[i + 1]);
+                com[0] += m * (a[0] + b[0]) / 2.0 / total;
+                com[1] += m * (a[1] + b[1]) / 2.0 / total;
+            }
+            let sin = pitch.to_radians().sin();
+            pose.joints.iter().map(|j| depth + ((j[0] - com[0]) * dir[0] + (j[1] - com[1]) * dir[1]) * sin).collect()
+        })
+        .collect()
 }
 
 /// The DEM tier's swim of a scene.
@@ -161,6 +200,7 @@ pub fn dem_swim(
     setup.window = scene.dem.window;
     setup.joint_caps = scene.dem.joint_caps;
     setup.taper = scene.dem.taper;
+    setup.free = scene.dem.free;
     match (&scene.medium.rft_law, scene.dem.align) {
         (Some(law), true) => {
             setup.travel_turn = crate::dem_tier::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;
@@ -186,8 +226,20 @@ fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Res
     let table = dir.join("trajectory.csv");
     let csv_err = |e: csv::Error| SimError::Table { path: table.clone(), message: e.to_string() };
     let mut csv = csv::Writer::from_writer(Vec::new());
-    csv.write_record(["t_s", "com_x_m", "com_y_m", "yaw_rad", "fx_n", "fy_n", "fz_n", "torque_z_nm", "peak_overlap_to_radius"])
-        .map_err(csv_err)?;
+    csv.write_record([
+        "t_s",
+        "com_x_m",
+        "com_y_m",
+        "yaw_rad",
+        "fx_n",
+        "fy_n",
+        "fz_n",
+        "torque_z_nm",
+        "peak_overlap_to_radius",
+        "depth_m",
+        "pitch_deg",
+    ])
+    .map_err(csv_err)?;
     for r in &dem.records {
         csv.write_record([
             format!("{:.6}", r.t),
@@ -199,6 +251,8 @@ fn write_dem_records(dem: &crate::dem_tier::swimmer::DemSwim, dir: &Path) -> Res
             format!("{:.6e}", r.force[2]),
             format!("{:.6e}", r.torque_z),
             format!("{:.4e}", r.peak_overlap),
+            format!("{:.9e}", r.depth),
+            format!("{:.6}", r.pitch_deg),
         ])
         .map_err(csv_err)?;
     }

@@ -35,6 +35,43 @@ pub struct Setup {
     /// The particle–particle friction the bed is prepared with, when not the medium's: the
     /// bed's packing is then that friction's, and the swim runs with the medium's.
     pub bed_mu_pp: Option<f64>,
+    /// What of the body's rigid motion beyond the plane the grains move (`[dem] free`).
+    pub free: Freedom,
+}
+
+/// The body's rigid motions out of the horizontal plane that the grains' forces and gravity
+/// drive (`[dem] free` of a scene, a list from `x`, `y`, `yaw`, `z`, `pitch`: the plane's three
+/// are always free). Held (the default), the body keeps its depth and lies level, as the thesis'
+/// simulated swimmers did; free, it heaves and pitches by Newton–Euler with its mass and its
+/// segments' inertia about the pitch axis (the horizontal axis across its mean direction).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub struct Freedom {
+    /// Free to move up and down (world z).
+    pub heave: bool,
+    /// Free to turn nose up or down.
+    pub pitch: bool,
+}
+
+impl Freedom {
+    /// The freedom a scene's list names, or what in it is not a motion this tier frees.
+    pub fn parse(names: &[String]) -> Result<Freedom, String> {
+        let mut f = Freedom::default();
+        for n in names {
+            match n.as_str() {
+                "x" | "y" | "yaw" => {}
+                "z" | "heave" => f.heave = true,
+                "pitch" => f.pitch = true,
+                "roll" => return Err("`roll` is not free in the DEM tier yet (free: x, y, yaw, z, pitch)".into()),
+                other => return Err(format!("`{other}` is not a motion (free: x, y, yaw, z, pitch)")),
+            }
+        }
+        Ok(f)
+    }
+
+    /// Whether anything beyond the plane is free.
+    pub fn any(&self) -> bool {
+        self.heave || self.pitch
+    }
 }
 
 /// How a tapered body's segments take its taper (`[dem] taper` of a scene).
@@ -105,6 +142,7 @@ impl Setup {
             travel_turn: 0.0,
             taper: Taper::Smooth,
             bed_mu_pp: None,
+            free: Freedom::default(),
         }
     }
 }

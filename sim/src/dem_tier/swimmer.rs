@@ -43,6 +43,10 @@ pub struct Record {
     pub force: [f64; 3],
     pub torque_z: f64,
     pub peak_overlap: f64,
+    /// Depth of the centre of mass below the bed's surface (m) and the pitch (degrees, nose
+    /// down positive): constant unless the scene frees them (`[dem] free`).
+    pub depth: f64,
+    pub pitch_deg: f64,
 }
 
 /// What a DEM swim gives.
@@ -52,6 +56,12 @@ pub struct DemSwim {
     pub frame_path: Vec<[f64; 4]>,
     /// Centre of mass (mm, same origin) after each whole cycle, from t = 0.
     pub centre_per_cycle: Vec<[f64; 2]>,
+    /// The centre of mass's depth below the surface (mm) after each whole cycle, from t = 0.
+    pub depth_per_cycle_mm: Vec<f64>,
+    /// Rise of the centre of mass per cycle (mm, positive up) over the cycles after the first,
+    /// and the mean pitch (degrees, nose down) over them: 0 for a body held in depth.
+    pub rise_per_cycle_mm: f64,
+    pub pitch_deg: f64,
     pub records: Vec<Record>,
     /// Each segment's velocity, axis and the grains' in-plane force on it between records.
     pub segment_drags: Vec<super::segment_drag::SegmentDrag>,
@@ -147,7 +157,7 @@ pub fn swim(
     } else {
         (start, [start[0] + now.com[0], start[1] + now.com[1]])
     };
-    let mut motion = BodyMotion::at_rest([frame(-dt), now, frame(dt)], com_w, phi0, dt, z);
+    let mut motion = BodyMotion::at_rest([frame(-dt), now, frame(dt)], com_w, phi0, dt, z, setup.free, head_frame);
     let carved = place_body(&mut e, &motion, &segs, &caps, m);
     let capped = if caps.is_empty() { String::new() } else { format!(", {} joints capped", caps.len()) };
     progress(&format!(
@@ -162,7 +172,7 @@ pub fn swim(
         }
     ));
 
-    let mut log = SwimLog::new(&e, origin, com_w, super::crush::crushing_overlap(m));
+    let mut log = SwimLog::new(&e, origin, &motion, super::crush::crushing_overlap(m), bed.surface_z);
     let mut drags = super::segment_drag::SegmentDragLog::new(&segs.lengths);
     let reach = segs.reaches();
     let meter = CostMeter { bed_s: bed_wall_s, split0: e.times(), builds0: e.neighbour_builds() };
@@ -180,7 +190,7 @@ pub fn swim(
         drags.add_step(e.intruders());
         if (step + 1) % clock.record_every == 0 {
             drags.record(t + dt, log.cycle);
-            log.record(&mut e, &motion, t + dt, force, torque, progress);
+            log.record(&mut e, &motion, &segs, t + dt, force, torque, progress);
         }
         if step + 1 == clock.next_cycle_step(log.cycle) {
             log.end_cycle(&motion);
@@ -210,12 +220,20 @@ pub fn swim(
     let mut frame_path = log.frame_path;
     frame_path.insert(0, [0.0, 0.0, 0.0, phi0]);
     let (v, v_run) = cycle_speeds(&log.centre_per_cycle, period);
+    let from = steady_from_cycle(whole);
+    let rise_per_cycle_mm = (log.depth_per_cycle_mm[from] - log.depth_per_cycle_mm[whole]) / (whole - from) as f64;
+    let steady_t = from as f64 * period;
+    let pitches: Vec<f64> = log.records.iter().filter(|r| r.t >= steady_t).map(|r| r.pitch_deg).collect();
+    let pitch_deg = pitches.iter().sum::<f64>() / pitches.len().max(1) as f64;
     let records = log.records;
     let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
     let crushed_s = records.iter().filter(|r| r.peak_overlap > log.crushing).count() as f64 * clock.record_every as f64 * dt;
     Ok(DemSwim {
         frame_path,
         centre_per_cycle: log.centre_per_cycle,
+        depth_per_cycle_mm: log.depth_per_cycle_mm,
+        rise_per_cycle_mm,
+        pitch_deg,
         records,
         segment_drags: drags.records,
         forward_speed_mm_s: v,
@@ -351,7 +369,7 @@ fn place_body(e: &mut Engine, motion: &BodyMotion, segs: &Segments, caps: &[Join
             Intruder::new(
                 &format!("segment{i}"),
                 segs.solid(i).clone(),
-                motion.segment_pose(i),
+                motion.segment_pose(i, segs),
                 segs.rot(i, now.theta[i] + motion.phi),
                 m.particle_body,
                 Motion::Prescribed,
@@ -411,7 +429,7 @@ fn check_under_way(
             )));
         }
     }
-    if !motion.com_w[0].is_finite() || !motion.phi.is_finite() {
+    if !motion.com_w[0].is_finite() || !motion.phi.is_finite() || !motion.z.is_finite() || !motion.pitch.is_finite() {
         return Err(crate::SimError::tier(format!("the body's motion diverged at t = {t:.4} s")));
     }
     Ok(())
@@ -453,11 +471,18 @@ struct SwimLog {
     /// that means a crushed grain.
     crushed_on: Vec<usize>,
     crushing: f64,
+    /// The bed's surface (m, world z) and the centre of mass's depth below it after each cycle
+    /// (mm).
+    surface_z: f64,
+    depth_per_cycle_mm: Vec<f64>,
 }
 
 impl SwimLog {
-    fn new(e: &Engine, origin: [f64; 2], com_w: [f64; 2], crushing: f64) -> SwimLog {
+    fn new(e: &Engine, origin: [f64; 2], motion: &BodyMotion, crushing: f64, surface_z: f64) -> SwimLog {
+        let com_w = motion.com_w;
         SwimLog {
+            surface_z,
+            depth_per_cycle_mm: vec![1e3 * (surface_z - motion.z)],
             records: Vec::new(),
             frame_path: Vec::new(),
             centre_per_cycle: vec![[1e3 * (com_w[0] - origin[0]), 1e3 * (com_w[1] - origin[1])]],
@@ -479,10 +504,12 @@ impl SwimLog {
     /// A record at time `t`: the frame's origin and yaw, the body's centre, the grains' force
     /// and torque, and the deepest grain overlap since the last one (the first three crushed
     /// grains told as they happen).
+    #[allow(clippy::too_many_arguments)]
     fn record(
         &mut self,
         e: &mut Engine,
         motion: &BodyMotion,
+        segs: &Segments,
         t: f64,
         force: [f64; 3],
         torque: f64,
@@ -509,7 +536,16 @@ impl SwimLog {
                 ));
             }
         }
-        self.records.push(Record { t, com: com_w, yaw: phi, force, torque_z: torque, peak_overlap: at.fraction });
+        self.records.push(Record {
+            t,
+            com: com_w,
+            yaw: phi,
+            force,
+            torque_z: torque,
+            peak_overlap: at.fraction,
+            depth: self.surface_z - motion.z,
+            pitch_deg: motion.nose_down_deg(segs),
+        });
     }
 
     /// The shape frame's origin (mm, from `origin`) when the centre of mass is at `com_w`.
@@ -522,6 +558,7 @@ impl SwimLog {
     fn end_cycle(&mut self, motion: &BodyMotion) {
         let com_w = motion.com_w;
         self.centre_per_cycle.push([1e3 * (com_w[0] - self.origin[0]), 1e3 * (com_w[1] - self.origin[1])]);
+        self.depth_per_cycle_mm.push(1e3 * (self.surface_z - motion.z));
         self.cycle += 1;
     }
 
@@ -605,6 +642,7 @@ mod tests {
         setup.travel_turn = 0.2;
         let dir = tempfile::tempdir().unwrap();
         let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        assert!(a.records.iter().all(|r| (r.depth - setup.depth).abs() < 1e-12 && r.pitch_deg == 0.0), "held in depth, level");
         let (p0, p1) = (a.frame_path[0], a.frame_path[1]);
         let mass: Vec<f64> = body.segment_mass_g.iter().map(|g| 1e-3 * g).collect();
         let axis = mean_axis(&frame_at(&body, &gait, None, 0.0, &mass), &mass, true);
@@ -619,6 +657,35 @@ mod tests {
         // The first centre in the later ones' coordinates: a cycle's travel from it is short.
         let (c0, c1) = (a.centre_per_cycle[0], a.centre_per_cycle[1]);
         assert!((c1[0] - c0[0]).hypot(c1[1] - c0[1]) < 0.5 * body.length_mm, "{c0:?} → {c1:?}");
+    }
+
+    /// Held, a swim's records keep the body's depth and lie level; free to heave and pitch, a
+    /// still body laid in the bed comes to rest on the grains: they carry its weight, and it
+    /// neither sinks through them by a grain nor tips.
+    #[test]
+    fn a_free_body_rests_on_the_grains() {
+        let mut body = crate::body::robot(4);
+        let k = 40.0 / body.length_mm;
+        body.length_mm *= k;
+        body.height_mm *= k;
+        body.max_width_mm *= k;
+        body.segment_length_mm.iter_mut().for_each(|l| *l *= k);
+        body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
+        let gait = Gait::Serpenoid { beta0_rad: 0.0, periods_on_body: 1.0, frequency_hz: 5.0 };
+        let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.015, 1.0);
+        setup.margin = 0.01;
+        setup.free = crate::dem_tier::swim_setup::Freedom { heave: true, pitch: true };
+        let dir = tempfile::tempdir().unwrap();
+        let a = swim(&body, &gait, &setup, dir.path(), &mut |_| {}).unwrap();
+        let weight = 9.81e-3 * body.segment_mass_g.iter().sum::<f64>();
+        let late: Vec<&Record> = a.records.iter().filter(|r| r.t > 0.1).collect();
+        let lift = late.iter().map(|r| r.force[2]).sum::<f64>() / late.len() as f64;
+        assert!((lift - weight).abs() < 0.25 * weight, "the grains carry {lift} N of its {weight} N");
+        let sunk = a.records.last().unwrap().depth - setup.depth;
+        assert!(sunk.abs() < Medium::glass_3mm().diameter_m, "it moved {} mm in depth", 1e3 * sunk);
+        assert!(a.records.iter().all(|r| r.pitch_deg.abs() < 5.0), "it tipped");
+        assert!(a.records.iter().any(|r| r.depth != setup.depth), "free, its depth is not held");
+        assert!((a.rise_per_cycle_mm + 1e3 * sunk).abs() < 1e-6 * (1.0 + 1e3 * sunk.abs()));
     }
 
     /// The RFT's heading for the serpenoid robot in plastic: its head frame travels about 10°
