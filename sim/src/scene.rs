@@ -68,6 +68,9 @@ pub struct DemOptions {
     /// What moves beyond the plane (`free = ["x", "y", "yaw", "z", "pitch"]`; the default holds
     /// depth and pitch: [`crate::dem_tier::swim_setup::Freedom`]).
     pub free: crate::dem_tier::swim_setup::Freedom,
+    /// The robot's head (`head = "block" | "wedge" | "two-faced"`, with `head_angle_deg` or
+    /// `head_edge`: [`crate::dem_tier::head_shape::HeadShape`]).
+    pub head: crate::dem_tier::head_shape::HeadShape,
 }
 
 /// As derived, but the default springs left out: a run's `scene_digest` hashes this text, and
@@ -92,6 +95,9 @@ impl std::fmt::Debug for DemOptions {
         // Held in depth and level, the default, leaves the digest of the runs before it.
         if self.free.any() {
             d.field("free", &self.free);
+        }
+        if self.head != crate::dem_tier::head_shape::HeadShape::Block {
+            d.field("head", &self.head);
         }
         d.finish()
     }
@@ -254,6 +260,9 @@ impl Scene {
             return Err(k.err("dem", "options for the dem tier in a scene of another tier").into());
         }
         let dem = dem_options_of(&d)?;
+        if dem.head != crate::dem_tier::head_shape::HeadShape::Block && body_kind != BodyKind::Robot {
+            return Err(d.err("head", "a head shape is the robot's (body = \"robot\")").into());
+        }
         // The medium's RFT law (`rft_law` from the scene's folder, or the shipped one): the RFT
         // tier needs it; an aligned DEM swim takes its predicted heading from it if it is there
         // (without a shipped law it starts along its mean axis).
@@ -463,6 +472,9 @@ const DEM_KEYS: &[&str] = &[
     "align",
     "taper",
     "free",
+    "head",
+    "head_angle_deg",
+    "head_edge",
 ];
 
 /// The DEM tier's options (`[dem]`, its keys already checked against [`DEM_KEYS`]).
@@ -494,6 +506,14 @@ fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
             return Err(d.err("free", &format!("expected a list such as [\"x\", \"y\", \"yaw\", \"z\", \"pitch\"], found {v}")).into())
         }
     };
+    let head = match d.string("head")? {
+        None if d.table.contains_key("head_angle_deg") || d.table.contains_key("head_edge") => {
+            return Err(d.err("head", "head_angle_deg and head_edge need head = \"wedge\" or \"two-faced\"").into())
+        }
+        None => crate::dem_tier::head_shape::HeadShape::Block,
+        Some(name) => crate::dem_tier::head_shape::HeadShape::parse(&name, d.number("head_angle_deg")?, d.number("head_edge")?)
+            .map_err(|e| d.err("head", &e))?,
+    };
     Ok(DemOptions {
         margin_mm: d.positive("margin_mm")?,
         travel_allowance: d.positive("travel_allowance")?.unwrap_or(0.75),
@@ -508,6 +528,7 @@ fn dem_options_of(d: &TableKeys) -> Result<DemOptions, SimError> {
         align: d.boolean("align")?.unwrap_or(true),
         taper,
         free,
+        head,
     })
 }
 
@@ -1029,6 +1050,34 @@ mm_per_px = 0.5
             let e = free(line).unwrap_err().to_string();
             assert!(e.contains("dem.free") && e.contains(says), "{line}: {e}");
         }
+    }
+
+    /// `[dem] head`: the robot's block unless a scene names a wedge (with its α) or a two-faced
+    /// head (with its edge); the sandfish has none; a head is in the digest only when not the
+    /// block.
+    #[test]
+    fn dem_head_option() {
+        use crate::dem_tier::head_shape::HeadShape;
+        let robot = "name = \"r\"\nbody = \"robot\"\ntier = \"dem\"\ncycles = 1\nfps = 10\n[gait]\nkind = \"serpenoid\"\namplitude_to_wavelength = 0.2\n\
+            periods_on_body = 1.0\nfrequency_hz = 0.5\n[[view]]\nkind = \"overhead\"\nwidth = 64\nheight = 64\nmm_per_px = 10\n";
+        let head = |lines: &str| Scene::parse(&format!("{robot}[dem]\n{lines}\n"), Path::new("s.toml")).map(|s| s[0].dem.head);
+        assert_eq!(Scene::parse(robot, Path::new("s.toml")).unwrap()[0].dem.head, HeadShape::Block);
+        assert_eq!(head("head = \"wedge\"\nhead_angle_deg = 40").unwrap(), HeadShape::Wedge { alpha_deg: 40.0 });
+        assert_eq!(head("head = \"two-faced\"\nhead_edge = 0.25").unwrap(), HeadShape::TwoFaced { edge: 0.25 });
+        let e = head("head_angle_deg = 40").unwrap_err().to_string();
+        assert!(e.contains("dem.head") && e.contains("wedge"), "{e}");
+        let e = head("head = \"wedge\"").unwrap_err().to_string();
+        assert!(e.contains("head_angle_deg"), "{e}");
+        let digest = |lines: &str| {
+            crate::simulate::scene_digest(&Scene::parse(&format!("{robot}[dem]\n{lines}\n"), Path::new("s.toml")).unwrap()[0])
+        };
+        assert_eq!(digest("head = \"block\""), crate::simulate::scene_digest(&Scene::parse(robot, Path::new("s.toml")).unwrap()[0]));
+        assert_ne!(digest("head = \"wedge\"\nhead_angle_deg = 40"), digest("head = \"wedge\"\nhead_angle_deg = 60"));
+        let dem = SCENE.replace("name = \"t\"", "name = \"t\"\ntier = \"dem\"").replace("wave_efficiency = 0.5\n", "")
+            + "[medium]\nname = \"glass-3mm\"\n";
+        let e =
+            Scene::parse(&format!("{dem}\n[dem]\nhead = \"wedge\"\nhead_angle_deg = 40\n"), Path::new("s.toml")).unwrap_err().to_string();
+        assert!(e.contains("robot"), "{e}");
     }
 
     /// `[dem] align`: a DEM scene beside the shipped media carries the medium's RFT law (for

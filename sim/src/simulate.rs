@@ -201,6 +201,7 @@ pub fn dem_swim(
     setup.joint_caps = scene.dem.joint_caps;
     setup.taper = scene.dem.taper;
     setup.free = scene.dem.free;
+    setup.head = scene.dem.head;
     match (&scene.medium.rft_law, scene.dem.align) {
         (Some(law), true) => {
             setup.travel_turn = crate::dem_tier::swimmer::predicted_travel_turn(&scene.body, &scene.gait, law, scene.rft).map_err(err)?;

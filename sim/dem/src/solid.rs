@@ -205,6 +205,48 @@ impl Solid {
         Ok(Solid::Prism { section: Section::Polygon { vertices }, half_length: width / 2.0 })
     }
 
+    /// The thesis' group II heads (Fig. 65 B, 70), moving along +x: height `height`, width
+    /// `width` (y), `length` from the vertical trailing face to the leading edge, which stands
+    /// `edge_height` above the base (0 … height / 2), an upper and a lower inclined face running
+    /// back from it to a distance `face_start` from the trailing face (the same for both), set so
+    /// the side area is `side_area`: ½ (face_start + length) height. At `edge_height` 0 the lower
+    /// face is the base (the group I wedge whose face makes 155° with it, near enough); at half
+    /// the height the shape is symmetric. Centred on its bounding box, like [`Solid::wedge`].
+    pub fn two_faced(edge_height: f64, height: f64, width: f64, length: f64, side_area: f64) -> Result<Solid, crate::DemError> {
+        let face_start = 2.0 * side_area / height - length;
+        if !(0.0..=height / 2.0 + 1e-12).contains(&edge_height) || !(0.0..length).contains(&face_start) {
+            return Err(crate::DemError::Shape(format!(
+                "a two-faced head {:.0} mm long and {:.0} mm high with its edge {:.1} mm up cannot have a side area of {:.1} cm² \
+                 (the edge between the base and half the height, the faces starting inside the length)",
+                1e3 * length,
+                1e3 * height,
+                1e3 * edge_height,
+                1e4 * side_area
+            )));
+        }
+        let mut pts = vec![[0.0, 0.0]];
+        if edge_height > 0.0 {
+            pts.push([face_start, 0.0]);
+        }
+        pts.extend([[length, edge_height], [face_start, height], [0.0, height]]);
+        let c = [length / 2.0, height / 2.0];
+        let vertices = pts.iter().map(|p| [p[0] - c[0], p[1] - c[1]]).collect();
+        Ok(Solid::Prism { section: Section::Polygon { vertices }, half_length: width / 2.0 })
+    }
+
+    /// The extent along x of a prism's section (m; 2 × the radius for a sphere).
+    pub fn length_x(&self) -> f64 {
+        match self {
+            Solid::Sphere { radius } => 2.0 * radius,
+            Solid::Prism { section: Section::Circle { radius }, .. } => 2.0 * radius,
+            Solid::Prism { section: Section::Rect { half }, .. } => 2.0 * half[0],
+            Solid::Prism { section: Section::Polygon { vertices }, .. } => {
+                let (lo, hi) = vertices.iter().fold((f64::MAX, f64::MIN), |(a, b), v| (a.min(v[0]), b.max(v[0])));
+                hi - lo
+            }
+        }
+    }
+
     /// The nearest surface point's signed distance and outward normal, for a point `q` in the
     /// body frame.
     pub fn nearest(&self, q: V3) -> Nearest {
@@ -339,6 +381,21 @@ mod tests {
         assert!(close(tip.volume(), 0.004 * 0.004 * 0.01));
         // Past the point, the distance to the point's edge.
         assert!(close(tip.nearest(apply_t(&r, [0.003, 0.0, 0.0])).distance, 0.001));
+    }
+
+    #[test]
+    fn two_faced_heads_keep_their_side_area_and_point_at_their_edge() {
+        let (h, w, l, area) = (0.05, 0.055, 0.11, 0.05 * 0.06);
+        for edge in [0.0, 0.0125, 0.025] {
+            let s = Solid::two_faced(edge, h, w, l, area).unwrap();
+            assert!((s.volume() - area * w).abs() < 1e-12, "edge {edge}: volume {}", s.volume());
+            assert!((s.length_x() - l).abs() < 1e-12);
+            // The leading edge: just ahead of it is outside, just behind it inside.
+            let at = [l / 2.0, 0.0, edge - h / 2.0 + if edge == 0.0 { 1e-4 } else { 0.0 }];
+            assert!(s.nearest([at[0] + 1e-4, 0.0, at[2]]).distance > 0.0 && s.nearest([at[0] - 1e-3, 0.0, at[2]]).distance < 0.0);
+        }
+        assert!(Solid::two_faced(0.03, h, w, l, area).is_err(), "an edge above half the height");
+        assert!(Solid::two_faced(0.0, h, w, l, 0.01).is_err(), "a side area the length cannot hold");
     }
 
     #[test]

@@ -106,7 +106,9 @@ impl BodyMotion {
     /// Segment `i`'s centre in the world now.
     pub(super) fn segment_pose(&self, i: usize, segs: &Segments) -> [f64; 3] {
         let fr = &self.now;
+        let off = turn(fr.theta[i] + self.phi, [segs.offset[i], 0.0]);
         let arm = turn(self.phi, [fr.centre[i][0] - fr.com[0], fr.centre[i][1] - fr.com[1]]);
+        let arm = [arm[0] + off[0], arm[1] + off[1]];
         let r = self.pitched(arm, self.heading(segs));
         [self.com_w[0] + r[0], self.com_w[1] + r[1], self.z + r[2]]
     }
@@ -182,7 +184,14 @@ impl BodyMotion {
             s.omega = vec3::add(vec3::scale(up, omega + spin), vec3::scale(axis, pitch_rate));
         };
         for (i, (s, (rho, v, spin))) in bodies.iter_mut().zip(&arms).enumerate() {
-            place(*rho, *v, s, *spin);
+            if segs.offset[i] == 0.0 {
+                place(*rho, *v, s, *spin);
+            } else {
+                // A solid ahead of its segment's centre: its arm and its velocity in the frame
+                // take the segment's turn.
+                let off = turn(now.theta[i] + phi, [segs.offset[i], 0.0]);
+                place([rho[0] + off[0], rho[1] + off[1]], [v[0] - spin * off[1], v[1] + spin * off[0]], s, *spin);
+            }
             let flat = segs.rot(i, now.theta[i] + phi);
             s.rot = if level { flat } else { vec3::matmul(&tilt, &flat) };
         }

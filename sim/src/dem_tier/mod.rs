@@ -7,6 +7,7 @@
 pub mod body_frame;
 pub mod body_motion;
 pub mod crush;
+pub mod head_shape;
 pub mod joint_cap;
 pub mod segment_drag;
 pub mod segments;

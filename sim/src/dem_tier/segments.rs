@@ -21,6 +21,9 @@ pub(super) struct Segments {
     pub(super) inertia: Vec<f64>,
     /// Each segment's solid and the turn that lays it in the segment's frame (None: none needed).
     solids: Vec<(Solid, Option<M3>)>,
+    /// How far forward along its axis each solid's centre lies from its segment's centre (m):
+    /// 0 but for a head that is not the segment's own box.
+    pub(super) offset: Vec<f64>,
 }
 
 impl Segments {
@@ -58,7 +61,18 @@ impl Segments {
                 .collect()
         };
         let inertia: Vec<f64> = (0..mass.len()).map(|i| mass[i] * (lengths[i].powi(2) + widths[i].powi(2)) / 12.0).collect();
-        Segments { mass, total_mass, lengths, widths, height, inertia, solids }
+        let offset = vec![0.0; mass.len()];
+        Segments { mass, total_mass, lengths, widths, height, inertia, solids, offset }
+    }
+
+    /// With the first segment's solid a head of `shape` ([`super::head_shape`]): its trailing
+    /// face at the segment's back joint, centred across and on the mid-plane.
+    pub(super) fn with_head(mut self, shape: &super::head_shape::HeadShape) -> Result<Segments, sandswim_dem::DemError> {
+        if let Some(solid) = shape.solid()? {
+            self.offset[0] = (solid.length_x() - self.lengths[0]) / 2.0;
+            self.solids[0] = (solid, None);
+        }
+        Ok(self)
     }
 
     pub(super) fn count(&self) -> usize {
@@ -78,8 +92,41 @@ impl Segments {
         }
     }
 
-    /// How far each segment reaches from its centre in the plane (m).
+    /// How far each segment reaches from its centre in the plane (m): a head's solid from where
+    /// it lies ahead of the centre.
     pub(super) fn reaches(&self) -> Vec<f64> {
-        (0..self.count()).map(|i| segment_reach(self.lengths[i], self.widths[i])).collect()
+        (0..self.count())
+            .map(|i| {
+                if self.offset[i] == 0.0 {
+                    segment_reach(self.lengths[i], self.widths[i])
+                } else {
+                    self.offset[i].abs() + self.solids[i].0.bound()
+                }
+            })
+            .collect()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::dem_tier::head_shape::HeadShape;
+
+    /// A head's trailing face sits at the first segment's back joint, whatever its length, and
+    /// its reach covers it; the block head leaves the segments as they were.
+    #[test]
+    fn a_head_trails_from_the_first_segment_s_back_joint() {
+        let body = crate::body::robot(7);
+        let plain = Segments::of(&body, Taper::Smooth);
+        let block = Segments::of(&body, Taper::Smooth).with_head(&HeadShape::Block).unwrap();
+        assert_eq!(block.offset, plain.offset);
+        assert_eq!(block.reaches(), plain.reaches());
+        for head in [HeadShape::Wedge { alpha_deg: 25.0 }, HeadShape::Wedge { alpha_deg: 140.0 }, HeadShape::TwoFaced { edge: 0.5 }] {
+            let s = Segments::of(&body, Taper::Smooth).with_head(&head).unwrap();
+            let (len, l0) = (s.solid(0).length_x(), s.lengths[0]);
+            // Trailing face: the solid's centre less half its length, at the back joint (−l0/2).
+            assert!((s.offset[0] - len / 2.0 + l0 / 2.0).abs() < 1e-15 && s.offset[1..].iter().all(|&o| o == 0.0), "{head:?}");
+            assert!(s.reaches()[0] >= s.offset[0] + len / 2.0, "{head:?}: reach {} short of its front", s.reaches()[0]);
+        }
     }
 }

@@ -37,6 +37,8 @@ pub struct Setup {
     pub bed_mu_pp: Option<f64>,
     /// What of the body's rigid motion beyond the plane the grains move (`[dem] free`).
     pub free: Freedom,
+    /// The robot's head (`[dem] head`): its block, or a wedge in its place.
+    pub head: super::head_shape::HeadShape,
 }
 
 /// The body's rigid motions out of the horizontal plane that the grains' forces and gravity
@@ -143,6 +145,7 @@ impl Setup {
             taper: Taper::Smooth,
             bed_mu_pp: None,
             free: Freedom::default(),
+            head: super::head_shape::HeadShape::Block,
         }
     }
 }

@@ -127,7 +127,7 @@ pub fn swim(
     let (dt, period) = (clock.dt, clock.period);
     let geometry = gait.traveling_wave_geometry(body.length_mm);
     let lambda_mm = crate::rft::swimmer::wavelength_mm(body, gait);
-    let segs = Segments::of(body, setup.taper);
+    let segs = Segments::of(body, setup.taper).with_head(&setup.head).map_err(|e| crate::SimError::tier(format!("the head: {e}")))?;
     let caps = caps_needed(body, gait, geometry, &segs, setup);
     let head_frame = geometry.is_none();
     let (lo, hi) = sweep(body, gait, geometry, &segs.mass, &segs.lengths, &segs.widths, -setup.travel_turn);
