@@ -40,7 +40,10 @@ pub fn measure_run(
     let frames = folder.frames(calibration)?;
     let step = frames.len_hint().map_or(1, |n| (n / SURFACE_FRAMES).max(1));
     let sample: Vec<_> = frames.step_by(step).take(SURFACE_FRAMES).collect();
-    let surface = sandswim_tracking::surface_line::surface_line(&sample).map_err(|e| anyhow::anyhow!("{}: {e}", folder.dir.display()))?;
+    let surface = match given_surface(folder)? {
+        Some(s) => s,
+        None => sandswim_tracking::surface_line::surface_line(&sample).map_err(|e| anyhow::anyhow!("{}: {e}", folder.dir.display()))?,
+    };
     let series = MidlineSeries::read_csv(&run_out.join("midlines.csv")).map_err(anyhow::Error::msg)?;
     // The surface in mm, and the axes along it and down from it.
     let norm = (1.0 + surface.slope * surface.slope).sqrt();
@@ -140,6 +143,31 @@ pub fn measure_run(
         vertical_displacement_per_cycle_mm: frequency.and_then(|f| some(m.vertical_speed_mm_s / f)),
         surface_tilt_deg: some(surface.slope.atan().to_degrees()),
     })
+}
+
+/// The surface a run's `run.toml` gives (`surface_row_px`, the row at column 0 in pixel
+/// centres, and `surface_slope`, rows per column, default 0): where the lab marked it, or where
+/// the air's saturation moves the imaged edge (docs/side-view.md). None when it gives none.
+fn given_surface(folder: &RunFolder) -> anyhow::Result<Option<sandswim_tracking::surface_line::SurfaceLine>> {
+    let number = |key: &str| -> anyhow::Result<Option<f64>> {
+        folder
+            .config
+            .metadata
+            .get(key)
+            .map(|v| {
+                v.trim().parse::<f64>().ok().filter(|x| x.is_finite()).ok_or_else(|| {
+                    anyhow::anyhow!("{}: run.toml key `{key}`: expected a number of pixels, found \"{v}\"", folder.dir.display())
+                })
+            })
+            .transpose()
+    };
+    match (number("surface_row_px")?, number("surface_slope")?) {
+        (Some(row_at_0), slope) => {
+            Ok(Some(sandswim_tracking::surface_line::SurfaceLine { row_at_0, slope: slope.unwrap_or(0.0), support: 1.0 }))
+        }
+        (None, Some(_)) => anyhow::bail!("{}: run.toml gives `surface_slope` without `surface_row_px`", folder.dir.display()),
+        (None, None) => Ok(None),
+    }
 }
 
 /// Each usable frame's index in the series and its found stations (mm).

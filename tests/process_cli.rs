@@ -349,4 +349,17 @@ photons_per_px = 800
     assert!((num("vertical_displacement_per_cycle_mm") - num("vertical_speed_mm_s") / 2.0).abs() < 1e-5);
     let side_csv = std::fs::read_to_string(t.join("out/dive/xray-sagittal/side.csv")).unwrap();
     assert!(side_csv.starts_with("frame,t_s,head_depth_mm,tail_depth_mm,mean_depth_mm,pitch_deg,seen_length_mm,entering,buried"));
+    // The surface where the render drew it (0.3 of the 320 rows, in pixel centres), given in
+    // run.toml: the depth is then the mid-line's alone.
+    let run_toml = t.join("runs/dive/xray-sagittal/run.toml");
+    let text = std::fs::read_to_string(&run_toml).unwrap();
+    std::fs::write(&run_toml, format!("{text}surface_row_px = 95.5\n")).unwrap();
+    sandswim().arg("process").arg(t.join("runs")).arg("--out").arg(t.join("given")).assert().success();
+    let given = summary(&t.join("given"));
+    let depth_given = given[0]["depth_mm"].parse::<f64>().unwrap();
+    assert!((depth_given - depth).abs() < 0.5, "depth from the given surface {depth_given} against {depth}");
+    std::fs::write(&run_toml, format!("{text}surface_slope = 0.01\n")).unwrap();
+    sandswim().arg("process").arg(t.join("runs")).arg("--out").arg(t.join("bad")).assert().success();
+    let bad = summary(&t.join("bad"));
+    assert!(bad[0]["status"] == "rejected" && bad[0]["reason"].contains("surface_row_px"), "{:?}", bad[0]);
 }
