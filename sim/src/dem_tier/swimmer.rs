@@ -664,13 +664,7 @@ mod tests {
     /// neither sinks through them by a grain nor tips.
     #[test]
     fn a_free_body_rests_on_the_grains() {
-        let mut body = crate::body::robot(4);
-        let k = 40.0 / body.length_mm;
-        body.length_mm *= k;
-        body.height_mm *= k;
-        body.max_width_mm *= k;
-        body.segment_length_mm.iter_mut().for_each(|l| *l *= k);
-        body.segment_mass_g.iter_mut().for_each(|m| *m *= k * k * k);
+        let body = crate::body::robot(4).scaled_to(40.0);
         let gait = Gait::Serpenoid { beta0_rad: 0.0, periods_on_body: 1.0, frequency_hz: 5.0 };
         let mut setup = Setup::new(Medium::glass_3mm(), Packing::Poured, 0.015, 1.0);
         setup.margin = 0.01;
