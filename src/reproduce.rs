@@ -25,8 +25,29 @@ struct Run {
     truth: serde_json::Value,
     segments: usize,
     mu: (Option<f64>, Option<f64>),
+    /// The robot's head (the block unless a head scene sets one).
+    head: sandswim_sim::dem_tier::head_shape::HeadShape,
     measured_eta: Option<f64>,
     measured_a_l: Option<f64>,
+}
+
+/// A free DEM body's vertical number `k` (`truth.json`'s `model_vertical`; NaN when held).
+fn vertical(r: &Run, k: &str) -> f64 {
+    r.truth["model_vertical"][k].as_f64().unwrap_or(f64::NAN)
+}
+
+/// The thesis' head angle α of a run's wedge head, and its group II edge h/H (NaN otherwise).
+fn head_alpha(r: &Run) -> f64 {
+    match r.head {
+        sandswim_sim::dem_tier::head_shape::HeadShape::Wedge { alpha_deg } => alpha_deg,
+        _ => f64::NAN,
+    }
+}
+fn head_edge(r: &Run) -> f64 {
+    match r.head {
+        sandswim_sim::dem_tier::head_shape::HeadShape::TwoFaced { edge } => edge,
+        _ => f64::NAN,
+    }
 }
 
 fn num(v: &serde_json::Value, k: &str) -> f64 {
@@ -76,6 +97,22 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
         if let Some(v) = number("crushed_s")? {
             truth.insert("model_health".into(), serde_json::json!({ "crushed_s": v }));
         }
+        if let Some(rise) = number("rise_per_cycle_mm")? {
+            truth.insert(
+                "model_vertical".into(),
+                serde_json::json!({
+                    "rise_per_cycle_mm": rise,
+                    "pitch_deg": number("pitch_deg")?,
+                    "pitch_change_per_cycle_deg": number("pitch_change_per_cycle_deg")?,
+                }),
+            );
+        }
+        use sandswim_sim::dem_tier::head_shape::HeadShape;
+        let head = match (number("head_angle_deg")?, number("head_edge")?) {
+            (Some(alpha_deg), _) => HeadShape::Wedge { alpha_deg },
+            (None, Some(edge)) => HeadShape::TwoFaced { edge },
+            (None, None) => HeadShape::Block,
+        };
         truth.insert(
             "particles".into(),
             row.get("particles").parse::<u64>().map(serde_json::Value::from).unwrap_or(serde_json::Value::Null),
@@ -89,6 +126,7 @@ fn earlier_runs(path: &Path, tier: &str) -> anyhow::Result<Vec<Run>> {
             truth: serde_json::Value::Object(truth),
             segments: row.get("segments").parse().with_context(|| format!("{}: segments", at()))?,
             mu: (number("mu_pb")?, number("mu_pp")?),
+            head,
             measured_eta: number("processed_wave_efficiency")?,
             measured_a_l: number("processed_amplitude_to_wavelength")?,
         });
@@ -104,7 +142,18 @@ fn scene_names(tier: &str) -> Vec<String> {
             .map(|s| format!("{s}-{tier}"))
             .collect();
     if tier == "dem" {
-        names.extend(["sweep-friction-dem".to_string(), "sandfish-flat-head-dem".to_string()]);
+        names.extend(
+            [
+                "sweep-friction-dem",
+                "sandfish-flat-head-dem",
+                "robot-rise-dem",
+                "robot-standing-wave-dem",
+                "robot-surface-dem",
+                "robot-heads-dem",
+                "robot-heads-ii-dem",
+            ]
+            .map(String::from),
+        );
     } else {
         names.extend(["sandfish-flat-head-rft".to_string(), "sandfish-limbs-rft".to_string()]);
     }
@@ -163,6 +212,7 @@ fn runs_of(
                 truth,
                 segments: s.body.segments(),
                 mu: (s.dem.mu_pb, s.dem.mu_pp),
+                head: s.dem.head,
                 measured_eta: m.and_then(|r| r.kinematics.wave_efficiency.value),
                 measured_a_l: m.and_then(|r| r.kinematics.amplitude_to_wavelength.value),
             });
@@ -193,7 +243,7 @@ fn opt(v: Option<f64>) -> String {
 
 /// `reproduction.csv`: each run's simulated numbers and what `process` measured on its render.
 fn write_reproduction_csv(path: &Path, runs: &[Run]) -> anyhow::Result<()> {
-    const COLUMNS: [&str; 24] = [
+    const COLUMNS: [&str; 29] = [
         "scene",
         "label",
         "tier",
@@ -218,12 +268,18 @@ fn write_reproduction_csv(path: &Path, runs: &[Run]) -> anyhow::Result<()> {
         "tightest_bend_to_half_width",
         "crushed_s",
         "wave_efficiency_over_run",
+        "head_angle_deg",
+        "head_edge",
+        "rise_per_cycle_mm",
+        "pitch_deg",
+        "pitch_change_per_cycle_deg",
     ];
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record(COLUMNS)?;
     for r in runs {
         let t = &r.truth;
-        let cells: [String; 24] = [
+        let finite = |v: f64| v.is_finite().then_some(v);
+        let cells: [String; 29] = [
             r.scene.to_string(),
             r.label.to_string(),
             t["tier"].as_str().unwrap_or("").to_string(),
@@ -248,6 +304,11 @@ fn write_reproduction_csv(path: &Path, runs: &[Run]) -> anyhow::Result<()> {
             opt(t["tightest_bend_to_half_width"].as_f64()).to_string(),
             opt(crushed_s(r)).to_string(),
             opt(t["wave_efficiency_over_run"].as_f64()).to_string(),
+            opt(finite(head_alpha(r))).to_string(),
+            opt(finite(head_edge(r))).to_string(),
+            opt(finite(vertical(r, "rise_per_cycle_mm"))).to_string(),
+            opt(finite(vertical(r, "pitch_deg"))).to_string(),
+            opt(finite(vertical(r, "pitch_change_per_cycle_deg"))).to_string(),
         ];
         csv.write_record(&cells)?;
     }
@@ -289,6 +350,47 @@ fn write_body_sections(md: &mut String, runs: &[Run], tier: &str) {
         }
         md.push('\n');
     }
+    write_vertical_section(md, runs, tier);
+}
+
+/// The robot free in the vertical plane (thesis §4.4): the block head's rise with a traveling
+/// wave and with a standing one (Fig. 63–64), on the surface (Fig. 76), and by head shape.
+fn write_vertical_section(md: &mut String, runs: &[Run], tier: &str) {
+    let rows: Vec<(String, &Run)> = runs
+        .iter()
+        .filter(|r| r.truth.get("model_vertical").is_some_and(|v| !v.is_null()))
+        .map(|r| {
+            let what = match r.scene.strip_suffix(&format!("-{tier}")).unwrap_or(&r.scene) {
+                "robot-rise" => "block head, traveling wave (Fig. 63, 64 B)".to_string(),
+                "robot-standing-wave" => "block head, standing wave (Fig. 64 A)".to_string(),
+                "robot-surface" => "block head on the surface (Fig. 76)".to_string(),
+                "robot-heads" => format!("wedge head, α = {:.0}° (Fig. 69)", head_alpha(r)),
+                "robot-heads-ii" => format!("two-faced head, h/H = {:.2} (Fig. 70)", head_edge(r)),
+                other => other.to_string(),
+            };
+            (what, r)
+        })
+        .collect();
+    if rows.is_empty() {
+        return;
+    }
+    let _ = writeln!(
+        md,
+        "## The robot in the vertical plane (§4.4)\n\nFree in heave and pitch (`[dem] free`); over the cycles after the first.\n\n\
+         | run | rise (mm/cycle) | pitch (°, nose down) | pitch change (°/cycle) | η | bl/cycle |\n|---|---|---|---|---|---|"
+    );
+    for (what, r) in rows {
+        let _ = writeln!(
+            md,
+            "| {what} | {:+.1} | {:+.1} | {:+.2} | {:.3} | {:.3} |",
+            vertical(r, "rise_per_cycle_mm"),
+            vertical(r, "pitch_deg"),
+            vertical(r, "pitch_change_per_cycle_deg"),
+            num(&r.truth, "wave_efficiency"),
+            num(&r.truth, "forward_speed_bl_per_cycle")
+        );
+    }
+    md.push('\n');
 }
 
 /// The table of every run, the runs left out as crushed, and the round trip's sentence; returns
@@ -381,7 +483,7 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
 
     // The figures: (file, title, x label, y label, scene, x of a run, y of a run).
     type Pick = fn(&Run) -> f64;
-    let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 7] = [
+    let figures: [(&str, &str, &str, &str, &str, Pick, Pick); 10] = [
         (
             "speed-frequency",
             "Forward speed against frequency (Fig. 39)",
@@ -444,6 +546,33 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
             "sweep-friction",
             |r| r.mu.0.unwrap_or(f64::NAN),
             |r| num(&r.truth, "forward_speed_mm_s"),
+        ),
+        (
+            "rise-head-angle",
+            "Robot: rise of the centre of mass per cycle against head angle α (Fig. 69 B)",
+            "α (degrees)",
+            "rise (mm/cycle)",
+            "robot-heads",
+            head_alpha,
+            |r| vertical(r, "rise_per_cycle_mm"),
+        ),
+        (
+            "pitch-head-angle",
+            "Robot: change of pitch per cycle against head angle α (Fig. 71 B; nose down positive)",
+            "α (degrees)",
+            "pitch change (degrees/cycle)",
+            "robot-heads",
+            head_alpha,
+            |r| vertical(r, "pitch_change_per_cycle_deg"),
+        ),
+        (
+            "rise-head-edge",
+            "Robot: rise of the centre of mass per cycle against the leading edge's height h/H (Fig. 70)",
+            "h/H",
+            "rise (mm/cycle)",
+            "robot-heads-ii",
+            head_edge,
+            |r| vertical(r, "rise_per_cycle_mm"),
         ),
     ];
     let mut md = format!(
@@ -514,4 +643,54 @@ pub fn reproduce(tier: &str, scenes_dir: &Path, out: &Path, quiet: bool, force: 
         );
     }
     Ok(0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use sandswim_sim::dem_tier::head_shape::HeadShape;
+
+    fn run(scene: &str, head: HeadShape, vertical: Option<(f64, f64, f64)>) -> Run {
+        let mut truth = serde_json::json!({ "wave_efficiency": 0.4, "forward_speed_bl_per_cycle": 0.3 });
+        if let Some((rise, pitch, change)) = vertical {
+            truth["model_vertical"] =
+                serde_json::json!({ "rise_per_cycle_mm": rise, "pitch_deg": pitch, "pitch_change_per_cycle_deg": change });
+        }
+        Run {
+            earlier: None,
+            scene: scene.into(),
+            label: String::new(),
+            body: "robot".into(),
+            medium: "plastic-6mm".into(),
+            truth,
+            segments: 7,
+            mu: (None, None),
+            head,
+            measured_eta: None,
+            measured_a_l: None,
+        }
+    }
+
+    /// The vertical plane's table lists the free runs by what they test, and leaves out the
+    /// held ones; without a free run there is no section.
+    #[test]
+    fn the_vertical_section_names_each_free_run() {
+        let runs = vec![
+            run("robot-dem", HeadShape::Block, None),
+            run("robot-rise-dem", HeadShape::Block, Some((12.5, -3.0, -1.25))),
+            run("robot-heads-dem", HeadShape::Wedge { alpha_deg: 140.0 }, Some((-4.0, 2.0, 0.5))),
+            run("robot-heads-ii-dem", HeadShape::TwoFaced { edge: 0.25 }, Some((0.1, 0.0, 0.0))),
+        ];
+        let mut md = String::new();
+        write_vertical_section(&mut md, &runs, "dem");
+        assert!(md.contains("| block head, traveling wave (Fig. 63, 64 B) | +12.5 | -3.0 | -1.25 | 0.400 | 0.300 |"), "{md}");
+        assert!(
+            md.contains("| wedge head, α = 140° (Fig. 69) | -4.0 |") && md.contains("| two-faced head, h/H = 0.25 (Fig. 70) |"),
+            "{md}"
+        );
+        assert!(!md.contains("robot-dem"), "{md}");
+        let mut none = String::new();
+        write_vertical_section(&mut none, &runs[..1], "dem");
+        assert!(none.is_empty());
+    }
 }

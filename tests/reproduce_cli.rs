@@ -98,7 +98,9 @@ fn earlier_runs_join_a_reproduction_where_it_did_not_run_them() {
         .success();
     let again_csv = std::fs::read_to_string(again.join("reproduction.csv")).unwrap();
     assert_eq!(again_csv.lines().count(), 5);
-    assert!(again_csv.contains(",0.490,0.01200,\n") || again_csv.contains(",0.49000,0.01200,\n"), "{again_csv}");
+    // …, its tightest bend and crushed time, its η over the run (none), then the vertical
+    // plane's columns (none: a held body).
+    assert!(again_csv.contains(",0.490,0.01200,,,,,,\n") || again_csv.contains(",0.49000,0.01200,,,,,,\n"), "{again_csv}");
 
     // Another tier's table, or something else, is refused with the file named.
     let dem = t.join("dem.csv");

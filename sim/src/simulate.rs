@@ -36,6 +36,7 @@ pub struct Motion {
     /// The DEM's wall time in parts, and how sound its contacts were.
     pub cost: Option<crate::truth::DemCost>,
     pub health: Option<crate::truth::DemHealth>,
+    pub vertical: Option<crate::truth::DemVertical>,
     /// The body's tightest bend over a cycle of its gait ([`crate::bend`]).
     pub bend: crate::bend::Bend,
     /// What the run's log should warn of (a body folding onto itself, crushed grains).
@@ -112,6 +113,12 @@ pub fn motion_in(scene: &Scene, out: Option<&Path>, progress: &mut sandswim_core
             let mut m = finish(scene, poses, speed, amplitude_mm, wavelength_mm, heading_rad, dir, bend, started)?;
             if scene.dem.free.any() {
                 m.depth_mm = free_depths(&scene.body, &m.poses, &dem.records, dir, &scene.times());
+                m.vertical = Some(crate::truth::DemVertical {
+                    depth_per_cycle_mm: dem.depth_per_cycle_mm.clone(),
+                    rise_per_cycle_mm: dem.rise_per_cycle_mm,
+                    pitch_change_per_cycle_deg: dem.pitch_change_per_cycle_deg,
+                    pitch_deg: dem.pitch_deg,
+                });
             }
             m.speed_over_run_mm_s = dem.forward_speed_over_run_mm_s;
             m.particles = particles;
@@ -320,6 +327,7 @@ fn finish(
         wall_s: started.elapsed().as_secs_f64(),
         cost: None,
         health: None,
+        vertical: None,
         bend,
         notes: Vec::new(),
     })
@@ -579,6 +587,7 @@ fn write_view(
         model_wall_s: m.wall_s,
         model_cost: m.cost,
         model_health: m.health,
+        model_vertical: m.vertical.clone(),
         tightest_bend_to_half_width: Some(m.bend.ratio()).filter(|r| r.is_finite()),
         mm_per_px: spec.mm_per_px,
         heading_deg: scene.heading_deg,

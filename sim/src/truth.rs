@@ -241,6 +241,19 @@ pub struct DemHealth {
     pub crushed_s: f64,
 }
 
+/// A DEM body free in the vertical plane (`[dem] free`): how its centre of mass's depth and its
+/// pitch went, per cycle (what the thesis' Fig. 69–71 plot against head shape).
+#[derive(Clone, Debug, Default, PartialEq, Serialize)]
+pub struct DemVertical {
+    /// Depth of the centre of mass below the surface (mm) after each whole cycle, from t = 0.
+    pub depth_per_cycle_mm: Vec<f64>,
+    /// Rise (mm, positive up) and change of pitch (degrees, nose down) per cycle over the
+    /// cycles after the first, and the mean pitch over them.
+    pub rise_per_cycle_mm: f64,
+    pub pitch_change_per_cycle_deg: f64,
+    pub pitch_deg: f64,
+}
+
 /// `truth.json`: the summary columns' names with their true values, and the true mid-lines.
 #[derive(Clone, Debug, Serialize)]
 pub struct Truth {
@@ -283,6 +296,9 @@ pub struct Truth {
     pub model_cost: Option<DemCost>,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub model_health: Option<DemHealth>,
+    /// A free DEM body's depth and pitch by cycle (absent when held or not DEM).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub model_vertical: Option<DemVertical>,
     /// The tightest bend's radius of curvature over the body's half-width there
     /// ([`crate::bend`]; below 1 the body folds onto itself; absent for a straight body).
     pub tightest_bend_to_half_width: Option<f64>,

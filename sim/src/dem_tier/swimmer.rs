@@ -62,6 +62,8 @@ pub struct DemSwim {
     /// and the mean pitch (degrees, nose down) over them: 0 for a body held in depth.
     pub rise_per_cycle_mm: f64,
     pub pitch_deg: f64,
+    /// Change of pitch per cycle (degrees, nose down) over the same cycles.
+    pub pitch_change_per_cycle_deg: f64,
     pub records: Vec<Record>,
     /// Each segment's velocity, axis and the grains' in-plane force on it between records.
     pub segment_drags: Vec<super::segment_drag::SegmentDrag>,
@@ -225,6 +227,9 @@ pub fn swim(
     let steady_t = from as f64 * period;
     let pitches: Vec<f64> = log.records.iter().filter(|r| r.t >= steady_t).map(|r| r.pitch_deg).collect();
     let pitch_deg = pitches.iter().sum::<f64>() / pitches.len().max(1) as f64;
+    // The pitch at the steady part's start and at the end, over the cycles between.
+    let pitch_at = |t: f64| log.records.iter().min_by(|a, b| (a.t - t).abs().total_cmp(&(b.t - t).abs())).map_or(0.0, |r| r.pitch_deg);
+    let pitch_change_per_cycle_deg = (pitch_at(whole as f64 * period) - pitch_at(steady_t)) / (whole - from) as f64;
     let records = log.records;
     let peak_overlap = records.iter().map(|r| r.peak_overlap).fold(0.0, f64::max);
     let crushed_s = records.iter().filter(|r| r.peak_overlap > log.crushing).count() as f64 * clock.record_every as f64 * dt;
@@ -234,6 +239,7 @@ pub fn swim(
         depth_per_cycle_mm: log.depth_per_cycle_mm,
         rise_per_cycle_mm,
         pitch_deg,
+        pitch_change_per_cycle_deg,
         records,
         segment_drags: drags.records,
         forward_speed_mm_s: v,
