@@ -103,7 +103,8 @@ pub fn measure_run(
     );
     // The body's half width at half maximum across, as the image shows it.
     let hwhm_mm = hwhm_across_mm.unwrap_or(contact / side_view::MARGIN_HALF_WIDTHS);
-    let entry = Entry::of(&side_frames.iter().map(|(_, f)| f.clone()).collect::<Vec<_>>(), hwhm_mm);
+    let (numbers, frames): (Vec<usize>, Vec<SideFrame>) = side_frames.into_iter().unzip();
+    let entry = Entry::of(&frames, hwhm_mm);
     let mut csv = csv::Writer::from_writer(Vec::new());
     csv.write_record([
         "frame",
@@ -116,7 +117,7 @@ pub fn measure_run(
         "entering",
         "buried",
     ])?;
-    for (frame, f) in &side_frames {
+    for (frame, f) in numbers.iter().zip(&frames) {
         let n = |v: f64| format!("{v:.4}");
         csv.write_record([
             frame.to_string(),
@@ -131,7 +132,7 @@ pub fn measure_run(
         ])?;
     }
     sandswim_core::atomic_file::write_bytes_atomic(&run_out.join("side.csv"), &csv.into_inner()?)?;
-    let m = measure(&side_frames.into_iter().map(|(_, f)| f).collect::<Vec<_>>(), hwhm_mm);
+    let m = measure(&frames, hwhm_mm);
     let some = |v: f64| v.is_finite().then_some(v);
     let frequency = folder.config.metadata.get("frequency_hz").and_then(|f| f.trim().parse::<f64>().ok()).filter(|f| *f > 0.0);
     Ok(SideView {

@@ -164,7 +164,8 @@ impl BodyMotion {
         let e_p = [-e_h[1], e_h[0]];
         let axis: V3 = [e_p[0], e_p[1], 0.0];
         let tilt = vec3::rotation(vec3::scale(axis, self.pitch));
-        let (vz, pitch_rate) = (self.momentum_z / segs.total_mass, self.pitch_momentum / self.j_pitch(segs, e_h));
+        let j_pitch = self.j_pitch(segs, e_h);
+        let (vz, pitch_rate) = (self.momentum_z / segs.total_mass, self.pitch_momentum / j_pitch);
         let up = vec3::apply(&tilt, [0.0, 0.0, 1.0]);
         let level = self.pitch == 0.0 && pitch_rate == 0.0 && vz == 0.0;
         // A point at planar arm ρ, its velocity relative to the frame v, its turning rate spin,
@@ -201,7 +202,6 @@ impl BodyMotion {
             let spin = 0.5 * (arms[c.joint].2 + arms[c.joint + 1].2);
             place(rho, v, s, spin);
         }
-        let j_pitch = self.j_pitch(segs, e_h);
         Drive { l_shape, j, vel, e_p, j_pitch }
     }
 
